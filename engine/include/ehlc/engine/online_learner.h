@@ -1,0 +1,74 @@
+// Online learning of a rule base, one sample at a time, while the actuator runs.
+//
+// A sample (x, u) moves the rules of the cells it activates towards u. For every cell k
+// that the sample reaches with firing w = w_k(x) > 0 (all 2^n active cells, or only the
+// maximum-membership cell under Assignment::kWinner, where w is its degree):
+//
+//     S_k     <- min(S_k, S_max)                                  S_max = 1 / (1 - lambda)
+//     S_k     <- (1 - (1 - lambda) w) S_k + w                     evidence with forgetting
+//     theta_k <- theta_k + (w / S_k) (u - theta_k)                recency-weighted mean
+//
+// S_k is the rule's weight (Rule::weight) and lambda in (0, 1] the forgetting factor per
+// full-membership visit. What follows from these equations:
+//  - A null cell (S_k = 0) takes u as its conclusion at once: a missing rule is created by
+//    the first sample that reaches its cell.
+//  - With lambda = 1 theta_k is the exact firing-weighted mean of every sample seen: the
+//    batch weighted-average extraction (extraction.h), computed recursively.
+//  - With lambda < 1, S_k - S_max shrinks by the factor (1 - (1 - lambda) w) per visit, so
+//    S_k tends to S_max from either side and the gain settles at (1 - lambda) w: evidence
+//    older than about 1 / (1 - lambda) full visits fades, and a model trained on one
+//    dynamics relearns a changed one (the paper's Figs. 7 -> 8). A weak visit (small w)
+//    forgets little, so a cell is not emptied by samples that barely touch it.
+//  - The cap S_max makes a rule extracted from a large batch (S_k >> S_max) as quick to
+//    relearn as one built online.
+// Keeping the highest-degree sample (batch Wang-Mendel) can never replace a rule once a
+// high-degree sample has set it; that is why the online update is a forgetting mean.
+//
+// update() is real-time safe: no allocation, no lock, no exception, a bounded loop of at
+// most 2^n cells.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include "ehlc/engine/rule_base.h"
+
+namespace ehlc::engine {
+
+/// Which cells a sample updates.
+enum class Assignment : std::uint8_t {
+  kAllActive = 0,  ///< every active cell, weighted by its firing strength (default)
+  kWinner = 1,     ///< only the maximum-membership cell, weighted by its degree (Wang-Mendel)
+};
+
+struct LearningConfig {
+  double forgetting = 0.98;  ///< lambda in (0, 1]; 1 = no forgetting
+  Assignment assignment = Assignment::kAllActive;
+  double min_firing = 0.0;  ///< cells fired below this are left alone, in [0, 1)
+};
+
+/// What one update did.
+struct UpdateStats {
+  std::uint32_t created = 0;  ///< null cells that received their first rule
+  std::uint32_t updated = 0;  ///< existing rules moved towards the sample
+  bool accepted = false;      ///< false when the sample held a NaN/Inf or a missing input
+};
+
+class OnlineLearner {
+ public:
+  /// Throws std::invalid_argument when forgetting is outside (0, 1] or min_firing outside [0, 1).
+  explicit OnlineLearner(LearningConfig config);
+
+  /// Learns one sample: x holds rules.input_count() values, u the observed conclusion.
+  /// Real-time safe.
+  UpdateStats update(RuleBase& rules, std::span<const double> x, double u) const noexcept;
+
+  [[nodiscard]] const LearningConfig& config() const noexcept { return config_; }
+
+ private:
+  LearningConfig config_;
+  double one_minus_lambda_;
+  double max_weight_;
+};
+
+}  // namespace ehlc::engine

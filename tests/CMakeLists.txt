@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FUZZYLITE REQUIRED IMPORTED_TARGET fuzzylite)
+include(GoogleTest)
+
+# Test support: the allocation-counting guard (replaces the allocator of the test executable).
+add_library(ehlc_test_support STATIC support/alloc_guard.cpp)
+target_link_libraries(ehlc_test_support PRIVATE ehlc::build_flags)
+
+add_executable(ehlc_engine_tests
+  engine/partition_test.cpp
+  engine/rule_base_test.cpp
+  engine/extraction_test.cpp
+  engine/online_learner_test.cpp
+  engine/persistence_test.cpp
+  engine/fuzzylite_oracle_test.cpp
+  engine/realtime_test.cpp)
+# Whole archive: the allocator replacements must be linked even though nothing calls them by name.
+target_link_libraries(ehlc_engine_tests PRIVATE
+  ehlc::engine ehlc::build_flags PkgConfig::FUZZYLITE GTest::gtest_main
+  "$<LINK_LIBRARY:WHOLE_ARCHIVE,ehlc_test_support>")
+gtest_discover_tests(ehlc_engine_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,54 @@
+// The real-time contract of the engine's hot path, proven rather than claimed: inference and
+// the per-sample update make no heap call and are noexcept.
+#include <gtest/gtest.h>
+
+#include <type_traits>
+#include <vector>
+
+#include "../support/alloc_guard.h"
+#include "ehlc/engine/extraction.h"
+#include "ehlc/engine/online_learner.h"
+#include "test_data.h"
+
+namespace ehlc::engine {
+namespace {
+
+using test::AllocationGuard;
+
+static_assert(noexcept(std::declval<const RuleBase&>().infer(std::span<const double>{})));
+static_assert(noexcept(std::declval<const OnlineLearner&>().update(std::declval<RuleBase&>(),
+                                                                    std::span<const double>{}, 0.0)));
+static_assert(noexcept(std::declval<const Partition&>().activate(0.0)));
+
+TEST(AllocationGuard, CountsHeapCalls) {
+  if (!AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
+  AllocationGuard guard;
+  auto* v = new std::vector<int>(100);
+  delete v;
+  EXPECT_GE(guard.calls(), 4U);
+}
+
+TEST(RealTime, InferenceAndOnlineUpdateMakeNoHeapCalls) {
+  if (!AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
+  RuleBase rb = test::grid3(15);
+  const auto data = test::sample3(test::smooth3, 20000, 1);
+  extract(rb, data.x, data.u);
+  LearningConfig winner_cfg;
+  winner_cfg.assignment = Assignment::kWinner;
+  const OnlineLearner all(LearningConfig{});
+  const OnlineLearner winner(winner_cfg);
+  const auto probe = test::sample3(test::smooth3, 2000, 2, -1.3, 1.3);
+  double sink = 0.0;
+  AllocationGuard guard;
+  for (Eigen::Index m = 0; m < probe.x.rows(); ++m) {
+    const std::span<const double> x(probe.x.data() + m * 3, 3);
+    sink += rb.infer(x).value;
+    (void)all.update(rb, x, probe.u[m]);
+    (void)winner.update(rb, x, probe.u[m]);
+  }
+  EXPECT_EQ(guard.calls(), 0U);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+}  // namespace
+}  // namespace ehlc::engine

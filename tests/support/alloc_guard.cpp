@@ -1,0 +1,91 @@
+#include "alloc_guard.h"
+
+#include <cstdlib>
+#include <new>
+
+namespace {
+thread_local std::size_t t_heap_calls = 0;
+thread_local int t_active_guards = 0;
+inline void count() noexcept {
+  if (t_active_guards > 0) ++t_heap_calls;
+}
+}  // namespace
+
+namespace ehlc::test {
+
+AllocationGuard::AllocationGuard() noexcept : start_(t_heap_calls) { ++t_active_guards; }
+AllocationGuard::~AllocationGuard() { --t_active_guards; }
+std::size_t AllocationGuard::calls() const noexcept { return t_heap_calls - start_; }
+
+#if defined(EHLC_SANITIZED)
+bool AllocationGuard::available() noexcept { return false; }
+#else
+bool AllocationGuard::available() noexcept { return true; }
+#endif
+
+}  // namespace ehlc::test
+
+#if !defined(EHLC_SANITIZED)
+// glibc's internal entry points, so the replacements below can forward to the real allocator.
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+
+void* malloc(std::size_t n) {
+  count();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t s) {
+  count();
+  return __libc_calloc(n, s);
+}
+void* realloc(void* p, std::size_t n) {
+  count();
+  return __libc_realloc(p, n);
+}
+void free(void* p) {
+  if (p != nullptr) count();
+  __libc_free(p);
+}
+void* aligned_alloc(std::size_t a, std::size_t n) {
+  count();
+  return __libc_memalign(a, n);
+}
+int posix_memalign(void** out, std::size_t a, std::size_t n) {
+  count();
+  void* p = __libc_memalign(a, n);
+  if (p == nullptr) return 12;  // ENOMEM
+  *out = p;
+  return 0;
+}
+}
+
+// operator new/delete go through malloc/free above in libstdc++, but replace them too so the
+// count does not depend on how the standard library is built.
+void* operator new(std::size_t n) {
+  count();
+  if (void* p = __libc_malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, std::align_val_t a) {
+  count();
+  if (void* p = __libc_memalign(static_cast<std::size_t>(a), n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
+void operator delete(void* p) noexcept {
+  if (p != nullptr) count();
+  __libc_free(p);
+}
+void operator delete[](void* p) noexcept { operator delete(p); }
+void operator delete(void* p, std::size_t) noexcept { operator delete(p); }
+void operator delete[](void* p, std::size_t) noexcept { operator delete(p); }
+void operator delete(void* p, std::align_val_t) noexcept { operator delete(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { operator delete(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { operator delete(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { operator delete(p); }
+#endif
