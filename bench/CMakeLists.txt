@@ -1,0 +1,8 @@
+# Latency and throughput benchmarks (Google Benchmark). Each program ends its output with
+# `figure <name> <value> <unit>` lines.
+find_package(benchmark REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FUZZYLITE REQUIRED IMPORTED_TARGET fuzzylite)
+
+add_executable(ehlc_bench_engine bench_engine.cpp)
+target_link_libraries(ehlc_bench_engine PRIVATE ehlc::engine ehlc::build_flags benchmark::benchmark PkgConfig::FUZZYLITE)

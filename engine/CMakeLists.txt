@@ -10,3 +10,4 @@ add_library(ehlc_engine
 add_library(ehlc::engine ALIAS ehlc_engine)
 target_include_directories(ehlc_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(ehlc_engine PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB ehlc::build_flags)
+target_compile_options(ehlc_engine PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O3>)

@@ -35,13 +35,14 @@ void check_variable_name(const std::string& name, const char* role) {
 }
 
 Partition::Partition(std::string name, std::vector<double> centres, bool uniform)
-    : name_(std::move(name)),
+    : uniform_(uniform),
+      last_pair_(static_cast<std::uint32_t>(centres.size() - 2)),
+      min_(centres.front()),
+      inv_step_(uniform ? static_cast<double>(centres.size() - 1) / (centres.back() - centres.front()) : 0.0),
+      last_coordinate_(static_cast<double>(centres.size() - 1)),
+      max_(centres.back()),
       centres_(std::move(centres)),
-      uniform_(uniform),
-      max_(centres_.back()),
-      inv_step_(uniform ? static_cast<double>(centres_.size() - 1) / (centres_.back() - centres_.front())
-                        : 0.0),
-      last_pair_(static_cast<std::uint32_t>(centres_.size() - 2)) {}
+      name_(std::move(name)) {}
 
 Partition Partition::uniform(std::string name, double min, double max, std::size_t sets) {
   check_name(name);
@@ -78,6 +79,8 @@ Partition Partition::from_centres(std::string name, std::vector<double> centres)
 }
 
 Activation Partition::activate_nonuniform(double x) const noexcept {
+  if (!(x > centres_.front())) return {0, 0.0};
+  if (!(x < max_)) return {last_pair_, 1.0};
   // Here c_0 < x < c_{N-1}: find k with c_k <= x < c_{k+1}.
   const auto it = std::upper_bound(centres_.begin(), centres_.end(), x);
   auto k = static_cast<std::uint32_t>(it - centres_.begin()) - 1U;

@@ -11,11 +11,13 @@ struct Sums {
   double null = 0.0;
   double weighted = 0.0;
 
+  // Branch-free: `valid_bit` is 1 for a valid rule, 0 for a null one. A null rule's
+  // consequent is always a finite value (0, set_null), so 0 * w * theta adds nothing.
   void add(const Rule& r, double w) noexcept {
-    const bool is_null = r.is_null();
-    valid += is_null ? 0.0 : w;
-    null += is_null ? w : 0.0;
-    weighted += is_null ? 0.0 : w * r.consequent;
+    const double valid_w = static_cast<double>((r.flags & kRuleNull) ^ 1U) * w;
+    valid += valid_w;
+    null += w - valid_w;
+    weighted += valid_w * r.consequent;
   }
 
   [[nodiscard]] Inference finish(NullPolicy policy) const noexcept {
@@ -29,35 +31,73 @@ struct Sums {
   }
 };
 
-// Sparse inference with the input count known at compile time, so that the corner
-// expansion unrolls. Corner c has bit j set when it takes the upper set of input j.
+// Sparse inference with the input count known at compile time, so the loops unroll.
+//
+// With the product t-norm, sum_k w_k(x) g_k over the 2^N active corners is the multilinear
+// interpolation of g between the corners, with the upper memberships as coordinates. So the
+// numerator (g_k = valid_k theta_k) and the valid firing (g_k = valid_k) are each reduced one
+// input at a time with a + f (b - a): 2^N - 1 interpolations of depth N rather than 2^N
+// products summed in a serial chain. The total firing is 1 (strong partitions), so the null
+// share is 1 - valid firing. Corner k takes the upper set of input j when bit j of k is set.
+// Not inlined into the dispatch, so each instantiation gets the registers it needs.
 template <std::size_t N>
-Inference infer_n(const double* x, const Partition* parts, const std::uint32_t* strides, const Rule* rules,
-                  NullPolicy policy) noexcept {
+[[gnu::noinline]] Inference infer_n(const double* x, const Partition* parts, const std::uint32_t* strides,
+                  const std::uint32_t* corner_offsets, const Rule* rules, NullPolicy policy) noexcept {
   constexpr std::size_t kCorners = std::size_t{1} << N;
-  std::array<double, kCorners> w{};
-  std::array<std::uint32_t, kCorners> cell{};
-  w[0] = 1.0;
-  cell[0] = 0;
-  std::size_t filled = 1;
+  std::array<double, N> f{};
+  std::uint32_t base = 0;
+#pragma GCC unroll 5
   for (std::size_t j = 0; j < N; ++j) {
     const double xj = x[j];
     if (xj != xj) return {};  // NaN input: no conclusion
     const Activation a = parts[j].activate(xj);
-    const double hi = a.upper_membership;
-    const double lo = 1.0 - hi;
-    const std::uint32_t base = a.lower * strides[j];
-    for (std::size_t k = 0; k < filled; ++k) {
-      w[k + filled] = w[k] * hi;
-      cell[k + filled] = cell[k] + base + strides[j];
-      w[k] *= lo;
-      cell[k] += base;
-    }
-    filled *= 2;
+    f[j] = a.upper_membership;
+    base += a.lower * strides[j];
   }
-  Sums s;
-  for (std::size_t k = 0; k < kCorners; ++k) s.add(rules[cell[k]], w[k]);
-  return s.finish(policy);
+  const Rule* const at = rules + base;
+  std::uint32_t flags = 0;
+#pragma GCC unroll 32
+  for (std::size_t k = 0; k < kCorners; ++k) flags |= at[corner_offsets[k]].flags;
+  std::array<double, kCorners> num{};
+  if ((flags & kRuleNull) == 0) {
+    // Fast path, every active rule valid: the valid firing is 1 and only the numerator is needed.
+#pragma GCC unroll 32
+    for (std::size_t k = 0; k < kCorners; ++k) num[k] = at[corner_offsets[k]].consequent;
+    std::size_t width = kCorners;
+#pragma GCC unroll 5
+    for (std::size_t j = 0; j < N; ++j) {
+      width /= 2;
+#pragma GCC unroll 16
+      for (std::size_t m = 0; m < width; ++m) num[m] = num[2 * m] + f[j] * (num[2 * m + 1] - num[2 * m]);
+    }
+    return {num[0], 0.0, true};
+  }
+  std::array<double, kCorners> valid{};
+#pragma GCC unroll 32
+  for (std::size_t k = 0; k < kCorners; ++k) {
+    // 1 for a valid rule, 0 for a null one; a null rule's consequent is always finite (0).
+    const Rule& r = at[corner_offsets[k]];
+    valid[k] = static_cast<double>((r.flags & kRuleNull) ^ 1U);
+    num[k] = valid[k] * r.consequent;
+  }
+  std::size_t width = kCorners;
+#pragma GCC unroll 5
+  for (std::size_t j = 0; j < N; ++j) {
+    width /= 2;
+#pragma GCC unroll 16
+    for (std::size_t m = 0; m < width; ++m) {
+      num[m] = num[2 * m] + f[j] * (num[2 * m + 1] - num[2 * m]);
+      valid[m] = valid[2 * m] + f[j] * (valid[2 * m + 1] - valid[2 * m]);
+    }
+  }
+  Inference out;
+  const double v = valid[0];
+  out.defined = v > 0.0;
+  const double null_share = 1.0 - v;
+  out.null_weight = null_share > 0.0 ? null_share : 0.0;
+  const double denominator = policy == NullPolicy::kAsZero ? 1.0 : v;
+  out.value = out.defined ? num[0] / denominator : 0.0;
+  return out;
 }
 
 }  // namespace
@@ -88,6 +128,11 @@ RuleBase::RuleBase(std::vector<Partition> inputs, std::string output_name, NullP
     }
   }
   rules_.assign(cells, Rule{});
+  for (std::size_t k = 0; k < (std::size_t{1} << inputs_.size()); ++k) {
+    std::uint32_t offset = 0;
+    for (std::size_t j = 0; j < inputs_.size(); ++j) offset += ((k >> j) & 1U) != 0 ? strides_[j] : 0U;
+    corner_offsets_[k] = offset;
+  }
 }
 
 Inference RuleBase::infer(std::span<const double> x) const noexcept {
@@ -96,13 +141,14 @@ Inference RuleBase::infer(std::span<const double> x) const noexcept {
   const double* xp = x.data();
   const Partition* p = inputs_.data();
   const std::uint32_t* st = strides_.data();
+  const std::uint32_t* off = corner_offsets_.data();
   const Rule* r = rules_.data();
   switch (n) {
-    case 1: return infer_n<1>(xp, p, st, r, null_policy_);
-    case 2: return infer_n<2>(xp, p, st, r, null_policy_);
-    case 3: return infer_n<3>(xp, p, st, r, null_policy_);
-    case 4: return infer_n<4>(xp, p, st, r, null_policy_);
-    case 5: return infer_n<5>(xp, p, st, r, null_policy_);
+    case 1: return infer_n<1>(xp, p, st, off, r, null_policy_);
+    case 2: return infer_n<2>(xp, p, st, off, r, null_policy_);
+    case 3: return infer_n<3>(xp, p, st, off, r, null_policy_);
+    case 4: return infer_n<4>(xp, p, st, off, r, null_policy_);
+    case 5: return infer_n<5>(xp, p, st, off, r, null_policy_);
     default: return {};
   }
 }
@@ -128,23 +174,22 @@ bool RuleBase::active_cells(std::span<const double> x, ActiveCells& out) const n
   out.count = 0;
   const std::size_t n = inputs_.size();
   if (x.size() < n) return false;
+  std::uint32_t base = 0;
   out.firing[0] = 1.0;
-  out.cell[0] = 0;
   std::uint32_t filled = 1;
   for (std::size_t j = 0; j < n; ++j) {
     if (x[j] != x[j]) return false;
     const Activation a = inputs_[j].activate(x[j]);
+    base += a.lower * strides_[j];
     const double hi = a.upper_membership;
     const double lo = 1.0 - hi;
-    const std::uint32_t base = a.lower * strides_[j];
     for (std::uint32_t k = 0; k < filled; ++k) {
       out.firing[k + filled] = out.firing[k] * hi;
-      out.cell[k + filled] = out.cell[k] + base + strides_[j];
       out.firing[k] *= lo;
-      out.cell[k] += base;
     }
     filled *= 2;
   }
+  for (std::uint32_t k = 0; k < filled; ++k) out.cell[k] = base + corner_offsets_[k];
   out.count = filled;
   return true;
 }

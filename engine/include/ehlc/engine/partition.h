@@ -41,18 +41,19 @@ class Partition {
   /// Throws std::invalid_argument naming the first offending centre.
   static Partition from_centres(std::string name, std::vector<double> centres);
 
-  /// The active pair for x. O(1) for uniform partitions, O(log N) otherwise. A NaN input
-  /// maps to the lower edge; callers that must detect NaN check it themselves (RuleBase::infer does).
+  /// The active pair for x. O(1) and branch-free for uniform partitions, O(log N) otherwise.
+  /// A NaN input gives a valid `lower` (memory-safe) but an unspecified membership; callers
+  /// reject NaN first (RuleBase::infer, active_cells and winner_cell do).
   [[nodiscard]] Activation activate(double x) const noexcept {
-    const double lo = centres_.front();
-    if (!(x > lo)) return {0, 0.0};
-    if (!(x < max_)) return {last_pair_, 1.0};
     if (uniform_) {
-      const double t = (x - lo) * inv_step_;
-      auto k = static_cast<std::uint32_t>(t);  // t >= 0 here
-      if (k > last_pair_) k = last_pair_;
-      const double frac = t - static_cast<double>(k);
-      return {k, frac < 1.0 ? frac : 1.0};
+      // Branch-free: clamp the grid coordinate to [0, N-1]. A NaN stays NaN and converts to
+      // an unspecified integer that the min below bounds; callers reject NaN inputs first.
+      double t = (x - min_) * inv_step_;
+      t = t < 0.0 ? 0.0 : t;  // the maxsd/minsd pattern
+      t = last_coordinate_ < t ? last_coordinate_ : t;
+      const auto k_raw = static_cast<std::uint32_t>(t);
+      const std::uint32_t k = k_raw < last_pair_ ? k_raw : last_pair_;
+      return {k, t - static_cast<double>(k)};
     }
     return activate_nonuniform(x);
   }
@@ -61,7 +62,7 @@ class Partition {
   [[nodiscard]] double membership(std::size_t set, double x) const noexcept;
 
   [[nodiscard]] std::size_t size() const noexcept { return centres_.size(); }
-  [[nodiscard]] double min() const noexcept { return centres_.front(); }
+  [[nodiscard]] double min() const noexcept { return min_; }
   [[nodiscard]] double max() const noexcept { return max_; }
   [[nodiscard]] bool is_uniform() const noexcept { return uniform_; }
   [[nodiscard]] const std::vector<double>& centres() const noexcept { return centres_; }
@@ -75,12 +76,15 @@ class Partition {
   Partition(std::string name, std::vector<double> centres, bool uniform);
   [[nodiscard]] Activation activate_nonuniform(double x) const noexcept;
 
-  std::string name_;
-  std::vector<double> centres_;
+  // The fields activate() reads come first, so they share one cache line.
   bool uniform_ = false;
-  double max_ = 0.0;
-  double inv_step_ = 0.0;          // 1 / (c_{k+1} - c_k) for uniform partitions
   std::uint32_t last_pair_ = 0;    // N - 2: the highest valid `lower`
+  double min_ = 0.0;
+  double inv_step_ = 0.0;          // 1 / (c_{k+1} - c_k) for uniform partitions
+  double last_coordinate_ = 0.0;   // N - 1: the grid coordinate of the last centre
+  double max_ = 0.0;
+  std::vector<double> centres_;
+  std::string name_;
 };
 
 }  // namespace ehlc::engine

@@ -132,6 +132,7 @@ class RuleBase {
   std::string output_name_;
   NullPolicy null_policy_ = NullPolicy::kExclude;
   std::array<std::uint32_t, kMaxInputs> strides_{};
+  std::array<std::uint32_t, kMaxActiveCells> corner_offsets_{};  // cell offset of each corner from the base cell
   std::vector<Rule> rules_;
 };
 
