@@ -48,7 +48,10 @@ TEST_P(Relearning, OnlineLearningCutsTheErrorAfterTheTargetChanges) {
   EXPECT_GT(before / after, GetParam() == Assignment::kAllActive ? 8.0 : 4.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(BothAssignments, Relearning, ::testing::Values(Assignment::kAllActive, Assignment::kWinner));
+INSTANTIATE_TEST_SUITE_P(BothAssignments, Relearning, ::testing::Values(Assignment::kAllActive, Assignment::kWinner),
+                         [](const auto& info) {
+                           return std::string(info.param == Assignment::kAllActive ? "AllActiveCells" : "WinnerCell");
+                         });
 
 TEST(OnlineLearner, KeepingTheHighestDegreeCouldNotHaveRelearnt) {
   // The control experiment for the test above: batch Wang-Mendel extraction of the new data

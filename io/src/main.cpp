@@ -1,0 +1,124 @@
+// ehlc: electro-hydraulic learning control, the command line.
+//
+//   ehlc run [SCENARIO.toml] [--out DIR]   run a scenario (default: the embedded one)
+//   ehlc model info FILE                   describe a saved rule base
+//   ehlc model export-fll FILE [-o OUT]    convert a saved rule base to fuzzylite's FLL
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "config.h"
+#include "ehlc/engine/persistence.h"
+#include "embedded_scenarios.h"
+#include "engine_demo.h"
+
+namespace {
+
+using namespace ehlc;
+
+std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw io::ConfigError("cannot open scenario " + path.string());
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void run(const std::string& scenario_path, const std::string& out_dir) {
+  const bool embedded = scenario_path.empty();
+  const std::string source = embedded ? std::string("embedded scenario '") + io::kDefaultScenarioName + "'" : scenario_path;
+  const std::string text = embedded ? std::string(io::kDefaultScenario) : read_text(scenario_path);
+  const toml::table doc = io::ConfigTable::parse(text, source);
+  const io::ConfigTable root(doc, source, "");
+  const io::ConfigTable meta = root.table("scenario");
+  const std::string name = meta.name("name");
+  const std::string kind = meta.choice("kind", {"engine-demo"});
+  const auto seed = static_cast<std::uint64_t>(meta.integer_or("seed", 1, 0, INT64_MAX));
+  meta.reject_unknown_keys();
+  const io::EngineDemoConfig config = io::read_engine_demo(root, name, seed);
+  root.reject_unknown_keys();
+  const std::filesystem::path dir = out_dir.empty() ? std::filesystem::path("out") / name : std::filesystem::path(out_dir);
+  std::cout << "ehlc run: " << name << " (" << (embedded ? "embedded default" : scenario_path) << ")\n";
+  io::run_engine_demo(config, dir, std::cout);
+}
+
+void model_info(const std::string& path) {
+  const engine::RuleBase rb = engine::load_rule_base(path);
+  std::cout << path << ": rule base, format version " << engine::kRuleBaseFormatVersion << "\n";
+  std::cout << "  output  " << rb.output_name() << "\n";
+  for (const engine::Partition& p : rb.inputs()) {
+    std::cout << "  input   " << std::left << std::setw(10) << p.name() << std::right << p.size() << " sets on ["
+              << p.min() << ", " << p.max() << "]" << (p.is_uniform() ? ", evenly spaced" : "") << "\n";
+  }
+  std::size_t interpolated = 0;
+  double lo = 0.0;
+  double hi = 0.0;
+  bool first = true;
+  for (const engine::Rule& r : rb.rules()) {
+    if (r.is_null()) continue;
+    interpolated += (r.flags & engine::kRuleInterpolated) != 0 ? 1U : 0U;
+    lo = first ? r.consequent : std::min(lo, r.consequent);
+    hi = first ? r.consequent : std::max(hi, r.consequent);
+    first = false;
+  }
+  const std::size_t nulls = rb.null_count();
+  std::cout << "  rules   " << rb.cell_count() << " cells: " << rb.cell_count() - nulls - interpolated << " learnt, "
+            << interpolated << " interpolated, " << nulls << " null ("
+            << (rb.null_policy() == engine::NullPolicy::kExclude ? "left out of inference" : "concluding 0") << ")\n";
+  if (!first) std::cout << "  range   consequents in [" << lo << ", " << hi << "]\n";
+}
+
+void export_fll(const std::string& path, const std::string& out) {
+  const engine::RuleBase rb = engine::load_rule_base(path);
+  const std::string name = std::filesystem::path(path).stem().string();
+  const std::string fll = engine::to_fll(rb, name.empty() ? "ehlc" : name);
+  if (out.empty() || out == "-") {
+    std::cout << fll;
+    return;
+  }
+  std::ofstream f(out);
+  f << fll;
+  if (!f) throw std::runtime_error("cannot write " + out);
+  std::cerr << "wrote " << out << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ehlc: fuzzy learning control of an electro-hydraulic actuator"};
+  app.set_version_flag("--version", "ehlc 0.1.0");
+  app.require_subcommand(1);
+
+  std::string scenario;
+  std::string out_dir;
+  CLI::App* run_cmd = app.add_subcommand("run", "Run a scenario (default: the embedded engine demo)");
+  run_cmd->add_option("scenario", scenario, "Scenario file (TOML), e.g. scenarios/engine-demo.toml")
+      ->check(CLI::ExistingFile);
+  run_cmd->add_option("-o,--out", out_dir, "Output directory (default: out/<scenario name>)");
+
+  CLI::App* model_cmd = app.add_subcommand("model", "Inspect and convert saved rule bases");
+  model_cmd->require_subcommand(1);
+  std::string model_path;
+  CLI::App* info_cmd = model_cmd->add_subcommand("info", "Describe a saved rule base");
+  info_cmd->add_option("file", model_path, "Rule base file (.ehlc)")->required()->check(CLI::ExistingFile);
+  std::string fll_out;
+  CLI::App* fll_cmd = model_cmd->add_subcommand("export-fll", "Write a rule base as fuzzylite FLL");
+  fll_cmd->add_option("file", model_path, "Rule base file (.ehlc)")->required()->check(CLI::ExistingFile);
+  fll_cmd->add_option("-o,--out", fll_out, "Output file (default: standard output)");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (run_cmd->parsed()) run(scenario, out_dir);
+    if (info_cmd->parsed()) model_info(model_path);
+    if (fll_cmd->parsed()) export_fll(model_path, fll_out);
+  } catch (const std::exception& e) {
+    std::cerr << "ehlc: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
