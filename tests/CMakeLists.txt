@@ -20,3 +20,9 @@ target_link_libraries(ehlc_engine_tests PRIVATE
   ehlc::engine ehlc::build_flags PkgConfig::FUZZYLITE GTest::gtest_main
   "$<LINK_LIBRARY:WHOLE_ARCHIVE,ehlc_test_support>")
 gtest_discover_tests(ehlc_engine_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(ehlc_io_tests io/config_test.cpp)
+target_link_libraries(ehlc_io_tests PRIVATE ehlc::io ehlc::build_flags GTest::gtest_main)
+gtest_discover_tests(ehlc_io_tests DISCOVERY_TIMEOUT 60)
+
+add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})

@@ -49,8 +49,8 @@ TEST_P(Relearning, OnlineLearningCutsTheErrorAfterTheTargetChanges) {
 }
 
 INSTANTIATE_TEST_SUITE_P(BothAssignments, Relearning, ::testing::Values(Assignment::kAllActive, Assignment::kWinner),
-                         [](const auto& info) {
-                           return std::string(info.param == Assignment::kAllActive ? "AllActiveCells" : "WinnerCell");
+                         [](const auto& param_info) {
+                           return std::string(param_info.param == Assignment::kAllActive ? "AllActiveCells" : "WinnerCell");
                          });
 
 TEST(OnlineLearner, KeepingTheHighestDegreeCouldNotHaveRelearnt) {

@@ -63,9 +63,9 @@ TEST_P(SparseVersusFullGrid, AgreeTo1e12) {
 INSTANTIATE_TEST_SUITE_P(OneToFiveInputs, SparseVersusFullGrid,
                          ::testing::Combine(::testing::Values(1, 2, 3, 4, 5),
                                             ::testing::Values(NullPolicy::kExclude, NullPolicy::kAsZero)),
-                         [](const auto& info) {
-                           return std::to_string(std::get<0>(info.param)) + "Inputs" +
-                                  (std::get<1>(info.param) == NullPolicy::kExclude ? "NullsExcluded" : "NullsAsZero");
+                         [](const auto& param_info) {
+                           return std::to_string(std::get<0>(param_info.param)) + "Inputs" +
+                                  (std::get<1>(param_info.param) == NullPolicy::kExclude ? "NullsExcluded" : "NullsAsZero");
                          });
 
 TEST(RuleBase, ReproducesConsequentsAtCellCentres) {

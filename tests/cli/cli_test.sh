@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# End-to-end checks of the ehlc command line: the default run, the saved models, and clear
+# errors for bad input. Usage: cli_test.sh EHLC_BINARY SOURCE_DIR
+set -u
+ehlc=$1
+src=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+check() {  # check DESCRIPTION COMMAND... : the command must succeed
+  local what=$1; shift
+  if ! "$@" >"$work/out" 2>&1; then echo "FAIL: $what"; cat "$work/out"; failures=$((failures + 1)); fi
+}
+expect_error() {  # expect_error DESCRIPTION PATTERN COMMAND... : must fail and print PATTERN
+  local what=$1 pattern=$2; shift 2
+  if "$@" >"$work/out" 2>&1; then echo "FAIL: $what (succeeded)"; failures=$((failures + 1)); return; fi
+  grep -qF -- "$pattern" "$work/out" || { echo "FAIL: $what: expected '$pattern' in:"; cat "$work/out"; failures=$((failures + 1)); }
+}
+
+check "default run" "$ehlc" run --out "$work/demo"
+grep -q "held-out RMS error" "$work/out" || { echo "FAIL: run printed no test error"; failures=$((failures + 1)); }
+for f in model.ehlc model.fll model-relearnt.ehlc metrics.json; do
+  [ -s "$work/demo/$f" ] || { echo "FAIL: run did not write $f"; failures=$((failures + 1)); }
+done
+check "run of the scenario file" "$ehlc" run "$src/scenarios/engine-demo.toml" --out "$work/file"
+cmp -s "$work/demo/model.ehlc" "$work/file/model.ehlc" || { echo "FAIL: the embedded default and scenarios/engine-demo.toml differ"; failures=$((failures + 1)); }
+check "same run twice gives the same bytes" "$ehlc" run --out "$work/again"
+cmp -s "$work/demo/model-relearnt.ehlc" "$work/again/model-relearnt.ehlc" || { echo "FAIL: two runs differ"; failures=$((failures + 1)); }
+check "model info" "$ehlc" model info "$work/demo/model.ehlc"
+grep -q "3375 cells" "$work/out" || { echo "FAIL: model info"; cat "$work/out"; failures=$((failures + 1)); }
+check "export fll" "$ehlc" model export-fll "$work/demo/model.ehlc" -o "$work/m.fll"
+# The same model but for the engine's name (the file's stem here, the scenario's in the run).
+cmp -s <(tail -n +2 "$work/m.fll") <(tail -n +2 "$work/demo/model.fll") || { echo "FAIL: export-fll differs from the run's model.fll"; failures=$((failures + 1)); }
+
+head -c 1000 "$work/demo/model.ehlc" >"$work/truncated.ehlc"
+expect_error "truncated model" "truncated" "$ehlc" model info "$work/truncated.ehlc"
+cp "$work/demo/model.ehlc" "$work/corrupt.ehlc"
+printf '\x55' | dd of="$work/corrupt.ehlc" bs=1 seek=5000 conv=notrunc status=none
+expect_error "corrupted model" "checksum mismatch" "$ehlc" model info "$work/corrupt.ehlc"
+expect_error "not a model" "not an ehlc rule base" "$ehlc" model info "$src/scenarios/engine-demo.toml"
+sed 's/^sets = .*/sets = [15, 300, 15]/' "$src/scenarios/engine-demo.toml" >"$work/bad.toml"
+expect_error "bad scenario" "model.sets[1] = 300 is outside [2, 255]" "$ehlc" run "$work/bad.toml" --out "$work/bad"
+[ -e "$work/bad" ] && { echo "FAIL: a rejected scenario wrote output"; failures=$((failures + 1)); }
+expect_error "missing scenario" "does not exist" "$ehlc" run "$work/nope.toml"
+expect_error "unknown command" "subcommand" "$ehlc" fly
+
+if [ "$failures" -eq 0 ]; then echo "cli: all checks passed"; fi
+exit "$failures"
