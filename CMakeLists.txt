@@ -13,9 +13,11 @@ endif()
 
 option(EHLC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(EHLC_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(EHLC_BUILD_FUZZERS "Build libFuzzer programs of the fuzz targets (clang, EHLC_SANITIZE=fuzzer)" OFF)
 option(EHLC_WERROR "Treat compiler warnings as errors" OFF)
-set(EHLC_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address' (ASan+UBSan) or 'thread' (TSan)")
-set_property(CACHE EHLC_SANITIZE PROPERTY STRINGS "" address thread)
+set(EHLC_SANITIZE "" CACHE STRING
+    "Sanitizers: empty, 'address' (ASan+UBSan), 'thread' (TSan) or 'fuzzer' (libFuzzer coverage + ASan+UBSan, clang)")
+set_property(CACHE EHLC_SANITIZE PROPERTY STRINGS "" address thread fuzzer)
 
 # Per-target flags, collected in one interface target that every ehlc target links privately.
 add_library(ehlc_build_flags INTERFACE)
@@ -34,8 +36,13 @@ elseif(EHLC_SANITIZE STREQUAL "thread")
   target_compile_options(ehlc_build_flags INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
   target_link_options(ehlc_build_flags INTERFACE -fsanitize=thread)
   target_compile_definitions(ehlc_build_flags INTERFACE EHLC_SANITIZED=1)
+elseif(EHLC_SANITIZE STREQUAL "fuzzer")
+  # Coverage instrumentation everywhere; the fuzz programs add the libFuzzer driver at link time.
+  target_compile_options(ehlc_build_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  target_link_options(ehlc_build_flags INTERFACE -fsanitize=address,undefined)
+  target_compile_definitions(ehlc_build_flags INTERFACE EHLC_SANITIZED=1)
 elseif(NOT EHLC_SANITIZE STREQUAL "")
-  message(FATAL_ERROR "EHLC_SANITIZE must be empty, 'address' or 'thread', not '${EHLC_SANITIZE}'")
+  message(FATAL_ERROR "EHLC_SANITIZE must be empty, 'address', 'thread' or 'fuzzer', not '${EHLC_SANITIZE}'")
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -44,7 +51,7 @@ find_package(ZLIB REQUIRED)
 add_subdirectory(engine)
 add_subdirectory(io)
 
-if(EHLC_BUILD_TESTS)
+if(EHLC_BUILD_TESTS OR EHLC_BUILD_FUZZERS)
   enable_testing()
   add_subdirectory(tests)
 endif()

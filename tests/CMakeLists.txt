@@ -1,3 +1,7 @@
+if(NOT EHLC_BUILD_TESTS)
+  add_subdirectory(fuzz)  # fuzzers only
+  return()
+endif()
 find_package(GTest REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FUZZYLITE REQUIRED IMPORTED_TARGET fuzzylite)
@@ -26,3 +30,5 @@ target_link_libraries(ehlc_io_tests PRIVATE ehlc::io ehlc::build_flags GTest::gt
 gtest_discover_tests(ehlc_io_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+
+add_subdirectory(fuzz)

@@ -64,7 +64,7 @@ ExtractionReport extract_weighted(RuleBase& rules, const SampleMatrix& inputs, c
   for (std::uint32_t c = 0; c < cells; ++c) {
     const Rule& r = rules.rule(c);
     if (!r.is_null()) {
-      weight[c] = r.weight;
+      weight[c] = static_cast<double>(r.weight);
       weighted_sum[c] = static_cast<double>(r.weight) * r.consequent;
     }
   }

@@ -2,6 +2,7 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cmath>
@@ -158,8 +159,9 @@ RuleBase deserialize(std::span<const std::byte> bytes) {
   try {
     const auto policy = r.get<std::uint8_t>("null policy");
     if (policy > 1) throw RuleBaseFormatError("invalid null policy " + std::to_string(policy));
-    (void)r.get<std::uint8_t>("reserved");
-    (void)r.get<std::uint16_t>("reserved");
+    if (r.get<std::uint8_t>("reserved") != 0 || r.get<std::uint16_t>("reserved") != 0) {
+      throw RuleBaseFormatError("reserved header bytes are not zero");
+    }
     const auto n = r.get<std::uint32_t>("input count");
     if (n == 0 || n > kMaxInputs) {
       throw RuleBaseFormatError("invalid input count " + std::to_string(n) + " (1 to " + std::to_string(kMaxInputs) +
@@ -185,16 +187,20 @@ RuleBase deserialize(std::span<const std::byte> bytes) {
         inputs.push_back(Partition::from_centres(name, std::move(centres)));
       }
     }
-    RuleBase rb(std::move(inputs), std::move(output), static_cast<NullPolicy>(policy));
+    // Check the table's size against the data before allocating it, so a corrupted header
+    // cannot make the reader allocate what the file does not hold.
     const auto cells = r.get<std::uint64_t>("cell count");
-    if (cells != rb.cell_count()) {
+    std::uint64_t grid = 1;
+    for (const Partition& p : inputs) grid = std::min<std::uint64_t>(grid * p.size(), std::uint64_t{1} << 40U);
+    if (cells != grid) {
       throw RuleBaseFormatError("cell count " + std::to_string(cells) + " does not match the partitions' grid of " +
-                                std::to_string(rb.cell_count()));
+                                std::to_string(grid));
     }
     if (body.size() - r.position() != cells * kRuleBytes) {
       throw RuleBaseFormatError("rule table has " + std::to_string(body.size() - r.position()) + " bytes, expected " +
                                 std::to_string(cells * kRuleBytes));
     }
+    RuleBase rb(std::move(inputs), std::move(output), static_cast<NullPolicy>(policy));
     std::span<Rule> table = rb.rules();
     for (std::size_t c = 0; c < cells; ++c) {
       Rule& rule = table[c];
@@ -202,6 +208,12 @@ RuleBase deserialize(std::span<const std::byte> bytes) {
       rule.weight = r.get<float>("weight");
       rule.flags = r.get<std::uint8_t>("flags");
       for (auto& b : rule.reserved) b = r.get<std::uint8_t>("reserved");
+      if (rule.reserved[0] != 0 || rule.reserved[1] != 0 || rule.reserved[2] != 0) {
+        throw RuleBaseFormatError("rule " + std::to_string(c) + " has non-zero reserved bytes");
+      }
+      if (rule.is_null() && !(rule == Rule{})) {
+        throw RuleBaseFormatError("rule " + std::to_string(c) + " is null but carries a consequent, weight or flags");
+      }
       if ((rule.flags & ~kKnownFlags) != 0) {
         throw RuleBaseFormatError("rule " + std::to_string(c) + " has unknown flags " + std::to_string(rule.flags));
       }
