@@ -18,7 +18,8 @@ add_executable(ehlc_engine_tests
   engine/online_learner_test.cpp
   engine/persistence_test.cpp
   engine/fuzzylite_oracle_test.cpp
-  engine/realtime_test.cpp)
+  engine/realtime_test.cpp
+  engine/actuator_test.cpp)
 # Whole archive: the allocator replacements must be linked even though nothing calls them by name.
 target_link_libraries(ehlc_engine_tests PRIVATE
   ehlc::engine ehlc::build_flags PkgConfig::FUZZYLITE GTest::gtest_main

@@ -46,6 +46,7 @@ class ConfigTable {
   void reject_unknown_keys() const;
 
   [[nodiscard]] std::string where(const std::string& key) const;
+  [[nodiscard]] const std::string& source() const noexcept { return source_; }
 
  private:
   const toml::node& require(const std::string& key) const;

@@ -1,0 +1,55 @@
+// Open- and closed-loop experiments on the simulated actuator, shared by the tests, the
+// `ehlc plant` figures and the benchmarks: the static dead-zone from a slow speed ramp, and a
+// P-regulated run with a sine reference (the paper's Fig. 6), recorded tick by tick.
+#pragma once
+
+#include <vector>
+
+#include "ehlc/engine/actuator.h"
+#include "ehlc/engine/p_regulator.h"
+
+namespace ehlc::engine {
+
+/// Static dead-zone: the pump speeds at which the piston, at rest at mid-stroke, starts to
+/// extend (positive) and to retract (negative) under a slow ramp of the speed command.
+/// A side on which the piston moves already at zero speed has width 0.
+struct DeadZone {
+  double positive_rad_s = 0.0;  ///< width for extending, >= 0
+  double negative_rad_s = 0.0;  ///< width for retracting, >= 0 (a magnitude)
+};
+
+/// Ramps omega_ref at `ramp_rad_s2` from 0 in each direction after `settle_s` at rest; the
+/// piston counts as moving once |v| exceeds `moving_m_s`.
+DeadZone measure_dead_zone(const ActuatorParams& params, double ramp_rad_s2 = 1.0, double moving_m_s = 1.0e-4,
+                           double settle_s = 2.0);
+
+/// One tick of a recorded run.
+struct TraceRow {
+  double t_s;
+  double y_ref_m;
+  double y_m;
+  double v_m_s;
+  double omega_rad_s;
+  double omega_ref_rad_s;
+  double load_pressure_pa;
+  double accumulator_pa;
+  double temperature_c;
+};
+
+struct SineReference {
+  double centre_m = 0.125;
+  double amplitude_m = 0.05;
+  double frequency_hz = 0.1;
+  [[nodiscard]] double at(double t_s) const noexcept;
+};
+
+/// The P regulator alone tracking a sine: the actuator starts at rest at the reference's
+/// centre; one row per control period `period_s` for `duration_s`.
+std::vector<TraceRow> run_p_sine(Actuator& plant, const PRegulator& regulator, const SineReference& reference,
+                                 double duration_s, double period_s = 1.0e-3);
+
+/// Area enclosed by the v x omega trajectory (|integral of v d omega|) over rows with t >= from_s,
+/// in m/s * rad/s: the hysteresis of the characteristic.
+double hysteresis_area(const std::vector<TraceRow>& rows, double from_s);
+
+}  // namespace ehlc::engine

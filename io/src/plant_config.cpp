@@ -1,0 +1,114 @@
+#include "plant_config.h"
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "embedded_scenarios.h"
+
+namespace ehlc::io {
+namespace {
+
+using engine::ActuatorDrift;
+using engine::ActuatorParams;
+using engine::SensorNoise;
+
+struct Field {
+  const char* table;
+  const char* key;
+  double ActuatorParams::*member;
+  double min;
+  double max;
+};
+
+// Loose plausibility ranges; the Actuator constructor checks consistency between fields.
+constexpr Field kFields[] = {
+    {"motor", "time_constant_s", &ActuatorParams::motor_time_constant_s, 1e-4, 1.0},
+    {"motor", "max_speed_rad_s", &ActuatorParams::max_speed_rad_s, 1.0, 1000.0},
+    {"motor", "max_accel_rad_s2", &ActuatorParams::max_accel_rad_s2, 1.0, 1e6},
+    {"pump", "displacement_m3_rad", &ActuatorParams::displacement_m3_rad, 1e-9, 1e-4},
+    {"pump", "internal_leakage_m3_s_pa", &ActuatorParams::internal_leakage_m3_s_pa, 0.0, 1e-9},
+    {"pump", "external_leakage_m3_s_pa", &ActuatorParams::external_leakage_m3_s_pa, 0.0, 1e-9},
+    {"cylinder", "bore_m", &ActuatorParams::bore_m, 0.005, 0.5},
+    {"cylinder", "rod_m", &ActuatorParams::rod_m, 0.002, 0.5},
+    {"cylinder", "stroke_m", &ActuatorParams::stroke_m, 0.01, 5.0},
+    {"cylinder", "dead_volume_cap_m3", &ActuatorParams::dead_volume_cap_m3, 1e-7, 0.1},
+    {"cylinder", "dead_volume_rod_m3", &ActuatorParams::dead_volume_rod_m3, 1e-7, 0.1},
+    {"load", "moving_mass_kg", &ActuatorParams::moving_mass_kg, 0.1, 1e5},
+    {"load", "load_mass_kg", &ActuatorParams::load_mass_kg, 0.0, 1e5},
+    {"load", "incline_deg", &ActuatorParams::incline_deg, -90.0, 90.0},
+    {"friction", "stiction_n", &ActuatorParams::stiction_n, 0.0, 1e5},
+    {"friction", "coulomb_n", &ActuatorParams::coulomb_n, 0.0, 1e5},
+    {"friction", "stribeck_speed_m_s", &ActuatorParams::stribeck_speed_m_s, 1e-5, 1.0},
+    {"friction", "viscous_n_s_m", &ActuatorParams::viscous_n_s_m, 0.0, 1e6},
+    {"hydraulics", "accumulator_pa", &ActuatorParams::accumulator_pa, 1e5, 400e5},
+    {"hydraulics", "makeup_crack_pa", &ActuatorParams::makeup_crack_pa, 0.0, 10e5},
+    {"hydraulics", "makeup_gain_m3_s_pa", &ActuatorParams::makeup_gain_m3_s_pa, 1e-13, 1e-6},
+    {"hydraulics", "relief_pa", &ActuatorParams::relief_pa, 2e5, 700e5},
+    {"hydraulics", "relief_gain_m3_s_pa", &ActuatorParams::relief_gain_m3_s_pa, 1e-13, 1e-6},
+    {"oil", "bulk_modulus_pa", &ActuatorParams::oil_bulk_modulus_pa, 1e7, 3e9},
+    {"oil", "bulk_modulus_per_k", &ActuatorParams::bulk_modulus_per_k, 0.0, 0.0099},
+    {"oil", "air_fraction", &ActuatorParams::air_fraction, 0.0, 0.19},
+    {"oil", "temperature_c", &ActuatorParams::temperature_c, -20.0, 100.0},
+    {"oil", "reference_temperature_c", &ActuatorParams::reference_temperature_c, -20.0, 100.0},
+    {"oil", "viscosity_per_k", &ActuatorParams::viscosity_per_k, 0.0, 0.19},
+    {"integration", "substep_s", &ActuatorParams::substep_s, 1e-6, 1e-3},
+};
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError("cannot open plant file " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+PlantConfig read_plant(const ConfigTable& root) {
+  PlantConfig c;
+  const char* tables[] = {"motor", "pump", "cylinder", "load", "friction", "hydraulics", "oil", "integration"};
+  for (const char* t : tables) {
+    const ConfigTable table = root.table(t);
+    for (const Field& f : kFields) {
+      if (std::string(f.table) == t) c.params.*f.member = table.number(f.key, f.min, f.max);
+    }
+    table.reject_unknown_keys();
+  }
+  const ConfigTable s = root.table("sensors");
+  c.noise.position_std_m = s.number("position_std_m", 0.0, 1.0);
+  c.noise.speed_std_m_s = s.number("speed_std_m_s", 0.0, 1.0);
+  c.noise.omega_std_rad_s = s.number("omega_std_rad_s", 0.0, 100.0);
+  c.noise.pressure_std_pa = s.number("pressure_std_pa", 0.0, 1e7);
+  c.noise.adc_bits = static_cast<unsigned>(s.integer("adc_bits", 0, 24));
+  c.noise.position_span_m = s.number("position_span_m", 1e-3, 10.0);
+  c.noise.speed_span_m_s = s.number("speed_span_m_s", 1e-3, 10.0);
+  c.noise.omega_span_rad_s = s.number("omega_span_rad_s", 1.0, 1e4);
+  c.noise.pressure_span_pa = s.number("pressure_span_pa", 1e4, 1e9);
+  s.reject_unknown_keys();
+  const ConfigTable d = root.table("drift");
+  c.drift.enabled = d.boolean_or("enabled", false);
+  c.drift.duration_s = d.number("duration_s", 1e-3, 1e7);
+  c.drift.accumulator_end_pa = d.number("accumulator_end_pa", 1e5, 400e5);
+  c.drift.temperature_end_c = d.number("temperature_end_c", -20.0, 100.0);
+  d.reject_unknown_keys();
+  try {
+    const engine::Actuator check(c.params, c.drift, c.noise);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(root.source() + ": " + e.what());
+  }
+  return c;
+}
+
+PlantConfig load_plant(const std::string& path) {
+  const bool embedded = path.empty();
+  const std::string source = embedded ? std::string("embedded plant 'lab-rig'") : path;
+  const std::string text = embedded ? std::string(kDefaultPlant) : read_file(path);
+  const toml::table doc = ConfigTable::parse(text, source);
+  const ConfigTable root(doc, source, "");
+  PlantConfig c = read_plant(root);
+  root.reject_unknown_keys();
+  return c;
+}
+
+}  // namespace ehlc::io
