@@ -41,8 +41,8 @@ ExtractionReport extract_wang_mendel(RuleBase& rules, const SampleMatrix& inputs
     rules.winner_cell(row_span(inputs, m), cell, degree);
     const Rule& r = rules.rule(cell);
     const auto degree_f = static_cast<float>(degree);
-    if (r.is_null()) {
-      rules.set_rule(cell, u, degree_f);
+    if (r.is_null() || (r.flags & kRuleInterpolated) != 0) {
+      rules.set_rule(cell, u, degree_f);  // an interpolated rule is no evidence: data replaces it
       ++report.rules_created;
     } else {
       ++report.conflicts;

@@ -10,8 +10,7 @@ namespace ehlc::engine {
 OnlineLearner::OnlineLearner(LearningConfig config)
     : config_(config),
       one_minus_lambda_(1.0 - config.forgetting),
-      max_weight_(config.forgetting < 1.0 ? 1.0 / (1.0 - config.forgetting)
-                                          : static_cast<double>(std::numeric_limits<float>::max())) {
+      max_weight_(config.forgetting < 1.0 ? 1.0 / (1.0 - config.forgetting) : kMaxWeightWithoutForgetting) {
   if (!(config.forgetting > 0.0 && config.forgetting <= 1.0)) {
     throw std::invalid_argument("forgetting factor must be in (0, 1], not " + std::to_string(config.forgetting));
   }
@@ -39,7 +38,7 @@ UpdateStats OnlineLearner::update(RuleBase& rules, std::span<const double> x, do
   std::span<Rule> table = rules.rules();
   for (std::uint32_t i = 0; i < active.count; ++i) {
     const double w = active.firing[i];
-    if (!(w > config_.min_firing) || w <= 0.0) continue;
+    if (w <= config_.min_firing || w <= 0.0) continue;
     Rule& r = table[active.cell[i]];
     double s = r.is_null() ? 0.0 : static_cast<double>(r.weight);
     if (s > max_weight_) s = max_weight_;

@@ -29,6 +29,7 @@ void check_variable_name(const std::string& name, const char* role) {
                                   "' may contain only letters, digits and '_'");
     }
   }
+  if (name.size() > 64) throw std::invalid_argument(std::string(role) + " name '" + name + "' is longer than 64 characters");
   if (name.front() >= '0' && name.front() <= '9') {
     throw std::invalid_argument(std::string(role) + " name '" + name + "' must not start with a digit");
   }
@@ -54,8 +55,12 @@ Partition Partition::uniform(std::string name, double min, double max, std::size
     throw std::invalid_argument("input '" + name + "': range [" + std::to_string(min) + ", " +
                                 std::to_string(max) + "] is empty; max must exceed min");
   }
-  std::vector<double> centres(sets);
   const double step = (max - min) / static_cast<double>(sets - 1);
+  if (!std::isfinite(max - min) || !std::isfinite(static_cast<double>(sets - 1) / (max - min)) || !(step > 0.0)) {
+    throw std::invalid_argument("input '" + name + "': range [" + std::to_string(min) + ", " + std::to_string(max) +
+                                "] is too wide or too narrow to divide into " + std::to_string(sets) + " sets");
+  }
+  std::vector<double> centres(sets);
   for (std::size_t k = 0; k < sets; ++k) centres[k] = min + step * static_cast<double>(k);
   centres.back() = max;  // exact end point, whatever the rounding of the steps
   return Partition(std::move(name), std::move(centres), true);

@@ -1,5 +1,7 @@
 #include "ehlc/engine/persistence.h"
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -217,6 +219,9 @@ RuleBase deserialize(std::span<const std::byte> bytes) {
       if ((rule.flags & ~kKnownFlags) != 0) {
         throw RuleBaseFormatError("rule " + std::to_string(c) + " has unknown flags " + std::to_string(rule.flags));
       }
+      if ((rule.flags & kRuleInterpolated) != 0 && rule.weight != 0.0F) {
+        throw RuleBaseFormatError("rule " + std::to_string(c) + " is interpolated but has a non-zero weight");
+      }
       if (!std::isfinite(rule.consequent) || !std::isfinite(rule.weight) || rule.weight < 0.0F) {
         throw RuleBaseFormatError("rule " + std::to_string(c) + " has a non-finite consequent or an invalid weight");
       }
@@ -229,20 +234,45 @@ RuleBase deserialize(std::span<const std::byte> bytes) {
 
 void save_rule_base(const RuleBase& rules, const std::filesystem::path& path) {
   const std::vector<std::byte> bytes = serialize(rules);
+  // A temporary beside the target (unique per process), flushed to disk before it is renamed
+  // over the target, so neither a failed save nor a power loss leaves a half-written file.
   std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp.string() + ": " + std::strerror(errno));
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) throw std::runtime_error("failed writing " + tmp.string() + ": " + std::strerror(errno));
+  tmp += ".tmp." + std::to_string(::getpid());
+  auto fail = [&](const std::string& what) {
+    const std::string reason = std::strerror(errno);
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw std::runtime_error(what + " " + tmp.string() + ": " + reason);
+  };
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot write " + tmp.string() + ": " + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      ::close(fd);
+      fail("failed writing");
+    }
+    done += static_cast<std::size_t>(n);
   }
+  if (::fsync(fd) != 0) {
+    ::close(fd);
+    fail("failed flushing");
+  }
+  if (::close(fd) != 0) fail("failed closing");
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::filesystem::remove(tmp, ec);
     throw std::runtime_error("cannot replace " + path.string() + ": " + ec.message());
+  }
+  // Make the rename itself durable.
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  const int dir_fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd >= 0) {
+    (void)::fsync(dir_fd);
+    ::close(dir_fd);
   }
 }
 
@@ -250,6 +280,7 @@ RuleBase load_rule_base(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open rule base " + path.string() + ": " + std::strerror(errno));
   const std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw std::runtime_error("failed reading rule base " + path.string() + ": " + std::strerror(errno));
   try {
     return deserialize(std::as_bytes(std::span<const char>(raw)));
   } catch (const RuleBaseFormatError& e) {

@@ -36,15 +36,17 @@ struct Sums {
 // With the product t-norm, sum_k w_k(x) g_k over the 2^N active corners is the multilinear
 // interpolation of g between the corners, with the upper memberships as coordinates. So the
 // numerator (g_k = valid_k theta_k) and the valid firing (g_k = valid_k) are each reduced one
-// input at a time with a + f (b - a): 2^N - 1 interpolations of depth N rather than 2^N
-// products summed in a serial chain. The total firing is 1 (strong partitions), so the null
+// input at a time with (1 - f) a + f b: 2^N - 1 interpolations of depth N rather than 2^N
+// products summed in a serial chain. The convex form matters near a null cell: there the valid
+// firing is tiny, and a + f (b - a) would leave a rounding error in the numerator that the
+// division magnifies. The total firing is 1 (strong partitions), so the null
 // share is 1 - valid firing. Corner k takes the upper set of input j when bit j of k is set.
-// Not inlined into the dispatch, so each instantiation gets the registers it needs.
 template <std::size_t N>
-[[gnu::noinline]] Inference infer_n(const double* x, const Partition* parts, const std::uint32_t* strides,
+Inference infer_n(const double* x, const Partition* parts, const std::uint32_t* strides,
                   const std::uint32_t* corner_offsets, const Rule* rules, NullPolicy policy) noexcept {
   constexpr std::size_t kCorners = std::size_t{1} << N;
   std::array<double, N> f{};
+  std::array<double, N> g{};  // 1 - f: the convex form g a + f b stays within [a, b]
   std::uint32_t base = 0;
 #pragma GCC unroll 5
   for (std::size_t j = 0; j < N; ++j) {
@@ -52,6 +54,7 @@ template <std::size_t N>
     if (xj != xj) return {};  // NaN input: no conclusion
     const Activation a = parts[j].activate(xj);
     f[j] = a.upper_membership;
+    g[j] = 1.0 - a.upper_membership;
     base += a.lower * strides[j];
   }
   const Rule* const at = rules + base;
@@ -86,8 +89,8 @@ template <std::size_t N>
     width /= 2;
 #pragma GCC unroll 16
     for (std::size_t m = 0; m < width; ++m) {
-      num[m] = num[2 * m] + f[j] * (num[2 * m + 1] - num[2 * m]);
-      valid[m] = valid[2 * m] + f[j] * (valid[2 * m + 1] - valid[2 * m]);
+      num[m] = g[j] * num[2 * m] + f[j] * num[2 * m + 1];
+      valid[m] = g[j] * valid[2 * m] + f[j] * valid[2 * m + 1];
     }
   }
   Inference out;

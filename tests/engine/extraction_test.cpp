@@ -143,6 +143,23 @@ TEST(Completion, InterpolatesALinearFunctionClosely) {
   EXPECT_LT(rms_error(rb, test.x, test.u), 0.05);
 }
 
+TEST(Completion, WeighsBracketedAndOneSidedEstimatesAsDocumented) {
+  // 3 x 3 grid on [0, 1]^2. The centre cell (1, 1) has a valid neighbour only on its left
+  // along input a (one-sided, distance 0.5: q = 1) and is bracketed along input b by (1, 0)
+  // and (1, 2) (span 1: q = 1), so theta = (left + (below + above) / 2) / 2.
+  RuleBase rb({Partition::uniform("a", 0.0, 1.0, 3), Partition::uniform("b", 0.0, 1.0, 3)}, "u");
+  auto cell = [&](std::uint32_t a, std::uint32_t b) {
+    const std::array<std::uint32_t, 2> s{a, b};
+    return rb.cell_index(s);
+  };
+  rb.set_rule(cell(0, 1), 4.0, 1.0F);
+  rb.set_rule(cell(1, 0), 1.0, 1.0F);
+  rb.set_rule(cell(1, 2), 3.0, 1.0F);
+  complete_by_interpolation(rb);
+  EXPECT_DOUBLE_EQ(rb.rule(cell(1, 1)).consequent, (4.0 + 2.0) / 2.0);
+  EXPECT_EQ(rb.rule(cell(1, 1)).flags, kRuleInterpolated);
+}
+
 TEST(Completion, PerturbationNullsTheRequestedShareReproducibly) {
   RuleBase a = grid3(9);
   const auto train = sample3(smooth3, 20000, 31);

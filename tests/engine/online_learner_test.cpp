@@ -91,8 +91,64 @@ TEST(OnlineLearner, WithoutForgettingItIsTheBatchWeightedMean) {
   extract(batch, data.x, data.u, opt);
   for (std::uint32_t c = 0; c < batch.cell_count(); ++c) {
     ASSERT_EQ(online.rule(c).is_null(), batch.rule(c).is_null());
-    EXPECT_NEAR(online.rule(c).consequent, batch.rule(c).consequent, 1e-4) << "cell " << c;
+    // The same mean, up to rounding of the recursion and the float weights (measured: 2e-8).
+    EXPECT_NEAR(online.rule(c).consequent, batch.rule(c).consequent, 1e-6) << "cell " << c;
   }
+}
+
+// A one-input rule base whose cell 1 fires with exactly w at x = w (sets at 0 and 1).
+RuleBase one_cell() {
+  RuleBase rb({Partition::uniform("a", 0.0, 1.0, 2)}, "u");
+  return rb;
+}
+
+TEST(OnlineLearner, FollowsItsUpdateEquations) {
+  LearningConfig cfg;
+  cfg.forgetting = 0.9;
+  cfg.assignment = Assignment::kWinner;
+  const OnlineLearner learner(cfg);
+  RuleBase rb = one_cell();
+  rb.set_rule(1, 2.0, 3.0F);
+  // x = 0.8: the winner is cell 1 with w = 0.8.
+  const std::array<double, 1> x{0.8};
+  (void)learner.update(rb, x, 7.0);
+  const double s = (1.0 - 0.1 * 0.8) * 3.0 + 0.8;
+  EXPECT_NEAR(rb.rule(1).weight, s, 1e-6);
+  EXPECT_NEAR(rb.rule(1).consequent, 2.0 + (0.8 / s) * (7.0 - 2.0), 1e-6);
+  // Repeated full visits take S to S_max = 1 / (1 - lambda) = 10, where the gain is (1 - lambda) w.
+  const std::array<double, 1> at_centre{1.0};
+  for (int i = 0; i < 400; ++i) (void)learner.update(rb, at_centre, 7.0);
+  EXPECT_NEAR(rb.rule(1).weight, 10.0, 1e-4);
+  const double before = rb.rule(1).consequent;
+  (void)learner.update(rb, x, 17.0);
+  EXPECT_NEAR(rb.rule(1).consequent - before, 0.1 * 0.8 * (17.0 - before), 1e-4);
+  EXPECT_NEAR(rb.rule(1).weight, 10.0, 1e-4);  // S_max is a fixed point for every w
+}
+
+TEST(OnlineLearner, CapsEvidenceSoABatchTrainedRuleRelearnsAtTheSteadyGain) {
+  LearningConfig cfg;
+  cfg.forgetting = 0.95;
+  cfg.assignment = Assignment::kWinner;
+  const OnlineLearner learner(cfg);
+  RuleBase rb = one_cell();
+  rb.set_rule(1, 0.0, 1.0e5F);  // evidence of 100 000 samples
+  const std::array<double, 1> at_centre{1.0};
+  (void)learner.update(rb, at_centre, 1.0);
+  EXPECT_NEAR(rb.rule(1).consequent, 0.05, 1e-9);  // gain (1 - lambda), not 1e-5
+  EXPECT_NEAR(rb.rule(1).weight, 20.0, 1e-4);
+}
+
+TEST(OnlineLearner, WeakVisitsForgetLittle) {
+  LearningConfig cfg;
+  cfg.forgetting = 0.5;
+  cfg.assignment = Assignment::kWinner;
+  const OnlineLearner learner(cfg);
+  RuleBase rb = one_cell();
+  rb.set_rule(1, 0.0, 1.0F);
+  const std::array<double, 1> weak{0.51};  // w = 0.51, just the winner
+  (void)learner.update(rb, weak, 0.0);
+  // Forgetting scales with w: (1 - 0.5 * 0.51) * 1 + 0.51, not 0.5 * 1 + 0.51.
+  EXPECT_NEAR(rb.rule(1).weight, (1.0 - 0.5 * 0.51) + 0.51, 1e-6);
 }
 
 TEST(OnlineLearner, RefusesNonFiniteSamplesAndBadConfigs) {

@@ -48,9 +48,26 @@ TEST(Partition, SaturatesOutsideTheRange) {
 }
 
 TEST(Partition, CentresAreExactAtTheSetPeaks) {
-  const Partition p = Partition::uniform("x", -1.0, 1.0, 15);
-  for (std::size_t k = 0; k < p.size(); ++k) EXPECT_NEAR(p.membership(k, p.centres()[k]), 1.0, 1e-15);
-  EXPECT_EQ(p.centres().back(), 1.0);
+  const Partition uniform = Partition::uniform("x", -1.0, 1.0, 15);
+  const Partition irregular = Partition::from_centres("x", {-1.0, -0.2, 0.0, 0.1, 2.5});
+  for (const Partition* p : {&uniform, &irregular}) {
+    for (std::size_t k = 0; k < p->size(); ++k) {
+      const double c = p->centres()[k];
+      EXPECT_NEAR(p->membership(k, c), 1.0, 1e-15);
+      // activate() names the same set, through either side of the pair.
+      const Activation a = p->activate(c);
+      const double mu_k = a.lower == k ? 1.0 - a.upper_membership : (a.lower + 1 == k ? a.upper_membership : 0.0);
+      EXPECT_NEAR(mu_k, 1.0, 1e-12) << "centre " << k;
+    }
+  }
+  EXPECT_EQ(uniform.centres().back(), 1.0);
+}
+
+TEST(Partition, InfiniteAndNaNInputsStayInRange) {
+  const Partition p = Partition::uniform("x", -1.0, 1.0, 5);
+  EXPECT_EQ(p.activate(std::numeric_limits<double>::infinity()).lower, 3U);
+  EXPECT_EQ(p.activate(-std::numeric_limits<double>::infinity()).lower, 0U);
+  EXPECT_LE(p.activate(std::numeric_limits<double>::quiet_NaN()).lower, 3U);
 }
 
 TEST(Partition, RejectsBadSpecificationsWithAClearMessage) {
@@ -67,6 +84,9 @@ TEST(Partition, RejectsBadSpecificationsWithAClearMessage) {
   EXPECT_NE(message([] { (void)Partition::uniform("x y", 0.0, 1.0, 3); }).find("'x y'"), std::string::npos);
   EXPECT_NE(message([] { (void)Partition::from_centres("x", {0.0, 1.0, 1.0}); }).find("centre 2"), std::string::npos);
   EXPECT_NE(message([] { (void)Partition::uniform("x", 0.0, std::numeric_limits<double>::infinity(), 3); }).find("finite"), std::string::npos);
+  EXPECT_NE(message([] { (void)Partition::uniform("x", -1e308, 1e308, 3); }).find("too wide"), std::string::npos);
+  EXPECT_NE(message([] { (void)Partition::uniform("x", 0.0, 4e-324, 2); }).find("too wide or too narrow"), std::string::npos);
+  EXPECT_NE(message([] { (void)Partition::uniform(std::string(65, 'x'), 0.0, 1.0, 2); }).find("longer than 64"), std::string::npos);
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include "ehlc/engine/persistence.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+#include <zlib.h>
 
 #include <cstring>
 #include <filesystem>
@@ -94,11 +96,46 @@ TEST(Persistence, AFailedSaveKeepsThePreviousFile) {
   EXPECT_THROW(save_rule_base(rb, dir / "x.ehlc"), std::runtime_error);
   const auto path = std::filesystem::path(::testing::TempDir()) / "keep.ehlc";
   save_rule_base(rb, path);
-  std::filesystem::create_directory(path.string() + ".tmp");  // the temporary cannot be written
+  const std::string tmp = path.string() + ".tmp." + std::to_string(::getpid());
+  std::filesystem::create_directory(tmp);  // the temporary cannot be written
   EXPECT_THROW(save_rule_base(test::grid3(3), path), std::runtime_error);
   EXPECT_EQ(load_rule_base(path), rb);
-  std::filesystem::remove_all(path.string() + ".tmp");
+  std::filesystem::remove_all(tmp);
   std::filesystem::remove(path);
+}
+
+// Edits one rule of a valid file and recomputes the checksum, so the edit reaches the
+// field-by-field validation behind the CRC.
+std::string error_after_edit(std::size_t rule, std::size_t offset_in_rule, std::byte value,
+                             std::size_t second_offset = 16, std::byte second_value = std::byte{0}) {
+  std::vector<std::byte> bytes = serialize(trained());
+  const std::size_t table = bytes.size() - 4 - trained().cell_count() * 16;
+  bytes[table + rule * 16 + offset_in_rule] = value;
+  if (second_offset < 16) bytes[table + rule * 16 + second_offset] = second_value;
+  const auto crc = static_cast<std::uint32_t>(
+      crc32(0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size() - 4)));
+  std::memcpy(bytes.data() + bytes.size() - 4, &crc, 4);
+  return error_of(bytes);
+}
+
+TEST(Persistence, ValidatesEveryRuleBehindTheChecksum) {
+  const RuleBase rb = trained();
+  std::size_t null_rule = 0;
+  std::size_t learnt_rule = 0;
+  for (std::size_t c = 0; c < rb.cell_count(); ++c) {
+    if (rb.rule(c).is_null()) null_rule = c;
+    if (!rb.rule(c).is_null() && rb.rule(c).flags == 0) learnt_rule = c;
+  }
+  ASSERT_TRUE(rb.rule(null_rule).is_null());
+  // A null rule with a consequent (byte 7 is the top byte of the double).
+  EXPECT_NE(error_after_edit(null_rule, 7, std::byte{0x40}).find("is null but carries"), std::string::npos);
+  EXPECT_NE(error_after_edit(learnt_rule, 12, std::byte{0x80}).find("unknown flags"), std::string::npos);
+  EXPECT_NE(error_after_edit(learnt_rule, 13, std::byte{1}).find("non-zero reserved"), std::string::npos);
+  EXPECT_NE(error_after_edit(learnt_rule, 12, std::byte{kRuleInterpolated}).find("interpolated but has a non-zero"),
+            std::string::npos);
+  // Exponent all ones: infinity or NaN.
+  EXPECT_NE(error_after_edit(learnt_rule, 7, std::byte{0x7f}, 6, std::byte{0xf0}).find("non-finite"), std::string::npos);
+  EXPECT_EQ(error_after_edit(learnt_rule, 0, std::byte{0x11}), "accepted");  // a different but valid consequent
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include "../support/alloc_guard.h"
 #include "ehlc/engine/extraction.h"
 #include "ehlc/engine/online_learner.h"
+#include "ehlc/engine/random.h"
 #include "test_data.h"
 
 namespace ehlc::engine {
@@ -45,6 +46,27 @@ TEST(RealTime, InferenceAndOnlineUpdateMakeNoHeapCalls) {
     sink += rb.infer(x).value;
     (void)all.update(rb, x, probe.u[m]);
     (void)winner.update(rb, x, probe.u[m]);
+  }
+  EXPECT_EQ(guard.calls(), 0U);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+TEST(RealTime, FiveIrregularInputsWithNullRulesMakeNoHeapCalls) {
+  if (!AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
+  std::vector<Partition> inputs;
+  for (int j = 0; j < 5; ++j) inputs.push_back(Partition::from_centres("x" + std::to_string(j), {-1.0, -0.3, 0.2, 1.0}));
+  RuleBase rb(std::move(inputs), "u");
+  Random rng(4);
+  for (std::uint32_t c = 0; c < rb.cell_count(); c += 2) rb.set_rule(c, rng.uniform(), 1.0F);
+  const OnlineLearner learner(LearningConfig{});
+  std::array<double, 5> x{};
+  double sink = 0.0;
+  AllocationGuard guard;
+  for (int i = 0; i < 2000; ++i) {
+    for (double& v : x) v = rng.uniform(-1.2, 1.2);
+    rb.set_null_policy(i % 2 == 0 ? NullPolicy::kExclude : NullPolicy::kAsZero);
+    sink += rb.infer(x).value;
+    (void)learner.update(rb, x, rng.uniform());
   }
   EXPECT_EQ(guard.calls(), 0U);
   EXPECT_TRUE(std::isfinite(sink));

@@ -68,6 +68,49 @@ INSTANTIATE_TEST_SUITE_P(OneToFiveInputs, SparseVersusFullGrid,
                                   (std::get<1>(param_info.param) == NullPolicy::kExclude ? "NullsExcluded" : "NullsAsZero");
                          });
 
+TEST(RuleBase, StaysWithinTheValidConsequentsNextToANullCell) {
+  // Close to a null cell's centre the valid firing is tiny; the answer must still be a centre
+  // average of the valid rules, not rounding error magnified by the division.
+  RuleBase rb({Partition::uniform("a", 0.0, 1.0, 2)}, "u");
+  rb.set_rule(0, 1000.0, 1.0F);
+  for (const double x : {1.0 - 1e-13, std::nextafter(1.0, 0.0), 1.0 - 1e-300}) {
+    const std::array<double, 1> in{x};
+    const Inference inf = rb.infer(in);
+    if (inf.defined) {
+      EXPECT_EQ(inf.value, 1000.0) << "x = " << x;
+    }
+  }
+  RuleBase irregular({Partition::from_centres("a", {0.0, 0.3, 1.0})}, "u");
+  irregular.set_rule(0, -40.0, 1.0F);
+  irregular.set_rule(2, 500.0, 1.0F);
+  const std::array<double, 1> near_null{0.3 - 1e-16};
+  EXPECT_EQ(irregular.infer(near_null).value, -40.0);
+  // Random points close to null centres of a 3-input model: within the valid consequents' range.
+  RuleBase big = random_rule_base(3, 11, 0.5, NullPolicy::kExclude);
+  Random rng(3);
+  std::array<double, 3> x{};
+  for (int i = 0; i < 20000; ++i) {
+    const auto cell = static_cast<std::uint32_t>(rng.below(big.cell_count()));
+    if (!big.rule(cell).is_null()) continue;
+    big.cell_centre(cell, x);
+    for (double& v : x) v += (rng.uniform() - 0.5) * 1e-9;
+    ActiveCells active;
+    ASSERT_TRUE(big.active_cells(x, active));
+    double lo = 1e300;
+    double hi = -1e300;
+    for (std::uint32_t k = 0; k < active.count; ++k) {
+      const Rule& r = big.rule(active.cell[k]);
+      if (r.is_null()) continue;
+      lo = std::min(lo, r.consequent);
+      hi = std::max(hi, r.consequent);
+    }
+    const Inference inf = big.infer(x);
+    if (!inf.defined) continue;
+    EXPECT_GE(inf.value, lo - 1e-9 * std::abs(lo));
+    EXPECT_LE(inf.value, hi + 1e-9 * std::abs(hi));
+  }
+}
+
 TEST(RuleBase, ReproducesConsequentsAtCellCentres) {
   RuleBase rb = random_rule_base(3, 3, 0.0, NullPolicy::kExclude);
   std::array<double, 3> centre{};

@@ -10,8 +10,11 @@
 //
 //     theta_k = u_{m*},  m* = argmax_{m : k(m) = k} D_m,     Rule::weight = D_{m*}
 //
-// An existing valid rule takes part in the contest with its stored weight as its degree.
-// Ties keep the earlier rule, so the result does not depend on anything but sample order.
+// An existing learnt rule takes part in the contest with its stored weight as its degree, so
+// Wang-Mendel is meant for a fresh rule base or one it extracted itself: after weighted or
+// online learning the weights exceed 1 and no sample could win (use kWeightedAverage to merge
+// data into a learnt model). Interpolated rules are replaced by the first sample. Ties keep
+// the earlier rule, so the result depends on nothing but the data and its order.
 //
 // ExtractionMethod::kWeightedAverage. Every sample contributes, weighted by its firing
 // strength w_k(x_m) on the cells it reaches (all active cells by default, or only the
@@ -52,7 +55,7 @@ struct ExtractionOptions {
 struct ExtractionReport {
   std::size_t samples = 0;         ///< rows used
   std::size_t skipped = 0;         ///< rows with a non-finite value
-  std::size_t rules_created = 0;   ///< cells that were null and now hold a rule
+  std::size_t rules_created = 0;   ///< cells that were null or interpolated and now hold a learnt rule
   std::size_t conflicts = 0;       ///< Wang-Mendel: samples landing on a cell that already had a rule
   std::size_t replaced = 0;        ///< Wang-Mendel: conflicts won by the newer sample
 };

@@ -12,8 +12,10 @@
 // full-membership visit. What follows from these equations:
 //  - A null cell (S_k = 0) takes u as its conclusion at once: a missing rule is created by
 //    the first sample that reaches its cell.
-//  - With lambda = 1 theta_k is the exact firing-weighted mean of every sample seen: the
-//    batch weighted-average extraction (extraction.h), computed recursively.
+//  - With lambda = 1 theta_k is the firing-weighted mean of every sample seen: the batch
+//    weighted-average extraction (extraction.h), computed recursively. S_k is stored as a
+//    float, so without forgetting it is capped at S_max = 10^6 (float resolves increments of
+//    w there); beyond 10^6 full-weight visits per cell the mean becomes a slow moving average.
 //  - With lambda < 1, S_k - S_max shrinks by the factor (1 - (1 - lambda) w) per visit, so
 //    S_k tends to S_max from either side and the gain settles at (1 - lambda) w: evidence
 //    older than about 1 / (1 - lambda) full visits fades, and a model trained on one
@@ -44,7 +46,7 @@ enum class Assignment : std::uint8_t {
 struct LearningConfig {
   double forgetting = 0.98;  ///< lambda in (0, 1]; 1 = no forgetting
   Assignment assignment = Assignment::kAllActive;
-  double min_firing = 0.0;  ///< cells fired below this are left alone, in [0, 1)
+  double min_firing = 0.0;  ///< cells fired at or below this are left alone, in [0, 1)
 };
 
 /// What one update did.
@@ -53,6 +55,9 @@ struct UpdateStats {
   std::uint32_t updated = 0;  ///< existing rules moved towards the sample
   bool accepted = false;      ///< false when the sample held a NaN/Inf or a missing input
 };
+
+/// S_max without forgetting (lambda = 1); see the header comment.
+inline constexpr double kMaxWeightWithoutForgetting = 1.0e6;
 
 class OnlineLearner {
  public:

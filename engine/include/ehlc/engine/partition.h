@@ -13,6 +13,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <string>
 #include <vector>
 
@@ -27,7 +30,7 @@ struct Activation {
   double upper_membership = 0.0;  ///< membership of set lower + 1, in [0, 1]
 };
 
-/// Checks that a variable name is usable in files and FLL: non-empty, letters, digits, '_',
+/// Checks that a variable name is usable in files and FLL: 1 to 64 letters, digits or '_',
 /// not starting with a digit. Throws std::invalid_argument naming `role` and the name.
 void check_variable_name(const std::string& name, const char* role);
 
@@ -42,15 +45,14 @@ class Partition {
   static Partition from_centres(std::string name, std::vector<double> centres);
 
   /// The active pair for x. O(1) and branch-free for uniform partitions, O(log N) otherwise.
-  /// A NaN input gives a valid `lower` (memory-safe) but an unspecified membership; callers
-  /// reject NaN first (RuleBase::infer, active_cells and winner_cell do).
+  /// A NaN input gives a valid pair and an unspecified membership (the upper edge for uniform
+  /// partitions, the lower for others); callers reject NaN first (RuleBase::infer,
+  /// active_cells and winner_cell do).
   [[nodiscard]] Activation activate(double x) const noexcept {
     if (uniform_) {
-      // Branch-free: clamp the grid coordinate to [0, N-1]. A NaN stays NaN and converts to
-      // an unspecified integer that the min below bounds; callers reject NaN inputs first.
+      // Branch-free: clamp the grid coordinate to [0, N-1].
       double t = (x - min_) * inv_step_;
-      t = t < 0.0 ? 0.0 : t;  // the maxsd/minsd pattern
-      t = last_coordinate_ < t ? last_coordinate_ : t;
+      t = clamp_coordinate(t);
       const auto k_raw = static_cast<std::uint32_t>(t);
       const std::uint32_t k = k_raw < last_pair_ ? k_raw : last_pair_;
       return {k, t - static_cast<double>(k)};
@@ -74,6 +76,20 @@ class Partition {
 
  private:
   Partition(std::string name, std::vector<double> centres, bool uniform);
+
+  // Clamps a grid coordinate to [0, N-1] without a branch (the compiler does not always turn
+  // the ternaries into minsd/maxsd). A NaN becomes N-1, so converting the result to an
+  // integer is always defined.
+  [[nodiscard]] double clamp_coordinate(double t) const noexcept {
+#if defined(__SSE2__)
+    __m128d v = _mm_min_sd(_mm_set_sd(t), _mm_set_sd(last_coordinate_));  // NaN -> second operand
+    v = _mm_max_sd(v, _mm_setzero_pd());
+    return _mm_cvtsd_f64(v);
+#else
+    if (!(t < last_coordinate_)) return last_coordinate_;
+    return t > 0.0 ? t : 0.0;
+#endif
+  }
   [[nodiscard]] Activation activate_nonuniform(double x) const noexcept;
 
   // The fields activate() reads come first, so they share one cache line.
