@@ -17,6 +17,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libfuzzylite-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
+  python3-matplotlib
+  clang libclang-rt-14-dev
 )
 
 install_packages() {

@@ -6,3 +6,6 @@ pkg_check_modules(FUZZYLITE REQUIRED IMPORTED_TARGET fuzzylite)
 
 add_executable(ehlc_bench_engine bench_engine.cpp)
 target_link_libraries(ehlc_bench_engine PRIVATE ehlc::engine ehlc::build_flags benchmark::benchmark PkgConfig::FUZZYLITE)
+
+add_executable(ehlc_bench_plant bench_plant.cpp)
+target_link_libraries(ehlc_bench_plant PRIVATE ehlc::engine ehlc::build_flags benchmark::benchmark)

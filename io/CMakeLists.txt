@@ -12,7 +12,7 @@ file(READ ${_plant_file} EHLC_DEFAULT_PLANT_TEXT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_scenario_file} ${_plant_file})
 configure_file(embedded_scenarios.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_scenarios.h @ONLY)
 
-add_library(ehlc_io STATIC src/config.cpp src/engine_demo.cpp src/plant_config.cpp)
+add_library(ehlc_io STATIC src/config.cpp src/engine_demo.cpp src/plant_config.cpp src/plant_command.cpp)
 add_library(ehlc::io ALIAS ehlc_io)
 target_include_directories(ehlc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(ehlc_io PUBLIC ehlc::engine tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
@@ -20,6 +20,8 @@ target_link_libraries(ehlc_io PUBLIC ehlc::engine tomlplusplus::tomlplusplus nlo
 
 add_executable(ehlc src/main.cpp)
 target_include_directories(ehlc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+# Plot scripts are run from the source tree (EHLC_PLOT_DIR in the environment overrides).
+target_compile_definitions(ehlc PRIVATE EHLC_PLOT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")
 target_link_libraries(ehlc PRIVATE ehlc::io CLI11::CLI11 ehlc::build_flags)
 # The program sits at the top of the build tree: build/release/ehlc.
 set_target_properties(ehlc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -28,6 +28,7 @@ gtest_discover_tests(ehlc_engine_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(ehlc_io_tests io/config_test.cpp)
 target_link_libraries(ehlc_io_tests PRIVATE ehlc::io ehlc::build_flags GTest::gtest_main)
+target_compile_definitions(ehlc_io_tests PRIVATE EHLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(ehlc_io_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})

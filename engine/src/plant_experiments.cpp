@@ -6,22 +6,53 @@
 namespace ehlc::engine {
 
 DeadZone measure_dead_zone(const ActuatorParams& params, double ramp_rad_s2, double moving_m_s, double settle_s) {
-  DeadZone dz;
   constexpr double kPeriod = 1.0e-3;
-  for (const double direction : {1.0, -1.0}) {
+  const double limit = params.max_speed_rad_s;
+  DeadZone dz{-limit, limit};
+  // Upward ramp: where a sinking piston comes to rest (the band's lower edge, when the load
+  // sinks with no flow), then where it starts to extend (the upper edge).
+  {
     Actuator plant(params);
     plant.reset(params.stroke_m / 2.0);
-    double width = -1.0;
-    for (double t = 0.0; t < settle_s; t += kPeriod) {
-      plant.step(0.0, kPeriod);
-      if (plant.state()[Actuator::kV] * direction > moving_m_s) width = 0.0;  // moves with no flow
+    for (double t = 0.0; t < settle_s; t += kPeriod) plant.step(0.0, kPeriod);
+    // A sinking piston creeps by stick-slip, so sinking is judged on the mean speed over
+    // windows of 0.2 s, not on the instantaneous speed.
+    constexpr int kWindow = 200;
+    const double x_settle = plant.state()[Actuator::kX];
+    for (int k = 0; k < kWindow; ++k) plant.step(0.0, kPeriod);
+    const bool sinking = (plant.state()[Actuator::kX] - x_settle) / (kWindow * kPeriod) < -moving_m_s;
+    bool held = !sinking;
+    double window_start_x = plant.state()[Actuator::kX];
+    int tick = 0;
+    for (double t = 0.0; ramp_rad_s2 * t < limit; t += kPeriod, ++tick) {
+      plant.step(ramp_rad_s2 * t, kPeriod);
+      const double v = plant.state()[Actuator::kV];
+      if (!held && tick % kWindow == kWindow - 1) {
+        const double mean_v = (plant.state()[Actuator::kX] - window_start_x) / (kWindow * kPeriod);
+        window_start_x = plant.state()[Actuator::kX];
+        if (mean_v > -moving_m_s) {
+          held = true;
+          dz.lower_rad_s = plant.state()[Actuator::kOmega];
+        }
+      }
+      if (v > moving_m_s) {
+        dz.upper_rad_s = plant.state()[Actuator::kOmega];
+        break;
+      }
     }
-    const double limit = params.max_speed_rad_s;
-    for (double t = 0.0; width < 0.0 && ramp_rad_s2 * t < limit; t += kPeriod) {
-      plant.step(direction * ramp_rad_s2 * t, kPeriod);
-      if (plant.state()[Actuator::kV] * direction > moving_m_s) width = std::abs(plant.state()[Actuator::kOmega]);
+    if (!sinking) {
+      // Downward ramp from rest: where the piston starts to retract.
+      Actuator down(params);
+      down.reset(params.stroke_m / 2.0);
+      for (double t = 0.0; t < settle_s; t += kPeriod) down.step(0.0, kPeriod);
+      for (double t = 0.0; ramp_rad_s2 * t < limit; t += kPeriod) {
+        down.step(-ramp_rad_s2 * t, kPeriod);
+        if (down.state()[Actuator::kV] < -moving_m_s) {
+          dz.lower_rad_s = down.state()[Actuator::kOmega];
+          break;
+        }
+      }
     }
-    (direction > 0 ? dz.positive_rad_s : dz.negative_rad_s) = width < 0.0 ? limit : width;
   }
   return dz;
 }

@@ -3,9 +3,11 @@
 //   ehlc run [SCENARIO.toml] [--out DIR]   run a scenario (default: the embedded one)
 //   ehlc model info FILE                   describe a saved rule base
 //   ehlc model export-fll FILE [-o OUT]    convert a saved rule base to fuzzylite's FLL
+//   ehlc plant [--params FILE] [--out DIR] characterise the simulated actuator, with figures
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -16,6 +18,7 @@
 #include "ehlc/engine/persistence.h"
 #include "embedded_scenarios.h"
 #include "engine_demo.h"
+#include "plant_command.h"
 
 namespace {
 
@@ -111,11 +114,27 @@ int main(int argc, char** argv) {
   fll_cmd->add_option("file", model_path, "Rule base file (.ehlc)")->required()->check(CLI::ExistingFile);
   fll_cmd->add_option("-o,--out", fll_out, "Output file (default: standard output)");
 
+  std::string plant_params;
+  std::string plant_out = "out/plant";
+  bool no_plots = false;
+  CLI::App* plant_cmd = app.add_subcommand("plant", "Characterise the simulated actuator: dead-zone, v x omega, drift, P-only sine");
+  plant_cmd->add_option("--params", plant_params, "Plant parameter file (default: embedded scenarios/plant/lab-rig.toml)")
+      ->check(CLI::ExistingFile);
+  plant_cmd->add_option("-o,--out", plant_out, "Output directory")->capture_default_str();
+  plant_cmd->add_flag("--no-plots", no_plots, "Write the CSV files only");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (run_cmd->parsed()) run(scenario, out_dir);
     if (info_cmd->parsed()) model_info(model_path);
     if (fll_cmd->parsed()) export_fll(model_path, fll_out);
+    if (plant_cmd->parsed()) {
+      const io::PlantConfig plant = io::load_plant(plant_params);
+      const char* script_env = std::getenv("EHLC_PLOT_DIR");
+      const std::filesystem::path scripts = script_env != nullptr ? script_env : EHLC_PLOT_DIR;
+      std::cout << "ehlc plant: " << (plant_params.empty() ? "embedded lab-rig" : plant_params) << "\n";
+      io::run_plant_command(plant, {plant_out, scripts / "plant_figures.py", !no_plots}, std::cout);
+    }
   } catch (const std::exception& e) {
     std::cerr << "ehlc: error: " << e.what() << "\n";
     return 1;

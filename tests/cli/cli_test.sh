@@ -44,5 +44,13 @@ expect_error "bad scenario" "model.sets[1] = 300 is outside [2, 255]" "$ehlc" ru
 expect_error "missing scenario" "does not exist" "$ehlc" run "$work/nope.toml"
 expect_error "unknown command" "subcommand" "$ehlc" fly
 
+check "plant characterisation with figures" "$ehlc" plant -o "$work/plant"
+for f in characteristic.png drift.png p_sine.png dead_zones.csv drift.csv p_sine.csv summary.json; do
+  [ -s "$work/plant/$f" ] || { echo "FAIL: plant did not write $f"; failures=$((failures + 1)); }
+done
+grep -q "load   0 kg: at rest for omega in" "$work/out" || { echo "FAIL: plant summary"; cat "$work/out"; failures=$((failures + 1)); }
+sed 's/^rod_m = .*/rod_m = 0.045/' "$src/scenarios/plant/lab-rig.toml" >"$work/bad-rig.toml"
+expect_error "inconsistent plant" "rod_m must be > 0 and smaller than bore_m" "$ehlc" plant --params "$work/bad-rig.toml" -o "$work/bad-plant"
+
 if [ "$failures" -eq 0 ]; then echo "cli: all checks passed"; fi
 exit "$failures"

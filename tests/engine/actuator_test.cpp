@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -29,9 +30,9 @@ ActuatorParams with_load(double kg) {
 TEST(Actuator, StaticDeadZoneIsAsymmetricAndWiderForExtending) {
   const DeadZone dz = measure_dead_zone(ActuatorParams{});
   std::printf("  static dead-zone: +%.2f rad/s (%.0f rpm) extending, -%.2f rad/s (%.0f rpm) retracting\n",
-              dz.positive_rad_s, dz.positive_rad_s * 30 / M_PI, dz.negative_rad_s, dz.negative_rad_s * 30 / M_PI);
-  EXPECT_GT(dz.negative_rad_s, 2.0);
-  EXPECT_GT(dz.positive_rad_s, 1.25 * dz.negative_rad_s);
+              dz.positive_rad_s(), dz.positive_rad_s() * 30 / std::numbers::pi, dz.negative_rad_s(), dz.negative_rad_s() * 30 / std::numbers::pi);
+  EXPECT_GT(dz.negative_rad_s(), 2.0);
+  EXPECT_GT(dz.positive_rad_s(), 1.25 * dz.negative_rad_s());
 }
 
 TEST(Actuator, HysteresisOfTheCharacteristicGrowsWithLoad) {
@@ -57,12 +58,12 @@ TEST(Actuator, LowerAccumulatorPressureAndHotOilShiftTheCharacteristic) {
     peak_before = std::max(peak_before, std::abs(run_before[i].omega_rad_s));
     peak_after = std::max(peak_after, std::abs(run_after[i].omega_rad_s));
   }
-  std::printf("  60 kg, 40 bar, 25 C: dead-zone +%.2f/-%.2f rad/s, peak |omega| %.1f rad/s\n", dz_before.positive_rad_s,
-              dz_before.negative_rad_s, peak_before);
-  std::printf("  60 kg, 30 bar, 60 C: dead-zone +%.2f/-%.2f rad/s, peak |omega| %.1f rad/s\n", dz_after.positive_rad_s,
-              dz_after.negative_rad_s, peak_after);
+  std::printf("  60 kg, 40 bar, 25 C: dead-zone +%.2f/-%.2f rad/s, peak |omega| %.1f rad/s\n", dz_before.positive_rad_s(),
+              dz_before.negative_rad_s(), peak_before);
+  std::printf("  60 kg, 30 bar, 60 C: dead-zone +%.2f/-%.2f rad/s, peak |omega| %.1f rad/s\n", dz_after.positive_rad_s(),
+              dz_after.negative_rad_s(), peak_after);
   // The pump needs higher speeds, and stays longer out of the dead-zone.
-  EXPECT_GT(dz_after.positive_rad_s, 1.5 * dz_before.positive_rad_s);
+  EXPECT_GT(dz_after.positive_rad_s(), 1.5 * dz_before.positive_rad_s());
   EXPECT_GT(peak_after, 1.05 * peak_before);
 }
 
@@ -78,10 +79,10 @@ TEST(Actuator, POnlySineTrackingHasImmobileIntervalsAndAnAsymmetricLag) {
     const TraceRow& r = rows[i];
     if (std::abs(r.v_m_s) < 1e-6) {
       ++still;
-      if (r.omega_rad_s < 1.5 * dz.positive_rad_s && r.omega_rad_s > -1.5 * dz.negative_rad_s) ++still_inside;
+      if (r.omega_rad_s < 1.5 * dz.positive_rad_s() && r.omega_rad_s > -1.5 * dz.negative_rad_s()) ++still_inside;
     }
     const double err = r.y_ref_m - r.y_m;
-    const bool extending = std::cos(2 * M_PI * kSine.frequency_hz * r.t_s) > 0;
+    const bool extending = std::cos(2 * std::numbers::pi * kSine.frequency_hz * r.t_s) > 0;
     (extending ? max_err_extending : max_err_retracting) =
         std::max(extending ? max_err_extending : max_err_retracting, std::abs(err));
   }

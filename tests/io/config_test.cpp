@@ -76,3 +76,65 @@ TEST(Config, ReportsSyntaxErrorsWithTheirPosition) {
 
 }  // namespace
 }  // namespace ehlc::io
+
+#include <fstream>
+#include <sstream>
+
+#include "plant_config.h"
+
+namespace ehlc::io {
+namespace {
+
+std::string lab_rig() {
+  std::ifstream in(std::string(EHLC_SOURCE_DIR) + "/scenarios/plant/lab-rig.toml");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string plant_error(const std::string& text) {
+  try {
+    const toml::table doc = ConfigTable::parse(text, "rig.toml");
+    const ConfigTable root(doc, "rig.toml", "");
+    (void)read_plant(root);
+    root.reject_unknown_keys();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+std::string edit(std::string s, const std::string& from, const std::string& to) {
+  const auto at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return s.replace(at, from.size(), to);
+}
+
+TEST(PlantConfig, TheShippedRigMatchesTheSimulatorDefaults) {
+  const toml::table doc = ConfigTable::parse(lab_rig(), "lab-rig.toml");
+  const PlantConfig c = read_plant(ConfigTable(doc, "lab-rig.toml", ""));
+  const engine::ActuatorParams d;
+  EXPECT_EQ(c.params.internal_leakage_m3_s_pa, d.internal_leakage_m3_s_pa);
+  EXPECT_EQ(c.params.moving_mass_kg, d.moving_mass_kg);
+  EXPECT_EQ(c.params.accumulator_pa, d.accumulator_pa);
+  EXPECT_EQ(c.params.stiction_n, d.stiction_n);
+  EXPECT_EQ(c.params.oil_bulk_modulus_pa, d.oil_bulk_modulus_pa);
+  EXPECT_EQ(c.params.displacement_m3_rad, d.displacement_m3_rad);
+  // And the embedded default is that file.
+  const PlantConfig embedded = load_plant("");
+  EXPECT_EQ(embedded.params.viscous_n_s_m, c.params.viscous_n_s_m);
+}
+
+TEST(PlantConfig, NamesMissingUnknownOutOfRangeAndInconsistentFields) {
+  const std::string rig = lab_rig();
+  EXPECT_EQ(plant_error(rig), "accepted");
+  EXPECT_EQ(plant_error(edit(rig, "stroke_m = 0.250", "stroke_m = 0.250\nlength_m = 1")),
+            "rig.toml: unknown key 'length_m' in [cylinder]");
+  EXPECT_EQ(plant_error(edit(rig, "bore_m = 0.040", "bore_m = 9.0")), "rig.toml: cylinder.bore_m = 9 is outside [0.005, 0.5]");
+  EXPECT_EQ(plant_error(edit(rig, "stiction_n = 300.0", "")), "rig.toml: friction.stiction_n is missing");
+  EXPECT_EQ(plant_error(edit(rig, "rod_m = 0.020", "rod_m = 0.045")),
+            "rig.toml: actuator parameter rod_m must be > 0 and smaller than bore_m");
+}
+
+}  // namespace
+}  // namespace ehlc::io

@@ -10,16 +10,22 @@
 
 namespace ehlc::engine {
 
-/// Static dead-zone: the pump speeds at which the piston, at rest at mid-stroke, starts to
-/// extend (positive) and to retract (negative) under a slow ramp of the speed command.
-/// A side on which the piston moves already at zero speed has width 0.
+/// Static dead-zone: the band of pump speed [lower, upper] in which the piston, at mid-stroke,
+/// stays at rest, found with a slow ramp of the speed command. Without load the band holds
+/// zero (lower < 0 < upper); when the weight beats the charge force and stiction, the piston
+/// sinks with no flow and the whole band lies at positive speeds (the pump must turn forward
+/// to hold the load).
 struct DeadZone {
-  double positive_rad_s = 0.0;  ///< width for extending, >= 0
-  double negative_rad_s = 0.0;  ///< width for retracting, >= 0 (a magnitude)
+  double lower_rad_s = 0.0;  ///< below this the piston retracts
+  double upper_rad_s = 0.0;  ///< above this the piston extends
+  /// Width on the extending side, measured from zero speed (>= 0).
+  [[nodiscard]] double positive_rad_s() const noexcept { return upper_rad_s > 0.0 ? upper_rad_s : 0.0; }
+  /// Width on the retracting side, measured from zero speed (>= 0).
+  [[nodiscard]] double negative_rad_s() const noexcept { return lower_rad_s < 0.0 ? -lower_rad_s : 0.0; }
 };
 
-/// Ramps omega_ref at `ramp_rad_s2` from 0 in each direction after `settle_s` at rest; the
-/// piston counts as moving once |v| exceeds `moving_m_s`.
+/// Ramps omega_ref at `ramp_rad_s2` from 0 after `settle_s` at rest; the piston counts as
+/// moving once |v| exceeds `moving_m_s`.
 DeadZone measure_dead_zone(const ActuatorParams& params, double ramp_rad_s2 = 1.0, double moving_m_s = 1.0e-4,
                            double settle_s = 2.0);
 
