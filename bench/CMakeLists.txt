@@ -9,3 +9,8 @@ target_link_libraries(ehlc_bench_engine PRIVATE ehlc::engine ehlc::build_flags b
 
 add_executable(ehlc_bench_plant bench_plant.cpp)
 target_link_libraries(ehlc_bench_plant PRIVATE ehlc::engine ehlc::build_flags benchmark::benchmark)
+
+if(EHLC_BUILD_TESTS)
+  add_test(NAME bench.EngineFigureLines COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_engine> 5)
+  add_test(NAME bench.PlantFigureLines COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_plant> 4)
+endif()

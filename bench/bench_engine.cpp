@@ -8,6 +8,7 @@
 #include <fl/Headers.h>
 
 #include <cstdio>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <string>
@@ -116,6 +117,8 @@ BENCHMARK(BM_FuzzyliteProcess)->Repetitions(kRepetitions)->ReportAggregatesOnly(
 // Console output as usual, and the median of every benchmark kept for the figure lines.
 class MedianCollector : public benchmark::ConsoleReporter {
  public:
+  // No colour: escape codes would end up in front of the figure lines.
+  MedianCollector() : ConsoleReporter(OO_Tabular) {}
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
       if (r.aggregate_name == "median") medians_ns[r.run_name.function_name] = r.GetAdjustedRealTime();
@@ -132,7 +135,9 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   MedianCollector reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
+  std::cout.flush();
   benchmark::Shutdown();
+  std::fflush(stdout);
   const auto& m = reporter.medians_ns;
   auto get = [&](const char* name) {
     const auto it = m.find(name);

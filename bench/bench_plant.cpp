@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
+#include <iostream>
 #include <map>
 #include <string>
 
@@ -45,6 +46,8 @@ BENCHMARK(BM_PlantSecondHeavyDrifting)->Unit(benchmark::kMillisecond)->Repetitio
 
 class MedianCollector : public benchmark::ConsoleReporter {
  public:
+  // No colour: escape codes would end up in front of the figure lines.
+  MedianCollector() : ConsoleReporter(OO_Tabular) {}
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
       if (r.aggregate_name == "median") medians_ms[r.run_name.function_name] = r.GetAdjustedRealTime();
@@ -61,7 +64,9 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   MedianCollector reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
+  std::cout.flush();
   benchmark::Shutdown();
+  std::fflush(stdout);
   for (const auto& [name, ms] : reporter.medians_ms) {
     const char* figure = name == "BM_PlantSecondDefault" ? "plant_second_default" : "plant_second_heavy_drifting";
     std::printf("figure %s %.3f ms\n", figure, ms);

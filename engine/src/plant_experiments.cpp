@@ -72,8 +72,8 @@ std::vector<TraceRow> run_p_sine(Actuator& plant, const PRegulator& regulator, c
     const double y_ref = reference.at(t);
     const SensorSample s = plant.measure();
     const double command = regulator.command(y_ref, s.y_m);
-    rows.push_back({t, y_ref, s.y_m, s.v_m_s, s.omega_rad_s, command, s.load_pressure_pa, plant.accumulator_pa(),
-                    plant.temperature_c()});
+    rows.push_back({t, y_ref, s.y_m, s.v_m_s, s.omega_rad_s, command, s.load_pressure_pa, plant.state()[Actuator::kP1],
+                    plant.state()[Actuator::kP2], plant.accumulator_pa(), plant.temperature_c()});
     plant.step(command, period_s);
   }
   return rows;

@@ -24,13 +24,14 @@ constexpr double kSettleSeconds = 20.0;  // the characteristic is drawn from the
 // One row per `every` ticks from `from_s` on; documented columns.
 void write_csv(const std::filesystem::path& path, const std::vector<TraceRow>& rows, double from_s, std::size_t every) {
   std::ofstream f(path);
-  f << "t_s,y_ref_m,y_m,v_m_s,omega_rad_s,omega_ref_rad_s,load_pressure_pa,accumulator_pa,temperature_c\n";
+  f << "t_s,y_ref_m,y_m,v_m_s,omega_rad_s,omega_ref_rad_s,load_pressure_pa,p1_pa,p2_pa,accumulator_pa,temperature_c\n";
   f << std::setprecision(9);
   for (std::size_t i = 0; i < rows.size(); i += every) {
     const TraceRow& r = rows[i];
     if (r.t_s < from_s) continue;
     f << r.t_s << ',' << r.y_ref_m << ',' << r.y_m << ',' << r.v_m_s << ',' << r.omega_rad_s << ','
-      << r.omega_ref_rad_s << ',' << r.load_pressure_pa << ',' << r.accumulator_pa << ',' << r.temperature_c << '\n';
+      << r.omega_ref_rad_s << ',' << r.load_pressure_pa << ',' << r.p1_pa << ',' << r.p2_pa << ',' << r.accumulator_pa
+      << ',' << r.temperature_c << '\n';
   }
   if (!f) throw std::runtime_error("cannot write " + path.string());
 }
@@ -100,7 +101,8 @@ void run_plant_command(const PlantConfig& config, const PlantCommandOptions& opt
     out << "figures " << (options.out_dir / "characteristic.png").string() << ", drift.png, p_sine.png\n";
   }
   out << "data    CSV per run (columns: t_s, y_ref_m, y_m, v_m_s, omega_rad_s, omega_ref_rad_s, load_pressure_pa,\n"
-      << "        accumulator_pa, temperature_c), dead_zones.csv, summary.json in " << options.out_dir.string() << "\n";
+      << "        p1_pa, p2_pa, accumulator_pa, temperature_c), dead_zones.csv, summary.json in "
+      << options.out_dir.string() << "\n";
 }
 
 }  // namespace ehlc::io

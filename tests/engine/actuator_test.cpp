@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <cstdio>
@@ -124,19 +125,23 @@ TEST_P(TenMinutes, StaysFiniteAndWithinPhysicalBounds) {
   double p_min = 1e300;
   double p_max = -1e300;
   bool finite = true;
+  double x_min = 1e300;
+  double x_max = -1e300;
   for (const TraceRow& r : rows) {
     finite = finite && std::isfinite(r.y_m) && std::isfinite(r.v_m_s) && std::isfinite(r.omega_rad_s) &&
-             std::isfinite(r.load_pressure_pa);
+             std::isfinite(r.load_pressure_pa) && std::isfinite(r.p1_pa) && std::isfinite(r.p2_pa);
+    p_min = std::min({p_min, r.p1_pa, r.p2_pa});
+    p_max = std::max({p_max, r.p1_pa, r.p2_pa});
+    x_min = std::min(x_min, r.y_m);
+    x_max = std::max(x_max, r.y_m);
   }
   const Actuator::State& s = plant.state();
   finite = finite && s.allFinite();
-  p_min = std::min(s[Actuator::kP1], s[Actuator::kP2]);
-  p_max = std::max(s[Actuator::kP1], s[Actuator::kP2]);
   EXPECT_TRUE(finite);
   EXPECT_GE(p_min, -1.0e5);
   EXPECT_LE(p_max, p.relief_pa + 5e5);
-  EXPECT_GE(s[Actuator::kX], 0.0);
-  EXPECT_LE(s[Actuator::kX], p.stroke_m);
+  EXPECT_GE(x_min, 0.0);
+  EXPECT_LE(x_max, p.stroke_m);
 }
 
 std::string condition_name(const ::testing::TestParamInfo<int>& param_info) {

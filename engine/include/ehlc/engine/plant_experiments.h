@@ -38,6 +38,8 @@ struct TraceRow {
   double omega_rad_s;
   double omega_ref_rad_s;
   double load_pressure_pa;
+  double p1_pa;  ///< cap-side pressure (true state, not a sensor)
+  double p2_pa;  ///< rod-side pressure (true state)
   double accumulator_pa;
   double temperature_c;
 };
