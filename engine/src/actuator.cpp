@@ -20,8 +20,10 @@ void require(bool ok, const char* name, const char* rule) {
 
 double clamp(double v, double lo, double hi) noexcept { return v < lo ? lo : (v > hi ? hi : v); }
 
+// A/D conversion: saturates at +-span, then rounds to span / 2^bits.
 double quantise(double v, unsigned bits, double span) noexcept {
   if (bits == 0) return v;
+  v = clamp(v, -span, span);
   const double q = span / std::ldexp(1.0, static_cast<int>(bits));
   return std::nearbyint(v / q) * q;
 }
@@ -81,9 +83,30 @@ Actuator::Actuator(const ActuatorParams& p, const ActuatorDrift& drift, const Se
   }
   require(1.0 - p.bulk_modulus_per_k * (p.temperature_c - p.reference_temperature_c) > 0.1, "temperature_c",
           "is so hot that the bulk modulus would vanish");
+  require(noise.adc_bits <= 24, "sensors.adc_bits", "must be in [0, 24]");
+  for (const double span : {noise.position_span_m, noise.speed_span_m_s, noise.omega_span_rad_s, noise.pressure_span_pa}) {
+    require(std::isfinite(span) && span > 0, "sensors span", "must be > 0");
+  }
+  for (const double std : {noise.position_std_m, noise.speed_std_m_s, noise.omega_std_rad_s, noise.pressure_std_pa}) {
+    require(std::isfinite(std) && std >= 0, "sensors noise", "must be >= 0");
+  }
   const double pi = std::numbers::pi;
   area_cap_ = pi * p.bore_m * p.bore_m / 4.0;
   area_rod_ = area_cap_ - pi * p.rod_m * p.rod_m / 4.0;
+  {
+    // The piston against the oil springs is integrated explicitly: h * omega_n must stay well
+    // below 2. Stiffest case: piston at either end (smallest chamber), oil at its stiffest.
+    const double coldest = drift.enabled ? std::min(p.temperature_c, drift.temperature_end_c) : p.temperature_c;
+    const double beta = p.oil_bulk_modulus_pa * (1.0 - p.bulk_modulus_per_k * (coldest - p.reference_temperature_c));
+    const double k_cap = beta * area_cap_ * area_cap_ / p.dead_volume_cap_m3;
+    const double k_rod = beta * area_rod_ * area_rod_ / p.dead_volume_rod_m3;
+    const double omega_n = std::sqrt((k_cap + k_rod) / (p.moving_mass_kg + p.load_mass_kg));
+    if (p.substep_s * omega_n > 0.5) {
+      throw std::invalid_argument("actuator parameter substep_s is too long for the hydraulic resonance (" +
+                                  std::to_string(omega_n / (2 * pi)) + " Hz at the stroke ends): use at most " +
+                                  std::to_string(0.5 / omega_n) + " s");
+    }
+  }
   weight_n_ = (p.moving_mass_kg + p.load_mass_kg) * kGravity * std::sin(p.incline_deg * pi / 180.0);
   update_conditions();
   reset(p.stroke_m / 2.0);
@@ -111,6 +134,8 @@ double Actuator::bulk_modulus(double p_pa) const noexcept {
 }
 
 void Actuator::reset(double x_m) noexcept {
+  time_s_ = 0.0;
+  update_conditions();
   state_.setZero();
   state_[kX] = clamp(x_m, 0.0, params_.stroke_m);
   // Static equilibrium: the low side at the make-up level, the other side carrying the
@@ -150,7 +175,9 @@ void Actuator::substep(double omega_ref, double h) noexcept {
 
   // Motor speed loop.
   const double target = clamp(omega_ref, -p.max_speed_rad_s, p.max_speed_rad_s);
-  const double accel = clamp((target - s[kOmega]) / p.motor_time_constant_s, -p.max_accel_rad_s2, p.max_accel_rad_s2);
+  // (tau + h) instead of tau: the backward-Euler form, stable for any sub-step.
+  const double accel =
+      clamp((target - s[kOmega]) / (p.motor_time_constant_s + h), -p.max_accel_rad_s2, p.max_accel_rad_s2);
   s[kOmega] += accel * h;
 
   // Chamber pressures, linearly implicit in the chamber's own pressure:
@@ -200,9 +227,9 @@ void Actuator::substep(double omega_ref, double h) noexcept {
   const double direction = v != 0.0 ? (v > 0.0 ? 1.0 : -1.0) : (force > 0.0 ? 1.0 : -1.0);
   const double ratio = v / p.stribeck_speed_m_s;
   const double viscous = p.viscous_n_s_m / leak_scale_;  // mu(T) / mu_ref
-  const double friction =
-      direction * (p.coulomb_n + (p.stiction_n - p.coulomb_n) * std::exp(-ratio * ratio)) + viscous * v;
-  double v_next = v + h * (force - friction) / mass;
+  const double friction = direction * (p.coulomb_n + (p.stiction_n - p.coulomb_n) * std::exp(-ratio * ratio));
+  // Viscous friction at the new speed (backward Euler), so thick, cold oil cannot destabilise it.
+  double v_next = (v + h * (force - friction) / mass) / (1.0 + h * viscous / mass);
   if (v_next * direction <= 0.0 && std::abs(force) <= p.stiction_n) {
     // The speed crossed zero and the net force cannot break stiction: the piston sticks.
     s[kV] = 0.0;

@@ -2,10 +2,14 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 namespace ehlc::engine {
 
 DeadZone measure_dead_zone(const ActuatorParams& params, double ramp_rad_s2, double moving_m_s, double settle_s) {
+  if (!(ramp_rad_s2 > 0.0) || !(moving_m_s > 0.0) || !(settle_s >= 0.0)) {
+    throw std::invalid_argument("measure_dead_zone: ramp and speed threshold must be > 0, settle time >= 0");
+  }
   constexpr double kPeriod = 1.0e-3;
   const double limit = params.max_speed_rad_s;
   DeadZone dz{-limit, limit};

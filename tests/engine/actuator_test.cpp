@@ -138,10 +138,13 @@ TEST_P(TenMinutes, StaysFiniteAndWithinPhysicalBounds) {
   const Actuator::State& s = plant.state();
   finite = finite && s.allFinite();
   EXPECT_TRUE(finite);
-  EXPECT_GE(p_min, -1.0e5);
+  // The make-up valves keep both lines within 2 bar of their setting (never near vapour), the
+  // relief valves cap them, and the tracked sine never reaches an end stop.
+  const double makeup_end = (drift.enabled ? drift.accumulator_end_pa : p.accumulator_pa) - p.makeup_crack_pa;
+  EXPECT_GE(p_min, makeup_end - 2.0e5);  // an open make-up valve needs some pressure drop
   EXPECT_LE(p_max, p.relief_pa + 5e5);
-  EXPECT_GE(x_min, 0.0);
-  EXPECT_LE(x_max, p.stroke_m);
+  EXPECT_GT(x_min, 0.05);
+  EXPECT_LT(x_max, p.stroke_m - 0.05);
 }
 
 std::string condition_name(const ::testing::TestParamInfo<int>& param_info) {
@@ -167,6 +170,55 @@ TEST(Actuator, SameSeedSameTrajectoryBitForBit) {
   ASSERT_EQ(a.size(), b.size());
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(TraceRow)), 0);
   EXPECT_NE(std::memcmp(a.data(), c.data(), a.size() * sizeof(TraceRow)), 0);
+}
+
+TEST(Actuator, PositiveSpeedExtendsAndTheReliefValveCapsThePressure) {
+  Actuator plant{ActuatorParams{}};
+  plant.reset(0.05);
+  for (int i = 0; i < 1000; ++i) plant.step(100.0, 1e-3);
+  EXPECT_GT(plant.state()[Actuator::kV], 0.01);
+  // Driven into the end stop, the pump's pressure rises to the relief setting, no further.
+  for (int i = 0; i < 10000; ++i) plant.step(100.0, 1e-3);
+  EXPECT_EQ(plant.state()[Actuator::kX], ActuatorParams{}.stroke_m);
+  EXPECT_GT(plant.state()[Actuator::kP1], ActuatorParams{}.relief_pa - 5e5);
+  EXPECT_LT(plant.state()[Actuator::kP1], ActuatorParams{}.relief_pa + 5e5);
+  for (int i = 0; i < 3000; ++i) plant.step(-100.0, 1e-3);
+  EXPECT_LT(plant.state()[Actuator::kV], -0.01);
+}
+
+TEST(Actuator, DriftMovesTheConditionsLinearlyAndResetRestartsIt) {
+  ActuatorDrift drift;
+  drift.enabled = true;
+  drift.duration_s = 10.0;
+  Actuator plant(ActuatorParams{}, drift);
+  plant.reset(0.125);
+  for (int i = 0; i < 5000; ++i) plant.step(0.0, 1e-3);
+  EXPECT_NEAR(plant.accumulator_pa(), 35e5, 1e3);
+  EXPECT_NEAR(plant.temperature_c(), 42.5, 0.01);
+  plant.reset(0.125);
+  EXPECT_EQ(plant.accumulator_pa(), 40e5);
+  EXPECT_EQ(plant.time_s(), 0.0);
+}
+
+TEST(Actuator, StaysStableWithThickColdOilAndALightPiston) {
+  ActuatorParams p;
+  p.temperature_c = -20.0;
+  p.viscosity_per_k = 0.1;  // viscous friction 90x the 25 C value
+  p.moving_mass_kg = 10.0;
+  Actuator plant(p);
+  plant.reset(0.125);
+  for (int i = 0; i < 3000; ++i) plant.step(150.0, 1e-3);
+  EXPECT_TRUE(plant.state().allFinite());
+  EXPECT_LT(std::abs(plant.state()[Actuator::kV]), 0.1);
+  ActuatorParams light;
+  light.moving_mass_kg = 0.2;
+  light.substep_s = 1e-3;
+  try {
+    Actuator too_coarse(light);
+    FAIL() << "accepted a sub-step too long for the resonance";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("substep_s is too long"), std::string::npos);
+  }
 }
 
 TEST(Actuator, RefusesUnphysicalParameters) {

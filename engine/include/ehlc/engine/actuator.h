@@ -31,8 +31,9 @@
 // Where the dead-zone comes from. At rest the accumulator charges both lines to about p_acc,
 // so the area difference pushes the piston out with the charge force p_acc (A1 - A2); the load's
 // weight pushes it in. To move, the pump must build the pressure difference that overcomes
-// weight, charge force and stiction, while the cross-port leakage C_i (p1 - p2) returns part of
-// its flow: below omega = C_i dp / D the piston does not move. Lifting (extending) must
+// weight, charge force and stiction, while the leakage returns part of its flow: below
+// omega = (C_e p_high + C_i (p1 - p2)) / D the piston does not move (at the default extending
+// edge the drain term is about twice the cross-port one). Lifting (extending) must
 // overcome the weight that exceeds the charge force, lowering only stiction less that excess,
 // so the extending dead-zone is wider than the retracting one; a heavier load, a lower
 // accumulator pressure (less charge force) or hotter, thinner oil (more leakage) widen it.
@@ -44,8 +45,10 @@
 //
 // Integration: fixed sub-steps (default 0.1 ms). Pressures are advanced semi-implicitly: every
 // flow term linear in the chamber's own pressure (leakage, open valves) is taken at the new
-// pressure, so the stiff valve and leakage dynamics stay stable at any sub-step; the piston
-// uses symplectic Euler (speed first, then position). Sensors add seeded Gaussian noise and
+// pressure, so the stiff valve and leakage dynamics stay stable at any sub-step; the motor lag
+// and the viscous friction are backward Euler too; the piston uses symplectic Euler (speed
+// first, then position), and the constructor refuses a sub-step too long for the hydraulic
+// resonance (h omega_n > 0.5 with the smallest chamber). Sensors add seeded Gaussian noise and
 // A/D quantisation. Same parameters and seed, same trajectory, bit for bit.
 #pragma once
 
@@ -141,10 +144,14 @@ class Actuator {
   Actuator(const ActuatorParams& params, const ActuatorDrift& drift = {}, const SensorNoise& noise = {},
            std::uint64_t seed = 1);
 
-  /// Puts the piston at rest at position x, both lines at their static equilibrium pressures.
+  /// Puts the piston at rest at position x with the chamber pressures balancing the weight
+  /// (low side at the make-up level), and restarts the clock, so the drift starts over. The
+  /// high side then drains towards the make-up level through leakage within tens of ms. The
+  /// sensor-noise stream is not restarted.
   void reset(double x_m) noexcept;
 
-  /// Advances the plant by dt (a whole number of sub-steps, rounded up) with the command held.
+  /// Advances the plant by dt with the command held: ceil(dt / substep_s) equal sub-steps
+  /// (at most 10^7, so a step longer than 10^7 sub-steps uses longer ones).
   void step(double omega_ref_rad_s, double dt_s) noexcept;
 
   /// Sensor readings of the current state (advances the noise generator when noise is on).

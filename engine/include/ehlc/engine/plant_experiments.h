@@ -56,8 +56,9 @@ struct SineReference {
 std::vector<TraceRow> run_p_sine(Actuator& plant, const PRegulator& regulator, const SineReference& reference,
                                  double duration_s, double period_s = 1.0e-3);
 
-/// Area enclosed by the v x omega trajectory (|integral of v d omega|) over rows with t >= from_s,
-/// in m/s * rad/s: the hysteresis of the characteristic.
+/// Net loop integral |sum of v d omega| of the v x omega trajectory over rows with t >= from_s,
+/// in m/s * rad/s: the area the characteristic's loops enclose, counted with their sense of
+/// traversal (a figure-eight's lobes would cancel), so a measure of its hysteresis.
 double hysteresis_area(const std::vector<TraceRow>& rows, double from_s);
 
 }  // namespace ehlc::engine
