@@ -49,6 +49,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(ZLIB REQUIRED)
 
 add_subdirectory(engine)
+add_subdirectory(rt)
 add_subdirectory(io)
 
 if(EHLC_BUILD_TESTS OR EHLC_BUILD_FUZZERS)

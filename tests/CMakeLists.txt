@@ -34,3 +34,8 @@ gtest_discover_tests(ehlc_io_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
 
 add_subdirectory(fuzz)
+
+add_executable(ehlc_rt_tests rt/runtime_test.cpp rt/snapshot_stress_test.cpp)
+target_link_libraries(ehlc_rt_tests PRIVATE ehlc::rt ehlc::build_flags GTest::gtest_main
+                      "$<LINK_LIBRARY:WHOLE_ARCHIVE,ehlc_test_support>")
+gtest_discover_tests(ehlc_rt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -1,10 +1,16 @@
 #include "alloc_guard.h"
 
+#include <dlfcn.h>
+#include <pthread.h>
+
+#include <atomic>
+
 #include <cstdlib>
 #include <new>
 
 namespace {
 thread_local std::size_t t_heap_calls = 0;
+thread_local std::size_t t_lock_calls = 0;
 thread_local int t_active_guards = 0;
 inline void count() noexcept {
   if (t_active_guards > 0) ++t_heap_calls;
@@ -13,9 +19,10 @@ inline void count() noexcept {
 
 namespace ehlc::test {
 
-AllocationGuard::AllocationGuard() noexcept : start_(t_heap_calls) { ++t_active_guards; }
+AllocationGuard::AllocationGuard() noexcept : start_(t_heap_calls), lock_start_(t_lock_calls) { ++t_active_guards; }
 AllocationGuard::~AllocationGuard() { --t_active_guards; }
 std::size_t AllocationGuard::calls() const noexcept { return t_heap_calls - start_; }
+std::size_t AllocationGuard::lock_calls() const noexcept { return t_lock_calls - lock_start_; }
 
 #if defined(EHLC_SANITIZED)
 bool AllocationGuard::available() noexcept { return false; }
@@ -61,6 +68,31 @@ int posix_memalign(void** out, std::size_t a, std::size_t n) {
   *out = p;
   return 0;
 }
+}
+
+// Mutex locks, forwarded to libc's definitions, looked up once with dlsym (glibc's own
+// locking inside dlsym does not go through these public symbols).
+using MutexFn = int (*)(pthread_mutex_t*);
+MutexFn resolve(const char* name) noexcept { return reinterpret_cast<MutexFn>(dlsym(RTLD_NEXT, name)); }
+extern "C" int pthread_mutex_lock(pthread_mutex_t* m) {
+  static std::atomic<MutexFn> real{nullptr};
+  MutexFn f = real.load(std::memory_order_acquire);
+  if (f == nullptr) {
+    f = resolve("pthread_mutex_lock");
+    real.store(f, std::memory_order_release);
+  }
+  if (t_active_guards > 0) ++t_lock_calls;
+  return f(m);
+}
+extern "C" int pthread_mutex_trylock(pthread_mutex_t* m) {
+  static std::atomic<MutexFn> real{nullptr};
+  MutexFn f = real.load(std::memory_order_acquire);
+  if (f == nullptr) {
+    f = resolve("pthread_mutex_trylock");
+    real.store(f, std::memory_order_release);
+  }
+  if (t_active_guards > 0) ++t_lock_calls;
+  return f(m);
 }
 
 // operator new/delete go through malloc/free above in libstdc++, but replace them too so the

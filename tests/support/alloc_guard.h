@@ -1,5 +1,6 @@
-// Counts heap calls made by the current thread while a guard is alive, so a test can show
-// that a scope (inference, a learning update, a control tick) allocates nothing.
+// Counts heap calls, and mutex locks, made by the current thread while a guard is alive, so a
+// test can show that a scope (inference, a learning update, a control tick) allocates nothing
+// and takes no lock.
 //
 // The counting replaces malloc, calloc, realloc, free, aligned allocation and the global
 // operator new/delete in the test executable (alloc_guard.cpp). Sanitizer builds bring
@@ -20,12 +21,15 @@ class AllocationGuard {
 
   /// Heap calls (allocations and frees) counted on this thread since construction.
   [[nodiscard]] std::size_t calls() const noexcept;
+  /// pthread_mutex_lock / trylock calls counted on this thread since construction.
+  [[nodiscard]] std::size_t lock_calls() const noexcept;
 
   /// Whether counting works in this build.
   static bool available() noexcept;
 
  private:
   std::size_t start_;
+  std::size_t lock_start_;
 };
 
 }  // namespace ehlc::test

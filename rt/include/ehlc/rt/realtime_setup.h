@@ -1,0 +1,28 @@
+// Real-time setup of the calling thread and process: SCHED_FIFO priority, CPU affinity,
+// mlockall and a prefaulted stack. Without the privileges (or on a kernel that refuses) it
+// still runs, and the report says which settings were not applied and why.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace ehlc::rt {
+
+struct ThreadRealtimeConfig {
+  bool enabled = false;   ///< false: leave the thread as it is
+  int priority = 80;      ///< SCHED_FIFO priority (1-99)
+  int cpu = -1;           ///< CPU to pin to; -1 = no pinning
+  bool lock_memory = false;  ///< mlockall(MCL_CURRENT | MCL_FUTURE) (process-wide)
+  std::size_t prefault_stack_bytes = 256 * 1024;
+};
+
+struct RealtimeReport {
+  std::vector<std::string> applied;
+  std::vector<std::string> not_applied;  ///< each with the reason
+  [[nodiscard]] std::string summary() const;
+};
+
+/// Applies `config` to the calling thread; never throws for a refused setting.
+RealtimeReport apply_realtime_to_this_thread(const ThreadRealtimeConfig& config, const char* thread_name);
+
+}  // namespace ehlc::rt

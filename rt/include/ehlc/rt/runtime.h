@@ -1,0 +1,101 @@
+// The control runtime: a fast thread that runs one control tick per period (read the sensors,
+// infer the compensation from the active rule-base snapshot, add the P regulator, write the
+// command, hand the tick's sample on), and a slow thread that learns from the samples in
+// batches and publishes rule-base snapshots through a lock-free double buffer.
+//
+// Logical time makes it deterministic. Batch j holds ticks [jB, (j+1)B - 1]; its snapshot
+// becomes active exactly at tick (j+1)B - 1 + L (L = activation_lag_ticks >= 1). Batches that
+// end before learn_from_tick are not learnt (learning switched on later, as in the paper).
+//
+//   kSingleThread  the reference: the same tick and learning code, in one thread, in order.
+//   kLockstep      two threads; at an activation tick the fast thread waits for its snapshot,
+//                  so every run is bit-identical to kSingleThread, whatever the timing.
+//   kRealtime      two threads, periodic wake-ups on CLOCK_MONOTONIC; the fast thread never
+//                  waits: a snapshot that arrives after its activation tick is applied at the
+//                  first tick after it arrives and counted as late (a deadline miss).
+//   kLegacy        the paper's serial loop (§II-C): one thread, compensation and learning once
+//                  per cycle of B ticks, the compensation computed from data one cycle old and
+//                  extrapolated linearly, omega_comp = c_n + (c_n - c_{n-1}); the P regulator
+//                  still runs every tick.
+//
+// Indirect compensation (eqs. 6-7): omega_ref = K_p (y_ref - y) + omega_comp, omega_comp =
+// h*(y_ref, v, y). The learner learns h* from the measured relation (y_ref, v, y) -> omega,
+// as the paper's Fig. 22 does.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <utility>
+
+#include "ehlc/engine/online_learner.h"
+#include "ehlc/engine/p_regulator.h"
+#include "ehlc/engine/plant_experiments.h"
+#include "ehlc/engine/rule_base.h"
+#include "ehlc/rt/loop_stats.h"
+#include "ehlc/rt/plant_io.h"
+#include "ehlc/rt/realtime_setup.h"
+
+namespace ehlc::rt {
+
+enum class Mode : std::uint8_t { kSingleThread, kLockstep, kRealtime, kLegacy };
+const char* mode_name(Mode m) noexcept;
+
+/// One tick's sample, handed to the learner and to telemetry.
+struct TickSample {
+  std::uint64_t tick;
+  double y_ref_m;
+  double y_m;
+  double v_m_s;
+  double omega_rad_s;
+  double load_pressure_pa;
+  double omega_p_rad_s;     ///< the P regulator's part
+  double omega_comp_rad_s;  ///< the compensator's part
+  double omega_ref_rad_s;   ///< the command written
+  double null_weight;       ///< share of the compensation resting on null rules
+  std::uint64_t snapshot_version;
+};
+
+struct RuntimeConfig {
+  Mode mode = Mode::kLockstep;
+  std::uint64_t ticks = 10000;
+  std::int64_t period_ns = 1'000'000;  ///< 1 ms; 100 us (10 kHz) works too
+  std::uint32_t batch_ticks = 200;     ///< B
+  std::uint32_t activation_lag_ticks = 200;  ///< L
+  bool compensate = true;              ///< add omega_comp; false: P regulator alone
+  bool learn = true;
+  std::uint64_t learn_from_tick = 0;
+  engine::LearningConfig learning;
+  engine::PRegulator regulator;
+  double consequent_bound_rad_s = 1000.0;  ///< a learnt rule beyond this is rejected
+  std::chrono::nanoseconds injected_learner_delay{0};  ///< tests: a slow learner
+  ThreadRealtimeConfig fast_thread;   ///< kRealtime: e.g. CPU 1, SCHED_FIFO 80
+  ThreadRealtimeConfig slow_thread;   ///< kRealtime: e.g. CPU 0
+};
+
+struct RunResult {
+  explicit RunResult(engine::RuleBase rules) : final_rules(std::move(rules)) {}
+  std::uint64_t command_hash = 0;  ///< FNV-1a over every tick's command bits
+  LoopStats stats;
+  std::uint64_t snapshots_published = 0;
+  std::uint64_t snapshots_rejected = 0;
+  std::uint64_t publish_timeouts = 0;
+  std::uint64_t learner_ring_overflows = 0;
+  std::uint64_t telemetry_ring_overflows = 0;
+  engine::RuleBase final_rules;  ///< the learner's rule base at the end
+  RealtimeReport realtime;
+};
+
+/// Called on the slow side with every sample (telemetry, recording); may be empty.
+using SampleSink = std::function<void(const TickSample&)>;
+
+/// Throws std::invalid_argument for an invalid configuration (zero batch, lag 0, ...).
+void validate(const RuntimeConfig& config, const engine::RuleBase& initial);
+
+/// Runs `config.ticks` ticks against `plant` with the reference `reference` and the
+/// compensator starting from `initial`.
+RunResult run(PlantIo& plant, const engine::SineReference& reference, const engine::RuleBase& initial,
+              const RuntimeConfig& config, const SampleSink& sink = {});
+
+}  // namespace ehlc::rt

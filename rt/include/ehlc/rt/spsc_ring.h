@@ -1,0 +1,69 @@
+// Bounded lock-free single-producer/single-consumer ring. The fast control thread pushes one
+// sample per tick to the learner and to telemetry; a full ring drops the sample and counts
+// it, it never blocks the producer.
+//
+// Thread ownership: try_push() and overflows() are producer-only; try_pop() and size() are
+// consumer-only (size() is a snapshot). Capacity is a power of two, fixed at compile time,
+// storage inline: no allocation after construction.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <new>
+#include <optional>
+#include <type_traits>
+
+namespace ehlc::rt {
+
+template <typename T, std::size_t Capacity>
+class SpscRing {
+  static_assert(Capacity >= 2 && (Capacity & (Capacity - 1)) == 0, "capacity must be a power of two");
+  static_assert(std::is_trivially_copyable_v<T>, "elements are copied by value between threads");
+
+ public:
+  /// Producer only. False (and the overflow counted) when the ring is full. Wait-free.
+  bool try_push(const T& value) noexcept {
+    const std::uint64_t head = head_.load(std::memory_order_relaxed);  // only the producer writes head_
+    // acquire: pairs with the consumer's release store of tail_, so the slot it freed is
+    // really free before we overwrite it.
+    const std::uint64_t tail = tail_.load(std::memory_order_acquire);
+    if (head - tail == Capacity) {
+      overflows_.store(overflows_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+      return false;
+    }
+    slots_[head & (Capacity - 1)] = value;
+    // release: publishes the slot's contents before the new head; pairs with the acquire
+    // load of head_ in try_pop().
+    head_.store(head + 1, std::memory_order_release);
+    return true;
+  }
+
+  /// Consumer only. The oldest element, or nothing when empty. Wait-free.
+  std::optional<T> try_pop() noexcept {
+    const std::uint64_t tail = tail_.load(std::memory_order_relaxed);  // only the consumer writes tail_
+    // acquire: pairs with the producer's release store of head_, so the slot is fully written.
+    const std::uint64_t head = head_.load(std::memory_order_acquire);
+    if (head == tail) return std::nullopt;
+    T value = slots_[tail & (Capacity - 1)];
+    // release: the slot has been read before the producer may reuse it; pairs with the
+    // acquire load of tail_ in try_push().
+    tail_.store(tail + 1, std::memory_order_release);
+    return value;
+  }
+
+  /// Elements dropped because the ring was full (producer's count; relaxed read elsewhere).
+  [[nodiscard]] std::uint64_t overflows() const noexcept { return overflows_.load(std::memory_order_relaxed); }
+
+  static constexpr std::size_t capacity() noexcept { return Capacity; }
+
+ private:
+  // Producer and consumer indices on separate cache lines, so they do not false-share.
+  alignas(64) std::atomic<std::uint64_t> head_{0};
+  alignas(64) std::atomic<std::uint64_t> tail_{0};
+  alignas(64) std::atomic<std::uint64_t> overflows_{0};
+  alignas(64) std::array<T, Capacity> slots_{};
+};
+
+}  // namespace ehlc::rt

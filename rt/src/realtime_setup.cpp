@@ -1,0 +1,69 @@
+#include "ehlc/rt/realtime_setup.h"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <cerrno>
+#include <cstring>
+
+namespace ehlc::rt {
+namespace {
+
+[[gnu::noinline]] void prefault_stack(std::size_t bytes) {
+  // Touch the stack pages the thread will use so the first deep call does not page-fault.
+  volatile unsigned char* buf = static_cast<volatile unsigned char*>(__builtin_alloca(bytes));
+  for (std::size_t i = 0; i < bytes; i += 4096) buf[i] = 0;
+}
+
+}  // namespace
+
+std::string RealtimeReport::summary() const {
+  std::string s;
+  for (const auto& a : applied) s += "applied: " + a + "\n";
+  for (const auto& n : not_applied) s += "NOT applied: " + n + "\n";
+  return s;
+}
+
+RealtimeReport apply_realtime_to_this_thread(const ThreadRealtimeConfig& c, const char* name) {
+  RealtimeReport r;
+  if (!c.enabled) {
+    r.not_applied.push_back(std::string(name) + ": real-time settings off (normal scheduling)");
+    return r;
+  }
+  const std::string who = std::string(name) + ": ";
+  if (c.lock_memory) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      r.applied.push_back(who + "mlockall(MCL_CURRENT | MCL_FUTURE)");
+    } else {
+      r.not_applied.push_back(who + "mlockall: " + std::strerror(errno) + " (needs CAP_IPC_LOCK or a memlock limit)");
+    }
+  }
+  if (c.cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(static_cast<unsigned>(c.cpu), &set);
+    const int err = pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+    if (err == 0) {
+      r.applied.push_back(who + "pinned to CPU " + std::to_string(c.cpu));
+    } else {
+      r.not_applied.push_back(who + "CPU affinity " + std::to_string(c.cpu) + ": " + std::strerror(err));
+    }
+  }
+  sched_param param{};
+  param.sched_priority = c.priority;
+  const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+  if (err == 0) {
+    r.applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority));
+  } else {
+    r.not_applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority) + ": " + std::strerror(err) +
+                            " (needs CAP_SYS_NICE or an rtprio limit)");
+  }
+  if (c.prefault_stack_bytes > 0) {
+    prefault_stack(c.prefault_stack_bytes);
+    r.applied.push_back(who + "prefaulted " + std::to_string(c.prefault_stack_bytes / 1024) + " KiB of stack");
+  }
+  return r;
+}
+
+}  // namespace ehlc::rt

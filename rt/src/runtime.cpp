@@ -1,0 +1,368 @@
+#include "ehlc/rt/runtime.h"
+
+#include <time.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <memory>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "ehlc/rt/control_tick.h"
+#include "ehlc/rt/snapshot_buffer.h"
+#include "ehlc/rt/spsc_ring.h"
+
+namespace ehlc::rt {
+namespace {
+
+constexpr std::size_t kRingCapacity = 8192;
+using SampleRing = SpscRing<TickSample, kRingCapacity>;
+
+struct Snapshot {
+  engine::RuleBase rules;
+  std::uint64_t version = 0;
+  std::uint64_t activation_tick = 0;
+};
+
+std::int64_t now_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+void sleep_until_ns(std::int64_t deadline) noexcept {
+  timespec ts{};
+  ts.tv_sec = deadline / 1'000'000'000;
+  ts.tv_nsec = deadline % 1'000'000'000;
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+void hash_command(std::uint64_t& h, double command) noexcept {
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &command, sizeof bits);
+  for (int i = 0; i < 8; ++i) {
+    h ^= (bits >> (8 * i)) & 0xffU;
+    h *= 0x100000001b3ULL;
+  }
+}
+
+// The slow side's learning step: learn a batch on the private rule base, validate the result,
+// keep the last good one.
+class BatchLearner {
+ public:
+  BatchLearner(const engine::RuleBase& initial, const RuntimeConfig& c)
+      : rules_(initial), last_good_(initial), learner_(c.learning), bound_(c.consequent_bound_rad_s) {}
+
+  /// True when the batch was learnt and the result accepted; false: rejected, reverted.
+  bool learn(const std::vector<TickSample>& batch) {
+    for (const TickSample& s : batch) {
+      const std::array<double, 3> x{s.y_ref_m, s.v_m_s, s.y_m};
+      (void)learner_.update(rules_, x, s.omega_rad_s);
+    }
+    for (const engine::Rule& r : rules_.rules()) {
+      if (!r.is_null() && !(std::abs(r.consequent) <= bound_)) {
+        rules_ = last_good_;
+        return false;
+      }
+    }
+    last_good_ = rules_;
+    ++version_;
+    return true;
+  }
+  [[nodiscard]] const engine::RuleBase& rules() const noexcept { return rules_; }
+  [[nodiscard]] std::uint64_t version() const noexcept { return version_; }
+
+ private:
+  engine::RuleBase rules_;
+  engine::RuleBase last_good_;
+  engine::OnlineLearner learner_;
+  double bound_;
+  std::uint64_t version_ = 0;
+};
+
+bool learnt_batch(const RuntimeConfig& c, std::uint64_t batch_end) noexcept {
+  return c.learn && batch_end >= c.learn_from_tick;
+}
+
+// ---- kSingleThread: the reference execution ----
+RunResult run_single(PlantIo& plant, const engine::SineReference& ref, const engine::RuleBase& initial,
+                     const RuntimeConfig& c, const SampleSink& sink) {
+  RunResult result(initial);
+  ControlTick fast(c, plant, ref);
+  BatchLearner learner(initial, c);
+  engine::RuleBase active = initial;
+  std::uint64_t active_version = 0;
+  std::deque<Snapshot> pending;
+  std::vector<TickSample> batch;
+  batch.reserve(c.batch_ticks);
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  for (std::uint64_t t = 0; t < c.ticks; ++t) {
+    while (!pending.empty() && pending.front().activation_tick == t) {
+      active = pending.front().rules;
+      active_version = pending.front().version;
+      pending.pop_front();
+      ++result.stats.snapshots_applied;
+    }
+    const std::int64_t start = now_ns();
+    fast.read_from_rt(t, result.stats);
+    const engine::Inference comp = c.compensate ? fast.compensation_from_rt(active) : engine::Inference{};
+    const TickSample s = fast.write_from_rt(t, comp.defined ? comp.value : 0.0, comp.null_weight, active_version);
+    result.stats.compute.record(now_ns() - start);
+    hash_command(hash, s.omega_ref_rad_s);
+    if (sink) sink(s);
+    batch.push_back(s);
+    if ((t + 1) % c.batch_ticks == 0) {
+      if (learnt_batch(c, t)) {
+        if (!learner.learn(batch)) ++result.snapshots_rejected;
+        pending.push_back({learner.rules(), learner.version(), t + c.activation_lag_ticks});
+        ++result.snapshots_published;
+      }
+      batch.clear();
+    }
+  }
+  result.stats.ticks = c.ticks;
+  result.command_hash = hash;
+  result.final_rules = learner.rules();
+  return result;
+}
+
+// ---- kLegacy: the paper's serial loop with extrapolation ----
+RunResult run_legacy(PlantIo& plant, const engine::SineReference& ref, const engine::RuleBase& initial,
+                     const RuntimeConfig& c, const SampleSink& sink) {
+  RunResult result(initial);
+  ControlTick fast(c, plant, ref);
+  BatchLearner learner(initial, c);
+  std::vector<TickSample> batch;
+  batch.reserve(c.batch_ticks);
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  double c_prev = 0.0;
+  double c_cur = 0.0;
+  double applied = 0.0;
+  double null_weight = 1.0;
+  TickSample cycle_start{};  // the data the next compensation is computed from (one cycle old)
+  bool have_cycle_start = false;
+  for (std::uint64_t t = 0; t < c.ticks; ++t) {
+    const std::int64_t start = now_ns();
+    fast.read_from_rt(t, result.stats);
+    if (t % c.batch_ticks == 0) {
+      // One serial cycle: learn from the last cycle, then compute the compensation from the
+      // sample read at the previous cycle's start, and extrapolate it over the delay.
+      if (!batch.empty() && learnt_batch(c, t - 1)) {
+        if (!learner.learn(batch)) ++result.snapshots_rejected;
+        ++result.snapshots_published;
+        ++result.stats.snapshots_applied;
+      }
+      batch.clear();
+      if (have_cycle_start && c.compensate) {
+        const std::array<double, 3> x{cycle_start.y_ref_m, cycle_start.v_m_s, cycle_start.y_m};
+        const engine::Inference inf = learner.rules().infer(x);
+        c_prev = c_cur;
+        c_cur = inf.defined ? inf.value : 0.0;
+        applied = c_cur + (c_cur - c_prev);
+        null_weight = inf.null_weight;
+      }
+    }
+    const TickSample s = fast.write_from_rt(t, c.compensate ? applied : 0.0, null_weight, learner.version());
+    if (t % c.batch_ticks == 0) {
+      cycle_start = s;
+      have_cycle_start = true;
+    }
+    result.stats.compute.record(now_ns() - start);
+    hash_command(hash, s.omega_ref_rad_s);
+    if (sink) sink(s);
+    batch.push_back(s);
+  }
+  result.stats.ticks = c.ticks;
+  result.command_hash = hash;
+  result.final_rules = learner.rules();
+  return result;
+}
+
+// ---- kLockstep and kRealtime: two threads ----
+RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const engine::RuleBase& initial,
+                       const RuntimeConfig& c, const SampleSink& sink) {
+  RunResult result(initial);
+  const bool lockstep = c.mode == Mode::kLockstep;
+  SnapshotBuffer<Snapshot> buffer(Snapshot{initial, 0, 0});
+  auto learner_ring = std::make_unique<SampleRing>();
+  auto telemetry_ring = std::make_unique<SampleRing>();
+  std::atomic<bool> fast_done{false};  // release by the fast thread at its end, acquire by the others
+  std::atomic<bool> learner_done{false};
+  RealtimeReport fast_report;
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+
+  std::thread slow([&] {
+    const RealtimeReport rep =
+        lockstep ? RealtimeReport{} : apply_realtime_to_this_thread(c.slow_thread, "learner thread");
+    result.realtime.applied.insert(result.realtime.applied.end(), rep.applied.begin(), rep.applied.end());
+    result.realtime.not_applied.insert(result.realtime.not_applied.end(), rep.not_applied.begin(),
+                                       rep.not_applied.end());
+    BatchLearner learner(initial, c);
+    std::vector<TickSample> batch;
+    batch.reserve(c.batch_ticks);
+    std::uint64_t expected = 0;
+    bool broken = false;
+    for (;;) {
+      // Real time: once the fast loop has ended, what is left would only activate after the
+      // end. Lockstep learns every batch, to end with the reference's rule base.
+      if (!lockstep && fast_done.load(std::memory_order_acquire)) break;
+      const std::optional<TickSample> s = learner_ring->try_pop();
+      if (!s) {
+        if (fast_done.load(std::memory_order_acquire)) break;  // acquire: every push is visible now
+        std::this_thread::yield();
+        continue;
+      }
+      broken = broken || s->tick != expected;  // a sample was dropped (ring overflow)
+      expected = s->tick + 1;
+      batch.push_back(*s);
+      if ((s->tick + 1) % c.batch_ticks != 0) continue;
+      if (learnt_batch(c, s->tick)) {
+        if (c.injected_learner_delay.count() > 0) std::this_thread::sleep_for(c.injected_learner_delay);
+        if (broken || !learner.learn(batch)) ++result.snapshots_rejected;
+        Snapshot* slot = nullptr;
+        while ((slot = buffer.write_slot(std::chrono::milliseconds(100))) == nullptr) {
+          ++result.publish_timeouts;
+          if (fast_done.load(std::memory_order_acquire)) break;
+        }
+        if (slot != nullptr) {
+          slot->rules = learner.rules();
+          slot->version = learner.version();
+          slot->activation_tick = s->tick + c.activation_lag_ticks;
+          buffer.publish();
+          ++result.snapshots_published;
+        }
+      }
+      batch.clear();
+      broken = false;
+    }
+    result.final_rules = learner.rules();
+    learner_done.store(true, std::memory_order_release);
+  });
+
+  std::thread telemetry;
+  if (sink) {
+    telemetry = std::thread([&] {
+      for (;;) {
+        const std::optional<TickSample> s = telemetry_ring->try_pop();
+        if (s) {
+          sink(*s);
+          continue;
+        }
+        if (fast_done.load(std::memory_order_acquire) && !telemetry_ring->try_pop().has_value()) break;
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+    });
+  }
+
+  std::thread fast_thread([&] {
+    if (!lockstep) fast_report = apply_realtime_to_this_thread(c.fast_thread, "fast thread");
+    ControlTick fast(c, plant, ref);
+    const std::int64_t loop_start = now_ns();
+    LoopStats& stats = result.stats;
+    std::int64_t deadline = now_ns() + c.period_ns;
+    for (std::uint64_t t = 0; t < c.ticks; ++t) {
+      std::int64_t start = 0;
+      if (lockstep) {
+        const bool due = t >= c.activation_lag_ticks && (t - c.activation_lag_ticks + 1) % c.batch_ticks == 0 &&
+                         learnt_batch(c, t - c.activation_lag_ticks);
+        if (due) {
+          if (buffer.peek_from_rt() == nullptr) {
+            ++stats.lockstep_waits;
+            while (buffer.peek_from_rt() == nullptr) std::this_thread::yield();
+          }
+          (void)buffer.take_from_rt();
+          ++stats.snapshots_applied;
+        }
+        start = now_ns();
+      } else {
+        sleep_until_ns(deadline);
+        start = now_ns();
+        stats.wake_latency.record(start - deadline);
+        const Snapshot* next = buffer.peek_from_rt();
+        if (next != nullptr && next->activation_tick <= t) {
+          const std::uint64_t delay = t - next->activation_tick;
+          (void)buffer.take_from_rt();
+          ++stats.snapshots_applied;
+          if (delay > 0) {
+            ++stats.late_snapshots;
+            if (delay > stats.max_snapshot_delay_ticks) stats.max_snapshot_delay_ticks = delay;
+          }
+        }
+      }
+      const Snapshot& active = buffer.current_from_rt();
+      fast.read_from_rt(t, stats);
+      const engine::Inference comp = c.compensate ? fast.compensation_from_rt(active.rules) : engine::Inference{};
+      const TickSample s = fast.write_from_rt(t, comp.defined ? comp.value : 0.0, comp.null_weight, active.version);
+      (void)learner_ring->try_push(s);
+      if (sink) (void)telemetry_ring->try_push(s);
+      hash_command(hash, s.omega_ref_rad_s);
+      const std::int64_t end = now_ns();
+      stats.compute.record(end - start);
+      if (!lockstep) {
+        if (end > deadline + c.period_ns) ++stats.overruns;
+        deadline += c.period_ns;
+      }
+    }
+    stats.ticks = c.ticks;
+    stats.loop_wall_ns = now_ns() - loop_start;
+    // release: pairs with the acquire loads in the learner and telemetry threads, so they see
+    // every sample pushed before it.
+    fast_done.store(true, std::memory_order_release);
+  });
+
+  fast_thread.join();
+  slow.join();
+  if (telemetry.joinable()) telemetry.join();
+  result.realtime.applied.insert(result.realtime.applied.end(), fast_report.applied.begin(), fast_report.applied.end());
+  result.realtime.not_applied.insert(result.realtime.not_applied.end(), fast_report.not_applied.begin(),
+                                     fast_report.not_applied.end());
+  result.command_hash = hash;
+  result.learner_ring_overflows = learner_ring->overflows();
+  result.telemetry_ring_overflows = telemetry_ring->overflows();
+  return result;
+}
+
+}  // namespace
+
+const char* mode_name(Mode m) noexcept {
+  switch (m) {
+    case Mode::kSingleThread: return "single-thread";
+    case Mode::kLockstep: return "lockstep";
+    case Mode::kRealtime: return "realtime";
+    case Mode::kLegacy: return "legacy";
+  }
+  return "?";
+}
+
+void validate(const RuntimeConfig& c, const engine::RuleBase& initial) {
+  if (initial.input_count() != 3) throw std::invalid_argument("the compensator h*(y_ref, v, y) needs 3 inputs");
+  if (c.period_ns < 10'000 || c.period_ns > 1'000'000'000) {
+    throw std::invalid_argument("period_ns must be in [10 us, 1 s]");
+  }
+  if (c.batch_ticks == 0) throw std::invalid_argument("batch_ticks must be >= 1");
+  if (c.activation_lag_ticks == 0) throw std::invalid_argument("activation_lag_ticks must be >= 1");
+  if (c.batch_ticks + c.activation_lag_ticks > kRingCapacity / 2) {
+    throw std::invalid_argument("batch_ticks + activation_lag_ticks must be at most " +
+                                std::to_string(kRingCapacity / 2) + " (the sample ring's half capacity)");
+  }
+  if (!(c.consequent_bound_rad_s > 0)) throw std::invalid_argument("consequent_bound_rad_s must be > 0");
+  (void)engine::OnlineLearner(c.learning);  // validates the learning configuration
+}
+
+RunResult run(PlantIo& plant, const engine::SineReference& reference, const engine::RuleBase& initial,
+              const RuntimeConfig& config, const SampleSink& sink) {
+  validate(config, initial);
+  switch (config.mode) {
+    case Mode::kSingleThread: return run_single(plant, reference, initial, config, sink);
+    case Mode::kLegacy: return run_legacy(plant, reference, initial, config, sink);
+    case Mode::kLockstep:
+    case Mode::kRealtime: return run_threaded(plant, reference, initial, config, sink);
+  }
+  throw std::invalid_argument("unknown runtime mode");
+}
+
+}  // namespace ehlc::rt

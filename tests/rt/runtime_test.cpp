@@ -1,0 +1,160 @@
+#include "ehlc/rt/runtime.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "../support/alloc_guard.h"
+#include "ehlc/rt/control_tick.h"
+#include "ehlc/rt/snapshot_buffer.h"
+#include "ehlc/rt/spsc_ring.h"
+
+namespace ehlc::rt {
+namespace {
+
+using engine::Partition;
+using engine::RuleBase;
+
+// The compensator h*(y_ref, v, y) on the rig's ranges, empty: everything it knows it learns.
+RuleBase empty_compensator() {
+  return RuleBase({Partition::uniform("y_ref", 0.0, 0.25, 15), Partition::uniform("v", -0.05, 0.05, 15),
+                   Partition::uniform("y", 0.0, 0.25, 15)},
+                  "omega");
+}
+
+constexpr engine::SineReference kSine{0.125, 0.05, 0.1};
+
+RunResult run_mode(Mode mode, std::uint64_t ticks, std::uint32_t lag = 200, SampleSink sink = {}) {
+  engine::Actuator plant{engine::ActuatorParams{}};
+  plant.reset(kSine.at(0.0));
+  SimulatedPlant io(plant, 1e-3);
+  RuntimeConfig c;
+  c.mode = mode;
+  c.ticks = ticks;
+  c.activation_lag_ticks = lag;
+  return run(io, kSine, empty_compensator(), c, sink);
+}
+
+TEST(Runtime, SingleThreadLockstepAndRealtimeGiveTheSameCommands) {
+  const RunResult single = run_mode(Mode::kSingleThread, 4000, 400);
+  const RunResult lockstep = run_mode(Mode::kLockstep, 4000, 400);
+  const RunResult realtime = run_mode(Mode::kRealtime, 4000, 400);
+  std::printf("  single %016llx, lockstep %016llx, realtime %016llx; %llu snapshots applied, realtime: %llu late, "
+              "%llu overruns, wake-up %s\n",
+              static_cast<unsigned long long>(single.command_hash), static_cast<unsigned long long>(lockstep.command_hash),
+              static_cast<unsigned long long>(realtime.command_hash),
+              static_cast<unsigned long long>(single.stats.snapshots_applied),
+              static_cast<unsigned long long>(realtime.stats.late_snapshots),
+              static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str());
+  EXPECT_GT(single.stats.snapshots_applied, 15U);  // learning really changed the compensator
+  EXPECT_EQ(lockstep.command_hash, single.command_hash);
+  EXPECT_EQ(lockstep.stats.snapshots_applied, single.stats.snapshots_applied);
+  EXPECT_EQ(lockstep.final_rules, single.final_rules);
+  // Real time equals the reference when no snapshot was late (a 400 ms lag for a learning
+  // step of microseconds); a late one is counted and would explain a difference.
+  ASSERT_EQ(realtime.stats.late_snapshots, 0U) << "a snapshot was late: the machine stalled the learner";
+  EXPECT_EQ(realtime.command_hash, single.command_hash);
+  EXPECT_EQ(realtime.stats.ticks, 4000U);
+  EXPECT_EQ(realtime.stats.wake_latency.count(), 4000U);
+}
+
+TEST(Runtime, WithoutLearningTheCompensatorStaysAsItWas) {
+  engine::Actuator plant{engine::ActuatorParams{}};
+  SimulatedPlant io(plant, 1e-3);
+  RuntimeConfig c;
+  c.mode = Mode::kLockstep;
+  c.ticks = 2000;
+  c.learn = false;
+  const RunResult r = run(io, kSine, empty_compensator(), c);
+  EXPECT_EQ(r.snapshots_published, 0U);
+  EXPECT_EQ(r.final_rules, empty_compensator());
+}
+
+TEST(Runtime, LegacySerialLoopRunsAndDiffersFromTheDoubleBuffer) {
+  const RunResult legacy = run_mode(Mode::kLegacy, 4000);
+  const RunResult single = run_mode(Mode::kSingleThread, 4000);
+  EXPECT_NE(legacy.command_hash, single.command_hash);
+  EXPECT_GT(legacy.snapshots_published, 15U);
+}
+
+TEST(Runtime, ASlowLearnerDelaysOnlyTheSnapshots) {
+  engine::Actuator plant{engine::ActuatorParams{}};
+  SimulatedPlant io(plant, 1e-3);
+  RuntimeConfig c;
+  c.mode = Mode::kRealtime;
+  c.ticks = 3000;
+  c.injected_learner_delay = std::chrono::seconds(1);
+  const RunResult r = run(io, kSine, empty_compensator(), c);
+  const double wall_s = static_cast<double>(r.stats.loop_wall_ns) * 1e-9;
+  std::printf("  slow learner: %llu snapshots applied, %llu late (up to %llu ticks), compute %s, %llu overruns\n",
+              static_cast<unsigned long long>(r.stats.snapshots_applied),
+              static_cast<unsigned long long>(r.stats.late_snapshots),
+              static_cast<unsigned long long>(r.stats.max_snapshot_delay_ticks), r.stats.compute.summary_us().c_str(),
+              static_cast<unsigned long long>(r.stats.overruns));
+  EXPECT_EQ(r.stats.ticks, 3000U);
+  EXPECT_GT(r.stats.late_snapshots, 0U);
+  EXPECT_GT(r.stats.max_snapshot_delay_ticks, 500U);
+  // No tick waited for the learner: the longest tick is far below the learner's 1 s.
+  EXPECT_LT(r.stats.compute.max_ns(), 100'000'000U);
+  // The loop kept its period: 3000 ticks of 1 ms took about 3 s, not 1 s per batch on top.
+  std::printf("  fast loop wall time %.3f s for 3000 ticks of 1 ms\n", wall_s);
+  EXPECT_LT(wall_s, 3.5);
+}
+
+TEST(Runtime, RejectsInvalidConfigurations) {
+  engine::Actuator plant{engine::ActuatorParams{}};
+  SimulatedPlant io(plant, 1e-3);
+  RuntimeConfig c;
+  c.batch_ticks = 0;
+  EXPECT_THROW(run(io, kSine, empty_compensator(), c), std::invalid_argument);
+  c = RuntimeConfig{};
+  c.activation_lag_ticks = 0;
+  EXPECT_THROW(run(io, kSine, empty_compensator(), c), std::invalid_argument);
+  c = RuntimeConfig{};
+  c.activation_lag_ticks = 5000;
+  EXPECT_THROW(run(io, kSine, empty_compensator(), c), std::invalid_argument);
+}
+
+TEST(RealTime, AControlTickMakesNoHeapCallAndTakesNoLock) {
+  if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
+  engine::Actuator plant{engine::ActuatorParams{}};
+  SimulatedPlant io(plant, 1e-3);
+  RuntimeConfig c;
+  RuleBase h = empty_compensator();
+  for (std::uint32_t cell = 0; cell < h.cell_count(); cell += 3) h.set_rule(cell, 10.0, 1.0F);
+  struct Snap {
+    RuleBase rules;
+    std::uint64_t version;
+  };
+  SnapshotBuffer<Snap> buffer(Snap{h, 0});
+  SpscRing<TickSample, 1024> ring;
+  ControlTick tick(c, io, kSine);
+  LoopStats stats;
+  std::uint64_t version_sum = 0;
+  test::AllocationGuard guard;
+  for (std::uint64_t t = 0; t < 2000; ++t) {
+    const Snap& s = buffer.take_from_rt();
+    tick.read_from_rt(t, stats);
+    const engine::Inference comp = tick.compensation_from_rt(s.rules);
+    const TickSample sample = tick.write_from_rt(t, comp.defined ? comp.value : 0.0, comp.null_weight, s.version);
+    (void)ring.try_push(sample);
+    stats.compute.record(static_cast<std::int64_t>(t));
+    version_sum += sample.snapshot_version;
+  }
+  EXPECT_EQ(guard.calls(), 0U);
+  EXPECT_EQ(guard.lock_calls(), 0U);
+  EXPECT_GT(ring.overflows(), 0U);  // the ring filled up and the tick went on
+  EXPECT_EQ(version_sum, 0U);
+}
+
+TEST(RealTime, TheLockCounterSeesALock) {
+  if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
+  std::mutex m;
+  test::AllocationGuard guard;
+  { std::lock_guard<std::mutex> lock(m); }
+  EXPECT_GE(guard.lock_calls(), 1U);
+}
+
+}  // namespace
+}  // namespace ehlc::rt
