@@ -4,9 +4,11 @@
 //   ehlc model info FILE                   describe a saved rule base
 //   ehlc model export-fll FILE [-o OUT]    convert a saved rule base to fuzzylite's FLL
 //   ehlc plant [--params FILE] [--out DIR] characterise the simulated actuator, with figures
+//   ehlc control [--mode M] [--seconds S]  run the control runtime against the simulated actuator
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +20,7 @@
 #include "ehlc/engine/persistence.h"
 #include "embedded_scenarios.h"
 #include "engine_demo.h"
+#include "control_command.h"
 #include "plant_command.h"
 
 namespace {
@@ -123,11 +126,52 @@ int main(int argc, char** argv) {
   plant_cmd->add_option("-o,--out", plant_out, "Output directory")->capture_default_str();
   plant_cmd->add_flag("--no-plots", no_plots, "Write the CSV files only");
 
+  io::ControlOptions control;
+  std::string control_params;
+  std::string mode = "lockstep";
+  double seconds = 20.0;
+  double period_us = 1000.0;
+  double learn_from_s = 0.0;
+  bool no_learn = false;
+  bool no_comp = false;
+  CLI::App* control_cmd = app.add_subcommand("control", "Run the control runtime (P + fuzzy compensator, online learning) on the simulated actuator");
+  control_cmd->add_option("--mode", mode, "single-thread, lockstep, realtime or legacy")
+      ->check(CLI::IsMember({"single-thread", "lockstep", "realtime", "legacy"}))
+      ->capture_default_str();
+  control_cmd->add_option("--seconds", seconds, "Run length in plant seconds")->check(CLI::Range(0.001, 1e6))->capture_default_str();
+  control_cmd->add_option("--period-us", period_us, "Control period (1000 = 1 kHz, 100 = 10 kHz)")
+      ->check(CLI::Range(10.0, 1e6))
+      ->capture_default_str();
+  control_cmd->add_option("--batch", control.runtime.batch_ticks, "Learning batch in ticks")->check(CLI::Range(1, 4000))->capture_default_str();
+  control_cmd->add_option("--lag", control.runtime.activation_lag_ticks, "Snapshot activation lag in ticks")
+      ->check(CLI::Range(1, 4000))
+      ->capture_default_str();
+  control_cmd->add_option("--learn-from", learn_from_s, "Switch learning on at this time (s)")->check(CLI::Range(0.0, 1e6));
+  control_cmd->add_flag("--no-learn", no_learn, "Keep the compensator fixed");
+  control_cmd->add_flag("--no-compensation", no_comp, "The P regulator alone");
+  control_cmd->add_option("--model", control.model_path, "Initial compensator h*(y_ref, v, y) (.ehlc)")->check(CLI::ExistingFile);
+  control_cmd->add_option("--params", control_params, "Plant parameter file")->check(CLI::ExistingFile);
+  control_cmd->add_option("--csv", control.csv_path, "Write telemetry, one row per tick");
+  control_cmd->add_flag("--rt", control.realtime_setup, "Real-time setup: fast thread SCHED_FIFO 80 on CPU 1, mlockall");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (run_cmd->parsed()) run(scenario, out_dir);
     if (info_cmd->parsed()) model_info(model_path);
     if (fll_cmd->parsed()) export_fll(model_path, fll_out);
+    if (control_cmd->parsed()) {
+      control.runtime.mode = mode == "single-thread" ? rt::Mode::kSingleThread
+                             : mode == "realtime"    ? rt::Mode::kRealtime
+                             : mode == "legacy"      ? rt::Mode::kLegacy
+                                                     : rt::Mode::kLockstep;
+      control.runtime.period_ns = static_cast<std::int64_t>(period_us * 1e3);
+      control.runtime.ticks = static_cast<std::uint64_t>(std::llround(seconds * 1e6 / period_us));
+      control.runtime.learn = !no_learn;
+      control.runtime.compensate = !no_comp;
+      control.runtime.learn_from_tick = static_cast<std::uint64_t>(std::llround(learn_from_s * 1e6 / period_us));
+      std::cout << "ehlc control: P regulator + fuzzy compensator h*(y_ref, v, y) on the simulated actuator\n";
+      io::run_control_command(io::load_plant(control_params), control, std::cout);
+    }
     if (plant_cmd->parsed()) {
       const io::PlantConfig plant = io::load_plant(plant_params);
       const char* script_env = std::getenv("EHLC_PLOT_DIR");

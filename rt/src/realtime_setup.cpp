@@ -50,14 +50,16 @@ RealtimeReport apply_realtime_to_this_thread(const ThreadRealtimeConfig& c, cons
       r.not_applied.push_back(who + "CPU affinity " + std::to_string(c.cpu) + ": " + std::strerror(err));
     }
   }
-  sched_param param{};
-  param.sched_priority = c.priority;
-  const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
-  if (err == 0) {
-    r.applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority));
-  } else {
-    r.not_applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority) + ": " + std::strerror(err) +
-                            " (needs CAP_SYS_NICE or an rtprio limit)");
+  if (c.fifo) {
+    sched_param param{};
+    param.sched_priority = c.priority;
+    const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+    if (err == 0) {
+      r.applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority));
+    } else {
+      r.not_applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority) + ": " + std::strerror(err) +
+                              (err == EPERM ? " (needs CAP_SYS_NICE or an rtprio limit)" : ""));
+    }
   }
   if (c.prefault_stack_bytes > 0) {
     prefault_stack(c.prefault_stack_bytes);

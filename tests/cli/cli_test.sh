@@ -52,5 +52,15 @@ grep -q "load   0 kg: at rest for omega in" "$work/out" || { echo "FAIL: plant s
 sed 's/^rod_m = .*/rod_m = 0.045/' "$src/scenarios/plant/lab-rig.toml" >"$work/bad-rig.toml"
 expect_error "inconsistent plant" "rod_m must be > 0 and smaller than bore_m" "$ehlc" plant --params "$work/bad-rig.toml" -o "$work/bad-plant"
 
+check "control, lockstep" "$ehlc" control --seconds 4
+grep -q "snapshots   20 published, 19 applied, 0 rejected" "$work/out" || { echo "FAIL: control lockstep"; cat "$work/out"; failures=$((failures + 1)); }
+hash_lockstep=$(grep "commands" "$work/out")
+check "control, single thread" "$ehlc" control --seconds 4 --mode single-thread --csv "$work/control.csv"
+[ "$(grep "commands" "$work/out")" = "$hash_lockstep" ] || { echo "FAIL: single-thread and lockstep commands differ"; failures=$((failures + 1)); }
+[ "$(wc -l <"$work/control.csv")" -eq 4001 ] || { echo "FAIL: telemetry CSV should have 4000 rows"; failures=$((failures + 1)); }
+check "control, real time with the real-time setup" "$ehlc" control --seconds 1 --mode realtime --rt
+grep -q "^wake-up" "$work/out" && grep -q "^rt " "$work/out" || { echo "FAIL: control realtime report"; cat "$work/out"; failures=$((failures + 1)); }
+expect_error "control with a bad mode" "--mode" "$ehlc" control --mode fastest
+
 if [ "$failures" -eq 0 ]; then echo "cli: all checks passed"; fi
 exit "$failures"

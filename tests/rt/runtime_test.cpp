@@ -4,6 +4,9 @@
 
 #include <chrono>
 #include <cstdio>
+#include <mutex>
+#include <string>
+#include <thread>
 
 #include "../support/alloc_guard.h"
 #include "ehlc/rt/control_tick.h"
@@ -146,6 +149,22 @@ TEST(RealTime, AControlTickMakesNoHeapCallAndTakesNoLock) {
   EXPECT_EQ(guard.lock_calls(), 0U);
   EXPECT_GT(ring.overflows(), 0U);  // the ring filled up and the tick went on
   EXPECT_EQ(version_sum, 0U);
+}
+
+TEST(RealtimeSetup, ReportsWhatCouldNotBeApplied) {
+  ThreadRealtimeConfig c;
+  c.enabled = true;
+  c.cpu = 4095;       // no such CPU
+  c.priority = 1000;  // no such priority
+  RealtimeReport report;
+  std::thread t([&] { report = apply_realtime_to_this_thread(c, "probe"); });
+  t.join();
+  const std::string s = report.summary();
+  EXPECT_NE(s.find("NOT applied: probe: CPU affinity 4095"), std::string::npos) << s;
+  EXPECT_NE(s.find("NOT applied: probe: SCHED_FIFO priority 1000"), std::string::npos) << s;
+  EXPECT_NE(s.find("applied: probe: prefaulted 256 KiB of stack"), std::string::npos) << s;
+  ThreadRealtimeConfig off;
+  EXPECT_NE(apply_realtime_to_this_thread(off, "idle").summary().find("real-time settings off"), std::string::npos);
 }
 
 TEST(RealTime, TheLockCounterSeesALock) {

@@ -10,6 +10,7 @@ namespace ehlc::rt {
 
 struct ThreadRealtimeConfig {
   bool enabled = false;   ///< false: leave the thread as it is
+  bool fifo = true;       ///< SCHED_FIFO at `priority`; false: keep normal scheduling
   int priority = 80;      ///< SCHED_FIFO priority (1-99)
   int cpu = -1;           ///< CPU to pin to; -1 = no pinning
   bool lock_memory = false;  ///< mlockall(MCL_CURRENT | MCL_FUTURE) (process-wide)

@@ -1,0 +1,135 @@
+// Costs on the fast thread's path: one control tick (snapshot take, sensor read, inference of
+// a 3-input x 15-set compensator, P regulator, command write, sample push to the learner's
+// ring), and the snapshot exchange itself: publish (the learner copying a 15^3 rule base into
+// the free slot, then the reader's take) and the take of an unchanged snapshot. The plant here is a stub that returns fixed sensors and drops the
+// command, so the tick is measured without the simulator. Ends with `figure` lines (medians).
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <string>
+
+#include "ehlc/engine/datasets.h"
+#include "ehlc/engine/extraction.h"
+#include "ehlc/rt/control_tick.h"
+#include "ehlc/rt/snapshot_buffer.h"
+#include "ehlc/rt/spsc_ring.h"
+
+namespace {
+
+using namespace ehlc;
+
+class StubPlant final : public rt::PlantIo {
+ public:
+  bool read_from_rt(std::uint64_t tick, rt::SensorTick& out) noexcept override {
+    out.tick = tick;
+    out.sensors.y_m = 0.1 + 1e-6 * static_cast<double>(tick % 1000);
+    out.sensors.v_m_s = 0.01;
+    out.sensors.omega_rad_s = 30.0;
+    return true;
+  }
+  void write_from_rt(std::uint64_t, double omega) noexcept override { last = omega; }
+  double last = 0.0;
+};
+
+struct Snapshot {
+  engine::RuleBase rules;
+  std::uint64_t version = 0;
+};
+
+engine::RuleBase trained_compensator() {
+  engine::RuleBase rb({engine::Partition::uniform("y_ref", 0.0, 0.25, 15), engine::Partition::uniform("v", -0.05, 0.05, 15),
+                       engine::Partition::uniform("y", 0.0, 0.25, 15)},
+                      "omega");
+  const engine::GeneratedData d = engine::generate({engine::Dataset::kPumpInverse, 200000, 1.0, 1.0, 7});
+  engine::extract(rb, d.inputs, d.outputs);
+  return rb;
+}
+
+const engine::RuleBase& compensator() {
+  static const engine::RuleBase rb = trained_compensator();
+  return rb;
+}
+
+void BM_ControlTick(benchmark::State& state) {
+  StubPlant plant;
+  rt::RuntimeConfig config;
+  const engine::SineReference reference;
+  rt::ControlTick tick(config, plant, reference);
+  rt::SnapshotBuffer<Snapshot> buffer(Snapshot{compensator(), 0});
+  auto ring = std::make_unique<rt::SpscRing<rt::TickSample, 8192>>();
+  rt::LoopStats stats;
+  std::uint64_t t = 0;
+  for (auto _ : state) {
+    const Snapshot& s = buffer.take_from_rt();
+    tick.read_from_rt(t, stats);
+    const engine::Inference comp = tick.compensation_from_rt(s.rules);
+    const rt::TickSample sample = tick.write_from_rt(t, comp.defined ? comp.value : 0.0, comp.null_weight, s.version);
+    benchmark::DoNotOptimize(ring->try_push(sample));
+    if ((t & 4095U) == 4095U) {  // drain outside the measured path now and then, as the learner would
+      state.PauseTiming();
+      while (ring->try_pop()) {
+      }
+      state.ResumeTiming();
+    }
+    ++t;
+  }
+}
+
+void BM_SnapshotPublish(benchmark::State& state) {
+  rt::SnapshotBuffer<Snapshot> buffer(Snapshot{compensator(), 0});
+  const engine::RuleBase& rules = compensator();
+  std::uint64_t v = 0;
+  for (auto _ : state) {
+    Snapshot* slot = buffer.write_slot(std::chrono::seconds(1));
+    slot->rules = rules;
+    slot->version = ++v;
+    buffer.publish();
+    // The reader takes it (a few ns, included), so the next publish need not wait.
+    benchmark::DoNotOptimize(&buffer.take_from_rt());
+  }
+}
+
+// The fast thread's take when nothing new was published: what it pays on almost every tick.
+void BM_SnapshotTake(benchmark::State& state) {
+  rt::SnapshotBuffer<Snapshot> buffer(Snapshot{compensator(), 0});
+  for (auto _ : state) benchmark::DoNotOptimize(&buffer.take_from_rt());
+}
+
+BENCHMARK(BM_ControlTick)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_SnapshotPublish)->Unit(benchmark::kMicrosecond)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_SnapshotTake)->Repetitions(7)->ReportAggregatesOnly(true);
+
+class MedianCollector : public benchmark::ConsoleReporter {
+ public:
+  MedianCollector() : ConsoleReporter(OO_Tabular) {}
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& r : runs) {
+      if (r.aggregate_name != "median") continue;
+      // In ns whatever the display unit.
+      medians_ns[r.run_name.function_name] =
+          r.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(r.time_unit) * 1e9;
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+  std::map<std::string, double> medians_ns;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  MedianCollector reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  std::cout.flush();
+  benchmark::Shutdown();
+  const auto& m = reporter.medians_ns;
+  auto get = [&](const std::string& k) { return m.count(k) ? m.at(k) : -1.0; };
+  std::printf("figure control_tick_median %.1f ns\n", get("BM_ControlTick"));
+  std::printf("figure snapshot_publish_median %.0f ns\n", get("BM_SnapshotPublish"));
+  std::printf("figure snapshot_take_median %.2f ns\n", get("BM_SnapshotTake"));
+  return 0;
+}
