@@ -19,6 +19,7 @@ PACKAGES=(
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
   python3-matplotlib
   clang libclang-rt-14-dev
+  rt-tests
 )
 
 install_packages() {

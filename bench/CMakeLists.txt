@@ -20,3 +20,10 @@ target_link_libraries(ehlc_bench_rt PRIVATE ehlc::rt ehlc::build_flags benchmark
 if(EHLC_BUILD_TESTS)
   add_test(NAME bench.RuntimeFigureLines COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_rt> 3)
 endif()
+
+add_executable(ehlc_bench_loop_jitter bench_loop_jitter.cpp)
+target_link_libraries(ehlc_bench_loop_jitter PRIVATE ehlc::rt ehlc::build_flags)
+if(EHLC_BUILD_TESTS)
+  add_test(NAME bench.LoopJitterFigureLines
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_loop_jitter> 6 --seconds 0.3)
+endif()

@@ -213,7 +213,13 @@ RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const e
       const std::optional<TickSample> s = learner_ring->try_pop();
       if (!s) {
         if (fast_done.load(std::memory_order_acquire)) break;  // acquire: every push is visible now
-        std::this_thread::yield();
+        // Lockstep runs as fast as it can; in real time the learner sleeps rather than spin,
+        // leaving its core (and, on a VM, the host) quiet for the fast thread.
+        if (lockstep) {
+          std::this_thread::yield();
+        } else {
+          std::this_thread::sleep_for(std::chrono::microseconds(500));
+        }
         continue;
       }
       broken = broken || s->tick != expected;  // a sample was dropped (ring overflow)
