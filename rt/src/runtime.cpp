@@ -18,7 +18,7 @@
 namespace ehlc::rt {
 namespace {
 
-constexpr std::size_t kRingCapacity = 8192;
+constexpr std::size_t kRingCapacity = 16384;  // 1.6 s of samples at 10 kHz
 using SampleRing = SpscRing<TickSample, kRingCapacity>;
 
 struct Snapshot {

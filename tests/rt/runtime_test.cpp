@@ -105,6 +105,47 @@ TEST(Runtime, ASlowLearnerDelaysOnlyTheSnapshots) {
   EXPECT_LT(wall_s, 3.5);
 }
 
+TEST(Runtime, TenKilohertzIsDeterministicAndRunsInRealTime) {
+  auto run_10khz = [](Mode mode) {
+    engine::Actuator plant{engine::ActuatorParams{}};
+    plant.reset(kSine.at(0.0));
+    SimulatedPlant io(plant, 1e-4);
+    RuntimeConfig c;
+    c.mode = mode;
+    c.period_ns = 100'000;
+    c.ticks = 10000;  // 1 s
+    c.batch_ticks = 2000;  // 200 ms batches, as at 1 kHz
+    c.activation_lag_ticks = 4000;
+    return run(io, kSine, empty_compensator(), c);
+  };
+  const RunResult single = run_10khz(Mode::kSingleThread);
+  const RunResult lockstep = run_10khz(Mode::kLockstep);
+  const RunResult realtime = run_10khz(Mode::kRealtime);
+  std::printf("  10 kHz real time: %llu ticks in %.3f s, %llu overruns, wake-up %s\n",
+              static_cast<unsigned long long>(realtime.stats.ticks), static_cast<double>(realtime.stats.loop_wall_ns) * 1e-9,
+              static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str());
+  EXPECT_EQ(lockstep.command_hash, single.command_hash);
+  EXPECT_EQ(realtime.stats.ticks, 10000U);
+  EXPECT_GE(realtime.stats.loop_wall_ns, 990'000'000);  // paced at 100 us, not free-running
+  if (realtime.stats.late_snapshots == 0) {
+    EXPECT_EQ(realtime.command_hash, single.command_hash);
+  }
+}
+
+TEST(Runtime, ALearntRuleOutOfBoundsIsRejectedAndCounted) {
+  engine::Actuator plant{engine::ActuatorParams{}};
+  plant.reset(kSine.at(0.0));
+  SimulatedPlant io(plant, 1e-3);
+  RuntimeConfig c;
+  c.mode = Mode::kLockstep;
+  c.ticks = 2000;
+  c.consequent_bound_rad_s = 1.0;  // the pump speeds it sees are far larger
+  const RunResult r = run(io, kSine, empty_compensator(), c);
+  EXPECT_EQ(r.snapshots_rejected, r.snapshots_published);
+  EXPECT_GT(r.snapshots_rejected, 5U);
+  EXPECT_EQ(r.final_rules, empty_compensator());  // every bad result dropped, the last good kept
+}
+
 TEST(Runtime, RejectsInvalidConfigurations) {
   engine::Actuator plant{engine::ActuatorParams{}};
   SimulatedPlant io(plant, 1e-3);
@@ -115,7 +156,7 @@ TEST(Runtime, RejectsInvalidConfigurations) {
   c.activation_lag_ticks = 0;
   EXPECT_THROW(run(io, kSine, empty_compensator(), c), std::invalid_argument);
   c = RuntimeConfig{};
-  c.activation_lag_ticks = 5000;
+  c.activation_lag_ticks = 9000;
   EXPECT_THROW(run(io, kSine, empty_compensator(), c), std::invalid_argument);
 }
 
