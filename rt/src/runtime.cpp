@@ -116,7 +116,7 @@ RunResult run_single(PlantIo& plant, const engine::SineReference& ref, const eng
     if (sink) sink(s);
     batch.push_back(s);
     if ((t + 1) % c.batch_ticks == 0) {
-      if (learnt_batch(c, t)) {
+      if (learnt_batch(c, t) && t + c.activation_lag_ticks < c.ticks) {  // not past the end
         if (!learner.learn(batch)) ++result.snapshots_rejected;
         pending.push_back({learner.rules(), learner.version(), t + c.activation_lag_ticks});
         ++result.snapshots_published;
@@ -209,10 +209,13 @@ RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const e
     for (;;) {
       // Real time: once the fast loop has ended, what is left would only activate after the
       // end. Lockstep learns every batch, to end with the reference's rule base.
-      if (!lockstep && fast_done.load(std::memory_order_acquire)) break;
+      // acquire: pairs with the fast thread's release store; read before the pop, so an empty
+      // ring after a done flag really is the end.
+      const bool done = fast_done.load(std::memory_order_acquire);
+      if (!lockstep && done) break;
       const std::optional<TickSample> s = learner_ring->try_pop();
       if (!s) {
-        if (fast_done.load(std::memory_order_acquire)) break;  // acquire: every push is visible now
+        if (done) break;
         // Lockstep runs as fast as it can; in real time the learner sleeps rather than spin,
         // leaving its core (and, on a VM, the host) quiet for the fast thread.
         if (lockstep) {
@@ -226,7 +229,7 @@ RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const e
       expected = s->tick + 1;
       batch.push_back(*s);
       if ((s->tick + 1) % c.batch_ticks != 0) continue;
-      if (learnt_batch(c, s->tick)) {
+      if (learnt_batch(c, s->tick) && s->tick + c.activation_lag_ticks < c.ticks) {
         if (c.injected_learner_delay.count() > 0) std::this_thread::sleep_for(c.injected_learner_delay);
         if (broken || !learner.learn(batch)) ++result.snapshots_rejected;
         Snapshot* slot = nullptr;
@@ -253,12 +256,13 @@ RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const e
   if (sink) {
     telemetry = std::thread([&] {
       for (;;) {
+        const bool done = fast_done.load(std::memory_order_acquire);  // before the pop, as above
         const std::optional<TickSample> s = telemetry_ring->try_pop();
         if (s) {
           sink(*s);
           continue;
         }
-        if (fast_done.load(std::memory_order_acquire) && !telemetry_ring->try_pop().has_value()) break;
+        if (done) break;
         std::this_thread::sleep_for(std::chrono::microseconds(200));
       }
     });
@@ -280,6 +284,9 @@ RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const e
             ++stats.lockstep_waits;
             while (buffer.peek_from_rt() == nullptr) std::this_thread::yield();
           }
+          // Logical time is the whole point of lockstep: a snapshot for another tick would be
+          // a broken invariant, not a recoverable condition.
+          if (buffer.peek_from_rt()->activation_tick != t) std::abort();
           (void)buffer.take_from_rt();
           ++stats.snapshots_applied;
         }
@@ -303,8 +310,16 @@ RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const e
       fast.read_from_rt(t, stats);
       const engine::Inference comp = c.compensate ? fast.compensation_from_rt(active.rules) : engine::Inference{};
       const TickSample s = fast.write_from_rt(t, comp.defined ? comp.value : 0.0, comp.null_weight, active.version);
-      (void)learner_ring->try_push(s);
-      if (sink) (void)telemetry_ring->try_push(s);
+      if (lockstep) {
+        // Lockstep is for simulation, not real time: wait rather than drop a sample.
+        while (!learner_ring->try_push(s)) std::this_thread::yield();
+        if (sink) {
+          while (!telemetry_ring->try_push(s)) std::this_thread::yield();
+        }
+      } else {
+        (void)learner_ring->try_push(s);
+        if (sink) (void)telemetry_ring->try_push(s);
+      }
       hash_command(hash, s.omega_ref_rad_s);
       const std::int64_t end = now_ns();
       stats.compute.record(end - start);
@@ -315,6 +330,12 @@ RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const e
     }
     stats.ticks = c.ticks;
     stats.loop_wall_ns = now_ns() - loop_start;
+    // Snapshots due within the run that never arrived in time to be applied are late too.
+    std::uint64_t due = 0;
+    for (std::uint64_t end = c.batch_ticks - 1; end + c.activation_lag_ticks < c.ticks; end += c.batch_ticks) {
+      due += learnt_batch(c, end) ? 1U : 0U;
+    }
+    if (due > stats.snapshots_applied) stats.late_snapshots += due - stats.snapshots_applied;
     // release: pairs with the acquire loads in the learner and telemetry threads, so they see
     // every sample pushed before it.
     fast_done.store(true, std::memory_order_release);

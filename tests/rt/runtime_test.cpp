@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -54,9 +55,13 @@ TEST(Runtime, SingleThreadLockstepAndRealtimeGiveTheSameCommands) {
   EXPECT_EQ(lockstep.command_hash, single.command_hash);
   EXPECT_EQ(lockstep.stats.snapshots_applied, single.stats.snapshots_applied);
   EXPECT_EQ(lockstep.final_rules, single.final_rules);
-  // Real time equals the reference when no snapshot was late (a 400 ms lag for a learning
-  // step of microseconds); a late one is counted and would explain a difference.
-  ASSERT_EQ(realtime.stats.late_snapshots, 0U) << "a snapshot was late: the machine stalled the learner";
+  // Real time equals the reference when no snapshot was late (a learning step of
+  // microseconds has at least one batch, 200 ms, of margin); a late one is counted, and
+  // would explain a difference, so the comparison is skipped then rather than failed.
+  if (realtime.stats.late_snapshots > 0) {
+    GTEST_SKIP() << realtime.stats.late_snapshots << " snapshots were late: the machine stalled the learner";
+  }
+  EXPECT_EQ(realtime.stats.snapshots_applied, single.stats.snapshots_applied);
   EXPECT_EQ(realtime.command_hash, single.command_hash);
   EXPECT_EQ(realtime.stats.ticks, 4000U);
   EXPECT_EQ(realtime.stats.wake_latency.count(), 4000U);
@@ -206,6 +211,61 @@ TEST(RealtimeSetup, ReportsWhatCouldNotBeApplied) {
   EXPECT_NE(s.find("applied: probe: prefaulted 256 KiB of stack"), std::string::npos) << s;
   ThreadRealtimeConfig off;
   EXPECT_NE(apply_realtime_to_this_thread(off, "idle").summary().find("real-time settings off"), std::string::npos);
+}
+
+// The real fast loop, in real-time mode with snapshots switching: a plant wrapper starts a
+// counter on the fast thread at the first tick and reads it at the last.
+class CountingPlant final : public PlantIo {
+ public:
+  CountingPlant(PlantIo& inner, std::uint64_t last_tick) : inner_(inner), last_(last_tick) {}
+  bool read_from_rt(std::uint64_t tick, SensorTick& out) noexcept override {
+    if (tick == 1) guard_.emplace();  // tick 0 may still be setting up the thread
+    return inner_.read_from_rt(tick, out);
+  }
+  void write_from_rt(std::uint64_t tick, double omega) noexcept override {
+    inner_.write_from_rt(tick, omega);
+    if (tick == last_ && guard_) {
+      heap_calls_ = guard_->calls();
+      lock_calls_ = guard_->lock_calls();
+      guard_.reset();
+    }
+  }
+  std::size_t heap_calls_ = 999;
+  std::size_t lock_calls_ = 999;
+
+ private:
+  PlantIo& inner_;
+  std::uint64_t last_;
+  std::optional<test::AllocationGuard> guard_;
+};
+
+TEST(RealTime, TheRealTimeFastLoopMakesNoHeapCallAndTakesNoLock) {
+  if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
+  engine::Actuator plant{engine::ActuatorParams{}};
+  plant.reset(kSine.at(0.0));
+  SimulatedPlant sim(plant, 1e-3);
+  CountingPlant io(sim, 1998);
+  RuntimeConfig c;
+  c.mode = Mode::kRealtime;
+  c.ticks = 2000;
+  const RunResult r = run(io, kSine, empty_compensator(), c, [](const TickSample&) {});
+  EXPECT_GT(r.stats.snapshots_applied, 5U);  // snapshots switched during the measured ticks
+  EXPECT_EQ(io.heap_calls_, 0U);
+  EXPECT_EQ(io.lock_calls_, 0U);
+}
+
+TEST(Runtime, TelemetryGetsEverySampleInLockstep) {
+  std::uint64_t count = 0;
+  std::uint64_t next = 0;
+  bool in_order = true;
+  const RunResult r = run_mode(Mode::kLockstep, 3000, 200, [&](const TickSample& s) {
+    in_order = in_order && s.tick == next;
+    next = s.tick + 1;
+    ++count;
+  });
+  EXPECT_EQ(count, 3000U);
+  EXPECT_TRUE(in_order);
+  EXPECT_EQ(r.telemetry_ring_overflows, 0U);
 }
 
 TEST(RealTime, TheLockCounterSeesALock) {

@@ -59,6 +59,8 @@ TEST(SnapshotBufferStress, MillionsOfPublishesNeverTearAndNeverSkip) {
         if (p.sequence != last + 1) ++skipped;
         last = p.sequence;
         ++seen;
+      } else {
+        std::this_thread::yield();  // nothing new: let the writer run if it shares our core
       }
     }
   });

@@ -12,7 +12,11 @@
 //                  so every run is bit-identical to kSingleThread, whatever the timing.
 //   kRealtime      two threads, periodic wake-ups on CLOCK_MONOTONIC; the fast thread never
 //                  waits: a snapshot that arrives after its activation tick is applied at the
-//                  first tick after it arrives and counted as late (a deadline miss).
+//                  first tick after it arrives and counted as late (a deadline miss); one due
+//                  within the run that never arrives is counted late too. A tick that overruns
+//                  is followed by the missed ticks back to back (counted as overruns). The
+//                  learner's final rule base depends on timing here; compare commands.
+// Snapshots whose activation tick lies beyond the run are not learnt or published.
 //   kLegacy        the paper's serial loop (§II-C): one thread, compensation and learning once
 //                  per cycle of B ticks, the compensation computed from data one cycle old and
 //                  extrapolated linearly, omega_comp = c_n + (c_n - c_{n-1}); the P regulator

@@ -38,19 +38,29 @@ class SnapshotBuffer {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     // acquire: pairs with the reader's release store of ack_ in take_from_rt(); after it, the
     // reader has stopped reading the slot we are about to overwrite.
-    while (ack_.load(std::memory_order_acquire) != seq) {
+    for (int spins = 0; ack_.load(std::memory_order_acquire) != seq; ++spins) {
       if (std::chrono::steady_clock::now() >= deadline) return nullptr;
-      std::this_thread::yield();
+      // Back off: yield at first, then sleep, so a waiting writer does not keep a core busy.
+      if (spins < 64) {
+        std::this_thread::yield();
+      } else {
+        std::this_thread::sleep_for(std::chrono::microseconds(100));
+      }
     }
+    granted_ = true;
     return &slots_[1 - index_of(seq)];
   }
 
-  /// Publishes the slot returned by write_slot().
-  void publish() noexcept {
+  /// Publishes the slot returned by write_slot(). False (nothing published) without a slot
+  /// granted by write_slot(): publishing then would expose the slot the reader is using.
+  bool publish() noexcept {
+    if (!granted_) return false;
+    granted_ = false;
     const std::uint64_t seq = published_seq_.load(std::memory_order_relaxed) + 1;
     // release: the slot's contents are visible before the new sequence number; pairs with the
     // acquire load in peek_from_rt() / take_from_rt().
     published_seq_.store(seq, std::memory_order_release);
+    return true;
   }
 
   /// Publishes so far (writer's count).
@@ -89,6 +99,7 @@ class SnapshotBuffer {
   alignas(64) std::atomic<std::uint64_t> published_seq_{0};  // written by the writer
   alignas(64) std::atomic<std::uint64_t> ack_{0};            // written by the reader
   alignas(64) std::uint64_t taken_seq_ = 0;                  // reader's private copy
+  alignas(64) bool granted_ = false;                         // writer's: a slot is being filled
 };
 
 }  // namespace ehlc::rt
