@@ -53,7 +53,7 @@ sed 's/^rod_m = .*/rod_m = 0.045/' "$src/scenarios/plant/lab-rig.toml" >"$work/b
 expect_error "inconsistent plant" "rod_m must be > 0 and smaller than bore_m" "$ehlc" plant --params "$work/bad-rig.toml" -o "$work/bad-plant"
 
 check "control, lockstep" "$ehlc" control --seconds 4
-grep -q "snapshots   20 published, 19 applied, 0 rejected" "$work/out" || { echo "FAIL: control lockstep"; cat "$work/out"; failures=$((failures + 1)); }
+grep -q "snapshots   19 published, 19 applied, 0 rejected" "$work/out" || { echo "FAIL: control lockstep"; cat "$work/out"; failures=$((failures + 1)); }
 hash_lockstep=$(grep "commands" "$work/out")
 check "control, single thread" "$ehlc" control --seconds 4 --mode single-thread --csv "$work/control.csv"
 [ "$(grep "commands" "$work/out")" = "$hash_lockstep" ] || { echo "FAIL: single-thread and lockstep commands differ"; failures=$((failures + 1)); }
