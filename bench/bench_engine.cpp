@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "ehlc/engine/completion.h"
+#include "median_reporter.h"
 #include "ehlc/engine/extraction.h"
 #include "ehlc/engine/online_learner.h"
 #include "ehlc/engine/persistence.h"
@@ -114,35 +115,12 @@ BENCHMARK(BM_EngineInferIncomplete)->Repetitions(kRepetitions)->ReportAggregates
 BENCHMARK(BM_EngineUpdate)->Repetitions(kRepetitions)->ReportAggregatesOnly(true);
 BENCHMARK(BM_FuzzyliteProcess)->Repetitions(kRepetitions)->ReportAggregatesOnly(true)->MinTime(0.2);
 
-// Console output as usual, and the median of every benchmark kept for the figure lines.
-class MedianCollector : public benchmark::ConsoleReporter {
- public:
-  // No colour: escape codes would end up in front of the figure lines.
-  MedianCollector() : ConsoleReporter(OO_Tabular) {}
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& r : runs) {
-      if (r.aggregate_name == "median") medians_ns[r.run_name.function_name] = r.GetAdjustedRealTime();
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-  std::map<std::string, double> medians_ns;  // time unit is the default, ns
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  MedianCollector reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  std::cout.flush();
-  benchmark::Shutdown();
-  std::fflush(stdout);
-  const auto& m = reporter.medians_ns;
-  auto get = [&](const char* name) {
-    const auto it = m.find(name);
-    return it == m.end() ? -1.0 : it->second;
-  };
+  ehlc::bench::MedianReporter reporter;
+  if (!ehlc::bench::run_benchmarks(argc, argv, reporter)) return 1;
+  auto get = [&](const char* name) { return reporter.median_ns(name); };
   const double infer = get("BM_EngineInfer");
   const double incomplete = get("BM_EngineInferIncomplete");
   const double update = get("BM_EngineUpdate");

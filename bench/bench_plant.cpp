@@ -9,6 +9,7 @@
 #include <string>
 
 #include "ehlc/engine/plant_experiments.h"
+#include "median_reporter.h"
 
 namespace {
 
@@ -44,31 +45,14 @@ void BM_PlantSecondHeavyDrifting(benchmark::State& state) {
 BENCHMARK(BM_PlantSecondDefault)->Unit(benchmark::kMillisecond)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_PlantSecondHeavyDrifting)->Unit(benchmark::kMillisecond)->Repetitions(7)->ReportAggregatesOnly(true);
 
-class MedianCollector : public benchmark::ConsoleReporter {
- public:
-  // No colour: escape codes would end up in front of the figure lines.
-  MedianCollector() : ConsoleReporter(OO_Tabular) {}
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& r : runs) {
-      if (r.aggregate_name == "median") medians_ms[r.run_name.function_name] = r.GetAdjustedRealTime();
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-  std::map<std::string, double> medians_ms;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  MedianCollector reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  std::cout.flush();
-  benchmark::Shutdown();
-  std::fflush(stdout);
-  for (const auto& [name, ms] : reporter.medians_ms) {
-    const char* figure = name == "BM_PlantSecondDefault" ? "plant_second_default" : "plant_second_heavy_drifting";
+  ehlc::bench::MedianReporter reporter;
+  if (!ehlc::bench::run_benchmarks(argc, argv, reporter)) return 1;
+  for (const char* name : {"BM_PlantSecondDefault", "BM_PlantSecondHeavyDrifting"}) {
+    const double ms = reporter.median_ns(name) / 1e6;
+    const char* figure = std::string(name) == "BM_PlantSecondDefault" ? "plant_second_default" : "plant_second_heavy_drifting";
     std::printf("figure %s %.3f ms\n", figure, ms);
     std::printf("figure %s_speedup_vs_real_time %.0f x\n", figure, 1000.0 / ms);
   }

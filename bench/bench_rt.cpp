@@ -16,6 +16,7 @@
 #include "ehlc/rt/control_tick.h"
 #include "ehlc/rt/snapshot_buffer.h"
 #include "ehlc/rt/spsc_ring.h"
+#include "median_reporter.h"
 
 namespace {
 
@@ -102,32 +103,12 @@ BENCHMARK(BM_ControlTick)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_SnapshotPublish)->Unit(benchmark::kMicrosecond)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_SnapshotTake)->Repetitions(7)->ReportAggregatesOnly(true);
 
-class MedianCollector : public benchmark::ConsoleReporter {
- public:
-  MedianCollector() : ConsoleReporter(OO_Tabular) {}
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& r : runs) {
-      if (r.aggregate_name != "median") continue;
-      // In ns whatever the display unit.
-      medians_ns[r.run_name.function_name] =
-          r.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(r.time_unit) * 1e9;
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-  std::map<std::string, double> medians_ns;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  MedianCollector reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  std::cout.flush();
-  benchmark::Shutdown();
-  const auto& m = reporter.medians_ns;
-  auto get = [&](const std::string& k) { return m.count(k) ? m.at(k) : -1.0; };
+  ehlc::bench::MedianReporter reporter;
+  if (!ehlc::bench::run_benchmarks(argc, argv, reporter)) return 1;
+  auto get = [&](const char* name) { return reporter.median_ns(name); };
   std::printf("figure control_tick_median %.1f ns\n", get("BM_ControlTick"));
   std::printf("figure snapshot_publish_median %.0f ns\n", get("BM_SnapshotPublish"));
   std::printf("figure snapshot_take_median %.2f ns\n", get("BM_SnapshotTake"));
