@@ -27,6 +27,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <new>
 #include <span>
 #include <string>
 #include <vector>
@@ -61,6 +62,22 @@ struct Rule {
   friend bool operator==(const Rule&, const Rule&) = default;
 };
 static_assert(sizeof(Rule) == 16, "Rule is laid out for 4 rules per 64-byte cache line");
+
+/// Allocates rule tables on cache-line boundaries, so that the pair of rules next to each
+/// other along input 0 never straddles two lines by accident of the heap's alignment.
+template <typename T>
+struct CacheLineAllocator {
+  using value_type = T;
+  CacheLineAllocator() noexcept = default;
+  template <typename U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) noexcept {}  // NOLINT(google-explicit-constructor)
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{64})); }
+  void deallocate(T* p, std::size_t) noexcept { ::operator delete(p, std::align_val_t{64}); }
+  template <typename U>
+  friend bool operator==(const CacheLineAllocator&, const CacheLineAllocator<U>&) noexcept {
+    return true;
+  }
+};
 
 /// Result of one inference.
 struct Inference {
@@ -133,7 +150,7 @@ class RuleBase {
   NullPolicy null_policy_ = NullPolicy::kExclude;
   std::array<std::uint32_t, kMaxInputs> strides_{};
   std::array<std::uint32_t, kMaxActiveCells> corner_offsets_{};  // cell offset of each corner from the base cell
-  std::vector<Rule> rules_;
+  std::vector<Rule, CacheLineAllocator<Rule>> rules_;
 };
 
 }  // namespace ehlc::engine
