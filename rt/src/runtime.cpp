@@ -191,7 +191,6 @@ RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const e
   auto learner_ring = std::make_unique<SampleRing>();
   auto telemetry_ring = std::make_unique<SampleRing>();
   std::atomic<bool> fast_done{false};  // release by the fast thread at its end, acquire by the others
-  std::atomic<bool> learner_done{false};
   RealtimeReport fast_report;
   std::uint64_t hash = 0xcbf29ce484222325ULL;
 
@@ -235,7 +234,7 @@ RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const e
         Snapshot* slot = nullptr;
         while ((slot = buffer.write_slot(std::chrono::milliseconds(100))) == nullptr) {
           ++result.publish_timeouts;
-          if (fast_done.load(std::memory_order_acquire)) break;
+          if (fast_done.load(std::memory_order_acquire)) break;  // acquire: as above; the reader is gone
         }
         if (slot != nullptr) {
           slot->rules = learner.rules();
@@ -249,7 +248,6 @@ RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const e
       broken = false;
     }
     result.final_rules = learner.rules();
-    learner_done.store(true, std::memory_order_release);
   });
 
   std::thread telemetry;
