@@ -25,7 +25,7 @@ struct Percentiles {
 
 Percentiles ours(double seconds) {
   engine::Actuator actuator{engine::ActuatorParams{}};
-  const engine::SineReference reference;
+  const engine::Reference reference;
   actuator.reset(reference.at(0.0));
   rt::SimulatedPlant plant(actuator, 1e-3);
   rt::RuntimeConfig c;

@@ -18,7 +18,7 @@ using namespace ehlc::engine;
 void simulate_one_second(benchmark::State& state, const ActuatorParams& params, const ActuatorDrift& drift) {
   Actuator plant(params, drift);
   const PRegulator regulator;
-  const SineReference reference;
+  const Reference reference;
   plant.reset(reference.centre_m);
   double t = 0.0;
   for (auto _ : state) {

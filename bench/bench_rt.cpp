@@ -57,7 +57,7 @@ const engine::RuleBase& compensator() {
 void BM_ControlTick(benchmark::State& state) {
   StubPlant plant;
   rt::RuntimeConfig config;
-  const engine::SineReference reference;
+  const engine::Reference reference;
   rt::ControlTick tick(config, plant, reference);
   rt::SnapshotBuffer<Snapshot> buffer(Snapshot{compensator(), 0});
   auto ring = std::make_unique<rt::SpscRing<rt::TickSample, 8192>>();
@@ -66,8 +66,7 @@ void BM_ControlTick(benchmark::State& state) {
   for (auto _ : state) {
     const Snapshot& s = buffer.take_from_rt();
     tick.read_from_rt(t, stats);
-    const engine::Inference comp = tick.compensation_from_rt(s.rules);
-    const rt::TickSample sample = tick.write_from_rt(t, comp.defined ? comp.value : 0.0, comp.null_weight, s.version);
+    const rt::TickSample sample = tick.write_from_rt(t, tick.compensation_from_rt(s.rules), s.version);
     benchmark::DoNotOptimize(ring->try_push(sample));
     if ((t & 4095U) == 4095U) {  // drain outside the measured path now and then, as the learner would
       state.PauseTiming();

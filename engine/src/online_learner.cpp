@@ -56,4 +56,36 @@ UpdateStats OnlineLearner::update(RuleBase& rules, std::span<const double> x, do
   return stats;
 }
 
+UpdateStats feedback_error_update(RuleBase& rules, std::span<const double> x, double delta, double rate,
+                                  double max_weight) noexcept {
+  UpdateStats stats;
+  if (!std::isfinite(delta) || !std::isfinite(rate)) return stats;
+  for (std::size_t j = 0; j < rules.input_count() && j < x.size(); ++j) {
+    if (!std::isfinite(x[j])) return stats;
+  }
+  ActiveCells active;
+  if (!rules.active_cells(x, active)) return stats;
+  stats.accepted = true;
+  const Inference before = rules.infer(x);
+  const double start = before.defined ? before.value : 0.0;
+  std::span<Rule> table = rules.rules();
+  for (std::uint32_t i = 0; i < active.count; ++i) {
+    const double w = active.firing[i];
+    if (w <= 0.0) continue;
+    Rule& r = table[active.cell[i]];
+    if (r.is_null()) {
+      r.consequent = start + rate * w * delta;
+      r.weight = static_cast<float>(w);
+      ++stats.created;
+    } else {
+      r.consequent += rate * w * delta;
+      const double s = static_cast<double>(r.weight) + w;
+      r.weight = static_cast<float>(s < max_weight ? s : max_weight);
+      ++stats.updated;
+    }
+    r.flags = 0;
+  }
+  return stats;
+}
+
 }  // namespace ehlc::engine

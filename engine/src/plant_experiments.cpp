@@ -61,11 +61,19 @@ DeadZone measure_dead_zone(const ActuatorParams& params, double ramp_rad_s2, dou
   return dz;
 }
 
-double SineReference::at(double t_s) const noexcept {
-  return centre_m + amplitude_m * std::sin(2.0 * std::numbers::pi * frequency_hz * t_s);
+double Reference::at(double t_s) const noexcept {
+  if (shape == Shape::kSine) return centre_m + amplitude_m * std::sin(2.0 * std::numbers::pi * frequency_hz * t_s);
+  // Phase in [0, 1) from the rising zero crossing: up for the first quarter, down for half,
+  // up again for the last quarter.
+  const double cycles = frequency_hz * t_s;
+  const double phase = cycles - std::floor(cycles);
+  const double unit = phase < 0.25 ? 4.0 * phase : (phase < 0.75 ? 2.0 - 4.0 * phase : 4.0 * phase - 4.0);
+  return centre_m + amplitude_m * unit;
 }
 
-std::vector<TraceRow> run_p_sine(Actuator& plant, const PRegulator& regulator, const SineReference& reference,
+const char* shape_name(Reference::Shape s) noexcept { return s == Reference::Shape::kSine ? "sine" : "triangle"; }
+
+std::vector<TraceRow> run_p_sine(Actuator& plant, const PRegulator& regulator, const Reference& reference,
                                  double duration_s, double period_s) {
   plant.reset(reference.at(0.0));
   const auto ticks = static_cast<std::size_t>(std::llround(duration_s / period_s));

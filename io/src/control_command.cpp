@@ -26,7 +26,7 @@ void run_control_command(const PlantConfig& plant_config, const ControlOptions& 
           : engine::load_rule_base(options.model_path);
   rt::validate(c, initial);
   engine::Actuator actuator(plant_config.params, plant_config.drift, plant_config.noise);
-  const engine::SineReference reference;
+  const engine::Reference reference;
   actuator.reset(reference.at(0.0));
   rt::SimulatedPlant plant(actuator, static_cast<double>(c.period_ns) * 1e-9);
 

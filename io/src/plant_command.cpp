@@ -17,7 +17,7 @@ namespace {
 
 using namespace ehlc::engine;
 
-constexpr SineReference kSine{0.125, 0.05, 0.1};  // 50 mm at 0.1 Hz about mid-stroke
+constexpr Reference kSine{Reference::Shape::kSine, 0.125, 0.05, 0.1};  // 50 mm at 0.1 Hz about mid-stroke
 constexpr double kRunSeconds = 40.0;
 constexpr double kSettleSeconds = 20.0;  // the characteristic is drawn from the second half
 

@@ -55,16 +55,13 @@ void hash_command(std::uint64_t& h, double command) noexcept {
 class BatchLearner {
  public:
   BatchLearner(const engine::RuleBase& initial, const RuntimeConfig& c)
-      : rules_(initial), last_good_(initial), learner_(c.learning), bound_(c.consequent_bound_rad_s) {}
+      : config_(c), rules_(initial), last_good_(initial), learner_(c.learning) {}
 
   /// True when the batch was learnt and the result accepted; false: rejected, reverted.
   bool learn(const std::vector<TickSample>& batch) {
-    for (const TickSample& s : batch) {
-      const std::array<double, 3> x{s.y_ref_m, s.v_m_s, s.y_m};
-      (void)learner_.update(rules_, x, s.omega_rad_s);
-    }
+    for (const TickSample& s : batch) learn_one(s);
     for (const engine::Rule& r : rules_.rules()) {
-      if (!r.is_null() && !(std::abs(r.consequent) <= bound_)) {
+      if (!r.is_null() && !(std::abs(r.consequent) <= config_.consequent_bound)) {
         rules_ = last_good_;
         return false;
       }
@@ -77,10 +74,33 @@ class BatchLearner {
   [[nodiscard]] std::uint64_t version() const noexcept { return version_; }
 
  private:
+  void learn_one(const TickSample& s) {
+    const engine::SensorSample sensors{s.y_m, s.v_m_s, s.omega_rad_s, s.load_pressure_pa};
+    std::array<double, 4> x{};
+    const bool direct = config_.controller == Controller::kDirect;
+    if (config_.learning_rule == LearningRule::kFeedbackError) {
+      // The regulator's output is the model's error at the inputs it was inferred from.
+      const std::size_t n = compensator_inputs(config_, s.y_ref_m, sensors, x);
+      const double delta = direct ? s.y_ref_m - s.y_m : s.omega_p_rad_s;
+      (void)engine::feedback_error_update(rules_, std::span<const double>(x.data(), n), delta,
+                                          config_.feedback_error_rate);
+      return;
+    }
+    if (direct) {
+      // g*: the position command that took the actuator to (y, omega, v) (Fig. 9).
+      x = {s.y_m, s.omega_rad_s, s.v_m_s, 0.0};
+      (void)learner_.update(rules_, std::span<const double>(x.data(), 3), s.y_cmd_m);
+      return;
+    }
+    // h*: the pump speed measured with (y_ref, v, y [, P_l]) (Fig. 22).
+    const std::size_t n = compensator_inputs(config_, s.y_ref_m, sensors, x);
+    (void)learner_.update(rules_, std::span<const double>(x.data(), n), s.omega_rad_s);
+  }
+
+  const RuntimeConfig& config_;
   engine::RuleBase rules_;
   engine::RuleBase last_good_;
   engine::OnlineLearner learner_;
-  double bound_;
   std::uint64_t version_ = 0;
 };
 
@@ -89,7 +109,7 @@ bool learnt_batch(const RuntimeConfig& c, std::uint64_t batch_end) noexcept {
 }
 
 // ---- kSingleThread: the reference execution ----
-RunResult run_single(PlantIo& plant, const engine::SineReference& ref, const engine::RuleBase& initial,
+RunResult run_single(PlantIo& plant, const engine::Reference& ref, const engine::RuleBase& initial,
                      const RuntimeConfig& c, const SampleSink& sink) {
   RunResult result(initial);
   ControlTick fast(c, plant, ref);
@@ -109,8 +129,7 @@ RunResult run_single(PlantIo& plant, const engine::SineReference& ref, const eng
     }
     const std::int64_t start = now_ns();
     fast.read_from_rt(t, result.stats);
-    const engine::Inference comp = c.compensate ? fast.compensation_from_rt(active) : engine::Inference{};
-    const TickSample s = fast.write_from_rt(t, comp.defined ? comp.value : 0.0, comp.null_weight, active_version);
+    const TickSample s = fast.write_from_rt(t, fast.compensation_from_rt(active), active_version);
     result.stats.compute.record(now_ns() - start);
     hash_command(hash, s.omega_ref_rad_s);
     if (sink) sink(s);
@@ -131,7 +150,7 @@ RunResult run_single(PlantIo& plant, const engine::SineReference& ref, const eng
 }
 
 // ---- kLegacy: the paper's serial loop with extrapolation ----
-RunResult run_legacy(PlantIo& plant, const engine::SineReference& ref, const engine::RuleBase& initial,
+RunResult run_legacy(PlantIo& plant, const engine::Reference& ref, const engine::RuleBase& initial,
                      const RuntimeConfig& c, const SampleSink& sink) {
   RunResult result(initial);
   ControlTick fast(c, plant, ref);
@@ -141,10 +160,10 @@ RunResult run_legacy(PlantIo& plant, const engine::SineReference& ref, const eng
   std::uint64_t hash = 0xcbf29ce484222325ULL;
   double c_prev = 0.0;
   double c_cur = 0.0;
-  double applied = 0.0;
-  double null_weight = 1.0;
-  TickSample cycle_start{};  // the data the next compensation is computed from (one cycle old)
+  engine::Inference applied;  // the extrapolated compensation held over the cycle
+  TickSample cycle_start{};   // the data the next compensation is computed from (one cycle old)
   bool have_cycle_start = false;
+  bool had_comp = false;
   for (std::uint64_t t = 0; t < c.ticks; ++t) {
     const std::int64_t start = now_ns();
     fast.read_from_rt(t, result.stats);
@@ -157,16 +176,25 @@ RunResult run_legacy(PlantIo& plant, const engine::SineReference& ref, const eng
         ++result.stats.snapshots_applied;
       }
       batch.clear();
-      if (have_cycle_start && c.compensate) {
-        const std::array<double, 3> x{cycle_start.y_ref_m, cycle_start.v_m_s, cycle_start.y_m};
-        const engine::Inference inf = learner.rules().infer(x);
-        c_prev = c_cur;
-        c_cur = inf.defined ? inf.value : 0.0;
-        applied = c_cur + (c_cur - c_prev);
-        null_weight = inf.null_weight;
+      applied = engine::Inference{};
+      if (have_cycle_start && fast.compensating()) {
+        const engine::SensorSample past{cycle_start.y_m, cycle_start.v_m_s, cycle_start.omega_rad_s,
+                                        cycle_start.load_pressure_pa};
+        std::array<double, 4> x{};
+        const std::size_t n = compensator_inputs(c, cycle_start.y_ref_m, past, x);
+        const engine::Inference inf = learner.rules().infer(std::span<const double>(x.data(), n));
+        if (inf.defined) {
+          c_prev = had_comp ? c_cur : inf.value;  // no extrapolation from nothing
+          c_cur = inf.value;
+          had_comp = true;
+          applied = {c_cur + (c_cur - c_prev), inf.null_weight, true};
+        } else {
+          had_comp = false;
+          applied.null_weight = inf.null_weight;
+        }
       }
     }
-    const TickSample s = fast.write_from_rt(t, c.compensate ? applied : 0.0, null_weight, learner.version());
+    const TickSample s = fast.write_from_rt(t, applied, learner.version());
     if (t % c.batch_ticks == 0) {
       cycle_start = s;
       have_cycle_start = true;
@@ -183,7 +211,7 @@ RunResult run_legacy(PlantIo& plant, const engine::SineReference& ref, const eng
 }
 
 // ---- kLockstep and kRealtime: two threads ----
-RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const engine::RuleBase& initial,
+RunResult run_threaded(PlantIo& plant, const engine::Reference& ref, const engine::RuleBase& initial,
                        const RuntimeConfig& c, const SampleSink& sink) {
   RunResult result(initial);
   const bool lockstep = c.mode == Mode::kLockstep;
@@ -306,8 +334,7 @@ RunResult run_threaded(PlantIo& plant, const engine::SineReference& ref, const e
       }
       const Snapshot& active = buffer.current_from_rt();
       fast.read_from_rt(t, stats);
-      const engine::Inference comp = c.compensate ? fast.compensation_from_rt(active.rules) : engine::Inference{};
-      const TickSample s = fast.write_from_rt(t, comp.defined ? comp.value : 0.0, comp.null_weight, active.version);
+        const TickSample s = fast.write_from_rt(t, fast.compensation_from_rt(active.rules), active.version);
       if (lockstep) {
         // Lockstep is for simulation, not real time: wait rather than drop a sample.
         while (!learner_ring->try_push(s)) std::this_thread::yield();
@@ -363,8 +390,40 @@ const char* mode_name(Mode m) noexcept {
   return "?";
 }
 
+const char* controller_name(Controller c) noexcept {
+  return c == Controller::kDirect ? "direct" : "indirect";
+}
+
+const char* learning_rule_name(LearningRule r) noexcept {
+  return r == LearningRule::kFeedbackError ? "feedback-error" : "measured-relation";
+}
+
+std::size_t compensator_input_count(const RuntimeConfig& c) noexcept {
+  return c.controller == Controller::kIndirect && c.load_pressure_input ? 4 : 3;
+}
+
+std::size_t compensator_inputs(const RuntimeConfig& c, double y_ref_m, const engine::SensorSample& s,
+                               std::array<double, 4>& x) noexcept {
+  if (c.controller == Controller::kDirect) {
+    x = {y_ref_m, s.omega_rad_s, s.v_m_s, 0.0};  // g*(y_ref, omega, v), eq. 5
+    return 3;
+  }
+  x = {y_ref_m, s.v_m_s, s.y_m, s.load_pressure_pa};  // h*(y_ref, v, y [, P_l]), eq. 6
+  return c.load_pressure_input ? 4 : 3;
+}
+
 void validate(const RuntimeConfig& c, const engine::RuleBase& initial) {
-  if (initial.input_count() != 3) throw std::invalid_argument("the compensator h*(y_ref, v, y) needs 3 inputs");
+  const std::size_t inputs = compensator_input_count(c);
+  if (initial.input_count() != inputs) {
+    const char* model = c.controller == Controller::kDirect ? "g*(y_ref, omega, v)"
+                        : c.load_pressure_input            ? "h*(y_ref, v, y, P_l)"
+                                                           : "h*(y_ref, v, y)";
+    throw std::invalid_argument(std::string("the compensator ") + model + " needs " + std::to_string(inputs) +
+                                " inputs; the model has " + std::to_string(initial.input_count()));
+  }
+  if (!(c.feedback_error_rate > 0) || !std::isfinite(c.feedback_error_rate)) {
+    throw std::invalid_argument("feedback_error_rate must be > 0");
+  }
   if (c.period_ns < 10'000 || c.period_ns > 1'000'000'000) {
     throw std::invalid_argument("period_ns must be in [10 us, 1 s]");
   }
@@ -374,11 +433,11 @@ void validate(const RuntimeConfig& c, const engine::RuleBase& initial) {
     throw std::invalid_argument("batch_ticks + activation_lag_ticks must be at most " +
                                 std::to_string(kRingCapacity / 2) + " (the sample ring's half capacity)");
   }
-  if (!(c.consequent_bound_rad_s > 0)) throw std::invalid_argument("consequent_bound_rad_s must be > 0");
+  if (!(c.consequent_bound > 0)) throw std::invalid_argument("consequent_bound must be > 0");
   (void)engine::OnlineLearner(c.learning);  // validates the learning configuration
 }
 
-RunResult run(PlantIo& plant, const engine::SineReference& reference, const engine::RuleBase& initial,
+RunResult run(PlantIo& plant, const engine::Reference& reference, const engine::RuleBase& initial,
               const RuntimeConfig& config, const SampleSink& sink) {
   validate(config, initial);
   switch (config.mode) {

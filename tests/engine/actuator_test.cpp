@@ -15,7 +15,7 @@ namespace ehlc::engine {
 namespace {
 
 // The paper's P-only experiment: a 50 mm sine at 0.1 Hz about mid-stroke.
-constexpr SineReference kSine{0.125, 0.05, 0.1};
+constexpr Reference kSine{Reference::Shape::kSine, 0.125, 0.05, 0.1};
 
 std::vector<TraceRow> p_sine(const ActuatorParams& p, double duration_s, const ActuatorDrift& drift = {}) {
   Actuator plant(p, drift);

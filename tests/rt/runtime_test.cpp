@@ -27,7 +27,7 @@ RuleBase empty_compensator() {
                   "omega");
 }
 
-constexpr engine::SineReference kSine{0.125, 0.05, 0.1};
+constexpr engine::Reference kSine{engine::Reference::Shape::kSine, 0.125, 0.05, 0.1};
 
 RunResult run_mode(Mode mode, std::uint64_t ticks, std::uint32_t lag = 200, SampleSink sink = {}) {
   engine::Actuator plant{engine::ActuatorParams{}};
@@ -144,7 +144,7 @@ TEST(Runtime, ALearntRuleOutOfBoundsIsRejectedAndCounted) {
   RuntimeConfig c;
   c.mode = Mode::kLockstep;
   c.ticks = 2000;
-  c.consequent_bound_rad_s = 1.0;  // the pump speeds it sees are far larger
+  c.consequent_bound = 1.0;  // the pump speeds it sees are far larger
   const RunResult r = run(io, kSine, empty_compensator(), c);
   EXPECT_EQ(r.snapshots_rejected, r.snapshots_published);
   EXPECT_GT(r.snapshots_rejected, 5U);
@@ -185,8 +185,7 @@ TEST(RealTime, AControlTickMakesNoHeapCallAndTakesNoLock) {
   for (std::uint64_t t = 0; t < 2000; ++t) {
     const Snap& s = buffer.take_from_rt();
     tick.read_from_rt(t, stats);
-    const engine::Inference comp = tick.compensation_from_rt(s.rules);
-    const TickSample sample = tick.write_from_rt(t, comp.defined ? comp.value : 0.0, comp.null_weight, s.version);
+    const TickSample sample = tick.write_from_rt(t, tick.compensation_from_rt(s.rules), s.version);
     (void)ring.try_push(sample);
     stats.compute.record(static_cast<std::int64_t>(t));
     version_sum += sample.snapshot_version;

@@ -76,4 +76,18 @@ class OnlineLearner {
   double max_weight_;
 };
 
+/// Feedback-error learning (Kawato's scheme, the paper's ref. [4]): the feedback regulator's
+/// output `delta` is taken as the error of the feedforward model at x, and every active cell
+/// moves along it in proportion to its firing strength w:
+///
+///     theta_k <- theta_k + rate * w * delta
+///
+/// Where the model already explains the motion the regulator's output, and so the update,
+/// fades to zero. A null cell is created from what the model concludes at x (0 where it
+/// concludes nothing) plus the step, so a missing rule is completed without a jump in the
+/// output. The rule's weight counts the evidence as in OnlineLearner (capped at S_max).
+/// Real-time safe: no allocation, no lock, no exception, at most 2^n cells.
+UpdateStats feedback_error_update(RuleBase& rules, std::span<const double> x, double delta, double rate,
+                                  double max_weight = kMaxWeightWithoutForgetting) noexcept;
+
 }  // namespace ehlc::engine

@@ -3,6 +3,7 @@
 // P-regulated run with a sine reference (the paper's Fig. 6), recorded tick by tick.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "ehlc/engine/actuator.h"
@@ -44,16 +45,22 @@ struct TraceRow {
   double temperature_c;
 };
 
-struct SineReference {
+/// The position reference: a sine or a triangle wave about `centre_m`. Both start at the
+/// centre, rising; the triangle has the sine's amplitude and period, with straight ramps.
+struct Reference {
+  enum class Shape : std::uint8_t { kSine, kTriangle };
+  Shape shape = Shape::kSine;
   double centre_m = 0.125;
   double amplitude_m = 0.05;
   double frequency_hz = 0.1;
   [[nodiscard]] double at(double t_s) const noexcept;
+  [[nodiscard]] double period_s() const noexcept { return 1.0 / frequency_hz; }
 };
+const char* shape_name(Reference::Shape s) noexcept;
 
 /// The P regulator alone tracking a sine: the actuator starts at rest at the reference's
 /// centre; one row per control period `period_s` for `duration_s`.
-std::vector<TraceRow> run_p_sine(Actuator& plant, const PRegulator& regulator, const SineReference& reference,
+std::vector<TraceRow> run_p_sine(Actuator& plant, const PRegulator& regulator, const Reference& reference,
                                  double duration_s, double period_s = 1.0e-3);
 
 /// Net loop integral |sum of v d omega| of the v x omega trajectory over rows with t >= from_s,

@@ -22,11 +22,20 @@
 //                  extrapolated linearly, omega_comp = c_n + (c_n - c_{n-1}); the P regulator
 //                  still runs every tick.
 //
-// Indirect compensation (eqs. 6-7): omega_ref = K_p (y_ref - y) + omega_comp, omega_comp =
-// h*(y_ref, v, y). The learner learns h* from the measured relation (y_ref, v, y) -> omega,
-// as the paper's Fig. 22 does.
+// The controllers (RuntimeConfig::controller; compensate = false leaves the P regulator alone):
+//   kIndirect  indirect compensation (eqs. 6-7, Fig. 21): omega_ref = K_p (y_ref - y) + omega_comp,
+//              omega_comp = h*(y_ref, v, y), or h*(y_ref, v, y, P_l) with load_pressure_input.
+//   kDirect    direct compensation (eq. 5, Fig. 15): the inverse model in series with the
+//              P-regulated actuator, y*_ref = g*(y_ref, omega, v), omega_ref = K_p (y*_ref - y).
+// The learning rules (RuntimeConfig::learning_rule):
+//   kMeasuredRelation  the paper's: learn the measured relation from each tick's data, for h*
+//                      (y_ref, v, y) -> omega (Fig. 22), for g* (y, omega, v) -> y*_ref, the
+//                      position command that was given (Fig. 9).
+//   kFeedbackError     feedback-error learning [4]: the regulator's output is the model's error;
+//                      h* moves along omega_p, g* along y_ref - y (engine::feedback_error_update).
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -46,10 +55,17 @@ namespace ehlc::rt {
 enum class Mode : std::uint8_t { kSingleThread, kLockstep, kRealtime, kLegacy };
 const char* mode_name(Mode m) noexcept;
 
+enum class Controller : std::uint8_t { kIndirect, kDirect };
+const char* controller_name(Controller c) noexcept;
+
+enum class LearningRule : std::uint8_t { kMeasuredRelation, kFeedbackError };
+const char* learning_rule_name(LearningRule r) noexcept;
+
 /// One tick's sample, handed to the learner and to telemetry.
 struct TickSample {
   std::uint64_t tick;
   double y_ref_m;
+  double y_cmd_m;           ///< the P regulator's position input: y*_ref (direct), else y_ref
   double y_m;
   double v_m_s;
   double omega_rad_s;
@@ -67,12 +83,17 @@ struct RuntimeConfig {
   std::int64_t period_ns = 1'000'000;  ///< 1 ms; 100 us (10 kHz) works too
   std::uint32_t batch_ticks = 200;     ///< B
   std::uint32_t activation_lag_ticks = 200;  ///< L
-  bool compensate = true;              ///< add omega_comp; false: P regulator alone
+  Controller controller = Controller::kIndirect;
+  bool load_pressure_input = false;    ///< kIndirect: h* takes P_l as a fourth input
+  bool compensate = true;              ///< false: the P regulator alone
+  std::uint64_t compensate_from_tick = 0;  ///< the P regulator alone before this tick
   bool learn = true;
   std::uint64_t learn_from_tick = 0;
-  engine::LearningConfig learning;
+  LearningRule learning_rule = LearningRule::kMeasuredRelation;
+  engine::LearningConfig learning;     ///< kMeasuredRelation
+  double feedback_error_rate = 2.0e-3; ///< kFeedbackError: rate per sample
   engine::PRegulator regulator;
-  double consequent_bound_rad_s = 1000.0;  ///< a learnt rule beyond this is rejected
+  double consequent_bound = 1000.0;    ///< a learnt rule beyond +-this is rejected (model units)
   std::chrono::nanoseconds injected_learner_delay{0};  ///< tests: a slow learner
   ThreadRealtimeConfig fast_thread;   ///< kRealtime: e.g. CPU 1, SCHED_FIFO 80
   ThreadRealtimeConfig slow_thread;   ///< kRealtime: e.g. CPU 0
@@ -94,12 +115,21 @@ struct RunResult {
 /// Called on the slow side with every sample (telemetry, recording); may be empty.
 using SampleSink = std::function<void(const TickSample&)>;
 
-/// Throws std::invalid_argument for an invalid configuration (zero batch, lag 0, ...).
+/// The compensator's inputs for a tick, in the model's order (see the header comment); the
+/// count is 3, or 4 with load_pressure_input. Real-time safe.
+std::size_t compensator_inputs(const RuntimeConfig& c, double y_ref_m, const engine::SensorSample& s,
+                               std::array<double, 4>& x) noexcept;
+
+/// How many inputs the compensator of `config` takes.
+std::size_t compensator_input_count(const RuntimeConfig& config) noexcept;
+
+/// Throws std::invalid_argument for an invalid configuration (zero batch, lag 0, a model
+/// with the wrong number of inputs, ...).
 void validate(const RuntimeConfig& config, const engine::RuleBase& initial);
 
 /// Runs `config.ticks` ticks against `plant` with the reference `reference` and the
 /// compensator starting from `initial`.
-RunResult run(PlantIo& plant, const engine::SineReference& reference, const engine::RuleBase& initial,
+RunResult run(PlantIo& plant, const engine::Reference& reference, const engine::RuleBase& initial,
               const RuntimeConfig& config, const SampleSink& sink = {});
 
 }  // namespace ehlc::rt
