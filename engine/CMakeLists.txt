@@ -9,7 +9,8 @@ add_library(ehlc_engine
   src/persistence.cpp
   src/datasets.cpp
   src/actuator.cpp
-  src/plant_experiments.cpp)
+  src/plant_experiments.cpp
+  src/training.cpp)
 add_library(ehlc::engine ALIAS ehlc_engine)
 target_include_directories(ehlc_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(ehlc_engine PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB ehlc::build_flags)

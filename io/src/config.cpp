@@ -137,6 +137,62 @@ std::vector<std::int64_t> ConfigTable::integers(const std::string& key, std::int
   return out;
 }
 
+std::vector<double> ConfigTable::numbers(const std::string& key, double min, double max) const {
+  const toml::node& n = require(key);
+  const toml::array* a = n.as_array();
+  if (a == nullptr || a->empty()) fail(key, "must be a non-empty array of numbers");
+  std::vector<double> out;
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const toml::node& e = *a->get(i);
+    const std::string item = key + "[" + std::to_string(i) + "]";
+    std::optional<double> v;
+    if (e.is_floating_point()) v = e.value<double>();
+    if (e.is_integer()) v = static_cast<double>(*e.value<std::int64_t>());
+    if (!v) fail(item, "must be a number");
+    if (!(*v >= min && *v <= max)) fail(item, "= " + show(*v) + " is outside [" + show(min) + ", " + show(max) + "]");
+    out.push_back(*v);
+  }
+  return out;
+}
+
+std::vector<std::string> ConfigTable::choices(const std::string& key, std::initializer_list<const char*> allowed) const {
+  const toml::node& n = require(key);
+  const toml::array* a = n.as_array();
+  if (a == nullptr || a->empty()) fail(key, "must be a non-empty array of strings, each one of " + list(allowed));
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const toml::node& e = *a->get(i);
+    const std::string item = key + "[" + std::to_string(i) + "]";
+    if (!e.is_string()) fail(item, "must be a string, one of " + list(allowed));
+    const std::string v = *e.value<std::string>();
+    bool ok = false;
+    for (const char* c : allowed) ok = ok || v == c;
+    if (!ok) fail(item, "= '" + v + "' is not one of " + list(allowed));
+    out.push_back(v);
+  }
+  return out;
+}
+
+std::string ConfigTable::text_or(const std::string& key, const std::string& fallback) const {
+  if (!has(key)) return fallback;
+  const toml::node& n = require(key);
+  if (!n.is_string()) fail(key, "must be a string");
+  return *n.value<std::string>();
+}
+
+std::vector<ConfigTable> ConfigTable::tables(const std::string& key) const {
+  if (!has(key)) return {};
+  const toml::node& n = require(key);
+  const toml::array* a = n.as_array();
+  if (a == nullptr || !a->is_array_of_tables()) fail(key, "must be an array of tables, [[" + key + "]]");
+  std::vector<ConfigTable> out;
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    out.emplace_back(*a->get(i)->as_table(), source_,
+                     (path_.empty() ? key : path_ + "." + key) + "[" + std::to_string(i) + "]");
+  }
+  return out;
+}
+
 void ConfigTable::reject_unknown_keys() const {
   std::string unknown;
   for (const auto& [k, v] : *table_) {

@@ -41,6 +41,14 @@ class ConfigTable {
   std::string choice(const std::string& key, std::initializer_list<const char*> allowed) const;
   std::string choice_or(const std::string& key, const char* fallback, std::initializer_list<const char*> allowed) const;
   std::vector<std::int64_t> integers(const std::string& key, std::int64_t min, std::int64_t max) const;
+  /// A non-empty array of numbers, each in [min, max].
+  std::vector<double> numbers(const std::string& key, double min, double max) const;
+  /// A non-empty array of strings, each one of `allowed`.
+  std::vector<std::string> choices(const std::string& key, std::initializer_list<const char*> allowed) const;
+  /// Any string (empty allowed).
+  std::string text_or(const std::string& key, const std::string& fallback) const;
+  /// An array of tables ([[key]]); empty when the key is absent.
+  std::vector<ConfigTable> tables(const std::string& key) const;
 
   /// Throws ConfigError naming every key of this table that was never read.
   void reject_unknown_keys() const;

@@ -20,6 +20,7 @@
 #include "ehlc/engine/persistence.h"
 #include "embedded_scenarios.h"
 #include "engine_demo.h"
+#include "experiment.h"
 #include "control_command.h"
 #include "plant_command.h"
 
@@ -35,22 +36,35 @@ std::string read_text(const std::filesystem::path& path) {
   return s.str();
 }
 
-void run(const std::string& scenario_path, const std::string& out_dir) {
+std::filesystem::path plot_dir() {
+  const char* env = std::getenv("EHLC_PLOT_DIR");
+  return env != nullptr ? std::filesystem::path(env) : std::filesystem::path(EHLC_PLOT_DIR);
+}
+
+void run(const std::string& scenario_path, const std::string& out_dir, io::ExperimentOptions options) {
   const bool embedded = scenario_path.empty();
   const std::string source = embedded ? std::string("embedded scenario '") + io::kDefaultScenarioName + "'" : scenario_path;
   const std::string text = embedded ? std::string(io::kDefaultScenario) : read_text(scenario_path);
   const toml::table doc = io::ConfigTable::parse(text, source);
   const io::ConfigTable root(doc, source, "");
-  const io::ConfigTable meta = root.table("scenario");
-  const std::string name = meta.name("name");
-  const std::string kind = meta.choice("kind", {"engine-demo"});
-  const auto seed = static_cast<std::uint64_t>(meta.integer_or("seed", 1, 0, INT64_MAX));
-  meta.reject_unknown_keys();
-  const io::EngineDemoConfig config = io::read_engine_demo(root, name, seed);
-  root.reject_unknown_keys();
-  const std::filesystem::path dir = out_dir.empty() ? std::filesystem::path("out") / name : std::filesystem::path(out_dir);
-  std::cout << "ehlc run: " << name << " (" << (embedded ? "embedded default" : scenario_path) << ")\n";
-  io::run_engine_demo(config, dir, std::cout);
+  const std::filesystem::path base = embedded ? std::filesystem::current_path()
+                                              : std::filesystem::absolute(scenario_path).parent_path();
+  const io::ScenarioMeta meta = io::read_meta(root, base);
+  const std::filesystem::path dir = out_dir.empty() ? std::filesystem::path("out") / meta.name : std::filesystem::path(out_dir);
+  if (meta.kind == "engine-demo") {
+    const io::EngineDemoConfig config = io::read_engine_demo(root, meta.name, meta.seed);
+    root.reject_unknown_keys();
+    std::cout << "ehlc run: " << meta.name << " (" << (embedded ? "embedded default" : scenario_path) << ")\n";
+    io::run_engine_demo(config, dir, std::cout);
+    return;
+  }
+  std::cout << "ehlc run: " << meta.name << " (" << (embedded ? "embedded default" : scenario_path) << ")"
+            << (meta.figures.empty() ? "" : ", the paper's Fig. " + meta.figures) << "\n         " << meta.title << "\n";
+  options.out_dir = dir;
+  options.plot_dir = plot_dir();
+  (void)io::run_experiment(root, meta, options, std::cout);
+  std::cout << "output    " << dir.string() << "/: metrics.json; per run: figure.png, telemetry.csv, metrics.json"
+            << "\n          (columns and metrics: docs/scenarios.md)\n";
 }
 
 void model_info(const std::string& path) {
@@ -106,6 +120,13 @@ int main(int argc, char** argv) {
   run_cmd->add_option("scenario", scenario, "Scenario file (TOML), e.g. scenarios/engine-demo.toml")
       ->check(CLI::ExistingFile);
   run_cmd->add_option("-o,--out", out_dir, "Output directory (default: out/<scenario name>)");
+  io::ExperimentOptions experiment;
+  run_cmd->add_option("--time-scale", experiment.time_scale, "Multiply every duration (0.1: a quick version)")
+      ->check(CLI::Range(1e-3, 1.0));
+  run_cmd->add_flag("--realtime", experiment.realtime_pacing, "Pace the runs in real time (default: lockstep, faster)");
+  run_cmd->add_flag("--rt", experiment.realtime_setup, "Real-time setup: fast thread SCHED_FIFO 80 on CPU 1, mlockall");
+  bool run_no_plots = false;
+  run_cmd->add_flag("--no-plots", run_no_plots, "Write the data and metrics, no figures");
 
   CLI::App* model_cmd = app.add_subcommand("model", "Inspect and convert saved rule bases");
   model_cmd->require_subcommand(1);
@@ -156,7 +177,10 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (run_cmd->parsed()) run(scenario, out_dir);
+    if (run_cmd->parsed()) {
+      experiment.plots = !run_no_plots;
+      run(scenario, out_dir, experiment);
+    }
     if (info_cmd->parsed()) model_info(model_path);
     if (fll_cmd->parsed()) export_fll(model_path, fll_out);
     if (control_cmd->parsed()) {
@@ -174,8 +198,7 @@ int main(int argc, char** argv) {
     }
     if (plant_cmd->parsed()) {
       const io::PlantConfig plant = io::load_plant(plant_params);
-      const char* script_env = std::getenv("EHLC_PLOT_DIR");
-      const std::filesystem::path scripts = script_env != nullptr ? script_env : EHLC_PLOT_DIR;
+      const std::filesystem::path scripts = plot_dir();
       std::cout << "ehlc plant: " << (plant_params.empty() ? "embedded lab-rig" : plant_params) << "\n";
       io::run_plant_command(plant, {plant_out, scripts / "plant_figures.py", !no_plots}, std::cout);
     }

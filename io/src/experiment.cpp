@@ -1,0 +1,801 @@
+#include "experiment.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "ehlc/engine/completion.h"
+#include "ehlc/engine/online_learner.h"
+#include "ehlc/engine/persistence.h"
+#include "ehlc/engine/plant_experiments.h"
+#include "ehlc/engine/training.h"
+#include "ehlc/rt/runtime.h"
+#include "metrics.h"
+#include "plant_command.h"
+#include "plant_config.h"
+
+namespace ehlc::io {
+namespace {
+
+using engine::Reference;
+using nlohmann::json;
+
+constexpr double kNoOverride = std::numeric_limits<double>::quiet_NaN();
+
+// ---------------------------------------------------------------- reading the scenario
+
+struct PlantSpec {
+  PlantConfig config;
+  std::string source;
+};
+
+PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta) {
+  PlantSpec p;
+  std::string params = "lab-rig";
+  double load = kNoOverride;
+  std::optional<bool> drift;
+  if (root.has("plant")) {
+    const ConfigTable t = root.table("plant");
+    params = t.text_or("params", params);
+    if (t.has("load_mass_kg")) load = t.number("load_mass_kg", 0.0, 10000.0);
+    if (t.has("drift")) drift = t.boolean_or("drift", false);
+    t.reject_unknown_keys();
+  }
+  if (params == "lab-rig") {
+    p.config = load_plant("");
+    p.source = "embedded lab-rig";
+  } else {
+    const std::filesystem::path path = meta.base_dir / params;
+    p.config = load_plant(path.string());
+    p.source = path.string();
+  }
+  if (!std::isnan(load)) p.config.params.load_mass_kg = load;
+  if (drift) p.config.drift.enabled = *drift;
+  return p;
+}
+
+Reference read_reference(const ConfigTable& t, Reference base) {
+  const std::string shape = t.choice_or("shape", engine::shape_name(base.shape), {"sine", "triangle"});
+  base.shape = shape == "sine" ? Reference::Shape::kSine : Reference::Shape::kTriangle;
+  base.centre_m = t.number_or("centre_m", base.centre_m, 0.0, 10.0);
+  base.amplitude_m = t.number_or("amplitude_m", base.amplitude_m, 1e-4, 10.0);
+  base.frequency_hz = t.number_or("frequency_hz", base.frequency_hz, 1e-4, 100.0);
+  t.reject_unknown_keys();
+  return base;
+}
+
+struct TrainingSpec {
+  bool present = false;
+  double load_mass_kg = kNoOverride;
+  engine::TrainingSpec runs;
+  engine::ModelOptions model;
+  bool complete = true;
+};
+
+TrainingSpec read_training(const ConfigTable& root) {
+  TrainingSpec s;
+  if (!root.has("training")) return s;
+  const ConfigTable t = root.table("training");
+  s.present = true;
+  if (t.has("load_mass_kg")) s.load_mass_kg = t.number("load_mass_kg", 0.0, 10000.0);
+  const auto shapes = t.choices("shapes", {"sine", "triangle"});
+  const auto amplitudes = t.numbers("amplitudes_m", 1e-4, 1.0);
+  const auto frequencies = t.numbers("frequencies_hz", 1e-3, 10.0);
+  const double centre = t.number_or("centre_m", 0.125, 0.0, 10.0);
+  for (const std::string& shape : shapes) {
+    for (const double a : amplitudes) {
+      for (const double f : frequencies) {
+        s.runs.references.push_back(
+            {shape == "sine" ? Reference::Shape::kSine : Reference::Shape::kTriangle, centre, a, f});
+      }
+    }
+  }
+  s.runs.seconds_per_reference = t.number("seconds", 0.1, 1e5);
+  s.model.sets = static_cast<std::size_t>(t.integer_or("sets", 15, 3, 63));
+  s.model.dense_speeds_near_zero = t.choice_or("speed_sets", "dense-near-zero", {"dense-near-zero", "uniform"}) ==
+                                   "dense-near-zero";
+  s.complete = t.boolean_or("complete", true);
+  t.reject_unknown_keys();
+  return s;
+}
+
+enum class ModelSource : std::uint8_t { kTrained, kEmpty };
+
+// One run of a control scenario: [control] with a [[variant]]'s keys over it.
+struct ControlSpec {
+  std::string name = "run";
+  std::string label;
+  std::string target;  // "indirect-with-learning", "indirect-without-learning" or empty
+  std::string controller = "indirect";
+  std::string learning = "measured";
+  double forgetting = 0.99;
+  double feedback_error_rate = 3.0e-3;
+  bool load_pressure_input = false;
+  Reference reference;
+  double seconds = 60.0;
+  double compensate_from_s = 0.0;
+  double learn_from_s = 0.0;
+  std::string runtime = "lockstep";
+  double period_us = 1000.0;
+  std::uint32_t batch = 200;
+  std::uint32_t lag = 200;
+  ModelSource model = ModelSource::kTrained;
+  double null_fraction = 0.0;
+  std::string null_policy = "exclude";
+  double load_mass_kg = kNoOverride;
+  std::uint32_t last_periods = 3;
+  std::uint32_t telemetry_every = 10;
+};
+
+ControlSpec read_control(const ConfigTable& t, ControlSpec s) {
+  s.label = t.text_or("label", s.label);
+  s.target = t.choice_or("target", s.target.empty() ? "none" : s.target.c_str(),
+                         {"none", "indirect-with-learning", "indirect-without-learning"});
+  if (s.target == "none") s.target.clear();
+  s.controller = t.choice_or("controller", s.controller.c_str(), {"p-only", "indirect", "direct"});
+  s.learning = t.choice_or("learning", s.learning.c_str(), {"measured", "feedback-error", "off"});
+  s.forgetting = t.number_or("forgetting", s.forgetting, 1e-6, 1.0);
+  s.feedback_error_rate = t.number_or("feedback_error_rate", s.feedback_error_rate, 1e-9, 10.0);
+  s.load_pressure_input = t.boolean_or("load_pressure_input", s.load_pressure_input);
+  if (t.has("reference")) s.reference = read_reference(t.table("reference"), s.reference);
+  s.seconds = t.number_or("seconds", s.seconds, 0.01, 1e6);
+  s.compensate_from_s = t.number_or("compensate_from_s", s.compensate_from_s, 0.0, 1e6);
+  s.learn_from_s = t.number_or("learn_from_s", s.learn_from_s, 0.0, 1e6);
+  s.runtime = t.choice_or("runtime", s.runtime.c_str(), {"lockstep", "single-thread", "realtime", "legacy"});
+  s.period_us = t.number_or("period_us", s.period_us, 10.0, 1e6);
+  s.batch = static_cast<std::uint32_t>(t.integer_or("batch", s.batch, 1, 4000));
+  s.lag = static_cast<std::uint32_t>(t.integer_or("lag", s.lag, 1, 4000));
+  const std::string model = t.choice_or("model", s.model == ModelSource::kTrained ? "trained" : "empty",
+                                        {"trained", "empty"});
+  s.model = model == "trained" ? ModelSource::kTrained : ModelSource::kEmpty;
+  s.null_fraction = t.number_or("null_fraction", s.null_fraction, 0.0, 1.0);
+  s.null_policy = t.choice_or("null_policy", s.null_policy.c_str(), {"exclude", "as-zero"});
+  if (t.has("load_mass_kg")) s.load_mass_kg = t.number("load_mass_kg", 0.0, 10000.0);
+  s.last_periods = static_cast<std::uint32_t>(t.integer_or("last_periods", s.last_periods, 1, 1000));
+  s.telemetry_every = static_cast<std::uint32_t>(t.integer_or("telemetry_every", s.telemetry_every, 1, 100000));
+  return s;
+}
+
+// ---------------------------------------------------------------- helpers
+
+std::string quoted(const std::filesystem::path& p) {
+  std::string s = "'";
+  for (const char c : p.string()) s += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return s + "'";
+}
+
+void write_json(const std::filesystem::path& path, const json& j) {
+  std::ofstream f(path);
+  f << j.dump(2) << "\n";
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
+// Draws a figure from its spec (io/plots/experiment_figure.py).
+void plot(const ExperimentOptions& o, const std::filesystem::path& spec) {
+  if (!o.plots) return;
+  const std::string cmd = "/usr/bin/python3 " + quoted(o.plot_dir / "experiment_figure.py") + " " + quoted(spec);
+  if (std::system(cmd.c_str()) != 0) {
+    throw std::runtime_error("plotting failed (" + cmd + "); is python3-matplotlib installed? (./setup.sh installs it)");
+  }
+}
+
+json series(const std::string& column, const std::string& label, double scale = 1.0, const char* style = "solid") {
+  return {{"column", column}, {"label", label}, {"scale", scale}, {"style", style}};
+}
+
+// A progress bar on standard error, only when it is a terminal.
+class Progress {
+ public:
+  Progress(std::string label, std::uint64_t total, double seconds, bool enabled)
+      : label_(std::move(label)), total_(total), seconds_(seconds), enabled_(enabled && isatty(STDERR_FILENO) == 1) {}
+  void update(std::uint64_t done) {
+    if (!enabled_ || total_ == 0) return;
+    const auto percent = static_cast<int>(100 * done / total_);
+    if (percent == shown_) return;
+    shown_ = percent;
+    const int bar = percent * 30 / 100;
+    std::fprintf(stderr, "\r  %-28s [%.*s%*s] %3d %%  %6.1f / %.1f s", label_.c_str(), bar,
+                 "##############################", 30 - bar, "", percent,
+                 seconds_ * static_cast<double>(done) / static_cast<double>(total_), seconds_);
+    std::fflush(stderr);
+  }
+  void finish() {
+    if (enabled_ && shown_ >= 0) std::fprintf(stderr, "\r%*s\r", 80, "");
+  }
+
+ private:
+  std::string label_;
+  std::uint64_t total_;
+  double seconds_;
+  bool enabled_;
+  int shown_ = -1;
+};
+
+engine::RuleBase empty_like(const engine::RuleBase& model) {
+  return engine::RuleBase(model.inputs(), model.output_name(), model.null_policy());
+}
+
+// A model with no rules and the compensator's number of inputs, for runs that never use one.
+engine::RuleBase placeholder(const rt::RuntimeConfig& c) {
+  std::vector<engine::Partition> inputs;
+  for (std::size_t j = 0; j < rt::compensator_input_count(c); ++j) {
+    inputs.push_back(engine::Partition::uniform("x" + std::to_string(j), 0.0, 1.0, 2));
+  }
+  return engine::RuleBase(std::move(inputs), "u");
+}
+
+// ---------------------------------------------------------------- the training stage
+
+class Training {
+ public:
+  Training(const TrainingSpec& spec, const PlantConfig& plant, double time_scale) : spec_(spec), plant_(plant) {
+    spec_.runs.seconds_per_reference *= time_scale;
+    if (!std::isnan(spec.load_mass_kg)) plant_.params.load_mass_kg = spec.load_mass_kg;
+  }
+
+  [[nodiscard]] bool present() const noexcept { return spec_.present; }
+  [[nodiscard]] const engine::ActuatorParams& params() const noexcept { return plant_.params; }
+
+  const std::vector<engine::TraceRow>& rows() {
+    if (rows_.empty()) rows_ = engine::record_training(plant_.params, plant_.noise, spec_.runs);
+    return rows_;
+  }
+
+  /// The model extracted from the training record (completed by interpolation if asked).
+  const engine::RuleBase& model(engine::ModelKind kind) {
+    auto it = models_.find(kind);
+    if (it != models_.end()) return it->second;
+    engine::ExtractionReport report;
+    engine::RuleBase rb = engine::extract_model(kind, rows(), spec_.model, &report);
+    const std::size_t nulls = rb.null_count();
+    std::size_t filled = 0;
+    if (spec_.complete) filled = engine::complete_by_interpolation(rb).filled;
+    const double rms = engine::model_rms_error(kind, rb, rows());
+    summary_["models"][engine::model_name(kind)] = {{"cells", rb.cell_count()},
+                                                    {"rules_extracted", report.rules_created},
+                                                    {"null_after_extraction", nulls},
+                                                    {"interpolated", filled},
+                                                    {"rms_fit_on_training", rms}};
+    return models_.emplace(kind, std::move(rb)).first->second;
+  }
+
+  [[nodiscard]] json summary() const {
+    json j = summary_;
+    j["load_mass_kg"] = plant_.params.load_mass_kg;
+    j["references"] = spec_.runs.references.size();
+    j["seconds_per_reference"] = spec_.runs.seconds_per_reference;
+    j["samples"] = rows_.size();
+    j["sets"] = spec_.model.sets;
+    return j;
+  }
+
+  void save(const std::filesystem::path& dir) const {
+    for (const auto& [kind, rb] : models_) {
+      const char* file = kind == engine::ModelKind::kDirect                   ? "f.ehlc"
+                         : kind == engine::ModelKind::kInverse                ? "g.ehlc"
+                         : kind == engine::ModelKind::kCompensatorWithPressure ? "h-pl.ehlc"
+                                                                              : "h.ehlc";
+      engine::save_rule_base(rb, dir / file);
+    }
+  }
+
+  void describe(std::ostream& out) const {
+    out << "training  P regulator, " << spec_.runs.references.size() << " references x "
+        << spec_.runs.seconds_per_reference << " s at " << plant_.params.load_mass_kg << " kg: " << rows_.size()
+        << " samples\n";
+    for (const auto& [kind, rb] : models_) {
+      const json& m = summary_["models"][engine::model_name(kind)];
+      out << "          " << std::left << std::setw(30) << engine::model_name(kind) << std::right
+          << m["rules_extracted"].get<std::size_t>() << " rules extracted of " << rb.cell_count() << ", "
+          << m["interpolated"].get<std::size_t>() << " interpolated\n";
+    }
+  }
+
+ private:
+  TrainingSpec spec_;
+  PlantConfig plant_;
+  std::vector<engine::TraceRow> rows_;
+  std::map<engine::ModelKind, engine::RuleBase> models_;
+  json summary_ = json::object();
+};
+
+// ---------------------------------------------------------------- kind = "control"
+
+rt::RuntimeConfig runtime_config(const ControlSpec& s, const ExperimentOptions& o) {
+  rt::RuntimeConfig c;
+  c.mode = s.runtime == "single-thread" ? rt::Mode::kSingleThread
+           : s.runtime == "realtime"    ? rt::Mode::kRealtime
+           : s.runtime == "legacy"      ? rt::Mode::kLegacy
+                                        : rt::Mode::kLockstep;
+  if (o.realtime_pacing && c.mode == rt::Mode::kLockstep) c.mode = rt::Mode::kRealtime;
+  if (o.realtime_setup) {
+    c.fast_thread = {.enabled = true, .fifo = true, .priority = 80, .cpu = 1, .lock_memory = true};
+    c.slow_thread = {.enabled = true, .fifo = false, .priority = 0, .cpu = 0, .lock_memory = false};
+  }
+  c.period_ns = static_cast<std::int64_t>(std::llround(s.period_us * 1e3));
+  const double ticks_per_s = 1e6 / s.period_us;
+  c.ticks = static_cast<std::uint64_t>(std::llround(s.seconds * ticks_per_s));
+  c.batch_ticks = s.batch;
+  c.activation_lag_ticks = s.lag;
+  c.controller = s.controller == "direct" ? rt::Controller::kDirect : rt::Controller::kIndirect;
+  c.load_pressure_input = s.load_pressure_input;
+  c.compensate = s.controller != "p-only";
+  c.compensate_from_tick = static_cast<std::uint64_t>(std::llround(s.compensate_from_s * ticks_per_s));
+  c.learn = c.compensate && s.learning != "off";
+  c.learn_from_tick = static_cast<std::uint64_t>(std::llround(s.learn_from_s * ticks_per_s));
+  c.learning_rule = s.learning == "feedback-error" ? rt::LearningRule::kFeedbackError : rt::LearningRule::kMeasuredRelation;
+  c.learning.forgetting = s.forgetting;
+  c.feedback_error_rate = s.feedback_error_rate;
+  return c;
+}
+
+engine::ModelKind model_kind(const ControlSpec& s) {
+  if (s.controller == "direct") return engine::ModelKind::kInverse;
+  return s.load_pressure_input ? engine::ModelKind::kCompensatorWithPressure : engine::ModelKind::kCompensator;
+}
+
+std::string describe_controller(const ControlSpec& s) {
+  if (s.controller == "p-only") return "P regulator alone";
+  std::string d = s.controller == "direct" ? "direct compensation g*(y_ref, omega, v)"
+                                           : (s.load_pressure_input ? "indirect compensation h*(y_ref, v, y, P_l)"
+                                                                    : "indirect compensation h*(y_ref, v, y)");
+  if (s.learning == "off") return d + ", no learning";
+  return d + ", " + (s.learning == "measured" ? "measured-relation" : "feedback-error") + " learning";
+}
+
+void write_telemetry(const std::filesystem::path& path, const std::vector<rt::TickSample>& samples, double period_s,
+                     std::uint32_t every, const engine::DeadZone& dz) {
+  std::ofstream f(path);
+  f << "t_s,y_ref_m,y_cmd_m,y_m,e_m,v_m_s,omega_rad_s,omega_ref_rad_s,omega_p_rad_s,omega_comp_rad_s,"
+       "load_pressure_pa,null_weight,snapshot,in_dead_zone\n";
+  f << std::setprecision(9);
+  for (std::size_t i = 0; i < samples.size(); i += every) {
+    const rt::TickSample& s = samples[i];
+    const bool in_dz = s.omega_rad_s >= dz.lower_rad_s && s.omega_rad_s <= dz.upper_rad_s;
+    f << static_cast<double>(s.tick) * period_s << ',' << s.y_ref_m << ',' << s.y_cmd_m << ',' << s.y_m << ','
+      << s.y_ref_m - s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ',' << s.omega_ref_rad_s << ','
+      << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.load_pressure_pa << ',' << s.null_weight << ','
+      << s.snapshot_version << ',' << (in_dz ? 1 : 0) << '\n';
+  }
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
+json events(const ControlSpec& s, const rt::RuntimeConfig& c) {
+  json e = json::array();
+  if (c.compensate && s.compensate_from_s > 0) e.push_back({{"x", s.compensate_from_s}, {"label", "compensation on"}});
+  if (c.learn && s.learn_from_s > 0) e.push_back({{"x", s.learn_from_s}, {"label", "learning on"}});
+  return e;
+}
+
+json control_figure(const std::string& title, const ControlSpec& s, const rt::RuntimeConfig& c,
+                    const engine::DeadZone& dz, bool speed_panel) {
+  json panels = json::array();
+  json pos = {{"ylabel", "position [mm]"},
+              {"series", {series("y_ref_m", "y_ref", 1000.0, "dashed"), series("y_m", "y", 1000.0)}}};
+  if (s.controller == "direct") pos["series"].push_back(series("y_cmd_m", "y*_ref (g*)", 1000.0, "dotted"));
+  panels.push_back(pos);
+  panels.push_back({{"ylabel", "error y_ref - y [mm]"},
+                    {"series", {series("e_m", "error", 1000.0)}},
+                    {"shade", {{"column", "in_dead_zone"}, {"label", "pump in the dead-zone"}}}});
+  json omega = {{"ylabel", "pump speed [rad/s]"},
+                {"series", {series("omega_rad_s", "omega"), series("omega_ref_rad_s", "omega_ref", 1.0, "dotted")}},
+                {"band", {{"low", dz.lower_rad_s}, {"high", dz.upper_rad_s}, {"label", "dead-zone"}}}};
+  if (s.controller == "indirect") omega["series"].push_back(series("omega_comp_rad_s", "omega_comp", 1.0, "dashed"));
+  panels.push_back(omega);
+  if (speed_panel) panels.push_back({{"ylabel", "piston speed [mm/s]"}, {"series", {series("v_m_s", "v", 1000.0)}}});
+  return {{"title", title},
+          {"csv", "telemetry.csv"},
+          {"png", "figure.png"},
+          {"x", {{"column", "t_s"}, {"label", "time [s]"}}},
+          {"panels", panels},
+          {"events", events(s, c)}};
+}
+
+json to_json(const ControlMetrics& m) {
+  json j = {{"rms_error_percent", m.rms_percent},
+            {"rms_error_last_periods_percent", m.rms_last_percent},
+            {"max_error_percent", m.max_percent},
+            {"max_error_last_periods_percent", m.max_last_percent},
+            {"dead_zone_fraction", m.dead_zone_fraction},
+            {"omega_oscillation_rad_s", m.omega_oscillation_rad_s},
+            {"period_rms_error_percent", m.period_rms_percent}};
+  if (m.rms_before_learning_percent > 0) j["rms_error_before_learning_percent"] = m.rms_before_learning_percent;
+  j["time_to_halve_s"] = m.time_to_halve_s ? json(*m.time_to_halve_s) : json(nullptr);
+  return j;
+}
+
+json run_control(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
+  // Read and check everything before running anything.
+  const PlantSpec plant = read_plant_spec(root, meta);
+  const TrainingSpec training_spec = read_training(root);
+  const ConfigTable control_table = root.table("control");
+  const ControlSpec base = read_control(control_table, ControlSpec{});
+  control_table.reject_unknown_keys();
+  std::vector<ControlSpec> specs;
+  for (const ConfigTable& v : root.tables("variant")) {
+    ControlSpec s = read_control(v, base);
+    s.name = v.name("name");
+    v.reject_unknown_keys();
+    specs.push_back(s);
+  }
+  if (specs.empty()) specs.push_back(base);
+  root.reject_unknown_keys();
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (specs[i].name == specs[j].name) throw ConfigError(meta.name + ": two variants are named '" + specs[i].name + "'");
+    }
+  }
+  for (ControlSpec& s : specs) {
+    s.seconds *= o.time_scale;
+    s.compensate_from_s *= o.time_scale;
+    s.learn_from_s *= o.time_scale;
+    if (s.controller != "p-only" && !training_spec.present) {
+      throw ConfigError(meta.name + ": variant '" + s.name +
+                        "' compensates, but there is no [training] (the model and its partitions come from it)");
+    }
+  }
+  Training training(training_spec, plant.config, o.time_scale);
+  // Check every runtime configuration against its model before the first run.
+  std::vector<rt::RuntimeConfig> configs;
+  for (const ControlSpec& s : specs) {
+    configs.push_back(runtime_config(s, o));
+    if (!configs.back().compensate) continue;
+    if (configs.back().compensate_from_tick >= configs.back().ticks) {
+      throw ConfigError(meta.name + ": variant '" + s.name + "' starts compensating after the run ends");
+    }
+  }
+
+  std::filesystem::create_directories(o.out_dir);
+  out << std::fixed << std::setprecision(2);
+  out << "plant     " << plant.source << ", load " << plant.config.params.load_mass_kg << " kg"
+      << (plant.config.drift.enabled ? ", drifting" : "") << "\n";
+  json result = {{"runs", json::object()}};
+  std::map<double, engine::DeadZone> dead_zones;
+  json comparison_error = json::array();
+  json comparison_omega = json::array();
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    const ControlSpec& s = specs[i];
+    const rt::RuntimeConfig& c = configs[i];
+    engine::ActuatorParams params = plant.config.params;
+    if (!std::isnan(s.load_mass_kg)) params.load_mass_kg = s.load_mass_kg;
+    if (dead_zones.count(params.load_mass_kg) == 0) dead_zones[params.load_mass_kg] = engine::measure_dead_zone(params);
+    const engine::DeadZone dz = dead_zones[params.load_mass_kg];
+
+    // The compensator's starting model (the P regulator alone gets an empty placeholder).
+    engine::RuleBase model = c.compensate ? training.model(model_kind(s)) : placeholder(c);
+    if (s.model == ModelSource::kEmpty) model = empty_like(model);
+    const std::size_t nulled = s.null_fraction > 0 ? engine::perturb_to_null(model, s.null_fraction, meta.seed) : 0;
+    model.set_null_policy(s.null_policy == "as-zero" ? engine::NullPolicy::kAsZero : engine::NullPolicy::kExclude);
+    rt::validate(c, model);
+
+    engine::Actuator actuator(params, plant.config.drift, plant.config.noise);
+    actuator.reset(s.reference.at(0.0));
+    const double period_s = static_cast<double>(c.period_ns) * 1e-9;
+    rt::SimulatedPlant io(actuator, period_s);
+    std::vector<rt::TickSample> samples;
+    samples.reserve(c.ticks);
+    Progress progress(meta.name + "/" + s.name, c.ticks, s.seconds, o.progress);
+    const rt::RunResult r = rt::run(io, s.reference, model, c, [&](const rt::TickSample& t) {
+      samples.push_back(t);
+      progress.update(samples.size());
+    });
+    progress.finish();
+
+    RunWindow w;
+    w.period_s = period_s;
+    w.reference_period_s = s.reference.period_s();
+    w.amplitude_m = s.reference.amplitude_m;
+    w.learn_from_tick = std::max(c.learn_from_tick, c.compensate_from_tick);
+    w.learning = c.learn;
+    w.last_periods = s.last_periods;
+    w.dead_zone = dz;
+    const ControlMetrics m = compute_metrics(samples, w);
+
+    const std::filesystem::path dir = o.out_dir / s.name;
+    std::filesystem::create_directories(dir);
+    write_telemetry(dir / "telemetry.csv", samples, period_s, s.telemetry_every, dz);
+    if (c.learn) engine::save_rule_base(r.final_rules, dir / "final-model.ehlc");
+    const std::string title = (meta.figures.empty() ? "" : "Fig. " + meta.figures + ": ") + meta.title +
+                              (specs.size() > 1 ? " [" + s.name + "]" : "");
+    write_json(dir / "figure.json", control_figure(title, s, c, dz, c.mode == rt::Mode::kLegacy || s.name == "legacy"));
+    plot(o, dir / "figure.json");
+    comparison_error.push_back({{"column", "e_m"}, {"label", s.name}, {"scale", 1000.0}, {"csv", s.name + "/telemetry.csv"}});
+    comparison_omega.push_back({{"column", "omega_rad_s"}, {"label", s.name}, {"csv", s.name + "/telemetry.csv"}});
+
+    const rt::LoopStats& st = r.stats;
+    json j = to_json(m);
+    j["label"] = s.label;
+    j["target"] = s.target.empty() ? json(nullptr) : json(s.target);
+    j["controller"] = s.controller;
+    j["learning"] = c.learn ? s.learning : "off";
+    j["load_pressure_input"] = s.load_pressure_input;
+    j["runtime"] = rt::mode_name(c.mode);
+    j["reference"] = {{"shape", engine::shape_name(s.reference.shape)},
+                      {"amplitude_m", s.reference.amplitude_m},
+                      {"frequency_hz", s.reference.frequency_hz}};
+    j["seconds"] = s.seconds;
+    j["compensate_from_s"] = s.compensate_from_s;
+    j["learn_from_s"] = s.learn_from_s;
+    j["load_mass_kg"] = params.load_mass_kg;
+    j["dead_zone_rad_s"] = {dz.lower_rad_s, dz.upper_rad_s};
+    j["model"] = {{"source", s.model == ModelSource::kTrained ? "trained" : "empty"},
+                  {"nulled_rules", nulled},
+                  {"null_policy", s.null_policy},
+                  {"cells", model.cell_count()}};
+    j["snapshots"] = {{"published", r.snapshots_published},
+                      {"applied", st.snapshots_applied},
+                      {"rejected", r.snapshots_rejected},
+                      {"late", st.late_snapshots},
+                      {"publish_timeouts", r.publish_timeouts}};
+    j["deadline_misses"] = st.late_snapshots + st.overruns;
+    j["overruns"] = st.overruns;
+    j["sensor_misses"] = st.sensor_misses;
+    j["command_hash"] = [&] {
+      std::ostringstream h;
+      h << std::hex << r.command_hash;
+      return h.str();
+    }();
+    write_json(dir / "metrics.json", j);
+    result["runs"][s.name] = j;
+
+    out << "run       " << s.name << ": " << describe_controller(s) << ", " << engine::shape_name(s.reference.shape)
+        << " " << s.reference.amplitude_m * 1000 << " mm at " << s.reference.frequency_hz << " Hz, " << s.seconds
+        << " s, " << rt::mode_name(c.mode) << " runtime"
+        << (nulled > 0 ? ", " + std::to_string(nulled) + " rules nulled" : std::string()) << "\n";
+    out << "          error " << m.rms_last_percent << " % RMS over the last " << std::min<std::size_t>(s.last_periods, m.period_rms_percent.size())
+        << " periods (whole run " << m.rms_percent << " %, max " << m.max_last_percent << " %)";
+    if (c.learn) {
+      out << "; " << m.rms_before_learning_percent << " % before learning, "
+          << (m.time_to_halve_s ? "halved after " + std::to_string(std::lround(*m.time_to_halve_s)) + " s" : std::string("never halved"));
+    }
+    out << "\n          pump in the dead-zone " << 100.0 * m.dead_zone_fraction << " % of the time, omega oscillation "
+        << m.omega_oscillation_rad_s << " rad/s, " << st.snapshots_applied << " rule-base versions applied, "
+        << st.late_snapshots + st.overruns << " deadline misses\n";
+  }
+  if (training.present()) {
+    training.save(o.out_dir);
+    training.describe(out);
+    result["training"] = training.summary();
+  }
+  if (specs.size() > 1) {
+    const json fig = {{"title", (meta.figures.empty() ? "" : "Fig. " + meta.figures + ": ") + meta.title},
+                      {"png", "comparison.png"},
+                      {"x", {{"column", "t_s"}, {"label", "time [s]"}}},
+                      {"panels",
+                       {{{"ylabel", "error y_ref - y [mm]"}, {"series", comparison_error}},
+                        {{"ylabel", "pump speed [rad/s]"}, {"series", comparison_omega}}}}};
+    write_json(o.out_dir / "comparison.json", fig);
+    plot(o, o.out_dir / "comparison.json");
+  }
+  return result;
+}
+
+
+// ---------------------------------------------------------------- kind = "model"
+
+struct ModelExperiment {
+  std::string name;
+  Reference reference;
+  double seconds = 60.0;
+  double load_mass_kg = kNoOverride;
+  double update_seconds = 10.0;
+  double forgetting = 0.95;
+};
+
+// A model's conclusion at a row, NaN where it concludes nothing.
+double infer_at(const engine::RuleBase& rb, std::array<double, 4> x, std::size_t n) {
+  const engine::Inference inf = rb.infer(std::span<const double>(x.data(), n));
+  return inf.defined ? inf.value : std::numeric_limits<double>::quiet_NaN();
+}
+
+struct Rms {
+  double sum = 0.0;
+  std::size_t n = 0;
+  void add(double e) {
+    if (std::isnan(e)) return;
+    sum += e * e;
+    ++n;
+  }
+  [[nodiscard]] double percent(double amplitude) const {
+    return n > 0 ? 100.0 * std::sqrt(sum / static_cast<double>(n)) / amplitude : std::numeric_limits<double>::quiet_NaN();
+  }
+};
+
+json run_model(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
+  const PlantSpec plant = read_plant_spec(root, meta);
+  const TrainingSpec training_spec = read_training(root);
+  if (!training_spec.present) throw ConfigError(meta.name + ": a model experiment needs [training]");
+  const ConfigTable t = root.table("experiment");
+  ModelExperiment e;
+  e.name = t.choice("name", {"load-update", "inverse", "simulated-direct"});
+  if (t.has("reference")) e.reference = read_reference(t.table("reference"), e.reference);
+  e.seconds = t.number_or("seconds", e.seconds, 0.1, 1e5) * o.time_scale;
+  if (e.name == "load-update") {
+    e.load_mass_kg = t.number("load_mass_kg", 0.0, 10000.0);
+    e.update_seconds = t.number_or("update_seconds", e.update_seconds, 0.1, 1e5) * o.time_scale;
+    e.forgetting = t.number_or("forgetting", e.forgetting, 1e-6, 1.0);
+  }
+  t.reject_unknown_keys();
+  root.reject_unknown_keys();
+
+  Training training(training_spec, plant.config, o.time_scale);
+  engine::ActuatorParams test_params = training.params();
+  if (!std::isnan(e.load_mass_kg)) test_params.load_mass_kg = e.load_mass_kg;
+  engine::Actuator test_plant(test_params, engine::ActuatorDrift{}, plant.config.noise);
+  const std::vector<engine::TraceRow> test = engine::run_p_sine(test_plant, engine::PRegulator{}, e.reference, e.seconds);
+  const engine::DeadZone dz = engine::measure_dead_zone(test_params);
+  const double amp = e.reference.amplitude_m;
+
+  std::filesystem::create_directories(o.out_dir);
+  const std::filesystem::path csv_path = o.out_dir / "model.csv";
+  std::ofstream csv(csv_path);
+  csv << std::setprecision(9);
+  json result;
+  json fig = {{"csv", "model.csv"}, {"png", "figure.png"}, {"x", {{"column", "t_s"}, {"label", "time [s]"}}}};
+  out << std::fixed << std::setprecision(2);
+  std::array<double, 4> x{};
+  if (e.name == "load-update") {
+    // Figs. 7-8: the direct model trained unloaded meets the loaded actuator, then learns from
+    // a few loaded examples.
+    const engine::RuleBase& trained = training.model(engine::ModelKind::kDirect);
+    engine::RuleBase updated = trained;
+    engine::TrainingSpec update_runs;
+    update_runs.references = training_spec.runs.references;
+    update_runs.seconds_per_reference = e.update_seconds;
+    const std::vector<engine::TraceRow> examples = engine::record_training(test_params, plant.config.noise, update_runs);
+    const engine::OnlineLearner learner({e.forgetting, engine::Assignment::kAllActive, 0.0});
+    for (const engine::TraceRow& r : examples) {
+      const std::size_t n = engine::model_inputs(engine::ModelKind::kDirect, r, x);
+      (void)learner.update(updated, std::span<const double>(x.data(), n), r.y_m);
+    }
+    csv << "t_s,y_m,y_star_before_m,y_star_after_m,e_before_m,e_after_m\n";
+    Rms before;
+    Rms after;
+    for (const engine::TraceRow& r : test) {
+      const std::size_t n = engine::model_inputs(engine::ModelKind::kDirect, r, x);
+      const double yb = infer_at(trained, x, n);
+      const double ya = infer_at(updated, x, n);
+      before.add(r.y_m - yb);
+      after.add(r.y_m - ya);
+      csv << r.t_s << ',' << r.y_m << ',' << yb << ',' << ya << ',' << r.y_m - yb << ',' << r.y_m - ya << '\n';
+    }
+    result["rms_error_before_update_percent"] = before.percent(amp);
+    result["rms_error_after_update_percent"] = after.percent(amp);
+    result["update_samples"] = examples.size();
+    result["test_load_mass_kg"] = test_params.load_mass_kg;
+    fig["title"] = "Figs. 7-8: direct model f* trained at " + std::to_string(std::lround(training.params().load_mass_kg)) +
+                   " kg, tested at " + std::to_string(std::lround(test_params.load_mass_kg)) + " kg, before and after the update";
+    fig["panels"] = {{{"ylabel", "position [mm]"},
+                      {"series", {series("y_m", "y (measured)", 1000.0), series("y_star_before_m", "y* before", 1000.0, "dashed"),
+                                  series("y_star_after_m", "y* after", 1000.0, "dotted")}}},
+                     {{"ylabel", "model error y - y* [mm]"},
+                      {"series", {series("e_before_m", "before the update", 1000.0), series("e_after_m", "after", 1000.0)}}}};
+    out << "model     f*(y_ref, omega, v) -> y trained at " << training.params().load_mass_kg << " kg, tested at "
+        << test_params.load_mass_kg << " kg: error " << before.percent(amp) << " % RMS of the amplitude before, "
+        << after.percent(amp) << " % after learning " << examples.size() << " loaded samples\n";
+  } else if (e.name == "inverse") {
+    // Fig. 10: the inverse model y*_ref = g*(y, omega, v) on a run it was not trained on.
+    const engine::RuleBase& g = training.model(engine::ModelKind::kInverse);
+    csv << "t_s,y_ref_m,y_ref_star_m,e_m,omega_rad_s,in_dead_zone\n";
+    Rms all;
+    Rms inside;
+    Rms outside;
+    for (const engine::TraceRow& r : test) {
+      const std::size_t n = engine::model_inputs(engine::ModelKind::kInverse, r, x);
+      const double y = infer_at(g, x, n);
+      const bool in_dz = r.omega_rad_s >= dz.lower_rad_s && r.omega_rad_s <= dz.upper_rad_s;
+      all.add(r.y_ref_m - y);
+      (in_dz ? inside : outside).add(r.y_ref_m - y);
+      csv << r.t_s << ',' << r.y_ref_m << ',' << y << ',' << r.y_ref_m - y << ',' << r.omega_rad_s << ',' << (in_dz ? 1 : 0)
+          << '\n';
+    }
+    result["rms_error_percent"] = all.percent(amp);
+    result["rms_error_in_dead_zone_percent"] = inside.percent(amp);
+    result["rms_error_outside_dead_zone_percent"] = outside.percent(amp);
+    result["dead_zone_fraction"] = static_cast<double>(inside.n) / static_cast<double>(std::max<std::size_t>(1, all.n));
+    fig["title"] = "Fig. 10: the inverse model y*_ref = g*(y, omega, v) against the reference";
+    fig["panels"] = {{{"ylabel", "position [mm]"},
+                      {"series", {series("y_ref_m", "y_ref", 1000.0), series("y_ref_star_m", "y*_ref = g*", 1000.0, "dashed")}}},
+                     {{"ylabel", "error y_ref - y*_ref [mm]"},
+                      {"series", {series("e_m", "error", 1000.0)}},
+                      {"shade", {{"column", "in_dead_zone"}, {"label", "pump in the dead-zone"}}}}};
+    out << "model     g*(y, omega, v) -> y_ref on a new run: error " << all.percent(amp) << " % RMS of the amplitude; "
+        << inside.percent(amp) << " % while the pump is in the dead-zone, " << outside.percent(amp) << " % outside\n";
+  } else {
+    // Figs. 12-14: the inverse model in series with the direct model, no actuator.
+    const engine::RuleBase& f = training.model(engine::ModelKind::kDirect);
+    const engine::RuleBase& g = training.model(engine::ModelKind::kInverse);
+    csv << "t_s,y_ref_m,y_m,y_star_m,y_star_comp_m,y_ref_star_m,e_actuator_m,e_model_m,e_compensated_m\n";
+    Rms actuator;
+    Rms model;
+    Rms compensated;
+    for (const engine::TraceRow& r : test) {
+      const double y_model = infer_at(f, {r.y_ref_m, r.omega_rad_s, r.v_m_s, 0.0}, 3);
+      const double y_ref_star = infer_at(g, {r.y_ref_m, r.omega_rad_s, r.v_m_s, 0.0}, 3);
+      const double y_comp = std::isnan(y_ref_star) ? y_ref_star : infer_at(f, {y_ref_star, r.omega_rad_s, r.v_m_s, 0.0}, 3);
+      actuator.add(r.y_ref_m - r.y_m);
+      model.add(r.y_ref_m - y_model);
+      compensated.add(r.y_ref_m - y_comp);
+      csv << r.t_s << ',' << r.y_ref_m << ',' << r.y_m << ',' << y_model << ',' << y_comp << ',' << y_ref_star << ','
+          << r.y_ref_m - r.y_m << ',' << r.y_ref_m - y_model << ',' << r.y_ref_m - y_comp << '\n';
+    }
+    result["rms_error_actuator_percent"] = actuator.percent(amp);
+    result["rms_error_direct_model_percent"] = model.percent(amp);
+    result["rms_error_compensated_percent"] = compensated.percent(amp);
+    fig["title"] = "Figs. 12-14: simulated direct compensation, g* in series with f*";
+    fig["panels"] = {{{"ylabel", "position [mm]"},
+                      {"series", {series("y_ref_m", "y_ref", 1000.0, "dashed"), series("y_star_m", "y* = f*(y_ref)", 1000.0),
+                                  series("y_star_comp_m", "y* = f*(g*(y_ref))", 1000.0)}}},
+                     {{"ylabel", "error [mm]"},
+                      {"series", {series("e_model_m", "before compensation (Fig. 12)", 1000.0),
+                                  series("e_compensated_m", "after (Fig. 14)", 1000.0)}}}};
+    out << "model     f* follows y_ref with " << model.percent(amp) << " % RMS error (the actuator: "
+        << actuator.percent(amp) << " %); g* in series with f*: " << compensated.percent(amp) << " %\n";
+  }
+  if (!csv) throw std::runtime_error("cannot write " + csv_path.string());
+  csv.close();
+  write_json(o.out_dir / "figure.json", fig);
+  plot(o, o.out_dir / "figure.json");
+  training.save(o.out_dir);
+  training.describe(out);
+  result["experiment"] = e.name;
+  result["training"] = training.summary();
+  return result;
+}
+
+// ---------------------------------------------------------------- kind = "characteristic"
+
+json run_characteristic(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
+  const PlantSpec plant = read_plant_spec(root, meta);
+  root.reject_unknown_keys();
+  run_plant_command(plant.config, {o.out_dir, o.plot_dir / "plant_figures.py", o.plots}, out);
+  std::ifstream in(o.out_dir / "summary.json");
+  return json::parse(in);
+}
+
+}  // namespace
+
+ScenarioMeta read_meta(const ConfigTable& root, std::filesystem::path base_dir) {
+  const ConfigTable t = root.table("scenario");
+  ScenarioMeta m;
+  m.name = t.name("name");
+  m.kind = t.choice("kind", {"engine-demo", "control", "model", "characteristic"});
+  m.figures = t.text_or("figures", "");
+  m.title = t.text_or("title", m.name);
+  m.paper = t.text_or("paper", "");
+  m.seed = static_cast<std::uint64_t>(t.integer_or("seed", 1, 0, INT64_MAX));
+  t.reject_unknown_keys();
+  m.base_dir = std::move(base_dir);
+  return m;
+}
+
+json run_experiment(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
+  if (!(o.time_scale > 0.0 && o.time_scale <= 1.0)) throw ConfigError("the time scale must be in (0, 1]");
+  json j;
+  if (meta.kind == "control") j = run_control(root, meta, o, out);
+  else if (meta.kind == "model") j = run_model(root, meta, o, out);
+  else if (meta.kind == "characteristic") j = run_characteristic(root, meta, o, out);
+  else throw ConfigError(meta.name + ": kind '" + meta.kind + "' is not an experiment");
+  j["scenario"] = meta.name;
+  j["kind"] = meta.kind;
+  j["figures"] = meta.figures;
+  j["title"] = meta.title;
+  j["paper"] = meta.paper;
+  j["seed"] = meta.seed;
+  j["time_scale"] = o.time_scale;
+  write_json(o.out_dir / "metrics.json", j);
+  return j;
+}
+
+}  // namespace ehlc::io

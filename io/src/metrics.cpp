@@ -1,0 +1,81 @@
+#include "metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace ehlc::io {
+
+ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const RunWindow& w) {
+  const auto per_period =
+      std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(w.reference_period_s / w.period_s)));
+  if (samples.empty()) throw std::invalid_argument("metrics: no samples");
+  const double scale = 100.0 / w.amplitude_m;
+  ControlMetrics m;
+  const std::size_t n = samples.size();
+  const std::size_t periods = n / per_period;
+  // The steady-state window: the last N periods, or the whole run when it is shorter.
+  const std::size_t last = std::min<std::size_t>(w.last_periods, periods);
+  const std::size_t last_from = last > 0 ? n - last * per_period : 0;
+  double sum = 0.0;
+  double sum_last = 0.0;
+  std::size_t in_band = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double e = samples[i].y_ref_m - samples[i].y_m;
+    sum += e * e;
+    m.max_percent = std::max(m.max_percent, std::abs(e) * scale);
+    if (i >= last_from) {
+      sum_last += e * e;
+      m.max_last_percent = std::max(m.max_last_percent, std::abs(e) * scale);
+    }
+    const double omega = samples[i].omega_rad_s;
+    in_band += omega >= w.dead_zone.lower_rad_s && omega <= w.dead_zone.upper_rad_s ? 1U : 0U;
+  }
+  m.rms_percent = std::sqrt(sum / static_cast<double>(n)) * scale;
+  m.rms_last_percent = std::sqrt(sum_last / static_cast<double>(n - last_from)) * scale;
+  m.dead_zone_fraction = static_cast<double>(in_band) / static_cast<double>(n);
+
+  for (std::size_t p = 0; p < periods; ++p) {
+    double s = 0.0;
+    for (std::size_t i = p * per_period; i < (p + 1) * per_period; ++i) {
+      const double e = samples[i].y_ref_m - samples[i].y_m;
+      s += e * e;
+    }
+    m.period_rms_percent.push_back(std::sqrt(s / static_cast<double>(per_period)) * scale);
+  }
+  // The baseline: the last full period that ends at or before learning starts.
+  const std::size_t start = static_cast<std::size_t>(w.learn_from_tick);
+  if (w.learning && start >= per_period) {
+    const std::size_t base_end = start - start % per_period;  // a period boundary
+    double s = 0.0;
+    for (std::size_t i = base_end - per_period; i < base_end && i < n; ++i) {
+      const double e = samples[i].y_ref_m - samples[i].y_m;
+      s += e * e;
+    }
+    m.rms_before_learning_percent = std::sqrt(s / static_cast<double>(per_period)) * scale;
+    for (std::size_t p = 0; p < periods; ++p) {
+      const std::size_t end = (p + 1) * per_period;
+      if (p * per_period < start) continue;  // periods that start once learning runs
+      if (m.period_rms_percent[p] <= 0.5 * m.rms_before_learning_percent) {
+        m.time_to_halve_s = static_cast<double>(end - start) * w.period_s;
+        break;
+      }
+    }
+  }
+  // Oscillation: pump speed about its centred moving mean (prefix sums), over the last periods.
+  const auto half = static_cast<std::size_t>(std::llround(0.05 / w.period_s));
+  std::vector<double> prefix(n + 1, 0.0);
+  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + samples[i].omega_rad_s;
+  double osc = 0.0;
+  std::size_t counted = 0;
+  for (std::size_t i = std::max(last_from, half); i + half < n; ++i) {
+    const double mean = (prefix[i + half + 1] - prefix[i - half]) / static_cast<double>(2 * half + 1);
+    const double d = samples[i].omega_rad_s - mean;
+    osc += d * d;
+    ++counted;
+  }
+  m.omega_oscillation_rad_s = counted > 0 ? std::sqrt(osc / static_cast<double>(counted)) : 0.0;
+  return m;
+}
+
+}  // namespace ehlc::io

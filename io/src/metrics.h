@@ -1,0 +1,44 @@
+// The figures a control run is judged by, computed from every tick's sample. Errors are
+// normalised by the reference's amplitude and given in %.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "ehlc/engine/plant_experiments.h"
+#include "ehlc/rt/runtime.h"
+
+namespace ehlc::io {
+
+struct RunWindow {
+  double period_s = 1.0e-3;           ///< control period
+  double reference_period_s = 10.0;   ///< one period of the reference
+  double amplitude_m = 0.05;          ///< the reference's amplitude, the normalisation
+  std::uint64_t learn_from_tick = 0;  ///< when learning starts (the halving time counts from here)
+  bool learning = false;              ///< whether learning runs at all
+  std::uint32_t last_periods = 3;     ///< the steady state: the run's last N reference periods
+  engine::DeadZone dead_zone;         ///< the plant's static dead-zone band
+};
+
+struct ControlMetrics {
+  double rms_percent = 0.0;           ///< RMS of y_ref - y over the whole run
+  double rms_last_percent = 0.0;      ///< ... over the last N periods (the steady state)
+  double max_last_percent = 0.0;      ///< max |y_ref - y| over the last N periods
+  double max_percent = 0.0;           ///< ... over the whole run
+  double rms_before_learning_percent = 0.0;  ///< over the last full period before learning starts
+  /// Time from the start of learning to the end of the first reference period whose RMS error
+  /// is at most half of rms_before_learning; empty when it never halves (or no learning).
+  std::optional<double> time_to_halve_s;
+  double dead_zone_fraction = 0.0;    ///< share of ticks with the pump speed inside the dead-zone
+  /// RMS of the pump speed about its 100 ms centred moving mean over the last N periods: the
+  /// oscillation that the reference (0.1 Hz) does not explain; large when the loop rings.
+  double omega_oscillation_rad_s = 0.0;
+  std::vector<double> period_rms_percent;  ///< RMS error of each full reference period
+};
+
+/// A run shorter than N periods has the whole run as its steady-state window. Throws
+/// std::invalid_argument for no samples.
+ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const RunWindow& window);
+
+}  // namespace ehlc::io
