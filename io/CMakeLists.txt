@@ -4,7 +4,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
 # The default scenario is compiled in, so `ehlc run` works from any directory.
-set(EHLC_DEFAULT_SCENARIO engine-demo)
+set(EHLC_DEFAULT_SCENARIO fig23-25-incomplete-sine)
 set(_scenario_file ${PROJECT_SOURCE_DIR}/scenarios/${EHLC_DEFAULT_SCENARIO}.toml)
 file(READ ${_scenario_file} EHLC_DEFAULT_SCENARIO_TEXT)
 set(_plant_file ${PROJECT_SOURCE_DIR}/scenarios/plant/lab-rig.toml)

@@ -118,7 +118,7 @@ struct ControlSpec {
   std::string label;
   std::string target;  // "indirect-with-learning", "indirect-without-learning" or empty
   std::string controller = "indirect";
-  std::string learning = "measured";
+  std::string learning;  // empty: the controller's default
   double forgetting = 0.99;
   double feedback_error_rate = 3.0e-3;
   bool load_pressure_input = false;
@@ -144,7 +144,8 @@ ControlSpec read_control(const ConfigTable& t, ControlSpec s) {
                          {"none", "indirect-with-learning", "indirect-without-learning"});
   if (s.target == "none") s.target.clear();
   s.controller = t.choice_or("controller", s.controller.c_str(), {"p-only", "indirect", "direct"});
-  s.learning = t.choice_or("learning", s.learning.c_str(), {"measured", "feedback-error", "off"});
+  s.learning = t.choice_or("learning", s.learning.empty() ? "default" : s.learning.c_str(),
+                           {"default", "measured", "feedback-error", "off"});
   s.forgetting = t.number_or("forgetting", s.forgetting, 1e-6, 1.0);
   s.feedback_error_rate = t.number_or("feedback_error_rate", s.feedback_error_rate, 1e-9, 10.0);
   s.load_pressure_input = t.boolean_or("load_pressure_input", s.load_pressure_input);
@@ -409,6 +410,8 @@ json to_json(const ControlMetrics& m) {
             {"max_error_last_periods_percent", m.max_last_percent},
             {"dead_zone_fraction", m.dead_zone_fraction},
             {"omega_oscillation_rad_s", m.omega_oscillation_rad_s},
+            {"saturation_fraction", m.saturation_fraction},
+            {"stable", m.stable()},
             {"period_rms_error_percent", m.period_rms_percent}};
   if (m.rms_before_learning_percent > 0) j["rms_error_before_learning_percent"] = m.rms_before_learning_percent;
   j["time_to_halve_s"] = m.time_to_halve_s ? json(*m.time_to_halve_s) : json(nullptr);
@@ -437,6 +440,15 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
     }
   }
   for (ControlSpec& s : specs) {
+    // The defaults, from the comparisons in docs/results.md: indirect compensation learns the
+    // measured relation (the paper's); direct compensation learns by feedback error, because
+    // the measured relation (y, omega, v) -> y*_ref is the P law itself, y*_ref = y + omega / K_p,
+    // and inferring it closes a positive feedback of omega (a limit cycle at the speed limit).
+    if (s.learning == "default") s.learning = s.controller == "direct" ? "feedback-error" : "measured";
+    if (s.controller == "direct" && s.learning == "measured") {
+      out << "warning   variant '" << s.name << "': direct compensation with measured-relation learning closes a "
+          << "positive feedback of omega and is expected to become unstable (docs/results.md)\n";
+    }
     s.seconds *= o.time_scale;
     s.compensate_from_s *= o.time_scale;
     s.learn_from_s *= o.time_scale;
@@ -500,6 +512,7 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
     w.learning = c.learn;
     w.last_periods = s.last_periods;
     w.dead_zone = dz;
+    w.command_limit_rad_s = c.regulator.limit_rad_s;
     const ControlMetrics m = compute_metrics(samples, w);
 
     const std::filesystem::path dir = o.out_dir / s.name;
@@ -555,12 +568,18 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
         << (nulled > 0 ? ", " + std::to_string(nulled) + " rules nulled" : std::string()) << "\n";
     out << "          error " << m.rms_last_percent << " % RMS over the last " << std::min<std::size_t>(s.last_periods, m.period_rms_percent.size())
         << " periods (whole run " << m.rms_percent << " %, max " << m.max_last_percent << " %)";
-    if (c.learn) {
-      out << "; " << m.rms_before_learning_percent << " % before learning, "
-          << (m.time_to_halve_s ? "halved after " + std::to_string(std::lround(*m.time_to_halve_s)) + " s" : std::string("never halved"));
+    if (c.learn && m.rms_before_learning_percent > 0) {
+      std::ostringstream halve;
+      halve << std::fixed << std::setprecision(1);
+      if (m.time_to_halve_s) halve << "halved " << *m.time_to_halve_s << " s after learning started";
+      else halve << "never halved";
+      out << "; " << m.rms_before_learning_percent << " % in the period before learning, " << halve.str();
+    } else if (c.learn) {
+      out << "; learning from the start";
     }
     out << "\n          pump in the dead-zone " << 100.0 * m.dead_zone_fraction << " % of the time, omega oscillation "
-        << m.omega_oscillation_rad_s << " rad/s, " << st.snapshots_applied << " rule-base versions applied, "
+        << m.omega_oscillation_rad_s << " rad/s, saturated " << 100.0 * m.saturation_fraction << " %"
+        << (m.stable() ? "" : " (UNSTABLE)") << ",\n          " << st.snapshots_applied << " rule-base versions applied, "
         << st.late_snapshots + st.overruns << " deadline misses\n";
   }
   if (training.present()) {
@@ -591,6 +610,8 @@ struct ModelExperiment {
   double load_mass_kg = kNoOverride;
   double update_seconds = 10.0;
   double forgetting = 0.95;
+  engine::Assignment assignment = engine::Assignment::kWinner;
+  engine::ModelKind model = engine::ModelKind::kCompensator;
 };
 
 // A model's conclusion at a row, NaN where it concludes nothing.
@@ -625,6 +646,10 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
     e.load_mass_kg = t.number("load_mass_kg", 0.0, 10000.0);
     e.update_seconds = t.number_or("update_seconds", e.update_seconds, 0.1, 1e5) * o.time_scale;
     e.forgetting = t.number_or("forgetting", e.forgetting, 1e-6, 1.0);
+    e.model = t.choice_or("model", "compensator", {"compensator", "direct"}) == "direct" ? engine::ModelKind::kDirect
+                                                                                      : engine::ModelKind::kCompensator;
+    e.assignment = t.choice_or("assignment", "winner", {"winner", "all-active"}) == "winner" ? engine::Assignment::kWinner
+                                                                                           : engine::Assignment::kAllActive;
   }
   t.reject_unknown_keys();
   root.reject_unknown_keys();
@@ -646,44 +671,72 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
   out << std::fixed << std::setprecision(2);
   std::array<double, 4> x{};
   if (e.name == "load-update") {
-    // Figs. 7-8: the direct model trained unloaded meets the loaded actuator, then learns from
-    // a few loaded examples.
-    const engine::RuleBase& trained = training.model(engine::ModelKind::kDirect);
+    // Figs. 7-8: a model trained at one load meets the actuator with another, then learns
+    // from a few examples with the new load. Errors in % of the target's half range on the test run.
+    const engine::ModelKind kind = e.model;
+    const engine::RuleBase& trained = training.model(kind);
     engine::RuleBase updated = trained;
     engine::TrainingSpec update_runs;
     update_runs.references = training_spec.runs.references;
     update_runs.seconds_per_reference = e.update_seconds;
     const std::vector<engine::TraceRow> examples = engine::record_training(test_params, plant.config.noise, update_runs);
-    const engine::OnlineLearner learner({e.forgetting, engine::Assignment::kAllActive, 0.0});
+    const engine::OnlineLearner learner({e.forgetting, e.assignment, 0.0});
     for (const engine::TraceRow& r : examples) {
-      const std::size_t n = engine::model_inputs(engine::ModelKind::kDirect, r, x);
-      (void)learner.update(updated, std::span<const double>(x.data(), n), r.y_m);
+      const std::size_t n = engine::model_inputs(kind, r, x);
+      (void)learner.update(updated, std::span<const double>(x.data(), n), engine::model_target(kind, r));
     }
-    csv << "t_s,y_m,y_star_before_m,y_star_after_m,e_before_m,e_after_m\n";
+    double lo = std::numeric_limits<double>::infinity();
+    double hi = -lo;
+    for (const engine::TraceRow& r : test) {
+      lo = std::min(lo, engine::model_target(kind, r));
+      hi = std::max(hi, engine::model_target(kind, r));
+    }
+    const double half_range = std::max(1e-12, 0.5 * (hi - lo));
+    const bool position = kind == engine::ModelKind::kDirect;
+    const char* unit = position ? "_m" : "_rad_s";
+    csv << "t_s,target" << unit << ",before" << unit << ",after" << unit << ",e_before" << unit << ",e_after" << unit << "\n";
     Rms before;
     Rms after;
     for (const engine::TraceRow& r : test) {
-      const std::size_t n = engine::model_inputs(engine::ModelKind::kDirect, r, x);
+      const std::size_t n = engine::model_inputs(kind, r, x);
+      const double target = engine::model_target(kind, r);
       const double yb = infer_at(trained, x, n);
       const double ya = infer_at(updated, x, n);
-      before.add(r.y_m - yb);
-      after.add(r.y_m - ya);
-      csv << r.t_s << ',' << r.y_m << ',' << yb << ',' << ya << ',' << r.y_m - yb << ',' << r.y_m - ya << '\n';
+      before.add(target - yb);
+      after.add(target - ya);
+      csv << r.t_s << ',' << target << ',' << yb << ',' << ya << ',' << target - yb << ',' << target - ya << '\n';
     }
-    result["rms_error_before_update_percent"] = before.percent(amp);
-    result["rms_error_after_update_percent"] = after.percent(amp);
+    // For scale: the same model on the same reference at the load it was trained at.
+    engine::Actuator same(training.params(), engine::ActuatorDrift{}, plant.config.noise);
+    Rms at_training_load;
+    for (const engine::TraceRow& r : engine::run_p_sine(same, engine::PRegulator{}, e.reference, e.seconds)) {
+      const std::size_t n = engine::model_inputs(kind, r, x);
+      at_training_load.add(engine::model_target(kind, r) - infer_at(trained, x, n));
+    }
+    result["rms_error_at_training_load_percent"] = at_training_load.percent(half_range);
+    result["model"] = engine::model_name(kind);
+    result["normalised_by"] = half_range;
+    result["rms_error_before_update_percent"] = before.percent(half_range);
+    result["rms_error_after_update_percent"] = after.percent(half_range);
     result["update_samples"] = examples.size();
     result["test_load_mass_kg"] = test_params.load_mass_kg;
-    fig["title"] = "Figs. 7-8: direct model f* trained at " + std::to_string(std::lround(training.params().load_mass_kg)) +
-                   " kg, tested at " + std::to_string(std::lround(test_params.load_mass_kg)) + " kg, before and after the update";
-    fig["panels"] = {{{"ylabel", "position [mm]"},
-                      {"series", {series("y_m", "y (measured)", 1000.0), series("y_star_before_m", "y* before", 1000.0, "dashed"),
-                                  series("y_star_after_m", "y* after", 1000.0, "dotted")}}},
-                     {{"ylabel", "model error y - y* [mm]"},
-                      {"series", {series("e_before_m", "before the update", 1000.0), series("e_after_m", "after", 1000.0)}}}};
-    out << "model     f*(y_ref, omega, v) -> y trained at " << training.params().load_mass_kg << " kg, tested at "
-        << test_params.load_mass_kg << " kg: error " << before.percent(amp) << " % RMS of the amplitude before, "
-        << after.percent(amp) << " % after learning " << examples.size() << " loaded samples\n";
+    const double scale = position ? 1000.0 : 1.0;
+    const std::string u = std::string(unit);
+    fig["title"] = std::string("Figs. 7-8: ") + engine::model_name(kind) + " trained at " +
+                   std::to_string(std::lround(training.params().load_mass_kg)) + " kg, tested at " +
+                   std::to_string(std::lround(test_params.load_mass_kg)) + " kg, before and after the update";
+    const std::string ylabel = position ? "position [mm]" : "pump speed [rad/s]";
+    const std::string elabel = position ? "model error [mm]" : "model error [rad/s]";
+    fig["panels"] = {{{"ylabel", ylabel},
+                      {"series", {series("target" + u, "measured", scale), series("before" + u, "model before", scale, "dashed"),
+                                  series("after" + u, "model after", scale, "dotted")}}},
+                     {{"ylabel", elabel},
+                      {"series", {series("e_before" + u, "before the update (Fig. 7)", scale),
+                                  series("e_after" + u, "after (Fig. 8)", scale)}}}};
+    out << "model     " << engine::model_name(kind) << " trained at " << training.params().load_mass_kg << " kg, tested at "
+        << test_params.load_mass_kg << " kg: error " << before.percent(half_range) << " % RMS of the half range before, "
+        << after.percent(half_range) << " % after learning " << examples.size() << " loaded samples (at "
+        << training.params().load_mass_kg << " kg it errs " << at_training_load.percent(half_range) << " %)\n";
   } else if (e.name == "inverse") {
     // Fig. 10: the inverse model y*_ref = g*(y, omega, v) on a run it was not trained on.
     const engine::RuleBase& g = training.model(engine::ModelKind::kInverse);

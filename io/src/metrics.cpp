@@ -6,6 +6,10 @@
 
 namespace ehlc::io {
 
+bool ControlMetrics::stable() const noexcept {
+  return omega_oscillation_rad_s < kMaxStableOscillation && saturation_fraction <= kMaxStableSaturation;
+}
+
 ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const RunWindow& w) {
   const auto per_period =
       std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(w.reference_period_s / w.period_s)));
@@ -28,12 +32,16 @@ ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const
       sum_last += e * e;
       m.max_last_percent = std::max(m.max_last_percent, std::abs(e) * scale);
     }
+    if (i >= last_from && std::abs(samples[i].omega_ref_rad_s) >= 0.999 * w.command_limit_rad_s) {
+      m.saturation_fraction += 1.0;
+    }
     const double omega = samples[i].omega_rad_s;
     in_band += omega >= w.dead_zone.lower_rad_s && omega <= w.dead_zone.upper_rad_s ? 1U : 0U;
   }
   m.rms_percent = std::sqrt(sum / static_cast<double>(n)) * scale;
   m.rms_last_percent = std::sqrt(sum_last / static_cast<double>(n - last_from)) * scale;
   m.dead_zone_fraction = static_cast<double>(in_band) / static_cast<double>(n);
+  m.saturation_fraction /= static_cast<double>(n - last_from);
 
   for (std::size_t p = 0; p < periods; ++p) {
     double s = 0.0;
@@ -53,10 +61,18 @@ ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const
       s += e * e;
     }
     m.rms_before_learning_percent = std::sqrt(s / static_cast<double>(per_period)) * scale;
-    for (std::size_t p = 0; p < periods; ++p) {
-      const std::size_t end = (p + 1) * per_period;
-      if (p * per_period < start) continue;  // periods that start once learning runs
-      if (m.period_rms_percent[p] <= 0.5 * m.rms_before_learning_percent) {
+    // The trailing one-period RMS, sampled every 100 ms after learning starts: the first time
+    // it is at most half the baseline.
+    std::vector<double> sq(n + 1, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double e = samples[i].y_ref_m - samples[i].y_m;
+      sq[i + 1] = sq[i] + e * e;
+    }
+    const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(0.1 / w.period_s)));
+    for (std::size_t end = start + step; end <= n; end += step) {
+      if (end < per_period) continue;
+      const double rms = std::sqrt((sq[end] - sq[end - per_period]) / static_cast<double>(per_period)) * scale;
+      if (rms <= 0.5 * m.rms_before_learning_percent) {
         m.time_to_halve_s = static_cast<double>(end - start) * w.period_s;
         break;
       }

@@ -19,6 +19,7 @@ struct RunWindow {
   bool learning = false;              ///< whether learning runs at all
   std::uint32_t last_periods = 3;     ///< the steady state: the run's last N reference periods
   engine::DeadZone dead_zone;         ///< the plant's static dead-zone band
+  double command_limit_rad_s = 157.08;  ///< the regulator's output limit
 };
 
 struct ControlMetrics {
@@ -27,15 +28,26 @@ struct ControlMetrics {
   double max_last_percent = 0.0;      ///< max |y_ref - y| over the last N periods
   double max_percent = 0.0;           ///< ... over the whole run
   double rms_before_learning_percent = 0.0;  ///< over the last full period before learning starts
-  /// Time from the start of learning to the end of the first reference period whose RMS error
-  /// is at most half of rms_before_learning; empty when it never halves (or no learning).
+  /// Time from the start of learning until the RMS error over the trailing reference period
+  /// (sampled every 100 ms) is at most half of rms_before_learning; empty when it never
+  /// halves, or without learning.
   std::optional<double> time_to_halve_s;
   double dead_zone_fraction = 0.0;    ///< share of ticks with the pump speed inside the dead-zone
   /// RMS of the pump speed about its 100 ms centred moving mean over the last N periods: the
   /// oscillation that the reference (0.1 Hz) does not explain; large when the loop rings.
   double omega_oscillation_rad_s = 0.0;
+  /// Share of the last N periods' ticks with the command at the motor's speed limit.
+  double saturation_fraction = 0.0;
   std::vector<double> period_rms_percent;  ///< RMS error of each full reference period
+
+  /// The loop neither rings nor runs into its limits in the steady state: omega oscillation
+  /// below kMaxStableOscillation and the command saturated at most kMaxStableSaturation of
+  /// the time. A sine that the actuator can follow needs neither.
+  [[nodiscard]] bool stable() const noexcept;
 };
+
+inline constexpr double kMaxStableOscillation = 5.0;  ///< rad/s
+inline constexpr double kMaxStableSaturation = 0.01;
 
 /// A run shorter than N periods has the whole run as its steady-state window. Throws
 /// std::invalid_argument for no samples.
