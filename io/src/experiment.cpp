@@ -472,7 +472,7 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
   out << std::fixed << std::setprecision(2);
   out << "plant     " << plant.source << ", load " << plant.config.params.load_mass_kg << " kg"
       << (plant.config.drift.enabled ? ", drifting" : "") << "\n";
-  json result = {{"runs", json::object()}};
+  json result = {{"runs", json::array()}};
   std::map<double, engine::DeadZone> dead_zones;
   json comparison_error = json::array();
   json comparison_omega = json::array();
@@ -528,6 +528,7 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
 
     const rt::LoopStats& st = r.stats;
     json j = to_json(m);
+    j["name"] = s.name;
     j["label"] = s.label;
     j["target"] = s.target.empty() ? json(nullptr) : json(s.target);
     j["controller"] = s.controller;
@@ -560,7 +561,7 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
       return h.str();
     }();
     write_json(dir / "metrics.json", j);
-    result["runs"][s.name] = j;
+    result["runs"].push_back(j);
 
     out << "run       " << s.name << ": " << describe_controller(s) << ", " << engine::shape_name(s.reference.shape)
         << " " << s.reference.amplitude_m * 1000 << " mm at " << s.reference.frequency_hz << " Hz, " << s.seconds
@@ -827,6 +828,7 @@ ScenarioMeta read_meta(const ConfigTable& root, std::filesystem::path base_dir) 
   m.figures = t.text_or("figures", "");
   m.title = t.text_or("title", m.name);
   m.paper = t.text_or("paper", "");
+  m.note = t.text_or("note", "");
   m.seed = static_cast<std::uint64_t>(t.integer_or("seed", 1, 0, INT64_MAX));
   t.reject_unknown_keys();
   m.base_dir = std::move(base_dir);
@@ -835,6 +837,7 @@ ScenarioMeta read_meta(const ConfigTable& root, std::filesystem::path base_dir) 
 
 json run_experiment(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
   if (!(o.time_scale > 0.0 && o.time_scale <= 1.0)) throw ConfigError("the time scale must be in (0, 1]");
+  (void)root.table("scenario");  // read by read_meta, perhaps through another view of the file
   json j;
   if (meta.kind == "control") j = run_control(root, meta, o, out);
   else if (meta.kind == "model") j = run_model(root, meta, o, out);
@@ -845,6 +848,7 @@ json run_experiment(const ConfigTable& root, const ScenarioMeta& meta, const Exp
   j["figures"] = meta.figures;
   j["title"] = meta.title;
   j["paper"] = meta.paper;
+  j["note"] = meta.note;
   j["seed"] = meta.seed;
   j["time_scale"] = o.time_scale;
   write_json(o.out_dir / "metrics.json", j);

@@ -28,6 +28,7 @@ struct ScenarioMeta {
   std::string figures;  ///< the paper's figures it reproduces, e.g. "23-25"
   std::string title;
   std::string paper;    ///< what the paper reports, in words
+  std::string note;     ///< where this run departs from the paper, and why
   std::uint64_t seed = 1;
   std::filesystem::path base_dir;  ///< relative paths in the file are resolved here
 };

@@ -1,6 +1,7 @@
 // ehlc: electro-hydraulic learning control, the command line.
 //
 //   ehlc run [SCENARIO.toml] [--out DIR]   run a scenario (default: the embedded one)
+//   ehlc results [--table docs/results.md]  run every experiment, write the results table
 //   ehlc model info FILE                   describe a saved rule base
 //   ehlc model export-fll FILE [-o OUT]    convert a saved rule base to fuzzylite's FLL
 //   ehlc plant [--params FILE] [--out DIR] characterise the simulated actuator, with figures
@@ -21,6 +22,7 @@
 #include "embedded_scenarios.h"
 #include "engine_demo.h"
 #include "experiment.h"
+#include "results.h"
 #include "control_command.h"
 #include "plant_command.h"
 
@@ -63,8 +65,12 @@ void run(const std::string& scenario_path, const std::string& out_dir, io::Exper
   options.out_dir = dir;
   options.plot_dir = plot_dir();
   (void)io::run_experiment(root, meta, options, std::cout);
-  std::cout << "output    " << dir.string() << "/: metrics.json; per run: figure.png, telemetry.csv, metrics.json"
-            << "\n          (columns and metrics: docs/scenarios.md)\n";
+  if (meta.kind == "control") {
+    std::cout << "output    " << dir.string() << "/: metrics.json, the trained models (*.ehlc); per run <run>/:\n"
+              << "          figure.png, telemetry.csv, metrics.json (columns and metrics: docs/scenarios.md)\n";
+  } else if (meta.kind == "model") {
+    std::cout << "output    " << dir.string() << "/: figure.png, model.csv, metrics.json, the trained models (*.ehlc)\n";
+  }
 }
 
 void model_info(const std::string& path) {
@@ -128,6 +134,22 @@ int main(int argc, char** argv) {
   bool run_no_plots = false;
   run_cmd->add_flag("--no-plots", run_no_plots, "Write the data and metrics, no figures");
 
+  io::ResultsOptions results;
+  bool results_no_plots = false;
+  std::string results_scenarios = "scenarios";
+  std::string results_out = "out/results";
+  std::string results_table = "docs/results.md";
+  CLI::App* results_cmd =
+      app.add_subcommand("results", "Run every experiment scenario and write the results table (docs/results.md)");
+  results_cmd->add_option("--scenarios", results_scenarios, "Directory of scenario files")
+      ->check(CLI::ExistingDirectory)
+      ->capture_default_str();
+  results_cmd->add_option("-o,--out", results_out, "Output directory of the runs")->capture_default_str();
+  results_cmd->add_option("--table", results_table, "The Markdown table to write")->capture_default_str();
+  results_cmd->add_option("--time-scale", results.experiment.time_scale, "Multiply every duration (0.1: a quick version)")
+      ->check(CLI::Range(1e-3, 1.0));
+  results_cmd->add_flag("--no-plots", results_no_plots, "Write the data and metrics, no figures");
+
   CLI::App* model_cmd = app.add_subcommand("model", "Inspect and convert saved rule bases");
   model_cmd->require_subcommand(1);
   std::string model_path;
@@ -180,6 +202,14 @@ int main(int argc, char** argv) {
     if (run_cmd->parsed()) {
       experiment.plots = !run_no_plots;
       run(scenario, out_dir, experiment);
+    }
+    if (results_cmd->parsed()) {
+      results.scenarios_dir = results_scenarios;
+      results.out_dir = results_out;
+      results.table = results_table;
+      results.experiment.plots = !results_no_plots;
+      results.experiment.plot_dir = plot_dir();
+      if (!io::run_results(results, std::cout)) return 2;
     }
     if (info_cmd->parsed()) model_info(model_path);
     if (fll_cmd->parsed()) export_fll(model_path, fll_out);

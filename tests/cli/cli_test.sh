@@ -17,14 +17,28 @@ expect_error() {  # expect_error DESCRIPTION PATTERN COMMAND... : must fail and 
   grep -qF -- "$pattern" "$work/out" || { echo "FAIL: $what: expected '$pattern' in:"; cat "$work/out"; failures=$((failures + 1)); }
 }
 
-check "default run" "$ehlc" run --out "$work/demo"
-grep -q "held-out RMS error" "$work/out" || { echo "FAIL: run printed no test error"; failures=$((failures + 1)); }
-for f in model.ehlc model.fll model-relearnt.ehlc metrics.json; do
-  [ -s "$work/demo/$f" ] || { echo "FAIL: run did not write $f"; failures=$((failures + 1)); }
+# The default run (the embedded incomplete-model experiment), in its quick version.
+check "default run" "$ehlc" run --time-scale 0.1 --out "$work/default"
+grep -q "error .* % RMS over the last" "$work/out" || { echo "FAIL: the default run printed no error"; cat "$work/out"; failures=$((failures + 1)); }
+for f in metrics.json h.ehlc learning/figure.png learning/telemetry.csv learning/metrics.json learning/final-model.ehlc \
+         no-learning/figure.png comparison.png; do
+  [ -s "$work/default/$f" ] || { echo "FAIL: the default run did not write $f"; failures=$((failures + 1)); }
 done
-check "run of the scenario file" "$ehlc" run "$src/scenarios/engine-demo.toml" --out "$work/file"
-cmp -s "$work/demo/model.ehlc" "$work/file/model.ehlc" || { echo "FAIL: the embedded default and scenarios/engine-demo.toml differ"; failures=$((failures + 1)); }
-check "same run twice gives the same bytes" "$ehlc" run --out "$work/again"
+check "run of the default's scenario file" "$ehlc" run "$src/scenarios/fig23-25-incomplete-sine.toml" --time-scale 0.1 --no-plots --out "$work/file"
+cmp -s "$work/default/learning/telemetry.csv" "$work/file/learning/telemetry.csv" || { echo "FAIL: the embedded default and its scenario file differ"; failures=$((failures + 1)); }
+
+# Every scenario file runs (quick versions, no figures).
+for f in "$src"/scenarios/*.toml; do
+  check "scenario $(basename "$f")" "$ehlc" run "$f" --time-scale 0.05 --no-plots --out "$work/all/$(basename "$f" .toml)"
+  [ -s "$work/all/$(basename "$f" .toml)/metrics.json" ] || { echo "FAIL: $(basename "$f") wrote no metrics.json"; failures=$((failures + 1)); }
+done
+
+check "engine demo" "$ehlc" run "$src/scenarios/engine-demo.toml" --out "$work/demo"
+grep -q "held-out RMS error" "$work/out" || { echo "FAIL: the engine demo printed no test error"; failures=$((failures + 1)); }
+for f in model.ehlc model.fll model-relearnt.ehlc metrics.json; do
+  [ -s "$work/demo/$f" ] || { echo "FAIL: the engine demo did not write $f"; failures=$((failures + 1)); }
+done
+check "same run twice gives the same bytes" "$ehlc" run "$src/scenarios/engine-demo.toml" --out "$work/again"
 cmp -s "$work/demo/model-relearnt.ehlc" "$work/again/model-relearnt.ehlc" || { echo "FAIL: two runs differ"; failures=$((failures + 1)); }
 check "model info" "$ehlc" model info "$work/demo/model.ehlc"
 grep -q "3375 cells" "$work/out" || { echo "FAIL: model info"; cat "$work/out"; failures=$((failures + 1)); }
@@ -42,6 +56,10 @@ sed 's/^sets = .*/sets = [15, 300, 15]/' "$src/scenarios/engine-demo.toml" >"$wo
 expect_error "bad scenario" "model.sets[1] = 300 is outside [2, 255]" "$ehlc" run "$work/bad.toml" --out "$work/bad"
 [ -e "$work/bad" ] && { echo "FAIL: a rejected scenario wrote output"; failures=$((failures + 1)); }
 expect_error "missing scenario" "does not exist" "$ehlc" run "$work/nope.toml"
+sed 's/^learning = "off"/lerning = "off"/' "$src/scenarios/fig23-25-incomplete-sine.toml" >"$work/bad-variant.toml"
+expect_error "bad variant key" "unknown key 'lerning' in [variant[1]]" "$ehlc" run "$work/bad-variant.toml" --out "$work/bad-variant"
+[ -e "$work/bad-variant" ] && { echo "FAIL: a rejected experiment wrote output"; failures=$((failures + 1)); }
+expect_error "bad time scale" "--time-scale" "$ehlc" run --time-scale 2
 expect_error "unknown command" "subcommand" "$ehlc" fly
 
 check "plant characterisation with figures" "$ehlc" plant -o "$work/plant"

@@ -277,3 +277,150 @@ TEST(RealTime, TheLockCounterSeesALock) {
 
 }  // namespace
 }  // namespace ehlc::rt
+
+namespace ehlc::rt {
+namespace {
+
+RuleBase constant_model(std::size_t inputs, double value) {
+  std::vector<Partition> p;
+  for (std::size_t j = 0; j < inputs; ++j) p.push_back(Partition::uniform("x" + std::to_string(j), -1e7, 1e7, 2));
+  RuleBase rb(std::move(p), "u");
+  for (std::uint32_t cell = 0; cell < rb.cell_count(); ++cell) rb.set_rule(cell, value, 1.0F);
+  return rb;
+}
+
+// A plant that reports fixed sensors and records the last command.
+class FixedPlant final : public PlantIo {
+ public:
+  bool read_from_rt(std::uint64_t tick, SensorTick& out) noexcept override {
+    out = {tick, {0.120, 0.01, 20.0, 5.0e5}};
+    return true;
+  }
+  void write_from_rt(std::uint64_t, double omega) noexcept override { last = omega; }
+  double last = 0.0;
+};
+
+TEST(Controllers, DirectCompensationRegulatesTowardsTheInverseModelsPosition) {
+  FixedPlant io;
+  RuntimeConfig c;
+  c.controller = Controller::kDirect;
+  ControlTick tick(c, io, kSine);
+  LoopStats stats;
+  tick.read_from_rt(0, stats);
+  const RuleBase g = constant_model(3, 0.125);  // y*_ref = 0.125 m whatever the inputs
+  const TickSample s = tick.write_from_rt(0, tick.compensation_from_rt(g), 0);
+  EXPECT_DOUBLE_EQ(s.y_cmd_m, 0.125);
+  EXPECT_DOUBLE_EQ(s.omega_comp_rad_s, 0.0);
+  EXPECT_DOUBLE_EQ(io.last, c.regulator.gain_rad_s_per_m * (0.125 - 0.120));
+}
+
+TEST(Controllers, IndirectCompensationAddsTheModelToTheRegulator) {
+  FixedPlant io;
+  RuntimeConfig c;
+  c.load_pressure_input = true;
+  c.compensate_from_tick = 5;
+  ControlTick tick(c, io, kSine);
+  LoopStats stats;
+  const RuleBase h = constant_model(4, 7.0);
+  tick.read_from_rt(0, stats);
+  EXPECT_FALSE(tick.compensation_from_rt(h).defined);  // the P regulator alone before tick 5
+  tick.read_from_rt(5, stats);
+  const TickSample s = tick.write_from_rt(5, tick.compensation_from_rt(h), 0);
+  EXPECT_DOUBLE_EQ(s.omega_comp_rad_s, 7.0);
+  EXPECT_DOUBLE_EQ(io.last, s.omega_p_rad_s + 7.0);
+  std::array<double, 4> x{};
+  EXPECT_EQ(compensator_inputs(c, 0.13, {0.12, 0.01, 20.0, 5.0e5}, x), 4U);
+  EXPECT_EQ(x, (std::array<double, 4>{0.13, 0.01, 0.12, 5.0e5}));
+}
+
+TEST(Controllers, TheModelMustHaveTheControllersInputs) {
+  engine::Actuator plant{engine::ActuatorParams{}};
+  SimulatedPlant io(plant, 1e-3);
+  RuntimeConfig c;
+  c.ticks = 10;
+  c.load_pressure_input = true;
+  try {
+    (void)run(io, kSine, empty_compensator(), c);
+    FAIL() << "a 3-input model was accepted for h*(y_ref, v, y, P_l)";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "the compensator h*(y_ref, v, y, P_l) needs 4 inputs; the model has 3");
+  }
+}
+
+// Every controller and learning rule: lockstep equals the single-thread reference, and the
+// legacy loop runs; the fast path makes no heap call.
+TEST(Controllers, EveryControllerIsDeterministicAcrossModes) {
+  struct Case {
+    const char* name;
+    Controller controller;
+    LearningRule rule;
+    bool pressure;
+  };
+  for (const Case& k : {Case{"indirect, measured", Controller::kIndirect, LearningRule::kMeasuredRelation, false},
+                        Case{"indirect, feedback error", Controller::kIndirect, LearningRule::kFeedbackError, false},
+                        Case{"indirect with P_l", Controller::kIndirect, LearningRule::kMeasuredRelation, true},
+                        Case{"direct, feedback error", Controller::kDirect, LearningRule::kFeedbackError, false}}) {
+    RuleBase model = k.controller == Controller::kDirect
+                         ? RuleBase({Partition::uniform("y_ref", 0.0, 0.25, 9), Partition::uniform("omega", -160, 160, 9),
+                                     Partition::uniform("v", -0.05, 0.05, 9)},
+                                    "y_cmd")
+                     : k.pressure ? RuleBase({Partition::uniform("y_ref", 0.0, 0.25, 7), Partition::uniform("v", -0.05, 0.05, 7),
+                                              Partition::uniform("y", 0.0, 0.25, 7), Partition::uniform("P_l", -2e6, 2e6, 7)},
+                                             "omega")
+                                  : empty_compensator();
+    if (k.controller == Controller::kDirect) {
+      for (std::uint32_t cell = 0; cell < model.cell_count(); ++cell) {
+        model.set_rule(cell, model.inputs()[0].centres()[cell % 9], 1.0F);  // g* = y_ref to start
+      }
+    }
+    std::uint64_t hashes[3] = {};
+    std::uint64_t applied = 0;
+    for (const Mode mode : {Mode::kSingleThread, Mode::kLockstep, Mode::kLegacy}) {
+      engine::Actuator plant{engine::ActuatorParams{}};
+      plant.reset(kSine.at(0.0));
+      SimulatedPlant io(plant, 1e-3);
+      RuntimeConfig c;
+      c.mode = mode;
+      c.ticks = 3000;
+      c.controller = k.controller;
+      c.learning_rule = k.rule;
+      c.load_pressure_input = k.pressure;
+      c.feedback_error_rate = k.controller == Controller::kDirect ? 1e-2 : 3e-3;
+      const RunResult r = run(io, kSine, model, c);
+      hashes[static_cast<int>(mode == Mode::kSingleThread ? 0 : mode == Mode::kLockstep ? 1 : 2)] = r.command_hash;
+      if (mode == Mode::kSingleThread) applied = r.stats.snapshots_applied;
+    }
+    std::printf("  %-26s single %016llx lockstep %016llx legacy %016llx\n", k.name,
+                static_cast<unsigned long long>(hashes[0]), static_cast<unsigned long long>(hashes[1]),
+                static_cast<unsigned long long>(hashes[2]));
+    EXPECT_EQ(hashes[0], hashes[1]) << k.name;
+    EXPECT_NE(hashes[0], hashes[2]) << k.name;
+    EXPECT_GT(applied, 10U) << k.name;
+  }
+}
+
+TEST(RealTime, DirectAndFourInputTicksMakeNoHeapCall) {
+  if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
+  engine::Actuator plant{engine::ActuatorParams{}};
+  SimulatedPlant io(plant, 1e-3);
+  for (const bool direct : {true, false}) {
+    RuntimeConfig c;
+    c.controller = direct ? Controller::kDirect : Controller::kIndirect;
+    c.load_pressure_input = !direct;
+    const RuleBase model = constant_model(direct ? 3 : 4, direct ? 0.125 : 5.0);
+    ControlTick tick(c, io, kSine);
+    LoopStats stats;
+    double sum = 0.0;
+    test::AllocationGuard guard;
+    for (std::uint64_t t = 0; t < 1000; ++t) {
+      tick.read_from_rt(t, stats);
+      sum += tick.write_from_rt(t, tick.compensation_from_rt(model), 0).omega_ref_rad_s;
+    }
+    EXPECT_EQ(guard.calls(), 0U);
+    EXPECT_EQ(guard.lock_calls(), 0U);
+    EXPECT_TRUE(std::isfinite(sum));
+  }
+}
+
+}  // namespace
+}  // namespace ehlc::rt

@@ -1,0 +1,280 @@
+// The paper's experiments, run from the scenario files as `ehlc run` runs them (without the
+// figures), and the claims the results table makes about them. The runs are deterministic, so
+// these figures are the same on every machine; the margins below are the tests' own.
+#include "experiment.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+
+namespace ehlc::io {
+namespace {
+
+using nlohmann::json;
+
+const std::filesystem::path kScenarios = std::filesystem::path(EHLC_SOURCE_DIR) / "scenarios";
+
+std::filesystem::path scratch(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("ehlc-experiment-test-" + std::to_string(::getpid()) + "-" + name);
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+json run_text(const std::string& text, const std::string& name, double time_scale = 1.0) {
+  const toml::table doc = ConfigTable::parse(text, name);
+  const ConfigTable root(doc, name, "");
+  const ScenarioMeta meta = read_meta(root, kScenarios);
+  ExperimentOptions o;
+  o.out_dir = scratch(meta.name);
+  o.plots = false;
+  o.progress = false;
+  o.time_scale = time_scale;
+  std::ostringstream out;
+  json j = run_experiment(root, meta, o, out);
+  std::filesystem::remove_all(o.out_dir);
+  return j;
+}
+
+std::string read(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Each scenario is run once per test binary.
+const json& scenario(const std::string& name) {
+  static std::map<std::string, json> cache;
+  auto it = cache.find(name);
+  if (it == cache.end()) it = cache.emplace(name, run_text(read(kScenarios / (name + ".toml")), name + ".toml")).first;
+  return it->second;
+}
+
+const json& run_of(const json& scenario_result, const std::string& run) {
+  for (const json& r : scenario_result["runs"]) {
+    if (r["name"] == run) return r;
+  }
+  throw std::runtime_error("no run " + run);
+}
+
+double steady(const json& run) { return run["rms_error_last_periods_percent"].get<double>(); }
+
+TEST(Experiments, LearningLowersTheSteadyStateErrorOfTheIncompleteModel) {
+  const json& s = scenario("fig23-25-incomplete-sine");
+  const json& learning = run_of(s, "learning");
+  const json& fixed = run_of(s, "no-learning");
+  std::printf("incomplete model (sine): steady error %.2f %% with learning from 20 s, %.2f %% without (%.1fx)\n",
+              steady(learning), steady(fixed), steady(fixed) / steady(learning));
+  EXPECT_LT(steady(learning) * 4.0, steady(fixed));
+  ASSERT_TRUE(learning["time_to_halve_s"].is_number());
+  EXPECT_GT(learning["model"]["nulled_rules"].get<int>(), 900);
+  const json& triangle = run_of(scenario("fig26-incomplete-triangle"), "learning");
+  const json& triangle_fixed = run_of(scenario("fig26-incomplete-triangle"), "no-learning");
+  std::printf("incomplete model (triangle): %.2f %% with learning, %.2f %% without\n", steady(triangle),
+              steady(triangle_fixed));
+  EXPECT_LT(steady(triangle) * 2.0, steady(triangle_fixed));
+}
+
+TEST(Experiments, IndirectCompensationWithLearningBeatsThePRegulatorTwentyFold) {
+  const double p_only = steady(run_of(scenario("fig06-16-p-only"), "run"));
+  const double indirect = steady(run_of(scenario("fig28-indirect-learning"), "measured"));
+  std::printf("steady error: P regulator %.2f %%, indirect compensation with learning %.2f %% (%.1fx lower)\n", p_only,
+              indirect, p_only / indirect);
+  EXPECT_GT(p_only / indirect, 20.0);
+}
+
+TEST(Experiments, TheTargetsHold) {
+  const double with = steady(run_of(scenario("fig28-indirect-learning"), "measured"));
+  const double without = steady(run_of(scenario("fig27-indirect-no-learning"), "run"));
+  std::printf("indirect compensation: %.2f %% with learning (target 1 %%), %.2f %% without (target 3 %%)\n", with, without);
+  EXPECT_LE(with, 1.0);
+  EXPECT_LE(without, 3.0);
+}
+
+TEST(Experiments, TheMeasuredRelationLearnsBetterThanFeedbackError) {
+  // Why the measured relation is the default learning rule of indirect compensation.
+  const json& s = scenario("fig28-indirect-learning");
+  const double measured = steady(run_of(s, "measured"));
+  const double fel = steady(run_of(s, "feedback-error"));
+  std::printf("indirect compensation, steady error: measured relation %.2f %%, feedback-error learning %.2f %%\n", measured,
+              fel);
+  EXPECT_LT(measured, fel);
+}
+
+TEST(Experiments, TheSerialCycleOscillatesMoreThanTheDoubleBuffer) {
+  const json& s = scenario("fig19-legacy-instability");
+  for (const auto& [legacy, buffered] : {std::pair{"legacy", "double-buffer"}, {"direct-legacy", "direct-double-buffer"}}) {
+    const json& a = run_of(s, legacy);
+    const json& b = run_of(s, buffered);
+    const double ratio = a["omega_oscillation_rad_s"].get<double>() / b["omega_oscillation_rad_s"].get<double>();
+    std::printf("%s: omega oscillation %.2f rad/s against %.2f on the double buffer (%.1fx), steady error %.1f %% against %.2f %%\n",
+                legacy, a["omega_oscillation_rad_s"].get<double>(), b["omega_oscillation_rad_s"].get<double>(), ratio,
+                steady(a), steady(b));
+    EXPECT_GT(ratio, 10.0);
+    EXPECT_FALSE(a["stable"].get<bool>());
+    EXPECT_TRUE(b["stable"].get<bool>());
+  }
+}
+
+TEST(Experiments, LoadChangesRecoverOnceLearningStarts) {
+  for (const char* name : {"fig31-load-60", "fig32-load-120"}) {
+    for (const json& run : scenario(name)["runs"]) {
+      const double before = run["rms_error_before_learning_percent"].get<double>();
+      std::printf("%s/%s: %.2f %% in the period before learning, %.2f %% steady, halved after %.1f s\n", name,
+                  run["name"].get<std::string>().c_str(), before, steady(run), run["time_to_halve_s"].get<double>());
+      EXPECT_LT(steady(run) * 10.0, before);
+      EXPECT_LT(run["time_to_halve_s"].get<double>(), 20.0);
+      EXPECT_TRUE(run["stable"].get<bool>());
+    }
+  }
+}
+
+TEST(Experiments, DirectCompensationWithLearningLowersTheError) {
+  const json& s = scenario("fig17-18-direct");
+  const double p_only = steady(run_of(s, "p-only"));
+  const double fixed = steady(run_of(s, "no-learning"));
+  const double learning = steady(run_of(s, "learning"));
+  std::printf("direct compensation, steady error: P alone %.2f %%, no learning %.2f %%, learning %.2f %%\n", p_only, fixed,
+              learning);
+  EXPECT_LT(fixed, p_only / 4.0);
+  EXPECT_LT(learning, fixed);
+}
+
+TEST(Experiments, NoRunOnTheDoubleBufferIsUnstable) {
+  std::size_t runs = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kScenarios)) {
+    if (entry.path().extension() != ".toml") continue;
+    const std::string name = entry.path().stem().string();
+    const json& s = name == "engine-demo" ? json() : scenario(name);
+    if (!s.contains("runs")) continue;
+    for (const json& run : s["runs"]) {
+      if (run["runtime"] == "legacy") continue;
+      ++runs;
+      EXPECT_TRUE(run["stable"].get<bool>()) << name << "/" << run["name"].get<std::string>();
+    }
+  }
+  EXPECT_GT(runs, 10U);
+}
+
+TEST(Experiments, TheModelExperimentsShowWhatThePaperShows) {
+  const json& update = scenario("fig07-08-load-update");
+  EXPECT_GT(update["rms_error_before_update_percent"].get<double>(),
+            1.5 * update["rms_error_at_training_load_percent"].get<double>());  // the load matters (Fig. 7)
+  EXPECT_LT(update["rms_error_after_update_percent"].get<double>(),
+            0.7 * update["rms_error_before_update_percent"].get<double>());  // and the update follows it (Fig. 8)
+  const json& inverse = scenario("fig10-inverse-model");
+  EXPECT_GT(inverse["rms_error_in_dead_zone_percent"].get<double>(),
+            1.5 * inverse["rms_error_outside_dead_zone_percent"].get<double>());  // worst at reversals (Fig. 10)
+  const json& direct = scenario("fig12-14-simulated-direct");
+  EXPECT_LT(direct["rms_error_compensated_percent"].get<double>(),
+            0.5 * direct["rms_error_direct_model_percent"].get<double>());  // partial compensation (Fig. 14)
+  EXPECT_GT(direct["rms_error_compensated_percent"].get<double>(), 0.5);
+}
+
+TEST(Experiments, TheSameScenarioGivesTheSameCommands) {
+  const std::string text = read(kScenarios / "fig23-25-incomplete-sine.toml");
+  const json a = run_text(text, "a.toml", 0.1);
+  const json b = run_text(text, "b.toml", 0.1);
+  ASSERT_EQ(a["runs"].size(), b["runs"].size());
+  for (std::size_t i = 0; i < a["runs"].size(); ++i) {
+    EXPECT_EQ(a["runs"][i]["command_hash"], b["runs"][i]["command_hash"]);
+  }
+  // Lockstep and the single-thread reference agree bit for bit, through the whole stack.
+  std::string single = text;
+  const std::string key = "controller = \"indirect\"";
+  single.replace(single.find(key), key.size(), key + "\nruntime = \"single-thread\"");
+  const json c = run_text(single, "c.toml", 0.1);
+  EXPECT_EQ(a["runs"][0]["command_hash"], c["runs"][0]["command_hash"]);
+}
+
+// ---- bad input: a clear error naming the key, and nothing written
+
+std::string error_of(const std::string& text) {
+  const toml::table doc = ConfigTable::parse(text, "bad.toml");
+  const ConfigTable root(doc, "bad.toml", "");
+  const ScenarioMeta meta = read_meta(root, kScenarios);
+  ExperimentOptions o;
+  o.out_dir = scratch("bad");
+  o.plots = false;
+  o.progress = false;
+  std::ostringstream out;
+  try {
+    (void)run_experiment(root, meta, o, out);
+  } catch (const ConfigError& e) {
+    EXPECT_FALSE(std::filesystem::exists(o.out_dir)) << "a rejected scenario wrote " << o.out_dir;
+    return e.what();
+  }
+  std::filesystem::remove_all(o.out_dir);
+  return "accepted";
+}
+
+const std::string kControl = R"(
+[scenario]
+name = "bad"
+kind = "control"
+[training]
+shapes = ["sine"]
+amplitudes_m = [0.05]
+frequencies_hz = [0.1]
+seconds = 1.0
+sets = 5
+[control]
+controller = "indirect"
+seconds = 0.5
+)";
+
+TEST(ExperimentInput, BadScenariosAreRefusedByName) {
+  std::string t = kControl + "[[variant]]\nname = \"a\"\nlerning = \"off\"\n";
+  EXPECT_EQ(error_of(t), "bad.toml: unknown key 'lerning' in [variant[0]]");
+  t = kControl;
+  t.replace(t.find("controller = \"indirect\""), 23, "controller = \"inverse\"");
+  EXPECT_EQ(error_of(t), "bad.toml: control.controller = 'inverse' is not one of 'p-only', 'indirect', 'direct'");
+  t = kControl;
+  t.replace(t.find("amplitudes_m = [0.05]"), 21, "amplitudes_m = [0.05, -1]");
+  EXPECT_EQ(error_of(t), "bad.toml: training.amplitudes_m[1] = -1 is outside [0.0001, 1]");
+  t = kControl;
+  t.erase(t.find("[training]"), t.find("[control]") - t.find("[training]"));
+  EXPECT_EQ(error_of(t),
+            "bad: variant 'run' compensates, but there is no [training] (the model and its partitions come from it)");
+  t = kControl + "[[variant]]\nname = \"a\"\n[[variant]]\nname = \"a\"\n";
+  EXPECT_EQ(error_of(t), "bad: two variants are named 'a'");
+  t = kControl + "compensate_from_s = 5.0\n";
+  EXPECT_EQ(error_of(t), "bad: variant 'run' starts compensating after the run ends");
+  t = kControl + "reference = { shape = \"square\" }\n";
+  EXPECT_EQ(error_of(t), "bad.toml: control.reference.shape = 'square' is not one of 'sine', 'triangle'");
+  EXPECT_EQ(error_of(kControl + "[plant]\nparams = \"no-such-rig.toml\"\n").rfind("cannot open", 0), 0U)
+      << error_of(kControl + "[plant]\nparams = \"no-such-rig.toml\"\n");
+}
+
+TEST(ExperimentInput, AShortScenarioRunsAndWritesItsFiles) {
+  const toml::table doc = ConfigTable::parse(kControl + "[[variant]]\nname = \"p\"\ncontroller = \"p-only\"\n[[variant]]\nname = \"c\"\n", "ok.toml");
+  const ConfigTable root(doc, "ok.toml", "");
+  const ScenarioMeta meta = read_meta(root, kScenarios);
+  ExperimentOptions o;
+  o.out_dir = scratch("ok");
+  o.plots = false;
+  o.progress = false;
+  std::ostringstream out;
+  const json j = run_experiment(root, meta, o, out);
+  for (const char* f : {"metrics.json", "h.ehlc", "p/telemetry.csv", "p/metrics.json", "p/figure.json", "c/telemetry.csv"}) {
+    EXPECT_TRUE(std::filesystem::exists(o.out_dir / f)) << f;
+  }
+  // Telemetry: a header and one row per 10 ticks (0.5 s at 1 kHz).
+  std::ifstream csv(o.out_dir / "c" / "telemetry.csv");
+  std::string line;
+  std::size_t rows = 0;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("t_s,y_ref_m,y_cmd_m,y_m,e_m,", 0), 0U);
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 50U);
+  EXPECT_EQ(j["runs"].size(), 2U);
+  std::filesystem::remove_all(o.out_dir);
+}
+
+}  // namespace
+}  // namespace ehlc::io

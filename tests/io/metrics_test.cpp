@@ -1,0 +1,85 @@
+#include "metrics.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+namespace ehlc::io {
+namespace {
+
+rt::TickSample sample(std::uint64_t t, double error, double omega = 20.0, double command = 20.0) {
+  rt::TickSample s{};
+  s.tick = t;
+  s.y_ref_m = 0.1 + error;
+  s.y_m = 0.1;
+  s.omega_rad_s = omega;
+  s.omega_ref_rad_s = command;
+  return s;
+}
+
+RunWindow window() {
+  RunWindow w;
+  w.period_s = 1e-3;
+  w.reference_period_s = 1.0;  // 1000 ticks
+  w.amplitude_m = 0.05;
+  w.last_periods = 2;
+  w.dead_zone = {-5.0, 8.0};
+  return w;
+}
+
+TEST(Metrics, ErrorsAreInPercentOfTheAmplitude) {
+  std::vector<rt::TickSample> s;
+  for (std::uint64_t t = 0; t < 5000; ++t) {
+    s.push_back(sample(t, 0.005 * std::sin(2.0 * std::numbers::pi * static_cast<double>(t) / 1000.0)));
+  }
+  const ControlMetrics m = compute_metrics(s, window());
+  EXPECT_NEAR(m.rms_percent, 10.0 / std::sqrt(2.0), 1e-9);  // 5 mm of 50 mm, RMS of a sine
+  EXPECT_NEAR(m.rms_last_percent, 10.0 / std::sqrt(2.0), 1e-9);
+  EXPECT_NEAR(m.max_percent, 10.0, 1e-6);
+  ASSERT_EQ(m.period_rms_percent.size(), 5U);
+  EXPECT_FALSE(m.time_to_halve_s);  // no learning
+  EXPECT_TRUE(m.stable());
+}
+
+TEST(Metrics, TheHalvingTimeCountsFromTheStartOfLearning) {
+  std::vector<rt::TickSample> s;
+  for (std::uint64_t t = 0; t < 6000; ++t) s.push_back(sample(t, t < 3000 ? 0.01 : 0.001));
+  RunWindow w = window();
+  w.learning = true;
+  w.learn_from_tick = 3000;
+  const ControlMetrics m = compute_metrics(s, w);
+  EXPECT_NEAR(m.rms_before_learning_percent, 20.0, 1e-9);
+  // The trailing one-second RMS is at most half of 10 mm once at most 24.2 % of the window
+  // precedes learning: 0.758 s after it starts, found on the 100 ms grid at 0.8 s.
+  ASSERT_TRUE(m.time_to_halve_s);
+  EXPECT_NEAR(*m.time_to_halve_s, 0.8, 1e-9);
+  EXPECT_NEAR(m.rms_last_percent, 2.0, 1e-9);
+}
+
+TEST(Metrics, DeadZoneSaturationAndOscillation) {
+  std::vector<rt::TickSample> s;
+  for (std::uint64_t t = 0; t < 4000; ++t) {
+    const double omega = t % 4 == 0 ? 0.0 : 30.0;                      // a quarter inside [-5, 8]
+    const double command = t >= 3000 && t < 3100 ? 157.08 : 30.0;       // 5 % of the last 2000 ticks
+    s.push_back(sample(t, 0.0, omega, command));
+  }
+  const ControlMetrics m = compute_metrics(s, window());
+  EXPECT_NEAR(m.dead_zone_fraction, 0.25, 1e-12);
+  EXPECT_NEAR(m.saturation_fraction, 0.05, 1e-12);
+  // omega alternates 0, 30, 30, 30 about a mean of 22.5: RMS deviation sqrt(3) * 7.5.
+  EXPECT_NEAR(m.omega_oscillation_rad_s, std::sqrt(3.0) * 7.5, 0.1);
+  EXPECT_FALSE(m.stable());
+}
+
+TEST(Metrics, AShortRunHasTheWholeRunAsItsSteadyState) {
+  std::vector<rt::TickSample> s;
+  for (std::uint64_t t = 0; t < 300; ++t) s.push_back(sample(t, 0.0025));
+  const ControlMetrics m = compute_metrics(s, window());
+  EXPECT_NEAR(m.rms_last_percent, 5.0, 1e-9);
+  EXPECT_TRUE(m.period_rms_percent.empty());
+  EXPECT_THROW((void)compute_metrics({}, window()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ehlc::io
