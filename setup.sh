@@ -49,6 +49,7 @@ install_packages
 case "${1:-build}" in
   build) build release ;;
   run) build release && ./build/release/ehlc run ;;
+  results) build release && ./build/release/ehlc results ;;
   test)
     test_preset release
     test_preset asan
@@ -58,5 +59,5 @@ case "${1:-build}" in
     build release
     for b in build/release/bench/ehlc_bench_*; do "$b"; done
     ;;
-  *) echo "usage: $0 [build|run|test|bench]" >&2; exit 2 ;;
+  *) echo "usage: $0 [build|run|results|test|bench]" >&2; exit 2 ;;
 esac

@@ -467,6 +467,7 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
       throw ConfigError(meta.name + ": variant '" + s.name + "' starts compensating after the run ends");
     }
   }
+  if (o.check_only) return json::object();
 
   std::filesystem::create_directories(o.out_dir);
   out << std::fixed << std::setprecision(2);
@@ -654,6 +655,7 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
   }
   t.reject_unknown_keys();
   root.reject_unknown_keys();
+  if (o.check_only) return json::object();
 
   Training training(training_spec, plant.config, o.time_scale);
   engine::ActuatorParams test_params = training.params();
@@ -813,6 +815,7 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
 json run_characteristic(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
   const PlantSpec plant = read_plant_spec(root, meta);
   root.reject_unknown_keys();
+  if (o.check_only) return json::object();
   run_plant_command(plant.config, {o.out_dir, o.plot_dir / "plant_figures.py", o.plots}, out);
   std::ifstream in(o.out_dir / "summary.json");
   return json::parse(in);
@@ -851,7 +854,7 @@ json run_experiment(const ConfigTable& root, const ScenarioMeta& meta, const Exp
   j["note"] = meta.note;
   j["seed"] = meta.seed;
   j["time_scale"] = o.time_scale;
-  write_json(o.out_dir / "metrics.json", j);
+  if (!o.check_only) write_json(o.out_dir / "metrics.json", j);
   return j;
 }
 

@@ -45,6 +45,7 @@ struct ExperimentOptions {
   bool realtime_pacing = false;  ///< lockstep runs become real-time runs (periodic wake-ups)
   bool realtime_setup = false;   ///< fast thread SCHED_FIFO 80 on CPU 1, mlockall
   bool progress = true;          ///< a progress bar on a terminal
+  bool check_only = false;       ///< read and check the whole file, run nothing, write nothing
 };
 
 /// Runs a scenario of kind control, model or characteristic: validates the whole file first

@@ -78,8 +78,13 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
   std::vector<Item> items;
   for (const auto& f : files) {
     Item it{f, ConfigTable::parse(read_file(f), f.string()), {}};
-    it.meta = read_meta(ConfigTable(it.doc, f.string(), ""), std::filesystem::absolute(f).parent_path());
+    const ConfigTable root(it.doc, f.string(), "");
+    it.meta = read_meta(root, std::filesystem::absolute(f).parent_path());
     if (it.meta.kind == "engine-demo") continue;  // synthetic data, not one of the paper's experiments
+    ExperimentOptions check = o.experiment;
+    check.check_only = true;
+    std::ostringstream ignored;
+    (void)run_experiment(root, it.meta, check, ignored);
     items.push_back(std::move(it));
   }
 

@@ -1,12 +1,15 @@
-// Fuzz target for scenario files: any text is either refused with a ConfigError (or an
-// invalid_argument naming the value) or read into a configuration; nothing else may escape.
+// Fuzz target for scenario files of every kind: any text is either refused with a ConfigError
+// (or an invalid_argument naming the value) or read into a configuration; nothing else may
+// escape. Experiments are checked, not run (ExperimentOptions::check_only).
 #include <cstddef>
 #include <cstdint>
 #include <stdexcept>
+#include <sstream>
 #include <string_view>
 
 #include "config.h"
 #include "engine_demo.h"
+#include "experiment.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace ehlc::io;
@@ -14,13 +17,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const toml::table doc = ConfigTable::parse(text, "fuzz.toml");
     const ConfigTable root(doc, "fuzz.toml", "");
-    const ConfigTable meta = root.table("scenario");
-    (void)meta.name("name");
-    (void)meta.choice("kind", {"engine-demo"});
-    (void)meta.integer_or("seed", 1, 0, INT64_MAX);
-    meta.reject_unknown_keys();
-    (void)read_engine_demo(root, "fuzz", 1);
-    root.reject_unknown_keys();
+    const ScenarioMeta meta = read_meta(root, ".");
+    if (meta.kind == "engine-demo") {
+      (void)read_engine_demo(root, "fuzz", 1);
+      root.reject_unknown_keys();
+    } else {
+      ExperimentOptions check;
+      check.check_only = true;
+      check.progress = false;
+      std::ostringstream out;
+      (void)run_experiment(root, meta, check, out);
+    }
   } catch (const ConfigError&) {
   } catch (const std::invalid_argument&) {
   }
