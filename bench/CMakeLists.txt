@@ -18,7 +18,7 @@ endif()
 add_executable(ehlc_bench_rt bench_rt.cpp)
 target_link_libraries(ehlc_bench_rt PRIVATE ehlc::rt ehlc::build_flags benchmark::benchmark)
 if(EHLC_BUILD_TESTS)
-  add_test(NAME bench.RuntimeFigureLines COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_rt> 3)
+  add_test(NAME bench.RuntimeFigureLines COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_rt> 5)
 endif()
 
 add_executable(ehlc_bench_loop_jitter bench_loop_jitter.cpp)

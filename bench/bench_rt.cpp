@@ -1,6 +1,7 @@
 // Costs on the fast thread's path: one control tick (snapshot take, sensor read, inference of
 // a 3-input x 15-set compensator, P regulator, command write, sample push to the learner's
-// ring), and the snapshot exchange itself: publish (the learner copying a 15^3 rule base into
+// ring), the same tick for direct compensation (g*, 3 x 15 sets) and for the compensator with
+// the load pressure as a fourth input (15^4 rules, 16 active), and the snapshot exchange itself: publish (the learner copying a 15^3 rule base into
 // the free slot, then the reader's take) and the take of an unchanged snapshot. The plant here is a stub that returns fixed sensors and drops the
 // command, so the tick is measured without the simulator. Ends with `figure` lines (medians).
 #include <benchmark/benchmark.h>
@@ -9,7 +10,9 @@
 #include <cstdio>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "ehlc/engine/datasets.h"
 #include "ehlc/engine/extraction.h"
@@ -54,12 +57,20 @@ const engine::RuleBase& compensator() {
   return rb;
 }
 
-void BM_ControlTick(benchmark::State& state) {
+// A complete model (every rule learnt or interpolated, as after training) of n inputs x 15 sets.
+engine::RuleBase filled_model(std::size_t inputs, double lo, double hi) {
+  std::vector<engine::Partition> p;
+  for (std::size_t j = 0; j < inputs; ++j) p.push_back(engine::Partition::uniform("x" + std::to_string(j), lo, hi, 15));
+  engine::RuleBase rb(std::move(p), "u");
+  for (std::uint32_t c = 0; c < rb.cell_count(); ++c) rb.set_rule(c, 0.1 + 1e-6 * static_cast<double>(c % 977), 1.0F);
+  return rb;
+}
+
+void control_ticks(benchmark::State& state, const rt::RuntimeConfig& config, const engine::RuleBase& model) {
   StubPlant plant;
-  rt::RuntimeConfig config;
   const engine::Reference reference;
   rt::ControlTick tick(config, plant, reference);
-  rt::SnapshotBuffer<Snapshot> buffer(Snapshot{compensator(), 0});
+  rt::SnapshotBuffer<Snapshot> buffer(Snapshot{model, 0});
   auto ring = std::make_unique<rt::SpscRing<rt::TickSample, 8192>>();
   rt::LoopStats stats;
   std::uint64_t t = 0;
@@ -76,6 +87,22 @@ void BM_ControlTick(benchmark::State& state) {
     }
     ++t;
   }
+}
+
+void BM_ControlTick(benchmark::State& state) { control_ticks(state, rt::RuntimeConfig{}, compensator()); }
+
+void BM_ControlTickDirect(benchmark::State& state) {
+  rt::RuntimeConfig c;
+  c.controller = rt::Controller::kDirect;
+  static const engine::RuleBase g = filled_model(3, -160.0, 160.0);
+  control_ticks(state, c, g);
+}
+
+void BM_ControlTickWithPressure(benchmark::State& state) {
+  rt::RuntimeConfig c;
+  c.load_pressure_input = true;
+  static const engine::RuleBase h = filled_model(4, -1.0, 1.0);
+  control_ticks(state, c, h);
 }
 
 void BM_SnapshotPublish(benchmark::State& state) {
@@ -99,6 +126,8 @@ void BM_SnapshotTake(benchmark::State& state) {
 }
 
 BENCHMARK(BM_ControlTick)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ControlTickDirect)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ControlTickWithPressure)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_SnapshotPublish)->Unit(benchmark::kMicrosecond)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_SnapshotTake)->Repetitions(7)->ReportAggregatesOnly(true);
 
@@ -109,6 +138,8 @@ int main(int argc, char** argv) {
   if (!ehlc::bench::run_benchmarks(argc, argv, reporter)) return 1;
   auto get = [&](const char* name) { return reporter.median_ns(name); };
   std::printf("figure control_tick_median %.1f ns\n", get("BM_ControlTick"));
+  std::printf("figure control_tick_direct_median %.1f ns\n", get("BM_ControlTickDirect"));
+  std::printf("figure control_tick_pl_median %.1f ns\n", get("BM_ControlTickWithPressure"));
   std::printf("figure snapshot_publish_median %.0f ns\n", get("BM_SnapshotPublish"));
   std::printf("figure snapshot_take_median %.2f ns\n", get("BM_SnapshotTake"));
   return 0;

@@ -504,6 +504,13 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
       progress.update(samples.size());
     });
     progress.finish();
+    // Real-time pacing drops telemetry rather than block the fast thread; the metrics below
+    // assume one sample per tick, so a gap is reported, not hidden.
+    const std::uint64_t lost = c.ticks - samples.size();
+    if (lost > 0) {
+      out << "warning   " << s.name << ": " << lost << " of " << c.ticks
+          << " telemetry samples were dropped (ring overflow); the metrics treat the rest as contiguous\n";
+    }
 
     RunWindow w;
     w.period_s = period_s;
@@ -556,6 +563,7 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
     j["deadline_misses"] = st.late_snapshots + st.overruns;
     j["overruns"] = st.overruns;
     j["sensor_misses"] = st.sensor_misses;
+    j["telemetry_samples_lost"] = lost;
     j["command_hash"] = [&] {
       std::ostringstream h;
       h << std::hex << r.command_hash;
