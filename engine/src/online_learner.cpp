@@ -66,8 +66,9 @@ UpdateStats feedback_error_update(RuleBase& rules, std::span<const double> x, do
   ActiveCells active;
   if (!rules.active_cells(x, active)) return stats;
   stats.accepted = true;
+  // What a null rule concluded so far: 0 where null rules count as 0, else the model's output.
   const Inference before = rules.infer(x);
-  const double start = before.defined ? before.value : 0.0;
+  const double start = rules.null_policy() == NullPolicy::kAsZero ? 0.0 : (before.defined ? before.value : 0.0);
   std::span<Rule> table = rules.rules();
   for (std::uint32_t i = 0; i < active.count; ++i) {
     const double w = active.firing[i];

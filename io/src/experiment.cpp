@@ -40,7 +40,8 @@ struct PlantSpec {
   std::string source;
 };
 
-PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta) {
+// `load` and `drift`: whether the kind uses those keys (a key it would ignore is refused).
+PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta, bool load_key, bool drift_key) {
   PlantSpec p;
   std::string params = "lab-rig";
   double load = kNoOverride;
@@ -48,8 +49,8 @@ PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta) {
   if (root.has("plant")) {
     const ConfigTable t = root.table("plant");
     params = t.text_or("params", params);
-    if (t.has("load_mass_kg")) load = t.number("load_mass_kg", 0.0, 10000.0);
-    if (t.has("drift")) drift = t.boolean_or("drift", false);
+    if (load_key && t.has("load_mass_kg")) load = t.number("load_mass_kg", 0.0, 10000.0);
+    if (drift_key && t.has("drift")) drift = t.boolean_or("drift", false);
     t.reject_unknown_keys();
   }
   if (params == "lab-rig") {
@@ -169,6 +170,12 @@ ControlSpec read_control(const ConfigTable& t, ControlSpec s) {
 }
 
 // ---------------------------------------------------------------- helpers
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
 
 std::string quoted(const std::filesystem::path& p) {
   std::string s = "'";
@@ -313,13 +320,13 @@ class Training {
 
 // ---------------------------------------------------------------- kind = "control"
 
-rt::RuntimeConfig runtime_config(const ControlSpec& s, const ExperimentOptions& o) {
+rt::RuntimeConfig runtime_config(const ControlSpec& s, const ExperimentOptions& o, double stroke_m) {
   rt::RuntimeConfig c;
   c.mode = s.runtime == "single-thread" ? rt::Mode::kSingleThread
            : s.runtime == "realtime"    ? rt::Mode::kRealtime
            : s.runtime == "legacy"      ? rt::Mode::kLegacy
                                         : rt::Mode::kLockstep;
-  if (o.realtime_pacing && c.mode == rt::Mode::kLockstep) c.mode = rt::Mode::kRealtime;
+  if ((o.realtime_pacing || o.realtime_setup) && c.mode == rt::Mode::kLockstep) c.mode = rt::Mode::kRealtime;
   if (o.realtime_setup) {
     c.fast_thread = {.enabled = true, .fifo = true, .priority = 80, .cpu = 1, .lock_memory = true};
     c.slow_thread = {.enabled = true, .fifo = false, .priority = 0, .cpu = 0, .lock_memory = false};
@@ -338,6 +345,9 @@ rt::RuntimeConfig runtime_config(const ControlSpec& s, const ExperimentOptions& 
   c.learning_rule = s.learning == "feedback-error" ? rt::LearningRule::kFeedbackError : rt::LearningRule::kMeasuredRelation;
   c.learning.forgetting = s.forgetting;
   c.feedback_error_rate = s.feedback_error_rate;
+  // A learnt rule beyond these is nonsense and is rejected: twice the motor's speed limit for
+  // h*, twice the stroke for g*.
+  c.consequent_bound = c.controller == rt::Controller::kDirect ? 2.0 * stroke_m : 2.0 * c.regulator.limit_rad_s;
   return c;
 }
 
@@ -420,14 +430,17 @@ json to_json(const ControlMetrics& m) {
 
 json run_control(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
   // Read and check everything before running anything.
-  const PlantSpec plant = read_plant_spec(root, meta);
+  const PlantSpec plant = read_plant_spec(root, meta, true, true);
   const TrainingSpec training_spec = read_training(root);
   const ConfigTable control_table = root.table("control");
   const ControlSpec base = read_control(control_table, ControlSpec{});
   control_table.reject_unknown_keys();
   std::vector<ControlSpec> specs;
+  ControlSpec inherited = base;  // a variant inherits the run, not its description
+  inherited.label.clear();
+  inherited.target.clear();
   for (const ConfigTable& v : root.tables("variant")) {
-    ControlSpec s = read_control(v, base);
+    ControlSpec s = read_control(v, inherited);
     s.name = v.name("name");
     v.reject_unknown_keys();
     specs.push_back(s);
@@ -436,7 +449,7 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
   root.reject_unknown_keys();
   for (std::size_t i = 0; i < specs.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {
-      if (specs[i].name == specs[j].name) throw ConfigError(meta.name + ": two variants are named '" + specs[i].name + "'");
+      if (specs[i].name == specs[j].name) throw ConfigError(root.source() + ": two variants are named '" + specs[i].name + "'");
     }
   }
   for (ControlSpec& s : specs) {
@@ -452,20 +465,39 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
     s.seconds *= o.time_scale;
     s.compensate_from_s *= o.time_scale;
     s.learn_from_s *= o.time_scale;
+    const std::string where = root.source() + ": variant '" + s.name + "': ";
     if (s.controller != "p-only" && !training_spec.present) {
-      throw ConfigError(meta.name + ": variant '" + s.name +
-                        "' compensates, but there is no [training] (the model and its partitions come from it)");
+      throw ConfigError(where + "it compensates, but there is no [training] (the model and its partitions come from it)");
+    }
+    if (s.controller == "direct" && s.load_pressure_input) {
+      throw ConfigError(where + "load_pressure_input is for indirect compensation; g*(y_ref, omega, v) has no P_l");
     }
   }
+  if (training_spec.present && training_spec.runs.seconds_per_reference * o.time_scale < 0.01) {
+    throw ConfigError(root.source() + ": training.seconds scaled by " + fmt(o.time_scale) +
+                      " is under 10 ms per reference: too short to train on");
+  }
   Training training(training_spec, plant.config, o.time_scale);
-  // Check every runtime configuration against its model before the first run.
+  // Check every runtime configuration before the first run.
   std::vector<rt::RuntimeConfig> configs;
   for (const ControlSpec& s : specs) {
-    configs.push_back(runtime_config(s, o));
-    if (!configs.back().compensate) continue;
-    if (configs.back().compensate_from_tick >= configs.back().ticks) {
-      throw ConfigError(meta.name + ": variant '" + s.name + "' starts compensating after the run ends");
+    const rt::RuntimeConfig c = runtime_config(s, o, plant.config.params.stroke_m);
+    const std::string where = root.source() + ": variant '" + s.name + "': ";
+    const std::uint64_t needed = std::uint64_t{c.batch_ticks} + c.activation_lag_ticks;
+    if (c.ticks < needed) {
+      throw ConfigError(where + "seconds = " + fmt(s.seconds) + " gives " + std::to_string(c.ticks) +
+                        " ticks, fewer than one learning batch plus its activation lag (" + std::to_string(needed) + ")");
     }
+    if (c.compensate && c.compensate_from_tick >= c.ticks) {
+      throw ConfigError(where + "compensate_from_s = " + fmt(s.compensate_from_s) +
+                        " is not before the end of the run (seconds = " + fmt(s.seconds) + ")");
+    }
+    if (c.learn && c.learn_from_tick + needed > c.ticks) {
+      throw ConfigError(where + "learn_from_s = " + fmt(s.learn_from_s) +
+                        " leaves less than one learning batch plus its lag before the end of the run (seconds = " +
+                        fmt(s.seconds) + "): nothing would be learnt");
+    }
+    configs.push_back(c);
   }
   if (o.check_only) return json::object();
 
@@ -496,20 +528,28 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
     actuator.reset(s.reference.at(0.0));
     const double period_s = static_cast<double>(c.period_ns) * 1e-9;
     rt::SimulatedPlant io(actuator, period_s);
-    std::vector<rt::TickSample> samples;
-    samples.reserve(c.ticks);
+    // One slot per tick, so the metrics' windows stay on the ticks even if telemetry drops
+    // a sample (only real-time pacing can: the fast thread never waits for telemetry).
+    std::vector<rt::TickSample> samples(c.ticks);
+    std::vector<std::uint8_t> received(c.ticks, 0);
+    std::uint64_t count = 0;
     Progress progress(meta.name + "/" + s.name, c.ticks, s.seconds, o.progress);
     const rt::RunResult r = rt::run(io, s.reference, model, c, [&](const rt::TickSample& t) {
-      samples.push_back(t);
-      progress.update(samples.size());
+      if (t.tick >= samples.size()) return;
+      samples[t.tick] = t;
+      received[t.tick] = 1;
+      progress.update(++count);
     });
     progress.finish();
-    // Real-time pacing drops telemetry rather than block the fast thread; the metrics below
-    // assume one sample per tick, so a gap is reported, not hidden.
-    const std::uint64_t lost = c.ticks - samples.size();
+    const std::uint64_t lost = c.ticks - count;
     if (lost > 0) {
+      for (std::size_t k = 0; k < samples.size(); ++k) {  // hold the last sample over a gap
+        if (received[k] != 0) continue;
+        if (k > 0) samples[k] = samples[k - 1];
+        samples[k].tick = k;
+      }
       out << "warning   " << s.name << ": " << lost << " of " << c.ticks
-          << " telemetry samples were dropped (ring overflow); the metrics treat the rest as contiguous\n";
+          << " telemetry samples were dropped (ring overflow); the metrics hold the last sample over each gap\n";
     }
 
     RunWindow w;
@@ -576,16 +616,20 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
         << " " << s.reference.amplitude_m * 1000 << " mm at " << s.reference.frequency_hz << " Hz, " << s.seconds
         << " s, " << rt::mode_name(c.mode) << " runtime"
         << (nulled > 0 ? ", " + std::to_string(nulled) + " rules nulled" : std::string()) << "\n";
-    out << "          error " << m.rms_last_percent << " % RMS over the last " << std::min<std::size_t>(s.last_periods, m.period_rms_percent.size())
-        << " periods (whole run " << m.rms_percent << " %, max " << m.max_last_percent << " %)";
+    const std::size_t steady_periods = std::min<std::size_t>(s.last_periods, m.period_rms_percent.size());
+    out << "          error " << m.rms_last_percent << " % RMS over "
+        << (steady_periods > 0 ? "the last " + std::to_string(steady_periods) + " periods" : std::string("the run"))
+        << " (whole run " << m.rms_percent << " %, max " << m.max_last_percent << " %)";
     if (c.learn && m.rms_before_learning_percent > 0) {
+      const bool together = c.compensate_from_tick >= c.learn_from_tick && c.compensate_from_tick > 0;
+      const std::string start = together ? "compensation and learning" : "learning";
       std::ostringstream halve;
       halve << std::fixed << std::setprecision(1);
-      if (m.time_to_halve_s) halve << "halved " << *m.time_to_halve_s << " s after learning started";
+      if (m.time_to_halve_s) halve << "halved " << *m.time_to_halve_s << " s after " << start << " started";
       else halve << "never halved";
-      out << "; " << m.rms_before_learning_percent << " % in the period before learning, " << halve.str();
+      out << "; " << m.rms_before_learning_percent << " % in the period before " << start << ", " << halve.str();
     } else if (c.learn) {
-      out << "; learning from the start";
+      out << "; learning from " << (c.learn_from_tick == 0 ? std::string("the start") : fmt(s.learn_from_s) + " s");
     }
     out << "\n          pump in the dead-zone " << 100.0 * m.dead_zone_fraction << " % of the time, omega oscillation "
         << m.omega_oscillation_rad_s << " rad/s, saturated " << 100.0 * m.saturation_fraction << " %"
@@ -644,7 +688,7 @@ struct Rms {
 };
 
 json run_model(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
-  const PlantSpec plant = read_plant_spec(root, meta);
+  const PlantSpec plant = read_plant_spec(root, meta, true, false);  // the model runs are recorded without drift
   const TrainingSpec training_spec = read_training(root);
   if (!training_spec.present) throw ConfigError(meta.name + ": a model experiment needs [training]");
   const ConfigTable t = root.table("experiment");
@@ -821,7 +865,8 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
 // ---------------------------------------------------------------- kind = "characteristic"
 
 json run_characteristic(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
-  const PlantSpec plant = read_plant_spec(root, meta);
+  // The characterisation sets its own loads and always runs the drift (docs/actuator.md).
+  const PlantSpec plant = read_plant_spec(root, meta, false, false);
   root.reject_unknown_keys();
   if (o.check_only) return json::object();
   run_plant_command(plant.config, {o.out_dir, o.plot_dir / "plant_figures.py", o.plots}, out);

@@ -43,7 +43,7 @@ struct ExperimentOptions {
   /// Multiplies every duration of the scenario (a quick version: 0.1); 1 = as written.
   double time_scale = 1.0;
   bool realtime_pacing = false;  ///< lockstep runs become real-time runs (periodic wake-ups)
-  bool realtime_setup = false;   ///< fast thread SCHED_FIFO 80 on CPU 1, mlockall
+  bool realtime_setup = false;   ///< fast thread SCHED_FIFO 80 on CPU 1, mlockall (implies real-time pacing)
   bool progress = true;          ///< a progress bar on a terminal
   bool check_only = false;       ///< read and check the whole file, run nothing, write nothing
 };

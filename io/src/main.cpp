@@ -54,6 +54,9 @@ void run(const std::string& scenario_path, const std::string& out_dir, io::Exper
   const io::ScenarioMeta meta = io::read_meta(root, base);
   const std::filesystem::path dir = out_dir.empty() ? std::filesystem::path("out") / meta.name : std::filesystem::path(out_dir);
   if (meta.kind == "engine-demo") {
+    if (options.time_scale != 1.0 || options.realtime_pacing || options.realtime_setup) {
+      throw io::ConfigError(source + ": --time-scale, --realtime and --rt apply to experiments, not to the engine demo");
+    }
     const io::EngineDemoConfig config = io::read_engine_demo(root, meta.name, meta.seed);
     root.reject_unknown_keys();
     std::cout << "ehlc run: " << meta.name << " (" << (embedded ? "embedded default" : scenario_path) << ")\n";
@@ -130,7 +133,8 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--time-scale", experiment.time_scale, "Multiply every duration (0.1: a quick version)")
       ->check(CLI::Range(1e-3, 1.0));
   run_cmd->add_flag("--realtime", experiment.realtime_pacing, "Pace the runs in real time (default: lockstep, faster)");
-  run_cmd->add_flag("--rt", experiment.realtime_setup, "Real-time setup: fast thread SCHED_FIFO 80 on CPU 1, mlockall");
+  run_cmd->add_flag("--rt", experiment.realtime_setup,
+                    "Real-time pacing with the real-time setup: fast thread SCHED_FIFO 80 on CPU 1, mlockall");
   bool run_no_plots = false;
   run_cmd->add_flag("--no-plots", run_no_plots, "Write the data and metrics, no figures");
 

@@ -61,16 +61,16 @@ ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const
       s += e * e;
     }
     m.rms_before_learning_percent = std::sqrt(s / static_cast<double>(per_period)) * scale;
-    // The trailing one-period RMS, sampled every 100 ms after learning starts: the first time
-    // it is at most half the baseline.
+    // The RMS over one reference period (the error is periodic with it), for windows that lie
+    // wholly after the start, stepped by 100 ms: the first end at which it is at most half the
+    // baseline. It can read no less than one period.
     std::vector<double> sq(n + 1, 0.0);
     for (std::size_t i = 0; i < n; ++i) {
       const double e = samples[i].y_ref_m - samples[i].y_m;
       sq[i + 1] = sq[i] + e * e;
     }
     const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(0.1 / w.period_s)));
-    for (std::size_t end = start + step; end <= n; end += step) {
-      if (end < per_period) continue;
+    for (std::size_t end = start + per_period; end <= n; end += step) {
       const double rms = std::sqrt((sq[end] - sq[end - per_period]) / static_cast<double>(per_period)) * scale;
       if (rms <= 0.5 * m.rms_before_learning_percent) {
         m.time_to_halve_s = static_cast<double>(end - start) * w.period_s;

@@ -15,7 +15,8 @@ struct RunWindow {
   double period_s = 1.0e-3;           ///< control period
   double reference_period_s = 10.0;   ///< one period of the reference
   double amplitude_m = 0.05;          ///< the reference's amplitude, the normalisation
-  std::uint64_t learn_from_tick = 0;  ///< when learning starts (the halving time counts from here)
+  /// When learning starts, or compensation if that starts later: the halving time counts from here.
+  std::uint64_t learn_from_tick = 0;
   bool learning = false;              ///< whether learning runs at all
   std::uint32_t last_periods = 3;     ///< the steady state: the run's last N reference periods
   engine::DeadZone dead_zone;         ///< the plant's static dead-zone band
@@ -27,10 +28,13 @@ struct ControlMetrics {
   double rms_last_percent = 0.0;      ///< ... over the last N periods (the steady state)
   double max_last_percent = 0.0;      ///< max |y_ref - y| over the last N periods
   double max_percent = 0.0;           ///< ... over the whole run
-  double rms_before_learning_percent = 0.0;  ///< over the last full period before learning starts
-  /// Time from the start of learning until the RMS error over the trailing reference period
-  /// (sampled every 100 ms) is at most half of rms_before_learning; empty when it never
-  /// halves, or without learning.
+  /// Over the last full reference period that ends before learn_from_tick; 0 when there is
+  /// none (learning from within the first period, or no learning).
+  double rms_before_learning_percent = 0.0;
+  /// Time from learn_from_tick to the end of the first one-period window lying wholly after
+  /// it (windows stepped by 100 ms) whose RMS error is at most half of
+  /// rms_before_learning; at least one reference period. Empty when it never halves, or
+  /// without a baseline.
   std::optional<double> time_to_halve_s;
   double dead_zone_fraction = 0.0;    ///< share of ticks with the pump speed inside the dead-zone
   /// RMS of the pump speed about its 100 ms centred moving mean over the last N periods: the
@@ -49,7 +53,8 @@ struct ControlMetrics {
 inline constexpr double kMaxStableOscillation = 5.0;  ///< rad/s
 inline constexpr double kMaxStableSaturation = 0.01;
 
-/// A run shorter than N periods has the whole run as its steady-state window. Throws
+/// The steady-state window is the last min(N, whole periods in the run) periods, or the whole
+/// run when it is shorter than one period. samples[i] must be tick i. Throws
 /// std::invalid_argument for no samples.
 ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const RunWindow& window);
 

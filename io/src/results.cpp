@@ -81,6 +81,12 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
     const ConfigTable root(it.doc, f.string(), "");
     it.meta = read_meta(root, std::filesystem::absolute(f).parent_path());
     if (it.meta.kind == "engine-demo") continue;  // synthetic data, not one of the paper's experiments
+    for (const Item& other : items) {
+      if (other.meta.name == it.meta.name) {
+        throw ConfigError(f.string() + " and " + other.path.string() + " have the same scenario name '" + it.meta.name +
+                          "' (their output would share a directory)");
+      }
+    }
     ExperimentOptions check = o.experiment;
     check.check_only = true;
     std::ostringstream ignored;
@@ -94,6 +100,7 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
     e.out_dir = o.out_dir / it.meta.name;
     out << "== " << it.meta.name << "\n";
     results.push_back(run_experiment(ConfigTable(it.doc, it.path.string(), ""), it.meta, e, out));
+    results.back()["file"] = it.path.string();
   }
 
   std::ostringstream md;
@@ -113,17 +120,24 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
   bool all_hold = true;
   md << "\n## Targets\n\n| Target | The paper | Measured | Run | Holds |\n|---|---|---|---|---|\n";
   const auto target_row = [&](const char* tag, const char* what, const char* paper, double limit) {
+    bool found = false;
     for (const json& r : results) {
       if (!r.contains("runs")) continue;
       for (const json& run : r["runs"]) {
         const std::string name = run["name"].get<std::string>();
         if (!run["target"].is_string() || run["target"] != tag) continue;
+        found = true;
         const double v = run["rms_error_last_periods_percent"].get<double>();
         const bool holds = v <= limit;
         all_hold = all_hold && holds;
         md << "| " << what << " ≤ " << num(limit, 0, " %") << " | " << paper << " | " << pct(v) << " | "
            << r["scenario"].get<std::string>() << "/" << name << " | " << (holds ? "yes" : "**no**") << " |\n";
       }
+    }
+    if (!found) {  // a target with no run to show it does not hold
+      all_hold = false;
+      md << "| " << what << " ≤ " << num(limit, 0, " %") << " | " << paper << " | no run is tagged target = \"" << tag
+         << "\" | – | **no** |\n";
     }
   };
   target_row("indirect-with-learning", "Indirect compensation with learning, steady error", "about 2.5 % (Fig. 28)", 1.0);
@@ -165,7 +179,7 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
   md << "\n## Experiments\n";
   for (const json& r : results) {
     md << "\n### Fig. " << r["figures"].get<std::string>() << ": " << r["title"].get<std::string>() << "\n\n"
-       << "`scenarios/" << r["scenario"].get<std::string>() << ".toml`. **The paper:** " << r["paper"].get<std::string>()
+       << "`" << r["file"].get<std::string>() << "`. **The paper:** " << r["paper"].get<std::string>()
        << "\n\n";
     if (!r["note"].get<std::string>().empty()) md << "**Note:** " << r["note"].get<std::string>() << "\n\n";
     if (r["kind"] == "model") {
@@ -180,7 +194,7 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
          << num(r["drift"]["accumulator_end_pa"].get<double>() / 1e5, 0, " bar") << ", oil to "
          << num(r["drift"]["temperature_end_c"], 0, " °C") << "; figures `characteristic.png`, `drift.png`.\n";
     } else {
-      md << "| Run | Steady error | Whole run | Max (steady) | Before learning | Halved after | Pump in dead-zone | "
+      md << "| Run | Steady error | Whole run | Max (steady) | Before learning (and compensation) | Halved after | Pump in dead-zone | "
             "Omega oscillation | Saturated | Stable | Versions applied | Deadline misses |\n"
          << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
       for (const json& run : r["runs"]) {

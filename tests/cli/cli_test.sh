@@ -27,8 +27,9 @@ done
 check "run of the default's scenario file" "$ehlc" run "$src/scenarios/fig23-25-incomplete-sine.toml" --time-scale 0.1 --no-plots --out "$work/file"
 cmp -s "$work/default/learning/telemetry.csv" "$work/file/learning/telemetry.csv" || { echo "FAIL: the embedded default and its scenario file differ"; failures=$((failures + 1)); }
 
-# Every scenario file runs (quick versions, no figures).
+# Every experiment file runs (quick versions, no figures); the engine demo is run below.
 for f in "$src"/scenarios/*.toml; do
+  [ "$(basename "$f")" = engine-demo.toml ] && continue
   check "scenario $(basename "$f")" "$ehlc" run "$f" --time-scale 0.05 --no-plots --out "$work/all/$(basename "$f" .toml)"
   [ -s "$work/all/$(basename "$f" .toml)/metrics.json" ] || { echo "FAIL: $(basename "$f") wrote no metrics.json"; failures=$((failures + 1)); }
 done
@@ -55,6 +56,7 @@ expect_error "not a model" "not an ehlc rule base" "$ehlc" model info "$src/scen
 sed 's/^sets = .*/sets = [15, 300, 15]/' "$src/scenarios/engine-demo.toml" >"$work/bad.toml"
 expect_error "bad scenario" "model.sets[1] = 300 is outside [2, 255]" "$ehlc" run "$work/bad.toml" --out "$work/bad"
 [ -e "$work/bad" ] && { echo "FAIL: a rejected scenario wrote output"; failures=$((failures + 1)); }
+expect_error "time scale on the engine demo" "apply to experiments, not to the engine demo" "$ehlc" run "$src/scenarios/engine-demo.toml" --time-scale 0.5 --out "$work/demo-ts"
 expect_error "missing scenario" "does not exist" "$ehlc" run "$work/nope.toml"
 sed 's/^learning = "off"/lerning = "off"/' "$src/scenarios/fig23-25-incomplete-sine.toml" >"$work/bad-variant.toml"
 expect_error "bad variant key" "unknown key 'lerning' in [variant[1]]" "$ehlc" run "$work/bad-variant.toml" --out "$work/bad-variant"

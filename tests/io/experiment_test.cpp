@@ -145,6 +145,21 @@ TEST(Experiments, DirectCompensationWithLearningLowersTheError) {
   EXPECT_LT(learning, fixed);
 }
 
+TEST(Experiments, DirectCompensationLearningTheMeasuredRelationBecomesUnstable) {
+  // The claim behind direct compensation's default learning rule (fig17-18's note).
+  std::string text = read(kScenarios / "fig17-18-direct.toml");
+  const std::string key = "learning = \"feedback-error\"";
+  text.replace(text.find(key), key.size(), "learning = \"measured\"");
+  const json s = run_text(text, "measured.toml");
+  const json& learning = run_of(s, "learning");
+  const json& fixed = run_of(s, "no-learning");
+  std::printf("direct compensation learning the measured relation: steady error %.2f %% (without learning %.2f %%), "
+              "saturated %.1f %% of the time\n",
+              steady(learning), steady(fixed), 100.0 * learning["saturation_fraction"].get<double>());
+  EXPECT_FALSE(learning["stable"].get<bool>());
+  EXPECT_GT(steady(learning), 4.0 * steady(fixed));
+}
+
 TEST(Experiments, NoRunOnTheDoubleBufferIsUnstable) {
   std::size_t runs = 0;
   for (const auto& entry : std::filesystem::directory_iterator(kScenarios)) {
@@ -205,7 +220,7 @@ std::string error_of(const std::string& text) {
   std::ostringstream out;
   try {
     (void)run_experiment(root, meta, o, out);
-  } catch (const ConfigError& e) {
+  } catch (const std::exception& e) {  // ConfigError, or anything else that escapes: both must write nothing
     EXPECT_FALSE(std::filesystem::exists(o.out_dir)) << "a rejected scenario wrote " << o.out_dir;
     return e.what();
   }
@@ -239,14 +254,27 @@ TEST(ExperimentInput, BadScenariosAreRefusedByName) {
   EXPECT_EQ(error_of(t), "bad.toml: training.amplitudes_m[1] = -1 is outside [0.0001, 1]");
   t = kControl;
   t.erase(t.find("[training]"), t.find("[control]") - t.find("[training]"));
-  EXPECT_EQ(error_of(t),
-            "bad: variant 'run' compensates, but there is no [training] (the model and its partitions come from it)");
+  EXPECT_EQ(error_of(t), "bad.toml: variant 'run': it compensates, but there is no [training] (the model and its "
+                         "partitions come from it)");
   t = kControl + "[[variant]]\nname = \"a\"\n[[variant]]\nname = \"a\"\n";
-  EXPECT_EQ(error_of(t), "bad: two variants are named 'a'");
+  EXPECT_EQ(error_of(t), "bad.toml: two variants are named 'a'");
   t = kControl + "compensate_from_s = 5.0\n";
-  EXPECT_EQ(error_of(t), "bad: variant 'run' starts compensating after the run ends");
+  EXPECT_EQ(error_of(t), "bad.toml: variant 'run': compensate_from_s = 5 is not before the end of the run (seconds = 0.5)");
   t = kControl + "reference = { shape = \"square\" }\n";
   EXPECT_EQ(error_of(t), "bad.toml: control.reference.shape = 'square' is not one of 'sine', 'triangle'");
+  t = kControl;
+  t.replace(t.find("seconds = 0.5"), 13, "seconds = 0.3");
+  EXPECT_EQ(error_of(t), "bad.toml: variant 'run': seconds = 0.3 gives 300 ticks, fewer than one learning batch plus its "
+                         "activation lag (400)");
+  EXPECT_EQ(error_of(kControl + "learn_from_s = 0.2\n"),
+            "bad.toml: variant 'run': learn_from_s = 0.2 leaves less than one learning batch plus its lag before the "
+            "end of the run (seconds = 0.5): nothing would be learnt");
+  t = kControl;
+  t.replace(t.find("controller = \"indirect\""), 23, "controller = \"direct\"\nload_pressure_input = true");
+  EXPECT_EQ(error_of(t), "bad.toml: variant 'run': load_pressure_input is for indirect compensation; g*(y_ref, omega, v) "
+                         "has no P_l");
+  EXPECT_EQ(error_of("[scenario]\nname = \"c\"\nkind = \"characteristic\"\n[plant]\ndrift = true\n"),
+            "bad.toml: unknown key 'drift' in [plant]");
   EXPECT_EQ(error_of(kControl + "[plant]\nparams = \"no-such-rig.toml\"\n").rfind("cannot open", 0), 0U)
       << error_of(kControl + "[plant]\nparams = \"no-such-rig.toml\"\n");
 }

@@ -50,10 +50,9 @@ TEST(Metrics, TheHalvingTimeCountsFromTheStartOfLearning) {
   w.learn_from_tick = 3000;
   const ControlMetrics m = compute_metrics(s, w);
   EXPECT_NEAR(m.rms_before_learning_percent, 20.0, 1e-9);
-  // The trailing one-second RMS is at most half of 10 mm once at most 24.2 % of the window
-  // precedes learning: 0.758 s after it starts, found on the 100 ms grid at 0.8 s.
+  // The first one-second window wholly after the start (3000..3999) has halved: 1 s.
   ASSERT_TRUE(m.time_to_halve_s);
-  EXPECT_NEAR(*m.time_to_halve_s, 0.8, 1e-9);
+  EXPECT_NEAR(*m.time_to_halve_s, 1.0, 1e-9);
   EXPECT_NEAR(m.rms_last_percent, 2.0, 1e-9);
 }
 
@@ -70,6 +69,25 @@ TEST(Metrics, DeadZoneSaturationAndOscillation) {
   // omega alternates 0, 30, 30, 30 about a mean of 22.5: RMS deviation sqrt(3) * 7.5.
   EXPECT_NEAR(m.omega_oscillation_rad_s, std::sqrt(3.0) * 7.5, 0.1);
   EXPECT_FALSE(m.stable());
+}
+
+TEST(Metrics, TheSteadyStateIsTheLastWholePeriods) {
+  // 2.5 periods with last_periods = 2: the steady state is ticks 500..2499.
+  std::vector<rt::TickSample> s;
+  for (std::uint64_t t = 0; t < 2500; ++t) s.push_back(sample(t, t < 500 ? 0.01 : 0.0025));
+  const ControlMetrics m = compute_metrics(s, window());
+  EXPECT_NEAR(m.rms_last_percent, 5.0, 1e-9);
+  EXPECT_EQ(m.period_rms_percent.size(), 2U);
+  // Learning from tick 1700 (not on a period boundary): the baseline is period 0 (ticks 0..999),
+  // the last that ends before it; the first window wholly after it ends at 2700 > 2500: never.
+  RunWindow w = window();
+  w.learning = true;
+  w.learn_from_tick = 1700;
+  const ControlMetrics later = compute_metrics(s, w);
+  EXPECT_NEAR(later.rms_before_learning_percent, std::sqrt(0.5 * 400.0 + 0.5 * 25.0), 1e-9);
+  EXPECT_FALSE(later.time_to_halve_s);
+  w.learn_from_tick = 1200;  // the window 1200..2199 is wholly after it and has halved
+  EXPECT_NEAR(*compute_metrics(s, w).time_to_halve_s, 1.0, 1e-9);
 }
 
 TEST(Metrics, AShortRunHasTheWholeRunAsItsSteadyState) {

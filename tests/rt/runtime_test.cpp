@@ -347,8 +347,8 @@ TEST(Controllers, TheModelMustHaveTheControllersInputs) {
   }
 }
 
-// Every controller and learning rule: lockstep equals the single-thread reference, and the
-// legacy loop runs; the fast path makes no heap call.
+// Every controller and learning rule, with compensation switched on at 0.5 s and learning at
+// 1 s: lockstep equals the single-thread reference, and the legacy loop runs and differs.
 TEST(Controllers, EveryControllerIsDeterministicAcrossModes) {
   struct Case {
     const char* name;
@@ -386,6 +386,8 @@ TEST(Controllers, EveryControllerIsDeterministicAcrossModes) {
       c.learning_rule = k.rule;
       c.load_pressure_input = k.pressure;
       c.feedback_error_rate = k.controller == Controller::kDirect ? 1e-2 : 3e-3;
+      c.compensate_from_tick = 500;
+      c.learn_from_tick = 1000;
       const RunResult r = run(io, kSine, model, c);
       hashes[static_cast<int>(mode == Mode::kSingleThread ? 0 : mode == Mode::kLockstep ? 1 : 2)] = r.command_hash;
       if (mode == Mode::kSingleThread) applied = r.stats.snapshots_applied;
@@ -395,7 +397,7 @@ TEST(Controllers, EveryControllerIsDeterministicAcrossModes) {
                 static_cast<unsigned long long>(hashes[2]));
     EXPECT_EQ(hashes[0], hashes[1]) << k.name;
     EXPECT_NE(hashes[0], hashes[2]) << k.name;
-    EXPECT_GT(applied, 10U) << k.name;
+    EXPECT_GE(applied, 9U) << k.name;  // batches ending at 1199 ... 2599, each 200 ticks later
   }
 }
 

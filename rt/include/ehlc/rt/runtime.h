@@ -19,8 +19,9 @@
 // Snapshots whose activation tick lies beyond the run are not learnt or published.
 //   kLegacy        the paper's serial loop (§II-C): one thread, compensation and learning once
 //                  per cycle of B ticks, the compensation computed from data one cycle old and
-//                  extrapolated linearly, omega_comp = c_n + (c_n - c_{n-1}); the P regulator
-//                  still runs every tick.
+//                  extrapolated linearly, c_n + (c_n - c_{n-1}); the P regulator still runs
+//                  every tick. Compensation starts at the first cycle boundary after
+//                  compensate_from_tick (up to B - 1 ticks later), as a serial loop would.
 //
 // The controllers (RuntimeConfig::controller; compensate = false leaves the P regulator alone):
 //   kIndirect  indirect compensation (eqs. 6-7, Fig. 21): omega_ref = K_p (y_ref - y) + omega_comp,
@@ -91,7 +92,7 @@ struct RuntimeConfig {
   std::uint64_t learn_from_tick = 0;
   LearningRule learning_rule = LearningRule::kMeasuredRelation;
   engine::LearningConfig learning;     ///< kMeasuredRelation
-  double feedback_error_rate = 2.0e-3; ///< kFeedbackError: rate per sample
+  double feedback_error_rate = 3.0e-3; ///< kFeedbackError: rate per sample
   engine::PRegulator regulator;
   double consequent_bound = 1000.0;    ///< a learnt rule beyond +-this is rejected (model units)
   std::chrono::nanoseconds injected_learner_delay{0};  ///< tests: a slow learner
