@@ -505,6 +505,11 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
   out << std::fixed << std::setprecision(2);
   out << "plant     " << plant.source << ", load " << plant.config.params.load_mass_kg << " kg"
       << (plant.config.drift.enabled ? ", drifting" : "") << "\n";
+  // The training stage first, once for all runs.
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (configs[i].compensate) (void)training.model(model_kind(specs[i]));
+  }
+  if (training.present()) training.describe(out);
   json result = {{"runs", json::array()}};
   std::map<double, engine::DeadZone> dead_zones;
   json comparison_error = json::array();
@@ -638,7 +643,6 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
   }
   if (training.present()) {
     training.save(o.out_dir);
-    training.describe(out);
     result["training"] = training.summary();
   }
   if (specs.size() > 1) {
@@ -690,7 +694,7 @@ struct Rms {
 json run_model(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
   const PlantSpec plant = read_plant_spec(root, meta, true, false);  // the model runs are recorded without drift
   const TrainingSpec training_spec = read_training(root);
-  if (!training_spec.present) throw ConfigError(meta.name + ": a model experiment needs [training]");
+  if (!training_spec.present) throw ConfigError(root.source() + ": a model experiment needs [training]");
   const ConfigTable t = root.table("experiment");
   ModelExperiment e;
   e.name = t.choice("name", {"load-update", "inverse", "simulated-direct"});
@@ -898,7 +902,7 @@ json run_experiment(const ConfigTable& root, const ScenarioMeta& meta, const Exp
   if (meta.kind == "control") j = run_control(root, meta, o, out);
   else if (meta.kind == "model") j = run_model(root, meta, o, out);
   else if (meta.kind == "characteristic") j = run_characteristic(root, meta, o, out);
-  else throw ConfigError(meta.name + ": kind '" + meta.kind + "' is not an experiment");
+  else throw ConfigError(root.source() + ": kind '" + meta.kind + "' is not an experiment");
   j["scenario"] = meta.name;
   j["kind"] = meta.kind;
   j["figures"] = meta.figures;
