@@ -25,14 +25,20 @@ std::filesystem::path scratch(const std::string& name) {
   return dir;
 }
 
+// Options for a run without figures or progress bar, into a scratch directory.
+ExperimentOptions quiet(const std::string& name) {
+  ExperimentOptions o;
+  o.out_dir = scratch(name);
+  o.plots = false;
+  o.progress = false;
+  return o;
+}
+
 json run_text(const std::string& text, const std::string& name, double time_scale = 1.0) {
   const toml::table doc = ConfigTable::parse(text, name);
   const ConfigTable root(doc, name, "");
   const ScenarioMeta meta = read_meta(root, kScenarios);
-  ExperimentOptions o;
-  o.out_dir = scratch(meta.name);
-  o.plots = false;
-  o.progress = false;
+  ExperimentOptions o = quiet(meta.name);
   o.time_scale = time_scale;
   std::ostringstream out;
   json j = run_experiment(root, meta, o, out);
@@ -213,10 +219,7 @@ std::string error_of(const std::string& text) {
   const toml::table doc = ConfigTable::parse(text, "bad.toml");
   const ConfigTable root(doc, "bad.toml", "");
   const ScenarioMeta meta = read_meta(root, kScenarios);
-  ExperimentOptions o;
-  o.out_dir = scratch("bad");
-  o.plots = false;
-  o.progress = false;
+  const ExperimentOptions o = quiet("bad");
   std::ostringstream out;
   try {
     (void)run_experiment(root, meta, o, out);
@@ -283,10 +286,7 @@ TEST(ExperimentInput, AShortScenarioRunsAndWritesItsFiles) {
   const toml::table doc = ConfigTable::parse(kControl + "[[variant]]\nname = \"p\"\ncontroller = \"p-only\"\n[[variant]]\nname = \"c\"\n", "ok.toml");
   const ConfigTable root(doc, "ok.toml", "");
   const ScenarioMeta meta = read_meta(root, kScenarios);
-  ExperimentOptions o;
-  o.out_dir = scratch("ok");
-  o.plots = false;
-  o.progress = false;
+  const ExperimentOptions o = quiet("ok");
   std::ostringstream out;
   const json j = run_experiment(root, meta, o, out);
   for (const char* f : {"metrics.json", "h.ehlc", "p/telemetry.csv", "p/metrics.json", "p/figure.json", "c/telemetry.csv"}) {
