@@ -13,7 +13,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_scenario_file}
 configure_file(embedded_scenarios.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_scenarios.h @ONLY)
 
 add_library(ehlc_io STATIC src/config.cpp src/engine_demo.cpp src/plant_config.cpp src/plant_command.cpp
-                           src/control_command.cpp src/metrics.cpp src/experiment.cpp
+                           src/control_command.cpp src/metrics.cpp src/experiment.cpp src/experiment_control.cpp src/experiment_model.cpp
                            src/results.cpp)
 add_library(ehlc::io ALIAS ehlc_io)
 target_include_directories(ehlc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -1,0 +1,142 @@
+// Internal to the experiments (experiment*.cpp): the parts every kind of scenario shares,
+// reading [plant] and [training], the training stage, figures and JSON output.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <limits>
+#include <map>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "config.h"
+#include "ehlc/engine/completion.h"
+#include "ehlc/engine/persistence.h"
+#include "ehlc/engine/plant_experiments.h"
+#include "ehlc/engine/training.h"
+#include "experiment.h"
+#include "plant_config.h"
+
+namespace ehlc::io::detail {
+
+using engine::Reference;
+using nlohmann::json;
+
+/// An optional number that the file did not give.
+inline constexpr double kNoOverride = std::numeric_limits<double>::quiet_NaN();
+
+struct PlantSpec {
+  PlantConfig config;
+  std::string source;
+};
+
+/// [plant]; `load_key` and `drift_key`: whether the kind uses those keys (a key it would ignore
+/// is refused).
+PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta, bool load_key, bool drift_key);
+
+/// A reference table, `{ shape, centre_m, amplitude_m, frequency_hz }`, over `base`.
+Reference read_reference(const ConfigTable& t, Reference base);
+
+struct TrainingSpec {
+  bool present = false;
+  double load_mass_kg = kNoOverride;
+  engine::TrainingSpec runs;
+  engine::ModelOptions model;
+  bool complete = true;
+};
+
+/// [training], if there is one.
+TrainingSpec read_training(const ConfigTable& root);
+
+std::string fmt(double v);
+void write_json(const std::filesystem::path& path, const json& j);
+/// Draws a figure from its spec with io/plots/experiment_figure.py (unless plots are off).
+void plot(const ExperimentOptions& o, const std::filesystem::path& spec);
+/// One series of a figure spec.
+json series(const std::string& column, const std::string& label, double scale = 1.0, const char* style = "solid");
+
+/// The training stage of a scenario: the record is made once, each model extracted once.
+
+class Training {
+ public:
+  Training(const TrainingSpec& spec, const PlantConfig& plant, double time_scale) : spec_(spec), plant_(plant) {
+    spec_.runs.seconds_per_reference *= time_scale;
+    if (!std::isnan(spec.load_mass_kg)) plant_.params.load_mass_kg = spec.load_mass_kg;
+  }
+
+  [[nodiscard]] bool present() const noexcept { return spec_.present; }
+  [[nodiscard]] const engine::ActuatorParams& params() const noexcept { return plant_.params; }
+
+  const std::vector<engine::TraceRow>& rows() {
+    if (rows_.empty()) rows_ = engine::record_training(plant_.params, plant_.noise, spec_.runs);
+    return rows_;
+  }
+
+  /// The model extracted from the training record (completed by interpolation if asked).
+  const engine::RuleBase& model(engine::ModelKind kind) {
+    auto it = models_.find(kind);
+    if (it != models_.end()) return it->second;
+    engine::ExtractionReport report;
+    engine::RuleBase rb = engine::extract_model(kind, rows(), spec_.model, &report);
+    const std::size_t nulls = rb.null_count();
+    std::size_t filled = 0;
+    if (spec_.complete) filled = engine::complete_by_interpolation(rb).filled;
+    const double rms = engine::model_rms_error(kind, rb, rows());
+    summary_["models"][engine::model_name(kind)] = {{"cells", rb.cell_count()},
+                                                    {"rules_extracted", report.rules_created},
+                                                    {"null_after_extraction", nulls},
+                                                    {"interpolated", filled},
+                                                    {"rms_fit_on_training", rms}};
+    return models_.emplace(kind, std::move(rb)).first->second;
+  }
+
+  [[nodiscard]] json summary() const {
+    json j = summary_;
+    j["load_mass_kg"] = plant_.params.load_mass_kg;
+    j["references"] = spec_.runs.references.size();
+    j["seconds_per_reference"] = spec_.runs.seconds_per_reference;
+    j["samples"] = rows_.size();
+    j["sets"] = spec_.model.sets;
+    return j;
+  }
+
+  void save(const std::filesystem::path& dir) const {
+    for (const auto& [kind, rb] : models_) {
+      const char* file = kind == engine::ModelKind::kDirect                   ? "f.ehlc"
+                         : kind == engine::ModelKind::kInverse                ? "g.ehlc"
+                         : kind == engine::ModelKind::kCompensatorWithPressure ? "h-pl.ehlc"
+                                                                              : "h.ehlc";
+      engine::save_rule_base(rb, dir / file);
+    }
+  }
+
+  void describe(std::ostream& out) const {
+    out << "training  P regulator, " << spec_.runs.references.size() << " references x "
+        << spec_.runs.seconds_per_reference << " s at " << plant_.params.load_mass_kg << " kg: " << rows_.size()
+        << " samples\n";
+    for (const auto& [kind, rb] : models_) {
+      const json& m = summary_["models"][engine::model_name(kind)];
+      out << "          " << std::left << std::setw(30) << engine::model_name(kind) << std::right
+          << m["rules_extracted"].get<std::size_t>() << " rules extracted of " << rb.cell_count() << ", "
+          << m["interpolated"].get<std::size_t>() << " interpolated\n";
+    }
+  }
+
+ private:
+  TrainingSpec spec_;
+  PlantConfig plant_;
+  std::vector<engine::TraceRow> rows_;
+  std::map<engine::ModelKind, engine::RuleBase> models_;
+  json summary_ = json::object();
+};
+
+
+json run_control(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out);
+json run_model(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out);
+json run_characteristic(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out);
+
+}  // namespace ehlc::io::detail
