@@ -372,7 +372,7 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
     if (c.learn) engine::save_rule_base(r.final_rules, dir / "final-model.ehlc");
     const std::string title = (meta.figures.empty() ? "" : "Fig. " + meta.figures + ": ") + meta.title +
                               (specs.size() > 1 ? " [" + s.name + "]" : "");
-    write_json(dir / "figure.json", control_figure(title, s, c, dz, c.mode == rt::Mode::kLegacy || s.name == "legacy"));
+    write_json(dir / "figure.json", control_figure(title, s, c, dz, c.mode == rt::Mode::kLegacy || !c.compensate));
     plot(o, dir / "figure.json");
     comparison_error.push_back({{"column", "e_m"}, {"label", s.name}, {"scale", 1000.0}, {"csv", s.name + "/telemetry.csv"}});
     comparison_omega.push_back({{"column", "omega_rad_s"}, {"label", s.name}, {"csv", s.name + "/telemetry.csv"}});
