@@ -219,7 +219,10 @@ json to_json(const ControlMetrics& m) {
             {"saturation_fraction", m.saturation_fraction},
             {"stable", m.stable()},
             {"period_rms_error_percent", m.period_rms_percent}};
-  if (m.rms_before_learning_percent > 0) j["rms_error_before_learning_percent"] = m.rms_before_learning_percent;
+  if (m.rms_before_learning_percent > 0) {
+    j["rms_error_before_learning_percent"] = m.rms_before_learning_percent;
+    j["rms_error_first_period_after_percent"] = m.rms_first_period_after_percent;
+  }
   j["time_to_halve_s"] = m.time_to_halve_s ? json(*m.time_to_halve_s) : json(nullptr);
   return j;
 }

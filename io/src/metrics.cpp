@@ -69,6 +69,10 @@ ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const
       const double e = samples[i].y_ref_m - samples[i].y_m;
       sq[i + 1] = sq[i] + e * e;
     }
+    if (start + per_period <= n) {
+      m.rms_first_period_after_percent =
+          std::sqrt((sq[start + per_period] - sq[start]) / static_cast<double>(per_period)) * scale;
+    }
     const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(0.1 / w.period_s)));
     for (std::size_t end = start + per_period; end <= n; end += step) {
       const double rms = std::sqrt((sq[end] - sq[end - per_period]) / static_cast<double>(per_period)) * scale;

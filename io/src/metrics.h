@@ -36,6 +36,9 @@ struct ControlMetrics {
   /// rms_before_learning; at least one reference period. Empty when it never halves, or
   /// without a baseline.
   std::optional<double> time_to_halve_s;
+  /// RMS error over the first reference period after learn_from_tick: how far the error has
+  /// fallen one period in (0 when the run ends sooner, or without a baseline).
+  double rms_first_period_after_percent = 0.0;
   double dead_zone_fraction = 0.0;    ///< share of ticks with the pump speed inside the dead-zone
   /// RMS of the pump speed about its 100 ms centred moving mean over the last N periods: the
   /// oscillation that the reference (0.1 Hz) does not explain; large when the loop rings.

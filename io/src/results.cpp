@@ -194,16 +194,17 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
          << num(r["drift"]["accumulator_end_pa"].get<double>() / 1e5, 0, " bar") << ", oil to "
          << num(r["drift"]["temperature_end_c"], 0, " °C") << "; figures `characteristic.png`, `drift.png`.\n";
     } else {
-      md << "| Run | Steady error | Whole run | Max (steady) | Before learning (and compensation) | Halved after | Pump in dead-zone | "
-            "Omega oscillation | Saturated | Stable | Versions applied | Deadline misses |\n"
-         << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      md << "| Run | Steady error | Whole run | Max (steady) | Before learning (and compensation) | First period after | "
+            "Halved after | Pump in dead-zone | Omega oscillation | Saturated | Stable | Versions applied | Deadline misses |\n"
+         << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
       for (const json& run : r["runs"]) {
         const std::string name = run["name"].get<std::string>();
         const std::string label = run["label"].get<std::string>();
         md << "| " << cell(name + (label.empty() ? "" : ": " + label)) << " (" << run["runtime"].get<std::string>()
            << ") | " << pct(run["rms_error_last_periods_percent"]) << " | " << pct(run["rms_error_percent"]) << " | "
            << pct(run["max_error_last_periods_percent"]) << " | " << pct(run.value("rms_error_before_learning_percent", json()))
-           << " | " << num(run["time_to_halve_s"], 1, " s") << " | "
+           << " | " << pct(run.value("rms_error_first_period_after_percent", json())) << " | "
+           << num(run["time_to_halve_s"], 1, " s") << " | "
            << num(run["dead_zone_fraction"].get<double>() * 100.0, 1, " %") << " | "
            << num(run["omega_oscillation_rad_s"], 2, " rad/s") << " | "
            << num(run["saturation_fraction"].get<double>() * 100.0, 1, " %") << " | "

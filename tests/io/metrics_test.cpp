@@ -53,6 +53,7 @@ TEST(Metrics, TheHalvingTimeCountsFromTheStartOfLearning) {
   // The first one-second window wholly after the start (3000..3999) has halved: 1 s.
   ASSERT_TRUE(m.time_to_halve_s);
   EXPECT_NEAR(*m.time_to_halve_s, 1.0, 1e-9);
+  EXPECT_NEAR(m.rms_first_period_after_percent, 2.0, 1e-9);
   EXPECT_NEAR(m.rms_last_percent, 2.0, 1e-9);
 }
 
