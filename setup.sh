@@ -17,7 +17,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libfuzzylite-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
-  python3-matplotlib
+  python3-matplotlib python3-numpy
   clang libclang-rt-14-dev
   rt-tests
 )

@@ -31,8 +31,7 @@ Percentiles ours(double seconds) {
   rt::RuntimeConfig c;
   c.mode = rt::Mode::kRealtime;
   c.ticks = static_cast<std::uint64_t>(seconds * 1000.0);
-  c.fast_thread = {.enabled = true, .fifo = true, .priority = 80, .cpu = 1, .lock_memory = true};
-  c.slow_thread = {.enabled = true, .fifo = false, .priority = 0, .cpu = 0, .lock_memory = false};
+  rt::use_two_core_layout(c);
   const engine::RuleBase h({engine::Partition::uniform("y_ref", 0.0, 0.25, 15), engine::Partition::uniform("v", -0.05, 0.05, 15),
                             engine::Partition::uniform("y", 0.0, 0.25, 15)},
                            "omega");

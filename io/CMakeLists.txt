@@ -14,7 +14,7 @@ configure_file(embedded_scenarios.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/emb
 
 add_library(ehlc_io STATIC src/config.cpp src/engine_demo.cpp src/plant_config.cpp src/plant_command.cpp
                            src/control_command.cpp src/metrics.cpp src/experiment.cpp src/experiment_control.cpp src/experiment_model.cpp
-                           src/results.cpp)
+                           src/results.cpp src/plot_script.cpp)
 add_library(ehlc::io ALIAS ehlc_io)
 target_include_directories(ehlc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(ehlc_io PUBLIC ehlc::rt ehlc::engine tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json

@@ -12,12 +12,7 @@ namespace ehlc::io {
 
 void run_control_command(const PlantConfig& plant_config, const ControlOptions& options, std::ostream& out) {
   rt::RuntimeConfig c = options.runtime;
-  if (options.realtime_setup) {
-    // The 2-core layout: the fast thread alone on CPU 1 at SCHED_FIFO 80 with locked memory,
-    // the learner and I/O on CPU 0 with normal scheduling.
-    c.fast_thread = {.enabled = true, .fifo = true, .priority = 80, .cpu = 1, .lock_memory = true};
-    c.slow_thread = {.enabled = true, .fifo = false, .priority = 0, .cpu = 0, .lock_memory = false};
-  }
+  if (options.realtime_setup) rt::use_two_core_layout(c);
   const engine::RuleBase initial =
       options.model_path.empty()
           ? engine::RuleBase({engine::Partition::uniform("y_ref", 0.0, 0.25, 15),

@@ -1,12 +1,12 @@
 #include "experiment.h"
 
-#include <cstdlib>
 #include <fstream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "experiment_detail.h"
+#include "plot_script.h"
 
 namespace ehlc::io {
 namespace detail {
@@ -82,16 +82,6 @@ std::string fmt(double v) {
   return s.str();
 }
 
-namespace {
-
-std::string quoted(const std::filesystem::path& p) {
-  std::string s = "'";
-  for (const char c : p.string()) s += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return s + "'";
-}
-
-}  // namespace
-
 void write_json(const std::filesystem::path& path, const json& j) {
   std::ofstream f(path);
   f << j.dump(2) << "\n";
@@ -101,10 +91,7 @@ void write_json(const std::filesystem::path& path, const json& j) {
 // Draws a figure from its spec (io/plots/experiment_figure.py).
 void plot(const ExperimentOptions& o, const std::filesystem::path& spec) {
   if (!o.plots) return;
-  const std::string cmd = "/usr/bin/python3 " + quoted(o.plot_dir / "experiment_figure.py") + " " + quoted(spec);
-  if (std::system(cmd.c_str()) != 0) {
-    throw std::runtime_error("plotting failed (" + cmd + "); is python3-matplotlib installed? (./setup.sh installs it)");
-  }
+  run_plot_script(o.plot_dir / "experiment_figure.py", spec);
 }
 
 json series(const std::string& column, const std::string& label, double scale, const char* style) {

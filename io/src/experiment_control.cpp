@@ -123,10 +123,7 @@ rt::RuntimeConfig runtime_config(const ControlSpec& s, const ExperimentOptions& 
            : s.runtime == "legacy"      ? rt::Mode::kLegacy
                                         : rt::Mode::kLockstep;
   if ((o.realtime_pacing || o.realtime_setup) && c.mode == rt::Mode::kLockstep) c.mode = rt::Mode::kRealtime;
-  if (o.realtime_setup) {
-    c.fast_thread = {.enabled = true, .fifo = true, .priority = 80, .cpu = 1, .lock_memory = true};
-    c.slow_thread = {.enabled = true, .fifo = false, .priority = 0, .cpu = 0, .lock_memory = false};
-  }
+  if (o.realtime_setup) rt::use_two_core_layout(c);
   c.period_ns = static_cast<std::int64_t>(std::llround(s.period_us * 1e3));
   const double ticks_per_s = 1e6 / s.period_us;
   c.ticks = static_cast<std::uint64_t>(std::llround(s.seconds * ticks_per_s));
@@ -169,7 +166,7 @@ void write_telemetry(const std::filesystem::path& path, const std::vector<rt::Ti
   f << std::setprecision(9);
   for (std::size_t i = 0; i < samples.size(); i += every) {
     const rt::TickSample& s = samples[i];
-    const bool in_dz = s.omega_rad_s >= dz.lower_rad_s && s.omega_rad_s <= dz.upper_rad_s;
+    const bool in_dz = dz.contains(s.omega_rad_s);
     f << static_cast<double>(s.tick) * period_s << ',' << s.y_ref_m << ',' << s.y_cmd_m << ',' << s.y_m << ','
       << s.y_ref_m - s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ',' << s.omega_ref_rad_s << ','
       << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.load_pressure_pa << ',' << s.null_weight << ','

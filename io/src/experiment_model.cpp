@@ -159,7 +159,7 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
     for (const engine::TraceRow& r : test) {
       const std::size_t n = engine::model_inputs(engine::ModelKind::kInverse, r, x);
       const double y = infer_at(g, x, n);
-      const bool in_dz = r.omega_rad_s >= dz.lower_rad_s && r.omega_rad_s <= dz.upper_rad_s;
+      const bool in_dz = dz.contains(r.omega_rad_s);
       all.add(r.y_ref_m - y);
       (in_dz ? inside : outside).add(r.y_ref_m - y);
       csv << r.t_s << ',' << r.y_ref_m << ',' << y << ',' << r.y_ref_m - y << ',' << r.omega_rad_s << ',' << (in_dz ? 1 : 0)

@@ -35,8 +35,7 @@ ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const
     if (i >= last_from && std::abs(samples[i].omega_ref_rad_s) >= 0.999 * w.command_limit_rad_s) {
       m.saturation_fraction += 1.0;
     }
-    const double omega = samples[i].omega_rad_s;
-    in_band += omega >= w.dead_zone.lower_rad_s && omega <= w.dead_zone.upper_rad_s ? 1U : 0U;
+    in_band += w.dead_zone.contains(samples[i].omega_rad_s) ? 1U : 0U;
   }
   m.rms_percent = std::sqrt(sum / static_cast<double>(n)) * scale;
   m.rms_last_percent = std::sqrt(sum_last / static_cast<double>(n - last_from)) * scale;

@@ -4,13 +4,13 @@
 
 #include <cmath>
 #include <numbers>
-#include <cstdlib>
 #include <fstream>
 #include <iomanip>
 #include <ostream>
 #include <stdexcept>
 
 #include "ehlc/engine/plant_experiments.h"
+#include "plot_script.h"
 
 namespace ehlc::io {
 namespace {
@@ -34,12 +34,6 @@ void write_csv(const std::filesystem::path& path, const std::vector<TraceRow>& r
       << ',' << r.temperature_c << '\n';
   }
   if (!f) throw std::runtime_error("cannot write " + path.string());
-}
-
-std::string quoted(const std::filesystem::path& p) {
-  std::string s = "'";
-  for (const char c : p.string()) s += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return s + "'";
 }
 
 }  // namespace
@@ -94,10 +88,7 @@ void run_plant_command(const PlantConfig& config, const PlantCommandOptions& opt
   std::ofstream(options.out_dir / "summary.json") << summary.dump(2) << "\n";
 
   if (options.plots) {
-    const std::string cmd = "/usr/bin/python3 " + quoted(options.plot_script) + " " + quoted(options.out_dir);
-    if (std::system(cmd.c_str()) != 0) {
-      throw std::runtime_error("plotting failed (" + cmd + "); is python3-matplotlib installed? (./setup.sh installs it)");
-    }
+    run_plot_script(options.plot_script, options.out_dir);
     out << "figures " << (options.out_dir / "characteristic.png").string() << ", drift.png, p_sine.png\n";
   }
   out << "data    CSV per run (columns: t_s, y_ref_m, y_m, v_m_s, omega_rad_s, omega_ref_rad_s, load_pressure_pa,\n"

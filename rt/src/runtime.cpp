@@ -390,6 +390,11 @@ const char* mode_name(Mode m) noexcept {
   return "?";
 }
 
+void use_two_core_layout(RuntimeConfig& c) noexcept {
+  c.fast_thread = {.enabled = true, .fifo = true, .priority = 80, .cpu = 1, .lock_memory = true};
+  c.slow_thread = {.enabled = true, .fifo = false, .priority = 0, .cpu = 0, .lock_memory = false};
+}
+
 const char* controller_name(Controller c) noexcept {
   return c == Controller::kDirect ? "direct" : "indirect";
 }

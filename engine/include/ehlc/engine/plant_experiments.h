@@ -19,6 +19,10 @@ namespace ehlc::engine {
 struct DeadZone {
   double lower_rad_s = 0.0;  ///< below this the piston retracts
   double upper_rad_s = 0.0;  ///< above this the piston extends
+  /// Whether a pump speed lies in the band.
+  [[nodiscard]] bool contains(double omega_rad_s) const noexcept {
+    return omega_rad_s >= lower_rad_s && omega_rad_s <= upper_rad_s;
+  }
   /// Width on the extending side, measured from zero speed (>= 0).
   [[nodiscard]] double positive_rad_s() const noexcept { return upper_rad_s > 0.0 ? upper_rad_s : 0.0; }
   /// Width on the retracting side, measured from zero speed (>= 0).

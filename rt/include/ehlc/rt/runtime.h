@@ -113,6 +113,10 @@ struct RunResult {
   RealtimeReport realtime;
 };
 
+/// The 2-core layout: the fast thread alone on CPU 1 at SCHED_FIFO 80 with locked memory,
+/// the learner and I/O on CPU 0 with normal scheduling (used by kRealtime only).
+void use_two_core_layout(RuntimeConfig& config) noexcept;
+
 /// Called on the slow side with every sample (telemetry, recording); may be empty.
 using SampleSink = std::function<void(const TickSample&)>;
 
