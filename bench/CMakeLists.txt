@@ -4,26 +4,19 @@ find_package(benchmark REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FUZZYLITE REQUIRED IMPORTED_TARGET fuzzylite)
 
-add_executable(ehlc_bench_engine bench_engine.cpp)
-target_link_libraries(ehlc_bench_engine PRIVATE ehlc::engine ehlc::build_flags benchmark::benchmark PkgConfig::FUZZYLITE)
+# ehlc_bench(<name> <figure lines> LIBS ... [ARGS ...]): the program and a ctest that checks
+# its figure lines.
+function(ehlc_bench name figures)
+  cmake_parse_arguments(B "" "" "LIBS;ARGS" ${ARGN})
+  add_executable(ehlc_bench_${name} bench_${name}.cpp)
+  target_link_libraries(ehlc_bench_${name} PRIVATE ${B_LIBS} ehlc::build_flags)
+  if(EHLC_BUILD_TESTS)
+    add_test(NAME bench.${name}.FigureLines
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_${name}> ${figures} ${B_ARGS})
+  endif()
+endfunction()
 
-add_executable(ehlc_bench_plant bench_plant.cpp)
-target_link_libraries(ehlc_bench_plant PRIVATE ehlc::engine ehlc::build_flags benchmark::benchmark)
-
-if(EHLC_BUILD_TESTS)
-  add_test(NAME bench.EngineFigureLines COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_engine> 5)
-  add_test(NAME bench.PlantFigureLines COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_plant> 4)
-endif()
-
-add_executable(ehlc_bench_rt bench_rt.cpp)
-target_link_libraries(ehlc_bench_rt PRIVATE ehlc::rt ehlc::build_flags benchmark::benchmark)
-if(EHLC_BUILD_TESTS)
-  add_test(NAME bench.RuntimeFigureLines COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_rt> 5)
-endif()
-
-add_executable(ehlc_bench_loop_jitter bench_loop_jitter.cpp)
-target_link_libraries(ehlc_bench_loop_jitter PRIVATE ehlc::rt ehlc::build_flags)
-if(EHLC_BUILD_TESTS)
-  add_test(NAME bench.LoopJitterFigureLines
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_loop_jitter> 6 --seconds 0.3)
-endif()
+ehlc_bench(engine 5 LIBS ehlc::fuzzy benchmark::benchmark PkgConfig::FUZZYLITE)
+ehlc_bench(plant 4 LIBS ehlc::plant ehlc::control benchmark::benchmark)
+ehlc_bench(rt 5 LIBS ehlc::rt ehlc::training benchmark::benchmark)
+ehlc_bench(loop_jitter 6 LIBS ehlc::io ARGS --seconds 0.3)

@@ -14,16 +14,17 @@
 #include <string>
 #include <vector>
 
-#include "ehlc/engine/completion.h"
+#include "ehlc/fuzzy/completion.h"
 #include "median_reporter.h"
-#include "ehlc/engine/extraction.h"
-#include "ehlc/engine/online_learner.h"
-#include "ehlc/engine/persistence.h"
-#include "ehlc/engine/random.h"
+#include "ehlc/fuzzy/extraction.h"
+#include "ehlc/fuzzy/online_learner.h"
+#include "ehlc/fuzzy/persistence.h"
+#include "ehlc/numeric/random.h"
 
 namespace {
 
-using namespace ehlc::engine;
+using namespace ehlc::fuzzy;
+using ehlc::numeric::Random;
 
 constexpr std::size_t kSets = 15;
 constexpr std::size_t kPoints = 4096;  // distinct inputs cycled through, so branches and caches see variety

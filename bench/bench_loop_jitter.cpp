@@ -12,7 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "ehlc/rt/runtime.h"
+#include "ehlc/io/compensation_runtime.h"
+#include "ehlc/io/simulated_plant.h"
 
 namespace {
 
@@ -24,18 +25,20 @@ struct Percentiles {
 };
 
 Percentiles ours(double seconds) {
-  engine::Actuator actuator{engine::ActuatorParams{}};
-  const engine::Reference reference;
+  plant::Actuator actuator{plant::ActuatorParams{}};
+  const control::Reference reference;
   actuator.reset(reference.at(0.0));
-  rt::SimulatedPlant plant(actuator, 1e-3);
+  io::SimulatedPlant plant(actuator, 1e-3);
+  io::ReferenceSetpoints setpoints(reference, 1'000'000);
   rt::RuntimeConfig c;
-  c.mode = rt::Mode::kRealtime;
-  c.ticks = static_cast<std::uint64_t>(seconds * 1000.0);
-  rt::use_two_core_layout(c);
-  const engine::RuleBase h({engine::Partition::uniform("y_ref", 0.0, 0.25, 15), engine::Partition::uniform("v", -0.05, 0.05, 15),
-                            engine::Partition::uniform("y", 0.0, 0.25, 15)},
+  c.loop.mode = rt::Mode::kRealtime;
+  c.loop.ticks = static_cast<std::uint64_t>(seconds * 1000.0);
+  c.threads = rt::ThreadPlacement::two_core();
+  const control::CompensationLaw law{control::CompensationConfig{}};
+  const fuzzy::RuleBase h({fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
+                            fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
                            "omega");
-  const rt::RunResult r = rt::run(plant, reference, h, c);
+  const io::CompensationResult r = rt::run(plant, setpoints, law, h, c);
   for (const auto& n : r.realtime.not_applied) std::printf("note: NOT applied: %s\n", n.c_str());
   const auto& w = r.stats.wake_latency;
   std::printf("ehlc fast loop  wake-up %s; compute %s; %llu overruns\n", w.summary_us().c_str(),

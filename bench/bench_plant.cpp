@@ -8,12 +8,16 @@
 #include <map>
 #include <string>
 
-#include "ehlc/engine/plant_experiments.h"
+#include "ehlc/control/p_regulator.h"
+#include "ehlc/control/reference.h"
+#include "ehlc/plant/actuator.h"
 #include "median_reporter.h"
 
 namespace {
 
-using namespace ehlc::engine;
+using namespace ehlc::plant;
+using ehlc::control::PRegulator;
+using ehlc::control::Reference;
 
 void simulate_one_second(benchmark::State& state, const ActuatorParams& params, const ActuatorDrift& drift) {
   Actuator plant(params, drift);

@@ -14,11 +14,14 @@
 #include <string>
 #include <vector>
 
-#include "ehlc/engine/datasets.h"
-#include "ehlc/engine/extraction.h"
-#include "ehlc/rt/control_tick.h"
+#include "ehlc/control/compensation.h"
+#include "ehlc/control/reference.h"
+#include "ehlc/fuzzy/extraction.h"
+#include "ehlc/rt/boundary.h"
+#include "ehlc/rt/detail/fast_tick.h"
 #include "ehlc/rt/snapshot_buffer.h"
 #include "ehlc/rt/spsc_ring.h"
+#include "ehlc/training/datasets.h"
 #include "median_reporter.h"
 
 namespace {
@@ -27,58 +30,76 @@ using namespace ehlc;
 
 class StubPlant final : public rt::PlantIo {
  public:
-  bool read_from_rt(std::uint64_t tick, rt::SensorTick& out) noexcept override {
-    out.tick = tick;
-    out.sensors.y_m = 0.1 + 1e-6 * static_cast<double>(tick % 1000);
-    out.sensors.v_m_s = 0.01;
-    out.sensors.omega_rad_s = 30.0;
+  bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override {
+    out.sequence = tick;
+    out.y_m = 0.1 + 1e-6 * static_cast<double>(tick % 1000);
+    out.v_m_s = 0.01;
+    out.omega_rad_s = 30.0;
+    out.valid = control::kSignalPosition | control::kSignalVelocity | control::kSignalMotorSpeed |
+                control::kSignalLoadPressure;
     return true;
   }
-  void write_from_rt(std::uint64_t, double omega) noexcept override { last = omega; }
+  void write_from_rt(std::uint64_t, const control::Command& command) noexcept override {
+    last = command.omega_ref_rad_s;
+  }
   double last = 0.0;
 };
 
+// The reference evaluated per tick, as the experiments' setpoint source does.
+class SineSetpoints final : public rt::SetpointSource {
+ public:
+  control::Setpoint setpoint_from_rt(std::uint64_t tick) noexcept override {
+    return reference_.setpoint(static_cast<double>(tick) * 1e-3);
+  }
+
+ private:
+  control::Reference reference_;
+};
+
 struct Snapshot {
-  engine::RuleBase rules;
+  fuzzy::RuleBase rules;
   std::uint64_t version = 0;
 };
 
-engine::RuleBase trained_compensator() {
-  engine::RuleBase rb({engine::Partition::uniform("y_ref", 0.0, 0.25, 15), engine::Partition::uniform("v", -0.05, 0.05, 15),
-                       engine::Partition::uniform("y", 0.0, 0.25, 15)},
+fuzzy::RuleBase trained_compensator() {
+  fuzzy::RuleBase rb({fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
+                       fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
                       "omega");
-  const engine::GeneratedData d = engine::generate({engine::Dataset::kPumpInverse, 200000, 1.0, 1.0, 7});
-  engine::extract(rb, d.inputs, d.outputs);
+  const training::GeneratedData d = training::generate({training::Dataset::kPumpInverse, 200000, 1.0, 1.0, 7});
+  fuzzy::extract(rb, d.inputs, d.outputs);
   return rb;
 }
 
-const engine::RuleBase& compensator() {
-  static const engine::RuleBase rb = trained_compensator();
+const fuzzy::RuleBase& compensator() {
+  static const fuzzy::RuleBase rb = trained_compensator();
   return rb;
 }
 
 // A complete model (every rule learnt or interpolated, as after training) of n inputs x 15 sets.
-engine::RuleBase filled_model(std::size_t inputs, double lo, double hi) {
-  std::vector<engine::Partition> p;
-  for (std::size_t j = 0; j < inputs; ++j) p.push_back(engine::Partition::uniform("x" + std::to_string(j), lo, hi, 15));
-  engine::RuleBase rb(std::move(p), "u");
+fuzzy::RuleBase filled_model(std::size_t inputs, double lo, double hi) {
+  std::vector<fuzzy::Partition> p;
+  for (std::size_t j = 0; j < inputs; ++j) p.push_back(fuzzy::Partition::uniform("x" + std::to_string(j), lo, hi, 15));
+  fuzzy::RuleBase rb(std::move(p), "u");
   for (std::uint32_t c = 0; c < rb.cell_count(); ++c) rb.set_rule(c, 0.1 + 1e-6 * static_cast<double>(c % 977), 1.0F);
   return rb;
 }
 
-void control_ticks(benchmark::State& state, const rt::RuntimeConfig& config, const engine::RuleBase& model) {
+using Record = rt::TickRecord<control::CompensationSample>;
+
+void control_ticks(benchmark::State& state, const control::CompensationConfig& config, const fuzzy::RuleBase& model) {
   StubPlant plant;
-  const engine::Reference reference;
-  rt::ControlTick tick(config, plant, reference);
+  SineSetpoints setpoints;
+  const control::CompensationLaw law(config);
+  rt::detail::FastTick<control::CompensationLaw> tick(law, plant, setpoints);
   rt::SnapshotBuffer<Snapshot> buffer(Snapshot{model, 0});
-  auto ring = std::make_unique<rt::SpscRing<rt::TickSample, 8192>>();
+  auto ring = std::make_unique<rt::SpscRing<Record, 8192>>();
   rt::LoopStats stats;
   std::uint64_t t = 0;
   for (auto _ : state) {
     const Snapshot& s = buffer.take_from_rt();
     tick.read_from_rt(t, stats);
-    const rt::TickSample sample = tick.write_from_rt(t, tick.compensation_from_rt(s.rules), s.version);
-    benchmark::DoNotOptimize(ring->try_push(sample));
+    const Record record = tick.write_from_rt(tick.feedforward_from_rt(s.rules), s.version);
+    benchmark::DoNotOptimize(ring->try_push(record));
     if ((t & 4095U) == 4095U) {  // drain outside the measured path now and then, as the learner would
       state.PauseTiming();
       while (ring->try_pop()) {
@@ -89,25 +110,25 @@ void control_ticks(benchmark::State& state, const rt::RuntimeConfig& config, con
   }
 }
 
-void BM_ControlTick(benchmark::State& state) { control_ticks(state, rt::RuntimeConfig{}, compensator()); }
+void BM_ControlTick(benchmark::State& state) { control_ticks(state, control::CompensationConfig{}, compensator()); }
 
 void BM_ControlTickDirect(benchmark::State& state) {
-  rt::RuntimeConfig c;
-  c.controller = rt::Controller::kDirect;
-  static const engine::RuleBase g = filled_model(3, -160.0, 160.0);
+  control::CompensationConfig c;
+  c.topology = control::Topology::kDirect;
+  static const fuzzy::RuleBase g = filled_model(3, -160.0, 160.0);
   control_ticks(state, c, g);
 }
 
 void BM_ControlTickWithPressure(benchmark::State& state) {
-  rt::RuntimeConfig c;
+  control::CompensationConfig c;
   c.load_pressure_input = true;
-  static const engine::RuleBase h = filled_model(4, -1.0, 1.0);
+  static const fuzzy::RuleBase h = filled_model(4, -1.0, 1.0);
   control_ticks(state, c, h);
 }
 
 void BM_SnapshotPublish(benchmark::State& state) {
   rt::SnapshotBuffer<Snapshot> buffer(Snapshot{compensator(), 0});
-  const engine::RuleBase& rules = compensator();
+  const fuzzy::RuleBase& rules = compensator();
   std::uint64_t v = 0;
   for (auto _ : state) {
     Snapshot* slot = buffer.write_slot(std::chrono::seconds(1));

@@ -1,17 +1,31 @@
-# engine: the fuzzy models, their learning, the controllers and the simulated actuator.
-# Pure, single-threaded, deterministic; no threads, no I/O on the hot path.
-add_library(ehlc_engine
-  src/partition.cpp
-  src/rule_base.cpp
-  src/online_learner.cpp
-  src/extraction.cpp
-  src/completion.cpp
-  src/persistence.cpp
-  src/datasets.cpp
-  src/actuator.cpp
-  src/plant_experiments.cpp
-  src/training.cpp)
-add_library(ehlc::engine ALIAS ehlc_engine)
-target_include_directories(ehlc_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(ehlc_engine PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB ehlc::build_flags)
-target_compile_options(ehlc_engine PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O3>)
+# engine: pure, single-threaded, deterministic maths, in five libraries that depend one way
+# (docs/architecture.md):
+#
+#   numeric    seeded random numbers                                     (header-only)
+#   fuzzy      fuzzy models and their learning                           <- numeric
+#   plant      the simulated electro-hydraulic actuator                  <- numeric
+#   control    the signal vocabulary, the control-law interface and laws <- fuzzy
+#   training   the training stage: closed-loop records, model extraction <- fuzzy, plant, control
+#
+# No threads, no I/O on the fast path. Each library sees only the headers of what it links.
+ehlc_library(numeric INTERFACE)
+
+ehlc_library(fuzzy
+  SOURCES partition.cpp rule_base.cpp online_learner.cpp extraction.cpp completion.cpp persistence.cpp
+  PUBLIC ehlc::numeric Eigen3::Eigen
+  PRIVATE ZLIB::ZLIB
+  HOT)
+
+ehlc_library(plant
+  SOURCES actuator.cpp dead_zone.cpp
+  PUBLIC ehlc::numeric Eigen3::Eigen
+  HOT)
+
+ehlc_library(control
+  SOURCES reference.cpp compensation.cpp
+  PUBLIC ehlc::fuzzy
+  HOT)
+
+ehlc_library(training
+  SOURCES closed_loop.cpp training.cpp datasets.cpp
+  PUBLIC ehlc::fuzzy ehlc::plant ehlc::control)

@@ -1,4 +1,6 @@
-# io: the command line (and, with the DDS work, plant I/O and telemetry).
+# io: the ehlc program's outer layer: plant adapters behind the runtime's boundary (the
+# simulated actuator now, DDS next), scenario files and their validation, the experiments and
+# their metrics, telemetry, figures (io/plots/), the results table and the command line.
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -12,13 +14,13 @@ file(READ ${_plant_file} EHLC_DEFAULT_PLANT_TEXT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_scenario_file} ${_plant_file})
 configure_file(embedded_scenarios.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_scenarios.h @ONLY)
 
-add_library(ehlc_io STATIC src/config.cpp src/engine_demo.cpp src/plant_config.cpp src/plant_command.cpp
-                           src/control_command.cpp src/metrics.cpp src/experiment.cpp src/experiment_control.cpp src/experiment_model.cpp
-                           src/results.cpp src/plot_script.cpp)
-add_library(ehlc::io ALIAS ehlc_io)
-target_include_directories(ehlc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(ehlc_io PUBLIC ehlc::rt ehlc::engine tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-                      PRIVATE ehlc::build_flags)
+ehlc_library(io
+  SOURCES config.cpp engine_demo.cpp plant_config.cpp plant_command.cpp control_command.cpp metrics.cpp
+          experiment.cpp experiment_control.cpp experiment_model.cpp results.cpp plot_script.cpp
+          compensation_runtime.cpp
+  PUBLIC ehlc::rt ehlc::training ehlc::plant ehlc::control ehlc::fuzzy
+         tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+target_include_directories(ehlc_io PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 add_executable(ehlc src/main.cpp)
 target_include_directories(ehlc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

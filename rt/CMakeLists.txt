@@ -1,7 +1,9 @@
-# rt: the real-time runtime: fast control thread, slow learner, lock-free snapshot exchange,
-# scheduling setup. Knows nothing of DDS.
+# rt: the real-time runtime, generic over a control law (ehlc/control/law.h) and a plant
+# boundary (boundary.h): fast control thread, slow learner, lock-free snapshot exchange,
+# logical-time activation, loop statistics, real-time setup. It links the control library for
+# the signal vocabulary and the law interface only; it cannot see the simulator, the
+# experiments, files or DDS.
 find_package(Threads REQUIRED)
-add_library(ehlc_rt src/loop_stats.cpp src/realtime_setup.cpp src/runtime.cpp)
-add_library(ehlc::rt ALIAS ehlc_rt)
-target_include_directories(ehlc_rt PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(ehlc_rt PUBLIC ehlc::engine Threads::Threads PRIVATE ehlc::build_flags)
+ehlc_library(rt
+  SOURCES clock.cpp config.cpp loop_stats.cpp realtime_setup.cpp
+  PUBLIC ehlc::control Threads::Threads)

@@ -1,3 +1,6 @@
+# The tests mirror the source folders: fuzzy/, plant/, control/, training/, rt/, io/ (GoogleTest
+# suites), cli/ (the command line end to end), golden/ (the command streams of every shipped
+# scenario, bit for bit), fuzz/ (everything that parses input) and lint/ (the static checks).
 if(NOT EHLC_BUILD_TESTS)
   add_subdirectory(fuzz)  # fuzzers only
   return()
@@ -11,41 +14,39 @@ include(GoogleTest)
 add_library(ehlc_test_support STATIC support/alloc_guard.cpp)
 target_link_libraries(ehlc_test_support PRIVATE ehlc::build_flags)
 
-add_executable(ehlc_engine_tests
-  engine/partition_test.cpp
-  engine/rule_base_test.cpp
-  engine/extraction_test.cpp
-  engine/online_learner_test.cpp
-  engine/persistence_test.cpp
-  engine/fuzzylite_oracle_test.cpp
-  engine/realtime_test.cpp
-  engine/actuator_test.cpp
-  engine/training_test.cpp)
-# Whole archive: the allocator replacements must be linked even though nothing calls them by name.
-target_link_libraries(ehlc_engine_tests PRIVATE
-  ehlc::engine ehlc::build_flags PkgConfig::FUZZYLITE GTest::gtest_main
-  "$<LINK_LIBRARY:WHOLE_ARCHIVE,ehlc_test_support>")
-gtest_discover_tests(ehlc_engine_tests DISCOVERY_TIMEOUT 60)
+# ehlc_test(<name> SOURCES ... LIBS ... [GUARD] [TIMEOUT s]): one GoogleTest executable per folder.
+# GUARD links the allocation guard whole (nothing calls its replacements by name).
+function(ehlc_test name)
+  cmake_parse_arguments(T "GUARD" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  add_executable(ehlc_${name}_tests ${T_SOURCES})
+  target_link_libraries(ehlc_${name}_tests PRIVATE ${T_LIBS} ehlc::build_flags GTest::gtest_main)
+  if(T_GUARD)
+    target_link_libraries(ehlc_${name}_tests PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,ehlc_test_support>")
+  endif()
+  target_compile_definitions(ehlc_${name}_tests PRIVATE EHLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  gtest_discover_tests(ehlc_${name}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
+endfunction()
 
-add_executable(ehlc_io_tests io/config_test.cpp io/metrics_test.cpp)
-target_link_libraries(ehlc_io_tests PRIVATE ehlc::io ehlc::build_flags GTest::gtest_main)
-target_compile_definitions(ehlc_io_tests PRIVATE EHLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(ehlc_io_tests DISCOVERY_TIMEOUT 60)
-
+ehlc_test(fuzzy GUARD
+  SOURCES fuzzy/partition_test.cpp fuzzy/rule_base_test.cpp fuzzy/extraction_test.cpp fuzzy/online_learner_test.cpp
+          fuzzy/feedback_error_test.cpp fuzzy/persistence_test.cpp fuzzy/fuzzylite_oracle_test.cpp fuzzy/realtime_test.cpp
+  LIBS ehlc::fuzzy PkgConfig::FUZZYLITE)
+ehlc_test(plant SOURCES plant/actuator_test.cpp LIBS ehlc::plant ehlc::training)
+ehlc_test(control GUARD SOURCES control/reference_test.cpp control/compensation_test.cpp LIBS ehlc::control ehlc::plant)
+ehlc_test(training SOURCES training/training_test.cpp LIBS ehlc::training)
+ehlc_test(rt GUARD
+  SOURCES rt/activation_test.cpp rt/runtime_test.cpp rt/custom_law_test.cpp rt/snapshot_stress_test.cpp
+  LIBS ehlc::rt ehlc::io)
+ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
-# scenario in its quick version through cli.EndToEnd).
+# scenario in its quick version through golden.QuickCommandHashes).
 if(EHLC_SANITIZE STREQUAL "")
-  add_executable(ehlc_experiment_tests io/experiment_test.cpp)
-  target_link_libraries(ehlc_experiment_tests PRIVATE ehlc::io ehlc::build_flags GTest::gtest_main)
-  target_compile_definitions(ehlc_experiment_tests PRIVATE EHLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(ehlc_experiment_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  ehlc_test(experiment SOURCES io/experiment_test.cpp LIBS ehlc::io TIMEOUT 600)
 endif()
 
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
 
 add_subdirectory(fuzz)
-
-add_executable(ehlc_rt_tests rt/runtime_test.cpp rt/snapshot_stress_test.cpp)
-target_link_libraries(ehlc_rt_tests PRIVATE ehlc::rt ehlc::build_flags GTest::gtest_main
-                      "$<LINK_LIBRARY:WHOLE_ARCHIVE,ehlc_test_support>")
-gtest_discover_tests(ehlc_rt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

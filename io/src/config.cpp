@@ -1,4 +1,4 @@
-#include "config.h"
+#include "ehlc/io/config.h"
 
 #include <sstream>
 

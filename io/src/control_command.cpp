@@ -1,4 +1,4 @@
-#include "control_command.h"
+#include "ehlc/io/control_command.h"
 
 #include <cmath>
 #include <fstream>
@@ -6,24 +6,28 @@
 #include <ostream>
 #include <stdexcept>
 
-#include "ehlc/engine/persistence.h"
+#include "ehlc/fuzzy/persistence.h"
+#include "ehlc/io/compensation_runtime.h"
+#include "ehlc/io/simulated_plant.h"
 
 namespace ehlc::io {
 
 void run_control_command(const PlantConfig& plant_config, const ControlOptions& options, std::ostream& out) {
   rt::RuntimeConfig c = options.runtime;
-  if (options.realtime_setup) rt::use_two_core_layout(c);
-  const engine::RuleBase initial =
+  if (options.realtime_setup) c.threads = rt::ThreadPlacement::two_core();
+  const control::CompensationLaw law(options.law);
+  const fuzzy::RuleBase initial =
       options.model_path.empty()
-          ? engine::RuleBase({engine::Partition::uniform("y_ref", 0.0, 0.25, 15),
-                              engine::Partition::uniform("v", -0.05, 0.05, 15), engine::Partition::uniform("y", 0.0, 0.25, 15)},
+          ? fuzzy::RuleBase({fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15),
+                              fuzzy::Partition::uniform("v", -0.05, 0.05, 15), fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
                              "omega")
-          : engine::load_rule_base(options.model_path);
-  rt::validate(c, initial);
-  engine::Actuator actuator(plant_config.params, plant_config.drift, plant_config.noise);
-  const engine::Reference reference;
+          : fuzzy::load_rule_base(options.model_path);
+  law.check(initial);
+  plant::Actuator actuator(plant_config.params, plant_config.drift, plant_config.noise);
+  const control::Reference reference;
   actuator.reset(reference.at(0.0));
-  rt::SimulatedPlant plant(actuator, static_cast<double>(c.period_ns) * 1e-9);
+  SimulatedPlant plant(actuator, static_cast<double>(c.loop.period_ns) * 1e-9);
+  ReferenceSetpoints setpoints(reference, c.loop.period_ns);
 
   std::ofstream csv;
   if (!options.csv_path.empty()) {
@@ -34,23 +38,24 @@ void run_control_command(const PlantConfig& plant_config, const ControlOptions& 
   }
   double sum_sq = 0.0;
   std::uint64_t counted = 0;
-  const std::uint64_t from = c.ticks / 2;
-  const rt::RunResult r = rt::run(plant, reference, initial, c, [&](const rt::TickSample& s) {
-    if (s.tick >= from) {
+  const std::uint64_t from = c.loop.ticks / 2;
+  const CompensationResult r = rt::run(plant, setpoints, law, initial, c, [&](const CompensationRecord& rec) {
+    const control::CompensationSample& s = rec.sample;
+    if (rec.tick >= from) {
       sum_sq += (s.y_ref_m - s.y_m) * (s.y_ref_m - s.y_m);
       ++counted;
     }
     if (csv.is_open()) {
-      csv << s.tick << ',' << s.y_ref_m << ',' << s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ','
+      csv << rec.tick << ',' << s.y_ref_m << ',' << s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ','
           << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.omega_ref_rad_s << ',' << s.null_weight << ','
-          << s.snapshot_version << '\n';
+          << rec.model_version << '\n';
     }
   });
   const rt::LoopStats& st = r.stats;
   out << std::fixed << std::setprecision(2);
-  out << "mode        " << rt::mode_name(c.mode) << ", " << st.ticks << " ticks of "
-      << static_cast<double>(c.period_ns) / 1e3 << " us, batches of " << c.batch_ticks << ", activation lag "
-      << c.activation_lag_ticks << " ticks\n";
+  out << "mode        " << rt::mode_name(c.loop.mode) << ", " << st.ticks << " ticks of "
+      << static_cast<double>(c.loop.period_ns) / 1e3 << " us, batches of " << c.schedule.batch_ticks
+      << ", activation lag " << c.schedule.activation_lag_ticks << " ticks\n";
   if (counted > 0) {
     out << "tracking    RMS error over the second half " << 1000.0 * std::sqrt(sum_sq / static_cast<double>(counted))
         << " mm (" << 100.0 * std::sqrt(sum_sq / static_cast<double>(counted)) / reference.amplitude_m
@@ -60,6 +65,7 @@ void run_control_command(const PlantConfig& plant_config, const ControlOptions& 
       << r.snapshots_rejected << " rejected, " << st.late_snapshots << " late (max " << st.max_snapshot_delay_ticks
       << " ticks), " << r.publish_timeouts << " publish timeouts\n";
   out << "loop        " << st.overruns << " overruns, " << st.sensor_misses << " sensor misses, "
+      << st.invalid_frames << " invalid frames, "
       << r.learner_ring_overflows << " learner-ring overflows, " << r.telemetry_ring_overflows
       << " telemetry-ring overflows, " << st.lockstep_waits << " lockstep waits\n";
   if (st.wake_latency.count() > 0) out << "wake-up     " << st.wake_latency.summary_us() << "\n";

@@ -1,4 +1,4 @@
-#include "engine_demo.h"
+#include "ehlc/io/engine_demo.h"
 
 #include <nlohmann/json.hpp>
 
@@ -7,12 +7,13 @@
 #include <iomanip>
 #include <ostream>
 
-#include "ehlc/engine/completion.h"
-#include "ehlc/engine/persistence.h"
+#include "ehlc/fuzzy/completion.h"
+#include "ehlc/fuzzy/persistence.h"
 
 namespace ehlc::io {
 
-using namespace ehlc::engine;
+using namespace ehlc::fuzzy;
+using namespace ehlc::training;
 
 EngineDemoConfig read_engine_demo(const ConfigTable& root, std::string name, std::uint64_t seed) {
   EngineDemoConfig c;

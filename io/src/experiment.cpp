@@ -1,4 +1,4 @@
-#include "experiment.h"
+#include "ehlc/io/experiment.h"
 
 #include <fstream>
 #include <optional>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 
 #include "experiment_detail.h"
-#include "plot_script.h"
+#include "ehlc/io/plot_script.h"
 
 namespace ehlc::io {
 namespace detail {
@@ -39,7 +39,7 @@ PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta, boo
 }
 
 Reference read_reference(const ConfigTable& t, Reference base) {
-  const std::string shape = t.choice_or("shape", engine::shape_name(base.shape), {"sine", "triangle"});
+  const std::string shape = t.choice_or("shape", control::shape_name(base.shape), {"sine", "triangle"});
   base.shape = shape == "sine" ? Reference::Shape::kSine : Reference::Shape::kTriangle;
   base.centre_m = t.number_or("centre_m", base.centre_m, 0.0, 10.0);
   base.amplitude_m = t.number_or("amplitude_m", base.amplitude_m, 1e-4, 10.0);

@@ -7,9 +7,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "ehlc/rt/runtime.h"
+#include "ehlc/io/compensation_runtime.h"
+#include "ehlc/io/simulated_plant.h"
 #include "experiment_detail.h"
-#include "metrics.h"
+#include "ehlc/io/metrics.h"
 
 namespace ehlc::io::detail {
 namespace {
@@ -100,53 +101,61 @@ class Progress {
   int shown_ = -1;
 };
 
-engine::RuleBase empty_like(const engine::RuleBase& model) {
-  return engine::RuleBase(model.inputs(), model.output_name(), model.null_policy());
+fuzzy::RuleBase empty_like(const fuzzy::RuleBase& model) {
+  return fuzzy::RuleBase(model.inputs(), model.output_name(), model.null_policy());
 }
 
 // A model with no rules and the compensator's number of inputs, for runs that never use one.
-engine::RuleBase placeholder(const rt::RuntimeConfig& c) {
-  std::vector<engine::Partition> inputs;
-  for (std::size_t j = 0; j < rt::compensator_input_count(c); ++j) {
-    inputs.push_back(engine::Partition::uniform("x" + std::to_string(j), 0.0, 1.0, 2));
+fuzzy::RuleBase placeholder(const control::CompensationLaw& law) {
+  std::vector<fuzzy::Partition> inputs;
+  for (std::size_t j = 0; j < law.input_count(); ++j) {
+    inputs.push_back(fuzzy::Partition::uniform("x" + std::to_string(j), 0.0, 1.0, 2));
   }
-  return engine::RuleBase(std::move(inputs), "u");
+  return fuzzy::RuleBase(std::move(inputs), "u");
 }
 
 
 // ---------------------------------------------------------------- kind = "control"
 
-rt::RuntimeConfig runtime_config(const ControlSpec& s, const ExperimentOptions& o, double stroke_m) {
+rt::RuntimeConfig runtime_config(const ControlSpec& s, const ExperimentOptions& o) {
   rt::RuntimeConfig c;
-  c.mode = s.runtime == "single-thread" ? rt::Mode::kSingleThread
-           : s.runtime == "realtime"    ? rt::Mode::kRealtime
-           : s.runtime == "legacy"      ? rt::Mode::kLegacy
-                                        : rt::Mode::kLockstep;
-  if ((o.realtime_pacing || o.realtime_setup) && c.mode == rt::Mode::kLockstep) c.mode = rt::Mode::kRealtime;
-  if (o.realtime_setup) rt::use_two_core_layout(c);
-  c.period_ns = static_cast<std::int64_t>(std::llround(s.period_us * 1e3));
+  c.loop.mode = s.runtime == "single-thread" ? rt::Mode::kSingleThread
+                : s.runtime == "realtime"    ? rt::Mode::kRealtime
+                : s.runtime == "legacy"      ? rt::Mode::kLegacy
+                                             : rt::Mode::kLockstep;
+  if ((o.realtime_pacing || o.realtime_setup) && c.loop.mode == rt::Mode::kLockstep) c.loop.mode = rt::Mode::kRealtime;
+  if (o.realtime_setup) c.threads = rt::ThreadPlacement::two_core();
+  c.loop.period_ns = static_cast<std::int64_t>(std::llround(s.period_us * 1e3));
   const double ticks_per_s = 1e6 / s.period_us;
-  c.ticks = static_cast<std::uint64_t>(std::llround(s.seconds * ticks_per_s));
-  c.batch_ticks = s.batch;
-  c.activation_lag_ticks = s.lag;
-  c.controller = s.controller == "direct" ? rt::Controller::kDirect : rt::Controller::kIndirect;
-  c.load_pressure_input = s.load_pressure_input;
-  c.compensate = s.controller != "p-only";
-  c.compensate_from_tick = static_cast<std::uint64_t>(std::llround(s.compensate_from_s * ticks_per_s));
-  c.learn = c.compensate && s.learning != "off";
-  c.learn_from_tick = static_cast<std::uint64_t>(std::llround(s.learn_from_s * ticks_per_s));
-  c.learning_rule = s.learning == "feedback-error" ? rt::LearningRule::kFeedbackError : rt::LearningRule::kMeasuredRelation;
-  c.learning.forgetting = s.forgetting;
-  c.feedback_error_rate = s.feedback_error_rate;
-  // A learnt rule beyond these is nonsense and is rejected: twice the motor's speed limit for
-  // h*, twice the stroke for g*.
-  c.consequent_bound = c.controller == rt::Controller::kDirect ? 2.0 * stroke_m : 2.0 * c.regulator.limit_rad_s;
+  c.loop.ticks = static_cast<std::uint64_t>(std::llround(s.seconds * ticks_per_s));
+  c.schedule.batch_ticks = s.batch;
+  c.schedule.activation_lag_ticks = s.lag;
+  c.schedule.learn = s.controller != "p-only" && s.learning != "off";
+  c.schedule.learn_from_tick = static_cast<std::uint64_t>(std::llround(s.learn_from_s * ticks_per_s));
   return c;
 }
 
-engine::ModelKind model_kind(const ControlSpec& s) {
-  if (s.controller == "direct") return engine::ModelKind::kInverse;
-  return s.load_pressure_input ? engine::ModelKind::kCompensatorWithPressure : engine::ModelKind::kCompensator;
+control::CompensationConfig law_config(const ControlSpec& s, double stroke_m) {
+  control::CompensationConfig c;
+  c.topology = s.controller == "direct"   ? control::Topology::kDirect
+               : s.controller == "p-only" ? control::Topology::kPOnly
+                                          : control::Topology::kIndirect;
+  c.load_pressure_input = s.load_pressure_input;
+  const double ticks_per_s = 1e6 / s.period_us;
+  c.compensate_from_tick = static_cast<std::uint64_t>(std::llround(s.compensate_from_s * ticks_per_s));
+  c.learning_rule = s.learning == "feedback-error" ? control::LearningRule::kFeedbackError
+                                                   : control::LearningRule::kMeasuredRelation;
+  c.learning.forgetting = s.forgetting;
+  c.feedback_error_rate = s.feedback_error_rate;
+  // A learnt rule beyond these is nonsense and is refused: twice the motor's speed limit for
+  // h*, twice the stroke for g*.
+  c.consequent_bound = c.topology == control::Topology::kDirect ? 2.0 * stroke_m : 2.0 * c.regulator.limit_rad_s;
+  return c;
+}
+
+training::ModelKind model_kind(const ControlSpec& s) {
+  if (s.controller == "direct") return training::ModelKind::kInverse;
+  return s.load_pressure_input ? training::ModelKind::kCompensatorWithPressure : training::ModelKind::kCompensator;
 }
 
 std::string describe_controller(const ControlSpec& s) {
@@ -158,32 +167,32 @@ std::string describe_controller(const ControlSpec& s) {
   return d + ", " + (s.learning == "measured" ? "measured-relation" : "feedback-error") + " learning";
 }
 
-void write_telemetry(const std::filesystem::path& path, const std::vector<rt::TickSample>& samples, double period_s,
-                     std::uint32_t every, const engine::DeadZone& dz) {
+void write_telemetry(const std::filesystem::path& path, const std::vector<CompensationRecord>& records, double period_s,
+                     std::uint32_t every, const plant::DeadZone& dz) {
   std::ofstream f(path);
   f << "t_s,y_ref_m,y_cmd_m,y_m,e_m,v_m_s,omega_rad_s,omega_ref_rad_s,omega_p_rad_s,omega_comp_rad_s,"
        "load_pressure_pa,null_weight,snapshot,in_dead_zone\n";
   f << std::setprecision(9);
-  for (std::size_t i = 0; i < samples.size(); i += every) {
-    const rt::TickSample& s = samples[i];
+  for (std::size_t i = 0; i < records.size(); i += every) {
+    const control::CompensationSample& s = records[i].sample;
     const bool in_dz = dz.contains(s.omega_rad_s);
-    f << static_cast<double>(s.tick) * period_s << ',' << s.y_ref_m << ',' << s.y_cmd_m << ',' << s.y_m << ','
+    f << static_cast<double>(records[i].tick) * period_s << ',' << s.y_ref_m << ',' << s.y_cmd_m << ',' << s.y_m << ','
       << s.y_ref_m - s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ',' << s.omega_ref_rad_s << ','
       << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.load_pressure_pa << ',' << s.null_weight << ','
-      << s.snapshot_version << ',' << (in_dz ? 1 : 0) << '\n';
+      << records[i].model_version << ',' << (in_dz ? 1 : 0) << '\n';
   }
   if (!f) throw std::runtime_error("cannot write " + path.string());
 }
 
 json events(const ControlSpec& s, const rt::RuntimeConfig& c) {
   json e = json::array();
-  if (c.compensate && s.compensate_from_s > 0) e.push_back({{"x", s.compensate_from_s}, {"label", "compensation on"}});
-  if (c.learn && s.learn_from_s > 0) e.push_back({{"x", s.learn_from_s}, {"label", "learning on"}});
+  if (s.controller != "p-only" && s.compensate_from_s > 0) e.push_back({{"x", s.compensate_from_s}, {"label", "compensation on"}});
+  if (c.schedule.learn && s.learn_from_s > 0) e.push_back({{"x", s.learn_from_s}, {"label", "learning on"}});
   return e;
 }
 
 json control_figure(const std::string& title, const ControlSpec& s, const rt::RuntimeConfig& c,
-                    const engine::DeadZone& dz, bool speed_panel) {
+                    const plant::DeadZone& dz, bool speed_panel) {
   json panels = json::array();
   json pos = {{"ylabel", "position [mm]"},
               {"series", {series("y_ref_m", "y_ref", 1000.0, "dashed"), series("y_m", "y", 1000.0)}}};
@@ -228,7 +237,7 @@ json to_json(const ControlMetrics& m) {
 
 json run_control(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
   // Read and check everything before running anything.
-  const PlantSpec plant = read_plant_spec(root, meta, true, true);
+  const PlantSpec rig = read_plant_spec(root, meta, true, true);
   const TrainingSpec training_spec = read_training(root);
   const ConfigTable control_table = root.table("control");
   const ControlSpec base = read_control(control_table, ControlSpec{});
@@ -272,86 +281,92 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
     }
   }
   if (training_spec.present && training_spec.runs.seconds_per_reference * o.time_scale < 0.01) {
-    throw ConfigError(root.source() + ": training.seconds scaled by " + fmt(o.time_scale) +
+    throw ConfigError(root.source() + ": stage.seconds scaled by " + fmt(o.time_scale) +
                       " is under 10 ms per reference: too short to train on");
   }
-  Training training(training_spec, plant.config, o.time_scale);
+  Training stage(training_spec, rig.config, o.time_scale);
   // Check every runtime configuration before the first run.
   std::vector<rt::RuntimeConfig> configs;
+  std::vector<control::CompensationConfig> laws;
   for (const ControlSpec& s : specs) {
-    const rt::RuntimeConfig c = runtime_config(s, o, plant.config.params.stroke_m);
+    const rt::RuntimeConfig c = runtime_config(s, o);
+    const control::CompensationConfig law = law_config(s, rig.config.params.stroke_m);
     const std::string where = root.source() + ": variant '" + s.name + "': ";
-    const std::uint64_t needed = std::uint64_t{c.batch_ticks} + c.activation_lag_ticks;
-    if (c.ticks < needed) {
-      throw ConfigError(where + "seconds = " + fmt(s.seconds) + " gives " + std::to_string(c.ticks) +
+    const std::uint64_t needed = std::uint64_t{c.schedule.batch_ticks} + c.schedule.activation_lag_ticks;
+    if (c.loop.ticks < needed) {
+      throw ConfigError(where + "seconds = " + fmt(s.seconds) + " gives " + std::to_string(c.loop.ticks) +
                         " ticks, fewer than one learning batch plus its activation lag (" + std::to_string(needed) + ")");
     }
-    if (c.compensate && c.compensate_from_tick >= c.ticks) {
+    if (law.topology != control::Topology::kPOnly && law.compensate_from_tick >= c.loop.ticks) {
       throw ConfigError(where + "compensate_from_s = " + fmt(s.compensate_from_s) +
                         " is not before the end of the run (seconds = " + fmt(s.seconds) + ")");
     }
-    if (c.learn && c.learn_from_tick + needed > c.ticks) {
+    if (c.schedule.learn && c.schedule.learn_from_tick + needed > c.loop.ticks) {
       throw ConfigError(where + "learn_from_s = " + fmt(s.learn_from_s) +
                         " leaves less than one learning batch plus its lag before the end of the run (seconds = " +
                         fmt(s.seconds) + "): nothing would be learnt");
     }
     configs.push_back(c);
+    laws.push_back(law);
   }
   if (o.check_only) return json::object();
 
   std::filesystem::create_directories(o.out_dir);
   out << std::fixed << std::setprecision(2);
-  out << "plant     " << plant.source << ", load " << plant.config.params.load_mass_kg << " kg"
-      << (plant.config.drift.enabled ? ", drifting" : "") << "\n";
+  out << "plant     " << rig.source << ", load " << rig.config.params.load_mass_kg << " kg"
+      << (rig.config.drift.enabled ? ", drifting" : "") << "\n";
   // The training stage first, once for all runs.
   for (std::size_t i = 0; i < specs.size(); ++i) {
-    if (configs[i].compensate) (void)training.model(model_kind(specs[i]));
+    if (laws[i].topology != control::Topology::kPOnly) (void)stage.model(model_kind(specs[i]));
   }
-  if (training.present()) training.describe(out);
+  if (stage.present()) stage.describe(out);
   json result = {{"runs", json::array()}};
-  std::map<double, engine::DeadZone> dead_zones;
+  std::map<double, plant::DeadZone> dead_zones;
   json comparison_error = json::array();
   json comparison_omega = json::array();
   for (std::size_t i = 0; i < specs.size(); ++i) {
     const ControlSpec& s = specs[i];
     const rt::RuntimeConfig& c = configs[i];
-    engine::ActuatorParams params = plant.config.params;
+    const control::CompensationLaw law(laws[i]);
+    const bool compensates = laws[i].topology != control::Topology::kPOnly;
+    plant::ActuatorParams params = rig.config.params;
     if (!std::isnan(s.load_mass_kg)) params.load_mass_kg = s.load_mass_kg;
-    if (dead_zones.count(params.load_mass_kg) == 0) dead_zones[params.load_mass_kg] = engine::measure_dead_zone(params);
-    const engine::DeadZone dz = dead_zones[params.load_mass_kg];
+    if (dead_zones.count(params.load_mass_kg) == 0) dead_zones[params.load_mass_kg] = plant::measure_dead_zone(params);
+    const plant::DeadZone dz = dead_zones[params.load_mass_kg];
 
     // The compensator's starting model (the P regulator alone gets an empty placeholder).
-    engine::RuleBase model = c.compensate ? training.model(model_kind(s)) : placeholder(c);
+    fuzzy::RuleBase model = compensates ? stage.model(model_kind(s)) : placeholder(law);
     if (s.model == ModelSource::kEmpty) model = empty_like(model);
-    const std::size_t nulled = s.null_fraction > 0 ? engine::perturb_to_null(model, s.null_fraction, meta.seed) : 0;
-    model.set_null_policy(s.null_policy == "as-zero" ? engine::NullPolicy::kAsZero : engine::NullPolicy::kExclude);
-    rt::validate(c, model);
+    const std::size_t nulled = s.null_fraction > 0 ? fuzzy::perturb_to_null(model, s.null_fraction, meta.seed) : 0;
+    model.set_null_policy(s.null_policy == "as-zero" ? fuzzy::NullPolicy::kAsZero : fuzzy::NullPolicy::kExclude);
+    law.check(model);
 
-    engine::Actuator actuator(params, plant.config.drift, plant.config.noise);
+    plant::Actuator actuator(params, rig.config.drift, rig.config.noise);
     actuator.reset(s.reference.at(0.0));
-    const double period_s = static_cast<double>(c.period_ns) * 1e-9;
-    rt::SimulatedPlant io(actuator, period_s);
+    const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
+    SimulatedPlant sim(actuator, period_s);
+    ReferenceSetpoints setpoints(s.reference, c.loop.period_ns);
     // One slot per tick, so the metrics' windows stay on the ticks even if telemetry drops
     // a sample (only real-time pacing can: the fast thread never waits for telemetry).
-    std::vector<rt::TickSample> samples(c.ticks);
-    std::vector<std::uint8_t> received(c.ticks, 0);
+    std::vector<CompensationRecord> samples(c.loop.ticks);
+    std::vector<std::uint8_t> received(c.loop.ticks, 0);
     std::uint64_t count = 0;
-    Progress progress(meta.name + "/" + s.name, c.ticks, s.seconds, o.progress);
-    const rt::RunResult r = rt::run(io, s.reference, model, c, [&](const rt::TickSample& t) {
+    Progress progress(meta.name + "/" + s.name, c.loop.ticks, s.seconds, o.progress);
+    const CompensationResult r = rt::run(sim, setpoints, law, model, c, [&](const CompensationRecord& t) {
       if (t.tick >= samples.size()) return;
       samples[t.tick] = t;
       received[t.tick] = 1;
       progress.update(++count);
     });
     progress.finish();
-    const std::uint64_t lost = c.ticks - count;
+    const std::uint64_t lost = c.loop.ticks - count;
     if (lost > 0) {
       for (std::size_t k = 0; k < samples.size(); ++k) {  // hold the last sample over a gap
         if (received[k] != 0) continue;
         if (k > 0) samples[k] = samples[k - 1];
         samples[k].tick = k;
       }
-      out << "warning   " << s.name << ": " << lost << " of " << c.ticks
+      out << "warning   " << s.name << ": " << lost << " of " << c.loop.ticks
           << " telemetry samples were dropped (ring overflow); the metrics hold the last sample over each gap\n";
     }
 
@@ -359,20 +374,20 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
     w.period_s = period_s;
     w.reference_period_s = s.reference.period_s();
     w.amplitude_m = s.reference.amplitude_m;
-    w.learn_from_tick = std::max(c.learn_from_tick, c.compensate_from_tick);
-    w.learning = c.learn;
+    w.learn_from_tick = std::max(c.schedule.learn_from_tick, laws[i].compensate_from_tick);
+    w.learning = c.schedule.learn;
     w.last_periods = s.last_periods;
     w.dead_zone = dz;
-    w.command_limit_rad_s = c.regulator.limit_rad_s;
+    w.command_limit_rad_s = laws[i].regulator.limit_rad_s;
     const ControlMetrics m = compute_metrics(samples, w);
 
     const std::filesystem::path dir = o.out_dir / s.name;
     std::filesystem::create_directories(dir);
     write_telemetry(dir / "telemetry.csv", samples, period_s, s.telemetry_every, dz);
-    if (c.learn) engine::save_rule_base(r.final_rules, dir / "final-model.ehlc");
+    if (c.schedule.learn) fuzzy::save_rule_base(r.final_model, dir / "final-model.ehlc");
     const std::string title = (meta.figures.empty() ? "" : "Fig. " + meta.figures + ": ") + meta.title +
                               (specs.size() > 1 ? " [" + s.name + "]" : "");
-    write_json(dir / "figure.json", control_figure(title, s, c, dz, c.mode == rt::Mode::kLegacy || !c.compensate));
+    write_json(dir / "figure.json", control_figure(title, s, c, dz, c.loop.mode == rt::Mode::kLegacy || !compensates));
     plot(o, dir / "figure.json");
     comparison_error.push_back({{"column", "e_m"}, {"label", s.name}, {"scale", 1000.0}, {"csv", s.name + "/telemetry.csv"}});
     comparison_omega.push_back({{"column", "omega_rad_s"}, {"label", s.name}, {"csv", s.name + "/telemetry.csv"}});
@@ -383,10 +398,10 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
     j["label"] = s.label;
     j["target"] = s.target.empty() ? json(nullptr) : json(s.target);
     j["controller"] = s.controller;
-    j["learning"] = c.learn ? s.learning : "off";
+    j["learning"] = c.schedule.learn ? s.learning : "off";
     j["load_pressure_input"] = s.load_pressure_input;
-    j["runtime"] = rt::mode_name(c.mode);
-    j["reference"] = {{"shape", engine::shape_name(s.reference.shape)},
+    j["runtime"] = rt::mode_name(c.loop.mode);
+    j["reference"] = {{"shape", control::shape_name(s.reference.shape)},
                       {"amplitude_m", s.reference.amplitude_m},
                       {"frequency_hz", s.reference.frequency_hz}};
     j["seconds"] = s.seconds;
@@ -415,33 +430,34 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
     write_json(dir / "metrics.json", j);
     result["runs"].push_back(j);
 
-    out << "run       " << s.name << ": " << describe_controller(s) << ", " << engine::shape_name(s.reference.shape)
+    out << "run       " << s.name << ": " << describe_controller(s) << ", " << control::shape_name(s.reference.shape)
         << " " << s.reference.amplitude_m * 1000 << " mm at " << s.reference.frequency_hz << " Hz, " << s.seconds
-        << " s, " << rt::mode_name(c.mode) << " runtime"
+        << " s, " << rt::mode_name(c.loop.mode) << " runtime"
         << (nulled > 0 ? ", " + std::to_string(nulled) + " rules nulled" : std::string()) << "\n";
     const std::size_t steady_periods = std::min<std::size_t>(s.last_periods, m.period_rms_percent.size());
     out << "          error " << m.rms_last_percent << " % RMS over "
         << (steady_periods > 0 ? "the last " + std::to_string(steady_periods) + " periods" : std::string("the run"))
         << " (whole run " << m.rms_percent << " %, max " << m.max_last_percent << " %)";
-    if (c.learn && m.rms_before_learning_percent > 0) {
-      const bool together = c.compensate_from_tick >= c.learn_from_tick && c.compensate_from_tick > 0;
+    if (c.schedule.learn && m.rms_before_learning_percent > 0) {
+      const std::uint64_t comp_from = laws[i].compensate_from_tick;
+      const bool together = comp_from >= c.schedule.learn_from_tick && comp_from > 0;
       const std::string start = together ? "compensation and learning" : "learning";
       std::ostringstream halve;
       halve << std::fixed << std::setprecision(1);
       if (m.time_to_halve_s) halve << "halved " << *m.time_to_halve_s << " s after " << start << " started";
       else halve << "never halved";
       out << "; " << m.rms_before_learning_percent << " % in the period before " << start << ", " << halve.str();
-    } else if (c.learn) {
-      out << "; learning from " << (c.learn_from_tick == 0 ? std::string("the start") : fmt(s.learn_from_s) + " s");
+    } else if (c.schedule.learn) {
+      out << "; learning from " << (c.schedule.learn_from_tick == 0 ? std::string("the start") : fmt(s.learn_from_s) + " s");
     }
     out << "\n          pump in the dead-zone " << 100.0 * m.dead_zone_fraction << " % of the time, omega oscillation "
         << m.omega_oscillation_rad_s << " rad/s, saturated " << 100.0 * m.saturation_fraction << " %"
         << (m.stable() ? "" : " (UNSTABLE)") << ",\n          " << st.snapshots_applied << " rule-base versions applied, "
         << st.late_snapshots + st.overruns << " deadline misses\n";
   }
-  if (training.present()) {
-    training.save(o.out_dir);
-    result["training"] = training.summary();
+  if (stage.present()) {
+    stage.save(o.out_dir);
+    result["training"] = stage.summary();
   }
   if (specs.size() > 1) {
     const json fig = {{"title", (meta.figures.empty() ? "" : "Fig. " + meta.figures + ": ") + meta.title},

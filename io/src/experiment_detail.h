@@ -13,17 +13,19 @@
 #include <string>
 #include <vector>
 
-#include "config.h"
-#include "ehlc/engine/completion.h"
-#include "ehlc/engine/persistence.h"
-#include "ehlc/engine/plant_experiments.h"
-#include "ehlc/engine/training.h"
-#include "experiment.h"
-#include "plant_config.h"
+#include "ehlc/io/config.h"
+#include "ehlc/fuzzy/completion.h"
+#include "ehlc/fuzzy/persistence.h"
+#include "ehlc/control/reference.h"
+#include "ehlc/plant/dead_zone.h"
+#include "ehlc/training/closed_loop.h"
+#include "ehlc/training/training.h"
+#include "ehlc/io/experiment.h"
+#include "ehlc/io/plant_config.h"
 
 namespace ehlc::io::detail {
 
-using engine::Reference;
+using control::Reference;
 using nlohmann::json;
 
 /// An optional number that the file did not give.
@@ -44,8 +46,8 @@ Reference read_reference(const ConfigTable& t, Reference base);
 struct TrainingSpec {
   bool present = false;
   double load_mass_kg = kNoOverride;
-  engine::TrainingSpec runs;
-  engine::ModelOptions model;
+  training::TrainingSpec runs;
+  training::ModelOptions model;
   bool complete = true;
 };
 
@@ -69,24 +71,24 @@ class Training {
   }
 
   [[nodiscard]] bool present() const noexcept { return spec_.present; }
-  [[nodiscard]] const engine::ActuatorParams& params() const noexcept { return plant_.params; }
+  [[nodiscard]] const plant::ActuatorParams& params() const noexcept { return plant_.params; }
 
-  const std::vector<engine::TraceRow>& rows() {
-    if (rows_.empty()) rows_ = engine::record_training(plant_.params, plant_.noise, spec_.runs);
+  const std::vector<training::TraceRow>& rows() {
+    if (rows_.empty()) rows_ = training::record_training(plant_.params, plant_.noise, spec_.runs);
     return rows_;
   }
 
   /// The model extracted from the training record (completed by interpolation if asked).
-  const engine::RuleBase& model(engine::ModelKind kind) {
+  const fuzzy::RuleBase& model(training::ModelKind kind) {
     auto it = models_.find(kind);
     if (it != models_.end()) return it->second;
-    engine::ExtractionReport report;
-    engine::RuleBase rb = engine::extract_model(kind, rows(), spec_.model, &report);
+    fuzzy::ExtractionReport report;
+    fuzzy::RuleBase rb = training::extract_model(kind, rows(), spec_.model, &report);
     const std::size_t nulls = rb.null_count();
     std::size_t filled = 0;
-    if (spec_.complete) filled = engine::complete_by_interpolation(rb).filled;
-    const double rms = engine::model_rms_error(kind, rb, rows());
-    summary_["models"][engine::model_name(kind)] = {{"cells", rb.cell_count()},
+    if (spec_.complete) filled = fuzzy::complete_by_interpolation(rb).filled;
+    const double rms = training::model_rms_error(kind, rb, rows());
+    summary_["models"][training::model_name(kind)] = {{"cells", rb.cell_count()},
                                                     {"rules_extracted", report.rules_created},
                                                     {"null_after_extraction", nulls},
                                                     {"interpolated", filled},
@@ -106,11 +108,11 @@ class Training {
 
   void save(const std::filesystem::path& dir) const {
     for (const auto& [kind, rb] : models_) {
-      const char* file = kind == engine::ModelKind::kDirect                   ? "f.ehlc"
-                         : kind == engine::ModelKind::kInverse                ? "g.ehlc"
-                         : kind == engine::ModelKind::kCompensatorWithPressure ? "h-pl.ehlc"
+      const char* file = kind == training::ModelKind::kDirect                   ? "f.ehlc"
+                         : kind == training::ModelKind::kInverse                ? "g.ehlc"
+                         : kind == training::ModelKind::kCompensatorWithPressure ? "h-pl.ehlc"
                                                                               : "h.ehlc";
-      engine::save_rule_base(rb, dir / file);
+      fuzzy::save_rule_base(rb, dir / file);
     }
   }
 
@@ -119,8 +121,8 @@ class Training {
         << spec_.runs.seconds_per_reference << " s at " << plant_.params.load_mass_kg << " kg: " << rows_.size()
         << " samples\n";
     for (const auto& [kind, rb] : models_) {
-      const json& m = summary_["models"][engine::model_name(kind)];
-      out << "          " << std::left << std::setw(30) << engine::model_name(kind) << std::right
+      const json& m = summary_["models"][training::model_name(kind)];
+      out << "          " << std::left << std::setw(30) << training::model_name(kind) << std::right
           << m["rules_extracted"].get<std::size_t>() << " rules extracted of " << rb.cell_count() << ", "
           << m["interpolated"].get<std::size_t>() << " interpolated\n";
     }
@@ -129,8 +131,8 @@ class Training {
  private:
   TrainingSpec spec_;
   PlantConfig plant_;
-  std::vector<engine::TraceRow> rows_;
-  std::map<engine::ModelKind, engine::RuleBase> models_;
+  std::vector<training::TraceRow> rows_;
+  std::map<training::ModelKind, fuzzy::RuleBase> models_;
   json summary_ = json::object();
 };
 

@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <fstream>
 
-#include "ehlc/engine/online_learner.h"
+#include "ehlc/fuzzy/online_learner.h"
 #include "experiment_detail.h"
-#include "plant_command.h"
+#include "ehlc/io/plant_command.h"
 
 namespace ehlc::io::detail {
 namespace {
@@ -19,13 +19,13 @@ struct ModelExperiment {
   double load_mass_kg = kNoOverride;
   double update_seconds = 10.0;
   double forgetting = 0.95;
-  engine::Assignment assignment = engine::Assignment::kWinner;
-  engine::ModelKind model = engine::ModelKind::kCompensator;
+  fuzzy::Assignment assignment = fuzzy::Assignment::kWinner;
+  training::ModelKind model = training::ModelKind::kCompensator;
 };
 
 // A model's conclusion at a row, NaN where it concludes nothing.
-double infer_at(const engine::RuleBase& rb, std::array<double, 4> x, std::size_t n) {
-  const engine::Inference inf = rb.infer(std::span<const double>(x.data(), n));
+double infer_at(const fuzzy::RuleBase& rb, std::array<double, 4> x, std::size_t n) {
+  const fuzzy::Inference inf = rb.infer(std::span<const double>(x.data(), n));
   return inf.defined ? inf.value : std::numeric_limits<double>::quiet_NaN();
 }
 
@@ -45,7 +45,7 @@ struct Rms {
 }  // namespace
 
 json run_model(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
-  const PlantSpec plant = read_plant_spec(root, meta, true, false);  // the model runs are recorded without drift
+  const PlantSpec rig = read_plant_spec(root, meta, true, false);  // the model runs are recorded without drift
   const TrainingSpec training_spec = read_training(root);
   if (!training_spec.present) throw ConfigError(root.source() + ": a model experiment needs [training]");
   const ConfigTable t = root.table("experiment");
@@ -57,21 +57,21 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
     e.load_mass_kg = t.number("load_mass_kg", 0.0, 10000.0);
     e.update_seconds = t.number_or("update_seconds", e.update_seconds, 0.1, 1e5) * o.time_scale;
     e.forgetting = t.number_or("forgetting", e.forgetting, 1e-6, 1.0);
-    e.model = t.choice_or("model", "compensator", {"compensator", "direct"}) == "direct" ? engine::ModelKind::kDirect
-                                                                                      : engine::ModelKind::kCompensator;
-    e.assignment = t.choice_or("assignment", "winner", {"winner", "all-active"}) == "winner" ? engine::Assignment::kWinner
-                                                                                           : engine::Assignment::kAllActive;
+    e.model = t.choice_or("model", "compensator", {"compensator", "direct"}) == "direct" ? training::ModelKind::kDirect
+                                                                                      : training::ModelKind::kCompensator;
+    e.assignment = t.choice_or("assignment", "winner", {"winner", "all-active"}) == "winner" ? fuzzy::Assignment::kWinner
+                                                                                           : fuzzy::Assignment::kAllActive;
   }
   t.reject_unknown_keys();
   root.reject_unknown_keys();
   if (o.check_only) return json::object();
 
-  Training training(training_spec, plant.config, o.time_scale);
-  engine::ActuatorParams test_params = training.params();
+  Training stage(training_spec, rig.config, o.time_scale);
+  plant::ActuatorParams test_params = stage.params();
   if (!std::isnan(e.load_mass_kg)) test_params.load_mass_kg = e.load_mass_kg;
-  engine::Actuator test_plant(test_params, engine::ActuatorDrift{}, plant.config.noise);
-  const std::vector<engine::TraceRow> test = engine::run_p_sine(test_plant, engine::PRegulator{}, e.reference, e.seconds);
-  const engine::DeadZone dz = engine::measure_dead_zone(test_params);
+  plant::Actuator test_plant(test_params, plant::ActuatorDrift{}, rig.config.noise);
+  const std::vector<training::TraceRow> test = training::run_p_sine(test_plant, control::PRegulator{}, e.reference, e.seconds);
+  const plant::DeadZone dz = plant::measure_dead_zone(test_params);
   const double amp = e.reference.amplitude_m;
 
   std::filesystem::create_directories(o.out_dir);
@@ -85,33 +85,33 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
   if (e.name == "load-update") {
     // Figs. 7-8: a model trained at one load meets the actuator with another, then learns
     // from a few examples with the new load. Errors in % of the target's half range on the test run.
-    const engine::ModelKind kind = e.model;
-    const engine::RuleBase& trained = training.model(kind);
-    engine::RuleBase updated = trained;
-    engine::TrainingSpec update_runs;
+    const training::ModelKind kind = e.model;
+    const fuzzy::RuleBase& trained = stage.model(kind);
+    fuzzy::RuleBase updated = trained;
+    training::TrainingSpec update_runs;
     update_runs.references = training_spec.runs.references;
     update_runs.seconds_per_reference = e.update_seconds;
-    const std::vector<engine::TraceRow> examples = engine::record_training(test_params, plant.config.noise, update_runs);
-    const engine::OnlineLearner learner({e.forgetting, e.assignment, 0.0});
-    for (const engine::TraceRow& r : examples) {
-      const std::size_t n = engine::model_inputs(kind, r, x);
-      (void)learner.update(updated, std::span<const double>(x.data(), n), engine::model_target(kind, r));
+    const std::vector<training::TraceRow> examples = training::record_training(test_params, rig.config.noise, update_runs);
+    const fuzzy::OnlineLearner learner({e.forgetting, e.assignment, 0.0});
+    for (const training::TraceRow& r : examples) {
+      const std::size_t n = training::model_inputs(kind, r, x);
+      (void)learner.update(updated, std::span<const double>(x.data(), n), training::model_target(kind, r));
     }
     double lo = std::numeric_limits<double>::infinity();
     double hi = -lo;
-    for (const engine::TraceRow& r : test) {
-      lo = std::min(lo, engine::model_target(kind, r));
-      hi = std::max(hi, engine::model_target(kind, r));
+    for (const training::TraceRow& r : test) {
+      lo = std::min(lo, training::model_target(kind, r));
+      hi = std::max(hi, training::model_target(kind, r));
     }
     const double half_range = std::max(1e-12, 0.5 * (hi - lo));
-    const bool position = kind == engine::ModelKind::kDirect;
+    const bool position = kind == training::ModelKind::kDirect;
     const char* unit = position ? "_m" : "_rad_s";
     csv << "t_s,target" << unit << ",before" << unit << ",after" << unit << ",e_before" << unit << ",e_after" << unit << "\n";
     Rms before;
     Rms after;
-    for (const engine::TraceRow& r : test) {
-      const std::size_t n = engine::model_inputs(kind, r, x);
-      const double target = engine::model_target(kind, r);
+    for (const training::TraceRow& r : test) {
+      const std::size_t n = training::model_inputs(kind, r, x);
+      const double target = training::model_target(kind, r);
       const double yb = infer_at(trained, x, n);
       const double ya = infer_at(updated, x, n);
       before.add(target - yb);
@@ -119,14 +119,14 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
       csv << r.t_s << ',' << target << ',' << yb << ',' << ya << ',' << target - yb << ',' << target - ya << '\n';
     }
     // For scale: the same model on the same reference at the load it was trained at.
-    engine::Actuator same(training.params(), engine::ActuatorDrift{}, plant.config.noise);
+    plant::Actuator same(stage.params(), plant::ActuatorDrift{}, rig.config.noise);
     Rms at_training_load;
-    for (const engine::TraceRow& r : engine::run_p_sine(same, engine::PRegulator{}, e.reference, e.seconds)) {
-      const std::size_t n = engine::model_inputs(kind, r, x);
-      at_training_load.add(engine::model_target(kind, r) - infer_at(trained, x, n));
+    for (const training::TraceRow& r : training::run_p_sine(same, control::PRegulator{}, e.reference, e.seconds)) {
+      const std::size_t n = training::model_inputs(kind, r, x);
+      at_training_load.add(training::model_target(kind, r) - infer_at(trained, x, n));
     }
     result["rms_error_at_training_load_percent"] = at_training_load.percent(half_range);
-    result["model"] = engine::model_name(kind);
+    result["model"] = training::model_name(kind);
     result["normalised_by"] = half_range;
     result["rms_error_before_update_percent"] = before.percent(half_range);
     result["rms_error_after_update_percent"] = after.percent(half_range);
@@ -134,8 +134,8 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
     result["test_load_mass_kg"] = test_params.load_mass_kg;
     const double scale = position ? 1000.0 : 1.0;
     const std::string u = std::string(unit);
-    fig["title"] = std::string("Figs. 7-8: ") + engine::model_name(kind) + " trained at " +
-                   std::to_string(std::lround(training.params().load_mass_kg)) + " kg, tested at " +
+    fig["title"] = std::string("Figs. 7-8: ") + training::model_name(kind) + " trained at " +
+                   std::to_string(std::lround(stage.params().load_mass_kg)) + " kg, tested at " +
                    std::to_string(std::lround(test_params.load_mass_kg)) + " kg, before and after the update";
     const std::string ylabel = position ? "position [mm]" : "pump speed [rad/s]";
     const std::string elabel = position ? "model error [mm]" : "model error [rad/s]";
@@ -145,19 +145,19 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
                      {{"ylabel", elabel},
                       {"series", {series("e_before" + u, "before the update (Fig. 7)", scale),
                                   series("e_after" + u, "after (Fig. 8)", scale)}}}};
-    out << "model     " << engine::model_name(kind) << " trained at " << training.params().load_mass_kg << " kg, tested at "
+    out << "model     " << training::model_name(kind) << " trained at " << stage.params().load_mass_kg << " kg, tested at "
         << test_params.load_mass_kg << " kg: error " << before.percent(half_range) << " % RMS of the half range before, "
         << after.percent(half_range) << " % after learning " << examples.size() << " loaded samples (at "
-        << training.params().load_mass_kg << " kg it errs " << at_training_load.percent(half_range) << " %)\n";
+        << stage.params().load_mass_kg << " kg it errs " << at_training_load.percent(half_range) << " %)\n";
   } else if (e.name == "inverse") {
     // Fig. 10: the inverse model y*_ref = g*(y, omega, v) on a run it was not trained on.
-    const engine::RuleBase& g = training.model(engine::ModelKind::kInverse);
+    const fuzzy::RuleBase& g = stage.model(training::ModelKind::kInverse);
     csv << "t_s,y_ref_m,y_ref_star_m,e_m,omega_rad_s,in_dead_zone\n";
     Rms all;
     Rms inside;
     Rms outside;
-    for (const engine::TraceRow& r : test) {
-      const std::size_t n = engine::model_inputs(engine::ModelKind::kInverse, r, x);
+    for (const training::TraceRow& r : test) {
+      const std::size_t n = training::model_inputs(training::ModelKind::kInverse, r, x);
       const double y = infer_at(g, x, n);
       const bool in_dz = dz.contains(r.omega_rad_s);
       all.add(r.y_ref_m - y);
@@ -179,13 +179,13 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
         << inside.percent(amp) << " % while the pump is in the dead-zone, " << outside.percent(amp) << " % outside\n";
   } else {
     // Figs. 12-14: the inverse model in series with the direct model, no actuator.
-    const engine::RuleBase& f = training.model(engine::ModelKind::kDirect);
-    const engine::RuleBase& g = training.model(engine::ModelKind::kInverse);
+    const fuzzy::RuleBase& f = stage.model(training::ModelKind::kDirect);
+    const fuzzy::RuleBase& g = stage.model(training::ModelKind::kInverse);
     csv << "t_s,y_ref_m,y_m,y_star_m,y_star_comp_m,y_ref_star_m,e_actuator_m,e_model_m,e_compensated_m\n";
     Rms actuator;
     Rms model;
     Rms compensated;
-    for (const engine::TraceRow& r : test) {
+    for (const training::TraceRow& r : test) {
       const double y_model = infer_at(f, {r.y_ref_m, r.omega_rad_s, r.v_m_s, 0.0}, 3);
       const double y_ref_star = infer_at(g, {r.y_ref_m, r.omega_rad_s, r.v_m_s, 0.0}, 3);
       const double y_comp = std::isnan(y_ref_star) ? y_ref_star : infer_at(f, {y_ref_star, r.omega_rad_s, r.v_m_s, 0.0}, 3);
@@ -212,10 +212,10 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
   csv.close();
   write_json(o.out_dir / "figure.json", fig);
   plot(o, o.out_dir / "figure.json");
-  training.save(o.out_dir);
-  training.describe(out);
+  stage.save(o.out_dir);
+  stage.describe(out);
   result["experiment"] = e.name;
-  result["training"] = training.summary();
+  result["training"] = stage.summary();
   return result;
 }
 
@@ -223,10 +223,10 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
 
 json run_characteristic(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
   // The characterisation sets its own loads and always runs the drift (docs/actuator.md).
-  const PlantSpec plant = read_plant_spec(root, meta, false, false);
+  const PlantSpec rig = read_plant_spec(root, meta, false, false);
   root.reject_unknown_keys();
   if (o.check_only) return json::object();
-  run_plant_command(plant.config, {o.out_dir, o.plot_dir / "plant_figures.py", o.plots}, out);
+  run_plant_command(rig.config, {o.out_dir, o.plot_dir / "plant_figures.py", o.plots}, out);
   std::ifstream in(o.out_dir / "summary.json");
   return json::parse(in);
 }

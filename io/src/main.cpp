@@ -17,14 +17,14 @@
 #include <iostream>
 #include <sstream>
 
-#include "config.h"
-#include "ehlc/engine/persistence.h"
+#include "ehlc/io/config.h"
+#include "ehlc/fuzzy/persistence.h"
 #include "embedded_scenarios.h"
-#include "engine_demo.h"
-#include "experiment.h"
-#include "results.h"
-#include "control_command.h"
-#include "plant_command.h"
+#include "ehlc/io/engine_demo.h"
+#include "ehlc/io/experiment.h"
+#include "ehlc/io/results.h"
+#include "ehlc/io/control_command.h"
+#include "ehlc/io/plant_command.h"
 
 namespace {
 
@@ -77,10 +77,10 @@ void run(const std::string& scenario_path, const std::string& out_dir, io::Exper
 }
 
 void model_info(const std::string& path) {
-  const engine::RuleBase rb = engine::load_rule_base(path);
-  std::cout << path << ": rule base, format version " << engine::kRuleBaseFormatVersion << "\n";
+  const fuzzy::RuleBase rb = fuzzy::load_rule_base(path);
+  std::cout << path << ": rule base, format version " << fuzzy::kRuleBaseFormatVersion << "\n";
   std::cout << "  output  " << rb.output_name() << "\n";
-  for (const engine::Partition& p : rb.inputs()) {
+  for (const fuzzy::Partition& p : rb.inputs()) {
     std::cout << "  input   " << std::left << std::setw(10) << p.name() << std::right << p.size() << " sets on ["
               << p.min() << ", " << p.max() << "]" << (p.is_uniform() ? ", evenly spaced" : "") << "\n";
   }
@@ -88,9 +88,9 @@ void model_info(const std::string& path) {
   double lo = 0.0;
   double hi = 0.0;
   bool first = true;
-  for (const engine::Rule& r : rb.rules()) {
+  for (const fuzzy::Rule& r : rb.rules()) {
     if (r.is_null()) continue;
-    interpolated += (r.flags & engine::kRuleInterpolated) != 0 ? 1U : 0U;
+    interpolated += (r.flags & fuzzy::kRuleInterpolated) != 0 ? 1U : 0U;
     lo = first ? r.consequent : std::min(lo, r.consequent);
     hi = first ? r.consequent : std::max(hi, r.consequent);
     first = false;
@@ -98,14 +98,14 @@ void model_info(const std::string& path) {
   const std::size_t nulls = rb.null_count();
   std::cout << "  rules   " << rb.cell_count() << " cells: " << rb.cell_count() - nulls - interpolated << " learnt, "
             << interpolated << " interpolated, " << nulls << " null ("
-            << (rb.null_policy() == engine::NullPolicy::kExclude ? "left out of inference" : "concluding 0") << ")\n";
+            << (rb.null_policy() == fuzzy::NullPolicy::kExclude ? "left out of inference" : "concluding 0") << ")\n";
   if (!first) std::cout << "  range   consequents in [" << lo << ", " << hi << "]\n";
 }
 
 void export_fll(const std::string& path, const std::string& out) {
-  const engine::RuleBase rb = engine::load_rule_base(path);
+  const fuzzy::RuleBase rb = fuzzy::load_rule_base(path);
   const std::string name = std::filesystem::path(path).stem().string();
-  const std::string fll = engine::to_fll(rb, name.empty() ? "ehlc" : name);
+  const std::string fll = fuzzy::to_fll(rb, name.empty() ? "ehlc" : name);
   if (out.empty() || out == "-") {
     std::cout << fll;
     return;
@@ -189,8 +189,8 @@ int main(int argc, char** argv) {
   control_cmd->add_option("--period-us", period_us, "Control period (1000 = 1 kHz, 100 = 10 kHz)")
       ->check(CLI::Range(10.0, 1e6))
       ->capture_default_str();
-  control_cmd->add_option("--batch", control.runtime.batch_ticks, "Learning batch in ticks")->check(CLI::Range(1, 4000))->capture_default_str();
-  control_cmd->add_option("--lag", control.runtime.activation_lag_ticks, "Snapshot activation lag in ticks")
+  control_cmd->add_option("--batch", control.runtime.schedule.batch_ticks, "Learning batch in ticks")->check(CLI::Range(1, 4000))->capture_default_str();
+  control_cmd->add_option("--lag", control.runtime.schedule.activation_lag_ticks, "Snapshot activation lag in ticks")
       ->check(CLI::Range(1, 4000))
       ->capture_default_str();
   control_cmd->add_option("--learn-from", learn_from_s, "Switch learning on at this time (s)")->check(CLI::Range(0.0, 1e6));
@@ -218,15 +218,15 @@ int main(int argc, char** argv) {
     if (info_cmd->parsed()) model_info(model_path);
     if (fll_cmd->parsed()) export_fll(model_path, fll_out);
     if (control_cmd->parsed()) {
-      control.runtime.mode = mode == "single-thread" ? rt::Mode::kSingleThread
+      control.runtime.loop.mode = mode == "single-thread" ? rt::Mode::kSingleThread
                              : mode == "realtime"    ? rt::Mode::kRealtime
                              : mode == "legacy"      ? rt::Mode::kLegacy
                                                      : rt::Mode::kLockstep;
-      control.runtime.period_ns = static_cast<std::int64_t>(period_us * 1e3);
-      control.runtime.ticks = static_cast<std::uint64_t>(std::llround(seconds * 1e6 / period_us));
-      control.runtime.learn = !no_learn;
-      control.runtime.compensate = !no_comp;
-      control.runtime.learn_from_tick = static_cast<std::uint64_t>(std::llround(learn_from_s * 1e6 / period_us));
+      control.runtime.loop.period_ns = static_cast<std::int64_t>(period_us * 1e3);
+      control.runtime.loop.ticks = static_cast<std::uint64_t>(std::llround(seconds * 1e6 / period_us));
+      control.runtime.schedule.learn = !no_learn;
+      if (no_comp) control.law.topology = control::Topology::kPOnly;
+      control.runtime.schedule.learn_from_tick = static_cast<std::uint64_t>(std::llround(learn_from_s * 1e6 / period_us));
       std::cout << "ehlc control: P regulator + fuzzy compensator h*(y_ref, v, y) on the simulated actuator\n";
       io::run_control_command(io::load_plant(control_params), control, std::cout);
     }

@@ -1,4 +1,4 @@
-#include "metrics.h"
+#include "ehlc/io/metrics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@ bool ControlMetrics::stable() const noexcept {
   return omega_oscillation_rad_s < kMaxStableOscillation && saturation_fraction <= kMaxStableSaturation;
 }
 
-ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const RunWindow& w) {
+ControlMetrics compute_metrics(const std::vector<CompensationRecord>& samples, const RunWindow& w) {
   const auto per_period =
       std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(w.reference_period_s / w.period_s)));
   if (samples.empty()) throw std::invalid_argument("metrics: no samples");
@@ -25,17 +25,17 @@ ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const
   double sum_last = 0.0;
   std::size_t in_band = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const double e = samples[i].y_ref_m - samples[i].y_m;
+    const double e = samples[i].sample.y_ref_m - samples[i].sample.y_m;
     sum += e * e;
     m.max_percent = std::max(m.max_percent, std::abs(e) * scale);
     if (i >= last_from) {
       sum_last += e * e;
       m.max_last_percent = std::max(m.max_last_percent, std::abs(e) * scale);
     }
-    if (i >= last_from && std::abs(samples[i].omega_ref_rad_s) >= 0.999 * w.command_limit_rad_s) {
+    if (i >= last_from && std::abs(samples[i].sample.omega_ref_rad_s) >= 0.999 * w.command_limit_rad_s) {
       m.saturation_fraction += 1.0;
     }
-    in_band += w.dead_zone.contains(samples[i].omega_rad_s) ? 1U : 0U;
+    in_band += w.dead_zone.contains(samples[i].sample.omega_rad_s) ? 1U : 0U;
   }
   m.rms_percent = std::sqrt(sum / static_cast<double>(n)) * scale;
   m.rms_last_percent = std::sqrt(sum_last / static_cast<double>(n - last_from)) * scale;
@@ -45,7 +45,7 @@ ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const
   for (std::size_t p = 0; p < periods; ++p) {
     double s = 0.0;
     for (std::size_t i = p * per_period; i < (p + 1) * per_period; ++i) {
-      const double e = samples[i].y_ref_m - samples[i].y_m;
+      const double e = samples[i].sample.y_ref_m - samples[i].sample.y_m;
       s += e * e;
     }
     m.period_rms_percent.push_back(std::sqrt(s / static_cast<double>(per_period)) * scale);
@@ -56,7 +56,7 @@ ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const
     const std::size_t base_end = start - start % per_period;  // a period boundary
     double s = 0.0;
     for (std::size_t i = base_end - per_period; i < base_end && i < n; ++i) {
-      const double e = samples[i].y_ref_m - samples[i].y_m;
+      const double e = samples[i].sample.y_ref_m - samples[i].sample.y_m;
       s += e * e;
     }
     m.rms_before_learning_percent = std::sqrt(s / static_cast<double>(per_period)) * scale;
@@ -65,7 +65,7 @@ ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const
     // baseline. It can read no less than one period.
     std::vector<double> sq(n + 1, 0.0);
     for (std::size_t i = 0; i < n; ++i) {
-      const double e = samples[i].y_ref_m - samples[i].y_m;
+      const double e = samples[i].sample.y_ref_m - samples[i].sample.y_m;
       sq[i + 1] = sq[i] + e * e;
     }
     if (start + per_period <= n) {
@@ -84,12 +84,12 @@ ControlMetrics compute_metrics(const std::vector<rt::TickSample>& samples, const
   // Oscillation: pump speed about its centred moving mean (prefix sums), over the last periods.
   const auto half = static_cast<std::size_t>(std::llround(0.05 / w.period_s));
   std::vector<double> prefix(n + 1, 0.0);
-  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + samples[i].omega_rad_s;
+  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + samples[i].sample.omega_rad_s;
   double osc = 0.0;
   std::size_t counted = 0;
   for (std::size_t i = std::max(last_from, half); i + half < n; ++i) {
     const double mean = (prefix[i + half + 1] - prefix[i - half]) / static_cast<double>(2 * half + 1);
-    const double d = samples[i].omega_rad_s - mean;
+    const double d = samples[i].sample.omega_rad_s - mean;
     osc += d * d;
     ++counted;
   }

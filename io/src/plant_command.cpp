@@ -1,4 +1,4 @@
-#include "plant_command.h"
+#include "ehlc/io/plant_command.h"
 
 #include <nlohmann/json.hpp>
 
@@ -9,13 +9,21 @@
 #include <ostream>
 #include <stdexcept>
 
-#include "ehlc/engine/plant_experiments.h"
-#include "plot_script.h"
+#include "ehlc/control/reference.h"
+#include "ehlc/plant/dead_zone.h"
+#include "ehlc/training/closed_loop.h"
+#include "ehlc/io/plot_script.h"
 
 namespace ehlc::io {
 namespace {
 
-using namespace ehlc::engine;
+using control::PRegulator;
+using control::Reference;
+using plant::Actuator;
+using plant::ActuatorDrift;
+using plant::ActuatorParams;
+using plant::DeadZone;
+using training::TraceRow;
 
 constexpr Reference kSine{Reference::Shape::kSine, 0.125, 0.05, 0.1};  // 50 mm at 0.1 Hz about mid-stroke
 constexpr double kRunSeconds = 40.0;
@@ -50,10 +58,10 @@ void run_plant_command(const PlantConfig& config, const PlantCommandOptions& opt
   for (const double kg : {0.0, 15.0, 30.0, 60.0}) {
     ActuatorParams p = config.params;
     p.load_mass_kg = kg;
-    const DeadZone dz = measure_dead_zone(p);
-    Actuator plant(p, ActuatorDrift{}, config.noise);
-    const auto rows = run_p_sine(plant, PRegulator{}, kSine, kRunSeconds);
-    const double area = hysteresis_area(rows, kSettleSeconds);
+    const DeadZone dz = plant::measure_dead_zone(p);
+    Actuator actuator(p, ActuatorDrift{}, config.noise);
+    const auto rows = training::run_p_sine(actuator, PRegulator{}, kSine, kRunSeconds);
+    const double area = training::hysteresis_area(rows, kSettleSeconds);
     write_csv(options.out_dir / ("characteristic_" + std::to_string(static_cast<int>(kg)) + "kg.csv"), rows,
               kSettleSeconds, 5);
     if (kg == 0.0) write_csv(options.out_dir / "p_sine.csv", rows, 0.0, 5);
@@ -77,7 +85,7 @@ void run_plant_command(const PlantConfig& config, const PlantCommandOptions& opt
   ActuatorDrift drift = config.drift;
   drift.enabled = true;
   Actuator drifting(heavy, drift, config.noise);
-  const auto drift_rows = run_p_sine(drifting, PRegulator{}, kSine, drift.duration_s + kSettleSeconds);
+  const auto drift_rows = training::run_p_sine(drifting, PRegulator{}, kSine, drift.duration_s + kSettleSeconds);
   write_csv(options.out_dir / "drift.csv", drift_rows, 0.0, 5);
   out << "drift   60 kg over " << drift.duration_s << " s: accumulator " << heavy.accumulator_pa / 1e5 << " -> "
       << drift.accumulator_end_pa / 1e5 << " bar, oil " << heavy.temperature_c << " -> " << drift.temperature_end_c

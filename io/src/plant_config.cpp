@@ -1,4 +1,4 @@
-#include "plant_config.h"
+#include "ehlc/io/plant_config.h"
 
 #include <fstream>
 #include <sstream>
@@ -9,9 +9,9 @@
 namespace ehlc::io {
 namespace {
 
-using engine::ActuatorDrift;
-using engine::ActuatorParams;
-using engine::SensorNoise;
+using plant::ActuatorDrift;
+using plant::ActuatorParams;
+using plant::SensorNoise;
 
 struct Field {
   const char* table;
@@ -93,7 +93,7 @@ PlantConfig read_plant(const ConfigTable& root) {
   c.drift.temperature_end_c = d.number("temperature_end_c", -20.0, 100.0);
   d.reject_unknown_keys();
   try {
-    const engine::Actuator check(c.params, c.drift, c.noise);
+    const plant::Actuator check(c.params, c.drift, c.noise);
   } catch (const std::invalid_argument& e) {
     throw ConfigError(root.source() + ": " + e.what());
   }

@@ -1,4 +1,4 @@
-#include "plot_script.h"
+#include "ehlc/io/plot_script.h"
 
 #include <cstdlib>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-#include "results.h"
+#include "ehlc/io/results.h"
 
 #include <algorithm>
 #include <cmath>

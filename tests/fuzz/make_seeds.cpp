@@ -4,13 +4,13 @@
 #include <string>
 #include <vector>
 
-#include "ehlc/engine/completion.h"
-#include "ehlc/engine/online_learner.h"
-#include "ehlc/engine/persistence.h"
-#include "ehlc/engine/random.h"
+#include "ehlc/fuzzy/completion.h"
+#include "ehlc/fuzzy/online_learner.h"
+#include "ehlc/fuzzy/persistence.h"
+#include "ehlc/numeric/random.h"
 
 int main(int argc, char** argv) {
-  using namespace ehlc::engine;
+  using namespace ehlc::fuzzy;
   if (argc != 2) {
     std::fprintf(stderr, "usage: %s OUTPUT_DIR\n", argv[0]);
     return 2;
@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
       }
     }
     RuleBase rb(std::move(inputs), "u", n % 2 == 0 ? NullPolicy::kAsZero : NullPolicy::kExclude);
-    Random rng(n);
+    ehlc::numeric::Random rng(n);
     const OnlineLearner learner(LearningConfig{});
     std::vector<double> x(n);
     for (int s = 0; s < 3; ++s) {

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "ehlc/engine/random.h"
+#include "ehlc/numeric/random.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 
@@ -20,7 +20,7 @@ namespace {
 
 using Bytes = std::vector<std::uint8_t>;
 
-Bytes mutate(const std::vector<Bytes>& seeds, ehlc::engine::Random& rng) {
+Bytes mutate(const std::vector<Bytes>& seeds, ehlc::numeric::Random& rng) {
   Bytes b = seeds[rng.below(seeds.size())];
   const auto edits = 1 + rng.below(4);
   for (std::uint64_t e = 0; e < edits; ++e) {
@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   for (const Bytes& s : seeds) LLVMFuzzerTestOneInput(s.data(), s.size());
-  ehlc::engine::Random rng(12345);
+  ehlc::numeric::Random rng(12345);
   for (long i = 0; i < mutations; ++i) {
     const Bytes b = mutate(seeds, rng);
     LLVMFuzzerTestOneInput(b.data(), b.size());

@@ -12,12 +12,12 @@
 
 #include <zlib.h>
 
-#include "ehlc/engine/persistence.h"
+#include "ehlc/fuzzy/persistence.h"
 
 namespace {
 
 void check(const std::uint8_t* data, std::size_t size) {
-  using namespace ehlc::engine;
+  using namespace ehlc::fuzzy;
   const std::span<const std::byte> bytes(reinterpret_cast<const std::byte*>(data), size);
   try {
     const RuleBase rb = deserialize(bytes);

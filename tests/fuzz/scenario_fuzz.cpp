@@ -7,9 +7,9 @@
 #include <sstream>
 #include <string_view>
 
-#include "config.h"
-#include "engine_demo.h"
-#include "experiment.h"
+#include "ehlc/io/config.h"
+#include "ehlc/io/engine_demo.h"
+#include "ehlc/io/experiment.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace ehlc::io;

@@ -1,8 +1,8 @@
-#include "config.h"
+#include "ehlc/io/config.h"
 
 #include <gtest/gtest.h>
 
-#include "engine_demo.h"
+#include "ehlc/io/engine_demo.h"
 
 namespace ehlc::io {
 namespace {
@@ -52,7 +52,7 @@ TEST(Config, AcceptsAValidScenarioWithDefaults) {
   const toml::table doc = ConfigTable::parse(kGood, "t.toml");
   const EngineDemoConfig c = read_engine_demo(ConfigTable(doc, "t.toml", ""), "demo", 3);
   EXPECT_EQ(c.sets, (std::vector<std::size_t>{3, 4, 5}));
-  EXPECT_EQ(c.method, engine::ExtractionMethod::kWangMendel);
+  EXPECT_EQ(c.method, fuzzy::ExtractionMethod::kWangMendel);
   EXPECT_EQ(c.learning.forgetting, 0.95);
 }
 
@@ -80,7 +80,7 @@ TEST(Config, ReportsSyntaxErrorsWithTheirPosition) {
 #include <fstream>
 #include <sstream>
 
-#include "plant_config.h"
+#include "ehlc/io/plant_config.h"
 
 namespace ehlc::io {
 namespace {
@@ -113,7 +113,7 @@ std::string edit(std::string s, const std::string& from, const std::string& to) 
 TEST(PlantConfig, TheShippedRigMatchesTheSimulatorDefaults) {
   const toml::table doc = ConfigTable::parse(lab_rig(), "lab-rig.toml");
   const PlantConfig c = read_plant(ConfigTable(doc, "lab-rig.toml", ""));
-  const engine::ActuatorParams d;
+  const plant::ActuatorParams d;
   EXPECT_EQ(c.params.internal_leakage_m3_s_pa, d.internal_leakage_m3_s_pa);
   EXPECT_EQ(c.params.moving_mass_kg, d.moving_mass_kg);
   EXPECT_EQ(c.params.accumulator_pa, d.accumulator_pa);

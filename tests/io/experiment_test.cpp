@@ -1,7 +1,7 @@
 // The paper's experiments, run from the scenario files as `ehlc run` runs them (without the
 // figures), and the claims the results table makes about them. The runs are deterministic, so
 // these figures are the same on every run of a build; the margins below are the tests' own.
-#include "experiment.h"
+#include "ehlc/io/experiment.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "metrics.h"
+#include "ehlc/io/metrics.h"
 
 #include <gtest/gtest.h>
 
@@ -8,14 +8,15 @@
 namespace ehlc::io {
 namespace {
 
-rt::TickSample sample(std::uint64_t t, double error, double omega = 20.0, double command = 20.0) {
-  rt::TickSample s{};
-  s.tick = t;
-  s.y_ref_m = 0.1 + error;
-  s.y_m = 0.1;
-  s.omega_rad_s = omega;
-  s.omega_ref_rad_s = command;
-  return s;
+CompensationRecord sample(std::uint64_t t, double error, double omega = 20.0, double command = 20.0) {
+  CompensationRecord r{};
+  r.tick = t;
+  r.sample.y_ref_m = 0.1 + error;
+  r.sample.y_m = 0.1;
+  r.sample.omega_rad_s = omega;
+  r.sample.omega_ref_rad_s = command;
+  r.command.omega_ref_rad_s = command;
+  return r;
 }
 
 RunWindow window() {
@@ -29,7 +30,7 @@ RunWindow window() {
 }
 
 TEST(Metrics, ErrorsAreInPercentOfTheAmplitude) {
-  std::vector<rt::TickSample> s;
+  std::vector<CompensationRecord> s;
   for (std::uint64_t t = 0; t < 5000; ++t) {
     s.push_back(sample(t, 0.005 * std::sin(2.0 * std::numbers::pi * static_cast<double>(t) / 1000.0)));
   }
@@ -43,7 +44,7 @@ TEST(Metrics, ErrorsAreInPercentOfTheAmplitude) {
 }
 
 TEST(Metrics, TheHalvingTimeCountsFromTheStartOfLearning) {
-  std::vector<rt::TickSample> s;
+  std::vector<CompensationRecord> s;
   for (std::uint64_t t = 0; t < 6000; ++t) s.push_back(sample(t, t < 3000 ? 0.01 : 0.001));
   RunWindow w = window();
   w.learning = true;
@@ -58,7 +59,7 @@ TEST(Metrics, TheHalvingTimeCountsFromTheStartOfLearning) {
 }
 
 TEST(Metrics, DeadZoneSaturationAndOscillation) {
-  std::vector<rt::TickSample> s;
+  std::vector<CompensationRecord> s;
   for (std::uint64_t t = 0; t < 4000; ++t) {
     const double omega = t % 4 == 0 ? 0.0 : 30.0;                      // a quarter inside [-5, 8]
     const double command = t >= 3000 && t < 3100 ? 157.08 : 30.0;       // 5 % of the last 2000 ticks
@@ -74,7 +75,7 @@ TEST(Metrics, DeadZoneSaturationAndOscillation) {
 
 TEST(Metrics, TheSteadyStateIsTheLastWholePeriods) {
   // 2.5 periods with last_periods = 2: the steady state is ticks 500..2499.
-  std::vector<rt::TickSample> s;
+  std::vector<CompensationRecord> s;
   for (std::uint64_t t = 0; t < 2500; ++t) s.push_back(sample(t, t < 500 ? 0.01 : 0.0025));
   const ControlMetrics m = compute_metrics(s, window());
   EXPECT_NEAR(m.rms_last_percent, 5.0, 1e-9);
@@ -92,7 +93,7 @@ TEST(Metrics, TheSteadyStateIsTheLastWholePeriods) {
 }
 
 TEST(Metrics, AShortRunHasTheWholeRunAsItsSteadyState) {
-  std::vector<rt::TickSample> s;
+  std::vector<CompensationRecord> s;
   for (std::uint64_t t = 0; t < 300; ++t) s.push_back(sample(t, 0.0025));
   const ControlMetrics m = compute_metrics(s, window());
   EXPECT_NEAR(m.rms_last_percent, 5.0, 1e-9);

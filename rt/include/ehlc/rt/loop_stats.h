@@ -15,6 +15,7 @@ class LatencyHistogram {
   static constexpr std::size_t kBins = 5000;
   static constexpr std::uint64_t kBinNs = 1000;
 
+  // [rt-begin] recorded by the fast thread every tick
   void record(std::int64_t ns) noexcept {
     const std::uint64_t v = ns < 0 ? 0 : static_cast<std::uint64_t>(ns);
     const std::size_t bin = v / kBinNs < kBins ? static_cast<std::size_t>(v / kBinNs) : kBins;
@@ -23,6 +24,7 @@ class LatencyHistogram {
     if (v < min_) min_ = v;
     if (v > max_) max_ = v;
   }
+  // [rt-end]
   [[nodiscard]] std::uint64_t count() const noexcept { return count_; }
   [[nodiscard]] std::uint64_t min_ns() const noexcept { return count_ == 0 ? 0 : min_; }
   [[nodiscard]] std::uint64_t max_ns() const noexcept { return max_; }
@@ -43,7 +45,8 @@ struct LoopStats {
   LatencyHistogram compute;       ///< tick start to command written
   std::uint64_t ticks = 0;
   std::uint64_t overruns = 0;           ///< ticks that ended after the next deadline
-  std::uint64_t sensor_misses = 0;      ///< ticks without a fresh sensor sample
+  std::uint64_t sensor_misses = 0;      ///< ticks without a fresh sensor frame
+  std::uint64_t invalid_frames = 0;     ///< frames the law refused (a signal missing or not finite)
   std::uint64_t snapshots_applied = 0;  ///< snapshots taken by the fast thread
   std::uint64_t late_snapshots = 0;     ///< applied after their activation tick (deadline misses)
   std::uint64_t max_snapshot_delay_ticks = 0;

@@ -1,0 +1,116 @@
+// The paper's controllers as one control law (law.h) on a fuzzy model (fuzzy::RuleBase), and
+// the rules by which the model learns while the actuator runs.
+//
+// Topologies, each limited to the regulator's range +-omega_max:
+//   kPOnly     the P regulator alone (Figs. 6, 16):      omega_ref = K_p (y_ref - y)
+//   kIndirect  indirect compensation (eqs. 6-7, Fig. 21): omega_ref = K_p (y_ref - y) + omega_comp,
+//              omega_comp = h*(y_ref, v, y), or h*(y_ref, v, y, P_l) with load_pressure_input
+//   kDirect    direct compensation (eq. 5, Fig. 15):      y*_ref = g*(y_ref, omega, v),
+//                                                         omega_ref = K_p (y*_ref - y)
+// The compensator acts from compensate_from_tick on (the P regulator alone before); where the
+// model concludes nothing, the P regulator acts alone.
+//
+// Learning rules, applied by learn() to each sample of a batch:
+//   kMeasuredRelation  learns the relation the paper's models describe, from each tick's
+//                      measurements: for h*, (y_ref, v, y [, P_l]) -> omega (Fig. 22); for g*,
+//                      (y, omega, v) -> y*_ref, the position command that was given (Fig. 9).
+//                      The update is fuzzy::OnlineLearner's forgetting mean, not the paper's
+//                      rule extraction (docs/architecture.md lists the departures).
+//   kFeedbackError     feedback-error learning (the paper's ref. [4]): the regulator's output is
+//                      the model's error; h* moves along omega_p, g* along y_ref - y
+//                      (fuzzy::feedback_error_update).
+// A batch whose result holds a rule beyond +-consequent_bound is refused (learn() returns false).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "ehlc/control/law.h"
+#include "ehlc/control/p_regulator.h"
+#include "ehlc/fuzzy/online_learner.h"
+#include "ehlc/fuzzy/rule_base.h"
+
+namespace ehlc::control {
+
+enum class Topology : std::uint8_t { kPOnly, kIndirect, kDirect };
+/// "p-only", "indirect", "direct".
+const char* topology_name(Topology t) noexcept;
+
+enum class LearningRule : std::uint8_t { kMeasuredRelation, kFeedbackError };
+/// "measured-relation", "feedback-error".
+const char* learning_rule_name(LearningRule r) noexcept;
+
+struct CompensationConfig {
+  Topology topology = Topology::kIndirect;
+  bool load_pressure_input = false;        ///< kIndirect: h* takes P_l as a fourth input
+  std::uint64_t compensate_from_tick = 0;  ///< the P regulator alone before this tick
+  PRegulator regulator;
+  LearningRule learning_rule = LearningRule::kMeasuredRelation;
+  fuzzy::LearningConfig learning;        ///< kMeasuredRelation
+  double feedback_error_rate = 3.0e-3;   ///< kFeedbackError: rate per sample
+  double consequent_bound = 1000.0;      ///< a learnt rule beyond +-this is refused (model units)
+};
+
+/// One tick of a compensation law, as the learner and telemetry see it.
+struct CompensationSample {
+  double y_ref_m;
+  double y_cmd_m;  ///< the P regulator's position input: y*_ref (direct), else y_ref
+  double y_m;
+  double v_m_s;
+  double omega_rad_s;
+  double load_pressure_pa;
+  double omega_p_rad_s;     ///< the P regulator's part
+  double omega_comp_rad_s;  ///< the compensator's part
+  double omega_ref_rad_s;   ///< the command written
+  double null_weight;       ///< share of the compensation resting on null rules
+};
+
+class CompensationLaw {
+ public:
+  using Model = fuzzy::RuleBase;
+  using Sample = CompensationSample;
+
+  /// Throws std::invalid_argument for a learning rate or bound that is not positive and
+  /// finite, or an invalid learning configuration.
+  explicit CompensationLaw(const CompensationConfig& config);
+
+  // [rt-begin] the fast thread's part of the law
+  [[nodiscard]] Feedforward feedforward_from_rt(const TickInput& in, const Model& model) const noexcept;
+  [[nodiscard]] LawStep<Sample> command_from_rt(const TickInput& in, const Feedforward& ff) const noexcept;
+  /// The P regulator towards in.setpoint.y_m plus, for indirect compensation, the model's pump
+  /// speed for standing still there, h*(y_hold, 0, y [, P_l]): the speed that makes up for the
+  /// leakage under the load. Mode kHold.
+  [[nodiscard]] Command hold_from_rt(const TickInput& in, const Model& model) const noexcept;
+  /// The frame holds, finite, every signal the law or its learning uses: y (all); v and omega
+  /// (compensation); P_l (h* with the load pressure).
+  [[nodiscard]] bool frame_valid_from_rt(const SensorFrame& frame) const noexcept;
+  // [rt-end]
+
+  /// Learns every sample of the batch into `model` (the learner's copy); false when a rule
+  /// ends up beyond +-consequent_bound.
+  bool learn(std::span<const Sample> batch, Model& model) const;
+  /// Throws std::invalid_argument when the model has not the compensator's number of inputs.
+  void check(const Model& model) const;
+
+  /// How many inputs the compensator takes (3, or 4 with the load pressure).
+  [[nodiscard]] std::size_t input_count() const noexcept;
+  /// "h*(y_ref, v, y)", "h*(y_ref, v, y, P_l)" or "g*(y_ref, omega, v)".
+  [[nodiscard]] const char* compensator_name() const noexcept;
+  [[nodiscard]] const CompensationConfig& config() const noexcept { return config_; }
+
+ private:
+  [[nodiscard]] bool compensating(std::uint64_t tick) const noexcept {
+    return config_.topology != Topology::kPOnly && tick >= config_.compensate_from_tick;
+  }
+  // The compensator's inputs in the model's order; returns their count.
+  std::size_t inputs(double y_ref_m, double y_m, double v_m_s, double omega_rad_s, double load_pressure_pa,
+                     std::array<double, 4>& x) const noexcept;
+  void learn_one(const Sample& s, Model& model) const noexcept;
+
+  CompensationConfig config_;
+  fuzzy::OnlineLearner learner_;
+};
+
+}  // namespace ehlc::control

@@ -1,0 +1,138 @@
+#include "ehlc/control/compensation.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace ehlc::control {
+
+const char* topology_name(Topology t) noexcept {
+  switch (t) {
+    case Topology::kPOnly: return "p-only";
+    case Topology::kIndirect: return "indirect";
+    case Topology::kDirect: return "direct";
+  }
+  return "?";
+}
+
+const char* learning_rule_name(LearningRule r) noexcept {
+  return r == LearningRule::kFeedbackError ? "feedback-error" : "measured-relation";
+}
+
+CompensationLaw::CompensationLaw(const CompensationConfig& config) : config_(config), learner_(config.learning) {
+  if (!(config.feedback_error_rate > 0) || !std::isfinite(config.feedback_error_rate)) {
+    throw std::invalid_argument("feedback_error_rate must be > 0 and finite");
+  }
+  if (!(config.consequent_bound > 0)) throw std::invalid_argument("consequent_bound must be > 0");
+  if (!(config.regulator.limit_rad_s > 0) || !std::isfinite(config.regulator.gain_rad_s_per_m)) {
+    throw std::invalid_argument("the P regulator needs a finite gain and a limit > 0");
+  }
+}
+
+std::size_t CompensationLaw::input_count() const noexcept {
+  return config_.topology == Topology::kIndirect && config_.load_pressure_input ? 4 : 3;
+}
+
+const char* CompensationLaw::compensator_name() const noexcept {
+  if (config_.topology == Topology::kDirect) return "g*(y_ref, omega, v)";
+  return config_.load_pressure_input ? "h*(y_ref, v, y, P_l)" : "h*(y_ref, v, y)";
+}
+
+void CompensationLaw::check(const Model& model) const {
+  if (config_.topology == Topology::kPOnly) return;  // the model is never used
+  if (model.input_count() != input_count()) {
+    throw std::invalid_argument(std::string("the compensator ") + compensator_name() + " needs " +
+                                std::to_string(input_count()) + " inputs; the model has " +
+                                std::to_string(model.input_count()));
+  }
+}
+
+// [rt-begin] the fast thread's part of the law
+std::size_t CompensationLaw::inputs(double y_ref_m, double y_m, double v_m_s, double omega_rad_s,
+                                    double load_pressure_pa, std::array<double, 4>& x) const noexcept {
+  if (config_.topology == Topology::kDirect) {
+    x = {y_ref_m, omega_rad_s, v_m_s, 0.0};  // g*(y_ref, omega, v), eq. 5
+    return 3;
+  }
+  x = {y_ref_m, v_m_s, y_m, load_pressure_pa};  // h*(y_ref, v, y [, P_l]), eq. 6
+  return config_.load_pressure_input ? 4 : 3;
+}
+
+Feedforward CompensationLaw::feedforward_from_rt(const TickInput& in, const Model& model) const noexcept {
+  if (!compensating(in.tick)) return {};
+  std::array<double, 4> x{};
+  const SensorFrame& f = in.frame;
+  const std::size_t n = inputs(in.setpoint.y_m, f.y_m, f.v_m_s, f.omega_rad_s, f.load_pressure_pa, x);
+  const fuzzy::Inference inf = model.infer(std::span<const double>(x.data(), n));
+  return {inf.value, inf.null_weight, inf.defined};
+}
+
+LawStep<CompensationSample> CompensationLaw::command_from_rt(const TickInput& in, const Feedforward& ff) const noexcept {
+  const bool direct = config_.topology == Topology::kDirect;
+  const double y_ref = in.setpoint.y_m;
+  const double y_cmd = direct && ff.defined ? ff.value : y_ref;
+  const double omega_comp = !direct && ff.defined ? ff.value : 0.0;
+  const double omega_p = config_.regulator.command(y_cmd, in.frame.y_m);
+  const double limit = config_.regulator.limit_rad_s;
+  double command = omega_p + omega_comp;
+  command = command > limit ? limit : (command < -limit ? -limit : command);
+  const SensorFrame& f = in.frame;
+  return {{command, CommandMode::kRun},
+          {y_ref, y_cmd, f.y_m, f.v_m_s, f.omega_rad_s, f.load_pressure_pa, omega_p, omega_comp, command,
+           ff.null_weight}};
+}
+
+Command CompensationLaw::hold_from_rt(const TickInput& in, const Model& model) const noexcept {
+  const double y_hold = in.setpoint.y_m;
+  double command = config_.regulator.command(y_hold, in.frame.y_m);
+  if (config_.topology == Topology::kIndirect && compensating(in.tick)) {
+    std::array<double, 4> x{};
+    const SensorFrame& f = in.frame;
+    const std::size_t n = inputs(y_hold, f.y_m, 0.0, f.omega_rad_s, f.load_pressure_pa, x);
+    const fuzzy::Inference inf = model.infer(std::span<const double>(x.data(), n));
+    if (inf.defined) command += inf.value;
+  }
+  const double limit = config_.regulator.limit_rad_s;
+  command = command > limit ? limit : (command < -limit ? -limit : command);
+  return {command, CommandMode::kHold};
+}
+
+bool CompensationLaw::frame_valid_from_rt(const SensorFrame& frame) const noexcept {
+  std::uint32_t needed = kSignalPosition;
+  if (config_.topology != Topology::kPOnly) needed |= kSignalVelocity | kSignalMotorSpeed;
+  if (config_.topology == Topology::kIndirect && config_.load_pressure_input) needed |= kSignalLoadPressure;
+  return frame.has(needed);
+}
+// [rt-end]
+
+void CompensationLaw::learn_one(const Sample& s, Model& model) const noexcept {
+  std::array<double, 4> x{};
+  const bool direct = config_.topology == Topology::kDirect;
+  if (config_.learning_rule == LearningRule::kFeedbackError) {
+    // The regulator's output is the model's error at the inputs it was inferred from.
+    const std::size_t n = inputs(s.y_ref_m, s.y_m, s.v_m_s, s.omega_rad_s, s.load_pressure_pa, x);
+    const double delta = direct ? s.y_ref_m - s.y_m : s.omega_p_rad_s;
+    (void)fuzzy::feedback_error_update(model, std::span<const double>(x.data(), n), delta,
+                                       config_.feedback_error_rate);
+    return;
+  }
+  if (direct) {
+    // g*: the position command that took the actuator to (y, omega, v) (Fig. 9).
+    x = {s.y_m, s.omega_rad_s, s.v_m_s, 0.0};
+    (void)learner_.update(model, std::span<const double>(x.data(), 3), s.y_cmd_m);
+    return;
+  }
+  // h*: the pump speed measured with (y_ref, v, y [, P_l]) (Fig. 22).
+  const std::size_t n = inputs(s.y_ref_m, s.y_m, s.v_m_s, s.omega_rad_s, s.load_pressure_pa, x);
+  (void)learner_.update(model, std::span<const double>(x.data(), n), s.omega_rad_s);
+}
+
+bool CompensationLaw::learn(std::span<const Sample> batch, Model& model) const {
+  for (const Sample& s : batch) learn_one(s, model);
+  for (const fuzzy::Rule& r : model.rules()) {
+    if (!r.is_null() && !(std::abs(r.consequent) <= config_.consequent_bound)) return false;
+  }
+  return true;
+}
+
+}  // namespace ehlc::control

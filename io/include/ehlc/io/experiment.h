@@ -1,0 +1,58 @@
+// The paper's experiments as scenarios (scenarios/*.toml, documented in docs/scenarios.md):
+//
+//   kind = "control"         the controllers on the runtime against the simulated actuator
+//                            (Figs. 6/16, 17-19, 23-28, 31-32): a training stage, then one run
+//                            per [[variant]], each with telemetry.csv, figure.png, metrics.json
+//   kind = "model"           the fuzzy models offline on recorded runs (Figs. 7-8, 10, 12-14)
+//   kind = "characteristic"  the actuator's v x omega characteristic (Figs. 29-30)
+//
+// Every run is deterministic: the same file gives the same bytes in every output but the
+// timing figures.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <ostream>
+#include <string>
+
+#include "ehlc/io/config.h"
+
+namespace ehlc::io {
+
+/// The [scenario] table, common to every kind.
+struct ScenarioMeta {
+  std::string name;
+  std::string kind;
+  std::string figures;  ///< the paper's figures it reproduces, e.g. "23-25"
+  std::string title;
+  std::string paper;    ///< what the paper reports, in words
+  std::string note;     ///< where this run departs from the paper, and why
+  std::uint64_t seed = 1;
+  std::filesystem::path base_dir;  ///< relative paths in the file are resolved here
+};
+
+/// Reads [scenario]; the caller checks the remaining tables.
+ScenarioMeta read_meta(const ConfigTable& root, std::filesystem::path base_dir);
+
+struct ExperimentOptions {
+  std::filesystem::path out_dir;
+  std::filesystem::path plot_dir;  ///< io/plots
+  bool plots = true;
+  /// Multiplies every duration of the scenario (a quick version: 0.1); 1 = as written.
+  double time_scale = 1.0;
+  bool realtime_pacing = false;  ///< lockstep runs become real-time runs (periodic wake-ups)
+  bool realtime_setup = false;   ///< fast thread SCHED_FIFO 80 on CPU 1, mlockall (implies real-time pacing)
+  bool progress = true;          ///< a progress bar on a terminal
+  bool check_only = false;       ///< read and check the whole file, run nothing, write nothing
+};
+
+/// Runs a scenario of kind control, model or characteristic: validates the whole file first
+/// (throws ConfigError naming the key, before anything is written), then writes into
+/// options.out_dir and prints a report. Returns the scenario's metrics, also written to
+/// out_dir/metrics.json.
+nlohmann::json run_experiment(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& options,
+                              std::ostream& out);
+
+}  // namespace ehlc::io

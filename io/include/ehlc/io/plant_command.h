@@ -1,0 +1,22 @@
+// `ehlc plant`: runs the simulated actuator's characterisation experiments and draws them.
+#pragma once
+
+#include <filesystem>
+#include <iosfwd>
+
+#include "ehlc/io/plant_config.h"
+
+namespace ehlc::io {
+
+struct PlantCommandOptions {
+  std::filesystem::path out_dir;
+  std::filesystem::path plot_script;  ///< io/plots/plant_figures.py
+  bool plots = true;
+};
+
+/// Measures the static dead-zone and the v x omega characteristic at 0, 15, 30 and 60 kg, the
+/// characteristic before and after the drift, and a P-only sine run; writes CSV files, a
+/// summary.json and (with plots) the PNG figures into out_dir; prints a summary to `out`.
+void run_plant_command(const PlantConfig& config, const PlantCommandOptions& options, std::ostream& out);
+
+}  // namespace ehlc::io

@@ -1,0 +1,10 @@
+#include "ehlc/io/compensation_runtime.h"
+
+namespace ehlc::rt {
+
+template RunResult<fuzzy::RuleBase> run<control::CompensationLaw>(PlantIo&, SetpointSource&,
+                                                                  const control::CompensationLaw&,
+                                                                  const fuzzy::RuleBase&, const RuntimeConfig&,
+                                                                  const RecordSink<control::CompensationSample>&);
+
+}  // namespace ehlc::rt

@@ -1,0 +1,39 @@
+// The runtime's boundary: where the fast thread gets its sensor frames and setpoints and where
+// its commands go. The simulated actuator (io/simulated_plant.h) is one plant behind it, the
+// DDS plant of io/ another; a reference evaluated in the process is one setpoint source, a
+// setpoint topic another. rt knows none of them.
+//
+// Every method is called from the fast thread once per tick and must be real-time safe:
+// noexcept, no allocation, no lock, no blocking call.
+#pragma once
+
+#include <cstdint>
+
+#include "ehlc/control/signals.h"
+
+namespace ehlc::rt {
+
+class PlantIo {
+ public:
+  PlantIo() = default;
+  PlantIo(const PlantIo&) = delete;
+  PlantIo& operator=(const PlantIo&) = delete;
+  virtual ~PlantIo() = default;
+  /// The sensor frame for `tick`. False when none is available; the runtime counts it and
+  /// holds the previous valid frame.
+  virtual bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept = 0;
+  /// The command computed at `tick`.
+  virtual void write_from_rt(std::uint64_t tick, const control::Command& command) noexcept = 0;
+};
+
+class SetpointSource {
+ public:
+  SetpointSource() = default;
+  SetpointSource(const SetpointSource&) = delete;
+  SetpointSource& operator=(const SetpointSource&) = delete;
+  virtual ~SetpointSource() = default;
+  /// What the axis is asked to do at `tick`.
+  virtual control::Setpoint setpoint_from_rt(std::uint64_t tick) noexcept = 0;
+};
+
+}  // namespace ehlc::rt

@@ -1,0 +1,63 @@
+// How the runtime runs: the loop (mode, length, period), the learning schedule (which batches
+// are learnt and when their snapshots become active), where the threads go, and test hooks.
+// What a tick computes is the control law's (control/law.h), not configured here.
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+
+#include "ehlc/rt/realtime_setup.h"
+
+namespace ehlc::rt {
+
+/// How the ticks are run (runtime.h describes each).
+enum class Mode : std::uint8_t { kSingleThread, kLockstep, kRealtime, kLegacy };
+/// "single-thread", "lockstep", "realtime", "legacy".
+const char* mode_name(Mode m) noexcept;
+
+struct LoopConfig {
+  Mode mode = Mode::kLockstep;
+  std::uint64_t ticks = 10000;
+  std::int64_t period_ns = 1'000'000;  ///< 1 ms; 100 us (10 kHz) works too
+};
+
+/// Learning in batches of B ticks; batch j's snapshot becomes active L ticks after its last
+/// tick (activation.h).
+struct LearningSchedule {
+  bool learn = true;
+  std::uint64_t learn_from_tick = 0;           ///< batches that end before this are not learnt
+  std::uint32_t batch_ticks = 200;             ///< B
+  std::uint32_t activation_lag_ticks = 200;    ///< L >= 1
+};
+
+/// Real-time settings of the two threads (kRealtime only).
+struct ThreadPlacement {
+  ThreadRealtimeConfig fast;  ///< the control thread
+  ThreadRealtimeConfig slow;  ///< the learner and telemetry
+
+  /// The 2-core layout: the fast thread alone on CPU 1 at SCHED_FIFO 80 with locked memory,
+  /// the learner and I/O on CPU 0 with normal scheduling.
+  static ThreadPlacement two_core() noexcept;
+};
+
+/// For tests only.
+struct TestHooks {
+  std::chrono::nanoseconds learner_delay{0};  ///< a slow learner: sleep before each publish
+};
+
+struct RuntimeConfig {
+  LoopConfig loop;
+  LearningSchedule schedule;
+  ThreadPlacement threads;
+  TestHooks test;
+};
+
+/// Samples each ring between the threads holds (1.6 s at 10 kHz).
+inline constexpr std::size_t kRingCapacity = 16384;
+
+/// Throws std::invalid_argument for a configuration the runtime cannot run (a period outside
+/// [10 us, 1 s], a zero batch or lag, a batch plus lag beyond half the ring).
+void validate(const RuntimeConfig& config);
+
+}  // namespace ehlc::rt

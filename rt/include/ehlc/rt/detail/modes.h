@@ -1,0 +1,378 @@
+// Internal to the runtime: the four modes of run() (runtime.h describes them).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <cstdlib>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "ehlc/rt/activation.h"
+#include "ehlc/rt/boundary.h"
+#include "ehlc/rt/clock.h"
+#include "ehlc/rt/command_hash.h"
+#include "ehlc/rt/config.h"
+#include "ehlc/rt/detail/fast_tick.h"
+#include "ehlc/rt/result.h"
+#include "ehlc/rt/snapshot_buffer.h"
+#include "ehlc/rt/spsc_ring.h"
+
+namespace ehlc::rt::detail {
+
+template <typename Model>
+struct Snapshot {
+  Model model;
+  std::uint64_t version = 0;
+  std::uint64_t activation_tick = 0;
+};
+
+template <control::ControlLaw Law>
+using ResultOf = RunResult<typename Law::Model>;
+
+template <control::ControlLaw Law>
+using SinkOf = RecordSink<typename Law::Sample>;
+
+// ---- kSingleThread: the reference execution ----
+template <control::ControlLaw Law>
+ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& law, const typename Law::Model& initial,
+                         const RuntimeConfig& c, const SinkOf<Law>& sink) {
+  using Model = typename Law::Model;
+  ResultOf<Law> result(initial);
+  const ActivationSchedule schedule(c.schedule, c.loop.ticks);
+  FastTick<Law> fast(law, plant, setpoints);
+  BatchLearner<Law> learner(law, initial);
+  Model active = initial;
+  std::uint64_t active_version = 0;
+  std::deque<Snapshot<Model>> pending;
+  std::vector<typename Law::Sample> batch;
+  batch.reserve(c.schedule.batch_ticks);
+  CommandHash hash;
+  for (std::uint64_t t = 0; t < c.loop.ticks; ++t) {
+    while (!pending.empty() && pending.front().activation_tick == t) {
+      active = pending.front().model;
+      active_version = pending.front().version;
+      pending.pop_front();
+      ++result.stats.snapshots_applied;
+    }
+    const std::int64_t start = now_ns();
+    fast.read_from_rt(t, result.stats);
+    const auto record = fast.write_from_rt(fast.feedforward_from_rt(active), active_version);
+    result.stats.compute.record(now_ns() - start);
+    hash.add(record.command.omega_ref_rad_s);
+    if (sink) sink(record);
+    batch.push_back(record.sample);
+    if (schedule.ends_batch(t)) {
+      if (schedule.publishes(t)) {
+        if (!learner.learn(batch)) ++result.snapshots_rejected;
+        pending.push_back({learner.model(), learner.version(), schedule.activation_tick(t)});
+        ++result.snapshots_published;
+      }
+      batch.clear();
+    }
+  }
+  result.stats.ticks = c.loop.ticks;
+  result.command_hash = hash.value();
+  result.final_model = learner.model();
+  return result;
+}
+
+// ---- kLegacy: a serial loop with extrapolation ----
+template <control::ControlLaw Law>
+ResultOf<Law> run_legacy(PlantIo& plant, SetpointSource& setpoints, const Law& law, const typename Law::Model& initial,
+                         const RuntimeConfig& c, const SinkOf<Law>& sink) {
+  ResultOf<Law> result(initial);
+  const ActivationSchedule schedule(c.schedule, c.loop.ticks);
+  FastTick<Law> fast(law, plant, setpoints);
+  BatchLearner<Law> learner(law, initial);
+  std::vector<typename Law::Sample> batch;
+  batch.reserve(c.schedule.batch_ticks);
+  CommandHash hash;
+  double c_prev = 0.0;
+  double c_cur = 0.0;
+  control::Feedforward applied;  // the extrapolated feedforward held over the cycle
+  control::TickInput cycle_start{};  // what the next feedforward is computed from (one cycle old)
+  bool have_cycle_start = false;
+  bool had_feedforward = false;
+  for (std::uint64_t t = 0; t < c.loop.ticks; ++t) {
+    const std::int64_t start = now_ns();
+    fast.read_from_rt(t, result.stats);
+    if (schedule.starts_batch(t)) {
+      // One serial cycle: learn from the last cycle, then compute this tick's feedforward from
+      // the frame and setpoint read at the previous cycle's start, and extrapolate it over the delay.
+      if (!batch.empty() && schedule.learns(t - 1)) {
+        if (!learner.learn(batch)) ++result.snapshots_rejected;
+        ++result.snapshots_published;
+        ++result.stats.snapshots_applied;
+      }
+      batch.clear();
+      applied = control::Feedforward{};
+      if (have_cycle_start) {
+        control::TickInput past = cycle_start;
+        past.tick = t;  // the law decides whether it compensates now, on old data
+        const control::Feedforward ff = law.feedforward_from_rt(past, learner.model());
+        if (ff.defined) {
+          c_prev = had_feedforward ? c_cur : ff.value;  // no extrapolation from nothing
+          c_cur = ff.value;
+          had_feedforward = true;
+          applied = {c_cur + (c_cur - c_prev), ff.null_weight, true};
+        } else {
+          had_feedforward = false;
+          applied.null_weight = ff.null_weight;
+        }
+      }
+    }
+    const auto record = fast.write_from_rt(applied, learner.version());
+    if (schedule.starts_batch(t)) {
+      cycle_start = fast.input();
+      have_cycle_start = true;
+    }
+    result.stats.compute.record(now_ns() - start);
+    hash.add(record.command.omega_ref_rad_s);
+    if (sink) sink(record);
+    batch.push_back(record.sample);
+  }
+  result.stats.ticks = c.loop.ticks;
+  result.command_hash = hash.value();
+  result.final_model = learner.model();
+  return result;
+}
+
+// ---- kLockstep and kRealtime: two threads (three with a sink) ----
+template <control::ControlLaw Law>
+class ThreadedRun {
+ public:
+  using Model = typename Law::Model;
+  using Record = TickRecord<typename Law::Sample>;
+  using Ring = SpscRing<Record, kRingCapacity>;
+
+  ThreadedRun(PlantIo& plant, SetpointSource& setpoints, const Law& law, const Model& initial, const RuntimeConfig& c,
+              const SinkOf<Law>& sink)
+      : plant_(plant),
+        setpoints_(setpoints),
+        law_(law),
+        initial_(initial),
+        c_(c),
+        sink_(sink),
+        lockstep_(c.loop.mode == Mode::kLockstep),
+        schedule_(c.schedule, c.loop.ticks),
+        result_(initial),
+        buffer_(Snapshot<Model>{initial, 0, 0}),
+        learner_ring_(std::make_unique<Ring>()),
+        telemetry_ring_(std::make_unique<Ring>()) {}
+
+  ResultOf<Law> run() && {
+    std::thread slow([this] { learner_loop(); });
+    std::thread telemetry;
+    if (sink_) telemetry = std::thread([this] { telemetry_loop(); });
+    std::thread fast([this] { fast_loop(); });
+    fast.join();
+    slow.join();
+    if (telemetry.joinable()) telemetry.join();
+    append(result_.realtime, slow_report_);
+    append(result_.realtime, fast_report_);
+    result_.command_hash = hash_.value();
+    result_.learner_ring_overflows = learner_ring_->overflows();
+    result_.telemetry_ring_overflows = telemetry_ring_->overflows();
+    return std::move(result_);
+  }
+
+ private:
+  static void append(RealtimeReport& to, const RealtimeReport& from) {
+    to.applied.insert(to.applied.end(), from.applied.begin(), from.applied.end());
+    to.not_applied.insert(to.not_applied.end(), from.not_applied.begin(), from.not_applied.end());
+  }
+
+  // The slow thread: batches of records -> the law's learning -> publish.
+  void learner_loop() {
+    if (!lockstep_) slow_report_ = apply_realtime_to_this_thread(c_.threads.slow, "learner thread");
+    BatchLearner<Law> learner(law_, initial_);
+    std::vector<typename Law::Sample> batch;
+    batch.reserve(c_.schedule.batch_ticks);
+    std::uint64_t expected = 0;
+    bool broken = false;
+    for (;;) {
+      // Real time: once the fast loop has ended, what is left would only activate after the
+      // end. Lockstep learns every batch, to end with the reference's model.
+      // acquire: pairs with the fast thread's release store; read before the pop, so an empty
+      // ring after a done flag really is the end.
+      const bool done = fast_done_.load(std::memory_order_acquire);
+      if (!lockstep_ && done) break;
+      const std::optional<Record> r = learner_ring_->try_pop();
+      if (!r) {
+        if (done) break;
+        // Lockstep runs as fast as it can; in real time the learner sleeps rather than spin,
+        // leaving its core (and, on a VM, the host) quiet for the fast thread.
+        if (lockstep_) {
+          std::this_thread::yield();
+        } else {
+          std::this_thread::sleep_for(std::chrono::microseconds(500));
+        }
+        continue;
+      }
+      broken = broken || r->tick != expected;  // a record was dropped (ring overflow)
+      expected = r->tick + 1;
+      batch.push_back(r->sample);
+      if (!schedule_.ends_batch(r->tick)) continue;
+      if (schedule_.publishes(r->tick)) {
+        if (c_.test.learner_delay.count() > 0) std::this_thread::sleep_for(c_.test.learner_delay);
+        if (broken || !learner.learn(batch)) ++result_.snapshots_rejected;
+        publish(learner, schedule_.activation_tick(r->tick));
+      }
+      batch.clear();
+      broken = false;
+    }
+    result_.final_model = learner.model();
+  }
+
+  void publish(const BatchLearner<Law>& learner, std::uint64_t activation_tick) {
+    Snapshot<Model>* slot = nullptr;
+    while ((slot = buffer_.write_slot(std::chrono::milliseconds(100))) == nullptr) {
+      ++result_.publish_timeouts;
+      if (fast_done_.load(std::memory_order_acquire)) return;  // acquire: as above; the reader is gone
+    }
+    slot->model = learner.model();
+    slot->version = learner.version();
+    slot->activation_tick = activation_tick;
+    buffer_.publish();
+    ++result_.snapshots_published;
+  }
+
+  void telemetry_loop() {
+    for (;;) {
+      const bool done = fast_done_.load(std::memory_order_acquire);  // before the pop, as above
+      const std::optional<Record> r = telemetry_ring_->try_pop();
+      if (r) {
+        sink_(*r);
+        continue;
+      }
+      if (done) break;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  }
+
+  void fast_loop() {
+    if (!lockstep_) fast_report_ = apply_realtime_to_this_thread(c_.threads.fast, "fast thread");
+    FastTick<Law> fast(law_, plant_, setpoints_);
+    const std::int64_t loop_start = now_ns();
+    LoopStats& stats = result_.stats;
+    std::int64_t deadline = now_ns() + c_.loop.period_ns;
+    // [rt-begin] the fast loop
+    for (std::uint64_t t = 0; t < c_.loop.ticks; ++t) {
+      std::int64_t start = 0;
+      if (lockstep_) {
+        take_in_lockstep_from_rt(t, stats);
+        start = now_ns();
+      } else {
+        sleep_until_ns(deadline);
+        start = now_ns();
+        stats.wake_latency.record(start - deadline);
+        take_in_real_time_from_rt(t, stats);
+      }
+      const Snapshot<Model>& active = buffer_.current_from_rt();
+      fast.read_from_rt(t, stats);
+      const Record record = fast.write_from_rt(fast.feedforward_from_rt(active.model), active.version);
+      hand_on_from_rt(record);
+      hash_.add(record.command.omega_ref_rad_s);
+      const std::int64_t end = now_ns();
+      stats.compute.record(end - start);
+      if (!lockstep_) {
+        if (end > deadline + c_.loop.period_ns) ++stats.overruns;
+        deadline += c_.loop.period_ns;
+      }
+    }
+    // [rt-end]
+    stats.ticks = c_.loop.ticks;
+    stats.loop_wall_ns = now_ns() - loop_start;
+    // Snapshots due within the run that never arrived in time to be applied are late too.
+    const std::uint64_t due = schedule_.activations();
+    if (due > stats.snapshots_applied) stats.late_snapshots += due - stats.snapshots_applied;
+    // release: pairs with the acquire loads in the learner and telemetry threads, so they see
+    // every record pushed before it.
+    fast_done_.store(true, std::memory_order_release);
+  }
+
+  // [rt-begin] the fast loop's snapshot and record exchange
+  // Lockstep: at an activation tick, wait for that snapshot (simulation, not real time).
+  void take_in_lockstep_from_rt(std::uint64_t t, LoopStats& stats) noexcept {
+    if (!schedule_.activates_at(t)) return;
+    if (buffer_.peek_from_rt() == nullptr) {
+      ++stats.lockstep_waits;
+      while (buffer_.peek_from_rt() == nullptr) std::this_thread::yield();
+    }
+    // Logical time is the whole point of lockstep: a snapshot for another tick would be a
+    // broken invariant, not a recoverable condition.
+    if (buffer_.peek_from_rt()->activation_tick != t) std::abort();
+    (void)buffer_.take_from_rt();
+    ++stats.snapshots_applied;
+  }
+
+  // Real time: never wait; take a snapshot once its activation tick has come, late ones counted.
+  void take_in_real_time_from_rt(std::uint64_t t, LoopStats& stats) noexcept {
+    const Snapshot<Model>* next = buffer_.peek_from_rt();
+    if (next == nullptr || next->activation_tick > t) return;
+    const std::uint64_t delay = t - next->activation_tick;
+    (void)buffer_.take_from_rt();
+    ++stats.snapshots_applied;
+    if (delay > 0) {
+      ++stats.late_snapshots;
+      if (delay > stats.max_snapshot_delay_ticks) stats.max_snapshot_delay_ticks = delay;
+    }
+  }
+
+  void hand_on_from_rt(const Record& record) noexcept {
+    if (lockstep_) {
+      // Lockstep is for simulation, not real time: wait rather than drop a record.
+      while (!learner_ring_->try_push(record)) std::this_thread::yield();
+      if (sink_) {
+        while (!telemetry_ring_->try_push(record)) std::this_thread::yield();
+      }
+      return;
+    }
+    (void)learner_ring_->try_push(record);
+    if (sink_) (void)telemetry_ring_->try_push(record);
+  }
+  // [rt-end]
+
+  PlantIo& plant_;
+  SetpointSource& setpoints_;
+  const Law& law_;
+  const Model& initial_;
+  const RuntimeConfig& c_;
+  const SinkOf<Law>& sink_;
+  const bool lockstep_;
+  const ActivationSchedule schedule_;
+  ResultOf<Law> result_;
+  SnapshotBuffer<Snapshot<Model>> buffer_;
+  std::unique_ptr<Ring> learner_ring_;
+  std::unique_ptr<Ring> telemetry_ring_;
+  std::atomic<bool> fast_done_{false};  // release by the fast thread at its end, acquire by the others
+  RealtimeReport fast_report_;
+  RealtimeReport slow_report_;
+  CommandHash hash_;
+};
+
+}  // namespace ehlc::rt::detail
+
+namespace ehlc::rt {
+
+template <control::ControlLaw Law>
+RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, const Law& law,
+                                   const typename Law::Model& initial, const RuntimeConfig& config,
+                                   const RecordSink<typename Law::Sample>& sink) {
+  validate(config);
+  law.check(initial);
+  switch (config.loop.mode) {
+    case Mode::kSingleThread: return detail::run_single(plant, setpoints, law, initial, config, sink);
+    case Mode::kLegacy: return detail::run_legacy(plant, setpoints, law, initial, config, sink);
+    case Mode::kLockstep:
+    case Mode::kRealtime: return detail::ThreadedRun<Law>(plant, setpoints, law, initial, config, sink).run();
+  }
+  throw std::invalid_argument("unknown runtime mode");
+}
+
+}  // namespace ehlc::rt

@@ -1,0 +1,19 @@
+// What the fast thread hands on for every tick, to the learner and to telemetry: the tick, the
+// model version it ran with, the command it wrote and the law's own record of the tick.
+#pragma once
+
+#include <cstdint>
+
+#include "ehlc/control/signals.h"
+
+namespace ehlc::rt {
+
+template <typename Sample>
+struct TickRecord {
+  std::uint64_t tick;
+  std::uint64_t model_version;  ///< the snapshot version active at this tick (0: the initial model)
+  control::Command command;
+  Sample sample;
+};
+
+}  // namespace ehlc::rt

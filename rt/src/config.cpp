@@ -1,0 +1,45 @@
+#include "ehlc/rt/config.h"
+
+#include <stdexcept>
+#include <string>
+
+#include "ehlc/rt/activation.h"
+
+namespace ehlc::rt {
+
+const char* mode_name(Mode m) noexcept {
+  switch (m) {
+    case Mode::kSingleThread: return "single-thread";
+    case Mode::kLockstep: return "lockstep";
+    case Mode::kRealtime: return "realtime";
+    case Mode::kLegacy: return "legacy";
+  }
+  return "?";
+}
+
+ThreadPlacement ThreadPlacement::two_core() noexcept {
+  ThreadPlacement p;
+  p.fast = {.enabled = true, .fifo = true, .priority = 80, .cpu = 1, .lock_memory = true};
+  p.slow = {.enabled = true, .fifo = false, .priority = 0, .cpu = 0, .lock_memory = false};
+  return p;
+}
+
+void validate(const RuntimeConfig& c) {
+  if (c.loop.period_ns < 10'000 || c.loop.period_ns > 1'000'000'000) {
+    throw std::invalid_argument("period_ns must be in [10 us, 1 s]");
+  }
+  const LearningSchedule& s = c.schedule;
+  if (s.batch_ticks == 0) throw std::invalid_argument("batch_ticks must be >= 1");
+  if (s.activation_lag_ticks == 0) throw std::invalid_argument("activation_lag_ticks must be >= 1");
+  if (std::uint64_t{s.batch_ticks} + s.activation_lag_ticks > kRingCapacity / 2) {
+    throw std::invalid_argument("batch_ticks + activation_lag_ticks must be at most " +
+                                std::to_string(kRingCapacity / 2) + " (the sample ring's half capacity)");
+  }
+}
+
+ActivationSchedule::ActivationSchedule(const LearningSchedule& s, std::uint64_t run_ticks) noexcept
+    : learn_(s.learn), from_(s.learn_from_tick), batch_(s.batch_ticks), lag_(s.activation_lag_ticks), ticks_(run_ticks) {
+  for (std::uint64_t end = batch_ - 1; end + lag_ < ticks_; end += batch_) activations_ += learns(end) ? 1U : 0U;
+}
+
+}  // namespace ehlc::rt

@@ -1,0 +1,220 @@
+// The paper's controllers as a control law: the tick formulas of each topology, the frame
+// check, the hold command on the simulated actuator, learning and its bound, and the
+// real-time contract of the per-tick methods.
+#include "ehlc/control/compensation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <vector>
+
+#include "../support/alloc_guard.h"
+#include "ehlc/plant/actuator.h"
+
+namespace ehlc::control {
+namespace {
+
+using fuzzy::Partition;
+using fuzzy::RuleBase;
+
+static_assert(ControlLaw<CompensationLaw>);
+
+RuleBase constant_model(std::size_t inputs, double value) {
+  std::vector<Partition> p;
+  for (std::size_t j = 0; j < inputs; ++j) p.push_back(Partition::uniform("x" + std::to_string(j), -1e7, 1e7, 2));
+  RuleBase rb(std::move(p), "u");
+  for (std::uint32_t cell = 0; cell < rb.cell_count(); ++cell) rb.set_rule(cell, value, 1.0F);
+  return rb;
+}
+
+SensorFrame full_frame(double y, double v, double omega, double p_l) {
+  SensorFrame f;
+  f.y_m = y;
+  f.v_m_s = v;
+  f.omega_rad_s = omega;
+  f.load_pressure_pa = p_l;
+  f.valid = kSignalPosition | kSignalVelocity | kSignalMotorSpeed | kSignalLoadPressure;
+  return f;
+}
+
+TickInput input(std::uint64_t tick, double y_ref, const SensorFrame& frame) {
+  TickInput in;
+  in.tick = tick;
+  in.frame = frame;
+  in.setpoint.y_m = y_ref;
+  return in;
+}
+
+TEST(CompensationLaw, DirectCompensationRegulatesTowardsTheInverseModelsPosition) {
+  CompensationConfig c;
+  c.topology = Topology::kDirect;
+  const CompensationLaw law(c);
+  const RuleBase g = constant_model(3, 0.125);  // y*_ref = 0.125 m whatever the inputs
+  const auto step = step_from_rt(law, input(0, 0.13, full_frame(0.120, 0.01, 20.0, 5.0e5)), g);
+  EXPECT_DOUBLE_EQ(step.sample.y_cmd_m, 0.125);
+  EXPECT_DOUBLE_EQ(step.sample.omega_comp_rad_s, 0.0);
+  EXPECT_DOUBLE_EQ(step.command.omega_ref_rad_s, c.regulator.gain_rad_s_per_m * (0.125 - 0.120));
+  EXPECT_EQ(step.command.mode, CommandMode::kRun);
+}
+
+TEST(CompensationLaw, IndirectCompensationAddsTheModelToTheRegulator) {
+  CompensationConfig c;
+  c.load_pressure_input = true;
+  c.compensate_from_tick = 5;
+  const CompensationLaw law(c);
+  const RuleBase h = constant_model(4, 7.0);
+  const SensorFrame f = full_frame(0.12, 0.01, 20.0, 5.0e5);
+  EXPECT_FALSE(law.feedforward_from_rt(input(0, 0.13, f), h).defined);  // the P regulator alone before tick 5
+  const auto step = step_from_rt(law, input(5, 0.13, f), h);
+  EXPECT_DOUBLE_EQ(step.sample.omega_comp_rad_s, 7.0);
+  EXPECT_DOUBLE_EQ(step.command.omega_ref_rad_s, step.sample.omega_p_rad_s + 7.0);
+  EXPECT_DOUBLE_EQ(step.sample.omega_p_rad_s, c.regulator.gain_rad_s_per_m * (0.13 - 0.12));
+  EXPECT_EQ(law.input_count(), 4U);
+  EXPECT_STREQ(law.compensator_name(), "h*(y_ref, v, y, P_l)");
+}
+
+TEST(CompensationLaw, TheCommandIsLimitedToTheMotorsRange) {
+  const CompensationLaw law(CompensationConfig{});
+  const RuleBase h = constant_model(3, 500.0);
+  const auto up = step_from_rt(law, input(0, 0.2, full_frame(0.1, 0.0, 0.0, 0.0)), h);
+  EXPECT_DOUBLE_EQ(up.command.omega_ref_rad_s, 157.08);
+  const auto down = step_from_rt(law, input(0, 0.0, full_frame(0.2, 0.0, 0.0, 0.0)), constant_model(3, -500.0));
+  EXPECT_DOUBLE_EQ(down.command.omega_ref_rad_s, -157.08);
+}
+
+TEST(CompensationLaw, ThePRegulatorAloneIgnoresTheModel) {
+  CompensationConfig c;
+  c.topology = Topology::kPOnly;
+  const CompensationLaw law(c);
+  const RuleBase h = constant_model(3, 50.0);
+  const auto step = step_from_rt(law, input(100, 0.13, full_frame(0.12, 0.0, 0.0, 0.0)), h);
+  EXPECT_DOUBLE_EQ(step.sample.omega_comp_rad_s, 0.0);
+  EXPECT_NEAR(step.command.omega_ref_rad_s, 50.0, 1e-9);  // 5000 x 10 mm
+  EXPECT_NO_THROW(law.check(constant_model(1, 0.0)));  // any model: it is never used
+}
+
+TEST(CompensationLaw, RefusesFramesWithoutTheSignalsItUses) {
+  SensorFrame position_only;
+  position_only.y_m = 0.1;
+  position_only.valid = kSignalPosition;
+  CompensationConfig p;
+  p.topology = Topology::kPOnly;
+  EXPECT_TRUE(CompensationLaw(p).frame_valid_from_rt(position_only));
+  const CompensationLaw indirect{CompensationConfig{}};
+  EXPECT_FALSE(indirect.frame_valid_from_rt(position_only));  // h* needs v, learning needs omega
+  SensorFrame f = full_frame(0.1, 0.0, 1.0, 0.0);
+  EXPECT_TRUE(indirect.frame_valid_from_rt(f));
+  f.v_m_s = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(indirect.frame_valid_from_rt(f));  // marked valid, but not a number
+  f = full_frame(0.1, 0.0, 1.0, 0.0);
+  f.valid &= ~kSignalLoadPressure;
+  EXPECT_TRUE(indirect.frame_valid_from_rt(f));
+  CompensationConfig with_pl;
+  with_pl.load_pressure_input = true;
+  EXPECT_FALSE(CompensationLaw(with_pl).frame_valid_from_rt(f));
+  f.y_m = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(CompensationLaw(p).frame_valid_from_rt(f));
+}
+
+TEST(CompensationLaw, RefusesBadSettings) {
+  CompensationConfig c;
+  c.feedback_error_rate = 0.0;
+  EXPECT_THROW(CompensationLaw{c}, std::invalid_argument);
+  c = CompensationConfig{};
+  c.consequent_bound = -1.0;
+  EXPECT_THROW(CompensationLaw{c}, std::invalid_argument);
+  c = CompensationConfig{};
+  c.learning.forgetting = 1.5;
+  EXPECT_THROW(CompensationLaw{c}, std::invalid_argument);
+}
+
+TEST(CompensationLaw, LearnsTheMeasuredPumpSpeedAndRefusesRulesBeyondItsBound) {
+  CompensationConfig c;
+  c.learning.forgetting = 1.0;
+  const CompensationLaw law(c);
+  RuleBase h({Partition::uniform("y_ref", 0.0, 0.25, 3), Partition::uniform("v", -0.05, 0.05, 3),
+              Partition::uniform("y", 0.0, 0.25, 3)},
+             "omega");
+  // At a cell centre, so the sample reaches one cell with full weight.
+  const CompensationSample s{0.125, 0.125, 0.125, 0.0, 42.0, 0.0, 0.0, 0.0, 0.0, 1.0};
+  ASSERT_TRUE(law.learn(std::span<const CompensationSample>(&s, 1), h));
+  const std::array<double, 3> x{0.125, 0.0, 0.125};
+  EXPECT_DOUBLE_EQ(h.infer(x).value, 42.0);
+  CompensationConfig tight = c;
+  tight.consequent_bound = 10.0;
+  EXPECT_FALSE(CompensationLaw(tight).learn(std::span<const CompensationSample>(&s, 1), h));
+}
+
+// Zero pump speed is not a safe state for the rig's vertical load: the piston sinks through
+// the pump's leakage. The law's hold stops it: the P regulator settles where its output reaches
+// the pump speed that holds the load (the dead-zone band lies at positive speeds at 60 kg).
+TEST(CompensationLaw, HoldKeepsALoadedPistonWhereZeroSpeedLetsItSink) {
+  plant::ActuatorParams params;
+  params.load_mass_kg = 60.0;
+  CompensationConfig c;
+  c.topology = Topology::kPOnly;
+  const CompensationLaw law(c);
+  const RuleBase unused = constant_model(3, 0.0);
+  struct Drift {
+    double after_5_s_mm;
+    double after_10_s_mm;
+  };
+  auto drift = [&](bool hold) {
+    plant::Actuator a(params);
+    a.reset(0.125);
+    TickInput in;
+    in.setpoint.y_m = 0.125;
+    Drift d{};
+    for (int k = 0; k < 10000; ++k) {  // 10 s at 1 ms
+      const plant::SensorSample s = a.measure();
+      in.tick = static_cast<std::uint64_t>(k);
+      in.frame = full_frame(s.y_m, s.v_m_s, s.omega_rad_s, s.load_pressure_pa);
+      const Command cmd = hold ? law.hold_from_rt(in, unused) : Command{0.0, CommandMode::kRun};
+      if (hold) {
+        EXPECT_EQ(cmd.mode, CommandMode::kHold);
+      }
+      a.step(cmd.omega_ref_rad_s, 1e-3);
+      if (k == 4999) d.after_5_s_mm = 1000.0 * (a.state()[plant::Actuator::kX] - 0.125);
+    }
+    d.after_10_s_mm = 1000.0 * (a.state()[plant::Actuator::kX] - 0.125);
+    return d;
+  };
+  const Drift at_zero = drift(false);
+  const Drift held = drift(true);
+  std::printf("  60 kg, 10 s: %.2f mm at zero pump speed (%.2f mm in the last 5 s); %.3f mm with the law's hold "
+              "(%.4f mm in the last 5 s)\n",
+              at_zero.after_10_s_mm, at_zero.after_10_s_mm - at_zero.after_5_s_mm, held.after_10_s_mm,
+              held.after_10_s_mm - held.after_5_s_mm);
+  EXPECT_LT(at_zero.after_10_s_mm, -10.0);
+  EXPECT_LT(at_zero.after_10_s_mm - at_zero.after_5_s_mm, -5.0);  // still sinking
+  EXPECT_LT(std::abs(held.after_10_s_mm), 2.5);                   // the P regulator's offset
+  EXPECT_LT(std::abs(held.after_10_s_mm - held.after_5_s_mm), 0.05);  // and it stays there
+}
+
+TEST(RealTime, EveryPerTickMethodOfTheLawMakesNoHeapCall) {
+  if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
+  for (const Topology topology : {Topology::kDirect, Topology::kIndirect, Topology::kPOnly}) {
+    CompensationConfig c;
+    c.topology = topology;
+    c.load_pressure_input = topology == Topology::kIndirect;
+    const CompensationLaw law(c);
+    const RuleBase model = constant_model(law.input_count(), topology == Topology::kDirect ? 0.125 : 5.0);
+    double sum = 0.0;
+    test::AllocationGuard guard;
+    for (std::uint64_t t = 0; t < 1000; ++t) {
+      const TickInput in = input(t, 0.125 + 1e-5 * static_cast<double>(t), full_frame(0.12, 0.01, 20.0, 5.0e5));
+      if (!law.frame_valid_from_rt(in.frame)) sum += 1e9;
+      sum += step_from_rt(law, in, model).command.omega_ref_rad_s;
+      sum += law.hold_from_rt(in, model).omega_ref_rad_s;
+    }
+    EXPECT_EQ(guard.calls(), 0U) << topology_name(topology);
+    EXPECT_EQ(guard.lock_calls(), 0U) << topology_name(topology);
+    EXPECT_TRUE(std::isfinite(sum));
+    EXPECT_LT(sum, 1e9);
+  }
+}
+
+}  // namespace
+}  // namespace ehlc::control

@@ -1,0 +1,247 @@
+#include "ehlc/plant/actuator.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "ehlc/control/reference.h"
+#include "ehlc/plant/dead_zone.h"
+#include "ehlc/training/closed_loop.h"
+
+namespace ehlc::plant {
+namespace {
+
+using control::PRegulator;
+using control::Reference;
+using training::run_p_sine;
+using training::TraceRow;
+using training::hysteresis_area;
+
+// The paper's P-only experiment: a 50 mm sine at 0.1 Hz about mid-stroke.
+constexpr Reference kSine{Reference::Shape::kSine, 0.125, 0.05, 0.1};
+
+std::vector<TraceRow> p_sine(const ActuatorParams& p, double duration_s, const ActuatorDrift& drift = {}) {
+  Actuator plant(p, drift);
+  return run_p_sine(plant, PRegulator{}, kSine, duration_s);
+}
+
+ActuatorParams with_load(double kg) {
+  ActuatorParams p;
+  p.load_mass_kg = kg;
+  return p;
+}
+
+TEST(Actuator, StaticDeadZoneIsAsymmetricAndWiderForExtending) {
+  const DeadZone dz = measure_dead_zone(ActuatorParams{});
+  std::printf("  static dead-zone: +%.2f rad/s (%.0f rpm) extending, -%.2f rad/s (%.0f rpm) retracting\n",
+              dz.positive_rad_s(), dz.positive_rad_s() * 30 / std::numbers::pi, dz.negative_rad_s(), dz.negative_rad_s() * 30 / std::numbers::pi);
+  EXPECT_GT(dz.negative_rad_s(), 2.0);
+  EXPECT_GT(dz.positive_rad_s(), 1.25 * dz.negative_rad_s());
+}
+
+TEST(Actuator, HysteresisOfTheCharacteristicGrowsWithLoad) {
+  const double a0 = hysteresis_area(p_sine(with_load(0), 40.0), 20.0);
+  const double a60 = hysteresis_area(p_sine(with_load(60), 40.0), 20.0);
+  std::printf("  v x omega hysteresis area over two periods: %.4f (0 kg), %.4f (60 kg)\n", a0, a60);
+  EXPECT_GT(a60, 1.2 * a0);
+}
+
+TEST(Actuator, LowerAccumulatorPressureAndHotOilShiftTheCharacteristic) {
+  // Fig. 30: 60 kg; after four hours the accumulator is at 30 bar and the oil hot.
+  ActuatorParams before = with_load(60);
+  ActuatorParams after = before;
+  after.accumulator_pa = 30e5;
+  after.temperature_c = 60.0;
+  const DeadZone dz_before = measure_dead_zone(before);
+  const DeadZone dz_after = measure_dead_zone(after);
+  const auto run_before = p_sine(before, 40.0);
+  const auto run_after = p_sine(after, 40.0);
+  double peak_before = 0.0;
+  double peak_after = 0.0;
+  for (std::size_t i = 20000; i < run_before.size(); ++i) {
+    peak_before = std::max(peak_before, std::abs(run_before[i].omega_rad_s));
+    peak_after = std::max(peak_after, std::abs(run_after[i].omega_rad_s));
+  }
+  std::printf("  60 kg, 40 bar, 25 C: dead-zone +%.2f/-%.2f rad/s, peak |omega| %.1f rad/s\n", dz_before.positive_rad_s(),
+              dz_before.negative_rad_s(), peak_before);
+  std::printf("  60 kg, 30 bar, 60 C: dead-zone +%.2f/-%.2f rad/s, peak |omega| %.1f rad/s\n", dz_after.positive_rad_s(),
+              dz_after.negative_rad_s(), peak_after);
+  // The pump needs higher speeds, and stays longer out of the dead-zone.
+  EXPECT_GT(dz_after.positive_rad_s(), 1.5 * dz_before.positive_rad_s());
+  EXPECT_GT(peak_after, 1.05 * peak_before);
+}
+
+TEST(Actuator, POnlySineTrackingHasImmobileIntervalsAndAnAsymmetricLag) {
+  const ActuatorParams p;
+  const DeadZone dz = measure_dead_zone(p);
+  const auto rows = p_sine(p, 40.0);
+  std::size_t still = 0;
+  std::size_t still_inside = 0;
+  double max_err_extending = 0.0;
+  double max_err_retracting = 0.0;
+  for (std::size_t i = 20000; i < rows.size(); ++i) {
+    const TraceRow& r = rows[i];
+    if (std::abs(r.v_m_s) < 1e-6) {
+      ++still;
+      if (r.omega_rad_s < 1.5 * dz.positive_rad_s() && r.omega_rad_s > -1.5 * dz.negative_rad_s()) ++still_inside;
+    }
+    const double err = r.y_ref_m - r.y_m;
+    const bool extending = std::cos(2 * std::numbers::pi * kSine.frequency_hz * r.t_s) > 0;
+    (extending ? max_err_extending : max_err_retracting) =
+        std::max(extending ? max_err_extending : max_err_retracting, std::abs(err));
+  }
+  const double still_share = static_cast<double>(still) / static_cast<double>(rows.size() - 20000);
+  std::printf("  P only: immobile %.1f %% of the time, %.1f %% of that with omega inside 1.5x the static dead-zone; max error "
+              "%.1f mm extending, %.1f mm retracting\n",
+              100 * still_share, 100.0 * static_cast<double>(still_inside) / static_cast<double>(still),
+              1000 * max_err_extending, 1000 * max_err_retracting);
+  EXPECT_GT(still_share, 0.02);
+  EXPECT_GT(static_cast<double>(still_inside), 0.9 * static_cast<double>(still));
+  EXPECT_GT(max_err_extending, 1.1 * max_err_retracting);
+}
+
+TEST(Actuator, NoMotionWithoutFlowOrLoad) {
+  Actuator plant{ActuatorParams{}};
+  plant.reset(0.1);
+  for (int i = 0; i < 60000; ++i) plant.step(0.0, 1e-3);
+  EXPECT_NEAR(plant.state()[Actuator::kX], 0.1, 1e-9);
+  EXPECT_EQ(plant.state()[Actuator::kV], 0.0);
+}
+
+class TenMinutes : public ::testing::TestWithParam<int> {};
+
+// Ten simulated minutes of P-only sine tracking at every condition: finite, and the pressures
+// stay between vapour pressure and a little above the relief setting.
+TEST_P(TenMinutes, StaysFiniteAndWithinPhysicalBounds) {
+  ActuatorParams p;
+  ActuatorDrift drift;
+  switch (GetParam()) {
+    case 0: p.load_mass_kg = 0; break;
+    case 1: p.load_mass_kg = 15; break;
+    case 2: p.load_mass_kg = 30; break;
+    case 3: p.load_mass_kg = 60; break;
+    case 4: p.accumulator_pa = 30e5; p.temperature_c = 60; p.load_mass_kg = 60; break;
+    default: drift.enabled = true; drift.duration_s = 600; p.load_mass_kg = 60; break;
+  }
+  Actuator plant(p, drift);
+  const auto rows = run_p_sine(plant, PRegulator{}, kSine, 600.0, 1e-3);
+  double p_min = 1e300;
+  double p_max = -1e300;
+  bool finite = true;
+  double x_min = 1e300;
+  double x_max = -1e300;
+  for (const TraceRow& r : rows) {
+    finite = finite && std::isfinite(r.y_m) && std::isfinite(r.v_m_s) && std::isfinite(r.omega_rad_s) &&
+             std::isfinite(r.load_pressure_pa) && std::isfinite(r.p1_pa) && std::isfinite(r.p2_pa);
+    p_min = std::min({p_min, r.p1_pa, r.p2_pa});
+    p_max = std::max({p_max, r.p1_pa, r.p2_pa});
+    x_min = std::min(x_min, r.y_m);
+    x_max = std::max(x_max, r.y_m);
+  }
+  const Actuator::State& s = plant.state();
+  finite = finite && s.allFinite();
+  EXPECT_TRUE(finite);
+  // The make-up valves keep both lines within 2 bar of their setting (never near vapour), the
+  // relief valves cap them, and the tracked sine never reaches an end stop.
+  const double makeup_end = (drift.enabled ? drift.accumulator_end_pa : p.accumulator_pa) - p.makeup_crack_pa;
+  EXPECT_GE(p_min, makeup_end - 2.0e5);  // an open make-up valve needs some pressure drop
+  EXPECT_LE(p_max, p.relief_pa + 5e5);
+  EXPECT_GT(x_min, 0.05);
+  EXPECT_LT(x_max, p.stroke_m - 0.05);
+}
+
+std::string condition_name(const ::testing::TestParamInfo<int>& param_info) {
+  static const char* const kNames[] = {"Load0kg", "Load15kg", "Load30kg", "Load60kg", "Hot30bar60kg", "Drift60kg"};
+  return kNames[param_info.param];
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryCondition, TenMinutes, ::testing::Range(0, 6), condition_name);
+
+TEST(Actuator, SameSeedSameTrajectoryBitForBit) {
+  SensorNoise noise;
+  noise.position_std_m = 1e-4;
+  noise.speed_std_m_s = 1e-4;
+  noise.omega_std_rad_s = 0.5;
+  noise.adc_bits = 12;
+  auto run = [&](std::uint64_t seed) {
+    Actuator plant(ActuatorParams{}, ActuatorDrift{}, noise, seed);
+    return run_p_sine(plant, PRegulator{}, kSine, 5.0);
+  };
+  const auto a = run(7);
+  const auto b = run(7);
+  const auto c = run(8);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(TraceRow)), 0);
+  EXPECT_NE(std::memcmp(a.data(), c.data(), a.size() * sizeof(TraceRow)), 0);
+}
+
+TEST(Actuator, PositiveSpeedExtendsAndTheReliefValveCapsThePressure) {
+  Actuator plant{ActuatorParams{}};
+  plant.reset(0.05);
+  for (int i = 0; i < 1000; ++i) plant.step(100.0, 1e-3);
+  EXPECT_GT(plant.state()[Actuator::kV], 0.01);
+  // Driven into the end stop, the pump's pressure rises to the relief setting, no further.
+  for (int i = 0; i < 10000; ++i) plant.step(100.0, 1e-3);
+  EXPECT_EQ(plant.state()[Actuator::kX], ActuatorParams{}.stroke_m);
+  EXPECT_GT(plant.state()[Actuator::kP1], ActuatorParams{}.relief_pa - 5e5);
+  EXPECT_LT(plant.state()[Actuator::kP1], ActuatorParams{}.relief_pa + 5e5);
+  for (int i = 0; i < 3000; ++i) plant.step(-100.0, 1e-3);
+  EXPECT_LT(plant.state()[Actuator::kV], -0.01);
+}
+
+TEST(Actuator, DriftMovesTheConditionsLinearlyAndResetRestartsIt) {
+  ActuatorDrift drift;
+  drift.enabled = true;
+  drift.duration_s = 10.0;
+  Actuator plant(ActuatorParams{}, drift);
+  plant.reset(0.125);
+  for (int i = 0; i < 5000; ++i) plant.step(0.0, 1e-3);
+  EXPECT_NEAR(plant.accumulator_pa(), 35e5, 1e3);
+  EXPECT_NEAR(plant.temperature_c(), 42.5, 0.01);
+  plant.reset(0.125);
+  EXPECT_EQ(plant.accumulator_pa(), 40e5);
+  EXPECT_EQ(plant.time_s(), 0.0);
+}
+
+TEST(Actuator, StaysStableWithThickColdOilAndALightPiston) {
+  ActuatorParams p;
+  p.temperature_c = -20.0;
+  p.viscosity_per_k = 0.1;  // viscous friction 90x the 25 C value
+  p.moving_mass_kg = 10.0;
+  Actuator plant(p);
+  plant.reset(0.125);
+  for (int i = 0; i < 3000; ++i) plant.step(150.0, 1e-3);
+  EXPECT_TRUE(plant.state().allFinite());
+  EXPECT_LT(std::abs(plant.state()[Actuator::kV]), 0.1);
+  ActuatorParams light;
+  light.moving_mass_kg = 0.2;
+  light.substep_s = 1e-3;
+  try {
+    Actuator too_coarse(light);
+    FAIL() << "accepted a sub-step too long for the resonance";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("substep_s is too long"), std::string::npos);
+  }
+}
+
+TEST(Actuator, RefusesUnphysicalParameters) {
+  ActuatorParams p;
+  p.rod_m = 0.05;
+  try {
+    Actuator a(p);
+    FAIL() << "accepted a rod wider than the bore";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("rod_m"), std::string::npos);
+  }
+  p = ActuatorParams{};
+  p.internal_leakage_m3_s_pa = -1;
+  EXPECT_THROW(Actuator{p}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ehlc::plant

@@ -1,0 +1,47 @@
+// The logical-time schedule every mode of the runtime asks: which batches are learnt and at
+// which tick each snapshot becomes active.
+#include "ehlc/rt/activation.h"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+namespace ehlc::rt {
+namespace {
+
+TEST(ActivationSchedule, BatchJBecomesActiveAtItsLastTickPlusTheLag) {
+  const ActivationSchedule s({.learn = true, .learn_from_tick = 0, .batch_ticks = 4, .activation_lag_ticks = 3}, 20);
+  std::vector<std::uint64_t> ends;
+  std::vector<std::uint64_t> activations;
+  for (std::uint64_t t = 0; t < 20; ++t) {
+    if (s.ends_batch(t)) ends.push_back(t);
+    if (s.activates_at(t)) activations.push_back(t);
+  }
+  EXPECT_EQ(ends, (std::vector<std::uint64_t>{3, 7, 11, 15, 19}));
+  // Batches ending at 3, 7, 11, 15 activate at 6, 10, 14, 18; the one ending at 19 would
+  // activate at 22, beyond the run, so it is neither published nor counted.
+  EXPECT_EQ(activations, (std::vector<std::uint64_t>{6, 10, 14, 18}));
+  EXPECT_EQ(s.activation_tick(7), 10U);
+  EXPECT_TRUE(s.publishes(15));
+  EXPECT_FALSE(s.publishes(19));
+  EXPECT_TRUE(s.learns(19));  // the serial loop learns it all the same: it applies at once
+  EXPECT_EQ(s.activations(), 4U);
+  EXPECT_TRUE(s.starts_batch(8));
+  EXPECT_FALSE(s.starts_batch(9));
+}
+
+TEST(ActivationSchedule, LearningFromATickSkipsTheBatchesThatEndBeforeIt) {
+  const ActivationSchedule s({.learn = true, .learn_from_tick = 9, .batch_ticks = 4, .activation_lag_ticks = 1}, 24);
+  EXPECT_FALSE(s.learns(7));
+  EXPECT_TRUE(s.learns(11));  // the batch ending at 11 holds tick 9
+  std::uint64_t first = 0;
+  for (std::uint64_t t = 0; t < 24 && first == 0; ++t) first = s.activates_at(t) ? t : 0;
+  EXPECT_EQ(first, 12U);
+  EXPECT_EQ(s.activations(), 3U);  // 12, 16, 20
+  const ActivationSchedule off({.learn = false, .learn_from_tick = 0, .batch_ticks = 4, .activation_lag_ticks = 1}, 24);
+  EXPECT_EQ(off.activations(), 0U);
+  EXPECT_FALSE(off.publishes(3));
+}
+
+}  // namespace
+}  // namespace ehlc::rt
