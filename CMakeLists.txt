@@ -19,6 +19,7 @@ set(EHLC_SANITIZE "" CACHE STRING
     "Sanitizers: empty, 'address' (ASan+UBSan), 'thread' (TSan) or 'fuzzer' (libFuzzer coverage + ASan+UBSan, clang)")
 set_property(CACHE EHLC_SANITIZE PROPERTY STRINGS "" address thread fuzzer)
 
+option(EHLC_LINT "Add the clang-format and clang-tidy checks to the tests (the lint preset)" OFF)
 option(EHLC_HEADER_CHECKS "Compile every public header on its own, against its library's dependencies only" ON)
 
 # Per-target flags, collected in one interface target that every ehlc target links privately.
@@ -108,8 +109,10 @@ add_subdirectory(io)
 
 if(EHLC_BUILD_TESTS OR EHLC_BUILD_FUZZERS)
   enable_testing()
-  add_subdirectory(tests)
 endif()
 if(EHLC_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(EHLC_BUILD_TESTS OR EHLC_BUILD_FUZZERS)
+  add_subdirectory(tests)
 endif()

@@ -4,22 +4,26 @@
 #
 #   ./setup.sh          install and build (release preset: build/release)
 #   ./setup.sh run      ... then run the default scenario:  build/release/ehlc run
-#   ./setup.sh test     ... then build and run the whole test suite: release, ASan+UBSan, TSan
+#   ./setup.sh test     ... then build and run the whole test suite: release, ASan+UBSan, TSan,
+#                           and the lint (clang-format, clang-tidy, static checks), each stage timed
+#   ./setup.sh results  ... then run every experiment and rewrite docs/results.md
 #   ./setup.sh bench    ... then run the benchmarks
 #
-# Needs root or sudo only when a package is missing.
+# Needs root or sudo only when a package is missing. tests/lint/check_packages.py fails when the
+# build, the tests or the lint use something this list does not bring.
 set -euo pipefail
 cd "$(dirname "$0")"
 
 PACKAGES=(
-  cmake ninja-build g++ pkg-config
-  libeigen3-dev zlib1g-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
-  libfuzzylite-dev
-  libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
-  python3-matplotlib python3-numpy
-  clang libclang-rt-14-dev
-  rt-tests
+  cmake ninja-build g++ pkg-config            # the build
+  libeigen3-dev zlib1g-dev                    # the engine
+  libcli11-dev libtomlplusplus-dev nlohmann-json3-dev  # the command line, scenario files, JSON
+  python3 python3-matplotlib python3-numpy    # the figures (io/plots)
+  libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
+  libfuzzylite-dev                            # the benchmark peer and test oracle
+  rt-tests                                    # cyclictest, the latency peer
+  clang libclang-rt-14-dev                    # the libFuzzer preset
+  clang-format clang-tidy                     # the lint
 )
 
 install_packages() {
@@ -40,23 +44,38 @@ build() {  # build PRESET
   cmake --build --preset "$1"
 }
 
-test_preset() {  # test PRESET
-  build "$1"
-  ctest --preset "$1" -j "$(nproc)"
+# Stages print their duration as they end, and the summary is printed however the run ends.
+stage_times=()
+stage() {  # stage NAME COMMAND...
+  local name=$1 start=$SECONDS
+  shift
+  echo "== stage $name"
+  "$@"
+  stage_times+=("$(printf '%-8s %4d s' "$name" $((SECONDS - start)))")
+  echo "== stage $name: $((SECONDS - start)) s"
+}
+summary() {
+  local rc=$?
+  [ ${#stage_times[@]} -gt 0 ] || return 0
+  echo "== stage times (total ${SECONDS} s$([ $rc -eq 0 ] || echo ", FAILED"))"
+  printf '   %s\n' "${stage_times[@]}"
 }
 
-install_packages
+export CTEST_PARALLEL_LEVEL=${CTEST_PARALLEL_LEVEL:-$(nproc)}
 case "${1:-build}" in
-  build) build release ;;
-  run) build release && ./build/release/ehlc run ;;
-  results) build release && ./build/release/ehlc results ;;
+  build) install_packages && build release ;;
+  run) install_packages && build release && ./build/release/ehlc run ;;
+  results) install_packages && build release && ./build/release/ehlc results ;;
   test)
-    test_preset release
-    test_preset asan
-    test_preset tsan
+    trap summary EXIT
+    stage setup install_packages
+    stage release cmake --workflow --preset release
+    stage asan cmake --workflow --preset asan
+    stage tsan cmake --workflow --preset tsan
+    stage lint cmake --workflow --preset lint
     ;;
   bench)
-    build release
+    install_packages && build release
     for b in build/release/bench/ehlc_bench_*; do "$b"; done
     ;;
   *) echo "usage: $0 [build|run|results|test|bench]" >&2; exit 2 ;;

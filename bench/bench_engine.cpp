@@ -15,11 +15,11 @@
 #include <vector>
 
 #include "ehlc/fuzzy/completion.h"
-#include "median_reporter.h"
 #include "ehlc/fuzzy/extraction.h"
 #include "ehlc/fuzzy/online_learner.h"
 #include "ehlc/fuzzy/persistence.h"
 #include "ehlc/numeric/random.h"
+#include "median_reporter.h"
 
 namespace {
 

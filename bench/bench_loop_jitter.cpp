@@ -35,9 +35,10 @@ Percentiles ours(double seconds) {
   c.loop.ticks = static_cast<std::uint64_t>(seconds * 1000.0);
   c.threads = rt::ThreadPlacement::two_core();
   const control::CompensationLaw law{control::CompensationConfig{}};
-  const fuzzy::RuleBase h({fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
-                            fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
-                           "omega");
+  const fuzzy::RuleBase h(
+      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
+       fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
+      "omega");
   const io::CompensationResult r = rt::run(plant, setpoints, law, h, c);
   for (const auto& n : r.realtime.not_applied) std::printf("note: NOT applied: %s\n", n.c_str());
   const auto& w = r.stats.wake_latency;
@@ -84,8 +85,8 @@ Percentiles cyclictest(double seconds) {
     return max_us;
   };
   Percentiles r{quantile(0.5), quantile(0.99), quantile(0.999), max_us, true};
-  std::printf("cyclictest      wake-up p50 %.1f  p99 %.1f  p99.9 %.1f  max %.1f us (%lu samples)\n", r.p50, r.p99, r.p999,
-              r.max, total);
+  std::printf("cyclictest      wake-up p50 %.1f  p99 %.1f  p99.9 %.1f  max %.1f us (%lu samples)\n", r.p50, r.p99,
+              r.p999, r.max, total);
   return r;
 }
 

@@ -56,7 +56,8 @@ int main(int argc, char** argv) {
   if (!ehlc::bench::run_benchmarks(argc, argv, reporter)) return 1;
   for (const char* name : {"BM_PlantSecondDefault", "BM_PlantSecondHeavyDrifting"}) {
     const double ms = reporter.median_ns(name) / 1e6;
-    const char* figure = std::string(name) == "BM_PlantSecondDefault" ? "plant_second_default" : "plant_second_heavy_drifting";
+    const char* figure =
+        std::string(name) == "BM_PlantSecondDefault" ? "plant_second_default" : "plant_second_heavy_drifting";
     std::printf("figure %s %.3f ms\n", figure, ms);
     std::printf("figure %s_speedup_vs_real_time %.0f x\n", figure, 1000.0 / ms);
   }

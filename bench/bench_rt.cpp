@@ -1,9 +1,10 @@
 // Costs on the fast thread's path: one control tick (snapshot take, sensor read, inference of
 // a 3-input x 15-set compensator, P regulator, command write, sample push to the learner's
 // ring), the same tick for direct compensation (g*, 3 x 15 sets) and for the compensator with
-// the load pressure as a fourth input (15^4 rules, 16 active), and the snapshot exchange itself: publish (the learner copying a 15^3 rule base into
-// the free slot, then the reader's take) and the take of an unchanged snapshot. The plant here is a stub that returns fixed sensors and drops the
-// command, so the tick is measured without the simulator. Ends with `figure` lines (medians).
+// the load pressure as a fourth input (15^4 rules, 16 active), and the snapshot exchange itself: publish (the learner
+// copying a 15^3 rule base into the free slot, then the reader's take) and the take of an unchanged snapshot. The plant
+// here is a stub that returns fixed sensors and drops the command, so the tick is measured without the simulator. Ends
+// with `figure` lines (medians).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -35,8 +36,8 @@ class StubPlant final : public rt::PlantIo {
     out.y_m = 0.1 + 1e-6 * static_cast<double>(tick % 1000);
     out.v_m_s = 0.01;
     out.omega_rad_s = 30.0;
-    out.valid = control::kSignalPosition | control::kSignalVelocity | control::kSignalMotorSpeed |
-                control::kSignalLoadPressure;
+    out.valid =
+        control::kSignalPosition | control::kSignalVelocity | control::kSignalMotorSpeed | control::kSignalLoadPressure;
     return true;
   }
   void write_from_rt(std::uint64_t, const control::Command& command) noexcept override {
@@ -62,9 +63,9 @@ struct Snapshot {
 };
 
 fuzzy::RuleBase trained_compensator() {
-  fuzzy::RuleBase rb({fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
-                       fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
-                      "omega");
+  fuzzy::RuleBase rb({fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15),
+                      fuzzy::Partition::uniform("v", -0.05, 0.05, 15), fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
+                     "omega");
   const training::GeneratedData d = training::generate({training::Dataset::kPumpInverse, 200000, 1.0, 1.0, 7});
   fuzzy::extract(rb, d.inputs, d.outputs);
   return rb;

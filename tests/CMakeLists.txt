@@ -50,3 +50,5 @@ endif()
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
 
 add_subdirectory(fuzz)
+add_subdirectory(golden)
+add_subdirectory(lint)

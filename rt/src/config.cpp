@@ -38,7 +38,11 @@ void validate(const RuntimeConfig& c) {
 }
 
 ActivationSchedule::ActivationSchedule(const LearningSchedule& s, std::uint64_t run_ticks) noexcept
-    : learn_(s.learn), from_(s.learn_from_tick), batch_(s.batch_ticks), lag_(s.activation_lag_ticks), ticks_(run_ticks) {
+    : learn_(s.learn),
+      from_(s.learn_from_tick),
+      batch_(s.batch_ticks),
+      lag_(s.activation_lag_ticks),
+      ticks_(run_ticks) {
   for (std::uint64_t end = batch_ - 1; end + lag_ < ticks_; end += batch_) activations_ += learns(end) ? 1U : 0U;
 }
 

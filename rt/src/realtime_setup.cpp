@@ -5,7 +5,7 @@
 #include <sys/mman.h>
 
 #include <cerrno>
-#include <cstring>
+#include <system_error>
 
 namespace ehlc::rt {
 namespace {
@@ -36,7 +36,8 @@ RealtimeReport apply_realtime_to_this_thread(const ThreadRealtimeConfig& c, cons
     if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
       r.applied.push_back(who + "mlockall(MCL_CURRENT | MCL_FUTURE)");
     } else {
-      r.not_applied.push_back(who + "mlockall: " + std::strerror(errno) + " (needs CAP_IPC_LOCK or a memlock limit)");
+      r.not_applied.push_back(who + "mlockall: " + std::generic_category().message(errno) +
+                              " (needs CAP_IPC_LOCK or a memlock limit)");
     }
   }
   if (c.cpu >= 0) {
@@ -47,7 +48,8 @@ RealtimeReport apply_realtime_to_this_thread(const ThreadRealtimeConfig& c, cons
     if (err == 0) {
       r.applied.push_back(who + "pinned to CPU " + std::to_string(c.cpu));
     } else {
-      r.not_applied.push_back(who + "CPU affinity " + std::to_string(c.cpu) + ": " + std::strerror(err));
+      r.not_applied.push_back(who + "CPU affinity " + std::to_string(c.cpu) + ": " +
+                              std::generic_category().message(err));
     }
   }
   if (c.fifo) {
@@ -57,7 +59,8 @@ RealtimeReport apply_realtime_to_this_thread(const ThreadRealtimeConfig& c, cons
     if (err == 0) {
       r.applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority));
     } else {
-      r.not_applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority) + ": " + std::strerror(err) +
+      r.not_applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority) + ": " +
+                              std::generic_category().message(err) +
                               (err == EPERM ? " (needs CAP_SYS_NICE or an rtprio limit)" : ""));
     }
   }

@@ -92,7 +92,7 @@ TEST(CompensationLaw, ThePRegulatorAloneIgnoresTheModel) {
   const auto step = step_from_rt(law, input(100, 0.13, full_frame(0.12, 0.0, 0.0, 0.0)), h);
   EXPECT_DOUBLE_EQ(step.sample.omega_comp_rad_s, 0.0);
   EXPECT_NEAR(step.command.omega_ref_rad_s, 50.0, 1e-9);  // 5000 x 10 mm
-  EXPECT_NO_THROW(law.check(constant_model(1, 0.0)));  // any model: it is never used
+  EXPECT_NO_THROW(law.check(constant_model(1, 0.0)));     // any model: it is never used
 }
 
 TEST(CompensationLaw, RefusesFramesWithoutTheSignalsItUses) {
@@ -183,13 +183,14 @@ TEST(CompensationLaw, HoldKeepsALoadedPistonWhereZeroSpeedLetsItSink) {
   };
   const Drift at_zero = drift(false);
   const Drift held = drift(true);
-  std::printf("  60 kg, 10 s: %.2f mm at zero pump speed (%.2f mm in the last 5 s); %.3f mm with the law's hold "
-              "(%.4f mm in the last 5 s)\n",
-              at_zero.after_10_s_mm, at_zero.after_10_s_mm - at_zero.after_5_s_mm, held.after_10_s_mm,
-              held.after_10_s_mm - held.after_5_s_mm);
+  std::printf(
+      "  60 kg, 10 s: %.2f mm at zero pump speed (%.2f mm in the last 5 s); %.3f mm with the law's hold "
+      "(%.4f mm in the last 5 s)\n",
+      at_zero.after_10_s_mm, at_zero.after_10_s_mm - at_zero.after_5_s_mm, held.after_10_s_mm,
+      held.after_10_s_mm - held.after_5_s_mm);
   EXPECT_LT(at_zero.after_10_s_mm, -10.0);
-  EXPECT_LT(at_zero.after_10_s_mm - at_zero.after_5_s_mm, -5.0);  // still sinking
-  EXPECT_LT(std::abs(held.after_10_s_mm), 2.5);                   // the P regulator's offset
+  EXPECT_LT(at_zero.after_10_s_mm - at_zero.after_5_s_mm, -5.0);      // still sinking
+  EXPECT_LT(std::abs(held.after_10_s_mm), 2.5);                       // the P regulator's offset
   EXPECT_LT(std::abs(held.after_10_s_mm - held.after_5_s_mm), 0.05);  // and it stays there
 }
 

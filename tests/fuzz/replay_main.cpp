@@ -32,12 +32,8 @@ Bytes mutate(const std::vector<Bytes>& seeds, ehlc::numeric::Random& rng) {
       case 1:
         if (!b.empty()) b[at] = static_cast<std::uint8_t>(rng.next());
         break;
-      case 2:
-        b.resize(at);
-        break;
-      case 3:
-        b.insert(b.begin() + static_cast<std::ptrdiff_t>(at), static_cast<std::uint8_t>(rng.next()));
-        break;
+      case 2: b.resize(at); break;
+      case 3: b.insert(b.begin() + static_cast<std::ptrdiff_t>(at), static_cast<std::uint8_t>(rng.next())); break;
       case 4: {  // interesting values in 4 bytes: 0, all ones, large
         const std::uint32_t values[] = {0U, 0xffffffffU, 0x7fffffffU, 256U, 6U};
         const std::uint32_t v = values[rng.below(5)];

@@ -114,9 +114,10 @@ TEST(Completion, SparseDataLeavesNullCellsThatInterpolationFills) {
   std::size_t defined_after = 0;
   const double rms_after = rms_error(rb, test.x, test.u, &defined_after);
   EXPECT_EQ(defined_after, kTest);
-  std::printf("  sparse: %zu null cells; %zu of %zu test points defined (RMS %.4f); after %zu waves all "
-              "defined, RMS %.4f (nulls set to the mean instead: %.4f)\n",
-              nulls, defined_before, kTest, rms_before, rep.waves, rms_after, rms_naive);
+  std::printf(
+      "  sparse: %zu null cells; %zu of %zu test points defined (RMS %.4f); after %zu waves all "
+      "defined, RMS %.4f (nulls set to the mean instead: %.4f)\n",
+      nulls, defined_before, kTest, rms_before, rep.waves, rms_after, rms_naive);
   EXPECT_LT(defined_before, kTest);
   // Interpolated rules must carry knowledge: clearly better than a constant fill.
   EXPECT_LT(rms_after, 0.6 * rms_naive);

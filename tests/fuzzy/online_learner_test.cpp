@@ -43,14 +43,14 @@ TEST_P(Relearning, OnlineLearningCutsTheErrorAfterTheTargetChanges) {
   feed(learner, rb, online);
   const double after = rms_error(rb, test.x, test.u);
   std::printf("  %s: RMS error on the changed function %.4f before, %.4f after 30000 samples (%.1fx)\n",
-              GetParam() == Assignment::kAllActive ? "all active cells" : "winner cell", before, after,
-              before / after);
+              GetParam() == Assignment::kAllActive ? "all active cells" : "winner cell", before, after, before / after);
   EXPECT_GT(before / after, GetParam() == Assignment::kAllActive ? 8.0 : 4.0);
 }
 
 INSTANTIATE_TEST_SUITE_P(BothAssignments, Relearning, ::testing::Values(Assignment::kAllActive, Assignment::kWinner),
                          [](const auto& param_info) {
-                           return std::string(param_info.param == Assignment::kAllActive ? "AllActiveCells" : "WinnerCell");
+                           return std::string(param_info.param == Assignment::kAllActive ? "AllActiveCells"
+                                                                                         : "WinnerCell");
                          });
 
 TEST(OnlineLearner, KeepingTheHighestDegreeCouldNotHaveRelearnt) {

@@ -83,10 +83,14 @@ TEST(Partition, RejectsBadSpecificationsWithAClearMessage) {
   EXPECT_NE(message([] { (void)Partition::uniform("x", 0.0, 1.0, 1); }).find("between 2 and 255"), std::string::npos);
   EXPECT_NE(message([] { (void)Partition::uniform("x y", 0.0, 1.0, 3); }).find("'x y'"), std::string::npos);
   EXPECT_NE(message([] { (void)Partition::from_centres("x", {0.0, 1.0, 1.0}); }).find("centre 2"), std::string::npos);
-  EXPECT_NE(message([] { (void)Partition::uniform("x", 0.0, std::numeric_limits<double>::infinity(), 3); }).find("finite"), std::string::npos);
+  EXPECT_NE(
+      message([] { (void)Partition::uniform("x", 0.0, std::numeric_limits<double>::infinity(), 3); }).find("finite"),
+      std::string::npos);
   EXPECT_NE(message([] { (void)Partition::uniform("x", -1e308, 1e308, 3); }).find("too wide"), std::string::npos);
-  EXPECT_NE(message([] { (void)Partition::uniform("x", 0.0, 4e-324, 2); }).find("too wide or too narrow"), std::string::npos);
-  EXPECT_NE(message([] { (void)Partition::uniform(std::string(65, 'x'), 0.0, 1.0, 2); }).find("longer than 64"), std::string::npos);
+  EXPECT_NE(message([] { (void)Partition::uniform("x", 0.0, 4e-324, 2); }).find("too wide or too narrow"),
+            std::string::npos);
+  EXPECT_NE(message([] { (void)Partition::uniform(std::string(65, 'x'), 0.0, 1.0, 2); }).find("longer than 64"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -1,8 +1,10 @@
 #include "ehlc/fuzzy/persistence.h"
 
 #include <gtest/gtest.h>
+
 #include <unistd.h>
 #include <zlib.h>
+#include <bit>
 
 #include <cstring>
 #include <filesystem>
@@ -41,8 +43,12 @@ TEST(Persistence, RoundTripIsBitExact) {
   const RuleBase back = deserialize(bytes);
   EXPECT_EQ(back, rb);
   EXPECT_EQ(serialize(back), bytes);
-  for (std::size_t c = 0; c < rb.cell_count(); ++c) {
-    EXPECT_EQ(std::memcmp(&back.rule(c), &rb.rule(c), sizeof(Rule)), 0);
+  for (std::size_t c = 0; c < rb.cell_count(); ++c) {  // the same bits, not just equal values
+    const Rule& a = back.rule(c);
+    const Rule& b = rb.rule(c);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(a.consequent), std::bit_cast<std::uint64_t>(b.consequent));
+    EXPECT_EQ(std::bit_cast<std::uint32_t>(a.weight), std::bit_cast<std::uint32_t>(b.weight));
+    EXPECT_EQ(a.flags, b.flags);
   }
 }
 
@@ -134,7 +140,8 @@ TEST(Persistence, ValidatesEveryRuleBehindTheChecksum) {
   EXPECT_NE(error_after_edit(learnt_rule, 12, std::byte{kRuleInterpolated}).find("interpolated but has a non-zero"),
             std::string::npos);
   // Exponent all ones: infinity or NaN.
-  EXPECT_NE(error_after_edit(learnt_rule, 7, std::byte{0x7f}, 6, std::byte{0xf0}).find("non-finite"), std::string::npos);
+  EXPECT_NE(error_after_edit(learnt_rule, 7, std::byte{0x7f}, 6, std::byte{0xf0}).find("non-finite"),
+            std::string::npos);
   EXPECT_EQ(error_after_edit(learnt_rule, 0, std::byte{0x11}), "accepted");  // a different but valid consequent
 }
 

@@ -17,8 +17,8 @@ namespace {
 using test::AllocationGuard;
 
 static_assert(noexcept(std::declval<const RuleBase&>().infer(std::span<const double>{})));
-static_assert(noexcept(std::declval<const OnlineLearner&>().update(std::declval<RuleBase&>(),
-                                                                    std::span<const double>{}, 0.0)));
+static_assert(noexcept(std::declval<const OnlineLearner&>().update(std::declval<RuleBase&>(), std::span<const double>{},
+                                                                   0.0)));
 static_assert(noexcept(std::declval<const Partition&>().activate(0.0)));
 
 TEST(AllocationGuard, CountsHeapCalls) {
@@ -54,7 +54,9 @@ TEST(RealTime, InferenceAndOnlineUpdateMakeNoHeapCalls) {
 TEST(RealTime, FiveIrregularInputsWithNullRulesMakeNoHeapCalls) {
   if (!AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
   std::vector<Partition> inputs;
-  for (int j = 0; j < 5; ++j) inputs.push_back(Partition::from_centres("x" + std::to_string(j), {-1.0, -0.3, 0.2, 1.0}));
+  inputs.reserve(5);
+  for (int j = 0; j < 5; ++j)
+    inputs.push_back(Partition::from_centres("x" + std::to_string(j), {-1.0, -0.3, 0.2, 1.0}));
   RuleBase rb(std::move(inputs), "u");
   numeric::Random rng(4);
   for (std::uint32_t c = 0; c < rb.cell_count(); c += 2) rb.set_rule(c, rng.uniform(), 1.0F);

@@ -65,7 +65,8 @@ INSTANTIATE_TEST_SUITE_P(OneToFiveInputs, SparseVersusFullGrid,
                                             ::testing::Values(NullPolicy::kExclude, NullPolicy::kAsZero)),
                          [](const auto& param_info) {
                            return std::to_string(std::get<0>(param_info.param)) + "Inputs" +
-                                  (std::get<1>(param_info.param) == NullPolicy::kExclude ? "NullsExcluded" : "NullsAsZero");
+                                  (std::get<1>(param_info.param) == NullPolicy::kExclude ? "NullsExcluded"
+                                                                                         : "NullsAsZero");
                          });
 
 TEST(RuleBase, StaysWithinTheValidConsequentsNextToANullCell) {
@@ -154,6 +155,7 @@ TEST(RuleBase, RejectsInvalidGrids) {
                std::invalid_argument);
   EXPECT_THROW(RuleBase({Partition::uniform("a", 0, 1, 3)}, "a"), std::invalid_argument);
   std::vector<Partition> huge;
+  huge.reserve(4);
   for (int j = 0; j < 4; ++j) huge.push_back(Partition::uniform("x" + std::to_string(j), 0, 1, 255));
   EXPECT_THROW(RuleBase(huge, "u"), std::invalid_argument);
 }

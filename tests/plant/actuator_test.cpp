@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <cstdio>
 #include <cstring>
+#include <numbers>
 #include <string>
 
 #include "ehlc/control/reference.h"
@@ -18,9 +18,9 @@ namespace {
 
 using control::PRegulator;
 using control::Reference;
+using training::hysteresis_area;
 using training::run_p_sine;
 using training::TraceRow;
-using training::hysteresis_area;
 
 // The paper's P-only experiment: a 50 mm sine at 0.1 Hz about mid-stroke.
 constexpr Reference kSine{Reference::Shape::kSine, 0.125, 0.05, 0.1};
@@ -39,7 +39,8 @@ ActuatorParams with_load(double kg) {
 TEST(Actuator, StaticDeadZoneIsAsymmetricAndWiderForExtending) {
   const DeadZone dz = measure_dead_zone(ActuatorParams{});
   std::printf("  static dead-zone: +%.2f rad/s (%.0f rpm) extending, -%.2f rad/s (%.0f rpm) retracting\n",
-              dz.positive_rad_s(), dz.positive_rad_s() * 30 / std::numbers::pi, dz.negative_rad_s(), dz.negative_rad_s() * 30 / std::numbers::pi);
+              dz.positive_rad_s(), dz.positive_rad_s() * 30 / std::numbers::pi, dz.negative_rad_s(),
+              dz.negative_rad_s() * 30 / std::numbers::pi);
   EXPECT_GT(dz.negative_rad_s(), 2.0);
   EXPECT_GT(dz.positive_rad_s(), 1.25 * dz.negative_rad_s());
 }
@@ -67,10 +68,10 @@ TEST(Actuator, LowerAccumulatorPressureAndHotOilShiftTheCharacteristic) {
     peak_before = std::max(peak_before, std::abs(run_before[i].omega_rad_s));
     peak_after = std::max(peak_after, std::abs(run_after[i].omega_rad_s));
   }
-  std::printf("  60 kg, 40 bar, 25 C: dead-zone +%.2f/-%.2f rad/s, peak |omega| %.1f rad/s\n", dz_before.positive_rad_s(),
-              dz_before.negative_rad_s(), peak_before);
-  std::printf("  60 kg, 30 bar, 60 C: dead-zone +%.2f/-%.2f rad/s, peak |omega| %.1f rad/s\n", dz_after.positive_rad_s(),
-              dz_after.negative_rad_s(), peak_after);
+  std::printf("  60 kg, 40 bar, 25 C: dead-zone +%.2f/-%.2f rad/s, peak |omega| %.1f rad/s\n",
+              dz_before.positive_rad_s(), dz_before.negative_rad_s(), peak_before);
+  std::printf("  60 kg, 30 bar, 60 C: dead-zone +%.2f/-%.2f rad/s, peak |omega| %.1f rad/s\n",
+              dz_after.positive_rad_s(), dz_after.negative_rad_s(), peak_after);
   // The pump needs higher speeds, and stays longer out of the dead-zone.
   EXPECT_GT(dz_after.positive_rad_s(), 1.5 * dz_before.positive_rad_s());
   EXPECT_GT(peak_after, 1.05 * peak_before);
@@ -96,10 +97,11 @@ TEST(Actuator, POnlySineTrackingHasImmobileIntervalsAndAnAsymmetricLag) {
         std::max(extending ? max_err_extending : max_err_retracting, std::abs(err));
   }
   const double still_share = static_cast<double>(still) / static_cast<double>(rows.size() - 20000);
-  std::printf("  P only: immobile %.1f %% of the time, %.1f %% of that with omega inside 1.5x the static dead-zone; max error "
-              "%.1f mm extending, %.1f mm retracting\n",
-              100 * still_share, 100.0 * static_cast<double>(still_inside) / static_cast<double>(still),
-              1000 * max_err_extending, 1000 * max_err_retracting);
+  std::printf(
+      "  P only: immobile %.1f %% of the time, %.1f %% of that with omega inside 1.5x the static dead-zone; max error "
+      "%.1f mm extending, %.1f mm retracting\n",
+      100 * still_share, 100.0 * static_cast<double>(still_inside) / static_cast<double>(still),
+      1000 * max_err_extending, 1000 * max_err_retracting);
   EXPECT_GT(still_share, 0.02);
   EXPECT_GT(static_cast<double>(still_inside), 0.9 * static_cast<double>(still));
   EXPECT_GT(max_err_extending, 1.1 * max_err_retracting);
@@ -125,8 +127,16 @@ TEST_P(TenMinutes, StaysFiniteAndWithinPhysicalBounds) {
     case 1: p.load_mass_kg = 15; break;
     case 2: p.load_mass_kg = 30; break;
     case 3: p.load_mass_kg = 60; break;
-    case 4: p.accumulator_pa = 30e5; p.temperature_c = 60; p.load_mass_kg = 60; break;
-    default: drift.enabled = true; drift.duration_s = 600; p.load_mass_kg = 60; break;
+    case 4:
+      p.accumulator_pa = 30e5;
+      p.temperature_c = 60;
+      p.load_mass_kg = 60;
+      break;
+    default:
+      drift.enabled = true;
+      drift.duration_s = 600;
+      p.load_mass_kg = 60;
+      break;
   }
   Actuator plant(p, drift);
   const auto rows = run_p_sine(plant, PRegulator{}, kSine, 600.0, 1e-3);

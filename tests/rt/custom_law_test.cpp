@@ -27,7 +27,6 @@ using control::TickInput;
 struct DeadZoneInverseLaw {
   struct Model {
     std::uint64_t batches = 0;
-    friend bool operator==(const Model&, const Model&) = default;
   };
   struct Sample {
     double y_ref_m;
@@ -109,19 +108,21 @@ TEST(CustomLaw, ALawDefinedOnlyInATestRunsOnTheTwoThreadRuntime) {
   p_only.extend_rad_s = 0.0;
   p_only.retract_rad_s = 0.0;
   const Outcome plain = run_law(p_only, Mode::kLockstep);
-  std::printf("  dead-zone band [%.2f, %.2f] rad/s; RMS error %.3f mm with its inverse, %.3f mm with the P "
-              "regulator alone; %llu snapshots applied in lockstep, %llu in real time (%llu late)\n",
-              dz.lower_rad_s, dz.upper_rad_s, rms_error_mm(lockstep.records), rms_error_mm(plain.records),
-              static_cast<unsigned long long>(lockstep.result.stats.snapshots_applied),
-              static_cast<unsigned long long>(realtime.result.stats.snapshots_applied),
-              static_cast<unsigned long long>(realtime.result.stats.late_snapshots));
+  std::printf(
+      "  dead-zone band [%.2f, %.2f] rad/s; RMS error %.3f mm with its inverse, %.3f mm with the P "
+      "regulator alone; %llu snapshots applied in lockstep, %llu in real time (%llu late)\n",
+      dz.lower_rad_s, dz.upper_rad_s, rms_error_mm(lockstep.records), rms_error_mm(plain.records),
+      static_cast<unsigned long long>(lockstep.result.stats.snapshots_applied),
+      static_cast<unsigned long long>(realtime.result.stats.snapshots_applied),
+      static_cast<unsigned long long>(realtime.result.stats.late_snapshots));
 
   // Every tick ran the law: each record's command is the law's formula on that record's inputs.
   ASSERT_EQ(lockstep.records.size(), kTicks);
   for (std::size_t i = 0; i < lockstep.records.size(); ++i) {
     const auto& r = lockstep.records[i];
     ASSERT_EQ(r.tick, i);
-    const double expected = law.limited(law.gain_rad_s_per_m * (r.sample.y_ref_m - r.sample.y_m) + r.sample.omega_ff_rad_s);
+    const double expected =
+        law.limited(law.gain_rad_s_per_m * (r.sample.y_ref_m - r.sample.y_m) + r.sample.omega_ff_rad_s);
     ASSERT_EQ(r.command.omega_ref_rad_s, expected) << "tick " << i;
     ASSERT_EQ(r.command.mode, CommandMode::kRun);
   }

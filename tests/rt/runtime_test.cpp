@@ -59,7 +59,8 @@ RuntimeConfig config(Mode mode, std::uint64_t ticks, std::uint32_t lag = 200) {
   return c;
 }
 
-Result run_mode(Mode mode, std::uint64_t ticks, std::uint32_t lag = 200, const RecordSink<control::CompensationSample>& sink = {}) {
+Result run_mode(Mode mode, std::uint64_t ticks, std::uint32_t lag = 200,
+                const RecordSink<control::CompensationSample>& sink = {}) {
   Rig rig;
   const CompensationLaw law(CompensationConfig{});
   return run(rig.plant, rig.setpoints, law, empty_compensator(), config(mode, ticks, lag), sink);
@@ -69,13 +70,14 @@ TEST(Runtime, SingleThreadLockstepAndRealtimeGiveTheSameCommands) {
   const Result single = run_mode(Mode::kSingleThread, 4000, 400);
   const Result lockstep = run_mode(Mode::kLockstep, 4000, 400);
   const Result realtime = run_mode(Mode::kRealtime, 4000, 400);
-  std::printf("  single %016llx, lockstep %016llx, realtime %016llx; %llu snapshots applied, realtime: %llu late, "
-              "%llu overruns, wake-up %s\n",
-              static_cast<unsigned long long>(single.command_hash), static_cast<unsigned long long>(lockstep.command_hash),
-              static_cast<unsigned long long>(realtime.command_hash),
-              static_cast<unsigned long long>(single.stats.snapshots_applied),
-              static_cast<unsigned long long>(realtime.stats.late_snapshots),
-              static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str());
+  std::printf(
+      "  single %016llx, lockstep %016llx, realtime %016llx; %llu snapshots applied, realtime: %llu late, "
+      "%llu overruns, wake-up %s\n",
+      static_cast<unsigned long long>(single.command_hash), static_cast<unsigned long long>(lockstep.command_hash),
+      static_cast<unsigned long long>(realtime.command_hash),
+      static_cast<unsigned long long>(single.stats.snapshots_applied),
+      static_cast<unsigned long long>(realtime.stats.late_snapshots),
+      static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str());
   EXPECT_GT(single.stats.snapshots_applied, 15U);  // learning really changed the compensator
   EXPECT_EQ(lockstep.command_hash, single.command_hash);
   EXPECT_EQ(lockstep.stats.snapshots_applied, single.stats.snapshots_applied);
@@ -140,9 +142,10 @@ TEST(Runtime, TenKilohertzIsDeterministicAndRunsInRealTime) {
   const Result single = run_10khz(Mode::kSingleThread);
   const Result lockstep = run_10khz(Mode::kLockstep);
   const Result realtime = run_10khz(Mode::kRealtime);
-  std::printf("  10 kHz real time: %llu ticks in %.3f s, %llu overruns, wake-up %s\n",
-              static_cast<unsigned long long>(realtime.stats.ticks), static_cast<double>(realtime.stats.loop_wall_ns) * 1e-9,
-              static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str());
+  std::printf(
+      "  10 kHz real time: %llu ticks in %.3f s, %llu overruns, wake-up %s\n",
+      static_cast<unsigned long long>(realtime.stats.ticks), static_cast<double>(realtime.stats.loop_wall_ns) * 1e-9,
+      static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str());
   EXPECT_EQ(lockstep.command_hash, single.command_hash);
   EXPECT_EQ(realtime.stats.ticks, 10000U);
   EXPECT_GE(realtime.stats.loop_wall_ns, 990'000'000);  // paced at 100 us, not free-running
@@ -155,7 +158,8 @@ TEST(Runtime, ALearntRuleOutOfBoundsIsRejectedAndCounted) {
   Rig rig;
   CompensationConfig law;
   law.consequent_bound = 1.0;  // the pump speeds it sees are far larger
-  const Result r = run(rig.plant, rig.setpoints, CompensationLaw(law), empty_compensator(), config(Mode::kLockstep, 2000));
+  const Result r =
+      run(rig.plant, rig.setpoints, CompensationLaw(law), empty_compensator(), config(Mode::kLockstep, 2000));
   EXPECT_EQ(r.snapshots_rejected, r.snapshots_published);
   EXPECT_GT(r.snapshots_rejected, 5U);
   EXPECT_EQ(r.final_model, empty_compensator());  // every bad result dropped, the last good kept
@@ -206,13 +210,14 @@ TEST(Runtime, EveryControllerIsDeterministicAcrossModes) {
                         Case{"indirect with P_l", Topology::kIndirect, LearningRule::kMeasuredRelation, true},
                         Case{"direct, feedback error", Topology::kDirect, LearningRule::kFeedbackError, false}}) {
     const bool direct = k.topology == Topology::kDirect;
-    RuleBase model = direct ? RuleBase({Partition::uniform("y_ref", 0.0, 0.25, 9), Partition::uniform("omega", -160, 160, 9),
-                                        Partition::uniform("v", -0.05, 0.05, 9)},
-                                       "y_cmd")
-                     : k.pressure ? RuleBase({Partition::uniform("y_ref", 0.0, 0.25, 7), Partition::uniform("v", -0.05, 0.05, 7),
-                                              Partition::uniform("y", 0.0, 0.25, 7), Partition::uniform("P_l", -2e6, 2e6, 7)},
-                                             "omega")
-                                  : empty_compensator();
+    RuleBase model =
+        direct       ? RuleBase({Partition::uniform("y_ref", 0.0, 0.25, 9), Partition::uniform("omega", -160, 160, 9),
+                                 Partition::uniform("v", -0.05, 0.05, 9)},
+                                "y_cmd")
+        : k.pressure ? RuleBase({Partition::uniform("y_ref", 0.0, 0.25, 7), Partition::uniform("v", -0.05, 0.05, 7),
+                                 Partition::uniform("y", 0.0, 0.25, 7), Partition::uniform("P_l", -2e6, 2e6, 7)},
+                                "omega")
+                     : empty_compensator();
     if (direct) {
       for (std::uint32_t cell = 0; cell < model.cell_count(); ++cell) {
         model.set_rule(cell, model.inputs()[0].centres()[cell % 9], 1.0F);  // g* = y_ref to start

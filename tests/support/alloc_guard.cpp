@@ -35,11 +35,11 @@ bool AllocationGuard::available() noexcept { return true; }
 #if !defined(EHLC_SANITIZED)
 // glibc's internal entry points, so the replacements below can forward to the real allocator.
 extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void __libc_free(void*);
+void* __libc_malloc(std::size_t);                 // NOLINT(bugprone-reserved-identifier): glibc's own name for it
+void* __libc_calloc(std::size_t, std::size_t);    // NOLINT(bugprone-reserved-identifier): glibc's own name for it
+void* __libc_realloc(void*, std::size_t);         // NOLINT(bugprone-reserved-identifier): glibc's own name for it
+void* __libc_memalign(std::size_t, std::size_t);  // NOLINT(bugprone-reserved-identifier): glibc's own name for it
+void __libc_free(void*);                          // NOLINT(bugprone-reserved-identifier): glibc's own name for it
 
 void* malloc(std::size_t n) {
   count();

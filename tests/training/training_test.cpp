@@ -25,8 +25,8 @@ TEST(Training, RecordsEveryReferenceAndExtractsTheThreeModels) {
   EXPECT_DOUBLE_EQ(rows[10000].t_s, 0.0);  // the second run starts from rest at its own start
   ModelOptions options;
   options.sets = 9;
-  for (const ModelKind kind : {ModelKind::kDirect, ModelKind::kInverse, ModelKind::kCompensator,
-                               ModelKind::kCompensatorWithPressure}) {
+  for (const ModelKind kind :
+       {ModelKind::kDirect, ModelKind::kInverse, ModelKind::kCompensator, ModelKind::kCompensatorWithPressure}) {
     ExtractionReport report;
     const RuleBase rb = extract_model(kind, rows, options, &report);
     const std::size_t inputs = kind == ModelKind::kCompensatorWithPressure ? 4 : 3;

@@ -67,7 +67,8 @@ Feedforward CompensationLaw::feedforward_from_rt(const TickInput& in, const Mode
   return {inf.value, inf.null_weight, inf.defined};
 }
 
-LawStep<CompensationSample> CompensationLaw::command_from_rt(const TickInput& in, const Feedforward& ff) const noexcept {
+LawStep<CompensationSample> CompensationLaw::command_from_rt(const TickInput& in,
+                                                             const Feedforward& ff) const noexcept {
   const bool direct = config_.topology == Topology::kDirect;
   const double y_ref = in.setpoint.y_m;
   const double y_cmd = direct && ff.defined ? ff.value : y_ref;
@@ -77,9 +78,9 @@ LawStep<CompensationSample> CompensationLaw::command_from_rt(const TickInput& in
   double command = omega_p + omega_comp;
   command = command > limit ? limit : (command < -limit ? -limit : command);
   const SensorFrame& f = in.frame;
-  return {{command, CommandMode::kRun},
-          {y_ref, y_cmd, f.y_m, f.v_m_s, f.omega_rad_s, f.load_pressure_pa, omega_p, omega_comp, command,
-           ff.null_weight}};
+  return {
+      {command, CommandMode::kRun},
+      {y_ref, y_cmd, f.y_m, f.v_m_s, f.omega_rad_s, f.load_pressure_pa, omega_p, omega_comp, command, ff.null_weight}};
 }
 
 Command CompensationLaw::hold_from_rt(const TickInput& in, const Model& model) const noexcept {
@@ -112,8 +113,7 @@ void CompensationLaw::learn_one(const Sample& s, Model& model) const noexcept {
     // The regulator's output is the model's error at the inputs it was inferred from.
     const std::size_t n = inputs(s.y_ref_m, s.y_m, s.v_m_s, s.omega_rad_s, s.load_pressure_pa, x);
     const double delta = direct ? s.y_ref_m - s.y_m : s.omega_p_rad_s;
-    (void)fuzzy::feedback_error_update(model, std::span<const double>(x.data(), n), delta,
-                                       config_.feedback_error_rate);
+    (void)fuzzy::feedback_error_update(model, std::span<const double>(x.data(), n), delta, config_.feedback_error_rate);
     return;
   }
   if (direct) {

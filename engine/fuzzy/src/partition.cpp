@@ -13,8 +13,7 @@ void check_count(const std::string& name, std::size_t sets) {
   if (sets < kMinSetsPerInput || sets > kMaxSetsPerInput) {
     throw std::invalid_argument("input '" + name + "': " + std::to_string(sets) +
                                 " fuzzy sets requested; the number must be between " +
-                                std::to_string(kMinSetsPerInput) + " and " +
-                                std::to_string(kMaxSetsPerInput));
+                                std::to_string(kMinSetsPerInput) + " and " + std::to_string(kMaxSetsPerInput));
   }
 }
 
@@ -25,11 +24,11 @@ void check_variable_name(const std::string& name, const char* role) {
   for (const char c : name) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
     if (!ok) {
-      throw std::invalid_argument(std::string(role) + " name '" + name +
-                                  "' may contain only letters, digits and '_'");
+      throw std::invalid_argument(std::string(role) + " name '" + name + "' may contain only letters, digits and '_'");
     }
   }
-  if (name.size() > 64) throw std::invalid_argument(std::string(role) + " name '" + name + "' is longer than 64 characters");
+  if (name.size() > 64)
+    throw std::invalid_argument(std::string(role) + " name '" + name + "' is longer than 64 characters");
   if (name.front() >= '0' && name.front() <= '9') {
     throw std::invalid_argument(std::string(role) + " name '" + name + "' must not start with a digit");
   }
@@ -52,8 +51,8 @@ Partition Partition::uniform(std::string name, double min, double max, std::size
     throw std::invalid_argument("input '" + name + "': range bounds must be finite");
   }
   if (!(max > min)) {
-    throw std::invalid_argument("input '" + name + "': range [" + std::to_string(min) + ", " +
-                                std::to_string(max) + "] is empty; max must exceed min");
+    throw std::invalid_argument("input '" + name + "': range [" + std::to_string(min) + ", " + std::to_string(max) +
+                                "] is empty; max must exceed min");
   }
   const double step = (max - min) / static_cast<double>(sets - 1);
   if (!std::isfinite(max - min) || !std::isfinite(static_cast<double>(sets - 1) / (max - min)) || !(step > 0.0)) {
@@ -75,14 +74,14 @@ Partition Partition::from_centres(std::string name, std::vector<double> centres)
     }
     if (k > 0 && !(centres[k] > centres[k - 1])) {
       throw std::invalid_argument("input '" + name + "': centres must increase strictly, but centre " +
-                                  std::to_string(k) + " (" + std::to_string(centres[k]) +
-                                  ") does not exceed centre " + std::to_string(k - 1) + " (" +
-                                  std::to_string(centres[k - 1]) + ")");
+                                  std::to_string(k) + " (" + std::to_string(centres[k]) + ") does not exceed centre " +
+                                  std::to_string(k - 1) + " (" + std::to_string(centres[k - 1]) + ")");
     }
   }
   return Partition(std::move(name), std::move(centres), false);
 }
 
+// [rt-begin] inference, every tick
 Activation Partition::activate_nonuniform(double x) const noexcept {
   if (!(x > centres_.front())) return {0, 0.0};
   if (!(x < max_)) return {last_pair_, 1.0};
@@ -93,6 +92,7 @@ Activation Partition::activate_nonuniform(double x) const noexcept {
   const double frac = (x - centres_[k]) / (centres_[k + 1] - centres_[k]);
   return {k, frac < 1.0 ? frac : 1.0};
 }
+// [rt-end]
 
 double Partition::membership(std::size_t set, double x) const noexcept {
   const std::size_t n = centres_.size();

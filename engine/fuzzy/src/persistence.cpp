@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 #include <sstream>
+#include <system_error>
 
 namespace ehlc::fuzzy {
 namespace {
@@ -138,8 +139,8 @@ RuleBase deserialize(std::span<const std::byte> bytes) {
   for (std::size_t i = 0; i < 8; ++i) (void)r.get<char>("magic");
   const auto version = r.get<std::uint32_t>("format version");
   if (version != kRuleBaseFormatVersion) {
-    throw RuleBaseFormatError("format version " + std::to_string(version) + " is not supported; this build reads version " +
-                              std::to_string(kRuleBaseFormatVersion));
+    throw RuleBaseFormatError("format version " + std::to_string(version) +
+                              " is not supported; this build reads version " + std::to_string(kRuleBaseFormatVersion));
   }
   const auto total = r.get<std::uint64_t>("total size");
   if (bytes.size() < total) {
@@ -239,13 +240,13 @@ void save_rule_base(const RuleBase& rules, const std::filesystem::path& path) {
   std::filesystem::path tmp = path;
   tmp += ".tmp." + std::to_string(::getpid());
   auto fail = [&](const std::string& what) {
-    const std::string reason = std::strerror(errno);
+    const std::string reason = std::generic_category().message(errno);
     std::error_code ignored;
     std::filesystem::remove(tmp, ignored);
     throw std::runtime_error(what + " " + tmp.string() + ": " + reason);
   };
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot write " + tmp.string() + ": " + std::strerror(errno));
+  if (fd < 0) throw std::runtime_error("cannot write " + tmp.string() + ": " + std::generic_category().message(errno));
   std::size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
@@ -278,9 +279,12 @@ void save_rule_base(const RuleBase& rules, const std::filesystem::path& path) {
 
 RuleBase load_rule_base(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open rule base " + path.string() + ": " + std::strerror(errno));
+  if (!in)
+    throw std::runtime_error("cannot open rule base " + path.string() + ": " + std::generic_category().message(errno));
   const std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw std::runtime_error("failed reading rule base " + path.string() + ": " + std::strerror(errno));
+  if (in.bad())
+    throw std::runtime_error("failed reading rule base " + path.string() + ": " +
+                             std::generic_category().message(errno));
   try {
     return deserialize(std::as_bytes(std::span<const char>(raw)));
   } catch (const RuleBaseFormatError& e) {

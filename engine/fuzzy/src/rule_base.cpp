@@ -31,6 +31,7 @@ struct Sums {
   }
 };
 
+// [rt-begin] inference, every tick
 // Sparse inference with the input count known at compile time, so the loops unroll.
 //
 // With the product t-norm, sum_k w_k(x) g_k over the 2^N active corners is the multilinear
@@ -102,6 +103,7 @@ Inference infer_n(const double* x, const Partition* parts, const std::uint32_t* 
   out.value = out.defined ? num[0] / denominator : 0.0;
   return out;
 }
+// [rt-end]
 
 }  // namespace
 
@@ -116,8 +118,8 @@ RuleBase::RuleBase(std::vector<Partition> inputs, std::string output_name, NullP
   for (std::size_t j = 0; j < inputs_.size(); ++j) {
     for (std::size_t i = 0; i < j; ++i) {
       if (inputs_[i].name() == inputs_[j].name()) {
-        throw std::invalid_argument("inputs " + std::to_string(i) + " and " + std::to_string(j) +
-                                    " share the name '" + inputs_[j].name() + "'");
+        throw std::invalid_argument("inputs " + std::to_string(i) + " and " + std::to_string(j) + " share the name '" +
+                                    inputs_[j].name() + "'");
       }
     }
     if (inputs_[j].name() == output_name_) {
@@ -138,6 +140,7 @@ RuleBase::RuleBase(std::vector<Partition> inputs, std::string output_name, NullP
   }
 }
 
+// [rt-begin] inference, every tick
 Inference RuleBase::infer(std::span<const double> x) const noexcept {
   const std::size_t n = inputs_.size();
   if (x.size() < n) return {};
@@ -155,6 +158,7 @@ Inference RuleBase::infer(std::span<const double> x) const noexcept {
     default: return {};
   }
 }
+// [rt-end]
 
 Inference RuleBase::infer_full_grid(std::span<const double> x) const noexcept {
   const std::size_t n = inputs_.size();

@@ -11,13 +11,14 @@ namespace {
 
 constexpr double kGravity = 9.80665;
 constexpr double kAtmosphere = 1.0e5;
-constexpr double kPolytropic = 1.4;     // kappa, adiabatic air
+constexpr double kPolytropic = 1.4;      // kappa, adiabatic air
 constexpr double kVapourGauge = -0.9e5;  // pressures cannot fall below ~0.1 bar absolute
 
 void require(bool ok, const char* name, const char* rule) {
   if (!ok) throw std::invalid_argument(std::string("actuator parameter ") + name + " " + rule);
 }
 
+// [rt-begin] called by step and measure
 double clamp(double v, double lo, double hi) noexcept { return v < lo ? lo : (v > hi ? hi : v); }
 
 // A/D conversion: saturates at +-span, then rounds to span / 2^bits.
@@ -27,6 +28,7 @@ double quantise(double v, unsigned bits, double span) noexcept {
   const double q = span / std::ldexp(1.0, static_cast<int>(bits));
   return std::nearbyint(v / q) * q;
 }
+// [rt-end]
 
 }  // namespace
 
@@ -84,7 +86,8 @@ Actuator::Actuator(const ActuatorParams& p, const ActuatorDrift& drift, const Se
   require(1.0 - p.bulk_modulus_per_k * (p.temperature_c - p.reference_temperature_c) > 0.1, "temperature_c",
           "is so hot that the bulk modulus would vanish");
   require(noise.adc_bits <= 24, "sensors.adc_bits", "must be in [0, 24]");
-  for (const double span : {noise.position_span_m, noise.speed_span_m_s, noise.omega_span_rad_s, noise.pressure_span_pa}) {
+  for (const double span :
+       {noise.position_span_m, noise.speed_span_m_s, noise.omega_span_rad_s, noise.pressure_span_pa}) {
     require(std::isfinite(span) && span > 0, "sensors span", "must be > 0");
   }
   for (const double std : {noise.position_std_m, noise.speed_std_m_s, noise.omega_std_rad_s, noise.pressure_std_pa}) {
@@ -112,6 +115,7 @@ Actuator::Actuator(const ActuatorParams& p, const ActuatorDrift& drift, const Se
   reset(p.stroke_m / 2.0);
 }
 
+// [rt-begin] the simulator runs on the fast thread (io::SimulatedPlant)
 void Actuator::update_conditions() noexcept {
   double accumulator = params_.accumulator_pa;
   double temperature = params_.temperature_c;
@@ -126,12 +130,15 @@ void Actuator::update_conditions() noexcept {
   leak_scale_ = std::exp(params_.viscosity_per_k * dt);  // mu_ref / mu(T)
   oil_modulus_ = params_.oil_bulk_modulus_pa * (1.0 - params_.bulk_modulus_per_k * dt);
 }
+// [rt-end]
 
+// [rt-begin] called by substep
 double Actuator::bulk_modulus(double p_pa) const noexcept {
   const double p_abs = std::max(p_pa + kAtmosphere, 0.05 * kAtmosphere);
   const double air = params_.air_fraction * std::pow(kAtmosphere / p_abs, 1.0 / kPolytropic) / (kPolytropic * p_abs);
   return 1.0 / (1.0 / oil_modulus_ + air);
 }
+// [rt-end]
 
 void Actuator::reset(double x_m) noexcept {
   time_s_ = 0.0;
@@ -152,10 +159,9 @@ void Actuator::reset(double x_m) noexcept {
   stuck_ = true;
 }
 
-double Actuator::net_force_n() const noexcept {
-  return state_[kP1] * area_cap_ - state_[kP2] * area_rod_ - weight_n_;
-}
+double Actuator::net_force_n() const noexcept { return state_[kP1] * area_cap_ - state_[kP2] * area_rod_ - weight_n_; }
 
+// [rt-begin] the simulator's step, on the fast thread
 void Actuator::step(double omega_ref_rad_s, double dt_s) noexcept {
   if (!(dt_s > 0.0)) return;
   const double n = std::ceil(dt_s / params_.substep_s - 1e-9);
@@ -167,7 +173,9 @@ void Actuator::step(double omega_ref_rad_s, double dt_s) noexcept {
     time_s_ += h;
   }
 }
+// [rt-end]
 
+// [rt-begin] called by step
 void Actuator::substep(double omega_ref, double h) noexcept {
   const ActuatorParams& p = params_;
   if (drift_.enabled) update_conditions();
@@ -246,18 +254,21 @@ void Actuator::substep(double omega_ref, double h) noexcept {
   s[kV] = v_next;
   s[kX] = x_next;
 }
+// [rt-end]
 
+// [rt-begin] the simulated sensors, on the fast thread
 SensorSample Actuator::measure() noexcept {
   SensorSample out;
-  const bool noisy = noise_.position_std_m > 0 || noise_.speed_std_m_s > 0 || noise_.omega_std_rad_s > 0 ||
-                     noise_.pressure_std_pa > 0;
+  const bool noisy =
+      noise_.position_std_m > 0 || noise_.speed_std_m_s > 0 || noise_.omega_std_rad_s > 0 || noise_.pressure_std_pa > 0;
   auto noise = [&](double std) { return noisy && std > 0 ? std * rng_.normal() : 0.0; };
   out.y_m = quantise(state_[kX] + noise(noise_.position_std_m), noise_.adc_bits, noise_.position_span_m);
   out.v_m_s = quantise(state_[kV] + noise(noise_.speed_std_m_s), noise_.adc_bits, noise_.speed_span_m_s);
   out.omega_rad_s = quantise(state_[kOmega] + noise(noise_.omega_std_rad_s), noise_.adc_bits, noise_.omega_span_rad_s);
-  out.load_pressure_pa = quantise(state_[kP1] - state_[kP2] + noise(noise_.pressure_std_pa), noise_.adc_bits,
-                                  noise_.pressure_span_pa);
+  out.load_pressure_pa =
+      quantise(state_[kP1] - state_[kP2] + noise(noise_.pressure_std_pa), noise_.adc_bits, noise_.pressure_span_pa);
   return out;
 }
+// [rt-end]
 
 }  // namespace ehlc::plant

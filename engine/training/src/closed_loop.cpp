@@ -7,8 +7,8 @@ namespace ehlc::training {
 using plant::Actuator;
 using plant::SensorSample;
 
-std::vector<TraceRow> run_p_sine(Actuator& plant, const control::PRegulator& regulator, const control::Reference& reference,
-                                 double duration_s, double period_s) {
+std::vector<TraceRow> run_p_sine(Actuator& plant, const control::PRegulator& regulator,
+                                 const control::Reference& reference, double duration_s, double period_s) {
   plant.reset(reference.at(0.0));
   const auto ticks = static_cast<std::size_t>(std::llround(duration_s / period_s));
   std::vector<TraceRow> rows;

@@ -63,7 +63,8 @@ GeneratedData generate(const DatasetSpec& spec) {
       g.inputs(m, j) = rng.uniform(r.min, r.max);
     }
     const double noise = spec.noise_std > 0.0 ? spec.noise_std * rng.normal() : 0.0;
-    g.outputs[m] = dataset_value(spec.function, g.inputs(m, 0), g.inputs(m, 1), g.inputs(m, 2), spec.load_factor) + noise;
+    g.outputs[m] =
+        dataset_value(spec.function, g.inputs(m, 0), g.inputs(m, 1), g.inputs(m, 2), spec.load_factor) + noise;
   }
   return g;
 }

@@ -26,9 +26,9 @@ struct LoopConfig {
 /// tick (activation.h).
 struct LearningSchedule {
   bool learn = true;
-  std::uint64_t learn_from_tick = 0;           ///< batches that end before this are not learnt
-  std::uint32_t batch_ticks = 200;             ///< B
-  std::uint32_t activation_lag_ticks = 200;    ///< L >= 1
+  std::uint64_t learn_from_tick = 0;         ///< batches that end before this are not learnt
+  std::uint32_t batch_ticks = 200;           ///< B
+  std::uint32_t activation_lag_ticks = 200;  ///< L >= 1
 };
 
 /// Real-time settings of the two threads (kRealtime only).

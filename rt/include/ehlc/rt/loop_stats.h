@@ -50,8 +50,8 @@ struct LoopStats {
   std::uint64_t snapshots_applied = 0;  ///< snapshots taken by the fast thread
   std::uint64_t late_snapshots = 0;     ///< applied after their activation tick (deadline misses)
   std::uint64_t max_snapshot_delay_ticks = 0;
-  std::uint64_t lockstep_waits = 0;     ///< ticks at which lockstep waited for the learner
-  std::int64_t loop_wall_ns = 0;        ///< wall time of the fast loop, first tick to last
+  std::uint64_t lockstep_waits = 0;  ///< ticks at which lockstep waited for the learner
+  std::int64_t loop_wall_ns = 0;     ///< wall time of the fast loop, first tick to last
 };
 
 }  // namespace ehlc::rt

@@ -3,18 +3,19 @@
 // still runs, and the report says which settings were not applied and why.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
 namespace ehlc::rt {
 
 struct ThreadRealtimeConfig {
-  bool enabled = false;   ///< false: leave the thread as it is
-  bool fifo = true;       ///< SCHED_FIFO at `priority`; false: keep normal scheduling
-  int priority = 80;      ///< SCHED_FIFO priority (1-99)
-  int cpu = -1;           ///< CPU to pin to; -1 = no pinning
+  bool enabled = false;      ///< false: leave the thread as it is
+  bool fifo = true;          ///< SCHED_FIFO at `priority`; false: keep normal scheduling
+  int priority = 80;         ///< SCHED_FIFO priority (1-99)
+  int cpu = -1;              ///< CPU to pin to; -1 = no pinning
   bool lock_memory = false;  ///< mlockall(MCL_CURRENT | MCL_FUTURE) (process-wide)
-  std::size_t prefault_stack_bytes = 256 * 1024;
+  std::size_t prefault_stack_bytes = std::size_t{256} * 1024;
 };
 
 struct RealtimeReport {

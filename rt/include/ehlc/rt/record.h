@@ -10,10 +10,10 @@ namespace ehlc::rt {
 
 template <typename Sample>
 struct TickRecord {
-  std::uint64_t tick;
-  std::uint64_t model_version;  ///< the snapshot version active at this tick (0: the initial model)
+  std::uint64_t tick = 0;
+  std::uint64_t model_version = 0;  ///< the snapshot version active at this tick (0: the initial model)
   control::Command command;
-  Sample sample;
+  Sample sample{};
 };
 
 }  // namespace ehlc::rt

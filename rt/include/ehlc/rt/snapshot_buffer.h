@@ -67,6 +67,7 @@ class SnapshotBuffer {
   [[nodiscard]] std::uint64_t published() const noexcept { return published_seq_.load(std::memory_order_relaxed); }
 
   // ---- reader side (the fast thread) ----
+  // [rt-begin] the fast thread's side of the exchange
 
   /// The published snapshot the reader has not taken yet, or nullptr. Wait-free.
   [[nodiscard]] const T* peek_from_rt() const noexcept {
@@ -91,6 +92,7 @@ class SnapshotBuffer {
   /// The snapshot the reader holds (the one last taken).
   [[nodiscard]] const T& current_from_rt() const noexcept { return slots_[index_of(taken_seq_)]; }
   [[nodiscard]] std::uint64_t taken_from_rt() const noexcept { return taken_seq_; }
+  // [rt-end]
 
  private:
   static constexpr std::size_t index_of(std::uint64_t seq) noexcept { return static_cast<std::size_t>(seq & 1U); }

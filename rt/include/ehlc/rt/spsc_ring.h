@@ -23,6 +23,7 @@ class SpscRing {
   static_assert(std::is_trivially_copyable_v<T>, "elements are copied by value between threads");
 
  public:
+  // [rt-begin] the fast thread is the producer
   /// Producer only. False (and the overflow counted) when the ring is full. Wait-free.
   bool try_push(const T& value) noexcept {
     const std::uint64_t head = head_.load(std::memory_order_relaxed);  // only the producer writes head_
@@ -39,6 +40,7 @@ class SpscRing {
     head_.store(head + 1, std::memory_order_release);
     return true;
   }
+  // [rt-end]
 
   /// Consumer only. The oldest element, or nothing when empty. Wait-free.
   std::optional<T> try_pop() noexcept {

@@ -48,9 +48,9 @@ struct CompensationConfig {
   std::uint64_t compensate_from_tick = 0;  ///< the P regulator alone before this tick
   PRegulator regulator;
   LearningRule learning_rule = LearningRule::kMeasuredRelation;
-  fuzzy::LearningConfig learning;        ///< kMeasuredRelation
-  double feedback_error_rate = 3.0e-3;   ///< kFeedbackError: rate per sample
-  double consequent_bound = 1000.0;      ///< a learnt rule beyond +-this is refused (model units)
+  fuzzy::LearningConfig learning;       ///< kMeasuredRelation
+  double feedback_error_rate = 3.0e-3;  ///< kFeedbackError: rate per sample
+  double consequent_bound = 1000.0;     ///< a learnt rule beyond +-this is refused (model units)
 };
 
 /// One tick of a compensation law, as the learner and telemetry see it.

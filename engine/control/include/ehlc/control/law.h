@@ -58,18 +58,23 @@ struct LawStep {
   Sample sample;
 };
 
+// clang-format off: clang-format 14 splits `{ e } noexcept -> T` requirements apart
 template <typename L>
-concept ControlLaw =
-    std::copyable<typename L::Model> && std::is_trivially_copyable_v<typename L::Sample> &&
+concept ControlLaw = std::copyable<typename L::Model> && std::is_trivially_copyable_v<typename L::Sample> &&
     requires(const L& law, const TickInput& in, const typename L::Model& model, typename L::Model& learnt,
              const Feedforward& ff, std::span<const typename L::Sample> batch, const SensorFrame& frame) {
-      { law.feedforward_from_rt(in, model) } noexcept -> std::same_as<Feedforward>;
-      { law.command_from_rt(in, ff) } noexcept -> std::same_as<LawStep<typename L::Sample>>;
-      { law.hold_from_rt(in, model) } noexcept -> std::same_as<Command>;
-      { law.frame_valid_from_rt(frame) } noexcept -> std::same_as<bool>;
-      { law.learn(batch, learnt) } -> std::same_as<bool>;
-      law.check(model);
-    };
+  { law.feedforward_from_rt(in, model) }
+  noexcept->std::same_as<Feedforward>;
+  { law.command_from_rt(in, ff) }
+  noexcept->std::same_as<LawStep<typename L::Sample>>;
+  { law.hold_from_rt(in, model) }
+  noexcept->std::same_as<Command>;
+  { law.frame_valid_from_rt(frame) }
+  noexcept->std::same_as<bool>;
+  { law.learn(batch, learnt) } -> std::same_as<bool>;
+  law.check(model);
+};
+// clang-format on
 
 /// Both per-tick steps in a row: what every mode but the serial loop does.
 template <ControlLaw L>

@@ -32,6 +32,7 @@ struct SensorFrame {
   double temperature_c = 0.0;      ///< oil temperature
   std::uint32_t valid = 0;         ///< SensorSignal bits of the values that were measured
 
+  // [rt-begin] the frame check, every tick
   /// Whether every signal of `signals` was measured and is a finite number.
   [[nodiscard]] bool has(std::uint32_t signals) const noexcept {
     if ((valid & signals) != signals) return false;
@@ -41,6 +42,7 @@ struct SensorFrame {
     }
     return true;
   }
+  // [rt-end]
 };
 
 /// What the axis is asked to do at one tick: a position, and its velocity and acceleration

@@ -53,11 +53,11 @@ struct ExtractionOptions {
 };
 
 struct ExtractionReport {
-  std::size_t samples = 0;         ///< rows used
-  std::size_t skipped = 0;         ///< rows with a non-finite value
-  std::size_t rules_created = 0;   ///< cells that were null or interpolated and now hold a learnt rule
-  std::size_t conflicts = 0;       ///< Wang-Mendel: samples landing on a cell that already had a rule
-  std::size_t replaced = 0;        ///< Wang-Mendel: conflicts won by the newer sample
+  std::size_t samples = 0;        ///< rows used
+  std::size_t skipped = 0;        ///< rows with a non-finite value
+  std::size_t rules_created = 0;  ///< cells that were null or interpolated and now hold a learnt rule
+  std::size_t conflicts = 0;      ///< Wang-Mendel: samples landing on a cell that already had a rule
+  std::size_t replaced = 0;       ///< Wang-Mendel: conflicts won by the newer sample
 };
 
 /// Extracts rules from the data into `rules`. Throws std::invalid_argument when the matrix

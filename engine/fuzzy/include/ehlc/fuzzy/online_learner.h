@@ -85,8 +85,9 @@ class OnlineLearner {
 /// Where the model already explains the motion the regulator's output, and so the update,
 /// fades to zero. A null cell is created from what it concluded before plus the step, so a
 /// missing rule is completed without a jump in the output: from 0 under NullPolicy::kAsZero,
-/// from the model's output at x under kExclude (0 where the model concludes nothing). The rule's weight counts the evidence as in OnlineLearner (capped at S_max).
-/// Real-time safe: no allocation, no lock, no exception, at most 2^n cells.
+/// from the model's output at x under kExclude (0 where the model concludes nothing). The rule's weight counts the
+/// evidence as in OnlineLearner (capped at S_max). Real-time safe: no allocation, no lock, no exception, at most 2^n
+/// cells.
 UpdateStats feedback_error_update(RuleBase& rules, std::span<const double> x, double delta, double rate,
                                   double max_weight = kMaxWeightWithoutForgetting) noexcept;
 

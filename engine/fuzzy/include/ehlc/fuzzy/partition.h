@@ -44,6 +44,7 @@ class Partition {
   /// Throws std::invalid_argument naming the first offending centre.
   static Partition from_centres(std::string name, std::vector<double> centres);
 
+  // [rt-begin] inference, every tick
   /// The active pair for x. O(1) and branch-free for uniform partitions, O(log N) otherwise.
   /// A NaN input gives a valid pair and an unspecified membership (the upper edge for uniform
   /// partitions, the lower for others); callers reject NaN first (RuleBase::infer,
@@ -59,6 +60,7 @@ class Partition {
     }
     return activate_nonuniform(x);
   }
+  // [rt-end]
 
   /// Membership of set `set` at x, evaluated directly from the triangle (reference path).
   [[nodiscard]] double membership(std::size_t set, double x) const noexcept;
@@ -77,6 +79,7 @@ class Partition {
  private:
   Partition(std::string name, std::vector<double> centres, bool uniform);
 
+  // [rt-begin] called by activate
   // Clamps a grid coordinate to [0, N-1] without a branch (the compiler does not always turn
   // the ternaries into minsd/maxsd). A NaN becomes N-1, so converting the result to an
   // integer is always defined.
@@ -90,14 +93,15 @@ class Partition {
     return t > 0.0 ? t : 0.0;
 #endif
   }
+  // [rt-end]
   [[nodiscard]] Activation activate_nonuniform(double x) const noexcept;
 
   // The fields activate() reads come first, so they share one cache line.
   bool uniform_ = false;
-  std::uint32_t last_pair_ = 0;    // N - 2: the highest valid `lower`
+  std::uint32_t last_pair_ = 0;  // N - 2: the highest valid `lower`
   double min_ = 0.0;
-  double inv_step_ = 0.0;          // 1 / (c_{k+1} - c_k) for uniform partitions
-  double last_coordinate_ = 0.0;   // N - 1: the grid coordinate of the last centre
+  double inv_step_ = 0.0;         // 1 / (c_{k+1} - c_k) for uniform partitions
+  double last_coordinate_ = 0.0;  // N - 1: the grid coordinate of the last centre
   double max_ = 0.0;
   std::vector<double> centres_;
   std::string name_;

@@ -71,8 +71,8 @@ struct CacheLineAllocator {
   CacheLineAllocator() noexcept = default;
   template <typename U>
   CacheLineAllocator(const CacheLineAllocator<U>&) noexcept {}  // NOLINT(google-explicit-constructor)
-  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{64})); }
-  void deallocate(T* p, std::size_t) noexcept { ::operator delete(p, std::align_val_t{64}); }
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new (n * sizeof(T), std::align_val_t{64})); }
+  void deallocate(T* p, std::size_t) noexcept { ::operator delete (p, std::align_val_t{64}); }
   template <typename U>
   friend bool operator==(const CacheLineAllocator&, const CacheLineAllocator<U>&) noexcept {
     return true;
@@ -98,8 +98,7 @@ class RuleBase {
   /// A rule base with every rule null. Throws std::invalid_argument when the inputs are
   /// empty or more than kMaxInputs, two inputs share a name, the output name is invalid,
   /// or the grid would exceed kMaxCells.
-  RuleBase(std::vector<Partition> inputs, std::string output_name,
-           NullPolicy null_policy = NullPolicy::kExclude);
+  RuleBase(std::vector<Partition> inputs, std::string output_name, NullPolicy null_policy = NullPolicy::kExclude);
 
   /// Sparse inference over the 2^n active cells. x must hold input_count() values; a shorter
   /// span or a NaN value gives an undefined result. Real-time safe: no allocation, no lock.

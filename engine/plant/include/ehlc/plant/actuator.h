@@ -64,41 +64,41 @@ namespace ehlc::plant {
 /// each value is given in scenarios/plant/lab-rig.toml, which holds the same numbers.
 struct ActuatorParams {
   // Motor speed loop
-  double motor_time_constant_s = 0.03;     ///< tau_m
-  double max_speed_rad_s = 157.08;         ///< omega_max, 1500 rpm
-  double max_accel_rad_s2 = 3000.0;        ///< alpha_max, from the torque limit
+  double motor_time_constant_s = 0.03;  ///< tau_m
+  double max_speed_rad_s = 157.08;      ///< omega_max, 1500 rpm
+  double max_accel_rad_s2 = 3000.0;     ///< alpha_max, from the torque limit
   // Pump
-  double displacement_m3_rad = 4.7746e-7;  ///< D: 3 cc/rev
+  double displacement_m3_rad = 4.7746e-7;     ///< D: 3 cc/rev
   double internal_leakage_m3_s_pa = 3.0e-12;  ///< C_i at the reference temperature
   double external_leakage_m3_s_pa = 0.6e-12;  ///< C_e at the reference temperature
   // Cylinder
   double bore_m = 0.040;
   double rod_m = 0.020;
   double stroke_m = 0.250;
-  double dead_volume_cap_m3 = 4.0e-5;      ///< V_01: hose and port volume, cap side
-  double dead_volume_rod_m3 = 4.0e-5;      ///< V_02
+  double dead_volume_cap_m3 = 4.0e-5;  ///< V_01: hose and port volume, cap side
+  double dead_volume_rod_m3 = 4.0e-5;  ///< V_02
   // Load
-  double moving_mass_kg = 150.0;           ///< m_0: piston, rod and the guided carriage
-  double load_mass_kg = 0.0;               ///< m_load
-  double incline_deg = 90.0;               ///< theta: 90 = vertical lift
+  double moving_mass_kg = 150.0;  ///< m_0: piston, rod and the guided carriage
+  double load_mass_kg = 0.0;      ///< m_load
+  double incline_deg = 90.0;      ///< theta: 90 = vertical lift
   // Friction
-  double stiction_n = 300.0;               ///< F_s
-  double coulomb_n = 180.0;                ///< F_c
-  double stribeck_speed_m_s = 0.004;       ///< v_s
-  double viscous_n_s_m = 2000.0;           ///< b at the reference temperature
+  double stiction_n = 300.0;          ///< F_s
+  double coulomb_n = 180.0;           ///< F_c
+  double stribeck_speed_m_s = 0.004;  ///< v_s
+  double viscous_n_s_m = 2000.0;      ///< b at the reference temperature
   // Accumulator and valves
-  double accumulator_pa = 40.0e5;          ///< p_acc
-  double makeup_crack_pa = 0.3e5;          ///< p_crack
-  double makeup_gain_m3_s_pa = 2.0e-10;    ///< K_m, open make-up valve
-  double relief_pa = 120.0e5;              ///< p_relief
-  double relief_gain_m3_s_pa = 2.0e-10;    ///< K_r
+  double accumulator_pa = 40.0e5;        ///< p_acc
+  double makeup_crack_pa = 0.3e5;        ///< p_crack
+  double makeup_gain_m3_s_pa = 2.0e-10;  ///< K_m, open make-up valve
+  double relief_pa = 120.0e5;            ///< p_relief
+  double relief_gain_m3_s_pa = 2.0e-10;  ///< K_r
   // Oil
-  double oil_bulk_modulus_pa = 1.0e9;      ///< beta_oil with hose compliance, reference temperature
-  double bulk_modulus_per_k = 0.006;       ///< k_beta, relative fall per kelvin
-  double air_fraction = 0.01;              ///< eps_air at atmospheric pressure
-  double temperature_c = 25.0;             ///< T
-  double reference_temperature_c = 25.0;   ///< T_ref
-  double viscosity_per_k = 0.03;           ///< k_mu
+  double oil_bulk_modulus_pa = 1.0e9;     ///< beta_oil with hose compliance, reference temperature
+  double bulk_modulus_per_k = 0.006;      ///< k_beta, relative fall per kelvin
+  double air_fraction = 0.01;             ///< eps_air at atmospheric pressure
+  double temperature_c = 25.0;            ///< T
+  double reference_temperature_c = 25.0;  ///< T_ref
+  double viscosity_per_k = 0.03;          ///< k_mu
   // Integration
   double substep_s = 1.0e-4;
 };
@@ -114,9 +114,9 @@ struct ActuatorDrift {
 
 /// What the sensors of Fig. 5 read.
 struct SensorSample {
-  double y_m = 0.0;            ///< piston position
-  double v_m_s = 0.0;          ///< piston speed
-  double omega_rad_s = 0.0;    ///< pump speed
+  double y_m = 0.0;               ///< piston position
+  double v_m_s = 0.0;             ///< piston speed
+  double omega_rad_s = 0.0;       ///< pump speed
   double load_pressure_pa = 0.0;  ///< P_l = p1 - p2
 };
 
@@ -187,8 +187,8 @@ class Actuator {
   double weight_n_ = 0.0;
   double accumulator_pa_ = 0.0;
   double temperature_c_ = 0.0;
-  double leak_scale_ = 1.0;    // mu_ref / mu(T)
-  double oil_modulus_ = 0.0;   // beta_oil(T)
+  double leak_scale_ = 1.0;   // mu_ref / mu(T)
+  double oil_modulus_ = 0.0;  // beta_oil(T)
 };
 
 }  // namespace ehlc::plant

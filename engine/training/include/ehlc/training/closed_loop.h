@@ -30,8 +30,7 @@ struct TraceRow {
 /// The P regulator alone tracking a sine: the actuator starts at rest at the reference's
 /// centre; one row per control period `period_s` for `duration_s`.
 std::vector<TraceRow> run_p_sine(plant::Actuator& plant, const control::PRegulator& regulator,
-                                 const control::Reference& reference,
-                                 double duration_s, double period_s = 1.0e-3);
+                                 const control::Reference& reference, double duration_s, double period_s = 1.0e-3);
 
 /// Net loop integral |sum of v d omega| of the v x omega trajectory over rows with t >= from_s,
 /// in m/s * rad/s: the area the characteristic's loops enclose, counted with their sense of

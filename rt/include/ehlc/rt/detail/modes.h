@@ -94,7 +94,7 @@ ResultOf<Law> run_legacy(PlantIo& plant, SetpointSource& setpoints, const Law& l
   CommandHash hash;
   double c_prev = 0.0;
   double c_cur = 0.0;
-  control::Feedforward applied;  // the extrapolated feedforward held over the cycle
+  control::Feedforward applied;      // the extrapolated feedforward held over the cycle
   control::TickInput cycle_start{};  // what the next feedforward is computed from (one cycle old)
   bool have_cycle_start = false;
   bool had_feedforward = false;

@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# The command streams of every shipped scenario against tests/golden/command_hashes.txt.
+#
+#   check_golden.sh EHLC SOURCE_DIR quick   every scenario at --time-scale 0.05 (every preset)
+#   check_golden.sh EHLC SOURCE_DIR full    `ehlc results` at full length (release): the hashes,
+#                                           and docs/results.md must be what the code measures
+#
+# Any difference fails and names the run: a build that changes one bit of one command (another
+# optimisation level, a sanitizer, a refactoring) is caught.
+set -u
+ehlc=$1
+src=$2
+mode=$3
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+golden="$src/tests/golden/command_hashes.txt"
+scale=$([ "$mode" = full ] && echo 1 || echo 0.05)
+
+if [ "$mode" = full ]; then
+  # From a scratch directory with the scenarios beside it, so the table names the same paths
+  # as docs/results.md.
+  ln -s "$src/scenarios" "$work/scenarios"
+  (cd "$work" && "$ehlc" results --no-plots --table results.md >"$work/log" 2>&1) || {
+    cat "$work/log"; echo "FAIL: ehlc results failed"; exit 1; }
+  runs="$work/out/results"
+else
+  for f in "$src"/scenarios/*.toml; do
+    name=$(basename "$f" .toml)
+    [ "$name" = engine-demo ] && continue
+    "$ehlc" run "$f" --time-scale 0.05 --no-plots --out "$work/runs/$name" >"$work/log" 2>&1 || {
+      cat "$work/log"; echo "FAIL: $name did not run"; exit 1; }
+  done
+  runs="$work/runs"
+fi
+
+/usr/bin/python3 - "$golden" "$scale" "$runs" <<'PY'
+import glob, json, os, sys
+golden, scale, runs = sys.argv[1], sys.argv[2], sys.argv[3]
+expected = {}
+for line in open(golden):
+    parts = line.split()
+    if len(parts) == 3 and not line.startswith("#") and parts[0] == scale:
+        expected[parts[1]] = parts[2]
+measured = {}
+for f in glob.glob(os.path.join(runs, "*", "*", "metrics.json")):
+    run = os.path.relpath(os.path.dirname(f), runs)
+    measured[run] = json.load(open(f))["command_hash"]
+bad = 0
+for run in sorted(set(expected) | set(measured)):
+    e, m = expected.get(run), measured.get(run)
+    if e != m:
+        bad += 1
+        print(f"FAIL: {run} at time scale {scale}: golden {e or '(none)'}, measured {m or '(no run)'}")
+print(f"golden: {len(measured)} runs at time scale {scale}, {bad} different from tests/golden/command_hashes.txt")
+sys.exit(1 if bad or not measured else 0)
+PY
+status=$?
+if [ "$mode" = full ]; then
+  if diff -u "$src/docs/results.md" "$work/results.md" >"$work/diff"; then
+    echo "golden: docs/results.md is what this build measures"
+  else
+    head -40 "$work/diff"
+    echo "FAIL: docs/results.md differs from what this build measures (./setup.sh results rewrites it)"
+    status=1
+  fi
+fi
+exit $status
