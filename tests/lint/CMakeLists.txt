@@ -1,6 +1,7 @@
 # Static checks, as ctest tests labelled `lint`.
 #   every build:  lint.Flags (this build's compiler flags), lint.RealTimeRegions (and its
-#                 self-test), lint.Packages (setup.sh installs everything found below)
+#                 self-test), lint.Layers (which headers each layer includes), lint.Packages
+#                 (setup.sh installs everything found below)
 #   EHLC_LINT:    lint.Format (clang-format) and lint.Tidy (clang-tidy), once per CI run
 find_program(EHLC_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 set(_lint ${CMAKE_CURRENT_SOURCE_DIR})
@@ -12,6 +13,7 @@ endif()
 add_test(NAME lint.Flags COMMAND ${EHLC_PYTHON3} ${_lint}/check_flags.py ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} ${_sanitized})
 add_test(NAME lint.RealTimeRegions COMMAND ${EHLC_PYTHON3} ${_lint}/check_rt_regions.py ${PROJECT_SOURCE_DIR})
 add_test(NAME lint.RealTimeRegionsSelfTest COMMAND ${EHLC_PYTHON3} ${_lint}/check_rt_regions.py --self-test)
+add_test(NAME lint.Layers COMMAND ${EHLC_PYTHON3} ${_lint}/check_layers.py ${PROJECT_SOURCE_DIR})
 
 # What the build, the tests and the lint use, for lint.Packages.
 find_program(EHLC_CYCLICTEST cyclictest PATHS /usr/bin /usr/sbin REQUIRED)  # bench/bench_loop_jitter.cpp
