@@ -15,14 +15,17 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_scenario_file}
 configure_file(embedded_scenarios.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_scenarios.h @ONLY)
 
 ehlc_library(io
-  SOURCES config.cpp engine_demo.cpp plant_config.cpp plant_command.cpp control_command.cpp metrics.cpp
-          experiment.cpp experiment_control.cpp experiment_model.cpp results.cpp plot_script.cpp
-          compensation_runtime.cpp
+  SOURCES config.cpp text_file.cpp plant_config.cpp scenario.cpp engine_demo.cpp
+          experiment.cpp control_spec.cpp experiment_control.cpp experiment_model.cpp experiment_characteristic.cpp
+          progress.cpp metrics.cpp telemetry.cpp results.cpp plant_characterisation.cpp control_driver.cpp
+          model_file.cpp plot_script.cpp compensation_runtime.cpp
   PUBLIC ehlc::rt ehlc::training ehlc::plant ehlc::control ehlc::fuzzy
          tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 target_include_directories(ehlc_io PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
-add_executable(ehlc src/main.cpp)
+# The command line: main.cpp and one file per command, over the library.
+add_executable(ehlc src/cli/main.cpp src/cli/run_command.cpp src/cli/results_command.cpp src/cli/model_command.cpp
+                    src/cli/plant_command.cpp src/cli/control_command.cpp)
 target_include_directories(ehlc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Plot scripts are run from the source tree (EHLC_PLOT_DIR in the environment overrides).
 target_compile_definitions(ehlc PRIVATE EHLC_PLOT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")

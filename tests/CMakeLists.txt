@@ -40,7 +40,7 @@ ehlc_test(training SOURCES training/training_test.cpp LIBS ehlc::training)
 ehlc_test(rt GUARD
   SOURCES rt/activation_test.cpp rt/runtime_test.cpp rt/custom_law_test.cpp rt/snapshot_stress_test.cpp
   LIBS ehlc::rt ehlc::io)
-ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp LIBS ehlc::io)
+ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).
 if(EHLC_SANITIZE STREQUAL "")

@@ -1,3 +1,4 @@
+// The one instantiation of rt::run for control::CompensationLaw (compensation_runtime.h).
 #include "ehlc/io/compensation_runtime.h"
 
 namespace ehlc::rt {

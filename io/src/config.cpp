@@ -1,3 +1,4 @@
+// ConfigTable: strict reading of TOML tables, every error naming the file and the key.
 #include "ehlc/io/config.h"
 
 #include <sstream>
@@ -5,10 +6,12 @@
 namespace ehlc::io {
 namespace {
 
-std::string list(std::initializer_list<const char*> allowed) {
-  std::string s;
-  for (const char* a : allowed) s += (s.empty() ? "'" : ", '") + std::string(a) + "'";
-  return s;
+// Where a name read from a file meets a table's names (value_of, for names from elsewhere).
+std::optional<std::size_t> index_in(std::span<const char* const> names, const std::string& v) {
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (v == names[i]) return i;
+  }
+  return std::nullopt;
 }
 
 template <typename T>
@@ -19,6 +22,12 @@ std::string show(T v) {
 }
 
 }  // namespace
+
+std::string quoted_names(std::span<const char* const> names) {
+  std::string s;
+  for (const char* n : names) s += (s.empty() ? "'" : ", '") + std::string(n) + "'";
+  return s;
+}
 
 ConfigTable::ConfigTable(const toml::table& table, std::string source, std::string path)
     : table_(&table), source_(std::move(source)), path_(std::move(path)) {}
@@ -105,20 +114,13 @@ std::string ConfigTable::name(const std::string& key) const {
   return v;
 }
 
-std::string ConfigTable::choice(const std::string& key, std::initializer_list<const char*> allowed) const {
+std::size_t ConfigTable::pick(const std::string& key, std::span<const char* const> names) const {
   const toml::node& n = require(key);
-  if (!n.is_string()) fail(key, "must be a string, one of " + list(allowed));
-  std::string v = *n.value<std::string>();
-  for (const char* a : allowed) {
-    if (v == a) return v;
-  }
-  fail(key, "= '" + v + "' is not one of " + list(allowed));
-}
-
-std::string ConfigTable::choice_or(const std::string& key, const char* fallback,
-                                   std::initializer_list<const char*> allowed) const {
-  if (!has(key)) return fallback;
-  return choice(key, allowed);
+  if (!n.is_string()) fail(key, "must be a string, one of " + quoted_names(names));
+  const std::string v = *n.value<std::string>();
+  const std::optional<std::size_t> at = index_in(names, v);
+  if (!at) fail(key, "= '" + v + "' is not one of " + quoted_names(names));
+  return *at;
 }
 
 std::vector<std::int64_t> ConfigTable::integers(const std::string& key, std::int64_t min, std::int64_t max) const {
@@ -155,20 +157,19 @@ std::vector<double> ConfigTable::numbers(const std::string& key, double min, dou
   return out;
 }
 
-std::vector<std::string> ConfigTable::choices(const std::string& key, std::initializer_list<const char*> allowed) const {
+std::vector<std::size_t> ConfigTable::pick_each(const std::string& key, std::span<const char* const> names) const {
   const toml::node& n = require(key);
   const toml::array* a = n.as_array();
-  if (a == nullptr || a->empty()) fail(key, "must be a non-empty array of strings, each one of " + list(allowed));
-  std::vector<std::string> out;
+  if (a == nullptr || a->empty()) fail(key, "must be a non-empty array of strings, each one of " + quoted_names(names));
+  std::vector<std::size_t> out;
   for (std::size_t i = 0; i < a->size(); ++i) {
     const toml::node& e = *a->get(i);
     const std::string item = key + "[" + std::to_string(i) + "]";
-    if (!e.is_string()) fail(item, "must be a string, one of " + list(allowed));
+    if (!e.is_string()) fail(item, "must be a string, one of " + quoted_names(names));
     const std::string v = *e.value<std::string>();
-    bool ok = false;
-    for (const char* c : allowed) ok = ok || v == c;
-    if (!ok) fail(item, "= '" + v + "' is not one of " + list(allowed));
-    out.push_back(v);
+    const std::optional<std::size_t> at = index_in(names, v);
+    if (!at) fail(item, "= '" + v + "' is not one of " + quoted_names(names));
+    out.push_back(*at);
   }
   return out;
 }

@@ -1,3 +1,5 @@
+// The parts every experiment shares (experiment_detail.h), and run_experiment, which checks a
+// scenario's [scenario] and hands it to its kind.
 #include "ehlc/io/experiment.h"
 
 #include <fstream>
@@ -5,8 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "experiment_detail.h"
 #include "ehlc/io/plot_script.h"
+#include "experiment_detail.h"
 
 namespace ehlc::io {
 namespace detail {
@@ -39,8 +41,7 @@ PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta, boo
 }
 
 Reference read_reference(const ConfigTable& t, Reference base) {
-  const std::string shape = t.choice_or("shape", control::shape_name(base.shape), {"sine", "triangle"});
-  base.shape = shape == "sine" ? Reference::Shape::kSine : Reference::Shape::kTriangle;
+  base.shape = t.choice_or("shape", base.shape, kShapeNames);
   base.centre_m = t.number_or("centre_m", base.centre_m, 0.0, 10.0);
   base.amplitude_m = t.number_or("amplitude_m", base.amplitude_m, 1e-4, 10.0);
   base.frequency_hz = t.number_or("frequency_hz", base.frequency_hz, 1e-4, 100.0);
@@ -54,27 +55,23 @@ TrainingSpec read_training(const ConfigTable& root) {
   const ConfigTable t = root.table("training");
   s.present = true;
   if (t.has("load_mass_kg")) s.load_mass_kg = t.number("load_mass_kg", 0.0, 10000.0);
-  const auto shapes = t.choices("shapes", {"sine", "triangle"});
+  const std::vector<Reference::Shape> shapes = t.choices("shapes", kShapeNames);
   const auto amplitudes = t.numbers("amplitudes_m", 1e-4, 1.0);
   const auto frequencies = t.numbers("frequencies_hz", 1e-3, 10.0);
   const double centre = t.number_or("centre_m", 0.125, 0.0, 10.0);
-  for (const std::string& shape : shapes) {
+  for (const Reference::Shape shape : shapes) {
     for (const double a : amplitudes) {
-      for (const double f : frequencies) {
-        s.runs.references.push_back(
-            {shape == "sine" ? Reference::Shape::kSine : Reference::Shape::kTriangle, centre, a, f});
-      }
+      for (const double f : frequencies) s.runs.references.push_back({shape, centre, a, f});
     }
   }
   s.runs.seconds_per_reference = t.number("seconds", 0.1, 1e5);
   s.model.sets = static_cast<std::size_t>(t.integer_or("sets", 15, 3, 63));
-  s.model.dense_speeds_near_zero = t.choice_or("speed_sets", "dense-near-zero", {"dense-near-zero", "uniform"}) ==
-                                   "dense-near-zero";
+  s.model.dense_speeds_near_zero =
+      t.choice_or("speed_sets", SpeedSets::kDenseNearZero, kSpeedSetsNames) == SpeedSets::kDenseNearZero;
   s.complete = t.boolean_or("complete", true);
   t.reject_unknown_keys();
   return s;
 }
-
 
 std::string fmt(double v) {
   std::ostringstream s;
@@ -98,15 +95,13 @@ json series(const std::string& column, const std::string& label, double scale, c
   return {{"column", column}, {"label", label}, {"scale", scale}, {"style", style}};
 }
 
-// A progress bar on standard error, only when it is a terminal.
-
 }  // namespace detail
 
 ScenarioMeta read_meta(const ConfigTable& root, std::filesystem::path base_dir) {
   const ConfigTable t = root.table("scenario");
   ScenarioMeta m;
   m.name = t.name("name");
-  m.kind = t.choice("kind", {"engine-demo", "control", "model", "characteristic"});
+  m.kind = t.choice("kind", kScenarioKindNames);
   m.figures = t.text_or("figures", "");
   m.title = t.text_or("title", m.name);
   m.paper = t.text_or("paper", "");
@@ -117,16 +112,20 @@ ScenarioMeta read_meta(const ConfigTable& root, std::filesystem::path base_dir) 
   return m;
 }
 
-nlohmann::json run_experiment(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
+nlohmann::json run_experiment(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o,
+                              std::ostream& out) {
   if (!(o.time_scale > 0.0 && o.time_scale <= 1.0)) throw ConfigError("the time scale must be in (0, 1]");
   (void)root.table("scenario");  // read by read_meta, perhaps through another view of the file
   nlohmann::json j;
-  if (meta.kind == "control") j = detail::run_control(root, meta, o, out);
-  else if (meta.kind == "model") j = detail::run_model(root, meta, o, out);
-  else if (meta.kind == "characteristic") j = detail::run_characteristic(root, meta, o, out);
-  else throw ConfigError(root.source() + ": kind '" + meta.kind + "' is not an experiment");
+  switch (meta.kind) {
+    case ScenarioKind::kControl: j = detail::run_control(root, meta, o, out); break;
+    case ScenarioKind::kModel: j = detail::run_model(root, meta, o, out); break;
+    case ScenarioKind::kCharacteristic: j = detail::run_characteristic(root, meta, o, out); break;
+    case ScenarioKind::kEngineDemo:
+      throw ConfigError(root.source() + ": kind '" + name_of(kScenarioKindNames, meta.kind) + "' is not an experiment");
+  }
   j["scenario"] = meta.name;
-  j["kind"] = meta.kind;
+  j["kind"] = name_of(kScenarioKindNames, meta.kind);
   j["figures"] = meta.figures;
   j["title"] = meta.title;
   j["paper"] = meta.paper;

@@ -1,5 +1,6 @@
-// Internal to the experiments (experiment*.cpp): the parts every kind of scenario shares,
-// reading [plant] and [training], the training stage, figures and JSON output.
+// Internal to the experiments (experiment*.cpp, control_spec.cpp): the parts every kind of
+// scenario shares, reading [plant], [training] and references, the training stage, figures and
+// JSON output, and the entry point of each kind.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -13,15 +14,15 @@
 #include <string>
 #include <vector>
 
-#include "ehlc/io/config.h"
+#include "ehlc/control/reference.h"
 #include "ehlc/fuzzy/completion.h"
 #include "ehlc/fuzzy/persistence.h"
-#include "ehlc/control/reference.h"
+#include "ehlc/io/config.h"
+#include "ehlc/io/experiment.h"
+#include "ehlc/io/plant_config.h"
 #include "ehlc/plant/dead_zone.h"
 #include "ehlc/training/closed_loop.h"
 #include "ehlc/training/training.h"
-#include "ehlc/io/experiment.h"
-#include "ehlc/io/plant_config.h"
 
 namespace ehlc::io::detail {
 
@@ -62,7 +63,6 @@ void plot(const ExperimentOptions& o, const std::filesystem::path& spec);
 json series(const std::string& column, const std::string& label, double scale = 1.0, const char* style = "solid");
 
 /// The training stage of a scenario: the record is made once, each model extracted once.
-
 class Training {
  public:
   Training(const TrainingSpec& spec, const PlantConfig& plant, double time_scale) : spec_(spec), plant_(plant) {
@@ -89,10 +89,10 @@ class Training {
     if (spec_.complete) filled = fuzzy::complete_by_interpolation(rb).filled;
     const double rms = training::model_rms_error(kind, rb, rows());
     summary_["models"][training::model_name(kind)] = {{"cells", rb.cell_count()},
-                                                    {"rules_extracted", report.rules_created},
-                                                    {"null_after_extraction", nulls},
-                                                    {"interpolated", filled},
-                                                    {"rms_fit_on_training", rms}};
+                                                      {"rules_extracted", report.rules_created},
+                                                      {"null_after_extraction", nulls},
+                                                      {"interpolated", filled},
+                                                      {"rms_fit_on_training", rms}};
     return models_.emplace(kind, std::move(rb)).first->second;
   }
 
@@ -108,10 +108,10 @@ class Training {
 
   void save(const std::filesystem::path& dir) const {
     for (const auto& [kind, rb] : models_) {
-      const char* file = kind == training::ModelKind::kDirect                   ? "f.ehlc"
-                         : kind == training::ModelKind::kInverse                ? "g.ehlc"
+      const char* file = kind == training::ModelKind::kDirect                    ? "f.ehlc"
+                         : kind == training::ModelKind::kInverse                 ? "g.ehlc"
                          : kind == training::ModelKind::kCompensatorWithPressure ? "h-pl.ehlc"
-                                                                              : "h.ehlc";
+                                                                                 : "h.ehlc";
       fuzzy::save_rule_base(rb, dir / file);
     }
   }
@@ -136,9 +136,11 @@ class Training {
   json summary_ = json::object();
 };
 
-
+// Each kind of experiment (experiment.h): reads and checks the whole scenario, then, unless
+// o.check_only, runs it into o.out_dir and returns its metrics.
 json run_control(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out);
 json run_model(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out);
-json run_characteristic(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out);
+json run_characteristic(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o,
+                        std::ostream& out);
 
 }  // namespace ehlc::io::detail

@@ -1,3 +1,4 @@
+// compute_metrics: a control run's figures from its records, window by window.
 #include "ehlc/io/metrics.h"
 
 #include <algorithm>
@@ -10,90 +11,129 @@ bool ControlMetrics::stable() const noexcept {
   return omega_oscillation_rad_s < kMaxStableOscillation && saturation_fraction <= kMaxStableSaturation;
 }
 
-ControlMetrics compute_metrics(const std::vector<CompensationRecord>& samples, const RunWindow& w) {
-  const auto per_period =
-      std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(w.reference_period_s / w.period_s)));
-  if (samples.empty()) throw std::invalid_argument("metrics: no samples");
-  const double scale = 100.0 / w.amplitude_m;
-  ControlMetrics m;
-  const std::size_t n = samples.size();
-  const std::size_t periods = n / per_period;
+namespace {
+
+double error_m(const CompensationRecord& r) { return r.sample.y_ref_m - r.sample.y_m; }
+
+// Where the windows of a run lie, in ticks.
+struct Layout {
+  std::size_t per_period = 1;  ///< ticks per reference period
+  std::size_t n = 0;           ///< ticks in the run
+  std::size_t periods = 0;     ///< whole reference periods in the run
+  std::size_t last_from = 0;   ///< the first tick of the steady state
+  double scale = 1.0;          ///< metres of error to % of the amplitude
+};
+
+Layout layout(std::size_t n, const RunWindow& w) {
+  Layout l;
+  l.per_period = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(w.reference_period_s / w.period_s)));
+  l.n = n;
+  l.scale = 100.0 / w.amplitude_m;
+  l.periods = n / l.per_period;
   // The steady-state window: the last N periods, or the whole run when it is shorter.
-  const std::size_t last = std::min<std::size_t>(w.last_periods, periods);
-  const std::size_t last_from = last > 0 ? n - last * per_period : 0;
+  const std::size_t last = std::min<std::size_t>(w.last_periods, l.periods);
+  l.last_from = last > 0 ? n - last * l.per_period : 0;
+  return l;
+}
+
+// The errors over the whole run and the steady state, the dead-zone and saturation shares.
+void error_figures(const std::vector<CompensationRecord>& samples, const RunWindow& w, const Layout& l,
+                   ControlMetrics& m) {
   double sum = 0.0;
   double sum_last = 0.0;
   std::size_t in_band = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double e = samples[i].sample.y_ref_m - samples[i].sample.y_m;
+  for (std::size_t i = 0; i < l.n; ++i) {
+    const double e = error_m(samples[i]);
     sum += e * e;
-    m.max_percent = std::max(m.max_percent, std::abs(e) * scale);
-    if (i >= last_from) {
+    m.max_percent = std::max(m.max_percent, std::abs(e) * l.scale);
+    if (i >= l.last_from) {
       sum_last += e * e;
-      m.max_last_percent = std::max(m.max_last_percent, std::abs(e) * scale);
+      m.max_last_percent = std::max(m.max_last_percent, std::abs(e) * l.scale);
     }
-    if (i >= last_from && std::abs(samples[i].sample.omega_ref_rad_s) >= 0.999 * w.command_limit_rad_s) {
+    if (i >= l.last_from && std::abs(samples[i].sample.omega_ref_rad_s) >= 0.999 * w.command_limit_rad_s) {
       m.saturation_fraction += 1.0;
     }
     in_band += w.dead_zone.contains(samples[i].sample.omega_rad_s) ? 1U : 0U;
   }
-  m.rms_percent = std::sqrt(sum / static_cast<double>(n)) * scale;
-  m.rms_last_percent = std::sqrt(sum_last / static_cast<double>(n - last_from)) * scale;
-  m.dead_zone_fraction = static_cast<double>(in_band) / static_cast<double>(n);
-  m.saturation_fraction /= static_cast<double>(n - last_from);
+  m.rms_percent = std::sqrt(sum / static_cast<double>(l.n)) * l.scale;
+  m.rms_last_percent = std::sqrt(sum_last / static_cast<double>(l.n - l.last_from)) * l.scale;
+  m.dead_zone_fraction = static_cast<double>(in_band) / static_cast<double>(l.n);
+  m.saturation_fraction /= static_cast<double>(l.n - l.last_from);
+}
 
-  for (std::size_t p = 0; p < periods; ++p) {
+std::vector<double> period_rms(const std::vector<CompensationRecord>& samples, const Layout& l) {
+  std::vector<double> rms;
+  for (std::size_t p = 0; p < l.periods; ++p) {
     double s = 0.0;
-    for (std::size_t i = p * per_period; i < (p + 1) * per_period; ++i) {
-      const double e = samples[i].sample.y_ref_m - samples[i].sample.y_m;
+    for (std::size_t i = p * l.per_period; i < (p + 1) * l.per_period; ++i) {
+      const double e = error_m(samples[i]);
       s += e * e;
     }
-    m.period_rms_percent.push_back(std::sqrt(s / static_cast<double>(per_period)) * scale);
+    rms.push_back(std::sqrt(s / static_cast<double>(l.per_period)) * l.scale);
   }
-  // The baseline: the last full period that ends at or before learning starts.
+  return rms;
+}
+
+// The baseline, the first period after learning starts, and how soon the error halves.
+void learning_figures(const std::vector<CompensationRecord>& samples, const RunWindow& w, const Layout& l,
+                      ControlMetrics& m) {
   const std::size_t start = static_cast<std::size_t>(w.learn_from_tick);
-  if (w.learning && start >= per_period) {
-    const std::size_t base_end = start - start % per_period;  // a period boundary
-    double s = 0.0;
-    for (std::size_t i = base_end - per_period; i < base_end && i < n; ++i) {
-      const double e = samples[i].sample.y_ref_m - samples[i].sample.y_m;
-      s += e * e;
-    }
-    m.rms_before_learning_percent = std::sqrt(s / static_cast<double>(per_period)) * scale;
-    // The RMS over one reference period (the error is periodic with it), for windows that lie
-    // wholly after the start, stepped by 100 ms: the first end at which it is at most half the
-    // baseline. It can read no less than one period.
-    std::vector<double> sq(n + 1, 0.0);
-    for (std::size_t i = 0; i < n; ++i) {
-      const double e = samples[i].sample.y_ref_m - samples[i].sample.y_m;
-      sq[i + 1] = sq[i] + e * e;
-    }
-    if (start + per_period <= n) {
-      m.rms_first_period_after_percent =
-          std::sqrt((sq[start + per_period] - sq[start]) / static_cast<double>(per_period)) * scale;
-    }
-    const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(0.1 / w.period_s)));
-    for (std::size_t end = start + per_period; end <= n; end += step) {
-      const double rms = std::sqrt((sq[end] - sq[end - per_period]) / static_cast<double>(per_period)) * scale;
-      if (rms <= 0.5 * m.rms_before_learning_percent) {
-        m.time_to_halve_s = static_cast<double>(end - start) * w.period_s;
-        break;
-      }
+  if (!w.learning || start < l.per_period) return;
+  // The baseline: the last full period that ends at or before learning starts.
+  const std::size_t base_end = start - start % l.per_period;  // a period boundary
+  double s = 0.0;
+  for (std::size_t i = base_end - l.per_period; i < base_end && i < l.n; ++i) {
+    const double e = error_m(samples[i]);
+    s += e * e;
+  }
+  m.rms_before_learning_percent = std::sqrt(s / static_cast<double>(l.per_period)) * l.scale;
+  // The RMS over one reference period (the error is periodic with it), for windows that lie
+  // wholly after the start, stepped by 100 ms: the first end at which it is at most half the
+  // baseline. It can read no less than one period.
+  std::vector<double> sq(l.n + 1, 0.0);
+  for (std::size_t i = 0; i < l.n; ++i) {
+    const double e = error_m(samples[i]);
+    sq[i + 1] = sq[i] + e * e;
+  }
+  const auto window_rms = [&](std::size_t end) {
+    return std::sqrt((sq[end] - sq[end - l.per_period]) / static_cast<double>(l.per_period)) * l.scale;
+  };
+  if (start + l.per_period <= l.n) m.rms_first_period_after_percent = window_rms(start + l.per_period);
+  const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(0.1 / w.period_s)));
+  for (std::size_t end = start + l.per_period; end <= l.n; end += step) {
+    if (window_rms(end) <= 0.5 * m.rms_before_learning_percent) {
+      m.time_to_halve_s = static_cast<double>(end - start) * w.period_s;
+      break;
     }
   }
-  // Oscillation: pump speed about its centred moving mean (prefix sums), over the last periods.
+}
+
+// The pump speed about its centred moving mean (prefix sums), over the steady state.
+double omega_oscillation(const std::vector<CompensationRecord>& samples, const RunWindow& w, const Layout& l) {
   const auto half = static_cast<std::size_t>(std::llround(0.05 / w.period_s));
-  std::vector<double> prefix(n + 1, 0.0);
-  for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + samples[i].sample.omega_rad_s;
+  std::vector<double> prefix(l.n + 1, 0.0);
+  for (std::size_t i = 0; i < l.n; ++i) prefix[i + 1] = prefix[i] + samples[i].sample.omega_rad_s;
   double osc = 0.0;
   std::size_t counted = 0;
-  for (std::size_t i = std::max(last_from, half); i + half < n; ++i) {
+  for (std::size_t i = std::max(l.last_from, half); i + half < l.n; ++i) {
     const double mean = (prefix[i + half + 1] - prefix[i - half]) / static_cast<double>(2 * half + 1);
     const double d = samples[i].sample.omega_rad_s - mean;
     osc += d * d;
     ++counted;
   }
-  m.omega_oscillation_rad_s = counted > 0 ? std::sqrt(osc / static_cast<double>(counted)) : 0.0;
+  return counted > 0 ? std::sqrt(osc / static_cast<double>(counted)) : 0.0;
+}
+
+}  // namespace
+
+ControlMetrics compute_metrics(const std::vector<CompensationRecord>& samples, const RunWindow& w) {
+  if (samples.empty()) throw std::invalid_argument("metrics: no samples");
+  const Layout l = layout(samples.size(), w);
+  ControlMetrics m;
+  error_figures(samples, w, l, m);
+  m.period_rms_percent = period_rms(samples, l);
+  learning_figures(samples, w, l, m);
+  m.omega_oscillation_rad_s = omega_oscillation(samples, w, l);
   return m;
 }
 

@@ -1,9 +1,10 @@
+// Plant files (scenarios/plant/*.toml) into the simulator's parameters, every field required
+// and range-checked, the whole checked for consistency by the simulator itself.
 #include "ehlc/io/plant_config.h"
 
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
+#include "ehlc/io/text_file.h"
 #include "embedded_scenarios.h"
 
 namespace ehlc::io {
@@ -55,14 +56,6 @@ constexpr Field kFields[] = {
     {"integration", "substep_s", &ActuatorParams::substep_s, 1e-6, 1e-3},
 };
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError("cannot open plant file " + path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 }  // namespace
 
 PlantConfig read_plant(const ConfigTable& root) {
@@ -103,7 +96,7 @@ PlantConfig read_plant(const ConfigTable& root) {
 PlantConfig load_plant(const std::string& path) {
   const bool embedded = path.empty();
   const std::string source = embedded ? std::string("embedded plant 'lab-rig'") : path;
-  const std::string text = embedded ? std::string(kDefaultPlant) : read_file(path);
+  const std::string text = embedded ? std::string(kDefaultPlant) : read_text_file(path, "plant file");
   const toml::table doc = ConfigTable::parse(text, source);
   const ConfigTable root(doc, source, "");
   PlantConfig c = read_plant(root);

@@ -1,3 +1,4 @@
+// run_plot_script: a figure script run with the system's Python, its failure named.
 #include "ehlc/io/plot_script.h"
 
 #include <cstdlib>
@@ -17,8 +18,10 @@ std::string quoted(const std::filesystem::path& p) {  // for the shell, single q
 
 void run_plot_script(const std::filesystem::path& script, const std::filesystem::path& argument) {
   const std::string cmd = "/usr/bin/python3 " + quoted(script) + " " + quoted(argument);
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): figures are drawn between runs, when no other thread runs
   if (std::system(cmd.c_str()) != 0) {
-    throw std::runtime_error("plotting failed (" + cmd + "); is python3-matplotlib installed? (./setup.sh installs it)");
+    throw std::runtime_error("plotting failed (" + cmd +
+                             "); is python3-matplotlib installed? (./setup.sh installs it)");
   }
 }
 

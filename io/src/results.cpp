@@ -1,3 +1,6 @@
+// `ehlc results`: every experiment scenario of a directory checked, then run, then the results
+// table written section by section from their metrics: the targets, each experiment beside
+// what the paper reports, and the load pressure as a fourth input.
 #include "ehlc/io/results.h"
 
 #include <algorithm>
@@ -5,20 +8,17 @@
 #include <fstream>
 #include <iomanip>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
+
+#include "ehlc/io/scenario.h"
 
 namespace ehlc::io {
 namespace {
 
 using nlohmann::json;
 
-std::string read_file(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  if (!in) throw ConfigError("cannot open scenario " + p.string());
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+// ---------------------------------------------------------------- formatting
 
 std::string pct(const json& v, int digits = 2) {
   if (!v.is_number()) return "–";
@@ -39,75 +39,93 @@ std::string cell(std::string text) {  // a Markdown table cell
   return text;
 }
 
-std::string model_summary(const json& j) {
-  const std::string e = j.value("experiment", "");
-  if (e == "load-update") {
-    return j["model"].get<std::string>() + " trained at " + num(j["training"]["load_mass_kg"], 0, " kg") + ", tested at " +
-           num(j["test_load_mass_kg"], 0, " kg") + ": " + pct(j["rms_error_before_update_percent"]) +
-           " RMS error (of the half range) before the update, " + pct(j["rms_error_after_update_percent"]) + " after " +
-           std::to_string(j["update_samples"].get<std::size_t>()) + " loaded samples; " +
-           pct(j["rms_error_at_training_load_percent"]) + " at the training load";
-  }
-  if (e == "inverse") {
-    return "g* errs " + pct(j["rms_error_percent"]) + " RMS of the amplitude; " + pct(j["rms_error_in_dead_zone_percent"]) +
-           " while the pump is in the dead-zone, " + pct(j["rms_error_outside_dead_zone_percent"]) + " outside";
-  }
-  if (e == "simulated-direct") {
-    return "f* alone follows y_ref with " + pct(j["rms_error_direct_model_percent"]) + " RMS error (the actuator: " +
-           pct(j["rms_error_actuator_percent"]) + "); g* in series with f*: " + pct(j["rms_error_compensated_percent"]);
-  }
-  return "";
+// ---------------------------------------------------------------- names in the metrics
+
+// A name that run_experiment wrote into metrics.json, read back into its enum.
+template <typename E, std::size_t N>
+E read_name(const json& v, const Named<E> (&names)[N]) {
+  const std::optional<E> e = value_of(names, v.get<std::string>());
+  if (!e) throw std::logic_error("results: '" + v.get<std::string>() + "' is not one of " + quoted_names(names));
+  return *e;
 }
 
-}  // namespace
+// The enums of a run's metrics.json.
+struct RunNames {
+  rt::Mode runtime;
+  control::Topology controller;
+  Learning learning;
+  Target target;
+};
 
-bool run_results(const ResultsOptions& o, std::ostream& out) {
+RunNames names_of(const json& run) {
+  return {read_name(run["runtime"], kRuntimeNames), read_name(run["controller"], kControllerNames),
+          read_name(run["learning"], kLearningNames),
+          run["target"].is_string() ? read_name(run["target"], kTargetNames) : Target::kNone};
+}
+
+ScenarioKind kind_of(const json& result) { return read_name(result["kind"], kScenarioKindNames); }
+
+// ---------------------------------------------------------------- running the scenarios
+
+struct Item {
+  ScenarioDocument doc;
+  ScenarioMeta meta;
+};
+
+std::vector<std::filesystem::path> scenario_files(const std::filesystem::path& dir) {
   std::vector<std::filesystem::path> files;
-  for (const auto& entry : std::filesystem::directory_iterator(o.scenarios_dir)) {
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     if (entry.is_regular_file() && entry.path().extension() == ".toml") files.push_back(entry.path());
   }
   std::sort(files.begin(), files.end());
-  if (files.empty()) throw ConfigError("no scenario files (*.toml) in " + o.scenarios_dir.string());
+  if (files.empty()) throw ConfigError("no scenario files (*.toml) in " + dir.string());
+  return files;
+}
 
-  // Check every file before running any.
-  struct Item {
-    std::filesystem::path path;
-    toml::table doc;
-    ScenarioMeta meta;
-  };
+// Every experiment file, read and checked before any runs (the engine demo is left out: it
+// runs on synthetic data, not one of the paper's experiments).
+std::vector<Item> check_all(const std::vector<std::filesystem::path>& files, const ExperimentOptions& options) {
   std::vector<Item> items;
   for (const auto& f : files) {
-    Item it{f, ConfigTable::parse(read_file(f), f.string()), {}};
-    const ConfigTable root(it.doc, f.string(), "");
-    it.meta = read_meta(root, std::filesystem::absolute(f).parent_path());
-    if (it.meta.kind == "engine-demo") continue;  // synthetic data, not one of the paper's experiments
+    Item it{load_scenario(f), {}};
+    const ConfigTable root(it.doc.table, it.doc.source, "");
+    it.meta = read_meta(root, it.doc.base_dir);
+    if (it.meta.kind == ScenarioKind::kEngineDemo) continue;
     for (const Item& other : items) {
       if (other.meta.name == it.meta.name) {
-        throw ConfigError(f.string() + " and " + other.path.string() + " have the same scenario name '" + it.meta.name +
+        throw ConfigError(it.doc.source + " and " + other.doc.source + " have the same scenario name '" + it.meta.name +
                           "' (their output would share a directory)");
       }
     }
-    ExperimentOptions check = o.experiment;
+    ExperimentOptions check = options;
     check.check_only = true;
     std::ostringstream ignored;
     (void)run_experiment(root, it.meta, check, ignored);
     items.push_back(std::move(it));
   }
+  return items;
+}
 
+std::vector<json> run_all(const std::vector<Item>& items, const ResultsOptions& o, std::ostream& out) {
   std::vector<json> results;
   for (const Item& it : items) {
     ExperimentOptions e = o.experiment;
     e.out_dir = o.out_dir / it.meta.name;
     out << "== " << it.meta.name << "\n";
-    results.push_back(run_experiment(ConfigTable(it.doc, it.path.string(), ""), it.meta, e, out));
-    results.back()["file"] = it.path.string();
+    results.push_back(run_experiment(ConfigTable(it.doc.table, it.doc.source, ""), it.meta, e, out));
+    results.back()["file"] = it.doc.source;
   }
+  return results;
+}
 
-  std::ostringstream md;
+// ---------------------------------------------------------------- the table's sections
+
+void write_introduction(const ResultsOptions& o, std::ostream& md) {
   md << "# Results: the paper's experiments on the simulated actuator\n\n"
      << "Generated by `ehlc results` (`./setup.sh results`), which runs every scenario in `scenarios/` and\n"
      << "rewrites this file; do not edit it by hand. The runs are deterministic: the same file gives the\n"
-     << "same figures on every run (lockstep runtime; checked bit for bit on this build). Errors are the RMS of y_ref - y in %\n"
+     << "same figures on every run (lockstep runtime; checked bit for bit on this build). Errors are the RMS of "
+        "y_ref - y in %\n"
      << "of the reference's amplitude; *steady* means over the last reference periods of the run (3 unless\n"
      << "the scenario says otherwise). Each run's figure, telemetry and metrics are under `" << o.out_dir.string()
      << "/<scenario>/<run>/`. The metrics are defined in `docs/scenarios.md`.\n";
@@ -115,123 +133,176 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
     md << "\n**Quick version: every duration scaled by " << o.experiment.time_scale
        << "; the figures are not the scenarios' own.**\n";
   }
+}
 
-  // Targets.
-  bool all_hold = true;
-  md << "\n## Targets\n\n| Target | The paper | Measured | Run | Holds |\n|---|---|---|---|---|\n";
-  const auto target_row = [&](const char* tag, const char* what, const char* paper, double limit) {
-    bool found = false;
-    for (const json& r : results) {
-      if (!r.contains("runs")) continue;
-      for (const json& run : r["runs"]) {
-        const std::string name = run["name"].get<std::string>();
-        if (!run["target"].is_string() || run["target"] != tag) continue;
-        found = true;
-        const double v = run["rms_error_last_periods_percent"].get<double>();
-        const bool holds = v <= limit;
-        all_hold = all_hold && holds;
-        md << "| " << what << " ≤ " << num(limit, 0, " %") << " | " << paper << " | " << pct(v) << " | "
-           << r["scenario"].get<std::string>() << "/" << name << " | " << (holds ? "yes" : "**no**") << " |\n";
-      }
+// The row of a target on the steady error of the runs tagged with it; false when one of them
+// misses it, or none is tagged.
+bool write_target_row(const std::vector<json>& results, Target target, const char* what, const char* paper,
+                      double limit, std::ostream& md) {
+  bool found = false;
+  bool hold = true;
+  for (const json& r : results) {
+    if (!r.contains("runs")) continue;
+    for (const json& run : r["runs"]) {
+      if (names_of(run).target != target) continue;
+      found = true;
+      const double v = run["rms_error_last_periods_percent"].get<double>();
+      const bool holds = v <= limit;
+      hold = hold && holds;
+      md << "| " << what << " ≤ " << num(limit, 0, " %") << " | " << paper << " | " << pct(v) << " | "
+         << r["scenario"].get<std::string>() << "/" << run["name"].get<std::string>() << " | "
+         << (holds ? "yes" : "**no**") << " |\n";
     }
-    if (!found) {  // a target with no run to show it does not hold
-      all_hold = false;
-      md << "| " << what << " ≤ " << num(limit, 0, " %") << " | " << paper << " | no run is tagged target = \"" << tag
-         << "\" | – | **no** |\n";
-    }
-  };
-  target_row("indirect-with-learning", "Indirect compensation with learning, steady error", "about 2.5 % (Fig. 28)", 1.0);
-  target_row("indirect-without-learning", "Indirect compensation without learning, steady error", "about 5 % (Fig. 27)", 3.0);
-  {
-    double worst = 0.0;
-    std::string worst_run;
-    std::size_t runs = 0;
-    std::size_t unstable = 0;
-    std::size_t legacy_unstable = 0;
-    std::size_t legacy_runs = 0;
-    for (const json& r : results) {
-      if (!r.contains("runs")) continue;
-      for (const json& run : r["runs"]) {
-        const std::string name = run["name"].get<std::string>();
-        if (run["runtime"] == "legacy") {
-          ++legacy_runs;
-          legacy_unstable += run["stable"].get<bool>() ? 0U : 1U;
-          continue;
-        }
-        ++runs;
-        unstable += run["stable"].get<bool>() ? 0U : 1U;
-        if (run["omega_oscillation_rad_s"].get<double>() > worst) {
-          worst = run["omega_oscillation_rad_s"].get<double>();
-          worst_run = r["scenario"].get<std::string>() + "/" + name;
-        }
-      }
-    }
-    all_hold = all_hold && unstable == 0;
-    md << "| No instability on the double-buffer runtime, in any scenario | unstable with its serial cycle (Fig. 19) | "
-       << unstable << " of " << runs << " runs unstable; largest omega oscillation " << num(worst, 2, " rad/s")
-       << " (the serial cycle: " << legacy_unstable << " of " << legacy_runs << " unstable) | " << worst_run << " | "
-       << (unstable == 0 ? "yes" : "**no**") << " |\n";
   }
+  if (!found) {  // a target with no run to show it does not hold
+    md << "| " << what << " ≤ " << num(limit, 0, " %") << " | " << paper << " | no run is tagged target = \""
+       << name_of(kTargetNames, target) << "\" | – | **no** |\n";
+  }
+  return found && hold;
+}
+
+// The row of the stability target: no run on the double-buffer runtime is unstable (the
+// serial cycle's runs are counted apart). False when one is.
+bool write_stability_row(const std::vector<json>& results, std::ostream& md) {
+  double worst = 0.0;
+  std::string worst_run;
+  std::size_t runs = 0;
+  std::size_t unstable = 0;
+  std::size_t legacy_unstable = 0;
+  std::size_t legacy_runs = 0;
+  for (const json& r : results) {
+    if (!r.contains("runs")) continue;
+    for (const json& run : r["runs"]) {
+      const std::size_t fails = run["stable"].get<bool>() ? 0U : 1U;
+      if (names_of(run).runtime == rt::Mode::kLegacy) {
+        ++legacy_runs;
+        legacy_unstable += fails;
+        continue;
+      }
+      ++runs;
+      unstable += fails;
+      if (run["omega_oscillation_rad_s"].get<double>() > worst) {
+        worst = run["omega_oscillation_rad_s"].get<double>();
+        worst_run = r["scenario"].get<std::string>() + "/" + run["name"].get<std::string>();
+      }
+    }
+  }
+  md << "| No instability on the double-buffer runtime, in any scenario | unstable with its serial cycle (Fig. 19) | "
+     << unstable << " of " << runs << " runs unstable; largest omega oscillation " << num(worst, 2, " rad/s")
+     << " (the serial cycle: " << legacy_unstable << " of " << legacy_runs << " unstable) | " << worst_run << " | "
+     << (unstable == 0 ? "yes" : "**no**") << " |\n";
+  return unstable == 0;
+}
+
+// Returns whether every target holds.
+bool write_targets(const std::vector<json>& results, std::ostream& md) {
+  md << "\n## Targets\n\n| Target | The paper | Measured | Run | Holds |\n|---|---|---|---|---|\n";
+  bool all_hold =
+      write_target_row(results, Target::kIndirectWithLearning, "Indirect compensation with learning, steady error",
+                       "about 2.5 % (Fig. 28)", 1.0, md);
+  all_hold = write_target_row(results, Target::kIndirectWithoutLearning,
+                              "Indirect compensation without learning, steady error", "about 5 % (Fig. 27)", 3.0, md) &&
+             all_hold;
+  all_hold = write_stability_row(results, md) && all_hold;
   md << "\nA run is *stable* when, in its steady state, the pump speed's oscillation about its 100 ms moving mean\n"
      << "stays below 5 rad/s and the command sits at the motor's speed limit at most 1 % of the time.\n";
+  return all_hold;
+}
 
-  // Every experiment, with what the paper says.
+std::string model_summary(const json& j) {
+  if (!j.contains("experiment")) return "";
+  switch (read_name(j["experiment"], kModelExperimentNames)) {
+    case ModelExperimentKind::kLoadUpdate:
+      return j["model"].get<std::string>() + " trained at " + num(j["training"]["load_mass_kg"], 0, " kg") +
+             ", tested at " + num(j["test_load_mass_kg"], 0, " kg") + ": " + pct(j["rms_error_before_update_percent"]) +
+             " RMS error (of the half range) before the update, " + pct(j["rms_error_after_update_percent"]) +
+             " after " + std::to_string(j["update_samples"].get<std::size_t>()) + " loaded samples; " +
+             pct(j["rms_error_at_training_load_percent"]) + " at the training load";
+    case ModelExperimentKind::kInverse:
+      return "g* errs " + pct(j["rms_error_percent"]) + " RMS of the amplitude; " +
+             pct(j["rms_error_in_dead_zone_percent"]) + " while the pump is in the dead-zone, " +
+             pct(j["rms_error_outside_dead_zone_percent"]) + " outside";
+    case ModelExperimentKind::kSimulatedDirect:
+      return "f* alone follows y_ref with " + pct(j["rms_error_direct_model_percent"]) +
+             " RMS error (the actuator: " + pct(j["rms_error_actuator_percent"]) +
+             "); g* in series with f*: " + pct(j["rms_error_compensated_percent"]);
+  }
+  return "";
+}
+
+void write_characteristic(const json& r, std::ostream& md) {
+  md << "| Load | Dead-zone (pump speed at rest) | v x omega hysteresis |\n|---|---|---|\n";
+  for (const json& l : r["loads"]) {
+    md << "| " << num(l["load_kg"], 0, " kg") << " | [" << num(l["dead_zone_lower_rad_s"]) << ", "
+       << num(l["dead_zone_upper_rad_s"]) << "] rad/s | " << num(l["hysteresis_area"], 4) << " |\n";
+  }
+  md << "\nDrift (Fig. 30): 60 kg over " << num(r["drift"]["duration_s"], 0, " s") << ", accumulator to "
+     << num(r["drift"]["accumulator_end_pa"].get<double>() / 1e5, 0, " bar") << ", oil to "
+     << num(r["drift"]["temperature_end_c"], 0, " °C") << "; figures `characteristic.png`, `drift.png`.\n";
+}
+
+void write_run_row(const json& run, std::ostream& md) {
+  const std::string name = run["name"].get<std::string>();
+  const std::string label = run["label"].get<std::string>();
+  md << "| " << cell(name + (label.empty() ? "" : ": " + label)) << " (" << run["runtime"].get<std::string>() << ") | "
+     << pct(run["rms_error_last_periods_percent"]) << " | " << pct(run["rms_error_percent"]) << " | "
+     << pct(run["max_error_last_periods_percent"]) << " | "
+     << pct(run.value("rms_error_before_learning_percent", json())) << " | "
+     << pct(run.value("rms_error_first_period_after_percent", json())) << " | " << num(run["time_to_halve_s"], 1, " s")
+     << " | " << num(run["dead_zone_fraction"].get<double>() * 100.0, 1, " %") << " | "
+     << num(run["omega_oscillation_rad_s"], 2, " rad/s") << " | "
+     << num(run["saturation_fraction"].get<double>() * 100.0, 1, " %") << " | "
+     << (run["stable"].get<bool>() ? "yes" : "**no**") << " | " << run["snapshots"]["applied"].get<std::uint64_t>()
+     << " | " << run["deadline_misses"].get<std::uint64_t>() << " |\n";
+}
+
+// The serial cycle beside the same controller, learning the same way, on the double-buffer runtime.
+void write_legacy_comparison(const json& runs, std::ostream& md) {
+  for (const json& legacy : runs) {
+    const RunNames l = names_of(legacy);
+    if (l.runtime != rt::Mode::kLegacy) continue;
+    for (const json& peer : runs) {
+      const RunNames p = names_of(peer);
+      if (p.runtime == rt::Mode::kLegacy || p.controller != l.controller || p.learning != l.learning) continue;
+      md << "\nThe serial cycle against the double-buffer runtime, " << legacy["controller"].get<std::string>()
+         << " compensation: omega oscillation " << num(legacy["omega_oscillation_rad_s"], 2) << " against "
+         << num(peer["omega_oscillation_rad_s"], 2) << " rad/s ("
+         << num(legacy["omega_oscillation_rad_s"].get<double>() / peer["omega_oscillation_rad_s"].get<double>(), 1, "x")
+         << "), steady error " << pct(legacy["rms_error_last_periods_percent"]) << " against "
+         << pct(peer["rms_error_last_periods_percent"]) << ".\n";
+      break;
+    }
+  }
+}
+
+void write_control_runs(const json& r, std::ostream& md) {
+  md << "| Run | Steady error | Whole run | Max (steady) | Before learning (and compensation) | First period after | "
+        "Halved after | Pump in dead-zone | Omega oscillation | Saturated | Stable | Versions applied | Deadline "
+        "misses "
+        "|\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const json& run : r["runs"]) write_run_row(run, md);
+  write_legacy_comparison(r["runs"], md);
+}
+
+// Every experiment, with what the paper says.
+void write_experiments(const std::vector<json>& results, std::ostream& md) {
   md << "\n## Experiments\n";
   for (const json& r : results) {
     md << "\n### Fig. " << r["figures"].get<std::string>() << ": " << r["title"].get<std::string>() << "\n\n"
-       << "`" << r["file"].get<std::string>() << "`. **The paper:** " << r["paper"].get<std::string>()
-       << "\n\n";
+       << "`" << r["file"].get<std::string>() << "`. **The paper:** " << r["paper"].get<std::string>() << "\n\n";
     if (!r["note"].get<std::string>().empty()) md << "**Note:** " << r["note"].get<std::string>() << "\n\n";
-    if (r["kind"] == "model") {
-      md << "**Measured:** " << model_summary(r) << ".\n";
-    } else if (r["kind"] == "characteristic") {
-      md << "| Load | Dead-zone (pump speed at rest) | v x omega hysteresis |\n|---|---|---|\n";
-      for (const json& l : r["loads"]) {
-        md << "| " << num(l["load_kg"], 0, " kg") << " | [" << num(l["dead_zone_lower_rad_s"]) << ", "
-           << num(l["dead_zone_upper_rad_s"]) << "] rad/s | " << num(l["hysteresis_area"], 4) << " |\n";
-      }
-      md << "\nDrift (Fig. 30): 60 kg over " << num(r["drift"]["duration_s"], 0, " s") << ", accumulator to "
-         << num(r["drift"]["accumulator_end_pa"].get<double>() / 1e5, 0, " bar") << ", oil to "
-         << num(r["drift"]["temperature_end_c"], 0, " °C") << "; figures `characteristic.png`, `drift.png`.\n";
-    } else {
-      md << "| Run | Steady error | Whole run | Max (steady) | Before learning (and compensation) | First period after | "
-            "Halved after | Pump in dead-zone | Omega oscillation | Saturated | Stable | Versions applied | Deadline misses |\n"
-         << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-      for (const json& run : r["runs"]) {
-        const std::string name = run["name"].get<std::string>();
-        const std::string label = run["label"].get<std::string>();
-        md << "| " << cell(name + (label.empty() ? "" : ": " + label)) << " (" << run["runtime"].get<std::string>()
-           << ") | " << pct(run["rms_error_last_periods_percent"]) << " | " << pct(run["rms_error_percent"]) << " | "
-           << pct(run["max_error_last_periods_percent"]) << " | " << pct(run.value("rms_error_before_learning_percent", json()))
-           << " | " << pct(run.value("rms_error_first_period_after_percent", json())) << " | "
-           << num(run["time_to_halve_s"], 1, " s") << " | "
-           << num(run["dead_zone_fraction"].get<double>() * 100.0, 1, " %") << " | "
-           << num(run["omega_oscillation_rad_s"], 2, " rad/s") << " | "
-           << num(run["saturation_fraction"].get<double>() * 100.0, 1, " %") << " | "
-           << (run["stable"].get<bool>() ? "yes" : "**no**") << " | " << run["snapshots"]["applied"].get<std::uint64_t>()
-           << " | " << run["deadline_misses"].get<std::uint64_t>() << " |\n";
-      }
-      // The serial cycle beside the same controller on the double-buffer runtime.
-      for (const json& legacy : r["runs"]) {
-        if (legacy["runtime"] != "legacy") continue;
-        for (const json& peer : r["runs"]) {
-          if (peer["runtime"] == "legacy" || peer["controller"] != legacy["controller"] ||
-              peer["learning"] != legacy["learning"]) {
-            continue;
-          }
-          md << "\nThe serial cycle against the double-buffer runtime, " << legacy["controller"].get<std::string>()
-             << " compensation: omega oscillation " << num(legacy["omega_oscillation_rad_s"], 2) << " against "
-             << num(peer["omega_oscillation_rad_s"], 2) << " rad/s ("
-             << num(legacy["omega_oscillation_rad_s"].get<double>() / peer["omega_oscillation_rad_s"].get<double>(), 1, "x")
-             << "), steady error " << pct(legacy["rms_error_last_periods_percent"]) << " against "
-             << pct(peer["rms_error_last_periods_percent"]) << ".\n";
-          break;
-        }
-      }
+    switch (kind_of(r)) {
+      case ScenarioKind::kModel: md << "**Measured:** " << model_summary(r) << ".\n"; break;
+      case ScenarioKind::kCharacteristic: write_characteristic(r, md); break;
+      case ScenarioKind::kControl:
+      case ScenarioKind::kEngineDemo: write_control_runs(r, md); break;
     }
   }
+}
 
-  // P_l as a fourth input.
+// P_l as a fourth input: each scenario that runs indirect compensation with and without it.
+void write_load_pressure(const std::vector<json>& results, std::ostream& md) {
   md << "\n## The load pressure P_l as a fourth input of h*\n\n"
      << "The paper left P_l out of its models and notes that it added to the error under heavy load (end of\n"
      << "§III). Each load-change scenario runs h*(y_ref, v, y) and h*(y_ref, v, y, P_l) side by side.\n\n"
@@ -241,7 +312,7 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
     const json* three = nullptr;
     const json* four = nullptr;
     for (const json& run : r["runs"]) {
-      if (run["controller"] != "indirect") continue;
+      if (names_of(run).controller != control::Topology::kIndirect) continue;
       (run["load_pressure_input"].get<bool>() ? four : three) = &run;
     }
     if (three == nullptr || four == nullptr) continue;
@@ -250,11 +321,26 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
     md << "| " << r["scenario"].get<std::string>() << " | " << pct(a) << " | " << pct(b) << " | "
        << (b < a ? "yes" : "no") << " (" << num(b / a, 2, "x") << ") |\n";
   }
+}
 
-  std::filesystem::create_directories(o.table.parent_path().empty() ? "." : o.table.parent_path());
-  std::ofstream f(o.table);
-  f << md.str();
-  if (!f) throw std::runtime_error("cannot write " + o.table.string());
+void write_table(const std::filesystem::path& table, const std::string& text) {
+  std::filesystem::create_directories(table.parent_path().empty() ? "." : table.parent_path());
+  std::ofstream f(table);
+  f << text;
+  if (!f) throw std::runtime_error("cannot write " + table.string());
+}
+
+}  // namespace
+
+bool run_results(const ResultsOptions& o, std::ostream& out) {
+  const std::vector<Item> items = check_all(scenario_files(o.scenarios_dir), o.experiment);
+  const std::vector<json> results = run_all(items, o, out);
+  std::ostringstream md;
+  write_introduction(o, md);
+  const bool all_hold = write_targets(results, md);
+  write_experiments(results, md);
+  write_load_pressure(results, md);
+  write_table(o.table, md.str());
   out << "wrote " << o.table.string() << (all_hold ? " (every target holds)" : " (a target does NOT hold)") << "\n";
   return all_hold;
 }

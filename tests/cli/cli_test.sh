@@ -80,7 +80,14 @@ check "control, single thread" "$ehlc" control --seconds 4 --mode single-thread 
 [ "$(wc -l <"$work/control.csv")" -eq 4001 ] || { echo "FAIL: telemetry CSV should have 4000 rows"; failures=$((failures + 1)); }
 check "control, real time with the real-time setup" "$ehlc" control --seconds 1 --mode realtime --rt
 grep -q "^wake-up" "$work/out" && grep -q "^rt " "$work/out" || { echo "FAIL: control realtime report"; cat "$work/out"; failures=$((failures + 1)); }
-expect_error "control with a bad mode" "--mode" "$ehlc" control --mode fastest
+expect_error "control with a bad mode" "--mode: 'fastest' is not one of 'lockstep', 'single-thread', 'realtime', 'legacy'" \
+  "$ehlc" control --mode fastest
+sed 's/^controller = "indirect"/controller = "indirect"\nruntime = "fastest"/' "$src/scenarios/fig23-25-incomplete-sine.toml" >"$work/bad-runtime.toml"
+expect_error "bad runtime" "control.runtime = 'fastest' is not one of 'lockstep', 'single-thread', 'realtime', 'legacy'" \
+  "$ehlc" run "$work/bad-runtime.toml" --out "$work/bad-runtime"
+[ -e "$work/bad-runtime" ] && { echo "FAIL: a scenario with a bad runtime wrote output"; failures=$((failures + 1)); }
+check "run help" "$ehlc" run --help
+grep -qF "default: the embedded scenario fig23-25-incomplete-sine" "$work/out" || { echo "FAIL: run --help does not name the default"; cat "$work/out"; failures=$((failures + 1)); }
 
 if [ "$failures" -eq 0 ]; then echo "cli: all checks passed"; fi
 exit "$failures"

@@ -3,8 +3,8 @@
 // escape. Experiments are checked, not run (ExperimentOptions::check_only).
 #include <cstddef>
 #include <cstdint>
-#include <stdexcept>
 #include <sstream>
+#include <stdexcept>
 #include <string_view>
 
 #include "ehlc/io/config.h"
@@ -18,7 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const toml::table doc = ConfigTable::parse(text, "fuzz.toml");
     const ConfigTable root(doc, "fuzz.toml", "");
     const ScenarioMeta meta = read_meta(root, ".");
-    if (meta.kind == "engine-demo") {
+    if (meta.kind == ScenarioKind::kEngineDemo) {
       (void)read_engine_demo(root, "fuzz", 1);
       root.reject_unknown_keys();
     } else {

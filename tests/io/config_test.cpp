@@ -58,12 +58,15 @@ TEST(Config, AcceptsAValidScenarioWithDefaults) {
 
 TEST(Config, NamesTheFileAndKeyOfEveryMistake) {
   EXPECT_EQ(error_of(with("seed = 3", "seed = 3\ncolour = 1")), "t.toml: unknown key 'colour' in [scenario]");
-  EXPECT_EQ(error_of(with("sets = [3, 4, 5]", "sets = [3, 400, 5]")), "t.toml: model.sets[1] = 400 is outside [2, 255]");
+  EXPECT_EQ(error_of(with("sets = [3, 4, 5]", "sets = [3, 400, 5]")),
+            "t.toml: model.sets[1] = 400 is outside [2, 255]");
   EXPECT_EQ(error_of(with("train_samples = 100\n", "")), "t.toml: data.train_samples is missing");
-  EXPECT_EQ(error_of(with("load_factor = 1.2", "load_factor = \"big\"")), "t.toml: online.load_factor must be a number");
+  EXPECT_EQ(error_of(with("load_factor = 1.2", "load_factor = \"big\"")),
+            "t.toml: online.load_factor must be a number");
   EXPECT_EQ(error_of(with("function = \"smooth3\"", "function = \"cubic\"")),
             "t.toml: data.function = 'cubic' is not one of 'pump-inverse', 'smooth3'");
-  EXPECT_EQ(error_of(with("sets = [3, 4, 5]", "sets = [3, 4]")), "t.toml: model.sets must list 3 set counts, one per input");
+  EXPECT_EQ(error_of(with("sets = [3, 4, 5]", "sets = [3, 4]")),
+            "t.toml: model.sets must list 3 set counts, one per input");
   EXPECT_EQ(error_of(with("name = \"demo\"", "name = \"a b\"")),
             "t.toml: scenario.name = 'a b' may contain only letters, digits, '-' and '_'");
   EXPECT_EQ(error_of(kGood + "[extra]\n"), "t.toml: unknown key 'extra' at the top level");
@@ -130,7 +133,8 @@ TEST(PlantConfig, NamesMissingUnknownOutOfRangeAndInconsistentFields) {
   EXPECT_EQ(plant_error(rig), "accepted");
   EXPECT_EQ(plant_error(edit(rig, "stroke_m = 0.250", "stroke_m = 0.250\nlength_m = 1")),
             "rig.toml: unknown key 'length_m' in [cylinder]");
-  EXPECT_EQ(plant_error(edit(rig, "bore_m = 0.040", "bore_m = 9.0")), "rig.toml: cylinder.bore_m = 9 is outside [0.005, 0.5]");
+  EXPECT_EQ(plant_error(edit(rig, "bore_m = 0.040", "bore_m = 9.0")),
+            "rig.toml: cylinder.bore_m = 9 is outside [0.005, 0.5]");
   EXPECT_EQ(plant_error(edit(rig, "stiction_n = 300.0", "")), "rig.toml: friction.stiction_n is missing");
   EXPECT_EQ(plant_error(edit(rig, "rod_m = 0.020", "rod_m = 0.045")),
             "rig.toml: actuator parameter rod_m must be > 0 and smaller than bore_m");

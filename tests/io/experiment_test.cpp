@@ -19,8 +19,8 @@ using nlohmann::json;
 const std::filesystem::path kScenarios = std::filesystem::path(EHLC_SOURCE_DIR) / "scenarios";
 
 std::filesystem::path scratch(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("ehlc-experiment-test-" + std::to_string(::getpid()) + "-" + name);
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("ehlc-experiment-test-" + std::to_string(::getpid()) + "-" + name);
   std::filesystem::remove_all(dir);
   return dir;
 }
@@ -97,7 +97,8 @@ TEST(Experiments, IndirectCompensationWithLearningBeatsThePRegulatorTwentyFold) 
 TEST(Experiments, TheTargetsHold) {
   const double with = steady(run_of(scenario("fig28-indirect-learning"), "measured"));
   const double without = steady(run_of(scenario("fig27-indirect-no-learning"), "run"));
-  std::printf("indirect compensation: %.2f %% with learning (target 1 %%), %.2f %% without (target 3 %%)\n", with, without);
+  std::printf("indirect compensation: %.2f %% with learning (target 1 %%), %.2f %% without (target 3 %%)\n", with,
+              without);
   EXPECT_LE(with, 1.0);
   EXPECT_LE(without, 3.0);
 }
@@ -107,20 +108,23 @@ TEST(Experiments, TheMeasuredRelationLearnsBetterThanFeedbackError) {
   const json& s = scenario("fig28-indirect-learning");
   const double measured = steady(run_of(s, "measured"));
   const double fel = steady(run_of(s, "feedback-error"));
-  std::printf("indirect compensation, steady error: measured relation %.2f %%, feedback-error learning %.2f %%\n", measured,
-              fel);
+  std::printf("indirect compensation, steady error: measured relation %.2f %%, feedback-error learning %.2f %%\n",
+              measured, fel);
   EXPECT_LT(measured, fel);
 }
 
 TEST(Experiments, TheSerialCycleOscillatesMoreThanTheDoubleBuffer) {
   const json& s = scenario("fig19-legacy-instability");
-  for (const auto& [legacy, buffered] : {std::pair{"legacy", "double-buffer"}, {"direct-legacy", "direct-double-buffer"}}) {
+  for (const auto& [legacy, buffered] :
+       {std::pair{"legacy", "double-buffer"}, {"direct-legacy", "direct-double-buffer"}}) {
     const json& a = run_of(s, legacy);
     const json& b = run_of(s, buffered);
     const double ratio = a["omega_oscillation_rad_s"].get<double>() / b["omega_oscillation_rad_s"].get<double>();
-    std::printf("%s: omega oscillation %.2f rad/s against %.2f on the double buffer (%.1fx), steady error %.1f %% against %.2f %%\n",
-                legacy, a["omega_oscillation_rad_s"].get<double>(), b["omega_oscillation_rad_s"].get<double>(), ratio,
-                steady(a), steady(b));
+    std::printf(
+        "%s: omega oscillation %.2f rad/s against %.2f on the double buffer (%.1fx), steady error %.1f %% against %.2f "
+        "%%\n",
+        legacy, a["omega_oscillation_rad_s"].get<double>(), b["omega_oscillation_rad_s"].get<double>(), ratio,
+        steady(a), steady(b));
     EXPECT_GT(ratio, 10.0);
     EXPECT_FALSE(a["stable"].get<bool>());
     EXPECT_TRUE(b["stable"].get<bool>());
@@ -145,8 +149,8 @@ TEST(Experiments, DirectCompensationWithLearningLowersTheError) {
   const double p_only = steady(run_of(s, "p-only"));
   const double fixed = steady(run_of(s, "no-learning"));
   const double learning = steady(run_of(s, "learning"));
-  std::printf("direct compensation, steady error: P alone %.2f %%, no learning %.2f %%, learning %.2f %%\n", p_only, fixed,
-              learning);
+  std::printf("direct compensation, steady error: P alone %.2f %%, no learning %.2f %%, learning %.2f %%\n", p_only,
+              fixed, learning);
   EXPECT_LT(fixed, p_only / 4.0);
   EXPECT_LT(learning, fixed);
 }
@@ -159,9 +163,10 @@ TEST(Experiments, DirectCompensationLearningTheMeasuredRelationBecomesUnstable) 
   const json s = run_text(text, "measured.toml");
   const json& learning = run_of(s, "learning");
   const json& fixed = run_of(s, "no-learning");
-  std::printf("direct compensation learning the measured relation: steady error %.2f %% (without learning %.2f %%), "
-              "saturated %.1f %% of the time\n",
-              steady(learning), steady(fixed), 100.0 * learning["saturation_fraction"].get<double>());
+  std::printf(
+      "direct compensation learning the measured relation: steady error %.2f %% (without learning %.2f %%), "
+      "saturated %.1f %% of the time\n",
+      steady(learning), steady(fixed), 100.0 * learning["saturation_fraction"].get<double>());
   EXPECT_FALSE(learning["stable"].get<bool>());
   EXPECT_GT(steady(learning), 4.0 * steady(fixed));
 }
@@ -257,25 +262,29 @@ TEST(ExperimentInput, BadScenariosAreRefusedByName) {
   EXPECT_EQ(error_of(t), "bad.toml: training.amplitudes_m[1] = -1 is outside [0.0001, 1]");
   t = kControl;
   t.erase(t.find("[training]"), t.find("[control]") - t.find("[training]"));
-  EXPECT_EQ(error_of(t), "bad.toml: variant 'run': it compensates, but there is no [training] (the model and its "
-                         "partitions come from it)");
+  EXPECT_EQ(error_of(t),
+            "bad.toml: variant 'run': it compensates, but there is no [training] (the model and its "
+            "partitions come from it)");
   t = kControl + "[[variant]]\nname = \"a\"\n[[variant]]\nname = \"a\"\n";
   EXPECT_EQ(error_of(t), "bad.toml: two variants are named 'a'");
   t = kControl + "compensate_from_s = 5.0\n";
-  EXPECT_EQ(error_of(t), "bad.toml: variant 'run': compensate_from_s = 5 is not before the end of the run (seconds = 0.5)");
+  EXPECT_EQ(error_of(t),
+            "bad.toml: variant 'run': compensate_from_s = 5 is not before the end of the run (seconds = 0.5)");
   t = kControl + "reference = { shape = \"square\" }\n";
   EXPECT_EQ(error_of(t), "bad.toml: control.reference.shape = 'square' is not one of 'sine', 'triangle'");
   t = kControl;
   t.replace(t.find("seconds = 0.5"), 13, "seconds = 0.3");
-  EXPECT_EQ(error_of(t), "bad.toml: variant 'run': seconds = 0.3 gives 300 ticks, fewer than one learning batch plus its "
-                         "activation lag (400)");
+  EXPECT_EQ(error_of(t),
+            "bad.toml: variant 'run': seconds = 0.3 gives 300 ticks, fewer than one learning batch plus its "
+            "activation lag (400)");
   EXPECT_EQ(error_of(kControl + "learn_from_s = 0.2\n"),
             "bad.toml: variant 'run': learn_from_s = 0.2 leaves less than one learning batch plus its lag before the "
             "end of the run (seconds = 0.5): nothing would be learnt");
   t = kControl;
   t.replace(t.find("controller = \"indirect\""), 23, "controller = \"direct\"\nload_pressure_input = true");
-  EXPECT_EQ(error_of(t), "bad.toml: variant 'run': load_pressure_input is for indirect compensation; g*(y_ref, omega, v) "
-                         "has no P_l");
+  EXPECT_EQ(error_of(t),
+            "bad.toml: variant 'run': load_pressure_input is for indirect compensation; g*(y_ref, omega, v) "
+            "has no P_l");
   EXPECT_EQ(error_of("[scenario]\nname = \"c\"\nkind = \"characteristic\"\n[plant]\ndrift = true\n"),
             "bad.toml: unknown key 'drift' in [plant]");
   EXPECT_EQ(error_of(kControl + "[plant]\nparams = \"no-such-rig.toml\"\n").rfind("cannot open", 0), 0U)
@@ -283,13 +292,15 @@ TEST(ExperimentInput, BadScenariosAreRefusedByName) {
 }
 
 TEST(ExperimentInput, AShortScenarioRunsAndWritesItsFiles) {
-  const toml::table doc = ConfigTable::parse(kControl + "[[variant]]\nname = \"p\"\ncontroller = \"p-only\"\n[[variant]]\nname = \"c\"\n", "ok.toml");
+  const toml::table doc = ConfigTable::parse(
+      kControl + "[[variant]]\nname = \"p\"\ncontroller = \"p-only\"\n[[variant]]\nname = \"c\"\n", "ok.toml");
   const ConfigTable root(doc, "ok.toml", "");
   const ScenarioMeta meta = read_meta(root, kScenarios);
   const ExperimentOptions o = quiet("ok");
   std::ostringstream out;
   const json j = run_experiment(root, meta, o, out);
-  for (const char* f : {"metrics.json", "h.ehlc", "p/telemetry.csv", "p/metrics.json", "p/figure.json", "c/telemetry.csv"}) {
+  for (const char* f :
+       {"metrics.json", "h.ehlc", "p/telemetry.csv", "p/metrics.json", "p/figure.json", "c/telemetry.csv"}) {
     EXPECT_TRUE(std::filesystem::exists(o.out_dir / f)) << f;
   }
   // Telemetry: a header and one row per 10 ticks (0.5 s at 1 kHz).

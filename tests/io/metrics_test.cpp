@@ -61,8 +61,8 @@ TEST(Metrics, TheHalvingTimeCountsFromTheStartOfLearning) {
 TEST(Metrics, DeadZoneSaturationAndOscillation) {
   std::vector<CompensationRecord> s;
   for (std::uint64_t t = 0; t < 4000; ++t) {
-    const double omega = t % 4 == 0 ? 0.0 : 30.0;                      // a quarter inside [-5, 8]
-    const double command = t >= 3000 && t < 3100 ? 157.08 : 30.0;       // 5 % of the last 2000 ticks
+    const double omega = t % 4 == 0 ? 0.0 : 30.0;                  // a quarter inside [-5, 8]
+    const double command = t >= 3000 && t < 3100 ? 157.08 : 30.0;  // 5 % of the last 2000 ticks
     s.push_back(sample(t, 0.0, omega, command));
   }
   const ControlMetrics m = compute_metrics(s, window());

@@ -18,12 +18,6 @@ constexpr double kPositionGain = 200.0;
 
 }  // namespace
 
-Dataset parse_dataset(std::string_view name) {
-  if (name == "smooth3") return Dataset::kSmooth3;
-  if (name == "pump-inverse") return Dataset::kPumpInverse;
-  throw std::invalid_argument("unknown data set '" + std::string(name) + "' (known: smooth3, pump-inverse)");
-}
-
 std::string_view dataset_name(Dataset d) noexcept { return d == Dataset::kSmooth3 ? "smooth3" : "pump-inverse"; }
 
 std::array<std::string_view, 3> dataset_inputs(Dataset d) noexcept {

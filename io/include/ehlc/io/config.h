@@ -1,19 +1,66 @@
 // Reading TOML configuration with strict validation: every key is checked for type and
 // range, a missing required key or an unknown key is an error, and every message names the
 // file and the key's path, e.g. "engine-demo.toml: model.sets[1] = 300 is outside [2, 255]".
+// A key that names one of an enum's values is read with that enum's name table (names.h), so
+// the string becomes the enum here, once, and its error lists the valid names.
 #pragma once
 
 #include <toml++/toml.h>
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
-#include <initializer_list>
 #include <optional>
 #include <set>
+#include <span>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace ehlc::io {
+
+/// One value of an enum and the name that files, the command line and metrics.json give it.
+/// An enum's names form a table, `const Named<E> names[]`, in the order errors list them.
+template <typename E>
+struct Named {
+  const char* name;
+  E value;
+};
+
+/// The value called `name` in `names`, if there is one.
+template <typename E, std::size_t N>
+constexpr std::optional<E> value_of(const Named<E> (&names)[N], std::string_view name) noexcept {
+  for (const Named<E>& n : names) {
+    if (name == n.name) return n.value;
+  }
+  return std::nullopt;
+}
+
+/// The name of `value` in `names` ("?" if the table lacks it; tests/io/names_test.cpp checks
+/// that every table names each value once).
+template <typename E, std::size_t N>
+constexpr const char* name_of(const Named<E> (&names)[N], E value) noexcept {
+  for (const Named<E>& n : names) {
+    if (n.value == value) return n.name;
+  }
+  return "?";
+}
+
+/// The names of a table, in its order.
+template <typename E, std::size_t N>
+constexpr std::array<const char*, N> names_in(const Named<E> (&names)[N]) noexcept {
+  std::array<const char*, N> list{};
+  for (std::size_t i = 0; i < N; ++i) list[i] = names[i].name;
+  return list;
+}
+
+/// "'a', 'b', 'c'": names for a message.
+std::string quoted_names(std::span<const char* const> names);
+template <typename E, std::size_t N>
+std::string quoted_names(const Named<E> (&names)[N]) {
+  return quoted_names(names_in(names));
+}
 
 /// A configuration that cannot be used; what() says where and why.
 class ConfigError : public std::runtime_error {
@@ -38,13 +85,25 @@ class ConfigTable {
   bool boolean_or(const std::string& key, bool fallback) const;
   /// A non-empty string of letters, digits, '-' and '_' (a name that can become a file name).
   std::string name(const std::string& key) const;
-  std::string choice(const std::string& key, std::initializer_list<const char*> allowed) const;
-  std::string choice_or(const std::string& key, const char* fallback, std::initializer_list<const char*> allowed) const;
+  /// One of the names of `names`, as its value; otherwise "KEY = 'x' is not one of 'a', 'b'".
+  template <typename E, std::size_t N>
+  E choice(const std::string& key, const Named<E> (&names)[N]) const {
+    return names[pick(key, names_in(names))].value;
+  }
+  template <typename E, std::size_t N>
+  E choice_or(const std::string& key, E fallback, const Named<E> (&names)[N]) const {
+    return has(key) ? choice(key, names) : fallback;
+  }
   std::vector<std::int64_t> integers(const std::string& key, std::int64_t min, std::int64_t max) const;
   /// A non-empty array of numbers, each in [min, max].
   std::vector<double> numbers(const std::string& key, double min, double max) const;
-  /// A non-empty array of strings, each one of `allowed`.
-  std::vector<std::string> choices(const std::string& key, std::initializer_list<const char*> allowed) const;
+  /// A non-empty array of strings, each one of the names of `names`, as their values.
+  template <typename E, std::size_t N>
+  std::vector<E> choices(const std::string& key, const Named<E> (&names)[N]) const {
+    std::vector<E> out;
+    for (const std::size_t i : pick_each(key, names_in(names))) out.push_back(names[i].value);
+    return out;
+  }
   /// Any string (empty allowed).
   std::string text_or(const std::string& key, const std::string& fallback) const;
   /// An array of tables ([[key]]); empty when the key is absent.
@@ -58,6 +117,10 @@ class ConfigTable {
 
  private:
   const toml::node& require(const std::string& key) const;
+  /// The index in `names` of the string at `key`.
+  std::size_t pick(const std::string& key, std::span<const char* const> names) const;
+  /// The index in `names` of each string of the array at `key`.
+  std::vector<std::size_t> pick_each(const std::string& key, std::span<const char* const> names) const;
   [[noreturn]] void fail(const std::string& key, const std::string& message) const;
 
   const toml::table* table_;

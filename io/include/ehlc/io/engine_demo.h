@@ -6,11 +6,11 @@
 #include <iosfwd>
 #include <string>
 
-#include "ehlc/io/config.h"
-#include "ehlc/training/datasets.h"
 #include "ehlc/fuzzy/extraction.h"
 #include "ehlc/fuzzy/online_learner.h"
 #include "ehlc/fuzzy/rule_base.h"
+#include "ehlc/io/config.h"
+#include "ehlc/training/datasets.h"
 
 namespace ehlc::io {
 

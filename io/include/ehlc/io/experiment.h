@@ -18,17 +18,18 @@
 #include <string>
 
 #include "ehlc/io/config.h"
+#include "ehlc/io/names.h"
 
 namespace ehlc::io {
 
 /// The [scenario] table, common to every kind.
 struct ScenarioMeta {
   std::string name;
-  std::string kind;
+  ScenarioKind kind = ScenarioKind::kControl;
   std::string figures;  ///< the paper's figures it reproduces, e.g. "23-25"
   std::string title;
-  std::string paper;    ///< what the paper reports, in words
-  std::string note;     ///< where this run departs from the paper, and why
+  std::string paper;  ///< what the paper reports, in words
+  std::string note;   ///< where this run departs from the paper, and why
   std::uint64_t seed = 1;
   std::filesystem::path base_dir;  ///< relative paths in the file are resolved here
 };
@@ -48,10 +49,10 @@ struct ExperimentOptions {
   bool check_only = false;       ///< read and check the whole file, run nothing, write nothing
 };
 
-/// Runs a scenario of kind control, model or characteristic: validates the whole file first
-/// (throws ConfigError naming the key, before anything is written), then writes into
-/// options.out_dir and prints a report. Returns the scenario's metrics, also written to
-/// out_dir/metrics.json.
+/// Runs a scenario of kind control, model or characteristic (an engine demo is a ConfigError):
+/// validates the whole file first (throws ConfigError naming the key, before anything is
+/// written), then writes into options.out_dir and prints a report. Returns the scenario's
+/// metrics, also written to out_dir/metrics.json.
 nlohmann::json run_experiment(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& options,
                               std::ostream& out);
 

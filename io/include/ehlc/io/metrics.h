@@ -12,22 +12,22 @@
 namespace ehlc::io {
 
 struct RunWindow {
-  double period_s = 1.0e-3;           ///< control period
-  double reference_period_s = 10.0;   ///< one period of the reference
-  double amplitude_m = 0.05;          ///< the reference's amplitude, the normalisation
+  double period_s = 1.0e-3;          ///< control period
+  double reference_period_s = 10.0;  ///< one period of the reference
+  double amplitude_m = 0.05;         ///< the reference's amplitude, the normalisation
   /// When learning starts, or compensation if that starts later: the halving time counts from here.
   std::uint64_t learn_from_tick = 0;
-  bool learning = false;              ///< whether learning runs at all
-  std::uint32_t last_periods = 3;     ///< the steady state: the run's last N reference periods
-  plant::DeadZone dead_zone;         ///< the plant's static dead-zone band
+  bool learning = false;                ///< whether learning runs at all
+  std::uint32_t last_periods = 3;       ///< the steady state: the run's last N reference periods
+  plant::DeadZone dead_zone;            ///< the plant's static dead-zone band
   double command_limit_rad_s = 157.08;  ///< the regulator's output limit
 };
 
 struct ControlMetrics {
-  double rms_percent = 0.0;           ///< RMS of y_ref - y over the whole run
-  double rms_last_percent = 0.0;      ///< ... over the last N periods (the steady state)
-  double max_last_percent = 0.0;      ///< max |y_ref - y| over the last N periods
-  double max_percent = 0.0;           ///< ... over the whole run
+  double rms_percent = 0.0;       ///< RMS of y_ref - y over the whole run
+  double rms_last_percent = 0.0;  ///< ... over the last N periods (the steady state)
+  double max_last_percent = 0.0;  ///< max |y_ref - y| over the last N periods
+  double max_percent = 0.0;       ///< ... over the whole run
   /// Over the last full reference period that ends before learn_from_tick; 0 when there is
   /// none (learning from within the first period, or no learning).
   double rms_before_learning_percent = 0.0;
@@ -39,7 +39,7 @@ struct ControlMetrics {
   /// RMS error over the first reference period after learn_from_tick: how far the error has
   /// fallen one period in (0 when the run ends sooner, or without a baseline).
   double rms_first_period_after_percent = 0.0;
-  double dead_zone_fraction = 0.0;    ///< share of ticks with the pump speed inside the dead-zone
+  double dead_zone_fraction = 0.0;  ///< share of ticks with the pump speed inside the dead-zone
   /// RMS of the pump speed about its 100 ms centred moving mean over the last N periods: the
   /// oscillation that the reference (0.1 Hz) does not explain; large when the loop rings.
   double omega_oscillation_rad_s = 0.0;

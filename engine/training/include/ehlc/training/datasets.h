@@ -47,8 +47,6 @@ struct GeneratedData {
   Eigen::VectorXd outputs;
 };
 
-/// Parses "smooth3" or "pump-inverse"; throws std::invalid_argument listing the names.
-Dataset parse_dataset(std::string_view name);
 std::string_view dataset_name(Dataset d) noexcept;
 /// Input names and ranges of a data set (3 inputs for both).
 std::array<std::string_view, 3> dataset_inputs(Dataset d) noexcept;

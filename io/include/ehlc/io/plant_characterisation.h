@@ -1,4 +1,6 @@
-// `ehlc plant`: runs the simulated actuator's characterisation experiments and draws them.
+// The simulated actuator's characterisation (`ehlc plant`, and scenarios of kind
+// "characteristic"): the static dead-zone and the v x omega characteristic at four loads, the
+// drift, a P-only sine run, as CSV data and figures.
 #pragma once
 
 #include <filesystem>
@@ -8,7 +10,7 @@
 
 namespace ehlc::io {
 
-struct PlantCommandOptions {
+struct CharacterisationOptions {
   std::filesystem::path out_dir;
   std::filesystem::path plot_script;  ///< io/plots/plant_figures.py
   bool plots = true;
@@ -17,6 +19,6 @@ struct PlantCommandOptions {
 /// Measures the static dead-zone and the v x omega characteristic at 0, 15, 30 and 60 kg, the
 /// characteristic before and after the drift, and a P-only sine run; writes CSV files, a
 /// summary.json and (with plots) the PNG figures into out_dir; prints a summary to `out`.
-void run_plant_command(const PlantConfig& config, const PlantCommandOptions& options, std::ostream& out);
+void characterise_plant(const PlantConfig& config, const CharacterisationOptions& options, std::ostream& out);
 
 }  // namespace ehlc::io

@@ -1,0 +1,26 @@
+// The control runtime (rt/) on its own against the simulated actuator (`ehlc control`): the P
+// regulator and the compensator h*(y_ref, v, y) tracking a 50 mm, 0.1 Hz sine, and a report of
+// what the loop did: tracking error, snapshots, deadline misses, latency histograms.
+#pragma once
+
+#include <iosfwd>
+#include <string>
+
+#include "ehlc/control/compensation.h"
+#include "ehlc/io/plant_config.h"
+#include "ehlc/rt/config.h"
+
+namespace ehlc::io {
+
+struct ControlDriverOptions {
+  rt::RuntimeConfig runtime;
+  control::CompensationConfig law;  ///< indirect compensation h*(y_ref, v, y) by default
+  std::string model_path;           ///< initial compensator (.ehlc); empty: an empty 15^3 grid
+  std::string csv_path;             ///< telemetry, one row per tick; empty: none
+  bool realtime_setup = false;      ///< SCHED_FIFO + affinity + mlockall for the fast thread
+};
+
+/// Runs options.runtime.loop.ticks ticks and prints the report to `out`.
+void run_control_driver(const PlantConfig& plant, const ControlDriverOptions& options, std::ostream& out);
+
+}  // namespace ehlc::io

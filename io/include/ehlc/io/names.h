@@ -1,0 +1,106 @@
+// The names that scenario files, the command line and metrics.json give to the values of each
+// enum: one table per enum, defined here only. ConfigTable::choice and the CLI's checks parse
+// with these tables, the outputs print with them, and an error lists a table's names in its
+// order. Where the engine names an enum too (rt::mode_name, control::topology_name,
+// control::shape_name, training::dataset_name), the table agrees with it
+// (tests/io/names_test.cpp).
+#pragma once
+
+#include <cstdint>
+
+#include "ehlc/control/compensation.h"
+#include "ehlc/control/reference.h"
+#include "ehlc/fuzzy/extraction.h"
+#include "ehlc/fuzzy/online_learner.h"
+#include "ehlc/fuzzy/rule_base.h"
+#include "ehlc/io/config.h"
+#include "ehlc/rt/config.h"
+#include "ehlc/training/datasets.h"
+#include "ehlc/training/training.h"
+
+namespace ehlc::io {
+
+// ---------------------------------------------------------------- [scenario]
+
+/// What a scenario file runs (experiment.h describes each kind).
+enum class ScenarioKind : std::uint8_t { kEngineDemo, kControl, kModel, kCharacteristic };
+inline constexpr Named<ScenarioKind> kScenarioKindNames[] = {{"engine-demo", ScenarioKind::kEngineDemo},
+                                                             {"control", ScenarioKind::kControl},
+                                                             {"model", ScenarioKind::kModel},
+                                                             {"characteristic", ScenarioKind::kCharacteristic}};
+
+// ---------------------------------------------------------------- kind = "control"
+
+/// runtime (and `ehlc control --mode`).
+inline constexpr Named<rt::Mode> kRuntimeNames[] = {{"lockstep", rt::Mode::kLockstep},
+                                                    {"single-thread", rt::Mode::kSingleThread},
+                                                    {"realtime", rt::Mode::kRealtime},
+                                                    {"legacy", rt::Mode::kLegacy}};
+
+/// controller.
+inline constexpr Named<control::Topology> kControllerNames[] = {{"p-only", control::Topology::kPOnly},
+                                                                {"indirect", control::Topology::kIndirect},
+                                                                {"direct", control::Topology::kDirect}};
+
+/// learning: what a run learns by. kDefault is resolved from the controller before anything
+/// runs (indirect: the measured relation; direct: feedback error); metrics.json says "off"
+/// for a run that does not learn.
+enum class Learning : std::uint8_t { kDefault, kMeasured, kFeedbackError, kOff };
+inline constexpr Named<Learning> kLearningNames[] = {{"default", Learning::kDefault},
+                                                     {"measured", Learning::kMeasured},
+                                                     {"feedback-error", Learning::kFeedbackError},
+                                                     {"off", Learning::kOff}};
+
+/// target: the results table's claim that a run stands for.
+enum class Target : std::uint8_t { kNone, kIndirectWithLearning, kIndirectWithoutLearning };
+inline constexpr Named<Target> kTargetNames[] = {{"none", Target::kNone},
+                                                 {"indirect-with-learning", Target::kIndirectWithLearning},
+                                                 {"indirect-without-learning", Target::kIndirectWithoutLearning}};
+
+/// model: the compensator a run starts from.
+enum class ModelSource : std::uint8_t { kTrained, kEmpty };
+inline constexpr Named<ModelSource> kModelSourceNames[] = {{"trained", ModelSource::kTrained},
+                                                           {"empty", ModelSource::kEmpty}};
+
+/// null_policy (and the engine demo's [model] null_policy).
+inline constexpr Named<fuzzy::NullPolicy> kNullPolicyNames[] = {{"exclude", fuzzy::NullPolicy::kExclude},
+                                                                {"as-zero", fuzzy::NullPolicy::kAsZero}};
+
+/// A reference's shape, and [training] shapes.
+inline constexpr Named<control::Reference::Shape> kShapeNames[] = {{"sine", control::Reference::Shape::kSine},
+                                                                   {"triangle", control::Reference::Shape::kTriangle}};
+
+/// [training] speed_sets: the partition of the piston speed.
+enum class SpeedSets : std::uint8_t { kDenseNearZero, kUniform };
+inline constexpr Named<SpeedSets> kSpeedSetsNames[] = {{"dense-near-zero", SpeedSets::kDenseNearZero},
+                                                       {"uniform", SpeedSets::kUniform}};
+
+// ---------------------------------------------------------------- kind = "model"
+
+/// [experiment] name.
+enum class ModelExperimentKind : std::uint8_t { kLoadUpdate, kInverse, kSimulatedDirect };
+inline constexpr Named<ModelExperimentKind> kModelExperimentNames[] = {
+    {"load-update", ModelExperimentKind::kLoadUpdate},
+    {"inverse", ModelExperimentKind::kInverse},
+    {"simulated-direct", ModelExperimentKind::kSimulatedDirect}};
+
+/// [experiment] model: the model a load-update experiment updates.
+inline constexpr Named<training::ModelKind> kUpdatedModelNames[] = {{"compensator", training::ModelKind::kCompensator},
+                                                                    {"direct", training::ModelKind::kDirect}};
+
+/// [experiment] assignment (and the engine demo's [online] assignment).
+inline constexpr Named<fuzzy::Assignment> kAssignmentNames[] = {{"all-active", fuzzy::Assignment::kAllActive},
+                                                                {"winner", fuzzy::Assignment::kWinner}};
+
+// ---------------------------------------------------------------- kind = "engine-demo"
+
+/// [data] function.
+inline constexpr Named<training::Dataset> kDatasetNames[] = {{"pump-inverse", training::Dataset::kPumpInverse},
+                                                             {"smooth3", training::Dataset::kSmooth3}};
+
+/// [model] method.
+inline constexpr Named<fuzzy::ExtractionMethod> kExtractionMethodNames[] = {
+    {"wang-mendel", fuzzy::ExtractionMethod::kWangMendel},
+    {"weighted-average", fuzzy::ExtractionMethod::kWeightedAverage}};
+
+}  // namespace ehlc::io

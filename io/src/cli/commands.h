@@ -1,0 +1,51 @@
+// The subcommands of `ehlc` (io/src/cli/, one file each): each registers its options on the
+// app and returns how to run it once the command line is parsed. They only turn options into
+// the io library's calls; the work is the library's.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "ehlc/io/config.h"
+
+namespace ehlc::cli {
+
+/// A registered subcommand: `run` returns the exit code once `app` has been parsed.
+struct Command {
+  CLI::App* app;
+  std::function<int()> run;
+};
+
+Command add_run_command(CLI::App& app);      ///< ehlc run [SCENARIO]
+Command add_results_command(CLI::App& app);  ///< ehlc results
+Command add_model_command(CLI::App& app);    ///< ehlc model info | export-fll
+Command add_plant_command(CLI::App& app);    ///< ehlc plant
+Command add_control_command(CLI::App& app);  ///< ehlc control
+
+/// The figure scripts: $EHLC_PLOT_DIR, or io/plots of the source tree.
+std::filesystem::path plot_dir();
+
+/// An option that takes one of the names of `names` (io/names.h) into `value`, whose name is
+/// shown as the default; any other is refused with the valid names.
+template <typename E, std::size_t N>
+CLI::Option* add_choice(CLI::App& app, const std::string& flags, E& value, const io::Named<E> (&names)[N],
+                        const std::string& description) {
+  std::string listed;
+  for (const io::Named<E>& n : names) listed += (listed.empty() ? "{" : ",") + std::string(n.name);
+  const CLI::Validator one_of(
+      [&names](std::string& s) {
+        return io::value_of(names, s) ? std::string() : "'" + s + "' is not one of " + io::quoted_names(names);
+      },
+      listed + "}");
+  return app
+      .add_option_function<std::string>(
+          flags, [&value, &names](const std::string& s) { value = *io::value_of(names, s); }, description)
+      ->check(one_of)
+      ->default_str(io::name_of(names, value));
+}
+
+}  // namespace ehlc::cli

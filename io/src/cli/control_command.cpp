@@ -1,0 +1,86 @@
+// `ehlc control`: the control runtime on its own, P regulator and compensator h*(y_ref, v, y)
+// learning online, against the simulated actuator.
+#include <cmath>
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "ehlc/io/control_driver.h"
+#include "ehlc/io/names.h"
+
+namespace ehlc::cli {
+namespace {
+
+struct ControlArgs {
+  io::ControlDriverOptions driver;
+  std::string params;  ///< empty: the embedded lab-rig
+  rt::Mode mode = rt::Mode::kLockstep;
+  double seconds = 20.0;
+  double period_us = 1000.0;
+  double learn_from_s = 0.0;
+  bool no_learn = false;
+  bool no_compensation = false;
+};
+
+void add_loop_options(CLI::App& cmd, ControlArgs& a) {
+  add_choice(cmd, "--mode", a.mode, io::kRuntimeNames, "How the ticks are run (docs/runtime.md)");
+  cmd.add_option("--seconds", a.seconds, "Run length in plant seconds")
+      ->check(CLI::Range(0.001, 1e6))
+      ->capture_default_str();
+  cmd.add_option("--period-us", a.period_us, "Control period (1000 = 1 kHz, 100 = 10 kHz)")
+      ->check(CLI::Range(10.0, 1e6))
+      ->capture_default_str();
+  cmd.add_option("--batch", a.driver.runtime.schedule.batch_ticks, "Learning batch in ticks")
+      ->check(CLI::Range(1, 4000))
+      ->capture_default_str();
+  cmd.add_option("--lag", a.driver.runtime.schedule.activation_lag_ticks, "Snapshot activation lag in ticks")
+      ->check(CLI::Range(1, 4000))
+      ->capture_default_str();
+}
+
+void add_law_options(CLI::App& cmd, ControlArgs& a) {
+  cmd.add_option("--learn-from", a.learn_from_s, "Switch learning on at this time (s)")->check(CLI::Range(0.0, 1e6));
+  cmd.add_flag("--no-learn", a.no_learn, "Keep the compensator fixed");
+  cmd.add_flag("--no-compensation", a.no_compensation, "The P regulator alone");
+  cmd.add_option("--model", a.driver.model_path, "Initial compensator h*(y_ref, v, y) (.ehlc)")
+      ->check(CLI::ExistingFile);
+}
+
+void add_io_options(CLI::App& cmd, ControlArgs& a) {
+  cmd.add_option("--params", a.params, "Plant parameter file")->check(CLI::ExistingFile);
+  cmd.add_option("--csv", a.driver.csv_path, "Write telemetry, one row per tick");
+  cmd.add_flag("--rt", a.driver.realtime_setup, "Real-time setup: fast thread SCHED_FIFO 80 on CPU 1, mlockall");
+}
+
+// The options in ticks of the control period.
+io::ControlDriverOptions driver_options(const ControlArgs& a) {
+  io::ControlDriverOptions d = a.driver;
+  d.runtime.loop.mode = a.mode;
+  d.runtime.loop.period_ns = static_cast<std::int64_t>(a.period_us * 1e3);
+  d.runtime.loop.ticks = static_cast<std::uint64_t>(std::llround(a.seconds * 1e6 / a.period_us));
+  d.runtime.schedule.learn = !a.no_learn;
+  if (a.no_compensation) d.law.topology = control::Topology::kPOnly;
+  d.runtime.schedule.learn_from_tick = static_cast<std::uint64_t>(std::llround(a.learn_from_s * 1e6 / a.period_us));
+  return d;
+}
+
+int run(const ControlArgs& a) {
+  const io::ControlDriverOptions options = driver_options(a);
+  std::cout << "ehlc control: P regulator + fuzzy compensator h*(y_ref, v, y) on the simulated actuator\n";
+  io::run_control_driver(io::load_plant(a.params), options, std::cout);
+  return 0;
+}
+
+}  // namespace
+
+Command add_control_command(CLI::App& app) {
+  auto args = std::make_shared<ControlArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "control", "Run the control runtime (P + fuzzy compensator, online learning) on the simulated actuator");
+  add_loop_options(*cmd, *args);
+  add_law_options(*cmd, *args);
+  add_io_options(*cmd, *args);
+  return {cmd, [args] { return run(*args); }};
+}
+
+}  // namespace ehlc::cli

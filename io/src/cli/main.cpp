@@ -1,0 +1,55 @@
+// ehlc: electro-hydraulic learning control, the command line.
+//
+//   ehlc run [SCENARIO.toml] [--out DIR]   run a scenario (default: the embedded one)
+//   ehlc results [--table docs/results.md]  run every experiment, write the results table
+//   ehlc model info FILE                   describe a saved rule base
+//   ehlc model export-fll FILE [-o OUT]    convert a saved rule base to fuzzylite's FLL
+//   ehlc plant [--params FILE] [--out DIR] characterise the simulated actuator, with figures
+//   ehlc control [--mode M] [--seconds S]  run the control runtime against the simulated actuator
+//
+// Exit codes: 0 done; 1 an error ("ehlc: error: ..." on standard error); 2 a target of the
+// results table does not hold; CLI11's own (105 and up) for a command line it refuses.
+#include <CLI/CLI.hpp>
+
+#include <array>
+#include <cstdlib>
+#include <exception>
+#include <iostream>
+
+#include "commands.h"
+
+namespace ehlc::cli {
+namespace {
+
+// Parses the command line and runs the command it names.
+int run(int argc, char** argv) {
+  CLI::App app{"ehlc: fuzzy learning control of an electro-hydraulic actuator"};
+  app.set_version_flag("--version", "ehlc 0.1.0");
+  app.require_subcommand(1);
+  const std::array commands = {add_run_command(app), add_results_command(app), add_model_command(app),
+                               add_plant_command(app), add_control_command(app)};
+  CLI11_PARSE(app, argc, argv);
+  for (const Command& c : commands) {
+    if (c.app->parsed()) return c.run();
+  }
+  return 0;
+}
+
+}  // namespace
+
+std::filesystem::path plot_dir() {
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): read by the main thread before any other starts
+  const char* env = std::getenv("EHLC_PLOT_DIR");
+  return env != nullptr ? std::filesystem::path(env) : std::filesystem::path(EHLC_PLOT_DIR);
+}
+
+}  // namespace ehlc::cli
+
+int main(int argc, char** argv) {
+  try {
+    return ehlc::cli::run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "ehlc: error: " << e.what() << "\n";
+  }
+  return 1;
+}

@@ -1,0 +1,52 @@
+// `ehlc results`: every experiment scenario, and the results table; exit code 2 when a target
+// does not hold.
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "ehlc/io/results.h"
+
+namespace ehlc::cli {
+namespace {
+
+struct ResultsArgs {
+  std::string scenarios = "scenarios";
+  std::string out_dir = "out/results";
+  std::string table = "docs/results.md";
+  double time_scale = 1.0;
+  bool no_plots = false;
+};
+
+void add_options(CLI::App& cmd, ResultsArgs& a) {
+  cmd.add_option("--scenarios", a.scenarios, "Directory of scenario files")
+      ->check(CLI::ExistingDirectory)
+      ->capture_default_str();
+  cmd.add_option("-o,--out", a.out_dir, "Output directory of the runs")->capture_default_str();
+  cmd.add_option("--table", a.table, "The Markdown table to write")->capture_default_str();
+  cmd.add_option("--time-scale", a.time_scale, "Multiply every duration (0.1: a quick version)")
+      ->check(CLI::Range(1e-3, 1.0));
+  cmd.add_flag("--no-plots", a.no_plots, "Write the data and metrics, no figures");
+}
+
+int run(const ResultsArgs& a) {
+  io::ResultsOptions options;
+  options.scenarios_dir = a.scenarios;
+  options.out_dir = a.out_dir;
+  options.table = a.table;
+  options.experiment.time_scale = a.time_scale;
+  options.experiment.plots = !a.no_plots;
+  options.experiment.plot_dir = plot_dir();
+  return io::run_results(options, std::cout) ? 0 : 2;
+}
+
+}  // namespace
+
+Command add_results_command(CLI::App& app) {
+  auto args = std::make_shared<ResultsArgs>();
+  CLI::App* cmd =
+      app.add_subcommand("results", "Run every experiment scenario and write the results table (docs/results.md)");
+  add_options(*cmd, *args);
+  return {cmd, [args] { return run(*args); }};
+}
+
+}  // namespace ehlc::cli

@@ -1,0 +1,90 @@
+// run_control_driver: the runtime against the simulated actuator, with the tracking error over
+// the second half of the run and the loop's own statistics.
+#include "ehlc/io/control_driver.h"
+
+#include <cmath>
+#include <iomanip>
+#include <memory>
+#include <ostream>
+
+#include "ehlc/fuzzy/persistence.h"
+#include "ehlc/io/compensation_runtime.h"
+#include "ehlc/io/names.h"
+#include "ehlc/io/simulated_plant.h"
+#include "ehlc/io/telemetry.h"
+
+namespace ehlc::io {
+namespace {
+
+fuzzy::RuleBase initial_model(const std::string& path) {
+  if (!path.empty()) return fuzzy::load_rule_base(path);
+  return fuzzy::RuleBase(
+      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
+       fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
+      "omega");
+}
+
+// The RMS tracking error over the ticks from `from` on.
+struct TrackingError {
+  std::uint64_t from = 0;
+  double sum_sq = 0.0;
+  std::uint64_t counted = 0;
+
+  /// From the runtime's record sink (its telemetry thread).
+  void add_from_telemetry(const CompensationRecord& rec) {
+    if (rec.tick < from) return;
+    const double e = rec.sample.y_ref_m - rec.sample.y_m;
+    sum_sq += e * e;
+    ++counted;
+  }
+  [[nodiscard]] double rms_m() const { return std::sqrt(sum_sq / static_cast<double>(counted)); }
+};
+
+void report(const rt::RuntimeConfig& c, const CompensationResult& r, const TrackingError& tracking,
+            const control::Reference& reference, std::ostream& out) {
+  const rt::LoopStats& st = r.stats;
+  out << std::fixed << std::setprecision(2);
+  out << "mode        " << name_of(kRuntimeNames, c.loop.mode) << ", " << st.ticks << " ticks of "
+      << static_cast<double>(c.loop.period_ns) / 1e3 << " us, batches of " << c.schedule.batch_ticks
+      << ", activation lag " << c.schedule.activation_lag_ticks << " ticks\n";
+  if (tracking.counted > 0) {
+    out << "tracking    RMS error over the second half " << 1000.0 * tracking.rms_m() << " mm ("
+        << 100.0 * tracking.rms_m() / reference.amplitude_m << " % of the amplitude)\n";
+  }
+  out << "snapshots   " << r.snapshots_published << " published, " << st.snapshots_applied << " applied, "
+      << r.snapshots_rejected << " rejected, " << st.late_snapshots << " late (max " << st.max_snapshot_delay_ticks
+      << " ticks), " << r.publish_timeouts << " publish timeouts\n";
+  out << "loop        " << st.overruns << " overruns, " << st.sensor_misses << " sensor misses, " << st.invalid_frames
+      << " invalid frames, " << r.learner_ring_overflows << " learner-ring overflows, " << r.telemetry_ring_overflows
+      << " telemetry-ring overflows, " << st.lockstep_waits << " lockstep waits\n";
+  if (st.wake_latency.count() > 0) out << "wake-up     " << st.wake_latency.summary_us() << "\n";
+  out << "compute     " << st.compute.summary_us() << "\n";
+  out << "commands    hash " << std::hex << r.command_hash << std::dec << "\n";
+  for (const auto& a : r.realtime.applied) out << "rt          applied: " << a << "\n";
+  for (const auto& n : r.realtime.not_applied) out << "rt          NOT applied: " << n << "\n";
+}
+
+}  // namespace
+
+void run_control_driver(const PlantConfig& plant_config, const ControlDriverOptions& options, std::ostream& out) {
+  rt::RuntimeConfig c = options.runtime;
+  if (options.realtime_setup) c.threads = rt::ThreadPlacement::two_core();
+  const control::CompensationLaw law(options.law);
+  const fuzzy::RuleBase initial = initial_model(options.model_path);
+  law.check(initial);
+  plant::Actuator actuator(plant_config.params, plant_config.drift, plant_config.noise);
+  const control::Reference reference;
+  actuator.reset(reference.at(0.0));
+  SimulatedPlant plant(actuator, static_cast<double>(c.loop.period_ns) * 1e-9);
+  ReferenceSetpoints setpoints(reference, c.loop.period_ns);
+  std::unique_ptr<TickCsvWriter> csv;
+  if (!options.csv_path.empty()) csv = std::make_unique<TickCsvWriter>(options.csv_path);
+  TrackingError tracking{c.loop.ticks / 2};
+  const CompensationResult r = rt::run(plant, setpoints, law, initial, c, [&](const CompensationRecord& rec) {
+    tracking.add_from_telemetry(rec);
+    if (csv) csv->write_from_telemetry(rec);
+  });
+  report(c, r, tracking, reference, out);
+}
+
+}  // namespace ehlc::io

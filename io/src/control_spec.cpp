@@ -1,0 +1,181 @@
+// kind = "control", reading: [control] and its [[variant]]s into runs, each checked against the
+// training stage and its own runtime configuration before anything runs.
+#include "control_spec.h"
+
+#include <cmath>
+#include <ostream>
+
+namespace ehlc::io::detail {
+namespace {
+
+ControlSpec read_control(const ConfigTable& t, ControlSpec s) {
+  s.label = t.text_or("label", s.label);
+  s.target = t.choice_or("target", s.target, kTargetNames);
+  s.controller = t.choice_or("controller", s.controller, kControllerNames);
+  s.learning = t.choice_or("learning", s.learning, kLearningNames);
+  s.forgetting = t.number_or("forgetting", s.forgetting, 1e-6, 1.0);
+  s.feedback_error_rate = t.number_or("feedback_error_rate", s.feedback_error_rate, 1e-9, 10.0);
+  s.load_pressure_input = t.boolean_or("load_pressure_input", s.load_pressure_input);
+  if (t.has("reference")) s.reference = read_reference(t.table("reference"), s.reference);
+  s.seconds = t.number_or("seconds", s.seconds, 0.01, 1e6);
+  s.compensate_from_s = t.number_or("compensate_from_s", s.compensate_from_s, 0.0, 1e6);
+  s.learn_from_s = t.number_or("learn_from_s", s.learn_from_s, 0.0, 1e6);
+  s.runtime = t.choice_or("runtime", s.runtime, kRuntimeNames);
+  s.period_us = t.number_or("period_us", s.period_us, 10.0, 1e6);
+  s.batch = static_cast<std::uint32_t>(t.integer_or("batch", s.batch, 1, 4000));
+  s.lag = static_cast<std::uint32_t>(t.integer_or("lag", s.lag, 1, 4000));
+  s.model = t.choice_or("model", s.model, kModelSourceNames);
+  s.null_fraction = t.number_or("null_fraction", s.null_fraction, 0.0, 1.0);
+  s.null_policy = t.choice_or("null_policy", s.null_policy, kNullPolicyNames);
+  if (t.has("load_mass_kg")) s.load_mass_kg = t.number("load_mass_kg", 0.0, 10000.0);
+  s.last_periods = static_cast<std::uint32_t>(t.integer_or("last_periods", s.last_periods, 1, 1000));
+  s.telemetry_every = static_cast<std::uint32_t>(t.integer_or("telemetry_every", s.telemetry_every, 1, 100000));
+  return s;
+}
+
+// [control], then each [[variant]] over it; the whole file's keys are known after this.
+std::vector<ControlSpec> read_variants(const ConfigTable& root) {
+  const ConfigTable control_table = root.table("control");
+  const ControlSpec base = read_control(control_table, ControlSpec{});
+  control_table.reject_unknown_keys();
+  std::vector<ControlSpec> specs;
+  ControlSpec inherited = base;  // a variant inherits the run, not its description
+  inherited.label.clear();
+  inherited.target = Target::kNone;
+  for (const ConfigTable& v : root.tables("variant")) {
+    ControlSpec s = read_control(v, inherited);
+    s.name = v.name("name");
+    v.reject_unknown_keys();
+    specs.push_back(s);
+  }
+  if (specs.empty()) specs.push_back(base);
+  root.reject_unknown_keys();
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (specs[i].name == specs[j].name) {
+        throw ConfigError(root.source() + ": two variants are named '" + specs[i].name + "'");
+      }
+    }
+  }
+  return specs;
+}
+
+// The default learning rule, the time scale, and what the controller needs of the scenario.
+void settle(ControlSpec& s, bool has_training, double time_scale, const std::string& where, std::ostream& out) {
+  // The defaults, from the comparisons in docs/results.md: indirect compensation learns the
+  // measured relation (the paper's); direct compensation learns by feedback error, because
+  // the measured relation (y, omega, v) -> y*_ref is the P law itself, y*_ref = y + omega / K_p,
+  // and inferring it closes a positive feedback of omega (a limit cycle at the speed limit).
+  const bool direct = s.controller == control::Topology::kDirect;
+  if (s.learning == Learning::kDefault) s.learning = direct ? Learning::kFeedbackError : Learning::kMeasured;
+  if (direct && s.learning == Learning::kMeasured) {
+    out << "warning   variant '" << s.name << "': direct compensation with measured-relation learning closes a "
+        << "positive feedback of omega and is expected to become unstable (docs/results.md)\n";
+  }
+  s.seconds *= time_scale;
+  s.compensate_from_s *= time_scale;
+  s.learn_from_s *= time_scale;
+  if (s.controller != control::Topology::kPOnly && !has_training) {
+    throw ConfigError(where + "it compensates, but there is no [training] (the model and its partitions come from it)");
+  }
+  if (direct && s.load_pressure_input) {
+    throw ConfigError(where + "load_pressure_input is for indirect compensation; g*(y_ref, omega, v) has no P_l");
+  }
+}
+
+void check_training_length(const TrainingSpec& training, double time_scale, const std::string& source) {
+  if (training.present && training.runs.seconds_per_reference * time_scale < 0.01) {
+    throw ConfigError(source + ": stage.seconds scaled by " + fmt(time_scale) +
+                      " is under 10 ms per reference: too short to train on");
+  }
+}
+
+rt::RuntimeConfig runtime_config(const ControlSpec& s, const ExperimentOptions& o) {
+  rt::RuntimeConfig c;
+  c.loop.mode = s.runtime;
+  if ((o.realtime_pacing || o.realtime_setup) && c.loop.mode == rt::Mode::kLockstep) c.loop.mode = rt::Mode::kRealtime;
+  if (o.realtime_setup) c.threads = rt::ThreadPlacement::two_core();
+  c.loop.period_ns = static_cast<std::int64_t>(std::llround(s.period_us * 1e3));
+  const double ticks_per_s = 1e6 / s.period_us;
+  c.loop.ticks = static_cast<std::uint64_t>(std::llround(s.seconds * ticks_per_s));
+  c.schedule.batch_ticks = s.batch;
+  c.schedule.activation_lag_ticks = s.lag;
+  c.schedule.learn = s.controller != control::Topology::kPOnly && s.learning != Learning::kOff;
+  c.schedule.learn_from_tick = static_cast<std::uint64_t>(std::llround(s.learn_from_s * ticks_per_s));
+  return c;
+}
+
+control::CompensationConfig law_config(const ControlSpec& s, double stroke_m) {
+  control::CompensationConfig c;
+  c.topology = s.controller;
+  c.load_pressure_input = s.load_pressure_input;
+  const double ticks_per_s = 1e6 / s.period_us;
+  c.compensate_from_tick = static_cast<std::uint64_t>(std::llround(s.compensate_from_s * ticks_per_s));
+  c.learning_rule = learning_rule(s.learning);
+  c.learning.forgetting = s.forgetting;
+  c.feedback_error_rate = s.feedback_error_rate;
+  // A learnt rule beyond these is nonsense and is refused: twice the motor's speed limit for
+  // h*, twice the stroke for g*.
+  c.consequent_bound = c.topology == control::Topology::kDirect ? 2.0 * stroke_m : 2.0 * c.regulator.limit_rad_s;
+  return c;
+}
+
+// The run's configurations, checked against its length.
+ControlRun plan_run(const ControlSpec& s, const ExperimentOptions& o, double stroke_m, const std::string& where) {
+  ControlRun run{s, runtime_config(s, o), law_config(s, stroke_m)};
+  const rt::RuntimeConfig& c = run.runtime;
+  const std::uint64_t needed = std::uint64_t{c.schedule.batch_ticks} + c.schedule.activation_lag_ticks;
+  if (c.loop.ticks < needed) {
+    throw ConfigError(where + "seconds = " + fmt(s.seconds) + " gives " + std::to_string(c.loop.ticks) +
+                      " ticks, fewer than one learning batch plus its activation lag (" + std::to_string(needed) + ")");
+  }
+  if (run.compensates() && run.law.compensate_from_tick >= c.loop.ticks) {
+    throw ConfigError(where + "compensate_from_s = " + fmt(s.compensate_from_s) +
+                      " is not before the end of the run (seconds = " + fmt(s.seconds) + ")");
+  }
+  if (c.schedule.learn && c.schedule.learn_from_tick + needed > c.loop.ticks) {
+    throw ConfigError(where + "learn_from_s = " + fmt(s.learn_from_s) +
+                      " leaves less than one learning batch plus its lag before the end of the run (seconds = " +
+                      fmt(s.seconds) + "): nothing would be learnt");
+  }
+  return run;
+}
+
+std::string variant_where(const ConfigTable& root, const ControlSpec& s) {
+  return root.source() + ": variant '" + s.name + "': ";
+}
+
+}  // namespace
+
+ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o,
+                              std::ostream& out) {
+  ControlPlan plan{read_plant_spec(root, meta, true, true), read_training(root), {}};
+  std::vector<ControlSpec> specs = read_variants(root);
+  for (ControlSpec& s : specs) settle(s, plan.training.present, o.time_scale, variant_where(root, s), out);
+  check_training_length(plan.training, o.time_scale, root.source());
+  for (const ControlSpec& s : specs) {
+    plan.runs.push_back(plan_run(s, o, plan.rig.config.params.stroke_m, variant_where(root, s)));
+  }
+  return plan;
+}
+
+training::ModelKind model_kind(const ControlSpec& s) noexcept {
+  if (s.controller == control::Topology::kDirect) return training::ModelKind::kInverse;
+  return s.load_pressure_input ? training::ModelKind::kCompensatorWithPressure : training::ModelKind::kCompensator;
+}
+
+control::LearningRule learning_rule(Learning learning) noexcept {
+  return learning == Learning::kFeedbackError ? control::LearningRule::kFeedbackError
+                                              : control::LearningRule::kMeasuredRelation;
+}
+
+std::string describe_controller(const ControlSpec& s) {
+  if (s.controller == control::Topology::kPOnly) return "P regulator alone";
+  const std::string d = s.controller == control::Topology::kDirect ? "direct compensation g*(y_ref, omega, v)"
+                        : s.load_pressure_input                    ? "indirect compensation h*(y_ref, v, y, P_l)"
+                                                                   : "indirect compensation h*(y_ref, v, y)";
+  if (s.learning == Learning::kOff) return d + ", no learning";
+  return d + ", " + control::learning_rule_name(learning_rule(s.learning)) + " learning";
+}
+
+}  // namespace ehlc::io::detail

@@ -1,0 +1,72 @@
+// Internal to kind = "control" (control_spec.cpp reads, experiment_control.cpp runs): a control
+// scenario read and checked as a whole, every run's runtime and control-law configuration
+// settled before the first one starts.
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "ehlc/control/compensation.h"
+#include "ehlc/rt/config.h"
+#include "experiment_detail.h"
+
+namespace ehlc::io::detail {
+
+/// One run of a control scenario: [control] with a [[variant]]'s keys over it.
+struct ControlSpec {
+  std::string name = "run";
+  std::string label;
+  Target target = Target::kNone;
+  control::Topology controller = control::Topology::kIndirect;
+  Learning learning = Learning::kDefault;  ///< resolved by read_control_plan: never kDefault after it
+  double forgetting = 0.99;
+  double feedback_error_rate = 3.0e-3;
+  bool load_pressure_input = false;
+  Reference reference;
+  double seconds = 60.0;  ///< these three are scaled by the time scale
+  double compensate_from_s = 0.0;
+  double learn_from_s = 0.0;
+  rt::Mode runtime = rt::Mode::kLockstep;
+  double period_us = 1000.0;
+  std::uint32_t batch = 200;
+  std::uint32_t lag = 200;
+  ModelSource model = ModelSource::kTrained;
+  double null_fraction = 0.0;
+  fuzzy::NullPolicy null_policy = fuzzy::NullPolicy::kExclude;
+  double load_mass_kg = kNoOverride;
+  std::uint32_t last_periods = 3;
+  std::uint32_t telemetry_every = 10;
+};
+
+/// A run with the configurations it runs with.
+struct ControlRun {
+  ControlSpec spec;
+  rt::RuntimeConfig runtime;
+  control::CompensationConfig law;
+
+  [[nodiscard]] bool compensates() const noexcept { return law.topology != control::Topology::kPOnly; }
+  [[nodiscard]] double period_s() const noexcept { return static_cast<double>(runtime.loop.period_ns) * 1e-9; }
+};
+
+/// A control scenario, read and checked.
+struct ControlPlan {
+  PlantSpec rig;
+  TrainingSpec training;
+  std::vector<ControlRun> runs;  ///< one per [[variant]], or [control] alone
+};
+
+/// Reads the whole scenario and checks every run (throws ConfigError naming the file, the
+/// variant and the key); warns on `out` about a run expected to become unstable.
+ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o,
+                              std::ostream& out);
+
+/// The model the run's compensator uses, trained by the scenario's training stage.
+training::ModelKind model_kind(const ControlSpec& s) noexcept;
+/// The rule the compensator learns by.
+control::LearningRule learning_rule(Learning learning) noexcept;
+/// "indirect compensation h*(y_ref, v, y), measured-relation learning", for the report.
+std::string describe_controller(const ControlSpec& s);
+
+}  // namespace ehlc::io::detail

@@ -1,0 +1,50 @@
+// The telemetry sinks of telemetry.h: gap filling and the two CSV layouts.
+#include "ehlc/io/telemetry.h"
+
+#include <iomanip>
+#include <stdexcept>
+#include <utility>
+
+namespace ehlc::io {
+
+std::vector<CompensationRecord> TelemetryRecorder::take_filled() {
+  for (std::size_t k = 0; k < records_.size(); ++k) {  // hold the last record over a gap
+    if (received_[k] != 0) continue;
+    if (k > 0) records_[k] = records_[k - 1];
+    records_[k].tick = k;
+  }
+  received_.clear();
+  return std::exchange(records_, {});
+}
+
+void write_telemetry_csv(const std::filesystem::path& path, const std::vector<CompensationRecord>& records,
+                         double period_s, std::uint32_t every, const plant::DeadZone& dz) {
+  std::ofstream f(path);
+  f << "t_s,y_ref_m,y_cmd_m,y_m,e_m,v_m_s,omega_rad_s,omega_ref_rad_s,omega_p_rad_s,omega_comp_rad_s,"
+       "load_pressure_pa,null_weight,snapshot,in_dead_zone\n";
+  f << std::setprecision(9);
+  for (std::size_t i = 0; i < records.size(); i += every) {
+    const control::CompensationSample& s = records[i].sample;
+    const bool in_dz = dz.contains(s.omega_rad_s);
+    f << static_cast<double>(records[i].tick) * period_s << ',' << s.y_ref_m << ',' << s.y_cmd_m << ',' << s.y_m << ','
+      << s.y_ref_m - s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ',' << s.omega_ref_rad_s << ','
+      << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.load_pressure_pa << ',' << s.null_weight << ','
+      << records[i].model_version << ',' << (in_dz ? 1 : 0) << '\n';
+  }
+  if (!f) throw std::runtime_error("cannot write " + path.string());
+}
+
+TickCsvWriter::TickCsvWriter(const std::filesystem::path& path) : out_(path) {
+  if (!out_) throw std::runtime_error("cannot write " + path.string());
+  out_ << "tick,y_ref_m,y_m,v_m_s,omega_rad_s,omega_p_rad_s,omega_comp_rad_s,omega_ref_rad_s,null_weight,snapshot\n";
+  out_ << std::setprecision(9);
+}
+
+void TickCsvWriter::write_from_telemetry(const CompensationRecord& record) {
+  const control::CompensationSample& s = record.sample;
+  out_ << record.tick << ',' << s.y_ref_m << ',' << s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ','
+       << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.omega_ref_rad_s << ',' << s.null_weight << ','
+       << record.model_version << '\n';
+}
+
+}  // namespace ehlc::io

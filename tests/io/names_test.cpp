@@ -1,0 +1,112 @@
+// The name tables of io/names.h: each names every value of its enum once, parsing and printing
+// are inverse, and where the engine names an enum too, the table says the same.
+#include "ehlc/io/names.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+#include <vector>
+
+namespace ehlc::io {
+namespace {
+
+// Every entry round-trips, no name or value appears twice, and the table holds exactly the
+// enum's values `all`.
+template <typename E, std::size_t N>
+void expect_round_trip(const Named<E> (&names)[N], const std::vector<E>& all) {
+  std::set<std::string> seen_names;
+  std::set<E> seen_values;
+  for (const Named<E>& n : names) {
+    EXPECT_TRUE(seen_names.insert(n.name).second) << "twice: " << n.name;
+    EXPECT_TRUE(seen_values.insert(n.value).second) << "a value named twice, the second time " << n.name;
+    ASSERT_TRUE(value_of(names, n.name).has_value()) << n.name;
+    EXPECT_EQ(*value_of(names, n.name), n.value) << n.name;
+    EXPECT_STREQ(name_of(names, n.value), n.name);
+  }
+  EXPECT_EQ(seen_values, std::set<E>(all.begin(), all.end()));
+  EXPECT_FALSE(value_of(names, "no-such-name").has_value());
+  EXPECT_FALSE(value_of(names, "").has_value());
+}
+
+TEST(Names, EveryTableRoundTrips) {
+  using control::Topology;
+  using rt::Mode;
+  expect_round_trip(kScenarioKindNames, {ScenarioKind::kEngineDemo, ScenarioKind::kControl, ScenarioKind::kModel,
+                                         ScenarioKind::kCharacteristic});
+  expect_round_trip(kRuntimeNames, {Mode::kSingleThread, Mode::kLockstep, Mode::kRealtime, Mode::kLegacy});
+  expect_round_trip(kControllerNames, {Topology::kPOnly, Topology::kIndirect, Topology::kDirect});
+  expect_round_trip(kLearningNames,
+                    {Learning::kDefault, Learning::kMeasured, Learning::kFeedbackError, Learning::kOff});
+  expect_round_trip(kTargetNames, {Target::kNone, Target::kIndirectWithLearning, Target::kIndirectWithoutLearning});
+  expect_round_trip(kModelSourceNames, {ModelSource::kTrained, ModelSource::kEmpty});
+  expect_round_trip(kNullPolicyNames, {fuzzy::NullPolicy::kExclude, fuzzy::NullPolicy::kAsZero});
+  expect_round_trip(kShapeNames, {control::Reference::Shape::kSine, control::Reference::Shape::kTriangle});
+  expect_round_trip(kSpeedSetsNames, {SpeedSets::kDenseNearZero, SpeedSets::kUniform});
+  expect_round_trip(kModelExperimentNames, {ModelExperimentKind::kLoadUpdate, ModelExperimentKind::kInverse,
+                                            ModelExperimentKind::kSimulatedDirect});
+  expect_round_trip(kUpdatedModelNames, {training::ModelKind::kCompensator, training::ModelKind::kDirect});
+  expect_round_trip(kAssignmentNames, {fuzzy::Assignment::kAllActive, fuzzy::Assignment::kWinner});
+  expect_round_trip(kDatasetNames, {training::Dataset::kPumpInverse, training::Dataset::kSmooth3});
+  expect_round_trip(kExtractionMethodNames,
+                    {fuzzy::ExtractionMethod::kWangMendel, fuzzy::ExtractionMethod::kWeightedAverage});
+}
+
+TEST(Names, AgreeWithTheEnginesNames) {
+  for (const Named<rt::Mode>& n : kRuntimeNames) EXPECT_STREQ(rt::mode_name(n.value), n.name);
+  for (const Named<control::Topology>& n : kControllerNames) EXPECT_STREQ(control::topology_name(n.value), n.name);
+  for (const Named<control::Reference::Shape>& n : kShapeNames) EXPECT_STREQ(control::shape_name(n.value), n.name);
+  for (const Named<training::Dataset>& n : kDatasetNames) {
+    EXPECT_EQ(training::dataset_name(n.value), n.name);
+  }
+  // The scenario's learning names are the engine's rules but for the measured relation, which
+  // files and metrics.json have always called "measured".
+  EXPECT_STREQ(control::learning_rule_name(control::LearningRule::kFeedbackError),
+               name_of(kLearningNames, Learning::kFeedbackError));
+  EXPECT_STREQ(control::learning_rule_name(control::LearningRule::kMeasuredRelation), "measured-relation");
+  EXPECT_STREQ(name_of(kLearningNames, Learning::kMeasured), "measured");
+}
+
+TEST(Names, ListInTheTablesOrder) {
+  EXPECT_EQ(quoted_names(kRuntimeNames), "'lockstep', 'single-thread', 'realtime', 'legacy'");
+  EXPECT_EQ(quoted_names(kControllerNames), "'p-only', 'indirect', 'direct'");
+  EXPECT_EQ(quoted_names(kLearningNames), "'default', 'measured', 'feedback-error', 'off'");
+}
+
+// ---- ConfigTable's typed choices
+
+std::string error_of(const std::string& text, void (*read)(const ConfigTable&)) {
+  try {
+    const toml::table doc = ConfigTable::parse(text, "n.toml");
+    read(ConfigTable(doc, "n.toml", ""));
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+void read_runtime(const ConfigTable& t) { EXPECT_EQ(t.choice("runtime", kRuntimeNames), rt::Mode::kLegacy); }
+void read_shapes(const ConfigTable& t) {
+  EXPECT_EQ(t.choices("shapes", kShapeNames),
+            (std::vector{control::Reference::Shape::kTriangle, control::Reference::Shape::kSine}));
+}
+
+TEST(Names, ConfigTableReadsChoicesAsEnums) {
+  EXPECT_EQ(error_of("runtime = \"legacy\"", read_runtime), "accepted");
+  EXPECT_EQ(error_of("runtime = \"fastest\"", read_runtime),
+            "n.toml: runtime = 'fastest' is not one of 'lockstep', 'single-thread', 'realtime', 'legacy'");
+  EXPECT_EQ(error_of("runtime = 3", read_runtime),
+            "n.toml: runtime must be a string, one of 'lockstep', 'single-thread', 'realtime', 'legacy'");
+  EXPECT_EQ(error_of("", read_runtime), "n.toml: runtime is missing");
+  EXPECT_EQ(error_of("shapes = [\"triangle\", \"sine\"]", read_shapes), "accepted");
+  EXPECT_EQ(error_of("shapes = [\"sine\", \"square\"]", read_shapes),
+            "n.toml: shapes[1] = 'square' is not one of 'sine', 'triangle'");
+  EXPECT_EQ(error_of("shapes = []", read_shapes),
+            "n.toml: shapes must be a non-empty array of strings, each one of 'sine', 'triangle'");
+  const toml::table doc = ConfigTable::parse("", "n.toml");
+  EXPECT_EQ(ConfigTable(doc, "n.toml", "").choice_or("null_policy", fuzzy::NullPolicy::kAsZero, kNullPolicyNames),
+            fuzzy::NullPolicy::kAsZero);
+}
+
+}  // namespace
+}  // namespace ehlc::io
