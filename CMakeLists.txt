@@ -54,15 +54,16 @@ endif()
 
 
 # ehlc_library(<name> [INTERFACE] [DIR <dir>] [SOURCES <file>...] [PUBLIC <dep>...]
-#              [PRIVATE <dep>...] [HOT])
+#              [PRIVATE <dep>...] [HOT] [NO_HEADER_CHECKS])
 # The library ehlc::<name>: public headers in <dir>/include/ehlc/<name>/, sources in <dir>/src/
 # (<dir> defaults to ./<name>, or . when that does not exist). It sees only the headers of the
 # targets it links, and with EHLC_HEADER_CHECKS each public header is compiled on its own
 # against exactly those, so a header that includes what its layer may not use fails the build.
+# NO_HEADER_CHECKS: the top layer (io), which may include anything, skips them to save CI time.
 # HOT: the maths the fast thread runs, built at -O3 in the optimised builds without sanitizers
 # (sanitizer presets keep their own level).
 function(ehlc_library name)
-  cmake_parse_arguments(L "INTERFACE;HOT" "DIR" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  cmake_parse_arguments(L "INTERFACE;HOT;NO_HEADER_CHECKS" "DIR" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
   if(NOT L_DIR)
     set(L_DIR ${CMAKE_CURRENT_SOURCE_DIR}/${name})
     if(NOT IS_DIRECTORY ${L_DIR})
@@ -84,7 +85,7 @@ function(ehlc_library name)
     endif()
   endif()
   add_library(ehlc::${name} ALIAS ${target})
-  if(EHLC_HEADER_CHECKS)
+  if(EHLC_HEADER_CHECKS AND NOT L_NO_HEADER_CHECKS)
     file(GLOB_RECURSE headers CONFIGURE_DEPENDS RELATIVE ${L_DIR}/include ${L_DIR}/include/ehlc/${name}/*.h)
     set(checks)
     foreach(h IN LISTS headers)

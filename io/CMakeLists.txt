@@ -20,7 +20,8 @@ ehlc_library(io
           progress.cpp metrics.cpp telemetry.cpp results.cpp plant_characterisation.cpp control_driver.cpp
           model_file.cpp plot_script.cpp compensation_runtime.cpp
   PUBLIC ehlc::rt ehlc::training ehlc::plant ehlc::control ehlc::fuzzy
-         tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+         tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
+  NO_HEADER_CHECKS)
 target_include_directories(ehlc_io PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 # The command line: main.cpp and one file per command, over the library.

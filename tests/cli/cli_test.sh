@@ -27,12 +27,8 @@ done
 check "run of the default's scenario file" "$ehlc" run "$src/scenarios/fig23-25-incomplete-sine.toml" --time-scale 0.1 --no-plots --out "$work/file"
 cmp -s "$work/default/learning/telemetry.csv" "$work/file/learning/telemetry.csv" || { echo "FAIL: the embedded default and its scenario file differ"; failures=$((failures + 1)); }
 
-# Every experiment file runs (quick versions, no figures); the engine demo is run below.
-for f in "$src"/scenarios/*.toml; do
-  [ "$(basename "$f")" = engine-demo.toml ] && continue
-  check "scenario $(basename "$f")" "$ehlc" run "$f" --time-scale 0.05 --no-plots --out "$work/all/$(basename "$f" .toml)"
-  [ -s "$work/all/$(basename "$f" .toml)/metrics.json" ] || { echo "FAIL: $(basename "$f") wrote no metrics.json"; failures=$((failures + 1)); }
-done
+# Every experiment file runs in its quick version, and gives its golden command stream:
+# tests/golden/check_golden.sh (golden.QuickCommandHashes).
 
 check "engine demo" "$ehlc" run "$src/scenarios/engine-demo.toml" --out "$work/demo"
 grep -q "held-out RMS error" "$work/out" || { echo "FAIL: the engine demo printed no test error"; failures=$((failures + 1)); }

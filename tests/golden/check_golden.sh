@@ -2,8 +2,10 @@
 # The command streams of every shipped scenario against tests/golden/command_hashes.txt.
 #
 #   check_golden.sh EHLC SOURCE_DIR quick   every scenario at --time-scale 0.05 (every preset)
-#   check_golden.sh EHLC SOURCE_DIR full    `ehlc results` at full length (release): the hashes,
-#                                           and docs/results.md must be what the code measures
+#   check_golden.sh EHLC SOURCE_DIR full    `ehlc results` at full length (release): it must
+#                                           exit 0 (every target of the table holds, among them
+#                                           no unstable run on the double buffer), give the
+#                                           hashes, and docs/results.md must be what it measures
 #
 # Any difference fails and names the run: a build that changes one bit of one command (another
 # optimisation level, a sanitizer, a refactoring) is caught.

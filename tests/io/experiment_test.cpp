@@ -171,22 +171,6 @@ TEST(Experiments, DirectCompensationLearningTheMeasuredRelationBecomesUnstable) 
   EXPECT_GT(steady(learning), 4.0 * steady(fixed));
 }
 
-TEST(Experiments, NoRunOnTheDoubleBufferIsUnstable) {
-  std::size_t runs = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(kScenarios)) {
-    if (entry.path().extension() != ".toml") continue;
-    const std::string name = entry.path().stem().string();
-    const json& s = name == "engine-demo" ? json() : scenario(name);
-    if (!s.contains("runs")) continue;
-    for (const json& run : s["runs"]) {
-      if (run["runtime"] == "legacy") continue;
-      ++runs;
-      EXPECT_TRUE(run["stable"].get<bool>()) << name << "/" << run["name"].get<std::string>();
-    }
-  }
-  EXPECT_GT(runs, 10U);
-}
-
 TEST(Experiments, TheModelExperimentsShowWhatThePaperShows) {
   const json& update = scenario("fig07-08-load-update");
   EXPECT_GT(update["rms_error_before_update_percent"].get<double>(),

@@ -1,8 +1,8 @@
 # Static checks, as ctest tests labelled `lint`.
 #   every build:  lint.Flags (this build's compiler flags), lint.RealTimeRegions (and its
-#                 self-test), lint.Layers (which headers each layer includes), lint.Packages
-#                 (setup.sh installs everything found below)
-#   EHLC_LINT:    lint.Format (clang-format) and lint.Tidy (clang-tidy), once per CI run
+#                 self-test), lint.Layers (which headers each layer includes)
+#   EHLC_LINT:    lint.Packages (setup.sh installs everything found below), lint.Format
+#                 (clang-format) and lint.Tidy (clang-tidy), once per CI run
 find_program(EHLC_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 set(_lint ${CMAKE_CURRENT_SOURCE_DIR})
 
@@ -56,9 +56,8 @@ if(EHLC_CLANGXX)
 endif()
 list(JOIN _found "\n" _found_text)
 file(WRITE ${CMAKE_BINARY_DIR}/found-dependencies.txt "${_found_text}\n")
-add_test(NAME lint.Packages COMMAND ${EHLC_PYTHON3} ${_lint}/check_packages.py ${PROJECT_SOURCE_DIR}/setup.sh ${CMAKE_BINARY_DIR})
-
 if(EHLC_LINT)
+  add_test(NAME lint.Packages COMMAND ${EHLC_PYTHON3} ${_lint}/check_packages.py ${PROJECT_SOURCE_DIR}/setup.sh ${CMAKE_BINARY_DIR})
   add_test(NAME lint.Format COMMAND ${_lint}/check_format.sh ${PROJECT_SOURCE_DIR})
   add_test(NAME lint.Tidy COMMAND ${EHLC_PYTHON3} ${_lint}/run_clang_tidy.py ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
   set_tests_properties(lint.Tidy PROPERTIES TIMEOUT 1200)

@@ -1,6 +1,8 @@
 #!/usr/bin/python3
-"""clang-tidy over every translation unit of the project, with the checks of .clang-tidy
-(warnings are errors), once per CI run (the lint preset). Prints how long it took and how
+"""clang-tidy over every translation unit of the libraries, the program and the benchmarks
+(engine/, rt/, io/, bench/), with the checks of .clang-tidy (warnings are errors), once per CI
+run (the lint preset). The tests are left out to keep CI within its time: they are formatted,
+compiled with every warning as an error and run under ASan, UBSan and TSan. Prints how long it took and how
 many suppressions the sources hold; each must read NOLINT(check-name) followed by its reason
 on the same line.
 
@@ -43,7 +45,7 @@ def main(args):
         return 2
     source, build = (os.path.realpath(a) for a in args)
     start = time.monotonic()
-    regex = "^" + re.escape(source) + "/(engine|rt|io|bench|tests)/"
+    regex = "^" + re.escape(source) + "/(engine|rt|io|bench)/"
     r = subprocess.run(["run-clang-tidy", "-p", build, "-j", str(os.cpu_count() or 2), "-quiet", regex],
                        capture_output=True, text=True)
     elapsed = time.monotonic() - start

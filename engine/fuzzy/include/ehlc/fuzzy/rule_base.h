@@ -70,7 +70,8 @@ struct CacheLineAllocator {
   using value_type = T;
   CacheLineAllocator() noexcept = default;
   template <typename U>
-  CacheLineAllocator(const CacheLineAllocator<U>&) noexcept {}  // NOLINT(google-explicit-constructor)
+  // Implicit, as the Allocator requirements ask of the rebinding conversion.
+  CacheLineAllocator(const CacheLineAllocator<U>&) noexcept {}
   T* allocate(std::size_t n) { return static_cast<T*>(::operator new (n * sizeof(T), std::align_val_t{64})); }
   void deallocate(T* p, std::size_t) noexcept { ::operator delete (p, std::align_val_t{64}); }
   template <typename U>
