@@ -24,6 +24,9 @@ function(ehlc_test name)
     target_link_libraries(ehlc_${name}_tests PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,ehlc_test_support>")
   endif()
   target_compile_definitions(ehlc_${name}_tests PRIVATE EHLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # One translation unit per folder: the test files share their heavy headers (GoogleTest,
+  # Eigen, the io headers), which each would parse again; it halves the tests' build time.
+  set_target_properties(ehlc_${name}_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()

@@ -66,7 +66,7 @@ struct DeadZoneInverseLaw {
 };
 static_assert(control::ControlLaw<DeadZoneInverseLaw>);
 
-constexpr control::Reference kSine{control::Reference::Shape::kSine, 0.125, 0.05, 0.1};
+constexpr control::Reference kTrackedSine{control::Reference::Shape::kSine, 0.125, 0.05, 0.1};
 constexpr std::uint64_t kTicks = 3000;
 
 struct Outcome {
@@ -76,9 +76,9 @@ struct Outcome {
 
 Outcome run_law(const DeadZoneInverseLaw& law, Mode mode) {
   plant::Actuator actuator{plant::ActuatorParams{}};
-  actuator.reset(kSine.at(0.0));
+  actuator.reset(kTrackedSine.at(0.0));
   io::SimulatedPlant sim(actuator, 1e-3);
-  io::ReferenceSetpoints setpoints(kSine, 1'000'000);
+  io::ReferenceSetpoints setpoints(kTrackedSine, 1'000'000);
   RuntimeConfig c;
   c.loop.mode = mode;
   c.loop.ticks = kTicks;
