@@ -17,6 +17,8 @@ allocates nor locks; this check catches a regression early, with the line named.
 Usage: check_rt_regions.py SOURCE_DIR      check every .h/.cpp under engine/, rt/, io/
        check_rt_regions.py --self-test     show that each banned token is caught
 """
+import contextlib
+import io
 import os
 import re
 import sys
@@ -164,7 +166,9 @@ def self_test():
         os.makedirs(os.path.join(d, "rt", "src"))
         with open(os.path.join(d, "rt", "src", "x.cpp"), "w") as f:
             f.write("// [rt-begin] t\nvoid g() { v.push_back(1); }\n// [rt-end]\n")
-        if main([d]) == 0:
+        with contextlib.redirect_stdout(io.StringIO()):  # its report is not this test's output
+            passed = main([d]) == 0
+        if passed:
             print("self-test FAIL: a tree with a violation passed")
             failures += 1
     print("self-test:", "passed" if failures == 0 else f"{failures} failures")
