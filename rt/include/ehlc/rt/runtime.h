@@ -24,7 +24,8 @@
 //                  cycle boundary at or after the law starts compensating.
 //
 // Thread rules: run() is called from one thread and returns when every thread it started has
-// ended. The plant and the setpoint source are called from the fast thread only; the law from
+// ended. The plant and the setpoint source are called from the fast thread only (the caller's
+// thread in kSingleThread and kLegacy); the law from
 // the fast thread (the _from_rt methods) and the learner (learn), read-only; the sink from the
 // telemetry thread (or, single-threaded, from the caller's).
 #pragma once
