@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 namespace ehlc::io {
@@ -74,37 +75,55 @@ std::vector<double> period_rms(const std::vector<CompensationRecord>& samples, c
   return rms;
 }
 
+// Ticks in the halving window: halving_window_s, at least one tick and at most one period.
+std::size_t halving_window_ticks(const RunWindow& w, const Layout& l) {
+  const double ticks = std::round(w.halving_window_s / w.period_s);
+  if (!(ticks >= 1.0)) return 1;  // also NaN
+  if (ticks >= static_cast<double>(l.per_period)) return l.per_period;
+  return static_cast<std::size_t>(ticks);
+}
+
+// The first tick t (stepped by one tick) with the window [t - W, t) wholly after the start
+// whose RMS error is at most half the RMS of the baseline window at the same phase: the window
+// [b - W, b) with b = t - k * P for the smallest whole k that gives b <= start. A t whose
+// baseline window would begin before tick 0 (learning from within the first period), or
+// whose baseline is zero, is skipped. Sums of squares are compared: sum_t <= 0.25 * sum_b.
+std::optional<double> halving_time(const std::vector<double>& sq, const RunWindow& w, const Layout& l,
+                                   std::size_t start) {
+  const std::size_t win = halving_window_ticks(w, l);
+  if (start < win) return std::nullopt;  // no baseline window of that length at all
+  const std::size_t p = l.per_period;
+  for (std::size_t t = start + win; t <= l.n; ++t) {
+    const std::size_t k = (t - start + p - 1) / p;  // the smallest k with t - k * p <= start
+    if (k * p > t - win) continue;                  // the baseline window begins before tick 0
+    const std::size_t b = t - k * p;
+    const double base = sq[b] - sq[b - win];
+    if (!(base > 0.0)) continue;  // no error at that phase: nothing to halve
+    if (sq[t] - sq[t - win] <= 0.25 * base) return static_cast<double>(t - start) * w.period_s;
+  }
+  return std::nullopt;
+}
+
 // The baseline, the first period after learning starts, and how soon the error halves.
 void learning_figures(const std::vector<CompensationRecord>& samples, const RunWindow& w, const Layout& l,
                       ControlMetrics& m) {
-  const std::size_t start = static_cast<std::size_t>(w.learn_from_tick);
-  if (!w.learning || start < l.per_period) return;
-  // The baseline: the last full period that ends at or before learning starts.
-  const std::size_t base_end = start - start % l.per_period;  // a period boundary
-  double s = 0.0;
-  for (std::size_t i = base_end - l.per_period; i < base_end && i < l.n; ++i) {
-    const double e = error_m(samples[i]);
-    s += e * e;
-  }
-  m.rms_before_learning_percent = std::sqrt(s / static_cast<double>(l.per_period)) * l.scale;
-  // The RMS over one reference period (the error is periodic with it), for windows that lie
-  // wholly after the start, stepped by 100 ms: the first end at which it is at most half the
-  // baseline. It can read no less than one period.
-  std::vector<double> sq(l.n + 1, 0.0);
+  if (!w.learning) return;
+  const auto start = static_cast<std::size_t>(w.learn_from_tick);
+  std::vector<double> sq(l.n + 1, 0.0);  // prefix sums of the squared error
   for (std::size_t i = 0; i < l.n; ++i) {
     const double e = error_m(samples[i]);
     sq[i + 1] = sq[i] + e * e;
   }
-  const auto window_rms = [&](std::size_t end) {
-    return std::sqrt((sq[end] - sq[end - l.per_period]) / static_cast<double>(l.per_period)) * l.scale;
-  };
-  if (start + l.per_period <= l.n) m.rms_first_period_after_percent = window_rms(start + l.per_period);
-  const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(0.1 / w.period_s)));
-  for (std::size_t end = start + l.per_period; end <= l.n; end += step) {
-    if (window_rms(end) <= 0.5 * m.rms_before_learning_percent) {
-      m.time_to_halve_s = static_cast<double>(end - start) * w.period_s;
-      break;
-    }
+  m.time_to_halve_s = halving_time(sq, w, l, start);
+  if (start < l.per_period) return;
+  // The baseline: the last full period that ends at or before learning starts (the ticks of
+  // it inside the run, when learning would start after the run's end).
+  const std::size_t base_end = start - start % l.per_period;  // a period boundary
+  const double base_sum = sq[std::min(base_end, l.n)] - sq[std::min(base_end - l.per_period, l.n)];
+  m.rms_before_learning_percent = std::sqrt(base_sum / static_cast<double>(l.per_period)) * l.scale;
+  if (start + l.per_period <= l.n) {
+    m.rms_first_period_after_percent =
+        std::sqrt((sq[start + l.per_period] - sq[start]) / static_cast<double>(l.per_period)) * l.scale;
   }
 }
 

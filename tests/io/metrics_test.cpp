@@ -51,11 +51,94 @@ TEST(Metrics, TheHalvingTimeCountsFromTheStartOfLearning) {
   w.learn_from_tick = 3000;
   const ControlMetrics m = compute_metrics(s, w);
   EXPECT_NEAR(m.rms_before_learning_percent, 20.0, 1e-9);
-  // The first one-second window wholly after the start (3000..3999) has halved: 1 s.
+  // The 2 s window is clamped to the 1 s period: the first window wholly after the start
+  // (3000..3999) has halved against the same phase one period earlier (2000..2999): 1 s.
   ASSERT_TRUE(m.time_to_halve_s);
   EXPECT_NEAR(*m.time_to_halve_s, 1.0, 1e-9);
   EXPECT_NEAR(m.rms_first_period_after_percent, 2.0, 1e-9);
   EXPECT_NEAR(m.rms_last_percent, 2.0, 1e-9);
+}
+
+TEST(Metrics, AWindowShorterThanAPeriodResolvesTheHalvingTime) {
+  // 10 mm of error until 0.35 s after the start, then 1 mm; a 0.2 s (200 tick) window. The
+  // window holding j ticks of 1 mm has a mean square of (j * 1 + (200 - j) * 100) / 200 mm^2,
+  // at most a quarter of the baseline's 100 mm^2 from j >= 15000 / 99 = 151.5: j = 152, so
+  // 0.35 + 0.152 = 0.502 s (a one-period window would read 1 s).
+  std::vector<CompensationRecord> s;
+  for (std::uint64_t t = 0; t < 6000; ++t) s.push_back(sample(t, t < 3350 ? 0.01 : 0.001));
+  RunWindow w = window();
+  w.learning = true;
+  w.learn_from_tick = 3000;
+  w.halving_window_s = 0.2;
+  const ControlMetrics m = compute_metrics(s, w);
+  ASSERT_TRUE(m.time_to_halve_s);
+  EXPECT_NEAR(*m.time_to_halve_s, 0.502, 1e-9);
+  EXPECT_NEAR(m.rms_before_learning_percent, 20.0, 1e-9);  // the last full period, as before
+  EXPECT_NEAR(m.rms_first_period_after_percent, std::sqrt(0.35 * 400.0 + 0.65 * 4.0), 1e-9);
+}
+
+TEST(Metrics, TheHalvingTimeComparesTheSamePhaseOfAPeriodicError) {
+  // 10 mm * sin(2 pi t / 1 s) until 0.3 s after the start, then 2 mm * sin; a 0.1 s window.
+  // With S(a, b) the integral of sin^2(2 pi x) from a to b, the window ending at t has halved
+  // against the same phase one period earlier when 4 S(0.3, t) + 100 S(t - 0.1, 0.3) <=
+  // 25 S(t - 0.1, t), i.e. 75 S(t - 0.1, 0.3) <= 21 S(0.3, t): from t = 0.3827 s, 0.383 s to
+  // the tick.
+  const auto error = [](std::uint64_t t) {
+    const double phase = 2.0 * std::numbers::pi * static_cast<double>(t) / 1000.0;
+    return (t < 3300 ? 0.01 : 0.002) * std::sin(phase);
+  };
+  std::vector<CompensationRecord> s;
+  for (std::uint64_t t = 0; t < 6000; ++t) s.push_back(sample(t, error(t)));
+  RunWindow w = window();
+  w.learning = true;
+  w.learn_from_tick = 3000;
+  w.halving_window_s = 0.1;
+  // The trap: the first window after the start (3000..3099, about the sine's zero crossing)
+  // is below half the baseline period's RMS, so a comparison with that would read 0.1 s.
+  double first = 0.0;
+  for (std::uint64_t t = 3000; t < 3100; ++t) first += error(t) * error(t);
+  EXPECT_LT(std::sqrt(first / 100.0), 0.5 * 0.01 / std::sqrt(2.0));
+  const ControlMetrics m = compute_metrics(s, w);
+  ASSERT_TRUE(m.time_to_halve_s);
+  EXPECT_NEAR(*m.time_to_halve_s, 0.383, 1e-3 + 1e-9);
+}
+
+TEST(Metrics, AnErrorThatNeverHalvesHasNoHalvingTime) {
+  RunWindow w = window();
+  w.learning = true;
+  w.learn_from_tick = 3000;
+  w.halving_window_s = 0.1;
+  const auto run = [](double before_m, double after_m) {
+    std::vector<CompensationRecord> s;
+    for (std::uint64_t t = 0; t < 6000; ++t) {
+      const double phase = 2.0 * std::numbers::pi * static_cast<double>(t) / 1000.0;
+      s.push_back(sample(t, (t < 3000 ? before_m : after_m) * std::sin(phase)));
+    }
+    return s;
+  };
+  // 10 mm to 6 mm: every window's RMS is 0.6 of its baseline's.
+  EXPECT_FALSE(compute_metrics(run(0.01, 0.006), w).time_to_halve_s);
+  EXPECT_TRUE(compute_metrics(run(0.01, 0.004), w).time_to_halve_s);  // 0.4 does halve
+  // No error before the start: nothing to halve, even with none after.
+  EXPECT_FALSE(compute_metrics(run(0.0, 0.0), w).time_to_halve_s);
+}
+
+TEST(Metrics, LearningFromWithinTheFirstPeriodCountsOnlyPhasesWithABaseline) {
+  // 10 mm until tick 100, then none; learning from tick 100 (0.1 s into the 1 s period).
+  std::vector<CompensationRecord> s;
+  for (std::uint64_t t = 0; t < 3000; ++t) s.push_back(sample(t, t < 100 ? 0.01 : 0.0));
+  RunWindow w = window();
+  w.learning = true;
+  w.learn_from_tick = 100;
+  w.halving_window_s = 0.2;  // longer than the 0.1 s before the start: no baseline window
+  EXPECT_FALSE(compute_metrics(s, w).time_to_halve_s);
+  // 0.05 s: the first window with its same-phase baseline inside 0..100 is 1000..1049
+  // (baseline 0..49): 1050 - 100 ticks, 0.95 s.
+  w.halving_window_s = 0.05;
+  const ControlMetrics m = compute_metrics(s, w);
+  ASSERT_TRUE(m.time_to_halve_s);
+  EXPECT_NEAR(*m.time_to_halve_s, 0.95, 1e-9);
+  EXPECT_EQ(m.rms_before_learning_percent, 0.0);  // no full period before the start
 }
 
 TEST(Metrics, DeadZoneSaturationAndOscillation) {

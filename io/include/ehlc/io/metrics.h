@@ -17,8 +17,11 @@ struct RunWindow {
   double amplitude_m = 0.05;         ///< the reference's amplitude, the normalisation
   /// When learning starts, or compensation if that starts later: the halving time counts from here.
   std::uint64_t learn_from_tick = 0;
-  bool learning = false;                ///< whether learning runs at all
-  std::uint32_t last_periods = 3;       ///< the steady state: the run's last N reference periods
+  bool learning = false;           ///< whether learning runs at all
+  std::uint32_t last_periods = 3;  ///< the steady state: the run's last N reference periods
+  /// The moving RMS window of the halving time: at most one reference period (longer is
+  /// clamped to it), at least one control period.
+  double halving_window_s = 2.0;
   plant::DeadZone dead_zone;            ///< the plant's static dead-zone band
   double command_limit_rad_s = 157.08;  ///< the regulator's output limit
 };
@@ -31,10 +34,15 @@ struct ControlMetrics {
   /// Over the last full reference period that ends before learn_from_tick; 0 when there is
   /// none (learning from within the first period, or no learning).
   double rms_before_learning_percent = 0.0;
-  /// Time from learn_from_tick to the end of the first one-period window lying wholly after
-  /// it (windows stepped by 100 ms) whose RMS error is at most half of
-  /// rms_before_learning; at least one reference period. Empty when it never halves, or
-  /// without a baseline.
+  /// How soon the error halves, resolved to one control period: (t - s) * period_s for the
+  /// first tick t with t - W >= s (s = learn_from_tick, W = halving_window_s in ticks) at
+  /// which the error's RMS over the window [t - W, t) is at most half the RMS over the
+  /// baseline window [b - W, b) at the same phase of the reference, b = t - k * P (P the
+  /// reference period in ticks) for the smallest whole k with b <= s. The error is periodic
+  /// with the reference, so the same phase, not the period's RMS, is the fair comparison
+  /// for a window shorter than a period. A t whose baseline window would begin before tick 0
+  /// (only when learning starts within the first period) or has zero error is skipped. At
+  /// least W. Empty when it never halves, or when s < W (no baseline window at all).
   std::optional<double> time_to_halve_s;
   /// RMS error over the first reference period after learn_from_tick: how far the error has
   /// fallen one period in (0 when the run ends sooner, or without a baseline).
