@@ -41,7 +41,8 @@ ehlc_test(plant SOURCES plant/actuator_test.cpp LIBS ehlc::plant ehlc::training)
 ehlc_test(control GUARD SOURCES control/reference_test.cpp control/compensation_test.cpp LIBS ehlc::control ehlc::plant)
 ehlc_test(training SOURCES training/training_test.cpp LIBS ehlc::training)
 ehlc_test(rt GUARD
-  SOURCES rt/activation_test.cpp rt/runtime_test.cpp rt/custom_law_test.cpp rt/snapshot_stress_test.cpp
+  SOURCES rt/activation_test.cpp rt/runtime_test.cpp rt/custom_law_test.cpp rt/serial_cycle_test.cpp
+          rt/snapshot_stress_test.cpp
   LIBS ehlc::rt ehlc::io)
 ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every

@@ -1,5 +1,6 @@
 #include "ehlc/rt/config.h"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -35,6 +36,10 @@ void validate(const RuntimeConfig& c) {
     throw std::invalid_argument("batch_ticks + activation_lag_ticks must be at most " +
                                 std::to_string(kRingCapacity / 2) + " (the sample ring's half capacity)");
   }
+  if (s.sample_every_ticks == 0 || s.sample_every_ticks > s.batch_ticks) {
+    throw std::invalid_argument("sample_every_ticks must be in [1, batch_ticks]");
+  }
+  if (!std::isfinite(c.serial.extrapolation_gain)) throw std::invalid_argument("extrapolation_gain must be finite");
 }
 
 ActivationSchedule::ActivationSchedule(const LearningSchedule& s, std::uint64_t run_ticks) noexcept
@@ -42,6 +47,7 @@ ActivationSchedule::ActivationSchedule(const LearningSchedule& s, std::uint64_t 
       from_(s.learn_from_tick),
       batch_(s.batch_ticks),
       lag_(s.activation_lag_ticks),
+      stride_(s.sample_every_ticks == 0 ? 1 : s.sample_every_ticks),
       ticks_(run_ticks) {
   for (std::uint64_t end = batch_ - 1; end + lag_ < ticks_; end += batch_) activations_ += learns(end) ? 1U : 0U;
 }

@@ -217,5 +217,46 @@ TEST(RealTime, EveryPerTickMethodOfTheLawMakesNoHeapCall) {
   }
 }
 
+// Table-look-up learning takes the measured relation into the winner cell only, and the
+// newest sample of a cell replaces the older one: h* (y_ref, v, y) -> omega measured.
+TEST(CompensationLaw, TableLookupLearnsTheMeasuredPumpSpeedIntoTheWinnerCell) {
+  CompensationConfig c;
+  c.learning_rule = LearningRule::kTableLookup;
+  const CompensationLaw law(c);
+  // Three sets on [-1, 1] per input (centres -1, 0, 1): (0.1, -0.2, 0.8) wins cell
+  // (1, 1, 2) = 1 + 3 * 1 + 9 * 2 = 22 with degree 0.9 * 0.8 * 0.8 = 0.576.
+  RuleBase model({Partition::uniform("y_ref", -1.0, 1.0, 3), Partition::uniform("v", -1.0, 1.0, 3),
+                  Partition::uniform("y", -1.0, 1.0, 3)},
+                 "omega");
+  CompensationSample a{};
+  a.y_ref_m = 0.1;
+  a.v_m_s = -0.2;
+  a.y_m = 0.8;
+  a.omega_rad_s = 12.0;
+  CompensationSample b = a;
+  b.omega_rad_s = 15.0;
+  const std::vector<CompensationSample> batch{a, b};
+  ASSERT_TRUE(law.learn(batch, model));
+  EXPECT_EQ(model.null_count(), 26U);
+  EXPECT_DOUBLE_EQ(model.rule(22).consequent, 15.0);
+  EXPECT_FLOAT_EQ(model.rule(22).weight, 0.576F);
+}
+
+TEST(CompensationLaw, RestampKeepsTheCommandAndTakesTheTicksMeasurements) {
+  const CompensationLaw law(CompensationConfig{});
+  const RuleBase model = constant_model(3, 7.0);
+  TickInput then{0, full_frame(0.10, 0.01, 20.0, 1e5), {0.12, 0.0, 0.0, false, false}};
+  const LawStep<CompensationSample> held = step_from_rt(law, then, model);
+  TickInput now{5, full_frame(0.11, 0.02, 21.0, 2e5), {0.13, 0.0, 0.0, false, false}};
+  const LawStep<CompensationSample> s = law.restamp_from_rt(now, held);
+  EXPECT_EQ(s.command.omega_ref_rad_s, held.command.omega_ref_rad_s);
+  EXPECT_EQ(s.sample.omega_p_rad_s, held.sample.omega_p_rad_s);
+  EXPECT_EQ(s.sample.omega_comp_rad_s, 7.0);
+  EXPECT_EQ(s.sample.y_m, 0.11);
+  EXPECT_EQ(s.sample.y_ref_m, 0.13);
+  EXPECT_EQ(s.sample.omega_rad_s, 21.0);
+  EXPECT_EQ(s.sample.load_pressure_pa, 2e5);
+}
+
 }  // namespace
 }  // namespace ehlc::control

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "ehlc/fuzzy/extraction.h"
@@ -164,6 +165,85 @@ TEST(OnlineLearner, RefusesNonFiniteSamplesAndBadConfigs) {
   EXPECT_THROW(OnlineLearner{bad}, std::invalid_argument);
   bad.forgetting = 1.01;
   EXPECT_THROW(OnlineLearner{bad}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ehlc::fuzzy
+
+namespace ehlc::fuzzy {
+namespace {
+
+// Two inputs on [0, 1] with three sets each (centres 0, 0.5, 1): cell (i, j) is i + 3 j.
+RuleBase grid2x3() {
+  return RuleBase({Partition::uniform("a", 0.0, 1.0, 3), Partition::uniform("b", 0.0, 1.0, 3)}, "u");
+}
+
+const double xs[][2] = {{0.1, 0.8}, {0.2, 0.7}, {0.05, 0.9}, {0.6, 0.4}};
+
+// The online table look-up on a hand-computed example. Memberships (triangles on 0, 0.5, 1):
+//   (0.1, 0.8):  a: set 0 at 0.8,  b: set 2 at 0.6   -> cell 0 + 3*2 = 6, degree 0.48
+//   (0.2, 0.7):  a: set 0 at 0.6,  b: set 1 at 0.6   -> cell 0 + 3*1 = 3, degree 0.36
+//   (0.05, 0.9): a: set 0 at 0.9,  b: set 2 at 0.8   -> cell 6,           degree 0.72
+//   (0.6, 0.4):  a: set 1 at 0.8,  b: set 1 at 0.8   -> cell 1 + 3*1 = 4, degree 0.64
+TEST(TableLookup, ExtractsEachSampleIntoTheRuleOfItsWinnerCell) {
+  RuleBase rb = grid2x3();
+  const double u[] = {10.0, 20.0, 30.0, 40.0};
+  UpdateStats s[4];
+  for (int m = 0; m < 4; ++m) s[m] = table_lookup_update(rb, xs[m], u[m], ConflictRule::kReplace);
+  EXPECT_EQ(s[0].created, 1U);
+  EXPECT_EQ(s[1].created, 1U);
+  EXPECT_EQ(s[2].created, 0U);  // cell 6 again: the newer rule replaces the stored one
+  EXPECT_EQ(s[2].updated, 1U);
+  EXPECT_EQ(s[3].created, 1U);
+  EXPECT_EQ(rb.null_count(), 9U - 3U);
+  EXPECT_DOUBLE_EQ(rb.rule(6).consequent, 30.0);
+  EXPECT_FLOAT_EQ(rb.rule(6).weight, 0.72F);
+  EXPECT_DOUBLE_EQ(rb.rule(3).consequent, 20.0);
+  EXPECT_FLOAT_EQ(rb.rule(3).weight, 0.36F);
+  EXPECT_DOUBLE_EQ(rb.rule(4).consequent, 40.0);
+  EXPECT_FLOAT_EQ(rb.rule(4).weight, 0.64F);
+  // Only the winner cell changes: no neighbour takes anything, no step size, no mean.
+  for (const std::uint32_t c : {0U, 1U, 2U, 5U, 7U, 8U}) EXPECT_TRUE(rb.rule(c).is_null()) << c;
+}
+
+TEST(TableLookup, UnderTheHigherDegreeRuleAWeakerSampleLeavesTheRule) {
+  RuleBase rb = grid2x3();
+  (void)table_lookup_update(rb, xs[2], 30.0, ConflictRule::kHigherDegree);                       // cell 6 at 0.72
+  const UpdateStats weaker = table_lookup_update(rb, xs[0], 10.0, ConflictRule::kHigherDegree);  // 0.48
+  EXPECT_TRUE(weaker.accepted);
+  EXPECT_EQ(weaker.kept, 1U);
+  EXPECT_DOUBLE_EQ(rb.rule(6).consequent, 30.0);
+  EXPECT_FLOAT_EQ(rb.rule(6).weight, 0.72F);
+  const double stronger_x[] = {0.0, 1.0};  // cell 6 at degree 1
+  const UpdateStats stronger = table_lookup_update(rb, stronger_x, 50.0, ConflictRule::kHigherDegree);
+  EXPECT_EQ(stronger.updated, 1U);
+  EXPECT_DOUBLE_EQ(rb.rule(6).consequent, 50.0);
+  EXPECT_FLOAT_EQ(rb.rule(6).weight, 1.0F);
+}
+
+TEST(TableLookup, AnInterpolatedRuleIsReplacedAndABadSampleRefused) {
+  RuleBase rb = grid2x3();
+  rb.set_rule(6, 99.0, 5.0F, kRuleInterpolated);
+  EXPECT_EQ(table_lookup_update(rb, xs[0], 10.0, ConflictRule::kHigherDegree).created, 1U);
+  EXPECT_DOUBLE_EQ(rb.rule(6).consequent, 10.0);
+  EXPECT_EQ(rb.rule(6).flags, 0U);
+  const double nan_x[] = {std::nan(""), 0.5};
+  EXPECT_FALSE(table_lookup_update(rb, nan_x, 1.0, ConflictRule::kReplace).accepted);
+  EXPECT_FALSE(table_lookup_update(rb, xs[1], std::nan(""), ConflictRule::kReplace).accepted);
+  EXPECT_EQ(rb.null_count(), 8U);
+}
+
+// Batch Wang-Mendel is the online table look-up under the higher-degree rule, row by row.
+TEST(TableLookup, BatchWangMendelIsTheOnlineUpdateInOrder) {
+  RuleBase batch = grid3(7);
+  RuleBase online = grid3(7);
+  const auto data = sample3(smooth3, 3000, 5);
+  extract(batch, data.x, data.u);
+  for (Eigen::Index m = 0; m < data.x.rows(); ++m) {
+    (void)table_lookup_update(online, std::span<const double>(data.x.data() + m * 3, 3), data.u[m],
+                              ConflictRule::kHigherDegree);
+  }
+  EXPECT_EQ(batch, online);
 }
 
 }  // namespace

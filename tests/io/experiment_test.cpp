@@ -88,14 +88,14 @@ TEST(Experiments, LearningLowersTheSteadyStateErrorOfTheIncompleteModel) {
 
 TEST(Experiments, IndirectCompensationWithLearningBeatsThePRegulatorTwentyFold) {
   const double p_only = steady(run_of(scenario("fig06-16-p-only"), "run"));
-  const double indirect = steady(run_of(scenario("fig28-indirect-learning"), "measured"));
+  const double indirect = steady(run_of(scenario("fig28-indirect-learning"), "recency-mean"));
   std::printf("steady error: P regulator %.2f %%, indirect compensation with learning %.2f %% (%.1fx lower)\n", p_only,
               indirect, p_only / indirect);
   EXPECT_GT(p_only / indirect, 20.0);
 }
 
 TEST(Experiments, TheTargetsHold) {
-  const double with = steady(run_of(scenario("fig28-indirect-learning"), "measured"));
+  const double with = steady(run_of(scenario("fig28-indirect-learning"), "recency-mean"));
   const double without = steady(run_of(scenario("fig27-indirect-no-learning"), "run"));
   std::printf("indirect compensation: %.2f %% with learning (target 1 %%), %.2f %% without (target 3 %%)\n", with,
               without);
@@ -103,13 +103,13 @@ TEST(Experiments, TheTargetsHold) {
   EXPECT_LE(without, 3.0);
 }
 
-TEST(Experiments, TheMeasuredRelationLearnsBetterThanFeedbackError) {
-  // Why the measured relation is the default learning rule of indirect compensation.
+TEST(Experiments, TheRecencyMeanLearnsBetterThanFeedbackError) {
+  // Why the recency mean of the measured relation is the default learning rule of indirect compensation.
   const json& s = scenario("fig28-indirect-learning");
-  const double measured = steady(run_of(s, "measured"));
+  const double measured = steady(run_of(s, "recency-mean"));
   const double fel = steady(run_of(s, "feedback-error"));
-  std::printf("indirect compensation, steady error: measured relation %.2f %%, feedback-error learning %.2f %%\n",
-              measured, fel);
+  std::printf("indirect compensation, steady error: recency mean %.2f %%, feedback-error learning %.2f %%\n", measured,
+              fel);
   EXPECT_LT(measured, fel);
 }
 
@@ -159,7 +159,7 @@ TEST(Experiments, DirectCompensationLearningTheMeasuredRelationBecomesUnstable) 
   // The claim behind direct compensation's default learning rule (fig17-18's note).
   std::string text = read(kScenarios / "fig17-18-direct.toml");
   const std::string key = "learning = \"feedback-error\"";
-  text.replace(text.find(key), key.size(), "learning = \"measured\"");
+  text.replace(text.find(key), key.size(), "learning = \"recency-mean\"");
   const json s = run_text(text, "measured.toml");
   const json& learning = run_of(s, "learning");
   const json& fixed = run_of(s, "no-learning");

@@ -36,8 +36,12 @@ TEST(Names, EveryTableRoundTrips) {
                                          ScenarioKind::kCharacteristic});
   expect_round_trip(kRuntimeNames, {Mode::kSingleThread, Mode::kLockstep, Mode::kRealtime, Mode::kLegacy});
   expect_round_trip(kControllerNames, {Topology::kPOnly, Topology::kIndirect, Topology::kDirect});
-  expect_round_trip(kLearningNames,
-                    {Learning::kDefault, Learning::kMeasured, Learning::kFeedbackError, Learning::kOff});
+  expect_round_trip(kLearningNames, {Learning::kDefault, Learning::kRecencyMean, Learning::kTableLookup,
+                                     Learning::kFeedbackError, Learning::kOff});
+  expect_round_trip(kProfileNames, {Profile::kProject, Profile::kPaper});
+  expect_round_trip(kConflictNames, {fuzzy::ConflictRule::kReplace, fuzzy::ConflictRule::kHigherDegree});
+  expect_round_trip(kRegulatorRateNames, {RegulatorRate::kEveryTick, RegulatorRate::kPerCycle});
+  expect_round_trip(kSampleRateNames, {SampleRate::kEveryTick, SampleRate::kOnePerCycle});
   expect_round_trip(kTargetNames, {Target::kNone, Target::kIndirectWithLearning, Target::kIndirectWithoutLearning});
   expect_round_trip(kModelSourceNames, {ModelSource::kTrained, ModelSource::kEmpty});
   expect_round_trip(kNullPolicyNames, {fuzzy::NullPolicy::kExclude, fuzzy::NullPolicy::kAsZero});
@@ -59,18 +63,17 @@ TEST(Names, AgreeWithTheEnginesNames) {
   for (const Named<training::Dataset>& n : kDatasetNames) {
     EXPECT_EQ(training::dataset_name(n.value), n.name);
   }
-  // The scenario's learning names are the engine's rules but for the measured relation, which
-  // files and metrics.json have always called "measured".
-  EXPECT_STREQ(control::learning_rule_name(control::LearningRule::kFeedbackError),
-               name_of(kLearningNames, Learning::kFeedbackError));
-  EXPECT_STREQ(control::learning_rule_name(control::LearningRule::kMeasuredRelation), "measured-relation");
-  EXPECT_STREQ(name_of(kLearningNames, Learning::kMeasured), "measured");
+  // The scenario's learning names are the engine's rules.
+  for (const control::LearningRule r : {control::LearningRule::kRecencyMean, control::LearningRule::kTableLookup,
+                                        control::LearningRule::kFeedbackError}) {
+    EXPECT_TRUE(value_of(kLearningNames, control::learning_rule_name(r))) << control::learning_rule_name(r);
+  }
 }
 
 TEST(Names, ListInTheTablesOrder) {
   EXPECT_EQ(quoted_names(kRuntimeNames), "'lockstep', 'single-thread', 'realtime', 'legacy'");
   EXPECT_EQ(quoted_names(kControllerNames), "'p-only', 'indirect', 'direct'");
-  EXPECT_EQ(quoted_names(kLearningNames), "'default', 'measured', 'feedback-error', 'off'");
+  EXPECT_EQ(quoted_names(kLearningNames), "'default', 'recency-mean', 'table-lookup', 'feedback-error', 'off'");
 }
 
 // ---- ConfigTable's typed choices

@@ -58,6 +58,12 @@ struct DeadZoneInverseLaw {
   [[nodiscard]] bool frame_valid_from_rt(const SensorFrame& frame) const noexcept {
     return frame.has(control::kSignalPosition);
   }
+  [[nodiscard]] LawStep<Sample> restamp_from_rt(const TickInput& in, const LawStep<Sample>& held) const noexcept {
+    LawStep<Sample> step = held;
+    step.sample.y_ref_m = in.setpoint.y_m;
+    step.sample.y_m = in.frame.y_m;
+    return step;
+  }
   bool learn(std::span<const Sample>, Model& model) const {
     ++model.batches;
     return true;

@@ -205,9 +205,9 @@ TEST(Runtime, EveryControllerIsDeterministicAcrossModes) {
   };
   using control::LearningRule;
   using control::Topology;
-  for (const Case& k : {Case{"indirect, measured", Topology::kIndirect, LearningRule::kMeasuredRelation, false},
+  for (const Case& k : {Case{"indirect, measured", Topology::kIndirect, LearningRule::kRecencyMean, false},
                         Case{"indirect, feedback error", Topology::kIndirect, LearningRule::kFeedbackError, false},
-                        Case{"indirect with P_l", Topology::kIndirect, LearningRule::kMeasuredRelation, true},
+                        Case{"indirect with P_l", Topology::kIndirect, LearningRule::kRecencyMean, true},
                         Case{"direct, feedback error", Topology::kDirect, LearningRule::kFeedbackError, false}}) {
     const bool direct = k.topology == Topology::kDirect;
     RuleBase model =

@@ -16,7 +16,12 @@ const char* topology_name(Topology t) noexcept {
 }
 
 const char* learning_rule_name(LearningRule r) noexcept {
-  return r == LearningRule::kFeedbackError ? "feedback-error" : "measured-relation";
+  switch (r) {
+    case LearningRule::kRecencyMean: return "recency-mean";
+    case LearningRule::kTableLookup: return "table-lookup";
+    case LearningRule::kFeedbackError: return "feedback-error";
+  }
+  return "?";
 }
 
 CompensationLaw::CompensationLaw(const CompensationConfig& config) : config_(config), learner_(config.learning) {
@@ -104,6 +109,18 @@ bool CompensationLaw::frame_valid_from_rt(const SensorFrame& frame) const noexce
   if (config_.topology == Topology::kIndirect && config_.load_pressure_input) needed |= kSignalLoadPressure;
   return frame.has(needed);
 }
+
+LawStep<CompensationSample> CompensationLaw::restamp_from_rt(
+    const TickInput& in, const LawStep<CompensationSample>& computed) const noexcept {
+  LawStep<CompensationSample> step = computed;
+  const SensorFrame& f = in.frame;
+  step.sample.y_ref_m = in.setpoint.y_m;
+  step.sample.y_m = f.y_m;
+  step.sample.v_m_s = f.v_m_s;
+  step.sample.omega_rad_s = f.omega_rad_s;
+  step.sample.load_pressure_pa = f.load_pressure_pa;
+  return step;
+}
 // [rt-end]
 
 void CompensationLaw::learn_one(const Sample& s, Model& model) const noexcept {
@@ -116,15 +133,22 @@ void CompensationLaw::learn_one(const Sample& s, Model& model) const noexcept {
     (void)fuzzy::feedback_error_update(model, std::span<const double>(x.data(), n), delta, config_.feedback_error_rate);
     return;
   }
+  // The measured relation: g*, the position command that took the actuator to (y, omega, v)
+  // (Fig. 9); h*, the pump speed measured with (y_ref, v, y [, P_l]) (Fig. 22).
+  std::size_t n = 3;
+  double u = s.y_cmd_m;
   if (direct) {
-    // g*: the position command that took the actuator to (y, omega, v) (Fig. 9).
     x = {s.y_m, s.omega_rad_s, s.v_m_s, 0.0};
-    (void)learner_.update(model, std::span<const double>(x.data(), 3), s.y_cmd_m);
-    return;
+  } else {
+    n = inputs(s.y_ref_m, s.y_m, s.v_m_s, s.omega_rad_s, s.load_pressure_pa, x);
+    u = s.omega_rad_s;
   }
-  // h*: the pump speed measured with (y_ref, v, y [, P_l]) (Fig. 22).
-  const std::size_t n = inputs(s.y_ref_m, s.y_m, s.v_m_s, s.omega_rad_s, s.load_pressure_pa, x);
-  (void)learner_.update(model, std::span<const double>(x.data(), n), s.omega_rad_s);
+  const std::span<const double> in(x.data(), n);
+  if (config_.learning_rule == LearningRule::kTableLookup) {
+    (void)fuzzy::table_lookup_update(model, in, u, config_.conflict);
+  } else {
+    (void)learner_.update(model, in, u);
+  }
 }
 
 bool CompensationLaw::learn(std::span<const Sample> batch, Model& model) const {

@@ -27,6 +27,8 @@ std::span<const double> row_span(const SampleMatrix& inputs, Eigen::Index m) {
   return {inputs.data() + m * inputs.cols(), static_cast<std::size_t>(inputs.cols())};
 }
 
+// Batch Wang-Mendel is the online table look-up (online_learner.h) over the rows in order,
+// conflicts resolved by the higher degree.
 ExtractionReport extract_wang_mendel(RuleBase& rules, const SampleMatrix& inputs, const Eigen::VectorXd& outputs) {
   ExtractionReport report;
   for (Eigen::Index m = 0; m < inputs.rows(); ++m) {
@@ -36,21 +38,10 @@ ExtractionReport extract_wang_mendel(RuleBase& rules, const SampleMatrix& inputs
       continue;
     }
     ++report.samples;
-    std::uint32_t cell = 0;
-    double degree = 0.0;
-    rules.winner_cell(row_span(inputs, m), cell, degree);
-    const Rule& r = rules.rule(cell);
-    const auto degree_f = static_cast<float>(degree);
-    if (r.is_null() || (r.flags & kRuleInterpolated) != 0) {
-      rules.set_rule(cell, u, degree_f);  // an interpolated rule is no evidence: data replaces it
-      ++report.rules_created;
-    } else {
-      ++report.conflicts;
-      if (degree_f > r.weight) {
-        rules.set_rule(cell, u, degree_f);
-        ++report.replaced;
-      }
-    }
+    const UpdateStats s = table_lookup_update(rules, row_span(inputs, m), u, ConflictRule::kHigherDegree);
+    report.rules_created += s.created;
+    report.conflicts += s.updated + s.kept;
+    report.replaced += s.updated;
   }
   return report;
 }

@@ -89,4 +89,28 @@ UpdateStats feedback_error_update(RuleBase& rules, std::span<const double> x, do
   return stats;
 }
 
+UpdateStats table_lookup_update(RuleBase& rules, std::span<const double> x, double u, ConflictRule conflict) noexcept {
+  UpdateStats stats;
+  if (!std::isfinite(u)) return stats;
+  for (std::size_t j = 0; j < rules.input_count() && j < x.size(); ++j) {
+    if (!std::isfinite(x[j])) return stats;
+  }
+  std::uint32_t cell = 0;
+  double degree = 0.0;
+  if (!rules.winner_cell(x, cell, degree)) return stats;
+  stats.accepted = true;
+  const Rule& r = rules.rule(cell);
+  const auto degree_f = static_cast<float>(degree);
+  if (r.is_null() || (r.flags & kRuleInterpolated) != 0) {
+    rules.set_rule(cell, u, degree_f);
+    ++stats.created;
+  } else if (conflict == ConflictRule::kReplace || degree_f > r.weight) {
+    rules.set_rule(cell, u, degree_f);
+    ++stats.updated;
+  } else {
+    ++stats.kept;
+  }
+  return stats;
+}
+
 }  // namespace ehlc::fuzzy

@@ -20,6 +20,8 @@ class ActivationSchedule {
   [[nodiscard]] bool ends_batch(std::uint64_t tick) const noexcept { return (tick + 1) % batch_ == 0; }
   /// Whether `tick` is the first of its batch (the serial loop's cycle boundary).
   [[nodiscard]] bool starts_batch(std::uint64_t tick) const noexcept { return tick % batch_ == 0; }
+  /// Whether the sample of `tick` goes into its batch (LearningSchedule::sample_every_ticks).
+  [[nodiscard]] bool samples(std::uint64_t tick) const noexcept { return (tick % batch_) % stride_ == 0; }
   /// Whether the batch ending at `batch_end` is learnt.
   [[nodiscard]] bool learns(std::uint64_t batch_end) const noexcept { return learn_ && batch_end >= from_; }
   /// Whether the batch ending at `batch_end` is learnt and its snapshot activates within the run.
@@ -42,6 +44,7 @@ class ActivationSchedule {
   std::uint64_t from_;
   std::uint32_t batch_;
   std::uint32_t lag_;
+  std::uint32_t stride_;
   std::uint64_t ticks_;
   std::uint64_t activations_ = 0;
 };

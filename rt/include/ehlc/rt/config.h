@@ -29,6 +29,21 @@ struct LearningSchedule {
   std::uint64_t learn_from_tick = 0;         ///< batches that end before this are not learnt
   std::uint32_t batch_ticks = 200;           ///< B
   std::uint32_t activation_lag_ticks = 200;  ///< L >= 1
+  /// Which ticks' samples a batch learns from: the batch's first tick and every S-th after it,
+  /// S in [1, B]. 1: every tick; B: one sample per batch, the first tick's (the paper's one
+  /// acquisition per control cycle).
+  std::uint32_t sample_every_ticks = 1;
+};
+
+/// The serial cycle (Mode::kLegacy): a cycle of B ticks (LearningSchedule::batch_ticks) whose
+/// computation, started on the cycle's first tick with that tick's acquisition, finishes one
+/// cycle later: learning, inference and, unless the regulator runs every tick, the feedback.
+/// The compensation is extrapolated over that delay, c_k + gain (c_k - c_{k-1}).
+struct SerialCycle {
+  /// true: the feedback (P regulator) every tick from that tick's frame, only the feedforward
+  /// delayed; false: the whole command computed once per cycle and held (the paper's loop).
+  bool regulator_every_tick = true;
+  double extrapolation_gain = 1.0;  ///< 0: no extrapolation; 1: linear, one cycle ahead
 };
 
 /// Real-time settings of the two threads (kRealtime only).
@@ -49,6 +64,7 @@ struct TestHooks {
 struct RuntimeConfig {
   LoopConfig loop;
   LearningSchedule schedule;
+  SerialCycle serial;  ///< kLegacy only
   ThreadPlacement threads;
   TestHooks test;
 };
@@ -57,7 +73,8 @@ struct RuntimeConfig {
 inline constexpr std::size_t kRingCapacity = 16384;
 
 /// Throws std::invalid_argument for a configuration the runtime cannot run (a period outside
-/// [10 us, 1 s], a zero batch or lag, a batch plus lag beyond half the ring).
+/// [10 us, 1 s], a zero batch or lag, a batch plus lag beyond half the ring, a sample stride
+/// outside [1, batch], an extrapolation gain that is not finite).
 void validate(const RuntimeConfig& config);
 
 }  // namespace ehlc::rt

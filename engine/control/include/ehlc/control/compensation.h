@@ -10,15 +10,18 @@
 // The compensator acts from compensate_from_tick on (the P regulator alone before); where the
 // model concludes nothing, the P regulator acts alone.
 //
-// Learning rules, applied by learn() to each sample of a batch:
-//   kMeasuredRelation  learns the relation the paper's models describe, from each tick's
-//                      measurements: for h*, (y_ref, v, y [, P_l]) -> omega (Fig. 22); for g*,
-//                      (y, omega, v) -> y*_ref, the position command that was given (Fig. 9).
-//                      The update is fuzzy::OnlineLearner's forgetting mean, not the paper's
-//                      rule extraction (docs/architecture.md lists the departures).
-//   kFeedbackError     feedback-error learning (the paper's ref. [4]): the regulator's output is
-//                      the model's error; h* moves along omega_p, g* along y_ref - y
-//                      (fuzzy::feedback_error_update).
+// Learning rules, applied by learn() to each sample of a batch. Two of them learn the relation
+// the paper's models describe, from the sample's measurements: for h*, (y_ref, v, y [, P_l]) ->
+// omega (Fig. 22); for g*, (y, omega, v) -> y*_ref, the position command that was given (Fig. 9).
+//   kRecencyMean   every active cell moves towards the sample by fuzzy::OnlineLearner's
+//                  recency-weighted mean (forgetting): the project's default, not the paper's
+//   kTableLookup   the paper's update: the sample is extracted into one rule by Wang's table
+//                  look-up and replaces the stored rule of its cell (fuzzy::table_lookup_update;
+//                  under ConflictRule::kHigherDegree only when its degree is higher)
+//   kFeedbackError feedback-error learning (the paper's ref. [4]): the regulator's output is
+//                  the model's error; h* moves along omega_p, g* along y_ref - y
+//                  (fuzzy::feedback_error_update)
+// docs/paper-method.md compares them.
 // A batch whose result holds a rule beyond +-consequent_bound is refused (learn() returns false).
 #pragma once
 
@@ -38,8 +41,8 @@ enum class Topology : std::uint8_t { kPOnly, kIndirect, kDirect };
 /// "p-only", "indirect", "direct".
 const char* topology_name(Topology t) noexcept;
 
-enum class LearningRule : std::uint8_t { kMeasuredRelation, kFeedbackError };
-/// "measured-relation", "feedback-error".
+enum class LearningRule : std::uint8_t { kRecencyMean, kTableLookup, kFeedbackError };
+/// "recency-mean", "table-lookup", "feedback-error".
 const char* learning_rule_name(LearningRule r) noexcept;
 
 struct CompensationConfig {
@@ -47,10 +50,11 @@ struct CompensationConfig {
   bool load_pressure_input = false;        ///< kIndirect: h* takes P_l as a fourth input
   std::uint64_t compensate_from_tick = 0;  ///< the P regulator alone before this tick
   PRegulator regulator;
-  LearningRule learning_rule = LearningRule::kMeasuredRelation;
-  fuzzy::LearningConfig learning;       ///< kMeasuredRelation
-  double feedback_error_rate = 3.0e-3;  ///< kFeedbackError: rate per sample
-  double consequent_bound = 1000.0;     ///< a learnt rule beyond +-this is refused (model units)
+  LearningRule learning_rule = LearningRule::kRecencyMean;
+  fuzzy::LearningConfig learning;                                ///< kRecencyMean
+  fuzzy::ConflictRule conflict = fuzzy::ConflictRule::kReplace;  ///< kTableLookup
+  double feedback_error_rate = 3.0e-3;                           ///< kFeedbackError: rate per sample
+  double consequent_bound = 1000.0;  ///< a learnt rule beyond +-this is refused (model units)
 };
 
 /// One tick of a compensation law, as the learner and telemetry see it.
@@ -86,6 +90,9 @@ class CompensationLaw {
   /// The frame holds, finite, every signal the law or its learning uses: y (all); v and omega
   /// (compensation); P_l (h* with the load pressure).
   [[nodiscard]] bool frame_valid_from_rt(const SensorFrame& frame) const noexcept;
+  /// `computed` (an earlier tick's step, held by the serial cycle) with this tick's
+  /// measurements and setpoint in its sample; the command and its parts stay as computed.
+  [[nodiscard]] LawStep<Sample> restamp_from_rt(const TickInput& in, const LawStep<Sample>& computed) const noexcept;
   // [rt-end]
 
   /// Learns every sample of the batch into `model` (the learner's copy); false when a rule

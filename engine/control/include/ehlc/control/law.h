@@ -9,8 +9,13 @@
 //                                                 tick's Sample (for the learner and telemetry)
 //
 // Two steps, not one, because the paper's serial loop (rt's legacy mode) computes the
-// feedforward once per 200 ms cycle from data one cycle old and extrapolates it, while the
-// feedback runs every tick; every other mode calls both in a row (step_from_rt below).
+// feedforward once per 200 ms cycle from data one cycle old and extrapolates it; every other
+// mode calls both in a row (step_from_rt below). When the serial loop runs the feedback once
+// per cycle too, it holds the cycle's step and each tick asks
+//
+//     step = law.restamp_from_rt(in, held)        the held command, this tick's measurements
+//
+// so that the record of every tick shows what the plant did under the held command.
 //
 // Per batch, on the learner's thread: law.learn(batch, model) updates the learner's copy of
 // the model from the batch's samples and returns false when the result is not acceptable (a
@@ -62,7 +67,8 @@ struct LawStep {
 template <typename L>
 concept ControlLaw = std::copyable<typename L::Model> && std::is_trivially_copyable_v<typename L::Sample> &&
     requires(const L& law, const TickInput& in, const typename L::Model& model, typename L::Model& learnt,
-             const Feedforward& ff, std::span<const typename L::Sample> batch, const SensorFrame& frame) {
+             const Feedforward& ff, std::span<const typename L::Sample> batch, const SensorFrame& frame,
+             const LawStep<typename L::Sample>& held) {
   { law.feedforward_from_rt(in, model) }
   noexcept->std::same_as<Feedforward>;
   { law.command_from_rt(in, ff) }
@@ -71,6 +77,8 @@ concept ControlLaw = std::copyable<typename L::Model> && std::is_trivially_copya
   noexcept->std::same_as<Command>;
   { law.frame_valid_from_rt(frame) }
   noexcept->std::same_as<bool>;
+  { law.restamp_from_rt(in, held) }
+  noexcept->std::same_as<LawStep<typename L::Sample>>;
   { law.learn(batch, learnt) } -> std::same_as<bool>;
   law.check(model);
 };

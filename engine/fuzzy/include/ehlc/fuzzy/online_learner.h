@@ -52,7 +52,8 @@ struct LearningConfig {
 /// What one update did.
 struct UpdateStats {
   std::uint32_t created = 0;  ///< null cells that received their first rule
-  std::uint32_t updated = 0;  ///< existing rules moved towards the sample
+  std::uint32_t updated = 0;  ///< existing rules moved towards the sample (or replaced by it)
+  std::uint32_t kept = 0;     ///< table look-up: learnt rules that kept their conclusion (higher degree)
   bool accepted = false;      ///< false when the sample held a NaN/Inf or a missing input
 };
 
@@ -90,5 +91,24 @@ class OnlineLearner {
 /// cells.
 UpdateStats feedback_error_update(RuleBase& rules, std::span<const double> x, double delta, double rate,
                                   double max_weight = kMaxWeightWithoutForgetting) noexcept;
+
+/// How table_lookup_update settles a sample that lands on a cell holding a learnt rule.
+enum class ConflictRule : std::uint8_t {
+  kReplace = 0,       ///< the newly extracted rule replaces the stored one
+  kHigherDegree = 1,  ///< ... only when its degree is higher (Wang-Mendel's conflict rule)
+};
+
+/// Wang's table look-up ("fuzzy simplified") algorithm applied online, one sample at a time:
+/// the sample (x, u) is extracted into one rule, in the cell of x's maximum-membership sets,
+/// k = (argmax_i mu_{1,i}(x_1), ..., argmax_i mu_{n,i}(x_n)), with the sample's conclusion u
+/// and degree D = prod_j max_i mu_{j,i}(x_j). That rule updates the model:
+///   - a null cell, or one holding an interpolated rule, takes it (a new rule; created);
+///   - a learnt rule is replaced by it under kReplace, and under kHigherDegree only when
+///     D > the stored rule's degree (Rule::weight), as batch extraction resolves conflicts
+///     (extraction.h); otherwise the sample is accepted and the model left as it was (kept).
+/// The stored rule's weight becomes D. No step size, no forgetting, no neighbouring cell: the
+/// update the paper describes (§I-B), as docs/paper-method.md reads it. Real-time safe: no
+/// allocation, no lock, no exception, one cell.
+UpdateStats table_lookup_update(RuleBase& rules, std::span<const double> x, double u, ConflictRule conflict) noexcept;
 
 }  // namespace ehlc::fuzzy

@@ -53,6 +53,14 @@ class FastTick {
     plant_.write_from_rt(in_.tick, step.command);
     return {in_.tick, model_version, step.command, step.sample};
   }
+
+  /// A step computed earlier (the serial cycle's), written again at the tick read last; the
+  /// record carries this tick's measurements (ControlLaw's restamp_from_rt).
+  Record write_held_from_rt(const control::LawStep<typename Law::Sample>& held, std::uint64_t model_version) noexcept {
+    const control::LawStep<typename Law::Sample> step = law_.restamp_from_rt(in_, held);
+    plant_.write_from_rt(in_.tick, step.command);
+    return {in_.tick, model_version, step.command, step.sample};
+  }
   // [rt-end]
 
  private:

@@ -65,7 +65,7 @@ ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& l
     result.stats.compute.record(now_ns() - start);
     hash.add(record.command.omega_ref_rad_s);
     if (sink) sink(record);
-    batch.push_back(record.sample);
+    if (schedule.samples(t)) batch.push_back(record.sample);
     if (schedule.ends_batch(t)) {
       if (schedule.publishes(t)) {
         if (!learner.learn(batch)) ++result.snapshots_rejected;
@@ -81,66 +81,84 @@ ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& l
   return result;
 }
 
-// ---- kLegacy: a serial loop with extrapolation ----
+// ---- kLegacy: the serial cycle (config.h, SerialCycle) ----
+// Cycle k spans ticks [kB, (k+1)B). Its first tick acquires the frame F_k; the computation on
+// F_k, in the paper's order (learn from F_k's sample, infer the compensation from F_k,
+// extrapolate it, add the regulator), takes the cycle and its command acts from the next
+// cycle's first tick. Until the first computation ends the command is zero, or the regulator
+// alone when it runs every tick.
 template <control::ControlLaw Law>
-ResultOf<Law> run_legacy(PlantIo& plant, SetpointSource& setpoints, const Law& law, const typename Law::Model& initial,
-                         const RuntimeConfig& c, const SinkOf<Law>& sink) {
-  ResultOf<Law> result(initial);
-  const ActivationSchedule schedule(c.schedule, c.loop.ticks);
-  FastTick<Law> fast(law, plant, setpoints);
-  BatchLearner<Law> learner(law, initial);
-  std::vector<typename Law::Sample> batch;
-  batch.reserve(c.schedule.batch_ticks);
-  CommandHash hash;
-  double c_prev = 0.0;
-  double c_cur = 0.0;
-  control::Feedforward applied;      // the extrapolated feedforward held over the cycle
-  control::TickInput cycle_start{};  // what the next feedforward is computed from (one cycle old)
-  bool have_cycle_start = false;
-  bool had_feedforward = false;
-  for (std::uint64_t t = 0; t < c.loop.ticks; ++t) {
-    const std::int64_t start = now_ns();
-    fast.read_from_rt(t, result.stats);
-    if (schedule.starts_batch(t)) {
-      // One serial cycle: learn from the last cycle, then compute this tick's feedforward from
-      // the frame and setpoint read at the previous cycle's start, and extrapolate it over the delay.
-      if (!batch.empty() && schedule.learns(t - 1)) {
-        if (!learner.learn(batch)) ++result.snapshots_rejected;
-        ++result.snapshots_published;
-        ++result.stats.snapshots_applied;
-      }
-      batch.clear();
-      applied = control::Feedforward{};
-      if (have_cycle_start) {
-        control::TickInput past = cycle_start;
-        past.tick = t;  // the law decides whether it compensates now, on old data
-        const control::Feedforward ff = law.feedforward_from_rt(past, learner.model());
-        if (ff.defined) {
-          c_prev = had_feedforward ? c_cur : ff.value;  // no extrapolation from nothing
-          c_cur = ff.value;
-          had_feedforward = true;
-          applied = {c_cur + (c_cur - c_prev), ff.null_weight, true};
-        } else {
-          had_feedforward = false;
-          applied.null_weight = ff.null_weight;
-        }
-      }
-    }
-    const auto record = fast.write_from_rt(applied, learner.version());
-    if (schedule.starts_batch(t)) {
-      cycle_start = fast.input();
-      have_cycle_start = true;
-    }
-    result.stats.compute.record(now_ns() - start);
-    hash.add(record.command.omega_ref_rad_s);
-    if (sink) sink(record);
-    batch.push_back(record.sample);
+class SerialRun {
+ public:
+  using Sample = typename Law::Sample;
+
+  SerialRun(PlantIo& plant, SetpointSource& setpoints, const Law& law, const typename Law::Model& initial,
+            const RuntimeConfig& c)
+      : law_(law), c_(c), schedule_(c.schedule, c.loop.ticks), fast_(law, plant, setpoints), learner_(law, initial) {
+    batch_.reserve(c.schedule.batch_ticks);
   }
-  result.stats.ticks = c.loop.ticks;
-  result.command_hash = hash.value();
-  result.final_model = learner.model();
-  return result;
-}
+
+  ResultOf<Law> run(const SinkOf<Law>& sink) && {
+    ResultOf<Law> result(learner_.model());
+    CommandHash hash;
+    for (std::uint64_t t = 0; t < c_.loop.ticks; ++t) {
+      const std::int64_t start = now_ns();
+      fast_.read_from_rt(t, result.stats);
+      if (schedule_.starts_batch(t)) end_cycle(t, result);
+      const auto record = c_.serial.regulator_every_tick ? fast_.write_from_rt(applied_, learner_.version())
+                                                         : fast_.write_held_from_rt(held_, learner_.version());
+      if (schedule_.starts_batch(t)) {
+        cycle_start_ = fast_.input();  // the acquisition the next computation works on
+        have_cycle_start_ = true;
+      }
+      result.stats.compute.record(now_ns() - start);
+      hash.add(record.command.omega_ref_rad_s);
+      if (sink) sink(record);
+      if (schedule_.samples(t)) batch_.push_back(record.sample);
+    }
+    result.stats.ticks = c_.loop.ticks;
+    result.command_hash = hash.value();
+    result.final_model = learner_.model();
+    return result;
+  }
+
+ private:
+  // At tick t, the first of a cycle: the computation begun one cycle ago on cycle_start_ ends.
+  void end_cycle(std::uint64_t t, ResultOf<Law>& result) {
+    if (!batch_.empty() && schedule_.learns(t - 1)) {
+      if (!learner_.learn(batch_)) ++result.snapshots_rejected;
+      ++result.snapshots_published;
+      ++result.stats.snapshots_applied;
+    }
+    batch_.clear();
+    if (!have_cycle_start_) return;
+    control::TickInput past = cycle_start_;
+    past.tick = t;  // the law decides whether it compensates now, on the cycle's data
+    const control::Feedforward ff = law_.feedforward_from_rt(past, learner_.model());
+    applied_ = control::Feedforward{};
+    applied_.null_weight = ff.null_weight;
+    if (ff.defined) {
+      const double previous = had_feedforward_ ? c_cur_ : ff.value;  // no extrapolation from nothing
+      c_cur_ = ff.value;
+      applied_ = {c_cur_ + c_.serial.extrapolation_gain * (c_cur_ - previous), ff.null_weight, true};
+    }
+    had_feedforward_ = ff.defined;
+    if (!c_.serial.regulator_every_tick) held_ = law_.command_from_rt(past, applied_);
+  }
+
+  const Law& law_;
+  const RuntimeConfig& c_;
+  const ActivationSchedule schedule_;
+  FastTick<Law> fast_;
+  BatchLearner<Law> learner_;
+  std::vector<Sample> batch_;
+  control::Feedforward applied_;      // the extrapolated feedforward of the current cycle
+  control::LawStep<Sample> held_{};   // the cycle's whole step (regulator once per cycle)
+  control::TickInput cycle_start_{};  // the acquisition the running computation works on
+  bool have_cycle_start_ = false;
+  bool had_feedforward_ = false;
+  double c_cur_ = 0.0;
+};
 
 // ---- kLockstep and kRealtime: two threads (three with a sink) ----
 template <control::ControlLaw Law>
@@ -216,7 +234,7 @@ class ThreadedRun {
       }
       broken = broken || r->tick != expected;  // a record was dropped (ring overflow)
       expected = r->tick + 1;
-      batch.push_back(r->sample);
+      if (schedule_.samples(r->tick)) batch.push_back(r->sample);
       if (!schedule_.ends_batch(r->tick)) continue;
       if (schedule_.publishes(r->tick)) {
         if (c_.test.learner_delay.count() > 0) std::this_thread::sleep_for(c_.test.learner_delay);
@@ -368,7 +386,7 @@ RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, co
   law.check(initial);
   switch (config.loop.mode) {
     case Mode::kSingleThread: return detail::run_single(plant, setpoints, law, initial, config, sink);
-    case Mode::kLegacy: return detail::run_legacy(plant, setpoints, law, initial, config, sink);
+    case Mode::kLegacy: return detail::SerialRun<Law>(plant, setpoints, law, initial, config).run(sink);
     case Mode::kLockstep:
     case Mode::kRealtime: return detail::ThreadedRun<Law>(plant, setpoints, law, initial, config, sink).run();
   }
