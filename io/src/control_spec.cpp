@@ -8,22 +8,76 @@
 namespace ehlc::io::detail {
 namespace {
 
+// The paper's method as written (docs/paper-method.md): Wang's table look-up online, one
+// sample per 200 ms serial cycle in which acquisition, learning, inference and the P regulator
+// share the cycle, the compensation extrapolated linearly over the cycle's delay; uniform sets
+// and no offline interpolation.
+void apply_paper_profile(ControlSpec& s) {
+  s.learning = Learning::kTableLookup;
+  s.conflict = fuzzy::ConflictRule::kReplace;
+  s.runtime = rt::Mode::kLegacy;
+  s.period_us = 1000.0;  // the simulated plant's step; the cycle is `batch` of them
+  s.batch = 200;
+  s.lag = 1;
+  s.samples = SampleRate::kOnePerCycle;
+  s.regulator = RegulatorRate::kPerCycle;
+  s.extrapolation_gain = 1.0;
+  s.speed_sets = SpeedSets::kUniform;
+  s.interpolate = false;
+}
+
+// The project's method: recency-weighted mean from every tick on the double-buffer runtime.
+void apply_project_profile(ControlSpec& s) {
+  const ControlSpec defaults;
+  s.learning = Learning::kDefault;
+  s.runtime = defaults.runtime;
+  s.period_us = defaults.period_us;
+  s.batch = defaults.batch;
+  s.lag = defaults.lag;
+  s.samples = defaults.samples;
+  s.regulator = defaults.regulator;
+  s.extrapolation_gain = defaults.extrapolation_gain;
+  s.speed_sets.reset();
+  s.interpolate.reset();
+}
+
+// The method's keys; the profile, read first, sets their defaults.
+void read_method(const ConfigTable& t, ControlSpec& s) {
+  if (t.has("profile")) {
+    s.profile = t.choice("profile", kProfileNames);
+    if (s.profile == Profile::kPaper) {
+      apply_paper_profile(s);
+    } else {
+      apply_project_profile(s);
+    }
+  }
+  s.learning = t.choice_or("learning", s.learning, kLearningNames);
+  s.conflict = t.choice_or("conflict", s.conflict, kConflictNames);
+  s.forgetting = t.number_or("forgetting", s.forgetting, 1e-6, 1.0);
+  s.feedback_error_rate = t.number_or("feedback_error_rate", s.feedback_error_rate, 1e-9, 10.0);
+  s.runtime = t.choice_or("runtime", s.runtime, kRuntimeNames);
+  s.period_us = t.number_or("period_us", s.period_us, 10.0, 1e6);
+  s.batch = static_cast<std::uint32_t>(t.integer_or("batch", s.batch, 1, 4000));
+  s.lag = static_cast<std::uint32_t>(t.integer_or("lag", s.lag, 1, 4000));
+  s.samples = t.choice_or("samples", s.samples, kSampleRateNames);
+  s.serial_keys_given = s.serial_keys_given || t.has("regulator") || t.has("extrapolation_gain");
+  s.regulator = t.choice_or("regulator", s.regulator, kRegulatorRateNames);
+  s.extrapolation_gain = t.number_or("extrapolation_gain", s.extrapolation_gain, -10.0, 10.0);
+  if (t.has("speed_sets")) s.speed_sets = t.choice("speed_sets", kSpeedSetsNames);
+  if (t.has("interpolate")) s.interpolate = t.boolean_or("interpolate", true);
+}
+
 ControlSpec read_control(const ConfigTable& t, ControlSpec s) {
   s.label = t.text_or("label", s.label);
   s.target = t.choice_or("target", s.target, kTargetNames);
+  s.figure = t.text_or("figure", s.figure);
   s.controller = t.choice_or("controller", s.controller, kControllerNames);
-  s.learning = t.choice_or("learning", s.learning, kLearningNames);
-  s.forgetting = t.number_or("forgetting", s.forgetting, 1e-6, 1.0);
-  s.feedback_error_rate = t.number_or("feedback_error_rate", s.feedback_error_rate, 1e-9, 10.0);
+  read_method(t, s);
   s.load_pressure_input = t.boolean_or("load_pressure_input", s.load_pressure_input);
   if (t.has("reference")) s.reference = read_reference(t.table("reference"), s.reference);
   s.seconds = t.number_or("seconds", s.seconds, 0.01, 1e6);
   s.compensate_from_s = t.number_or("compensate_from_s", s.compensate_from_s, 0.0, 1e6);
   s.learn_from_s = t.number_or("learn_from_s", s.learn_from_s, 0.0, 1e6);
-  s.runtime = t.choice_or("runtime", s.runtime, kRuntimeNames);
-  s.period_us = t.number_or("period_us", s.period_us, 10.0, 1e6);
-  s.batch = static_cast<std::uint32_t>(t.integer_or("batch", s.batch, 1, 4000));
-  s.lag = static_cast<std::uint32_t>(t.integer_or("lag", s.lag, 1, 4000));
   s.model = t.choice_or("model", s.model, kModelSourceNames);
   s.null_fraction = t.number_or("null_fraction", s.null_fraction, 0.0, 1.0);
   s.null_policy = t.choice_or("null_policy", s.null_policy, kNullPolicyNames);
@@ -42,6 +96,7 @@ std::vector<ControlSpec> read_variants(const ConfigTable& root) {
   ControlSpec inherited = base;  // a variant inherits the run, not its description
   inherited.label.clear();
   inherited.target = Target::kNone;
+  inherited.figure.clear();
   for (const ConfigTable& v : root.tables("variant")) {
     ControlSpec s = read_control(v, inherited);
     s.name = v.name("name");
@@ -60,26 +115,38 @@ std::vector<ControlSpec> read_variants(const ConfigTable& root) {
   return specs;
 }
 
-// The default learning rule, the time scale, and what the controller needs of the scenario.
-void settle(ControlSpec& s, bool has_training, double time_scale, const std::string& where, std::ostream& out) {
-  // The defaults, from the comparisons in docs/results.md: indirect compensation learns the
-  // measured relation (the paper's); direct compensation learns by feedback error, because
-  // the measured relation (y, omega, v) -> y*_ref is the P law itself, y*_ref = y + omega / K_p,
-  // and inferring it closes a positive feedback of omega (a limit cycle at the speed limit).
+// The default learning rule, the model's build, the time scale, and what the controller
+// needs of the scenario.
+void settle(ControlSpec& s, const TrainingSpec& training, double time_scale, const std::string& where,
+            std::ostream& out) {
+  // The project's defaults, from the comparisons in docs/results.md: indirect compensation
+  // learns the measured relation by a recency-weighted mean; direct compensation by feedback
+  // error, because the measured relation (y, omega, v) -> y*_ref is the P law itself,
+  // y*_ref = y + omega / K_p, and inferring it closes a positive feedback of omega.
   const bool direct = s.controller == control::Topology::kDirect;
-  if (s.learning == Learning::kDefault) s.learning = direct ? Learning::kFeedbackError : Learning::kMeasured;
-  if (direct && s.learning == Learning::kMeasured) {
-    out << "warning   variant '" << s.name << "': direct compensation with measured-relation learning closes a "
-        << "positive feedback of omega and is expected to become unstable (docs/results.md)\n";
+  if (s.learning == Learning::kDefault) s.learning = direct ? Learning::kFeedbackError : Learning::kRecencyMean;
+  if (direct && s.learning == Learning::kRecencyMean) {
+    out << "warning   variant '" << s.name << "': direct compensation learning the measured relation by a "
+        << "recency mean closes a positive feedback of omega and is expected to become unstable (docs/results.md)\n";
   }
+  const ModelBuild from_training = training.build();
+  if (!s.speed_sets) s.speed_sets = from_training.dense_speeds ? SpeedSets::kDenseNearZero : SpeedSets::kUniform;
+  if (!s.interpolate) s.interpolate = from_training.interpolate;
   s.seconds *= time_scale;
   s.compensate_from_s *= time_scale;
   s.learn_from_s *= time_scale;
-  if (s.controller != control::Topology::kPOnly && !has_training) {
+  if (s.controller != control::Topology::kPOnly && !training.present) {
     throw ConfigError(where + "it compensates, but there is no [training] (the model and its partitions come from it)");
   }
   if (direct && s.load_pressure_input) {
     throw ConfigError(where + "load_pressure_input is for indirect compensation; g*(y_ref, omega, v) has no P_l");
+  }
+  if (s.runtime != rt::Mode::kLegacy) {
+    if (s.serial_keys_given) {
+      throw ConfigError(where + "regulator and extrapolation_gain are the serial cycle's (runtime = \"legacy\")");
+    }
+    s.regulator = RegulatorRate::kEveryTick;  // a profile's serial settings do not apply
+    s.extrapolation_gain = ControlSpec{}.extrapolation_gain;
   }
 }
 
@@ -100,6 +167,9 @@ rt::RuntimeConfig runtime_config(const ControlSpec& s, const ExperimentOptions& 
   c.loop.ticks = static_cast<std::uint64_t>(std::llround(s.seconds * ticks_per_s));
   c.schedule.batch_ticks = s.batch;
   c.schedule.activation_lag_ticks = s.lag;
+  c.schedule.sample_every_ticks = s.samples == SampleRate::kOnePerCycle ? s.batch : 1;
+  c.serial.regulator_every_tick = s.regulator == RegulatorRate::kEveryTick;
+  c.serial.extrapolation_gain = s.extrapolation_gain;
   c.schedule.learn = s.controller != control::Topology::kPOnly && s.learning != Learning::kOff;
   c.schedule.learn_from_tick = static_cast<std::uint64_t>(std::llround(s.learn_from_s * ticks_per_s));
   return c;
@@ -113,6 +183,7 @@ control::CompensationConfig law_config(const ControlSpec& s, double stroke_m) {
   c.compensate_from_tick = static_cast<std::uint64_t>(std::llround(s.compensate_from_s * ticks_per_s));
   c.learning_rule = learning_rule(s.learning);
   c.learning.forgetting = s.forgetting;
+  c.conflict = s.conflict;
   c.feedback_error_rate = s.feedback_error_rate;
   // A learnt rule beyond these is nonsense and is refused: twice the motor's speed limit for
   // h*, twice the stroke for g*.
@@ -151,7 +222,7 @@ ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta,
                               std::ostream& out) {
   ControlPlan plan{read_plant_spec(root, meta, true, true), read_training(root), {}};
   std::vector<ControlSpec> specs = read_variants(root);
-  for (ControlSpec& s : specs) settle(s, plan.training.present, o.time_scale, variant_where(root, s), out);
+  for (ControlSpec& s : specs) settle(s, plan.training, o.time_scale, variant_where(root, s), out);
   check_training_length(plan.training, o.time_scale, root.source());
   for (const ControlSpec& s : specs) {
     plan.runs.push_back(plan_run(s, o, plan.rig.config.params.stroke_m, variant_where(root, s)));
@@ -164,9 +235,19 @@ training::ModelKind model_kind(const ControlSpec& s) noexcept {
   return s.load_pressure_input ? training::ModelKind::kCompensatorWithPressure : training::ModelKind::kCompensator;
 }
 
+ModelBuild model_build(const ControlSpec& s) noexcept {
+  return {s.speed_sets.value_or(SpeedSets::kDenseNearZero) == SpeedSets::kDenseNearZero, s.interpolate.value_or(true)};
+}
+
 control::LearningRule learning_rule(Learning learning) noexcept {
-  return learning == Learning::kFeedbackError ? control::LearningRule::kFeedbackError
-                                              : control::LearningRule::kMeasuredRelation;
+  switch (learning) {
+    case Learning::kFeedbackError: return control::LearningRule::kFeedbackError;
+    case Learning::kTableLookup: return control::LearningRule::kTableLookup;
+    case Learning::kDefault:
+    case Learning::kRecencyMean:
+    case Learning::kOff: break;
+  }
+  return control::LearningRule::kRecencyMean;
 }
 
 std::string describe_controller(const ControlSpec& s) {

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,8 +20,11 @@ struct ControlSpec {
   std::string name = "run";
   std::string label;
   Target target = Target::kNone;
+  std::string figure;  ///< the paper's figure this run stands for in the results' comparison
   control::Topology controller = control::Topology::kIndirect;
+  Profile profile = Profile::kProject;
   Learning learning = Learning::kDefault;  ///< resolved by read_control_plan: never kDefault after it
+  fuzzy::ConflictRule conflict = fuzzy::ConflictRule::kReplace;
   double forgetting = 0.99;
   double feedback_error_rate = 3.0e-3;
   bool load_pressure_input = false;
@@ -32,6 +36,13 @@ struct ControlSpec {
   double period_us = 1000.0;
   std::uint32_t batch = 200;
   std::uint32_t lag = 200;
+  SampleRate samples = SampleRate::kEveryTick;
+  RegulatorRate regulator = RegulatorRate::kEveryTick;  ///< runtime = "legacy" only
+  double extrapolation_gain = 1.0;                      ///< runtime = "legacy" only
+  bool serial_keys_given = false;                       ///< the file set regulator or extrapolation_gain
+  /// The trained model's speed partition and offline interpolation; unset: [training]'s.
+  std::optional<SpeedSets> speed_sets;
+  std::optional<bool> interpolate;
   ModelSource model = ModelSource::kTrained;
   double null_fraction = 0.0;
   fuzzy::NullPolicy null_policy = fuzzy::NullPolicy::kExclude;
@@ -64,6 +75,8 @@ ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta,
 
 /// The model the run's compensator uses, trained by the scenario's training stage.
 training::ModelKind model_kind(const ControlSpec& s) noexcept;
+/// How that model is built (speed partition, interpolation), as the run settled it.
+ModelBuild model_build(const ControlSpec& s) noexcept;
 /// The rule the compensator learns by.
 control::LearningRule learning_rule(Learning learning) noexcept;
 /// "indirect compensation h*(y_ref, v, y), measured-relation learning", for the report.

@@ -41,7 +41,7 @@ struct StartingModel {
 StartingModel starting_model(const ControlRun& run, const control::CompensationLaw& law, Training& stage,
                              std::uint64_t seed) {
   const ControlSpec& s = run.spec;
-  StartingModel start{run.compensates() ? stage.model(model_kind(s)) : placeholder(law), 0};
+  StartingModel start{run.compensates() ? stage.model(model_kind(s), model_build(s)) : placeholder(law), 0};
   if (s.model == ModelSource::kEmpty) start.model = empty_like(start.model);
   if (s.null_fraction > 0) start.nulled = fuzzy::perturb_to_null(start.model, s.null_fraction, seed);
   start.model.set_null_policy(s.null_policy);
@@ -52,7 +52,7 @@ StartingModel starting_model(const ControlRun& run, const control::CompensationL
 // The training stage first, once for every run that compensates.
 void train(const ControlPlan& plan, Training& stage, std::ostream& out) {
   for (const ControlRun& run : plan.runs) {
-    if (run.compensates()) (void)stage.model(model_kind(run.spec));
+    if (run.compensates()) (void)stage.model(model_kind(run.spec), model_build(run.spec));
   }
   if (stage.present()) stage.describe(out);
 }

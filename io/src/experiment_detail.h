@@ -44,12 +44,23 @@ PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta, boo
 /// A reference table, `{ shape, centre_m, amplitude_m, frequency_hz }`, over `base`.
 Reference read_reference(const ConfigTable& t, Reference base);
 
+/// How a model is built from the training record beyond its kind: the speed inputs'
+/// partition and whether null rules are filled by interpolation afterwards.
+struct ModelBuild {
+  bool dense_speeds = true;
+  bool interpolate = true;
+  friend auto operator<=>(const ModelBuild&, const ModelBuild&) = default;
+};
+
 struct TrainingSpec {
   bool present = false;
   double load_mass_kg = kNoOverride;
   training::TrainingSpec runs;
   training::ModelOptions model;
   bool complete = true;
+
+  /// [training]'s own choice (speed_sets, complete).
+  [[nodiscard]] ModelBuild build() const noexcept { return {model.dense_speeds_near_zero, complete}; }
 };
 
 /// [training], if there is one.
@@ -78,22 +89,30 @@ class Training {
     return rows_;
   }
 
-  /// The model extracted from the training record (completed by interpolation if asked).
-  const fuzzy::RuleBase& model(training::ModelKind kind) {
-    auto it = models_.find(kind);
+  /// The model extracted from the training record as [training] says.
+  const fuzzy::RuleBase& model(training::ModelKind kind) { return model(kind, spec_.build()); }
+
+  /// The model extracted from the training record, with the speed sets and interpolation of
+  /// `build`; each (kind, build) is extracted once.
+  const fuzzy::RuleBase& model(training::ModelKind kind, const ModelBuild& build) {
+    const Key key{kind, build};
+    auto it = models_.find(key);
     if (it != models_.end()) return it->second;
+    training::ModelOptions options = spec_.model;
+    options.dense_speeds_near_zero = build.dense_speeds;
     fuzzy::ExtractionReport report;
-    fuzzy::RuleBase rb = training::extract_model(kind, rows(), spec_.model, &report);
+    fuzzy::RuleBase rb = training::extract_model(kind, rows(), options, &report);
     const std::size_t nulls = rb.null_count();
     std::size_t filled = 0;
-    if (spec_.complete) filled = fuzzy::complete_by_interpolation(rb).filled;
+    if (build.interpolate) filled = fuzzy::complete_by_interpolation(rb).filled;
     const double rms = training::model_rms_error(kind, rb, rows());
-    summary_["models"][training::model_name(kind)] = {{"cells", rb.cell_count()},
-                                                      {"rules_extracted", report.rules_created},
-                                                      {"null_after_extraction", nulls},
-                                                      {"interpolated", filled},
-                                                      {"rms_fit_on_training", rms}};
-    return models_.emplace(kind, std::move(rb)).first->second;
+    summary_["models"][name(key)] = {{"cells", rb.cell_count()},
+                                     {"rules_extracted", report.rules_created},
+                                     {"null_after_extraction", nulls},
+                                     {"interpolated", filled},
+                                     {"speed_sets", build.dense_speeds ? "dense-near-zero" : "uniform"},
+                                     {"rms_fit_on_training", rms}};
+    return models_.emplace(key, std::move(rb)).first->second;
   }
 
   [[nodiscard]] json summary() const {
@@ -107,32 +126,47 @@ class Training {
   }
 
   void save(const std::filesystem::path& dir) const {
-    for (const auto& [kind, rb] : models_) {
-      const char* file = kind == training::ModelKind::kDirect                    ? "f.ehlc"
-                         : kind == training::ModelKind::kInverse                 ? "g.ehlc"
-                         : kind == training::ModelKind::kCompensatorWithPressure ? "h-pl.ehlc"
-                                                                                 : "h.ehlc";
-      fuzzy::save_rule_base(rb, dir / file);
-    }
+    for (const auto& [key, rb] : models_) fuzzy::save_rule_base(rb, dir / file_name(key));
   }
 
   void describe(std::ostream& out) const {
     out << "training  P regulator, " << spec_.runs.references.size() << " references x "
         << spec_.runs.seconds_per_reference << " s at " << plant_.params.load_mass_kg << " kg: " << rows_.size()
         << " samples\n";
-    for (const auto& [kind, rb] : models_) {
-      const json& m = summary_["models"][training::model_name(kind)];
-      out << "          " << std::left << std::setw(30) << training::model_name(kind) << std::right
+    for (const auto& [key, rb] : models_) {
+      const json& m = summary_["models"][name(key)];
+      out << "          " << std::left << std::setw(30) << training::model_name(key.kind) << std::right
           << m["rules_extracted"].get<std::size_t>() << " rules extracted of " << rb.cell_count() << ", "
-          << m["interpolated"].get<std::size_t>() << " interpolated\n";
+          << m["interpolated"].get<std::size_t>() << " interpolated"
+          << (key.build.dense_speeds ? "" : ", uniform speed sets") << "\n";
     }
   }
 
  private:
+  struct Key {
+    training::ModelKind kind;
+    ModelBuild build;
+    friend auto operator<=>(const Key&, const Key&) = default;
+  };
+
+  // The [training] build keeps the model's plain name and file; another adds what differs.
+  [[nodiscard]] std::string suffix(const ModelBuild& b) const {
+    if (b == spec_.build()) return "";
+    return std::string(b.dense_speeds ? "-dense" : "-uniform") + (b.interpolate ? "-interpolated" : "-raw");
+  }
+  [[nodiscard]] std::string name(const Key& k) const { return training::model_name(k.kind) + suffix(k.build); }
+  [[nodiscard]] std::string file_name(const Key& k) const {
+    const char* base = k.kind == training::ModelKind::kDirect                    ? "f"
+                       : k.kind == training::ModelKind::kInverse                 ? "g"
+                       : k.kind == training::ModelKind::kCompensatorWithPressure ? "h-pl"
+                                                                                 : "h";
+    return base + suffix(k.build) + ".ehlc";
+  }
+
   TrainingSpec spec_;
   PlantConfig plant_;
   std::vector<training::TraceRow> rows_;
-  std::map<training::ModelKind, fuzzy::RuleBase> models_;
+  std::map<Key, fuzzy::RuleBase> models_;
   json summary_ = json::object();
 };
 

@@ -42,14 +42,33 @@ inline constexpr Named<control::Topology> kControllerNames[] = {{"p-only", contr
                                                                 {"indirect", control::Topology::kIndirect},
                                                                 {"direct", control::Topology::kDirect}};
 
-/// learning: what a run learns by. kDefault is resolved from the controller before anything
-/// runs (indirect: the measured relation; direct: feedback error); metrics.json says "off"
-/// for a run that does not learn.
-enum class Learning : std::uint8_t { kDefault, kMeasured, kFeedbackError, kOff };
+/// learning: what a run learns by. kDefault is resolved from the profile and the controller
+/// before anything runs (control_spec.cpp); metrics.json says "off" for a run that does not learn.
+enum class Learning : std::uint8_t { kDefault, kRecencyMean, kTableLookup, kFeedbackError, kOff };
 inline constexpr Named<Learning> kLearningNames[] = {{"default", Learning::kDefault},
-                                                     {"measured", Learning::kMeasured},
+                                                     {"recency-mean", Learning::kRecencyMean},
+                                                     {"table-lookup", Learning::kTableLookup},
                                                      {"feedback-error", Learning::kFeedbackError},
                                                      {"off", Learning::kOff}};
+
+/// profile: whose method a run follows by default (docs/paper-method.md): the project's, or
+/// the paper's as written. A run's own keys override its profile's.
+enum class Profile : std::uint8_t { kProject, kPaper };
+inline constexpr Named<Profile> kProfileNames[] = {{"project", Profile::kProject}, {"paper", Profile::kPaper}};
+
+/// conflict: how table-lookup learning settles a sample on a cell that holds a learnt rule.
+inline constexpr Named<fuzzy::ConflictRule> kConflictNames[] = {{"replace", fuzzy::ConflictRule::kReplace},
+                                                                {"higher-degree", fuzzy::ConflictRule::kHigherDegree}};
+
+/// regulator: how often the serial cycle (runtime = "legacy") computes the P regulator.
+enum class RegulatorRate : std::uint8_t { kEveryTick, kPerCycle };
+inline constexpr Named<RegulatorRate> kRegulatorRateNames[] = {{"every-tick", RegulatorRate::kEveryTick},
+                                                               {"per-cycle", RegulatorRate::kPerCycle}};
+
+/// samples: which ticks learning takes its samples from.
+enum class SampleRate : std::uint8_t { kEveryTick, kOnePerCycle };
+inline constexpr Named<SampleRate> kSampleRateNames[] = {{"every-tick", SampleRate::kEveryTick},
+                                                         {"one-per-cycle", SampleRate::kOnePerCycle}};
 
 /// target: the results table's claim that a run stands for.
 enum class Target : std::uint8_t { kNone, kIndirectWithLearning, kIndirectWithoutLearning };
