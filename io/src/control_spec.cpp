@@ -121,13 +121,14 @@ void settle(ControlSpec& s, const TrainingSpec& training, double time_scale, con
             std::ostream& out) {
   // The project's defaults, from the comparisons in docs/results.md: indirect compensation
   // learns the measured relation by a recency-weighted mean; direct compensation by feedback
-  // error, because the measured relation (y, omega, v) -> y*_ref is the P law itself,
-  // y*_ref = y + omega / K_p, and inferring it closes a positive feedback of omega.
+  // error, because learning its measured relation (y, omega, v) -> y*_ref online, by the
+  // recency mean or by the paper's table look-up, ended in a limit cycle (fig17-18's note).
   const bool direct = s.controller == control::Topology::kDirect;
   if (s.learning == Learning::kDefault) s.learning = direct ? Learning::kFeedbackError : Learning::kRecencyMean;
-  if (direct && s.learning == Learning::kRecencyMean) {
-    out << "warning   variant '" << s.name << "': direct compensation learning the measured relation by a "
-        << "recency mean closes a positive feedback of omega and is expected to become unstable (docs/results.md)\n";
+  if (direct && s.profile == Profile::kProject &&
+      (s.learning == Learning::kRecencyMean || s.learning == Learning::kTableLookup)) {
+    out << "warning   variant '" << s.name << "': direct compensation learning the measured relation online "
+        << "ended in a limit cycle whenever it was measured (docs/paper-method.md)\n";
   }
   const ModelBuild from_training = training.build();
   if (!s.speed_sets) s.speed_sets = from_training.dense_speeds ? SpeedSets::kDenseNearZero : SpeedSets::kUniform;

@@ -106,7 +106,17 @@ ScenarioMeta read_meta(const ConfigTable& root, std::filesystem::path base_dir) 
   m.title = t.text_or("title", m.name);
   m.paper = t.text_or("paper", "");
   m.note = t.text_or("note", "");
+  m.show_periods = t.boolean_or("show_periods", false);
   m.seed = static_cast<std::uint64_t>(t.integer_or("seed", 1, 0, INT64_MAX));
+  for (const ConfigTable& r : t.tables("reported")) {
+    Reported rep{r.text_or("figure", ""), r.text_or("says", ""), std::nullopt};
+    if (rep.figure.empty() || rep.says.empty()) {
+      throw ConfigError(t.where("reported") + ": each entry needs a figure and what the paper says of it");
+    }
+    if (r.has("envelope_percent")) rep.envelope_percent = r.number("envelope_percent", 0.0, 1000.0);
+    r.reject_unknown_keys();
+    m.reported.push_back(std::move(rep));
+  }
   t.reject_unknown_keys();
   m.base_dir = std::move(base_dir);
   return m;
@@ -130,7 +140,14 @@ nlohmann::json run_experiment(const ConfigTable& root, const ScenarioMeta& meta,
   j["title"] = meta.title;
   j["paper"] = meta.paper;
   j["note"] = meta.note;
+  j["reported"] = nlohmann::json::array();
+  for (const Reported& r : meta.reported) {
+    j["reported"].push_back({{"figure", r.figure},
+                             {"says", r.says},
+                             {"envelope_percent", r.envelope_percent ? nlohmann::json(*r.envelope_percent) : nullptr}});
+  }
   j["seed"] = meta.seed;
+  j["show_periods"] = meta.show_periods;
   j["time_scale"] = o.time_scale;
   if (!o.check_only) detail::write_json(o.out_dir / "metrics.json", j);
   return j;

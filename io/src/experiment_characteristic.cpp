@@ -15,7 +15,9 @@ json run_characteristic(const ConfigTable& root, const ScenarioMeta& meta, const
   if (o.check_only) return json::object();
   characterise_plant(rig.config, {o.out_dir, o.plot_dir / "plant_figures.py", o.plots}, out);
   std::ifstream in(o.out_dir / "summary.json");
-  return json::parse(in);
+  json j = json::parse(in);
+  j["profile"] = "both";  // the plant's own characteristic: no method, the same under either profile
+  return j;
 }
 
 }  // namespace ehlc::io::detail

@@ -195,8 +195,17 @@ void describe_run(json& j, const ControlRun& run, const StartingModel& start, do
   j["name"] = s.name;
   j["label"] = s.label;
   j["target"] = s.target == Target::kNone ? json(nullptr) : json(name_of(kTargetNames, s.target));
+  j["figure"] = s.figure.empty() ? json(nullptr) : json(s.figure);
+  j["profile"] = name_of(kProfileNames, s.profile);
   j["controller"] = name_of(kControllerNames, s.controller);
   j["learning"] = name_of(kLearningNames, run.runtime.schedule.learn ? s.learning : Learning::kOff);
+  j["conflict"] = name_of(kConflictNames, s.conflict);
+  j["samples"] = name_of(kSampleRateNames, s.samples);
+  if (run.runtime.loop.mode == rt::Mode::kLegacy) {
+    j["serial_cycle"] = {{"regulator", name_of(kRegulatorRateNames, s.regulator)},
+                         {"extrapolation_gain", s.extrapolation_gain},
+                         {"cycle_s", run.period_s() * s.batch}};
+  }
   j["load_pressure_input"] = s.load_pressure_input;
   j["runtime"] = name_of(kRuntimeNames, run.runtime.loop.mode);
   j["reference"] = {{"shape", name_of(kShapeNames, s.reference.shape)},
@@ -210,6 +219,8 @@ void describe_run(json& j, const ControlRun& run, const StartingModel& start, do
   j["model"] = {{"source", name_of(kModelSourceNames, s.model)},
                 {"nulled_rules", start.nulled},
                 {"null_policy", name_of(kNullPolicyNames, s.null_policy)},
+                {"speed_sets", name_of(kSpeedSetsNames, s.speed_sets.value_or(SpeedSets::kDenseNearZero))},
+                {"interpolated", s.interpolate.value_or(true)},
                 {"cells", start.model.cell_count()}};
 }
 

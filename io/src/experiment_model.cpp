@@ -20,6 +20,9 @@ struct ModelExperiment {
   double forgetting = 0.95;
   fuzzy::Assignment assignment = fuzzy::Assignment::kWinner;
   training::ModelKind model = training::ModelKind::kCompensator;
+  /// "paper": uniform speed sets, no offline interpolation, and the load update by Wang's
+  /// table look-up (each example replaces its winner cell's rule) instead of a recency mean.
+  Profile profile = Profile::kProject;
 };
 
 ModelExperiment read_experiment(const ConfigTable& root, double time_scale) {
@@ -28,6 +31,7 @@ ModelExperiment read_experiment(const ConfigTable& root, double time_scale) {
   e.kind = t.choice("name", kModelExperimentNames);
   if (t.has("reference")) e.reference = read_reference(t.table("reference"), e.reference);
   e.seconds = t.number_or("seconds", e.seconds, 0.1, 1e5) * time_scale;
+  e.profile = t.choice_or("profile", e.profile, kProfileNames);
   if (e.kind == ModelExperimentKind::kLoadUpdate) {
     e.load_mass_kg = t.number("load_mass_kg", 0.0, 10000.0);
     e.update_seconds = t.number_or("update_seconds", e.update_seconds, 0.1, 1e5) * time_scale;
@@ -94,7 +98,13 @@ fuzzy::RuleBase updated_model(const ModelBench& b, std::size_t& samples) {
   std::array<double, 4> x{};
   for (const training::TraceRow& r : examples) {
     const std::size_t n = training::model_inputs(b.e.model, r, x);
-    (void)learner.update(updated, std::span<const double>(x.data(), n), training::model_target(b.e.model, r));
+    const std::span<const double> in(x.data(), n);
+    if (b.e.profile == Profile::kPaper) {
+      (void)fuzzy::table_lookup_update(updated, in, training::model_target(b.e.model, r),
+                                       fuzzy::ConflictRule::kReplace);
+    } else {
+      (void)learner.update(updated, in, training::model_target(b.e.model, r));
+    }
   }
   samples = examples.size();
   return updated;
@@ -166,6 +176,7 @@ void run_load_update(ModelBench& b, std::ostream& out) {
   b.result["normalised_by"] = range;
   b.result["rms_error_before_update_percent"] = before.percent(range);
   b.result["rms_error_after_update_percent"] = after.percent(range);
+  b.result["model_error_percent"] = after.percent(range);
   b.result["update_samples"] = samples;
   b.result["test_load_mass_kg"] = b.test_params.load_mass_kg;
   load_update_figure(b, position, u);
@@ -197,6 +208,7 @@ void run_inverse(ModelBench& b, std::ostream& out) {
           << (in_dz ? 1 : 0) << '\n';
   }
   b.result["rms_error_percent"] = all.percent(amp);
+  b.result["model_error_percent"] = all.percent(amp);
   b.result["rms_error_in_dead_zone_percent"] = inside.percent(amp);
   b.result["rms_error_outside_dead_zone_percent"] = outside.percent(amp);
   b.result["dead_zone_fraction"] = static_cast<double>(inside.n) / static_cast<double>(std::max<std::size_t>(1, all.n));
@@ -249,6 +261,7 @@ void run_simulated_direct(ModelBench& b, std::ostream& out) {
   b.result["rms_error_actuator_percent"] = actuator.percent(amp);
   b.result["rms_error_direct_model_percent"] = model.percent(amp);
   b.result["rms_error_compensated_percent"] = compensated.percent(amp);
+  b.result["model_error_percent"] = compensated.percent(amp);
   simulated_direct_figure(b);
   out << "model     f* follows y_ref with " << model.percent(amp)
       << " % RMS error (the actuator: " << actuator.percent(amp)
@@ -267,9 +280,13 @@ void run_one(ModelBench& b, std::ostream& out) {
 
 json run_model(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
   const PlantSpec rig = read_plant_spec(root, meta, true, false);  // the model runs are recorded without drift
-  const TrainingSpec training_spec = read_training(root);
+  TrainingSpec training_spec = read_training(root);
   if (!training_spec.present) throw ConfigError(root.source() + ": a model experiment needs [training]");
   const ModelExperiment e = read_experiment(root, o.time_scale);
+  if (e.profile == Profile::kPaper) {
+    training_spec.model.dense_speeds_near_zero = false;
+    training_spec.complete = false;
+  }
   root.reject_unknown_keys();
   if (o.check_only) return json::object();
 
@@ -296,6 +313,7 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
   stage.save(o.out_dir);
   stage.describe(out);
   result["experiment"] = name_of(kModelExperimentNames, e.kind);
+  result["profile"] = name_of(kProfileNames, e.profile);
   result["training"] = stage.summary();
   return result;
 }

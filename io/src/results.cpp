@@ -161,22 +161,25 @@ bool write_target_row(const std::vector<json>& results, Target target, const cha
   return found && hold;
 }
 
-// The row of the stability target: no run on the double-buffer runtime is unstable (the
-// serial cycle's runs are counted apart). False when one is.
+// The row of the stability target: no run of the project's method on the double-buffer
+// runtime is unstable. The serial cycle's runs, the paper profile's and the runs that learn by
+// the paper's table look-up are counted apart. False when one of the project's is unstable.
 bool write_stability_row(const std::vector<json>& results, std::ostream& md) {
   double worst = 0.0;
   std::string worst_run;
   std::size_t runs = 0;
   std::size_t unstable = 0;
-  std::size_t legacy_unstable = 0;
-  std::size_t legacy_runs = 0;
+  std::size_t apart_unstable = 0;
+  std::size_t apart_runs = 0;
   for (const json& r : results) {
     if (!r.contains("runs")) continue;
     for (const json& run : r["runs"]) {
       const std::size_t fails = run["stable"].get<bool>() ? 0U : 1U;
-      if (names_of(run).runtime == rt::Mode::kLegacy) {
-        ++legacy_runs;
-        legacy_unstable += fails;
+      const RunNames n = names_of(run);
+      if (n.runtime == rt::Mode::kLegacy || run["profile"].get<std::string>() == "paper" ||
+          n.learning == Learning::kTableLookup) {
+        ++apart_runs;
+        apart_unstable += fails;
         continue;
       }
       ++runs;
@@ -187,10 +190,11 @@ bool write_stability_row(const std::vector<json>& results, std::ostream& md) {
       }
     }
   }
-  md << "| No instability on the double-buffer runtime, in any scenario | unstable with its serial cycle (Fig. 19) | "
+  md << "| No instability of the project's method on the double-buffer runtime, in any scenario | unstable with its "
+        "serial cycle (Fig. 19) | "
      << unstable << " of " << runs << " runs unstable; largest omega oscillation " << num(worst, 2, " rad/s")
-     << " (the serial cycle: " << legacy_unstable << " of " << legacy_runs << " unstable) | " << worst_run << " | "
-     << (unstable == 0 ? "yes" : "**no**") << " |\n";
+     << " (the serial cycle, the paper profile and the paper's table look-up: " << apart_unstable << " of "
+     << apart_runs << " unstable) | " << worst_run << " | " << (unstable == 0 ? "yes" : "**no**") << " |\n";
   return unstable == 0;
 }
 
@@ -263,7 +267,10 @@ void write_legacy_comparison(const json& runs, std::ostream& md) {
     if (l.runtime != rt::Mode::kLegacy) continue;
     for (const json& peer : runs) {
       const RunNames p = names_of(peer);
-      if (p.runtime == rt::Mode::kLegacy || p.controller != l.controller || p.learning != l.learning) continue;
+      if (p.runtime == rt::Mode::kLegacy || p.controller != l.controller || p.learning != l.learning ||
+          peer["profile"] != legacy["profile"]) {
+        continue;
+      }
       md << "\nThe serial cycle against the double-buffer runtime, " << legacy["controller"].get<std::string>()
          << " compensation: omega oscillation " << num(legacy["omega_oscillation_rad_s"], 2) << " against "
          << num(peer["omega_oscillation_rad_s"], 2) << " rad/s ("
@@ -275,6 +282,27 @@ void write_legacy_comparison(const json& runs, std::ostream& md) {
   }
 }
 
+// Each run's RMS error period by period (show_periods): how fast each one adapts.
+void write_periods(const json& runs, std::ostream& md) {
+  md << "\nRMS error of each reference period (% of the amplitude):\n\n| Period |";
+  std::size_t periods = 0;
+  for (const json& run : runs) {
+    md << " " << cell(run["name"].get<std::string>()) << " |";
+    periods = std::max(periods, run["period_rms_error_percent"].size());
+  }
+  md << "\n|---|";
+  for (std::size_t i = 0; i < runs.size(); ++i) md << "---|";
+  md << "\n";
+  for (std::size_t p = 0; p < periods; ++p) {
+    md << "| " << p + 1 << " |";
+    for (const json& run : runs) {
+      const json& e = run["period_rms_error_percent"];
+      md << " " << (p < e.size() ? num(e[p]) : std::string("–")) << " |";
+    }
+    md << "\n";
+  }
+}
+
 void write_control_runs(const json& r, std::ostream& md) {
   md << "| Run | Steady error | Whole run | Max (steady) | Before learning (and compensation) | First period after | "
         "Halved after | Pump in dead-zone | Omega oscillation | Saturated | Stable | Versions applied | Deadline "
@@ -283,6 +311,7 @@ void write_control_runs(const json& r, std::ostream& md) {
      << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const json& run : r["runs"]) write_run_row(run, md);
   write_legacy_comparison(r["runs"], md);
+  if (r.value("show_periods", false)) write_periods(r["runs"], md);
 }
 
 // Every experiment, with what the paper says.
@@ -298,6 +327,102 @@ void write_experiments(const std::vector<json>& results, std::ostream& md) {
       case ScenarioKind::kControl:
       case ScenarioKind::kEngineDemo: write_control_runs(r, md); break;
     }
+  }
+}
+
+// ---------------------------------------------------------------- the paper, its method, ours
+
+// One figure of the paper: what it reports, and the run of each profile that stands for it.
+struct FigureRow {
+  std::string figure;
+  const json* reported = nullptr;
+  const json* paper = nullptr;    ///< the paper profile's run (or model experiment)
+  const json* project = nullptr;  ///< the project default's
+  std::string paper_where;
+  std::string project_where;
+};
+
+// "max 4.45 % · RMS 2.56 %", "(unstable)" where it rings; a model experiment's RMS error.
+std::string figure_value(const json* run) {
+  if (run == nullptr) return "–";
+  if (run->contains("model_error_percent")) return "RMS " + pct((*run)["model_error_percent"]) + " (model error)";
+  if (!run->contains("max_error_last_periods_percent")) return "the plant's, no method";
+  std::string v = "max " + pct((*run)["max_error_last_periods_percent"]) + " · RMS " +
+                  pct((*run)["rms_error_last_periods_percent"]);
+  if (!(*run)["stable"].get<bool>()) v += " **(unstable)**";
+  return v;
+}
+
+// Whether the paper profile comes within 1.5x of the paper's envelope, where the paper gives one.
+std::string versus_paper(const FigureRow& row) {
+  if (row.reported == nullptr || !(*row.reported)["envelope_percent"].is_number() || row.paper == nullptr ||
+      !row.paper->contains("max_error_last_periods_percent")) {
+    return "–";
+  }
+  const double ratio =
+      (*row.paper)["max_error_last_periods_percent"].get<double>() / (*row.reported)["envelope_percent"].get<double>();
+  const bool within = ratio <= 1.5 && ratio >= 1.0 / 1.5;
+  return std::string(within ? "within 1.5x" : "**not within 1.5x**") + " (" + num(ratio, 2, "x") + ")";
+}
+
+FigureRow& row_of(std::vector<FigureRow>& rows, const std::string& figure) {
+  for (FigureRow& r : rows) {
+    if (r.figure == figure) return r;
+  }
+  rows.push_back(FigureRow{figure, nullptr, nullptr, nullptr, {}, {}});
+  return rows.back();
+}
+
+void place(FigureRow& row, const json& run, const std::string& profile, const std::string& where) {
+  if (profile == "paper" && row.paper == nullptr) {
+    row.paper = &run;
+    row.paper_where = where;
+  } else if (profile == "project" && row.project == nullptr) {
+    row.project = &run;
+    row.project_where = where;
+  }
+}
+
+std::vector<FigureRow> figure_rows(const std::vector<json>& results) {
+  std::vector<FigureRow> rows;
+  for (const json& r : results) {
+    const std::string scenario = r["scenario"].get<std::string>();
+    for (const json& rep : r["reported"]) row_of(rows, rep["figure"].get<std::string>()).reported = &rep;
+    if (r.contains("runs")) {
+      for (const json& run : r["runs"]) {
+        if (!run["figure"].is_string()) continue;
+        place(row_of(rows, run["figure"].get<std::string>()), run, run["profile"].get<std::string>(),
+              scenario + "/" + run["name"].get<std::string>());
+      }
+    } else if (r.contains("profile")) {  // a model experiment or the characteristic: one per file
+      FigureRow& row = row_of(rows, r["figures"].get<std::string>());
+      place(row, r, r["profile"].get<std::string>(), scenario);
+      if (r["profile"].get<std::string>() == "both") {
+        place(row, r, "paper", scenario);
+        place(row, r, "project", scenario);
+      }
+    }
+  }
+  return rows;
+}
+
+void write_profiles(const std::vector<json>& results, std::ostream& md) {
+  md << "\n## The paper, the paper profile and the project's default\n\n"
+     << "Every figure of the paper three ways: what the paper reports, the paper's method as written\n"
+     << "(`profile = \"paper\"`, docs/paper-method.md) and this project's default. The paper's statistic is the\n"
+     << "error's steady-state envelope read off its plots; *max* is that envelope here, the largest |y_ref - y|\n"
+     << "over the steady state, beside its RMS, both in % of the amplitude. The paper gives numbers for Figs.\n"
+     << "27 and 28 only; docs/paper-method.md says why the paper profile lands where it does.\n\n"
+     << "| Fig. | The paper | Paper profile | Project default | Paper profile against the paper | Runs |\n"
+     << "|---|---|---|---|---|---|\n";
+  for (const FigureRow& row : figure_rows(results)) {
+    std::string paper = row.reported != nullptr ? (*row.reported)["says"].get<std::string>() : "–";
+    if (row.reported != nullptr && (*row.reported)["envelope_percent"].is_number()) {
+      paper += " (envelope " + pct((*row.reported)["envelope_percent"], 1) + ")";
+    }
+    md << "| " << row.figure << " | " << cell(paper) << " | " << figure_value(row.paper) << " | "
+       << figure_value(row.project) << " | " << versus_paper(row) << " | " << cell(row.paper_where) << ", "
+       << cell(row.project_where) << " |\n";
   }
 }
 
@@ -338,6 +463,7 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
   std::ostringstream md;
   write_introduction(o, md);
   const bool all_hold = write_targets(results, md);
+  write_profiles(results, md);
   write_experiments(results, md);
   write_load_pressure(results, md);
   write_table(o.table, md.str());

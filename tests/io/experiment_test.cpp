@@ -131,17 +131,38 @@ TEST(Experiments, TheSerialCycleOscillatesMoreThanTheDoubleBuffer) {
   }
 }
 
-TEST(Experiments, LoadChangesRecoverOnceLearningStarts) {
-  for (const char* name : {"fig31-load-60", "fig32-load-120"}) {
-    for (const json& run : scenario(name)["runs"]) {
-      const double before = run["rms_error_before_learning_percent"].get<double>();
-      std::printf("%s/%s: %.2f %% in the period before learning, %.2f %% steady, halved after %.1f s\n", name,
-                  run["name"].get<std::string>().c_str(), before, steady(run), run["time_to_halve_s"].get<double>());
-      EXPECT_LT(steady(run) * 10.0, before);
-      EXPECT_LT(run["time_to_halve_s"].get<double>(), 20.0);
-      EXPECT_TRUE(run["stable"].get<bool>());
+TEST(Experiments, LoadChangesTheTrainedModelGetsWrongAreLearnt) {
+  for (const char* name : {"fig31-load-240", "fig32-load-480"}) {
+    const json& s = scenario(name);
+    const double without = steady(run_of(s, "no-learning"));
+    for (const char* learnt : {"h3", "h4-pl", "adaptation"}) {
+      const json& run = run_of(s, learnt);
+      std::printf("%s/%s: %.2f %% steady (without learning %.2f %%), halved after %.1f s\n", name, learnt, steady(run),
+                  without, run["time_to_halve_s"].get<double>());
+      EXPECT_LT(steady(run) * 4.0, without) << learnt;
+      EXPECT_TRUE(run["stable"].get<bool>()) << learnt;
     }
+    // The adaptation run starts from the trained model's error at the new load.
+    const json& adaptation = run_of(s, "adaptation");
+    EXPECT_NEAR(adaptation["rms_error_before_learning_percent"].get<double>(), without, 0.5);
+    EXPECT_LT(adaptation["time_to_halve_s"].get<double>(), 30.0);
   }
+}
+
+TEST(Experiments, ThePaperProfileRingsInItsSerialCycleAndNotOnTheDoubleBuffer) {
+  // docs/paper-method.md: the serial cycle's delay, not the paper's learning, makes it ring.
+  const json& s = scenario("paper-departures");
+  const json& paper = run_of(s, "1-paper");
+  const json& buffered = run_of(s, "2-double-buffer");
+  std::printf("the paper profile: %.2f %% steady (stable %d); on the double buffer %.2f %% (stable %d)\n",
+              steady(paper), paper["stable"].get<bool>() ? 1 : 0, steady(buffered),
+              buffered["stable"].get<bool>() ? 1 : 0);
+  EXPECT_FALSE(paper["stable"].get<bool>());
+  EXPECT_TRUE(buffered["stable"].get<bool>());
+  EXPECT_LT(steady(buffered) * 10.0, steady(paper));
+  // The ladder ends in the project's default, command for command.
+  EXPECT_EQ(run_of(s, "6-recency-mean")["command_hash"],
+            run_of(scenario("fig28-indirect-learning"), "recency-mean")["command_hash"]);
 }
 
 TEST(Experiments, DirectCompensationWithLearningLowersTheError) {
@@ -269,10 +290,44 @@ TEST(ExperimentInput, BadScenariosAreRefusedByName) {
   EXPECT_EQ(error_of(t),
             "bad.toml: variant 'run': load_pressure_input is for indirect compensation; g*(y_ref, omega, v) "
             "has no P_l");
+  EXPECT_EQ(error_of(kControl + "regulator = \"per-cycle\"\n"),
+            "bad.toml: variant 'run': regulator and extrapolation_gain are the serial cycle's (runtime = \"legacy\")");
+  EXPECT_EQ(error_of(kControl + "profile = \"papers\"\n"),
+            "bad.toml: control.profile = 'papers' is not one of 'project', 'paper'");
   EXPECT_EQ(error_of("[scenario]\nname = \"c\"\nkind = \"characteristic\"\n[plant]\ndrift = true\n"),
             "bad.toml: unknown key 'drift' in [plant]");
   EXPECT_EQ(error_of(kControl + "[plant]\nparams = \"no-such-rig.toml\"\n").rfind("cannot open", 0), 0U)
       << error_of(kControl + "[plant]\nparams = \"no-such-rig.toml\"\n");
+}
+
+TEST(ExperimentInput, ThePaperProfileSetsThePapersMethodAndARunsKeysOverrideIt) {
+  std::string text = kControl;
+  text.replace(text.find("seconds = 0.5"), 13, "seconds = 1.0");  // five 200 ms cycles
+  text += "[[variant]]\nname = \"paper\"\nprofile = \"paper\"\n";
+  text += "[[variant]]\nname = \"paper-buffered\"\nprofile = \"paper\"\nruntime = \"lockstep\"\nlag = 200\n";
+  const toml::table doc = ConfigTable::parse(text, "ok.toml");
+  const ConfigTable root(doc, "ok.toml", "");
+  const ScenarioMeta meta = read_meta(root, kScenarios);
+  const ExperimentOptions o = quiet("profile");
+  std::ostringstream out;
+  const json j = run_experiment(root, meta, o, out);
+  const json& paper = run_of(j, "paper");
+  EXPECT_EQ(paper["profile"], "paper");
+  EXPECT_EQ(paper["runtime"], "legacy");
+  EXPECT_EQ(paper["learning"], "table-lookup");
+  EXPECT_EQ(paper["conflict"], "replace");
+  EXPECT_EQ(paper["samples"], "one-per-cycle");
+  EXPECT_EQ(paper["serial_cycle"]["regulator"], "per-cycle");
+  EXPECT_EQ(paper["serial_cycle"]["extrapolation_gain"], 1.0);
+  EXPECT_EQ(paper["model"]["speed_sets"], "uniform");
+  EXPECT_EQ(paper["model"]["interpolated"], false);
+  EXPECT_EQ(paper["snapshots"]["applied"], 4U);  // one learnt sample per 200 ms cycle of 1 s
+  const json& buffered = run_of(j, "paper-buffered");
+  EXPECT_EQ(buffered["runtime"], "lockstep");
+  EXPECT_FALSE(buffered.contains("serial_cycle"));
+  EXPECT_EQ(buffered["learning"], "table-lookup");
+  EXPECT_TRUE(std::filesystem::exists(o.out_dir / "h-uniform-raw.ehlc"));
+  std::filesystem::remove_all(o.out_dir);
 }
 
 TEST(ExperimentInput, AShortScenarioRunsAndWritesItsFiles) {

@@ -14,13 +14,22 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 #include "ehlc/io/config.h"
 #include "ehlc/io/names.h"
 
 namespace ehlc::io {
+
+/// What the paper reports for one of its figures ([[scenario.reported]]).
+struct Reported {
+  std::string figure;                      ///< "27"
+  std::string says;                        ///< its words
+  std::optional<double> envelope_percent;  ///< the steady-state error envelope read off its plot, if it gives one
+};
 
 /// The [scenario] table, common to every kind.
 struct ScenarioMeta {
@@ -30,6 +39,8 @@ struct ScenarioMeta {
   std::string title;
   std::string paper;  ///< what the paper reports, in words
   std::string note;   ///< where this run departs from the paper, and why
+  std::vector<Reported> reported;
+  bool show_periods = false;  ///< the results table lists each run's error period by period
   std::uint64_t seed = 1;
   std::filesystem::path base_dir;  ///< relative paths in the file are resolved here
 };
