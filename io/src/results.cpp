@@ -193,8 +193,8 @@ bool write_stability_row(const std::vector<json>& results, std::ostream& md) {
   md << "| No instability of the project's method on the double-buffer runtime, in any scenario | unstable with its "
         "serial cycle (Fig. 19) | "
      << unstable << " of " << runs << " runs unstable; largest omega oscillation " << num(worst, 2, " rad/s")
-     << " (the serial cycle, the paper profile and the paper's table look-up: " << apart_unstable << " of "
-     << apart_runs << " unstable) | " << worst_run << " | " << (unstable == 0 ? "yes" : "**no**") << " |\n";
+     << " (the serial cycle, the paper profile and the table look-up update: " << apart_unstable << " of " << apart_runs
+     << " unstable) | " << worst_run << " | " << (unstable == 0 ? "yes" : "**no**") << " |\n";
   return unstable == 0;
 }
 

@@ -207,7 +207,9 @@ TEST(RealTime, EveryPerTickMethodOfTheLawMakesNoHeapCall) {
     for (std::uint64_t t = 0; t < 1000; ++t) {
       const TickInput in = input(t, 0.125 + 1e-5 * static_cast<double>(t), full_frame(0.12, 0.01, 20.0, 5.0e5));
       if (!law.frame_valid_from_rt(in.frame)) sum += 1e9;
-      sum += step_from_rt(law, in, model).command.omega_ref_rad_s;
+      const LawStep<CompensationSample> step = step_from_rt(law, in, model);
+      sum += step.command.omega_ref_rad_s;
+      sum += law.restamp_from_rt(in, step).sample.y_m;
       sum += law.hold_from_rt(in, model).omega_ref_rad_s;
     }
     EXPECT_EQ(guard.calls(), 0U) << topology_name(topology);

@@ -20,6 +20,8 @@ static_assert(noexcept(std::declval<const RuleBase&>().infer(std::span<const dou
 static_assert(noexcept(std::declval<const OnlineLearner&>().update(std::declval<RuleBase&>(), std::span<const double>{},
                                                                    0.0)));
 static_assert(noexcept(std::declval<const Partition&>().activate(0.0)));
+static_assert(noexcept(table_lookup_update(std::declval<RuleBase&>(), std::span<const double>{}, 0.0,
+                                           ConflictRule::kReplace)));
 
 TEST(AllocationGuard, CountsHeapCalls) {
   if (!AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
@@ -29,7 +31,7 @@ TEST(AllocationGuard, CountsHeapCalls) {
   EXPECT_GE(guard.calls(), 4U);
 }
 
-TEST(RealTime, InferenceAndOnlineUpdateMakeNoHeapCalls) {
+TEST(RealTime, InferenceAndOnlineUpdatesMakeNoHeapCalls) {
   if (!AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
   RuleBase rb = test::grid3(15);
   const auto data = test::sample3(test::smooth3, 20000, 1);
@@ -46,6 +48,7 @@ TEST(RealTime, InferenceAndOnlineUpdateMakeNoHeapCalls) {
     sink += rb.infer(x).value;
     (void)all.update(rb, x, probe.u[m]);
     (void)winner.update(rb, x, probe.u[m]);
+    (void)table_lookup_update(rb, x, probe.u[m], m % 2 == 0 ? ConflictRule::kReplace : ConflictRule::kHigherDegree);
   }
   EXPECT_EQ(guard.calls(), 0U);
   EXPECT_TRUE(std::isfinite(sink));
