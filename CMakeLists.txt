@@ -1,7 +1,7 @@
 # ehlc: electro-hydraulic learning control.
 # Modules and their one-way dependencies: io -> rt -> engine (see docs/architecture.md).
 cmake_minimum_required(VERSION 3.25)
-project(ehlc VERSION 0.1.0 LANGUAGES CXX)
+project(ehlc VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -106,6 +106,7 @@ find_package(ZLIB REQUIRED)
 
 add_subdirectory(engine)
 add_subdirectory(rt)
+add_subdirectory(idl)
 add_subdirectory(io)
 
 if(EHLC_BUILD_TESTS OR EHLC_BUILD_FUZZERS)

@@ -21,6 +21,7 @@ PACKAGES=(
   python3 python3-matplotlib python3-numpy    # the figures (io/plots)
   libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
   libfuzzylite-dev                            # the benchmark peer and test oracle
+  cyclonedds-dev cyclonedds-tools             # DDS: libddsc, idlc (the topic types), ddsperf
   rt-tests                                    # cyclictest, the latency peer
   clang libclang-rt-14-dev                    # the libFuzzer preset
   clang-format clang-tidy                     # the lint

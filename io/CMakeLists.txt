@@ -18,8 +18,8 @@ ehlc_library(io
   SOURCES config.cpp text_file.cpp plant_config.cpp scenario.cpp engine_demo.cpp
           experiment.cpp control_spec.cpp experiment_control.cpp experiment_model.cpp experiment_characteristic.cpp
           progress.cpp metrics.cpp telemetry.cpp results.cpp plant_characterisation.cpp control_driver.cpp
-          model_file.cpp plot_script.cpp compensation_runtime.cpp
-  PUBLIC ehlc::rt ehlc::training ehlc::plant ehlc::control ehlc::fuzzy
+          model_file.cpp plot_script.cpp compensation_runtime.cpp dds.cpp
+  PUBLIC ehlc::rt ehlc::training ehlc::plant ehlc::control ehlc::fuzzy ehlc::idl
          tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
   NO_HEADER_CHECKS)
 target_include_directories(ehlc_io PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

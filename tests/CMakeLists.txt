@@ -44,6 +44,14 @@ ehlc_test(rt GUARD
   SOURCES rt/activation_test.cpp rt/runtime_test.cpp rt/custom_law_test.cpp rt/serial_cycle_test.cpp
           rt/snapshot_stress_test.cpp
   LIBS ehlc::rt ehlc::io)
+# DDS on loopback, each test binary on a domain id of its own (this table) with the shipped
+# loopback configuration. Debian's libddsc is not built with sanitizers, so the TSan preset
+# leaves the DDS tests out (it would report Cyclone's own synchronisation).
+set(EHLC_DDS_DOMAIN_LOOPBACK_TEST 61)
+if(NOT EHLC_SANITIZE STREQUAL "thread")
+  ehlc_test(dds SOURCES dds/loopback_test.cpp LIBS ehlc::io TIMEOUT 60)
+  target_compile_definitions(ehlc_dds_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_LOOPBACK_TEST})
+endif()
 ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).

@@ -1,0 +1,130 @@
+// A thin C++ face over Cyclone DDS's C API (dds/dds.h) and the generated topic types
+// (idl/ehlc.idl): entities that delete themselves, QoS built by name, typed writers and
+// readers. Every dds_return_t is checked; a failure throws DdsError naming the call, the
+// entity and the topic ("dds_create_topic(topic 'ehlc_actuator_state'): Bad Parameter").
+//
+// None of this is for the fast thread: Cyclone's calls lock and allocate (docs/dds.md).
+#pragma once
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace ehlc::io::dds {
+
+/// A Cyclone DDS call that failed; what() names the call, the entity or topic, and the reason.
+class DdsError : public std::runtime_error {
+ public:
+  DdsError(const std::string& what, dds_return_t code);
+  [[nodiscard]] dds_return_t code() const noexcept { return code_; }
+
+ private:
+  dds_return_t code_;
+};
+
+/// rc if it is not negative; otherwise throws DdsError("<what>: <Cyclone's text>").
+dds_return_t check(dds_return_t rc, const std::string& what);
+
+/// Owns one DDS entity (participant, topic, reader, writer, waitset...) and deletes it, with
+/// its children, when it goes.
+class Entity {
+ public:
+  Entity() = default;
+  /// Takes `handle` from a dds_create_* call, checked: a negative handle throws DdsError(what).
+  Entity(dds_entity_t handle, const std::string& what);
+  Entity(const Entity&) = delete;
+  Entity& operator=(const Entity&) = delete;
+  Entity(Entity&& other) noexcept : handle_(std::exchange(other.handle_, 0)) {}
+  Entity& operator=(Entity&& other) noexcept;
+  ~Entity();
+
+  [[nodiscard]] dds_entity_t get() const noexcept { return handle_; }
+
+ private:
+  dds_entity_t handle_ = 0;
+};
+
+/// A QoS policy set, built by name.
+class Qos {
+ public:
+  Qos();
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  ~Qos();
+
+  Qos& reliable(std::chrono::milliseconds max_blocking = std::chrono::milliseconds(100));
+  Qos& best_effort();
+  Qos& keep_last(std::int32_t depth);
+  Qos& keep_all();
+  Qos& transient_local();
+  [[nodiscard]] const dds_qos_t* get() const noexcept { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+/// A participant on `domain` (CYCLONEDDS_URI configures it, docs/dds.md).
+Entity make_participant(dds_domainid_t domain);
+
+/// The topic `name` of the generated type `type`.
+Entity make_topic(const Entity& participant, const dds_topic_descriptor_t& type, const std::string& name,
+                  const Qos& qos);
+
+/// Publication- or subscription-matched count of a writer or reader.
+std::uint32_t matched(const Entity& endpoint, bool writer, const std::string& what);
+
+/// A writer of samples of the generated C type T on one topic.
+template <typename T>
+class Writer {
+ public:
+  Writer(const Entity& participant, const Entity& topic, const Qos& qos, std::string topic_name)
+      : name_(std::move(topic_name)),
+        writer_(dds_create_writer(participant.get(), topic.get(), qos.get(), nullptr),
+                "dds_create_writer(topic '" + name_ + "')") {}
+
+  void write(const T& sample) { (void)check(dds_write(writer_.get(), &sample), "dds_write(topic '" + name_ + "')"); }
+  /// Readers matched so far.
+  [[nodiscard]] std::uint32_t readers() const { return matched(writer_, true, "writer of topic '" + name_ + "'"); }
+  [[nodiscard]] const Entity& entity() const noexcept { return writer_; }
+
+ private:
+  std::string name_;
+  Entity writer_;
+};
+
+/// A reader of samples of the generated C type T (a type without strings or sequences: the
+/// sample is copied out by value).
+template <typename T>
+class Reader {
+ public:
+  Reader(const Entity& participant, const Entity& topic, const Qos& qos, std::string topic_name)
+      : name_(std::move(topic_name)),
+        reader_(dds_create_reader(participant.get(), topic.get(), qos.get(), nullptr),
+                "dds_create_reader(topic '" + name_ + "')") {}
+
+  /// The next valid sample, if one is there (never blocks).
+  std::optional<T> take() {
+    for (;;) {
+      T sample{};
+      void* samples[1] = {&sample};
+      dds_sample_info_t info;
+      const dds_return_t n = check(dds_take(reader_.get(), samples, &info, 1, 1), "dds_take(topic '" + name_ + "')");
+      if (n == 0) return std::nullopt;
+      if (info.valid_data) return sample;  // else a disposal or unregistration: skip it
+    }
+  }
+  /// Writers matched so far.
+  [[nodiscard]] std::uint32_t writers() const { return matched(reader_, false, "reader of topic '" + name_ + "'"); }
+  [[nodiscard]] const Entity& entity() const noexcept { return reader_; }
+
+ private:
+  std::string name_;
+  Entity reader_;
+};
+
+}  // namespace ehlc::io::dds

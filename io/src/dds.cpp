@@ -1,0 +1,83 @@
+#include "ehlc/io/dds.h"
+
+namespace ehlc::io::dds {
+
+DdsError::DdsError(const std::string& what, dds_return_t code)
+    : std::runtime_error(what + ": " + dds_strretcode(code)), code_(code) {}
+
+dds_return_t check(dds_return_t rc, const std::string& what) {
+  if (rc < 0) throw DdsError(what, rc);
+  return rc;
+}
+
+Entity::Entity(dds_entity_t handle, const std::string& what) : handle_(check(handle, what)) {}
+
+Entity& Entity::operator=(Entity&& other) noexcept {
+  if (this != &other) {
+    if (handle_ > 0) (void)dds_delete(handle_);
+    handle_ = std::exchange(other.handle_, 0);
+  }
+  return *this;
+}
+
+Entity::~Entity() {
+  // A failed delete leaves nothing to recover here; the domain goes with the process.
+  if (handle_ > 0) (void)dds_delete(handle_);
+}
+
+Qos::Qos() : qos_(dds_create_qos()) {
+  if (qos_ == nullptr) throw DdsError("dds_create_qos", DDS_RETCODE_OUT_OF_RESOURCES);
+}
+
+Qos::~Qos() { dds_delete_qos(qos_); }
+
+Qos& Qos::reliable(std::chrono::milliseconds max_blocking) {
+  dds_qset_reliability(qos_, DDS_RELIABILITY_RELIABLE, DDS_MSECS(max_blocking.count()));
+  return *this;
+}
+
+Qos& Qos::best_effort() {
+  dds_qset_reliability(qos_, DDS_RELIABILITY_BEST_EFFORT, 0);
+  return *this;
+}
+
+Qos& Qos::keep_last(std::int32_t depth) {
+  dds_qset_history(qos_, DDS_HISTORY_KEEP_LAST, depth);
+  return *this;
+}
+
+Qos& Qos::keep_all() {
+  dds_qset_history(qos_, DDS_HISTORY_KEEP_ALL, DDS_LENGTH_UNLIMITED);
+  return *this;
+}
+
+Qos& Qos::transient_local() {
+  dds_qset_durability(qos_, DDS_DURABILITY_TRANSIENT_LOCAL);
+  return *this;
+}
+
+Entity make_participant(dds_domainid_t domain) {
+  return {dds_create_participant(domain, nullptr, nullptr),
+          "dds_create_participant(domain " + std::to_string(domain) + ")"};
+}
+
+Entity make_topic(const Entity& participant, const dds_topic_descriptor_t& type, const std::string& name,
+                  const Qos& qos) {
+  return {dds_create_topic(participant.get(), &type, name.c_str(), qos.get(), nullptr),
+          "dds_create_topic(topic '" + name + "', type " + type.m_typename + ")"};
+}
+
+std::uint32_t matched(const Entity& endpoint, bool writer, const std::string& what) {
+  if (writer) {
+    dds_publication_matched_status_t s{};
+    (void)check(dds_get_publication_matched_status(endpoint.get(), &s),
+                "dds_get_publication_matched_status(" + what + ")");
+    return s.current_count;
+  }
+  dds_subscription_matched_status_t s{};
+  (void)check(dds_get_subscription_matched_status(endpoint.get(), &s),
+              "dds_get_subscription_matched_status(" + what + ")");
+  return s.current_count;
+}
+
+}  // namespace ehlc::io::dds

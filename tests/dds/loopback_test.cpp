@@ -1,0 +1,149 @@
+// The topic types and the C++ face over Cyclone DDS, on loopback: a state sample written and
+// read back field for field, samples keyed by actuator, and a failed call named in its error.
+// Each test binary runs on its own domain id (tests/CMakeLists.txt) with the shipped loopback
+// configuration and a discovery tag of its own, so parallel presets on one host never meet.
+#include "ehlc/io/dds.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ehlc.h"
+
+namespace ehlc::io::dds {
+namespace {
+
+using namespace std::chrono_literals;
+
+// The loopback configuration and a tag no other run shares, before any participant exists.
+class LoopbackEnvironment : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    const std::string uri = std::string("file://") + EHLC_SOURCE_DIR + "/io/dds/loopback.xml";
+    ASSERT_EQ(setenv("CYCLONEDDS_URI", uri.c_str(), 1), 0);
+    const std::string tag = "ehlc-test-" + std::to_string(getpid());
+    ASSERT_EQ(setenv("EHLC_DDS_TAG", tag.c_str(), 1), 0);
+  }
+};
+const auto* const kEnvironment = ::testing::AddGlobalTestEnvironment(new LoopbackEnvironment);
+
+constexpr dds_domainid_t kDomain = EHLC_TEST_DDS_DOMAIN;
+
+template <typename T>
+bool wait_matched(const Writer<T>& w, std::chrono::milliseconds timeout = 5000ms) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < until) {
+    if (w.readers() > 0) return true;
+    std::this_thread::sleep_for(5ms);
+  }
+  return false;
+}
+
+template <typename T>
+std::vector<T> take_until(Reader<T>& reader, std::size_t count, std::chrono::milliseconds timeout = 5000ms) {
+  std::vector<T> got;
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (got.size() < count && std::chrono::steady_clock::now() < until) {
+    if (auto s = reader.take()) {
+      got.push_back(*s);
+    } else {
+      std::this_thread::sleep_for(1ms);
+    }
+  }
+  return got;
+}
+
+ehlc_ActuatorState state(std::uint16_t actuator, std::uint64_t sequence) {
+  ehlc_ActuatorState s{};
+  s.actuator_id = actuator;
+  s.sequence_number = sequence;
+  s.plant_time_ns = static_cast<std::int64_t>(sequence) * 1'000'000;
+  s.position_m = 0.125 + 1e-3 * static_cast<double>(sequence);
+  s.velocity_m_s = -0.031;
+  s.motor_speed_rad_s = 42.5;
+  s.load_pressure_pa = 1.5e6;
+  s.accumulator_pa = 4.0e6;
+  s.temperature_c = 25.0;
+  s.valid = ehlc_SIGNAL_POSITION | ehlc_SIGNAL_VELOCITY | ehlc_SIGNAL_MOTOR_SPEED | ehlc_SIGNAL_LOAD_PRESSURE;
+  return s;
+}
+
+TEST(DdsLoopback, AStateSampleArrivesFieldForField) {
+  const Entity writer_side = make_participant(kDomain);
+  const Entity reader_side = make_participant(kDomain);
+  Qos qos;
+  qos.reliable().keep_last(16);
+  const Entity wt = make_topic(writer_side, ehlc_ActuatorState_desc, "ehlc_actuator_state", qos);
+  const Entity rt = make_topic(reader_side, ehlc_ActuatorState_desc, "ehlc_actuator_state", qos);
+  Writer<ehlc_ActuatorState> writer(writer_side, wt, qos, "ehlc_actuator_state");
+  Reader<ehlc_ActuatorState> reader(reader_side, rt, qos, "ehlc_actuator_state");
+  ASSERT_TRUE(wait_matched(writer)) << "the writer never matched the reader";
+  for (std::uint64_t k = 0; k < 10; ++k) writer.write(state(1, k));
+  const std::vector<ehlc_ActuatorState> got = take_until(reader, 10);
+  ASSERT_EQ(got.size(), 10U);
+  for (std::uint64_t k = 0; k < 10; ++k) {
+    const ehlc_ActuatorState want = state(1, k);
+    EXPECT_EQ(got[k].sequence_number, k);
+    EXPECT_EQ(got[k].plant_time_ns, want.plant_time_ns);
+    EXPECT_EQ(got[k].position_m, want.position_m);
+    EXPECT_EQ(got[k].velocity_m_s, want.velocity_m_s);
+    EXPECT_EQ(got[k].motor_speed_rad_s, want.motor_speed_rad_s);
+    EXPECT_EQ(got[k].load_pressure_pa, want.load_pressure_pa);
+    EXPECT_EQ(got[k].accumulator_pa, want.accumulator_pa);
+    EXPECT_EQ(got[k].temperature_c, want.temperature_c);
+    EXPECT_EQ(got[k].valid, want.valid);
+  }
+}
+
+TEST(DdsLoopback, SamplesAreKeyedByActuator) {
+  const Entity participant = make_participant(kDomain);
+  Qos qos;
+  qos.reliable().keep_last(1);  // one sample per instance: one per actuator
+  const Entity topic = make_topic(participant, ehlc_ActuatorCommand_desc, "ehlc_actuator_command", qos);
+  Writer<ehlc_ActuatorCommand> writer(participant, topic, qos, "ehlc_actuator_command");
+  Reader<ehlc_ActuatorCommand> reader(participant, topic, qos, "ehlc_actuator_command");
+  ASSERT_TRUE(wait_matched(writer));
+  for (std::uint64_t k = 0; k < 5; ++k) {
+    for (const std::uint16_t axis : {std::uint16_t{1}, std::uint16_t{2}}) {
+      ehlc_ActuatorCommand c{};
+      c.actuator_id = axis;
+      c.state_sequence = k;
+      c.motor_speed_rad_s = 10.0 * axis + static_cast<double>(k);
+      c.mode = ehlc_COMMAND_HOLD;
+      writer.write(c);
+    }
+  }
+  std::vector<ehlc_ActuatorCommand> got = take_until(reader, 2);
+  ASSERT_EQ(got.size(), 2U);
+  EXPECT_FALSE(reader.take());  // keep-last 1 per key: the older commands of each axis are gone
+  if (got[0].actuator_id > got[1].actuator_id) std::swap(got[0], got[1]);
+  EXPECT_EQ(got[0].actuator_id, 1);
+  EXPECT_EQ(got[0].state_sequence, 4U);
+  EXPECT_EQ(got[0].motor_speed_rad_s, 14.0);
+  EXPECT_EQ(got[1].actuator_id, 2);
+  EXPECT_EQ(got[1].motor_speed_rad_s, 24.0);
+  EXPECT_EQ(got[1].mode, ehlc_COMMAND_HOLD);
+}
+
+TEST(DdsLoopback, AFailedCallNamesItsTopicAndTheReason) {
+  const Entity participant = make_participant(kDomain);
+  const Qos qos;
+  try {
+    (void)make_topic(participant, ehlc_ActuatorState_desc, "not a valid name!", qos);
+    FAIL() << "an invalid topic name was accepted";
+  } catch (const DdsError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("dds_create_topic(topic 'not a valid name!', type ehlc::ActuatorState)"), std::string::npos)
+        << what;
+    EXPECT_LT(e.code(), 0);
+  }
+  EXPECT_THROW((void)make_participant(static_cast<dds_domainid_t>(DDS_DOMAIN_DEFAULT - 1)), DdsError);
+}
+
+}  // namespace
+}  // namespace ehlc::io::dds
