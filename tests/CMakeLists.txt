@@ -47,9 +47,9 @@ ehlc_test(rt GUARD
 # DDS on loopback, each test binary on a domain id of its own (this table) with the shipped
 # loopback configuration. Debian's libddsc is not built with sanitizers, so the TSan preset
 # leaves the DDS tests out (it would report Cyclone's own synchronisation).
-set(EHLC_DDS_DOMAIN_LOOPBACK_TEST 61)
+set(EHLC_DDS_DOMAIN_LOOPBACK_TEST 61)  # and 62, for the discovery test's two processes
 if(NOT EHLC_SANITIZE STREQUAL "thread")
-  ehlc_test(dds SOURCES dds/loopback_test.cpp LIBS ehlc::io TIMEOUT 60)
+  ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp LIBS ehlc::io TIMEOUT 60)
   target_compile_definitions(ehlc_dds_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_LOOPBACK_TEST})
 endif()
 ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp LIBS ehlc::io)
