@@ -13,12 +13,17 @@ set(_plant_file ${PROJECT_SOURCE_DIR}/scenarios/plant/lab-rig.toml)
 file(READ ${_plant_file} EHLC_DEFAULT_PLANT_TEXT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_scenario_file} ${_plant_file})
 configure_file(embedded_scenarios.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_scenarios.h @ONLY)
+# The loopback DDS configuration, compiled in: the default where CYCLONEDDS_URI is unset.
+set(_dds_config_file ${CMAKE_CURRENT_SOURCE_DIR}/dds/loopback.xml)
+file(READ ${_dds_config_file} EHLC_DDS_LOOPBACK_XML)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_dds_config_file})
+configure_file(embedded_dds.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_dds.h @ONLY)
 
 ehlc_library(io
   SOURCES config.cpp text_file.cpp plant_config.cpp scenario.cpp engine_demo.cpp
           experiment.cpp control_spec.cpp experiment_control.cpp experiment_model.cpp experiment_characteristic.cpp
           progress.cpp metrics.cpp telemetry.cpp results.cpp plant_characterisation.cpp control_driver.cpp
-          model_file.cpp plot_script.cpp compensation_runtime.cpp dds.cpp
+          model_file.cpp plot_script.cpp compensation_runtime.cpp dds.cpp dds_topics.cpp
   PUBLIC ehlc::rt ehlc::training ehlc::plant ehlc::control ehlc::fuzzy ehlc::idl
          tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
   NO_HEADER_CHECKS)
@@ -26,7 +31,7 @@ target_include_directories(ehlc_io PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated
 
 # The command line: main.cpp and one file per command, over the library.
 add_executable(ehlc src/cli/main.cpp src/cli/run_command.cpp src/cli/results_command.cpp src/cli/model_command.cpp
-                    src/cli/plant_command.cpp src/cli/control_command.cpp)
+                    src/cli/plant_command.cpp src/cli/control_command.cpp src/cli/topics_command.cpp)
 target_include_directories(ehlc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Plot scripts are run from the source tree (EHLC_PLOT_DIR in the environment overrides).
 target_compile_definitions(ehlc PRIVATE EHLC_PLOT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")

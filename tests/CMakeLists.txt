@@ -47,10 +47,17 @@ ehlc_test(rt GUARD
 # DDS on loopback, each test binary on a domain id of its own (this table) with the shipped
 # loopback configuration. Debian's libddsc is not built with sanitizers, so the TSan preset
 # leaves the DDS tests out (it would report Cyclone's own synchronisation).
-set(EHLC_DDS_DOMAIN_LOOPBACK_TEST 61)  # and 62, for the discovery test's two processes
+set(EHLC_DDS_DOMAIN_LOOPBACK_TEST 61)  # 61 to 63: loopback, discovery, topics
 if(NOT EHLC_SANITIZE STREQUAL "thread")
-  ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp LIBS ehlc::io TIMEOUT 60)
+  ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp dds/topics_test.cpp LIBS ehlc::io TIMEOUT 60)
   target_compile_definitions(ehlc_dds_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_LOOPBACK_TEST})
+  # `ehlc topics` on the compiled-in loopback default (no CYCLONEDDS_URI), with a tag of this
+  # build tree's: an empty domain of its own.
+  string(MD5 _tag "${CMAKE_BINARY_DIR}")
+  add_test(NAME cli.Topics COMMAND $<TARGET_FILE:ehlc> topics --domain 64 --listen-ms 300)
+  set_tests_properties(cli.Topics PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
+                       ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:"
+                       PASS_REGULAR_EXPRESSION "^domain 64: 0 other participants, 0 topics")
 endif()
 ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every

@@ -1,5 +1,9 @@
 #include "ehlc/io/dds.h"
 
+#include <cstdlib>
+
+#include "embedded_dds.h"
+
 namespace ehlc::io::dds {
 
 DdsError::DdsError(const std::string& what, dds_return_t code)
@@ -56,14 +60,33 @@ Qos& Qos::transient_local() {
   return *this;
 }
 
-Entity make_participant(dds_domainid_t domain) {
-  return {dds_create_participant(domain, nullptr, nullptr),
-          "dds_create_participant(domain " + std::to_string(domain) + ")"};
+const char* loopback_configuration() noexcept { return kLoopbackConfiguration; }
+
+namespace {
+
+// The domain on the loopback configuration, when the user has not configured one and this
+// process has not created it yet; an empty Entity otherwise.
+Entity default_domain(dds_domainid_t domain) {
+  // getenv races only with setenv, which ehlc never calls once threads run.
+  const char* uri = std::getenv("CYCLONEDDS_URI");  // NOLINT(concurrency-mt-unsafe)
+  if (uri != nullptr && uri[0] != '\0') return {};
+  const dds_entity_t d = dds_create_domain(domain, kLoopbackConfiguration);
+  if (d == DDS_RETCODE_PRECONDITION_NOT_MET) return {};  // the domain exists in this process already
+  return {d, "dds_create_domain(domain " + std::to_string(domain) + ", the loopback configuration)"};
 }
 
-Entity make_topic(const Entity& participant, const dds_topic_descriptor_t& type, const std::string& name,
+}  // namespace
+
+Participant::Participant(dds_domainid_t domain)
+    : domain_(default_domain(domain)),
+      participant_(dds_create_participant(domain, nullptr, nullptr),
+                   "dds_create_participant(domain " + std::to_string(domain) + ")") {}
+
+Participant make_participant(dds_domainid_t domain) { return Participant(domain); }
+
+Entity make_topic(dds_entity_t participant, const dds_topic_descriptor_t& type, const std::string& name,
                   const Qos& qos) {
-  return {dds_create_topic(participant.get(), &type, name.c_str(), qos.get(), nullptr),
+  return {dds_create_topic(participant, &type, name.c_str(), qos.get(), nullptr),
           "dds_create_topic(topic '" + name + "', type " + type.m_typename + ")"};
 }
 

@@ -35,13 +35,13 @@ constexpr dds_domainid_t kDomain = EHLC_TEST_DDS_DOMAIN + 1;  // its own domain:
 [[noreturn]] void publish_until_killed() {
   (void)prctl(PR_SET_PDEATHSIG, SIGKILL);
   try {
-    const Entity participant = make_participant(kDomain);
+    const Participant participant = make_participant(kDomain);
     Qos qos;
     qos.reliable();
-    const Entity state = make_topic(participant, ehlc_ActuatorState_desc, "ehlc_actuator_state", qos);
-    const Entity telemetry = make_topic(participant, ehlc_ControllerTelemetry_desc, "ehlc_telemetry", qos);
-    Writer<ehlc_ActuatorState> w1(participant, state, qos, "ehlc_actuator_state");
-    Writer<ehlc_ControllerTelemetry> w2(participant, telemetry, qos, "ehlc_telemetry");
+    const Entity state = make_topic(participant.get(), ehlc_ActuatorState_desc, "ehlc_actuator_state", qos);
+    const Entity telemetry = make_topic(participant.get(), ehlc_ControllerTelemetry_desc, "ehlc_telemetry", qos);
+    Writer<ehlc_ActuatorState> w1(participant.get(), state, qos, "ehlc_actuator_state");
+    Writer<ehlc_ControllerTelemetry> w2(participant.get(), telemetry, qos, "ehlc_telemetry");
     std::this_thread::sleep_for(30s);
   } catch (...) {
     _exit(2);
@@ -71,7 +71,7 @@ TEST(DdsDiscovery, AToolWithoutOurTypesFindsTheTopicsAndTheirMembers) {
   if (child == 0) publish_until_killed();
   std::map<std::string, std::pair<std::string, std::vector<std::string>>> found;  // topic -> type, members
   {
-    const Entity participant = make_participant(kDomain);
+    const Participant participant = make_participant(kDomain);
     const Entity reader(dds_create_reader(participant.get(), DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr),
                         "dds_create_reader(DCPSPublication)");
     const auto until = std::chrono::steady_clock::now() + 20s;

@@ -5,6 +5,7 @@
 #include "ehlc/io/dds.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -74,14 +75,14 @@ ehlc_ActuatorState state(std::uint16_t actuator, std::uint64_t sequence) {
 }
 
 TEST(DdsLoopback, AStateSampleArrivesFieldForField) {
-  const Entity writer_side = make_participant(kDomain);
-  const Entity reader_side = make_participant(kDomain);
+  const Participant writer_side = make_participant(kDomain);
+  const Participant reader_side = make_participant(kDomain);
   Qos qos;
   qos.reliable().keep_last(16);
-  const Entity wt = make_topic(writer_side, ehlc_ActuatorState_desc, "ehlc_actuator_state", qos);
-  const Entity rt = make_topic(reader_side, ehlc_ActuatorState_desc, "ehlc_actuator_state", qos);
-  Writer<ehlc_ActuatorState> writer(writer_side, wt, qos, "ehlc_actuator_state");
-  Reader<ehlc_ActuatorState> reader(reader_side, rt, qos, "ehlc_actuator_state");
+  const Entity wt = make_topic(writer_side.get(), ehlc_ActuatorState_desc, "ehlc_actuator_state", qos);
+  const Entity rt = make_topic(reader_side.get(), ehlc_ActuatorState_desc, "ehlc_actuator_state", qos);
+  Writer<ehlc_ActuatorState> writer(writer_side.get(), wt, qos, "ehlc_actuator_state");
+  Reader<ehlc_ActuatorState> reader(reader_side.get(), rt, qos, "ehlc_actuator_state");
   ASSERT_TRUE(wait_matched(writer)) << "the writer never matched the reader";
   for (std::uint64_t k = 0; k < 10; ++k) writer.write(state(1, k));
   const std::vector<ehlc_ActuatorState> got = take_until(reader, 10);
@@ -101,12 +102,12 @@ TEST(DdsLoopback, AStateSampleArrivesFieldForField) {
 }
 
 TEST(DdsLoopback, SamplesAreKeyedByActuator) {
-  const Entity participant = make_participant(kDomain);
+  const Participant participant = make_participant(kDomain);
   Qos qos;
   qos.reliable().keep_last(1);  // one sample per instance: one per actuator
-  const Entity topic = make_topic(participant, ehlc_ActuatorCommand_desc, "ehlc_actuator_command", qos);
-  Writer<ehlc_ActuatorCommand> writer(participant, topic, qos, "ehlc_actuator_command");
-  Reader<ehlc_ActuatorCommand> reader(participant, topic, qos, "ehlc_actuator_command");
+  const Entity topic = make_topic(participant.get(), ehlc_ActuatorCommand_desc, "ehlc_actuator_command", qos);
+  Writer<ehlc_ActuatorCommand> writer(participant.get(), topic, qos, "ehlc_actuator_command");
+  Reader<ehlc_ActuatorCommand> reader(participant.get(), topic, qos, "ehlc_actuator_command");
   ASSERT_TRUE(wait_matched(writer));
   for (std::uint64_t k = 0; k < 5; ++k) {
     for (const std::uint16_t axis : {std::uint16_t{1}, std::uint16_t{2}}) {
@@ -130,11 +131,36 @@ TEST(DdsLoopback, SamplesAreKeyedByActuator) {
   EXPECT_EQ(got[1].mode, ehlc_COMMAND_HOLD);
 }
 
+// Without CYCLONEDDS_URI the compiled-in loopback configuration runs the domain (in a child,
+// so that this process's environment and domains stay as they are).
+TEST(DdsLoopback, WithoutAConfigurationTheDomainRunsOnLoopback) {
+  const std::string config = loopback_configuration();
+  EXPECT_NE(config.find("<NetworkInterface name=\"lo\"/>"), std::string::npos);
+  EXPECT_NE(config.find("<AllowMulticast>false</AllowMulticast>"), std::string::npos);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    (void)unsetenv("CYCLONEDDS_URI");
+    try {
+      const Participant p = make_participant(kDomain);
+      _exit(p.on_loopback_default() ? 0 : 3);
+    } catch (...) {
+      _exit(2);
+    }
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "2: no participant; 3: not on the loopback default";
+  const Participant configured = make_participant(kDomain);
+  EXPECT_FALSE(configured.on_loopback_default()) << "CYCLONEDDS_URI is set here: it configures the domain";
+}
+
 TEST(DdsLoopback, AFailedCallNamesItsTopicAndTheReason) {
-  const Entity participant = make_participant(kDomain);
+  const Participant participant = make_participant(kDomain);
   const Qos qos;
   try {
-    (void)make_topic(participant, ehlc_ActuatorState_desc, "not a valid name!", qos);
+    (void)make_topic(participant.get(), ehlc_ActuatorState_desc, "not a valid name!", qos);
     FAIL() << "an invalid topic name was accepted";
   } catch (const DdsError& e) {
     const std::string what = e.what();

@@ -25,6 +25,7 @@ Command add_results_command(CLI::App& app);  ///< ehlc results
 Command add_model_command(CLI::App& app);    ///< ehlc model info | export-fll
 Command add_plant_command(CLI::App& app);    ///< ehlc plant
 Command add_control_command(CLI::App& app);  ///< ehlc control
+Command add_topics_command(CLI::App& app);   ///< ehlc topics
 
 /// The figure scripts: $EHLC_PLOT_DIR, or io/plots of the source tree.
 std::filesystem::path plot_dir();

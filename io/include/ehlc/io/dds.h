@@ -68,11 +68,29 @@ class Qos {
   dds_qos_t* qos_;
 };
 
-/// A participant on `domain` (CYCLONEDDS_URI configures it, docs/dds.md).
-Entity make_participant(dds_domainid_t domain);
+/// A participant on `domain`, and the domain itself when this participant created it.
+/// CYCLONEDDS_URI configures the domain; where it is unset or empty, the shipped loopback
+/// configuration does (io/dds/loopback.xml, compiled in), so that nothing leaves the machine
+/// unless the user configures it (docs/dds.md).
+class Participant {
+ public:
+  explicit Participant(dds_domainid_t domain);
+  [[nodiscard]] dds_entity_t get() const noexcept { return participant_.get(); }
+  /// Whether this participant's domain runs on the compiled-in loopback configuration.
+  [[nodiscard]] bool on_loopback_default() const noexcept { return domain_.get() > 0; }
+
+ private:
+  Entity domain_;  // declared first: deleted after the participant
+  Entity participant_;
+};
+
+/// The shipped loopback configuration (io/dds/loopback.xml), as compiled in.
+const char* loopback_configuration() noexcept;
+
+Participant make_participant(dds_domainid_t domain);
 
 /// The topic `name` of the generated type `type`.
-Entity make_topic(const Entity& participant, const dds_topic_descriptor_t& type, const std::string& name,
+Entity make_topic(dds_entity_t participant, const dds_topic_descriptor_t& type, const std::string& name,
                   const Qos& qos);
 
 /// Publication- or subscription-matched count of a writer or reader.
@@ -82,9 +100,9 @@ std::uint32_t matched(const Entity& endpoint, bool writer, const std::string& wh
 template <typename T>
 class Writer {
  public:
-  Writer(const Entity& participant, const Entity& topic, const Qos& qos, std::string topic_name)
+  Writer(dds_entity_t participant, const Entity& topic, const Qos& qos, std::string topic_name)
       : name_(std::move(topic_name)),
-        writer_(dds_create_writer(participant.get(), topic.get(), qos.get(), nullptr),
+        writer_(dds_create_writer(participant, topic.get(), qos.get(), nullptr),
                 "dds_create_writer(topic '" + name_ + "')") {}
 
   void write(const T& sample) { (void)check(dds_write(writer_.get(), &sample), "dds_write(topic '" + name_ + "')"); }
@@ -102,9 +120,9 @@ class Writer {
 template <typename T>
 class Reader {
  public:
-  Reader(const Entity& participant, const Entity& topic, const Qos& qos, std::string topic_name)
+  Reader(dds_entity_t participant, const Entity& topic, const Qos& qos, std::string topic_name)
       : name_(std::move(topic_name)),
-        reader_(dds_create_reader(participant.get(), topic.get(), qos.get(), nullptr),
+        reader_(dds_create_reader(participant, topic.get(), qos.get(), nullptr),
                 "dds_create_reader(topic '" + name_ + "')") {}
 
   /// The next valid sample, if one is there (never blocks).
