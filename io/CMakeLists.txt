@@ -36,5 +36,11 @@ target_include_directories(ehlc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Plot scripts are run from the source tree (EHLC_PLOT_DIR in the environment overrides).
 target_compile_definitions(ehlc PRIVATE EHLC_PLOT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")
 target_link_libraries(ehlc PRIVATE ehlc::io CLI11::CLI11 ehlc::build_flags)
+# One translation unit for the command files: each parses CLI11 and the io headers, about 20 s
+# apiece; together once. Not in the lint build, where clang-tidy reads each file's own entry
+# of compile_commands.json.
+if(NOT EHLC_LINT)
+  set_target_properties(ehlc PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+endif()
 # The program sits at the top of the build tree: build/release/ehlc.
 set_target_properties(ehlc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

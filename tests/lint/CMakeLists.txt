@@ -59,8 +59,12 @@ file(WRITE ${CMAKE_BINARY_DIR}/found-dependencies.txt "${_found_text}\n")
 if(EHLC_LINT)
   add_test(NAME lint.Packages COMMAND ${EHLC_PYTHON3} ${_lint}/check_packages.py ${PROJECT_SOURCE_DIR}/setup.sh ${CMAKE_BINARY_DIR})
   add_test(NAME lint.Format COMMAND ${_lint}/check_format.sh ${PROJECT_SOURCE_DIR})
+  # The lint preset only configures; clang-tidy still needs the sources that the build
+  # generates (the DDS types' header from idl/), so they are generated first.
+  add_test(NAME lint.GeneratedSources COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target ehlc_idl_generated_generate)
+  set_tests_properties(lint.GeneratedSources PROPERTIES FIXTURES_SETUP lint_generated)
   add_test(NAME lint.Tidy COMMAND ${EHLC_PYTHON3} ${_lint}/run_clang_tidy.py ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
-  set_tests_properties(lint.Tidy PROPERTIES TIMEOUT 1200)
+  set_tests_properties(lint.Tidy PROPERTIES TIMEOUT 1200 FIXTURES_REQUIRED lint_generated)
 endif()
 get_property(_lint_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${_lint_tests} PROPERTIES LABELS lint)
