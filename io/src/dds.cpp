@@ -67,8 +67,8 @@ namespace {
 // The domain on the loopback configuration, when the user has not configured one and this
 // process has not created it yet; an empty Entity otherwise.
 Entity default_domain(dds_domainid_t domain) {
-  // getenv races only with setenv, which ehlc never calls once threads run.
-  const char* uri = std::getenv("CYCLONEDDS_URI");  // NOLINT(concurrency-mt-unsafe)
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): getenv races only with setenv, which ehlc never calls
+  const char* uri = std::getenv("CYCLONEDDS_URI");
   if (uri != nullptr && uri[0] != '\0') return {};
   const dds_entity_t d = dds_create_domain(domain, kLoopbackConfiguration);
   if (d == DDS_RETCODE_PRECONDITION_NOT_MET) return {};  // the domain exists in this process already
