@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "child_guard.h"
 #include "ehlc.h"
 #include "ehlc/io/dds.h"
 
@@ -69,6 +70,7 @@ TEST(DdsDiscovery, AToolWithoutOurTypesFindsTheTopicsAndTheirMembers) {
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) publish_until_killed();
+  const test::ChildGuard guard(child);
   std::map<std::string, std::pair<std::string, std::vector<std::string>>> found;  // topic -> type, members
   {
     const Participant participant = make_participant(kDomain);
@@ -88,15 +90,12 @@ TEST(DdsDiscovery, AToolWithoutOurTypesFindsTheTopicsAndTheirMembers) {
       if (info.valid_data && topic.rfind("ehlc_", 0) == 0) {
         const dds_typeinfo_t* type_info = nullptr;
         (void)check(dds_builtintopic_get_endpoint_type_info(ep, &type_info), "dds_builtintopic_get_endpoint_type_info");
-        ASSERT_NE(type_info, nullptr) << topic << " carries no type information";
-        found[topic] = {ep->type_name, member_names(participant.get(), type_info)};
+        EXPECT_NE(type_info, nullptr) << topic << " carries no type information";
+        if (type_info != nullptr) found[topic] = {ep->type_name, member_names(participant.get(), type_info)};
       }
       (void)dds_return_loan(reader.get(), samples, n);
     }
   }
-  (void)kill(child, SIGKILL);
-  int status = 0;
-  (void)waitpid(child, &status, 0);
 
   ASSERT_EQ(found.count("ehlc_actuator_state"), 1U);
   ASSERT_EQ(found.count("ehlc_telemetry"), 1U);

@@ -15,6 +15,8 @@
 #include <thread>
 #include <vector>
 
+#include "child_guard.h"
+
 namespace ehlc::io::dds::topics_test {
 namespace {
 
@@ -71,10 +73,10 @@ TEST(DdsTopics, DiscoveryListsEveryTopicWithItsTypeEndpointsAndQos) {
   ASSERT_GE(child, 0);
   if (child == 0) write_every_topic_until_killed();
   DomainSnapshot s;
-  for (int attempt = 0; attempt < 10 && s.topics.size() < topics().size(); ++attempt) s = discover(kDomain, 500ms);
-  (void)kill(child, SIGKILL);
-  int status = 0;
-  (void)waitpid(child, &status, 0);
+  {
+    const test::ChildGuard guard(child);
+    for (int attempt = 0; attempt < 10 && s.topics.size() < topics().size(); ++attempt) s = discover(kDomain, 500ms);
+  }
 
   EXPECT_EQ(s.participants, 1U);
   for (const TopicSpec& spec : topics()) {
