@@ -7,5 +7,8 @@ template RunResult<fuzzy::RuleBase> run<control::CompensationLaw>(PlantIo&, Setp
                                                                   const control::CompensationLaw&,
                                                                   const fuzzy::RuleBase&, const RuntimeConfig&,
                                                                   const RecordSink<control::CompensationSample>&);
+template RunResult<fuzzy::RuleBase> run<control::CompensationLaw>(
+    PlantIo&, SetpointSource&, const control::CompensationLaw&, const fuzzy::RuleBase&, const RuntimeConfig&,
+    const RunObservers<control::CompensationSample, fuzzy::RuleBase>&);
 
 }  // namespace ehlc::rt

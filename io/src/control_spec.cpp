@@ -260,4 +260,29 @@ std::string describe_controller(const ControlSpec& s) {
   return d + ", " + control::learning_rule_name(learning_rule(s.learning)) + " learning";
 }
 
+plant::ActuatorParams run_params(const ControlPlan& plan, const ControlSpec& s) {
+  plant::ActuatorParams params = plan.rig.config.params;
+  if (!std::isnan(s.load_mass_kg)) params.load_mass_kg = s.load_mass_kg;
+  return params;
+}
+
+dds::RunInfo describe_for_dds(const ControlPlan& plan, const ControlRun& run, const RunIdentity& id) {
+  dds::RunInfo d;
+  d.run_index = id.index;
+  d.run_count = id.count;
+  d.scenario_name = id.scenario_name;
+  d.run_name = run.spec.name;
+  d.scenario_text = id.scenario_text;
+  d.scenario_hash = dds::fnv1a(id.scenario_text);
+  d.time_scale = id.time_scale;
+  const plant::ActuatorParams params = run_params(plan, run.spec);
+  d.parameter_hash = dds::parameter_hash(params, plan.rig.config.drift, plan.rig.config.noise);
+  d.seed = 1;  // the simulated sensors' seed: Actuator's default, as every in-process run uses
+  d.period_ns = run.runtime.loop.period_ns;
+  d.substep_s = params.substep_s;
+  d.ticks = run.runtime.loop.ticks;
+  d.initial_position_m = run.spec.reference.at(0.0);
+  return d;
+}
+
 }  // namespace ehlc::io::detail

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "ehlc/control/compensation.h"
+#include "ehlc/io/dds_link.h"
 #include "ehlc/rt/config.h"
 #include "experiment_detail.h"
 
@@ -81,5 +82,20 @@ ModelBuild model_build(const ControlSpec& s) noexcept;
 control::LearningRule learning_rule(Learning learning) noexcept;
 /// "indirect compensation h*(y_ref, v, y), measured-relation learning", for the report.
 std::string describe_controller(const ControlSpec& s);
+
+/// The simulated plant's parameters for a run: the rig's, with the run's load.
+plant::ActuatorParams run_params(const ControlPlan& plan, const ControlSpec& s);
+
+/// Which scenario file a run comes from, as the run description names it.
+struct RunIdentity {
+  std::string scenario_name;
+  std::string scenario_text;  ///< the file's text (its FNV-1a is the scenario hash)
+  double time_scale = 1.0;
+  std::uint32_t index = 0;  ///< the run's place in the session (the runs being run)
+  std::uint32_t count = 1;  ///< runs in the session
+};
+
+/// The run description of `run` (dds_link.h) as both nodes compute it from the scenario.
+dds::RunInfo describe_for_dds(const ControlPlan& plan, const ControlRun& run, const RunIdentity& id);
 
 }  // namespace ehlc::io::detail

@@ -7,6 +7,7 @@
 
 #include "control_spec.h"
 #include "ehlc/io/compensation_runtime.h"
+#include "ehlc/io/dds_controller.h"
 #include "ehlc/io/metrics.h"
 #include "ehlc/io/simulated_plant.h"
 #include "ehlc/io/telemetry.h"
@@ -63,12 +64,31 @@ struct Recording {
   CompensationResult result;
   std::vector<CompensationRecord> records;  ///< one per tick, gaps filled
   std::uint64_t lost = 0;                   ///< records the runtime dropped
+  json dds;                                 ///< over DDS: what the link did (null otherwise)
 };
 
-plant::ActuatorParams run_params(const ControlPlan& plan, const ControlSpec& s) {
-  plant::ActuatorParams params = plan.rig.config.params;
-  if (!std::isnan(s.load_mass_kg)) params.load_mass_kg = s.load_mass_kg;
-  return params;
+// What a run over DDS adds to its metrics: the link's counts and the controller's own latency.
+json link_json(const dds::LinkReport& r) {
+  const auto us = [](std::uint64_t ns) { return static_cast<double>(ns) / 1e3; };
+  const rt::LatencyHistogram& a = r.pump.added_latency;
+  const rt::LatencyHistogram& h = r.pump.handoff;
+  return {{"states", r.pump.states},
+          {"commands", r.pump.commands},
+          {"states_skipped", r.states_skipped},
+          {"state_ring_overflows", r.state_overflows},
+          {"command_ring_overflows", r.command_overflows},
+          {"telemetry_written", r.telemetry_written},
+          {"ended_early", r.ended_early},
+          {"added_latency_us",
+           {{"p50", us(a.quantile_ns(0.5))},
+            {"p99", us(a.quantile_ns(0.99))},
+            {"p999", us(a.quantile_ns(0.999))},
+            {"max", us(a.max_ns())}}},
+          {"handoff_us", {{"p50", us(h.quantile_ns(0.5))}, {"p99", us(h.quantile_ns(0.99))}, {"max", us(h.max_ns())}}},
+          {"phase_us",
+           {{"p1", us(r.pump.phase.quantile_ns(0.01))},
+            {"p50", us(r.pump.phase.quantile_ns(0.5))},
+            {"p99", us(r.pump.phase.quantile_ns(0.99))}}}};
 }
 
 // The static dead-zone at each load, measured once.
@@ -77,23 +97,44 @@ const plant::DeadZone& dead_zone_at(std::map<double, plant::DeadZone>& measured,
   return measured[p.load_mass_kg];
 }
 
-// Runs the law on the runtime against a fresh simulated actuator, recording every tick.
+// Where a run's plant is: simulated in this process, or a DDS participant (`ehlc run --dds`).
+struct PlantSide {
+  const PlantConfig& rig;
+  dds::Controller* remote = nullptr;
+  const dds::RunInfo* description = nullptr;  ///< with remote
+};
+
+// Runs the law on the runtime against a fresh simulated actuator, or the DDS plant, recording
+// every tick.
 Recording simulate(const ControlRun& run, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
-                   const plant::ActuatorParams& params, const PlantConfig& rig, const std::string& label, bool progress,
+                   const plant::ActuatorParams& params, const PlantSide& plant, const std::string& label, bool progress,
                    std::ostream& out) {
   const ControlSpec& s = run.spec;
   const rt::RuntimeConfig& c = run.runtime;
-  plant::Actuator actuator(params, rig.drift, rig.noise);
-  actuator.reset(s.reference.at(0.0));
-  SimulatedPlant sim(actuator, run.period_s());
   ReferenceSetpoints setpoints(s.reference, c.loop.period_ns);
   TelemetryRecorder recorder(c.loop.ticks);
-  Progress bar(label, c.loop.ticks, s.seconds, progress);
-  CompensationResult result = rt::run(sim, setpoints, law, model, c, [&](const CompensationRecord& record) {
+  Progress bar(label, c.loop.ticks, s.seconds, progress && plant.remote == nullptr);
+  const auto sink = [&](const CompensationRecord& record) {
     if (recorder.record_from_telemetry(record)) bar.update(recorder.received());
-  });
+  };
+  CompensationResult result = [&] {
+    if (plant.remote != nullptr) return plant.remote->run(*plant.description, law, model, c, setpoints, sink, out);
+    plant::Actuator actuator(params, plant.rig.drift, plant.rig.noise);
+    actuator.reset(s.reference.at(0.0));
+    SimulatedPlant sim(actuator, run.period_s());
+    return rt::run(sim, setpoints, law, model, c, rt::RecordSink<control::CompensationSample>(sink));
+  }();
   bar.finish();
-  Recording rec{std::move(result), recorder.take_filled(), recorder.lost()};
+  Recording rec{std::move(result), recorder.take_filled(), recorder.lost(), nullptr};
+  if (plant.remote != nullptr) {
+    rec.dds = link_json(plant.remote->last_report());
+    rec.dds["timing"] = name_of(kTimingNames, plant.remote->timing());
+    const json& a = rec.dds["added_latency_us"];
+    out << "dds       " << rec.dds["states"].get<std::uint64_t>() << " states, "
+        << rec.dds["commands"].get<std::uint64_t>() << " commands; the controller's added latency p50 "
+        << a["p50"].get<double>() << " us, p99 " << a["p99"].get<double>() << " us, max " << a["max"].get<double>()
+        << " us\n";
+  }
   if (rec.lost > 0) {
     out << "warning   " << s.name << ": " << rec.lost << " of " << c.loop.ticks
         << " telemetry samples were dropped (ring overflow); the metrics hold the last sample over each gap\n";
@@ -237,6 +278,7 @@ void describe_loop(json& j, const Recording& rec) {
   j["overruns"] = st.overruns;
   j["sensor_misses"] = st.sensor_misses;
   j["telemetry_samples_lost"] = rec.lost;
+  if (!rec.dds.is_null()) j["dds"] = rec.dds;
   std::ostringstream hash;
   hash << std::hex << r.command_hash;
   j["command_hash"] = hash.str();
@@ -319,7 +361,30 @@ struct Session {
   const ExperimentOptions& o;
   Training& stage;
   std::map<double, plant::DeadZone> dead_zones;
+  std::uint32_t index = 0;  ///< the next run's place in the session
+  std::uint32_t count = 0;  ///< runs in the session
 };
+
+// The runs `ehlc run --run` names, in the plan's order; all of them when it names none.
+std::vector<const ControlRun*> selected_runs(const ControlPlan& plan, const ExperimentOptions& o,
+                                             const std::string& source) {
+  std::vector<const ControlRun*> runs;
+  for (const std::string& name : o.only_runs) {
+    const bool known =
+        std::any_of(plan.runs.begin(), plan.runs.end(), [&](const ControlRun& r) { return r.spec.name == name; });
+    if (!known) {
+      std::string names;
+      for (const ControlRun& r : plan.runs) names += (names.empty() ? "" : ", ") + r.spec.name;
+      throw ConfigError(source + ": no run named '" + name + "' (the runs: " + names + ")");
+    }
+  }
+  for (const ControlRun& r : plan.runs) {
+    if (o.only_runs.empty() || std::find(o.only_runs.begin(), o.only_runs.end(), r.spec.name) != o.only_runs.end()) {
+      runs.push_back(&r);
+    }
+  }
+  return runs;
+}
 
 // One run: its model, the run itself, its metrics, files and report; returns its metrics.json.
 json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
@@ -328,8 +393,12 @@ json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
   const plant::ActuatorParams params = run_params(session.plan, s);
   const plant::DeadZone dz = dead_zone_at(session.dead_zones, params);
   const StartingModel start = starting_model(run, law, session.stage, session.meta.seed);
-  const Recording rec = simulate(run, law, start.model, params, session.plan.rig.config,
-                                 session.meta.name + "/" + s.name, session.o.progress, out);
+  const dds::RunInfo description = describe_for_dds(
+      session.plan, run,
+      {session.meta.name, session.o.scenario_text, session.o.time_scale, session.index++, session.count});
+  const PlantSide plant{session.plan.rig.config, session.o.dds, &description};
+  const Recording rec =
+      simulate(run, law, start.model, params, plant, session.meta.name + "/" + s.name, session.o.progress, out);
   const ControlMetrics m = compute_metrics(rec.records, run_window(run, dz));
   const std::filesystem::path dir = session.o.out_dir / s.name;
   const bool several = session.plan.runs.size() > 1;
@@ -346,6 +415,7 @@ json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
 
 json run_control(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
   const ControlPlan plan = read_control_plan(root, meta, o, out);  // everything checked before anything runs
+  const std::vector<const ControlRun*> runs = selected_runs(plan, o, root.source());
   if (o.check_only) return json::object();
   std::filesystem::create_directories(o.out_dir);
   out << std::fixed << std::setprecision(2);
@@ -353,18 +423,18 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
       << (plan.rig.config.drift.enabled ? ", drifting" : "") << "\n";
   Training stage(plan.training, plan.rig.config, o.time_scale);
   train(plan, stage, out);
-  Session session{plan, meta, o, stage, {}};
+  Session session{plan, meta, o, stage, {}, 0, static_cast<std::uint32_t>(runs.size())};
   json result = {{"runs", json::array()}};
   Comparison comparison;
-  for (const ControlRun& run : plan.runs) {
-    result["runs"].push_back(run_variant(run, session, out));
-    comparison.add(run.spec.name);
+  for (const ControlRun* run : runs) {
+    result["runs"].push_back(run_variant(*run, session, out));
+    comparison.add(run->spec.name);
   }
   if (stage.present()) {
     stage.save(o.out_dir);
     result["training"] = stage.summary();
   }
-  if (plan.runs.size() > 1) comparison.write(figure_title(meta), o);
+  if (runs.size() > 1) comparison.write(figure_title(meta), o);
   return result;
 }
 

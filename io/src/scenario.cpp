@@ -44,11 +44,13 @@ ScenarioDocument load_scenario(const std::filesystem::path& path) {
   doc.embedded = path.empty();
   if (doc.embedded) {
     doc.source = std::string("embedded scenario '") + kDefaultScenarioName + "'";
-    doc.table = ConfigTable::parse(kDefaultScenario, doc.source);
+    doc.text = kDefaultScenario;
+    doc.table = ConfigTable::parse(doc.text, doc.source);
     doc.base_dir = std::filesystem::current_path();
   } else {
     doc.source = path.string();
-    doc.table = ConfigTable::parse(read_text_file(path, "scenario"), doc.source);
+    doc.text = read_text_file(path, "scenario");
+    doc.table = ConfigTable::parse(doc.text, doc.source);
     doc.base_dir = std::filesystem::absolute(path).parent_path();
   }
   return doc;
@@ -65,6 +67,7 @@ void run_scenario(const ScenarioDocument& doc, const std::filesystem::path& out_
   }
   announce_experiment(doc, meta, out);
   options.out_dir = dir;
+  options.scenario_text = doc.text;
   (void)run_experiment(root, meta, options, out);
   describe_outputs(meta.kind, dir, out);
 }

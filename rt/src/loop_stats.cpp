@@ -4,6 +4,7 @@
 
 namespace ehlc::rt {
 
+// [rt-begin] the fast thread computes its live statistics once per interval
 std::uint64_t LatencyHistogram::quantile_ns(double q) const noexcept {
   if (count_ == 0) return 0;
   const auto target = static_cast<std::uint64_t>(q * static_cast<double>(count_ - 1)) + 1;
@@ -17,6 +18,7 @@ std::uint64_t LatencyHistogram::quantile_ns(double q) const noexcept {
   }
   return max_;
 }
+// [rt-end]
 
 std::string LatencyHistogram::summary_us() const {
   char buf[160];

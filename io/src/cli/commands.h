@@ -26,6 +26,8 @@ Command add_model_command(CLI::App& app);    ///< ehlc model info | export-fll
 Command add_plant_command(CLI::App& app);    ///< ehlc plant
 Command add_control_command(CLI::App& app);  ///< ehlc control
 Command add_topics_command(CLI::App& app);   ///< ehlc topics
+Command add_plant_node_command(CLI::App& app);  ///< ehlc plant-node [SCENARIO]
+Command add_echo_command(CLI::App& app);     ///< ehlc echo TOPIC
 
 /// The figure scripts: $EHLC_PLOT_DIR, or io/plots of the source tree.
 std::filesystem::path plot_dir();

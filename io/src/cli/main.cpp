@@ -6,6 +6,11 @@
 //   ehlc model export-fll FILE [-o OUT]    convert a saved rule base to fuzzylite's FLL
 //   ehlc plant [--params FILE] [--out DIR] characterise the simulated actuator, with figures
 //   ehlc control [--mode M] [--seconds S]  run the control runtime against the simulated actuator
+//   ehlc plant-node [SCENARIO] [--timing stepped|realtime]
+//                                          the simulated actuator as a DDS participant
+//   ehlc run --dds [--timing T] [--run NAME] the controller against a DDS plant
+//   ehlc echo TOPIC [--json] [--actuator ID] [--count N] [--max-seconds S] [--every K] [--domain D]
+//                                          print a DDS topic's samples as they arrive
 //
 // Exit codes: 0 done; 1 an error ("ehlc: error: ..." on standard error); 2 a target of the
 // results table does not hold; CLI11's own (105 and up) for a command line it refuses.
@@ -27,7 +32,8 @@ int run(int argc, char** argv) {
   app.set_version_flag("--version", "ehlc 0.1.0");
   app.require_subcommand(1);
   const std::array commands = {add_run_command(app),   add_results_command(app), add_model_command(app),
-                               add_plant_command(app), add_control_command(app), add_topics_command(app)};
+                               add_plant_command(app), add_control_command(app), add_topics_command(app),
+                               add_echo_command(app), add_plant_node_command(app)};
   CLI11_PARSE(app, argc, argv);
   for (const Command& c : commands) {
     if (c.app->parsed()) return c.run();

@@ -3,6 +3,9 @@
 #include <memory>
 
 #include "commands.h"
+#include "dds_options.h"
+#include "ehlc/io/dds_controller.h"
+#include "ehlc/io/names.h"
 #include "ehlc/io/scenario.h"
 #include "embedded_scenarios.h"
 
@@ -14,6 +17,12 @@ struct RunArgs {
   std::string out_dir;   ///< empty: out/<scenario name>
   io::ExperimentOptions experiment;
   bool no_plots = false;
+  bool dds = false;
+  DdsNodeArgs node;
+  io::LinkTiming timing = io::LinkTiming::kStepped;
+  std::uint32_t telemetry_every = 0;
+  double phase_offset_us = 200.0;
+  double peer_timeout_s = 20.0;
 };
 
 void add_options(CLI::App& cmd, RunArgs& a) {
@@ -26,6 +35,24 @@ void add_options(CLI::App& cmd, RunArgs& a) {
   cmd.add_flag("--rt", a.experiment.realtime_setup,
                "Real-time pacing with the real-time setup: fast thread SCHED_FIFO 80 on CPU 1, mlockall");
   cmd.add_flag("--no-plots", a.no_plots, "Write the data and metrics, no figures");
+  cmd.add_option("--run", a.experiment.only_runs, "Only these runs ([[variant]] names); default: all");
+}
+
+void add_dds_options(CLI::App& cmd, RunArgs& a) {
+  cmd.add_flag("--dds", a.dds,
+               "Control a plant that is a DDS participant (`ehlc plant-node`) instead of simulating it");
+  add_choice(cmd, "--timing", a.timing, io::kTimingNames,
+             "With --dds: stepped (one period per command, deterministic) or realtime (the plant's clock)");
+  cmd.add_option("--telemetry-every", a.telemetry_every,
+                 "With --dds: telemetry every N ticks (default: every tick up to 1 kHz, one per ms above)")
+      ->check(CLI::Range(1, 1000000));
+  cmd.add_option("--phase-offset-us", a.phase_offset_us, "With --dds realtime: tick start after the state's arrival")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  cmd.add_option("--peer-timeout", a.peer_timeout_s, "With --dds: seconds to wait for the plant")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  add_dds_node_options(cmd, a.node);
 }
 
 int run(const RunArgs& a) {
@@ -33,7 +60,32 @@ int run(const RunArgs& a) {
   options.plots = !a.no_plots;
   options.plot_dir = plot_dir();
   const io::ScenarioDocument doc = io::load_scenario(a.scenario);
+  if (!a.dds) {
+    io::run_scenario(doc, a.out_dir, options, std::cout);
+    return 0;
+  }
+  io::dds::StopFlag stop;
+  io::dds::stop_on_signals(stop);  // before any thread starts
+  io::dds::NodeOptions n;
+  n.domain = static_cast<dds_domainid_t>(a.node.domain);
+  n.axis = static_cast<std::uint16_t>(a.node.axis);
+  n.max_seconds = a.node.max_seconds;
+  n.timing = a.timing;
+  n.telemetry_every = a.telemetry_every;
+  n.phase_offset_ns = static_cast<std::int64_t>(a.phase_offset_us * 1e3);
+  n.peer_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(a.peer_timeout_s * 1e3));
+  io::dds::Controller controller(n, stop);
+  options.dds = &controller;
+  options.progress = false;
+  // A real-time plant: the lockstep runs become real-time runs, as --realtime makes them.
+  if (n.timing == io::LinkTiming::kRealtime) options.realtime_pacing = true;
+  std::cout << "dds       controller of axis " << n.axis << " on domain " << n.domain << ", "
+            << io::name_of(io::kTimingNames, n.timing) << " plant\n";
   io::run_scenario(doc, a.out_dir, options, std::cout);
+  if (stop.requested()) {
+    std::cout << "dds       stopped: " << stop.why() << "\n";
+    return 1;
+  }
   return 0;
 }
 
@@ -44,6 +96,7 @@ Command add_run_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "run", std::string("Run a scenario (default: the embedded scenario ") + io::kDefaultScenarioName + ")");
   add_options(*cmd, *args);
+  add_dds_options(*cmd, *args);
   return {cmd, [args] { return run(*args); }};
 }
 

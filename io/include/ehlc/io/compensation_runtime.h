@@ -10,6 +10,9 @@ namespace ehlc::rt {
 extern template RunResult<fuzzy::RuleBase> run<control::CompensationLaw>(
     PlantIo&, SetpointSource&, const control::CompensationLaw&, const fuzzy::RuleBase&, const RuntimeConfig&,
     const RecordSink<control::CompensationSample>&);
+extern template RunResult<fuzzy::RuleBase> run<control::CompensationLaw>(
+    PlantIo&, SetpointSource&, const control::CompensationLaw&, const fuzzy::RuleBase&, const RuntimeConfig&,
+    const RunObservers<control::CompensationSample, fuzzy::RuleBase>&);
 
 }  // namespace ehlc::rt
 

@@ -8,7 +8,9 @@
 
 #include <dds/dds.h>
 
+#include <array>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
@@ -62,6 +64,14 @@ class Qos {
   Qos& keep_last(std::int32_t depth);
   Qos& keep_all();
   Qos& transient_local();
+  /// Samples per instance a transient-local writer keeps for late-joining readers. Cyclone
+  /// takes this from the durability-service history, keep-last 1 unless set, not from the
+  /// history depth.
+  Qos& late_joiner_depth(std::int32_t depth) {
+    dds_qset_durability_service(qos_, 0, DDS_HISTORY_KEEP_LAST, depth, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
+                                DDS_LENGTH_UNLIMITED);
+    return *this;
+  }
   [[nodiscard]] const dds_qos_t* get() const noexcept { return qos_; }
 
  private:
@@ -115,8 +125,27 @@ class Writer {
   Entity writer_;
 };
 
-/// A reader of samples of the generated C type T (a type without strings or sequences: the
-/// sample is copied out by value).
+/// Samples taken on loan from a reader, given back to it when this goes (dds_return_loan):
+/// Cyclone owns them and whatever they point to (strings, sequences) until then.
+class ReaderLoan {
+ public:
+  ReaderLoan(dds_entity_t reader, void** samples, std::int32_t n) noexcept
+      : reader_(reader), samples_(samples), n_(n) {}
+  ReaderLoan(const ReaderLoan&) = delete;
+  ReaderLoan& operator=(const ReaderLoan&) = delete;
+  ~ReaderLoan() {
+    // Fails only for a reader that is gone already, and its loans with it.
+    if (n_ > 0) (void)dds_return_loan(reader_, samples_, n_);
+  }
+
+ private:
+  dds_entity_t reader_;
+  void** samples_;
+  std::int32_t n_;
+};
+
+/// A reader of samples of the generated C type T. take() copies a sample out by value: for
+/// types without strings or sequences only. take_each() lends them, for any type.
 template <typename T>
 class Reader {
  public:
@@ -136,6 +165,24 @@ class Reader {
       if (info.valid_data) return sample;  // else a disposal or unregistration: skip it
     }
   }
+  /// Takes the samples that are there (never blocks), up to kBatch, on loan, and calls
+  /// visit(const T&) on each valid one; the loan goes back when visit is done with the last,
+  /// or throws. What visit keeps of a string it copies. Returns the samples taken, valid or
+  /// not (disposals, unregistrations): 0 when there were none.
+  template <typename Visit>
+  std::int32_t take_each(Visit&& visit) {
+    std::array<void*, kBatch> samples{};  // null: Cyclone lends the buffers
+    std::array<dds_sample_info_t, kBatch> infos{};
+    const dds_return_t n =
+        check(dds_take(reader_.get(), samples.data(), infos.data(), kBatch, kBatch), "dds_take(topic '" + name_ + "')");
+    const ReaderLoan loan(reader_.get(), samples.data(), n);
+    for (dds_return_t i = 0; i < n; ++i) {
+      if (infos[static_cast<std::size_t>(i)].valid_data)
+        visit(*static_cast<const T*>(samples[static_cast<std::size_t>(i)]));
+    }
+    return n;
+  }
+  static constexpr std::int32_t kBatch = 16;
   /// Writers matched so far.
   [[nodiscard]] std::uint32_t writers() const { return matched(reader_, false, "reader of topic '" + name_ + "'"); }
   [[nodiscard]] const Entity& entity() const noexcept { return reader_; }

@@ -24,6 +24,10 @@
 
 namespace ehlc::io {
 
+namespace dds {
+class Controller;
+}
+
 /// What the paper reports for one of its figures ([[scenario.reported]]).
 struct Reported {
   std::string figure;                      ///< "27"
@@ -58,6 +62,12 @@ struct ExperimentOptions {
   bool realtime_setup = false;   ///< fast thread SCHED_FIFO 80 on CPU 1, mlockall (implies real-time pacing)
   bool progress = true;          ///< a progress bar on a terminal
   bool check_only = false;       ///< read and check the whole file, run nothing, write nothing
+  std::string scenario_text;     ///< the file's text, for the run descriptions of a DDS run
+  /// Control runs against a plant over DDS (`ehlc run --dds`) rather than the in-process
+  /// simulator; not owned.
+  dds::Controller* dds = nullptr;
+  /// Only these runs ([[variant]] names); empty: all of them.
+  std::vector<std::string> only_runs;
 };
 
 /// Runs a scenario of kind control, model or characteristic (an engine demo is a ConfigError):

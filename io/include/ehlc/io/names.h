@@ -14,6 +14,7 @@
 #include "ehlc/fuzzy/online_learner.h"
 #include "ehlc/fuzzy/rule_base.h"
 #include "ehlc/io/config.h"
+#include "ehlc/io/plant_link.h"
 #include "ehlc/rt/config.h"
 #include "ehlc/training/datasets.h"
 #include "ehlc/training/training.h"
@@ -36,6 +37,10 @@ inline constexpr Named<rt::Mode> kRuntimeNames[] = {{"lockstep", rt::Mode::kLock
                                                     {"single-thread", rt::Mode::kSingleThread},
                                                     {"realtime", rt::Mode::kRealtime},
                                                     {"legacy", rt::Mode::kLegacy}};
+
+/// `--timing` of the DDS nodes (plant_link.h).
+inline constexpr Named<LinkTiming> kTimingNames[] = {{"stepped", LinkTiming::kStepped},
+                                                     {"realtime", LinkTiming::kRealtime}};
 
 /// controller.
 inline constexpr Named<control::Topology> kControllerNames[] = {{"p-only", control::Topology::kPOnly},

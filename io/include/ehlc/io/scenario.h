@@ -17,6 +17,7 @@ namespace ehlc::io {
 struct ScenarioDocument {
   std::string source;     ///< the path as given, or "embedded scenario 'NAME'": errors name it
   bool embedded = false;  ///< the default compiled into the program
+  std::string text;       ///< the file as read
   toml::table table;
   std::filesystem::path base_dir;  ///< the file's directory (the working directory for the embedded one)
 };

@@ -24,6 +24,9 @@ class PlantIo {
   virtual bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept = 0;
   /// The command computed at `tick`.
   virtual void write_from_rt(std::uint64_t tick, const control::Command& command) noexcept = 0;
+  /// True once the plant is gone or the run was asked to stop: the runtime ends the run after
+  /// the tick that found it (RunResult::ended_early), its last command already written.
+  [[nodiscard]] virtual bool ended_from_rt() const noexcept { return false; }
 };
 
 class SetpointSource {

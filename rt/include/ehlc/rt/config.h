@@ -20,6 +20,11 @@ struct LoopConfig {
   Mode mode = Mode::kLockstep;
   std::uint64_t ticks = 10000;
   std::int64_t period_ns = 1'000'000;  ///< 1 ms; 100 us (10 kHz) works too
+  /// kRealtime: the CLOCK_MONOTONIC time of tick 0, to phase the ticks against a plant's
+  /// samples; 0: one period after the fast thread starts.
+  std::int64_t start_ns = 0;
+  /// Live statistics (RunObservers::stats) every this many ticks; 0: one second's worth.
+  std::uint64_t stats_every_ticks = 0;
 };
 
 /// Learning in batches of B ticks; batch j's snapshot becomes active L ticks after its last

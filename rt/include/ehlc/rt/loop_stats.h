@@ -24,6 +24,13 @@ class LatencyHistogram {
     if (v < min_) min_ = v;
     if (v > max_) max_ = v;
   }
+  /// Empties the histogram (a bounded fill of its fixed bins).
+  void clear() noexcept {
+    bins_.fill(0);
+    count_ = 0;
+    min_ = UINT64_MAX;
+    max_ = 0;
+  }
   // [rt-end]
   [[nodiscard]] std::uint64_t count() const noexcept { return count_; }
   [[nodiscard]] std::uint64_t min_ns() const noexcept { return count_ == 0 ? 0 : min_; }

@@ -21,12 +21,49 @@ struct RunResult {
   std::uint64_t publish_timeouts = 0;
   std::uint64_t learner_ring_overflows = 0;
   std::uint64_t telemetry_ring_overflows = 0;
-  Model final_model;  ///< the learner's model at the end
+  bool ended_early = false;  ///< the plant ended the run (PlantIo::ended_from_rt); stats.ticks says when
+  Model final_model;         ///< the learner's model at the end
   RealtimeReport realtime;
 };
 
 /// Called on the slow side with every tick's record (telemetry, recording); may be empty.
 template <typename Sample>
 using RecordSink = std::function<void(const TickRecord<Sample>&)>;
+
+/// A model snapshot as the learner publishes it.
+struct SnapshotInfo {
+  std::uint64_t version = 0;          ///< 1 for the first learnt batch
+  std::uint64_t activation_tick = 0;  ///< the tick from which the fast thread runs it
+  bool accepted = true;               ///< false: the batch was refused, the last accepted model republished
+};
+
+/// Called on the learner thread with each snapshot before it is published; may be empty.
+template <typename Model>
+using SnapshotSink = std::function<void(const SnapshotInfo&, const Model&)>;
+
+/// The fast loop's statistics over one interval (LoopConfig::stats_every_ticks), computed by
+/// the fast thread at the interval's last tick and handed through a ring, so they can be read
+/// while the loop runs without a lock on its side. Durations in ns; counters since tick 0.
+struct IntervalStats {
+  std::uint64_t ticks = 0;           ///< ticks run so far
+  std::uint64_t interval_ticks = 0;  ///< ticks the quantiles cover
+  std::uint64_t wake_p50_ns = 0, wake_p99_ns = 0, wake_max_ns = 0;
+  std::uint64_t compute_p50_ns = 0, compute_p99_ns = 0, compute_max_ns = 0;
+  std::uint64_t overruns = 0;
+  std::uint64_t late_snapshots = 0;
+  std::uint64_t sensor_misses = 0;
+  std::uint64_t ring_overflows = 0;  ///< records the learner and telemetry rings dropped
+};
+
+/// Called on the telemetry thread with each interval's statistics; may be empty.
+using StatsSink = std::function<void(const IntervalStats&)>;
+
+/// Everything a run hands to the slow side (each may be empty).
+template <typename Sample, typename Model>
+struct RunObservers {
+  RecordSink<Sample> records;
+  SnapshotSink<Model> snapshots;
+  StatsSink stats;  ///< kLockstep and kRealtime only
+};
 
 }  // namespace ehlc::rt

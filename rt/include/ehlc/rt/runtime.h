@@ -45,6 +45,13 @@ RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, co
                                    const typename Law::Model& initial, const RuntimeConfig& config,
                                    const RecordSink<typename Law::Sample>& sink = {});
 
+/// As above, with every observer of the run: the records, each snapshot as it is published
+/// (on the learner thread) and the live loop statistics (on the telemetry thread).
+template <control::ControlLaw Law>
+RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, const Law& law,
+                                   const typename Law::Model& initial, const RuntimeConfig& config,
+                                   const RunObservers<typename Law::Sample, typename Law::Model>& observers);
+
 }  // namespace ehlc::rt
 
 #include "ehlc/rt/detail/modes.h"

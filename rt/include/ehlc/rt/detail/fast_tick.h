@@ -39,6 +39,9 @@ class FastTick {
     in_.setpoint = setpoints_.setpoint_from_rt(t);
   }
 
+  /// Whether the plant has ended the run (PlantIo::ended_from_rt).
+  [[nodiscard]] bool plant_ended_from_rt() const noexcept { return plant_.ended_from_rt(); }
+
   /// What the fast thread knows at the tick read last.
   [[nodiscard]] const control::TickInput& input() const noexcept { return in_; }
 

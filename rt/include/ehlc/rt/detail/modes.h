@@ -35,12 +35,20 @@ template <control::ControlLaw Law>
 using ResultOf = RunResult<typename Law::Model>;
 
 template <control::ControlLaw Law>
-using SinkOf = RecordSink<typename Law::Sample>;
+using ObserversOf = RunObservers<typename Law::Sample, typename Law::Model>;
+
+/// Ticks per live-statistics interval (LoopConfig::stats_every_ticks; 0: one second's worth).
+inline std::uint64_t stats_interval(const LoopConfig& loop) noexcept {
+  if (loop.stats_every_ticks > 0) return loop.stats_every_ticks;
+  const std::int64_t per_second = 1'000'000'000 / loop.period_ns;
+  return per_second > 0 ? static_cast<std::uint64_t>(per_second) : 1;
+}
 
 // ---- kSingleThread: the reference execution ----
 template <control::ControlLaw Law>
 ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& law, const typename Law::Model& initial,
-                         const RuntimeConfig& c, const SinkOf<Law>& sink) {
+                         const RuntimeConfig& c, const ObserversOf<Law>& observers) {
+  const auto& sink = observers.records;
   using Model = typename Law::Model;
   ResultOf<Law> result(initial);
   const ActivationSchedule schedule(c.schedule, c.loop.ticks);
@@ -65,17 +73,26 @@ ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& l
     result.stats.compute.record(now_ns() - start);
     hash.add(record.command.omega_ref_rad_s);
     if (sink) sink(record);
+    if (fast.plant_ended_from_rt()) {
+      result.ended_early = true;
+      result.stats.ticks = t + 1;
+      break;
+    }
     if (schedule.samples(t)) batch.push_back(record.sample);
     if (schedule.ends_batch(t)) {
       if (schedule.publishes(t)) {
-        if (!learner.learn(batch)) ++result.snapshots_rejected;
+        const bool accepted = learner.learn(batch);
+        if (!accepted) ++result.snapshots_rejected;
         pending.push_back({learner.model(), learner.version(), schedule.activation_tick(t)});
+        if (observers.snapshots) {
+          observers.snapshots({learner.version(), schedule.activation_tick(t), accepted}, learner.model());
+        }
         ++result.snapshots_published;
       }
       batch.clear();
     }
   }
-  result.stats.ticks = c.loop.ticks;
+  if (!result.ended_early) result.stats.ticks = c.loop.ticks;
   result.command_hash = hash.value();
   result.final_model = learner.model();
   return result;
@@ -98,13 +115,14 @@ class SerialRun {
     batch_.reserve(c.schedule.batch_ticks);
   }
 
-  ResultOf<Law> run(const SinkOf<Law>& sink) && {
+  ResultOf<Law> run(const ObserversOf<Law>& observers) && {
+    const auto& sink = observers.records;
     ResultOf<Law> result(learner_.model());
     CommandHash hash;
     for (std::uint64_t t = 0; t < c_.loop.ticks; ++t) {
       const std::int64_t start = now_ns();
       fast_.read_from_rt(t, result.stats);
-      if (schedule_.starts_batch(t)) end_cycle(t, result);
+      if (schedule_.starts_batch(t)) end_cycle(t, result, observers);
       const auto record = c_.serial.regulator_every_tick ? fast_.write_from_rt(applied_, learner_.version())
                                                          : fast_.write_held_from_rt(held_, learner_.version());
       if (schedule_.starts_batch(t)) {
@@ -114,9 +132,14 @@ class SerialRun {
       result.stats.compute.record(now_ns() - start);
       hash.add(record.command.omega_ref_rad_s);
       if (sink) sink(record);
+      if (fast_.plant_ended_from_rt()) {
+        result.ended_early = true;
+        result.stats.ticks = t + 1;
+        break;
+      }
       if (schedule_.samples(t)) batch_.push_back(record.sample);
     }
-    result.stats.ticks = c_.loop.ticks;
+    if (!result.ended_early) result.stats.ticks = c_.loop.ticks;
     result.command_hash = hash.value();
     result.final_model = learner_.model();
     return result;
@@ -124,11 +147,13 @@ class SerialRun {
 
  private:
   // At tick t, the first of a cycle: the computation begun one cycle ago on cycle_start_ ends.
-  void end_cycle(std::uint64_t t, ResultOf<Law>& result) {
+  void end_cycle(std::uint64_t t, ResultOf<Law>& result, const ObserversOf<Law>& observers) {
     if (!batch_.empty() && schedule_.learns(t - 1)) {
-      if (!learner_.learn(batch_)) ++result.snapshots_rejected;
+      const bool accepted = learner_.learn(batch_);
+      if (!accepted) ++result.snapshots_rejected;
       ++result.snapshots_published;
       ++result.stats.snapshots_applied;
+      if (observers.snapshots) observers.snapshots({learner_.version(), t, accepted}, learner_.model());
     }
     batch_.clear();
     if (!have_cycle_start_) return;
@@ -167,26 +192,31 @@ class ThreadedRun {
   using Model = typename Law::Model;
   using Record = TickRecord<typename Law::Sample>;
   using Ring = SpscRing<Record, kRingCapacity>;
+  using StatsRing = SpscRing<IntervalStats, 16>;
 
   ThreadedRun(PlantIo& plant, SetpointSource& setpoints, const Law& law, const Model& initial, const RuntimeConfig& c,
-              const SinkOf<Law>& sink)
+              const ObserversOf<Law>& observers)
       : plant_(plant),
         setpoints_(setpoints),
         law_(law),
         initial_(initial),
         c_(c),
-        sink_(sink),
+        sink_(observers.records),
+        observers_(observers),
+        stats_every_(stats_interval(c.loop)),
         lockstep_(c.loop.mode == Mode::kLockstep),
         schedule_(c.schedule, c.loop.ticks),
         result_(initial),
         buffer_(Snapshot<Model>{initial, 0, 0}),
         learner_ring_(std::make_unique<Ring>()),
-        telemetry_ring_(std::make_unique<Ring>()) {}
+        telemetry_ring_(std::make_unique<Ring>()),
+        stats_ring_(std::make_unique<StatsRing>()),
+        interval_(std::make_unique<Interval>()) {}
 
   ResultOf<Law> run() && {
     std::thread slow([this] { learner_loop(); });
     std::thread telemetry;
-    if (sink_) telemetry = std::thread([this] { telemetry_loop(); });
+    if (sink_ || observers_.stats) telemetry = std::thread([this] { telemetry_loop(); });
     std::thread fast([this] { fast_loop(); });
     fast.join();
     slow.join();
@@ -238,7 +268,11 @@ class ThreadedRun {
       if (!schedule_.ends_batch(r->tick)) continue;
       if (schedule_.publishes(r->tick)) {
         if (c_.test.learner_delay.count() > 0) std::this_thread::sleep_for(c_.test.learner_delay);
-        if (broken || !learner.learn(batch)) ++result_.snapshots_rejected;
+        const bool accepted = !broken && learner.learn(batch);
+        if (!accepted) ++result_.snapshots_rejected;
+        if (observers_.snapshots) {
+          observers_.snapshots({learner.version(), schedule_.activation_tick(r->tick), accepted}, learner.model());
+        }
         publish(learner, schedule_.activation_tick(r->tick));
       }
       batch.clear();
@@ -263,7 +297,11 @@ class ThreadedRun {
   void telemetry_loop() {
     for (;;) {
       const bool done = fast_done_.load(std::memory_order_acquire);  // before the pop, as above
-      const std::optional<Record> r = telemetry_ring_->try_pop();
+      if (const std::optional<IntervalStats> s = stats_ring_->try_pop()) {
+        if (observers_.stats) observers_.stats(*s);
+        continue;
+      }
+      const std::optional<Record> r = sink_ ? telemetry_ring_->try_pop() : std::nullopt;
       if (r) {
         sink_(*r);
         continue;
@@ -278,7 +316,8 @@ class ThreadedRun {
     FastTick<Law> fast(law_, plant_, setpoints_);
     const std::int64_t loop_start = now_ns();
     LoopStats& stats = result_.stats;
-    std::int64_t deadline = now_ns() + c_.loop.period_ns;
+    std::uint64_t ticks_run = 0;
+    std::int64_t deadline = c_.loop.start_ns > 0 ? c_.loop.start_ns : now_ns() + c_.loop.period_ns;
     // [rt-begin] the fast loop
     for (std::uint64_t t = 0; t < c_.loop.ticks; ++t) {
       std::int64_t start = 0;
@@ -289,6 +328,7 @@ class ThreadedRun {
         sleep_until_ns(deadline);
         start = now_ns();
         stats.wake_latency.record(start - deadline);
+        interval_->wake.record(start - deadline);
         take_in_real_time_from_rt(t, stats);
       }
       const Snapshot<Model>& active = buffer_.current_from_rt();
@@ -298,17 +338,27 @@ class ThreadedRun {
       hash_.add(record.command.omega_ref_rad_s);
       const std::int64_t end = now_ns();
       stats.compute.record(end - start);
+      interval_->compute.record(end - start);
       if (!lockstep_) {
         if (end > deadline + c_.loop.period_ns) ++stats.overruns;
         deadline += c_.loop.period_ns;
       }
+      const bool ended = fast.plant_ended_from_rt();
+      if (observers_.stats && ((t + 1) % stats_every_ == 0 || t + 1 == c_.loop.ticks || ended)) {
+        end_interval_from_rt(t + 1, stats);
+      }
+      ticks_run = t + 1;
+      if (ended) {
+        result_.ended_early = true;
+        break;
+      }
     }
     // [rt-end]
-    stats.ticks = c_.loop.ticks;
+    stats.ticks = ticks_run;
     stats.loop_wall_ns = now_ns() - loop_start;
     // Snapshots due within the run that never arrived in time to be applied are late too.
     const std::uint64_t due = schedule_.activations();
-    if (due > stats.snapshots_applied) stats.late_snapshots += due - stats.snapshots_applied;
+    if (!result_.ended_early && due > stats.snapshots_applied) stats.late_snapshots += due - stats.snapshots_applied;
     // release: pairs with the acquire loads in the learner and telemetry threads, so they see
     // every record pushed before it.
     fast_done_.store(true, std::memory_order_release);
@@ -342,6 +392,29 @@ class ThreadedRun {
     }
   }
 
+  // The interval's statistics into the stats ring (dropped, never waited for, when the
+  // telemetry thread lags 16 intervals), and a fresh interval. Bounded: three scans of the
+  // histograms' fixed bins.
+  void end_interval_from_rt(std::uint64_t ticks, const LoopStats& stats) noexcept {
+    Interval& iv = *interval_;
+    IntervalStats s;
+    s.ticks = ticks;
+    s.interval_ticks = iv.compute.count();
+    s.wake_p50_ns = iv.wake.quantile_ns(0.5);
+    s.wake_p99_ns = iv.wake.quantile_ns(0.99);
+    s.wake_max_ns = iv.wake.max_ns();
+    s.compute_p50_ns = iv.compute.quantile_ns(0.5);
+    s.compute_p99_ns = iv.compute.quantile_ns(0.99);
+    s.compute_max_ns = iv.compute.max_ns();
+    s.overruns = stats.overruns;
+    s.late_snapshots = stats.late_snapshots;
+    s.sensor_misses = stats.sensor_misses;
+    s.ring_overflows = learner_ring_->overflows() + telemetry_ring_->overflows();
+    (void)stats_ring_->try_push(s);
+    iv.wake.clear();
+    iv.compute.clear();
+  }
+
   void hand_on_from_rt(const Record& record) noexcept {
     if (lockstep_) {
       // Lockstep is for simulation, not real time: wait rather than drop a record.
@@ -361,13 +434,23 @@ class ThreadedRun {
   const Law& law_;
   const Model& initial_;
   const RuntimeConfig& c_;
-  const SinkOf<Law>& sink_;
+  // The current live-statistics interval, written by the fast thread only.
+  struct Interval {
+    LatencyHistogram wake;
+    LatencyHistogram compute;
+  };
+
+  const RecordSink<typename Law::Sample>& sink_;
+  const ObserversOf<Law>& observers_;
+  const std::uint64_t stats_every_;
   const bool lockstep_;
   const ActivationSchedule schedule_;
   ResultOf<Law> result_;
   SnapshotBuffer<Snapshot<Model>> buffer_;
   std::unique_ptr<Ring> learner_ring_;
   std::unique_ptr<Ring> telemetry_ring_;
+  std::unique_ptr<StatsRing> stats_ring_;
+  std::unique_ptr<Interval> interval_;
   std::atomic<bool> fast_done_{false};  // release by the fast thread at its end, acquire by the others
   RealtimeReport fast_report_;
   RealtimeReport slow_report_;
@@ -381,16 +464,24 @@ namespace ehlc::rt {
 template <control::ControlLaw Law>
 RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, const Law& law,
                                    const typename Law::Model& initial, const RuntimeConfig& config,
-                                   const RecordSink<typename Law::Sample>& sink) {
+                                   const RunObservers<typename Law::Sample, typename Law::Model>& observers) {
   validate(config);
   law.check(initial);
   switch (config.loop.mode) {
-    case Mode::kSingleThread: return detail::run_single(plant, setpoints, law, initial, config, sink);
-    case Mode::kLegacy: return detail::SerialRun<Law>(plant, setpoints, law, initial, config).run(sink);
+    case Mode::kSingleThread: return detail::run_single(plant, setpoints, law, initial, config, observers);
+    case Mode::kLegacy: return detail::SerialRun<Law>(plant, setpoints, law, initial, config).run(observers);
     case Mode::kLockstep:
-    case Mode::kRealtime: return detail::ThreadedRun<Law>(plant, setpoints, law, initial, config, sink).run();
+    case Mode::kRealtime: return detail::ThreadedRun<Law>(plant, setpoints, law, initial, config, observers).run();
   }
   throw std::invalid_argument("unknown runtime mode");
+}
+
+template <control::ControlLaw Law>
+RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, const Law& law,
+                                   const typename Law::Model& initial, const RuntimeConfig& config,
+                                   const RecordSink<typename Law::Sample>& sink) {
+  return run(plant, setpoints, law, initial, config,
+             RunObservers<typename Law::Sample, typename Law::Model>{sink, {}, {}});
 }
 
 }  // namespace ehlc::rt

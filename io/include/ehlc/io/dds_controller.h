@@ -1,0 +1,91 @@
+// The controller as a DDS node (`ehlc run --dds`): the runtime (rt/) against a plant that is
+// another participant, one run at a time. Per run it publishes its run description, waits for
+// the plant's and refuses a mismatch, waits until the plant's endpoints have matched, starts
+// its I/O thread (plant_link.h) and runs the ticks; meanwhile it publishes telemetry (every
+// tick up to 1 kHz, decimated above), the loop statistics once a second, the rule-base
+// information of every snapshot, and events. The fast thread never calls a dds_* function.
+//
+//   stepped   rt's lockstep: tick t waits for state t; bit-identical to the in-process run.
+//   realtime  rt's real-time loop, tick 0 phased `phase_offset_ns` after the first state's
+//             arrival, so that each tick finds a fresh state waiting.
+#pragma once
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+
+#include "ehlc/io/compensation_runtime.h"
+#include "ehlc/io/dds_link.h"
+#include "ehlc/io/plant_link.h"
+
+namespace ehlc::io::dds {
+
+struct NodeOptions {
+  dds_domainid_t domain = 0;
+  std::uint16_t axis = 1;  ///< the actuator id
+  LinkTiming timing = LinkTiming::kStepped;
+  /// Telemetry every this many ticks; 0: every tick up to 1 kHz, one per millisecond above.
+  std::uint32_t telemetry_every = 0;
+  std::int64_t phase_offset_ns = 200'000;          ///< realtime: tick start after the state's expected arrival
+  double max_seconds = 0.0;                        ///< wall-clock limit of the whole node; 0: none
+  std::chrono::milliseconds peer_timeout{20'000};  ///< for the peer's description and endpoints
+  std::int64_t poll_ns = 20'000;                   ///< the I/O thread's command poll
+};
+
+/// A participant on CPU 0 created by a normal-priority thread, so that Cyclone's threads inherit
+/// that (never the fast thread's SCHED_FIFO or CPU), with 1 MiB default thread stacks.
+Participant make_node_participant(dds_domainid_t domain);
+
+/// The stop request of a node: a signal, --max-seconds, or a lost peer. Any thread.
+class StopFlag {
+ public:
+  void request(const char* why) noexcept;
+  [[nodiscard]] bool requested() const noexcept { return why_.load(std::memory_order_acquire) != nullptr; }
+  [[nodiscard]] const char* why() const noexcept { return why_.load(std::memory_order_acquire); }
+
+ private:
+  std::atomic<const char*> why_{nullptr};
+};
+
+/// Blocks SIGINT and SIGTERM in the calling thread (call it before any thread starts, so every
+/// thread inherits the mask) and starts a thread that waits for them and requests `stop`; child
+/// processes get them unblocked (pthread_atfork). Returns immediately.
+void stop_on_signals(StopFlag& stop);
+
+/// What one run over DDS adds to the runtime's result.
+struct LinkReport {
+  PumpStats pump;
+  std::uint64_t state_overflows = 0;
+  std::uint64_t command_overflows = 0;
+  std::uint64_t states_skipped = 0;
+  std::uint64_t telemetry_written = 0;
+  bool ended_early = false;  ///< stopped (signal, limit, lost plant) before its last tick
+  const char* stop_reason = nullptr;
+};
+
+class Controller {
+ public:
+  Controller(const NodeOptions& options, StopFlag& stop);
+  ~Controller();
+  Controller(const Controller&) = delete;
+  Controller& operator=(const Controller&) = delete;
+
+  /// Runs `run` (its description filled in but for role and timing) against the plant. The
+  /// runtime's mode follows the timing: stepped runs in lockstep (or the serial cycle as
+  /// configured), realtime in real time. Throws std::runtime_error naming the fields on a
+  /// description mismatch, DdsError when the plant does not answer.
+  CompensationResult run(RunInfo run, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
+                         rt::RuntimeConfig config, rt::SetpointSource& setpoints,
+                         const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out);
+  [[nodiscard]] const LinkReport& last_report() const noexcept;
+  [[nodiscard]] LinkTiming timing() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ehlc::io::dds

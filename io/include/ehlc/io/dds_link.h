@@ -1,0 +1,145 @@
+// The pieces both DDS nodes are built from (the controller, io/dds_controller.h; the plant,
+// io/plant_node.h): every topic of the table on one participant, the conversions between the
+// topic types and the runtime's signals, the run description both nodes compare before tick 0,
+// events, the controller's transport for its I/O thread, and matching with a known peer.
+//
+// None of this is for the fast thread (docs/dds.md).
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ehlc.h"
+#include "ehlc/control/signals.h"
+#include "ehlc/io/dds.h"
+#include "ehlc/io/plant_config.h"
+#include "ehlc/io/plant_link.h"
+
+namespace ehlc::io::dds {
+
+/// Every topic of the table (dds_topics.h) on one participant.
+struct Topics {
+  explicit Topics(dds_entity_t participant);
+  dds_entity_t participant;
+  Entity state, command, setpoint, telemetry, loop_statistics, rule_base, run, event;
+};
+
+/// The QoS of the table for topic `name`'s readers and writers.
+void topic_qos(const std::string& name, Qos& qos);
+
+/// A writer or reader with the table's QoS for its topic.
+template <typename T>
+Writer<T> make_writer(const Topics& t, const Entity& topic, const std::string& name) {
+  Qos q;
+  topic_qos(name, q);
+  return Writer<T>(t.participant, topic, q, name);
+}
+
+// ---- conversions
+
+ehlc_ActuatorState to_state(std::uint16_t axis, const control::SensorFrame& f) noexcept;
+control::SensorFrame to_frame(const ehlc_ActuatorState& s) noexcept;
+ehlc_ActuatorCommand to_command(std::uint16_t axis, std::uint64_t state_sequence, std::int64_t time_ns,
+                                const control::Command& c) noexcept;
+control::Command to_command(const ehlc_ActuatorCommand& c) noexcept;
+
+// ---- the run description
+
+/// FNV-1a, 64 bits.
+std::uint64_t fnv1a(std::string_view bytes, std::uint64_t hash = 0xcbf29ce484222325ULL) noexcept;
+/// Of the simulated plant's parameters, drift and sensor noise, field by field.
+std::uint64_t parameter_hash(const plant::ActuatorParams& p, const plant::ActuatorDrift& d,
+                             const plant::SensorNoise& n) noexcept;
+
+/// ehlc_RunDescription as a value.
+struct RunInfo {
+  std::uint16_t role = ehlc_ROLE_CONTROLLER;
+  std::uint32_t run_index = 0;
+  std::uint32_t run_count = 1;
+  std::string scenario_name;
+  std::string run_name;
+  std::string scenario_text;  ///< the controller's only
+  std::uint64_t scenario_hash = 0;
+  double time_scale = 1.0;
+  std::uint64_t parameter_hash = 0;
+  std::uint64_t seed = 1;
+  std::int64_t period_ns = 0;
+  double substep_s = 0.0;
+  std::uint64_t ticks = 0;
+  double initial_position_m = 0.0;
+  LinkTiming timing = LinkTiming::kStepped;
+};
+
+/// The fields in which the plant's description `plant` differs from the controller's, each as
+/// "period_ns (controller 1000000, plant 100000)"; empty when they agree. The scenario text and
+/// the role are not compared.
+std::vector<std::string> differences(const RunInfo& controller, const RunInfo& plant);
+
+/// Writes `d` as axis `axis`'s description of its role.
+void write_run(Writer<ehlc_RunDescription>& w, std::uint16_t axis, const RunInfo& d);
+
+/// A description read, with the participant of its writer.
+struct ReceivedRun {
+  RunInfo info;
+  dds_guid_t writer_participant{};
+};
+
+/// Takes the descriptions on `reader` (a reader of ehlc_run) and returns the newest one of axis
+/// `axis` and role `role` that satisfies `accept`, if one arrived.
+std::optional<ReceivedRun> take_run(dds_entity_t reader, std::uint16_t axis, std::uint16_t role);
+
+// ---- events
+
+/// Events of one node on the event topic, numbered from 0.
+class EventWriter {
+ public:
+  EventWriter(const Topics& t, std::uint16_t axis, std::uint16_t role);
+  void write(ehlc_EventKind kind, std::uint32_t run_index, const std::string& text);
+
+ private:
+  Writer<ehlc_Event> writer_;
+  std::uint16_t axis_;
+  std::uint16_t role_;
+  std::uint64_t sequence_ = 0;
+};
+
+// ---- matching
+
+/// Whether `endpoint` (a writer when `writer`, else a reader) is matched with an endpoint of
+/// the participant `peer`.
+bool matched_with(dds_entity_t endpoint, bool writer, const dds_guid_t& peer);
+
+/// Waits until every endpoint in `writers` and `readers` is matched with `peer`, or throws
+/// DdsError naming `what` after `timeout`.
+void wait_matched(const std::vector<dds_entity_t>& writers, const std::vector<dds_entity_t>& readers,
+                  const dds_guid_t& peer, std::chrono::milliseconds timeout, const std::string& what);
+
+// ---- the controller's transport
+
+/// States of one axis from the state topic, commands to the command topic; the I/O thread's
+/// transport (plant_link.h). Waits on a waitset for state data.
+class ControllerTransport final : public Transport {
+ public:
+  ControllerTransport(const Topics& t, std::uint16_t axis);
+  void wait_until(std::int64_t until_ns) override;
+  void take_states(const std::function<void(const control::SensorFrame&)>& on) override;
+  void write_command(const CommandSample& c) override;
+  /// Drops every state waiting (before a run starts).
+  void discard_states();
+
+  [[nodiscard]] dds_entity_t state_reader() const noexcept { return states_.entity().get(); }
+  [[nodiscard]] dds_entity_t command_writer() const noexcept { return commands_.entity().get(); }
+
+ private:
+  std::uint16_t axis_;
+  Reader<ehlc_ActuatorState> states_;
+  Writer<ehlc_ActuatorCommand> commands_;
+  Entity waitset_;
+  Entity condition_;
+};
+
+}  // namespace ehlc::io::dds

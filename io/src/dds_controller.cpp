@@ -1,0 +1,346 @@
+// The controller node (dds_controller.h).
+#include "ehlc/io/dds_controller.h"
+
+#include <pthread.h>
+#include <sched.h>
+#include <signal.h>
+
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "ehlc/rt/clock.h"
+
+namespace ehlc::io::dds {
+
+// ---- the participant and the signals
+
+Participant make_node_participant(dds_domainid_t domain) {
+  // Cyclone's threads get the default stack size: 1 MiB is ample for them and keeps
+  // mlockall's locked memory small (glibc's default follows RLIMIT_STACK, often 8 MiB).
+  pthread_attr_t attr;
+  if (pthread_attr_init(&attr) == 0) {
+    (void)pthread_attr_setstacksize(&attr, std::size_t{1} << 20);
+    (void)pthread_setattr_default_np(&attr);
+    (void)pthread_attr_destroy(&attr);
+  }
+  std::optional<Participant> p;
+  std::exception_ptr failure;
+  std::thread creator([&] {
+    // A normal-priority thread on CPU 0: the threads Cyclone starts inherit both.
+    cpu_set_t cpus;
+    CPU_ZERO(&cpus);
+    CPU_SET(0, &cpus);
+    (void)pthread_setaffinity_np(pthread_self(), sizeof cpus, &cpus);
+    try {
+      p.emplace(domain);
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  });
+  creator.join();
+  if (failure) std::rethrow_exception(failure);
+  return std::move(*p);
+}
+
+void StopFlag::request(const char* why) noexcept {
+  const char* none = nullptr;
+  (void)why_.compare_exchange_strong(none, why, std::memory_order_acq_rel);
+}
+
+namespace {
+
+sigset_t stop_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  return set;
+}
+
+}  // namespace
+
+void stop_on_signals(StopFlag& stop) {
+  const sigset_t set = stop_signals();
+  (void)pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  // A child (the plotter) starts with the signals it would have had.
+  (void)pthread_atfork(nullptr, nullptr, [] {
+    const sigset_t s = stop_signals();
+    (void)pthread_sigmask(SIG_UNBLOCK, &s, nullptr);
+  });
+  std::thread([&stop, set] {
+    int sig = 0;
+    while (sigwait(&set, &sig) == 0) stop.request(sig == SIGINT ? "SIGINT" : "SIGTERM");
+  }).detach();  // lives as long as the process, like the signal disposition it replaces
+}
+
+// ---- the controller
+
+namespace {
+
+// The telemetry sample of a tick.
+ehlc_ControllerTelemetry to_telemetry(std::uint16_t axis, const CompensationRecord& r, double period_s) {
+  const control::CompensationSample& s = r.sample;
+  ehlc_ControllerTelemetry t{};
+  t.actuator_id = axis;
+  t.tick = r.tick;
+  t.time_s = static_cast<double>(r.tick) * period_s;
+  t.reference_m = s.y_ref_m;
+  t.position_command_m = s.y_cmd_m;
+  t.position_m = s.y_m;
+  t.error_m = s.y_ref_m - s.y_m;
+  t.velocity_m_s = s.v_m_s;
+  t.motor_speed_rad_s = s.omega_rad_s;
+  t.command_rad_s = r.command.omega_ref_rad_s;
+  t.regulator_rad_s = s.omega_p_rad_s;
+  t.compensation_rad_s = s.omega_comp_rad_s;
+  t.load_pressure_pa = s.load_pressure_pa;
+  t.null_weight = s.null_weight;
+  t.model_version = r.model_version;
+  return t;
+}
+
+ehlc_LoopStatistics to_statistics(std::uint16_t axis, const rt::IntervalStats& s, double period_s) {
+  ehlc_LoopStatistics o{};
+  o.actuator_id = axis;
+  o.ticks = s.ticks;
+  o.interval_s = static_cast<double>(s.interval_ticks) * period_s;
+  o.wake_latency_p50_s = static_cast<double>(s.wake_p50_ns) * 1e-9;
+  o.wake_latency_p99_s = static_cast<double>(s.wake_p99_ns) * 1e-9;
+  o.wake_latency_max_s = static_cast<double>(s.wake_max_ns) * 1e-9;
+  o.compute_p50_s = static_cast<double>(s.compute_p50_ns) * 1e-9;
+  o.compute_p99_s = static_cast<double>(s.compute_p99_ns) * 1e-9;
+  o.compute_max_s = static_cast<double>(s.compute_max_ns) * 1e-9;
+  o.overruns = s.overruns;
+  o.late_snapshots = s.late_snapshots;
+  o.sensor_misses = s.sensor_misses;
+  o.ring_overflows = s.ring_overflows;
+  return o;
+}
+
+std::uint32_t telemetry_every(const NodeOptions& o, std::int64_t period_ns) {
+  if (o.telemetry_every > 0) return o.telemetry_every;
+  const std::int64_t per_ms = 1'000'000 / period_ns;
+  return per_ms > 1 ? static_cast<std::uint32_t>(per_ms) : 1U;
+}
+
+std::string join(const std::vector<std::string>& parts) {
+  std::string s;
+  for (const std::string& p : parts) s += (s.empty() ? "" : "; ") + p;
+  return s;
+}
+
+}  // namespace
+
+struct Controller::Impl {
+  Impl(const NodeOptions& o, StopFlag& s)
+      : options(o),
+        stop(s),
+        participant(make_node_participant(o.domain)),
+        topics(participant.get()),
+        transport(topics, o.axis),
+        telemetry(make_writer<ehlc_ControllerTelemetry>(topics, topics.telemetry, "ehlc_telemetry")),
+        statistics(make_writer<ehlc_LoopStatistics>(topics, topics.loop_statistics, "ehlc_loop_statistics")),
+        rule_base(make_writer<ehlc_RuleBaseInfo>(topics, topics.rule_base, "ehlc_rule_base")),
+        run_writer(make_writer<ehlc_RunDescription>(topics, topics.run, "ehlc_run")),
+        run_reader(make_run_reader(topics)),
+        events(topics, o.axis, ehlc_ROLE_CONTROLLER),
+        started(std::chrono::steady_clock::now()) {}
+
+  static Entity make_run_reader(const Topics& t) {
+    Qos q;
+    topic_qos("ehlc_run", q);
+    return {dds_create_reader(t.participant, t.run.get(), q.get(), nullptr), "dds_create_reader(topic 'ehlc_run')"};
+  }
+
+  // The plant's description of run `index`, or DdsError after the peer timeout.
+  ReceivedRun await_plant(std::uint32_t index) {
+    const auto until = std::chrono::steady_clock::now() + options.peer_timeout;
+    for (;;) {
+      if (std::optional<ReceivedRun> r = take_run(run_reader.get(), options.axis, ehlc_ROLE_PLANT)) {
+        if (r->info.run_index == index) return *r;
+      }
+      if (stop.requested())
+        throw std::runtime_error(std::string("stopped (") + stop.why() + ") before the run started");
+      if (std::chrono::steady_clock::now() > until) {
+        throw DdsError("no plant answered on axis " + std::to_string(options.axis) + " within " +
+                           std::to_string(options.peer_timeout.count()) + " ms (is `ehlc plant-node` running?)",
+                       DDS_RETCODE_TIMEOUT);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+
+  // Stops the link when the node's time is up, a stop was requested or the plant has sent no
+  // state for the peer timeout.
+  void watch(PlantLink& link, const IoPump& pump, const std::atomic<bool>& done) const {
+    std::uint64_t seen = 0;
+    auto since = std::chrono::steady_clock::now();
+    while (!done.load(std::memory_order_acquire)) {
+      const auto now = std::chrono::steady_clock::now();
+      if (pump.states_taken() != seen) {
+        seen = pump.states_taken();
+        since = now;
+      } else if (now - since > options.peer_timeout) {
+        stop.request("no state from the plant within the peer timeout");
+      }
+      if (options.max_seconds > 0 &&
+          std::chrono::steady_clock::now() - started > std::chrono::duration<double>(options.max_seconds)) {
+        stop.request("--max-seconds");
+      }
+      if (stop.requested()) {
+        link.stop();
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+
+  NodeOptions options;
+  StopFlag& stop;
+  Participant participant;
+  Topics topics;
+  ControllerTransport transport;
+  Writer<ehlc_ControllerTelemetry> telemetry;
+  Writer<ehlc_LoopStatistics> statistics;
+  Writer<ehlc_RuleBaseInfo> rule_base;
+  Writer<ehlc_RunDescription> run_writer;
+  Entity run_reader;
+  EventWriter events;
+  std::chrono::steady_clock::time_point started;
+  LinkReport report;
+};
+
+Controller::Controller(const NodeOptions& options, StopFlag& stop) : impl_(std::make_unique<Impl>(options, stop)) {}
+Controller::~Controller() = default;
+
+const LinkReport& Controller::last_report() const noexcept { return impl_->report; }
+LinkTiming Controller::timing() const noexcept { return impl_->options.timing; }
+
+CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
+                                   rt::RuntimeConfig c, rt::SetpointSource& setpoints,
+                                   const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out) {
+  Impl& m = *impl_;
+  const NodeOptions& o = m.options;
+  d.role = ehlc_ROLE_CONTROLLER;
+  d.timing = o.timing;
+  if (o.timing == LinkTiming::kRealtime) {
+    if (c.loop.mode == rt::Mode::kLegacy || c.loop.mode == rt::Mode::kSingleThread) {
+      throw std::runtime_error("run '" + d.run_name + "': the " + std::string(rt::mode_name(c.loop.mode)) +
+                               " runtime is not paced; against a real-time plant use --timing stepped");
+    }
+    c.loop.mode = rt::Mode::kRealtime;
+  } else if (c.loop.mode == rt::Mode::kRealtime) {
+    c.loop.mode = rt::Mode::kLockstep;  // a stepped plant waits for each command: the loop must wait too
+  }
+
+  // The handshake: our description, the plant's, the plant's endpoints matched.
+  m.transport.discard_states();
+  write_run(m.run_writer, o.axis, d);
+  const ReceivedRun plant = m.await_plant(d.run_index);
+  const std::vector<std::string> diff = differences(d, plant.info);
+  if (!diff.empty()) {
+    const std::string text = "run '" + d.run_name + "' refused: the plant's description differs: " + join(diff);
+    m.events.write(ehlc_EVENT_WARNING, d.run_index, text);
+    throw std::runtime_error(text);
+  }
+  wait_matched({m.transport.command_writer()}, {m.transport.state_reader()}, plant.writer_participant, o.peer_timeout,
+               "axis " + std::to_string(o.axis));
+
+  PlantLink link(o.timing);
+  IoPump pump(link, m.transport, o.poll_ns);
+  std::atomic<bool> done{false};
+  std::thread watcher([&] { m.watch(link, pump, done); });
+  struct Joiner {  // the watcher ends with this scope, whichever way it is left
+    std::atomic<bool>& done;
+    std::thread& t;
+    ~Joiner() {
+      done.store(true, std::memory_order_release);
+      t.join();
+    }
+  } joiner{done, watcher};
+
+  if (o.timing == LinkTiming::kRealtime) {
+    const auto until = std::chrono::steady_clock::now() + o.peer_timeout;
+    // Phase on a state taken as it arrived (the first ones may have waited for the I/O
+    // thread): the third.
+    while (pump.states_taken() < 3) {
+      if (link.stopped() || std::chrono::steady_clock::now() > until) {
+        throw std::runtime_error("run '" + d.run_name + "': no state from the plant before tick 0");
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+    std::int64_t start = pump.last_state_ns() + o.phase_offset_ns;
+    while (start < rt::now_ns() + c.loop.period_ns) start += c.loop.period_ns;  // a tick 0 still to come
+    c.loop.start_ns = start;
+  }
+
+  const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
+  const std::uint32_t every = telemetry_every(o, c.loop.period_ns);
+  m.report = LinkReport{};
+  std::vector<std::uint8_t> previous_null;  // the learner thread's: rules null in the last snapshot
+  std::vector<double> previous_value;
+  rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> observers;
+  observers.records = [&](const CompensationRecord& r) {
+    if (sink) sink(r);
+    if (r.tick % every == 0) {
+      m.telemetry.write(to_telemetry(o.axis, r, period_s));
+      ++m.report.telemetry_written;
+    }
+  };
+  observers.stats = [&](const rt::IntervalStats& s) { m.statistics.write(to_statistics(o.axis, s, period_s)); };
+  observers.snapshots = [&](const rt::SnapshotInfo& info, const fuzzy::RuleBase& rb) {
+    ehlc_RuleBaseInfo r{};
+    r.actuator_id = o.axis;
+    r.version = info.version;
+    r.activation_tick = info.activation_tick;
+    r.cells = static_cast<std::uint32_t>(rb.cell_count());
+    r.null_rules = static_cast<std::uint32_t>(rb.null_count());
+    const auto rules = rb.rules();
+    std::uint32_t changed = 0;
+    previous_null.resize(rules.size(), 1);
+    previous_value.resize(rules.size(), 0.0);
+    for (std::size_t i = 0; i < rules.size(); ++i) {
+      const bool null = rules[i].is_null();
+      if (null != (previous_null[i] != 0) || (!null && rules[i].consequent != previous_value[i])) ++changed;
+      previous_null[i] = null ? 1 : 0;
+      previous_value[i] = rules[i].consequent;
+    }
+    r.rules_changed = changed;
+    m.rule_base.write(r);
+  };
+
+  m.events.write(ehlc_EVENT_START, d.run_index,
+                 "run '" + d.run_name + "' starts: " + std::to_string(d.ticks) + " ticks of " +
+                     std::to_string(c.loop.period_ns) + " ns, " +
+                     (o.timing == LinkTiming::kStepped ? "stepped" : "realtime"));
+  CompensationResult result = rt::run(link, setpoints, law, model, c, observers);
+  for (const std::string& a : result.realtime.applied) m.events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, a);
+  for (const std::string& n : result.realtime.not_applied) {
+    m.events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, "NOT applied: " + n);
+  }
+  pump.join();
+  m.report.pump = pump.stats();
+  m.report.state_overflows = link.state_overflows();
+  m.report.command_overflows = link.command_overflows();
+  m.report.states_skipped = link.states_skipped();
+  m.report.ended_early = result.ended_early;
+  m.report.stop_reason = m.stop.why();
+  std::ostringstream hash;
+  hash << std::hex << result.command_hash;
+  m.events.write(ehlc_EVENT_STOP, d.run_index,
+                 "run '" + d.run_name + "' " +
+                     (result.ended_early ? std::string("stopped (") + (m.stop.why() ? m.stop.why() : "plant lost") +
+                                               ") after " + std::to_string(result.stats.ticks) + " ticks"
+                                         : std::string("done")) +
+                     ", command hash " + hash.str());
+  if (result.ended_early) {
+    out << "dds       run '" << d.run_name << "' ended after " << result.stats.ticks << " of " << d.ticks
+        << " ticks: " << (m.stop.why() ? m.stop.why() : "the plant stopped answering") << "\n";
+  }
+  return result;
+}
+
+}  // namespace ehlc::io::dds

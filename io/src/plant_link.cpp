@@ -1,0 +1,122 @@
+// PlantLink and IoPump (plant_link.h).
+#include "ehlc/io/plant_link.h"
+
+#include <sys/prctl.h>
+
+#include <algorithm>
+#include <exception>
+#include <thread>
+
+#include "ehlc/rt/clock.h"
+
+namespace ehlc::io {
+
+// [rt-begin] the fast thread's side of the link
+bool PlantLink::read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept {
+  read_ns_ = rt::now_ns();
+  if (timing_ == LinkTiming::kStepped) {
+    const std::uint64_t want = first_sequence_ + tick;
+    for (;;) {
+      const std::optional<StateSample> s = states_.try_pop();
+      if (!s) {
+        if (stopped()) return false;
+        std::this_thread::yield();  // lockstep only: the plant steps when our command arrives
+        continue;
+      }
+      if (s->frame.sequence < want) {
+        skipped_.store(skipped_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+        continue;  // a repeat of a state already answered
+      }
+      last_ = *s;
+      have_last_ = true;
+      out = s->frame;
+      return s->frame.sequence == want;  // a later state means ours was lost: a sensor miss
+    }
+  }
+  bool fresh = false;
+  // Bounded: the ring holds at most kCapacity states.
+  for (std::size_t i = 0; i < kCapacity; ++i) {
+    const std::optional<StateSample> s = states_.try_pop();
+    if (!s) break;
+    if (have_last_ && s->frame.sequence <= last_.frame.sequence) continue;  // stale or repeated
+    if (fresh) skipped_.store(skipped_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+    last_ = *s;
+    have_last_ = true;
+    fresh = true;
+  }
+  if (fresh) out = last_.frame;
+  return fresh;
+}
+
+void PlantLink::write_from_rt(std::uint64_t tick, const control::Command& command) noexcept {
+  CommandSample c;
+  c.tick = tick;
+  c.state_sequence = have_last_ ? last_.frame.sequence : 0;
+  c.command = command;
+  c.state_taken_ns = last_.taken_ns;
+  c.tick_read_ns = read_ns_;
+  c.pushed_ns = rt::now_ns();
+  (void)commands_.try_push(c);
+}
+// [rt-end]
+
+IoPump::IoPump(PlantLink& link, Transport& transport, std::int64_t poll_ns)
+    : link_(link),
+      transport_(transport),
+      poll_ns_(poll_ns),
+      stats_holder_(std::make_unique<PumpStats>()),
+      stats_(*stats_holder_),
+      thread_([this] { loop(); }) {}
+
+IoPump::~IoPump() {
+  if (thread_.joinable()) {
+    done_.store(true, std::memory_order_release);
+    thread_.join();
+  }
+}
+
+void IoPump::join() {
+  done_.store(true, std::memory_order_release);
+  if (thread_.joinable()) thread_.join();
+  if (failure_) std::rethrow_exception(failure_);
+}
+
+void IoPump::loop() {
+  // Waits of tens of microseconds: the default 50 us timer slack would more than double them.
+  (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+  try {
+    const auto on_state = [this](const control::SensorFrame& f) {
+      const std::int64_t now = rt::now_ns();
+      if (stats_.states == 0) {
+        stats_.first_state_ns = now;
+        first_state_.store(now, std::memory_order_release);
+      }
+      ++stats_.states;
+      states_taken_.store(stats_.states, std::memory_order_relaxed);
+      last_state_.store(now, std::memory_order_release);
+      (void)link_.push_state_from_io({f, now});
+    };
+    const auto send = [this] {
+      while (const std::optional<CommandSample> c = link_.pop_command_from_io()) {
+        const std::int64_t before = rt::now_ns();
+        transport_.write_command(*c);
+        ++stats_.commands;
+        stats_.added_latency.record(before - std::max(c->state_taken_ns, c->tick_read_ns));
+        stats_.handoff.record(before - c->pushed_ns);
+        stats_.phase.record(c->tick_read_ns - c->state_taken_ns);
+      }
+    };
+    for (;;) {
+      const bool done = done_.load(std::memory_order_acquire);  // before the last drain
+      transport_.take_states(on_state);
+      send();
+      if (done) break;
+      transport_.wait_until(rt::now_ns() + poll_ns_);
+    }
+  } catch (...) {
+    failure_ = std::current_exception();
+    link_.stop();
+  }
+}
+
+}  // namespace ehlc::io

@@ -1,0 +1,412 @@
+// `ehlc plant-node` (plant_node.h).
+#include "ehlc/io/plant_node.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <map>
+#include <optional>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "control_spec.h"
+#include "ehlc/io/dds_controller.h"
+#include "ehlc/io/dds_link.h"
+#include "ehlc/io/plant_config.h"
+#include "ehlc/io/scenario.h"
+#include "ehlc/io/simulated_plant.h"
+#include "ehlc/io/text_file.h"
+#include "ehlc/rt/clock.h"
+#include "experiment_detail.h"
+
+namespace ehlc::io {
+namespace {
+
+using dds::RunInfo;
+
+// What the plant node knows of the runs it may serve: its own scenario's plan, or one plant.
+class OwnRuns {
+ public:
+  OwnRuns(const PlantNodeOptions& o, std::ostream& out) : o_(o) {
+    if (!o.scenario.empty() || o.embedded_scenario) {
+      doc_ = load_scenario(o.embedded_scenario ? std::filesystem::path() : o.scenario);
+      const ConfigTable root(doc_->table, doc_->source, "");
+      meta_ = read_meta(root, doc_->base_dir);
+      if (meta_.kind != ScenarioKind::kControl) {
+        throw ConfigError(doc_->source + ": a plant node serves the runs of a control scenario (kind = \"control\")");
+      }
+      ExperimentOptions eo;
+      eo.time_scale = o.time_scale;
+      std::ostringstream warnings;  // the controller reports them
+      plan_.emplace(detail::read_control_plan(root, meta_, eo, warnings));
+      out << "plant     serves the runs of " << doc_->source << "\n";
+    } else {
+      rig_ = load_plant(o.params);
+      out << "plant     " << (o.params.empty() ? "embedded lab-rig" : o.params) << ", any run at " << o.period_us
+          << " us from y = " << o.initial_position_m << " m\n";
+    }
+  }
+
+  struct Plant {
+    RunInfo own;
+    plant::ActuatorParams params;
+    plant::ActuatorDrift drift;
+    plant::SensorNoise noise;
+  };
+
+  // Our description of the run the controller describes, and the plant to run it with.
+  [[nodiscard]] Plant plant_for(const RunInfo& ctrl) const {
+    if (plan_) {
+      const auto it = std::find_if(plan_->runs.begin(), plan_->runs.end(),
+                                   [&](const detail::ControlRun& r) { return r.spec.name == ctrl.run_name; });
+      if (it == plan_->runs.end()) {
+        RunInfo none;
+        none.role = ehlc_ROLE_PLANT;
+        none.run_index = ctrl.run_index;
+        none.scenario_name = meta_.name;
+        none.run_name = "(no run '" + ctrl.run_name + "' in " + doc_->source + ")";
+        none.timing = o_.timing;
+        return {none, {}, {}, {}};
+      }
+      RunInfo own = detail::describe_for_dds(*plan_, *it, {meta_.name, doc_->text, o_.time_scale, ctrl.run_index, 1});
+      own.role = ehlc_ROLE_PLANT;
+      own.run_count = ctrl.run_count;
+      own.scenario_text.clear();
+      own.timing = o_.timing;
+      return {own, detail::run_params(*plan_, it->spec), plan_->rig.config.drift, plan_->rig.config.noise};
+    }
+    // One plant for any run: the scenario is the controller's business.
+    RunInfo own = ctrl;
+    own.role = ehlc_ROLE_PLANT;
+    own.scenario_text.clear();
+    own.parameter_hash = dds::parameter_hash(rig_.params, rig_.drift, rig_.noise);
+    own.seed = 1;
+    own.period_ns = std::llround(o_.period_us * 1e3);
+    own.substep_s = rig_.params.substep_s;
+    own.initial_position_m = o_.initial_position_m;
+    own.timing = o_.timing;
+    return {own, rig_.params, rig_.drift, rig_.noise};
+  }
+
+ private:
+  const PlantNodeOptions& o_;
+  std::optional<ScenarioDocument> doc_;
+  ScenarioMeta meta_;
+  std::optional<detail::ControlPlan> plan_;
+  PlantConfig rig_;
+};
+
+// The plant node's endpoints.
+struct Endpoints {
+  explicit Endpoints(const PlantNodeOptions& o)
+      : participant(dds::make_node_participant(o.domain)),
+        topics(participant.get()),
+        states(dds::make_writer<ehlc_ActuatorState>(topics, topics.state, "ehlc_actuator_state")),
+        commands(reader<ehlc_ActuatorCommand>(topics, topics.command, "ehlc_actuator_command")),
+        runs_out(dds::make_writer<ehlc_RunDescription>(topics, topics.run, "ehlc_run")),
+        runs_in(dds_create_reader(topics.participant, topics.run.get(), qos("ehlc_run").get(), nullptr),
+                "dds_create_reader(topic 'ehlc_run')"),
+        events_in(reader<ehlc_Event>(topics, topics.event, "ehlc_event")),
+        events(topics, o.axis, ehlc_ROLE_PLANT),
+        waitset(dds_create_waitset(topics.participant), "dds_create_waitset(plant node)"),
+        command_ready(dds_create_readcondition(commands.get(), DDS_ANY_STATE),
+                      "dds_create_readcondition(topic 'ehlc_actuator_command')") {
+    (void)dds::check(dds_waitset_attach(waitset.get(), command_ready.get(), 0),
+                     "dds_waitset_attach(topic 'ehlc_actuator_command')");
+  }
+
+  static std::unique_ptr<dds::Qos> qos_ptr(const char* name) {
+    auto q = std::make_unique<dds::Qos>();
+    dds::topic_qos(name, *q);
+    return q;
+  }
+  static const dds::Qos& qos(const char* name) {
+    static std::map<std::string, std::unique_ptr<dds::Qos>> cache;
+    auto& q = cache[name];
+    if (!q) q = qos_ptr(name);
+    return *q;
+  }
+  template <typename T>
+  static dds::Entity reader(const dds::Topics& t, const dds::Entity& topic, const char* name) {
+    return {dds_create_reader(t.participant, topic.get(), qos(name).get(), nullptr),
+            std::string("dds_create_reader(topic '") + name + "')"};
+  }
+
+  dds::Participant participant;
+  dds::Topics topics;
+  dds::Writer<ehlc_ActuatorState> states;
+  dds::Entity commands;
+  dds::Writer<ehlc_RunDescription> runs_out;
+  dds::Entity runs_in;
+  dds::Entity events_in;
+  dds::EventWriter events;
+  dds::Entity waitset;
+  dds::Entity command_ready;
+};
+
+// Round-trip times: state k written -> the first command answering k taken.
+class RoundTrips {
+ public:
+  void written(std::uint64_t sequence, std::int64_t t) { sent_[sequence % sent_.size()] = {sequence, t}; }
+  void answered(std::uint64_t sequence, std::int64_t t) {
+    auto& s = sent_[sequence % sent_.size()];
+    if (s.sequence != sequence || s.time == 0) return;
+    histogram_.record(t - s.time);
+    s.time = 0;  // the first answer only
+  }
+  [[nodiscard]] const rt::LatencyHistogram& histogram() const noexcept { return histogram_; }
+
+ private:
+  struct Sent {
+    std::uint64_t sequence = 0;
+    std::int64_t time = 0;
+  };
+  std::array<Sent, 4096> sent_{};
+  rt::LatencyHistogram histogram_;
+};
+
+class Node {
+ public:
+  Node(const PlantNodeOptions& o, dds::StopFlag& stop, std::ostream& out)
+      : o_(o), stop_(stop), out_(out), own_(o, out), ep_(o), started_(std::chrono::steady_clock::now()) {
+    round_trips_ = std::make_unique<RoundTrips>();
+  }
+
+  int serve() {
+    std::optional<std::uint32_t> last_index;
+    for (;;) {
+      const std::optional<dds::ReceivedRun> ctrl = await_controller(last_index);
+      if (!ctrl) return finish(0);
+      last_index = ctrl->info.run_index;
+      serve_run(*ctrl);
+      if (ctrl->info.run_index + 1 >= ctrl->info.run_count) return finish(0);
+    }
+  }
+
+ private:
+  bool time_up() {
+    if (o_.max_seconds > 0 &&
+        std::chrono::steady_clock::now() - started_ > std::chrono::duration<double>(o_.max_seconds)) {
+      stop_.request("--max-seconds");
+    }
+    return stop_.requested();
+  }
+
+  // The controller's description of a run other than the last one served; nothing once stopped.
+  std::optional<dds::ReceivedRun> await_controller(std::optional<std::uint32_t> last) {
+    out_ << "plant     axis " << o_.axis << ": waiting for a controller on domain " << o_.domain << "\n" << std::flush;
+    while (!time_up()) {
+      if (std::optional<dds::ReceivedRun> r = dds::take_run(ep_.runs_in.get(), o_.axis, ehlc_ROLE_CONTROLLER)) {
+        if (!last || r->info.run_index != *last) return r;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return std::nullopt;
+  }
+
+  void serve_run(const dds::ReceivedRun& ctrl) {
+    const OwnRuns::Plant p = own_.plant_for(ctrl.info);
+    dds::write_run(ep_.runs_out, o_.axis, p.own);
+    const std::vector<std::string> diff = dds::differences(ctrl.info, p.own);
+    if (!diff.empty()) {
+      std::string text = "run '" + ctrl.info.run_name + "' refused: the controller's description differs:";
+      for (const std::string& d : diff) text += " " + d + ";";
+      ep_.events.write(ehlc_EVENT_WARNING, ctrl.info.run_index, text);
+      throw std::runtime_error(text);
+    }
+    dds::wait_matched({ep_.states.entity().get()}, {ep_.commands.get()}, ctrl.writer_participant,
+                      std::chrono::milliseconds(std::llround(o_.peer_timeout_s * 1e3)), "plant node");
+    plant::Actuator actuator(p.params, p.drift, p.noise, p.own.seed);
+    actuator.reset(p.own.initial_position_m);
+    run_index_ = ctrl.info.run_index;
+    out_ << "plant     run '" << ctrl.info.run_name << "' (" << ctrl.info.run_index + 1 << " of " << ctrl.info.run_count
+         << "): " << p.own.ticks << " ticks of " << p.own.period_ns << " ns, "
+         << (o_.timing == LinkTiming::kStepped ? "stepped" : "realtime") << "\n"
+         << std::flush;
+    ep_.events.write(ehlc_EVENT_START, run_index_, "plant serves run '" + ctrl.info.run_name + "'");
+    discard_commands();
+    if (o_.timing == LinkTiming::kStepped) {
+      serve_stepped(actuator, p.own);
+    } else {
+      serve_realtime(actuator, p.own);
+    }
+    ep_.events.write(ehlc_EVENT_STOP, run_index_,
+                     "plant ends run '" + ctrl.info.run_name + "' after " + std::to_string(steps_) + " steps");
+    out_ << "plant     run '" << ctrl.info.run_name << "': " << steps_ << " steps, " << commands_ << " commands, "
+         << watchdog_trips_ << " watchdog holds\n";
+  }
+
+  void publish(plant::Actuator& a, std::uint64_t sequence) {
+    SimulatedPlant sim(a, 0.0);
+    control::SensorFrame f;
+    (void)sim.read_from_rt(sequence, f);
+    f.sequence = sequence;
+    ep_.states.write(dds::to_state(o_.axis, f));
+    round_trips_->written(sequence, rt::now_ns());
+  }
+
+  // Takes the commands that have arrived for this axis; the newest, if any.
+  std::optional<ehlc_ActuatorCommand> take_commands() {
+    std::optional<ehlc_ActuatorCommand> newest;
+    for (;;) {
+      ehlc_ActuatorCommand c{};
+      void* samples[1] = {&c};
+      dds_sample_info_t info;
+      const dds_return_t n =
+          dds::check(dds_take(ep_.commands.get(), samples, &info, 1, 1), "dds_take(topic 'ehlc_actuator_command')");
+      if (n == 0) break;
+      if (!info.valid_data || c.actuator_id != o_.axis) continue;
+      ++commands_;
+      round_trips_->answered(c.state_sequence, rt::now_ns());
+      newest = c;
+    }
+    return newest;
+  }
+
+  void discard_commands() {
+    while (take_commands()) {
+    }
+    commands_ = 0;
+  }
+
+  // The controller's stop event for the current run, if it came.
+  bool controller_stopped() {
+    bool stopped = false;
+    for (;;) {
+      void* samples[1] = {nullptr};
+      dds_sample_info_t info;
+      const dds_return_t n =
+          dds::check(dds_take(ep_.events_in.get(), samples, &info, 1, 1), "dds_take(topic 'ehlc_event')");
+      if (n == 0) break;
+      const auto* e = static_cast<const ehlc_Event*>(samples[0]);
+      if (info.valid_data && e->actuator_id == o_.axis && e->role == ehlc_ROLE_CONTROLLER &&
+          e->kind == ehlc_EVENT_STOP && e->run_index == run_index_) {
+        stopped = true;
+      }
+      (void)dds::check(dds_return_loan(ep_.events_in.get(), samples, n), "dds_return_loan(topic 'ehlc_event')");
+    }
+    return stopped;
+  }
+
+  void wait_for_command(std::int64_t until_ns) {
+    const std::int64_t span = until_ns - rt::now_ns();
+    if (span <= 0) return;
+    dds_attach_t triggered[1];
+    (void)dds::check(dds_waitset_wait(ep_.waitset.get(), triggered, 1, span), "dds_waitset_wait(plant node)");
+  }
+
+  // Stepped: state k out, the command answering k in, one period, state k+1 out.
+  void serve_stepped(plant::Actuator& a, const RunInfo& d) {
+    const double period_s = static_cast<double>(d.period_ns) * 1e-9;
+    const std::int64_t patience = std::llround(o_.peer_timeout_s * 1e9);
+    steps_ = 0;
+    publish(a, 0);
+    while (steps_ < d.ticks) {
+      std::optional<ehlc_ActuatorCommand> cmd;
+      std::int64_t since = rt::now_ns();
+      while (!cmd) {
+        cmd = take_commands();
+        if (cmd && cmd->state_sequence != steps_) cmd.reset();  // an older answer repeated
+        if (cmd) break;
+        if (time_up()) return;
+        if (controller_stopped()) return;
+        if (rt::now_ns() - since > patience) {
+          ep_.events.write(ehlc_EVENT_TRIP, run_index_,
+                           "no command for state " + std::to_string(steps_) + " within the peer timeout");
+          throw std::runtime_error("the controller stopped answering at state " + std::to_string(steps_));
+        }
+        wait_for_command(rt::now_ns() + 1'000'000);
+      }
+      const control::Command c = dds::to_command(*cmd);
+      a.step(c.mode == control::CommandMode::kRun ? c.omega_ref_rad_s : 0.0, period_s);
+      ++steps_;
+      if (steps_ < d.ticks) publish(a, steps_);
+    }
+  }
+
+  // Realtime: its own clock; the command switches at the instant it arrives.
+  void serve_realtime(plant::Actuator& a, const RunInfo& d) {
+    const std::int64_t period = d.period_ns;
+    const std::int64_t watchdog = period * o_.watchdog_periods;
+    steps_ = 0;
+    double u = 0.0;  // the pump speed being applied
+    bool holding = false;
+    std::int64_t last_command = rt::now_ns();
+    std::int64_t integrated_to = rt::now_ns();
+    std::int64_t next = integrated_to + period;
+    const auto advance_to = [&](std::int64_t t) {
+      if (t > integrated_to) a.step(u, static_cast<double>(t - integrated_to) * 1e-9);
+      integrated_to = std::max(integrated_to, t);
+    };
+    publish(a, 0);
+    // Ends when the controller says so, or two seconds after the run's last tick.
+    const std::uint64_t limit = d.ticks + static_cast<std::uint64_t>(2'000'000'000 / period);
+    std::uint64_t checks = 0;
+    while (steps_ < limit) {
+      wait_for_command(next);
+      const std::int64_t now = rt::now_ns();
+      if (const std::optional<ehlc_ActuatorCommand> cmd = take_commands()) {
+        advance_to(now);
+        const control::Command c = dds::to_command(*cmd);
+        u = c.mode == control::CommandMode::kRun ? c.omega_ref_rad_s : 0.0;
+        last_command = now;
+        if (holding) {
+          holding = false;
+          ep_.events.write(ehlc_EVENT_WARNING, run_index_, "commands resumed at step " + std::to_string(steps_));
+        }
+      }
+      if (now < next) continue;
+      advance_to(next);
+      ++steps_;
+      publish(a, steps_);
+      next += period;
+      if (!holding && now - last_command > watchdog) {
+        holding = true;
+        u = 0.0;
+        ++watchdog_trips_;
+        ep_.events.write(ehlc_EVENT_TRIP, run_index_,
+                         "command watchdog: no command for " + std::to_string(o_.watchdog_periods) +
+                             " periods; holding (pump speed 0)");
+      }
+      if (++checks % 64 == 0 && (controller_stopped() || time_up())) return;
+    }
+  }
+
+  int finish(int status) {
+    if (!o_.latency_out.empty()) {
+      const rt::LatencyHistogram& h = round_trips_->histogram();
+      std::ostringstream j;
+      j << "{\"count\": " << h.count() << ", \"p50_ns\": " << h.quantile_ns(0.5)
+        << ", \"p99_ns\": " << h.quantile_ns(0.99) << ", \"p999_ns\": " << h.quantile_ns(0.999)
+        << ", \"max_ns\": " << h.max_ns() << "}\n";
+      write_text_file_atomically(o_.latency_out, j.str());
+    }
+    if (stop_.requested()) out_ << "plant     stopped: " << stop_.why() << "\n";
+    return status;
+  }
+
+  const PlantNodeOptions& o_;
+  dds::StopFlag& stop_;
+  std::ostream& out_;
+  OwnRuns own_;
+  Endpoints ep_;
+  std::chrono::steady_clock::time_point started_;
+  std::unique_ptr<RoundTrips> round_trips_;
+  std::uint32_t run_index_ = 0;
+  std::uint64_t steps_ = 0;
+  std::uint64_t commands_ = 0;
+  std::uint64_t watchdog_trips_ = 0;
+};
+
+}  // namespace
+
+int run_plant_node(const PlantNodeOptions& options, dds::StopFlag& stop, std::ostream& out) {
+  Node node(options, stop, out);
+  return node.serve();
+}
+
+}  // namespace ehlc::io
