@@ -47,17 +47,46 @@ ehlc_test(rt GUARD
 # DDS on loopback, each test binary on a domain id of its own (this table) with the shipped
 # loopback configuration. Debian's libddsc is not built with sanitizers, so the TSan preset
 # leaves the DDS tests out (it would report Cyclone's own synchronisation).
-set(EHLC_DDS_DOMAIN_LOOPBACK_TEST 61)  # 61 to 63: loopback, discovery, topics
+set(EHLC_DDS_DOMAIN_LOOPBACK_TEST 61)  # and up: loopback 61, discovery 62, topics 63, echo 65
+set(EHLC_DDS_DOMAIN_CLI_TOPICS 64)
+set(EHLC_DDS_DOMAIN_CLI_ECHO 66)
+set(EHLC_DDS_DOMAIN_NODES_STEPPED 67)
+set(EHLC_DDS_DOMAIN_NODES_TWO_AXES 68)
+set(EHLC_DDS_DOMAIN_NODES_DDSPERF 69)
+set(EHLC_DDS_DOMAIN_NODES_REALTIME 72)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
-  ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp dds/topics_test.cpp LIBS ehlc::io TIMEOUT 60)
+  ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp dds/topics_test.cpp dds/echo_test.cpp
+            LIBS ehlc::io TIMEOUT 60)
   target_compile_definitions(ehlc_dds_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_LOOPBACK_TEST})
   # `ehlc topics` on the compiled-in loopback default (no CYCLONEDDS_URI), with a tag of this
   # build tree's: an empty domain of its own.
   string(MD5 _tag "${CMAKE_BINARY_DIR}")
-  add_test(NAME cli.Topics COMMAND $<TARGET_FILE:ehlc> topics --domain 64 --listen-ms 300)
+  add_test(NAME cli.Topics COMMAND $<TARGET_FILE:ehlc> topics --domain ${EHLC_DDS_DOMAIN_CLI_TOPICS} --listen-ms 300)
   set_tests_properties(cli.Topics PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
                        ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:"
-                       PASS_REGULAR_EXPRESSION "^domain 64: 0 other participants, 0 topics")
+                       PASS_REGULAR_EXPRESSION "^domain ${EHLC_DDS_DOMAIN_CLI_TOPICS}: 0 other participants, 0 topics")
+  # `ehlc echo` the same way: a second of an empty topic as JSON, the end on SIGINT, an unknown topic.
+  add_test(NAME cli.Echo COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/echo_test.sh $<TARGET_FILE:ehlc>
+                                 ${EHLC_DDS_DOMAIN_CLI_ECHO})
+  set_tests_properties(cli.Echo PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
+                       ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
+  # The nodes as processes (tests/dds/nodes_test.sh): stepped runs in every preset that runs
+  # DDS; the 30 s real-time run in release only, alone, as its figures depend on the timing.
+  foreach(_case stepped two-axes ddsperf realtime)
+    string(TOUPPER "${_case}" _upper)
+    string(REPLACE "-" "_" _upper "${_upper}")
+    if(_case STREQUAL "realtime" AND NOT EHLC_SANITIZE STREQUAL "")
+      continue()
+    endif()
+    add_test(NAME dds.Nodes.${_case}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dds/nodes_test.sh ${_case} $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR}
+                     ${EHLC_DDS_DOMAIN_NODES_${_upper}})
+    set_tests_properties(dds.Nodes.${_case} PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=nodes-${_tag}"
+                         ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
+  endforeach()
+  if(EHLC_SANITIZE STREQUAL "")
+    set_tests_properties(dds.Nodes.realtime PROPERTIES RUN_SERIAL TRUE)
+  endif()
 endif()
 ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every

@@ -1,0 +1,125 @@
+#!/usr/bin/env bash
+# The DDS nodes end to end, each process its own participant on loopback:
+#   stepped    a plant node and `ehlc run --dds` (the noisy test scenario, both runs, stepped)
+#              give the in-process run's command hashes, final rule base and telemetry
+#   two-axes   two plant nodes and two controllers on one domain (axes 1 and 2), each with its
+#              single-axis command hash, `ehlc echo` following axis 2 alone
+#   ddsperf    ddsperf ping/pong on the same domain and configuration while our nodes run, and
+#              `ehlc topics` listing its participants and topics beside ours
+#   realtime   the 30 s first run (scenarios/dds-first-run.toml) against a real-time plant node:
+#              settles within 1.5 % RMS and within 0.3 points of the lockstep run
+# Usage: nodes_test.sh CASE EHLC_BINARY SOURCE_DIR DOMAIN. Every process has --max-seconds and
+# lives in this script's process group, killed when it ends.
+set -u
+case=$1
+ehlc=$2
+src=$3
+domain=$4
+work=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
+failures=0
+fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
+show() { for f in "$@"; do echo "--- $f"; tail -20 "$f"; done; }
+json() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
+limit=50
+
+# in_process SCENARIO OUT [ARGS...]: the offline run.
+in_process() {
+  local scenario=$1 out=$2; shift 2
+  "$ehlc" run "$scenario" --out "$out" --no-plots "$@" >"$out.log" 2>&1 || { fail "in-process run of $scenario"; show "$out.log"; }
+}
+
+# over_dds SCENARIO OUT AXIS [ARGS...]: a plant node and a controller for one axis, stepped
+# unless ARGS say otherwise; waits for both.
+over_dds() {
+  local scenario=$1 out=$2 axis=$3; shift 3
+  "$ehlc" plant-node "$scenario" --domain "$domain" --actuator "$axis" --max-seconds $limit "${PLANT_ARGS[@]}" \
+    >"$out.plant.log" 2>&1 &
+  local plant=$!
+  "$ehlc" run "$scenario" --dds --domain "$domain" --actuator "$axis" --max-seconds $limit --out "$out" --no-plots "$@" \
+    >"$out.log" 2>&1 || { fail "controller of axis $axis ($scenario)"; show "$out.log" "$out.plant.log"; }
+  wait "$plant" || { fail "plant node of axis $axis"; show "$out.plant.log"; }
+}
+
+same_hash() {  # same_hash WHAT A/metrics.json B/metrics.json
+  local a b
+  a=$(json "$2" "d['command_hash']")
+  b=$(json "$3" "d['command_hash']")
+  [ "$a" = "$b" ] || fail "$1: command hash $b over DDS, $a in process"
+}
+
+PLANT_ARGS=()
+scenario="$src/tests/dds/scenarios/stepped-noisy.toml"
+case "$case" in
+  stepped)
+    in_process "$scenario" "$work/local"
+    over_dds "$scenario" "$work/dds" 1
+    for run in learning no-learning; do
+      same_hash "$run" "$work/local/$run/metrics.json" "$work/dds/$run/metrics.json"
+      cmp -s "$work/local/$run/telemetry.csv" "$work/dds/$run/telemetry.csv" || fail "$run: telemetry.csv differs"
+    done
+    cmp -s "$work/local/learning/final-model.ehlc" "$work/dds/learning/final-model.ehlc" ||
+      fail "learning: the final rule base over DDS differs from the in-process one"
+    applied=$(json "$work/dds/learning/metrics.json" "d['snapshots']['applied']")
+    [ "$applied" -ge 2 ] || fail "learning: only $applied snapshot activations"
+    grep -q "^plant     run 'no-learning': 3000 steps, 3000 commands" "$work/dds.plant.log" ||
+      { fail "the plant node did not serve 3000 steps of the second run"; show "$work/dds.plant.log"; }
+    ;;
+  two-axes)
+    for axis in 1 2; do in_process "$scenario" "$work/local$axis" --run "$([ $axis = 1 ] && echo learning || echo no-learning)"; done
+    "$ehlc" echo ehlc_telemetry --domain "$domain" --actuator 2 --json --count 200 --max-seconds $limit >"$work/echo" 2>&1 &
+    echo_pid=$!
+    sleep 0.5
+    over_dds "$scenario" "$work/dds1" 1 --run learning &
+    first=$!
+    over_dds "$scenario" "$work/dds2" 2 --run no-learning
+    wait "$first"
+    same_hash "axis 1" "$work/local1/learning/metrics.json" "$work/dds1/learning/metrics.json"
+    same_hash "axis 2" "$work/local2/no-learning/metrics.json" "$work/dds2/no-learning/metrics.json"
+    wait "$echo_pid" || fail "ehlc echo of axis 2"
+    lines=$(wc -l <"$work/echo")
+    [ "$lines" -eq 200 ] || { fail "ehlc echo printed $lines samples of axis 2, not 200"; show "$work/echo"; }
+    python3 - "$work/echo" <<'EOF' || fail "ehlc echo --actuator 2 printed another axis"
+import json, sys
+ids = {json.loads(line)["actuator_id"] for line in open(sys.argv[1])}
+sys.exit(0 if ids == {2} else 1)
+EOF
+    ;;
+  ddsperf)
+    # ddsperf on the shipped loopback configuration, given to it explicitly.
+    export CYCLONEDDS_URI_DDSPERF="file://$src/io/dds/loopback.xml"
+    CYCLONEDDS_URI=$CYCLONEDDS_URI_DDSPERF ddsperf -D 20 -i "$domain" pong >"$work/pong" 2>&1 &
+    CYCLONEDDS_URI=$CYCLONEDDS_URI_DDSPERF ddsperf -D 20 -i "$domain" ping 1000Hz >"$work/ping" 2>&1 &
+    PLANT_ARGS=(--timing realtime)
+    over_dds "$scenario" "$work/dds" 1 --run learning --timing realtime &
+    nodes=$!
+    sleep 2.5
+    "$ehlc" topics --domain "$domain" --listen-ms 1500 >"$work/topics" 2>&1 || fail "ehlc topics"
+    wait "$nodes"
+    for want in ehlc_actuator_state ehlc_actuator_command ehlc_telemetry DDSPerfRDataKS; do
+      grep -q "$want" "$work/topics" || fail "ehlc topics does not list $want"
+    done
+    participants=$(sed -n 's/^domain [0-9]*: \([0-9]*\) other participants.*/\1/p' "$work/topics")
+    [ "${participants:-0}" -ge 4 ] || fail "ehlc topics saw ${participants:-0} participants, not the 2 nodes and 2 ddsperf"
+    [ "$failures" -eq 0 ] || show "$work/topics"
+    grep -q "rtt\|RTT\|mean" "$work/ping" || { fail "ddsperf ping measured nothing"; show "$work/ping"; }
+    ;;
+  realtime)
+    scenario="$src/scenarios/dds-first-run.toml"
+    in_process "$scenario" "$work/local" --run learning
+    PLANT_ARGS=(--timing realtime)
+    over_dds "$scenario" "$work/rt" 1 --run learning --timing realtime
+    python3 - "$work/local/learning/metrics.json" "$work/rt/learning/metrics.json" <<'EOF' || fail "the real-time run over DDS"
+import json, sys
+lock, rt = (json.load(open(p)) for p in sys.argv[1:3])
+a, b = lock["rms_error_last_periods_percent"], rt["rms_error_last_periods_percent"]
+print(f"settled RMS error: lockstep in process {a:.2f} %, real time over DDS {b:.2f} % "
+      f"(added latency p99 {rt['dds']['added_latency_us']['p99']} us, {rt['sensor_misses']} sensor misses)")
+sys.exit(0 if b <= 1.5 and abs(b - a) <= 0.3 else 1)
+EOF
+    ;;
+  *) echo "unknown case $case"; exit 2 ;;
+esac
+
+if [ "$failures" -eq 0 ]; then echo "dds nodes ($case): all checks passed"; fi
+exit "$failures"
