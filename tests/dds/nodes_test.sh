@@ -6,7 +6,7 @@
 #              single-axis command hash, `ehlc echo` following axis 2 alone
 #   ddsperf    ddsperf ping/pong on the same domain and configuration while our nodes run, and
 #              `ehlc topics` listing its participants and topics beside ours
-#   realtime   the 30 s first run (scenarios/dds-first-run.toml) against a real-time plant node:
+#   realtime   the 30 s first run (scenarios/dds/first-run.toml) against a real-time plant node:
 #              settles within 1.5 % RMS and within 0.3 points of the lockstep run
 # Usage: nodes_test.sh CASE EHLC_BINARY SOURCE_DIR DOMAIN. Every process has --max-seconds and
 # lives in this script's process group, killed when it ends.
@@ -105,7 +105,7 @@ EOF
     grep -q "rtt\|RTT\|mean" "$work/ping" || { fail "ddsperf ping measured nothing"; show "$work/ping"; }
     ;;
   realtime)
-    scenario="$src/scenarios/dds-first-run.toml"
+    scenario="$src/scenarios/dds/first-run.toml"
     in_process "$scenario" "$work/local" --run learning
     PLANT_ARGS=(--timing realtime)
     over_dds "$scenario" "$work/rt" 1 --run learning --timing realtime
