@@ -20,14 +20,14 @@ struct Command {
   std::function<int()> run;
 };
 
-Command add_run_command(CLI::App& app);      ///< ehlc run [SCENARIO]
-Command add_results_command(CLI::App& app);  ///< ehlc results
-Command add_model_command(CLI::App& app);    ///< ehlc model info | export-fll
-Command add_plant_command(CLI::App& app);    ///< ehlc plant
-Command add_control_command(CLI::App& app);  ///< ehlc control
-Command add_topics_command(CLI::App& app);   ///< ehlc topics
+Command add_run_command(CLI::App& app);         ///< ehlc run [SCENARIO]
+Command add_results_command(CLI::App& app);     ///< ehlc results
+Command add_model_command(CLI::App& app);       ///< ehlc model info | export-fll
+Command add_plant_command(CLI::App& app);       ///< ehlc plant
+Command add_control_command(CLI::App& app);     ///< ehlc control
+Command add_topics_command(CLI::App& app);      ///< ehlc topics
 Command add_plant_node_command(CLI::App& app);  ///< ehlc plant-node [SCENARIO]
-Command add_echo_command(CLI::App& app);     ///< ehlc echo TOPIC
+Command add_echo_command(CLI::App& app);        ///< ehlc echo TOPIC
 
 /// The figure scripts: $EHLC_PLOT_DIR, or io/plots of the source tree.
 std::filesystem::path plot_dir();
