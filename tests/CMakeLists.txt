@@ -54,6 +54,7 @@ set(EHLC_DDS_DOMAIN_NODES_STEPPED 67)
 set(EHLC_DDS_DOMAIN_NODES_TWO_AXES 68)
 set(EHLC_DDS_DOMAIN_NODES_DDSPERF 69)
 set(EHLC_DDS_DOMAIN_NODES_REALTIME 72)
+set(EHLC_DDS_DOMAIN_NODES_GUARD 73)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp dds/topics_test.cpp dds/echo_test.cpp
             LIBS ehlc::io TIMEOUT 60)
@@ -87,8 +88,17 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   if(EHLC_SANITIZE STREQUAL "")
     set_tests_properties(dds.Nodes.realtime PROPERTIES RUN_SERIAL TRUE)
   endif()
+  # The fast thread against a plant-node process, under the allocation guard (release only:
+  # the sanitizers bring their own allocator).
+  if(EHLC_SANITIZE STREQUAL "")
+    ehlc_test(dds_nodes GUARD SOURCES dds_nodes/fast_thread_test.cpp LIBS ehlc::io TIMEOUT 60)
+    target_compile_definitions(ehlc_dds_nodes_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_NODES_GUARD}
+                                                            EHLC_BINARY="$<TARGET_FILE:ehlc>")
+    add_dependencies(ehlc_dds_nodes_tests ehlc)
+  endif()
 endif()
-ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp LIBS ehlc::io)
+ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
+          LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).
 if(EHLC_SANITIZE STREQUAL "")

@@ -221,7 +221,8 @@ LinkTiming Controller::timing() const noexcept { return impl_->options.timing; }
 
 CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
                                    rt::RuntimeConfig c, rt::SetpointSource& setpoints,
-                                   const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out) {
+                                   const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out,
+                                   const LinkWrapper& wrap) {
   Impl& m = *impl_;
   const NodeOptions& o = m.options;
   d.role = ehlc_ROLE_CONTROLLER;
@@ -316,7 +317,8 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
                  "run '" + d.run_name + "' starts: " + std::to_string(d.ticks) + " ticks of " +
                      std::to_string(c.loop.period_ns) + " ns, " +
                      (o.timing == LinkTiming::kStepped ? "stepped" : "realtime"));
-  CompensationResult result = rt::run(link, setpoints, law, model, c, observers);
+  rt::PlantIo& boundary = wrap ? wrap(link) : link;
+  CompensationResult result = rt::run(boundary, setpoints, law, model, c, observers);
   for (const std::string& a : result.realtime.applied) m.events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, a);
   for (const std::string& n : result.realtime.not_applied) {
     m.events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, "NOT applied: " + n);

@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <memory>
 
@@ -66,6 +67,9 @@ struct LinkReport {
   const char* stop_reason = nullptr;
 };
 
+/// A test seam: the boundary the runtime drives, given the link (default: the link itself).
+using LinkWrapper = std::function<rt::PlantIo&(rt::PlantIo& link)>;
+
 class Controller {
  public:
   Controller(const NodeOptions& options, StopFlag& stop);
@@ -79,7 +83,8 @@ class Controller {
   /// description mismatch, DdsError when the plant does not answer.
   CompensationResult run(RunInfo run, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
                          rt::RuntimeConfig config, rt::SetpointSource& setpoints,
-                         const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out);
+                         const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out,
+                         const LinkWrapper& wrap = {});
   [[nodiscard]] const LinkReport& last_report() const noexcept;
   [[nodiscard]] LinkTiming timing() const noexcept;
 

@@ -1,0 +1,124 @@
+// The fast thread against a real plant: `ehlc plant-node --timing realtime` as its own process,
+// the controller node's real-time loop with its DDS I/O thread, snapshots switching. From the
+// first tick's wake-up to the last tick's command, the fast thread makes no heap call and
+// takes no lock (the allocation guard counts them on that thread only): every dds_* call is
+// the I/O thread's.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <optional>
+#include <sstream>
+#include <string>
+
+#include "../support/alloc_guard.h"
+#include "ehlc/io/dds_controller.h"
+#include "ehlc/io/plant_config.h"
+#include "ehlc/io/simulated_plant.h"
+
+namespace ehlc::io::dds {
+namespace {
+
+// The plant node, killed with the test (and with this process: PR_SET_PDEATHSIG).
+class PlantProcess {
+ public:
+  explicit PlantProcess(const std::string& domain) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      (void)prctl(PR_SET_PDEATHSIG, SIGKILL);
+      execl(EHLC_BINARY, EHLC_BINARY, "plant-node", "--timing", "realtime", "--domain", domain.c_str(), "--max-seconds",
+            "50", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+  }
+  PlantProcess(const PlantProcess&) = delete;
+  PlantProcess& operator=(const PlantProcess&) = delete;
+  ~PlantProcess() {
+    if (pid_ > 0) {
+      (void)kill(pid_, SIGKILL);
+      (void)waitpid(pid_, nullptr, 0);
+    }
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+// Counts on the fast thread from tick 1 (tick 0 may still be setting the thread up) to the
+// command of the last tick.
+class CountingBoundary final : public rt::PlantIo {
+ public:
+  CountingBoundary(rt::PlantIo& inner, std::uint64_t last_tick) : inner_(inner), last_(last_tick) {}
+  bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override {
+    if (tick == 1) guard_.emplace();
+    return inner_.read_from_rt(tick, out);
+  }
+  void write_from_rt(std::uint64_t tick, const control::Command& command) noexcept override {
+    inner_.write_from_rt(tick, command);
+    if (tick == last_ && guard_) {
+      heap_calls = guard_->calls();
+      lock_calls = guard_->lock_calls();
+      counted = true;
+      guard_.reset();
+    }
+  }
+  [[nodiscard]] bool ended_from_rt() const noexcept override { return inner_.ended_from_rt(); }
+  std::size_t heap_calls = 0;
+  std::size_t lock_calls = 0;
+  bool counted = false;
+
+ private:
+  rt::PlantIo& inner_;
+  std::uint64_t last_;
+  std::optional<test::AllocationGuard> guard_;
+};
+
+TEST(DdsFastThread, TheRealTimeLoopAgainstAPlantNodeMakesNoHeapCallAndTakesNoLock) {
+  if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
+  constexpr std::uint64_t kTicks = 12000;
+  PlantProcess plant(std::to_string(EHLC_TEST_DDS_DOMAIN));
+  StopFlag stop;
+  NodeOptions o;
+  o.domain = EHLC_TEST_DDS_DOMAIN;
+  o.timing = LinkTiming::kRealtime;
+  o.max_seconds = 50;
+  Controller controller(o, stop);
+
+  // The plant node without a scenario serves any run on the embedded lab rig from y = 0.125 m.
+  const PlantConfig rig = load_plant("");
+  RunInfo d;
+  d.scenario_name = "fast-thread-test";
+  d.run_name = "run";
+  d.parameter_hash = parameter_hash(rig.params, rig.drift, rig.noise);
+  d.period_ns = 1'000'000;
+  d.substep_s = rig.params.substep_s;
+  d.ticks = kTicks;
+  d.initial_position_m = 0.125;
+  rt::RuntimeConfig c;
+  c.loop.mode = rt::Mode::kRealtime;
+  c.loop.ticks = kTicks;
+  const control::CompensationLaw law{control::CompensationConfig{}};
+  const fuzzy::RuleBase model(
+      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
+       fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
+      "omega");
+  const control::Reference reference;
+  ReferenceSetpoints setpoints(reference, c.loop.period_ns);
+  std::optional<CountingBoundary> counting;
+  std::ostringstream out;
+  const CompensationResult r = controller.run(
+      d, law, model, c, setpoints, [](const CompensationRecord&) {}, out,
+      [&](rt::PlantIo& link) -> rt::PlantIo& { return counting.emplace(link, kTicks - 1); });
+
+  ASSERT_FALSE(r.ended_early) << out.str();
+  ASSERT_TRUE(counting && counting->counted);
+  EXPECT_GT(r.stats.snapshots_applied, 20U);                       // snapshots switched during the measured ticks
+  EXPECT_GT(controller.last_report().pump.commands, kTicks - 10);  // the commands did go out
+  EXPECT_EQ(counting->heap_calls, 0U);
+  EXPECT_EQ(counting->lock_calls, 0U);
+}
+
+}  // namespace
+}  // namespace ehlc::io::dds

@@ -1,0 +1,100 @@
+// The fast thread's handoff to the I/O thread (io/plant_link.h) with an in-process fake
+// transport, so that TSan sees every access between the two threads (Debian's Cyclone DDS is
+// not built with it): a stepped plant behind the fake gives the in-process run bit for bit.
+#include "ehlc/io/plant_link.h"
+
+#include <gtest/gtest.h>
+
+#include <deque>
+
+#include "ehlc/io/compensation_runtime.h"
+#include "ehlc/io/plant_config.h"
+#include "ehlc/io/simulated_plant.h"
+
+namespace ehlc::io {
+namespace {
+
+// A stepped plant on the I/O thread: each command steps the simulator one period and queues
+// the next state, as `ehlc plant-node --timing stepped` does over DDS.
+class FakeSteppedPlant final : public Transport {
+ public:
+  FakeSteppedPlant(plant::Actuator& a, double period_s) : sim_(a, period_s) { queue_state(); }
+  void wait_until(std::int64_t) override {}
+  void take_states(const std::function<void(const control::SensorFrame&)>& on) override {
+    while (!pending_.empty()) {
+      on(pending_.front());
+      pending_.pop_front();
+    }
+  }
+  void write_command(const CommandSample& c) override {
+    ASSERT_EQ(c.state_sequence, step_);  // the command answers the state just sent
+    sim_.write_from_rt(step_, c.command);
+    ++step_;
+    queue_state();
+  }
+
+ private:
+  void queue_state() {
+    control::SensorFrame f;
+    (void)sim_.read_from_rt(step_, f);
+    pending_.push_back(f);
+  }
+  SimulatedPlant sim_;
+  std::deque<control::SensorFrame> pending_;
+  std::uint64_t step_ = 0;
+};
+
+fuzzy::RuleBase empty_model() {
+  return fuzzy::RuleBase({fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 9),
+                          fuzzy::Partition::uniform("v", -0.05, 0.05, 9), fuzzy::Partition::uniform("y", 0.0, 0.25, 9)},
+                         "omega");
+}
+
+TEST(PlantLink, AFastThreadBehindTheRingsRunsTheInProcessRunBitForBit) {
+  PlantConfig rig = load_plant("");
+  rig.noise.position_std_m = 2e-5;  // noise and a 12-bit card: the measurements' order matters
+  rig.noise.adc_bits = 12;
+  rt::RuntimeConfig c;
+  c.loop.mode = rt::Mode::kLockstep;
+  c.loop.ticks = 2000;
+  const control::CompensationLaw law{control::CompensationConfig{}};
+  const control::Reference reference;
+
+  plant::Actuator local(rig.params, rig.drift, rig.noise);
+  local.reset(reference.at(0.0));
+  SimulatedPlant sim(local, 1e-3);
+  ReferenceSetpoints s1(reference, c.loop.period_ns);
+  const CompensationResult expected = rt::run(sim, s1, law, empty_model(), c);
+
+  plant::Actuator remote(rig.params, rig.drift, rig.noise);
+  remote.reset(reference.at(0.0));
+  FakeSteppedPlant transport(remote, 1e-3);
+  PlantLink link(LinkTiming::kStepped);
+  ReferenceSetpoints s2(reference, c.loop.period_ns);
+  IoPump pump(link, transport, 1000);
+  const CompensationResult got = rt::run(link, s2, law, empty_model(), c);
+  pump.join();
+
+  EXPECT_GT(got.stats.snapshots_applied, 5U);
+  EXPECT_EQ(got.command_hash, expected.command_hash);
+  EXPECT_EQ(got.stats.sensor_misses, 0U);
+  EXPECT_EQ(pump.stats().commands, c.loop.ticks);
+  EXPECT_EQ(link.command_overflows(), 0U);
+}
+
+TEST(PlantLink, AStoppedLinkEndsTheRunEarly) {
+  PlantLink link(LinkTiming::kStepped);
+  rt::RuntimeConfig c;
+  c.loop.mode = rt::Mode::kLockstep;
+  c.loop.ticks = 1000;
+  link.stop();  // no plant: a stepped read would otherwise wait for ever
+  const control::Reference reference;
+  ReferenceSetpoints s(reference, c.loop.period_ns);
+  const CompensationResult r =
+      rt::run(link, s, control::CompensationLaw{control::CompensationConfig{}}, empty_model(), c);
+  EXPECT_TRUE(r.ended_early);
+  EXPECT_EQ(r.stats.ticks, 1U);
+}
+
+}  // namespace
+}  // namespace ehlc::io
