@@ -20,3 +20,11 @@ ehlc_bench(engine 5 LIBS ehlc::fuzzy benchmark::benchmark PkgConfig::FUZZYLITE)
 ehlc_bench(plant 4 LIBS ehlc::plant ehlc::control benchmark::benchmark)
 ehlc_bench(rt 5 LIBS ehlc::rt ehlc::training benchmark::benchmark)
 ehlc_bench(loop_jitter 6 LIBS ehlc::io ARGS --seconds 0.3)
+# The DDS round trip of three controller designs against `ehlc plant-node` processes, beside
+# ddsperf (cyclonedds-tools); the heap and lock counts come from the test support's interposed
+# allocator and mutex lock, linked into this program.
+ehlc_bench(dds 12 LIBS ehlc::io ARGS --seconds 1)
+target_sources(ehlc_bench_dds PRIVATE ${PROJECT_SOURCE_DIR}/tests/support/alloc_guard.cpp)
+target_include_directories(ehlc_bench_dds PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(ehlc_bench_dds PRIVATE EHLC_PROGRAM="$<TARGET_FILE:ehlc>")
+add_dependencies(ehlc_bench_dds ehlc)

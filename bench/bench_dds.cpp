@@ -1,0 +1,995 @@
+// The DDS round trip on loopback, for three controller designs side by side against a real
+// `ehlc plant-node --timing realtime` process, next to ddsperf's ping-pong in the same run, on
+// the same loopback configuration (io/dds/loopback.xml) and a domain and discovery tag of the
+// bench's own:
+//
+//   io_thread        the default (io/dds_controller.h): the fast thread on CPU 1 exchanges states
+//                    and commands with the DDS I/O thread on CPU 0 through PlantLink's two
+//                    lock-free rings; the real dds::Controller, tick 0 phased by it, the phase
+//                    offset after the third state its I/O thread took.
+//   fast_thread_dds  reference: the fast thread itself calls dds_take and dds_write (a PlantIo of
+//                    this file) under rt::run in real time, tick 0 the phase offset after the
+//                    third of three states each taken alone as it arrived (what queued before
+//                    is dropped first).
+//   waitset          reference: a loop on CPU 1 at the fast thread's priority blocks in
+//                    dds_waitset_wait on the state reader and runs one tick per state sample.
+//
+// Every design runs the same control law and model, `ehlc control`'s default (indirect
+// compensation, an empty 15^3 grid, the 50 mm 0.1 Hz sine), at 1 kHz against the embedded lab rig;
+// io_thread and fast_thread_dds learn on CPU 0 as rt::run does, waitset does not (the compute is
+// microseconds either way). The round trip is the plant node's (--latency-out): state written
+// -> the first command answering it taken, so one instrument measures all three. The
+// controller's own added latency: io_thread, PumpStats::added_latency (the later of state taken
+// and tick read -> the command handed to dds_write); fast_thread_dds, the tick's dds_take ->
+// dds_write; waitset, the waitset's wake-up -> dds_write. Per tick on the fast (control)
+// thread: heap calls and mutex locks (malloc/free and pthread_mutex_lock interposed by
+// tests/support/alloc_guard.cpp, counted on that thread only) and voluntary and involuntary
+// context switches (getrusage RUSAGE_THREAD), between its first and its last tick.
+//
+// ddsperf runs first while nothing else of ours runs, then once more, on the next domain id,
+// while the io_thread design runs again. ddsperf prints percentiles per second only; the run's
+// are those of the mixture of its per-second distributions, each interpolated linearly between
+// the printed min, 50 %, 90 %, 99 % and max (the max is exact).
+//
+// Usage: ehlc_bench_dds [--seconds S] [--domain D] [--ehlc PATH] [--keep]
+//   S: seconds of each of the five measurements (default 10); D: our domain id (default 90,
+//   ddsperf on D + 1); PATH: the ehlc program (default: the one built with this bench); --keep:
+//   leave the plant nodes' and ddsperf's output in the temporary folder.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/utsname.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+#include <thread>
+#include <vector>
+
+#include "alloc_guard.h"
+#include "ehlc/control/compensation.h"
+#include "ehlc/control/reference.h"
+#include "ehlc/io/compensation_runtime.h"
+#include "ehlc/io/dds_controller.h"
+#include "ehlc/io/dds_link.h"
+#include "ehlc/io/plant_config.h"
+#include "ehlc/io/simulated_plant.h"
+#include "ehlc/rt/clock.h"
+#include "ehlc/rt/detail/fast_tick.h"
+
+namespace {
+
+using namespace ehlc;
+namespace dds = io::dds;
+
+constexpr std::uint16_t kAxis = 1;
+constexpr std::int64_t kPeriodNs = 1'000'000;
+constexpr double kTargetAddedUs = 50.0;  // the controller's added latency, p99
+constexpr double kTargetSlackUs = 50.0;  // round trip p99 over ddsperf's p99 plus the phase offset
+
+struct Options {
+  double seconds = 10.0;
+  int domain = 90;
+  std::string ehlc = EHLC_PROGRAM;
+  bool keep = false;
+  std::filesystem::path dir;  // the temporary folder of the peers' output
+};
+
+/// Quantiles in us; ok false when nothing was measured.
+struct Quantiles {
+  double p50 = -1, p99 = -1, p999 = -1, max = -1;
+  std::uint64_t count = 0;
+  bool ok = false;
+};
+
+Quantiles of(const rt::LatencyHistogram& h) {
+  if (h.count() == 0) return {};
+  const auto us = [](std::uint64_t ns) { return static_cast<double>(ns) / 1e3; };
+  return {us(h.quantile_ns(0.5)), us(h.quantile_ns(0.99)), us(h.quantile_ns(0.999)), us(h.max_ns()), h.count(), true};
+}
+
+std::string text(const Quantiles& q) {
+  if (!q.ok) return "(not measured)";
+  char b[160];
+  std::snprintf(b, sizeof b, "p50 %.1f  p99 %.1f  p99.9 %.1f  max %.1f us (%llu)", q.p50, q.p99, q.p999, q.max,
+                static_cast<unsigned long long>(q.count));
+  return b;
+}
+
+// ---- child processes
+
+/// A process of ours (a plant node, ddsperf) with its output in a file; killed and reaped however
+/// the bench ends, if it has not ended by itself.
+class Child {
+ public:
+  Child(std::vector<std::string> argv, const std::vector<std::string>& extra_env, const std::filesystem::path& log) {
+    std::vector<char*> args;
+    args.reserve(argv.size() + 1);
+    for (std::string& a : argv) args.push_back(a.data());
+    args.push_back(nullptr);
+    std::vector<std::string> env_text(extra_env);
+    for (char** e = environ; *e != nullptr; ++e) env_text.emplace_back(*e);
+    std::vector<char*> env;
+    env.reserve(env_text.size() + 1);
+    for (std::string& e : env_text) env.push_back(e.data());
+    env.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    (void)posix_spawn_file_actions_init(&actions);
+    (void)posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    (void)posix_spawn_file_actions_adddup2(&actions, 1, 2);
+    const int rc = posix_spawnp(&pid_, args[0], &actions, nullptr, args.data(), env.data());
+    (void)posix_spawn_file_actions_destroy(&actions);
+    if (rc != 0) throw std::runtime_error("cannot start " + argv[0] + ": " + std::generic_category().message(rc));
+  }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+  ~Child() {
+    if (pid_ <= 0) return;
+    (void)kill(pid_, SIGKILL);
+    int status = 0;
+    (void)waitpid(pid_, &status, 0);
+  }
+
+  /// Waits until it ends, at most `timeout`; its exit status, or nothing when it is still running.
+  std::optional<int> wait_for(std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      int status = 0;
+      const pid_t r = waitpid(pid_, &status, WNOHANG);
+      if (r == pid_) {
+        pid_ = 0;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      if (r < 0 || std::chrono::steady_clock::now() > until) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  /// SIGTERM, then SIGKILL if it has not ended within a second.
+  void stop() {
+    if (pid_ <= 0) return;
+    (void)kill(pid_, SIGTERM);
+    (void)wait_for(std::chrono::seconds(1));
+  }
+
+ private:
+  pid_t pid_ = 0;
+};
+
+std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// ---- ddsperf
+
+/// One of ddsperf's per-second round-trip lines, in us.
+struct Second {
+  double min = 0, p50 = 0, p90 = 0, p99 = 0, max = 0;
+  double count = 0;
+};
+
+struct Ddsperf {
+  std::vector<Second> seconds;
+  Quantiles rtt;
+  double median_second_p99 = -1;
+  double worst_second_p99 = -1;
+  unsigned long timeouts = 0;  ///< pings ddsperf gave up waiting for
+  std::string note;            ///< why it did not measure, if it did not
+};
+
+// The CDF of one second's distribution, linear between its printed quantiles.
+double cdf(const Second& s, double x) {
+  const std::array<std::array<double, 2>, 5> knots = {
+      {{s.min, 0.0}, {s.p50, 0.5}, {s.p90, 0.9}, {s.p99, 0.99}, {s.max, 1.0}}};
+  if (x < s.min) return 0.0;
+  for (std::size_t i = 1; i < knots.size(); ++i) {
+    const auto& [x1, f1] = knots[i];
+    if (x < x1) {
+      const auto& [x0, f0] = knots[i - 1];
+      return x1 > x0 ? f0 + (f1 - f0) * (x - x0) / (x1 - x0) : f1;
+    }
+  }
+  return 1.0;
+}
+
+// The q-quantile of the mixture of the seconds' distributions, weighted by their counts.
+double pooled_quantile(const std::vector<Second>& seconds, double q) {
+  double lo = seconds.front().min;
+  double hi = seconds.front().max;
+  double total = 0.0;
+  for (const Second& s : seconds) {
+    lo = std::min(lo, s.min);
+    hi = std::max(hi, s.max);
+    total += s.count;
+  }
+  for (int i = 0; i < 100; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    double f = 0.0;
+    for (const Second& s : seconds) f += s.count * cdf(s, mid);
+    (f / total < q ? lo : hi) = mid;
+  }
+  return hi;
+}
+
+Ddsperf parse_ddsperf(const std::string& out) {
+  Ddsperf r;
+  std::istringstream lines(out);
+  std::string line;
+  while (std::getline(lines, line)) {
+    const std::size_t mean = line.find(" mean ");
+    if (mean != std::string::npos) {
+      Second s;
+      double mean_us = 0;
+      if (std::sscanf(line.c_str() + mean, " mean %lfus min %lfus 50%% %lfus 90%% %lfus 99%% %lfus max %lfus cnt %lf",
+                      &mean_us, &s.min, &s.p50, &s.p90, &s.p99, &s.max, &s.count) == 7 &&
+          s.count > 0) {
+        r.seconds.push_back(s);
+      }
+    }
+    const std::size_t timed_out = line.find("ping timed out (total ");
+    if (timed_out != std::string::npos) r.timeouts = std::strtoul(line.c_str() + timed_out + 22, nullptr, 10);
+  }
+  if (r.seconds.empty()) {
+    r.note = "no round-trip lines in ddsperf's output";
+    return r;
+  }
+  double count = 0;
+  double max = 0;
+  std::vector<double> p99s;
+  for (const Second& s : r.seconds) {
+    count += s.count;
+    max = std::max(max, s.max);
+    p99s.push_back(s.p99);
+  }
+  std::sort(p99s.begin(), p99s.end());
+  r.median_second_p99 = p99s[p99s.size() / 2];
+  r.worst_second_p99 = p99s.back();
+  r.rtt = {pooled_quantile(r.seconds, 0.5),   pooled_quantile(r.seconds, 0.99),
+           pooled_quantile(r.seconds, 0.999), max,
+           static_cast<std::uint64_t>(count), true};
+  return r;
+}
+
+/// `ddsperf pong` and `ddsperf ping 1000Hz` for `seconds` on `domain`, on the loopback
+/// configuration given explicitly (CYCLONEDDS_URI holds the compiled-in XML). Throws when
+/// ddsperf does not start.
+class DdsperfPair {
+ public:
+  DdsperfPair(const Options& o, int domain, double seconds, const std::string& name)
+      : log_(o.dir / (name + "-ping.txt")),
+        env_{std::string("CYCLONEDDS_URI=") + dds::loopback_configuration()},
+        pong_(std::make_unique<Child>(
+            std::vector<std::string>{"ddsperf", "-i", std::to_string(domain), "-D", seconds_text(seconds + 10), "pong"},
+            env_, o.dir / (name + "-pong.txt"))) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the pong's participant up first
+    ping_ = std::make_unique<Child>(std::vector<std::string>{"ddsperf", "-i", std::to_string(domain), "-D",
+                                                             seconds_text(seconds), "ping", "1000Hz"},
+                                    env_, log_);
+    seconds_ = seconds;
+  }
+
+  /// Waits for the ping to end and parses its output.
+  Ddsperf finish() {
+    const std::optional<int> status = ping_->wait_for(std::chrono::milliseconds(std::llround(seconds_ * 1e3) + 15000));
+    pong_->stop();
+    Ddsperf r = parse_ddsperf(read_text(log_));
+    if (!status) r.note = "ddsperf ping did not end";
+    if (status && *status != 0) r.note = "ddsperf ping exited with status " + std::to_string(*status);
+    return r;
+  }
+
+ private:
+  static std::string seconds_text(double s) { return std::to_string(std::max(1L, std::lround(s))); }
+
+  std::filesystem::path log_;
+  std::vector<std::string> env_;
+  std::unique_ptr<Child> pong_;
+  std::unique_ptr<Child> ping_;
+  double seconds_ = 0;
+};
+
+// ---- the fast thread's counts
+
+struct ThreadCounts {
+  std::uint64_t heap = 0, locks = 0, voluntary = 0, involuntary = 0;
+};
+
+ThreadCounts counts_now(const test::AllocationGuard& g) noexcept {
+  rusage u{};
+  (void)getrusage(RUSAGE_THREAD, &u);
+  return {g.calls(), g.lock_calls(), static_cast<std::uint64_t>(u.ru_nvcsw), static_cast<std::uint64_t>(u.ru_nivcsw)};
+}
+
+/// The calling thread's guard, from its first tick on (CountingSetpoints starts it); empty
+/// before. It ends with the thread: the fast thread is a new one in every run.
+std::optional<test::AllocationGuard>& thread_guard() noexcept {
+  thread_local std::optional<test::AllocationGuard> guard;
+  return guard;
+}
+
+/// The run's setpoints, and on the thread that asks for them (the fast or control thread) its
+/// counts from its first tick to its last (every 100th, and the run's last).
+class CountingSetpoints final : public rt::SetpointSource {
+ public:
+  CountingSetpoints(const control::Reference& reference, std::uint64_t ticks) noexcept
+      : inner_(reference, kPeriodNs), ticks_(ticks) {}
+
+  control::Setpoint setpoint_from_rt(std::uint64_t tick) noexcept override {
+    std::optional<test::AllocationGuard>& guard = thread_guard();
+    if (!guard) {
+      guard.emplace();
+      first_ = counts_now(*guard);
+      first_tick_ = tick;
+    } else if (tick % 100 == 0 || tick + 1 == ticks_) {
+      last_ = counts_now(*guard);
+      last_tick_ = tick;
+    }
+    return inner_.setpoint_from_rt(tick);
+  }
+
+  /// Per tick, read once the thread is done.
+  [[nodiscard]] double per_tick(std::uint64_t ThreadCounts::*field) const noexcept {
+    if (last_tick_ <= first_tick_) return -1.0;
+    return static_cast<double>(last_.*field - first_.*field) / static_cast<double>(last_tick_ - first_tick_);
+  }
+
+ private:
+  io::ReferenceSetpoints inner_;
+  std::uint64_t ticks_;
+  ThreadCounts first_, last_;
+  std::uint64_t first_tick_ = 0, last_tick_ = 0;
+};
+
+/// Heap calls and mutex locks inside each kind of DDS call a thread makes, from its first tick on.
+struct DdsCalls {
+  struct Call {
+    std::uint64_t calls = 0, heap = 0, locks = 0;
+  };
+  Call take, write, wait;
+};
+
+/// `call()`, its heap calls and locks added to `into` once the thread's guard runs.
+template <typename Call>
+dds_return_t counted(DdsCalls::Call& into, Call call) noexcept {
+  const std::optional<test::AllocationGuard>& g = thread_guard();
+  if (!g) return call();
+  const std::size_t heap = g->calls();
+  const std::size_t locks = g->lock_calls();
+  const dds_return_t r = call();
+  ++into.calls;
+  into.heap += g->calls() - heap;
+  into.locks += g->lock_calls() - locks;
+  return r;
+}
+
+// ---- the run every design makes
+
+struct Setup {
+  explicit Setup(const Options& o)
+      : law(control::CompensationConfig{}),
+        model({fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
+               fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
+              "omega"),
+        rig(io::load_plant("")),
+        ticks(static_cast<std::uint64_t>(std::llround(o.seconds * 1e9 / static_cast<double>(kPeriodNs)))) {
+    law.check(model);
+  }
+
+  /// What the plant node, without a scenario, serves: our description with its plant's.
+  [[nodiscard]] dds::RunInfo info(std::uint32_t index, const std::string& name) const {
+    dds::RunInfo d;
+    d.run_index = index;
+    d.run_count = index + 1;  // the plant node serves this one run and ends
+    d.scenario_name = "bench_dds";
+    d.run_name = name;
+    d.parameter_hash = dds::parameter_hash(rig.params, rig.drift, rig.noise);
+    d.seed = 1;
+    d.period_ns = kPeriodNs;
+    d.substep_s = rig.params.substep_s;
+    d.ticks = ticks;
+    d.initial_position_m = reference.at(0.0);
+    d.timing = io::LinkTiming::kRealtime;
+    return d;
+  }
+
+  [[nodiscard]] rt::RuntimeConfig runtime() const {
+    rt::RuntimeConfig c;
+    c.loop.mode = rt::Mode::kRealtime;
+    c.loop.ticks = ticks;
+    c.loop.period_ns = kPeriodNs;
+    c.threads = rt::ThreadPlacement::two_core();
+    return c;
+  }
+
+  control::CompensationLaw law;
+  fuzzy::RuleBase model;
+  control::Reference reference;
+  io::PlantConfig rig;
+  std::uint64_t ticks;
+};
+
+/// `ehlc plant-node --timing realtime` without a scenario, for one run, its round trips to a file.
+Child start_plant(const Options& o, const Setup& s, const std::string& name) {
+  char y0[32];
+  std::snprintf(y0, sizeof y0, "%.17g", s.reference.at(0.0));
+  return {{o.ehlc, "plant-node", "--timing", "realtime", "--domain", std::to_string(o.domain), "--period-us",
+           std::to_string(kPeriodNs / 1000), "--initial-position-m", y0, "--latency-out",
+           (o.dir / (name + "-round-trip.json")).string(), "--max-seconds", std::to_string(std::lround(o.seconds + 40)),
+           "--peer-timeout", "20"},
+          {},
+          o.dir / (name + "-plant.txt")};
+}
+
+double json_number(const std::string& j, const char* key) {
+  const std::size_t at = j.find(std::string("\"") + key + "\":");
+  return at == std::string::npos ? -1.0 : std::strtod(j.c_str() + at + std::strlen(key) + 3, nullptr);
+}
+
+/// The plant node's round-trip histogram, once it has ended.
+Quantiles read_round_trip(const Options& o, const std::string& name) {
+  const std::string j = read_text(o.dir / (name + "-round-trip.json"));
+  const double count = json_number(j, "count");
+  if (count <= 0) return {};
+  return {json_number(j, "p50_ns") / 1e3, json_number(j, "p99_ns") / 1e3,    json_number(j, "p999_ns") / 1e3,
+          json_number(j, "max_ns") / 1e3, static_cast<std::uint64_t>(count), true};
+}
+
+/// What one design measured.
+struct Design {
+  std::string name;
+  std::string what;
+  double phase_us = 0;  ///< the tick's offset after the state's expected arrival (0: triggered)
+  Quantiles round_trip, added, compute;
+  double heap = -1, locks = -1, voluntary = -1, involuntary = -1;  ///< per tick
+  std::uint64_t ticks = 0, sensor_misses = 0, overruns = 0, errors = 0;
+  std::optional<DdsCalls> calls;  ///< the thread's own DDS calls (the reference designs)
+  std::vector<std::string> notes;
+  bool ok = false;
+};
+
+void take_counts(Design& d, const CountingSetpoints& sp) {
+  d.heap = sp.per_tick(&ThreadCounts::heap);
+  d.locks = sp.per_tick(&ThreadCounts::locks);
+  d.voluntary = sp.per_tick(&ThreadCounts::voluntary);
+  d.involuntary = sp.per_tick(&ThreadCounts::involuntary);
+}
+
+/// The plant node ends its run on the controller's stop event; then its round trips are written.
+void finish_plant(const Options& o, Child& plant, Design& d) {
+  const std::optional<int> status = plant.wait_for(std::chrono::seconds(10));
+  if (!status) d.notes.push_back("the plant node did not end within 10 s of the run");
+  if (status && *status != 0) d.notes.push_back("the plant node exited with status " + std::to_string(*status));
+  d.round_trip = read_round_trip(o, d.name);
+  d.ok = d.round_trip.ok;
+  if (!d.ok)
+    d.notes.push_back("no round trips from the plant node (see " + (o.dir / (d.name + "-plant.txt")).string() + ")");
+}
+
+// ---- (a) the default: the real controller
+
+Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, const std::string& name) {
+  Design d;
+  d.name = name;
+  d.what = "DDS I/O thread on CPU 0 <-> PlantLink's rings <-> fast thread on CPU 1 (dds::Controller)";
+  dds::NodeOptions no;
+  no.domain = static_cast<dds_domainid_t>(o.domain);
+  no.axis = kAxis;
+  no.timing = io::LinkTiming::kRealtime;
+  d.phase_us = static_cast<double>(no.phase_offset_ns) / 1e3;
+  Child plant = start_plant(o, s, name);
+  dds::StopFlag stop;
+  dds::Controller controller(no, stop);
+  CountingSetpoints setpoints(s.reference, s.ticks);
+  std::ostringstream out;
+  const io::CompensationResult r = controller.run(s.info(index, name), s.law, s.model, s.runtime(), setpoints, {}, out);
+  finish_plant(o, plant, d);
+  const dds::LinkReport& link = controller.last_report();
+  d.added = of(link.pump.added_latency);
+  d.compute = of(r.stats.compute);
+  d.ticks = r.stats.ticks;
+  d.sensor_misses = r.stats.sensor_misses;
+  d.overruns = r.stats.overruns;
+  take_counts(d, setpoints);
+  const Quantiles phase = of(link.pump.phase);
+  d.notes.push_back("I/O thread: handoff (ring -> dds_write) " + text(of(link.pump.handoff)));
+  d.notes.push_back("phase (state taken -> the tick that read it) " + text(phase));
+  if (phase.ok && std::abs(phase.p50 - d.phase_us) > 100.0) {
+    char b[240];
+    std::snprintf(b, sizeof b,
+                  "the ticks read the states %.0f us after they were taken (median), where the offset asks %.0f us: "
+                  "tick 0 was phased on the third state the I/O thread took, which may have queued with others "
+                  "before it started",
+                  phase.p50, d.phase_us);
+    d.notes.emplace_back(b);
+  }
+  for (const std::string& n : r.realtime.not_applied) d.notes.push_back("NOT applied: " + n);
+  if (!out.str().empty()) d.notes.push_back(out.str());
+  return d;
+}
+
+// ---- the reference designs' endpoints and handshake
+
+std::unique_ptr<dds::Qos> qos_of(const char* topic) {
+  auto q = std::make_unique<dds::Qos>();
+  dds::topic_qos(topic, *q);
+  return q;
+}
+
+struct Endpoints {
+  explicit Endpoints(const Options& o)
+      : participant(dds::make_node_participant(static_cast<dds_domainid_t>(o.domain))),
+        topics(participant.get()),
+        run_out(dds::make_writer<ehlc_RunDescription>(topics, topics.run, "ehlc_run")),
+        run_in(dds_create_reader(participant.get(), topics.run.get(), qos_of("ehlc_run")->get(), nullptr),
+               "dds_create_reader(topic 'ehlc_run')"),
+        states(participant.get(), topics.state, *qos_of("ehlc_actuator_state"), "ehlc_actuator_state"),
+        commands(dds::make_writer<ehlc_ActuatorCommand>(topics, topics.command, "ehlc_actuator_command")),
+        events(topics, kAxis, ehlc_ROLE_CONTROLLER),
+        waitset(dds_create_waitset(participant.get()), "dds_create_waitset(bench)"),
+        state_ready(dds_create_readcondition(states.entity().get(), DDS_ANY_STATE),
+                    "dds_create_readcondition(topic 'ehlc_actuator_state')") {
+    (void)dds::check(dds_waitset_attach(waitset.get(), state_ready.get(), 0), "dds_waitset_attach(bench)");
+  }
+
+  /// Our description out, the plant's in and compared, its endpoints matched: as the controller does.
+  void handshake(const dds::RunInfo& d) {
+    dds::write_run(run_out, kAxis, d);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    std::optional<dds::ReceivedRun> plant;
+    while (!plant) {
+      plant = dds::take_run(run_in.get(), kAxis, ehlc_ROLE_PLANT);
+      if (plant && plant->info.run_index != d.run_index) plant.reset();
+      if (!plant && std::chrono::steady_clock::now() > until) throw std::runtime_error("no plant node answered");
+      if (!plant) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    const std::vector<std::string> diff = dds::differences(d, plant->info);
+    if (!diff.empty()) throw std::runtime_error("the plant node's description differs: " + diff.front());
+    dds::wait_matched({commands.entity().get()}, {states.entity().get()}, plant->writer_participant,
+                      std::chrono::seconds(20), "bench");
+  }
+
+  /// When the third of three states was taken, each alone as it arrived. What queued before
+  /// (the plant node starts publishing as soon as it has matched, which may be before we have)
+  /// is dropped first: taken together, their take time says nothing of when they arrived.
+  std::int64_t third_arrival_ns() {
+    while (states.take()) {
+    }
+    std::uint64_t arrived = 0;
+    std::int64_t at = 0;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (arrived < 3) {
+      if (std::chrono::steady_clock::now() > until) throw std::runtime_error("no state from the plant node");
+      dds_attach_t triggered[1];
+      (void)dds::check(dds_waitset_wait(waitset.get(), triggered, 1, DDS_MSECS(100)), "dds_waitset_wait(bench)");
+      const std::int64_t woke = rt::now_ns();
+      int n = 0;
+      while (states.take()) ++n;
+      if (n == 1) {
+        ++arrived;
+        at = woke;
+      }
+    }
+    return at;
+  }
+
+  /// Tells the plant node the run is over.
+  void stop(std::uint32_t index) { events.write(ehlc_EVENT_STOP, index, "bench run done"); }
+
+  dds::Participant participant;
+  dds::Topics topics;
+  dds::Writer<ehlc_RunDescription> run_out;
+  dds::Entity run_in;
+  dds::Reader<ehlc_ActuatorState> states;
+  dds::Writer<ehlc_ActuatorCommand> commands;
+  dds::EventWriter events;
+  dds::Entity waitset;
+  dds::Entity state_ready;
+};
+
+/// The newest state of our axis newer than `last` that the reader holds, taken with the C API
+/// (no wrapper, no error text built): false when none. `errors` counts failed calls.
+bool take_newest(dds_entity_t reader, control::SensorFrame& last, bool& have, DdsCalls& calls,
+                 std::uint64_t& errors) noexcept {
+  bool fresh = false;
+  for (int i = 0; i < 64; ++i) {  // bounded: the reader keeps 16
+    ehlc_ActuatorState s{};
+    void* samples[1] = {&s};
+    dds_sample_info_t info;
+    const dds_return_t n = counted(calls.take, [&] { return dds_take(reader, samples, &info, 1, 1); });
+    if (n < 0) ++errors;
+    if (n <= 0) break;
+    if (!info.valid_data || s.actuator_id != kAxis || (have && s.sequence_number <= last.sequence)) continue;
+    last = dds::to_frame(s);
+    have = true;
+    fresh = true;
+  }
+  return fresh;
+}
+
+/// Writes the command answering `sequence` with the C API; false when the call failed.
+bool write_command(dds_entity_t writer, std::uint64_t sequence, const control::Command& c, DdsCalls& calls) noexcept {
+  const ehlc_ActuatorCommand cmd = dds::to_command(kAxis, sequence, rt::now_ns(), c);
+  return counted(calls.write, [&] { return dds_write(writer, &cmd); }) >= 0;
+}
+
+// ---- (b) the fast thread calls DDS itself
+
+class FastThreadDds final : public rt::PlantIo {
+ public:
+  FastThreadDds(dds_entity_t reader, dds_entity_t writer) noexcept : reader_(reader), writer_(writer) {}
+
+  bool read_from_rt(std::uint64_t, control::SensorFrame& out) noexcept override {
+    read_ns_ = rt::now_ns();
+    const bool fresh = take_newest(reader_, last_, have_, calls_, errors_);
+    if (fresh) out = last_;
+    return fresh;
+  }
+  void write_from_rt(std::uint64_t, const control::Command& command) noexcept override {
+    added_.record(rt::now_ns() - read_ns_);
+    if (!write_command(writer_, have_ ? last_.sequence : 0, command, calls_)) ++errors_;
+  }
+
+  [[nodiscard]] const rt::LatencyHistogram& added() const noexcept { return added_; }
+  [[nodiscard]] std::uint64_t errors() const noexcept { return errors_; }
+  [[nodiscard]] const DdsCalls& calls() const noexcept { return calls_; }
+
+ private:
+  dds_entity_t reader_;
+  dds_entity_t writer_;
+  control::SensorFrame last_{};
+  bool have_ = false;
+  std::int64_t read_ns_ = 0;
+  std::uint64_t errors_ = 0;
+  DdsCalls calls_;
+  rt::LatencyHistogram added_;
+};
+
+Design run_fast_thread_dds(const Options& o, const Setup& s, std::uint32_t index, const std::string& name) {
+  Design d;
+  d.name = name;
+  d.what = "the fast thread on CPU 1 calls dds_take and dds_write itself (rt::run, tick 0 phased after a state)";
+  d.phase_us = static_cast<double>(dds::NodeOptions{}.phase_offset_ns) / 1e3;
+  Child plant = start_plant(o, s, name);
+  Endpoints ep(o);
+  const dds::RunInfo info = s.info(index, name);
+  ep.handshake(info);
+  rt::RuntimeConfig c = s.runtime();
+  std::int64_t start = ep.third_arrival_ns() + dds::NodeOptions{}.phase_offset_ns;
+  while (start < rt::now_ns() + c.loop.period_ns) start += c.loop.period_ns;  // a tick 0 still to come
+  c.loop.start_ns = start;
+  auto io = std::make_unique<FastThreadDds>(ep.states.entity().get(), ep.commands.entity().get());
+  CountingSetpoints setpoints(s.reference, s.ticks);
+  const io::CompensationResult r = rt::run(*io, setpoints, s.law, s.model, c);
+  ep.stop(index);
+  finish_plant(o, plant, d);
+  d.added = of(io->added());
+  d.compute = of(r.stats.compute);
+  d.ticks = r.stats.ticks;
+  d.sensor_misses = r.stats.sensor_misses;
+  d.overruns = r.stats.overruns;
+  d.errors = io->errors();
+  d.calls = io->calls();
+  take_counts(d, setpoints);
+  for (const std::string& n : r.realtime.not_applied) d.notes.push_back("NOT applied: " + n);
+  return d;
+}
+
+// ---- (c) a tick per state sample, triggered through a waitset
+
+/// The state the waitset loop took, to the tick; the tick's command, back to the loop.
+class TriggeredPlant final : public rt::PlantIo {
+ public:
+  bool read_from_rt(std::uint64_t, control::SensorFrame& out) noexcept override {
+    out = frame;
+    return true;
+  }
+  void write_from_rt(std::uint64_t, const control::Command& c) noexcept override { command = c; }
+  control::SensorFrame frame{};
+  control::Command command{};
+};
+
+struct WaitsetLoop {
+  rt::LatencyHistogram added;
+  rt::LatencyHistogram compute;
+  rt::LoopStats stats;
+  std::uint64_t ticks = 0;
+  std::uint64_t errors = 0;
+  DdsCalls calls;
+  rt::RealtimeReport realtime;
+};
+
+void waitset_loop(Endpoints& ep, const Setup& s, CountingSetpoints& setpoints, WaitsetLoop& w) {
+  w.realtime = rt::apply_realtime_to_this_thread(rt::ThreadPlacement::two_core().fast, "waitset thread");
+  TriggeredPlant plant;
+  rt::detail::FastTick<control::CompensationLaw> tick(s.law, plant, setpoints);
+  const dds_entity_t reader = ep.states.entity().get();
+  const dds_entity_t writer = ep.commands.entity().get();
+  control::SensorFrame last{};
+  bool have = false;
+  // The run's length in plant periods from the first state on: states taken together (the loop
+  // was late) are one tick, so the ticks alone could outlast the plant node's run.
+  const std::int64_t length = static_cast<std::int64_t>(s.ticks) * kPeriodNs;
+  std::int64_t end = rt::now_ns() + length + 5'000'000'000;  // until the first state
+  while (w.ticks < s.ticks && rt::now_ns() < end) {
+    dds_attach_t triggered[1];
+    const dds_entity_t waitset = ep.waitset.get();
+    if (counted(w.calls.wait, [&] { return dds_waitset_wait(waitset, triggered, 1, DDS_MSECS(100)); }) < 0) ++w.errors;
+    const std::int64_t woke = rt::now_ns();
+    if (!take_newest(reader, last, have, w.calls, w.errors)) continue;
+    if (w.ticks == 0) end = woke + length;
+    plant.frame = last;
+    tick.read_from_rt(w.ticks, w.stats);
+    (void)tick.write_from_rt(tick.feedforward_from_rt(s.model), 0);
+    w.added.record(rt::now_ns() - woke);
+    if (!write_command(writer, last.sequence, plant.command, w.calls)) ++w.errors;
+    w.compute.record(rt::now_ns() - woke);
+    ++w.ticks;
+  }
+}
+
+Design run_waitset(const Options& o, const Setup& s, std::uint32_t index, const std::string& name) {
+  Design d;
+  d.name = name;
+  d.what = "a loop on CPU 1 (SCHED_FIFO 80) blocks in dds_waitset_wait, one tick per state sample";
+  d.phase_us = 0;
+  Child plant = start_plant(o, s, name);
+  Endpoints ep(o);
+  ep.handshake(s.info(index, name));
+  CountingSetpoints setpoints(s.reference, s.ticks);
+  auto w = std::make_unique<WaitsetLoop>();
+  std::exception_ptr failure;
+  std::thread loop([&] {
+    try {
+      waitset_loop(ep, s, setpoints, *w);
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  });
+  loop.join();
+  if (failure) std::rethrow_exception(failure);
+  ep.stop(index);
+  finish_plant(o, plant, d);
+  d.added = of(w->added);
+  d.compute = of(w->compute);
+  d.ticks = w->ticks;
+  d.errors = w->errors;
+  d.calls = w->calls;
+  take_counts(d, setpoints);
+  for (const std::string& n : w->realtime.not_applied) d.notes.push_back("NOT applied: " + n);
+  return d;
+}
+
+// ---- the report
+
+template <typename Run>
+Design measure(const char* label, Run run) {
+  std::printf("run       %s ...\n", label);
+  std::fflush(stdout);
+  try {
+    return run();
+  } catch (const std::exception& e) {
+    Design d;
+    d.name = label;
+    d.notes.emplace_back(std::string("FAILED: ") + e.what());
+    return d;
+  }
+}
+
+void print_design(const Design& d) {
+  std::printf("\n%s: %s\n", d.name.c_str(), d.what.c_str());
+  std::printf("  round trip (plant node)  %s\n", text(d.round_trip).c_str());
+  std::printf("  added latency            %s\n", text(d.added).c_str());
+  std::printf("  tick compute             %s\n", text(d.compute).c_str());
+  std::printf(
+      "  per tick on the thread   %.3f heap calls, %.3f mutex locks, %.3f voluntary + %.3f involuntary "
+      "context switches\n",
+      d.heap, d.locks, d.voluntary, d.involuntary);
+  if (d.calls && d.ticks > 0) {
+    const auto per = [&](const char* what, const DdsCalls::Call& c) {
+      const auto t = static_cast<double>(d.ticks);
+      std::printf(" %s %.2f calls, %.3f heap calls, %.2f locks;", what, static_cast<double>(c.calls) / t,
+                  static_cast<double>(c.heap) / t, static_cast<double>(c.locks) / t);
+    };
+    std::printf("  of which in DDS per tick");
+    if (d.calls->wait.calls > 0) per("dds_waitset_wait", d.calls->wait);
+    per("dds_take", d.calls->take);
+    per("dds_write", d.calls->write);
+    std::printf("\n");
+  }
+  std::printf("  ticks %llu, sensor misses %llu, overruns %llu, DDS call failures %llu\n",
+              static_cast<unsigned long long>(d.ticks), static_cast<unsigned long long>(d.sensor_misses),
+              static_cast<unsigned long long>(d.overruns), static_cast<unsigned long long>(d.errors));
+  for (const std::string& n : d.notes) std::printf("  note: %s\n", n.c_str());
+}
+
+void print_ddsperf(const char* label, const Ddsperf& p) {
+  std::printf("\nddsperf %s: ping 1000Hz / pong, loopback configuration\n", label);
+  if (p.rtt.ok) {
+    std::printf("  round trip               %s\n", text(p.rtt).c_str());
+    std::printf("  per second               p99 median %.1f us, worst %.1f us over %zu seconds; %lu pings timed out\n",
+                p.median_second_p99, p.worst_second_p99, p.seconds.size(), p.timeouts);
+  }
+  if (!p.note.empty()) std::printf("  note: %s\n", p.note.c_str());
+}
+
+void print_side_by_side(const Ddsperf& quiet, const Ddsperf& loaded, const std::vector<const Design*>& designs) {
+  std::printf("\nside by side: round trip and latencies in us; per tick on the fast (control) thread\n");
+  std::printf("  %-24s %8s %8s %8s %9s %9s %9s %7s %7s %6s %6s\n", "", "rtt p50", "p99", "p99.9", "max", "added p99",
+              "tick p99", "heap", "locks", "vcsw", "ivcsw");
+  const auto row = [](const char* name, const Quantiles& q) {
+    std::printf("  %-24s %8.1f %8.1f %8.1f %9.1f", name, q.p50, q.p99, q.p999, q.max);
+  };
+  if (quiet.rtt.ok) {
+    row("ddsperf alone", quiet.rtt);
+    std::printf("\n");
+  }
+  if (loaded.rtt.ok) {
+    row("ddsperf beside io_thread", loaded.rtt);
+    std::printf("\n");
+  }
+  for (const Design* d : designs) {
+    if (!d->ok) continue;
+    row(d->name.c_str(), d->round_trip);
+    std::printf(" %9.1f %9.1f %7.3f %7.3f %6.3f %6.3f\n", d->added.p99, d->compute.p99, d->heap, d->locks, d->voluntary,
+                d->involuntary);
+  }
+}
+
+const char* holds(bool ok) { return ok ? "holds" : "does NOT hold"; }
+
+void print_targets(const std::vector<const Design*>& designs, const Ddsperf& quiet) {
+  std::printf("\ntargets\n");
+  for (const Design* d : designs) {
+    if (!d->added.ok) continue;
+    std::printf("  %-16s added latency p99 %.1f us <= %.0f us: %s\n", d->name.c_str(), d->added.p99, kTargetAddedUs,
+                holds(d->added.p99 <= kTargetAddedUs));
+  }
+  if (!quiet.rtt.ok) return;
+  for (const Design* d : designs) {
+    if (!d->round_trip.ok) continue;
+    const double bound = quiet.rtt.p99 + d->phase_us + kTargetSlackUs;
+    std::printf("  %-16s round trip p99 %.1f us <= ddsperf p99 %.1f + phase %.0f + %.0f = %.1f us: %s\n",
+                d->name.c_str(), d->round_trip.p99, quiet.rtt.p99, d->phase_us, kTargetSlackUs, bound,
+                holds(d->round_trip.p99 <= bound));
+  }
+}
+
+bool parse(int argc, char** argv, Options& o) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool value = i + 1 < argc;
+    if (a == "--seconds" && value) {
+      o.seconds = std::atof(argv[++i]);
+    } else if (a == "--domain" && value) {
+      o.domain = std::atoi(argv[++i]);
+    } else if (a == "--ehlc" && value) {
+      o.ehlc = argv[++i];
+    } else if (a == "--keep") {
+      o.keep = true;
+    } else {
+      return false;
+    }
+  }
+  return o.seconds >= 1.0 && o.seconds <= 60.0 && o.domain >= 0 && o.domain <= 230;
+}
+
+int bench(const Options& o) {
+  utsname u{};
+  (void)uname(&u);
+  std::printf("ehlc_bench_dds: %.0f s per measurement, domain %d (ddsperf %d), %u CPUs, %s %s %s\n", o.seconds,
+              o.domain, o.domain + 1, std::thread::hardware_concurrency(), u.sysname, u.release, u.version);
+  std::printf("peers' output in %s\n", o.dir.c_str());
+  const Setup s(o);
+
+  std::printf("run       ddsperf alone ...\n");
+  std::fflush(stdout);
+  const auto no_ddsperf = [](const std::exception& e) {
+    Ddsperf r;
+    r.note = std::string(e.what()) + " (ddsperf is in cyclonedds-tools; ./setup.sh installs it)";
+    return r;
+  };
+  Ddsperf quiet;
+  try {
+    quiet = DdsperfPair(o, o.domain + 1, o.seconds, "ddsperf-alone").finish();
+  } catch (const std::exception& e) {
+    quiet = no_ddsperf(e);
+  }
+  const Design a = measure("io_thread", [&] { return run_io_thread(o, s, 0, "io_thread"); });
+  const Design b = measure("fast_thread_dds", [&] { return run_fast_thread_dds(o, s, 1, "fast_thread_dds"); });
+  const Design c = measure("waitset", [&] { return run_waitset(o, s, 2, "waitset"); });
+  std::printf("run       io_thread again, ddsperf beside it ...\n");
+  std::fflush(stdout);
+  Ddsperf loaded;
+  Design a2;
+  {
+    std::unique_ptr<DdsperfPair> beside;
+    try {
+      beside = std::make_unique<DdsperfPair>(o, o.domain + 1, o.seconds + 2, "ddsperf-beside");
+    } catch (const std::exception& e) {
+      loaded = no_ddsperf(e);
+    }
+    a2 = measure("io_thread_beside_ddsperf", [&] { return run_io_thread(o, s, 3, "io_thread_beside_ddsperf"); });
+    if (beside) loaded = beside->finish();
+  }
+
+  print_ddsperf("alone", quiet);
+  print_design(a);
+  print_design(b);
+  print_design(c);
+  print_ddsperf("beside io_thread_beside_ddsperf", loaded);
+  print_design(a2);
+  print_side_by_side(quiet, loaded, {&a, &b, &c, &a2});
+  print_targets({&a, &b, &c}, quiet);
+  if (a.round_trip.ok && quiet.rtt.ok) {
+    std::printf("  io_thread's round trip p99 is %.2f x ddsperf's\n", a.round_trip.p99 / quiet.rtt.p99);
+  }
+  std::printf("\n");
+
+  const bool all = a.ok && b.ok && c.ok;
+  if (quiet.rtt.ok) std::printf("figure dds_ddsperf_rtt_p99 %.1f us\n", quiet.rtt.p99);
+  if (a.ok) std::printf("figure dds_roundtrip_p99_io_thread %.1f us\n", a.round_trip.p99);
+  if (b.ok) std::printf("figure dds_roundtrip_p99_fast_thread_dds %.1f us\n", b.round_trip.p99);
+  if (c.ok) std::printf("figure dds_roundtrip_p99_waitset %.1f us\n", c.round_trip.p99);
+  if (a.added.ok) std::printf("figure dds_added_latency_p99 %.1f us\n", a.added.p99);
+  if (a.ok && quiet.rtt.ok)
+    std::printf("figure dds_roundtrip_over_ddsperf_p99 %.2f x\n", a.round_trip.p99 / quiet.rtt.p99);
+  for (const Design* d : {&a, &b, &c}) {
+    if (!d->ok || d->heap < 0) continue;
+    std::printf("figure dds_fast_thread_heap_calls_per_tick_%s %.3f calls\n", d->name.c_str(), d->heap);
+    std::printf("figure dds_fast_thread_locks_per_tick_%s %.3f locks\n", d->name.c_str(), d->locks);
+  }
+  return all && quiet.rtt.ok ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  if (!parse(argc, argv, o)) {
+    std::fprintf(stderr, "usage: %s [--seconds S (1-60)] [--domain D (0-230)] [--ehlc PATH] [--keep]\n", argv[0]);
+    return 2;
+  }
+  if (!test::AllocationGuard::available()) {
+    std::fprintf(stderr, "%s: the heap and lock counts need a build without sanitizers\n", argv[0]);
+    return 2;
+  }
+  // Before any thread starts. Our participants (and the plant nodes) on the compiled-in loopback
+  // default; a discovery tag of this run's, so that nothing else on the host joins in.
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): no other thread exists yet
+  (void)unsetenv("CYCLONEDDS_URI");
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): no other thread exists yet
+  (void)setenv("EHLC_DDS_TAG", ("ehlc-bench-dds-" + std::to_string(getpid())).c_str(), 1);
+  char dir[] = "/tmp/ehlc_bench_dds.XXXXXX";
+  if (mkdtemp(dir) == nullptr) {
+    std::perror("mkdtemp");
+    return 1;
+  }
+  o.dir = dir;
+  int status = 1;
+  try {
+    status = bench(o);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ehlc_bench_dds: %s\n", e.what());
+  }
+  if (!o.keep && status == 0) {
+    std::error_code ignored;
+    std::filesystem::remove_all(o.dir, ignored);
+  }
+  return status;
+}
