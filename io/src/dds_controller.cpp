@@ -265,14 +265,19 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
 
   if (o.timing == LinkTiming::kRealtime) {
     const auto until = std::chrono::steady_clock::now() + o.peer_timeout;
-    // Phase on a state taken as it arrived (the first ones may have waited for the I/O
-    // thread): the third.
-    while (pump.states_taken() < 3) {
+    // Phase on a state taken as it arrived: the first ones may have queued while the
+    // handshake ended and been taken together. Let the queue drain, then take the arrival of
+    // the next state alone.
+    const auto no_state = [&] {
       if (link.stopped() || std::chrono::steady_clock::now() > until) {
         throw std::runtime_error("run '" + d.run_name + "': no state from the plant before tick 0");
       }
-      std::this_thread::sleep_for(std::chrono::microseconds(100));
-    }
+      std::this_thread::sleep_for(std::chrono::microseconds(50));
+    };
+    while (pump.states_taken() == 0) no_state();
+    std::this_thread::sleep_for(std::chrono::nanoseconds(3 * c.loop.period_ns));
+    const std::uint64_t drained = pump.states_taken();
+    while (pump.states_taken() == drained) no_state();
     std::int64_t start = pump.last_state_ns() + o.phase_offset_ns;
     while (start < rt::now_ns() + c.loop.period_ns) start += c.loop.period_ns;  // a tick 0 still to come
     c.loop.start_ns = start;

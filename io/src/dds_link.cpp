@@ -335,7 +335,8 @@ void ControllerTransport::wait_until(std::int64_t until_ns) {
   const std::int64_t span = until_ns - rt::now_ns();
   if (span <= 0) return;
   dds_attach_t triggered[1];
-  (void)check(dds_waitset_wait(waitset_.get(), triggered, 1, span), "dds_waitset_wait(controller I/O)");
+  const dds_return_t rc = dds_waitset_wait(waitset_.get(), triggered, 1, span);
+  if (rc < 0) throw DdsError("dds_waitset_wait(controller I/O)", rc);  // the text only on failure
 }
 
 void ControllerTransport::take_states(const std::function<void(const control::SensorFrame&)>& on) {

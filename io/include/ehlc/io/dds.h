@@ -115,7 +115,11 @@ class Writer {
         writer_(dds_create_writer(participant, topic.get(), qos.get(), nullptr),
                 "dds_create_writer(topic '" + name_ + "')") {}
 
-  void write(const T& sample) { (void)check(dds_write(writer_.get(), &sample), "dds_write(topic '" + name_ + "')"); }
+  /// The error text is built only on failure: the I/O thread writes every period.
+  void write(const T& sample) {
+    const dds_return_t rc = dds_write(writer_.get(), &sample);
+    if (rc < 0) throw DdsError("dds_write(topic '" + name_ + "')", rc);
+  }
   /// Readers matched so far.
   [[nodiscard]] std::uint32_t readers() const { return matched(writer_, true, "writer of topic '" + name_ + "'"); }
   [[nodiscard]] const Entity& entity() const noexcept { return writer_; }
@@ -160,7 +164,8 @@ class Reader {
       T sample{};
       void* samples[1] = {&sample};
       dds_sample_info_t info;
-      const dds_return_t n = check(dds_take(reader_.get(), samples, &info, 1, 1), "dds_take(topic '" + name_ + "')");
+      const dds_return_t n = dds_take(reader_.get(), samples, &info, 1, 1);
+      if (n < 0) throw DdsError("dds_take(topic '" + name_ + "')", n);
       if (n == 0) return std::nullopt;
       if (info.valid_data) return sample;  // else a disposal or unregistration: skip it
     }
