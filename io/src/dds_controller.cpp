@@ -126,6 +126,19 @@ std::uint32_t telemetry_every(const NodeOptions& o, std::int64_t period_ns) {
   return per_ms > 1 ? static_cast<std::uint32_t>(per_ms) : 1U;
 }
 
+// The runtime's mode against a plant of `timing`: a real-time plant needs the paced loop, a
+// stepped one a loop that may wait for each state.
+rt::Mode mode_for(LinkTiming timing, rt::Mode mode, const std::string& run) {
+  if (timing == LinkTiming::kRealtime) {
+    if (mode == rt::Mode::kLegacy || mode == rt::Mode::kSingleThread) {
+      throw std::runtime_error("run '" + run + "': the " + std::string(rt::mode_name(mode)) +
+                               " runtime is not paced; against a real-time plant use --timing stepped");
+    }
+    return rt::Mode::kRealtime;
+  }
+  return mode == rt::Mode::kRealtime ? rt::Mode::kLockstep : mode;
+}
+
 std::string join(const std::vector<std::string>& parts) {
   std::string s;
   for (const std::string& p : parts) s += (s.empty() ? "" : "; ") + p;
@@ -198,6 +211,87 @@ struct Controller::Impl {
     }
   }
 
+  // Our description, the plant's (refused on a mismatch), the plant's endpoints matched.
+  void handshake(const RunInfo& d) {
+    transport.discard_states();
+    write_run(run_writer, options.axis, d);
+    const ReceivedRun plant = await_plant(d.run_index);
+    const std::vector<std::string> diff = differences(d, plant.info);
+    if (!diff.empty()) {
+      const std::string text = "run '" + d.run_name + "' refused: the plant's description differs: " + join(diff);
+      events.write(ehlc_EVENT_WARNING, d.run_index, text);
+      throw std::runtime_error(text);
+    }
+    wait_matched({transport.command_writer()}, {transport.state_reader()}, plant.writer_participant,
+                 options.peer_timeout, "axis " + std::to_string(options.axis));
+  }
+
+  // Tick 0's time: a state taken as it arrived, plus the phase offset. The first states may
+  // have queued while the handshake ended and been taken together: let the queue drain, then
+  // take the arrival of the next state alone.
+  std::int64_t phase(const PlantLink& link, const IoPump& pump, std::int64_t period_ns, const std::string& run) const {
+    const auto until = std::chrono::steady_clock::now() + options.peer_timeout;
+    const auto no_state = [&] {
+      if (link.stopped() || std::chrono::steady_clock::now() > until) {
+        throw std::runtime_error("run '" + run + "': no state from the plant before tick 0");
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(50));
+    };
+    while (pump.states_taken() == 0) no_state();
+    std::this_thread::sleep_for(std::chrono::nanoseconds(3 * period_ns));
+    const std::uint64_t drained = pump.states_taken();
+    while (pump.states_taken() == drained) no_state();
+    std::int64_t start = pump.last_state_ns() + options.phase_offset_ns;
+    while (start < rt::now_ns() + period_ns) start += period_ns;  // a tick 0 still to come
+    return start;
+  }
+
+  // What the runtime hands on: records to `sink` and, decimated, to the telemetry topic; loop
+  // statistics; each snapshot's rule-base information (on the learner thread).
+  rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> observers(
+      const rt::RecordSink<control::CompensationSample>& sink, double period_s, std::uint32_t every) {
+    rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> obs;
+    const std::uint16_t axis = options.axis;
+    obs.records = [this, sink, period_s, every, axis](const CompensationRecord& r) {
+      if (sink) sink(r);
+      if (r.tick % every == 0) {
+        telemetry.write(to_telemetry(axis, r, period_s));
+        ++report.telemetry_written;
+      }
+    };
+    obs.stats = [this, period_s, axis](const rt::IntervalStats& s) {
+      statistics.write(to_statistics(axis, s, period_s));
+    };
+    previous_null.clear();
+    previous_value.clear();
+    obs.snapshots = [this, axis](const rt::SnapshotInfo& info, const fuzzy::RuleBase& rb) {
+      ehlc_RuleBaseInfo r{};
+      r.actuator_id = axis;
+      r.version = info.version;
+      r.activation_tick = info.activation_tick;
+      r.cells = static_cast<std::uint32_t>(rb.cell_count());
+      r.null_rules = static_cast<std::uint32_t>(rb.null_count());
+      r.rules_changed = rules_changed(rb);
+      rule_base.write(r);
+    };
+    return obs;
+  }
+
+  // Rules that changed (null or not, or their conclusion) since the last snapshot.
+  std::uint32_t rules_changed(const fuzzy::RuleBase& rb) {
+    const auto rules = rb.rules();
+    std::uint32_t changed = 0;
+    previous_null.resize(rules.size(), 1);
+    previous_value.resize(rules.size(), 0.0);
+    for (std::size_t i = 0; i < rules.size(); ++i) {
+      const bool null = rules[i].is_null();
+      if (null != (previous_null[i] != 0) || (!null && rules[i].consequent != previous_value[i])) ++changed;
+      previous_null[i] = null ? 1 : 0;
+      previous_value[i] = rules[i].consequent;
+    }
+    return changed;
+  }
+
   NodeOptions options;
   StopFlag& stop;
   Participant participant;
@@ -211,6 +305,8 @@ struct Controller::Impl {
   EventWriter events;
   std::chrono::steady_clock::time_point started;
   LinkReport report;
+  std::vector<std::uint8_t> previous_null;  // the learner thread's: the last snapshot's null rules
+  std::vector<double> previous_value;
 };
 
 Controller::Controller(const NodeOptions& options, StopFlag& stop) : impl_(std::make_unique<Impl>(options, stop)) {}
@@ -227,28 +323,9 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   const NodeOptions& o = m.options;
   d.role = ehlc_ROLE_CONTROLLER;
   d.timing = o.timing;
-  if (o.timing == LinkTiming::kRealtime) {
-    if (c.loop.mode == rt::Mode::kLegacy || c.loop.mode == rt::Mode::kSingleThread) {
-      throw std::runtime_error("run '" + d.run_name + "': the " + std::string(rt::mode_name(c.loop.mode)) +
-                               " runtime is not paced; against a real-time plant use --timing stepped");
-    }
-    c.loop.mode = rt::Mode::kRealtime;
-  } else if (c.loop.mode == rt::Mode::kRealtime) {
-    c.loop.mode = rt::Mode::kLockstep;  // a stepped plant waits for each command: the loop must wait too
-  }
+  c.loop.mode = mode_for(o.timing, c.loop.mode, d.run_name);
 
-  // The handshake: our description, the plant's, the plant's endpoints matched.
-  m.transport.discard_states();
-  write_run(m.run_writer, o.axis, d);
-  const ReceivedRun plant = m.await_plant(d.run_index);
-  const std::vector<std::string> diff = differences(d, plant.info);
-  if (!diff.empty()) {
-    const std::string text = "run '" + d.run_name + "' refused: the plant's description differs: " + join(diff);
-    m.events.write(ehlc_EVENT_WARNING, d.run_index, text);
-    throw std::runtime_error(text);
-  }
-  wait_matched({m.transport.command_writer()}, {m.transport.state_reader()}, plant.writer_participant, o.peer_timeout,
-               "axis " + std::to_string(o.axis));
+  m.handshake(d);
 
   PlantLink link(o.timing);
   IoPump pump(link, m.transport, o.poll_ns);
@@ -263,60 +340,12 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
     }
   } joiner{done, watcher};
 
-  if (o.timing == LinkTiming::kRealtime) {
-    const auto until = std::chrono::steady_clock::now() + o.peer_timeout;
-    // Phase on a state taken as it arrived: the first ones may have queued while the
-    // handshake ended and been taken together. Let the queue drain, then take the arrival of
-    // the next state alone.
-    const auto no_state = [&] {
-      if (link.stopped() || std::chrono::steady_clock::now() > until) {
-        throw std::runtime_error("run '" + d.run_name + "': no state from the plant before tick 0");
-      }
-      std::this_thread::sleep_for(std::chrono::microseconds(50));
-    };
-    while (pump.states_taken() == 0) no_state();
-    std::this_thread::sleep_for(std::chrono::nanoseconds(3 * c.loop.period_ns));
-    const std::uint64_t drained = pump.states_taken();
-    while (pump.states_taken() == drained) no_state();
-    std::int64_t start = pump.last_state_ns() + o.phase_offset_ns;
-    while (start < rt::now_ns() + c.loop.period_ns) start += c.loop.period_ns;  // a tick 0 still to come
-    c.loop.start_ns = start;
-  }
+  if (o.timing == LinkTiming::kRealtime) c.loop.start_ns = m.phase(link, pump, c.loop.period_ns, d.run_name);
 
   const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
   const std::uint32_t every = telemetry_every(o, c.loop.period_ns);
   m.report = LinkReport{};
-  std::vector<std::uint8_t> previous_null;  // the learner thread's: rules null in the last snapshot
-  std::vector<double> previous_value;
-  rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> observers;
-  observers.records = [&](const CompensationRecord& r) {
-    if (sink) sink(r);
-    if (r.tick % every == 0) {
-      m.telemetry.write(to_telemetry(o.axis, r, period_s));
-      ++m.report.telemetry_written;
-    }
-  };
-  observers.stats = [&](const rt::IntervalStats& s) { m.statistics.write(to_statistics(o.axis, s, period_s)); };
-  observers.snapshots = [&](const rt::SnapshotInfo& info, const fuzzy::RuleBase& rb) {
-    ehlc_RuleBaseInfo r{};
-    r.actuator_id = o.axis;
-    r.version = info.version;
-    r.activation_tick = info.activation_tick;
-    r.cells = static_cast<std::uint32_t>(rb.cell_count());
-    r.null_rules = static_cast<std::uint32_t>(rb.null_count());
-    const auto rules = rb.rules();
-    std::uint32_t changed = 0;
-    previous_null.resize(rules.size(), 1);
-    previous_value.resize(rules.size(), 0.0);
-    for (std::size_t i = 0; i < rules.size(); ++i) {
-      const bool null = rules[i].is_null();
-      if (null != (previous_null[i] != 0) || (!null && rules[i].consequent != previous_value[i])) ++changed;
-      previous_null[i] = null ? 1 : 0;
-      previous_value[i] = rules[i].consequent;
-    }
-    r.rules_changed = changed;
-    m.rule_base.write(r);
-  };
+  const auto observers = m.observers(sink, period_s, every);
 
   m.events.write(ehlc_EVENT_START, d.run_index,
                  "run '" + d.run_name + "' starts: " + std::to_string(d.ticks) + " ticks of " +

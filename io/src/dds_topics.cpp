@@ -86,7 +86,12 @@ void apply(const TopicQos& q, Qos& qos) {
     qos.best_effort();
   }
   qos.keep_last(q.depth);
-  if (q.transient_local) qos.transient_local();
+  if (q.transient_local) {
+    qos.transient_local();
+    // A late joiner gets the durability service's history, keep-last 1 unless set: the same
+    // depth, so that it sees the last 32 events, not the last one.
+    qos.late_joiner_depth(q.depth);
+  }
 }
 
 DomainSnapshot discover(dds_domainid_t domain, std::chrono::milliseconds listen) {

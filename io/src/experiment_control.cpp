@@ -374,8 +374,17 @@ std::vector<const ControlRun*> selected_runs(const ControlPlan& plan, const Expe
         std::any_of(plan.runs.begin(), plan.runs.end(), [&](const ControlRun& r) { return r.spec.name == name; });
     if (!known) {
       std::string names;
-      for (const ControlRun& r : plan.runs) names += (names.empty() ? "" : ", ") + r.spec.name;
-      throw ConfigError(source + ": no run named '" + name + "' (the runs: " + names + ")");
+      for (const ControlRun& r : plan.runs) {
+        names += names.empty() ? "" : ", ";
+        names += r.spec.name;
+      }
+      std::string what = source;
+      what += ": no run named '";
+      what += name;
+      what += "' (the runs: ";
+      what += names;
+      what += ")";
+      throw ConfigError(what);
     }
   }
   for (const ControlRun& r : plan.runs) {
