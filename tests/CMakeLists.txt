@@ -55,6 +55,8 @@ set(EHLC_DDS_DOMAIN_NODES_TWO_AXES 68)
 set(EHLC_DDS_DOMAIN_NODES_DDSPERF 69)
 set(EHLC_DDS_DOMAIN_NODES_REALTIME 72)
 set(EHLC_DDS_DOMAIN_NODES_GUARD 73)
+set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
+set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp dds/topics_test.cpp dds/echo_test.cpp
             LIBS ehlc::io TIMEOUT 60)
@@ -71,6 +73,15 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
                                  ${EHLC_DDS_DOMAIN_CLI_ECHO})
   set_tests_properties(cli.Echo PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
                        ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
+  # `ehlc record` beside the two nodes (tests/cli/record_test.sh): stepped, the offline run's
+  # files byte for byte, then `results --from` and `plot`; realtime, every 10th tick, no gap.
+  foreach(_case stepped realtime)
+    string(TOUPPER "${_case}" _upper)
+    add_test(NAME cli.Record.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/record_test.sh ${_case}
+                                              $<TARGET_FILE:ehlc> ${EHLC_DDS_DOMAIN_CLI_RECORD_${_upper}})
+    set_tests_properties(cli.Record.${_case} PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
+                         ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
+  endforeach()
   # The nodes as processes (tests/dds/nodes_test.sh): stepped runs in every preset that runs
   # DDS; the 30 s real-time run in release only, alone, as its figures depend on the timing.
   foreach(_case stepped two-axes ddsperf realtime)
@@ -98,7 +109,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   endif()
 endif()
 ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
-          LIBS ehlc::io)
+          io/record_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).
 if(EHLC_SANITIZE STREQUAL "")

@@ -2,12 +2,12 @@
 // scenario's [scenario] and hands it to its kind.
 #include "ehlc/io/experiment.h"
 
-#include <fstream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "ehlc/io/plot_script.h"
+#include "ehlc/io/text_file.h"
 #include "experiment_detail.h"
 
 namespace ehlc::io {
@@ -80,9 +80,7 @@ std::string fmt(double v) {
 }
 
 void write_json(const std::filesystem::path& path, const json& j) {
-  std::ofstream f(path);
-  f << j.dump(2) << "\n";
-  if (!f) throw std::runtime_error("cannot write " + path.string());
+  write_text_file_atomically(path, j.dump(2) + "\n");
 }
 
 // Draws a figure from its spec (io/plots/experiment_figure.py).
@@ -93,6 +91,24 @@ void plot(const ExperimentOptions& o, const std::filesystem::path& spec) {
 
 json series(const std::string& column, const std::string& label, double scale, const char* style) {
   return {{"column", column}, {"label", label}, {"scale", scale}, {"style", style}};
+}
+
+void describe_scenario(json& j, const ScenarioMeta& meta, double time_scale) {
+  j["scenario"] = meta.name;
+  j["kind"] = name_of(kScenarioKindNames, meta.kind);
+  j["figures"] = meta.figures;
+  j["title"] = meta.title;
+  j["paper"] = meta.paper;
+  j["note"] = meta.note;
+  j["reported"] = json::array();
+  for (const Reported& r : meta.reported) {
+    j["reported"].push_back({{"figure", r.figure},
+                             {"says", r.says},
+                             {"envelope_percent", r.envelope_percent ? json(*r.envelope_percent) : nullptr}});
+  }
+  j["seed"] = meta.seed;
+  j["show_periods"] = meta.show_periods;
+  j["time_scale"] = time_scale;
 }
 
 }  // namespace detail
@@ -134,21 +150,7 @@ nlohmann::json run_experiment(const ConfigTable& root, const ScenarioMeta& meta,
     case ScenarioKind::kEngineDemo:
       throw ConfigError(root.source() + ": kind '" + name_of(kScenarioKindNames, meta.kind) + "' is not an experiment");
   }
-  j["scenario"] = meta.name;
-  j["kind"] = name_of(kScenarioKindNames, meta.kind);
-  j["figures"] = meta.figures;
-  j["title"] = meta.title;
-  j["paper"] = meta.paper;
-  j["note"] = meta.note;
-  j["reported"] = nlohmann::json::array();
-  for (const Reported& r : meta.reported) {
-    j["reported"].push_back({{"figure", r.figure},
-                             {"says", r.says},
-                             {"envelope_percent", r.envelope_percent ? nlohmann::json(*r.envelope_percent) : nullptr}});
-  }
-  j["seed"] = meta.seed;
-  j["show_periods"] = meta.show_periods;
-  j["time_scale"] = o.time_scale;
+  detail::describe_scenario(j, meta, o.time_scale);
   if (!o.check_only) detail::write_json(o.out_dir / "metrics.json", j);
   return j;
 }

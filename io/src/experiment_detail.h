@@ -67,7 +67,10 @@ struct TrainingSpec {
 TrainingSpec read_training(const ConfigTable& root);
 
 std::string fmt(double v);
+/// Writes `j` to `path` (to a temporary, then renamed: never half-written).
 void write_json(const std::filesystem::path& path, const json& j);
+/// What a scenario's metrics.json says of the scenario itself: [scenario] and the time scale.
+void describe_scenario(json& j, const ScenarioMeta& meta, double time_scale);
 /// Draws a figure from its spec with io/plots/experiment_figure.py (unless plots are off).
 void plot(const ExperimentOptions& o, const std::filesystem::path& spec);
 /// One series of a figure spec.

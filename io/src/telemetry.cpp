@@ -1,9 +1,12 @@
-// The telemetry sinks of telemetry.h: gap filling and the two CSV layouts.
+// The telemetry sinks of telemetry.h: gap filling and the two CSV layouts (telemetry.csv written
+// to a temporary and renamed, never half-written).
 #include "ehlc/io/telemetry.h"
 
 #include <iomanip>
 #include <stdexcept>
 #include <utility>
+
+#include "ehlc/io/text_file.h"
 
 namespace ehlc::io {
 
@@ -19,19 +22,19 @@ std::vector<CompensationRecord> TelemetryRecorder::take_filled() {
 
 void write_telemetry_csv(const std::filesystem::path& path, const std::vector<CompensationRecord>& records,
                          double period_s, std::uint32_t every, const plant::DeadZone& dz) {
-  std::ofstream f(path);
-  f << "t_s,y_ref_m,y_cmd_m,y_m,e_m,v_m_s,omega_rad_s,omega_ref_rad_s,omega_p_rad_s,omega_comp_rad_s,"
-       "load_pressure_pa,null_weight,snapshot,in_dead_zone\n";
-  f << std::setprecision(9);
-  for (std::size_t i = 0; i < records.size(); i += every) {
-    const control::CompensationSample& s = records[i].sample;
-    const bool in_dz = dz.contains(s.omega_rad_s);
-    f << static_cast<double>(records[i].tick) * period_s << ',' << s.y_ref_m << ',' << s.y_cmd_m << ',' << s.y_m << ','
-      << s.y_ref_m - s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ',' << s.omega_ref_rad_s << ','
-      << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.load_pressure_pa << ',' << s.null_weight << ','
-      << records[i].model_version << ',' << (in_dz ? 1 : 0) << '\n';
-  }
-  if (!f) throw std::runtime_error("cannot write " + path.string());
+  write_file_atomically(path, [&](std::ostream& f) {
+    f << "t_s,y_ref_m,y_cmd_m,y_m,e_m,v_m_s,omega_rad_s,omega_ref_rad_s,omega_p_rad_s,omega_comp_rad_s,"
+         "load_pressure_pa,null_weight,snapshot,in_dead_zone\n";
+    f << std::setprecision(9);
+    for (std::size_t i = 0; i < records.size(); i += every) {
+      const control::CompensationSample& s = records[i].sample;
+      const bool in_dz = dz.contains(s.omega_rad_s);
+      f << static_cast<double>(records[i].tick) * period_s << ',' << s.y_ref_m << ',' << s.y_cmd_m << ',' << s.y_m
+        << ',' << s.y_ref_m - s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ',' << s.omega_ref_rad_s << ','
+        << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.load_pressure_pa << ',' << s.null_weight << ','
+        << records[i].model_version << ',' << (in_dz ? 1 : 0) << '\n';
+    }
+  });
 }
 
 TickCsvWriter::TickCsvWriter(const std::filesystem::path& path) : out_(path) {

@@ -11,6 +11,9 @@
 //   ehlc run --dds [--timing T] [--run NAME] the controller against a DDS plant
 //   ehlc echo TOPIC [--json] [--actuator ID] [--count N] [--max-seconds S] [--every K] [--domain D]
 //                                          print a DDS topic's samples as they arrive
+//   ehlc record --out DIR [--runs N]       record the controller's runs over DDS into DIR/<run>/
+//   ehlc results --from DIR                the results table of runs already on disk
+//   ehlc plot DIR                          draw DIR/<run>/figure.png from each figure.json
 //
 // Exit codes: 0 done; 1 an error ("ehlc: error: ..." on standard error); 2 a target of the
 // results table does not hold; CLI11's own (105 and up) for a command line it refuses.
@@ -31,9 +34,10 @@ int run(int argc, char** argv) {
   CLI::App app{"ehlc: fuzzy learning control of an electro-hydraulic actuator"};
   app.set_version_flag("--version", "ehlc 0.1.0");
   app.require_subcommand(1);
-  const std::array commands = {add_run_command(app),   add_results_command(app),   add_model_command(app),
-                               add_plant_command(app), add_control_command(app),   add_topics_command(app),
-                               add_echo_command(app),  add_plant_node_command(app)};
+  const std::array commands = {add_run_command(app),   add_results_command(app),    add_model_command(app),
+                               add_plant_command(app), add_control_command(app),    add_topics_command(app),
+                               add_echo_command(app),  add_plant_node_command(app), add_record_command(app),
+                               add_plot_command(app)};
   CLI11_PARSE(app, argc, argv);
   for (const Command& c : commands) {
     if (c.app->parsed()) return c.run();

@@ -1,5 +1,5 @@
 // `ehlc results`: every experiment scenario, and the results table; exit code 2 when a target
-// does not hold.
+// does not hold. `ehlc results --from DIR`: the table of runs already on disk, printed.
 #include <iostream>
 #include <memory>
 
@@ -15,17 +15,27 @@ struct ResultsArgs {
   std::string table = "docs/results.md";
   double time_scale = 1.0;
   bool no_plots = false;
+  std::string from;
+  CLI::Option* table_option = nullptr;
 };
 
 void add_options(CLI::App& cmd, ResultsArgs& a) {
-  cmd.add_option("--scenarios", a.scenarios, "Directory of scenario files")
+  CLI::Option* scenarios = cmd.add_option("--scenarios", a.scenarios, "Directory of scenario files")
+                               ->check(CLI::ExistingDirectory)
+                               ->capture_default_str();
+  CLI::Option* out = cmd.add_option("-o,--out", a.out_dir, "Output directory of the runs")->capture_default_str();
+  a.table_option = cmd.add_option("--table", a.table, "The Markdown table to write (with --from: default printed)")
+                       ->capture_default_str();
+  CLI::Option* scale = cmd.add_option("--time-scale", a.time_scale, "Multiply every duration (0.1: a quick version)")
+                           ->check(CLI::Range(1e-3, 1.0));
+  CLI::Option* plots = cmd.add_flag("--no-plots", a.no_plots, "Write the data and metrics, no figures");
+  cmd.add_option("--from", a.from,
+                 "Run nothing: the table of the runs under DIR (out/<scenario>, a recording, or a folder of them)")
       ->check(CLI::ExistingDirectory)
-      ->capture_default_str();
-  cmd.add_option("-o,--out", a.out_dir, "Output directory of the runs")->capture_default_str();
-  cmd.add_option("--table", a.table, "The Markdown table to write")->capture_default_str();
-  cmd.add_option("--time-scale", a.time_scale, "Multiply every duration (0.1: a quick version)")
-      ->check(CLI::Range(1e-3, 1.0));
-  cmd.add_flag("--no-plots", a.no_plots, "Write the data and metrics, no figures");
+      ->excludes(scenarios)
+      ->excludes(out)
+      ->excludes(scale)
+      ->excludes(plots);
 }
 
 int run(const ResultsArgs& a) {
@@ -36,6 +46,8 @@ int run(const ResultsArgs& a) {
   options.experiment.time_scale = a.time_scale;
   options.experiment.plots = !a.no_plots;
   options.experiment.plot_dir = plot_dir();
+  options.from = a.from;
+  if (!a.from.empty() && a.table_option->count() == 0) options.table.clear();  // printed
   return io::run_results(options, std::cout) ? 0 : 2;
 }
 

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <ostream>
 #include <string>
 
 namespace ehlc::io {
@@ -14,5 +16,9 @@ std::string read_text_file(const std::filesystem::path& path, const std::string&
 /// Writes `text` to PATH.tmp and renames it to `path`, so that `path` is never half-written;
 /// throws std::runtime_error "cannot write PATH" (the temporary removed) on failure.
 void write_text_file_atomically(const std::filesystem::path& path, const std::string& text);
+
+/// The same for a file written as a stream: `write` writes PATH.tmp, which is then renamed.
+/// What `write` throws propagates, the temporary removed.
+void write_file_atomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write);
 
 }  // namespace ehlc::io
