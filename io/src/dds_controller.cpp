@@ -226,23 +226,20 @@ struct Controller::Impl {
                  options.peer_timeout, "axis " + std::to_string(options.axis));
   }
 
-  // Tick 0's time: a state taken as it arrived, plus the phase offset. The first states may
-  // have queued while the handshake ended and been taken together: let the queue drain, then
-  // take the arrival of the next state alone.
+  // Tick 0's time: the phase offset after a state's arrival, the plant's clock placed by the
+  // earliest of the first IoPump::kArrivals arrivals (the one least delayed; a state the I/O
+  // thread took late, or that queued during the handshake, only places it later).
   std::int64_t phase(const PlantLink& link, const IoPump& pump, std::int64_t period_ns, const std::string& run) const {
     const auto until = std::chrono::steady_clock::now() + options.peer_timeout;
-    const auto no_state = [&] {
+    while (pump.arrivals() < IoPump::kArrivals) {
       if (link.stopped() || std::chrono::steady_clock::now() > until) {
         throw std::runtime_error("run '" + run + "': no state from the plant before tick 0");
       }
-      std::this_thread::sleep_for(std::chrono::microseconds(50));
-    };
-    while (pump.states_taken() == 0) no_state();
-    std::this_thread::sleep_for(std::chrono::nanoseconds(3 * period_ns));
-    const std::uint64_t drained = pump.states_taken();
-    while (pump.states_taken() == drained) no_state();
-    std::int64_t start = pump.last_state_ns() + options.phase_offset_ns;
-    while (start < rt::now_ns() + period_ns) start += period_ns;  // a tick 0 still to come
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    std::int64_t start = pump.earliest_origin_ns(period_ns) + options.phase_offset_ns;
+    const std::int64_t now = rt::now_ns();
+    if (start < now + period_ns) start += ((now + period_ns - start) / period_ns + 1) * period_ns;  // still to come
     return start;
   }
 
@@ -328,7 +325,12 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   m.handshake(d);
 
   PlantLink link(o.timing);
-  IoPump pump(link, m.transport, o.poll_ns);
+  // The I/O thread is real-time when the fast thread is (the run's real-time setup).
+  // With it, it spins for its command around the tick that answers a state: from 30 us before
+  // the phase offset to 100 us after it.
+  const bool rt_setup = c.threads.fast.enabled;
+  const SpinWindow spin{std::max<std::int64_t>(0, o.phase_offset_ns - 30'000), rt_setup ? 130'000 : 0};
+  IoPump pump(link, m.transport, o.poll_ns, rt_setup ? o.io_thread : rt::ThreadRealtimeConfig{}, spin);
   std::atomic<bool> done{false};
   std::thread watcher([&] { m.watch(link, pump, done); });
   struct Joiner {  // the watcher ends with this scope, whichever way it is left
@@ -358,6 +360,10 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
     m.events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, "NOT applied: " + n);
   }
   pump.join();
+  for (const std::string& a : pump.report().applied) m.events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, a);
+  for (const std::string& n : pump.report().not_applied) {
+    m.events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, "NOT applied: " + n);
+  }
   m.report.pump = pump.stats();
   m.report.state_overflows = link.state_overflows();
   m.report.command_overflows = link.command_overflows();

@@ -10,6 +10,16 @@
 #include "ehlc/rt/clock.h"
 
 namespace ehlc::io {
+namespace {
+
+// A spinning thread's pause: lets the sibling hyper-thread run, saves power.
+inline void cpu_relax() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+}  // namespace
 
 // [rt-begin] the fast thread's side of the link
 bool PlantLink::read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept {
@@ -60,12 +70,15 @@ void PlantLink::write_from_rt(std::uint64_t tick, const control::Command& comman
 }
 // [rt-end]
 
-IoPump::IoPump(PlantLink& link, Transport& transport, std::int64_t poll_ns)
+IoPump::IoPump(PlantLink& link, Transport& transport, std::int64_t poll_ns, const rt::ThreadRealtimeConfig& placement,
+               SpinWindow spin)
     : link_(link),
       transport_(transport),
       poll_ns_(poll_ns),
+      spin_(spin),
       stats_holder_(std::make_unique<PumpStats>()),
       stats_(*stats_holder_),
+      placement_(placement),
       thread_([this] { loop(); }) {}
 
 IoPump::~IoPump() {
@@ -73,6 +86,16 @@ IoPump::~IoPump() {
     done_.store(true, std::memory_order_release);
     thread_.join();
   }
+}
+
+std::int64_t IoPump::earliest_origin_ns(std::int64_t period_ns) const noexcept {
+  const std::size_t n = arrivals_.load(std::memory_order_acquire);  // pairs with the I/O thread's release
+  std::int64_t origin = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int64_t o = arrival_[i].taken_ns - static_cast<std::int64_t>(arrival_[i].sequence) * period_ns;
+    if (i == 0 || o < origin) origin = o;
+  }
+  return origin;
 }
 
 void IoPump::join() {
@@ -84,6 +107,7 @@ void IoPump::join() {
 void IoPump::loop() {
   // Waits of tens of microseconds: the default 50 us timer slack would more than double them.
   (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+  report_ = rt::apply_realtime_to_this_thread(placement_, "DDS I/O thread");
   try {
     const auto on_state = [this](const control::SensorFrame& f) {
       const std::int64_t now = rt::now_ns();
@@ -94,10 +118,17 @@ void IoPump::loop() {
       ++stats_.states;
       states_taken_.store(stats_.states, std::memory_order_relaxed);
       last_state_.store(now, std::memory_order_release);
+      const std::size_t n = arrivals_.load(std::memory_order_relaxed);  // only this thread writes it
+      if (n < kArrivals) {
+        arrival_[n] = {f.sequence, now};
+        arrivals_.store(n + 1, std::memory_order_release);  // publishes arrival_[n]
+      }
       (void)link_.push_state_from_io({f, now});
     };
     const auto send = [this] {
+      bool sent = false;
       while (const std::optional<CommandSample> c = link_.pop_command_from_io()) {
+        sent = true;
         const std::int64_t before = rt::now_ns();
         transport_.write_command(*c);
         ++stats_.commands;
@@ -105,13 +136,27 @@ void IoPump::loop() {
         stats_.handoff.record(before - c->pushed_ns);
         stats_.phase.record(c->tick_read_ns - c->state_taken_ns);
       }
+      return sent;
     };
+    // While a command is due, [spin_from, spin_until): poll without sleeping.
+    std::int64_t spin_from = 0;
+    std::int64_t spin_until = 0;
     for (;;) {
       const bool done = done_.load(std::memory_order_acquire);  // before the last drain
+      const std::uint64_t states_before = stats_.states;
       transport_.take_states(on_state);
-      send();
+      if (spin_.for_ns > 0 && stats_.states != states_before) {
+        spin_from = rt::now_ns() + spin_.after_ns;
+        spin_until = spin_from + spin_.for_ns;
+      }
+      if (send()) spin_until = 0;
       if (done) break;
-      transport_.wait_until(rt::now_ns() + poll_ns_);
+      const std::int64_t now = rt::now_ns();
+      if (now < spin_until && now >= spin_from) {
+        for (int i = 0; i < 32; ++i) cpu_relax();
+        continue;
+      }
+      transport_.wait_until(now < spin_until ? spin_from : now + poll_ns_);
     }
   } catch (...) {
     failure_ = std::current_exception();

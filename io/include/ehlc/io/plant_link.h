@@ -12,6 +12,7 @@
 //              last state is held (the runtime counts it).
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -22,6 +23,7 @@
 #include "ehlc/control/signals.h"
 #include "ehlc/rt/boundary.h"
 #include "ehlc/rt/loop_stats.h"
+#include "ehlc/rt/realtime_setup.h"
 #include "ehlc/rt/spsc_ring.h"
 
 namespace ehlc::io {
@@ -121,12 +123,23 @@ struct PumpStats {
   std::int64_t first_state_ns = 0;  ///< when the first state was taken (0: none)
 };
 
+/// When the I/O thread polls for the command without sleeping: from after_ns after it handed
+/// a state on, for for_ns at most, until the command is there. It saves the poll interval and
+/// the wake-up, for a thread that may spin (a real-time one); for_ns = 0: never.
+struct SpinWindow {
+  std::int64_t after_ns = 0;
+  std::int64_t for_ns = 0;
+};
+
 /// Runs the I/O thread: states from the transport into the link, commands from the link to
 /// the transport, polling the command ring every `poll_ns` while it waits for states. An
 /// exception from the transport stops the link and is rethrown by join().
 class IoPump {
  public:
-  IoPump(PlantLink& link, Transport& transport, std::int64_t poll_ns = 20'000);
+  /// `placement` is applied to the I/O thread at its start (rt/realtime_setup.h); what was and
+  /// was not applied is in report() once it has started.
+  IoPump(PlantLink& link, Transport& transport, std::int64_t poll_ns = 20'000,
+         const rt::ThreadRealtimeConfig& placement = {}, SpinWindow spin = {});
   IoPump(const IoPump&) = delete;
   IoPump& operator=(const IoPump&) = delete;
   ~IoPump();
@@ -139,6 +152,16 @@ class IoPump {
   [[nodiscard]] std::int64_t first_state_ns() const noexcept { return first_state_.load(std::memory_order_acquire); }
   /// When the newest state was taken, 0 until then (any thread).
   [[nodiscard]] std::int64_t last_state_ns() const noexcept { return last_state_.load(std::memory_order_acquire); }
+  /// The first kArrivals states' arrivals, for phasing a loop on them (any thread): each state
+  /// taken at t with sequence s says the plant's clock is at most t - s x period; the earliest
+  /// bound is the one least delayed by the transport and the I/O thread.
+  static constexpr std::size_t kArrivals = 64;
+  [[nodiscard]] std::size_t arrivals() const noexcept { return arrivals_.load(std::memory_order_acquire); }
+  /// min over the arrivals so far of (taken - sequence x period): the time of the plant's
+  /// sequence 0 as the earliest arrival places it. 0 before the first.
+  [[nodiscard]] std::int64_t earliest_origin_ns(std::int64_t period_ns) const noexcept;
+  /// The I/O thread's real-time setup, valid after join().
+  [[nodiscard]] const rt::RealtimeReport& report() const noexcept { return report_; }
   /// States taken so far (any thread).
   [[nodiscard]] std::uint64_t states_taken() const noexcept { return states_taken_.load(std::memory_order_relaxed); }
 
@@ -148,13 +171,22 @@ class IoPump {
   PlantLink& link_;
   Transport& transport_;
   std::int64_t poll_ns_;
+  SpinWindow spin_;
   std::atomic<bool> done_{false};
   std::atomic<std::int64_t> first_state_{0};
   std::atomic<std::uint64_t> states_taken_{0};
   std::atomic<std::int64_t> last_state_{0};
+  struct Arrival {
+    std::uint64_t sequence = 0;
+    std::int64_t taken_ns = 0;
+  };
+  std::array<Arrival, kArrivals> arrival_{};  // written by the I/O thread before arrivals_ counts it
+  std::atomic<std::size_t> arrivals_{0};
   std::unique_ptr<PumpStats> stats_holder_;
   PumpStats& stats_;
   std::exception_ptr failure_;
+  rt::ThreadRealtimeConfig placement_;
+  rt::RealtimeReport report_;
   std::thread thread_;
 };
 
