@@ -326,10 +326,9 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
 
   PlantLink link(o.timing);
   // The I/O thread is real-time when the fast thread is (the run's real-time setup).
-  // With it, it spins for its command around the tick that answers a state: from 30 us before
-  // the phase offset to 100 us after it.
+  // With it, it spins for each command from 30 us before its tick to 100 us after it.
   const bool rt_setup = c.threads.fast.enabled;
-  const SpinWindow spin{std::max<std::int64_t>(0, o.phase_offset_ns - 30'000), rt_setup ? 130'000 : 0};
+  const SpinWindow spin{30'000, rt_setup ? 100'000 : 0};
   IoPump pump(link, m.transport, o.poll_ns, rt_setup ? o.io_thread : rt::ThreadRealtimeConfig{}, spin);
   std::atomic<bool> done{false};
   std::thread watcher([&] { m.watch(link, pump, done); });
@@ -342,7 +341,10 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
     }
   } joiner{done, watcher};
 
-  if (o.timing == LinkTiming::kRealtime) c.loop.start_ns = m.phase(link, pump, c.loop.period_ns, d.run_name);
+  if (o.timing == LinkTiming::kRealtime) {
+    c.loop.start_ns = m.phase(link, pump, c.loop.period_ns, d.run_name);
+    pump.spin_around_ticks(c.loop.start_ns, c.loop.period_ns);
+  }
 
   const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
   const std::uint32_t every = telemetry_every(o, c.loop.period_ns);

@@ -88,6 +88,11 @@ IoPump::~IoPump() {
   }
 }
 
+void IoPump::spin_around_ticks(std::int64_t tick0_ns, std::int64_t period_ns) noexcept {
+  tick_period_ns_.store(period_ns, std::memory_order_release);
+  tick0_ns_.store(tick0_ns, std::memory_order_release);
+}
+
 std::int64_t IoPump::earliest_origin_ns(std::int64_t period_ns) const noexcept {
   const std::size_t n = arrivals_.load(std::memory_order_acquire);  // pairs with the I/O thread's release
   std::int64_t origin = 0;
@@ -138,25 +143,29 @@ void IoPump::loop() {
       }
       return sent;
     };
-    // While a command is due, [spin_from, spin_until): poll without sleeping.
-    std::int64_t spin_from = 0;
-    std::int64_t spin_until = 0;
+    std::int64_t served_tick = -1;  // the last tick whose command went out within its window
     for (;;) {
       const bool done = done_.load(std::memory_order_acquire);  // before the last drain
-      const std::uint64_t states_before = stats_.states;
       transport_.take_states(on_state);
-      if (spin_.for_ns > 0 && stats_.states != states_before) {
-        spin_from = rt::now_ns() + spin_.after_ns;
-        spin_until = spin_from + spin_.for_ns;
-      }
-      if (send()) spin_until = 0;
+      const bool sent = send();
       if (done) break;
+      // Around each tick of the schedule, [T - before, T + for): poll for its command without
+      // sleeping; elsewhere sleep until a state comes, the next window, or the poll interval.
       const std::int64_t now = rt::now_ns();
-      if (now < spin_until && now >= spin_from) {
-        for (int i = 0; i < 32; ++i) cpu_relax();
-        continue;
+      const std::int64_t start = tick0_ns_.load(std::memory_order_acquire);
+      const std::int64_t period = tick_period_ns_.load(std::memory_order_acquire);
+      std::int64_t wake = now + poll_ns_;
+      if (spin_.for_ns > 0 && start > 0 && period > 0) {
+        const std::int64_t k = now + spin_.before_ns < start ? 0 : (now + spin_.before_ns - start) / period;
+        const std::int64_t tick = start + k * period;
+        if (sent && now >= tick - spin_.before_ns) served_tick = k;
+        if (now >= tick - spin_.before_ns && now < tick + spin_.for_ns && served_tick != k) {
+          for (int i = 0; i < 32; ++i) cpu_relax();
+          continue;
+        }
+        wake = std::min(wake, (now < tick - spin_.before_ns ? tick : tick + period) - spin_.before_ns);
       }
-      transport_.wait_until(now < spin_until ? spin_from : now + poll_ns_);
+      transport_.wait_until(wake);
     }
   } catch (...) {
     failure_ = std::current_exception();

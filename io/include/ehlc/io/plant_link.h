@@ -123,11 +123,12 @@ struct PumpStats {
   std::int64_t first_state_ns = 0;  ///< when the first state was taken (0: none)
 };
 
-/// When the I/O thread polls for the command without sleeping: from after_ns after it handed
-/// a state on, for for_ns at most, until the command is there. It saves the poll interval and
-/// the wake-up, for a thread that may spin (a real-time one); for_ns = 0: never.
+/// When the I/O thread polls for the command without sleeping: around each tick of the loop's
+/// schedule (IoPump::spin_around_ticks), from before_ns before it to for_ns after it, until
+/// that tick's command is there. It saves the poll interval and the wake-up, for a thread that
+/// may spin (a real-time one); for_ns = 0: never.
 struct SpinWindow {
-  std::int64_t after_ns = 0;
+  std::int64_t before_ns = 0;
   std::int64_t for_ns = 0;
 };
 
@@ -152,6 +153,9 @@ class IoPump {
   [[nodiscard]] std::int64_t first_state_ns() const noexcept { return first_state_.load(std::memory_order_acquire); }
   /// When the newest state was taken, 0 until then (any thread).
   [[nodiscard]] std::int64_t last_state_ns() const noexcept { return last_state_.load(std::memory_order_acquire); }
+  /// The loop's tick times, tick0_ns + k period_ns, around which it spins (SpinWindow); any thread.
+  void spin_around_ticks(std::int64_t tick0_ns, std::int64_t period_ns) noexcept;
+
   /// The first kArrivals states' arrivals, for phasing a loop on them (any thread): each state
   /// taken at t with sequence s says the plant's clock is at most t - s x period; the earliest
   /// bound is the one least delayed by the transport and the I/O thread.
@@ -172,6 +176,8 @@ class IoPump {
   Transport& transport_;
   std::int64_t poll_ns_;
   SpinWindow spin_;
+  std::atomic<std::int64_t> tick0_ns_{0};
+  std::atomic<std::int64_t> tick_period_ns_{0};
   std::atomic<bool> done_{false};
   std::atomic<std::int64_t> first_state_{0};
   std::atomic<std::uint64_t> states_taken_{0};
