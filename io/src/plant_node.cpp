@@ -364,7 +364,8 @@ class Node {
       ++steps_;
       publish(a, steps_);
       next += period;
-      if (!holding && now - last_command > watchdog) {
+      // Armed by the first command: before it the controller is still phasing its loop.
+      if (!holding && commands_ > 0 && now - last_command > watchdog) {
         holding = true;
         u = 0.0;
         ++watchdog_trips_;

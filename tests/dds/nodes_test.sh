@@ -6,6 +6,9 @@
 #              single-axis command hash, `ehlc echo` following axis 2 alone
 #   ddsperf    ddsperf ping/pong on the same domain and configuration while our nodes run, and
 #              `ehlc topics` listing its participants and topics beside ours
+#   refusals   a plant node at another time scale: both nodes refuse the run, naming the fields;
+#              a controller whose plant dies mid-run ends it and exits non-zero; a real-time
+#              plant whose controller dies holds (its command watchdog) and says so
 #   realtime   the 30 s first run (scenarios/dds/first-run.toml) against a real-time plant node:
 #              settles within 1.5 % RMS and within 0.3 points of the lockstep run
 # Usage: nodes_test.sh CASE EHLC_BINARY SOURCE_DIR DOMAIN. Every process has --max-seconds and
@@ -103,6 +106,40 @@ EOF
     [ "${participants:-0}" -ge 4 ] || fail "ehlc topics saw ${participants:-0} participants, not the 2 nodes and 2 ddsperf"
     [ "$failures" -eq 0 ] || show "$work/topics"
     grep -q "rtt\|RTT\|mean" "$work/ping" || { fail "ddsperf ping measured nothing"; show "$work/ping"; }
+    ;;
+  refusals)
+    "$ehlc" plant-node "$scenario" --time-scale 0.5 --domain "$domain" --max-seconds $limit >"$work/p1" 2>&1 &
+    plant=$!
+    if "$ehlc" run "$scenario" --dds --domain "$domain" --max-seconds $limit --out "$work/r1" --no-plots >"$work/c1" 2>&1; then
+      fail "the controller ran against a plant with another time scale"
+    fi
+    wait "$plant" && fail "the plant node served a run at another time scale"
+    for f in c1 p1; do
+      for want in "refused" "time_scale (controller 1, plant 0.5)" "ticks (controller 3000, plant 1500)"; do
+        grep -qF "$want" "$work/$f" || { fail "$f does not say '$want'"; show "$work/$f"; }
+      done
+    done
+    # The plant dies mid-run: the controller ends the run after its peer timeout, non-zero.
+    "$ehlc" plant-node "$scenario" --timing realtime --domain "$domain" --max-seconds $limit >"$work/p2" 2>&1 &
+    plant=$!
+    (sleep 1.5; kill -9 "$plant") &
+    if "$ehlc" run "$scenario" --dds --timing realtime --run learning --peer-timeout 1 --domain "$domain" \
+         --max-seconds $limit --out "$work/r2" --no-plots >"$work/c2" 2>&1; then
+      fail "the controller of a dead plant exited 0"
+    fi
+    grep -q "ended after [0-9]* of 3000 ticks" "$work/c2" || { fail "the controller did not say when its run ended"; show "$work/c2"; }
+    wait
+    # The controller dies mid-run: the real-time plant holds and says so.
+    "$ehlc" plant-node "$scenario" --timing realtime --watchdog-periods 20 --domain "$domain" --max-seconds 20 \
+      >"$work/p3" 2>&1 &
+    plant=$!
+    "$ehlc" run "$scenario" --dds --timing realtime --run learning --domain "$domain" --max-seconds $limit \
+      --out "$work/r3" --no-plots >"$work/c3" 2>&1 &
+    controller=$!
+    sleep 2.5
+    kill -9 "$controller"
+    wait "$plant"
+    grep -q "1 watchdog holds" "$work/p3" || { fail "the plant node did not hold when its controller died"; show "$work/p3"; }
     ;;
   realtime)
     scenario="$src/scenarios/dds/first-run.toml"
