@@ -5,6 +5,7 @@
 #include <sched.h>
 #include <signal.h>
 
+#include <optional>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
@@ -153,7 +154,7 @@ struct Controller::Impl {
         stop(s),
         participant(make_node_participant(o.domain)),
         topics(participant.get()),
-        transport(topics, o.axis),
+        transport(topics, o.axis, o.setpoint_topic),
         telemetry(make_writer<ehlc_ControllerTelemetry>(topics, topics.telemetry, "ehlc_telemetry")),
         statistics(make_writer<ehlc_LoopStatistics>(topics, topics.loop_statistics, "ehlc_loop_statistics")),
         rule_base(make_writer<ehlc_RuleBaseInfo>(topics, topics.rule_base, "ehlc_rule_base")),
@@ -289,6 +290,35 @@ struct Controller::Impl {
     return changed;
   }
 
+  // After the run: the real-time setup as events, the link's report, the stop event.
+  void finish(const RunInfo& d, const CompensationResult& result, const IoPump& pump, const PlantLink& link,
+              std::ostream& out) {
+    const auto setup = [&](const rt::RealtimeReport& r) {
+      for (const std::string& a : r.applied) events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, a);
+      for (const std::string& n : r.not_applied)
+        events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, "NOT applied: " + n);
+    };
+    setup(result.realtime);
+    setup(pump.report());
+    report.pump = pump.stats();
+    report.state_overflows = link.state_overflows();
+    report.command_overflows = link.command_overflows();
+    report.states_skipped = link.states_skipped();
+    report.ended_early = result.ended_early;
+    report.stop_reason = stop.why();
+    const char* why = stop.why() != nullptr ? stop.why() : "the plant stopped answering";
+    std::ostringstream hash;
+    hash << std::hex << result.command_hash;
+    const std::string how =
+        result.ended_early ? "stopped (" + std::string(why) + ") after " + std::to_string(result.stats.ticks) + " ticks"
+                           : std::string("done");
+    events.write(ehlc_EVENT_STOP, d.run_index, "run '" + d.run_name + "' " + how + ", command hash " + hash.str());
+    if (result.ended_early) {
+      out << "dds       run '" << d.run_name << "' ended after " << result.stats.ticks << " of " << d.ticks
+          << " ticks: " << why << "\n";
+    }
+  }
+
   NodeOptions options;
   StopFlag& stop;
   Participant participant;
@@ -329,7 +359,10 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   // With it, it spins for each command from 30 us before its tick to 100 us after it.
   const bool rt_setup = c.threads.fast.enabled;
   const SpinWindow spin{30'000, rt_setup ? 100'000 : 0};
-  IoPump pump(link, m.transport, o.poll_ns, rt_setup ? o.io_thread : rt::ThreadRealtimeConfig{}, spin);
+  std::optional<SetpointLink> topic_setpoints;
+  if (o.setpoint_topic) topic_setpoints.emplace(setpoints);
+  IoPump pump(link, m.transport, o.poll_ns, rt_setup ? o.io_thread : rt::ThreadRealtimeConfig{}, spin,
+              topic_setpoints ? &*topic_setpoints : nullptr);
   std::atomic<bool> done{false};
   std::thread watcher([&] { m.watch(link, pump, done); });
   struct Joiner {  // the watcher ends with this scope, whichever way it is left
@@ -356,34 +389,10 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
                      std::to_string(c.loop.period_ns) + " ns, " +
                      (o.timing == LinkTiming::kStepped ? "stepped" : "realtime"));
   rt::PlantIo& boundary = wrap ? wrap(link) : link;
-  CompensationResult result = rt::run(boundary, setpoints, law, model, c, observers);
-  for (const std::string& a : result.realtime.applied) m.events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, a);
-  for (const std::string& n : result.realtime.not_applied) {
-    m.events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, "NOT applied: " + n);
-  }
+  rt::SetpointSource& followed = topic_setpoints ? static_cast<rt::SetpointSource&>(*topic_setpoints) : setpoints;
+  CompensationResult result = rt::run(boundary, followed, law, model, c, observers);
   pump.join();
-  for (const std::string& a : pump.report().applied) m.events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, a);
-  for (const std::string& n : pump.report().not_applied) {
-    m.events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, "NOT applied: " + n);
-  }
-  m.report.pump = pump.stats();
-  m.report.state_overflows = link.state_overflows();
-  m.report.command_overflows = link.command_overflows();
-  m.report.states_skipped = link.states_skipped();
-  m.report.ended_early = result.ended_early;
-  m.report.stop_reason = m.stop.why();
-  std::ostringstream hash;
-  hash << std::hex << result.command_hash;
-  m.events.write(ehlc_EVENT_STOP, d.run_index,
-                 "run '" + d.run_name + "' " +
-                     (result.ended_early ? std::string("stopped (") + (m.stop.why() ? m.stop.why() : "plant lost") +
-                                               ") after " + std::to_string(result.stats.ticks) + " ticks"
-                                         : std::string("done")) +
-                     ", command hash " + hash.str());
-  if (result.ended_early) {
-    out << "dds       run '" << d.run_name << "' ended after " << result.stats.ticks << " of " << d.ticks
-        << " ticks: " << (m.stop.why() ? m.stop.why() : "the plant stopped answering") << "\n";
-  }
+  m.finish(d, result, pump, link, out);
   return result;
 }
 

@@ -11,6 +11,7 @@
 #include <type_traits>
 
 #include "ehlc/io/dds.h"
+#include "ehlc/io/dds_link.h"
 #include "ehlc/io/dds_topics.h"
 
 namespace ehlc::io::dds {
@@ -37,15 +38,6 @@ const std::array<const char*, 3> kCommandModes = {"COMMAND_RUN", "COMMAND_HOLD",
 const std::array<const char*, 2> kPlantTimings = {"TIMING_STEPPED", "TIMING_REALTIME"};
 const std::array<const char*, 5> kEventKinds = {"EVENT_START", "EVENT_STOP", "EVENT_TRIP", "EVENT_WARNING",
                                                 "EVENT_REALTIME_SETUP"};
-
-std::uint64_t fnv1a(std::string_view bytes) noexcept {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (const char c : bytes) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
 
 std::string summary(std::string_view s) {
   return "<" + std::to_string(s.size()) + " bytes, fnv1a " + std::to_string(fnv1a(s)) + ">";

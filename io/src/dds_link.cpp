@@ -100,6 +100,16 @@ control::Command to_command(const ehlc_ActuatorCommand& c) noexcept {
   return out;
 }
 
+control::Setpoint to_setpoint(const ehlc_Setpoint& s) noexcept {
+  control::Setpoint out;
+  out.y_m = s.position_m;
+  out.has_velocity = s.has_velocity;
+  out.v_m_s = s.has_velocity ? s.velocity_m_s : 0.0;
+  out.has_acceleration = s.has_acceleration;
+  out.a_m_s2 = s.has_acceleration ? s.acceleration_m_s2 : 0.0;
+  return out;
+}
+
 // ---- the run description
 
 std::uint64_t fnv1a(std::string_view bytes, std::uint64_t hash) noexcept {
@@ -319,7 +329,7 @@ Reader<ehlc_ActuatorState> make_state_reader(const Topics& t) {
 
 }  // namespace
 
-ControllerTransport::ControllerTransport(const Topics& t, std::uint16_t axis)
+ControllerTransport::ControllerTransport(const Topics& t, std::uint16_t axis, bool setpoints)
     : axis_(axis),
       states_(make_state_reader(t)),
       commands_(make_writer<ehlc_ActuatorCommand>(t, t.command, "ehlc_actuator_command")),
@@ -328,6 +338,18 @@ ControllerTransport::ControllerTransport(const Topics& t, std::uint16_t axis)
                  "dds_create_readcondition(topic 'ehlc_actuator_state')") {
   (void)check(dds_waitset_attach(waitset_.get(), condition_.get(), 0),
               "dds_waitset_attach(topic 'ehlc_actuator_state')");
+  if (setpoints) {
+    Qos q;
+    topic_qos("ehlc_setpoint", q);
+    setpoints_.emplace(t.participant, t.setpoint, q, "ehlc_setpoint");
+  }
+}
+
+void ControllerTransport::take_setpoints(const std::function<void(const control::Setpoint&)>& on) {
+  if (!setpoints_) return;
+  while (const std::optional<ehlc_Setpoint> s = setpoints_->take()) {
+    if (s->actuator_id == axis_ && std::isfinite(s->position_m)) on(to_setpoint(*s));
+  }
 }
 
 void ControllerTransport::wait_until(std::int64_t until_ns) {

@@ -68,14 +68,27 @@ void PlantLink::write_from_rt(std::uint64_t tick, const control::Command& comman
   c.pushed_ns = rt::now_ns();
   (void)commands_.try_push(c);
 }
+
+control::Setpoint SetpointLink::setpoint_from_rt(std::uint64_t tick) noexcept {
+  // Bounded: the ring holds at most 256 setpoints.
+  for (std::size_t i = 0; i < 256; ++i) {
+    const std::optional<control::Setpoint> s = ring_.try_pop();
+    if (!s) break;
+    newest_ = *s;
+    have_ = true;
+    taken_.store(taken_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  }
+  return have_ ? newest_ : before_.setpoint_from_rt(tick);
+}
 // [rt-end]
 
 IoPump::IoPump(PlantLink& link, Transport& transport, std::int64_t poll_ns, const rt::ThreadRealtimeConfig& placement,
-               SpinWindow spin)
+               SpinWindow spin, SetpointLink* setpoints)
     : link_(link),
       transport_(transport),
       poll_ns_(poll_ns),
       spin_(spin),
+      setpoints_(setpoints),
       stats_holder_(std::make_unique<PumpStats>()),
       stats_(*stats_holder_),
       placement_(placement),
@@ -86,6 +99,21 @@ IoPump::~IoPump() {
     done_.store(true, std::memory_order_release);
     thread_.join();
   }
+}
+
+// Around each tick of the schedule, [T - before, T + for): 0, poll for its command without
+// sleeping; elsewhere when to wake: when a state comes, at the next window, or after the poll
+// interval.
+std::int64_t IoPump::next_wake(std::int64_t now, bool sent, std::int64_t& served_tick) const noexcept {
+  const std::int64_t start = tick0_ns_.load(std::memory_order_acquire);
+  const std::int64_t period = tick_period_ns_.load(std::memory_order_acquire);
+  const std::int64_t wake = now + poll_ns_;
+  if (spin_.for_ns <= 0 || start <= 0 || period <= 0) return wake;
+  const std::int64_t k = now + spin_.before_ns < start ? 0 : (now + spin_.before_ns - start) / period;
+  const std::int64_t tick = start + k * period;
+  if (sent && now >= tick - spin_.before_ns) served_tick = k;
+  if (now >= tick - spin_.before_ns && now < tick + spin_.for_ns && served_tick != k) return 0;
+  return std::min(wake, (now < tick - spin_.before_ns ? tick : tick + period) - spin_.before_ns);
 }
 
 void IoPump::spin_around_ticks(std::int64_t tick0_ns, std::int64_t period_ns) noexcept {
@@ -147,23 +175,16 @@ void IoPump::loop() {
     for (;;) {
       const bool done = done_.load(std::memory_order_acquire);  // before the last drain
       transport_.take_states(on_state);
+      if (setpoints_ != nullptr) {
+        transport_.take_setpoints([this](const control::Setpoint& sp) { (void)setpoints_->push_from_io(sp); });
+      }
       const bool sent = send();
       if (done) break;
-      // Around each tick of the schedule, [T - before, T + for): poll for its command without
-      // sleeping; elsewhere sleep until a state comes, the next window, or the poll interval.
       const std::int64_t now = rt::now_ns();
-      const std::int64_t start = tick0_ns_.load(std::memory_order_acquire);
-      const std::int64_t period = tick_period_ns_.load(std::memory_order_acquire);
-      std::int64_t wake = now + poll_ns_;
-      if (spin_.for_ns > 0 && start > 0 && period > 0) {
-        const std::int64_t k = now + spin_.before_ns < start ? 0 : (now + spin_.before_ns - start) / period;
-        const std::int64_t tick = start + k * period;
-        if (sent && now >= tick - spin_.before_ns) served_tick = k;
-        if (now >= tick - spin_.before_ns && now < tick + spin_.for_ns && served_tick != k) {
-          for (int i = 0; i < 32; ++i) cpu_relax();
-          continue;
-        }
-        wake = std::min(wake, (now < tick - spin_.before_ns ? tick : tick + period) - spin_.before_ns);
+      const std::int64_t wake = next_wake(now, sent, served_tick);
+      if (wake == 0) {
+        for (int i = 0; i < 32; ++i) cpu_relax();
+        continue;
       }
       transport_.wait_until(wake);
     }

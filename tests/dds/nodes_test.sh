@@ -96,8 +96,13 @@ EOF
     PLANT_ARGS=(--timing realtime)
     over_dds "$scenario" "$work/dds" 1 --run learning --timing realtime &
     nodes=$!
-    sleep 2.5
-    "$ehlc" topics --domain "$domain" --listen-ms 1500 >"$work/topics" 2>&1 || fail "ehlc topics"
+    # Both nodes have their endpoints once they say so (the run itself lasts 3 s more).
+    for _ in $(seq 200); do
+      grep -q "waiting for a controller" "$work/dds.plant.log" 2>/dev/null &&
+        grep -q "^dds       controller of axis" "$work/dds.log" 2>/dev/null && break
+      sleep 0.1
+    done
+    "$ehlc" topics --domain "$domain" --listen-ms 2000 >"$work/topics" 2>&1 || fail "ehlc topics"
     wait "$nodes"
     for want in ehlc_actuator_state ehlc_actuator_command ehlc_telemetry DDSPerfRDataKS; do
       grep -q "$want" "$work/topics" || fail "ehlc topics does not list $want"

@@ -9,9 +9,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <chrono>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "../support/alloc_guard.h"
 #include "ehlc/io/dds_controller.h"
@@ -118,6 +122,73 @@ TEST(DdsFastThread, TheRealTimeLoopAgainstAPlantNodeMakesNoHeapCallAndTakesNoLoc
   EXPECT_GT(controller.last_report().pump.commands, kTicks - 10);  // the commands did go out
   EXPECT_EQ(counting->heap_calls, 0U);
   EXPECT_EQ(counting->lock_calls, 0U);
+}
+
+// A run that follows the setpoint topic: a writer in this process (its own participant) asks
+// for y = 0.16 m while the scenario's reference would have the piston at 0.125 m; the controller
+// follows it and the piston gets there.
+TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
+  constexpr std::uint64_t kTicks = 3000;
+  PlantProcess plant(std::to_string(EHLC_TEST_DDS_DOMAIN));
+  StopFlag stop;
+  NodeOptions o;
+  o.domain = EHLC_TEST_DDS_DOMAIN;
+  o.timing = LinkTiming::kRealtime;
+  o.max_seconds = 50;
+  o.setpoint_topic = true;
+  Controller controller(o, stop);
+
+  const Participant other(EHLC_TEST_DDS_DOMAIN);
+  const Topics topics(other.get());
+  Writer<ehlc_Setpoint> writer = make_writer<ehlc_Setpoint>(topics, topics.setpoint, "ehlc_setpoint");
+  std::atomic<bool> done{false};
+  std::thread publisher([&] {
+    for (std::uint64_t n = 0; !done.load(std::memory_order_acquire); ++n) {
+      ehlc_Setpoint sp{};
+      sp.actuator_id = 1;
+      sp.sequence_number = n;
+      sp.position_m = 0.16;
+      writer.write(sp);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  });
+
+  const PlantConfig rig = load_plant("");
+  RunInfo d;
+  d.scenario_name = "setpoint-topic-test";
+  d.run_name = "run";
+  d.parameter_hash = parameter_hash(rig.params, rig.drift, rig.noise);
+  d.period_ns = 1'000'000;
+  d.substep_s = rig.params.substep_s;
+  d.ticks = kTicks;
+  d.initial_position_m = 0.125;
+  rt::RuntimeConfig c;
+  c.loop.mode = rt::Mode::kRealtime;
+  c.loop.ticks = kTicks;
+  control::CompensationConfig law_config;
+  law_config.topology = control::Topology::kPOnly;  // the regulator alone: what is followed is the point
+  const control::CompensationLaw law{law_config};
+  const fuzzy::RuleBase model(
+      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 3), fuzzy::Partition::uniform("v", -0.05, 0.05, 3),
+       fuzzy::Partition::uniform("y", 0.0, 0.25, 3)},
+      "omega");
+  const control::Reference reference;
+  ReferenceSetpoints scenario_reference(reference, c.loop.period_ns);
+  std::vector<CompensationRecord> last;
+  std::ostringstream out;
+  const CompensationResult r = controller.run(
+      d, law, model, c, scenario_reference,
+      [&](const CompensationRecord& rec) {
+        if (rec.tick >= kTicks - 200) last.push_back(rec);
+      },
+      out);
+  done.store(true, std::memory_order_release);
+  publisher.join();
+
+  ASSERT_FALSE(r.ended_early) << out.str();
+  ASSERT_FALSE(last.empty());
+  for (const CompensationRecord& rec : last) EXPECT_EQ(rec.sample.y_ref_m, 0.16);
+  EXPECT_NEAR(last.back().sample.y_m, 0.16, 0.005);  // 35 mm away at the start
 }
 
 }  // namespace

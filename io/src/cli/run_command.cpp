@@ -23,6 +23,7 @@ struct RunArgs {
   std::uint32_t telemetry_every = 0;
   double phase_offset_us = 200.0;
   double peer_timeout_s = 20.0;
+  bool setpoint_topic = false;
 };
 
 void add_options(CLI::App& cmd, RunArgs& a) {
@@ -52,6 +53,8 @@ void add_dds_options(CLI::App& cmd, RunArgs& a) {
   cmd.add_option("--peer-timeout", a.peer_timeout_s, "With --dds: seconds to wait for the plant")
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
+  cmd.add_flag("--setpoint-topic", a.setpoint_topic,
+               "With --dds: follow the setpoint topic (ehlc_setpoint), the scenario's reference until the first");
   add_dds_node_options(cmd, a.node);
 }
 
@@ -74,13 +77,15 @@ int run(const RunArgs& a) {
   n.telemetry_every = a.telemetry_every;
   n.phase_offset_ns = static_cast<std::int64_t>(a.phase_offset_us * 1e3);
   n.peer_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(a.peer_timeout_s * 1e3));
+  n.setpoint_topic = a.setpoint_topic;
   io::dds::Controller controller(n, stop);
   options.dds = &controller;
   options.progress = false;
   // A real-time plant: the lockstep runs become real-time runs, as --realtime makes them.
   if (n.timing == io::LinkTiming::kRealtime) options.realtime_pacing = true;
   std::cout << "dds       controller of axis " << n.axis << " on domain " << n.domain << ", "
-            << io::name_of(io::kTimingNames, n.timing) << " plant\n";
+            << io::name_of(io::kTimingNames, n.timing) << " plant\n"
+            << std::flush;  // the nodes are up: what tools and tests wait for
   io::run_scenario(doc, a.out_dir, options, std::cout);
   if (stop.requested()) {
     std::cout << "dds       stopped: " << stop.why() << "\n";

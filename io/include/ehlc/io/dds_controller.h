@@ -34,6 +34,9 @@ struct NodeOptions {
   double max_seconds = 0.0;                        ///< wall-clock limit of the whole node; 0: none
   std::chrono::milliseconds peer_timeout{20'000};  ///< for the peer's description and endpoints
   std::int64_t poll_ns = 20'000;                   ///< the I/O thread's command poll
+  /// Follow the setpoint topic (ehlc_setpoint) rather than the scenario's reference, which is
+  /// followed until the first setpoint arrives. A run that does is not reproducible.
+  bool setpoint_topic = false;
   /// The I/O thread's placement when the run has the real-time setup (`--rt`): SCHED_FIFO 70 on
   /// CPU 0, below the fast thread's 80 on CPU 1 and above Cyclone's and the learner's normal
   /// threads, so that a command is not queued behind them.

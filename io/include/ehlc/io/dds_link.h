@@ -46,6 +46,7 @@ control::SensorFrame to_frame(const ehlc_ActuatorState& s) noexcept;
 ehlc_ActuatorCommand to_command(std::uint16_t axis, std::uint64_t state_sequence, std::int64_t time_ns,
                                 const control::Command& c) noexcept;
 control::Command to_command(const ehlc_ActuatorCommand& c) noexcept;
+control::Setpoint to_setpoint(const ehlc_Setpoint& s) noexcept;
 
 // ---- the run description
 
@@ -124,10 +125,12 @@ void wait_matched(const std::vector<dds_entity_t>& writers, const std::vector<dd
 /// transport (plant_link.h). Waits on a waitset for state data.
 class ControllerTransport final : public Transport {
  public:
-  ControllerTransport(const Topics& t, std::uint16_t axis);
+  /// With `setpoints`, it also reads the axis's setpoints from the setpoint topic.
+  ControllerTransport(const Topics& t, std::uint16_t axis, bool setpoints = false);
   void wait_until(std::int64_t until_ns) override;
   void take_states(const std::function<void(const control::SensorFrame&)>& on) override;
   void write_command(const CommandSample& c) override;
+  void take_setpoints(const std::function<void(const control::Setpoint&)>& on) override;
   /// Drops every state waiting (before a run starts).
   void discard_states();
 
@@ -138,6 +141,7 @@ class ControllerTransport final : public Transport {
   std::uint16_t axis_;
   Reader<ehlc_ActuatorState> states_;
   Writer<ehlc_ActuatorCommand> commands_;
+  std::optional<Reader<ehlc_Setpoint>> setpoints_;
   Entity waitset_;
   Entity condition_;
 };

@@ -93,6 +93,30 @@ class PlantLink final : public rt::PlantIo {
   std::int64_t read_ns_ = 0;
 };
 
+/// Setpoints from another participant (the setpoint topic), as the runtime's setpoint boundary
+/// sees them: the I/O thread pushes each into a lock-free ring, the fast thread follows the
+/// newest. Until the first arrives it follows `before`, the scenario's reference.
+class SetpointLink final : public rt::SetpointSource {
+ public:
+  explicit SetpointLink(rt::SetpointSource& before) noexcept : before_(before) {}
+
+  // [rt-begin] the fast thread, every tick
+  control::Setpoint setpoint_from_rt(std::uint64_t tick) noexcept override;
+  // [rt-end]
+
+  /// I/O thread: a setpoint from the transport; false (counted) when the ring is full.
+  bool push_from_io(const control::Setpoint& s) noexcept { return ring_.try_push(s); }
+  /// Setpoints the fast thread has taken (fast side's count; relaxed read elsewhere).
+  [[nodiscard]] std::uint64_t taken() const noexcept { return taken_.load(std::memory_order_relaxed); }
+
+ private:
+  rt::SetpointSource& before_;
+  rt::SpscRing<control::Setpoint, 256> ring_;
+  control::Setpoint newest_{};
+  bool have_ = false;
+  std::atomic<std::uint64_t> taken_{0};
+};
+
 /// What the I/O thread talks to. Called from the I/O thread only.
 class Transport {
  public:
@@ -106,6 +130,9 @@ class Transport {
   virtual void take_states(const std::function<void(const control::SensorFrame&)>& on) = 0;
   /// Sends a command.
   virtual void write_command(const CommandSample& c) = 0;
+  /// Takes every setpoint that has arrived for this axis, oldest first, into `on` (a transport
+  /// without a setpoint topic has none).
+  virtual void take_setpoints(const std::function<void(const control::Setpoint&)>& on) { (void)on; }
 };
 
 /// The I/O thread's figures, read once it has stopped.
@@ -139,8 +166,9 @@ class IoPump {
  public:
   /// `placement` is applied to the I/O thread at its start (rt/realtime_setup.h); what was and
   /// was not applied is in report() once it has started.
+  /// `setpoints`: where the transport's setpoints go (none: not taken).
   IoPump(PlantLink& link, Transport& transport, std::int64_t poll_ns = 20'000,
-         const rt::ThreadRealtimeConfig& placement = {}, SpinWindow spin = {});
+         const rt::ThreadRealtimeConfig& placement = {}, SpinWindow spin = {}, SetpointLink* setpoints = nullptr);
   IoPump(const IoPump&) = delete;
   IoPump& operator=(const IoPump&) = delete;
   ~IoPump();
@@ -171,11 +199,13 @@ class IoPump {
 
  private:
   void loop();
+  [[nodiscard]] std::int64_t next_wake(std::int64_t now, bool sent, std::int64_t& served_tick) const noexcept;
 
   PlantLink& link_;
   Transport& transport_;
   std::int64_t poll_ns_;
   SpinWindow spin_;
+  SetpointLink* setpoints_;
   std::atomic<std::int64_t> tick0_ns_{0};
   std::atomic<std::int64_t> tick_period_ns_{0};
   std::atomic<bool> done_{false};
