@@ -56,6 +56,7 @@ set(EHLC_DDS_DOMAIN_NODES_DDSPERF 69)
 set(EHLC_DDS_DOMAIN_NODES_REALTIME 72)
 set(EHLC_DDS_DOMAIN_NODES_GUARD 73)
 set(EHLC_DDS_DOMAIN_NODES_REFUSALS 74)
+set(EHLC_DDS_DOMAIN_NODES_SETPOINT 75)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
@@ -78,17 +79,22 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   # files byte for byte, then `results --from` and `plot`; realtime, every 10th tick, no gap.
   foreach(_case stepped realtime)
     string(TOUPPER "${_case}" _upper)
+    if(_case STREQUAL "realtime" AND NOT EHLC_SANITIZE STREQUAL "")
+      continue()  # release only, as the nodes' other cases below
+    endif()
     add_test(NAME cli.Record.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/record_test.sh ${_case}
                                               $<TARGET_FILE:ehlc> ${EHLC_DDS_DOMAIN_CLI_RECORD_${_upper}})
     set_tests_properties(cli.Record.${_case} PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
                          ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
   endforeach()
-  # The nodes as processes (tests/dds/nodes_test.sh): stepped runs in every preset that runs
-  # DDS; the 30 s real-time run in release only, alone, as its figures depend on the timing.
+  # The nodes as processes (tests/dds/nodes_test.sh): the stepped run in every preset that runs
+  # DDS (with `ehlc record` beside it, above); the others in release only, to keep CI within its
+  # time (ASan runs the same node code through the stepped run); the 30 s real-time run alone,
+  # as its figures depend on the timing.
   foreach(_case stepped two-axes ddsperf refusals realtime)
     string(TOUPPER "${_case}" _upper)
     string(REPLACE "-" "_" _upper "${_upper}")
-    if(_case STREQUAL "realtime" AND NOT EHLC_SANITIZE STREQUAL "")
+    if(NOT _case STREQUAL "stepped" AND NOT EHLC_SANITIZE STREQUAL "")
       continue()
     endif()
     add_test(NAME dds.Nodes.${_case}
@@ -101,10 +107,12 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
     set_tests_properties(dds.Nodes.realtime PROPERTIES RUN_SERIAL TRUE)
   endif()
   # The fast thread against a plant-node process, under the allocation guard (release only:
-  # the sanitizers bring their own allocator).
+  # the sanitizers bring their own allocator), and the setpoint topic followed; each test on a
+  # domain of its own, as ctest runs them side by side.
   if(EHLC_SANITIZE STREQUAL "")
     ehlc_test(dds_nodes GUARD SOURCES dds_nodes/fast_thread_test.cpp LIBS ehlc::io TIMEOUT 60)
     target_compile_definitions(ehlc_dds_nodes_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_NODES_GUARD}
+                                                            EHLC_TEST_DDS_DOMAIN_SETPOINT=${EHLC_DDS_DOMAIN_NODES_SETPOINT}
                                                             EHLC_BINARY="$<TARGET_FILE:ehlc>")
     add_dependencies(ehlc_dds_nodes_tests ehlc)
   endif()

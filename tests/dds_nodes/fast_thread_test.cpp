@@ -129,16 +129,16 @@ TEST(DdsFastThread, TheRealTimeLoopAgainstAPlantNodeMakesNoHeapCallAndTakesNoLoc
 // follows it and the piston gets there.
 TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
   constexpr std::uint64_t kTicks = 3000;
-  PlantProcess plant(std::to_string(EHLC_TEST_DDS_DOMAIN));
+  PlantProcess plant(std::to_string(EHLC_TEST_DDS_DOMAIN_SETPOINT));
   StopFlag stop;
   NodeOptions o;
-  o.domain = EHLC_TEST_DDS_DOMAIN;
+  o.domain = EHLC_TEST_DDS_DOMAIN_SETPOINT;
   o.timing = LinkTiming::kRealtime;
   o.max_seconds = 50;
   o.setpoint_topic = true;
   Controller controller(o, stop);
 
-  const Participant other(EHLC_TEST_DDS_DOMAIN);
+  const Participant other(EHLC_TEST_DDS_DOMAIN_SETPOINT);
   const Topics topics(other.get());
   Writer<ehlc_Setpoint> writer = make_writer<ehlc_Setpoint>(topics, topics.setpoint, "ehlc_setpoint");
   std::atomic<bool> done{false};
@@ -152,6 +152,14 @@ TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
   });
+  struct Joiner {  // the publisher ends with the test, whichever way it ends
+    std::atomic<bool>& done;
+    std::thread& t;
+    ~Joiner() {
+      done.store(true, std::memory_order_release);
+      t.join();
+    }
+  } joiner{done, publisher};
 
   const PlantConfig rig = load_plant("");
   RunInfo d;
@@ -182,8 +190,6 @@ TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
         if (rec.tick >= kTicks - 200) last.push_back(rec);
       },
       out);
-  done.store(true, std::memory_order_release);
-  publisher.join();
 
   ASSERT_FALSE(r.ended_early) << out.str();
   ASSERT_FALSE(last.empty());
