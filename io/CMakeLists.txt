@@ -29,6 +29,11 @@ ehlc_library(io
          tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
   NO_HEADER_CHECKS)
 target_include_directories(ehlc_io PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+# The library in two translation units outside the lint build: its files share nlohmann::json,
+# toml++ and the DDS headers, which each would parse again (it halves the build's time).
+if(NOT EHLC_LINT)
+  set_target_properties(ehlc_io PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 20)
+endif()
 
 # The command line: main.cpp and one file per command, over the library.
 add_executable(ehlc src/cli/main.cpp src/cli/run_command.cpp src/cli/results_command.cpp src/cli/model_command.cpp

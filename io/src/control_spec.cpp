@@ -222,6 +222,7 @@ std::string variant_where(const ConfigTable& root, const ControlSpec& s) {
 ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o,
                               std::ostream& out) {
   ControlPlan plan{read_plant_spec(root, meta, true, true), read_training(root), {}};
+  (void)read_dds_placement(root);  // checked here with the rest; the DDS nodes read it themselves
   std::vector<ControlSpec> specs = read_variants(root);
   for (ControlSpec& s : specs) settle(s, plan.training, o.time_scale, variant_where(root, s), out);
   check_training_length(plan.training, o.time_scale, root.source());

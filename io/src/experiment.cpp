@@ -113,6 +113,16 @@ void describe_scenario(json& j, const ScenarioMeta& meta, double time_scale) {
 
 }  // namespace detail
 
+DdsPlacement read_dds_placement(const ConfigTable& root) {
+  DdsPlacement p;
+  if (!root.has("dds")) return p;
+  const ConfigTable t = root.table("dds");
+  if (t.has("domain")) p.domain = static_cast<int>(t.integer("domain", 0, 232));
+  if (t.has("actuator")) p.actuator = static_cast<int>(t.integer("actuator", 0, 65535));
+  t.reject_unknown_keys();
+  return p;
+}
+
 ScenarioMeta read_meta(const ConfigTable& root, std::filesystem::path base_dir) {
   const ConfigTable t = root.table("scenario");
   ScenarioMeta m;

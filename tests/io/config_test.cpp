@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "ehlc/io/engine_demo.h"
+#include "ehlc/io/experiment.h"
 
 namespace ehlc::io {
 namespace {
@@ -138,6 +139,35 @@ TEST(PlantConfig, NamesMissingUnknownOutOfRangeAndInconsistentFields) {
   EXPECT_EQ(plant_error(edit(rig, "stiction_n = 300.0", "")), "rig.toml: friction.stiction_n is missing");
   EXPECT_EQ(plant_error(edit(rig, "rod_m = 0.020", "rod_m = 0.045")),
             "rig.toml: actuator parameter rod_m must be > 0 and smaller than bore_m");
+}
+
+}  // namespace
+}  // namespace ehlc::io
+
+namespace ehlc::io {
+namespace {
+
+// [dds]: where the DDS nodes of a scenario meet; anything else in it is refused by name.
+TEST(Config, TheDdsTableGivesTheDomainAndTheAxis) {
+  const auto placement = [](const std::string& text) {
+    const toml::table doc = ConfigTable::parse(text, "d.toml");
+    return read_dds_placement(ConfigTable(doc, "d.toml", ""));
+  };
+  EXPECT_FALSE(placement("").domain.has_value());
+  const DdsPlacement p = placement("[dds]\ndomain = 7\nactuator = 2\n");
+  EXPECT_EQ(p.domain, 7);
+  EXPECT_EQ(p.actuator, 2);
+  EXPECT_FALSE(placement("[dds]\nactuator = 3\n").domain.has_value());
+  const auto error = [&](const std::string& text) {
+    try {
+      (void)placement(text);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error("[dds]\ndomain = 300\n").find("dds.domain"), std::string::npos) << error("[dds]\ndomain = 300\n");
+  EXPECT_NE(error("[dds]\npartition = \"x\"\n").find("'partition'"), std::string::npos);
 }
 
 }  // namespace

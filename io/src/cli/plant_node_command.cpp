@@ -7,6 +7,7 @@
 #include "ehlc/io/dds_controller.h"
 #include "ehlc/io/names.h"
 #include "ehlc/io/plant_node.h"
+#include "ehlc/io/scenario.h"
 
 namespace ehlc::cli {
 namespace {
@@ -19,6 +20,10 @@ struct PlantNodeArgs {
 };
 
 int run(PlantNodeArgs& a) {
+  if (!a.scenario.empty() || a.default_scenario) {
+    const io::ScenarioDocument doc = io::load_scenario(a.scenario);
+    a.dds.take_defaults(io::read_dds_placement(io::ConfigTable(doc.table, doc.source, "")));
+  }
   io::dds::StopFlag stop;
   io::dds::stop_on_signals(stop);  // before any thread starts
   io::PlantNodeOptions o = a.node;

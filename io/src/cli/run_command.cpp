@@ -67,12 +67,14 @@ int run(const RunArgs& a) {
     io::run_scenario(doc, a.out_dir, options, std::cout);
     return 0;
   }
+  DdsNodeArgs node = a.node;
+  node.take_defaults(io::read_dds_placement(io::ConfigTable(doc.table, doc.source, "")));
   io::dds::StopFlag stop;
   io::dds::stop_on_signals(stop);  // before any thread starts
   io::dds::NodeOptions n;
-  n.domain = static_cast<dds_domainid_t>(a.node.domain);
-  n.axis = static_cast<std::uint16_t>(a.node.axis);
-  n.max_seconds = a.node.max_seconds;
+  n.domain = static_cast<dds_domainid_t>(node.domain);
+  n.axis = static_cast<std::uint16_t>(node.axis);
+  n.max_seconds = node.max_seconds;
   n.timing = a.timing;
   n.telemetry_every = a.telemetry_every;
   n.phase_offset_ns = static_cast<std::int64_t>(a.phase_offset_us * 1e3);

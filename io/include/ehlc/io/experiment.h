@@ -52,6 +52,15 @@ struct ScenarioMeta {
 /// Reads [scenario]; the caller checks the remaining tables.
 ScenarioMeta read_meta(const ConfigTable& root, std::filesystem::path base_dir);
 
+/// [dds] of a control scenario: where its DDS nodes meet (`ehlc run --dds`, `ehlc plant-node`)
+/// unless the command line says otherwise.
+struct DdsPlacement {
+  std::optional<int> domain;    ///< domain = 0..232
+  std::optional<int> actuator;  ///< actuator = 0..65535, the axis
+};
+/// Reads [dds], refusing other keys (ConfigError naming them); empty when there is none.
+DdsPlacement read_dds_placement(const ConfigTable& root);
+
 struct ExperimentOptions {
   std::filesystem::path out_dir;
   std::filesystem::path plot_dir;  ///< io/plots
