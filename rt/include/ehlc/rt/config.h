@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "ehlc/rt/realtime_setup.h"
 
@@ -61,9 +62,27 @@ struct ThreadPlacement {
   static ThreadPlacement two_core() noexcept;
 };
 
+/// For tests: what a real-time run did with each snapshot, in storage the test sizes before the
+/// run (the threads write into it and never allocate; what does not fit is not written).
+struct ActivationLog {
+  struct Applied {
+    std::uint64_t version = 0;
+    std::uint64_t activation_tick = 0;  ///< the tick it was due at
+    std::uint64_t applied_tick = 0;     ///< the tick the fast thread took it at
+  };
+  /// Per tick: CLOCK_MONOTONIC just before the fast thread looked for a snapshot (kRealtime).
+  std::vector<std::int64_t> tick_check_ns;
+  std::vector<Applied> applied;  ///< the first applied_count entries are written
+  std::size_t applied_count = 0;
+  /// Per publish, in order (the n-th entry of `applied` is the n-th publish: none is skipped):
+  /// CLOCK_MONOTONIC just after the learner published it.
+  std::vector<std::int64_t> published_ns;
+};
+
 /// For tests only.
 struct TestHooks {
   std::chrono::nanoseconds learner_delay{0};  ///< a slow learner: sleep before each publish
+  ActivationLog* activation_log = nullptr;    ///< kRealtime: filled by the run when set
 };
 
 struct RuntimeConfig {

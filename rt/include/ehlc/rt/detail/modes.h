@@ -291,6 +291,10 @@ class ThreadedRun {
     slot->version = learner.version();
     slot->activation_tick = activation_tick;
     buffer_.publish();
+    ActivationLog* log = c_.test.activation_log;
+    if (log != nullptr && result_.snapshots_published < log->published_ns.size()) {
+      log->published_ns[result_.snapshots_published] = now_ns();
+    }
     ++result_.snapshots_published;
   }
 
@@ -381,9 +385,14 @@ class ThreadedRun {
 
   // Real time: never wait; take a snapshot once its activation tick has come, late ones counted.
   void take_in_real_time_from_rt(std::uint64_t t, LoopStats& stats) noexcept {
+    ActivationLog* log = c_.test.activation_log;
+    if (log != nullptr && t < log->tick_check_ns.size()) log->tick_check_ns[t] = now_ns();
     const Snapshot<Model>* next = buffer_.peek_from_rt();
     if (next == nullptr || next->activation_tick > t) return;
     const std::uint64_t delay = t - next->activation_tick;
+    if (log != nullptr && log->applied_count < log->applied.size()) {
+      log->applied[log->applied_count++] = {next->version, next->activation_tick, t};
+    }
     (void)buffer_.take_from_rt();
     ++stats.snapshots_applied;
     if (delay > 0) {
