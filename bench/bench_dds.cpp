@@ -717,7 +717,10 @@ struct WaitsetLoop {
 void waitset_loop(Endpoints& ep, const Setup& s, CountingSetpoints& setpoints, WaitsetLoop& w) {
   w.realtime = rt::apply_realtime_to_this_thread(rt::ThreadPlacement::two_core().fast, "waitset thread");
   TriggeredPlant plant;
-  rt::detail::FastTick<control::CompensationLaw> tick(s.law, plant, setpoints);
+  rt::LoopConfig loop;
+  loop.mode = rt::Mode::kLockstep;  // the waitset paces it: the supervisor's timing watchdogs off
+  rt::detail::Supervisor supervisor(rt::SafetyConfig{}, loop, nullptr, nullptr);
+  rt::detail::FastTick<control::CompensationLaw> tick(s.law, plant, setpoints, supervisor);
   const dds_entity_t reader = ep.states.entity().get();
   const dds_entity_t writer = ep.commands.entity().get();
   control::SensorFrame last{};
@@ -735,7 +738,7 @@ void waitset_loop(Endpoints& ep, const Setup& s, CountingSetpoints& setpoints, W
     if (w.ticks == 0) end = woke + length;
     plant.frame = last;
     tick.read_from_rt(w.ticks, w.stats);
-    (void)tick.write_from_rt(tick.feedforward_from_rt(s.model), 0);
+    (void)tick.write_from_rt(tick.feedforward_from_rt(s.model), s.model, 0);
     w.added.record(rt::now_ns() - woke);
     if (!write_command(writer, last.sequence, plant.command, w.calls)) ++w.errors;
     w.compute.record(rt::now_ns() - woke);

@@ -91,7 +91,12 @@ void control_ticks(benchmark::State& state, const control::CompensationConfig& c
   StubPlant plant;
   SineSetpoints setpoints;
   const control::CompensationLaw law(config);
-  rt::detail::FastTick<control::CompensationLaw> tick(law, plant, setpoints);
+  // The supervisor as the real-time loop runs it (frame, setpoint and command checks), its
+  // watchdogs the defaults'; the stub's frames keep the axis running.
+  rt::LoopConfig loop;
+  loop.mode = rt::Mode::kRealtime;
+  rt::detail::Supervisor supervisor(rt::SafetyConfig{}, loop, nullptr, nullptr);
+  rt::detail::FastTick<control::CompensationLaw> tick(law, plant, setpoints, supervisor);
   rt::SnapshotBuffer<Snapshot> buffer(Snapshot{model, 0});
   auto ring = std::make_unique<rt::SpscRing<Record, 8192>>();
   rt::LoopStats stats;
@@ -99,7 +104,7 @@ void control_ticks(benchmark::State& state, const control::CompensationConfig& c
   for (auto _ : state) {
     const Snapshot& s = buffer.take_from_rt();
     tick.read_from_rt(t, stats);
-    const Record record = tick.write_from_rt(tick.feedforward_from_rt(s.rules), s.version);
+    const Record record = tick.write_from_rt(tick.feedforward_from_rt(s.rules), s.rules, s.version);
     benchmark::DoNotOptimize(ring->try_push(record));
     if ((t & 4095U) == 4095U) {  // drain outside the measured path now and then, as the learner would
       state.PauseTiming();
@@ -109,6 +114,7 @@ void control_ticks(benchmark::State& state, const control::CompensationConfig& c
     }
     ++t;
   }
+  if (!supervisor.running()) state.SkipWithError("the axis stopped: the bench measured stopped ticks");
 }
 
 void BM_ControlTick(benchmark::State& state) { control_ticks(state, control::CompensationConfig{}, compensator()); }

@@ -24,7 +24,7 @@ ehlc_library(io
           experiment.cpp control_spec.cpp experiment_control.cpp experiment_model.cpp experiment_characteristic.cpp
           progress.cpp metrics.cpp telemetry.cpp results.cpp plant_characterisation.cpp control_driver.cpp
           model_file.cpp plot_script.cpp compensation_runtime.cpp dds.cpp dds_topics.cpp dds_echo.cpp dds_link.cpp
-          dds_controller.cpp plant_link.cpp plant_node.cpp control_run.cpp dds_record.cpp
+          dds_controller.cpp plant_link.cpp plant_node.cpp control_run.cpp dds_record.cpp axis_safety.cpp
   PUBLIC ehlc::rt ehlc::training ehlc::plant ehlc::control ehlc::fuzzy ehlc::idl
          tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
   NO_HEADER_CHECKS)

@@ -9,6 +9,6 @@ template RunResult<fuzzy::RuleBase> run<control::CompensationLaw>(PlantIo&, Setp
                                                                   const RecordSink<control::CompensationSample>&);
 template RunResult<fuzzy::RuleBase> run<control::CompensationLaw>(
     PlantIo&, SetpointSource&, const control::CompensationLaw&, const fuzzy::RuleBase&, const RuntimeConfig&,
-    const RunObservers<control::CompensationSample, fuzzy::RuleBase>&);
+    const RunObservers<control::CompensationSample, fuzzy::RuleBase>&, AxisControl*);
 
 }  // namespace ehlc::rt

@@ -2,6 +2,8 @@
 // training stage and its own runtime configuration before anything runs.
 #include "control_spec.h"
 
+#include "ehlc/io/axis_safety.h"
+
 #include <cmath>
 #include <ostream>
 
@@ -193,8 +195,10 @@ control::CompensationConfig law_config(const ControlSpec& s, double stroke_m) {
 }
 
 // The run's configurations, checked against its length.
-ControlRun plan_run(const ControlSpec& s, const ExperimentOptions& o, double stroke_m, const std::string& where) {
-  ControlRun run{s, runtime_config(s, o), law_config(s, stroke_m)};
+ControlRun plan_run(const ControlSpec& s, const ExperimentOptions& o, const plant::ActuatorParams& rig,
+                    const std::string& where) {
+  ControlRun run{s, runtime_config(s, o), law_config(s, rig.stroke_m)};
+  run.runtime.safety = safety_for(rig);
   const rt::RuntimeConfig& c = run.runtime;
   const std::uint64_t needed = std::uint64_t{c.schedule.batch_ticks} + c.schedule.activation_lag_ticks;
   if (c.loop.ticks < needed) {
@@ -219,15 +223,36 @@ std::string variant_where(const ConfigTable& root, const ControlSpec& s) {
 
 }  // namespace
 
+// A scenario's [safety] over the plant's (axis_safety.h): the safe stop and the watchdogs.
+rt::SafetyConfig read_safety(const ConfigTable& root, rt::SafetyConfig s) {
+  if (!root.has("safety")) return s;
+  const ConfigTable t = root.table("safety");
+  s.soft_limits = t.boolean_or("soft_limits", s.soft_limits);
+  s.stop_deceleration_m_s2 = t.number_or("stop_deceleration_m_s2", s.stop_deceleration_m_s2, 0.01, 100.0);
+  s.hold_s = t.number_or("hold_s", s.hold_s, 0.0, 60.0);
+  s.sensor_timeout_s = t.number_or("sensor_timeout_s", s.sensor_timeout_s, 1e-4, 10.0);
+  s.invalid_frames_trip =
+      static_cast<std::uint32_t>(t.integer_or("invalid_frames_trip", s.invalid_frames_trip, 1, 100000));
+  s.overruns_trip = static_cast<std::uint32_t>(t.integer_or("overruns_trip", s.overruns_trip, 1, 1000000));
+  s.learner_stall_s = t.number_or("learner_stall_s", s.learner_stall_s, 0.01, 3600.0);
+  s.limit_setpoints = t.boolean_or("limit_setpoints", s.limit_setpoints);
+  s.setpoint_speed_max_m_s = t.number_or("setpoint_speed_max_m_s", s.setpoint_speed_max_m_s, 1e-4, 10.0);
+  s.setpoint_accel_max_m_s2 = t.number_or("setpoint_accel_max_m_s2", s.setpoint_accel_max_m_s2, 1e-3, 1000.0);
+  t.reject_unknown_keys();
+  return s;
+}
+
 ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o,
                               std::ostream& out) {
   ControlPlan plan{read_plant_spec(root, meta, true, true), read_training(root), {}};
   (void)read_dds_placement(root);  // checked here with the rest; the DDS nodes read it themselves
+  const rt::SafetyConfig safety = read_safety(root, safety_for(plan.rig.config.params));
   std::vector<ControlSpec> specs = read_variants(root);
   for (ControlSpec& s : specs) settle(s, plan.training, o.time_scale, variant_where(root, s), out);
   check_training_length(plan.training, o.time_scale, root.source());
   for (const ControlSpec& s : specs) {
-    plan.runs.push_back(plan_run(s, o, plan.rig.config.params.stroke_m, variant_where(root, s)));
+    plan.runs.push_back(plan_run(s, o, plan.rig.config.params, variant_where(root, s)));
+    plan.runs.back().runtime.safety = safety;
   }
   return plan;
 }

@@ -40,6 +40,7 @@ void validate(const RuntimeConfig& c) {
     throw std::invalid_argument("sample_every_ticks must be in [1, batch_ticks]");
   }
   if (!std::isfinite(c.serial.extrapolation_gain)) throw std::invalid_argument("extrapolation_gain must be finite");
+  validate(c.safety);
 }
 
 ActivationSchedule::ActivationSchedule(const LearningSchedule& s, std::uint64_t run_ticks) noexcept

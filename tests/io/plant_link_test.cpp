@@ -78,7 +78,7 @@ TEST(PlantLink, AFastThreadBehindTheRingsRunsTheInProcessRunBitForBit) {
   EXPECT_GT(got.stats.snapshots_applied, 5U);
   EXPECT_EQ(got.command_hash, expected.command_hash);
   EXPECT_EQ(got.stats.sensor_misses, 0U);
-  EXPECT_EQ(pump.stats().commands, c.loop.ticks);
+  EXPECT_EQ(pump.stats().commands, c.loop.ticks + got.stop.tail_ticks);  // the run, then its safe stop
   EXPECT_EQ(link.command_overflows(), 0U);
 }
 
@@ -93,7 +93,10 @@ TEST(PlantLink, AStoppedLinkEndsTheRunEarly) {
   const CompensationResult r =
       rt::run(link, s, control::CompensationLaw{control::CompensationConfig{}}, empty_model(), c);
   EXPECT_TRUE(r.ended_early);
-  EXPECT_EQ(r.stats.ticks, 1U);
+  // The tick that found it gone, and one more that writes the valve at zero speed.
+  EXPECT_EQ(r.stats.ticks, 2U);
+  EXPECT_EQ(r.stop.cause, rt::StopCause::kPlantGone);
+  EXPECT_EQ(r.stop.final_state, rt::AxisState::kFaulted);
 }
 
 }  // namespace

@@ -123,8 +123,8 @@ TEST(CustomLaw, ALawDefinedOnlyInATestRunsOnTheTwoThreadRuntime) {
       static_cast<unsigned long long>(realtime.result.stats.late_snapshots));
 
   // Every tick ran the law: each record's command is the law's formula on that record's inputs.
-  ASSERT_EQ(lockstep.records.size(), kTicks);
-  for (std::size_t i = 0; i < lockstep.records.size(); ++i) {
+  ASSERT_EQ(lockstep.records.size(), kTicks + lockstep.result.stop.tail_ticks);  // the run, then its safe stop
+  for (std::size_t i = 0; i < kTicks; ++i) {
     const auto& r = lockstep.records[i];
     ASSERT_EQ(r.tick, i);
     const double expected =
@@ -137,11 +137,14 @@ TEST(CustomLaw, ALawDefinedOnlyInATestRunsOnTheTwoThreadRuntime) {
   EXPECT_EQ(lockstep.result.snapshots_published, 14U);
   EXPECT_EQ(lockstep.result.final_model.batches, 14U);
   EXPECT_EQ(lockstep.result.stats.snapshots_applied, 14U);
-  EXPECT_EQ(lockstep.records.back().model_version, 14U);
-  // The commands do not depend on the model, so every mode gives the same stream, paced or not.
+  EXPECT_EQ(lockstep.records[kTicks - 1].model_version, 14U);
+  // The commands do not depend on the model, so every mode gives the same stream, paced or not,
+  // unless the VM made the real-time loop skip ticks after an overrun (counted).
   EXPECT_EQ(lockstep.result.command_hash, single.result.command_hash);
-  EXPECT_EQ(realtime.result.command_hash, single.result.command_hash);
-  EXPECT_EQ(realtime.result.stats.wake_latency.count(), kTicks);
+  if (realtime.result.stats.skipped_ticks == 0) {
+    EXPECT_EQ(realtime.result.command_hash, single.result.command_hash);
+  }
+  EXPECT_EQ(realtime.result.stats.wake_latency.count() + realtime.result.stats.skipped_ticks, kTicks);
   EXPECT_GE(realtime.result.stats.loop_wall_ns, 2'900'000'000);  // paced at 1 ms
   // And the law is a controller, not a stub: the dead-zone inverse tracks better than P alone.
   EXPECT_LT(rms_error_mm(lockstep.records), rms_error_mm(plain.records));

@@ -136,7 +136,8 @@ TEST(Runtime, TenKilohertzIsDeterministicAndRunsInRealTime) {
     Rig rig(100'000);
     RuntimeConfig c = config(mode, 10000, 4000);  // 1 s
     c.loop.period_ns = 100'000;
-    c.schedule.batch_ticks = 2000;  // 200 ms batches, as at 1 kHz
+    c.schedule.batch_ticks = 2000;       // 200 ms batches, as at 1 kHz
+    c.safety.overruns_trip = 1'000'000;  // the VM overruns 100 us ticks in runs: not what this tests
     return run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
   };
   const Result single = run_10khz(Mode::kSingleThread);
@@ -149,7 +150,7 @@ TEST(Runtime, TenKilohertzIsDeterministicAndRunsInRealTime) {
   EXPECT_EQ(lockstep.command_hash, single.command_hash);
   EXPECT_EQ(realtime.stats.ticks, 10000U);
   EXPECT_GE(realtime.stats.loop_wall_ns, 990'000'000);  // paced at 100 us, not free-running
-  if (realtime.stats.late_snapshots == 0) {
+  if (realtime.stats.late_snapshots == 0 && realtime.stats.skipped_ticks == 0) {
     EXPECT_EQ(realtime.command_hash, single.command_hash);
   }
 }
@@ -253,12 +254,14 @@ TEST(Runtime, TelemetryGetsEveryRecordInLockstep) {
   std::uint64_t count = 0;
   std::uint64_t next = 0;
   bool in_order = true;
+  std::uint64_t tail = 0;
   const Result r = run_mode(Mode::kLockstep, 3000, 200, [&](const Record& s) {
     in_order = in_order && s.tick == next;
     next = s.tick + 1;
-    ++count;
+    ++(s.tick < 3000 ? count : tail);
   });
   EXPECT_EQ(count, 3000U);
+  EXPECT_EQ(tail, r.stop.tail_ticks) << "and every tick of the safe stop after the run";
   EXPECT_TRUE(in_order);
   EXPECT_EQ(r.telemetry_ring_overflows, 0U);
 }
@@ -306,14 +309,15 @@ TEST(RealTime, AControlTickMakesNoHeapCallAndTakesNoLock) {
   SnapshotBuffer<Snap> buffer(Snap{h, 0});
   SpscRing<Record, 1024> ring;
   const CompensationLaw law(CompensationConfig{});
-  detail::FastTick<CompensationLaw> tick(law, rig.plant, rig.setpoints);
+  detail::Supervisor supervisor(SafetyConfig{}, LoopConfig{}, nullptr, nullptr);
+  detail::FastTick<CompensationLaw> tick(law, rig.plant, rig.setpoints, supervisor);
   LoopStats stats;
   std::uint64_t version_sum = 0;
   test::AllocationGuard guard;
   for (std::uint64_t t = 0; t < 2000; ++t) {
     const Snap& s = buffer.take_from_rt();
     tick.read_from_rt(t, stats);
-    const Record record = tick.write_from_rt(tick.feedforward_from_rt(s.model), s.version);
+    const Record record = tick.write_from_rt(tick.feedforward_from_rt(s.model), s.model, s.version);
     (void)ring.try_push(record);
     stats.compute.record(static_cast<std::int64_t>(t));
     version_sum += record.model_version;

@@ -122,14 +122,20 @@ TEST(SerialCycle, EveryPartActsOncePerCycleInThePapersOrder) {
   const Outcome o = run_serial(false, 1.0);
   // Cycles end at ticks 4, 8 and 12: each learns the cycle's one sample (acquired on its first
   // tick), then infers from that acquisition, then adds the regulator, in that order.
+  // The run's 16 ticks; the safe stop after them calls the law too (its own tests say how).
   std::vector<std::string> order;
-  for (const Call& c : o.log) order.push_back(c.what);
+  std::vector<Call> log;
+  for (const Call& c : o.log) {
+    if (c.tick >= 16) continue;
+    order.push_back(c.what);
+    log.push_back(c);
+  }
   EXPECT_EQ(order, (std::vector<std::string>{"learn", "feedforward", "command", "learn", "feedforward", "command",
                                              "learn", "feedforward", "command"}));
   for (std::size_t k = 0; k < 3; ++k) {
-    const Call& learn = o.log[3 * k];
-    const Call& ff = o.log[3 * k + 1];
-    const Call& cmd = o.log[3 * k + 2];
+    const Call& learn = log[3 * k];
+    const Call& ff = log[3 * k + 1];
+    const Call& cmd = log[3 * k + 2];
     EXPECT_EQ(learn.batch, 1U) << "one sample per cycle";
     EXPECT_EQ(learn.first_sample_tick, 4 * k) << "the sample acquired on the cycle's first tick";
     EXPECT_EQ(ff.frame_tick, 4 * k) << "inferred from the same acquisition";
@@ -140,7 +146,7 @@ TEST(SerialCycle, EveryPartActsOncePerCycleInThePapersOrder) {
 
 TEST(SerialCycle, TheCommandActsFromTheNextCycleAndIsHeldOverIt) {
   const Outcome o = run_serial(false, 0.0);
-  ASSERT_EQ(o.written.size(), 16U);
+  ASSERT_GT(o.written.size(), 16U);  // the run's 16 ticks, then the safe stop's
   // Ticks 0-3: nothing computed yet, zero. Cycle k >= 1: regulator 10 plus c = 4 (k - 1).
   for (std::size_t t = 0; t < 16; ++t) {
     const double expected = t < 4 ? 0.0 : 10.0 + 4.0 * static_cast<double>(t / 4 - 1);
@@ -165,7 +171,7 @@ TEST(SerialCycle, WithTheRegulatorEveryTickOnlyTheCompensationIsDelayed) {
   std::size_t commands = 0;
   std::size_t learnt_samples = 0;
   for (const Call& c : o.log) {
-    if (c.what == "command") {
+    if (c.what == "command" && c.tick < 16) {  // the run's ticks, not the safe stop's after them
       EXPECT_EQ(c.frame_tick, c.tick) << "the regulator works on each tick's own frame";
       ++commands;
     }

@@ -12,7 +12,7 @@ extern template RunResult<fuzzy::RuleBase> run<control::CompensationLaw>(
     const RecordSink<control::CompensationSample>&);
 extern template RunResult<fuzzy::RuleBase> run<control::CompensationLaw>(
     PlantIo&, SetpointSource&, const control::CompensationLaw&, const fuzzy::RuleBase&, const RuntimeConfig&,
-    const RunObservers<control::CompensationSample, fuzzy::RuleBase>&);
+    const RunObservers<control::CompensationSample, fuzzy::RuleBase>&, AxisControl*);
 
 }  // namespace ehlc::rt
 

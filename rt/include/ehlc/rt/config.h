@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "ehlc/rt/realtime_setup.h"
+#include "ehlc/rt/safety.h"
 
 namespace ehlc::rt {
 
@@ -79,16 +80,21 @@ struct ActivationLog {
   std::vector<std::int64_t> published_ns;
 };
 
+/// The run's threads, for TestHooks::fail_thread.
+enum class ThreadRole : std::uint8_t { kNone, kLearner, kTelemetry, kFast };
+
 /// For tests only.
 struct TestHooks {
-  std::chrono::nanoseconds learner_delay{0};  ///< a slow learner: sleep before each publish
-  ActivationLog* activation_log = nullptr;    ///< kRealtime: filled by the run when set
+  ThreadRole fail_thread = ThreadRole::kNone;  ///< kLockstep and kRealtime: this thread fails to start
+  std::chrono::nanoseconds learner_delay{0};   ///< a slow learner: sleep before each publish
+  ActivationLog* activation_log = nullptr;     ///< kRealtime: filled by the run when set
 };
 
 struct RuntimeConfig {
   LoopConfig loop;
   LearningSchedule schedule;
-  SerialCycle serial;  ///< kLegacy only
+  SerialCycle serial;   ///< kLegacy only
+  SafetyConfig safety;  ///< the axis's state machine, safe stop and watchdogs (safety.h)
   ThreadPlacement threads;
   TestHooks test;
 };
@@ -98,7 +104,7 @@ inline constexpr std::size_t kRingCapacity = 16384;
 
 /// Throws std::invalid_argument for a configuration the runtime cannot run (a period outside
 /// [10 us, 1 s], a zero batch or lag, a batch plus lag beyond half the ring, a sample stride
-/// outside [1, batch], an extrapolation gain that is not finite).
+/// outside [1, batch], an extrapolation gain that is not finite, a safety setting out of range).
 void validate(const RuntimeConfig& config);
 
 }  // namespace ehlc::rt

@@ -52,6 +52,7 @@ struct LoopStats {
   LatencyHistogram compute;       ///< tick start to command written
   std::uint64_t ticks = 0;
   std::uint64_t overruns = 0;           ///< ticks that ended after the next deadline
+  std::uint64_t skipped_ticks = 0;      ///< ticks skipped after overruns (never run, never commanded)
   std::uint64_t sensor_misses = 0;      ///< ticks without a fresh sensor frame
   std::uint64_t invalid_frames = 0;     ///< frames the law refused (a signal missing or not finite)
   std::uint64_t snapshots_applied = 0;  ///< snapshots taken by the fast thread

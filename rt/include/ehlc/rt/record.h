@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "ehlc/control/signals.h"
+#include "ehlc/rt/safety.h"
 
 namespace ehlc::rt {
 
@@ -14,6 +15,8 @@ struct TickRecord {
   std::uint64_t model_version = 0;  ///< the snapshot version active at this tick (0: the initial model)
   control::Command command;
   Sample sample{};
+  AxisState state = AxisState::kRunning;  ///< the axis's state after the tick (safety.h)
+  std::uint32_t skipped_before = 0;       ///< kRealtime: ticks skipped just before this one (an overrun)
 };
 
 }  // namespace ehlc::rt

@@ -3,11 +3,14 @@
 
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "ehlc/rt/loop_stats.h"
 #include "ehlc/rt/realtime_setup.h"
 #include "ehlc/rt/record.h"
+#include "ehlc/rt/safety.h"
 
 namespace ehlc::rt {
 
@@ -21,9 +24,15 @@ struct RunResult {
   std::uint64_t publish_timeouts = 0;
   std::uint64_t learner_ring_overflows = 0;
   std::uint64_t telemetry_ring_overflows = 0;
-  bool ended_early = false;  ///< the plant ended the run (PlantIo::ended_from_rt); stats.ticks says when
-  Model final_model;         ///< the learner's model at the end
+  /// The axis stopped before the run's last tick (stop.cause says why; stats.ticks when).
+  bool ended_early = false;
+  Model final_model;  ///< the learner's model at the end
   RealtimeReport realtime;
+  StopReport stop;                ///< how the axis ended the run (safety.h)
+  std::vector<AxisEvent> events;  ///< what the fast thread reported, in order
+  std::uint64_t events_dropped = 0;
+  std::string learner_error;    ///< non-empty: the learner threw; compensation froze (degraded)
+  std::string telemetry_error;  ///< non-empty: an observer threw and was not called again
 };
 
 /// Called on the slow side with every tick's record (telemetry, recording); may be empty.
@@ -50,6 +59,7 @@ struct IntervalStats {
   std::uint64_t wake_p50_ns = 0, wake_p99_ns = 0, wake_max_ns = 0;
   std::uint64_t compute_p50_ns = 0, compute_p99_ns = 0, compute_max_ns = 0;
   std::uint64_t overruns = 0;
+  std::uint64_t skipped_ticks = 0;
   std::uint64_t late_snapshots = 0;
   std::uint64_t sensor_misses = 0;
   std::uint64_t ring_overflows = 0;  ///< records the learner and telemetry rings dropped
@@ -58,12 +68,18 @@ struct IntervalStats {
 /// Called on the telemetry thread with each interval's statistics; may be empty.
 using StatsSink = std::function<void(const IntervalStats&)>;
 
-/// Everything a run hands to the slow side (each may be empty).
+/// Called on the telemetry thread (or, single-threaded, the caller's) with each of the axis's
+/// events (safety.h); may be empty.
+using EventSink = std::function<void(const AxisEvent&)>;
+
+/// Everything a run hands to the slow side (each may be empty). An observer that throws is not
+/// called again; RunResult::telemetry_error (or learner_error, for `snapshots`) says why.
 template <typename Sample, typename Model>
 struct RunObservers {
   RecordSink<Sample> records;
   SnapshotSink<Model> snapshots;
   StatsSink stats;  ///< kLockstep and kRealtime only
+  EventSink events;
 };
 
 }  // namespace ehlc::rt

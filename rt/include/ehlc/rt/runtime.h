@@ -34,6 +34,7 @@
 #include "ehlc/rt/boundary.h"
 #include "ehlc/rt/config.h"
 #include "ehlc/rt/result.h"
+#include "ehlc/rt/safety.h"
 
 namespace ehlc::rt {
 
@@ -46,11 +47,14 @@ RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, co
                                    const RecordSink<typename Law::Sample>& sink = {});
 
 /// As above, with every observer of the run: the records, each snapshot as it is published
-/// (on the learner thread) and the live loop statistics (on the telemetry thread).
+/// (on the learner thread), the live loop statistics and the axis's events (on the telemetry
+/// thread); and, when `control` is given, requests from other threads (a stop) and the axis's
+/// state for them to read (safety.h).
 template <control::ControlLaw Law>
 RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, const Law& law,
                                    const typename Law::Model& initial, const RuntimeConfig& config,
-                                   const RunObservers<typename Law::Sample, typename Law::Model>& observers);
+                                   const RunObservers<typename Law::Sample, typename Law::Model>& observers,
+                                   AxisControl* control = nullptr);
 
 }  // namespace ehlc::rt
 

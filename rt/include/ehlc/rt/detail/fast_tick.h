@@ -1,7 +1,9 @@
 // Internal to the runtime: one control tick, the fast thread's work per period, around a
-// control law. Read the plant's frame and the setpoint (a missing or invalid frame is counted
-// and the last valid one held), infer the feedforward from the active model, let the law
-// combine it with its feedback, write the command, return the tick's record. Every mode uses
+// control law and the axis's supervisor (supervisor.h). Read the plant's frame and the setpoint
+// (a missing or refused frame is counted and the last valid one held; the supervisor checks
+// both), infer the feedforward from the active model, let the law combine it with its feedback
+// while the axis runs, or let the supervisor's state say what to command (the controlled stop,
+// the hold, the valve), check the command, write it, return the tick's record. Every mode uses
 // it; the tests run it under the allocation and lock counter.
 #pragma once
 
@@ -10,6 +12,7 @@
 
 #include "ehlc/control/law.h"
 #include "ehlc/rt/boundary.h"
+#include "ehlc/rt/detail/supervisor.h"
 #include "ehlc/rt/loop_stats.h"
 #include "ehlc/rt/record.h"
 
@@ -19,24 +22,29 @@ template <control::ControlLaw Law>
 class FastTick {
  public:
   using Model = typename Law::Model;
+  using Step = control::LawStep<typename Law::Sample>;
   using Record = TickRecord<typename Law::Sample>;
 
-  FastTick(const Law& law, PlantIo& plant, SetpointSource& setpoints) noexcept
-      : law_(law), plant_(plant), setpoints_(setpoints) {}
+  FastTick(const Law& law, PlantIo& plant, SetpointSource& setpoints, Supervisor& supervisor) noexcept
+      : law_(law), plant_(plant), setpoints_(setpoints), sup_(supervisor) {}
 
   // [rt-begin] the fast thread, every tick
-  /// Reads the frame and the setpoint of tick t.
+  /// Reads the frame and the setpoint of tick t, and advances the axis's state.
   void read_from_rt(std::uint64_t t, LoopStats& stats) noexcept {
     control::SensorFrame frame;
-    if (!plant_.read_from_rt(t, frame)) {
-      ++stats.sensor_misses;
-    } else if (!law_.frame_valid_from_rt(frame)) {
-      ++stats.invalid_frames;
-    } else {
+    const bool fresh = plant_.read_from_rt(t, frame);
+    if (!fresh) ++stats.sensor_misses;
+    const bool law_valid = fresh && law_.frame_valid_from_rt(frame);
+    if (sup_.frame_from_rt(t, fresh, law_valid, frame)) {
       in_.frame = frame;
+    } else if (fresh) {
+      ++stats.invalid_frames;
     }
+    if (!fresh && !sup_.has_frame()) sup_.no_frame_yet_from_rt(t);
+    sup_.frame_in_use_from_rt(in_.frame);
     in_.tick = t;
-    in_.setpoint = setpoints_.setpoint_from_rt(t);
+    in_.setpoint = sup_.setpoint_from_rt(t, setpoints_.setpoint_from_rt(t));
+    sup_.advance_from_rt(t, in_.frame);
   }
 
   /// Whether the plant has ended the run (PlantIo::ended_from_rt).
@@ -50,26 +58,61 @@ class FastTick {
     return law_.feedforward_from_rt(in_, model);
   }
 
-  /// The law's command at the tick read last, written to the plant; the tick's record.
-  Record write_from_rt(const control::Feedforward& ff, std::uint64_t model_version) noexcept {
-    const control::LawStep<typename Law::Sample> step = law_.command_from_rt(in_, ff);
-    plant_.write_from_rt(in_.tick, step.command);
-    return {in_.tick, model_version, step.command, step.sample};
+  /// The tick's command, written to the plant; the tick's record. Running: the law's, from `ff`;
+  /// otherwise what the axis's state commands, with `model` for the hold.
+  Record write_from_rt(const control::Feedforward& ff, const Model& model, std::uint64_t model_version) noexcept {
+    return finish_from_rt(sup_.running() ? law_.command_from_rt(in_, ff) : stop_step_from_rt(model), model_version);
   }
 
-  /// A step computed earlier (the serial cycle's), written again at the tick read last; the
-  /// record carries this tick's measurements (ControlLaw's restamp_from_rt).
-  Record write_held_from_rt(const control::LawStep<typename Law::Sample>& held, std::uint64_t model_version) noexcept {
-    const control::LawStep<typename Law::Sample> step = law_.restamp_from_rt(in_, held);
-    plant_.write_from_rt(in_.tick, step.command);
-    return {in_.tick, model_version, step.command, step.sample};
+  /// A step computed earlier (the serial cycle's), written again at the tick read last while
+  /// running; the record carries this tick's measurements (ControlLaw's restamp_from_rt).
+  Record write_held_from_rt(const Step& held, const Model& model, std::uint64_t model_version) noexcept {
+    return finish_from_rt(sup_.running() ? law_.restamp_from_rt(in_, held) : stop_step_from_rt(model), model_version);
   }
   // [rt-end]
 
  private:
+  // [rt-begin] the fast thread, every tick
+  // What the axis's state commands when it is not running. The sample is the law's view of
+  // the tick against what it tracks (the ramp or the hold); the command is the state's.
+  Step stop_step_from_rt(const Model& model) const noexcept {
+    control::TickInput in = in_;
+    in.setpoint = sup_.stop_setpoint();
+    switch (sup_.state()) {
+      case AxisState::kStopping: return law_.command_from_rt(in, law_.feedforward_from_rt(in, model));
+      case AxisState::kEnabling:
+      case AxisState::kHolding: {
+        Step step = law_.command_from_rt(in, {});
+        step.command = law_.hold_from_rt(in, model);
+        step.command.mode = control::CommandMode::kHold;
+        return step;
+      }
+      case AxisState::kBraking: {
+        Step step = law_.command_from_rt(in, {});
+        step.command = {sup_.brake_with_hold() ? law_.hold_from_rt(in, model).omega_ref_rad_s : 0.0,
+                        control::CommandMode::kBrake};
+        return step;
+      }
+      case AxisState::kRunning:
+      case AxisState::kDisabled:
+      case AxisState::kFaulted: break;
+    }
+    Step step = law_.command_from_rt(in, {});
+    step.command = {0.0, control::CommandMode::kBrake};
+    return step;
+  }
+
+  Record finish_from_rt(const Step& step, std::uint64_t model_version) noexcept {
+    const control::Command command = sup_.final_command_from_rt(in_.tick, step.command);
+    plant_.write_from_rt(in_.tick, command);
+    return {in_.tick, model_version, command, step.sample, sup_.state(), 0};
+  }
+  // [rt-end]
+
   const Law& law_;
   PlantIo& plant_;
   SetpointSource& setpoints_;
+  Supervisor& sup_;
   control::TickInput in_{};
 };
 
@@ -81,9 +124,18 @@ class BatchLearner {
   using Model = typename Law::Model;
   BatchLearner(const Law& law, const Model& initial) : law_(law), model_(initial), last_good_(initial) {}
 
-  /// True when the batch was learnt and accepted; false: refused, back to the last accepted model.
+  /// True when the batch was learnt and accepted; false: refused, back to the last accepted
+  /// model. If the law throws, the model is back to the last accepted one and the exception
+  /// goes on.
   bool learn(std::span<const typename Law::Sample> batch) {
-    if (!law_.learn(batch, model_)) {
+    bool ok = false;
+    try {
+      ok = law_.learn(batch, model_);
+    } catch (...) {
+      model_ = last_good_;
+      throw;
+    }
+    if (!ok) {
       model_ = last_good_;
       return false;
     }

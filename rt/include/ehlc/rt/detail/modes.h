@@ -9,7 +9,10 @@
 #include <memory>
 #include <optional>
 #include <stdexcept>
+#include <string>
+#include <system_error>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "ehlc/rt/activation.h"
@@ -18,6 +21,7 @@
 #include "ehlc/rt/command_hash.h"
 #include "ehlc/rt/config.h"
 #include "ehlc/rt/detail/fast_tick.h"
+#include "ehlc/rt/detail/supervisor.h"
 #include "ehlc/rt/result.h"
 #include "ehlc/rt/snapshot_buffer.h"
 #include "ehlc/rt/spsc_ring.h"
@@ -44,55 +48,152 @@ inline std::uint64_t stats_interval(const LoopConfig& loop) noexcept {
   return per_second > 0 ? static_cast<std::uint64_t>(per_second) : 1;
 }
 
+/// The stop's tail after the run's last tick is bounded: the longest stop, hold and valve,
+/// with margin (Supervisor's stages are each bounded; this is the loop's own bound).
+inline std::uint64_t tail_limit(const RuntimeConfig& c) noexcept {
+  const SafetyConfig& s = c.safety;
+  const double seconds = Supervisor::max_stop_s(s) + s.hold_s + s.brake_engage_s + s.enable_s;
+  return static_cast<std::uint64_t>(seconds * 1e9 / static_cast<double>(c.loop.period_ns)) + 16;
+}
+
+/// Each tick's bookkeeping of the run's end, the same in every mode: the stop at the run's last
+/// tick (done), a plant that ended, and whether the loop is over.
+struct RunEnd {
+  std::uint64_t ticks;
+  std::uint64_t limit;
+
+  // [rt-begin] the fast thread, every tick
+  /// Before tick t: past the run's last tick the stop begins (done) and tail ticks are counted.
+  static void before_from_rt(std::uint64_t t, std::uint64_t ticks, Supervisor& sup) noexcept {
+    if (t < ticks) return;
+    sup.stop_from_rt(t, StopCause::kDone);
+    sup.count_tail_tick();
+  }
+  /// After tick t: whether the loop ends (the stop wrote its last command, or the tail's bound).
+  [[nodiscard]] bool after_from_rt(std::uint64_t t, bool plant_ended, Supervisor& sup) const noexcept {
+    if (plant_ended) sup.stop_from_rt(t, StopCause::kPlantGone);
+    return sup.finished() || t + 1 >= ticks + limit;
+  }
+  // [rt-end]
+};
+
+/// What an exception says, never throwing itself.
+inline void keep_message(std::string& to, const char* what) noexcept {
+  try {
+    to = what != nullptr && *what != '\0' ? what : "an exception without a message";
+  } catch (...) {
+    to.clear();  // no memory for the message: the flag that goes with it still says it failed
+  }
+}
+
+/// A sink or observer on the slow side that threw: not called again, its error kept.
+struct ObserverFault {
+  bool failed = false;
+  std::string error;
+
+  /// Calls f(); false if it threw (then and ever after).
+  template <typename F>
+  bool call(F&& f) noexcept {
+    if (failed) return false;
+    try {
+      f();
+      return true;
+    } catch (const std::exception& e) {
+      keep_message(error, e.what());
+    } catch (...) {
+      keep_message(error, "an exception that is not a std::exception");
+    }
+    failed = true;
+    return false;
+  }
+};
+
+/// Drains the fast thread's events to the observer and the result (on the slow side).
+/// Whether there was any.
+template <typename Result, typename Observers>
+bool drain_events(EventRing& ring, Result& result, const Observers& observers, ObserverFault& fault) {
+  bool any = false;
+  while (const std::optional<AxisEvent> e = ring.try_pop()) {
+    any = true;
+    result.events.push_back(*e);
+    if (observers.events) (void)fault.call([&] { observers.events(*e); });
+  }
+  return any;
+}
+
+template <typename Result>
+void finish_result(Result& result, const Supervisor& sup, std::uint64_t loop_ticks, const EventRing& ring) {
+  result.stop = sup.final_report();
+  result.ended_early = result.stop.stop_tick < loop_ticks;
+  result.events_dropped = ring.overflows();
+}
+
 // ---- kSingleThread: the reference execution ----
 template <control::ControlLaw Law>
 ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& law, const typename Law::Model& initial,
-                         const RuntimeConfig& c, const ObserversOf<Law>& observers) {
+                         const RuntimeConfig& c, const ObserversOf<Law>& observers, AxisControl* control) {
   const auto& sink = observers.records;
   using Model = typename Law::Model;
   ResultOf<Law> result(initial);
   const ActivationSchedule schedule(c.schedule, c.loop.ticks);
-  FastTick<Law> fast(law, plant, setpoints);
+  auto events = std::make_unique<EventRing>();
+  Supervisor sup(c.safety, c.loop, events.get(), control);
+  const RunEnd end{c.loop.ticks, tail_limit(c)};
+  FastTick<Law> fast(law, plant, setpoints, sup);
   BatchLearner<Law> learner(law, initial);
   Model active = initial;
   std::uint64_t active_version = 0;
   std::deque<Snapshot<Model>> pending;
   std::vector<typename Law::Sample> batch;
   batch.reserve(c.schedule.batch_ticks);
+  bool excluded = false;    // the batch holds a tick the axis did not run
+  ObserverFault telemetry;  // the record sink threw
+  ObserverFault learning;   // the learner threw: compensation stays on the last good model
+  LoopStats tail_stats;     // the stop's ticks after the run's last: not the run's statistics
   CommandHash hash;
-  for (std::uint64_t t = 0; t < c.loop.ticks; ++t) {
-    while (!pending.empty() && pending.front().activation_tick == t) {
+  for (std::uint64_t t = 0;; ++t) {
+    RunEnd::before_from_rt(t, c.loop.ticks, sup);
+    while (sup.running() && !pending.empty() && pending.front().activation_tick == t) {
       active = pending.front().model;
       active_version = pending.front().version;
       pending.pop_front();
       ++result.stats.snapshots_applied;
     }
     const std::int64_t start = now_ns();
-    fast.read_from_rt(t, result.stats);
-    const auto record = fast.write_from_rt(fast.feedforward_from_rt(active), active_version);
-    result.stats.compute.record(now_ns() - start);
-    hash.add(record.command.omega_ref_rad_s);
-    if (sink) sink(record);
-    if (fast.plant_ended_from_rt()) {
-      result.ended_early = true;
+    fast.read_from_rt(t, t < c.loop.ticks ? result.stats : tail_stats);
+    const auto record = fast.write_from_rt(fast.feedforward_from_rt(active), active, active_version);
+    if (t < c.loop.ticks) {
+      result.stats.compute.record(now_ns() - start);
+      hash.add(record.command.omega_ref_rad_s);
       result.stats.ticks = t + 1;
-      break;
     }
+    if (sink) (void)telemetry.call([&] { sink(record); });
+    (void)drain_events(*events, result, observers, telemetry);
+    if (end.after_from_rt(t, fast.plant_ended_from_rt(), sup)) break;
+    if (t >= c.loop.ticks) continue;
+    excluded = excluded || record.state != AxisState::kRunning;
     if (schedule.samples(t)) batch.push_back(record.sample);
     if (schedule.ends_batch(t)) {
-      if (schedule.publishes(t)) {
-        const bool accepted = learner.learn(batch);
-        if (!accepted) ++result.snapshots_rejected;
-        pending.push_back({learner.model(), learner.version(), schedule.activation_tick(t)});
-        if (observers.snapshots) {
-          observers.snapshots({learner.version(), schedule.activation_tick(t), accepted}, learner.model());
-        }
-        ++result.snapshots_published;
+      if (schedule.publishes(t) && !learning.failed) {
+        const bool ok = learning.call([&] {
+          const bool accepted = !excluded && learner.learn(batch);
+          if (!accepted) ++result.snapshots_rejected;
+          if (observers.snapshots) {
+            observers.snapshots({learner.version(), schedule.activation_tick(t), accepted}, learner.model());
+          }
+          pending.push_back({learner.model(), learner.version(), schedule.activation_tick(t)});
+          ++result.snapshots_published;
+        });
+        if (!ok) sup.learner_degraded_from_rt(t, 1.0);
       }
       batch.clear();
+      excluded = false;
     }
   }
-  if (!result.ended_early) result.stats.ticks = c.loop.ticks;
+  (void)drain_events(*events, result, observers, telemetry);
+  finish_result(result, sup, c.loop.ticks, *events);
+  result.telemetry_error = telemetry.error;
+  result.learner_error = learning.error;
   result.command_hash = hash.value();
   result.final_model = learner.model();
   return result;
@@ -110,36 +211,52 @@ class SerialRun {
   using Sample = typename Law::Sample;
 
   SerialRun(PlantIo& plant, SetpointSource& setpoints, const Law& law, const typename Law::Model& initial,
-            const RuntimeConfig& c)
-      : law_(law), c_(c), schedule_(c.schedule, c.loop.ticks), fast_(law, plant, setpoints), learner_(law, initial) {
+            const RuntimeConfig& c, AxisControl* control)
+      : law_(law),
+        c_(c),
+        schedule_(c.schedule, c.loop.ticks),
+        events_(std::make_unique<EventRing>()),
+        sup_(c.safety, c.loop, events_.get(), control),
+        fast_(law, plant, setpoints, sup_),
+        learner_(law, initial) {
     batch_.reserve(c.schedule.batch_ticks);
   }
 
   ResultOf<Law> run(const ObserversOf<Law>& observers) && {
     const auto& sink = observers.records;
     ResultOf<Law> result(learner_.model());
+    const RunEnd end{c_.loop.ticks, tail_limit(c_)};
+    ObserverFault telemetry;
     CommandHash hash;
-    for (std::uint64_t t = 0; t < c_.loop.ticks; ++t) {
+    for (std::uint64_t t = 0;; ++t) {
+      RunEnd::before_from_rt(t, c_.loop.ticks, sup_);
       const std::int64_t start = now_ns();
-      fast_.read_from_rt(t, result.stats);
-      if (schedule_.starts_batch(t)) end_cycle(t, result, observers);
-      const auto record = c_.serial.regulator_every_tick ? fast_.write_from_rt(applied_, learner_.version())
-                                                         : fast_.write_held_from_rt(held_, learner_.version());
-      if (schedule_.starts_batch(t)) {
+      fast_.read_from_rt(t, t < c_.loop.ticks ? result.stats : tail_stats_);
+      const bool cycle = t < c_.loop.ticks && sup_.running() && schedule_.starts_batch(t);
+      if (cycle) end_cycle(t, result, observers);
+      const auto record = c_.serial.regulator_every_tick
+                              ? fast_.write_from_rt(applied_, learner_.model(), learner_.version())
+                              : fast_.write_held_from_rt(held_, learner_.model(), learner_.version());
+      if (cycle) {
         cycle_start_ = fast_.input();  // the acquisition the next computation works on
         have_cycle_start_ = true;
       }
-      result.stats.compute.record(now_ns() - start);
-      hash.add(record.command.omega_ref_rad_s);
-      if (sink) sink(record);
-      if (fast_.plant_ended_from_rt()) {
-        result.ended_early = true;
+      if (t < c_.loop.ticks) {
+        result.stats.compute.record(now_ns() - start);
+        hash.add(record.command.omega_ref_rad_s);
         result.stats.ticks = t + 1;
-        break;
       }
-      if (schedule_.samples(t)) batch_.push_back(record.sample);
+      if (sink) (void)telemetry.call([&] { sink(record); });
+      (void)drain_events(*events_, result, observers, telemetry);
+      if (end.after_from_rt(t, fast_.plant_ended_from_rt(), sup_)) break;
+      if (t < c_.loop.ticks && record.state == AxisState::kRunning && schedule_.samples(t)) {
+        batch_.push_back(record.sample);
+      }
     }
-    if (!result.ended_early) result.stats.ticks = c_.loop.ticks;
+    (void)drain_events(*events_, result, observers, telemetry);
+    finish_result(result, sup_, c_.loop.ticks, *events_);
+    result.telemetry_error = telemetry.error;
+    result.learner_error = learning_.error;
     result.command_hash = hash.value();
     result.final_model = learner_.model();
     return result;
@@ -148,12 +265,15 @@ class SerialRun {
  private:
   // At tick t, the first of a cycle: the computation begun one cycle ago on cycle_start_ ends.
   void end_cycle(std::uint64_t t, ResultOf<Law>& result, const ObserversOf<Law>& observers) {
-    if (!batch_.empty() && schedule_.learns(t - 1)) {
-      const bool accepted = learner_.learn(batch_);
-      if (!accepted) ++result.snapshots_rejected;
-      ++result.snapshots_published;
-      ++result.stats.snapshots_applied;
-      if (observers.snapshots) observers.snapshots({learner_.version(), t, accepted}, learner_.model());
+    if (!batch_.empty() && schedule_.learns(t - 1) && !learning_.failed) {
+      const bool ok = learning_.call([&] {
+        const bool accepted = learner_.learn(batch_);
+        if (!accepted) ++result.snapshots_rejected;
+        ++result.snapshots_published;
+        ++result.stats.snapshots_applied;
+        if (observers.snapshots) observers.snapshots({learner_.version(), t, accepted}, learner_.model());
+      });
+      if (!ok) sup_.learner_degraded_from_rt(t, 1.0);
     }
     batch_.clear();
     if (!have_cycle_start_) return;
@@ -174,8 +294,12 @@ class SerialRun {
   const Law& law_;
   const RuntimeConfig& c_;
   const ActivationSchedule schedule_;
+  std::unique_ptr<EventRing> events_;
+  Supervisor sup_;
   FastTick<Law> fast_;
   BatchLearner<Law> learner_;
+  ObserverFault learning_;
+  LoopStats tail_stats_;  // the stop's ticks after the run's last: not the run's statistics
   std::vector<Sample> batch_;
   control::Feedforward applied_;      // the extrapolated feedforward of the current cycle
   control::LawStep<Sample> held_{};   // the cycle's whole step (regulator once per cycle)
@@ -195,7 +319,7 @@ class ThreadedRun {
   using StatsRing = SpscRing<IntervalStats, 16>;
 
   ThreadedRun(PlantIo& plant, SetpointSource& setpoints, const Law& law, const Model& initial, const RuntimeConfig& c,
-              const ObserversOf<Law>& observers)
+              const ObserversOf<Law>& observers, AxisControl* control)
       : plant_(plant),
         setpoints_(setpoints),
         law_(law),
@@ -203,6 +327,7 @@ class ThreadedRun {
         c_(c),
         sink_(observers.records),
         observers_(observers),
+        control_(control),
         stats_every_(stats_interval(c.loop)),
         lockstep_(c.loop.mode == Mode::kLockstep),
         schedule_(c.schedule, c.loop.ticks),
@@ -211,21 +336,26 @@ class ThreadedRun {
         learner_ring_(std::make_unique<Ring>()),
         telemetry_ring_(std::make_unique<Ring>()),
         stats_ring_(std::make_unique<StatsRing>()),
+        events_(std::make_unique<EventRing>()),
         interval_(std::make_unique<Interval>()) {}
 
+  /// Throws std::runtime_error, before the first tick, when a thread cannot be started (the
+  /// threads already started are stopped and joined first).
   ResultOf<Law> run() && {
-    std::thread slow([this] { learner_loop(); });
-    std::thread telemetry;
-    if (sink_ || observers_.stats) telemetry = std::thread([this] { telemetry_loop(); });
-    std::thread fast([this] { fast_loop(); });
+    std::thread slow = start("learner", ThreadRole::kLearner, [this] { learner_loop(); });
+    std::thread telemetry = start("telemetry", ThreadRole::kTelemetry, [this] { telemetry_loop(); });
+    std::thread fast = start("fast", ThreadRole::kFast, [this] { fast_loop(); });
     fast.join();
     slow.join();
-    if (telemetry.joinable()) telemetry.join();
+    telemetry.join();
+    if (!start_error_.empty()) throw std::runtime_error(start_error_);
     append(result_.realtime, slow_report_);
     append(result_.realtime, fast_report_);
     result_.command_hash = hash_.value();
     result_.learner_ring_overflows = learner_ring_->overflows();
     result_.telemetry_ring_overflows = telemetry_ring_->overflows();
+    result_.learner_error = learning_.error;
+    result_.telemetry_error = telemetry_fault_.error;
     return std::move(result_);
   }
 
@@ -235,12 +365,31 @@ class ThreadedRun {
     to.not_applied.insert(to.not_applied.end(), from.not_applied.begin(), from.not_applied.end());
   }
 
-  // The slow thread: batches of records -> the law's learning -> publish.
+  // A thread of the run, or none (and the run ends before its first tick) if it cannot start.
+  template <typename F>
+  std::thread start(const char* name, ThreadRole role, F&& body) {
+    if (!start_error_.empty()) return {};
+    try {
+      if (c_.test.fail_thread == role) throw std::system_error(EAGAIN, std::generic_category(), "injected by a test");
+      return std::thread(std::forward<F>(body));
+    } catch (const std::system_error& e) {
+      start_error_ = std::string("could not start the ") + name + " thread: " + e.what();
+    }
+    // release: pairs with the acquire loads of the threads already started, which then end.
+    fast_done_.store(true, std::memory_order_release);
+    return {};
+  }
+
+  // The slow thread: batches of records -> the law's learning -> publish. A learner that
+  // throws (bad_alloc included) stops learning and keeps draining the ring; the fast thread
+  // sees learner_failed_ and freezes compensation on the last snapshot (degraded).
   void learner_loop() {
     if (!lockstep_) slow_report_ = apply_realtime_to_this_thread(c_.threads.slow, "learner thread");
-    BatchLearner<Law> learner(law_, initial_);
+    std::optional<BatchLearner<Law>> learner;
+    (void)learning_.call([&] { learner.emplace(law_, initial_); });
     std::vector<typename Law::Sample> batch;
-    batch.reserve(c_.schedule.batch_ticks);
+    (void)learning_.call([&] { batch.reserve(c_.schedule.batch_ticks); });
+    if (learning_.failed) learner_failed_.store(true, std::memory_order_release);
     std::uint64_t expected = 0;
     bool broken = false;
     for (;;) {
@@ -262,23 +411,32 @@ class ThreadedRun {
         }
         continue;
       }
-      broken = broken || r->tick != expected;  // a record was dropped (ring overflow)
+      if (learning_.failed || r->tick >= c_.loop.ticks) continue;  // drained, not learnt
+      // a record dropped (ring overflow), ticks skipped after an overrun, or a tick the axis
+      // did not run: the batch is not learnt
+      broken = broken || r->tick != expected || r->state != AxisState::kRunning;
       expected = r->tick + 1;
       if (schedule_.samples(r->tick)) batch.push_back(r->sample);
       if (!schedule_.ends_batch(r->tick)) continue;
       if (schedule_.publishes(r->tick)) {
-        if (c_.test.learner_delay.count() > 0) std::this_thread::sleep_for(c_.test.learner_delay);
-        const bool accepted = !broken && learner.learn(batch);
-        if (!accepted) ++result_.snapshots_rejected;
-        if (observers_.snapshots) {
-          observers_.snapshots({learner.version(), schedule_.activation_tick(r->tick), accepted}, learner.model());
-        }
-        publish(learner, schedule_.activation_tick(r->tick));
+        const bool ok = learning_.call([&] { learn_and_publish(*learner, batch, broken, r->tick); });
+        if (!ok) learner_failed_.store(true, std::memory_order_release);  // release: the error before the flag
       }
       batch.clear();
       broken = false;
     }
-    result_.final_model = learner.model();
+    if (learner) result_.final_model = learner->model();
+  }
+
+  void learn_and_publish(BatchLearner<Law>& learner, const std::vector<typename Law::Sample>& batch, bool broken,
+                         std::uint64_t tick) {
+    if (c_.test.learner_delay.count() > 0) std::this_thread::sleep_for(c_.test.learner_delay);
+    const bool accepted = !broken && learner.learn(batch);
+    if (!accepted) ++result_.snapshots_rejected;
+    if (observers_.snapshots) {
+      observers_.snapshots({learner.version(), schedule_.activation_tick(tick), accepted}, learner.model());
+    }
+    publish(learner, schedule_.activation_tick(tick));
   }
 
   void publish(const BatchLearner<Law>& learner, std::uint64_t activation_tick) {
@@ -298,83 +456,139 @@ class ThreadedRun {
     ++result_.snapshots_published;
   }
 
+  // The telemetry thread: the fast thread's events, interval statistics and records, to the
+  // observers. An observer that throws is not called again (its error in the result).
   void telemetry_loop() {
     for (;;) {
       const bool done = fast_done_.load(std::memory_order_acquire);  // before the pop, as above
+      if (drain_events(*events_, result_, observers_, telemetry_fault_)) continue;
       if (const std::optional<IntervalStats> s = stats_ring_->try_pop()) {
-        if (observers_.stats) observers_.stats(*s);
+        if (observers_.stats) (void)telemetry_fault_.call([&] { observers_.stats(*s); });
         continue;
       }
       const std::optional<Record> r = sink_ ? telemetry_ring_->try_pop() : std::nullopt;
       if (r) {
-        sink_(*r);
+        (void)telemetry_fault_.call([&] { sink_(*r); });
         continue;
       }
       if (done) break;
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
+    (void)drain_events(*events_, result_, observers_, telemetry_fault_);
   }
 
   void fast_loop() {
-    if (!lockstep_) fast_report_ = apply_realtime_to_this_thread(c_.threads.fast, "fast thread");
-    FastTick<Law> fast(law_, plant_, setpoints_);
+    if (!lockstep_) {
+      // the setup allocates (its report); nothing has been commanded yet if it fails
+      try {
+        fast_report_ = apply_realtime_to_this_thread(c_.threads.fast, "fast thread");
+      } catch (const std::exception& e) {
+        keep_message(start_error_, e.what());
+        if (start_error_.empty()) start_error_ = "the fast thread's real-time setup failed";
+        fast_done_.store(true, std::memory_order_release);  // release: as at the end
+        return;
+      }
+    }
+    Supervisor sup(c_.safety, c_.loop, events_.get(), control_);
+    FastTick<Law> fast(law_, plant_, setpoints_, sup);
+    const RunEnd end{c_.loop.ticks, tail_limit(c_)};
     const std::int64_t loop_start = now_ns();
     LoopStats& stats = result_.stats;
-    std::uint64_t ticks_run = 0;
     std::int64_t deadline = c_.loop.start_ns > 0 ? c_.loop.start_ns : now_ns() + c_.loop.period_ns;
+    std::uint32_t skipped = 0;  // ticks skipped just before this one
     // [rt-begin] the fast loop
-    for (std::uint64_t t = 0; t < c_.loop.ticks; ++t) {
+    for (std::uint64_t t = 0;; ++t) {
+      RunEnd::before_from_rt(t, c_.loop.ticks, sup);
+      const bool in_run = t < c_.loop.ticks;
       std::int64_t start = 0;
       if (lockstep_) {
-        take_in_lockstep_from_rt(t, stats);
+        if (in_run && sup.running() && !frozen_) take_in_lockstep_from_rt(t, stats, sup);
         start = now_ns();
       } else {
         sleep_until_ns(deadline);
         start = now_ns();
-        stats.wake_latency.record(start - deadline);
-        interval_->wake.record(start - deadline);
-        take_in_real_time_from_rt(t, stats);
+        if (in_run) {
+          stats.wake_latency.record(start - deadline);
+          interval_->wake.record(start - deadline);
+        }
+        take_in_real_time_from_rt(t, stats, sup);
       }
       const Snapshot<Model>& active = buffer_.current_from_rt();
-      fast.read_from_rt(t, stats);
-      const Record record = fast.write_from_rt(fast.feedforward_from_rt(active.model), active.version);
+      fast.read_from_rt(t, in_run ? stats : *tail_stats_);
+      Record record = fast.write_from_rt(fast.feedforward_from_rt(active.model), active.model, active.version);
+      record.skipped_before = skipped;
       hand_on_from_rt(record);
-      hash_.add(record.command.omega_ref_rad_s);
-      const std::int64_t end = now_ns();
-      stats.compute.record(end - start);
-      interval_->compute.record(end - start);
-      if (!lockstep_) {
-        if (end > deadline + c_.loop.period_ns) ++stats.overruns;
-        deadline += c_.loop.period_ns;
+      const std::int64_t end_ns = now_ns();
+      if (in_run) {
+        hash_.add(record.command.omega_ref_rad_s);
+        stats.compute.record(end_ns - start);
+        interval_->compute.record(end_ns - start);
+        stats.ticks = t + 1;
       }
-      const bool ended = fast.plant_ended_from_rt();
-      if (observers_.stats && ((t + 1) % stats_every_ == 0 || t + 1 == c_.loop.ticks || ended)) {
+      skipped = 0;
+      if (!lockstep_) {
+        // The overrun policy: a tick that ended after the next deadline skips to the first
+        // deadline still ahead; the skipped ticks are counted (logical time goes on counting
+        // periods) and the next record says how many.
+        deadline += c_.loop.period_ns;
+        const bool overran = end_ns > deadline;
+        if (overran) {
+          ++stats.overruns;
+          const std::int64_t behind = (end_ns - deadline) / c_.loop.period_ns + 1;
+          deadline += behind * c_.loop.period_ns;
+          skipped = static_cast<std::uint32_t>(behind);
+          // the run's statistics count the skipped ticks of the run, not of the stop after it
+          const std::uint64_t first = t + 1;
+          if (first < c_.loop.ticks) {
+            const std::uint64_t left = c_.loop.ticks - first;
+            stats.skipped_ticks +=
+                static_cast<std::uint64_t>(behind) < left ? static_cast<std::uint64_t>(behind) : left;
+          }
+        }
+        sup.overrun_from_rt(t, overran, skipped);
+      }
+      const bool over = end.after_from_rt(t, fast.plant_ended_from_rt(), sup);
+      if (observers_.stats && in_run && ((t + 1) % stats_every_ == 0 || t + 1 == c_.loop.ticks || over)) {
         end_interval_from_rt(t + 1, stats);
       }
-      ticks_run = t + 1;
-      if (ended) {
-        result_.ended_early = true;
-        break;
-      }
+      if (over) break;
+      t += skipped;
     }
     // [rt-end]
-    stats.ticks = ticks_run;
     stats.loop_wall_ns = now_ns() - loop_start;
+    finish_result(result_, sup, c_.loop.ticks, *events_);
     // Snapshots due within the run that never arrived in time to be applied are late too.
     const std::uint64_t due = schedule_.activations();
-    if (!result_.ended_early && due > stats.snapshots_applied) stats.late_snapshots += due - stats.snapshots_applied;
+    if (!result_.ended_early && !frozen_ && due > stats.snapshots_applied) {
+      stats.late_snapshots += due - stats.snapshots_applied;
+    }
     // release: pairs with the acquire loads in the learner and telemetry threads, so they see
     // every record pushed before it.
     fast_done_.store(true, std::memory_order_release);
   }
 
   // [rt-begin] the fast loop's snapshot and record exchange
-  // Lockstep: at an activation tick, wait for that snapshot (simulation, not real time).
-  void take_in_lockstep_from_rt(std::uint64_t t, LoopStats& stats) noexcept {
+  // Lockstep: at an activation tick, wait for that snapshot (simulation, not real time). A
+  // learner that failed freezes compensation; one that does not answer within the lockstep
+  // timeout fails the run (StopCause::kTimeout).
+  void take_in_lockstep_from_rt(std::uint64_t t, LoopStats& stats, Supervisor& sup) noexcept {
     if (!schedule_.activates_at(t)) return;
     if (buffer_.peek_from_rt() == nullptr) {
       ++stats.lockstep_waits;
-      while (buffer_.peek_from_rt() == nullptr) std::this_thread::yield();
+      const std::int64_t give_up = now_ns() + static_cast<std::int64_t>(c_.safety.lockstep_timeout_s * 1e9);
+      while (buffer_.peek_from_rt() == nullptr) {
+        // acquire: pairs with the learner's release store, after its error was kept
+        if (learner_failed_.load(std::memory_order_acquire)) {
+          freeze_from_rt(t, sup, 1.0);
+          return;
+        }
+        if (now_ns() > give_up) {
+          sup.trip_from_rt(t, StopCause::kTimeout, c_.safety.lockstep_timeout_s);
+          frozen_ = true;
+          return;
+        }
+        std::this_thread::yield();
+      }
     }
     // Logical time is the whole point of lockstep: a snapshot for another tick would be a
     // broken invariant, not a recoverable condition.
@@ -383,22 +597,42 @@ class ThreadedRun {
     ++stats.snapshots_applied;
   }
 
-  // Real time: never wait; take a snapshot once its activation tick has come, late ones counted.
-  void take_in_real_time_from_rt(std::uint64_t t, LoopStats& stats) noexcept {
+  // Real time: never wait; take a snapshot once its activation tick has come, late ones
+  // counted. Not after the axis stopped running (compensation stays as it was for the stop),
+  // nor once the learner failed or stalled beyond SafetyConfig::learner_stall_s (degraded).
+  void take_in_real_time_from_rt(std::uint64_t t, LoopStats& stats, Supervisor& sup) noexcept {
     ActivationLog* log = c_.test.activation_log;
     if (log != nullptr && t < log->tick_check_ns.size()) log->tick_check_ns[t] = now_ns();
+    if (frozen_ || !sup.running()) return;
+    if (learner_failed_.load(std::memory_order_relaxed)) {
+      freeze_from_rt(t, sup, 1.0);
+      return;
+    }
+    if (t < c_.loop.ticks && schedule_.activates_at(t)) ++due_;
     const Snapshot<Model>* next = buffer_.peek_from_rt();
-    if (next == nullptr || next->activation_tick > t) return;
+    if (next == nullptr || next->activation_tick > t) {
+      if (due_ <= stats.snapshots_applied) progress_tick_ = t;
+      const auto stall =
+          static_cast<std::uint64_t>(c_.safety.learner_stall_s * 1e9 / static_cast<double>(c_.loop.period_ns));
+      if (due_ > stats.snapshots_applied && t - progress_tick_ > stall) freeze_from_rt(t, sup, 2.0);
+      return;
+    }
     const std::uint64_t delay = t - next->activation_tick;
     if (log != nullptr && log->applied_count < log->applied.size()) {
       log->applied[log->applied_count++] = {next->version, next->activation_tick, t};
     }
     (void)buffer_.take_from_rt();
     ++stats.snapshots_applied;
+    progress_tick_ = t;
     if (delay > 0) {
       ++stats.late_snapshots;
       if (delay > stats.max_snapshot_delay_ticks) stats.max_snapshot_delay_ticks = delay;
     }
+  }
+
+  void freeze_from_rt(std::uint64_t t, Supervisor& sup, double why) noexcept {
+    frozen_ = true;
+    sup.learner_degraded_from_rt(t, why);
   }
 
   // The interval's statistics into the stats ring (dropped, never waited for, when the
@@ -416,6 +650,7 @@ class ThreadedRun {
     s.compute_p99_ns = iv.compute.quantile_ns(0.99);
     s.compute_max_ns = iv.compute.max_ns();
     s.overruns = stats.overruns;
+    s.skipped_ticks = stats.skipped_ticks;
     s.late_snapshots = stats.late_snapshots;
     s.sensor_misses = stats.sensor_misses;
     s.ring_overflows = learner_ring_->overflows() + telemetry_ring_->overflows();
@@ -451,6 +686,7 @@ class ThreadedRun {
 
   const RecordSink<typename Law::Sample>& sink_;
   const ObserversOf<Law>& observers_;
+  AxisControl* control_;
   const std::uint64_t stats_every_;
   const bool lockstep_;
   const ActivationSchedule schedule_;
@@ -459,8 +695,17 @@ class ThreadedRun {
   std::unique_ptr<Ring> learner_ring_;
   std::unique_ptr<Ring> telemetry_ring_;
   std::unique_ptr<StatsRing> stats_ring_;
+  std::unique_ptr<EventRing> events_;
   std::unique_ptr<Interval> interval_;
-  std::atomic<bool> fast_done_{false};  // release by the fast thread at its end, acquire by the others
+  std::unique_ptr<LoopStats> tail_stats_ = std::make_unique<LoopStats>();  // the stop's ticks after the run's last
+  std::atomic<bool> fast_done_{false};       // release by the fast thread at its end, acquire by the others
+  std::atomic<bool> learner_failed_{false};  // release by the learner once its error is kept
+  ObserverFault learning_;                   // the learner thread's
+  ObserverFault telemetry_fault_;            // the telemetry thread's
+  std::string start_error_;                  // a thread that could not start (set before the others run)
+  bool frozen_ = false;                      // the fast thread's: compensation frozen (degraded)
+  std::uint64_t due_ = 0;                    // the fast thread's: activations due so far (kRealtime)
+  std::uint64_t progress_tick_ = 0;          // the fast thread's: the last tick nothing was overdue
   RealtimeReport fast_report_;
   RealtimeReport slow_report_;
   CommandHash hash_;
@@ -473,14 +718,16 @@ namespace ehlc::rt {
 template <control::ControlLaw Law>
 RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, const Law& law,
                                    const typename Law::Model& initial, const RuntimeConfig& config,
-                                   const RunObservers<typename Law::Sample, typename Law::Model>& observers) {
+                                   const RunObservers<typename Law::Sample, typename Law::Model>& observers,
+                                   AxisControl* control) {
   validate(config);
   law.check(initial);
   switch (config.loop.mode) {
-    case Mode::kSingleThread: return detail::run_single(plant, setpoints, law, initial, config, observers);
-    case Mode::kLegacy: return detail::SerialRun<Law>(plant, setpoints, law, initial, config).run(observers);
+    case Mode::kSingleThread: return detail::run_single(plant, setpoints, law, initial, config, observers, control);
+    case Mode::kLegacy: return detail::SerialRun<Law>(plant, setpoints, law, initial, config, control).run(observers);
     case Mode::kLockstep:
-    case Mode::kRealtime: return detail::ThreadedRun<Law>(plant, setpoints, law, initial, config, observers).run();
+    case Mode::kRealtime:
+      return detail::ThreadedRun<Law>(plant, setpoints, law, initial, config, observers, control).run();
   }
   throw std::invalid_argument("unknown runtime mode");
 }
@@ -490,7 +737,7 @@ RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, co
                                    const typename Law::Model& initial, const RuntimeConfig& config,
                                    const RecordSink<typename Law::Sample>& sink) {
   return run(plant, setpoints, law, initial, config,
-             RunObservers<typename Law::Sample, typename Law::Model>{sink, {}, {}});
+             RunObservers<typename Law::Sample, typename Law::Model>{sink, {}, {}, {}}, nullptr);
 }
 
 }  // namespace ehlc::rt
