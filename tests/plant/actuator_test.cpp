@@ -251,6 +251,229 @@ TEST(Actuator, RefusesUnphysicalParameters) {
   p = ActuatorParams{};
   p.internal_leakage_m3_s_pa = -1;
   EXPECT_THROW(Actuator{p}, std::invalid_argument);
+  p = ActuatorParams{};
+  p.holding_valve_engage_s = -0.01;
+  try {
+    Actuator a(p);
+    FAIL() << "accepted a negative engage time";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("holding_valve_engage_s"), std::string::npos);
+  }
+  p = ActuatorParams{};
+  p.holding_valve_leakage_m3_s_pa = std::nan("");
+  EXPECT_THROW(Actuator{p}, std::invalid_argument);
+  p = ActuatorParams{};
+  p.holding_valve_engage_s = 0.0;  // immediate
+  p.holding_valve_release_s = 0.0;
+  p.holding_valve_leakage_m3_s_pa = 0.0;
+  EXPECT_NO_THROW(Actuator{p});
+}
+
+// ---------------------------------------------------------------- the load-holding valve
+
+// Mid-stroke with the pump at rest for 2 s: the reset's transient has gone, and a load the
+// charge force does not carry sinks through the pump's leakage at a steady speed.
+Actuator settled(const ActuatorParams& p) {
+  Actuator plant(p);
+  plant.reset(0.125);
+  for (int i = 0; i < 2000; ++i) plant.step(0.0, 1e-3);
+  return plant;
+}
+
+double x_of(const Actuator& plant) { return plant.state()[Actuator::kX]; }
+
+// How far the load sinks (down positive).
+struct Hold {
+  double sink_speed_m_s;  // before the valve closes, over 1 s (it sinks in stick-slip)
+  double engaging_m;      // from the close command until the poppets seated
+  double after_10s_m;     // in the 10 s and 30 s after they seated
+  double after_30s_m;
+};
+
+// The pump at zero throughout: close the valve, wait until it has seated, then 30 s.
+Hold hold(const ActuatorParams& p) {
+  Actuator plant = settled(p);
+  Hold h{};
+  const double x_settled = x_of(plant);
+  for (int i = 0; i < 1000; ++i) plant.step(0.0, 1e-3);
+  const double x_command = x_of(plant);
+  h.sink_speed_m_s = x_settled - x_command;
+  plant.command_holding_valve(true);
+  for (int i = 0; i < 1000 && !plant.holding_valve_closed(); ++i) plant.step(0.0, 1e-3);
+  EXPECT_TRUE(plant.holding_valve_closed());
+  const double x_seated = x_of(plant);
+  h.engaging_m = x_command - x_seated;
+  for (int i = 0; i < 10000; ++i) plant.step(0.0, 1e-3);
+  h.after_10s_m = x_seated - x_of(plant);
+  for (int i = 0; i < 20000; ++i) plant.step(0.0, 1e-3);
+  h.after_30s_m = x_seated - x_of(plant);
+  return h;
+}
+
+class HoldingValveLoads : public ::testing::TestWithParam<int> {};
+
+TEST_P(HoldingValveLoads, HoldsTheLoadWithThePumpAtRest) {
+  ActuatorParams p;
+  switch (GetParam()) {
+    case 0: p.load_mass_kg = 60; break;
+    case 1: p.load_mass_kg = 15; break;
+    default:
+      p.load_mass_kg = 60;
+      p.accumulator_pa = 32e5;
+      break;
+  }
+  const Hold h = hold(p);
+  std::printf(
+      "  +%.0f kg, %.0f bar: open, sinking at %.2f mm/s; sinks %.3f mm while the valve seats, then %.4f mm in 10 s "
+      "and %.4f mm in 30 s\n",
+      p.load_mass_kg, p.accumulator_pa / 1e5, 1000 * h.sink_speed_m_s, 1000 * h.engaging_m, 1000 * h.after_10s_m,
+      1000 * h.after_30s_m);
+  EXPECT_LT(std::abs(h.after_10s_m), 1e-3);
+  EXPECT_LT(std::abs(h.after_30s_m), 1e-3);
+}
+
+std::string hold_name(const ::testing::TestParamInfo<int>& param_info) {
+  static const char* const kNames[] = {"Load60kg", "Load15kg", "Load60kgAt32bar"};
+  return kNames[param_info.param];
+}
+
+INSTANTIATE_TEST_SUITE_P(Loads, HoldingValveLoads, ::testing::Range(0, 3), hold_name);
+
+// Stiction holds the piston once the valve has stopped it, whatever the seat leaks; without
+// friction the seat leakage lets it creep, less than the cap side's leakage alone would
+// (C_v p1 t / A1: the rod side leaks too), and not at all with a tight seat.
+TEST(HoldingValve, ItsSeatLeakageLetsAFrictionlessPistonCreep) {
+  auto creep = [](double leakage, double& bound_m) {
+    ActuatorParams p = with_load(60);
+    p.stiction_n = 0.0;
+    p.coulomb_n = 0.0;
+    p.holding_valve_leakage_m3_s_pa = leakage;
+    Actuator plant = settled(p);
+    plant.command_holding_valve(true);
+    for (int i = 0; i < 10000; ++i) plant.step(0.0, 1e-3);  // seated, the oil-spring ringing gone
+    const double x0 = x_of(plant);
+    bound_m = leakage * plant.state()[Actuator::kP1] * 20.0 / (std::numbers::pi * p.bore_m * p.bore_m / 4.0);
+    for (int i = 0; i < 20000; ++i) plant.step(0.0, 1e-3);
+    return x0 - x_of(plant);
+  };
+  double bound = 0.0;
+  const double tight = creep(0.0, bound);
+  const double leaking = creep(ActuatorParams{}.holding_valve_leakage_m3_s_pa, bound);
+  std::printf("  +60 kg, no friction, from 10 s to 30 s after closing: %.4f um sunk (cap-side bound %.4f um)\n",
+              1e6 * leaking, 1e6 * bound);
+  EXPECT_LT(std::abs(tight), 1e-9);
+  EXPECT_GT(leaking, 0.1e-6);
+  EXPECT_LT(leaking, bound);
+}
+
+TEST(HoldingValve, WithoutItTheLoadSinks) {
+  Actuator plant = settled(with_load(60));
+  const double x0 = x_of(plant);
+  for (int i = 0; i < 10000; ++i) plant.step(0.0, 1e-3);
+  std::printf("  +60 kg, valve open, pump at rest: %.1f mm in 10 s\n", 1000 * (x0 - x_of(plant)));
+  EXPECT_FALSE(plant.holding_valve_closed());
+  EXPECT_GT(x0 - x_of(plant), 10e-3);
+}
+
+TEST(HoldingValve, SeatsAfterTheEngageTimeAndTheLoadSinksUntilThen) {
+  const ActuatorParams p = with_load(60);
+  Actuator plant = settled(p);
+  Actuator open = settled(p);  // its twin, never commanded
+  ASSERT_EQ(p.holding_valve_engage_s, 0.03);
+  const double x0 = x_of(plant);
+  // Commanded every millisecond, as the plant boundary does: the delay is not restarted.
+  for (int i = 0; i < 29; ++i) {
+    plant.command_holding_valve(true);
+    plant.step(0.0, 1e-3);
+    open.step(0.0, 1e-3);
+    ASSERT_FALSE(plant.holding_valve_closed()) << "after " << i + 1 << " ms";
+  }
+  // Until the poppets seat, the load sinks (stick-slip, 3 mm/s on average) as if uncommanded.
+  EXPECT_LT(x_of(plant), x0 - 50e-6);
+  EXPECT_EQ(plant.state(), open.state());
+  plant.command_holding_valve(true);
+  plant.step(0.0, 1e-3);
+  EXPECT_TRUE(plant.holding_valve_closed());
+  const double x_seated = x_of(plant);
+  // The oil springs stop the piston within tens of micrometres (open: 0.3 mm in 100 ms).
+  for (int i = 0; i < 100; ++i) plant.step(0.0, 1e-3);
+  EXPECT_LT(std::abs(x_of(plant) - x_seated), 50e-6);
+}
+
+TEST(HoldingValve, BeforeItSeatsThePumpStillMovesThePistonAfterwardsNot) {
+  Actuator plant = settled(with_load(60));
+  for (int i = 0; i < 1000; ++i) plant.step(60.0, 1e-3);  // lifting at about 10 mm/s
+  const double x0 = x_of(plant);
+  plant.command_holding_valve(true);
+  for (int i = 0; i < 29; ++i) plant.step(60.0, 1e-3);
+  EXPECT_FALSE(plant.holding_valve_closed());
+  EXPECT_GT(x_of(plant), x0 + 0.2e-3);
+  plant.step(60.0, 1e-3);
+  ASSERT_TRUE(plant.holding_valve_closed());
+  // The pump spins on against the closed valve; the piston stops within its oil spring.
+  for (int i = 0; i < 100; ++i) plant.step(60.0, 1e-3);
+  const double x_stopped = x_of(plant);
+  for (int i = 0; i < 2000; ++i) plant.step(60.0, 1e-3);
+  EXPECT_NEAR(plant.state()[Actuator::kOmega], 60.0, 1e-6);
+  EXPECT_LT(std::abs(x_of(plant) - x_stopped), 1e-6);
+}
+
+TEST(HoldingValve, OpensAfterTheReleaseTimeAndTheLoadSinksAgain) {
+  Actuator plant = settled(with_load(60));
+  plant.command_holding_valve(true);
+  for (int i = 0; i < 1000; ++i) plant.step(0.0, 1e-3);
+  ASSERT_TRUE(plant.holding_valve_closed());
+  const double x0 = x_of(plant);
+  for (int i = 0; i < 29; ++i) {
+    plant.command_holding_valve(false);
+    plant.step(0.0, 1e-3);
+    ASSERT_TRUE(plant.holding_valve_closed()) << "after " << i + 1 << " ms";
+  }
+  EXPECT_LT(std::abs(x_of(plant) - x0), 1e-6);
+  plant.step(0.0, 1e-3);
+  EXPECT_FALSE(plant.holding_valve_closed());
+  for (int i = 0; i < 1000; ++i) plant.step(0.0, 1e-3);
+  EXPECT_LT(x_of(plant), x0 - 1e-3);
+}
+
+TEST(HoldingValve, AnOpenCommandBeforeItSeatsCancelsTheClosing) {
+  Actuator plant = settled(with_load(60));
+  plant.command_holding_valve(true);
+  for (int i = 0; i < 20; ++i) plant.step(0.0, 1e-3);
+  plant.command_holding_valve(false);
+  for (int i = 0; i < 100; ++i) {
+    plant.step(0.0, 1e-3);
+    ASSERT_FALSE(plant.holding_valve_closed()) << "after " << i + 21 << " ms";
+  }
+  // A new close command starts the whole delay again.
+  plant.command_holding_valve(true);
+  for (int i = 0; i < 29; ++i) plant.step(0.0, 1e-3);
+  EXPECT_FALSE(plant.holding_valve_closed());
+  plant.step(0.0, 1e-3);
+  EXPECT_TRUE(plant.holding_valve_closed());
+  // And the same the other way: a close command before it has opened keeps it closed.
+  plant.command_holding_valve(false);
+  for (int i = 0; i < 20; ++i) plant.step(0.0, 1e-3);
+  plant.command_holding_valve(true);
+  for (int i = 0; i < 100; ++i) plant.step(0.0, 1e-3);
+  EXPECT_TRUE(plant.holding_valve_closed());
+}
+
+TEST(HoldingValve, ZeroDelaysSwitchAtTheCommandAndResetOpensIt) {
+  ActuatorParams p = with_load(60);
+  p.holding_valve_engage_s = 0.0;
+  p.holding_valve_release_s = 0.0;
+  Actuator plant = settled(p);
+  plant.command_holding_valve(true);
+  EXPECT_TRUE(plant.holding_valve_closed());
+  plant.command_holding_valve(false);
+  EXPECT_FALSE(plant.holding_valve_closed());
+  plant.command_holding_valve(true);
+  plant.reset(0.125);
+  EXPECT_FALSE(plant.holding_valve_closed());
+  const double x0 = x_of(plant);
+  for (int i = 0; i < 3000; ++i) plant.step(0.0, 1e-3);
+  EXPECT_LT(x_of(plant), x0 - 1e-3);  // reset left no close command behind
 }
 
 }  // namespace

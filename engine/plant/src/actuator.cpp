@@ -62,6 +62,11 @@ Actuator::Actuator(const ActuatorParams& p, const ActuatorDrift& drift, const Se
   require(finite(p.makeup_gain_m3_s_pa) && p.makeup_gain_m3_s_pa > 0, "makeup_gain_m3_s_pa", "must be > 0");
   require(finite(p.relief_pa) && p.relief_pa > p.accumulator_pa, "relief_pa", "must exceed accumulator_pa");
   require(finite(p.relief_gain_m3_s_pa) && p.relief_gain_m3_s_pa > 0, "relief_gain_m3_s_pa", "must be > 0");
+  require(finite(p.holding_valve_engage_s) && p.holding_valve_engage_s >= 0, "holding_valve_engage_s", "must be >= 0");
+  require(finite(p.holding_valve_release_s) && p.holding_valve_release_s >= 0, "holding_valve_release_s",
+          "must be >= 0");
+  require(finite(p.holding_valve_leakage_m3_s_pa) && p.holding_valve_leakage_m3_s_pa >= 0,
+          "holding_valve_leakage_m3_s_pa", "must be >= 0");
   require(finite(p.oil_bulk_modulus_pa) && p.oil_bulk_modulus_pa > 0, "oil_bulk_modulus_pa", "must be > 0");
   require(finite(p.bulk_modulus_per_k) && p.bulk_modulus_per_k >= 0 && p.bulk_modulus_per_k < 0.01,
           "bulk_modulus_per_k", "must be in [0, 0.01)");
@@ -157,6 +162,9 @@ void Actuator::reset(double x_m) noexcept {
   state_[kP1] = p1;
   state_[kP2] = p2;
   stuck_ = true;
+  valve_closed_ = false;
+  valve_commanded_closed_ = false;
+  valve_delay_left_s_ = 0.0;
 }
 
 double Actuator::net_force_n() const noexcept { return state_[kP1] * area_cap_ - state_[kP2] * area_rod_ - weight_n_; }
@@ -171,6 +179,28 @@ void Actuator::step(double omega_ref_rad_s, double dt_s) noexcept {
   for (long i = 0; i < steps; ++i) {
     substep(ref, h);
     time_s_ += h;
+    if (valve_closed_ != valve_commanded_closed_) advance_holding_valve(h);
+  }
+}
+
+void Actuator::command_holding_valve(bool close) noexcept {
+  if (close == valve_commanded_closed_) return;  // the same command: the delay runs on
+  valve_commanded_closed_ = close;
+  // The opposite command while a change was under way cancels it; otherwise the delay starts.
+  valve_delay_left_s_ = close ? params_.holding_valve_engage_s : params_.holding_valve_release_s;
+  if (close == valve_closed_ || !(valve_delay_left_s_ > 0.0)) {
+    valve_closed_ = close;
+    valve_delay_left_s_ = 0.0;
+  }
+}
+
+// The valve switches at the end of the sub-step that completes its delay (a millionth of a
+// sub-step early at most, so that the rounding of the sum of the sub-steps cannot add one).
+void Actuator::advance_holding_valve(double h) noexcept {
+  valve_delay_left_s_ -= h;
+  if (valve_delay_left_s_ <= 1e-6 * h) {
+    valve_closed_ = valve_commanded_closed_;
+    valve_delay_left_s_ = 0.0;
   }
 }
 // [rt-end]
@@ -218,10 +248,19 @@ void Actuator::substep(double omega_ref, double h) noexcept {
     if (!relief_open && next > p.relief_pa) next = solve(makeup_open, true);
     return next < kVapourGauge ? kVapourGauge : next;
   };
+  // Behind a closed holding valve only the piston's displacement and the seat leakage act.
+  const double cv = p.holding_valve_leakage_m3_s_pa * leak_scale_;
+  auto trapped = [&](double pj, double inflow, double volume) {
+    const double k = bulk_modulus(pj) / volume;
+    const double next = (pj + h * k * inflow) / (1.0 + h * k * cv);
+    return next < kVapourGauge ? kVapourGauge : next;
+  };
   const double v1 = p.dead_volume_cap_m3 + area_cap_ * s[kX];
   const double v2 = p.dead_volume_rod_m3 + area_rod_ * (p.stroke_m - s[kX]);
-  const double p1 = advance(s[kP1], s[kP2], q_pump - area_cap_ * v, v1);
-  const double p2 = advance(s[kP2], s[kP1], -q_pump + area_rod_ * v, v2);
+  const double p1 =
+      valve_closed_ ? trapped(s[kP1], -area_cap_ * v, v1) : advance(s[kP1], s[kP2], q_pump - area_cap_ * v, v1);
+  const double p2 =
+      valve_closed_ ? trapped(s[kP2], area_rod_ * v, v2) : advance(s[kP2], s[kP1], -q_pump + area_rod_ * v, v2);
   s[kP1] = p1;
   s[kP2] = p2;
 

@@ -38,6 +38,25 @@
 // so the extending dead-zone is wider than the retracting one; a heavier load, a lower
 // accumulator pressure (less charge force) or hotter, thinner oil (more leakage) widen it.
 //
+// Load-holding valve: a pilot-operated double check valve between the pump's ports and the
+// lines to the cylinder, modelled as an on/off poppet with a command (what a real one does when
+// its pilot is switched). Commanded closed, the poppets seat holding_valve_engage_s later;
+// commanded open, they lift holding_valve_release_s later; a repeated command does not restart
+// the delay, the opposite one cancels the change under way. Open, the valve is not there: the
+// equations above. Closed, it isolates each chamber and its line from the pump, the pump's
+// leakage, the make-up and the relief valves; only its seat leaks, C_v pj to the drain:
+//     dp1/dt = beta_e / (V_01 + A1 x)       (-C_v p1 - A1 v)
+//     dp2/dt = beta_e / (V_02 + A2 (L - x)) (-C_v p2 + A2 v)
+// so the piston is held by the stiffness of the trapped oil. Assumed: the valve sits at the
+// pump's ports, so each trapped volume is the whole chamber and line (the hydraulic resonance
+// stays the open valve's); C_i is all the pump's (a piston seal leaking between the trapped
+// chambers would change little: the cap side cannot empty into the smaller rod side without
+// compressing it); the closed valve blocks both ways (a real check's free flow towards the
+// cylinder is left out: the pump is not to be driven against a closed valve); the oil between
+// pump and valve is not modelled, so the motor follows its speed command and the pump spins
+// with no flow reaching the cylinder, and on opening the lines take up the chambers'
+// pressures. C_v scales with temperature like the other leakage.
+//
 // Temperature T: viscosity mu(T) = mu_ref exp(-k_mu (T - T_ref)); leakage coefficients scale
 // with mu_ref / mu(T) (laminar gaps), viscous friction with mu(T) / mu_ref; the oil's bulk
 // modulus falls by k_beta per kelvin. Entrained air makes the effective modulus pressure
@@ -92,6 +111,12 @@ struct ActuatorParams {
   double makeup_gain_m3_s_pa = 2.0e-10;  ///< K_m, open make-up valve
   double relief_pa = 120.0e5;            ///< p_relief
   double relief_gain_m3_s_pa = 2.0e-10;  ///< K_r
+  // Load-holding valve (pilot-operated double check between pump and cylinder, on/off poppet)
+  double holding_valve_engage_s = 0.03;   ///< from the close command until the poppets seat; 0 = immediate
+  double holding_valve_release_s = 0.03;  ///< from the open command until the valve is open; 0 = immediate
+  /// C_v: seat leakage of the closed valve per Pa of chamber pressure to the drain, at the
+  /// reference temperature.
+  double holding_valve_leakage_m3_s_pa = 1.0e-16;
   // Oil
   double oil_bulk_modulus_pa = 1.0e9;     ///< beta_oil with hose compliance, reference temperature
   double bulk_modulus_per_k = 0.006;      ///< k_beta, relative fall per kelvin
@@ -145,14 +170,22 @@ class Actuator {
            std::uint64_t seed = 1);
 
   /// Puts the piston at rest at position x with the chamber pressures balancing the weight
-  /// (low side at the make-up level), and restarts the clock, so the drift starts over. The
-  /// high side then drains towards the make-up level through leakage within tens of ms. The
-  /// sensor-noise stream is not restarted.
+  /// (low side at the make-up level), opens the load-holding valve (no change pending) and
+  /// restarts the clock, so the drift starts over. The high side then drains towards the
+  /// make-up level through leakage within tens of ms. The sensor-noise stream is not restarted.
   void reset(double x_m) noexcept;
 
   /// Advances the plant by dt with the command held: ceil(dt / substep_s) equal sub-steps
   /// (at most 10^7, so a step longer than 10^7 sub-steps uses longer ones).
   void step(double omega_ref_rad_s, double dt_s) noexcept;
+
+  /// Commands the load-holding valve: closed (true) or open (false). The valve reaches the
+  /// commanded state holding_valve_engage_s (closing) or holding_valve_release_s (opening) of
+  /// simulated time later, at a sub-step's end; a delay of 0 switches it now. The same command
+  /// again does not restart the delay; the opposite one before the switch cancels it.
+  void command_holding_valve(bool close) noexcept;
+  /// Whether the valve's poppets are seated now (the physical state, not the command).
+  [[nodiscard]] bool holding_valve_closed() const noexcept { return valve_closed_; }
 
   /// Sensor readings of the current state (advances the noise generator when noise is on).
   SensorSample measure() noexcept;
@@ -173,6 +206,7 @@ class Actuator {
  private:
   void substep(double omega_ref, double h) noexcept;
   void update_conditions() noexcept;
+  void advance_holding_valve(double h) noexcept;
 
   ActuatorParams params_;
   ActuatorDrift drift_;
@@ -181,6 +215,11 @@ class Actuator {
   State state_ = State::Zero();
   bool stuck_ = true;
   double time_s_ = 0.0;
+  // Load-holding valve: the physical state, the last command, and the delay left until the
+  // state follows the command (counted only while they differ).
+  bool valve_closed_ = false;
+  bool valve_commanded_closed_ = false;
+  double valve_delay_left_s_ = 0.0;
   // Derived constants and the conditions of the current time.
   double area_cap_ = 0.0;
   double area_rod_ = 0.0;
