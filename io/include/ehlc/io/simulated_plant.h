@@ -33,13 +33,18 @@ class SimulatedPlant final : public rt::PlantIo {
                 control::kSignalLoadPressure | control::kSignalAccumulator | control::kSignalTemperature;
     return true;
   }
-  /// Runs the simulator one period on the command. The simulated drive has no brake: kBrake
-  /// stops the motor (a zero speed command), as a drive without one would.
+  /// Runs the simulator one period on the command. The brake is the rig's load-holding valve:
+  /// kBrake commands it closed (it seats holding_valve_engage_s later), kRun and kHold open
+  /// (it lifts holding_valve_release_s later); in every mode the motor follows omega_ref, so
+  /// the controller sends the hold speed while the valve closes, then 0.
   void write_from_rt(std::uint64_t, const control::Command& command) noexcept override {
-    const bool brake = command.mode == control::CommandMode::kBrake;
-    actuator_.step(brake ? 0.0 : command.omega_ref_rad_s, period_s_);
+    actuator_.command_holding_valve(command.mode == control::CommandMode::kBrake);
+    actuator_.step(command.omega_ref_rad_s, period_s_);
   }
   // [rt-end]
+
+  /// The simulator behind the boundary (its state, the holding valve's among it).
+  [[nodiscard]] const plant::Actuator& actuator() const noexcept { return actuator_; }
 
  private:
   plant::Actuator& actuator_;
