@@ -47,6 +47,9 @@ constexpr Field kFields[] = {
     {"hydraulics", "makeup_gain_m3_s_pa", &ActuatorParams::makeup_gain_m3_s_pa, 1e-13, 1e-6},
     {"hydraulics", "relief_pa", &ActuatorParams::relief_pa, 2e5, 700e5},
     {"hydraulics", "relief_gain_m3_s_pa", &ActuatorParams::relief_gain_m3_s_pa, 1e-13, 1e-6},
+    {"holding_valve", "engage_s", &ActuatorParams::holding_valve_engage_s, 0.0, 1.0},
+    {"holding_valve", "release_s", &ActuatorParams::holding_valve_release_s, 0.0, 1.0},
+    {"holding_valve", "leakage_m3_s_pa", &ActuatorParams::holding_valve_leakage_m3_s_pa, 0.0, 1e-9},
     {"oil", "bulk_modulus_pa", &ActuatorParams::oil_bulk_modulus_pa, 1e7, 3e9},
     {"oil", "bulk_modulus_per_k", &ActuatorParams::bulk_modulus_per_k, 0.0, 0.0099},
     {"oil", "air_fraction", &ActuatorParams::air_fraction, 0.0, 0.19},
@@ -60,7 +63,8 @@ constexpr Field kFields[] = {
 
 PlantConfig read_plant(const ConfigTable& root) {
   PlantConfig c;
-  const char* tables[] = {"motor", "pump", "cylinder", "load", "friction", "hydraulics", "oil", "integration"};
+  const char* tables[] = {"motor",      "pump",          "cylinder", "load",       "friction",
+                          "hydraulics", "holding_valve", "oil",      "integration"};
   for (const char* t : tables) {
     const ConfigTable table = root.table(t);
     for (const Field& f : kFields) {

@@ -124,6 +124,9 @@ TEST(PlantConfig, TheShippedRigMatchesTheSimulatorDefaults) {
   EXPECT_EQ(c.params.stiction_n, d.stiction_n);
   EXPECT_EQ(c.params.oil_bulk_modulus_pa, d.oil_bulk_modulus_pa);
   EXPECT_EQ(c.params.displacement_m3_rad, d.displacement_m3_rad);
+  EXPECT_EQ(c.params.holding_valve_engage_s, d.holding_valve_engage_s);
+  EXPECT_EQ(c.params.holding_valve_release_s, d.holding_valve_release_s);
+  EXPECT_EQ(c.params.holding_valve_leakage_m3_s_pa, d.holding_valve_leakage_m3_s_pa);
   // And the embedded default is that file.
   const PlantConfig embedded = load_plant("");
   EXPECT_EQ(embedded.params.viscous_n_s_m, c.params.viscous_n_s_m);
@@ -139,6 +142,25 @@ TEST(PlantConfig, NamesMissingUnknownOutOfRangeAndInconsistentFields) {
   EXPECT_EQ(plant_error(edit(rig, "stiction_n = 300.0", "")), "rig.toml: friction.stiction_n is missing");
   EXPECT_EQ(plant_error(edit(rig, "rod_m = 0.020", "rod_m = 0.045")),
             "rig.toml: actuator parameter rod_m must be > 0 and smaller than bore_m");
+}
+
+TEST(PlantConfig, ReadsTheHoldingValveAndNamesABadKey) {
+  const std::string rig = lab_rig();
+  const std::string valve =
+      edit(edit(edit(rig, "engage_s = 0.03", "engage_s = 0.05"), "release_s = 0.03", "release_s = 0"),
+           "leakage_m3_s_pa = 1.0e-16", "leakage_m3_s_pa = 2.5e-15");
+  const toml::table doc = ConfigTable::parse(valve, "rig.toml");
+  const PlantConfig c = read_plant(ConfigTable(doc, "rig.toml", ""));
+  EXPECT_EQ(c.params.holding_valve_engage_s, 0.05);
+  EXPECT_EQ(c.params.holding_valve_release_s, 0.0);  // immediate
+  EXPECT_EQ(c.params.holding_valve_leakage_m3_s_pa, 2.5e-15);
+  EXPECT_EQ(plant_error(edit(rig, "engage_s = 0.03", "engage_s = -0.01")),
+            "rig.toml: holding_valve.engage_s = -0.01 is outside [0, 1]");
+  EXPECT_EQ(plant_error(edit(rig, "leakage_m3_s_pa = 1.0e-16", "leakage_m3_s_pa = 1.0e-6")),
+            "rig.toml: holding_valve.leakage_m3_s_pa = 1e-06 is outside [0, 1e-09]");
+  EXPECT_EQ(plant_error(edit(rig, "release_s = 0.03", "")), "rig.toml: holding_valve.release_s is missing");
+  EXPECT_EQ(plant_error(edit(rig, "release_s = 0.03", "release_s = 0.03\nopen_s = 1")),
+            "rig.toml: unknown key 'open_s' in [holding_valve]");
 }
 
 }  // namespace
