@@ -57,6 +57,7 @@ set(EHLC_DDS_DOMAIN_NODES_REALTIME 72)
 set(EHLC_DDS_DOMAIN_NODES_GUARD 73)
 set(EHLC_DDS_DOMAIN_NODES_REFUSALS 74)
 set(EHLC_DDS_DOMAIN_NODES_SETPOINT 75)
+set(EHLC_DDS_DOMAIN_NODES_KILL 76)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
@@ -91,7 +92,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   # DDS (with `ehlc record` beside it, above); the others in release only, to keep CI within its
   # time (ASan runs the same node code through the stepped run); the 30 s real-time run alone,
   # as its figures depend on the timing.
-  foreach(_case stepped two-axes ddsperf refusals realtime)
+  foreach(_case stepped two-axes ddsperf refusals kill realtime)
     string(TOUPPER "${_case}" _upper)
     string(REPLACE "-" "_" _upper "${_upper}")
     if(NOT _case STREQUAL "stepped" AND NOT EHLC_SANITIZE STREQUAL "")

@@ -8,7 +8,9 @@
 #include <ostream>
 
 #include "ehlc/fuzzy/persistence.h"
+#include "ehlc/io/axis_safety.h"
 #include "ehlc/io/compensation_runtime.h"
+#include "ehlc/io/dds_controller.h"
 #include "ehlc/io/names.h"
 #include "ehlc/io/simulated_plant.h"
 #include "ehlc/io/telemetry.h"
@@ -27,12 +29,13 @@ fuzzy::RuleBase initial_model(const std::string& path) {
 // The RMS tracking error over the ticks from `from` on.
 struct TrackingError {
   std::uint64_t from = 0;
+  std::uint64_t to = 0;  ///< the run's end: the safe stop after it is not tracking
   double sum_sq = 0.0;
   std::uint64_t counted = 0;
 
   /// From the runtime's record sink (its telemetry thread).
   void add_from_telemetry(const CompensationRecord& rec) {
-    if (rec.tick < from) return;
+    if (rec.tick < from || rec.tick >= to || rec.state != rt::AxisState::kRunning) return;
     const double e = rec.sample.y_ref_m - rec.sample.y_m;
     sum_sq += e * e;
     ++counted;
@@ -62,12 +65,21 @@ void report(const rt::RuntimeConfig& c, const CompensationResult& r, const Track
   out << "commands    hash " << std::hex << r.command_hash << std::dec << "\n";
   for (const auto& a : r.realtime.applied) out << "rt          applied: " << a << "\n";
   for (const auto& n : r.realtime.not_applied) out << "rt          NOT applied: " << n << "\n";
+  const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
+  for (const rt::AxisEvent& e : r.events) {
+    if (e.kind != rt::AxisEvent::Kind::kTicksSkipped) out << "event       " << describe(e, period_s) << "\n";
+  }
+  out << "stop        " << describe(r.stop, period_s) << "; " << r.stop.tail_ticks << " ticks after the run\n";
+  if (!r.learner_error.empty()) out << "learner     failed: " << r.learner_error << "\n";
+  if (!r.telemetry_error.empty()) out << "telemetry   failed: " << r.telemetry_error << "\n";
 }
 
 }  // namespace
 
-void run_control_driver(const PlantConfig& plant_config, const ControlDriverOptions& options, std::ostream& out) {
+rt::StopReport run_control_driver(const PlantConfig& plant_config, const ControlDriverOptions& options,
+                                  std::ostream& out) {
   rt::RuntimeConfig c = options.runtime;
+  c.safety = safety_for(plant_config.params);
   if (options.realtime_setup) c.threads = rt::ThreadPlacement::two_core();
   const control::CompensationLaw law(options.law);
   const fuzzy::RuleBase initial = initial_model(options.model_path);
@@ -79,12 +91,17 @@ void run_control_driver(const PlantConfig& plant_config, const ControlDriverOpti
   ReferenceSetpoints setpoints(reference, c.loop.period_ns);
   std::unique_ptr<TickCsvWriter> csv;
   if (!options.csv_path.empty()) csv = std::make_unique<TickCsvWriter>(options.csv_path);
-  TrackingError tracking{c.loop.ticks / 2};
-  const CompensationResult r = rt::run(plant, setpoints, law, initial, c, [&](const CompensationRecord& rec) {
+  TrackingError tracking{c.loop.ticks / 2, c.loop.ticks};
+  rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> observers;
+  observers.records = [&](const CompensationRecord& rec) {
     tracking.add_from_telemetry(rec);
     if (csv) csv->write_from_telemetry(rec);
-  });
+  };
+  rt::AxisControl axis;
+  const dds::AttachedAxis attached(options.stop, axis);
+  const CompensationResult r = rt::run(plant, setpoints, law, initial, c, observers, &axis);
   report(c, r, tracking, reference, out);
+  return r.stop;
 }
 
 }  // namespace ehlc::io

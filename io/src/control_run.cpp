@@ -5,6 +5,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "ehlc/io/axis_safety.h"
 #include "ehlc/io/telemetry.h"
 
 namespace ehlc::io::detail {
@@ -116,6 +117,25 @@ void describe_run(json& j, const ControlRun& run, const StartingModel& start, do
                 {"cells", start.model.cell_count()}};
 }
 
+json stop_json(const CompensationResult& r) {
+  const rt::StopReport& stop = r.stop;
+  json j = {{"final_state", rt::axis_state_name(stop.final_state)},
+            {"cause", rt::stop_cause_name(stop.cause)},
+            {"stop_tick", stop.stop_tick},
+            {"hold_tick", stop.hold_tick},
+            {"brake_tick", stop.brake_tick},
+            {"last_tick", stop.last_tick},
+            {"ticks_after_the_run", stop.tail_ticks},
+            {"skipped_ticks", stop.skipped_ticks},
+            {"frames_refused", stop.frames_refused},
+            {"setpoints_refused", stop.setpoints_refused},
+            {"commands_limited", stop.commands_limited},
+            {"learner_degraded", stop.learner_degraded}};
+  if (!r.learner_error.empty()) j["learner_error"] = r.learner_error;
+  if (!r.telemetry_error.empty()) j["telemetry_error"] = r.telemetry_error;
+  return j;
+}
+
 // What the runtime did: snapshots, deadline misses, lost telemetry, the command stream's hash.
 void describe_loop(json& j, const Recording& rec) {
   const CompensationResult& r = rec.result;
@@ -129,6 +149,11 @@ void describe_loop(json& j, const Recording& rec) {
   j["overruns"] = st.overruns;
   j["sensor_misses"] = st.sensor_misses;
   j["telemetry_samples_lost"] = rec.lost;
+  // How the axis stopped, where it was not the run's end as planned (a recording of the run
+  // over DDS knows only that: it gives the same file).
+  if (r.stop.cause != rt::StopCause::kDone || r.stop.learner_degraded || !r.telemetry_error.empty()) {
+    j["stop"] = stop_json(r);
+  }
   if (!rec.dds.is_null()) j["dds"] = rec.dds;
   std::ostringstream hash;
   hash << std::hex << r.command_hash;
@@ -246,6 +271,16 @@ void report_run(const ControlRun& run, const ControlMetrics& m, const Recording&
       << m.omega_oscillation_rad_s << " rad/s, saturated " << 100.0 * m.saturation_fraction << " %"
       << (m.stable() ? "" : " (UNSTABLE)") << ",\n          " << st.snapshots_applied << " rule-base versions applied, "
       << st.late_snapshots + st.overruns << " deadline misses\n";
+  // The stop, where it was not the run's end (done) as planned.
+  const rt::StopReport& stop = rec.result.stop;
+  if (stop.cause != rt::StopCause::kDone || stop.learner_degraded) {
+    out << "          stop: " << describe(stop, run.period_s()) << "\n";
+    for (const rt::AxisEvent& e : rec.result.events) {
+      if (e.kind == rt::AxisEvent::Kind::kTrip || e.kind == rt::AxisEvent::Kind::kLearnerDegraded) {
+        out << "          " << describe(e, run.period_s()) << "\n";
+      }
+    }
+  }
 }
 
 }  // namespace ehlc::io::detail

@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "ehlc/io/axis_safety.h"
 #include "ehlc/rt/clock.h"
 
 namespace ehlc::io::dds {
@@ -49,6 +50,13 @@ Participant make_node_participant(dds_domainid_t domain) {
 void StopFlag::request(const char* why) noexcept {
   const char* none = nullptr;
   (void)why_.compare_exchange_strong(none, why, std::memory_order_acq_rel);
+  // acquire: pairs with attach's release store, so the axis is whole
+  if (rt::AxisControl* axis = axis_.load(std::memory_order_acquire)) axis->request_stop();
+}
+
+void StopFlag::attach(rt::AxisControl* axis) noexcept {
+  axis_.store(axis, std::memory_order_release);
+  if (requested() && axis != nullptr) axis->request_stop();  // a request that came before
 }
 
 namespace {
@@ -100,6 +108,9 @@ ehlc_ControllerTelemetry to_telemetry(std::uint16_t axis, const CompensationReco
   t.load_pressure_pa = s.load_pressure_pa;
   t.null_weight = s.null_weight;
   t.model_version = r.model_version;
+  t.axis_state = static_cast<ehlc_AxisState>(r.state);
+  t.command_mode = static_cast<ehlc_CommandMode>(r.command.mode);
+  t.skipped_before = r.skipped_before;
   return t;
 }
 
@@ -187,8 +198,8 @@ struct Controller::Impl {
     }
   }
 
-  // Stops the link when the node's time is up, a stop was requested or the plant has sent no
-  // state for the peer timeout.
+  // Stops the link when the plant has sent no state for the peer timeout (the plant is gone);
+  // the node's time up asks the axis for its orderly stop (as a signal does, through the flag).
   void watch(PlantLink& link, const IoPump& pump, const std::atomic<bool>& done) const {
     std::uint64_t seen = 0;
     auto since = std::chrono::steady_clock::now();
@@ -199,14 +210,12 @@ struct Controller::Impl {
         since = now;
       } else if (now - since > options.peer_timeout) {
         stop.request("no state from the plant within the peer timeout");
+        link.stop();
+        return;
       }
       if (options.max_seconds > 0 &&
           std::chrono::steady_clock::now() - started > std::chrono::duration<double>(options.max_seconds)) {
         stop.request("--max-seconds");
-      }
-      if (stop.requested()) {
-        link.stop();
-        return;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
@@ -250,15 +259,25 @@ struct Controller::Impl {
       const rt::RecordSink<control::CompensationSample>& sink, double period_s, std::uint32_t every) {
     rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> obs;
     const std::uint16_t axis = options.axis;
+    skipped_unsent = 0;
     obs.records = [this, sink, period_s, every, axis](const CompensationRecord& r) {
       if (sink) sink(r);
+      skipped_unsent += r.skipped_before;  // the ticks skipped since the last sample published
       if (r.tick % every == 0) {
-        telemetry.write(to_telemetry(axis, r, period_s));
+        CompensationRecord sent = r;
+        sent.skipped_before = skipped_unsent;
+        skipped_unsent = 0;
+        telemetry.write(to_telemetry(axis, sent, period_s));
         ++report.telemetry_written;
       }
     };
     obs.stats = [this, period_s, axis](const rt::IntervalStats& s) {
       statistics.write(to_statistics(axis, s, period_s));
+    };
+    const std::uint32_t index = run_index;
+    obs.events = [this, period_s, index](const rt::AxisEvent& e) {
+      events.write(e.kind == rt::AxisEvent::Kind::kTrip ? ehlc_EVENT_TRIP : ehlc_EVENT_STATE, index,
+                   describe(e, period_s));
     };
     previous_null.clear();
     previous_value.clear();
@@ -306,16 +325,14 @@ struct Controller::Impl {
     report.states_skipped = link.states_skipped();
     report.ended_early = result.ended_early;
     report.stop_reason = stop.why();
-    const char* why = stop.why() != nullptr ? stop.why() : "the plant stopped answering";
+    const double period_s = static_cast<double>(d.period_ns) * 1e-9;
     std::ostringstream hash;
     hash << std::hex << result.command_hash;
-    const std::string how =
-        result.ended_early ? "stopped (" + std::string(why) + ") after " + std::to_string(result.stats.ticks) + " ticks"
-                           : std::string("done");
+    const std::string how = describe(result.stop, period_s) + (stop.why() != nullptr ? std::string(" on ") + stop.why() : "");
     events.write(ehlc_EVENT_STOP, d.run_index, "run '" + d.run_name + "' " + how + ", command hash " + hash.str());
-    if (result.ended_early) {
+    if (result.ended_early || rt::is_fault(result.stop.cause)) {
       out << "dds       run '" << d.run_name << "' ended after " << result.stats.ticks << " of " << d.ticks
-          << " ticks: " << why << "\n";
+          << " ticks: " << how << "\n";
     }
   }
 
@@ -334,6 +351,8 @@ struct Controller::Impl {
   LinkReport report;
   std::vector<std::uint8_t> previous_null;  // the learner thread's: the last snapshot's null rules
   std::vector<double> previous_value;
+  std::uint32_t run_index = 0;     // the run under way, for its events
+  std::uint32_t skipped_unsent = 0;  // the telemetry thread's: skipped ticks not yet published
 };
 
 Controller::Controller(const NodeOptions& options, StopFlag& stop) : impl_(std::make_unique<Impl>(options, stop)) {}
@@ -382,6 +401,7 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
   const std::uint32_t every = telemetry_every(o, c.loop.period_ns);
   m.report = LinkReport{};
+  m.run_index = d.run_index;
   const auto observers = m.observers(sink, period_s, every);
 
   m.events.write(ehlc_EVENT_START, d.run_index,
@@ -390,7 +410,9 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
                      (o.timing == LinkTiming::kStepped ? "stepped" : "realtime"));
   rt::PlantIo& boundary = wrap ? wrap(link) : link;
   rt::SetpointSource& followed = topic_setpoints ? static_cast<rt::SetpointSource&>(*topic_setpoints) : setpoints;
-  CompensationResult result = rt::run(boundary, followed, law, model, c, observers);
+  rt::AxisControl axis;
+  const AttachedAxis attached(&m.stop, axis);
+  CompensationResult result = rt::run(boundary, followed, law, model, c, observers, &axis);
   pump.join();
   m.finish(d, result, pump, link, out);
   return result;

@@ -35,9 +35,11 @@ Member enumerator(const char* name, E v, const std::array<const char*, N>& names
 
 // The enumerators of idl/ehlc.idl, in their order (their values are 0, 1, 2...).
 const std::array<const char*, 3> kCommandModes = {"COMMAND_RUN", "COMMAND_HOLD", "COMMAND_BRAKE"};
+const std::array<const char*, 7> kAxisStates = {"AXIS_DISABLED", "AXIS_ENABLING", "AXIS_RUNNING", "AXIS_STOPPING",
+                                                "AXIS_HOLDING",  "AXIS_BRAKING",  "AXIS_FAULTED"};
 const std::array<const char*, 2> kPlantTimings = {"TIMING_STEPPED", "TIMING_REALTIME"};
-const std::array<const char*, 5> kEventKinds = {"EVENT_START", "EVENT_STOP", "EVENT_TRIP", "EVENT_WARNING",
-                                                "EVENT_REALTIME_SETUP"};
+const std::array<const char*, 6> kEventKinds = {"EVENT_START",   "EVENT_STOP",           "EVENT_TRIP",
+                                                "EVENT_WARNING", "EVENT_REALTIME_SETUP", "EVENT_STATE"};
 
 std::string summary(std::string_view s) {
   return "<" + std::to_string(s.size()) + " bytes, fnv1a " + std::to_string(fnv1a(s)) + ">";
@@ -200,7 +202,10 @@ std::vector<Member> members(const ehlc_ControllerTelemetry& s) {
           real("compensation_rad_s", s.compensation_rad_s),
           real("load_pressure_pa", s.load_pressure_pa),
           real("null_weight", s.null_weight),
-          count("model_version", s.model_version)};
+          count("model_version", s.model_version),
+          enumerator("axis_state", s.axis_state, kAxisStates),
+          enumerator("command_mode", s.command_mode, kCommandModes),
+          count("skipped_before", s.skipped_before)};
 }
 
 std::vector<Member> members(const ehlc_LoopStatistics& s) {

@@ -31,6 +31,9 @@ CompensationRecord to_record(const ehlc_ControllerTelemetry& t) noexcept {
   r.tick = t.tick;
   r.model_version = t.model_version;
   r.command.omega_ref_rad_s = t.command_rad_s;
+  r.command.mode = static_cast<control::CommandMode>(t.command_mode);
+  r.state = static_cast<rt::AxisState>(t.axis_state);
+  r.skipped_before = t.skipped_before;
   control::CompensationSample& s = r.sample;
   s.y_ref_m = t.reference_m;
   s.y_cmd_m = t.position_command_m;
@@ -63,6 +66,23 @@ SampleCounts count_samples(const std::vector<CompensationRecord>& samples, std::
   c.stride = stride.value_or(1);
   c.expected = (ticks + c.stride - 1) / c.stride;
   c.gaps = c.expected > c.samples ? c.expected - c.samples : 0;
+  // Gaps before a sample that says ticks were skipped since the one before it: the skipped
+  // ticks explain at most as many missing samples as they cover.
+  std::vector<std::uint64_t> skipped_before(ticks, 0);
+  for (const CompensationRecord& r : samples) {
+    if (r.tick < ticks) skipped_before[r.tick] = r.skipped_before;
+  }
+  previous.reset();
+  for (std::uint64_t t = 0; t < ticks; ++t) {
+    if (seen[t] == 0) continue;
+    const std::uint64_t from = previous ? *previous : 0;
+    const std::uint64_t missing = t > from ? (t - from - 1) / c.stride : 0;
+    const std::uint64_t covered = (skipped_before[t] + c.stride - 1) / c.stride;
+    c.skipped += missing < covered ? missing : covered;
+    previous = t;
+  }
+  if (c.skipped > c.gaps) c.skipped = c.gaps;
+  c.lost = c.gaps - c.skipped;
   return c;
 }
 
@@ -77,6 +97,9 @@ CompensationResult result_of(const RecordedRun& r, const fuzzy::RuleBase& initia
     }
   }
   if (std::all_of(seen.begin(), seen.end(), [](std::uint8_t b) { return b != 0; })) {
+    // Every tick came, the last one running: the run went to its end (the stop after it is the
+    // controller's business; its events tell it).
+    if (ticks > 0 && by_tick.back().state == rt::AxisState::kRunning) result.stop.cause = rt::StopCause::kDone;
     rt::CommandHash hash;
     for (const CompensationRecord& s : by_tick) hash.add(s.command.omega_ref_rad_s);
     result.command_hash = hash.value();
@@ -428,7 +451,8 @@ class RunWriter {
     detail::json j = detail::run_metrics_json(m, run, start, params.load_mass_kg, dz, rec);
     if (!counts.every_tick()) j["command_hash"] = nullptr;  // not every command is known
     j["recording"] = {
-        {"samples", counts.samples}, {"expected", counts.expected}, {"gaps", counts.gaps}, {"stride", counts.stride}};
+        {"samples", counts.samples}, {"expected", counts.expected}, {"gaps", counts.gaps},
+        {"skipped", counts.skipped}, {"lost", counts.lost},     {"stride", counts.stride}};
     detail::write_json(dir / "metrics.json", j);
     detail::report_run(run, m, rec, start.nulled, out);
     report_recording(r, counts, j, out);
@@ -445,7 +469,8 @@ class RunWriter {
 
   static void report_recording(const RecordedRun& r, const SampleCounts& c, const detail::json& j, std::ostream& out) {
     out << "recording " << c.samples << " of " << c.expected << " samples (every " << c.stride
-        << (c.stride == 1 ? " tick" : " ticks") << "), " << c.gaps << " gaps"
+        << (c.stride == 1 ? " tick" : " ticks") << "), " << c.gaps << " gaps (" << c.skipped
+        << " skipped by the controller after overruns, " << c.lost << " lost)"
         << (r.stopped ? "" : "; no stop event: cut short") << "\n";
     if (c.every_tick()) {
       out << "          command hash " << j["command_hash"].get<std::string>() << " (every tick received)\n";

@@ -48,6 +48,7 @@ struct PlantSide {
   const PlantConfig& rig;
   dds::Controller* remote = nullptr;
   const dds::RunInfo* description = nullptr;  ///< with remote
+  dds::StopFlag* stop = nullptr;              ///< in process: a signal stops the run in order
 };
 
 // Runs the law on the runtime against a fresh simulated actuator, or the DDS plant, recording
@@ -68,7 +69,10 @@ Recording simulate(const ControlRun& run, const control::CompensationLaw& law, c
     plant::Actuator actuator(params, plant.rig.drift, plant.rig.noise);
     actuator.reset(s.reference.at(0.0));
     SimulatedPlant sim(actuator, run.period_s());
-    return rt::run(sim, setpoints, law, model, c, rt::RecordSink<control::CompensationSample>(sink));
+    rt::AxisControl axis;
+    const dds::AttachedAxis attached(plant.stop, axis);
+    return rt::run(sim, setpoints, law, model, c, {rt::RecordSink<control::CompensationSample>(sink), {}, {}, {}},
+                   &axis);
   }();
   bar.finish();
   Recording rec{std::move(result), recorder.take_filled(), recorder.lost(), nullptr};
@@ -163,7 +167,7 @@ json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
   const dds::RunInfo description = describe_for_dds(
       session.plan, run,
       {session.meta.name, session.o.scenario_text, session.o.time_scale, session.index++, session.count});
-  const PlantSide plant{session.plan.rig.config, session.o.dds, &description};
+  const PlantSide plant{session.plan.rig.config, session.o.dds, &description, session.o.stop};
   const Recording rec =
       simulate(run, law, start.model, params, plant, session.meta.name + "/" + s.name, session.o.progress, out);
   const ControlMetrics m = compute_metrics(rec.records, run_window(run, dz));
@@ -175,6 +179,7 @@ json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
   json j = run_metrics_json(m, run, start, params.load_mass_kg, dz, rec);
   write_json(dir / "metrics.json", j);
   report_run(run, m, rec, start.nulled, out);
+  if (session.o.stops != nullptr) session.o.stops->push_back(rec.result.stop);
   return j;
 }
 
@@ -194,6 +199,10 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
   json result = {{"runs", json::array()}};
   Comparison comparison;
   for (const ControlRun* run : runs) {
+    if (o.stop != nullptr && o.stop->requested()) {
+      out << "stopped   (" << o.stop->why() << "): run '" << run->spec.name << "' and those after it not run\n";
+      break;
+    }
     result["runs"].push_back(run_variant(*run, session, out));
     comparison.add(run->spec.name);
   }

@@ -299,13 +299,14 @@ class Node {
     (void)dds::check(dds_waitset_wait(ep_.waitset.get(), triggered, 1, span), "dds_waitset_wait(plant node)");
   }
 
-  // Stepped: state k out, the command answering k in, one period, state k+1 out.
+  // Stepped: state k out, the command answering k in, one period, state k+1 out; past the run's
+  // last tick, the controller's safe stop, until its stop event.
   void serve_stepped(plant::Actuator& a, const RunInfo& d) {
     const double period_s = static_cast<double>(d.period_ns) * 1e-9;
     const std::int64_t patience = std::llround(o_.peer_timeout_s * 1e9);
     steps_ = 0;
     publish(a, 0);
-    while (steps_ < d.ticks) {
+    for (;;) {
       std::optional<ehlc_ActuatorCommand> cmd;
       std::int64_t since = rt::now_ns();
       while (!cmd) {
@@ -321,25 +322,35 @@ class Node {
         }
         wait_for_command(rt::now_ns() + 1'000'000);
       }
-      const control::Command c = dds::to_command(*cmd);
-      a.step(c.mode == control::CommandMode::kRun ? c.omega_ref_rad_s : 0.0, period_s);
+      apply(a, dds::to_command(*cmd));
+      a.step(u_, period_s);
       ++steps_;
-      if (steps_ < d.ticks) publish(a, steps_);
+      publish(a, steps_);
     }
   }
 
-  // Realtime: its own clock; the command switches at the instant it arrives.
+  // The drive's contract (docs/dds.md): the motor follows the speed command in every mode;
+  // COMMAND_BRAKE closes the load-holding valve, the others open it.
+  void apply(plant::Actuator& a, const control::Command& c) {
+    u_ = std::isfinite(c.omega_ref_rad_s) ? c.omega_ref_rad_s : 0.0;
+    a.command_holding_valve(c.mode == control::CommandMode::kBrake);
+  }
+
+  // Realtime: its own clock; the command switches at the instant it arrives. The command
+  // watchdog (armed by the first command) closes the load-holding valve with the pump at zero,
+  // and the plant stays so for the rest of the run: no automatic restart when commands return.
   void serve_realtime(plant::Actuator& a, const RunInfo& d) {
     const std::int64_t period = d.period_ns;
     const std::int64_t watchdog = period * o_.watchdog_periods;
     steps_ = 0;
-    double u = 0.0;  // the pump speed being applied
+    u_ = 0.0;
     bool holding = false;
+    bool ignored = false;
     std::int64_t last_command = rt::now_ns();
     std::int64_t integrated_to = rt::now_ns();
     std::int64_t next = integrated_to + period;
     const auto advance_to = [&](std::int64_t t) {
-      if (t > integrated_to) a.step(u, static_cast<double>(t - integrated_to) * 1e-9);
+      if (t > integrated_to) a.step(u_, static_cast<double>(t - integrated_to) * 1e-9);
       integrated_to = std::max(integrated_to, t);
     };
     publish(a, 0);
@@ -351,12 +362,14 @@ class Node {
       const std::int64_t now = rt::now_ns();
       if (const std::optional<ehlc_ActuatorCommand> cmd = take_commands()) {
         advance_to(now);
-        const control::Command c = dds::to_command(*cmd);
-        u = c.mode == control::CommandMode::kRun ? c.omega_ref_rad_s : 0.0;
         last_command = now;
-        if (holding) {
-          holding = false;
-          ep_.events.write(ehlc_EVENT_WARNING, run_index_, "commands resumed at step " + std::to_string(steps_));
+        if (!holding) {
+          apply(a, dds::to_command(*cmd));
+        } else if (!ignored) {
+          ignored = true;
+          ep_.events.write(ehlc_EVENT_WARNING, run_index_,
+                           "commands again at step " + std::to_string(steps_) +
+                               ": ignored, the valve stays closed (no automatic restart after a trip)");
         }
       }
       if (now < next) continue;
@@ -364,16 +377,26 @@ class Node {
       ++steps_;
       publish(a, steps_);
       next += period;
-      // Armed by the first command: before it the controller is still phasing its loop.
       if (!holding && commands_ > 0 && now - last_command > watchdog) {
         holding = true;
-        u = 0.0;
+        u_ = 0.0;
+        a.command_holding_valve(true);
         ++watchdog_trips_;
+        hold_from_ = {steps_, a.state()[plant::Actuator::kX], a.time_s()};
         ep_.events.write(ehlc_EVENT_TRIP, run_index_,
                          "command watchdog: no command for " + std::to_string(o_.watchdog_periods) +
-                             " periods; holding (pump speed 0)");
+                             " periods; load-holding valve closed, pump speed 0");
       }
-      if (++checks % 64 == 0 && (controller_stopped() || time_up())) return;
+      if (++checks % 64 == 0 && (controller_stopped() || time_up())) break;
+    }
+    if (holding) {
+      const double moved_mm = (a.state()[plant::Actuator::kX] - hold_from_.y_m) * 1e3;
+      std::ostringstream line;
+      line << std::fixed << std::setprecision(3) << "watchdog hold from step " << hold_from_.step << " at y = "
+           << hold_from_.y_m * 1e3 << " mm: moved " << moved_mm << " mm in " << a.time_s() - hold_from_.time_s
+           << " s, valve " << (a.holding_valve_closed() ? "closed" : "open");
+      out_ << "plant     " << line.str() << "\n";
+      ep_.events.write(ehlc_EVENT_WARNING, run_index_, line.str());
     }
   }
 
@@ -401,6 +424,12 @@ class Node {
   std::uint64_t steps_ = 0;
   std::uint64_t commands_ = 0;
   std::uint64_t watchdog_trips_ = 0;
+  double u_ = 0.0;  // the pump speed being applied
+  struct HoldStart {
+    std::uint64_t step = 0;
+    double y_m = 0.0;
+    double time_s = 0.0;
+  } hold_from_;
 };
 
 }  // namespace

@@ -30,8 +30,8 @@ void write_telemetry_csv(const std::filesystem::path& path, const std::vector<Co
       const control::CompensationSample& s = records[i].sample;
       const bool in_dz = dz.contains(s.omega_rad_s);
       f << static_cast<double>(records[i].tick) * period_s << ',' << s.y_ref_m << ',' << s.y_cmd_m << ',' << s.y_m
-        << ',' << s.y_ref_m - s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ',' << s.omega_ref_rad_s << ','
-        << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.load_pressure_pa << ',' << s.null_weight << ','
+        << ',' << s.y_ref_m - s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ','
+        << records[i].command.omega_ref_rad_s << ',' << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.load_pressure_pa << ',' << s.null_weight << ','
         << records[i].model_version << ',' << (in_dz ? 1 : 0) << '\n';
     }
   });
@@ -39,15 +39,17 @@ void write_telemetry_csv(const std::filesystem::path& path, const std::vector<Co
 
 TickCsvWriter::TickCsvWriter(const std::filesystem::path& path) : out_(path) {
   if (!out_) throw std::runtime_error("cannot write " + path.string());
-  out_ << "tick,y_ref_m,y_m,v_m_s,omega_rad_s,omega_p_rad_s,omega_comp_rad_s,omega_ref_rad_s,null_weight,snapshot\n";
+  out_ << "tick,y_ref_m,y_m,v_m_s,omega_rad_s,omega_p_rad_s,omega_comp_rad_s,omega_ref_rad_s,null_weight,snapshot,"
+          "state,mode\n";
   out_ << std::setprecision(9);
 }
 
 void TickCsvWriter::write_from_telemetry(const CompensationRecord& record) {
   const control::CompensationSample& s = record.sample;
   out_ << record.tick << ',' << s.y_ref_m << ',' << s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ','
-       << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.omega_ref_rad_s << ',' << s.null_weight << ','
-       << record.model_version << '\n';
+       << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << record.command.omega_ref_rad_s << ',' << s.null_weight
+       << ',' << record.model_version << ',' << rt::axis_state_name(record.state) << ','
+       << static_cast<int>(record.command.mode) << '\n';
 }
 
 }  // namespace ehlc::io

@@ -73,7 +73,11 @@ grep -q "snapshots   19 published, 19 applied, 0 rejected" "$work/out" || { echo
 hash_lockstep=$(grep "commands" "$work/out")
 check "control, single thread" "$ehlc" control --seconds 4 --mode single-thread --csv "$work/control.csv"
 [ "$(grep "commands" "$work/out")" = "$hash_lockstep" ] || { echo "FAIL: single-thread and lockstep commands differ"; failures=$((failures + 1)); }
-[ "$(wc -l <"$work/control.csv")" -eq 4001 ] || { echo "FAIL: telemetry CSV should have 4000 rows"; failures=$((failures + 1)); }
+# A row per tick: the run's 4000, then its safe stop's (the report says how many), each with its state.
+tail_ticks=$(sed -n 's/^stop        .*; \([0-9]*\) ticks after the run$/\1/p' "$work/out")
+[ "$(wc -l <"$work/control.csv")" -eq $((4001 + ${tail_ticks:-0})) ] && [ "${tail_ticks:-0}" -gt 0 ] ||
+  { echo "FAIL: telemetry CSV should have 4000 rows and the stop's ${tail_ticks:-?}"; failures=$((failures + 1)); }
+tail -1 "$work/control.csv" | grep -q ",disabled,2$" || { echo "FAIL: the CSV's last row is not the valve, disabled"; failures=$((failures + 1)); }
 check "control, real time with the real-time setup" "$ehlc" control --seconds 1 --mode realtime --rt
 grep -q "^wake-up" "$work/out" && grep -q "^rt " "$work/out" || { echo "FAIL: control realtime report"; cat "$work/out"; failures=$((failures + 1)); }
 expect_error "control with a bad mode" "--mode: 'fastest' is not one of 'lockstep', 'single-thread', 'realtime', 'legacy'" \

@@ -115,8 +115,10 @@ case "$case" in
     ;;
   realtime)
     record realtime --telemetry-every 10
-    [ "$(recorded samples)/$(recorded expected)/$(recorded gaps)/$(recorded stride)" = "300/300/0/10" ] ||
-      { fail "the real-time recording is not every 10th tick of 3000 without a gap"; show "$work/record.log" "$work/dds.log"; }
+    # Every 10th tick, none lost; a tick the controller skipped after an overrun is no sample.
+    [ "$(recorded expected)/$(recorded lost)/$(recorded stride)" = "300/0/10" ] &&
+      [ "$(($(recorded samples) + $(recorded skipped)))" = 300 ] ||
+      { fail "the real-time recording is not every 10th tick of 3000 without a loss"; show "$work/record.log" "$work/dds.log"; }
     [ "$(json "$work/rec/learning/metrics.json" "d['command_hash']")" = "None" ] ||
       fail "a recording of every 10th tick has a command hash"
     [ "$(json "$work/rec/learning/metrics.json" "d['runtime']")" = "realtime" ] || fail "the runtime is not named realtime"

@@ -9,6 +9,8 @@
 #   refusals   a plant node at another time scale: both nodes refuse the run, naming the fields;
 #              a controller whose plant dies mid-run ends it and exits non-zero; a real-time
 #              plant whose controller dies holds (its command watchdog) and says so
+#   kill       the controller killed (SIGKILL) while a real-time plant node lifts +60 kg: the
+#              plant's command watchdog closes the load-holding valve, the piston moves < 1 mm in 30 s
 #   realtime   the 30 s first run (scenarios/dds/first-run.toml) against a real-time plant node:
 #              settles within 1.5 % RMS and within 0.3 points of the lockstep run
 # Usage: nodes_test.sh CASE EHLC_BINARY SOURCE_DIR DOMAIN. Every process has --max-seconds and
@@ -65,8 +67,11 @@ case "$case" in
       fail "learning: the final rule base over DDS differs from the in-process one"
     applied=$(json "$work/dds/learning/metrics.json" "d['snapshots']['applied']")
     [ "$applied" -ge 2 ] || fail "learning: only $applied snapshot activations"
-    grep -q "^plant     run 'no-learning': 3000 steps, 3000 commands" "$work/dds.plant.log" ||
-      { fail "the plant node did not serve 3000 steps of the second run"; show "$work/dds.plant.log"; }
+    # 3000 steps of the run, then the controller's safe stop (stepped too), each step answered.
+    steps=$(sed -n "s/^plant     run 'no-learning': \([0-9]*\) steps, \([0-9]*\) commands.*/\1 \2/p" "$work/dds.plant.log")
+    read -r served answered <<<"${steps:-0 0}"
+    [ "$served" -gt 3000 ] && [ "$served" -eq "$answered" ] ||
+      { fail "the plant node served $served steps ($answered commands) of the second run, not 3000 and the stop"; show "$work/dds.plant.log"; }
     ;;
   two-axes)
     for axis in 1 2; do in_process "$scenario" "$work/local$axis" --run "$([ $axis = 1 ] && echo learning || echo no-learning)"; done
@@ -145,6 +150,29 @@ EOF
     kill -9 "$controller"
     wait "$plant"
     grep -q "1 watchdog holds" "$work/p3" || { fail "the plant node did not hold when its controller died"; show "$work/p3"; }
+    ;;
+  kill)
+    # The controller killed (SIGKILL) while the plant lifts +60 kg: the plant's command watchdog
+    # closes the load-holding valve; the piston moves less than 1 mm in the 30 s after.
+    hold="$src/tests/dds/scenarios/hold-60kg.toml"
+    "$ehlc" plant-node "$hold" --timing realtime --watchdog-periods 20 --domain "$domain" --max-seconds 48 \
+      >"$work/p4" 2>&1 &
+    plant=$!
+    "$ehlc" run "$hold" --dds --timing realtime --domain "$domain" --max-seconds $limit --out "$work/r4" \
+      --no-plots >"$work/c4" 2>&1 &
+    controller=$!
+    for _ in $(seq 100); do grep -q "^plant     run 'dds-hold-60kg'" "$work/p4" 2>/dev/null && break; sleep 0.1; done
+    sleep 2
+    kill -9 "$controller"
+    wait "$plant" || { fail "the plant node of the killed controller"; show "$work/p4"; }
+    line=$(grep "watchdog hold from step" "$work/p4")
+    python3 - "$line" <<'EOF' || { fail "the +60 kg load was not held when its controller died"; show "$work/p4"; }
+import re, sys
+m = re.search(r"moved (-?[0-9.]+) mm in ([0-9.]+) s, valve (\w+)", sys.argv[1])
+moved, seconds, valve = float(m.group(1)), float(m.group(2)), m.group(3)
+print(f"controller killed: the plant's valve {valve}, the piston moved {moved:.3f} mm in {seconds:.1f} s")
+sys.exit(0 if valve == "closed" and seconds >= 30 and abs(moved) < 1.0 else 1)
+EOF
     ;;
   realtime)
     scenario="$src/scenarios/dds/first-run.toml"

@@ -51,17 +51,18 @@ class PlantProcess {
 };
 
 // Counts on the fast thread from tick 1 (tick 0 may still be setting the thread up) to the
-// command of the last tick.
+// last command of the safe stop after the run's last tick (the valve at zero speed).
 class CountingBoundary final : public rt::PlantIo {
  public:
   CountingBoundary(rt::PlantIo& inner, std::uint64_t last_tick) : inner_(inner), last_(last_tick) {}
   bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override {
-    if (tick == 1) guard_.emplace();
+    if (tick >= 1 && !guard_ && !counted) guard_.emplace();  // tick 1 may have been skipped (an overrun)
     return inner_.read_from_rt(tick, out);
   }
   void write_from_rt(std::uint64_t tick, const control::Command& command) noexcept override {
     inner_.write_from_rt(tick, command);
-    if (tick == last_ && guard_) {
+    const bool final_command = command.mode == control::CommandMode::kBrake && command.omega_ref_rad_s == 0.0;
+    if (tick >= last_ && final_command && guard_) {
       heap_calls = guard_->calls();
       lock_calls = guard_->lock_calls();
       counted = true;
@@ -103,6 +104,8 @@ TEST(DdsFastThread, TheRealTimeLoopAgainstAPlantNodeMakesNoHeapCallAndTakesNoLoc
   rt::RuntimeConfig c;
   c.loop.mode = rt::Mode::kRealtime;
   c.loop.ticks = kTicks;
+  // A loaded 2-core VM without real-time scheduling overruns ticks in a row: not what this tests.
+  c.safety.overruns_trip = 100'000;
   const control::CompensationLaw law{control::CompensationConfig{}};
   const fuzzy::RuleBase model(
       {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
@@ -173,6 +176,8 @@ TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
   rt::RuntimeConfig c;
   c.loop.mode = rt::Mode::kRealtime;
   c.loop.ticks = kTicks;
+  // A loaded 2-core VM without real-time scheduling overruns ticks in a row: not what this tests.
+  c.safety.overruns_trip = 100'000;
   control::CompensationConfig law_config;
   law_config.topology = control::Topology::kPOnly;  // the regulator alone: what is followed is the point
   const control::CompensationLaw law{law_config};
@@ -187,7 +192,7 @@ TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
   const CompensationResult r = controller.run(
       d, law, model, c, scenario_reference,
       [&](const CompensationRecord& rec) {
-        if (rec.tick >= kTicks - 200) last.push_back(rec);
+        if (rec.tick >= kTicks - 200 && rec.tick < kTicks) last.push_back(rec);  // not the safe stop after
       },
       out);
 

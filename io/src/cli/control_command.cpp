@@ -5,7 +5,9 @@
 #include <memory>
 
 #include "commands.h"
+#include "ehlc/io/axis_safety.h"
 #include "ehlc/io/control_driver.h"
+#include "ehlc/io/dds_controller.h"
 #include "ehlc/io/names.h"
 
 namespace ehlc::cli {
@@ -65,10 +67,15 @@ io::ControlDriverOptions driver_options(const ControlArgs& a) {
 }
 
 int run(const ControlArgs& a) {
-  const io::ControlDriverOptions options = driver_options(a);
-  std::cout << "ehlc control: P regulator + fuzzy compensator h*(y_ref, v, y) on the simulated actuator\n";
-  io::run_control_driver(io::load_plant(a.params), options, std::cout);
-  return 0;
+  io::ControlDriverOptions options = driver_options(a);
+  io::dds::StopFlag stop;
+  io::dds::stop_on_signals(stop);  // before any thread starts: SIGINT, SIGTERM stop the axis in order
+  options.stop = &stop;
+  std::cout << "ehlc control: P regulator + fuzzy compensator h*(y_ref, v, y) on the simulated actuator\n"
+            << std::flush;  // the loop is about to start: what a test that signals it waits for
+  const rt::StopReport r = io::run_control_driver(io::load_plant(a.params), options, std::cout);
+  if (stop.requested()) std::cout << "stopped     on " << stop.why() << "\n";
+  return io::exit_code(r);
 }
 
 }  // namespace

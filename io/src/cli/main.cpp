@@ -16,7 +16,9 @@
 //   ehlc plot DIR                          draw DIR/<run>/figure.png from each figure.json
 //
 // Exit codes: 0 done; 1 an error ("ehlc: error: ..." on standard error); 2 a target of the
-// results table does not hold; CLI11's own (105 and up) for a command line it refuses.
+// results table does not hold; 3 `ehlc run` or `ehlc control` stopped on request (SIGINT,
+// SIGTERM, --max-seconds), the axis brought to its safe stop; 4 a run tripped (the axis faulted:
+// docs/runtime.md lists the trips); CLI11's own (105 and up) for a command line it refuses.
 #include <CLI/CLI.hpp>
 
 #include <array>

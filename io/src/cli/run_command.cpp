@@ -1,9 +1,11 @@
 // `ehlc run [SCENARIO.toml]`: one scenario, the embedded default when none is given.
+#include <algorithm>
 #include <iostream>
 #include <memory>
 
 #include "commands.h"
 #include "dds_options.h"
+#include "ehlc/io/axis_safety.h"
 #include "ehlc/io/dds_controller.h"
 #include "ehlc/io/names.h"
 #include "ehlc/io/scenario.h"
@@ -58,19 +60,33 @@ void add_dds_options(CLI::App& cmd, RunArgs& a) {
   add_dds_node_options(cmd, a.node);
 }
 
+// The exit code of the runs (main.cpp): a trip in any, else a stop on request, else done.
+int finish(const io::dds::StopFlag& stop, const std::vector<rt::StopReport>& stops) {
+  int code = 0;
+  for (const rt::StopReport& r : stops) code = std::max(code, io::exit_code(r));
+  if (stop.requested()) {
+    std::cout << "stopped   on " << stop.why() << "\n";
+    code = std::max(code, io::kExitStopped);
+  }
+  return code;
+}
+
 int run(const RunArgs& a) {
   io::ExperimentOptions options = a.experiment;
   options.plots = !a.no_plots;
   options.plot_dir = plot_dir();
   const io::ScenarioDocument doc = io::load_scenario(a.scenario);
+  io::dds::StopFlag stop;
+  io::dds::stop_on_signals(stop);  // before any thread starts: SIGINT, SIGTERM stop the run in order
+  std::vector<rt::StopReport> stops;
+  options.stop = &stop;
+  options.stops = &stops;
   if (!a.dds) {
     io::run_scenario(doc, a.out_dir, options, std::cout);
-    return 0;
+    return finish(stop, stops);
   }
   DdsNodeArgs node = a.node;
   node.take_defaults(io::read_dds_placement(io::ConfigTable(doc.table, doc.source, "")));
-  io::dds::StopFlag stop;
-  io::dds::stop_on_signals(stop);  // before any thread starts
   io::dds::NodeOptions n;
   n.domain = static_cast<dds_domainid_t>(node.domain);
   n.axis = static_cast<std::uint16_t>(node.axis);
@@ -89,11 +105,7 @@ int run(const RunArgs& a) {
             << io::name_of(io::kTimingNames, n.timing) << " plant\n"
             << std::flush;  // the nodes are up: what tools and tests wait for
   io::run_scenario(doc, a.out_dir, options, std::cout);
-  if (stop.requested()) {
-    std::cout << "dds       stopped: " << stop.why() << "\n";
-    return 1;
-  }
-  return 0;
+  return finish(stop, stops);
 }
 
 }  // namespace

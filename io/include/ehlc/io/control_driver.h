@@ -9,8 +9,13 @@
 #include "ehlc/control/compensation.h"
 #include "ehlc/io/plant_config.h"
 #include "ehlc/rt/config.h"
+#include "ehlc/rt/safety.h"
 
 namespace ehlc::io {
+
+namespace dds {
+class StopFlag;
+}
 
 struct ControlDriverOptions {
   rt::RuntimeConfig runtime;
@@ -18,9 +23,12 @@ struct ControlDriverOptions {
   std::string model_path;           ///< initial compensator (.ehlc); empty: an empty 15^3 grid
   std::string csv_path;             ///< telemetry, one row per tick; empty: none
   bool realtime_setup = false;      ///< SCHED_FIFO + affinity + mlockall for the fast thread
+  /// Where a stop request (a signal) comes from: the run stops in order. Not owned; may be null.
+  dds::StopFlag* stop = nullptr;
 };
 
-/// Runs options.runtime.loop.ticks ticks and prints the report to `out`.
-void run_control_driver(const PlantConfig& plant, const ControlDriverOptions& options, std::ostream& out);
+/// Runs options.runtime.loop.ticks ticks (the axis's safety from the plant, axis_safety.h),
+/// prints the report to `out` and returns how the axis ended.
+rt::StopReport run_control_driver(const PlantConfig& plant, const ControlDriverOptions& options, std::ostream& out);
 
 }  // namespace ehlc::io

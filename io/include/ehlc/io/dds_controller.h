@@ -21,6 +21,7 @@
 #include "ehlc/io/compensation_runtime.h"
 #include "ehlc/io/dds_link.h"
 #include "ehlc/io/plant_link.h"
+#include "ehlc/rt/safety.h"
 
 namespace ehlc::io::dds {
 
@@ -47,15 +48,36 @@ struct NodeOptions {
 /// that (never the fast thread's SCHED_FIFO or CPU), with 1 MiB default thread stacks.
 Participant make_node_participant(dds_domainid_t domain);
 
-/// The stop request of a node: a signal, --max-seconds, or a lost peer. Any thread.
+/// The stop request of a node or a command: a signal, --max-seconds, or a lost peer. Any
+/// thread. The axis attached (the run under way) is asked for its orderly stop with it.
 class StopFlag {
  public:
   void request(const char* why) noexcept;
   [[nodiscard]] bool requested() const noexcept { return why_.load(std::memory_order_acquire) != nullptr; }
   [[nodiscard]] const char* why() const noexcept { return why_.load(std::memory_order_acquire); }
+  /// The run under way, until detach(); a request already made reaches it at once.
+  void attach(rt::AxisControl* axis) noexcept;
+  void detach() noexcept { axis_.store(nullptr, std::memory_order_release); }
 
  private:
   std::atomic<const char*> why_{nullptr};
+  std::atomic<rt::AxisControl*> axis_{nullptr};
+};
+
+/// Attaches an axis to a stop flag for a scope.
+class AttachedAxis {
+ public:
+  AttachedAxis(StopFlag* stop, rt::AxisControl& axis) noexcept : stop_(stop) {
+    if (stop_ != nullptr) stop_->attach(&axis);
+  }
+  ~AttachedAxis() {
+    if (stop_ != nullptr) stop_->detach();
+  }
+  AttachedAxis(const AttachedAxis&) = delete;
+  AttachedAxis& operator=(const AttachedAxis&) = delete;
+
+ private:
+  StopFlag* stop_;
 };
 
 /// Blocks SIGINT and SIGTERM in the calling thread (call it before any thread starts, so every

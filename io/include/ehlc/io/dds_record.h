@@ -65,12 +65,16 @@ struct RecordedRun {
 
 /// The telemetry of a run against its ticks: the samples of distinct ticks within the run, the
 /// stride (the smallest tick difference seen; 1 below two samples), the samples expected at that
-/// stride (ceil(ticks / stride)) and the gaps (expected - samples).
+/// stride (ceil(ticks / stride)), the gaps (expected - samples), and of those the ones the
+/// controller skipped after an overrun (each sample says how many ticks were skipped since the
+/// one before it: ControllerTelemetry.skipped_before), the rest lost on the way.
 struct SampleCounts {
   std::uint64_t samples = 0;
   std::uint64_t expected = 0;
   std::uint64_t gaps = 0;
   std::uint64_t stride = 1;
+  std::uint64_t skipped = 0;  ///< gaps the controller skipped (never ticked)
+  std::uint64_t lost = 0;     ///< gaps - skipped
   [[nodiscard]] bool every_tick() const noexcept { return stride == 1 && gaps == 0; }
 };
 SampleCounts count_samples(const std::vector<CompensationRecord>& samples, std::uint64_t ticks);

@@ -21,11 +21,13 @@
 
 #include "ehlc/io/config.h"
 #include "ehlc/io/names.h"
+#include "ehlc/rt/safety.h"
 
 namespace ehlc::io {
 
 namespace dds {
 class Controller;
+class StopFlag;
 }
 
 /// What the paper reports for one of its figures ([[scenario.reported]]).
@@ -77,6 +79,11 @@ struct ExperimentOptions {
   dds::Controller* dds = nullptr;
   /// Only these runs ([[variant]] names); empty: all of them.
   std::vector<std::string> only_runs;
+  /// A stop request (a signal): the run under way stops in order (its safe stop), the runs
+  /// after it are not run. Not owned; may be null.
+  dds::StopFlag* stop = nullptr;
+  /// Each control run's stop report, in order, where given (the command's exit code).
+  std::vector<rt::StopReport>* stops = nullptr;
 };
 
 /// Runs a scenario of kind control, model or characteristic (an engine demo is a ConfigError):

@@ -337,7 +337,8 @@ class ThreadedRun {
         telemetry_ring_(std::make_unique<Ring>()),
         stats_ring_(std::make_unique<StatsRing>()),
         events_(std::make_unique<EventRing>()),
-        interval_(std::make_unique<Interval>()) {}
+        interval_(std::make_unique<Interval>()),
+        batch_end_(c.schedule.batch_ticks - 1) {}
 
   /// Throws std::runtime_error, before the first tick, when a thread cannot be started (the
   /// threads already started are stopped and joined first).
@@ -412,6 +413,16 @@ class ThreadedRun {
         continue;
       }
       if (learning_.failed || r->tick >= c_.loop.ticks) continue;  // drained, not learnt
+      // Batches whose last tick never came (skipped after an overrun, or dropped) are published
+      // unlearnt, so that the publishes stay the schedule's, one per batch in order.
+      while (batch_end_ < r->tick) {
+        if (schedule_.publishes(batch_end_)) {
+          const bool ok = learning_.call([&] { learn_and_publish(*learner, batch, true, batch_end_); });
+          if (!ok) learner_failed_.store(true, std::memory_order_release);
+        }
+        batch.clear();
+        batch_end_ += schedule_.batch_ticks();
+      }
       // a record dropped (ring overflow), ticks skipped after an overrun, or a tick the axis
       // did not run: the batch is not learnt
       broken = broken || r->tick != expected || r->state != AxisState::kRunning;
@@ -424,6 +435,7 @@ class ThreadedRun {
       }
       batch.clear();
       broken = false;
+      batch_end_ += schedule_.batch_ticks();
     }
     if (learner) result_.final_model = learner->model();
   }
@@ -706,6 +718,7 @@ class ThreadedRun {
   bool frozen_ = false;                      // the fast thread's: compensation frozen (degraded)
   std::uint64_t due_ = 0;                    // the fast thread's: activations due so far (kRealtime)
   std::uint64_t progress_tick_ = 0;          // the fast thread's: the last tick nothing was overdue
+  std::uint64_t batch_end_;                  // the learner's: the last tick of the batch it is filling
   RealtimeReport fast_report_;
   RealtimeReport slow_report_;
   CommandHash hash_;

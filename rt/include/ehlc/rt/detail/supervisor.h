@@ -148,7 +148,10 @@ class Supervisor {
         break;
       case AxisState::kStopping: advance_ramp_from_rt(t); break;
       case AxisState::kHolding:
-        if (t - entered_ >= hold_ticks_) enter_from_rt(t, AxisState::kBraking, cause_);
+        if (t - entered_ >= hold_ticks_) {
+          hold_while_braking_ = true;  // the hold goes on while the valve closes
+          enter_from_rt(t, AxisState::kBraking, cause_);
+        }
         break;
       case AxisState::kBraking:
         if (t - entered_ >= brake_ticks_)
