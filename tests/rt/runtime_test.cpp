@@ -13,10 +13,13 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "../support/alloc_guard.h"
 #include "ehlc/io/compensation_runtime.h"
 #include "ehlc/io/simulated_plant.h"
+#include "ehlc/rt/activation.h"
+#include "ehlc/rt/config.h"
 #include "ehlc/rt/detail/fast_tick.h"
 #include "ehlc/rt/snapshot_buffer.h"
 #include "ehlc/rt/spsc_ring.h"
@@ -66,32 +69,175 @@ Result run_mode(Mode mode, std::uint64_t ticks, std::uint32_t lag = 200,
   return run(rig.plant, rig.setpoints, law, empty_compensator(), config(mode, ticks, lag), sink);
 }
 
-TEST(Runtime, SingleThreadLockstepAndRealtimeGiveTheSameCommands) {
-  const Result single = run_mode(Mode::kSingleThread, 4000, 400);
-  const Result lockstep = run_mode(Mode::kLockstep, 4000, 400);
-  const Result realtime = run_mode(Mode::kRealtime, 4000, 400);
+// ---- snapshots in real time, checked from the run's activation log (TestHooks::activation_log)
+
+// The log's storage for a run of `ticks` ticks, sized before the run (the threads never grow it).
+ActivationLog sized_log(std::uint64_t ticks) {
+  ActivationLog log;
+  log.tick_check_ns.assign(ticks, 0);
+  log.applied.resize(64);
+  log.published_ns.assign(64, 0);
+  return log;
+}
+
+// The activation ticks of every snapshot due within the run, in order, as the schedule gives them.
+std::vector<std::uint64_t> due_activation_ticks(const RuntimeConfig& c) {
+  const ActivationSchedule schedule(c.schedule, c.loop.ticks);
+  std::vector<std::uint64_t> due;
+  for (std::uint64_t end = c.schedule.batch_ticks - 1; end < c.loop.ticks; end += c.schedule.batch_ticks) {
+    if (schedule.publishes(end)) due.push_back(schedule.activation_tick(end));
+  }
+  EXPECT_EQ(due.size(), schedule.activations());
+  return due;
+}
+
+// Two CLOCK_MONOTONIC stamps taken on two cores are ordered as the events they bracket only up
+// to the time a store takes to reach the other core: a release store may still sit in the
+// learner core's store buffer while that core reads the clock (x86 reads the clock without
+// draining it), for some 100 ns. The comparisons below allow this much, far below a period
+// (1 ms here, 100 us at 10 kHz), so a snapshot applied one tick off still shows.
+constexpr std::int64_t kStoreVisibleNs = 2'000;
+
+struct Applied {
+  std::uint64_t on_time = 0;
+  std::uint64_t late = 0;
+};
+
+// Checks a real-time run's activation log against the schedule and the run's counters; returns
+// how many of the snapshots applied were applied at their activation tick and how many later.
+Applied check_activation_log(const ActivationLog& log, const RuntimeConfig& c, const Result& r) {
+  const std::vector<std::uint64_t> due = due_activation_ticks(c);
+  EXPECT_EQ(r.snapshots_rejected, 0U);  // so snapshot n carries version n + 1
+  EXPECT_LT(log.applied_count, log.applied.size()) << "the log's storage was too small";
+  EXPECT_LT(r.snapshots_published, log.published_ns.size()) << "the log's storage was too small";
+  EXPECT_EQ(log.applied_count, r.stats.snapshots_applied);
+  EXPECT_LE(log.applied_count, r.snapshots_published);
+  EXPECT_LE(log.applied_count, due.size());
+  // Every tick looked for a snapshot, one after the other.
+  std::uint64_t unordered_checks = 0;
+  for (std::uint64_t t = 0; t < r.stats.ticks && t < log.tick_check_ns.size(); ++t) {
+    const std::int64_t previous = t == 0 ? 0 : log.tick_check_ns[t - 1];
+    if (log.tick_check_ns[t] <= previous) ++unordered_checks;
+  }
+  EXPECT_EQ(unordered_checks, 0U) << "ticks without a check stamp, or stamped before the tick before them";
+  Applied counts;
+  std::uint64_t max_delay = 0;
+  for (std::size_t n = 0; n < log.applied_count && n < due.size() && n < log.applied.size(); ++n) {
+    const ActivationLog::Applied& a = log.applied[n];
+    EXPECT_EQ(a.version, n + 1) << "snapshot " << n;
+    EXPECT_EQ(a.activation_tick, due[n]) << "snapshot " << n << " is not the schedule's";
+    EXPECT_GE(a.applied_tick, due[n]) << "snapshot " << n << " was applied before its activation tick";
+    if (a.applied_tick < due[n] || a.applied_tick >= log.tick_check_ns.size()) continue;
+    const std::int64_t published = log.published_ns[n];
+    // The learner stamps published_ns after the release store of publish(); the fast thread
+    // stamps tick_check_ns before the acquire load of its peek. A publish stamped before the
+    // check of the activation tick was therefore visible to that tick's peek, which takes it.
+    if (published + kStoreVisibleNs < log.tick_check_ns[due[n]]) {
+      EXPECT_EQ(a.applied_tick, due[n]) << "snapshot " << n << " was on time and applied late";
+    }
+    if (a.applied_tick == due[n]) {
+      ++counts.on_time;
+      continue;
+    }
+    ++counts.late;
+    if (a.applied_tick - due[n] > max_delay) max_delay = a.applied_tick - due[n];
+    // Late: the tick before the one that took it, at or after its activation tick, did not
+    // take it, so that tick's peek did not see the publish (or saw the snapshot before, which
+    // it took: the learner publishes the next one only after that take). Its check stamp came
+    // before its peek, the peek before the store became visible, the store before the publish
+    // stamp: check < published. A snapshot that arrived before a check and was left there
+    // for a tick or more would break this.
+    EXPECT_LT(log.tick_check_ns[a.applied_tick - 1], published + kStoreVisibleNs)
+        << "snapshot " << n << " (due at " << due[n] << ") arrived before the check of tick " << a.applied_tick - 1
+        << " and was applied only at " << a.applied_tick;
+  }
+  // Late: those applied after their tick, and those due that never arrived.
+  EXPECT_EQ(r.stats.late_snapshots, counts.late + (due.size() - log.applied_count));
+  EXPECT_EQ(r.stats.max_snapshot_delay_ticks, max_delay);
+  return counts;
+}
+
+// Batches of 200 ticks of 1 ms, each snapshot active five batches after its batch's end: 20
+// activations in 5000 ticks.
+RuntimeConfig activation_config(Mode mode) {
+  RuntimeConfig c = config(mode, 5000);
+  c.schedule.activation_lag_ticks = 5 * c.schedule.batch_ticks;
+  return c;
+}
+
+Result run_config(const RuntimeConfig& c) {
+  Rig rig(c.loop.period_ns);
+  return run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
+}
+
+void print_run(const char* name, const Result& r, const Applied& a) {
   std::printf(
-      "  single %016llx, lockstep %016llx, realtime %016llx; %llu snapshots applied, realtime: %llu late, "
-      "%llu overruns, wake-up %s\n",
-      static_cast<unsigned long long>(single.command_hash), static_cast<unsigned long long>(lockstep.command_hash),
-      static_cast<unsigned long long>(realtime.command_hash),
-      static_cast<unsigned long long>(single.stats.snapshots_applied),
-      static_cast<unsigned long long>(realtime.stats.late_snapshots),
-      static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str());
-  EXPECT_GT(single.stats.snapshots_applied, 15U);  // learning really changed the compensator
+      "  %s: hash %016llx, %llu snapshots applied (%llu at their tick, %llu late), %llu late in all, %llu "
+      "overruns, wake-up %s\n",
+      name, static_cast<unsigned long long>(r.command_hash), static_cast<unsigned long long>(r.stats.snapshots_applied),
+      static_cast<unsigned long long>(a.on_time), static_cast<unsigned long long>(a.late),
+      static_cast<unsigned long long>(r.stats.late_snapshots), static_cast<unsigned long long>(r.stats.overruns),
+      r.stats.wake_latency.summary_us().c_str());
+}
+
+TEST(RealTime, SnapshotsActivateAtTheirTickAndLateOnesAtTheFirstTickAfterArrival) {
+  // A prompt learner: its snapshots come a whole lag early, unless the machine stalls it.
+  RuntimeConfig c = activation_config(Mode::kRealtime);
+  ActivationLog log = sized_log(c.loop.ticks);
+  c.test.activation_log = &log;
+  const Result prompt = run_config(c);
+  const Applied a = check_activation_log(log, c, prompt);
+  print_run("prompt learner", prompt, a);
+  EXPECT_EQ(prompt.stats.ticks, c.loop.ticks);
+  EXPECT_GE(a.on_time + a.late, 15U);  // of 20 due
+
+  // A slow learner (300 ms a batch, batches of 200 ms): it waits for each snapshot to be taken
+  // before it publishes the next, so snapshot n >= 2 arrives about 1.2 + 0.3 (n - 1) s in, due
+  // at 1.2 + 0.2 n s. The first ones are on time (the first 0.7 s early), from the fourth on
+  // they are late, and those published before the end are applied late; the rest never arrive.
+  RuntimeConfig slow_config = activation_config(Mode::kRealtime);
+  slow_config.test.learner_delay = std::chrono::milliseconds(300);
+  ActivationLog slow_log = sized_log(slow_config.loop.ticks);
+  slow_config.test.activation_log = &slow_log;
+  const Result slow = run_config(slow_config);
+  const Applied s = check_activation_log(slow_log, slow_config, slow);
+  print_run("slow learner", slow, s);
+  EXPECT_EQ(slow.stats.ticks, slow_config.loop.ticks);
+  EXPECT_GE(s.on_time, 1U);
+  EXPECT_GE(s.late, 1U);
+}
+
+// Real time gives the reference's commands when every snapshot was applied at its tick (then
+// the fast thread ran the same models at the same ticks); a late one changes them, so the runs
+// with one are left out, up to three tries. Lockstep gives them whatever the timing.
+TEST(RealTime, RunsWithoutALateSnapshotGiveTheSingleThreadCommands) {
+  const Result single = run_config(activation_config(Mode::kSingleThread));
+  const Result lockstep = run_config(activation_config(Mode::kLockstep));
+  EXPECT_EQ(single.stats.snapshots_applied, 20U);  // learning really changed the compensator
   EXPECT_EQ(lockstep.command_hash, single.command_hash);
   EXPECT_EQ(lockstep.stats.snapshots_applied, single.stats.snapshots_applied);
   EXPECT_EQ(lockstep.final_model, single.final_model);
-  // Real time equals the reference when no snapshot was late (a learning step of
-  // microseconds has at least one batch, 200 ms, of margin); a late one is counted, and
-  // would explain a difference, so the comparison is skipped then rather than failed.
-  if (realtime.stats.late_snapshots > 0) {
-    GTEST_SKIP() << realtime.stats.late_snapshots << " snapshots were late: the machine stalled the learner";
+  int tries = 0;
+  int compared = 0;
+  while (tries < 3 && compared == 0) {
+    ++tries;
+    RuntimeConfig c = activation_config(Mode::kRealtime);
+    ActivationLog log = sized_log(c.loop.ticks);
+    c.test.activation_log = &log;
+    const Result realtime = run_config(c);
+    const Applied a = check_activation_log(log, c, realtime);
+    print_run("real time", realtime, a);
+    EXPECT_EQ(realtime.stats.ticks, c.loop.ticks);
+    EXPECT_EQ(realtime.stats.wake_latency.count(), c.loop.ticks);
+    if (realtime.stats.late_snapshots > 0) continue;
+    ++compared;
+    EXPECT_EQ(realtime.command_hash, single.command_hash);
+    EXPECT_EQ(realtime.stats.snapshots_applied, single.stats.snapshots_applied);
   }
-  EXPECT_EQ(realtime.stats.snapshots_applied, single.stats.snapshots_applied);
-  EXPECT_EQ(realtime.command_hash, single.command_hash);
-  EXPECT_EQ(realtime.stats.ticks, 4000U);
-  EXPECT_EQ(realtime.stats.wake_latency.count(), 4000U);
+  std::printf("  single %016llx, lockstep %016llx; %d of %d real-time runs on time, compared\n",
+              static_cast<unsigned long long>(single.command_hash),
+              static_cast<unsigned long long>(lockstep.command_hash), compared, tries);
+  EXPECT_GT(compared, 0) << "a snapshot was late in each of " << tries << " real-time runs";
 }
 
 TEST(Runtime, WithoutLearningTheCompensatorStaysAsItWas) {
