@@ -278,24 +278,36 @@ TEST(Runtime, ASlowLearnerDelaysOnlyTheSnapshots) {
 }
 
 TEST(Runtime, TenKilohertzIsDeterministicAndRunsInRealTime) {
-  auto run_10khz = [](Mode mode) {
-    Rig rig(100'000);
+  auto config_10khz = [](Mode mode) {
     RuntimeConfig c = config(mode, 10000, 4000);  // 1 s
     c.loop.period_ns = 100'000;
     c.schedule.batch_ticks = 2000;  // 200 ms batches, as at 1 kHz
-    return run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
+    return c;
   };
-  const Result single = run_10khz(Mode::kSingleThread);
-  const Result lockstep = run_10khz(Mode::kLockstep);
-  const Result realtime = run_10khz(Mode::kRealtime);
+  const Result single = run_config(config_10khz(Mode::kSingleThread));
+  const Result lockstep = run_config(config_10khz(Mode::kLockstep));
+  RuntimeConfig c = config_10khz(Mode::kRealtime);
+  ActivationLog log = sized_log(c.loop.ticks);
+  c.test.activation_log = &log;
+  const Result realtime = run_config(c);
+  const Applied a = check_activation_log(log, c, realtime);
+  const bool on_time = realtime.stats.late_snapshots == 0;
   std::printf(
-      "  10 kHz real time: %llu ticks in %.3f s, %llu overruns, wake-up %s\n",
+      "  10 kHz real time: %llu ticks in %.3f s, %llu overruns, wake-up %s; %llu of 3 snapshots at their "
+      "tick, %llu late: commands %s\n",
       static_cast<unsigned long long>(realtime.stats.ticks), static_cast<double>(realtime.stats.loop_wall_ns) * 1e-9,
-      static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str());
+      static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str(),
+      static_cast<unsigned long long>(a.on_time), static_cast<unsigned long long>(realtime.stats.late_snapshots),
+      on_time ? "compared" : "not compared");
   EXPECT_EQ(lockstep.command_hash, single.command_hash);
   EXPECT_EQ(realtime.stats.ticks, 10000U);
-  EXPECT_GE(realtime.stats.loop_wall_ns, 990'000'000);  // paced at 100 us, not free-running
-  if (realtime.stats.late_snapshots == 0) {
+  EXPECT_EQ(realtime.stats.wake_latency.count(), 10000U);
+  // A lower bound that follows from the absolute deadlines (tick 0 one period after the start),
+  // so it holds on any machine: paced at 100 us, not free-running.
+  EXPECT_GE(realtime.stats.loop_wall_ns, 990'000'000);
+  // As at 1 kHz (RealTime.RunsWithoutALateSnapshotGiveTheSingleThreadCommands, which fails
+  // when no run was on time): the reference's commands when every snapshot was at its tick.
+  if (on_time) {
     EXPECT_EQ(realtime.command_hash, single.command_hash);
   }
 }
