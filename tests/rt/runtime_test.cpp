@@ -256,25 +256,55 @@ TEST(Runtime, LegacySerialLoopRunsAndDiffersFromTheDoubleBuffer) {
   EXPECT_GT(legacy.snapshots_published, 15U);
 }
 
+// A plant that counts the commands written to it, and whether they came one per tick, in order.
+class WriteCountingPlant final : public PlantIo {
+ public:
+  explicit WriteCountingPlant(PlantIo& inner) : inner_(inner) {}
+  bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override {
+    return inner_.read_from_rt(tick, out);
+  }
+  void write_from_rt(std::uint64_t tick, const control::Command& command) noexcept override {
+    in_order = in_order && tick == writes;
+    ++writes;
+    inner_.write_from_rt(tick, command);
+  }
+  std::uint64_t writes = 0;
+  bool in_order = true;
+
+ private:
+  PlantIo& inner_;
+};
+
 TEST(Runtime, ASlowLearnerDelaysOnlyTheSnapshots) {
   Rig rig(1'000'000, false);
+  WriteCountingPlant plant(rig.plant);
   RuntimeConfig c = config(Mode::kRealtime, 3000);
-  c.test.learner_delay = std::chrono::seconds(1);
-  const Result r = run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
-  const double wall_s = static_cast<double>(r.stats.loop_wall_ns) * 1e-9;
+  c.test.learner_delay = std::chrono::seconds(1);  // each snapshot 800 ms after its activation tick
+  ActivationLog log = sized_log(c.loop.ticks);
+  c.test.activation_log = &log;
+  const Result r = run(plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
   std::printf("  slow learner: %llu snapshots applied, %llu late (up to %llu ticks), compute %s, %llu overruns\n",
               static_cast<unsigned long long>(r.stats.snapshots_applied),
               static_cast<unsigned long long>(r.stats.late_snapshots),
               static_cast<unsigned long long>(r.stats.max_snapshot_delay_ticks), r.stats.compute.summary_us().c_str(),
               static_cast<unsigned long long>(r.stats.overruns));
+  // The fast loop ran every tick: one wake-up and one command each, in order.
   EXPECT_EQ(r.stats.ticks, 3000U);
-  EXPECT_GT(r.stats.late_snapshots, 0U);
+  EXPECT_EQ(r.stats.wake_latency.count(), 3000U);
+  EXPECT_EQ(plant.writes, 3000U);
+  EXPECT_TRUE(plant.in_order);
+  // It did not wait for the learner: every snapshot applied was applied late, and its
+  // activation tick had looked for it before the learner published it and gone on without it.
+  ASSERT_GE(log.applied_count, 1U);  // at about 1.2 s and 2.2 s; the others would come after the end
+  for (std::size_t n = 0; n < log.applied_count && n < log.applied.size(); ++n) {
+    const ActivationLog::Applied& a = log.applied[n];
+    EXPECT_GT(a.applied_tick, a.activation_tick) << "snapshot " << n;
+    ASSERT_LT(a.activation_tick, log.tick_check_ns.size());
+    EXPECT_LT(log.tick_check_ns[a.activation_tick], log.published_ns[n]) << "snapshot " << n;
+  }
+  EXPECT_EQ(r.stats.late_snapshots, ActivationSchedule(c.schedule, c.loop.ticks).activations());
   EXPECT_GT(r.stats.max_snapshot_delay_ticks, 500U);
-  // No tick waited for the learner: the longest tick is far below the learner's 1 s.
-  EXPECT_LT(r.stats.compute.max_ns(), 100'000'000U);
-  // The loop kept its period: 3000 ticks of 1 ms took about 3 s, not 1 s per batch on top.
-  std::printf("  fast loop wall time %.3f s for 3000 ticks of 1 ms\n", wall_s);
-  EXPECT_LT(wall_s, 3.5);
+  (void)check_activation_log(log, c, r);  // and each was applied at the first tick after it arrived
 }
 
 TEST(Runtime, TenKilohertzIsDeterministicAndRunsInRealTime) {
