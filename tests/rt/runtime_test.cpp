@@ -489,27 +489,58 @@ struct Snap {
 TEST(RealTime, AControlTickMakesNoHeapCallAndTakesNoLock) {
   if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
   Rig rig(1'000'000, false);
+  WriteCountingPlant plant(rig.plant);
   RuleBase h = empty_compensator();
-  for (std::uint32_t cell = 0; cell < h.cell_count(); cell += 3) h.set_rule(cell, 10.0, 1.0F);
-  SnapshotBuffer<Snap> buffer(Snap{h, 0});
+  for (std::uint32_t cell = 0; cell < h.cell_count(); ++cell) h.set_rule(cell, 10.0, 1.0F);  // compensates anywhere
+  // Version 1 (h) published before the ticks, taken by the first; the slot it frees keeps the
+  // empty compensator, which the test publishes as version 2 for the second half.
+  SnapshotBuffer<Snap> buffer(Snap{empty_compensator(), 0});
+  Snap* first = buffer.write_slot(std::chrono::seconds(1));
+  ASSERT_NE(first, nullptr);
+  *first = Snap{h, 1};
+  ASSERT_TRUE(buffer.publish());
   SpscRing<Record, 1024> ring;
   const CompensationLaw law(CompensationConfig{});
-  detail::FastTick<CompensationLaw> tick(law, rig.plant, rig.setpoints);
+  detail::FastTick<CompensationLaw> tick(law, plant, rig.setpoints);
   LoopStats stats;
-  std::uint64_t version_sum = 0;
+  constexpr std::uint64_t kTicks = 2000;
+  constexpr std::uint64_t kSwitch = 1000;
+  std::uint64_t wrong_version = 0;
+  std::uint64_t compensated[2] = {0, 0};  // ticks before / from the switch with a compensation
   test::AllocationGuard guard;
-  for (std::uint64_t t = 0; t < 2000; ++t) {
+  for (std::uint64_t t = 0; t < kTicks; ++t) {
+    if (t == kSwitch) {
+      // The writer's side, between two ticks: flipping the version of the free slot only.
+      Snap* next = buffer.write_slot(std::chrono::nanoseconds(0));
+      if (next != nullptr) {
+        next->version = 2;
+        (void)buffer.publish();
+      }
+    }
     const Snap& s = buffer.take_from_rt();
     tick.read_from_rt(t, stats);
     const Record record = tick.write_from_rt(tick.feedforward_from_rt(s.model), s.version);
     (void)ring.try_push(record);
     stats.compute.record(static_cast<std::int64_t>(t));
-    version_sum += record.model_version;
+    if (record.model_version != (t < kSwitch ? 1U : 2U)) ++wrong_version;
+    if (record.sample.omega_comp_rad_s != 0.0) ++compensated[t < kSwitch ? 0 : 1];
   }
-  EXPECT_EQ(guard.calls(), 0U);
-  EXPECT_EQ(guard.lock_calls(), 0U);
-  EXPECT_GT(ring.overflows(), 0U);  // the ring filled up and the tick went on
-  EXPECT_EQ(version_sum, 0U);
+  const std::size_t heap_calls = guard.calls();
+  const std::size_t lock_calls = guard.lock_calls();
+  EXPECT_EQ(heap_calls, 0U);
+  EXPECT_EQ(lock_calls, 0U);
+  // The ticks did the work: a command written every tick, computed with the model of the
+  // version the test published for it (h, then the empty compensator, which concludes nothing).
+  EXPECT_EQ(plant.writes, kTicks);
+  EXPECT_TRUE(plant.in_order);
+  EXPECT_EQ(wrong_version, 0U);
+  EXPECT_EQ(compensated[0], kSwitch);
+  EXPECT_EQ(compensated[1], 0U);
+  EXPECT_EQ(ring.overflows(), kTicks - ring.capacity());  // the ring filled up and the tick went on
+  const std::optional<Record> oldest = ring.try_pop();
+  ASSERT_TRUE(oldest.has_value());
+  EXPECT_EQ(oldest->tick, 0U);
+  EXPECT_EQ(oldest->model_version, 1U);
 }
 
 TEST(RealtimeSetup, ReportsWhatCouldNotBeApplied) {
