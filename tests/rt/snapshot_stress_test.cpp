@@ -1,14 +1,22 @@
 // Stress tests of the lock-free exchanges, run in every build and under TSan in CI: a writer
-// publishes snapshots as fast as the reader takes them; every snapshot carries a checksum the
-// reader verifies, so a torn read would show. Threads start on a barrier.
+// publishes snapshots as fast as the reader takes them, and the fast thread's tick records go
+// through the ring the runtime uses; every snapshot and record carries a checksum the reader
+// verifies, so a torn read would show. Threads start on a barrier.
 #include <gtest/gtest.h>
 
 #include <array>
 #include <atomic>
+#include <bit>
 #include <cstdint>
 #include <latch>
+#include <memory>
+#include <optional>
 #include <thread>
 
+#include "ehlc/control/compensation.h"
+#include "ehlc/control/signals.h"
+#include "ehlc/rt/config.h"
+#include "ehlc/rt/record.h"
 #include "ehlc/rt/snapshot_buffer.h"
 #include "ehlc/rt/spsc_ring.h"
 
@@ -83,31 +91,92 @@ TEST(SnapshotBufferStress, MillionsOfPublishesNeverTearAndNeverSkip) {
   EXPECT_EQ(buffer.published(), kPublishes);
 }
 
-TEST(SpscRingStress, EveryElementArrivesOnceInOrder) {
-  SpscRing<std::uint64_t, 1024> ring;
+// The record the fast thread hands to the learner and to telemetry, as the runtime's rings hold
+// it (detail/modes.h), every field a different function of the tick and model_version the
+// checksum of the others, so a record torn between two writes of a slot shows.
+using RingRecord = TickRecord<control::CompensationSample>;
+using RecordRing = SpscRing<RingRecord, kRingCapacity>;
+static_assert(sizeof(RingRecord) > 64, "a record spans cache lines, so a torn copy can happen");
+
+std::uint64_t checksum(const RingRecord& r) {
+  const control::CompensationSample& s = r.sample;
+  std::uint64_t sum = 0xcbf29ce484222325ULL;
+  const auto mix = [&sum](std::uint64_t v) { sum = (sum ^ v) * 0x100000001b3ULL; };
+  mix(r.tick);
+  mix(std::bit_cast<std::uint64_t>(r.command.omega_ref_rad_s));
+  mix(static_cast<std::uint64_t>(r.command.mode));
+  for (const double v : {s.y_ref_m, s.y_cmd_m, s.y_m, s.v_m_s, s.omega_rad_s, s.load_pressure_pa, s.omega_p_rad_s,
+                         s.omega_comp_rad_s, s.omega_ref_rad_s, s.null_weight}) {
+    mix(std::bit_cast<std::uint64_t>(v));
+  }
+  return sum;
+}
+
+RingRecord ring_record(std::uint64_t tick) {
+  const auto field = [tick](int k) { return static_cast<double>(tick) * 0.001 + k; };
+  RingRecord r;
+  r.tick = tick;
+  r.command = {field(0), static_cast<control::CommandMode>(tick % 3)};
+  r.sample = {field(1), field(2), field(3), field(4), field(5), field(6), field(7), field(8), field(9), field(10)};
+  r.model_version = checksum(r);
+  return r;
+}
+
+TEST(SpscRingStress, EveryRecordArrivesOnceInOrderAndWhole) {
+  constexpr std::uint64_t kRecords = kPublishes;
+  static_assert(kRecords > kRingCapacity, "the producer must meet a full ring");
+  const auto ring = std::make_unique<RecordRing>();  // 1.8 MB: not on the stack
   std::latch start(2);
-  constexpr std::uint64_t kCount = kPublishes * 2;
+  // The consumer starts only once the producer has met a full ring: the full ring is always
+  // exercised, then both run freely. Neither yields on its hot path: the producer retries a
+  // full ring at once, so a slot is rewritten the moment the consumer frees it, which is what a
+  // read torn by that write needs in order to show (the test takes about a second).
+  std::atomic<bool> met_full{false};
+  std::atomic<bool> produced{false};
+  std::uint64_t refused_pushes = 0;
+  std::uint64_t received = 0;
   std::uint64_t out_of_order = 0;
+  std::uint64_t torn = 0;
+  std::uint64_t next = 0;
   std::thread consumer([&] {
     start.arrive_and_wait();
-    std::uint64_t expected = 0;
-    while (expected < kCount) {
-      if (const auto v = ring.try_pop()) {
-        if (*v != expected) ++out_of_order;
-        expected = *v + 1;
+    // acquire: pairs with the producer's release stores of the flags (the ring orders the
+    // records itself).
+    while (!met_full.load(std::memory_order_acquire) && !produced.load(std::memory_order_acquire)) {
+      std::this_thread::yield();
+    }
+    for (;;) {
+      const bool done = produced.load(std::memory_order_acquire);  // before the pop: empty after it is the end
+      if (const std::optional<RingRecord> r = ring->try_pop()) {
+        if (r->model_version != checksum(*r)) ++torn;
+        if (r->tick != next) ++out_of_order;
+        next = r->tick + 1;
+        ++received;
+        continue;
       }
+      if (done) break;
     }
   });
   std::thread producer([&] {
     start.arrive_and_wait();
-    for (std::uint64_t i = 0; i < kCount;) {
-      if (ring.try_push(i)) ++i;
+    for (std::uint64_t tick = 0; tick < kRecords;) {
+      if (ring->try_push(ring_record(tick))) {
+        ++tick;
+        continue;
+      }
+      ++refused_pushes;
+      met_full.store(true, std::memory_order_release);
     }
+    produced.store(true, std::memory_order_release);  // release: every push before it
   });
   producer.join();
   consumer.join();
+  EXPECT_EQ(torn, 0U);
   EXPECT_EQ(out_of_order, 0U);
-  EXPECT_GT(ring.overflows(), 0U);  // full rings were met and counted, never blocked on
+  EXPECT_EQ(received, kRecords);
+  EXPECT_EQ(next, kRecords);
+  EXPECT_GE(refused_pushes, 1U);  // the full ring refused pushes, and never blocked
+  EXPECT_EQ(ring->overflows(), refused_pushes);
 }
 
 }  // namespace
