@@ -328,7 +328,8 @@ struct Controller::Impl {
     const double period_s = static_cast<double>(d.period_ns) * 1e-9;
     std::ostringstream hash;
     hash << std::hex << result.command_hash;
-    const std::string how = describe(result.stop, period_s) + (stop.why() != nullptr ? std::string(" on ") + stop.why() : "");
+    const std::string how =
+        describe(result.stop, period_s) + (stop.why() != nullptr ? std::string(" on ") + stop.why() : "");
     events.write(ehlc_EVENT_STOP, d.run_index, "run '" + d.run_name + "' " + how + ", command hash " + hash.str());
     if (result.ended_early || rt::is_fault(result.stop.cause)) {
       out << "dds       run '" << d.run_name << "' ended after " << result.stats.ticks << " of " << d.ticks
@@ -351,7 +352,7 @@ struct Controller::Impl {
   LinkReport report;
   std::vector<std::uint8_t> previous_null;  // the learner thread's: the last snapshot's null rules
   std::vector<double> previous_value;
-  std::uint32_t run_index = 0;     // the run under way, for its events
+  std::uint32_t run_index = 0;       // the run under way, for its events
   std::uint32_t skipped_unsent = 0;  // the telemetry thread's: skipped ticks not yet published
 };
 

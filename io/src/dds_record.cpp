@@ -450,9 +450,8 @@ class RunWriter {
                             rec.records, dz, files);
     detail::json j = detail::run_metrics_json(m, run, start, params.load_mass_kg, dz, rec);
     if (!counts.every_tick()) j["command_hash"] = nullptr;  // not every command is known
-    j["recording"] = {
-        {"samples", counts.samples}, {"expected", counts.expected}, {"gaps", counts.gaps},
-        {"skipped", counts.skipped}, {"lost", counts.lost},     {"stride", counts.stride}};
+    j["recording"] = {{"samples", counts.samples}, {"expected", counts.expected}, {"gaps", counts.gaps},
+                      {"skipped", counts.skipped}, {"lost", counts.lost},         {"stride", counts.stride}};
     detail::write_json(dir / "metrics.json", j);
     detail::report_run(run, m, rec, start.nulled, out);
     report_recording(r, counts, j, out);

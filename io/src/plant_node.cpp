@@ -392,9 +392,9 @@ class Node {
     if (holding) {
       const double moved_mm = (a.state()[plant::Actuator::kX] - hold_from_.y_m) * 1e3;
       std::ostringstream line;
-      line << std::fixed << std::setprecision(3) << "watchdog hold from step " << hold_from_.step << " at y = "
-           << hold_from_.y_m * 1e3 << " mm: moved " << moved_mm << " mm in " << a.time_s() - hold_from_.time_s
-           << " s, valve " << (a.holding_valve_closed() ? "closed" : "open");
+      line << std::fixed << std::setprecision(3) << "watchdog hold from step " << hold_from_.step
+           << " at y = " << hold_from_.y_m * 1e3 << " mm: moved " << moved_mm << " mm in "
+           << a.time_s() - hold_from_.time_s << " s, valve " << (a.holding_valve_closed() ? "closed" : "open");
       out_ << "plant     " << line.str() << "\n";
       ep_.events.write(ehlc_EVENT_WARNING, run_index_, line.str());
     }

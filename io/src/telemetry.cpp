@@ -31,8 +31,9 @@ void write_telemetry_csv(const std::filesystem::path& path, const std::vector<Co
       const bool in_dz = dz.contains(s.omega_rad_s);
       f << static_cast<double>(records[i].tick) * period_s << ',' << s.y_ref_m << ',' << s.y_cmd_m << ',' << s.y_m
         << ',' << s.y_ref_m - s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ','
-        << records[i].command.omega_ref_rad_s << ',' << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << s.load_pressure_pa << ',' << s.null_weight << ','
-        << records[i].model_version << ',' << (in_dz ? 1 : 0) << '\n';
+        << records[i].command.omega_ref_rad_s << ',' << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ','
+        << s.load_pressure_pa << ',' << s.null_weight << ',' << records[i].model_version << ',' << (in_dz ? 1 : 0)
+        << '\n';
     }
   });
 }

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,10 +14,13 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "../support/alloc_guard.h"
 #include "ehlc/io/compensation_runtime.h"
 #include "ehlc/io/simulated_plant.h"
+#include "ehlc/rt/activation.h"
+#include "ehlc/rt/config.h"
 #include "ehlc/rt/detail/fast_tick.h"
 #include "ehlc/rt/snapshot_buffer.h"
 #include "ehlc/rt/spsc_ring.h"
@@ -66,32 +70,230 @@ Result run_mode(Mode mode, std::uint64_t ticks, std::uint32_t lag = 200,
   return run(rig.plant, rig.setpoints, law, empty_compensator(), config(mode, ticks, lag), sink);
 }
 
-TEST(Runtime, SingleThreadLockstepAndRealtimeGiveTheSameCommands) {
-  const Result single = run_mode(Mode::kSingleThread, 4000, 400);
-  const Result lockstep = run_mode(Mode::kLockstep, 4000, 400);
-  const Result realtime = run_mode(Mode::kRealtime, 4000, 400);
+// ---- snapshots in real time, checked from the run's activation log (TestHooks::activation_log)
+
+// The log's storage for a run of `ticks` ticks, sized before the run (the threads never grow it).
+ActivationLog sized_log(std::uint64_t ticks) {
+  ActivationLog log;
+  log.tick_check_ns.assign(ticks, 0);
+  log.applied.resize(64);
+  log.published_ns.assign(64, 0);
+  return log;
+}
+
+// The activation ticks of every snapshot due within the run, in order, as the schedule gives them.
+std::vector<std::uint64_t> due_activation_ticks(const RuntimeConfig& c) {
+  const ActivationSchedule schedule(c.schedule, c.loop.ticks);
+  std::vector<std::uint64_t> due;
+  for (std::uint64_t end = c.schedule.batch_ticks - 1; end < c.loop.ticks; end += c.schedule.batch_ticks) {
+    if (schedule.publishes(end)) due.push_back(schedule.activation_tick(end));
+  }
+  EXPECT_EQ(due.size(), schedule.activations());
+  return due;
+}
+
+// Two CLOCK_MONOTONIC stamps taken on two cores are ordered as the events they bracket only up
+// to the time a store takes to reach the other core: a release store may still sit in the
+// learner core's store buffer while that core reads the clock (x86 reads the clock without
+// draining it), for some 100 ns. The comparisons below allow this much, far below a period
+// (1 ms here, 100 us at 10 kHz), so a snapshot applied one tick off still shows.
+constexpr std::int64_t kStoreVisibleNs = 2'000;
+
+struct Applied {
+  std::uint64_t on_time = 0;
+  std::uint64_t late = 0;
+};
+
+// Checks a real-time run's activation log against the schedule and the run's counters; returns
+// how many of the snapshots applied were applied at their activation tick and how many later.
+Applied check_activation_log(const ActivationLog& log, const RuntimeConfig& c, const Result& r) {
+  const std::vector<std::uint64_t> due = due_activation_ticks(c);
+  EXPECT_LT(log.applied_count, log.applied.size()) << "the log's storage was too small";
+  EXPECT_LT(r.snapshots_published, log.published_ns.size()) << "the log's storage was too small";
+  EXPECT_EQ(log.applied_count, r.stats.snapshots_applied);
+  EXPECT_LE(log.applied_count, r.snapshots_published);
+  EXPECT_LE(log.applied_count, due.size());
+  // Every tick that ran looked for a snapshot, one after the other; the others were skipped.
+  std::uint64_t unordered_checks = 0;
+  std::uint64_t unstamped = 0;
+  std::int64_t previous = 0;
+  // (to the run's last tick: ticks skipped at its end are after stats.ticks, the last that ran)
+  const std::uint64_t run_ticks = r.ended_early ? r.stats.ticks : c.loop.ticks;
+  for (std::uint64_t t = 0; t < run_ticks && t < log.tick_check_ns.size(); ++t) {
+    if (log.tick_check_ns[t] == 0) {
+      ++unstamped;
+      continue;
+    }
+    if (log.tick_check_ns[t] <= previous) ++unordered_checks;
+    previous = log.tick_check_ns[t];
+  }
+  EXPECT_EQ(unordered_checks, 0U) << "ticks stamped before the tick before them";
+  EXPECT_EQ(unstamped, r.stats.skipped_ticks) << "ticks without a check stamp that were not skipped";
+  // The last tick that ran before `t` (a skipped tick has no stamp), or none.
+  const auto ran_before = [&](std::uint64_t t) -> std::optional<std::uint64_t> {
+    for (std::uint64_t p = t; p > 0; --p) {
+      if (log.tick_check_ns[p - 1] != 0) return p - 1;
+    }
+    return std::nullopt;
+  };
+  std::uint64_t version = 0;
+  Applied counts;
+  std::uint64_t max_delay = 0;
+  for (std::size_t n = 0; n < log.applied_count && n < due.size() && n < log.applied.size(); ++n) {
+    const ActivationLog::Applied& a = log.applied[n];
+    // a batch refused (or unlearnt: ticks skipped in it) republishes the version before it
+    EXPECT_TRUE(a.version == version || a.version == version + 1) << "snapshot " << n;
+    version = a.version;
+    EXPECT_EQ(a.activation_tick, due[n]) << "snapshot " << n << " is not the schedule's";
+    EXPECT_GE(a.applied_tick, due[n]) << "snapshot " << n << " was applied before its activation tick";
+    if (a.applied_tick < due[n] || a.applied_tick >= log.tick_check_ns.size()) continue;
+    const std::int64_t published = log.published_ns[n];
+    // The learner stamps published_ns after the release store of publish(); the fast thread
+    // stamps tick_check_ns before the acquire load of its peek. A publish stamped before the
+    // check of the activation tick was therefore visible to that tick's peek, which takes it.
+    if (log.tick_check_ns[due[n]] != 0 && published + kStoreVisibleNs < log.tick_check_ns[due[n]]) {
+      EXPECT_EQ(a.applied_tick, due[n]) << "snapshot " << n << " was on time and applied late";
+    }
+    if (a.applied_tick == due[n]) {
+      ++counts.on_time;
+      continue;
+    }
+    ++counts.late;
+    if (a.applied_tick - due[n] > max_delay) max_delay = a.applied_tick - due[n];
+    // Late: the tick before the one that took it, at or after its activation tick, did not
+    // take it, so that tick's peek did not see the publish (or saw the snapshot before, which
+    // it took: the learner publishes the next one only after that take). Its check stamp came
+    // before its peek, the peek before the store became visible, the store before the publish
+    // stamp: check < published. A snapshot that arrived before a check and was left there
+    // for a tick or more would break this.
+    // A tick skipped has no peek: the one that ran before it, if at or after the activation tick.
+    const std::optional<std::uint64_t> before = ran_before(a.applied_tick);
+    if (!before || *before < due[n]) continue;  // the first tick that ran since it was due took it
+    EXPECT_LT(log.tick_check_ns[*before], published + kStoreVisibleNs)
+        << "snapshot " << n << " (due at " << due[n] << ") arrived before the check of tick " << *before
+        << " and was applied only at " << a.applied_tick;
+  }
+  // Late: those applied after their tick, and those due that never arrived.
+  EXPECT_EQ(r.stats.late_snapshots, counts.late + (due.size() - log.applied_count));
+  EXPECT_EQ(r.stats.max_snapshot_delay_ticks, max_delay);
+  return counts;
+}
+
+// Batches of 200 ticks of 1 ms, each snapshot active five batches after its batch's end: 20
+// activations in 5000 ticks.
+RuntimeConfig activation_config(Mode mode) {
+  RuntimeConfig c = config(mode, 5000);
+  c.schedule.activation_lag_ticks = 5 * c.schedule.batch_ticks;
+  c.safety.overruns_trip = 1'000'000;  // the VM overruns ticks in a row: the trip is safety_test's
+  // Logical time is what these test: the missed ticks of an overrun run late rather than being
+  // skipped (the skip-ahead is safety_test's), so a stall of the VM changes no command.
+  c.test.catch_up_after_overruns = true;
+  return c;
+}
+
+Result run_config(const RuntimeConfig& c) {
+  Rig rig(c.loop.period_ns);
+  return run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
+}
+
+void print_run(const char* name, const Result& r, const Applied& a) {
   std::printf(
-      "  single %016llx, lockstep %016llx, realtime %016llx; %llu snapshots applied, realtime: %llu late, "
-      "%llu overruns, wake-up %s\n",
-      static_cast<unsigned long long>(single.command_hash), static_cast<unsigned long long>(lockstep.command_hash),
-      static_cast<unsigned long long>(realtime.command_hash),
-      static_cast<unsigned long long>(single.stats.snapshots_applied),
-      static_cast<unsigned long long>(realtime.stats.late_snapshots),
-      static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str());
-  EXPECT_GT(single.stats.snapshots_applied, 15U);  // learning really changed the compensator
+      "  %s: hash %016llx, %llu snapshots applied (%llu at their tick, %llu late), %llu late in all, %llu "
+      "overruns, wake-up %s\n",
+      name, static_cast<unsigned long long>(r.command_hash), static_cast<unsigned long long>(r.stats.snapshots_applied),
+      static_cast<unsigned long long>(a.on_time), static_cast<unsigned long long>(a.late),
+      static_cast<unsigned long long>(r.stats.late_snapshots), static_cast<unsigned long long>(r.stats.overruns),
+      r.stats.wake_latency.summary_us().c_str());
+}
+
+TEST(RealTime, SnapshotsActivateAtTheirTickAndLateOnesAtTheFirstTickAfterArrival) {
+  // A prompt learner: its snapshots come a whole lag early, unless the machine stalls it.
+  RuntimeConfig c = activation_config(Mode::kRealtime);
+  ActivationLog log = sized_log(c.loop.ticks);
+  c.test.activation_log = &log;
+  const Result prompt = run_config(c);
+  const Applied a = check_activation_log(log, c, prompt);
+  print_run("prompt learner", prompt, a);
+  EXPECT_EQ(prompt.stats.ticks, c.loop.ticks);
+  EXPECT_GE(a.on_time + a.late, 15U);  // of 20 due
+
+  // A slow learner (300 ms a batch, batches of 200 ms): it waits for each snapshot to be taken
+  // before it publishes the next, so snapshot n >= 2 arrives about 1.2 + 0.3 (n - 1) s in, due
+  // at 1.2 + 0.2 n s. The first ones are on time (the first 0.7 s early), from the fourth on
+  // they are late, and those published before the end are applied late; the rest never arrive.
+  RuntimeConfig slow_config = activation_config(Mode::kRealtime);
+  slow_config.test.learner_delay = std::chrono::milliseconds(300);
+  ActivationLog slow_log = sized_log(slow_config.loop.ticks);
+  slow_config.test.activation_log = &slow_log;
+  const Result slow = run_config(slow_config);
+  const Applied s = check_activation_log(slow_log, slow_config, slow);
+  print_run("slow learner", slow, s);
+  EXPECT_EQ(slow.stats.ticks, slow_config.loop.ticks);
+  EXPECT_GE(s.on_time, 1U);
+  EXPECT_GE(s.late, 1U);
+}
+
+// Real time gives the reference's commands when every snapshot was applied at its tick (then
+// the fast thread ran the same models at the same ticks); a late one changes them, so the runs
+// with one are left out, up to three tries. Lockstep gives them whatever the timing.
+// A run's commands by tick (the run's ticks, not the safe stop's after them).
+struct CommandLog {
+  explicit CommandLog(std::uint64_t ticks) : omega(ticks, std::numeric_limits<double>::quiet_NaN()), skip(ticks, 0) {}
+  std::vector<double> omega;
+  std::vector<std::uint32_t> skip;  // skipped_before of each tick's record
+  RecordSink<control::CompensationSample> sink() {
+    return [this](const Record& r) {
+      if (r.tick >= omega.size()) return;
+      omega[r.tick] = r.command.omega_ref_rad_s;
+      skip[r.tick] = r.skipped_before;
+    };
+  }
+};
+
+Result run_logged(const RuntimeConfig& c, CommandLog& commands) {
+  Rig rig(c.loop.period_ns);
+  return run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c, commands.sink());
+}
+
+// Real time gives the reference's commands, tick for tick, up to the first tick that the
+// machine's timing changed: the first at which a snapshot was applied late (the overruns catch
+// up here: TestHooks::catch_up_after_overruns). Up to four tries; it fails unless one compared
+// past four snapshot activations.
+TEST(RealTime, RealTimeGivesTheSingleThreadCommandsUntilTheTimingIntervenes) {
+  const RuntimeConfig reference_config = activation_config(Mode::kSingleThread);
+  CommandLog reference(reference_config.loop.ticks);
+  const Result single = run_logged(reference_config, reference);
+  const Result lockstep = run_config(activation_config(Mode::kLockstep));
+  EXPECT_EQ(single.stats.snapshots_applied, 20U);  // learning really changed the compensator
   EXPECT_EQ(lockstep.command_hash, single.command_hash);
   EXPECT_EQ(lockstep.stats.snapshots_applied, single.stats.snapshots_applied);
   EXPECT_EQ(lockstep.final_model, single.final_model);
-  // Real time equals the reference when no snapshot was late (a learning step of
-  // microseconds has at least one batch, 200 ms, of margin); a late one is counted, and
-  // would explain a difference, so the comparison is skipped then rather than failed.
-  if (realtime.stats.late_snapshots > 0) {
-    GTEST_SKIP() << realtime.stats.late_snapshots << " snapshots were late: the machine stalled the learner";
+  constexpr std::uint64_t kEnough = 2000;  // past four activations (ticks 1199, 1399, ...)
+  int tries = 0;
+  std::uint64_t best = 0;
+  while (tries < 4 && best < kEnough) {
+    ++tries;
+    RuntimeConfig c = activation_config(Mode::kRealtime);
+    ActivationLog log = sized_log(c.loop.ticks);
+    c.test.activation_log = &log;
+    CommandLog commands(c.loop.ticks);
+    const Result realtime = run_logged(c, commands);
+    const Applied a = check_activation_log(log, c, realtime);
+    print_run("real time", realtime, a);
+    std::uint64_t until = c.loop.ticks;           // the first tick the timing changed
+    EXPECT_EQ(realtime.stats.skipped_ticks, 0U);  // the overruns caught up
+    for (std::size_t n = 0; n < log.applied_count; ++n) {
+      const ActivationLog::Applied& e = log.applied[n];
+      if (e.applied_tick > e.activation_tick && e.activation_tick < until) until = e.activation_tick;
+    }
+    std::uint64_t differ = 0;
+    for (std::uint64_t t = 0; t < until; ++t) differ += commands.omega[t] == reference.omega[t] ? 0U : 1U;
+    EXPECT_EQ(differ, 0U) << "of the " << until << " ticks before the timing intervened";
+    std::printf("  try %d: the reference's commands compared over ticks [0, %llu): %llu differ\n", tries,
+                static_cast<unsigned long long>(until), static_cast<unsigned long long>(differ));
+    best = std::max(best, until);
   }
-  EXPECT_EQ(realtime.stats.snapshots_applied, single.stats.snapshots_applied);
-  EXPECT_EQ(realtime.command_hash, single.command_hash);
-  EXPECT_EQ(realtime.stats.ticks, 4000U);
-  EXPECT_EQ(realtime.stats.wake_latency.count(), 4000U);
+  EXPECT_GE(best, kEnough) << "in each of " << tries << " real-time runs the timing intervened before tick " << kEnough;
 }
 
 TEST(Runtime, WithoutLearningTheCompensatorStaysAsItWas) {
@@ -110,47 +312,94 @@ TEST(Runtime, LegacySerialLoopRunsAndDiffersFromTheDoubleBuffer) {
   EXPECT_GT(legacy.snapshots_published, 15U);
 }
 
+// A plant that counts the commands written to it, and whether they came one per tick, in order.
+class WriteCountingPlant final : public PlantIo {
+ public:
+  explicit WriteCountingPlant(PlantIo& inner) : inner_(inner) {}
+  bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override {
+    return inner_.read_from_rt(tick, out);
+  }
+  void write_from_rt(std::uint64_t tick, const control::Command& command) noexcept override {
+    in_order = in_order && (writes == 0 ? tick == 0 : tick > last_);
+    last_ = tick;
+    ++writes;
+    inner_.write_from_rt(tick, command);
+  }
+  std::uint64_t writes = 0;
+  bool in_order = true;  // tick 0 first, then rising (a tick skipped after an overrun is never written)
+
+ private:
+  PlantIo& inner_;
+  std::uint64_t last_ = 0;
+};
+
 TEST(Runtime, ASlowLearnerDelaysOnlyTheSnapshots) {
   Rig rig(1'000'000, false);
+  WriteCountingPlant plant(rig.plant);
   RuntimeConfig c = config(Mode::kRealtime, 3000);
-  c.test.learner_delay = std::chrono::seconds(1);
-  const Result r = run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
-  const double wall_s = static_cast<double>(r.stats.loop_wall_ns) * 1e-9;
+  c.test.learner_delay = std::chrono::seconds(1);  // each snapshot 800 ms after its activation tick
+  c.safety.overruns_trip = 1'000'000;              // the VM overruns ticks in a row: not what this tests
+  c.test.catch_up_after_overruns = true;           // every tick runs (the skip-ahead is safety_test's)
+  ActivationLog log = sized_log(c.loop.ticks);
+  c.test.activation_log = &log;
+  const Result r = run(plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
   std::printf("  slow learner: %llu snapshots applied, %llu late (up to %llu ticks), compute %s, %llu overruns\n",
               static_cast<unsigned long long>(r.stats.snapshots_applied),
               static_cast<unsigned long long>(r.stats.late_snapshots),
               static_cast<unsigned long long>(r.stats.max_snapshot_delay_ticks), r.stats.compute.summary_us().c_str(),
               static_cast<unsigned long long>(r.stats.overruns));
+  // The fast loop ran every tick it did not skip after an overrun: one wake-up and one command
+  // each, in order, then the safe stop's ticks after the run.
   EXPECT_EQ(r.stats.ticks, 3000U);
-  EXPECT_GT(r.stats.late_snapshots, 0U);
+  EXPECT_EQ(r.stats.wake_latency.count() + r.stats.skipped_ticks, 3000U);
+  EXPECT_EQ(plant.writes, 3000U + r.stop.tail_ticks);
+  EXPECT_TRUE(plant.in_order);
+  // It did not wait for the learner: every snapshot applied was applied late, and its
+  // activation tick had looked for it before the learner published it and gone on without it.
+  ASSERT_GE(log.applied_count, 1U);  // at about 1.2 s and 2.2 s; the others would come after the end
+  for (std::size_t n = 0; n < log.applied_count && n < log.applied.size(); ++n) {
+    const ActivationLog::Applied& a = log.applied[n];
+    EXPECT_GT(a.applied_tick, a.activation_tick) << "snapshot " << n;
+    ASSERT_LT(a.activation_tick, log.tick_check_ns.size());
+    EXPECT_LT(log.tick_check_ns[a.activation_tick], log.published_ns[n]) << "snapshot " << n;
+  }
+  EXPECT_EQ(r.stats.late_snapshots, ActivationSchedule(c.schedule, c.loop.ticks).activations());
   EXPECT_GT(r.stats.max_snapshot_delay_ticks, 500U);
-  // No tick waited for the learner: the longest tick is far below the learner's 1 s.
-  EXPECT_LT(r.stats.compute.max_ns(), 100'000'000U);
-  // The loop kept its period: 3000 ticks of 1 ms took about 3 s, not 1 s per batch on top.
-  std::printf("  fast loop wall time %.3f s for 3000 ticks of 1 ms\n", wall_s);
-  EXPECT_LT(wall_s, 3.5);
+  (void)check_activation_log(log, c, r);  // and each was applied at the first tick after it arrived
 }
 
 TEST(Runtime, TenKilohertzIsDeterministicAndRunsInRealTime) {
-  auto run_10khz = [](Mode mode) {
-    Rig rig(100'000);
+  auto config_10khz = [](Mode mode) {
     RuntimeConfig c = config(mode, 10000, 4000);  // 1 s
     c.loop.period_ns = 100'000;
     c.schedule.batch_ticks = 2000;       // 200 ms batches, as at 1 kHz
     c.safety.overruns_trip = 1'000'000;  // the VM overruns 100 us ticks in runs: not what this tests
-    return run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
+    return c;
   };
-  const Result single = run_10khz(Mode::kSingleThread);
-  const Result lockstep = run_10khz(Mode::kLockstep);
-  const Result realtime = run_10khz(Mode::kRealtime);
+  const Result single = run_config(config_10khz(Mode::kSingleThread));
+  const Result lockstep = run_config(config_10khz(Mode::kLockstep));
+  RuntimeConfig c = config_10khz(Mode::kRealtime);
+  ActivationLog log = sized_log(c.loop.ticks);
+  c.test.activation_log = &log;
+  const Result realtime = run_config(c);
+  const Applied a = check_activation_log(log, c, realtime);
+  const bool on_time = realtime.stats.late_snapshots == 0;
   std::printf(
-      "  10 kHz real time: %llu ticks in %.3f s, %llu overruns, wake-up %s\n",
+      "  10 kHz real time: %llu ticks in %.3f s, %llu overruns, wake-up %s; %llu of 3 snapshots at their "
+      "tick, %llu late: commands %s\n",
       static_cast<unsigned long long>(realtime.stats.ticks), static_cast<double>(realtime.stats.loop_wall_ns) * 1e-9,
-      static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str());
+      static_cast<unsigned long long>(realtime.stats.overruns), realtime.stats.wake_latency.summary_us().c_str(),
+      static_cast<unsigned long long>(a.on_time), static_cast<unsigned long long>(realtime.stats.late_snapshots),
+      on_time ? "compared" : "not compared");
   EXPECT_EQ(lockstep.command_hash, single.command_hash);
   EXPECT_EQ(realtime.stats.ticks, 10000U);
-  EXPECT_GE(realtime.stats.loop_wall_ns, 990'000'000);  // paced at 100 us, not free-running
-  if (realtime.stats.late_snapshots == 0 && realtime.stats.skipped_ticks == 0) {
+  EXPECT_EQ(realtime.stats.wake_latency.count() + realtime.stats.skipped_ticks, 10000U);
+  // A lower bound that follows from the absolute deadlines (tick 0 one period after the start),
+  // so it holds on any machine: paced at 100 us, not free-running.
+  EXPECT_GE(realtime.stats.loop_wall_ns, 990'000'000);
+  // As at 1 kHz (RealTime.RunsWithoutALateSnapshotGiveTheSingleThreadCommands, which fails
+  // when no run was on time): the reference's commands when every snapshot was at its tick.
+  if (on_time && realtime.stats.skipped_ticks == 0) {
     EXPECT_EQ(realtime.command_hash, single.command_hash);
   }
 }
@@ -304,28 +553,59 @@ struct Snap {
 TEST(RealTime, AControlTickMakesNoHeapCallAndTakesNoLock) {
   if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
   Rig rig(1'000'000, false);
+  WriteCountingPlant plant(rig.plant);
   RuleBase h = empty_compensator();
-  for (std::uint32_t cell = 0; cell < h.cell_count(); cell += 3) h.set_rule(cell, 10.0, 1.0F);
-  SnapshotBuffer<Snap> buffer(Snap{h, 0});
+  for (std::uint32_t cell = 0; cell < h.cell_count(); ++cell) h.set_rule(cell, 10.0, 1.0F);  // compensates anywhere
+  // Version 1 (h) published before the ticks, taken by the first; the slot it frees keeps the
+  // empty compensator, which the test publishes as version 2 for the second half.
+  SnapshotBuffer<Snap> buffer(Snap{empty_compensator(), 0});
+  Snap* first = buffer.write_slot(std::chrono::seconds(1));
+  ASSERT_NE(first, nullptr);
+  *first = Snap{h, 1};
+  ASSERT_TRUE(buffer.publish());
   SpscRing<Record, 1024> ring;
   const CompensationLaw law(CompensationConfig{});
   detail::Supervisor supervisor(SafetyConfig{}, LoopConfig{}, nullptr, nullptr);
-  detail::FastTick<CompensationLaw> tick(law, rig.plant, rig.setpoints, supervisor);
+  detail::FastTick<CompensationLaw> tick(law, plant, rig.setpoints, supervisor);
   LoopStats stats;
-  std::uint64_t version_sum = 0;
+  constexpr std::uint64_t kTicks = 2000;
+  constexpr std::uint64_t kSwitch = 1000;
+  std::uint64_t wrong_version = 0;
+  std::uint64_t compensated[2] = {0, 0};  // ticks before / from the switch with a compensation
   test::AllocationGuard guard;
-  for (std::uint64_t t = 0; t < 2000; ++t) {
+  for (std::uint64_t t = 0; t < kTicks; ++t) {
+    if (t == kSwitch) {
+      // The writer's side, between two ticks: flipping the version of the free slot only.
+      Snap* next = buffer.write_slot(std::chrono::nanoseconds(0));
+      if (next != nullptr) {
+        next->version = 2;
+        (void)buffer.publish();
+      }
+    }
     const Snap& s = buffer.take_from_rt();
     tick.read_from_rt(t, stats);
     const Record record = tick.write_from_rt(tick.feedforward_from_rt(s.model), s.model, s.version);
     (void)ring.try_push(record);
     stats.compute.record(static_cast<std::int64_t>(t));
-    version_sum += record.model_version;
+    if (record.model_version != (t < kSwitch ? 1U : 2U)) ++wrong_version;
+    if (record.sample.omega_comp_rad_s != 0.0) ++compensated[t < kSwitch ? 0 : 1];
   }
-  EXPECT_EQ(guard.calls(), 0U);
-  EXPECT_EQ(guard.lock_calls(), 0U);
-  EXPECT_GT(ring.overflows(), 0U);  // the ring filled up and the tick went on
-  EXPECT_EQ(version_sum, 0U);
+  const std::size_t heap_calls = guard.calls();
+  const std::size_t lock_calls = guard.lock_calls();
+  EXPECT_EQ(heap_calls, 0U);
+  EXPECT_EQ(lock_calls, 0U);
+  // The ticks did the work: a command written every tick, computed with the model of the
+  // version the test published for it (h, then the empty compensator, which concludes nothing).
+  EXPECT_EQ(plant.writes, kTicks);
+  EXPECT_TRUE(plant.in_order);
+  EXPECT_EQ(wrong_version, 0U);
+  EXPECT_EQ(compensated[0], kSwitch);
+  EXPECT_EQ(compensated[1], 0U);
+  EXPECT_EQ(ring.overflows(), kTicks - ring.capacity());  // the ring filled up and the tick went on
+  const std::optional<Record> oldest = ring.try_pop();
+  ASSERT_TRUE(oldest.has_value());
+  EXPECT_EQ(oldest->tick, 0U);
+  EXPECT_EQ(oldest->model_version, 1U);
 }
 
 TEST(RealtimeSetup, ReportsWhatCouldNotBeApplied) {

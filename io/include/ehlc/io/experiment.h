@@ -28,7 +28,7 @@ namespace ehlc::io {
 namespace dds {
 class Controller;
 class StopFlag;
-}
+}  // namespace dds
 
 /// What the paper reports for one of its figures ([[scenario.reported]]).
 struct Reported {

@@ -88,6 +88,10 @@ struct TestHooks {
   ThreadRole fail_thread = ThreadRole::kNone;  ///< kLockstep and kRealtime: this thread fails to start
   std::chrono::nanoseconds learner_delay{0};   ///< a slow learner: sleep before each publish
   ActivationLog* activation_log = nullptr;     ///< kRealtime: filled by the run when set
+  /// kRealtime: after an overrun, run the missed ticks back to back rather than skip them (the
+  /// policy before the skip-ahead; a real plant would get a burst of commands). For tests of
+  /// logical time, whose command streams must not depend on the machine's stalls.
+  bool catch_up_after_overruns = false;
 };
 
 struct RuntimeConfig {

@@ -544,7 +544,9 @@ class ThreadedRun {
         // periods) and the next record says how many.
         deadline += c_.loop.period_ns;
         const bool overran = end_ns > deadline;
-        if (overran) {
+        if (overran && c_.test.catch_up_after_overruns) {
+          ++stats.overruns;  // the next tick at once: a test's old policy (TestHooks)
+        } else if (overran) {
           ++stats.overruns;
           const std::int64_t behind = (end_ns - deadline) / c_.loop.period_ns + 1;
           deadline += behind * c_.loop.period_ns;
