@@ -106,6 +106,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   endforeach()
   if(EHLC_SANITIZE STREQUAL "")
     set_tests_properties(dds.Nodes.realtime PROPERTIES RUN_SERIAL TRUE)
+    set_tests_properties(dds.Nodes.kill PROPERTIES TIMEOUT 90)  # 30 s of the plant's hold, and its start
   endif()
   # The fast thread against a plant-node process, under the allocation guard (release only:
   # the sanitizers bring their own allocator), and the setpoint topic followed; each test on a

@@ -155,7 +155,7 @@ EOF
     # The controller killed (SIGKILL) while the plant lifts +60 kg: the plant's command watchdog
     # closes the load-holding valve; the piston moves less than 1 mm in the 30 s after.
     hold="$src/tests/dds/scenarios/hold-60kg.toml"
-    "$ehlc" plant-node "$hold" --timing realtime --watchdog-periods 20 --domain "$domain" --max-seconds 48 \
+    "$ehlc" plant-node "$hold" --timing realtime --watchdog-periods 20 --domain "$domain" --max-seconds 58 \
       >"$work/p4" 2>&1 &
     plant=$!
     "$ehlc" run "$hold" --dds --timing realtime --domain "$domain" --max-seconds $limit --out "$work/r4" \

@@ -78,8 +78,9 @@ TEST(Telemetry, TheCsvFilesHaveTheirColumns) {
     writer.write_from_telemetry(records[3]);
   }
   EXPECT_EQ(read_text_file(ticks, "ticks"),
-            "tick,y_ref_m,y_m,v_m_s,omega_rad_s,omega_p_rad_s,omega_comp_rad_s,omega_ref_rad_s,null_weight,snapshot\n"
-            "3,0.1,0.09,0,20,0,0,0,0,7\n");
+            "tick,y_ref_m,y_m,v_m_s,omega_rad_s,omega_p_rad_s,omega_comp_rad_s,omega_ref_rad_s,null_weight,snapshot,"
+            "state,mode\n"
+            "3,0.1,0.09,0,20,0,0,0,0,7,running,0\n");
   std::filesystem::remove(ticks);
   EXPECT_THROW(TickCsvWriter("/nonexistent-dir/x.csv"), std::runtime_error);
 }

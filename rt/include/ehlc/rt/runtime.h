@@ -14,7 +14,7 @@
 //                  waits: a snapshot that arrives after its activation tick is applied at the
 //                  first tick after it arrives and counted as late (a deadline miss); one due
 //                  within the run that never arrives is counted late too. A tick that overruns
-//                  is followed by the missed ticks back to back (counted as overruns). The
+//                  skips to the next deadline ahead; the skipped ticks are counted, never run. The
 //                  learner's final model depends on timing here; compare commands.
 // Snapshots whose activation tick lies beyond the run are not learnt or published.
 //   kLegacy        a serial loop after the paper's §II-C: one thread; once per cycle of B ticks

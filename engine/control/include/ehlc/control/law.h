@@ -21,7 +21,7 @@
 // the model from the batch's samples and returns false when the result is not acceptable (a
 // rule out of bounds, say); rt then goes back to the last accepted model.
 //
-// Safety, defined by the law and sequenced by rt (the safe stop of a later issue):
+// Safety, defined by the law and sequenced by rt (the safe stop, rt/safety.h):
 //   law.frame_valid_from_rt(frame)   whether a sensor frame holds every signal the law uses, finite;
 //                                    rt treats a frame that fails like a missed sample
 //   law.hold_from_rt(in, model)      the command that holds the piston at in.setpoint.y_m

@@ -60,7 +60,7 @@ struct Setpoint {
 enum class CommandMode : std::uint8_t {
   kRun = 0,    ///< follow the motor speed command
   kHold = 1,   ///< hold the piston where it is, with the motor speed given (not zero: see law.h)
-  kBrake = 2,  ///< stop the motor and apply the drive's brake, where it has one
+  kBrake = 2,  ///< close the load-holding valve (or apply the brake); the motor follows the speed given
 };
 
 /// The controller's output for one tick.

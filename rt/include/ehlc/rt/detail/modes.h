@@ -129,6 +129,25 @@ void finish_result(Result& result, const Supervisor& sup, std::uint64_t loop_tic
 }
 
 // ---- kSingleThread: the reference execution ----
+// kSingleThread: the batch ending at t learnt at once, its snapshot pending until its tick; a
+// learner that throws degrades the run (compensation stays on the last good model).
+template <control::ControlLaw Law>
+void learn_in_order(BatchLearner<Law>& learner, const std::vector<typename Law::Sample>& batch, bool excluded,
+                    std::uint64_t t, const ActivationSchedule& schedule, ResultOf<Law>& result,
+                    std::deque<Snapshot<typename Law::Model>>& pending, const ObserversOf<Law>& observers,
+                    ObserverFault& learning, Supervisor& sup) {
+  const bool ok = learning.call([&] {
+    const bool accepted = !excluded && learner.learn(batch);
+    if (!accepted) ++result.snapshots_rejected;
+    if (observers.snapshots) {
+      observers.snapshots({learner.version(), schedule.activation_tick(t), accepted}, learner.model());
+    }
+    pending.push_back({learner.model(), learner.version(), schedule.activation_tick(t)});
+    ++result.snapshots_published;
+  });
+  if (!ok) sup.learner_degraded_from_rt(t, 1.0);
+}
+
 template <control::ControlLaw Law>
 ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& law, const typename Law::Model& initial,
                          const RuntimeConfig& c, const ObserversOf<Law>& observers, AxisControl* control) {
@@ -175,16 +194,7 @@ ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& l
     if (schedule.samples(t)) batch.push_back(record.sample);
     if (schedule.ends_batch(t)) {
       if (schedule.publishes(t) && !learning.failed) {
-        const bool ok = learning.call([&] {
-          const bool accepted = !excluded && learner.learn(batch);
-          if (!accepted) ++result.snapshots_rejected;
-          if (observers.snapshots) {
-            observers.snapshots({learner.version(), schedule.activation_tick(t), accepted}, learner.model());
-          }
-          pending.push_back({learner.model(), learner.version(), schedule.activation_tick(t)});
-          ++result.snapshots_published;
-        });
-        if (!ok) sup.learner_degraded_from_rt(t, 1.0);
+        learn_in_order(learner, batch, excluded, t, schedule, result, pending, observers, learning, sup);
       }
       batch.clear();
       excluded = false;
@@ -414,20 +424,23 @@ class ThreadedRun {
       }
       if (learning_.failed || r->tick >= c_.loop.ticks) continue;  // drained, not learnt
       // Batches whose last tick never came (skipped after an overrun, or dropped) are published
-      // unlearnt, so that the publishes stay the schedule's, one per batch in order.
+      // with what they have, so that the publishes stay the schedule's, one per batch in order.
       while (batch_end_ < r->tick) {
         if (schedule_.publishes(batch_end_)) {
-          const bool ok = learning_.call([&] { learn_and_publish(*learner, batch, true, batch_end_); });
+          const bool ok = learning_.call([&] { learn_and_publish(*learner, batch, broken, batch_end_); });
           if (!ok) learner_failed_.store(true, std::memory_order_release);
         }
         batch.clear();
+        broken = false;
         batch_end_ += schedule_.batch_ticks();
       }
-      // a record dropped (ring overflow), ticks skipped after an overrun, or a tick the axis
-      // did not run: the batch is not learnt
-      broken = broken || r->tick != expected || r->state != AxisState::kRunning;
+      // A tick the axis did not run: its batch is not learnt. After a gap (ticks skipped after
+      // an overrun, a record dropped) the first sample is not learnt: it was measured across the
+      // gap, under a command held for longer than a period.
+      broken = broken || r->state != AxisState::kRunning;
+      const bool after_gap = r->tick != expected;
       expected = r->tick + 1;
-      if (schedule_.samples(r->tick)) batch.push_back(r->sample);
+      if (schedule_.samples(r->tick) && !after_gap) batch.push_back(r->sample);
       if (!schedule_.ends_batch(r->tick)) continue;
       if (schedule_.publishes(r->tick)) {
         const bool ok = learning_.call([&] { learn_and_publish(*learner, batch, broken, r->tick); });
@@ -537,30 +550,7 @@ class ThreadedRun {
         interval_->compute.record(end_ns - start);
         stats.ticks = t + 1;
       }
-      skipped = 0;
-      if (!lockstep_) {
-        // The overrun policy: a tick that ended after the next deadline skips to the first
-        // deadline still ahead; the skipped ticks are counted (logical time goes on counting
-        // periods) and the next record says how many.
-        deadline += c_.loop.period_ns;
-        const bool overran = end_ns > deadline;
-        if (overran && c_.test.catch_up_after_overruns) {
-          ++stats.overruns;  // the next tick at once: a test's old policy (TestHooks)
-        } else if (overran) {
-          ++stats.overruns;
-          const std::int64_t behind = (end_ns - deadline) / c_.loop.period_ns + 1;
-          deadline += behind * c_.loop.period_ns;
-          skipped = static_cast<std::uint32_t>(behind);
-          // the run's statistics count the skipped ticks of the run, not of the stop after it
-          const std::uint64_t first = t + 1;
-          if (first < c_.loop.ticks) {
-            const std::uint64_t left = c_.loop.ticks - first;
-            stats.skipped_ticks +=
-                static_cast<std::uint64_t>(behind) < left ? static_cast<std::uint64_t>(behind) : left;
-          }
-        }
-        sup.overrun_from_rt(t, overran, skipped);
-      }
+      skipped = lockstep_ ? 0 : overrun_policy_from_rt(t, end_ns, deadline, stats, sup);
       const bool over = end.after_from_rt(t, fast.plant_ended_from_rt(), sup);
       if (observers_.stats && in_run && ((t + 1) % stats_every_ == 0 || t + 1 == c_.loop.ticks || over)) {
         end_interval_from_rt(t + 1, stats);
@@ -569,6 +559,37 @@ class ThreadedRun {
       t += skipped;
     }
     // [rt-end]
+    finish_fast_loop(sup, loop_start);
+  }
+
+  // [rt-begin] the fast loop's overrun policy
+  // A tick that ended after the next deadline skips to the first deadline still ahead; the
+  // skipped ticks are counted (logical time goes on counting periods) and the next record says
+  // how many. Returns them; moves `deadline` to the next tick's.
+  std::uint32_t overrun_policy_from_rt(std::uint64_t t, std::int64_t end_ns, std::int64_t& deadline, LoopStats& stats,
+                                       Supervisor& sup) noexcept {
+    std::uint32_t skipped = 0;
+    deadline += c_.loop.period_ns;
+    const bool overran = end_ns > deadline;
+    if (overran) ++stats.overruns;
+    if (overran && !c_.test.catch_up_after_overruns) {  // (catching up: a test's old policy, TestHooks)
+      const std::int64_t behind = (end_ns - deadline) / c_.loop.period_ns + 1;
+      deadline += behind * c_.loop.period_ns;
+      skipped = static_cast<std::uint32_t>(behind);
+      // the run's statistics count the skipped ticks of the run, not of the stop after it
+      const std::uint64_t first = t + 1;
+      if (first < c_.loop.ticks) {
+        const std::uint64_t left = c_.loop.ticks - first;
+        stats.skipped_ticks += static_cast<std::uint64_t>(behind) < left ? static_cast<std::uint64_t>(behind) : left;
+      }
+    }
+    sup.overrun_from_rt(t, overran, skipped);
+    return skipped;
+  }
+  // [rt-end]
+
+  void finish_fast_loop(const Supervisor& sup, std::int64_t loop_start) {
+    LoopStats& stats = result_.stats;
     stats.loop_wall_ns = now_ns() - loop_start;
     finish_result(result_, sup, c_.loop.ticks, *events_);
     // Snapshots due within the run that never arrived in time to be applied are late too.
