@@ -155,13 +155,13 @@ EOF
     # The controller killed (SIGKILL) while the plant lifts +60 kg: the plant's command watchdog
     # closes the load-holding valve; the piston moves less than 1 mm in the 30 s after.
     hold="$src/tests/dds/scenarios/hold-60kg.toml"
-    "$ehlc" plant-node "$hold" --timing realtime --watchdog-periods 20 --domain "$domain" --max-seconds 58 \
+    "$ehlc" plant-node "$hold" --timing realtime --watchdog-periods 20 --domain "$domain" --max-seconds 48 \
       >"$work/p4" 2>&1 &
     plant=$!
     "$ehlc" run "$hold" --dds --timing realtime --domain "$domain" --max-seconds $limit --out "$work/r4" \
       --no-plots >"$work/c4" 2>&1 &
     controller=$!
-    for _ in $(seq 100); do grep -q "^plant     run 'dds-hold-60kg'" "$work/p4" 2>/dev/null && break; sleep 0.1; done
+    for _ in $(seq 100); do grep -q "^plant     run 'run' (1 of 1)" "$work/p4" 2>/dev/null && break; sleep 0.1; done
     sleep 2
     kill -9 "$controller"
     wait "$plant" || { fail "the plant node of the killed controller"; show "$work/p4"; }

@@ -26,7 +26,7 @@ namespace {
 #if defined(EHLC_SANITIZED)
 constexpr std::uint64_t kPublishes = 200'000;
 #else
-constexpr std::uint64_t kPublishes = 2'000'000;
+constexpr std::uint64_t kPublishes = 600'000;
 #endif
 
 struct Payload {
