@@ -195,7 +195,7 @@ class Supervisor {
   }
 
   void trip_from_rt(std::uint64_t t, StopCause cause, double value) noexcept {
-    if (finished_) return;
+    if (finished_ || (stopped_ && cause_ == cause)) return;  // each trip once
     emit_from_rt({t, AxisEvent::Kind::kTrip, state_, state_, cause, value});
     stop_from_rt(t, cause);
   }
