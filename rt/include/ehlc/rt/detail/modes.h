@@ -356,9 +356,10 @@ class ThreadedRun {
     std::thread slow = start("learner", ThreadRole::kLearner, [this] { learner_loop(); });
     std::thread telemetry = start("telemetry", ThreadRole::kTelemetry, [this] { telemetry_loop(); });
     std::thread fast = start("fast", ThreadRole::kFast, [this] { fast_loop(); });
-    fast.join();
-    slow.join();
-    telemetry.join();
+    // Only the threads that started: join() on one that did not would throw past the others.
+    for (std::thread* t : {&fast, &slow, &telemetry}) {
+      if (t->joinable()) t->join();
+    }
     if (!start_error_.empty()) throw std::runtime_error(start_error_);
     append(result_.realtime, slow_report_);
     append(result_.realtime, fast_report_);
