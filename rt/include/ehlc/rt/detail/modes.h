@@ -70,9 +70,11 @@ struct RunEnd {
     sup.count_tail_tick();
   }
   /// After tick t: whether the loop ends (the stop wrote its last command, or the tail's bound).
+  /// The bound counts the tail's ticks run, not tick numbers: a stall that skips past it must
+  /// not end the loop before the stop.
   [[nodiscard]] bool after_from_rt(std::uint64_t t, bool plant_ended, Supervisor& sup) const noexcept {
     if (plant_ended) sup.stop_from_rt(t, StopCause::kPlantGone);
-    return sup.finished() || t + 1 >= ticks + limit;
+    return sup.finished() || sup.report().tail_ticks >= limit;
   }
   // [rt-end]
 };
