@@ -167,10 +167,13 @@ class Supervisor {
   void stop_from_rt(std::uint64_t t, StopCause cause) noexcept {
     if (finished_) return;
     if (stopped_) {
-      if (goes_to_valve(cause) && state_ != AxisState::kBraking && state_ != AxisState::kFaulted &&
-          state_ != AxisState::kDisabled) {
+      if (goes_to_valve(cause) && state_ != AxisState::kFaulted && state_ != AxisState::kDisabled) {
         if (!is_fault(cause_)) cause_ = cause;
-        to_valve_from_rt(t);
+        if (state_ == AxisState::kBraking) {
+          hold_while_braking_ = false;  // nothing valid to hold with any more
+        } else {
+          to_valve_from_rt(t, cause);
+        }
       }
       return;
     }
@@ -185,7 +188,7 @@ class Supervisor {
       return;
     }
     if (state_ == AxisState::kDisabled || state_ == AxisState::kEnabling || goes_to_valve(cause) || !have_frame_) {
-      to_valve_from_rt(t);
+      to_valve_from_rt(t, cause);
       return;
     }
     // The ramp from the piston's position and speed (the speed as the frame reports it, limited).
@@ -302,8 +305,9 @@ class Supervisor {
     ramp_y_ += ramp_v_ * dt_;
   }
 
-  void to_valve_from_rt(std::uint64_t t) noexcept {
-    hold_while_braking_ = !goes_to_valve(cause_) && have_frame_;
+  // `why`: the cause that sends the axis to the valve now (not always the stop's first).
+  void to_valve_from_rt(std::uint64_t t, StopCause why) noexcept {
+    hold_while_braking_ = !goes_to_valve(why) && have_frame_;
     hold_y_ = last_y_;
     enter_from_rt(t, AxisState::kBraking, cause_);
   }
