@@ -168,7 +168,7 @@ class Supervisor {
     if (finished_) return;
     if (stopped_) {
       if (goes_to_valve(cause) && state_ != AxisState::kFaulted && state_ != AxisState::kDisabled) {
-        if (!is_fault(cause_)) cause_ = cause;
+        if (!is_fault(cause_)) cause_ = report_.cause = cause;  // a done or requested stop became a fault
         if (state_ == AxisState::kBraking) {
           hold_while_braking_ = false;  // nothing valid to hold with any more
         } else {
