@@ -197,8 +197,12 @@ class Supervisor {
     enter_from_rt(t, AxisState::kStopping, cause);
   }
 
+  /// A watchdog tripped: its event, once per cause (a condition that lasts would trip again
+  /// every tick, and so would one that comes during the stop for another cause), and the stop.
   void trip_from_rt(std::uint64_t t, StopCause cause, double value) noexcept {
-    if (finished_ || (stopped_ && cause_ == cause)) return;  // each trip once
+    const std::uint32_t bit = 1U << static_cast<std::uint32_t>(cause);
+    if (finished_ || (tripped_ & bit) != 0) return;  // each trip once: its stop is under way
+    tripped_ |= bit;
     emit_from_rt({t, AxisEvent::Kind::kTrip, state_, state_, cause, value});
     stop_from_rt(t, cause);
   }
@@ -335,6 +339,7 @@ class Supervisor {
   StopReport report_;
   std::uint64_t entered_ = 0;
   std::uint64_t stale_ = 0, refused_ = 0, bad_setpoints_ = 0, overruns_in_row_ = 0;
+  std::uint32_t tripped_ = 0;  // a bit per StopCause that tripped
   control::Setpoint setpoint_{};
   double last_y_ = 0.0, last_v_ = 0.0;
   double ramp_y_ = 0.0, ramp_v_ = 0.0, ramp_a_ = 0.0, hold_y_ = 0.0;
