@@ -42,7 +42,7 @@ ehlc_test(control GUARD SOURCES control/reference_test.cpp control/compensation_
 ehlc_test(training SOURCES training/training_test.cpp LIBS ehlc::training)
 ehlc_test(rt GUARD
   SOURCES rt/activation_test.cpp rt/runtime_test.cpp rt/custom_law_test.cpp rt/serial_cycle_test.cpp
-          rt/snapshot_stress_test.cpp
+          rt/snapshot_stress_test.cpp rt/safety_test.cpp
   LIBS ehlc::rt ehlc::io)
 # DDS on loopback, each test binary on a domain id of its own (this table) with the shipped
 # loopback configuration. Debian's libddsc is not built with sanitizers, so the TSan preset
