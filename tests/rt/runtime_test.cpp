@@ -372,8 +372,9 @@ TEST(Runtime, TenKilohertzIsDeterministicAndRunsInRealTime) {
   auto config_10khz = [](Mode mode) {
     RuntimeConfig c = config(mode, 10000, 4000);  // 1 s
     c.loop.period_ns = 100'000;
-    c.schedule.batch_ticks = 2000;       // 200 ms batches, as at 1 kHz
-    c.safety.overruns_trip = 1'000'000;  // the VM overruns 100 us ticks in runs: not what this tests
+    c.schedule.batch_ticks = 2000;          // 200 ms batches, as at 1 kHz
+    c.safety.overruns_trip = 1'000'000;     // the VM overruns 100 us ticks in runs: not what this tests
+    c.test.catch_up_after_overruns = true;  // logical time: every tick runs (the skip-ahead is safety_test's)
     return c;
   };
   const Result single = run_config(config_10khz(Mode::kSingleThread));
