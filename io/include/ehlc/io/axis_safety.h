@@ -12,7 +12,8 @@ namespace ehlc::io {
 
 /// rt's safety defaults with the actuator's limits: soft position limits 2 % of the stroke in
 /// from each end, sensor ranges a little beyond the stroke and the speeds the rig can reach, the
-/// command limited to the motor's top speed, and the valve's engage and release times.
+/// command limited to the motor's top speed. (The valve's engage time stays rt's brake_engage_s,
+/// 0.05 s, longer than the simulated valve's 0.03 s.)
 rt::SafetyConfig safety_for(const plant::ActuatorParams& p);
 
 /// One line: "tick 1234 (1.234 s): running -> stopping (stop requested)", "... trip: sensor
