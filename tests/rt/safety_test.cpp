@@ -1015,10 +1015,13 @@ TEST(AxisSafety, AnObserverThatThrowsIsDroppedAndTheRunGoesOn) {
       EXPECT_NE(o.result.telemetry_error.find(records ? "record sink is full" : "events observer fails"),
                 std::string::npos)
           << o.result.telemetry_error;
-      if (records) {  // not called again
+      if (records) {  // not called again, and the events observer goes on
         EXPECT_EQ(o.records.size(), 99U);
+        EXPECT_EQ(o.observed.size(), o.result.events.size());
+      } else {  // the events observer not called again, and the record sink goes on
+        EXPECT_TRUE(o.observed.empty());
+        EXPECT_GE(o.records.size() + o.result.telemetry_ring_overflows, 1000U);
       }
-      EXPECT_TRUE(o.observed.empty() || records);
       std::printf("    the observers saw %zu records and %zu of the %zu events\n", o.records.size(), o.observed.size(),
                   o.result.events.size());
     }

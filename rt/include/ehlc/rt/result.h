@@ -73,7 +73,8 @@ using StatsSink = std::function<void(const IntervalStats&)>;
 using EventSink = std::function<void(const AxisEvent&)>;
 
 /// Everything a run hands to the slow side (each may be empty). An observer that throws is not
-/// called again; RunResult::telemetry_error (or learner_error, for `snapshots`) says why.
+/// called again, and the others go on; RunResult::telemetry_error names it and says why (a
+/// snapshots observer that throws is not a learner fault: compensation goes on learning).
 template <typename Sample, typename Model>
 struct RunObservers {
   RecordSink<Sample> records;

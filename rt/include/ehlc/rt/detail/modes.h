@@ -110,6 +110,25 @@ struct ObserverFault {
   }
 };
 
+/// The observers (RunObservers), each on its own: one that throws is not called again, and
+/// the others go on (telemetry without the statistics, say).
+struct ObserverFaults {
+  ObserverFault records, stats, events, snapshots;
+
+  /// "records: what it threw; ..." for those that threw; empty if none did.
+  [[nodiscard]] std::string error() const {
+    std::string all;
+    const auto add = [&all](const char* name, const ObserverFault& f) {
+      if (f.failed) all += (all.empty() ? "" : "; ") + std::string(name) + ": " + f.error;
+    };
+    add("records", records);
+    add("stats", stats);
+    add("events", events);
+    add("snapshots", snapshots);
+    return all;
+  }
+};
+
 /// Drains the fast thread's events to the observer and the result (on the slow side).
 /// Whether there was any.
 template <typename Result, typename Observers>
@@ -137,17 +156,23 @@ template <control::ControlLaw Law>
 void learn_in_order(BatchLearner<Law>& learner, const std::vector<typename Law::Sample>& batch, bool excluded,
                     std::uint64_t t, const ActivationSchedule& schedule, ResultOf<Law>& result,
                     std::deque<Snapshot<typename Law::Model>>& pending, const ObserversOf<Law>& observers,
-                    ObserverFault& learning, Supervisor& sup) {
+                    ObserverFault& learning, ObserverFault& observing, Supervisor& sup) {
+  bool accepted = false;
   const bool ok = learning.call([&] {
-    const bool accepted = !excluded && learner.learn(batch);
+    accepted = !excluded && learner.learn(batch);
     if (!accepted) ++result.snapshots_rejected;
-    if (observers.snapshots) {
-      observers.snapshots({learner.version(), schedule.activation_tick(t), accepted}, learner.model());
-    }
     pending.push_back({learner.model(), learner.version(), schedule.activation_tick(t)});
     ++result.snapshots_published;
   });
-  if (!ok) sup.learner_degraded_from_rt(t, 1.0);
+  if (!ok) {
+    sup.learner_degraded_from_rt(t, 1.0);
+    return;
+  }
+  if (observers.snapshots) {
+    (void)observing.call([&] {
+      observers.snapshots({learner.version(), schedule.activation_tick(t), accepted}, learner.model());
+    });
+  }
 }
 
 template <control::ControlLaw Law>
@@ -168,7 +193,7 @@ ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& l
   std::vector<typename Law::Sample> batch;
   batch.reserve(c.schedule.batch_ticks);
   bool excluded = false;    // the batch holds a tick the axis did not run
-  ObserverFault telemetry;  // the record sink threw
+  ObserverFaults observed;  // the observers that threw
   ObserverFault learning;   // the learner threw: compensation stays on the last good model
   LoopStats tail_stats;     // the stop's ticks after the run's last: not the run's statistics
   CommandHash hash;
@@ -188,23 +213,24 @@ ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& l
       hash.add(record.command.omega_ref_rad_s);
       result.stats.ticks = t + 1;
     }
-    if (sink) (void)telemetry.call([&] { sink(record); });
-    (void)drain_events(*events, result, observers, telemetry);
+    if (sink) (void)observed.records.call([&] { sink(record); });
+    (void)drain_events(*events, result, observers, observed.events);
     if (end.after_from_rt(t, fast.plant_ended_from_rt(), sup)) break;
     if (t >= c.loop.ticks) continue;
     excluded = excluded || record.state != AxisState::kRunning;
     if (schedule.samples(t)) batch.push_back(record.sample);
     if (schedule.ends_batch(t)) {
       if (schedule.publishes(t) && !learning.failed) {
-        learn_in_order(learner, batch, excluded, t, schedule, result, pending, observers, learning, sup);
+        learn_in_order(learner, batch, excluded, t, schedule, result, pending, observers, learning, observed.snapshots,
+                       sup);
       }
       batch.clear();
       excluded = false;
     }
   }
-  (void)drain_events(*events, result, observers, telemetry);
+  (void)drain_events(*events, result, observers, observed.events);
   finish_result(result, sup, c.loop.ticks, *events);
-  result.telemetry_error = telemetry.error;
+  result.telemetry_error = observed.error();
   result.learner_error = learning.error;
   result.command_hash = hash.value();
   result.final_model = learner.model();
@@ -238,7 +264,6 @@ class SerialRun {
     const auto& sink = observers.records;
     ResultOf<Law> result(learner_.model());
     const RunEnd end{c_.loop.ticks, tail_limit(c_)};
-    ObserverFault telemetry;
     CommandHash hash;
     for (std::uint64_t t = 0;; ++t) {
       RunEnd::before_from_rt(t, c_.loop.ticks, sup_);
@@ -258,16 +283,16 @@ class SerialRun {
         hash.add(record.command.omega_ref_rad_s);
         result.stats.ticks = t + 1;
       }
-      if (sink) (void)telemetry.call([&] { sink(record); });
-      (void)drain_events(*events_, result, observers, telemetry);
+      if (sink) (void)observed_.records.call([&] { sink(record); });
+      (void)drain_events(*events_, result, observers, observed_.events);
       if (end.after_from_rt(t, fast_.plant_ended_from_rt(), sup_)) break;
       if (t < c_.loop.ticks && record.state == AxisState::kRunning && schedule_.samples(t)) {
         batch_.push_back(record.sample);
       }
     }
-    (void)drain_events(*events_, result, observers, telemetry);
+    (void)drain_events(*events_, result, observers, observed_.events);
     finish_result(result, sup_, c_.loop.ticks, *events_);
-    result.telemetry_error = telemetry.error;
+    result.telemetry_error = observed_.error();
     result.learner_error = learning_.error;
     result.command_hash = hash.value();
     result.final_model = learner_.model();
@@ -278,14 +303,20 @@ class SerialRun {
   // At tick t, the first of a cycle: the computation begun one cycle ago on cycle_start_ ends.
   void end_cycle(std::uint64_t t, ResultOf<Law>& result, const ObserversOf<Law>& observers) {
     if (!batch_.empty() && schedule_.learns(t - 1) && !learning_.failed) {
+      bool accepted = false;
       const bool ok = learning_.call([&] {
-        const bool accepted = learner_.learn(batch_);
+        accepted = learner_.learn(batch_);
         if (!accepted) ++result.snapshots_rejected;
         ++result.snapshots_published;
         ++result.stats.snapshots_applied;
-        if (observers.snapshots) observers.snapshots({learner_.version(), t, accepted}, learner_.model());
       });
-      if (!ok) sup_.learner_degraded_from_rt(t, 1.0);
+      if (!ok) {
+        sup_.learner_degraded_from_rt(t, 1.0);
+      } else if (observers.snapshots) {
+        (void)observed_.snapshots.call([&] {
+          observers.snapshots({learner_.version(), t, accepted}, learner_.model());
+        });
+      }
     }
     batch_.clear();
     if (!have_cycle_start_) return;
@@ -311,6 +342,7 @@ class SerialRun {
   FastTick<Law> fast_;
   BatchLearner<Law> learner_;
   ObserverFault learning_;
+  ObserverFaults observed_;
   LoopStats tail_stats_;  // the stop's ticks after the run's last: not the run's statistics
   std::vector<Sample> batch_;
   control::Feedforward applied_;      // the extrapolated feedforward of the current cycle
@@ -369,7 +401,8 @@ class ThreadedRun {
     result_.learner_ring_overflows = learner_ring_->overflows();
     result_.telemetry_ring_overflows = telemetry_ring_->overflows();
     result_.learner_error = learning_.error;
-    result_.telemetry_error = telemetry_fault_.error;
+    observed_.snapshots = snapshot_fault_;  // the learner's, joined
+    result_.telemetry_error = observed_.error();
     return std::move(result_);
   }
 
@@ -461,8 +494,10 @@ class ThreadedRun {
     if (c_.test.learner_delay.count() > 0) std::this_thread::sleep_for(c_.test.learner_delay);
     const bool accepted = !broken && learner.learn(batch);
     if (!accepted) ++result_.snapshots_rejected;
-    if (observers_.snapshots) {
-      observers_.snapshots({learner.version(), schedule_.activation_tick(tick), accepted}, learner.model());
+    if (observers_.snapshots) {  // an observer that throws is not the learner's fault
+      (void)snapshot_fault_.call([&] {
+        observers_.snapshots({learner.version(), schedule_.activation_tick(tick), accepted}, learner.model());
+      });
     }
     publish(learner, schedule_.activation_tick(tick));
   }
@@ -489,20 +524,20 @@ class ThreadedRun {
   void telemetry_loop() {
     for (;;) {
       const bool done = fast_done_.load(std::memory_order_acquire);  // before the pop, as above
-      if (drain_events(*events_, result_, observers_, telemetry_fault_)) continue;
+      if (drain_events(*events_, result_, observers_, observed_.events)) continue;
       if (const std::optional<IntervalStats> s = stats_ring_->try_pop()) {
-        if (observers_.stats) (void)telemetry_fault_.call([&] { observers_.stats(*s); });
+        if (observers_.stats) (void)observed_.stats.call([&] { observers_.stats(*s); });
         continue;
       }
       const std::optional<Record> r = sink_ ? telemetry_ring_->try_pop() : std::nullopt;
       if (r) {
-        (void)telemetry_fault_.call([&] { sink_(*r); });
+        (void)observed_.records.call([&] { sink_(*r); });
         continue;
       }
       if (done) break;
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
-    (void)drain_events(*events_, result_, observers_, telemetry_fault_);
+    (void)drain_events(*events_, result_, observers_, observed_.events);
   }
 
   void fast_loop() {
@@ -739,7 +774,8 @@ class ThreadedRun {
   std::atomic<bool> fast_done_{false};       // release by the fast thread at its end, acquire by the others
   std::atomic<bool> learner_failed_{false};  // release by the learner once its error is kept
   ObserverFault learning_;                   // the learner thread's
-  ObserverFault telemetry_fault_;            // the telemetry thread's
+  ObserverFaults observed_;                  // the telemetry thread's: records, stats, events
+  ObserverFault snapshot_fault_;             // the learner thread's: the snapshots observer
   std::string start_error_;                  // a thread that could not start (set before the others run)
   bool frozen_ = false;                      // the fast thread's: compensation frozen (degraded)
   std::uint64_t due_ = 0;                    // the fast thread's: activations due so far (kRealtime)
