@@ -418,10 +418,10 @@ void expect_safe_stop(const std::string& name, Rig& rig, const Outcome& o, const
   const std::uint64_t brake_ticks = ticks_of(s.brake_engage_s);
   const std::uint64_t slack = r.skipped_ticks;  // a stage may end at the first tick run after its time
   std::uint64_t ramp_bound = 0;
+  double v0 = 0.0;  // the piston's speed at the stop
   if (controlled) {
     // The ramp from the frame's speed at the stop to standstill, at the stop's deceleration,
     // in ticks run (one step per tick run), and a tick each side.
-    double v0 = 0.0;
     for (const std::uint64_t t : {r.stop_tick - 1, r.stop_tick}) {
       if (const Written* w = write_at(writes, t)) v0 = std::max(v0, std::abs(w->v_m_s));
     }
@@ -457,6 +457,14 @@ void expect_safe_stop(const std::string& name, Rig& rig, const Outcome& o, const
   const double y_end = rig.actuator.state()[plant::Actuator::kX];
   const double stop_moved = y_end - at_stop->y_m;
   const double seating = y_end - at_brake->y_m;  // while the valve seats
+  if (controlled) {
+    // The piston follows the ramp (the law tracks it with its velocity, law.h): its travel is
+    // the ramp's, v0^2 / 2a, and what the actuator's lag adds, which nothing compensates (the
+    // motor and the oil: about 40 ms here; 60 ms allowed), and 0.3 mm of the hold and the valve.
+    const double ramp_m = v0 * v0 / (2.0 * s.stop_deceleration_m_s2);
+    EXPECT_LE(std::abs(stop_moved), ramp_m + v0 * 0.060 + 0.3e-3)
+        << "the ramp " << ramp_m * 1e3 << " mm from " << v0 << " m/s";
+  }
   const double held = rig.hold_after_run_m(10.0);
   EXPECT_LE(held, kHoldLimitM);
   EXPECT_TRUE(rig.actuator.holding_valve_closed());

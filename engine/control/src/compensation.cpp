@@ -94,7 +94,8 @@ Command CompensationLaw::hold_from_rt(const TickInput& in, const Model& model) c
   if (config_.topology == Topology::kIndirect && compensating(in.tick)) {
     std::array<double, 4> x{};
     const SensorFrame& f = in.frame;
-    const std::size_t n = inputs(y_hold, f.y_m, 0.0, f.omega_rad_s, f.load_pressure_pa, x);
+    const double v_set = in.setpoint.has_velocity ? in.setpoint.v_m_s : 0.0;
+    const std::size_t n = inputs(y_hold, f.y_m, v_set, f.omega_rad_s, f.load_pressure_pa, x);
     const fuzzy::Inference inf = model.infer(std::span<const double>(x.data(), n));
     if (inf.defined) command += inf.value;
   }

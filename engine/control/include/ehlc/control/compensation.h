@@ -84,8 +84,10 @@ class CompensationLaw {
   [[nodiscard]] Feedforward feedforward_from_rt(const TickInput& in, const Model& model) const noexcept;
   [[nodiscard]] LawStep<Sample> command_from_rt(const TickInput& in, const Feedforward& ff) const noexcept;
   /// The P regulator towards in.setpoint.y_m plus, for indirect compensation, the model's pump
-  /// speed for standing still there, h*(y_hold, 0, y [, P_l]): the speed that makes up for the
-  /// leakage under the load. Mode kHold.
+  /// speed for moving at the setpoint's velocity there, h*(y_set, v_set, y [, P_l]), v_set 0
+  /// without one: standing still, the speed that makes up for the leakage under the load; on
+  /// the controlled stop's ramp, the speed of its deceleration (the running law's h* takes the
+  /// measured v, and lags a ramp). Mode kHold.
   [[nodiscard]] Command hold_from_rt(const TickInput& in, const Model& model) const noexcept;
   /// The frame holds, finite, every signal the law or its learning uses: y (all); v and omega
   /// (compensation); P_l (h* with the load pressure).

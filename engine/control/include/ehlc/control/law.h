@@ -27,6 +27,9 @@
 //   law.hold_from_rt(in, model)      the command that holds the piston at in.setpoint.y_m
 //                                    (mode kHold). Not simply zero speed: with a vertical load
 //                                    the pump's leakage lets the piston sink at zero speed.
+//                                    With a setpoint velocity (the controlled stop's ramp, which
+//                                    rt passes with has_velocity) it tracks the ramp with the
+//                                    model's speed for that velocity, learning nothing.
 // Setup: law.check(model) throws std::invalid_argument when a model does not fit the law (the
 // wrong number of inputs, say), before any thread starts.
 //

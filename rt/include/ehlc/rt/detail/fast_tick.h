@@ -79,7 +79,11 @@ class FastTick {
     control::TickInput in = in_;
     in.setpoint = sup_.stop_setpoint();
     switch (sup_.state()) {
-      case AxisState::kStopping: return law_.command_from_rt(in, law_.feedforward_from_rt(in, model));
+      case AxisState::kStopping: {  // the ramp, tracked with its velocity (law.h: hold_from_rt)
+        Step step = law_.command_from_rt(in, {});
+        step.command = {law_.hold_from_rt(in, model).omega_ref_rad_s, control::CommandMode::kRun};
+        return step;
+      }
       case AxisState::kEnabling:
       case AxisState::kHolding: {
         Step step = law_.command_from_rt(in, {});
