@@ -58,6 +58,7 @@ set(EHLC_DDS_DOMAIN_NODES_GUARD 73)
 set(EHLC_DDS_DOMAIN_NODES_REFUSALS 74)
 set(EHLC_DDS_DOMAIN_NODES_SETPOINT 75)
 set(EHLC_DDS_DOMAIN_NODES_KILL 76)
+set(EHLC_DDS_DOMAIN_NODES_ENABLE 77)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
@@ -92,7 +93,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   # DDS (with `ehlc record` beside it, above); the others in release only, to keep CI within its
   # time (ASan runs the same node code through the stepped run); the 30 s real-time run alone,
   # as its figures depend on the timing.
-  foreach(_case stepped two-axes ddsperf refusals kill realtime)
+  foreach(_case stepped two-axes ddsperf refusals kill enable realtime)
     string(TOUPPER "${_case}" _upper)
     string(REPLACE "-" "_" _upper "${_upper}")
     if(NOT _case STREQUAL "stepped" AND NOT EHLC_SANITIZE STREQUAL "")
@@ -120,7 +121,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   endif()
 endif()
 ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
-          io/record_test.cpp io/simulated_plant_test.cpp LIBS ehlc::io)
+          io/record_test.cpp io/simulated_plant_test.cpp io/axis_session_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).
 if(EHLC_SANITIZE STREQUAL "")

@@ -151,6 +151,15 @@ rt::Mode mode_for(LinkTiming timing, rt::Mode mode, const std::string& run) {
   return mode == rt::Mode::kRealtime ? rt::Mode::kLockstep : mode;
 }
 
+std::optional<AxisRequest> request_of(ehlc_AxisRequestKind k) noexcept {
+  switch (k) {
+    case ehlc_REQUEST_ENABLE: return AxisRequest::kEnable;
+    case ehlc_REQUEST_RESET: return AxisRequest::kReset;
+    case ehlc_REQUEST_STOP: return AxisRequest::kStop;
+  }
+  return std::nullopt;
+}
+
 std::string join(const std::vector<std::string>& parts) {
   std::string s;
   for (const std::string& p : parts) s += (s.empty() ? "" : "; ") + p;
@@ -171,8 +180,73 @@ struct Controller::Impl {
         rule_base(make_writer<ehlc_RuleBaseInfo>(topics, topics.rule_base, "ehlc_rule_base")),
         run_writer(make_writer<ehlc_RunDescription>(topics, topics.run, "ehlc_run")),
         run_reader(make_run_reader(topics)),
+        requests(make_request_reader(topics)),
         events(topics, o.axis, ehlc_ROLE_CONTROLLER),
+        session(o.enable),
         started(std::chrono::steady_clock::now()) {}
+
+  static Reader<ehlc_AxisRequest> make_request_reader(const Topics& t) {
+    Qos q;
+    topic_qos("ehlc_axis_request", q);
+    return {t.participant, t.axis_request, q, "ehlc_axis_request"};
+  }
+
+  // Takes the requests for this axis, answers each with answer_for(request) on ehlc_event
+  // ("request enable #7 from ...: accepted, ..."), and to `out` when there is one; returns the
+  // requests taken. Any thread but the fast one (the main thread, the watcher).
+  template <typename AnswerFor>
+  int take_requests(std::uint32_t index, std::ostream* out, AnswerFor&& answer_for) {
+    int taken = 0;
+    while (requests.take_each([&](const ehlc_AxisRequest& r) {
+      if (r.actuator_id != options.axis) return;
+      ++taken;
+      const std::optional<AxisRequest> kind = request_of(r.request);
+      const RequestAnswer a = kind ? answer_for(*kind) : RequestAnswer{false, {}, {}, "refused: an unknown request"};
+      const std::string text = std::string("request ") + (kind ? axis_request_name(*kind) : "?") + " #" +
+                               std::to_string(r.request_id) + " from " + (r.origin != nullptr ? r.origin : "?") + ": " +
+                               (a.accepted ? "accepted: " : "") + a.text;
+      events.write(a.accepted ? ehlc_EVENT_STATE : ehlc_EVENT_WARNING, index, text);
+      if (out != nullptr) *out << "axis      " << text << "\n" << std::flush;
+    }) > 0) {
+    }
+    return taken;
+  }
+
+  // kRequest: waits for the run's enable, answering requests; kAuto: the session's own enable,
+  // none after a trip or a stop request (the stop flag set instead).
+  void await_enable(const std::string& name, std::ostream& out) {
+    const std::uint32_t index = next_index;
+    // kAuto enables at once: a stop request meanwhile ends the session (as a signal would).
+    (void)take_requests(index, &out, [this](AxisRequest r) {
+      RequestAnswer a = session.request(r);
+      if (r == AxisRequest::kStop && session.mode() == EnableMode::kAuto)
+        stop.request("a stop request (ehlc axis stop)");
+      return a;
+    });
+    if (session.enabled() || stop.requested()) return;
+    if (!session.waits_for_requests()) {
+      stop.request(session.state() == rt::AxisState::kFaulted ? "a trip: no automatic restart"
+                                                              : "a stop request: no run starts again");
+      return;
+    }
+    const std::string why = session.why_not_enabled() + "; run '" + name + "' waits";
+    events.write(ehlc_EVENT_STATE, index, why);
+    out << "axis      " << why << "\n" << std::flush;  // what tools and tests wait for
+    for (;;) {
+      (void)take_requests(index, &out, [this](AxisRequest r) { return session.request(r); });
+      if (session.enabled() || time_up()) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+
+  // Whether the stop flag is set, setting it when the node's time is up.
+  bool time_up() const {
+    if (options.max_seconds > 0 &&
+        std::chrono::steady_clock::now() - started > std::chrono::duration<double>(options.max_seconds)) {
+      stop.request("--max-seconds");
+    }
+    return stop.requested();
+  }
 
   static Entity make_run_reader(const Topics& t) {
     Qos q;
@@ -200,10 +274,21 @@ struct Controller::Impl {
 
   // Stops the link when the plant has sent no state for the peer timeout (the plant is gone);
   // the node's time up asks the axis for its orderly stop (as a signal does, through the flag).
-  void watch(PlantLink& link, const IoPump& pump, const std::atomic<bool>& done) const {
+  // Answers requests: a stop asks `axis` for its orderly stop (with --enable auto it ends the
+  // session, as a signal does); an enable or a reset is refused while the run is under way.
+  void watch(PlantLink& link, const IoPump& pump, const std::atomic<bool>& done, rt::AxisControl& axis,
+             std::uint32_t index) {
     std::uint64_t seen = 0;
     auto since = std::chrono::steady_clock::now();
     while (!done.load(std::memory_order_acquire)) {
+      (void)take_requests(index, nullptr, [&](AxisRequest r) {
+        RequestAnswer a = AxisSession::request_during_run(r, axis.state());
+        if (r == AxisRequest::kStop) {
+          if (options.enable == EnableMode::kAuto) stop.request("a stop request (ehlc axis stop)");
+          axis.request_stop();
+        }
+        return a;
+      });
       const auto now = std::chrono::steady_clock::now();
       if (pump.states_taken() != seen) {
         seen = pump.states_taken();
@@ -213,10 +298,7 @@ struct Controller::Impl {
         link.stop();
         return;
       }
-      if (options.max_seconds > 0 &&
-          std::chrono::steady_clock::now() - started > std::chrono::duration<double>(options.max_seconds)) {
-        stop.request("--max-seconds");
-      }
+      (void)time_up();
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
   }
@@ -347,12 +429,15 @@ struct Controller::Impl {
   Writer<ehlc_RuleBaseInfo> rule_base;
   Writer<ehlc_RunDescription> run_writer;
   Entity run_reader;
+  Reader<ehlc_AxisRequest> requests;
   EventWriter events;
+  AxisSession session;  // the main thread's
   std::chrono::steady_clock::time_point started;
   LinkReport report;
   std::vector<std::uint8_t> previous_null;  // the learner thread's: the last snapshot's null rules
   std::vector<double> previous_value;
   std::uint32_t run_index = 0;       // the run under way, for its events
+  std::uint32_t next_index = 0;      // the run to come, for the events before it
   std::uint32_t skipped_unsent = 0;  // the telemetry thread's: skipped ticks not yet published
 };
 
@@ -360,6 +445,8 @@ Controller::Controller(const NodeOptions& options, StopFlag& stop) : impl_(std::
 Controller::~Controller() = default;
 
 const LinkReport& Controller::last_report() const noexcept { return impl_->report; }
+void Controller::await_enable(const std::string& run_name, std::ostream& out) { impl_->await_enable(run_name, out); }
+const AxisSession& Controller::session() const noexcept { return impl_->session; }
 LinkTiming Controller::timing() const noexcept { return impl_->options.timing; }
 
 CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
@@ -371,6 +458,10 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   d.role = ehlc_ROLE_CONTROLLER;
   d.timing = o.timing;
   c.loop.mode = mode_for(o.timing, c.loop.mode, d.run_name);
+  if (!m.session.enabled()) {
+    throw std::logic_error("run '" + d.run_name + "' not enabled: " + m.session.why_not_enabled());
+  }
+  m.next_index = d.run_index;
 
   m.handshake(d);
 
@@ -384,7 +475,8 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   IoPump pump(link, m.transport, o.poll_ns, rt_setup ? o.io_thread : rt::ThreadRealtimeConfig{}, spin,
               topic_setpoints ? &*topic_setpoints : nullptr);
   std::atomic<bool> done{false};
-  std::thread watcher([&] { m.watch(link, pump, done); });
+  rt::AxisControl axis;
+  std::thread watcher([&] { m.watch(link, pump, done, axis, d.run_index); });
   struct Joiner {  // the watcher ends with this scope, whichever way it is left
     std::atomic<bool>& done;
     std::thread& t;
@@ -411,10 +503,13 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
                      (o.timing == LinkTiming::kStepped ? "stepped" : "realtime"));
   rt::PlantIo& boundary = wrap ? wrap(link) : link;
   rt::SetpointSource& followed = topic_setpoints ? static_cast<rt::SetpointSource&>(*topic_setpoints) : setpoints;
-  rt::AxisControl axis;
   const AttachedAxis attached(&m.stop, axis);
+  m.session.started();
   CompensationResult result = rt::run(boundary, followed, law, model, c, observers, &axis);
+  m.session.ended(result.stop);
   pump.join();
+  dispose_run(m.run_writer, o.axis, ehlc_ROLE_CONTROLLER);  // over: a plant that joins later serves nothing
+  m.next_index = d.run_index + 1;
   m.finish(d, result, pump, link, out);
   return result;
 }

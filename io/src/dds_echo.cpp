@@ -40,6 +40,7 @@ const std::array<const char*, 7> kAxisStates = {"AXIS_DISABLED", "AXIS_ENABLING"
 const std::array<const char*, 2> kPlantTimings = {"TIMING_STEPPED", "TIMING_REALTIME"};
 const std::array<const char*, 6> kEventKinds = {"EVENT_START",   "EVENT_STOP",           "EVENT_TRIP",
                                                 "EVENT_WARNING", "EVENT_REALTIME_SETUP", "EVENT_STATE"};
+const std::array<const char*, 3> kAxisRequests = {"REQUEST_ENABLE", "REQUEST_RESET", "REQUEST_STOP"};
 
 std::string summary(std::string_view s) {
   return "<" + std::to_string(s.size()) + " bytes, fnv1a " + std::to_string(fnv1a(s)) + ">";
@@ -150,7 +151,7 @@ struct EchoType {
 };
 
 // Every type of the topic table, with its echo.
-const std::array<EchoType, 8> kEchoTypes = {{
+const std::array<EchoType, 9> kEchoTypes = {{
     {&ehlc_ActuatorState_desc, &echo_as<ehlc_ActuatorState>},
     {&ehlc_ActuatorCommand_desc, &echo_as<ehlc_ActuatorCommand>},
     {&ehlc_Setpoint_desc, &echo_as<ehlc_Setpoint>},
@@ -159,6 +160,7 @@ const std::array<EchoType, 8> kEchoTypes = {{
     {&ehlc_RuleBaseInfo_desc, &echo_as<ehlc_RuleBaseInfo>},
     {&ehlc_RunDescription_desc, &echo_as<ehlc_RunDescription>},
     {&ehlc_Event_desc, &echo_as<ehlc_Event>},
+    {&ehlc_AxisRequest_desc, &echo_as<ehlc_AxisRequest>},
 }};
 
 }  // namespace
@@ -257,6 +259,11 @@ std::vector<Member> members(const ehlc_Event& s) {
           count("role", s.role),
           count("run_index", s.run_index),
           text("text", s.text)};
+}
+
+std::vector<Member> members(const ehlc_AxisRequest& s) {
+  return {count("actuator_id", s.actuator_id), count("request_id", s.request_id),
+          enumerator("request", s.request, kAxisRequests), text("origin", s.origin)};
 }
 
 ordered_json to_json(const std::vector<Member>& sample) {

@@ -41,7 +41,8 @@ Topics::Topics(dds_entity_t p)
       loop_statistics(topic_entity(p, "ehlc_loop_statistics")),
       rule_base(topic_entity(p, "ehlc_rule_base")),
       run(topic_entity(p, "ehlc_run")),
-      event(topic_entity(p, "ehlc_event")) {}
+      event(topic_entity(p, "ehlc_event")),
+      axis_request(topic_entity(p, "ehlc_axis_request")) {}
 
 void topic_qos(const std::string& name, Qos& qos) { apply(topic(name).qos, qos); }
 
@@ -231,7 +232,14 @@ void write_run(Writer<ehlc_RunDescription>& w, std::uint16_t axis, const RunInfo
   w.write(s);
 }
 
-std::optional<ReceivedRun> take_run(dds_entity_t reader, std::uint16_t axis, std::uint16_t role) {
+void dispose_run(Writer<ehlc_RunDescription>& w, std::uint16_t axis, std::uint16_t role) {
+  ehlc_RunDescription key{};  // the key's members; dds_dispose reads no other
+  key.actuator_id = axis;
+  key.role = role;
+  (void)check(dds_dispose(w.entity().get(), &key), "dds_dispose(topic 'ehlc_run')");
+}
+
+std::optional<ReceivedRun> take_run(dds_entity_t reader, std::uint16_t axis, std::uint16_t role, bool alive_only) {
   std::optional<ReceivedRun> newest;
   for (;;) {
     void* samples[1] = {nullptr};  // loaned: the type holds strings
@@ -239,7 +247,8 @@ std::optional<ReceivedRun> take_run(dds_entity_t reader, std::uint16_t axis, std
     const dds_return_t n = check(dds_take(reader, samples, &info, 1, 1), "dds_take(topic 'ehlc_run')");
     if (n == 0) break;
     const auto* s = static_cast<const ehlc_RunDescription*>(samples[0]);
-    if (info.valid_data && s->actuator_id == axis && s->role == role) {
+    const bool alive = info.instance_state == DDS_IST_ALIVE;
+    if (info.valid_data && s->actuator_id == axis && s->role == role && (alive || !alive_only)) {
       ReceivedRun r;
       r.info.role = s->role;
       r.info.run_index = s->run_index;
@@ -276,7 +285,7 @@ EventWriter::EventWriter(const Topics& t, std::uint16_t axis, std::uint16_t role
 void EventWriter::write(ehlc_EventKind kind, std::uint32_t run_index, const std::string& text) {
   ehlc_Event e{};
   e.actuator_id = axis_;
-  e.sequence_number = sequence_++;
+  e.sequence_number = sequence_.fetch_add(1, std::memory_order_relaxed);
   e.time_ns = rt::now_ns();
   e.kind = kind;
   e.role = role_;

@@ -15,8 +15,9 @@ namespace {
 // The table (docs/dds.md, "Topics and QoS"). A stepped run needs every state and command
 // delivered (one lost sample would stall it), so they are reliable; the controller's reports
 // are reliable with a depth that rides out a slow reader; what a late-joining tool must see at
-// once (the model, the run, the last events) is transient-local.
-const std::array<TopicSpec, 8> kTopics = {{
+// once (the model, the run, the last events) is transient-local. An operator's request is
+// reliable and volatile: one written before this controller existed is never acted on.
+const std::array<TopicSpec, 9> kTopics = {{
     {"ehlc_actuator_state", &ehlc_ActuatorState_desc, {true, false, 16}},
     {"ehlc_actuator_command", &ehlc_ActuatorCommand_desc, {true, false, 16}},
     {"ehlc_setpoint", &ehlc_Setpoint_desc, {true, false, 1}},
@@ -25,6 +26,7 @@ const std::array<TopicSpec, 8> kTopics = {{
     {"ehlc_rule_base", &ehlc_RuleBaseInfo_desc, {true, true, 1}},
     {"ehlc_run", &ehlc_RunDescription_desc, {true, true, 1}},
     {"ehlc_event", &ehlc_Event_desc, {true, true, 32}},
+    {"ehlc_axis_request", &ehlc_AxisRequest_desc, {true, false, 8}},
 }};
 
 struct Endpoint {

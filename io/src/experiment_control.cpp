@@ -199,6 +199,7 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
   json result = {{"runs", json::array()}};
   Comparison comparison;
   for (const ControlRun* run : runs) {
+    if (o.dds != nullptr) o.dds->await_enable(run->spec.name, out);  // a real plant: each run on its enable
     if (o.stop != nullptr && o.stop->requested()) {
       out << "stopped   (" << o.stop->why() << "): run '" << run->spec.name << "' and those after it not run\n";
       break;

@@ -200,7 +200,8 @@ class Node {
   std::optional<dds::ReceivedRun> await_controller(std::optional<std::uint32_t> last) {
     out_ << "plant     axis " << o_.axis << ": waiting for a controller on domain " << o_.domain << "\n" << std::flush;
     while (!time_up()) {
-      if (std::optional<dds::ReceivedRun> r = dds::take_run(ep_.runs_in.get(), o_.axis, ehlc_ROLE_CONTROLLER)) {
+      // Alive only: a run the controller has ended (a plant node started after it) is not served.
+      if (std::optional<dds::ReceivedRun> r = dds::take_run(ep_.runs_in.get(), o_.axis, ehlc_ROLE_CONTROLLER, true)) {
         if (!last || r->info.run_index != *last) return r;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));

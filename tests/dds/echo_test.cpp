@@ -331,6 +331,7 @@ TEST(DdsEcho, EveryMemberOfEveryTopicTypeIsShownByItsIdlName) {
   expect_every_member<ehlc_RuleBaseInfo>(participant.get(), "ehlc_rule_base");
   expect_every_member<ehlc_RunDescription>(participant.get(), "ehlc_run");
   expect_every_member<ehlc_Event>(participant.get(), "ehlc_event");
+  expect_every_member<ehlc_AxisRequest>(participant.get(), "ehlc_axis_request");
 }
 
 // ---- echo over DDS

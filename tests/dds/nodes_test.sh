@@ -11,6 +11,10 @@
 #              plant whose controller dies holds (its command watchdog) and says so
 #   kill       the controller killed (SIGKILL) while a real-time plant node lifts +60 kg: the
 #              plant's command watchdog closes the load-holding valve, the piston moves < 1 mm in 30 s
+#   enable     `ehlc run --dds --enable request`: each run on an operator's `ehlc axis enable`; the
+#              plant killed mid-run trips the controller (sensor stale), which stays faulted when
+#              the plant comes back: an enable is refused until `ehlc axis reset`, and only then
+#              does the next run start
 #   realtime   the 30 s first run (scenarios/dds/first-run.toml) against a real-time plant node:
 #              settles within 1.5 % RMS and within 0.3 points of the lockstep run
 # Usage: nodes_test.sh CASE EHLC_BINARY SOURCE_DIR DOMAIN. Every process has --max-seconds and
@@ -27,6 +31,11 @@ fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
 show() { for f in "$@"; do echo "--- $f"; tail -20 "$f"; done; }
 json() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
 limit=50
+# wait_for FILE PATTERN: until grep finds PATTERN in FILE (20 s at most).
+wait_for() {
+  for _ in $(seq 200); do grep -q "$2" "$1" 2>/dev/null && return 0; sleep 0.1; done
+  return 1
+}
 
 # in_process SCENARIO OUT [ARGS...]: the offline run.
 in_process() {
@@ -173,6 +182,48 @@ moved, seconds, valve = float(m.group(1)), float(m.group(2)), m.group(3)
 print(f"controller killed: the plant's valve {valve}, the piston moved {moved:.3f} mm in {seconds:.1f} s")
 sys.exit(0 if valve == "closed" and seconds >= 30 and abs(moved) < 1.0 else 1)
 EOF
+    ;;
+  enable)
+    s="$src/tests/dds/scenarios/enable-after-trip.toml"
+    "$ehlc" run "$s" --dds --timing realtime --enable request --peer-timeout 2 --domain "$domain" --max-seconds $limit \
+      --out "$work/r5" --no-plots >"$work/c5" 2>&1 &
+    controller=$!
+    "$ehlc" plant-node "$s" --timing realtime --domain "$domain" --max-seconds $limit >"$work/p5" 2>&1 &
+    plant=$!
+    wait_for "$work/c5" "disabled: waiting for an enable.*run 'tripped' waits" || fail "the controller did not wait for an enable"
+    sleep 1
+    grep -q "^plant     run" "$work/p5" && fail "a run started before the enable"
+    "$ehlc" axis enable --domain "$domain" >"$work/a1" 2>&1 || { fail "the first enable"; show "$work/a1"; }
+    grep -q "accepted: disabled -> enabling" "$work/a1" || { fail "the enable's answer"; show "$work/a1"; }
+    wait_for "$work/p5" "^plant     run 'tripped' (1 of 2)" || fail "the enabled run did not start"
+    sleep 1.5
+    kill -9 "$plant"
+    wait "$plant" 2>/dev/null
+    wait_for "$work/c5" "faulted (sensor stale).*run 'after-reset' waits" || { fail "the controller did not stay faulted"; show "$work/c5"; }
+    grep -q "trip: sensor stale" "$work/c5" || fail "no sensor-stale trip"
+    # The plant comes back: nothing starts on its own, and an enable is refused until a reset.
+    "$ehlc" plant-node "$s" --timing realtime --domain "$domain" --max-seconds $limit >"$work/p6" 2>&1 &
+    plant=$!
+    wait_for "$work/p6" "waiting for a controller" || fail "the second plant node did not start"
+    sleep 3
+    grep -q "^plant     run" "$work/p6" && fail "a run started again after the trip, without a reset and an enable"
+    "$ehlc" axis enable --domain "$domain" >"$work/a2" 2>&1
+    rc=$?
+    [ "$rc" -eq 5 ] || fail "an enable of the faulted axis exited $rc, not 5 (refused)"
+    grep -q "refused: the axis is faulted (sensor stale); reset first" "$work/a2" || { fail "the refusal"; show "$work/a2"; }
+    grep -q "^plant     run" "$work/p6" && fail "a refused enable started a run"
+    "$ehlc" axis reset --domain "$domain" >"$work/a3" 2>&1 || { fail "the reset"; show "$work/a3"; }
+    grep -q "accepted: faulted -> disabled" "$work/a3" || { fail "the reset's answer"; show "$work/a3"; }
+    sleep 1
+    grep -q "^plant     run" "$work/p6" && fail "a reset started a run"
+    "$ehlc" axis enable --domain "$domain" >"$work/a4" 2>&1 || { fail "the enable after the reset"; show "$work/a4"; }
+    wait "$controller"
+    rc=$?
+    [ "$rc" -eq 4 ] || { fail "the controller exited $rc, not 4 (a run tripped)"; show "$work/c5"; }
+    wait "$plant" || { fail "the second plant node"; show "$work/p6"; }
+    grep -q "^plant     run 'after-reset' (2 of 2)" "$work/p6" || { fail "the run after the reset"; show "$work/p6"; }
+    [ -f "$work/r5/after-reset/metrics.json" ] || fail "no metrics of the run after the reset"
+    cat "$work/a1" "$work/a2" "$work/a3" "$work/a4"
     ;;
   realtime)
     scenario="$src/scenarios/dds/first-run.toml"

@@ -54,7 +54,8 @@ const TopicInfo* find(const DomainSnapshot& s, const std::string& name) {
 }
 
 TEST(DdsTopics, TheTableNamesEachTypeOnceAndRefusesAnUnknownTopic) {
-  ASSERT_EQ(topics().size(), 8U);
+  ASSERT_EQ(topics().size(), 9U);
+  EXPECT_FALSE(topic("ehlc_axis_request").qos.transient_local) << "an old request is never acted on";
   EXPECT_EQ(topic("ehlc_actuator_state").qos.depth, 16);
   EXPECT_TRUE(topic("ehlc_rule_base").qos.transient_local);
   EXPECT_FALSE(topic("ehlc_actuator_state").qos.transient_local);

@@ -30,6 +30,7 @@ Command add_plant_node_command(CLI::App& app);  ///< ehlc plant-node [SCENARIO]
 Command add_echo_command(CLI::App& app);        ///< ehlc echo TOPIC
 Command add_record_command(CLI::App& app);      ///< ehlc record --out DIR
 Command add_plot_command(CLI::App& app);        ///< ehlc plot DIR
+Command add_axis_command(CLI::App& app);        ///< ehlc axis enable|reset|stop
 
 /// The figure scripts: $EHLC_PLOT_DIR, or io/plots of the source tree.
 std::filesystem::path plot_dir();

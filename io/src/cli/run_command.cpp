@@ -26,6 +26,7 @@ struct RunArgs {
   double phase_offset_us = 200.0;
   double peer_timeout_s = 20.0;
   bool setpoint_topic = false;
+  io::EnableMode enable = io::EnableMode::kAuto;
 };
 
 void add_options(CLI::App& cmd, RunArgs& a) {
@@ -57,6 +58,9 @@ void add_dds_options(CLI::App& cmd, RunArgs& a) {
       ->capture_default_str();
   cmd.add_flag("--setpoint-topic", a.setpoint_topic,
                "With --dds: follow the setpoint topic (ehlc_setpoint), the scenario's reference until the first");
+  add_choice(cmd, "--enable", a.enable, io::kEnableNames,
+             "With --dds: who enables each run: auto (the controller, none after a trip or a stop) or request "
+             "(an operator's `ehlc axis enable`; `ehlc axis reset` after a trip)");
   add_dds_node_options(cmd, a.node);
 }
 
@@ -96,6 +100,7 @@ int run(const RunArgs& a) {
   n.phase_offset_ns = static_cast<std::int64_t>(a.phase_offset_us * 1e3);
   n.peer_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(a.peer_timeout_s * 1e3));
   n.setpoint_topic = a.setpoint_topic;
+  n.enable = a.enable;
   io::dds::Controller controller(n, stop);
   options.dds = &controller;
   options.progress = false;

@@ -1,5 +1,7 @@
 // The controller as a DDS node (`ehlc run --dds`): the runtime (rt/) against a plant that is
-// another participant, one run at a time. Per run it publishes its run description, waits for
+// another participant, one run at a time. Each run starts on an enable (axis_session.h: the
+// session's own with --enable auto, the operator's on ehlc_axis_request with --enable
+// request), and every request is answered on ehlc_event. Per run it publishes its run description, waits for
 // the plant's and refuses a mismatch, waits until the plant's endpoints have matched, starts
 // its I/O thread (plant_link.h) and runs the ticks; meanwhile it publishes telemetry (every
 // tick up to 1 kHz, decimated above), the loop statistics once a second, the rule-base
@@ -18,6 +20,7 @@
 #include <iosfwd>
 #include <memory>
 
+#include "ehlc/io/axis_session.h"
 #include "ehlc/io/compensation_runtime.h"
 #include "ehlc/io/dds_link.h"
 #include "ehlc/io/plant_link.h"
@@ -38,6 +41,8 @@ struct NodeOptions {
   /// Follow the setpoint topic (ehlc_setpoint) rather than the scenario's reference, which is
   /// followed until the first setpoint arrives. A run that does is not reproducible.
   bool setpoint_topic = false;
+  /// Who enables each run: the session itself, or an operator's request (axis_session.h).
+  EnableMode enable = EnableMode::kAuto;
   /// The I/O thread's placement when the run has the real-time setup (`--rt`): SCHED_FIFO 70 on
   /// CPU 0, below the fast thread's 80 on CPU 1 and above Cyclone's and the learner's normal
   /// threads, so that a command is not queued behind them.
@@ -106,7 +111,15 @@ class Controller {
   Controller(const Controller&) = delete;
   Controller& operator=(const Controller&) = delete;
 
-  /// Runs `run` (its description filled in but for role and timing) against the plant. The
+  /// Before each run: returns once the run may start (its enable: at once with --enable auto,
+  /// on an operator's request with --enable request, meanwhile answering every request on
+  /// ehlc_event and telling `out`), or once the stop flag is set. With --enable auto after a
+  /// trip or a stop request it sets the stop flag: no run starts again.
+  void await_enable(const std::string& run_name, std::ostream& out);
+  [[nodiscard]] const AxisSession& session() const noexcept;
+
+  /// Runs `run` (its description filled in but for role and timing) against the plant; the
+  /// axis must be enabled (await_enable; std::logic_error if not). The
   /// runtime's mode follows the timing: stepped runs in lockstep (or the serial cycle as
   /// configured), realtime in real time. Throws std::runtime_error naming the fields on a
   /// description mismatch, DdsError when the plant does not answer.

@@ -52,6 +52,7 @@ std::vector<Member> members(const ehlc_LoopStatistics& s);
 std::vector<Member> members(const ehlc_RuleBaseInfo& s);
 std::vector<Member> members(const ehlc_RunDescription& s);
 std::vector<Member> members(const ehlc_Event& s);
+std::vector<Member> members(const ehlc_AxisRequest& s);
 
 /// The members as one JSON object, in their order: strings in full, enumerators by name,
 /// NaN and infinities as null (JSON has no such numbers).

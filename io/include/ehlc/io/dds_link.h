@@ -6,6 +6,7 @@
 // None of this is for the fast thread (docs/dds.md).
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <optional>
@@ -25,7 +26,7 @@ namespace ehlc::io::dds {
 struct Topics {
   explicit Topics(dds_entity_t participant);
   dds_entity_t participant;
-  Entity state, command, setpoint, telemetry, loop_statistics, rule_base, run, event;
+  Entity state, command, setpoint, telemetry, loop_statistics, rule_base, run, event, axis_request;
 };
 
 /// The QoS of the table for topic `name`'s readers and writers.
@@ -82,6 +83,9 @@ std::vector<std::string> differences(const RunInfo& controller, const RunInfo& p
 
 /// Writes `d` as axis `axis`'s description of its role.
 void write_run(Writer<ehlc_RunDescription>& w, std::uint16_t axis, const RunInfo& d);
+/// Disposes the writer's description of `role` on `axis` (the run is over): a reader that joins
+/// later, or takes it late, finds no run to serve.
+void dispose_run(Writer<ehlc_RunDescription>& w, std::uint16_t axis, std::uint16_t role);
 
 /// A description read, with the participant of its writer.
 struct ReceivedRun {
@@ -90,8 +94,10 @@ struct ReceivedRun {
 };
 
 /// Takes the descriptions on `reader` (a reader of ehlc_run) and returns the newest one of axis
-/// `axis` and role `role` that satisfies `accept`, if one arrived.
-std::optional<ReceivedRun> take_run(dds_entity_t reader, std::uint16_t axis, std::uint16_t role);
+/// `axis` and role `role`, if one arrived; with `alive_only`, only a run its writer has not
+/// disposed since (dispose_run: the run is over).
+std::optional<ReceivedRun> take_run(dds_entity_t reader, std::uint16_t axis, std::uint16_t role,
+                                    bool alive_only = false);
 
 // ---- events
 
@@ -105,7 +111,7 @@ class EventWriter {
   Writer<ehlc_Event> writer_;
   std::uint16_t axis_;
   std::uint16_t role_;
-  std::uint64_t sequence_ = 0;
+  std::atomic<std::uint64_t> sequence_{0};  // written from the telemetry thread and the controller's watcher
 };
 
 // ---- matching

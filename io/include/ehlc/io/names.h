@@ -13,6 +13,7 @@
 #include "ehlc/fuzzy/extraction.h"
 #include "ehlc/fuzzy/online_learner.h"
 #include "ehlc/fuzzy/rule_base.h"
+#include "ehlc/io/axis_session.h"
 #include "ehlc/io/config.h"
 #include "ehlc/io/plant_link.h"
 #include "ehlc/rt/config.h"
@@ -41,6 +42,13 @@ inline constexpr Named<rt::Mode> kRuntimeNames[] = {{"lockstep", rt::Mode::kLock
 /// `--timing` of the DDS nodes (plant_link.h).
 inline constexpr Named<LinkTiming> kTimingNames[] = {{"stepped", LinkTiming::kStepped},
                                                      {"realtime", LinkTiming::kRealtime}};
+
+/// `ehlc run --dds --enable` (axis_session.h).
+inline constexpr Named<EnableMode> kEnableNames[] = {{"auto", EnableMode::kAuto}, {"request", EnableMode::kRequest}};
+
+/// `ehlc axis REQUEST`.
+inline constexpr Named<AxisRequest> kAxisRequestNames[] = {
+    {"enable", AxisRequest::kEnable}, {"reset", AxisRequest::kReset}, {"stop", AxisRequest::kStop}};
 
 /// controller.
 inline constexpr Named<control::Topology> kControllerNames[] = {{"p-only", control::Topology::kPOnly},
