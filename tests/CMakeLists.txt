@@ -129,6 +129,12 @@ if(EHLC_SANITIZE STREQUAL "")
 endif()
 
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+# SIGINT and SIGTERM during real-time runs (tests/cli/signal_test.sh): release only, as a timed
+# real-time run; the sanitizers run the same stop through tests/rt/safety_test.cpp.
+if(EHLC_SANITIZE STREQUAL "")
+  add_test(NAME cli.Signals COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/signal_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.Signals PROPERTIES TIMEOUT 60)
+endif()
 
 add_subdirectory(fuzz)
 add_subdirectory(golden)

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# SIGINT and SIGTERM during real-time runs: the signal-handling thread asks the axis for its
+# orderly stop, which goes through its three stages (the controlled stop, the closed-loop hold,
+# the load-holding valve) and ends disabled; the exit code is 3 (stopped on request), the stop
+# is told on the terminal, in the telemetry (the CSV's state column) and in metrics.json.
+# Usage: signal_test.sh EHLC_BINARY SOURCE_DIR
+set -u
+ehlc=$1
+src=$2
+work=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
+failures=0
+fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
+show() { for f in "$@"; do echo "--- $f"; tail -30 "$f"; done; }
+
+# `ehlc control` in real time, SIGINT after 2.5 s of a 10 s run.
+"$ehlc" control --mode realtime --seconds 10 --csv "$work/t.csv" >"$work/control.log" 2>&1 &
+pid=$!
+sleep 2.5
+kill -INT "$pid"
+wait "$pid"
+rc=$?
+[ "$rc" -eq 3 ] || fail "ehlc control exited $rc after SIGINT, not 3 (stopped on request)"
+for want in "running -> stopping (stop requested)" "stopping -> holding (stop requested)" \
+            "holding -> braking (stop requested)" "braking -> disabled (stop requested)" \
+            "stop        disabled (stop requested)" "stopped     on SIGINT"; do
+  grep -qF "$want" "$work/control.log" || fail "ehlc control did not print '$want'"
+done
+# The telemetry: the states in order, once each, the commands after the hold not kRun (mode 0),
+# the last one the valve (mode 2) at zero speed.
+python3 - "$work/t.csv" <<'PY' || { fail "the telemetry of the stop"; show "$work/control.log"; }
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+states = [r["state"] for r in rows]
+order = [s for i, s in enumerate(states) if i == 0 or s != states[i - 1]]
+print("states in the telemetry:", " -> ".join(f"{s} ({states.count(s)} ticks)" for s in order))
+ok = order == ["running", "stopping", "holding", "braking", "disabled"]
+held = [r for r in rows if r["state"] in ("holding", "braking", "disabled")]
+ok = ok and all(r["mode"] != "0" for r in held)
+last = rows[-1]
+ok = ok and last["mode"] == "2" and float(last["omega_ref_rad_s"]) == 0.0
+sys.exit(0 if ok else 1)
+PY
+grep -A12 "^event" "$work/control.log" | head -12
+
+# `ehlc run --realtime`, SIGTERM: the same stop, in metrics.json, and the runs after it not run.
+"$ehlc" run "$src/scenarios/dds/first-run.toml" --realtime --out "$work/run" --no-plots >"$work/run.log" 2>&1 &
+pid=$!
+sleep 4  # its training (about 1 s) and 2-3 s of its 30 s real-time run
+kill -TERM "$pid"
+wait "$pid"
+rc=$?
+[ "$rc" -eq 3 ] || { fail "ehlc run exited $rc after SIGTERM, not 3"; show "$work/run.log"; }
+grep -q "stopped   on SIGTERM" "$work/run.log" || { fail "ehlc run did not say it stopped on SIGTERM"; show "$work/run.log"; }
+metrics=$(ls "$work"/run/*/metrics.json 2>/dev/null | head -1)
+if [ -z "$metrics" ]; then
+  fail "no metrics.json of the stopped run"; show "$work/run.log"
+else
+  python3 - "$metrics" <<'PY' || { fail "metrics.json's stop"; cat "$metrics"; }
+import json, sys
+stop = json.load(open(sys.argv[1]))["stop"]
+print("metrics.json stop:", json.dumps(stop))
+sys.exit(0 if stop["cause"] == "stop requested" and stop["final_state"] == "disabled"
+         and stop["stop_tick"] <= stop["hold_tick"] < stop["brake_tick"] <= stop["last_tick"] else 1)  # at standstill the hold comes at once
+PY
+fi
+
+if [ "$failures" -eq 0 ]; then echo "signals: all checks passed"; fi
+exit "$failures"
