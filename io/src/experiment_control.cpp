@@ -75,7 +75,12 @@ Recording simulate(const ControlRun& run, const control::CompensationLaw& law, c
                    &axis);
   }();
   bar.finish();
-  Recording rec{std::move(result), recorder.take_filled(), recorder.lost(), nullptr};
+  // Lost: ticks run, not skipped after an overrun, whose record the ring dropped (a run that
+  // ended early has no records after its end, and they are not lost).
+  const std::uint64_t ran = std::min(result.stats.ticks, c.loop.ticks);
+  const std::uint64_t not_sent = (c.loop.ticks - ran) + result.stats.skipped_ticks;
+  const std::uint64_t lost = recorder.lost() > not_sent ? recorder.lost() - not_sent : 0;
+  Recording rec{std::move(result), recorder.take_filled(), lost, nullptr};
   if (plant.remote != nullptr) {
     rec.dds = link_json(plant.remote->last_report());
     rec.dds["timing"] = name_of(kTimingNames, plant.remote->timing());
@@ -86,8 +91,8 @@ Recording simulate(const ControlRun& run, const control::CompensationLaw& law, c
         << " us\n";
   }
   if (rec.lost > 0) {
-    out << "warning   " << s.name << ": " << rec.lost << " of " << c.loop.ticks
-        << " telemetry samples were dropped (ring overflow); the metrics hold the last sample over each gap\n";
+    out << "warning   " << s.name << ": " << rec.lost << " of the " << ran
+        << " ticks run lost their telemetry sample (ring overflow); the metrics hold the last sample over each gap\n";
   }
   return rec;
 }
