@@ -30,10 +30,14 @@ ehlc_library(io
          tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
   NO_HEADER_CHECKS)
 target_include_directories(ehlc_io PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-# The library in two translation units outside the lint build: its files share nlohmann::json,
-# toml++ and the DDS headers, which each would parse again (it halves the build's time).
-if(NOT EHLC_LINT)
-  set_target_properties(ehlc_io PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 20)
+# The library in two translation units: its files share nlohmann::json, toml++ and the DDS
+# headers, which each would parse again (it halves the build's time, and clang-tidy's: the lint
+# runs on these translation units, its diagnostics in each source file they include).
+set_target_properties(ehlc_io PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 20)
+# clang-tidy takes a translation unit's configuration from its main file's folder: the unity
+# files' (build/lint/io/CMakeFiles/...) find io's checks here, and the project's above it.
+if(EHLC_LINT)
+  configure_file(.clang-tidy ${CMAKE_CURRENT_BINARY_DIR}/.clang-tidy COPYONLY)
 endif()
 
 # The command line: main.cpp and one file per command, over the library.
@@ -46,10 +50,7 @@ target_include_directories(ehlc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_definitions(ehlc PRIVATE EHLC_PLOT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")
 target_link_libraries(ehlc PRIVATE ehlc::io CLI11::CLI11 ehlc::build_flags)
 # One translation unit for the command files: each parses CLI11 and the io headers, about 20 s
-# apiece; together once. Not in the lint build, where clang-tidy reads each file's own entry
-# of compile_commands.json.
-if(NOT EHLC_LINT)
-  set_target_properties(ehlc PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
-endif()
+# apiece (for the compiler and for clang-tidy); together once.
+set_target_properties(ehlc PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
 # The program sits at the top of the build tree: build/release/ehlc.
 set_target_properties(ehlc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -23,7 +23,12 @@
 namespace ehlc::rt {
 namespace {
 
-#if defined(EHLC_SANITIZED)
+// TSan checks every access's ordering and needs no long run to see a race (under it the 200 000
+// of ASan took 57 s of CI's 20 minutes); the release run is the one that looks for rare
+// interleavings.
+#if defined(__SANITIZE_THREAD__)
+constexpr std::uint64_t kPublishes = 40'000;
+#elif defined(EHLC_SANITIZED)
 constexpr std::uint64_t kPublishes = 200'000;
 #else
 constexpr std::uint64_t kPublishes = 600'000;
@@ -50,7 +55,7 @@ struct Payload {
   }
 };
 
-TEST(SnapshotBufferStress, MillionsOfPublishesNeverTearAndNeverSkip) {
+TEST(SnapshotBufferStress, HundredsOfThousandsOfPublishesNeverTearAndNeverSkip) {
   SnapshotBuffer<Payload> buffer(Payload{});
   std::latch start(2);
   std::atomic<bool> done{false};
