@@ -40,7 +40,13 @@ std::string describe(const rt::AxisEvent& e, double period_s) {
   switch (e.kind) {
     case Kind::kState:
       o << rt::axis_state_name(e.from) << " -> " << rt::axis_state_name(e.to);
-      if (e.cause != rt::StopCause::kNone) o << " (" << rt::stop_cause_name(e.cause) << ")";
+      if (e.cause != rt::StopCause::kNone) {
+        o << " (" << rt::stop_cause_name(e.cause) << ")";
+      } else if (e.from == rt::AxisState::kDisabled) {
+        o << " (the run's enable)";
+      } else if (e.from == rt::AxisState::kEnabling) {
+        o << " (released)";
+      }
       break;
     case Kind::kTrip: o << "trip: " << rt::stop_cause_name(e.cause) << " (" << e.value << ")"; break;
     case Kind::kFrameRefused: o << "a sensor frame refused, the last valid one held (y = " << e.value << " m)"; break;
