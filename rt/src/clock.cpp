@@ -1,5 +1,6 @@
 #include "ehlc/rt/clock.h"
 
+#include <sys/resource.h>
 #include <time.h>
 
 #include <cerrno>
@@ -21,5 +22,16 @@ void sleep_until_ns(std::int64_t deadline_ns) noexcept {
   }
 }
 // [rt-end]
+
+bool thread_usage(std::int64_t& minor_faults, std::int64_t& major_faults, std::int64_t& voluntary_switches,
+                  std::int64_t& involuntary_switches) noexcept {
+  rusage u{};
+  if (getrusage(RUSAGE_THREAD, &u) != 0) return false;
+  minor_faults = u.ru_minflt;
+  major_faults = u.ru_majflt;
+  voluntary_switches = u.ru_nvcsw;
+  involuntary_switches = u.ru_nivcsw;
+  return true;
+}
 
 }  // namespace ehlc::rt

@@ -207,20 +207,24 @@ void print_run(const char* name, const Result& r, const Applied& a) {
 }
 
 TEST(RealTime, SnapshotsActivateAtTheirTickAndLateOnesAtTheFirstTickAfterArrival) {
-  // A prompt learner: its snapshots come a whole lag early, unless the machine stalls it.
+  // A prompt learner, the activation lag five batches: its snapshots come a whole lag early, and
+  // the exchange holds them (kSnapshotSlots), so the learner never waits for a slot and every
+  // snapshot is applied at its own tick (logical time: the overruns catch up here).
   RuntimeConfig c = activation_config(Mode::kRealtime);
   ActivationLog log = sized_log(c.loop.ticks);
   c.test.activation_log = &log;
   const Result prompt = run_config(c);
   const Applied a = check_activation_log(log, c, prompt);
   print_run("prompt learner", prompt, a);
+  std::printf("    %llu publish timeouts\n", static_cast<unsigned long long>(prompt.publish_timeouts));
   EXPECT_EQ(prompt.stats.ticks, c.loop.ticks);
-  EXPECT_GE(a.on_time + a.late, 15U);  // of 20 due
+  EXPECT_EQ(prompt.publish_timeouts, 0U) << "the learner waited for the fast thread";
+  EXPECT_EQ(a.on_time, due_activation_ticks(c).size()) << "a snapshot not applied at its own tick";
+  EXPECT_EQ(a.late, 0U);
 
-  // A slow learner (300 ms a batch, batches of 200 ms): it waits for each snapshot to be taken
-  // before it publishes the next, so snapshot n >= 2 arrives about 1.2 + 0.3 (n - 1) s in, due
-  // at 1.2 + 0.2 n s. The first ones are on time (the first 0.7 s early), from the fourth on
-  // they are late, and those published before the end are applied late; the rest never arrive.
+  // A slow learner (300 ms a batch, batches of 200 ms) falls behind whatever the exchange
+  // holds: snapshot n arrives about 0.5 + 0.3 n s in, due at 1.2 + 0.2 n s. The first eight
+  // are on time, the later ones published before the end are applied late; the rest never arrive.
   RuntimeConfig slow_config = activation_config(Mode::kRealtime);
   slow_config.test.learner_delay = std::chrono::milliseconds(300);
   ActivationLog slow_log = sized_log(slow_config.loop.ticks);
@@ -631,12 +635,15 @@ class CountingPlant final : public PlantIo {
  public:
   CountingPlant(PlantIo& inner, std::uint64_t last_tick) : inner_(inner), last_(last_tick) {}
   bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override {
-    if (tick == 1) guard_.emplace();  // tick 0 may still be setting up the thread
+    if (tick >= 1 && !started_) {  // tick 0 may still be setting up the thread; tick 1 may be skipped
+      guard_.emplace();
+      started_ = true;
+    }
     return inner_.read_from_rt(tick, out);
   }
   void write_from_rt(std::uint64_t tick, const control::Command& command) noexcept override {
     inner_.write_from_rt(tick, command);
-    if (tick == last_ && guard_) {
+    if (tick >= last_ && guard_) {  // the last tick, or the first after it run (an overrun may skip it)
       heap_calls_ = guard_->calls();
       lock_calls_ = guard_->lock_calls();
       guard_.reset();
@@ -648,6 +655,7 @@ class CountingPlant final : public PlantIo {
  private:
   PlantIo& inner_;
   std::uint64_t last_;
+  bool started_ = false;
   std::optional<test::AllocationGuard> guard_;
 };
 
@@ -660,6 +668,53 @@ TEST(RealTime, TheRealTimeFastLoopMakesNoHeapCallAndTakesNoLock) {
   EXPECT_GT(r.stats.snapshots_applied, 5U);  // snapshots switched during the measured ticks
   EXPECT_EQ(counting.heap_calls_, 0U);
   EXPECT_EQ(counting.lock_calls_, 0U);
+}
+
+// The fast thread as the kernel counts it (getrusage, RUSAGE_THREAD) over 10^5 ticks at 10 kHz
+// after 1 000 of warm-up, the learner and telemetry running: no page fault (its memory is all
+// touched before; a fault is a stall of microseconds to milliseconds), and no voluntary context
+// switch but the tick's sleep (a lock, a write, a blocking call would add one): at most one per
+// tick's clock_nanosleep, plus one per involuntary switch (a sleep preempted on its way, on this
+// kernel without PREEMPT_RT, may park again after it). A sleep whose timer fires before it parks
+// switches nothing, and one to a deadline just passed (after an overrun) may still park: the
+// sleeps to a deadline still ahead are printed, not bounded. Release only.
+TEST(RealTime, TheFastThreadTakesNoPageFaultAndSwitchesOnlyToSleepOver1e5TicksAt10kHz) {
+#if defined(EHLC_SANITIZED)
+  GTEST_SKIP() << "the sanitizers' shadow memory and interceptors fault and switch on their own";
+#endif
+  constexpr std::int64_t kPeriodNs = 100'000;
+  constexpr std::uint64_t kWarmup = 1'000;
+  constexpr std::uint64_t kTicks = kWarmup + 100'000;
+  Rig rig(kPeriodNs);
+  RuntimeConfig c = config(Mode::kRealtime, kTicks, 2000);
+  c.loop.period_ns = kPeriodNs;
+  c.schedule.batch_ticks = 2000;
+  c.safety.overruns_trip = 1'000'000;  // this VM overruns 100 us ticks now and then: not what is tested
+  ThreadUsage usage;
+  usage.warmup_ticks = kWarmup;
+  c.test.fast_usage = &usage;
+  const Result r = run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c,
+                       [](const Record&) {});
+  ASSERT_TRUE(usage.measured);
+  const std::int64_t minor = usage.at_end.minor_faults - usage.at_warmup.minor_faults;
+  const std::int64_t major = usage.at_end.major_faults - usage.at_warmup.major_faults;
+  const std::int64_t voluntary = usage.at_end.voluntary_switches - usage.at_warmup.voluntary_switches;
+  const std::int64_t involuntary = usage.at_end.involuntary_switches - usage.at_warmup.involuntary_switches;
+  std::printf(
+      "  fast thread over %llu ticks (%llu skipped): %lld minor and %lld major faults, %lld voluntary switches "
+      "for %llu sleeps, %lld involuntary; %llu snapshots applied, %llu overruns\n",
+      static_cast<unsigned long long>(usage.ticks), static_cast<unsigned long long>(r.stats.skipped_ticks),
+      static_cast<long long>(minor), static_cast<long long>(major), static_cast<long long>(voluntary),
+      static_cast<unsigned long long>(usage.sleeps), static_cast<long long>(involuntary),
+      static_cast<unsigned long long>(r.stats.snapshots_applied), static_cast<unsigned long long>(r.stats.overruns));
+  EXPECT_LE(usage.ticks + r.stats.skipped_ticks, kTicks);
+  EXPECT_GE(usage.ticks, (kTicks - kWarmup) / 2) << "most of the measured ticks were skipped";
+  EXPECT_GT(r.stats.snapshots_applied, 20U) << "snapshots switched during the measured ticks";
+  EXPECT_EQ(minor, 0);
+  EXPECT_EQ(major, 0);
+  EXPECT_LE(voluntary, static_cast<std::int64_t>(usage.ticks) + involuntary)
+      << "a switch that was not the tick's sleep";
+  EXPECT_GE(voluntary, static_cast<std::int64_t>(usage.sleeps) / 2) << "the sleeps did not park the thread";
 }
 
 TEST(RealTime, TheLockCounterSeesALock) {

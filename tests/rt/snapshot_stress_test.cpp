@@ -55,8 +55,10 @@ struct Payload {
   }
 };
 
-TEST(SnapshotBufferStress, HundredsOfThousandsOfPublishesNeverTearAndNeverSkip) {
-  SnapshotBuffer<Payload> buffer(Payload{});
+// Hundreds of thousands of checksummed publishes between two threads: none torn, none skipped.
+template <std::size_t Slots>
+void stress_publishes() {
+  SnapshotBuffer<Payload, Slots> buffer(Payload{});
   std::latch start(2);
   std::atomic<bool> done{false};
   std::uint64_t torn = 0;
@@ -94,6 +96,40 @@ TEST(SnapshotBufferStress, HundredsOfThousandsOfPublishesNeverTearAndNeverSkip) 
   EXPECT_EQ(skipped, 0U);
   EXPECT_EQ(seen, kPublishes);
   EXPECT_EQ(buffer.published(), kPublishes);
+}
+
+TEST(SnapshotBufferStress, HundredsOfThousandsOfPublishesNeverTearAndNeverSkip) { stress_publishes<2>(); }
+
+TEST(SnapshotBufferStress, TheRuntimesQueueOfSnapshotsNeverTearsAndNeverSkips) { stress_publishes<kSnapshotSlots>(); }
+
+// The queue lets the writer run Slots - 1 snapshots ahead of the reader without waiting; the
+// next one waits (here: times out) until the reader takes one, and the reader gets them in order.
+TEST(SnapshotBuffer, TheWriterRunsUpToSlotsMinusOneAheadAndTheReaderTakesThemInOrder) {
+  SnapshotBuffer<Payload, kSnapshotSlots> buffer(Payload{});
+  for (std::uint64_t seq = 1; seq < kSnapshotSlots; ++seq) {
+    Payload* slot = buffer.write_slot(std::chrono::nanoseconds(0));
+    ASSERT_NE(slot, nullptr) << "publish " << seq << " waited";
+    slot->fill(seq);
+    ASSERT_TRUE(buffer.publish());
+  }
+  EXPECT_EQ(buffer.write_slot(std::chrono::milliseconds(1)), nullptr) << "a slot the reader holds was handed out";
+  EXPECT_EQ(buffer.current_from_rt().sequence, 0U);
+  for (std::uint64_t seq = 1; seq < kSnapshotSlots; ++seq) {
+    ASSERT_NE(buffer.peek_from_rt(), nullptr);
+    EXPECT_EQ(buffer.peek_from_rt()->sequence, seq);
+    const Payload& p = buffer.take_from_rt();
+    EXPECT_EQ(p.sequence, seq);
+    EXPECT_TRUE(p.intact());
+    if (seq == 1) {  // the reader left slot 0: the writer may fill it again
+      Payload* slot = buffer.write_slot(std::chrono::nanoseconds(0));
+      ASSERT_NE(slot, nullptr);
+      slot->fill(kSnapshotSlots);
+      ASSERT_TRUE(buffer.publish());
+    }
+  }
+  EXPECT_EQ(buffer.take_from_rt().sequence, kSnapshotSlots);
+  EXPECT_EQ(buffer.peek_from_rt(), nullptr);
+  EXPECT_EQ(buffer.take_from_rt().sequence, kSnapshotSlots) << "nothing new: the reader stays";
 }
 
 // The record the fast thread hands to the learner and to telemetry, as the runtime's rings hold

@@ -14,4 +14,9 @@ std::int64_t now_ns() noexcept;
 void sleep_until_ns(std::int64_t deadline_ns) noexcept;
 // [rt-end]
 
+/// The calling thread's page faults and context switches so far (getrusage, RUSAGE_THREAD): a
+/// system call, no allocation, no lock. False if the kernel refused.
+bool thread_usage(std::int64_t& minor_faults, std::int64_t& major_faults, std::int64_t& voluntary_switches,
+                  std::int64_t& involuntary_switches) noexcept;
+
 }  // namespace ehlc::rt

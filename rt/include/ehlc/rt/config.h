@@ -80,6 +80,24 @@ struct ActivationLog {
   std::vector<std::int64_t> published_ns;
 };
 
+/// For tests: the fast thread's own resource usage as the kernel counts it (getrusage with
+/// RUSAGE_THREAD), read when tick `warmup_ticks` begins and after the run's last tick (before
+/// the stop after it), with the sleeps in between (kRealtime).
+struct ThreadUsage {
+  struct Counts {
+    std::int64_t minor_faults = 0;
+    std::int64_t major_faults = 0;
+    std::int64_t voluntary_switches = 0;
+    std::int64_t involuntary_switches = 0;
+  };
+  std::uint64_t warmup_ticks = 1000;
+  Counts at_warmup;
+  Counts at_end;
+  std::uint64_t ticks = 0;   ///< ticks run between the two readings (skipped ones not counted)
+  std::uint64_t sleeps = 0;  ///< of those, the ticks whose deadline was still ahead when they slept
+  bool measured = false;     ///< both readings taken
+};
+
 /// The run's threads, for TestHooks::fail_thread.
 enum class ThreadRole : std::uint8_t { kNone, kLearner, kTelemetry, kFast };
 
@@ -88,6 +106,7 @@ struct TestHooks {
   ThreadRole fail_thread = ThreadRole::kNone;  ///< kLockstep and kRealtime: this thread fails to start
   std::chrono::nanoseconds learner_delay{0};   ///< a slow learner: sleep before each publish
   ActivationLog* activation_log = nullptr;     ///< kRealtime: filled by the run when set
+  ThreadUsage* fast_usage = nullptr;           ///< kRealtime: filled by the fast thread when set
   /// kRealtime: after an overrun, run the missed ticks back to back rather than skip them (the
   /// policy before the skip-ahead; a real plant would get a burst of commands). For tests of
   /// logical time, whose command streams must not depend on the machine's stalls.
@@ -105,6 +124,11 @@ struct RuntimeConfig {
 
 /// Samples each ring between the threads holds (1.6 s at 10 kHz).
 inline constexpr std::size_t kRingCapacity = 16384;
+/// Snapshots the exchange between the learner and the fast thread holds (snapshot_buffer.h):
+/// the one in use and up to 7 the learner has published ahead of their activation, so an
+/// activation lag of up to 7 batches never makes the learner wait (a longer one makes it wait
+/// for a slot, counted as publish timeouts when it waits 100 ms).
+inline constexpr std::size_t kSnapshotSlots = 8;
 
 /// Throws std::invalid_argument for a configuration the runtime cannot run (a period outside
 /// [10 us, 1 s], a zero batch or lag, a batch plus lag beyond half the ring, a sample stride

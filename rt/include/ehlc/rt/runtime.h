@@ -2,7 +2,7 @@
 // (boundary.h): a fast thread that runs one tick per period (read the frame and the setpoint,
 // infer the feedforward from the active model snapshot, let the law add its feedback, write the
 // command, hand the tick's record on), and a slow thread that learns from the records in
-// batches and publishes model snapshots through a lock-free double buffer.
+// batches and publishes model snapshots through a lock-free queue of snapshots (snapshot_buffer.h).
 //
 // Logical time makes it deterministic (activation.h): batch j's snapshot becomes active
 // exactly at tick (j+1)B - 1 + L.

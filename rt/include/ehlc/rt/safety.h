@@ -23,6 +23,8 @@
 #include <atomic>
 #include <cstdint>
 
+#include "ehlc/rt/cache_line.h"
+
 namespace ehlc::rt {
 
 enum class AxisState : std::uint8_t { kDisabled, kEnabling, kRunning, kStopping, kHolding, kBraking, kFaulted };
@@ -143,8 +145,9 @@ class AxisControl {
   void set_state_from_rt(AxisState s) noexcept { state_.store(s, std::memory_order_relaxed); }
 
  private:
-  std::atomic<bool> stop_{false};
-  std::atomic<AxisState> state_{AxisState::kDisabled};
+  static_assert(std::atomic<AxisState>::is_always_lock_free);
+  alignas(kFalseSharingRange) std::atomic<bool> stop_{false};                       // written by any thread
+  alignas(kFalseSharingRange) std::atomic<AxisState> state_{AxisState::kDisabled};  // by the fast thread
 };
 
 }  // namespace ehlc::rt

@@ -2,9 +2,11 @@
 // sample per tick to the learner and to telemetry; a full ring drops the sample and counts
 // it, it never blocks the producer.
 //
-// Thread ownership: try_push() and overflows() are producer-only; try_pop() and size() are
-// consumer-only (size() is a snapshot). Capacity is a power of two, fixed at compile time,
-// storage inline: no allocation after construction.
+// Thread ownership: try_push() and overflows() are producer-only; try_pop() is consumer-only.
+// Capacity is a power of two, fixed at compile time, storage inline: no allocation after
+// construction. Each side keeps a copy of the other's index and reads the shared one only when
+// its copy says full (producer) or empty (consumer): most operations touch no line the other
+// core writes.
 #pragma once
 
 #include <array>
@@ -14,6 +16,8 @@
 #include <new>
 #include <optional>
 #include <type_traits>
+
+#include "ehlc/rt/cache_line.h"
 
 namespace ehlc::rt {
 
@@ -27,12 +31,14 @@ class SpscRing {
   /// Producer only. False (and the overflow counted) when the ring is full. Wait-free.
   bool try_push(const T& value) noexcept {
     const std::uint64_t head = head_.load(std::memory_order_relaxed);  // only the producer writes head_
-    // acquire: pairs with the consumer's release store of tail_, so the slot it freed is
-    // really free before we overwrite it.
-    const std::uint64_t tail = tail_.load(std::memory_order_acquire);
-    if (head - tail == Capacity) {
-      overflows_.store(overflows_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
-      return false;
+    if (head - tail_cache_ == Capacity) {
+      // acquire: pairs with the consumer's release store of tail_, so the slot it freed is
+      // really free before we overwrite it.
+      tail_cache_ = tail_.load(std::memory_order_acquire);
+      if (head - tail_cache_ == Capacity) {
+        overflows_.store(overflows_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+        return false;
+      }
     }
     slots_[head & (Capacity - 1)] = value;
     // release: publishes the slot's contents before the new head; pairs with the acquire
@@ -45,9 +51,11 @@ class SpscRing {
   /// Consumer only. The oldest element, or nothing when empty. Wait-free.
   std::optional<T> try_pop() noexcept {
     const std::uint64_t tail = tail_.load(std::memory_order_relaxed);  // only the consumer writes tail_
-    // acquire: pairs with the producer's release store of head_, so the slot is fully written.
-    const std::uint64_t head = head_.load(std::memory_order_acquire);
-    if (head == tail) return std::nullopt;
+    if (head_cache_ == tail) {
+      // acquire: pairs with the producer's release store of head_, so the slot is fully written.
+      head_cache_ = head_.load(std::memory_order_acquire);
+      if (head_cache_ == tail) return std::nullopt;
+    }
     T value = slots_[tail & (Capacity - 1)];
     // release: the slot has been read before the producer may reuse it; pairs with the
     // acquire load of tail_ in try_push().
@@ -61,11 +69,13 @@ class SpscRing {
   static constexpr std::size_t capacity() noexcept { return Capacity; }
 
  private:
-  // Producer and consumer indices on separate cache lines, so they do not false-share.
-  alignas(64) std::atomic<std::uint64_t> head_{0};
-  alignas(64) std::atomic<std::uint64_t> tail_{0};
-  alignas(64) std::atomic<std::uint64_t> overflows_{0};
-  alignas(64) std::array<T, Capacity> slots_{};
+  // The producer's fields, the consumer's and the slots, kFalseSharingRange apart (cache_line.h).
+  alignas(kFalseSharingRange) std::atomic<std::uint64_t> head_{0};
+  std::uint64_t tail_cache_ = 0;  // the producer's copy of tail_
+  std::atomic<std::uint64_t> overflows_{0};
+  alignas(kFalseSharingRange) std::atomic<std::uint64_t> tail_{0};
+  std::uint64_t head_cache_ = 0;  // the consumer's copy of head_
+  alignas(kFalseSharingRange) std::array<T, Capacity> slots_{};
 };
 
 }  // namespace ehlc::rt

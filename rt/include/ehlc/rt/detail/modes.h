@@ -17,6 +17,7 @@
 
 #include "ehlc/rt/activation.h"
 #include "ehlc/rt/boundary.h"
+#include "ehlc/rt/cache_line.h"
 #include "ehlc/rt/clock.h"
 #include "ehlc/rt/command_hash.h"
 #include "ehlc/rt/config.h"
@@ -127,6 +128,34 @@ struct ObserverFaults {
     add("snapshots", snapshots);
     return all;
   }
+};
+
+/// A test's probe of the fast thread's own usage (TestHooks::fast_usage): getrusage when tick
+/// `warmup_ticks` begins and after the run's last tick, the ticks and the sleeps in between.
+class UsageProbe {
+ public:
+  explicit UsageProbe(ThreadUsage* usage) noexcept : usage_(usage) {}
+  // [rt-begin] the fast thread, every tick (nothing but a null test without the hook)
+  void before_sleep_from_rt(std::uint64_t t, std::uint64_t ticks, std::int64_t deadline) noexcept {
+    if (usage_ == nullptr || t < usage_->warmup_ticks || t >= ticks) return;
+    if (!started_) {  // the first tick from warmup_ticks on (it may have been skipped)
+      started_ = read(usage_->at_warmup);
+      if (!started_) return;
+    }
+    ++usage_->ticks;
+    if (deadline > now_ns()) ++usage_->sleeps;
+  }
+  void after_tick_from_rt(std::uint64_t t, std::uint64_t ticks) noexcept {
+    if (usage_ != nullptr && started_ && t + 1 >= ticks && !usage_->measured) usage_->measured = read(usage_->at_end);
+  }
+  // [rt-end]
+
+ private:
+  static bool read(ThreadUsage::Counts& c) noexcept {
+    return thread_usage(c.minor_faults, c.major_faults, c.voluntary_switches, c.involuntary_switches);
+  }
+  ThreadUsage* usage_;
+  bool started_ = false;
 };
 
 /// Drains the fast thread's events to the observer and the result (on the slow side).
@@ -559,23 +588,12 @@ class ThreadedRun {
     LoopStats& stats = result_.stats;
     std::int64_t deadline = c_.loop.start_ns > 0 ? c_.loop.start_ns : now_ns() + c_.loop.period_ns;
     std::uint32_t skipped = 0;  // ticks skipped just before this one
+    UsageProbe usage(c_.test.fast_usage);
     // [rt-begin] the fast loop
     for (std::uint64_t t = 0;; ++t) {
       RunEnd::before_from_rt(t, c_.loop.ticks, sup);
       const bool in_run = t < c_.loop.ticks;
-      std::int64_t start = 0;
-      if (lockstep_) {
-        if (in_run && sup.running() && !frozen_) take_in_lockstep_from_rt(t, stats, sup);
-        start = now_ns();
-      } else {
-        sleep_until_ns(deadline);
-        start = now_ns();
-        if (in_run) {
-          stats.wake_latency.record(start - deadline);
-          interval_->wake.record(start - deadline);
-        }
-        take_in_real_time_from_rt(t, stats, sup);
-      }
+      const std::int64_t start = begin_tick_from_rt(t, deadline, stats, sup, usage);
       const Snapshot<Model>& active = buffer_.current_from_rt();
       fast.read_from_rt(t, in_run ? stats : *tail_stats_);
       Record record = fast.write_from_rt(fast.feedforward_from_rt(active.model), active.model, active.version);
@@ -588,6 +606,7 @@ class ThreadedRun {
         interval_->compute.record(end_ns - start);
         stats.ticks = t + 1;
       }
+      usage.after_tick_from_rt(t, c_.loop.ticks);
       skipped = lockstep_ ? 0 : overrun_policy_from_rt(t, end_ns, deadline, stats, sup);
       const bool over = end.after_from_rt(t, fast.plant_ended_from_rt(), sup);
       if (observers_.stats && in_run && ((t + 1) % stats_every_ == 0 || t + 1 == c_.loop.ticks || over)) {
@@ -599,6 +618,28 @@ class ThreadedRun {
     // [rt-end]
     finish_fast_loop(sup, loop_start);
   }
+
+  // [rt-begin] the fast loop's start of a tick
+  // Lockstep: waits for the snapshot due at t. Real time: sleeps to the tick's deadline, records
+  // the wake-up and takes the snapshots due. Returns the tick's start.
+  std::int64_t begin_tick_from_rt(std::uint64_t t, std::int64_t deadline, LoopStats& stats, Supervisor& sup,
+                                  UsageProbe& usage) noexcept {
+    const bool in_run = t < c_.loop.ticks;
+    if (lockstep_) {
+      if (in_run && sup.running() && !frozen_) take_in_lockstep_from_rt(t, stats, sup);
+      return now_ns();
+    }
+    usage.before_sleep_from_rt(t, c_.loop.ticks, deadline);
+    sleep_until_ns(deadline);
+    const std::int64_t start = now_ns();
+    if (in_run) {
+      stats.wake_latency.record(start - deadline);
+      interval_->wake.record(start - deadline);
+    }
+    take_in_real_time_from_rt(t, stats, sup);
+    return start;
+  }
+  // [rt-end]
 
   // [rt-begin] the fast loop's overrun policy
   // A tick that ended after the next deadline skips to the first deadline still ahead; the
@@ -690,16 +731,20 @@ class ThreadedRun {
       if (due_ > stats.snapshots_applied && t - progress_tick_ > stall) freeze_from_rt(t, sup, 2.0);
       return;
     }
-    const std::uint64_t delay = t - next->activation_tick;
-    if (log != nullptr && log->applied_count < log->applied.size()) {
-      log->applied[log->applied_count++] = {next->version, next->activation_tick, t};
-    }
-    (void)buffer_.take_from_rt();
-    ++stats.snapshots_applied;
-    progress_tick_ = t;
-    if (delay > 0) {
-      ++stats.late_snapshots;
-      if (delay > stats.max_snapshot_delay_ticks) stats.max_snapshot_delay_ticks = delay;
+    // Every snapshot due by now, in order (several only after a stall: each applied, and late).
+    for (std::size_t n = 0; n < kSnapshotSlots && next != nullptr && next->activation_tick <= t; ++n) {
+      const std::uint64_t delay = t - next->activation_tick;
+      if (log != nullptr && log->applied_count < log->applied.size()) {
+        log->applied[log->applied_count++] = {next->version, next->activation_tick, t};
+      }
+      (void)buffer_.take_from_rt();
+      ++stats.snapshots_applied;
+      progress_tick_ = t;
+      if (delay > 0) {
+        ++stats.late_snapshots;
+        if (delay > stats.max_snapshot_delay_ticks) stats.max_snapshot_delay_ticks = delay;
+      }
+      next = buffer_.peek_from_rt();
     }
   }
 
@@ -764,23 +809,25 @@ class ThreadedRun {
   const bool lockstep_;
   const ActivationSchedule schedule_;
   ResultOf<Law> result_;
-  SnapshotBuffer<Snapshot<Model>> buffer_;
+  SnapshotBuffer<Snapshot<Model>, kSnapshotSlots> buffer_;
   std::unique_ptr<Ring> learner_ring_;
   std::unique_ptr<Ring> telemetry_ring_;
   std::unique_ptr<StatsRing> stats_ring_;
   std::unique_ptr<EventRing> events_;
   std::unique_ptr<Interval> interval_;
   std::unique_ptr<LoopStats> tail_stats_ = std::make_unique<LoopStats>();  // the stop's ticks after the run's last
-  std::atomic<bool> fast_done_{false};       // release by the fast thread at its end, acquire by the others
-  std::atomic<bool> learner_failed_{false};  // release by the learner once its error is kept
-  ObserverFault learning_;                   // the learner thread's
-  ObserverFaults observed_;                  // the telemetry thread's: records, stats, events
-  ObserverFault snapshot_fault_;             // the learner thread's: the snapshots observer
-  std::string start_error_;                  // a thread that could not start (set before the others run)
-  bool frozen_ = false;                      // the fast thread's: compensation frozen (degraded)
-  std::uint64_t due_ = 0;                    // the fast thread's: activations due so far (kRealtime)
-  std::uint64_t progress_tick_ = 0;          // the fast thread's: the last tick nothing was overdue
-  std::uint64_t batch_end_;                  // the learner's: the last tick of the batch it is filling
+  // release by the fast thread at its end, acquire by the others
+  alignas(kFalseSharingRange) std::atomic<bool> fast_done_{false};
+  // release by the learner once its error is kept
+  alignas(kFalseSharingRange) std::atomic<bool> learner_failed_{false};
+  ObserverFault learning_;           // the learner thread's
+  ObserverFaults observed_;          // the telemetry thread's: records, stats, events
+  ObserverFault snapshot_fault_;     // the learner thread's: the snapshots observer
+  std::string start_error_;          // a thread that could not start (set before the others run)
+  bool frozen_ = false;              // the fast thread's: compensation frozen (degraded)
+  std::uint64_t due_ = 0;            // the fast thread's: activations due so far (kRealtime)
+  std::uint64_t progress_tick_ = 0;  // the fast thread's: the last tick nothing was overdue
+  std::uint64_t batch_end_;          // the learner's: the last tick of the batch it is filling
   RealtimeReport fast_report_;
   RealtimeReport slow_report_;
   CommandHash hash_;
