@@ -129,6 +129,10 @@ if(EHLC_SANITIZE STREQUAL "")
 endif()
 
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+# `ehlc doctor` on this machine (tests/cli/doctor_test.sh): the table and the JSON agree, and
+# with the kernel, swap and RT throttling as the script reads them; exit code 6 on a FAIL.
+add_test(NAME cli.Doctor COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/doctor_test.sh $<TARGET_FILE:ehlc>)
+set_tests_properties(cli.Doctor PROPERTIES TIMEOUT 60)
 # SIGINT and SIGTERM during real-time runs (tests/cli/signal_test.sh): release only, as a timed
 # real-time run; the sanitizers run the same stop through tests/rt/safety_test.cpp.
 if(EHLC_SANITIZE STREQUAL "")

@@ -16,12 +16,14 @@
 //   ehlc plot DIR                          draw DIR/<run>/figure.png from each figure.json
 //   ehlc axis enable|reset|stop [--actuator ID] [--domain D]
 //                                          an operator's request to the controller of an axis
+//   ehlc doctor [--fast-cpu N] [--json]    whether this machine can run the node in real time
 //
 // Exit codes: 0 done; 1 an error ("ehlc: error: ..." on standard error); 2 a target of the
 // results table does not hold; 3 `ehlc run` or `ehlc control` stopped on request (SIGINT,
 // SIGTERM, --max-seconds), the axis brought to its safe stop; 4 a run tripped (the axis faulted:
 // docs/runtime.md lists the trips); 5 `ehlc axis`: the controller refused the request (its answer
-// says why); CLI11's own (105 and up) for a command line it refuses.
+// says why); 6 `ehlc doctor`: an item failed (the machine cannot run the node in real time as it
+// is); CLI11's own (105 and up) for a command line it refuses.
 #include <CLI/CLI.hpp>
 
 #include <array>
@@ -42,7 +44,7 @@ int run(int argc, char** argv) {
   const std::array commands = {add_run_command(app),   add_results_command(app),    add_model_command(app),
                                add_plant_command(app), add_control_command(app),    add_topics_command(app),
                                add_echo_command(app),  add_plant_node_command(app), add_record_command(app),
-                               add_plot_command(app),  add_axis_command(app)};
+                               add_plot_command(app),  add_axis_command(app),       add_doctor_command(app)};
   CLI11_PARSE(app, argc, argv);
   for (const Command& c : commands) {
     if (c.app->parsed()) return c.run();
