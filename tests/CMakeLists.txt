@@ -121,7 +121,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   endif()
 endif()
 ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
-          io/record_test.cpp io/simulated_plant_test.cpp io/axis_session_test.cpp LIBS ehlc::io)
+          io/record_test.cpp io/simulated_plant_test.cpp io/axis_session_test.cpp io/doctor_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).
 if(EHLC_SANITIZE STREQUAL "")
@@ -129,6 +129,10 @@ if(EHLC_SANITIZE STREQUAL "")
 endif()
 
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+# `ehlc doctor` on this machine (tests/cli/doctor_test.sh): the table and the JSON agree, and
+# with the kernel, swap and RT throttling as the script reads them; exit code 6 on a FAIL.
+add_test(NAME cli.Doctor COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/doctor_test.sh $<TARGET_FILE:ehlc>)
+set_tests_properties(cli.Doctor PROPERTIES TIMEOUT 60)
 # SIGINT and SIGTERM during real-time runs (tests/cli/signal_test.sh): release only, as a timed
 # real-time run; the sanitizers run the same stop through tests/rt/safety_test.cpp.
 if(EHLC_SANITIZE STREQUAL "")
