@@ -607,8 +607,9 @@ class ThreadedRun {
         stats.ticks = t + 1;
       }
       usage.after_tick_from_rt(t, c_.loop.ticks);
-      skipped = lockstep_ ? 0 : overrun_policy_from_rt(t, end_ns, deadline, stats, sup);
       const bool over = end.after_from_rt(t, fast.plant_ended_from_rt(), sup);
+      // (not after the last tick: ticks skipped after it would be counted but never come)
+      skipped = lockstep_ || over ? 0 : overrun_policy_from_rt(t, end_ns, deadline, stats, sup);
       if (observers_.stats && in_run && ((t + 1) % stats_every_ == 0 || t + 1 == c_.loop.ticks || over)) {
         end_interval_from_rt(t + 1, stats);
       }
