@@ -170,7 +170,8 @@ std::vector<Member> members(const ehlc_ActuatorState& s) {
           integer("plant_time_ns", s.plant_time_ns),    real("position_m", s.position_m),
           real("velocity_m_s", s.velocity_m_s),         real("motor_speed_rad_s", s.motor_speed_rad_s),
           real("load_pressure_pa", s.load_pressure_pa), real("accumulator_pa", s.accumulator_pa),
-          real("temperature_c", s.temperature_c),       count("valid", s.valid)};
+          real("temperature_c", s.temperature_c),       count("valid", s.valid),
+          count("drive", s.drive)};
 }
 
 std::vector<Member> members(const ehlc_ActuatorCommand& s) {

@@ -60,6 +60,7 @@ ehlc_ActuatorState to_state(std::uint16_t axis, const control::SensorFrame& f) n
   s.accumulator_pa = f.accumulator_pa;
   s.temperature_c = f.temperature_c;
   s.valid = f.valid;
+  s.drive = f.drive;
   return s;
 }
 
@@ -74,6 +75,7 @@ control::SensorFrame to_frame(const ehlc_ActuatorState& s) noexcept {
   f.accumulator_pa = s.accumulator_pa;
   f.temperature_c = s.temperature_c;
   f.valid = s.valid;
+  f.drive = s.drive;
   return f;
 }
 

@@ -1,6 +1,8 @@
 // `ehlc plant-node` (plant_node.h).
 #include "ehlc/io/plant_node.h"
 
+#include <sys/prctl.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -241,11 +243,12 @@ class Node {
          << watchdog_trips_ << " watchdog holds\n";
   }
 
-  void publish(plant::Actuator& a, std::uint64_t sequence) {
+  void publish(plant::Actuator& a, std::uint64_t sequence, std::uint32_t drive = 0) {
     SimulatedPlant sim(a, 0.0);
     control::SensorFrame f;
     (void)sim.read_from_rt(sequence, f);
     f.sequence = sequence;
+    f.drive = drive;
     ep_.states.write(dds::to_state(o_.axis, f));
     round_trips_->written(sequence, rt::now_ns());
   }
@@ -341,6 +344,10 @@ class Node {
   // watchdog (armed by the first command) closes the load-holding valve with the pump at zero,
   // and the plant stays so for the rest of the run: no automatic restart when commands return.
   void serve_realtime(plant::Actuator& a, const RunInfo& d) {
+    // Its waits end at the next period's instant: the default 50 us timer slack would publish
+    // each state up to 50 us late, and the controller's tick, phased on the earliest arrival,
+    // would miss it more often.
+    (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
     const std::int64_t period = d.period_ns;
     const std::int64_t watchdog = period * o_.watchdog_periods;
     steps_ = 0;
@@ -376,7 +383,6 @@ class Node {
       if (now < next) continue;
       advance_to(next);
       ++steps_;
-      publish(a, steps_);
       next += period;
       if (!holding && commands_ > 0 && now - last_command > watchdog) {
         holding = true;
@@ -388,6 +394,7 @@ class Node {
                          "command watchdog: no command for " + std::to_string(o_.watchdog_periods) +
                              " periods; load-holding valve closed, pump speed 0");
       }
+      publish(a, steps_, holding ? control::kDriveHeld : 0U);  // from the hold on, every state says so
       if (++checks % 64 == 0 && (controller_stopped() || time_up())) break;
     }
     if (holding) {

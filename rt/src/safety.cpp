@@ -32,6 +32,7 @@ const char* stop_cause_name(StopCause c) noexcept {
     case StopCause::kSoftLimit: return "soft position limit";
     case StopCause::kSetpointInvalid: return "setpoint invalid";
     case StopCause::kTimeout: return "lockstep timeout";
+    case StopCause::kDriveHeld: return "drive held";
   }
   return "?";
 }

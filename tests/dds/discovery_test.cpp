@@ -101,10 +101,10 @@ TEST(DdsDiscovery, AToolWithoutOurTypesFindsTheTopicsAndTheirMembers) {
   ASSERT_EQ(found.count("ehlc_telemetry"), 1U);
   EXPECT_EQ(found["ehlc_actuator_state"].first, "ehlc::ActuatorState");
   EXPECT_EQ(found["ehlc_telemetry"].first, "ehlc::ControllerTelemetry");
-  EXPECT_EQ(
-      found["ehlc_actuator_state"].second,
-      (std::vector<std::string>{"actuator_id", "sequence_number", "plant_time_ns", "position_m", "velocity_m_s",
-                                "motor_speed_rad_s", "load_pressure_pa", "accumulator_pa", "temperature_c", "valid"}));
+  EXPECT_EQ(found["ehlc_actuator_state"].second,
+            (std::vector<std::string>{"actuator_id", "sequence_number", "plant_time_ns", "position_m", "velocity_m_s",
+                                      "motor_speed_rad_s", "load_pressure_pa", "accumulator_pa", "temperature_c",
+                                      "valid", "drive"}));
   const std::vector<std::string>& telemetry = found["ehlc_telemetry"].second;
   ASSERT_GE(telemetry.size(), 3U);
   EXPECT_EQ(telemetry[0], "actuator_id");

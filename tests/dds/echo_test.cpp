@@ -68,9 +68,10 @@ TEST(DdsEcho, AStateSampleIsOneLineOfMembersWithTheirUnits) {
   s.accumulator_pa = std::numeric_limits<double>::quiet_NaN();
   s.temperature_c = 25.0;
   s.valid = ehlc_SIGNAL_POSITION | ehlc_SIGNAL_VELOCITY | ehlc_SIGNAL_MOTOR_SPEED | ehlc_SIGNAL_LOAD_PRESSURE;
+  s.drive = ehlc_DRIVE_HELD;
   EXPECT_EQ(format_line(s, false),
             "actuator_id=1 sequence_number=7 plant_time_ns=-7000000 position_m=0.125 velocity_m_s=-0.031 "
-            "motor_speed_rad_s=42.5 load_pressure_pa=1500000 accumulator_pa=nan temperature_c=25 valid=15");
+            "motor_speed_rad_s=42.5 load_pressure_pa=1500000 accumulator_pa=nan temperature_c=25 valid=15 drive=1");
   const std::string line = format_line(s, true);
   EXPECT_EQ(line.find('\n'), std::string::npos);
   const ordered_json j = ordered_json::parse(line);
@@ -80,7 +81,8 @@ TEST(DdsEcho, AStateSampleIsOneLineOfMembersWithTheirUnits) {
   EXPECT_TRUE(j["accumulator_pa"].is_null()) << "JSON has no NaN";
   EXPECT_EQ(j["valid"], 15);
   EXPECT_EQ(j.begin().key(), "actuator_id");  // in the order of the IDL
-  EXPECT_EQ((--j.end()).key(), "valid");
+  EXPECT_EQ(j["drive"], 1);
+  EXPECT_EQ((--j.end()).key(), "drive");
 }
 
 TEST(DdsEcho, ACommandShowsItsModeByName) {

@@ -8,7 +8,8 @@
 #              `ehlc topics` listing its participants and topics beside ours
 #   refusals   a plant node at another time scale: both nodes refuse the run, naming the fields;
 #              a controller whose plant dies mid-run ends it and exits non-zero; a real-time
-#              plant whose controller dies holds (its command watchdog) and says so
+#              plant whose controller dies holds (its command watchdog) and says so; a controller
+#              stalled (SIGSTOP) past the plant's watchdog trips on DRIVE_HELD when it resumes
 #   kill       the controller killed (SIGKILL) while a real-time plant node lifts +60 kg: the
 #              plant's command watchdog closes the load-holding valve, the piston moves < 1 mm in 30 s
 #   enable     `ehlc run --dds --enable request`: each run on an operator's `ehlc axis enable`; the
@@ -16,7 +17,12 @@
 #              the plant comes back: an enable is refused until `ehlc axis reset`, and only then
 #              does the next run start
 #   realtime   the 30 s first run (scenarios/dds/first-run.toml) against a real-time plant node:
-#              settles within 1.5 % RMS and within 0.3 points of the lockstep run
+#              runs to its end and settles within 2.5 % RMS and within 1 point of the lockstep
+#              run (1.10 %). Quiet here it settles at 1.12-1.19 %, whatever the sensor misses
+#              (6042 misses with the tick phased on the state's arrival: 1.19 %); a loaded CI
+#              machine gave 1.68 %. A broken real-time path gives tens of percent. The plant's
+#              watchdog is 200 periods, so that a VM stall does not end this run (refusals
+#              tests the watchdog)
 # Usage: nodes_test.sh CASE EHLC_BINARY SOURCE_DIR DOMAIN. Every process has --max-seconds and
 # lives in this script's process group, killed when it ends.
 set -u
@@ -159,6 +165,26 @@ EOF
     kill -9 "$controller"
     wait "$plant"
     grep -q "1 watchdog holds" "$work/p3" || { fail "the plant node did not hold when its controller died"; show "$work/p3"; }
+    # The controller stalls (SIGSTOP, as a loaded machine may) past the plant's watchdog: the
+    # plant holds, and the controller, resumed, reads DRIVE_HELD and trips (exit 4) rather than
+    # commanding a drive that ignores it to the end of the run.
+    "$ehlc" plant-node "$scenario" --timing realtime --watchdog-periods 20 --domain "$domain" --max-seconds 20 \
+      >"$work/p4" 2>&1 &
+    plant=$!
+    "$ehlc" run "$scenario" --dds --timing realtime --run learning --domain "$domain" --max-seconds $limit \
+      --out "$work/r4" --no-plots >"$work/c4" 2>&1 &
+    controller=$!
+    wait_for "$work/p4" "run 'learning' (1 of 1)" || fail "the plant node never started the run"
+    sleep 1
+    kill -STOP "$controller"
+    sleep 0.5
+    kill -CONT "$controller"
+    wait "$controller"
+    rc=$?
+    wait "$plant"
+    [ "$rc" -eq 4 ] || fail "the controller of a held drive exited $rc, not 4"
+    grep -q "faulted (drive held)" "$work/c4" || { fail "the controller did not trip on the held drive"; show "$work/c4"; }
+    grep -q "1 watchdog holds" "$work/p4" || { fail "the plant node did not hold its stalled controller"; show "$work/p4"; }
     ;;
   kill)
     # The controller killed (SIGKILL) while the plant lifts +60 kg: the plant's command watchdog
@@ -228,7 +254,7 @@ EOF
   realtime)
     scenario="$src/scenarios/dds/first-run.toml"
     in_process "$scenario" "$work/local" --run learning
-    PLANT_ARGS=(--timing realtime)
+    PLANT_ARGS=(--timing realtime --watchdog-periods 200)
     over_dds "$scenario" "$work/rt" 1 --run learning --timing realtime
     python3 - "$work/local/learning/metrics.json" "$work/rt/learning/metrics.json" <<'EOF' || fail "the real-time run over DDS"
 import json, sys
@@ -236,7 +262,7 @@ lock, rt = (json.load(open(p)) for p in sys.argv[1:3])
 a, b = lock["rms_error_last_periods_percent"], rt["rms_error_last_periods_percent"]
 print(f"settled RMS error: lockstep in process {a:.2f} %, real time over DDS {b:.2f} % "
       f"(added latency p99 {rt['dds']['added_latency_us']['p99']} us, {rt['sensor_misses']} sensor misses)")
-sys.exit(0 if b <= 1.5 and abs(b - a) <= 0.3 else 1)
+sys.exit(0 if b <= 2.5 and abs(b - a) <= 1.0 else 1)
 EOF
     ;;
   *) echo "unknown case $case"; exit 2 ;;

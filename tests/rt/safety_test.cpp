@@ -85,6 +85,7 @@ struct Faults {
   std::uint64_t frame_ticks = 0;      //   for this many (kNever: for ever)
   std::uint64_t stale_from = kNever;  // no frame from this tick on (read_from_rt false)
   std::uint64_t gone_from = kNever;   // ended_from_rt from this tick on
+  std::uint64_t held_from = kNever;   // frames say the drive holds by itself (kDriveHeld) from this tick on
   std::uint64_t busy_from = kNever;   // write_from_rt busy-waits `busy` from this tick on
   std::chrono::nanoseconds busy{0};
   std::uint64_t stall_at = kNever;  // write_from_rt sleeps `stall` once, at the first tick run from this one
@@ -120,6 +121,7 @@ class FaultPlant final : public PlantIo {
     if (tick >= f_.stale_from) return false;
     (void)sim_.read_from_rt(tick, out);
     if (tick >= f_.frame_from && tick - f_.frame_from < f_.frame_ticks) corrupt(out);
+    if (tick >= f_.held_from) out.drive |= control::kDriveHeld;
     return true;
   }
 
@@ -708,6 +710,32 @@ TEST(AxisSafety, AStaleSensorTripsAfterItsTimeoutStraightToTheValve) {
   std::printf("    the %llu-th tick without a frame was tick %llu (%llu ticks skipped in between)\n",
               static_cast<unsigned long long>(timeout), static_cast<unsigned long long>(stale[timeout - 1]),
               static_cast<unsigned long long>(stale[timeout - 1] - kFrom + 1 - timeout));
+}
+
+// ---------------------------------------------------------------- 4b. a drive that holds by itself
+
+TEST(AxisSafety, ADriveThatHoldsByItselfTripsStraightToTheValveInEveryMode) {
+  // The plant node's command watchdog (or a drive's own fault) has closed the valve and ignores
+  // commands: the controller trips at the first frame that says so, in every mode.
+  constexpr std::uint64_t kFrom = 600;
+  for (const Mode mode : {Mode::kSingleThread, Mode::kLockstep, Mode::kRealtime}) {
+    Faults f;
+    f.held_from = kFrom;
+    Rig rig(f);
+    const FaultyLaw law;
+    const Outcome o = run_on(rig, law, config(mode, 1500));
+    // Real time may skip ticks after an overrun: the trip is at the first tick run from kFrom.
+    std::uint64_t first = kNever;
+    for (const Written& w : rig.plant.writes()) {
+      if (w.tick >= kFrom) {
+        first = w.tick;
+        break;
+      }
+    }
+    ASSERT_NE(first, kNever);
+    expect_safe_stop(std::string("drive held from tick 600, ") + mode_name(mode), rig, o,
+                     {StopCause::kDriveHeld, first});
+  }
 }
 
 // ---------------------------------------------------------------- 5. a command that is not finite

@@ -44,6 +44,7 @@ enum class StopCause : std::uint8_t {
   kSoftLimit,        ///< the stop from the current speed would pass a soft position limit
   kSetpointInvalid,  ///< SafetyConfig::invalid_setpoints_trip refused setpoints in a row
   kTimeout,          ///< lockstep waited longer than SafetyConfig::lockstep_timeout_s for the learner
+  kDriveHeld,        ///< the plant's frame says its drive holds the load by itself (control::kDriveHeld)
 };
 /// "done", "stop requested", "plant gone", "sensor invalid", ...
 const char* stop_cause_name(StopCause c) noexcept;
@@ -54,7 +55,7 @@ const char* stop_cause_name(StopCause c) noexcept;
 /// Whether the cause goes straight to the valve rather than through the controlled stop.
 [[nodiscard]] constexpr bool goes_to_valve(StopCause c) noexcept {
   return c == StopCause::kPlantGone || c == StopCause::kSensorInvalid || c == StopCause::kSensorStale ||
-         c == StopCause::kCommandInvalid;
+         c == StopCause::kCommandInvalid || c == StopCause::kDriveHeld;
 }
 
 struct SafetyConfig {

@@ -19,6 +19,13 @@ enum SensorSignal : std::uint32_t {
   kSignalTemperature = 1U << 5,   ///< temperature_c
 };
 
+/// Bits of SensorFrame::drive: the drive's own state, as it reports it.
+enum DriveStatus : std::uint32_t {
+  /// The drive holds the load by itself (its command watchdog, or a fault of its own) and
+  /// ignores commands: the controller trips (rt's "drive held").
+  kDriveHeld = 1U << 0,
+};
+
 /// One sample of the actuator's sensors (the paper's Fig. 5: y, v, omega, and the load
 /// pressure P_l where the rig measures it).
 struct SensorFrame {
@@ -31,6 +38,7 @@ struct SensorFrame {
   double accumulator_pa = 0.0;     ///< accumulator (charge) pressure
   double temperature_c = 0.0;      ///< oil temperature
   std::uint32_t valid = 0;         ///< SensorSignal bits of the values that were measured
+  std::uint32_t drive = 0;         ///< DriveStatus bits (0: the drive follows the commands)
 
   // [rt-begin] the frame check, every tick
   /// Whether every signal of `signals` was measured and is a finite number.

@@ -88,6 +88,9 @@ class Supervisor {
       return false;
     }
     stale_ = 0;
+    // The drive has taken the axis out of our hands (its watchdog, or a fault of its own): it
+    // ignores our commands, so the run cannot go on, nor may the learner learn from it.
+    if ((f.drive & control::kDriveHeld) != 0U) trip_from_rt(t, StopCause::kDriveHeld, 0.0);
     if (!law_valid || !in_range(f)) {
       ++report_.frames_refused;
       if (report_.frames_refused == 1) emit_from_rt({t, AxisEvent::Kind::kFrameRefused, state_, state_, {}, f.y_m});
