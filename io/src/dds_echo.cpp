@@ -166,11 +166,16 @@ const std::array<EchoType, 9> kEchoTypes = {{
 }  // namespace
 
 std::vector<Member> members(const ehlc_ActuatorState& s) {
-  return {count("actuator_id", s.actuator_id),          count("sequence_number", s.sequence_number),
-          integer("plant_time_ns", s.plant_time_ns),    real("position_m", s.position_m),
-          real("velocity_m_s", s.velocity_m_s),         real("motor_speed_rad_s", s.motor_speed_rad_s),
-          real("load_pressure_pa", s.load_pressure_pa), real("accumulator_pa", s.accumulator_pa),
-          real("temperature_c", s.temperature_c),       count("valid", s.valid),
+  return {count("actuator_id", s.actuator_id),
+          count("sequence_number", s.sequence_number),
+          integer("plant_time_ns", s.plant_time_ns),
+          real("position_m", s.position_m),
+          real("velocity_m_s", s.velocity_m_s),
+          real("motor_speed_rad_s", s.motor_speed_rad_s),
+          real("load_pressure_pa", s.load_pressure_pa),
+          real("accumulator_pa", s.accumulator_pa),
+          real("temperature_c", s.temperature_c),
+          count("valid", s.valid),
           count("drive", s.drive)};
 }
 
