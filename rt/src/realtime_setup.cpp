@@ -1,5 +1,7 @@
 #include "ehlc/rt/realtime_setup.h"
 
+#include "ehlc/rt/process_setup.h"
+
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
@@ -33,11 +35,13 @@ RealtimeReport apply_realtime_to_this_thread(const ThreadRealtimeConfig& c, cons
   }
   const std::string who = std::string(name) + ": ";
   if (c.lock_memory) {
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
-      r.applied.push_back(who + "mlockall(MCL_CURRENT | MCL_FUTURE)");
-    } else {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
       r.not_applied.push_back(who + "mlockall: " + std::generic_category().message(errno) +
                               " (needs CAP_IPC_LOCK or a memlock limit)");
+    } else if (read_process_memory().vm_lck_kib <= 0) {  // the kernel's count, not the return code
+      r.not_applied.push_back(who + "mlockall returned 0 but VmLck is 0 kB (ASan and TSan make it a no-op)");
+    } else {
+      r.applied.push_back(who + "mlockall(MCL_CURRENT | MCL_FUTURE)");
     }
   }
   if (c.cpu >= 0) {
@@ -46,7 +50,16 @@ RealtimeReport apply_realtime_to_this_thread(const ThreadRealtimeConfig& c, cons
     CPU_SET(static_cast<unsigned>(c.cpu), &set);
     const int err = pthread_setaffinity_np(pthread_self(), sizeof set, &set);
     if (err == 0) {
-      r.applied.push_back(who + "pinned to CPU " + std::to_string(c.cpu));
+      // The kernel's mask, not the return code: CPU c alone.
+      cpu_set_t now;
+      CPU_ZERO(&now);
+      const bool read = sched_getaffinity(0, sizeof now, &now) == 0;
+      if (read && CPU_EQUAL(&now, &set)) {
+        r.applied.push_back(who + "pinned to CPU " + std::to_string(c.cpu) + " (sched_getaffinity)");
+      } else {
+        r.not_applied.push_back(who + "CPU affinity " + std::to_string(c.cpu) + ": the kernel's mask has " +
+                                (read ? std::to_string(CPU_COUNT(&now)) + " CPUs" : "not been read"));
+      }
     } else {
       r.not_applied.push_back(who + "CPU affinity " + std::to_string(c.cpu) + ": " +
                               std::generic_category().message(err));
@@ -57,7 +70,17 @@ RealtimeReport apply_realtime_to_this_thread(const ThreadRealtimeConfig& c, cons
     param.sched_priority = c.priority;
     const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
     if (err == 0) {
-      r.applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority));
+      // The kernel's policy and priority for this thread (0: the caller), not the return code.
+      sched_param now{};
+      const int policy = sched_getscheduler(0);
+      const bool read = sched_getparam(0, &now) == 0;
+      if (policy == SCHED_FIFO && read && now.sched_priority == c.priority) {
+        r.applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority) + " (sched_getscheduler)");
+      } else {
+        r.not_applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority) +
+                                ": the kernel reports policy " + std::to_string(policy) + " priority " +
+                                std::to_string(now.sched_priority));
+      }
     } else {
       r.not_applied.push_back(who + "SCHED_FIFO priority " + std::to_string(c.priority) + ": " +
                               std::generic_category().message(err) +

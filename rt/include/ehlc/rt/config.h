@@ -57,6 +57,9 @@ struct SerialCycle {
 struct ThreadPlacement {
   ThreadRealtimeConfig fast;  ///< the control thread
   ThreadRealtimeConfig slow;  ///< the learner and telemetry
+  /// true: a setting of the fast thread the kernel refused (a NOT applied line) is an error:
+  /// the run throws before tick 0, nothing commanded (`--require-rt`).
+  bool require = false;
 
   /// The 2-core layout: the fast thread alone on CPU 1 at SCHED_FIFO 80 with locked memory,
   /// the learner and I/O on CPU 0 with normal scheduling.

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,13 @@ struct RealtimeReport {
   std::vector<std::string> applied;
   std::vector<std::string> not_applied;  ///< each with the reason
   [[nodiscard]] std::string summary() const;
+};
+
+/// A real-time setting that was required (`--require-rt`, ThreadPlacement::require) and refused:
+/// thrown before anything is commanded; the message names what was refused and why.
+class RealtimeRefused : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 /// Applies `config` to the calling thread; never throws for a refused setting.

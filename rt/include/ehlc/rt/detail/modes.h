@@ -414,7 +414,8 @@ class ThreadedRun {
         batch_end_(c.schedule.batch_ticks - 1) {}
 
   /// Throws std::runtime_error, before the first tick, when a thread cannot be started (the
-  /// threads already started are stopped and joined first).
+  /// threads already started are stopped and joined first), or when ThreadPlacement::require
+  /// is set and the fast thread's real-time setup was refused.
   ResultOf<Law> run() && {
     std::thread slow = start("learner", ThreadRole::kLearner, [this] { learner_loop(); });
     std::thread telemetry = start("telemetry", ThreadRole::kTelemetry, [this] { telemetry_loop(); });
@@ -423,6 +424,7 @@ class ThreadedRun {
     for (std::thread* t : {&fast, &slow, &telemetry}) {
       if (t->joinable()) t->join();
     }
+    if (refused_) throw RealtimeRefused(start_error_);
     if (!start_error_.empty()) throw std::runtime_error(start_error_);
     append(result_.realtime, slow_report_);
     append(result_.realtime, fast_report_);
@@ -577,6 +579,13 @@ class ThreadedRun {
       } catch (const std::exception& e) {
         keep_message(start_error_, e.what());
         if (start_error_.empty()) start_error_ = "the fast thread's real-time setup failed";
+        fast_done_.store(true, std::memory_order_release);  // release: as at the end
+        return;
+      }
+      if (c_.threads.require && !fast_report_.not_applied.empty()) {
+        refused_ = true;  // read by run() after the join
+        start_error_ = "real-time setup required, refused:";
+        for (const std::string& n : fast_report_.not_applied) start_error_ += " " + n + ";";
         fast_done_.store(true, std::memory_order_release);  // release: as at the end
         return;
       }
@@ -825,6 +834,7 @@ class ThreadedRun {
   ObserverFaults observed_;          // the telemetry thread's: records, stats, events
   ObserverFault snapshot_fault_;     // the learner thread's: the snapshots observer
   std::string start_error_;          // a thread that could not start (set before the others run)
+  bool refused_ = false;             // the fast thread's required real-time setup was refused
   bool frozen_ = false;              // the fast thread's: compensation frozen (degraded)
   std::uint64_t due_ = 0;            // the fast thread's: activations due so far (kRealtime)
   std::uint64_t progress_tick_ = 0;  // the fast thread's: the last tick nothing was overdue

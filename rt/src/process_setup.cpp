@@ -1,0 +1,150 @@
+#include "ehlc/rt/process_setup.h"
+
+#include <fcntl.h>
+#include <malloc.h>
+#include <pthread.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <exception>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <system_error>
+#include <utility>
+
+namespace ehlc::rt {
+namespace {
+
+constexpr const char* kWho = "process: ";
+
+std::string errno_text(int err) { return std::generic_category().message(err); }
+
+// The line of /proc/self/status that starts with `key` ("VmLck:"), in KiB.
+std::int64_t status_kib(const std::string& text, const char* key) {
+  const std::size_t at = text.find(std::string("\n") + key);
+  if (at == std::string::npos) return -1;
+  try {
+    return std::stoll(text.substr(at + 1 + std::char_traits<char>::length(key)));
+  } catch (const std::exception&) {
+    return -1;
+  }
+}
+
+void lock_memory(RealtimeReport& r) {
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    r.not_applied.push_back(std::string(kWho) + "mlockall: " + errno_text(errno) +
+                            " (needs CAP_IPC_LOCK or a memlock limit)");
+    return;
+  }
+  // The return code is not the proof: the kernel's count of locked pages is.
+  const ProcessKernelView m = read_process_memory();
+  if (m.vm_lck_kib > 0) {
+    r.applied.push_back(std::string(kWho) + "mlockall(MCL_CURRENT | MCL_FUTURE): VmLck " +
+                        std::to_string(m.vm_lck_kib) + " kB of VmRSS " + std::to_string(m.vm_rss_kib) + " kB");
+  } else {
+    r.not_applied.push_back(std::string(kWho) + "mlockall returned 0 but VmLck is " + std::to_string(m.vm_lck_kib) +
+                            " kB: nothing is locked (ASan and TSan make mlockall a no-op)");
+  }
+}
+
+void set_default_stack(std::size_t bytes, RealtimeReport& r, std::size_t& read_back) {
+  pthread_attr_t attr;
+  int err = pthread_attr_init(&attr);
+  if (err == 0) err = pthread_attr_setstacksize(&attr, bytes);
+  if (err == 0) err = pthread_setattr_default_np(&attr);
+  (void)pthread_attr_destroy(&attr);
+  if (err == 0 && pthread_getattr_default_np(&attr) == 0) {
+    (void)pthread_attr_getstacksize(&attr, &read_back);
+    (void)pthread_attr_destroy(&attr);
+  }
+  const std::string what = std::string(kWho) + "default thread stack " + std::to_string(bytes / 1024) + " KiB";
+  if (err != 0) {
+    r.not_applied.push_back(what + ": " + errno_text(err));
+  } else if (read_back != bytes) {
+    r.not_applied.push_back(what + ": the default reads back as " + std::to_string(read_back) + " bytes");
+  } else {
+    r.applied.push_back(what + " (pthread_getattr_default_np)");
+  }
+}
+
+void tune_malloc(int arenas, RealtimeReport& r) {
+  // mallopt returns 1 on success. Never give memory back (a later fault would page it in
+  // again), never mmap a block (munmap on free), and a bounded number of arenas: glibc's
+  // per-thread 64 MiB arenas are what mlockall would lock.
+  const bool trim = mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
+  const bool mmap = mallopt(M_MMAP_MAX, 0) == 1;
+  const bool arena = mallopt(M_ARENA_MAX, arenas) == 1;
+  if (trim && mmap && arena) {
+    r.applied.push_back(std::string(kWho) + "mallopt: no trimming, no mmap'd blocks, at most " +
+                        std::to_string(arenas) + " arenas");
+  } else {
+    r.not_applied.push_back(std::string(kWho) + "mallopt refused:" + (trim ? "" : " M_TRIM_THRESHOLD") +
+                            (mmap ? "" : " M_MMAP_MAX") + (arena ? "" : " M_ARENA_MAX"));
+  }
+}
+
+DmaLatencyHold hold_dma_latency(RealtimeReport& r, std::int64_t& read_back) {
+  const std::string what = std::string(kWho) + "/dev/cpu_dma_latency 0 us";
+  // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): open(2) is variadic
+  const int fd = open("/dev/cpu_dma_latency", O_RDWR | O_CLOEXEC);
+  if (fd < 0) {
+    r.not_applied.push_back(what + ": " + errno_text(errno));
+    return {};
+  }
+  DmaLatencyHold hold(fd);
+  const std::int32_t zero = 0;
+  if (write(fd, &zero, sizeof zero) != static_cast<ssize_t>(sizeof zero)) {
+    r.not_applied.push_back(what + ": write: " + errno_text(errno));
+    return {};
+  }
+  std::int32_t value = -1;
+  if (pread(fd, &value, sizeof value, 0) == static_cast<ssize_t>(sizeof value)) read_back = value;
+  if (read_back == 0) {
+    r.applied.push_back(what + " (held open, reads back 0)");
+  } else {
+    r.not_applied.push_back(what + ": reads back " + std::to_string(read_back));
+  }
+  return hold;
+}
+
+}  // namespace
+
+DmaLatencyHold::DmaLatencyHold(DmaLatencyHold&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
+
+DmaLatencyHold& DmaLatencyHold::operator=(DmaLatencyHold&& other) noexcept {
+  if (this != &other) {
+    if (fd_ >= 0) (void)close(fd_);
+    fd_ = std::exchange(other.fd_, -1);
+  }
+  return *this;
+}
+
+DmaLatencyHold::~DmaLatencyHold() {
+  if (fd_ >= 0) (void)close(fd_);  // the kernel drops the request with the last close
+}
+
+ProcessKernelView read_process_memory() {
+  ProcessKernelView v;
+  std::ifstream in("/proc/self/status");
+  const std::string text = "\n" + std::string(std::istreambuf_iterator<char>(in), {});
+  v.vm_lck_kib = status_kib(text, "VmLck:");
+  v.vm_rss_kib = status_kib(text, "VmRSS:");
+  return v;
+}
+
+ProcessRealtimeResult apply_realtime_to_process(const ProcessRealtimeConfig& c) {
+  ProcessRealtimeResult out;
+  // malloc first: the arenas and the heap's behaviour before mlockall locks what exists.
+  if (c.tune_malloc) tune_malloc(c.malloc_arenas, out.report);
+  if (c.default_stack_bytes > 0) set_default_stack(c.default_stack_bytes, out.report, out.kernel.default_stack_bytes);
+  if (c.lock_memory) lock_memory(out.report);
+  if (c.hold_dma_latency) out.dma_latency = hold_dma_latency(out.report, out.kernel.dma_latency_us);
+  const ProcessKernelView m = read_process_memory();
+  out.kernel.vm_lck_kib = m.vm_lck_kib;
+  out.kernel.vm_rss_kib = m.vm_rss_kib;
+  return out;
+}
+
+}  // namespace ehlc::rt
