@@ -44,7 +44,8 @@ endif()
 add_executable(ehlc src/cli/main.cpp src/cli/run_command.cpp src/cli/results_command.cpp src/cli/model_command.cpp
                     src/cli/plant_command.cpp src/cli/control_command.cpp src/cli/topics_command.cpp
                     src/cli/echo_command.cpp src/cli/plant_node_command.cpp src/cli/record_command.cpp
-                    src/cli/plot_command.cpp src/cli/axis_command.cpp src/cli/doctor_command.cpp)
+                    src/cli/plot_command.cpp src/cli/axis_command.cpp src/cli/doctor_command.cpp
+                    src/cli/realtime_options.cpp)
 target_include_directories(ehlc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Plot scripts are run from the source tree (EHLC_PLOT_DIR in the environment overrides).
 target_compile_definitions(ehlc PRIVATE EHLC_PLOT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")

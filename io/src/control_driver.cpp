@@ -80,7 +80,10 @@ rt::StopReport run_control_driver(const PlantConfig& plant_config, const Control
                                   std::ostream& out) {
   rt::RuntimeConfig c = options.runtime;
   c.safety = safety_for(plant_config.params);
-  if (options.realtime_setup) c.threads = rt::ThreadPlacement::two_core();
+  if (options.realtime_setup) {
+    c.threads = rt::ThreadPlacement::two_core();
+    c.threads.require = options.require_realtime;
+  }
   const control::CompensationLaw law(options.law);
   const fuzzy::RuleBase initial = initial_model(options.model_path);
   law.check(initial);

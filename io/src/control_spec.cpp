@@ -164,7 +164,10 @@ rt::RuntimeConfig runtime_config(const ControlSpec& s, const ExperimentOptions& 
   rt::RuntimeConfig c;
   c.loop.mode = s.runtime;
   if ((o.realtime_pacing || o.realtime_setup) && c.loop.mode == rt::Mode::kLockstep) c.loop.mode = rt::Mode::kRealtime;
-  if (o.realtime_setup) c.threads = rt::ThreadPlacement::two_core();
+  if (o.realtime_setup) {
+    c.threads = rt::ThreadPlacement::two_core();
+    c.threads.require = o.require_realtime;
+  }
   c.loop.period_ns = static_cast<std::int64_t>(std::llround(s.period_us * 1e3));
   const double ticks_per_s = 1e6 / s.period_us;
   c.loop.ticks = static_cast<std::uint64_t>(std::llround(s.seconds * ticks_per_s));

@@ -20,11 +20,18 @@ namespace ehlc::io::dds {
 // ---- the participant and the signals
 
 Participant make_node_participant(dds_domainid_t domain) {
-  // Cyclone's threads get the default stack size: 1 MiB is ample for them and keeps
-  // mlockall's locked memory small (glibc's default follows RLIMIT_STACK, often 8 MiB).
+  // Cyclone's threads get the default stack size: at most 1 MiB, ample for them, keeps
+  // mlockall's locked memory small (glibc's default follows RLIMIT_STACK, often 8 MiB). A
+  // smaller default set by the process's real-time setup (rt/process_setup.h) stays.
+  constexpr std::size_t kMaxStack = std::size_t{1} << 20;
   pthread_attr_t attr;
-  if (pthread_attr_init(&attr) == 0) {
-    (void)pthread_attr_setstacksize(&attr, std::size_t{1} << 20);
+  std::size_t current = 0;
+  if (pthread_getattr_default_np(&attr) == 0) {
+    (void)pthread_attr_getstacksize(&attr, &current);
+    (void)pthread_attr_destroy(&attr);
+  }
+  if ((current == 0 || current > kMaxStack) && pthread_attr_init(&attr) == 0) {
+    (void)pthread_attr_setstacksize(&attr, kMaxStack);
     (void)pthread_setattr_default_np(&attr);
     (void)pthread_attr_destroy(&attr);
   }

@@ -9,6 +9,7 @@
 #include "ehlc/io/control_driver.h"
 #include "ehlc/io/dds_controller.h"
 #include "ehlc/io/names.h"
+#include "realtime_options.h"
 
 namespace ehlc::cli {
 namespace {
@@ -51,13 +52,20 @@ void add_law_options(CLI::App& cmd, ControlArgs& a) {
 void add_io_options(CLI::App& cmd, ControlArgs& a) {
   cmd.add_option("--params", a.params, "Plant parameter file")->check(CLI::ExistingFile);
   cmd.add_option("--csv", a.driver.csv_path, "Write telemetry, one row per tick");
-  cmd.add_flag("--rt", a.driver.realtime_setup, "Real-time setup: fast thread SCHED_FIFO 80 on CPU 1, mlockall");
+  cmd.add_flag("--rt", a.driver.realtime_setup,
+               "Real-time setup (implies --mode realtime): the process's (mlockall, small thread stacks, "
+               "mallopt, cpu_dma_latency 0) and the fast thread's (SCHED_FIFO 80 on CPU 1), reported first");
+  cmd.add_flag("--require-rt", a.driver.require_realtime,
+               "As --rt, and any refused setting is an error (exit 7) before a command is written");
 }
 
 // The options in ticks of the control period.
 io::ControlDriverOptions driver_options(const ControlArgs& a) {
   io::ControlDriverOptions d = a.driver;
+  d.realtime_setup = d.realtime_setup || d.require_realtime;
   d.runtime.loop.mode = a.mode;
+  // The thread settings apply to the real-time mode's threads: --rt makes a lockstep run real time.
+  if (d.realtime_setup && a.mode == rt::Mode::kLockstep) d.runtime.loop.mode = rt::Mode::kRealtime;
   d.runtime.loop.period_ns = static_cast<std::int64_t>(a.period_us * 1e3);
   d.runtime.loop.ticks = static_cast<std::uint64_t>(std::llround(a.seconds * 1e6 / a.period_us));
   d.runtime.schedule.learn = !a.no_learn;
@@ -68,6 +76,8 @@ io::ControlDriverOptions driver_options(const ControlArgs& a) {
 
 int run(const ControlArgs& a) {
   io::ControlDriverOptions options = driver_options(a);
+  // First: before the signal thread and the run's threads exist, reported before the first tick.
+  const auto process = setup_realtime_process(options.realtime_setup, options.require_realtime, std::cout);
   io::dds::StopFlag stop;
   io::dds::stop_on_signals(stop);  // before any thread starts: SIGINT, SIGTERM stop the axis in order
   options.stop = &stop;

@@ -23,7 +23,9 @@
 // SIGTERM, --max-seconds), the axis brought to its safe stop; 4 a run tripped (the axis faulted:
 // docs/runtime.md lists the trips); 5 `ehlc axis`: the controller refused the request (its answer
 // says why); 6 `ehlc doctor`: an item failed (the machine cannot run the node in real time as it
-// is); CLI11's own (105 and up) for a command line it refuses.
+// is); 7 `ehlc control` or `ehlc run` with --require-rt: a real-time setting was refused
+// (the message names it), nothing commanded; CLI11's own (105 and up) for a command line it
+// refuses.
 #include <CLI/CLI.hpp>
 
 #include <array>
@@ -32,6 +34,8 @@
 #include <iostream>
 
 #include "commands.h"
+#include "ehlc/rt/realtime_setup.h"
+#include "realtime_options.h"
 
 namespace ehlc::cli {
 namespace {
@@ -65,6 +69,9 @@ std::filesystem::path plot_dir() {
 int main(int argc, char** argv) {
   try {
     return ehlc::cli::run(argc, argv);
+  } catch (const ehlc::rt::RealtimeRefused& e) {
+    std::cerr << "ehlc: error: " << e.what() << "\n";
+    return ehlc::cli::kExitRealtimeRefused;
   } catch (const std::exception& e) {
     std::cerr << "ehlc: error: " << e.what() << "\n";
   }

@@ -10,6 +10,7 @@
 #include "ehlc/io/names.h"
 #include "ehlc/io/scenario.h"
 #include "embedded_scenarios.h"
+#include "realtime_options.h"
 
 namespace ehlc::cli {
 namespace {
@@ -37,7 +38,10 @@ void add_options(CLI::App& cmd, RunArgs& a) {
       ->check(CLI::Range(1e-3, 1.0));
   cmd.add_flag("--realtime", a.experiment.realtime_pacing, "Pace the runs in real time (default: lockstep, faster)");
   cmd.add_flag("--rt", a.experiment.realtime_setup,
-               "Real-time pacing with the real-time setup: fast thread SCHED_FIFO 80 on CPU 1, mlockall");
+               "Real-time pacing with the real-time setup: the process's (mlockall, small thread stacks, mallopt, "
+               "cpu_dma_latency 0) and the fast thread's (SCHED_FIFO 80 on CPU 1), reported first");
+  cmd.add_flag("--require-rt", a.experiment.require_realtime,
+               "As --rt, and any refused setting is an error (exit 7) before a command is written");
   cmd.add_flag("--no-plots", a.no_plots, "Write the data and metrics, no figures");
   cmd.add_option("--run", a.experiment.only_runs, "Only these runs ([[variant]] names); default: all");
 }
@@ -77,6 +81,9 @@ int finish(const io::dds::StopFlag& stop, const std::vector<rt::StopReport>& sto
 
 int run(const RunArgs& a) {
   io::ExperimentOptions options = a.experiment;
+  options.realtime_setup = options.realtime_setup || options.require_realtime;
+  // First: before the signal thread, the participant's and the runs' threads exist.
+  const auto process = setup_realtime_process(options.realtime_setup, options.require_realtime, std::cout);
   options.plots = !a.no_plots;
   options.plot_dir = plot_dir();
   const io::ScenarioDocument doc = io::load_scenario(a.scenario);

@@ -23,6 +23,7 @@ struct ControlDriverOptions {
   std::string model_path;           ///< initial compensator (.ehlc); empty: an empty 15^3 grid
   std::string csv_path;             ///< telemetry, one row per tick; empty: none
   bool realtime_setup = false;      ///< SCHED_FIFO + affinity + mlockall for the fast thread
+  bool require_realtime = false;    ///< with realtime_setup: a refused setting throws rt::RealtimeRefused
   /// Where a stop request (a signal) comes from: the run stops in order. Not owned; may be null.
   dds::StopFlag* stop = nullptr;
 };
