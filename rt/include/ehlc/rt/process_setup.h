@@ -16,8 +16,9 @@ struct ProcessRealtimeConfig {
   bool lock_memory = true;  ///< mlockall(MCL_CURRENT | MCL_FUTURE)
   /// pthread_setattr_default_np: the stack of every thread created afterwards without its own
   /// size (glibc's default follows RLIMIT_STACK, often 8 MiB, all of it locked by mlockall).
-  /// Our threads prefault theirs (ThreadRealtimeConfig::prefault_stack_bytes). 0: unchanged.
-  std::size_t default_stack_bytes = std::size_t{256} * 1024;
+  /// Our threads prefault 256 KiB of theirs (ThreadRealtimeConfig::prefault_stack_bytes), so
+  /// the stack is twice that: a 256 KiB stack overflows in the prefault itself. 0: unchanged.
+  std::size_t default_stack_bytes = std::size_t{512} * 1024;
   bool tune_malloc = true;  ///< M_TRIM_THRESHOLD large, M_MMAP_MAX 0, M_ARENA_MAX `malloc_arenas`
   int malloc_arenas = 2;
   bool hold_dma_latency = true;  ///< /dev/cpu_dma_latency at 0 us while the result lives
@@ -41,8 +42,8 @@ class DmaLatencyHold {
 
 /// What the kernel says after the setup.
 struct ProcessKernelView {
-  std::int64_t vm_lck_kib = -1;  ///< VmLck in /proc/self/status; -1: not read
-  std::int64_t vm_rss_kib = -1;  ///< VmRSS
+  std::int64_t vm_lck_kib = -1;         ///< VmLck in /proc/self/status; -1: not read
+  std::int64_t vm_rss_kib = -1;         ///< VmRSS
   std::size_t default_stack_bytes = 0;  ///< pthread_getattr_default_np
   std::int64_t dma_latency_us = -1;     ///< read back from /dev/cpu_dma_latency; -1: not held
 };
