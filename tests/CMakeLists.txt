@@ -42,7 +42,7 @@ ehlc_test(control GUARD SOURCES control/reference_test.cpp control/compensation_
 ehlc_test(training SOURCES training/training_test.cpp LIBS ehlc::training)
 ehlc_test(rt GUARD
   SOURCES rt/activation_test.cpp rt/runtime_test.cpp rt/custom_law_test.cpp rt/serial_cycle_test.cpp
-          rt/snapshot_stress_test.cpp rt/safety_test.cpp
+          rt/snapshot_stress_test.cpp rt/safety_test.cpp rt/process_setup_test.cpp
   LIBS ehlc::rt ehlc::io)
 # DDS on loopback, each test binary on a domain id of its own (this table) with the shipped
 # loopback configuration. Debian's libddsc is not built with sanitizers, so the TSan preset
@@ -138,6 +138,11 @@ set_tests_properties(cli.Doctor PROPERTIES TIMEOUT 60)
 if(EHLC_SANITIZE STREQUAL "")
   add_test(NAME cli.Signals COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/signal_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.Signals PROPERTIES TIMEOUT 60)
+  # `--rt` and `--require-rt` (tests/cli/realtime_test.sh): as root the report before the run;
+  # unprivileged (setpriv) exit 7, the refusal named, nothing commanded. Release only: under
+  # ASan and TSan mlockall locks nothing.
+  add_test(NAME cli.Realtime COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/realtime_test.sh $<TARGET_FILE:ehlc>)
+  set_tests_properties(cli.Realtime PROPERTIES TIMEOUT 60)
 endif()
 
 add_subdirectory(fuzz)

@@ -1008,6 +1008,31 @@ TEST(AxisSafety, AThreadThatCannotStartFailsTheRunBeforeAnyCommand) {
   }
 }
 
+// A required real-time setting the kernel refuses (ThreadPlacement::require, `--require-rt`):
+// here a CPU that does not exist, refused with or without privileges. The run throws before
+// tick 0 and names it; without `require` the same refusal is only reported.
+TEST(AxisSafety, ARefusedRequiredRealtimeSettingFailsTheRunBeforeAnyCommand) {
+  for (const bool require : {true, false}) {
+    SCOPED_TRACE(require ? "required" : "not required");
+    Rig rig;
+    const FaultyLaw law;
+    RuntimeConfig c = config(Mode::kRealtime, 200);
+    c.threads.fast = {.enabled = true, .fifo = false, .priority = 0, .cpu = 1000, .lock_memory = false};
+    c.threads.require = require;
+    try {
+      const Outcome o = run_on(rig, law, c);
+      EXPECT_FALSE(require) << "the run did not throw";
+      EXPECT_GT(rig.plant.write_count(), 0U);
+      EXPECT_NE(o.result.realtime.summary().find("NOT applied: fast thread: CPU affinity 1000"), std::string::npos)
+          << o.result.realtime.summary();
+    } catch (const RealtimeRefused& e) {
+      EXPECT_TRUE(require) << e.what();
+      EXPECT_NE(std::string(e.what()).find("CPU affinity 1000"), std::string::npos) << e.what();
+      EXPECT_EQ(rig.plant.write_count(), 0U);
+    }
+  }
+}
+
 // ---------------------------------------------------------------- 13. an observer that throws
 
 TEST(AxisSafety, AnObserverThatThrowsIsDroppedAndTheRunGoesOn) {

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# The real-time setup of `ehlc control --rt` (docs/runtime.md): as root, the report, with its
+# "applied" lines, comes before the run's results; unprivileged (setpriv drops CAP_SYS_NICE and
+# CAP_IPC_LOCK, no memlock limit), --require-rt refuses with exit 7, names what was refused and
+# commands nothing. Usage: realtime_test.sh EHLC_BINARY
+set -u
+ehlc=$1
+work=$(mktemp -d)
+chmod 755 "$work"  # the unprivileged run's working directory
+trap 'rm -rf "$work"' EXIT
+failures=0
+fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
+show() { echo "--- $1"; cat "$1"; }
+command -v setpriv >/dev/null || { echo "setpriv (util-linux) not found"; exit 1; }
+
+if [ "$(id -u)" -eq 0 ]; then
+  (cd "$work" && "$ehlc" control --rt --seconds 1) >"$work/root.log" 2>&1
+  rc=$?
+  [ "$rc" -eq 0 ] || fail "ehlc control --rt as root exited $rc"
+  first_applied=$(grep -n '^rt          applied: process: ' "$work/root.log" | head -1 | cut -d: -f1)
+  results=$(grep -n '^commands    hash ' "$work/root.log" | head -1 | cut -d: -f1)
+  banner=$(grep -n '^ehlc control: ' "$work/root.log" | head -1 | cut -d: -f1)
+  if [ -z "$first_applied" ] || [ -z "$results" ] || [ -z "$banner" ] || [ "$first_applied" -ge "$banner" ] ||
+     [ "$banner" -ge "$results" ]; then
+    fail "as root the process's report (applied lines) does not come before the run"
+  fi
+  grep -q '^rt          applied: process: mlockall' "$work/root.log" || fail "as root mlockall is not applied"
+  grep -q '^rt          applied: fast thread: SCHED_FIFO priority 80' "$work/root.log" ||
+    fail "as root the fast thread's SCHED_FIFO is not applied"
+  show "$work/root.log"
+else
+  echo "not root: the privileged half is skipped"
+fi
+
+# Unprivileged: nobody, no capabilities, SYS_NICE and IPC_LOCK out of the bounding set, and no
+# memlock allowance (an unprivileged mlockall within RLIMIT_MEMLOCK would succeed).
+(
+  cd "$work" || exit 99
+  ulimit -l 0
+  setpriv --reuid=65534 --regid=65534 --clear-groups --inh-caps=-all --bounding-set=-sys_nice,-ipc_lock \
+    "$ehlc" control --rt --require-rt --seconds 1
+) >"$work/user.log" 2>&1
+rc=$?
+[ "$rc" -eq 7 ] || fail "ehlc control --require-rt unprivileged exited $rc, not 7"
+grep -q '^ehlc: error: real-time setup required (--require-rt), refused:.*mlockall' "$work/user.log" ||
+  fail "the refusal does not name mlockall"
+grep -q '^rt          NOT applied: process: mlockall' "$work/user.log" || fail "no report before the refusal"
+if grep -qE '^(ehlc control: |commands    hash|stop        )' "$work/user.log"; then
+  fail "the refused run started or commanded"
+fi
+show "$work/user.log"
+
+[ "$failures" -eq 0 ] && echo "PASS" || echo "$failures failure(s)"
+[ "$failures" -eq 0 ]
