@@ -69,12 +69,12 @@ struct ExperimentOptions {
   bool plots = true;
   /// Multiplies every duration of the scenario (a quick version: 0.1); 1 = as written.
   double time_scale = 1.0;
-  bool realtime_pacing = false;  ///< lockstep runs become real-time runs (periodic wake-ups)
-  bool realtime_setup = false;   ///< fast thread SCHED_FIFO 80 on CPU 1, mlockall (implies real-time pacing)
+  bool realtime_pacing = false;   ///< lockstep runs become real-time runs (periodic wake-ups)
+  bool realtime_setup = false;    ///< fast thread SCHED_FIFO 80 on CPU 1, mlockall (implies real-time pacing)
   bool require_realtime = false;  ///< with realtime_setup: a refused setting throws rt::RealtimeRefused
-  bool progress = true;          ///< a progress bar on a terminal
-  bool check_only = false;       ///< read and check the whole file, run nothing, write nothing
-  std::string scenario_text;     ///< the file's text, for the run descriptions of a DDS run
+  bool progress = true;           ///< a progress bar on a terminal
+  bool check_only = false;        ///< read and check the whole file, run nothing, write nothing
+  std::string scenario_text;      ///< the file's text, for the run descriptions of a DDS run
   /// Control runs against a plant over DDS (`ehlc run --dds`) rather than the in-process
   /// simulator; not owned.
   dds::Controller* dds = nullptr;
