@@ -73,9 +73,11 @@ void tune_malloc(int arenas, RealtimeReport& r) {
   // mallopt returns 1 on success. Never give memory back (a later fault would page it in
   // again), never mmap a block (munmap on free), and a bounded number of arenas: glibc's
   // per-thread 64 MiB arenas are what mlockall would lock.
+  // NOLINTBEGIN(concurrency-mt-unsafe): called before any other thread exists (main's first step)
   const bool trim = mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
   const bool mmap = mallopt(M_MMAP_MAX, 0) == 1;
   const bool arena = mallopt(M_ARENA_MAX, arenas) == 1;
+  // NOLINTEND(concurrency-mt-unsafe)
   if (trim && mmap && arena) {
     r.applied.push_back(std::string(kWho) + "mallopt: no trimming, no mmap'd blocks, at most " +
                         std::to_string(arenas) + " arenas");
