@@ -576,16 +576,15 @@ class ThreadedRun {
       // the setup allocates (its report); nothing has been commanded yet if it fails
       try {
         fast_report_ = apply_realtime_to_this_thread(c_.threads.fast, "fast thread");
+        if (c_.threads.require && !fast_report_.not_applied.empty()) {
+          std::string what = "real-time setup required, refused:";
+          for (const std::string& n : fast_report_.not_applied) what += " " + n + ";";
+          refused_ = true;  // read by run() after the join
+          throw std::runtime_error(what);
+        }
       } catch (const std::exception& e) {
         keep_message(start_error_, e.what());
         if (start_error_.empty()) start_error_ = "the fast thread's real-time setup failed";
-        fast_done_.store(true, std::memory_order_release);  // release: as at the end
-        return;
-      }
-      if (c_.threads.require && !fast_report_.not_applied.empty()) {
-        refused_ = true;  // read by run() after the join
-        start_error_ = "real-time setup required, refused:";
-        for (const std::string& n : fast_report_.not_applied) start_error_ += " " + n + ";";
         fast_done_.store(true, std::memory_order_release);  // release: as at the end
         return;
       }
