@@ -5,5 +5,5 @@
 # experiments, files or DDS.
 find_package(Threads REQUIRED)
 ehlc_library(rt
-  SOURCES clock.cpp config.cpp loop_stats.cpp process_setup.cpp realtime_setup.cpp safety.cpp
+  SOURCES clock.cpp config.cpp doorbell.cpp loop_stats.cpp process_setup.cpp realtime_setup.cpp safety.cpp
   PUBLIC ehlc::control Threads::Threads)

@@ -670,6 +670,35 @@ TEST(RealTime, TheRealTimeFastLoopMakesNoHeapCallAndTakesNoLock) {
   EXPECT_EQ(counting.lock_calls_, 0U);
 }
 
+// The slow threads do not poll: in real time the learner and the telemetry thread sleep on their
+// doorbells, which the fast thread rings once per batch (rt/doorbell.h). Polling, as they did
+// (every 500 us and 200 us), they woke about 4 000 and 10 000 times in these 2 s; now once a
+// batch, and every snapshot is still applied and every record still observed.
+TEST(RealTime, TheSlowThreadsWakeOncePerBatchRatherThanPoll) {
+  Rig rig;
+  RuntimeConfig c = config(Mode::kRealtime, 2000);
+  c.safety.overruns_trip = 1'000'000;  // a loaded VM overruns now and then: not what is tested
+  std::uint64_t observed = 0;
+  const Result r = run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c,
+                       [&observed](const Record& rec) { observed += rec.tick < 2000 ? 1 : 0; });
+  const std::uint64_t batches = c.loop.ticks / c.schedule.batch_ticks;
+  std::printf("  %llu batches: the learner woke %llu times, the telemetry thread %llu; %llu snapshots applied\n",
+              static_cast<unsigned long long>(batches), static_cast<unsigned long long>(r.learner_wakeups),
+              static_cast<unsigned long long>(r.telemetry_wakeups),
+              static_cast<unsigned long long>(r.stats.snapshots_applied));
+  EXPECT_GE(r.learner_wakeups, batches / 2) << "the learner never slept on its doorbell";
+  // One per batch, one for the wait before tick 0, the end's, and the safe stop's ticks after
+  // the run (one more batch at most); the telemetry thread's also one per tick with an axis
+  // event (ticks skipped after an overrun, on a loaded machine).
+  EXPECT_LE(r.learner_wakeups, batches + 4);
+  EXPECT_LE(r.telemetry_wakeups, batches + 4 + r.events.size());
+  EXPECT_EQ(r.publish_timeouts, 0U);
+  EXPECT_EQ(r.snapshots_published, ActivationSchedule(c.schedule, c.loop.ticks).activations())
+      << "the learner missed a batch";
+  EXPECT_EQ(observed + r.telemetry_ring_overflows + r.stats.skipped_ticks, r.stats.ticks)
+      << "a record the telemetry thread never saw";
+}
+
 // The fast thread as the kernel counts it (getrusage, RUSAGE_THREAD) over 10^5 ticks at 10 kHz
 // after 1 000 of warm-up, the learner and telemetry running: no page fault (its memory is all
 // touched before; a fault is a stall of microseconds to milliseconds), and no voluntary context

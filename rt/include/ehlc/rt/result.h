@@ -24,6 +24,10 @@ struct RunResult {
   std::uint64_t publish_timeouts = 0;
   std::uint64_t learner_ring_overflows = 0;
   std::uint64_t telemetry_ring_overflows = 0;
+  /// Real time: how often the learner and the telemetry thread woke to find their ring empty
+  /// (a doorbell's ring once per batch, or its timeout); lockstep: 0, as they poll.
+  std::uint64_t learner_wakeups = 0;
+  std::uint64_t telemetry_wakeups = 0;
   /// The axis stopped before the run's last tick (stop.cause says why; stats.ticks when).
   bool ended_early = false;
   Model final_model;  ///< the learner's model at the end

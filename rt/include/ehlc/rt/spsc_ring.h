@@ -65,6 +65,8 @@ class SpscRing {
 
   /// Elements dropped because the ring was full (producer's count; relaxed read elsewhere).
   [[nodiscard]] std::uint64_t overflows() const noexcept { return overflows_.load(std::memory_order_relaxed); }
+  /// The producer's count of the values it pushed (not those refused); the producer's only.
+  [[nodiscard]] std::uint64_t pushed_by_producer() const noexcept { return head_.load(std::memory_order_relaxed); }
 
   static constexpr std::size_t capacity() noexcept { return Capacity; }
 

@@ -23,6 +23,7 @@
 #include "ehlc/rt/config.h"
 #include "ehlc/rt/detail/fast_tick.h"
 #include "ehlc/rt/detail/supervisor.h"
+#include "ehlc/rt/doorbell.h"
 #include "ehlc/rt/result.h"
 #include "ehlc/rt/snapshot_buffer.h"
 #include "ehlc/rt/spsc_ring.h"
@@ -431,6 +432,8 @@ class ThreadedRun {
     result_.command_hash = hash_.value();
     result_.learner_ring_overflows = learner_ring_->overflows();
     result_.telemetry_ring_overflows = telemetry_ring_->overflows();
+    result_.learner_wakeups = learner_bell_.wakeups();
+    result_.telemetry_wakeups = telemetry_bell_.wakeups();
     result_.learner_error = learning_.error;
     observed_.snapshots = snapshot_fault_;  // the learner's, joined
     result_.telemetry_error = observed_.error();
@@ -453,8 +456,7 @@ class ThreadedRun {
     } catch (const std::system_error& e) {
       start_error_ = std::string("could not start the ") + name + " thread: " + e.what();
     }
-    // release: pairs with the acquire loads of the threads already started, which then end.
-    fast_done_.store(true, std::memory_order_release);
+    end_fast_from_rt();  // the threads already started then end
     return {};
   }
 
@@ -480,12 +482,13 @@ class ThreadedRun {
       const std::optional<Record> r = learner_ring_->try_pop();
       if (!r) {
         if (done) break;
-        // Lockstep runs as fast as it can; in real time the learner sleeps rather than spin,
-        // leaving its core (and, on a VM, the host) quiet for the fast thread.
+        // Lockstep runs as fast as it can; in real time the learner sleeps until the fast
+        // thread rings at the end of a batch (the timeout only a safety net), leaving its core
+        // (and, on a VM, the host) quiet for the fast thread and the DDS I/O thread.
         if (lockstep_) {
           std::this_thread::yield();
         } else {
-          std::this_thread::sleep_for(std::chrono::microseconds(500));
+          (void)learner_bell_.wait(bell_timeout_ns_);
         }
         continue;
       }
@@ -566,7 +569,14 @@ class ThreadedRun {
         continue;
       }
       if (done) break;
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
+      // Real time: until the fast thread rings, at the end of a batch (a trip's events reach
+      // the observers within a batch; the stop itself is the fast thread's). Lockstep, whose
+      // fast thread waits when a ring is full: a short poll, as it runs as fast as it can.
+      if (lockstep_) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      } else {
+        (void)telemetry_bell_.wait(bell_timeout_ns_);
+      }
     }
     (void)drain_events(*events_, result_, observers_, observed_.events);
   }
@@ -585,7 +595,7 @@ class ThreadedRun {
       } catch (const std::exception& e) {
         keep_message(start_error_, e.what());
         if (start_error_.empty()) start_error_ = "the fast thread's real-time setup failed";
-        fast_done_.store(true, std::memory_order_release);  // release: as at the end
+        end_fast_from_rt();
         return;
       }
     }
@@ -685,9 +695,7 @@ class ThreadedRun {
     if (!result_.ended_early && !frozen_ && due > stats.snapshots_applied) {
       stats.late_snapshots += due - stats.snapshots_applied;
     }
-    // release: pairs with the acquire loads in the learner and telemetry threads, so they see
-    // every record pushed before it.
-    fast_done_.store(true, std::memory_order_release);
+    end_fast_from_rt();
   }
 
   // [rt-begin] the fast loop's snapshot and record exchange
@@ -797,6 +805,28 @@ class ThreadedRun {
     }
     (void)learner_ring_->try_push(record);
     if (sink_) (void)telemetry_ring_->try_push(record);
+    // Once per batch, at the first tick run at or after its last (one may have been skipped);
+    // the telemetry thread also at a tick that emitted an axis event, so that a burst of them
+    // (a stop, ticks skipped) never fills the event ring while it sleeps.
+    const std::uint64_t events = events_->pushed_by_producer();
+    if (record.tick >= next_bell_tick_) {
+      learner_bell_.ring_from_rt();
+      telemetry_bell_.ring_from_rt();
+      const std::uint64_t batch = c_.schedule.batch_ticks;
+      next_bell_tick_ = (record.tick / batch + 1) * batch + batch - 1;
+    } else if (events != events_rung_) {
+      telemetry_bell_.ring_from_rt();
+    }
+    events_rung_ = events;
+  }
+
+  /// The fast loop has ended (or never began): the slow threads end once they have drained.
+  void end_fast_from_rt() noexcept {
+    // release: pairs with the acquire loads in the learner and telemetry threads, so they see
+    // every record pushed before it.
+    fast_done_.store(true, std::memory_order_release);
+    learner_bell_.ring_from_rt();
+    telemetry_bell_.ring_from_rt();
   }
   // [rt-end]
 
@@ -825,6 +855,13 @@ class ThreadedRun {
   std::unique_ptr<EventRing> events_;
   std::unique_ptr<Interval> interval_;
   std::unique_ptr<LoopStats> tail_stats_ = std::make_unique<LoopStats>();  // the stop's ticks after the run's last
+  // Real time: the slow threads sleep on these; the fast thread rings both once per batch.
+  Doorbell learner_bell_;
+  Doorbell telemetry_bell_;
+  std::uint64_t next_bell_tick_ = c_.schedule.batch_ticks - 1;  // the fast thread's
+  std::uint64_t events_rung_ = 0;                               // events pushed at the last ring: the fast thread's
+  // A safety net only: two batches' time (a skipped tick rings at the next one run).
+  const std::int64_t bell_timeout_ns_ = 2 * static_cast<std::int64_t>(c_.schedule.batch_ticks) * c_.loop.period_ns;
   // release by the fast thread at its end, acquire by the others
   alignas(kFalseSharingRange) std::atomic<bool> fast_done_{false};
   // release by the learner once its error is kept
