@@ -46,7 +46,10 @@ grep -A12 "^event" "$work/control.log" | head -12
 # `ehlc run --realtime`, SIGTERM: the same stop, in metrics.json, and the runs after it not run.
 "$ehlc" run "$src/scenarios/dds/first-run.toml" --realtime --out "$work/run" --no-plots >"$work/run.log" 2>&1 &
 pid=$!
-sleep 4  # its training (about 1 s) and 2-3 s of its 30 s real-time run
+# Its training (about 1 s quiet, more on a loaded machine) ends with the rules line (ehlc's
+# output is line-buffered, into a file too); then 2 s of its 30 s real-time run.
+for _ in $(seq 300); do grep -q "rules extracted" "$work/run.log" 2>/dev/null && break; sleep 0.1; done
+sleep 2
 kill -TERM "$pid"
 wait "$pid"
 rc=$?

@@ -29,6 +29,7 @@
 #include <CLI/CLI.hpp>
 
 #include <array>
+#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <iostream>
@@ -67,6 +68,9 @@ std::filesystem::path plot_dir() {
 }  // namespace ehlc::cli
 
 int main(int argc, char** argv) {
+  // Line by line into a file, a pipe or the journal too, as on a terminal: a node's log says
+  // what it is doing while it does it (std::cout writes through C's stdout, synchronised).
+  (void)std::setvbuf(stdout, nullptr, _IOLBF, BUFSIZ);
   try {
     return ehlc::cli::run(argc, argv);
   } catch (const ehlc::rt::RealtimeRefused& e) {
