@@ -143,6 +143,11 @@ if(EHLC_SANITIZE STREQUAL "")
   # ASan and TSan mlockall locks nothing.
   add_test(NAME cli.Realtime COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/realtime_test.sh $<TARGET_FILE:ehlc>)
   set_tests_properties(cli.Realtime PROPERTIES TIMEOUT 60)
+  # The threads' report before tick 0 against the kernel's view, unprivileged (the user nobody,
+  # no CAP_SYS_NICE): SCHED_FIFO refused, and the report must say so (as root, in the suite).
+  add_test(NAME RealTime.TheThreadsSetupIsReportedBeforeTickZeroAsTheKernelSeesIt.Unprivileged
+           COMMAND setpriv --reuid=65534 --regid=65534 --clear-groups --inh-caps=-all --bounding-set=-sys_nice,-ipc_lock
+                   $<TARGET_FILE:ehlc_rt_tests> --gtest_filter=RealTime.TheThreadsSetupIsReportedBeforeTickZeroAsTheKernelSeesIt)
 endif()
 
 add_subdirectory(fuzz)

@@ -63,8 +63,6 @@ void report(const rt::RuntimeConfig& c, const CompensationResult& r, const Track
   if (st.wake_latency.count() > 0) out << "wake-up     " << st.wake_latency.summary_us() << "\n";
   out << "compute     " << st.compute.summary_us() << "\n";
   out << "commands    hash " << std::hex << r.command_hash << std::dec << "\n";
-  for (const auto& a : r.realtime.applied) out << "rt          applied: " << a << "\n";
-  for (const auto& n : r.realtime.not_applied) out << "rt          NOT applied: " << n << "\n";
   const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
   for (const rt::AxisEvent& e : r.events) {
     if (e.kind != rt::AxisEvent::Kind::kTicksSkipped) out << "event       " << describe(e, period_s) << "\n";
@@ -75,6 +73,12 @@ void report(const rt::RuntimeConfig& c, const CompensationResult& r, const Track
 }
 
 }  // namespace
+
+void print_realtime_report(const rt::RealtimeReport& report, std::ostream& out) {
+  for (const auto& a : report.applied) out << "rt          applied: " << a << "\n";
+  for (const auto& n : report.not_applied) out << "rt          NOT applied: " << n << "\n";
+  out << std::flush;
+}
 
 rt::StopReport run_control_driver(const PlantConfig& plant_config, const ControlDriverOptions& options,
                                   std::ostream& out) {
@@ -100,6 +104,7 @@ rt::StopReport run_control_driver(const PlantConfig& plant_config, const Control
     tracking.add_from_telemetry(rec);
     if (csv) csv->write_from_telemetry(rec);
   };
+  observers.realtime = [&out](const rt::RealtimeReport& rep) { print_realtime_report(rep, out); };  // before tick 0
   rt::AxisControl axis;
   const dds::AttachedAxis attached(options.stop, axis);
   const CompensationResult r = rt::run(plant, setpoints, law, initial, c, observers, &axis);

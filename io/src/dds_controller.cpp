@@ -368,6 +368,11 @@ struct Controller::Impl {
       events.write(e.kind == rt::AxisEvent::Kind::kTrip ? ehlc_EVENT_TRIP : ehlc_EVENT_STATE, index,
                    describe(e, period_s));
     };
+    // The threads' real-time setup as events, before tick 0 (the run's thread).
+    obs.realtime = [this, index](const rt::RealtimeReport& r) {
+      for (const std::string& a : r.applied) events.write(ehlc_EVENT_REALTIME_SETUP, index, a);
+      for (const std::string& n : r.not_applied) events.write(ehlc_EVENT_REALTIME_SETUP, index, "NOT applied: " + n);
+    };
     previous_null.clear();
     previous_value.clear();
     obs.snapshots = [this, axis](const rt::SnapshotInfo& info, const fuzzy::RuleBase& rb) {
@@ -398,7 +403,7 @@ struct Controller::Impl {
     return changed;
   }
 
-  // After the run: the real-time setup as events, the link's report, the stop event.
+  // After the run: the I/O thread's real-time setup as events, the link's report, the stop event.
   void finish(const RunInfo& d, const CompensationResult& result, const IoPump& pump, const PlantLink& link,
               std::ostream& out) {
     const auto setup = [&](const rt::RealtimeReport& r) {
@@ -406,8 +411,7 @@ struct Controller::Impl {
       for (const std::string& n : r.not_applied)
         events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, "NOT applied: " + n);
     };
-    setup(result.realtime);
-    setup(pump.report());
+    setup(pump.report());  // the runtime's threads: before tick 0 (observers)
     report.pump = pump.stats();
     report.state_overflows = link.state_overflows();
     report.command_overflows = link.command_overflows();

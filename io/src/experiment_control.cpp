@@ -7,6 +7,7 @@
 #include "control_run.h"
 #include "control_spec.h"
 #include "ehlc/io/compensation_runtime.h"
+#include "ehlc/io/control_driver.h"
 #include "ehlc/io/dds_controller.h"
 #include "ehlc/io/metrics.h"
 #include "ehlc/io/simulated_plant.h"
@@ -71,8 +72,12 @@ Recording simulate(const ControlRun& run, const control::CompensationLaw& law, c
     SimulatedPlant sim(actuator, run.period_s());
     rt::AxisControl axis;
     const dds::AttachedAxis attached(plant.stop, axis);
-    return rt::run(sim, setpoints, law, model, c, {rt::RecordSink<control::CompensationSample>(sink), {}, {}, {}},
-                   &axis);
+    rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> observers;
+    observers.records = sink;
+    observers.realtime = [&out](const rt::RealtimeReport& r) {  // before tick 0 (--rt)
+      print_realtime_report(r, out);
+    };
+    return rt::run(sim, setpoints, law, model, c, observers, &axis);
   }();
   bar.finish();
   // Lost: ticks run, not skipped after an overrun, whose record the ring dropped (a run that

@@ -340,6 +340,18 @@ class Node {
     a.command_holding_valve(c.mode == control::CommandMode::kBrake);
   }
 
+  // The command watchdog's hold: the pump at zero, the valve closed, an event. Returns true.
+  bool watchdog_hold(plant::Actuator& a) {
+    u_ = 0.0;
+    a.command_holding_valve(true);
+    ++watchdog_trips_;
+    hold_from_ = {steps_, a.state()[plant::Actuator::kX], a.time_s()};
+    ep_.events.write(ehlc_EVENT_TRIP, run_index_,
+                     "command watchdog: no command for " + std::to_string(o_.watchdog_periods) +
+                         " periods; load-holding valve closed, pump speed 0");
+    return true;
+  }
+
   // Realtime: its own clock; the command switches at the instant it arrives. The command
   // watchdog (armed by the first command) closes the load-holding valve with the pump at zero,
   // and the plant stays so for the rest of the run: no automatic restart when commands return.
@@ -384,16 +396,7 @@ class Node {
       advance_to(next);
       ++steps_;
       next += period;
-      if (!holding && commands_ > 0 && now - last_command > watchdog) {
-        holding = true;
-        u_ = 0.0;
-        a.command_holding_valve(true);
-        ++watchdog_trips_;
-        hold_from_ = {steps_, a.state()[plant::Actuator::kX], a.time_s()};
-        ep_.events.write(ehlc_EVENT_TRIP, run_index_,
-                         "command watchdog: no command for " + std::to_string(o_.watchdog_periods) +
-                             " periods; load-holding valve closed, pump speed 0");
-      }
+      if (!holding && commands_ > 0 && now - last_command > watchdog) holding = watchdog_hold(a);
       publish(a, steps_, holding ? control::kDriveHeld : 0U);  // from the hold on, every state says so
       if (++checks % 64 == 0 && (controller_stopped() || time_up())) break;
     }

@@ -77,7 +77,7 @@ void tune_malloc(int arenas, RealtimeReport& r) {
   const bool trim = mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
   const bool mmap = mallopt(M_MMAP_MAX, 0) == 1;
   const bool arena = mallopt(M_ARENA_MAX, arenas) == 1;
-  // NOLINTEND(concurrency-mt-unsafe)
+  // NOLINTEND(concurrency-mt-unsafe): the three calls above, before any other thread
   if (trim && mmap && arena) {
     r.applied.push_back(std::string(kWho) + "mallopt: no trimming, no mmap'd blocks, at most " +
                         std::to_string(arenas) + " arenas");

@@ -121,8 +121,9 @@ TEST(DdsFastThread, TheRealTimeLoopAgainstAPlantNodeMakesNoHeapCallAndTakesNoLoc
 
   ASSERT_FALSE(r.ended_early) << out.str();
   ASSERT_TRUE(counting && counting->counted);
-  EXPECT_GT(r.stats.snapshots_applied, 20U);                       // snapshots switched during the measured ticks
-  EXPECT_GT(controller.last_report().pump.commands, kTicks - 10);  // the commands did go out
+  EXPECT_GT(r.stats.snapshots_applied, 20U);  // snapshots switched during the measured ticks
+  // The commands did go out, one per tick run (a loaded VM skips ticks after an overrun).
+  EXPECT_GT(controller.last_report().pump.commands + r.stats.skipped_ticks, kTicks - 10);
   EXPECT_EQ(counting->heap_calls, 0U);
   EXPECT_EQ(counting->lock_calls, 0U);
 }

@@ -3,6 +3,8 @@
 // the real-time contract of the fast loop proven by the allocation and lock counter.
 #include "ehlc/rt/runtime.h"
 
+#include <sched.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -627,6 +629,74 @@ TEST(RealtimeSetup, ReportsWhatCouldNotBeApplied) {
   EXPECT_NE(s.find("applied: probe: prefaulted 256 KiB of stack"), std::string::npos) << s;
   ThreadRealtimeConfig off;
   EXPECT_NE(apply_realtime_to_this_thread(off, "idle").summary().find("real-time settings off"), std::string::npos);
+}
+
+// The runtime's report of its threads' real-time setup comes before tick 0 (RunObservers::
+// realtime, on the caller's thread, no command written yet) and says what the kernel says: at
+// tick 0 the fast thread reads its own policy, priority and affinity back (sched_getscheduler,
+// sched_getparam, sched_getaffinity). As root the settings take; unprivileged they are refused,
+// and the report must say so just the same. (The memory lock is the process's: ProcessSetup.)
+class KernelViewPlant final : public PlantIo {
+ public:
+  explicit KernelViewPlant(PlantIo& inner) : inner_(inner) {}
+  bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override {
+    if (tick == 0) {
+      policy = sched_getscheduler(0);
+      sched_param p{};
+      priority = sched_getparam(0, &p) == 0 ? p.sched_priority : -1;
+      cpu_set_t cpus;
+      CPU_ZERO(&cpus);
+      only_cpu1 = sched_getaffinity(0, sizeof cpus, &cpus) == 0 && CPU_COUNT(&cpus) == 1 && CPU_ISSET(1, &cpus);
+    }
+    return inner_.read_from_rt(tick, out);
+  }
+  void write_from_rt(std::uint64_t tick, const control::Command& command) noexcept override {
+    writes.fetch_add(1, std::memory_order_relaxed);
+    inner_.write_from_rt(tick, command);
+  }
+  int policy = -1;
+  int priority = -1;
+  bool only_cpu1 = false;
+  std::atomic<std::uint64_t> writes{0};
+
+ private:
+  PlantIo& inner_;
+};
+
+TEST(RealTime, TheThreadsSetupIsReportedBeforeTickZeroAsTheKernelSeesIt) {
+  if (std::thread::hardware_concurrency() < 2) GTEST_SKIP() << "the 2-core layout needs CPU 1";
+  Rig rig;
+  KernelViewPlant plant(rig.plant);
+  RuntimeConfig c = config(Mode::kRealtime, 300);
+  c.threads = ThreadPlacement::two_core();
+  c.threads.fast.lock_memory = false;  // not this test process's memory: ProcessSetup tests the lock
+  c.safety.overruns_trip = 1'000'000;
+  RunObservers<control::CompensationSample, fuzzy::RuleBase> observers;
+  int reports = 0;
+  std::uint64_t writes_before = 99;
+  RealtimeReport seen;
+  observers.realtime = [&](const RealtimeReport& r) {
+    ++reports;
+    writes_before = plant.writes.load(std::memory_order_relaxed);
+    seen = r;
+  };
+  const Result r = run(plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c, observers);
+  const std::string s = seen.summary();
+  std::printf("  before tick 0 (%llu commands written):\n%s  the kernel at tick 0: policy %d, priority %d, %s\n",
+              static_cast<unsigned long long>(writes_before), s.c_str(), plant.policy, plant.priority,
+              plant.only_cpu1 ? "CPU 1 only" : "not CPU 1 alone");
+  EXPECT_EQ(reports, 1);
+  EXPECT_EQ(writes_before, 0U) << "the report came after a command";
+  EXPECT_GT(plant.writes.load(), 0U);
+  const bool fifo_reported = s.find("applied: fast thread: SCHED_FIFO priority 80") != std::string::npos &&
+                             s.find("NOT applied: fast thread: SCHED_FIFO") == std::string::npos;
+  EXPECT_EQ(fifo_reported, plant.policy == SCHED_FIFO && plant.priority == 80) << s;
+  const bool pinned_reported = s.find("applied: fast thread: pinned to CPU 1") != std::string::npos &&
+                               s.find("NOT applied: fast thread: CPU affinity") == std::string::npos;
+  EXPECT_EQ(pinned_reported, plant.only_cpu1) << s;
+  EXPECT_NE(s.find("learner thread: "), std::string::npos) << s;
+  EXPECT_NE(s.find("telemetry thread: "), std::string::npos) << s;
+  EXPECT_EQ(r.realtime.summary(), s) << "the result's report is the one handed on before tick 0";
 }
 
 // The real fast loop, in real-time mode with snapshots switching: a plant wrapper starts a

@@ -3,17 +3,14 @@
 #include <ostream>
 #include <string>
 
-namespace ehlc::cli {
+#include "ehlc/io/control_driver.h"
 
-void print_realtime_report(const rt::RealtimeReport& report, std::ostream& out) {
-  for (const auto& a : report.applied) out << "rt          applied: " << a << "\n";
-  for (const auto& n : report.not_applied) out << "rt          NOT applied: " << n << "\n";
-}
+namespace ehlc::cli {
 
 std::optional<rt::ProcessRealtimeResult> setup_realtime_process(bool enabled, bool require, std::ostream& out) {
   if (!enabled) return std::nullopt;
   rt::ProcessRealtimeResult r = rt::apply_realtime_to_process(rt::ProcessRealtimeConfig{});
-  print_realtime_report(r.report, out);
+  io::print_realtime_report(r.report, out);
   out << std::flush;  // before the first tick, and before an exit on a refusal
   if (require && !r.report.not_applied.empty()) {
     std::string what = "real-time setup required (--require-rt), refused:";

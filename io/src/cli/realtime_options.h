@@ -18,7 +18,4 @@ inline constexpr int kExitRealtimeRefused = 7;
 /// Keep the result for the command's life: it holds /dev/cpu_dma_latency open.
 std::optional<rt::ProcessRealtimeResult> setup_realtime_process(bool enabled, bool require, std::ostream& out);
 
-/// Prints the lines of `report` as the run's report does ("rt          applied: ...").
-void print_realtime_report(const rt::RealtimeReport& report, std::ostream& out);
-
 }  // namespace ehlc::cli

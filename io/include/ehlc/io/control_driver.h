@@ -9,6 +9,7 @@
 #include "ehlc/control/compensation.h"
 #include "ehlc/io/plant_config.h"
 #include "ehlc/rt/config.h"
+#include "ehlc/rt/realtime_setup.h"
 #include "ehlc/rt/safety.h"
 
 namespace ehlc::io {
@@ -31,5 +32,9 @@ struct ControlDriverOptions {
 /// Runs options.runtime.loop.ticks ticks (the axis's safety from the plant, axis_safety.h),
 /// prints the report to `out` and returns how the axis ended.
 rt::StopReport run_control_driver(const PlantConfig& plant, const ControlDriverOptions& options, std::ostream& out);
+
+/// The lines of a real-time setup's report ("rt          applied: ...", "rt          NOT
+/// applied: ..."), as `ehlc control --rt` and `ehlc run --rt` print them before the first tick.
+void print_realtime_report(const rt::RealtimeReport& report, std::ostream& out);
 
 }  // namespace ehlc::io

@@ -76,6 +76,10 @@ using StatsSink = std::function<void(const IntervalStats&)>;
 /// events (safety.h); may be empty.
 using EventSink = std::function<void(const AxisEvent&)>;
 
+/// Called on the caller's thread (kRealtime) once every thread of the run has applied its
+/// real-time settings, before tick 0: what took effect, as read back from the kernel; may be empty.
+using RealtimeSink = std::function<void(const RealtimeReport&)>;
+
 /// Everything a run hands to the slow side (each may be empty). An observer that throws is not
 /// called again, and the others go on; RunResult::telemetry_error names it and says why (a
 /// snapshots observer that throws is not a learner fault: compensation goes on learning).
@@ -85,6 +89,7 @@ struct RunObservers {
   SnapshotSink<Model> snapshots;
   StatsSink stats;  ///< kLockstep and kRealtime only
   EventSink events;
+  RealtimeSink realtime;  ///< kRealtime only
 };
 
 }  // namespace ehlc::rt

@@ -115,7 +115,7 @@ struct ObserverFault {
 /// The observers (RunObservers), each on its own: one that throws is not called again, and
 /// the others go on (telemetry without the statistics, say).
 struct ObserverFaults {
-  ObserverFault records, stats, events, snapshots;
+  ObserverFault records, stats, events, snapshots, realtime;
 
   /// "records: what it threw; ..." for those that threw; empty if none did.
   [[nodiscard]] std::string error() const {
@@ -127,6 +127,7 @@ struct ObserverFaults {
     add("stats", stats);
     add("events", events);
     add("snapshots", snapshots);
+    add("realtime", realtime);
     return all;
   }
 };
@@ -421,6 +422,9 @@ class ThreadedRun {
     std::thread slow = start("learner", ThreadRole::kLearner, [this] { learner_loop(); });
     std::thread telemetry = start("telemetry", ThreadRole::kTelemetry, [this] { telemetry_loop(); });
     std::thread fast = start("fast", ThreadRole::kFast, [this] { fast_loop(); });
+    const int started =
+        static_cast<int>(slow.joinable()) + static_cast<int>(telemetry.joinable()) + static_cast<int>(fast.joinable());
+    release_after_setup(started);
     // Only the threads that started: join() on one that did not would throw past the others.
     for (std::thread* t : {&fast, &slow, &telemetry}) {
       if (t->joinable()) t->join();
@@ -428,6 +432,7 @@ class ThreadedRun {
     if (refused_) throw RealtimeRefused(start_error_);
     if (!start_error_.empty()) throw std::runtime_error(start_error_);
     append(result_.realtime, slow_report_);
+    append(result_.realtime, telemetry_report_);
     append(result_.realtime, fast_report_);
     result_.command_hash = hash_.value();
     result_.learner_ring_overflows = learner_ring_->overflows();
@@ -444,6 +449,33 @@ class ThreadedRun {
   static void append(RealtimeReport& to, const RealtimeReport& from) {
     to.applied.insert(to.applied.end(), from.applied.begin(), from.applied.end());
     to.not_applied.insert(to.not_applied.end(), from.not_applied.begin(), from.not_applied.end());
+  }
+
+  // Real time: each thread applies its own settings as it starts and says so (ready_); the fast
+  // thread then waits for the go before tick 0. Meanwhile, on this thread, what took effect is
+  // handed to RunObservers::realtime (printed, published) before any command, and with
+  // ThreadPlacement::require a refused setting of any thread ends the run with none written.
+  void release_after_setup(int started) {
+    if (!lockstep_) {
+      // acquire: pairs with each thread's release increment, after its report was written
+      while (ready_.load(std::memory_order_acquire) < started && !fast_done_.load(std::memory_order_acquire)) {
+        std::this_thread::sleep_for(std::chrono::microseconds(100));
+      }
+      RealtimeReport all;
+      append(all, slow_report_);
+      append(all, telemetry_report_);
+      append(all, fast_report_);
+      if (c_.threads.require && !all.not_applied.empty() && start_error_.empty()) {
+        std::string what = "real-time setup required, refused:";
+        for (const std::string& n : all.not_applied) what += " " + n + ";";
+        start_error_ = what;
+        refused_ = true;  // read after the join
+        abort_ = true;
+      } else if (observers_.realtime && start_error_.empty()) {
+        (void)observed_.realtime.call([&] { observers_.realtime(all); });
+      }
+    }
+    go_.store(true, std::memory_order_release);  // release: abort_ and start_error_ before it
   }
 
   // A thread of the run, or none (and the run ends before its first tick) if it cannot start.
@@ -465,6 +497,7 @@ class ThreadedRun {
   // sees learner_failed_ and freezes compensation on the last snapshot (degraded).
   void learner_loop() {
     if (!lockstep_) slow_report_ = apply_realtime_to_this_thread(c_.threads.slow, "learner thread");
+    ready_.fetch_add(1, std::memory_order_release);  // release: the report before it
     std::optional<BatchLearner<Law>> learner;
     (void)learning_.call([&] { learner.emplace(law_, initial_); });
     std::vector<typename Law::Sample> batch;
@@ -556,6 +589,8 @@ class ThreadedRun {
   // The telemetry thread: the fast thread's events, interval statistics and records, to the
   // observers. An observer that throws is not called again (its error in the result).
   void telemetry_loop() {
+    if (!lockstep_) telemetry_report_ = apply_realtime_to_this_thread(c_.threads.slow, "telemetry thread");
+    ready_.fetch_add(1, std::memory_order_release);  // release: the report before it
     for (;;) {
       const bool done = fast_done_.load(std::memory_order_acquire);  // before the pop, as above
       if (drain_events(*events_, result_, observers_, observed_.events)) continue;
@@ -586,18 +621,19 @@ class ThreadedRun {
       // the setup allocates (its report); nothing has been commanded yet if it fails
       try {
         fast_report_ = apply_realtime_to_this_thread(c_.threads.fast, "fast thread");
-        if (c_.threads.require && !fast_report_.not_applied.empty()) {
-          std::string what = "real-time setup required, refused:";
-          for (const std::string& n : fast_report_.not_applied) what += " " + n + ";";
-          refused_ = true;  // read by run() after the join
-          throw std::runtime_error(what);
-        }
       } catch (const std::exception& e) {
         keep_message(start_error_, e.what());
         if (start_error_.empty()) start_error_ = "the fast thread's real-time setup failed";
         end_fast_from_rt();
         return;
       }
+    }
+    ready_.fetch_add(1, std::memory_order_release);  // release: the report before it
+    // Before tick 0, not yet real-time work: until the caller has the setup's report.
+    while (!go_.load(std::memory_order_acquire)) std::this_thread::sleep_for(std::chrono::microseconds(50));
+    if (abort_) {  // a required setting refused: not one command
+      end_fast_from_rt();
+      return;
     }
     Supervisor sup(c_.safety, c_.loop, events_.get(), control_);
     FastTick<Law> fast(law_, plant_, setpoints_, sup);
@@ -866,17 +902,23 @@ class ThreadedRun {
   alignas(kFalseSharingRange) std::atomic<bool> fast_done_{false};
   // release by the learner once its error is kept
   alignas(kFalseSharingRange) std::atomic<bool> learner_failed_{false};
-  ObserverFault learning_;           // the learner thread's
-  ObserverFaults observed_;          // the telemetry thread's: records, stats, events
-  ObserverFault snapshot_fault_;     // the learner thread's: the snapshots observer
-  std::string start_error_;          // a thread that could not start (set before the others run)
-  bool refused_ = false;             // the fast thread's required real-time setup was refused
+  ObserverFault learning_;        // the learner thread's
+  ObserverFaults observed_;       // the telemetry thread's: records, stats, events
+  ObserverFault snapshot_fault_;  // the learner thread's: the snapshots observer
+  std::string start_error_;       // a thread that could not start (set before the others run)
+  bool refused_ = false;          // a required real-time setting was refused (written before go_)
+  bool abort_ = false;            // the fast thread ends before tick 0 (written before go_)
+  // Each thread's release increment once its real-time report is written; the caller's release
+  // store once it has the reports, before which the fast thread runs no tick.
+  alignas(kFalseSharingRange) std::atomic<int> ready_{0};
+  alignas(kFalseSharingRange) std::atomic<bool> go_{false};
   bool frozen_ = false;              // the fast thread's: compensation frozen (degraded)
   std::uint64_t due_ = 0;            // the fast thread's: activations due so far (kRealtime)
   std::uint64_t progress_tick_ = 0;  // the fast thread's: the last tick nothing was overdue
   std::uint64_t batch_end_;          // the learner's: the last tick of the batch it is filling
   RealtimeReport fast_report_;
   RealtimeReport slow_report_;
+  RealtimeReport telemetry_report_;
   CommandHash hash_;
 };
 
@@ -906,7 +948,7 @@ RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, co
                                    const typename Law::Model& initial, const RuntimeConfig& config,
                                    const RecordSink<typename Law::Sample>& sink) {
   return run(plant, setpoints, law, initial, config,
-             RunObservers<typename Law::Sample, typename Law::Model>{sink, {}, {}, {}}, nullptr);
+             RunObservers<typename Law::Sample, typename Law::Model>{sink, {}, {}, {}, {}}, nullptr);
 }
 
 }  // namespace ehlc::rt
