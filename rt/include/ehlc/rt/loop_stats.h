@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string>
 
 namespace ehlc::rt {
@@ -39,6 +40,9 @@ class LatencyHistogram {
   [[nodiscard]] std::uint64_t quantile_ns(double q) const noexcept;
   /// "min/p50/p99/p99.9/max" in us.
   [[nodiscard]] std::string summary_us() const;
+  /// The counts: bin b holds [b, b + 1) us, the last one (index kBins) everything from 5 ms on.
+  /// For merging histograms of several runs (io/latency_bench.h).
+  [[nodiscard]] std::span<const std::uint64_t> bins() const noexcept { return bins_; }
 
  private:
   std::array<std::uint64_t, kBins + 1> bins_{};
