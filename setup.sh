@@ -23,6 +23,7 @@ PACKAGES=(
   libfuzzylite-dev                            # the benchmark peer and test oracle
   cyclonedds-dev cyclonedds-tools             # DDS: libddsc, idlc (the topic types), ddsperf
   rt-tests                                    # cyclictest, the latency peer
+  stress-ng                                   # the latency benchmark's load (ehlc bench latency)
   clang libclang-rt-14-dev                    # the libFuzzer preset
   clang-format clang-tidy                     # the lint
 )

@@ -16,7 +16,8 @@ add_test(NAME lint.RealTimeRegionsSelfTest COMMAND ${EHLC_PYTHON3} ${_lint}/chec
 add_test(NAME lint.Layers COMMAND ${EHLC_PYTHON3} ${_lint}/check_layers.py ${PROJECT_SOURCE_DIR})
 
 # What the build, the tests and the lint use, for lint.Packages.
-find_program(EHLC_CYCLICTEST cyclictest PATHS /usr/bin /usr/sbin REQUIRED)  # bench/bench_loop_jitter.cpp
+find_program(EHLC_CYCLICTEST cyclictest PATHS /usr/bin /usr/sbin REQUIRED)  # the latency benchmark's peer
+find_program(EHLC_STRESS_NG stress-ng PATHS /usr/bin /usr/sbin REQUIRED)     # and its load (io/latency_bench.h)
 set(_required "")
 if(EHLC_LINT)
   set(_required REQUIRED)
@@ -33,6 +34,7 @@ set(_found
   "pkg-config ${PKG_CONFIG_EXECUTABLE}"
   "python3 ${EHLC_PYTHON3}"
   "cyclictest ${EHLC_CYCLICTEST}"
+  "stress-ng ${EHLC_STRESS_NG}"
   "eigen ${Eigen3_DIR}/Eigen3Config.cmake"
   "zlib ${ZLIB_INCLUDE_DIR}/zlib.h"
   "gtest ${GTest_DIR}/GTestConfig.cmake"

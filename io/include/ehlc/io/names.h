@@ -15,6 +15,7 @@
 #include "ehlc/fuzzy/rule_base.h"
 #include "ehlc/io/axis_session.h"
 #include "ehlc/io/config.h"
+#include "ehlc/io/latency_bench.h"
 #include "ehlc/io/plant_link.h"
 #include "ehlc/rt/config.h"
 #include "ehlc/training/datasets.h"
@@ -134,5 +135,11 @@ inline constexpr Named<training::Dataset> kDatasetNames[] = {{"pump-inverse", tr
 inline constexpr Named<fuzzy::ExtractionMethod> kExtractionMethodNames[] = {
     {"wang-mendel", fuzzy::ExtractionMethod::kWangMendel},
     {"weighted-average", fuzzy::ExtractionMethod::kWeightedAverage}};
+
+// ---------------------------------------------------------------- ehlc bench latency
+
+/// --loads (latency_bench.h).
+inline constexpr Named<latency_bench::Load> kBenchLoadNames[] = {{"quiet", latency_bench::Load::kQuiet},
+                                                                 {"loaded", latency_bench::Load::kLoaded}};
 
 }  // namespace ehlc::io
