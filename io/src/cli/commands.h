@@ -32,6 +32,7 @@ Command add_record_command(CLI::App& app);      ///< ehlc record --out DIR
 Command add_plot_command(CLI::App& app);        ///< ehlc plot DIR
 Command add_axis_command(CLI::App& app);        ///< ehlc axis enable|reset|stop
 Command add_doctor_command(CLI::App& app);      ///< ehlc doctor
+Command add_bench_command(CLI::App& app);       ///< ehlc bench latency
 
 /// The figure scripts: $EHLC_PLOT_DIR, or io/plots of the source tree.
 std::filesystem::path plot_dir();

@@ -17,15 +17,19 @@
 //   ehlc axis enable|reset|stop [--actuator ID] [--domain D]
 //                                          an operator's request to the controller of an axis
 //   ehlc doctor [--fast-cpu N] [--json]    whether this machine can run the node in real time
+//   ehlc bench latency [--minutes M] [--pairs N] [--rates 1000,10000] [--loads quiet,loaded]
+//                      [--block-seconds S] [--out DIR]
+//                                          the fast loop's latency beside cyclictest's (as root)
 //
 // Exit codes: 0 done; 1 an error ("ehlc: error: ..." on standard error); 2 a target of the
 // results table does not hold; 3 `ehlc run` or `ehlc control` stopped on request (SIGINT,
 // SIGTERM, --max-seconds), the axis brought to its safe stop; 4 a run tripped (the axis faulted:
 // docs/runtime.md lists the trips); 5 `ehlc axis`: the controller refused the request (its answer
 // says why); 6 `ehlc doctor`: an item failed (the machine cannot run the node in real time as it
-// is); 7 `ehlc control` or `ehlc run` with --require-rt: a real-time setting was refused
-// (the message names it), nothing commanded; CLI11's own (105 and up) for a command line it
-// refuses.
+// is); 7 `ehlc control` or `ehlc run` with --require-rt, or `ehlc bench latency`: a real-time
+// setting was refused (the message names it), nothing commanded or measured; `ehlc bench latency`
+// also 3 when SIGINT or SIGTERM stopped it (nothing written) and 1 when the tools are missing or
+// the figure could not be drawn; CLI11's own (105 and up) for a command line it refuses.
 #include <CLI/CLI.hpp>
 
 #include <array>
@@ -48,7 +52,8 @@ int run(int argc, char** argv) {
   const std::array commands = {add_run_command(app),   add_results_command(app),    add_model_command(app),
                                add_plant_command(app), add_control_command(app),    add_topics_command(app),
                                add_echo_command(app),  add_plant_node_command(app), add_record_command(app),
-                               add_plot_command(app),  add_axis_command(app),       add_doctor_command(app)};
+                               add_plot_command(app),  add_axis_command(app),       add_doctor_command(app),
+                               add_bench_command(app)};
   CLI11_PARSE(app, argc, argv);
   for (const Command& c : commands) {
     if (c.app->parsed()) return c.run();
