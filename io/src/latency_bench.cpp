@@ -15,15 +15,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
-#include <ctime>
 #include <fstream>
 #include <iomanip>
-#include <iterator>
+#include <limits>
 #include <optional>
 #include <ostream>
 #include <set>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -266,7 +265,10 @@ fuzzy::RuleBase empty_compensator() {
 
 // As `ehlc control --rt` runs, at `rate_hz` for `ticks` ticks: the learner learning a batch
 // every 0.2 s whatever the rate (200 ticks at 1 kHz, 2000 at 10 kHz), its snapshot active 0.2 s
-// later, each capped to fit the rings (config.h); a refused real-time setting is an error.
+// later, each capped to fit the rings (config.h); a refused real-time setting is an error. One
+// safety setting differs from `ehlc control`'s: overruns in a row never trip the axis (a
+// scenario's overruns_trip may be raised as well): a trip would end the block early, its later
+// misses uncounted and fewer wake-ups ours than cyclictest's. Each overrun is a miss instead.
 rt::RuntimeConfig our_runtime(std::int64_t rate_hz, std::uint64_t ticks, const plant::ActuatorParams& params) {
   rt::RuntimeConfig c;
   c.loop.mode = rt::Mode::kRealtime;
@@ -277,6 +279,7 @@ rt::RuntimeConfig our_runtime(std::int64_t rate_hz, std::uint64_t ticks, const p
   c.schedule.batch_ticks = static_cast<std::uint32_t>(learn_ticks);
   c.schedule.activation_lag_ticks = static_cast<std::uint32_t>(learn_ticks);
   c.safety = safety_for(params);
+  c.safety.overruns_trip = std::numeric_limits<std::uint32_t>::max();
   c.threads = rt::ThreadPlacement::two_core();
   c.threads.require = true;
   return c;
@@ -433,11 +436,12 @@ void print_block(const Block& b, std::size_t total, const Condition& c, std::ost
       << std::setw(8) << b.wakeups << " wake-ups  p99 " << std::setw(7) << us(b.wake.quantile_ns(0.99)) << "  p99.9 "
       << std::setw(7) << us(b.wake.quantile_ns(0.999)) << "  max " << std::setw(8) << us(b.wake.max_ns())
       << " us  misses " << b.misses;
+  if (b.skipped_ticks > 0) out << ", " << b.skipped_ticks << " ticks skipped after them";
   if (b.program == Program::kOurs && b.stop != "done") out << "  (the axis ended: " << b.stop << ")";
   out << "\n";
-  if (c.rate_hz == 10'000 && b.wakeups < kBlockWakeupsAt10kHz) {
+  if (c.rate_hz == 10'000 && b.ticks < kBlockWakeupsAt10kHz) {
     out << "      (fewer than " << kBlockWakeupsAt10kHz
-        << " wake-ups: the issue asks for at least that many per 10 kHz block, --block-seconds 10)\n";
+        << " periods: the comparison asks for at least that many per 10 kHz block, --block-seconds 10)\n";
   }
   out << std::flush;
 }
@@ -744,6 +748,7 @@ nlohmann::ordered_json to_json(const Result& r) {
             {"misses",
              "ours: ticks that ended after the next deadline (overruns); cyclictest: wake-ups at least one "
              "period late"},
+            {"overruns_trip", "off: overruns in a row do not stop our axis, each is counted as a miss"},
             {"realtime_applied", r.realtime_applied}}},
           {"conditions", std::move(conditions)}};
 }
