@@ -4,13 +4,13 @@ find_package(benchmark REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FUZZYLITE REQUIRED IMPORTED_TARGET fuzzylite)
 
-# ehlc_bench(<name> <figure lines> LIBS ... [ARGS ...]): the program and a ctest that checks
-# its figure lines.
+# ehlc_bench(<name> <figure lines> LIBS ... [ARGS ...] [NO_TEST]): the program and a ctest that
+# checks its figure lines (NO_TEST: a test of its own checks them, below).
 function(ehlc_bench name figures)
-  cmake_parse_arguments(B "" "" "LIBS;ARGS" ${ARGN})
+  cmake_parse_arguments(B "NO_TEST" "" "LIBS;ARGS" ${ARGN})
   add_executable(ehlc_bench_${name} bench_${name}.cpp)
   target_link_libraries(ehlc_bench_${name} PRIVATE ${B_LIBS} ehlc::build_flags)
-  if(EHLC_BUILD_TESTS)
+  if(EHLC_BUILD_TESTS AND NOT B_NO_TEST)
     add_test(NAME bench.${name}.FigureLines
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.sh $<TARGET_FILE:ehlc_bench_${name}> ${figures} ${B_ARGS})
   endif()
@@ -19,7 +19,21 @@ endfunction()
 ehlc_bench(engine 5 LIBS ehlc::fuzzy benchmark::benchmark PkgConfig::FUZZYLITE)
 ehlc_bench(plant 4 LIBS ehlc::plant ehlc::control benchmark::benchmark)
 ehlc_bench(rt 5 LIBS ehlc::rt ehlc::training benchmark::benchmark)
-ehlc_bench(loop_jitter 6 LIBS ehlc::io ARGS --seconds 0.3)
+# The fast loop's wake-up latency beside cyclictest's, interleaved, quiet and under stress-ng
+# (io/latency_bench.h), the same command as `ehlc bench latency`. Its one test is the smoke run
+# of `ehlc bench latency` (latency_smoke.py: the 12 figure lines, the block sizes, the JSON and
+# the PNG; the figures themselves are not judged): 8 blocks of 10 s, the most CI affords, run
+# alone (RUN_SERIAL: the timing is the point), release only (a sanitizer's timing is its own).
+find_package(CLI11 REQUIRED)
+ehlc_bench(latency 12 LIBS ehlc::io CLI11::CLI11 NO_TEST)
+target_compile_definitions(ehlc_bench_latency PRIVATE EHLC_PLOT_DIR="${PROJECT_SOURCE_DIR}/io/plots")
+if(EHLC_BUILD_TESTS AND EHLC_SANITIZE STREQUAL "")
+  find_program(EHLC_BENCH_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+  add_test(NAME bench.latency.Smoke
+           COMMAND ${EHLC_BENCH_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/latency_smoke.py $<TARGET_FILE:ehlc>
+                   $<TARGET_FILE:ehlc_bench_latency>)
+  set_tests_properties(bench.latency.Smoke PROPERTIES RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
+endif()
 # The DDS round trip of three controller designs against `ehlc plant-node` processes, beside
 # ddsperf (cyclonedds-tools); the heap and lock counts come from the test support's interposed
 # allocator and mutex lock, linked into this program.
