@@ -363,7 +363,8 @@ std::vector<std::string> peer_command(std::int64_t rate_hz, std::uint64_t loops,
           "--json=" + json.string()};
 }
 
-// cyclictest's --json: thread 0's histogram {"us": count} (up to -h), cycles, min and max in us.
+// cyclictest's --json: thread 0's histogram {"us": count} (up to -h), cycles, min and max in us,
+// and the CPU it measured on, which must be our fast thread's.
 Block read_peer_results(const std::filesystem::path& json) {
   Block b;
   b.program = Program::kCyclictest;
@@ -383,6 +384,10 @@ Block read_peer_results(const std::filesystem::path& json) {
     }
     b.wake.add_bin(Hist::kBins, b.wakeups - binned);  // the overflows: 5 ms and beyond
     b.wake.add_extremes(thread.at("min").get<std::uint64_t>() * 1000, thread.at("max").get<std::uint64_t>() * 1000);
+    if (const int cpu = thread.at("cpu").get<int>(); cpu != kFast.cpu) {
+      throw std::runtime_error("cyclictest measured on CPU " + std::to_string(cpu) + ", not on our fast thread's " +
+                               std::to_string(kFast.cpu) + " (" + json.string() + ")");
+    }
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error("cannot read cyclictest's results " + json.string() + ": " + e.what());
   } catch (const std::logic_error& e) {  // std::stoul
