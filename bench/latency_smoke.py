@@ -4,8 +4,9 @@ their values (the figures depend on the machine; nothing here passes or fails on
 
 First, in no time, bad command lines are refused with the option named and a non-zero exit, by
 `ehlc bench latency` and ehlc_bench_latency alike (the same options). Then, as root, one run of
-`ehlc bench latency --pairs 1 --block-seconds 10 --out TMP`, the default rates (1 kHz, 10 kHz) and
-loads (quiet, loaded): 8 blocks of 10 s. It checks that the run exits 0; that its last 12 lines
+`ehlc bench latency --pairs 1 --block-seconds 2,10 --out TMP`, the default rates (1 kHz, 10 kHz)
+and loads (quiet, loaded): 8 blocks, of 2 s at 1 kHz and 10 s (10^5 wake-ups) at 10 kHz, to keep
+CI within its time. It checks that the run exits 0; that its last 12 lines
 are figure lines (`figure <name> <value> <unit>`), 3 figures x 2 rates x 2 loads; that
 latency.json parses, holds the four conditions, each with blocks that alternate ours,
 cyclictest, ..., numbered in run order, and that every block spans block_seconds x rate periods,
@@ -26,7 +27,7 @@ import time
 FIGURE = re.compile(r"^figure [a-z0-9_]+ [-+0-9.eE]+ [A-Za-z/%]+$")  # as bench/check_figures.sh
 RATES = [1000, 10000]
 LOADS = ["quiet", "loaded"]
-BLOCK_SECONDS = 10
+BLOCK_SECONDS = {1000: 2, 10000: 10}
 WAKEUPS_AT_10KHZ = 100000
 
 failures = []
@@ -53,6 +54,7 @@ def check_bad_command_lines(ehlc, bench):
         refuses(prefix + ["--rates", "3000"], "--rates")
         refuses(prefix + ["--rates", "1000,1000"], "--rates")
         refuses(prefix + ["--block-seconds", "0.5"], "--block-seconds")
+        refuses(prefix + ["--block-seconds", "2,10,10"], "--block-seconds")
 
 
 def check_blocks(condition):
@@ -65,8 +67,8 @@ def check_blocks(condition):
         expected = "ours" if i % 2 == 0 else "cyclictest"
         if b["program"] != expected:
             fail(f"{name}: block {i} is {b['program']}'s, not {expected}'s: the blocks do not alternate")
-        if b["ticks"] != BLOCK_SECONDS * rate:
-            fail(f"{name}: block {b['index']} spans {b['ticks']} periods, not {BLOCK_SECONDS * rate}")
+        if b["ticks"] != BLOCK_SECONDS[rate] * rate or condition["block_seconds"] != BLOCK_SECONDS[rate]:
+            fail(f"{name}: block {b['index']} spans {b['ticks']} periods, not {BLOCK_SECONDS[rate] * rate}")
         if b["program"] == "cyclictest" and b["wakeups"] != b["ticks"]:
             fail(f"{name}: cyclictest's block {b['index']} has {b['wakeups']} wake-ups of {b['ticks']}")
         if b["program"] == "ours" and b["stop"] == "done" and b["wakeups"] + b["skipped_ticks"] != b["ticks"]:
@@ -119,7 +121,8 @@ def main(args):
     with tempfile.TemporaryDirectory() as work:
         out_dir = os.path.join(work, "out")
         start = time.monotonic()
-        r = subprocess.run([ehlc, "bench", "latency", "--pairs", "1", "--block-seconds", str(BLOCK_SECONDS),
+        lengths = ",".join(str(BLOCK_SECONDS[rate]) for rate in RATES)
+        r = subprocess.run([ehlc, "bench", "latency", "--pairs", "1", "--block-seconds", lengths,
                             "--out", out_dir], capture_output=True, text=True, timeout=280)
         print(r.stdout + r.stderr)
         print(f"the run took {time.monotonic() - start:.0f} s")

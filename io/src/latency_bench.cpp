@@ -474,7 +474,7 @@ struct RunState {
 
 // A condition's pairs: ours, then cyclictest's, `pairs` times. False when a stop request ended it.
 bool run_condition(RunState& s, Condition& c, std::ostream& progress) {
-  const double seconds = s.options.block_seconds;
+  const double seconds = c.block_seconds;
   const std::uint64_t ticks = ticks_of(c.rate_hz, seconds);
   std::optional<LoadGenerator> load;
   if (c.load == Load::kLoaded) load.emplace(s.work.path(), 2.0 * seconds * s.result.pairs);
@@ -539,6 +539,7 @@ nlohmann::ordered_json condition_json(const Condition& c) {
   nlohmann::ordered_json blocks = nlohmann::ordered_json::array();
   for (const Block& b : c.blocks) blocks.push_back(block_json(b));
   return {{"rate_hz", c.rate_hz},
+          {"block_seconds", c.block_seconds},
           {"period_us", us(static_cast<std::uint64_t>(period_ns_of(c.rate_hz)))},
           {"load", name_of(kBenchLoadNames, c.load)},
           {"ours",
@@ -571,7 +572,7 @@ void print_condition(const Condition& c, const Result& r, std::ostream& out) {
   out << "\n"
       << rate_text(c.rate_hz) << " (period " << us(static_cast<std::uint64_t>(period_ns_of(c.rate_hz))) << " us), "
       << name_of(kBenchLoadNames, c.load) << ": " << r.pairs << (r.pairs == 1 ? " pair" : " pairs") << " of "
-      << seconds_text(r.block_seconds) << " s blocks\n";
+      << seconds_text(c.block_seconds) << " s blocks\n";
   out << "  " << std::left << std::setw(20) << "[us]" << std::right;
   for (const char* h : {"min", "p50", "p99", "p99.9", "max", "count"}) out << std::setw(10) << h;
   out << "   misses\n";
@@ -682,15 +683,33 @@ void validate(const Options& o) {
     if (!loads.insert(l).second)
       throw ConfigError(std::string("--loads: ") + name_of(kBenchLoadNames, l) + " is given twice");
   }
-  if (!(o.block_seconds >= 1.0)) throw ConfigError("--block-seconds must be at least 1");
+  if (o.block_seconds.size() != 1 && o.block_seconds.size() != o.rates_hz.size()) {
+    throw ConfigError("--block-seconds: " + std::to_string(o.block_seconds.size()) + " lengths for " +
+                      std::to_string(o.rates_hz.size()) + " rates (one for all, or one per rate)");
+  }
+  for (const double b : o.block_seconds) {
+    if (!(b >= 1.0)) throw ConfigError("--block-seconds must be at least 1");
+  }
   if (o.pairs < 0) throw ConfigError("--pairs must be at least 1");
   if (o.pairs == 0 && !(o.minutes > 0.0)) throw ConfigError("--minutes must be more than 0");
 }
 
+double block_seconds_at(const Options& o, std::size_t rate_index) {
+  return o.block_seconds.size() == 1 ? o.block_seconds.front() : o.block_seconds.at(rate_index);
+}
+
+namespace {
+// The seconds one pair of every condition takes.
+double seconds_per_round(const Options& o) {
+  double s = 0.0;
+  for (std::size_t i = 0; i < o.rates_hz.size(); ++i) s += 2.0 * block_seconds_at(o, i);
+  return s * static_cast<double>(o.loads.size());
+}
+}  // namespace
+
 int pairs_per_condition(const Options& o) {
   if (o.pairs > 0) return o.pairs;
-  const double conditions = static_cast<double>(o.rates_hz.size() * o.loads.size());
-  const double pairs = std::floor(o.minutes * 60.0 / (2.0 * o.block_seconds * conditions));
+  const double pairs = std::floor(o.minutes * 60.0 / seconds_per_round(o));
   return pairs < 1.0 ? 1 : static_cast<int>(std::min(pairs, 1e6));
 }
 
@@ -701,16 +720,16 @@ Result run(const Options& o, std::ostream& progress) {
   Result result;
   result.machine = probe_machine();
   result.pairs = pairs_per_condition(o);
-  result.block_seconds = o.block_seconds;
   const WorkDir work;
   RunState s{o,    result,
              work, Clock::now(),
              0,    o.rates_hz.size() * o.loads.size() * 2 * static_cast<std::size_t>(result.pairs)};
   progress << std::fixed << std::setprecision(1);
-  for (const std::int64_t rate : o.rates_hz) {
+  for (std::size_t i = 0; i < o.rates_hz.size(); ++i) {
     for (const Load load : o.loads) {
       Condition& c = result.conditions.emplace_back();
-      c.rate_hz = rate;
+      c.rate_hz = o.rates_hz[i];
+      c.block_seconds = block_seconds_at(o, i);
       c.load = load;
       if (!run_condition(s, c, progress)) {
         result.stopped = true;
@@ -746,7 +765,6 @@ nlohmann::ordered_json to_json(const Result& r) {
             {"rates_hz", rates},
             {"loads", loads},
             {"load", load_text()},
-            {"block_seconds", r.block_seconds},
             {"pairs", r.pairs},
             {"order", "per rate, per load: ours, cyclictest, repeated pairs times"},
             {"quantiles", "upper edge of the 1 us bin that holds them; min and max as measured"},
@@ -856,11 +874,13 @@ void describe_plan(const Options& o, int pairs, std::ostream& out) {
   for (const std::int64_t r : o.rates_hz) out << " " << rate_text(r);
   out << "; loads";
   for (const Load l : o.loads) out << " " << name_of(kBenchLoadNames, l);
-  out << "), " << pairs << (pairs == 1 ? " pair" : " pairs") << " of " << seconds_text(o.block_seconds)
-      << " s blocks each";
+  out << "), " << pairs << (pairs == 1 ? " pair" : " pairs") << " of ";
+  for (std::size_t i = 0; i < o.rates_hz.size(); ++i) {
+    out << (i == 0 ? "" : ", ") << seconds_text(block_seconds_at(o, i)) << " s blocks at " << rate_text(o.rates_hz[i]);
+  }
+  out << " each";
   if (o.pairs == 0) out << " (" << seconds_text(o.minutes) << " minutes split evenly, at least one pair each)";
-  out << ": " << blocks << " blocks, about " << std::setprecision(1)
-      << static_cast<double>(blocks) * o.block_seconds / 60.0 << " min\n"
+  out << ": " << blocks << " blocks, about " << std::setprecision(1) << seconds_per_round(o) * pairs / 60.0 << " min\n"
       << std::flush;
 }
 

@@ -50,6 +50,13 @@ void lock_memory(RealtimeReport& r) {
 }
 
 void set_default_stack(std::size_t bytes, RealtimeReport& r, std::size_t& read_back) {
+#if defined(__SANITIZE_THREAD__)
+  // TSan's pthread_create refuses every thread (EINVAL) once the default attributes are set.
+  (void)bytes;
+  (void)read_back;
+  r.not_applied.push_back(std::string(kWho) + "default thread stack: not under TSan, whose pthread_create then fails");
+  return;
+#endif
   pthread_attr_t attr;
   int err = pthread_attr_init(&attr);
   if (err == 0) err = pthread_attr_setstacksize(&attr, bytes);

@@ -40,7 +40,9 @@ enum class Load : std::uint8_t { kQuiet, kLoaded };
 struct Options {
   std::vector<std::int64_t> rates_hz{1000, 10000};  ///< each period a whole number of us (cyclictest's -i)
   std::vector<Load> loads{Load::kQuiet, Load::kLoaded};
-  double block_seconds = 10.0;                      ///< each block, ours or cyclictest's: this long at its rate
+  /// Each block, ours or cyclictest's, this long at its rate: one length for every rate, or one
+  /// per rate in the order of `rates_hz` (the CI's smoke: 2 s at 1 kHz, 10 s at 10 kHz).
+  std::vector<double> block_seconds{10.0};
   double minutes = 4.0;                             ///< the whole run, split evenly into pairs over the conditions
   int pairs = 0;                                    ///< > 0: this many pairs per condition, whatever `minutes`
   std::filesystem::path out_dir = "bench-latency";  ///< latency.json and latency.png
@@ -53,6 +55,9 @@ struct Options {
 /// number of microseconds or lies outside [10 us, 1 s], a rate or load given twice, no rate or
 /// load, a block shorter than 1 s, no pair.
 void validate(const Options& options);
+
+/// The block length at the rate_index-th rate (Options::block_seconds).
+[[nodiscard]] double block_seconds_at(const Options& options, std::size_t rate_index);
 
 /// The pairs each (rate, load) condition runs: `pairs`, or `minutes` split evenly (at least 1).
 [[nodiscard]] int pairs_per_condition(const Options& options);
@@ -110,6 +115,7 @@ struct Block {
 /// One (rate, load) condition: its blocks, in run order, and their histograms merged.
 struct Condition {
   std::int64_t rate_hz = 0;
+  double block_seconds = 0.0;  ///< each of its blocks
   Load load = Load::kQuiet;
   std::vector<Block> blocks;
   Histogram ours_wake, ours_compute, cyclictest_wake;
@@ -128,7 +134,6 @@ struct Result {
   Machine machine;
   std::vector<Condition> conditions;
   int pairs = 0;
-  double block_seconds = 0.0;
   bool stopped = false;  ///< a stop request ended the run before its last block
   std::string stop_reason;
   std::vector<std::string> realtime_applied;  ///< the process's and the fast thread's settings

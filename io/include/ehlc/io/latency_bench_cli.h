@@ -45,9 +45,11 @@ inline void add_options(CLI::App& cmd, Options& o) {
       ->check(load_name)
       ->default_str(listed);
   cmd.add_option("--block-seconds", o.block_seconds,
-                 "Each block's length (10 s: 10^5 wake-ups at 10 kHz, the least the comparison asks)")
+                 "Each block's length: one for every rate, or one per rate in --rates order (10 s: 10^5 "
+                 "wake-ups at 10 kHz, the least the comparison asks)")
+      ->delimiter(',')
       ->check(CLI::Range(1.0, 86400.0))
-      ->capture_default_str();
+      ->default_str("10");
   cmd.add_option("--out", o.out_dir, "Where latency.json and latency.png go")->capture_default_str();
 }
 

@@ -457,8 +457,9 @@ class ThreadedRun {
   // ThreadPlacement::require a refused setting of any thread ends the run with none written.
   void release_after_setup(int started) {
     if (!lockstep_) {
-      // acquire: pairs with each thread's release increment, after its report was written
-      while (ready_.load(std::memory_order_acquire) < started && !fast_done_.load(std::memory_order_acquire)) {
+      // acquire: pairs with each thread's release increment, after its report (or the fast
+      // thread's setup error) was written; every thread started says so once, first thing.
+      while (ready_.load(std::memory_order_acquire) < started) {
         std::this_thread::sleep_for(std::chrono::microseconds(100));
       }
       RealtimeReport all;
@@ -624,6 +625,7 @@ class ThreadedRun {
       } catch (const std::exception& e) {
         keep_message(start_error_, e.what());
         if (start_error_.empty()) start_error_ = "the fast thread's real-time setup failed";
+        ready_.fetch_add(1, std::memory_order_release);  // release: the error before it
         end_fast_from_rt();
         return;
       }
