@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "ehlc/io/axis_safety.h"
+#include "ehlc/io/control_driver.h"
 #include "ehlc/rt/clock.h"
 
 namespace ehlc::io::dds {
@@ -345,7 +346,8 @@ struct Controller::Impl {
   // What the runtime hands on: records to `sink` and, decimated, to the telemetry topic; loop
   // statistics; each snapshot's rule-base information (on the learner thread).
   rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> observers(
-      const rt::RecordSink<control::CompensationSample>& sink, double period_s, std::uint32_t every) {
+      const rt::RecordSink<control::CompensationSample>& sink, double period_s, std::uint32_t every,
+      std::ostream& out) {
     rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> obs;
     const std::uint16_t axis = options.axis;
     skipped_unsent = 0;
@@ -368,8 +370,9 @@ struct Controller::Impl {
       events.write(e.kind == rt::AxisEvent::Kind::kTrip ? ehlc_EVENT_TRIP : ehlc_EVENT_STATE, index,
                    describe(e, period_s));
     };
-    // The threads' real-time setup as events, before tick 0 (the run's thread).
-    obs.realtime = [this, index](const rt::RealtimeReport& r) {
+    // The threads' real-time setup, printed and as events, before tick 0 (the run's thread).
+    obs.realtime = [this, index, &out](const rt::RealtimeReport& r) {
+      print_realtime_report(r, out);
       for (const std::string& a : r.applied) events.write(ehlc_EVENT_REALTIME_SETUP, index, a);
       for (const std::string& n : r.not_applied) events.write(ehlc_EVENT_REALTIME_SETUP, index, "NOT applied: " + n);
     };
@@ -506,7 +509,7 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   const std::uint32_t every = telemetry_every(o, c.loop.period_ns);
   m.report = LinkReport{};
   m.run_index = d.run_index;
-  const auto observers = m.observers(sink, period_s, every);
+  const auto observers = m.observers(sink, period_s, every, out);
 
   m.events.write(ehlc_EVENT_START, d.run_index,
                  "run '" + d.run_name + "' starts: " + std::to_string(d.ticks) + " ticks of " +
