@@ -13,10 +13,12 @@ failures=0
 fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
 show() { for f in "$@"; do echo "--- $f"; tail -30 "$f"; done; }
 
-# `ehlc control` in real time, SIGINT after 2.5 s of a 10 s run.
+# `ehlc control` in real time, SIGINT after 1.5 s of a 10 s run: the 0.1 Hz sine's piston then
+# moves at 60 % of its peak speed, so the stop goes through its ramp. (At 2.5 s, the sine's peak,
+# the piston is at standstill and the stop holds at once, skipping the stage this test looks for.)
 "$ehlc" control --mode realtime --seconds 10 --csv "$work/t.csv" >"$work/control.log" 2>&1 &
 pid=$!
-sleep 2.5
+sleep 1.5
 kill -INT "$pid"
 wait "$pid"
 rc=$?
