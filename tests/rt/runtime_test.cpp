@@ -22,6 +22,7 @@
 #include "ehlc/io/compensation_runtime.h"
 #include "ehlc/io/simulated_plant.h"
 #include "ehlc/rt/activation.h"
+#include "ehlc/rt/clock.h"
 #include "ehlc/rt/config.h"
 #include "ehlc/rt/detail/fast_tick.h"
 #include "ehlc/rt/snapshot_buffer.h"
@@ -767,6 +768,33 @@ TEST(RealTime, TheSlowThreadsWakeOncePerBatchRatherThanPoll) {
       << "the learner missed a batch";
   EXPECT_EQ(observed + r.telemetry_ring_overflows + r.stats.skipped_ticks, r.stats.ticks)
       << "a record the telemetry thread never saw";
+}
+
+// A tick 0 phased against a plant's samples (LoopConfig::start_ns) that the run's setup has
+// already outlasted starts at the next instant of its phase: the instants that passed are
+// counted in start_shift_periods, neither woken for nor recorded as one tick's latency (before,
+// the first tick's wake-up "latency" was the whole setup, 64 ms to 1.3 s over DDS, and every
+// instant since was skipped as an overrun).
+TEST(RealTime, ATickZeroThatTheSetupOutlastedKeepsItsPhaseAndSkipsNoTick) {
+  RuntimeConfig c = config(Mode::kRealtime, 300);
+  c.safety.overruns_trip = 1'000'000;     // a loaded VM overruns now and then: not what is tested
+  constexpr std::uint64_t kPassed = 250;  // periods of 1 ms already gone at the call
+  c.loop.start_ns = rt::now_ns() - static_cast<std::int64_t>(kPassed) * c.loop.period_ns;
+  const Result r = run_config(c);
+  std::printf("  tick 0 came %llu periods after start_ns; wake-up max %.1f us, %llu ticks skipped\n",
+              static_cast<unsigned long long>(r.stats.start_shift_periods),
+              static_cast<double>(r.stats.wake_latency.max_ns()) / 1e3,
+              static_cast<unsigned long long>(r.stats.skipped_ticks));
+  EXPECT_GT(r.stats.start_shift_periods, kPassed);
+  EXPECT_EQ(r.stats.ticks, c.loop.ticks);
+  // Not a timing bound: the 250 ms that had passed are not in any tick's wake-up.
+  EXPECT_LT(r.stats.wake_latency.max_ns(), static_cast<std::uint64_t>(kPassed) * 1'000'000ULL / 2);
+  EXPECT_LT(r.stats.skipped_ticks, kPassed / 2);
+
+  // start_ns still ahead: kept as it is.
+  c.loop.start_ns = rt::now_ns() + 500 * c.loop.period_ns;  // the setup takes tens of ms
+  const Result ahead = run_config(c);
+  EXPECT_EQ(ahead.stats.start_shift_periods, 0U);
 }
 
 // The fast thread as the kernel counts it (getrusage, RUSAGE_THREAD) over 10^5 ticks at 10 kHz

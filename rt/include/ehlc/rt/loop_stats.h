@@ -64,6 +64,10 @@ struct LoopStats {
   std::uint64_t max_snapshot_delay_ticks = 0;
   std::uint64_t lockstep_waits = 0;  ///< ticks at which lockstep waited for the learner
   std::int64_t loop_wall_ns = 0;     ///< wall time of the fast loop, first tick to last
+  /// kRealtime with LoopConfig::start_ns: the periods tick 0 came after start_ns, because the
+  /// run's setup (its threads, their real-time settings, the report) outlasted it; the phase
+  /// is kept, and the instants that passed are neither woken for nor counted as latency.
+  std::uint64_t start_shift_periods = 0;
 };
 
 }  // namespace ehlc::rt

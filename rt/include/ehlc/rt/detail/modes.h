@@ -642,7 +642,7 @@ class ThreadedRun {
     const RunEnd end{c_.loop.ticks, tail_limit(c_)};
     const std::int64_t loop_start = now_ns();
     LoopStats& stats = result_.stats;
-    std::int64_t deadline = c_.loop.start_ns > 0 ? c_.loop.start_ns : now_ns() + c_.loop.period_ns;
+    std::int64_t deadline = first_deadline(c_.loop, loop_start, stats.start_shift_periods);
     std::uint32_t skipped = 0;  // ticks skipped just before this one
     UsageProbe usage(c_.test.fast_usage);
     // [rt-begin] the fast loop
@@ -674,6 +674,16 @@ class ThreadedRun {
     }
     // [rt-end]
     finish_fast_loop(sup, loop_start);
+  }
+
+  // Tick 0's deadline: one period from now, or LoopConfig::start_ns; when the setup outlasted
+  // that, the first instant of its phase still to come, `shift` periods later.
+  static std::int64_t first_deadline(const LoopConfig& loop, std::int64_t now, std::uint64_t& shift) noexcept {
+    shift = 0;
+    if (loop.start_ns <= 0) return now + loop.period_ns;
+    if (loop.start_ns > now) return loop.start_ns;
+    shift = static_cast<std::uint64_t>((now - loop.start_ns) / loop.period_ns) + 1;
+    return loop.start_ns + static_cast<std::int64_t>(shift) * loop.period_ns;
   }
 
   // [rt-begin] the fast loop's start of a tick
