@@ -26,12 +26,14 @@ ehlc_bench(rt 5 LIBS ehlc::rt ehlc::training benchmark::benchmark)
 # alone (RUN_SERIAL: the timing is the point), release only (a sanitizer's timing is its own).
 find_package(CLI11 REQUIRED)
 ehlc_bench(latency 12 LIBS ehlc::io CLI11::CLI11 NO_TEST)
-target_compile_definitions(ehlc_bench_latency PRIVATE EHLC_PLOT_DIR="${PROJECT_SOURCE_DIR}/io/plots")
+target_compile_definitions(ehlc_bench_latency PRIVATE EHLC_PLOT_DIR="${PROJECT_SOURCE_DIR}/io/plots"
+                                                   EHLC_PROGRAM="$<TARGET_FILE:ehlc>")
+add_dependencies(ehlc_bench_latency ehlc)
 if(EHLC_BUILD_TESTS AND EHLC_SANITIZE STREQUAL "")
   find_program(EHLC_BENCH_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
   add_test(NAME bench.latency.Smoke
            COMMAND ${EHLC_BENCH_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/latency_smoke.py $<TARGET_FILE:ehlc>
-                   $<TARGET_FILE:ehlc_bench_latency>)
+                   $<TARGET_FILE:ehlc_bench_latency> 78)  # its DDS domain (tests/CMakeLists.txt's table)
   set_tests_properties(bench.latency.Smoke PROPERTIES RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
 # The DDS round trip of three controller designs against `ehlc plant-node` processes, beside

@@ -4,7 +4,7 @@
 // load condition). As root: without the real-time setup it refuses (exit 7) before measuring.
 //
 // Usage: ehlc_bench_latency [--minutes M] [--pairs N] [--rates 1000,10000] [--loads quiet,loaded]
-//                           [--block-seconds S] [--out DIR]
+//                           [--block-seconds S] [--out DIR] [--dds [--domain D]]
 #include <CLI/CLI.hpp>
 
 #include <cstdlib>
@@ -33,6 +33,7 @@ int run(int argc, char** argv) {
   ehlc::io::latency_bench::add_options(app, options);
   CLI11_PARSE(app, argc, argv);
   options.plot_dir = plot_dir();
+  options.ehlc_program = EHLC_PROGRAM;  // --dds: the plant node is `ehlc plant-node`
   return ehlc::io::latency_bench::run_command(options, std::cout);
 }
 

@@ -11,10 +11,12 @@ are figure lines (`figure <name> <value> <unit>`), 3 figures x 2 rates x 2 loads
 latency.json parses, holds the four conditions, each with blocks that alternate ours,
 cyclictest, ..., numbered in run order, and that every block spans block_seconds x rate periods,
 with at least 10^5 wake-ups per 10 kHz block for cyclictest and, for ours, its wake-ups and the
-ticks it skipped after overruns adding up to them; that latency.png is a PNG. Not root: skipped
+ticks it skipped after overruns adding up to them; that latency.png is a PNG. Then, over DDS,
+ehlc_bench_latency --dds (one 2 s pair at 1 kHz quiet, against an `ehlc plant-node` on the
+test's own DDS domain): its 3 figure lines suffixed _dds, states and commands through the link, the block done. Not root: skipped
 (exit 77), as the benchmark needs the real-time setup.
 
-Usage: latency_smoke.py EHLC_BINARY EHLC_BENCH_LATENCY_BINARY
+Usage: latency_smoke.py EHLC_BINARY EHLC_BENCH_LATENCY_BINARY DDS_DOMAIN
 """
 import json
 import os
@@ -55,6 +57,7 @@ def check_bad_command_lines(ehlc, bench):
         refuses(prefix + ["--rates", "1000,1000"], "--rates")
         refuses(prefix + ["--block-seconds", "0.5"], "--block-seconds")
         refuses(prefix + ["--block-seconds", "2,10,10"], "--block-seconds")
+        refuses(prefix + ["--dds", "--domain", "300"], "--domain")
 
 
 def check_blocks(condition):
@@ -109,11 +112,46 @@ def check_results(out_dir):
         fail(f"latency.png: {e}")
 
 
+def check_over_dds(bench, domain, out_dir):
+    """ehlc_bench_latency --dds: one pair at 1 kHz quiet, ours against an `ehlc plant-node`."""
+    start = time.monotonic()
+    r = subprocess.run([bench, "--dds", "--domain", domain, "--rates", "1000", "--loads", "quiet",
+                        "--pairs", "1", "--block-seconds", "2", "--out", out_dir],
+                       capture_output=True, text=True, timeout=120)
+    print(r.stdout + r.stderr)
+    print(f"the run over DDS took {time.monotonic() - start:.0f} s")
+    if r.returncode != 0:
+        fail(f"ehlc_bench_latency --dds exited {r.returncode}")
+        return
+    tail = r.stdout.rstrip("\n").splitlines()[-3:]
+    if len(tail) != 3 or not all(FIGURE.match(line) and line.split()[1].endswith("_1khz_quiet_dds") for line in tail):
+        fail(f"over DDS, the last 3 lines are not the _1khz_quiet_dds figure lines: {tail}")
+    try:
+        with open(os.path.join(out_dir, "latency.json")) as f:
+            doc = json.load(f)
+    except (OSError, ValueError) as e:
+        fail(f"over DDS, latency.json: {e}")
+        return
+    if not doc["settings"].get("dds"):
+        fail("over DDS, latency.json's settings do not say so")
+    ours = [b for c in doc["conditions"] for b in c["blocks"] if b["program"] == "ours"]
+    if len(ours) != 1 or "dds" not in ours[0]:
+        fail(f"over DDS, our block has no link figures: {ours}")
+        return
+    b = ours[0]
+    print(f"over DDS: {b['wakeups']} wake-ups, {b['dds']['states']} states, {b['dds']['commands']} commands, "
+          f"{b['sensor_misses']} sensor misses, tick 0 {b['start_shift_periods']} periods late, stop {b['stop']}")
+    if b["dds"]["states"] == 0 or b["dds"]["commands"] == 0:
+        fail("over DDS, no state or no command went through the link")
+    if b["stop"] != "done":
+        fail(f"over DDS, our block ended on {b['stop']}, not done")
+
+
 def main(args):
-    if len(args) != 2:
+    if len(args) != 3:
         print(__doc__)
         return 2
-    ehlc, bench = args
+    ehlc, bench, domain = args
     check_bad_command_lines(ehlc, bench)
     if os.geteuid() != 0:
         print("not root: the run itself is skipped (the benchmark needs SCHED_FIFO and mlockall)")
@@ -132,6 +170,7 @@ def main(args):
         if len(tail) != 12 or not all(FIGURE.match(line) for line in tail):
             fail("the last 12 lines are not all figure lines")
         check_results(out_dir)
+        check_over_dds(bench, domain, os.path.join(work, "dds"))
     print("PASS" if not failures else f"{len(failures)} failure(s)")
     return 1 if failures else 0
 

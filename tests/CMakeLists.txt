@@ -61,6 +61,7 @@ set(EHLC_DDS_DOMAIN_NODES_KILL 76)
 set(EHLC_DDS_DOMAIN_NODES_ENABLE 77)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
+# 78: bench.latency.Smoke's run over DDS (bench/CMakeLists.txt)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp dds/topics_test.cpp dds/echo_test.cpp
             LIBS ehlc::io TIMEOUT 60)

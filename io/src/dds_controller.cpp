@@ -5,10 +5,15 @@
 #include <sched.h>
 #include <signal.h>
 
+#include <cerrno>
+#include <filesystem>
+#include <fstream>
 #include <optional>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -39,7 +44,9 @@ Participant make_node_participant(dds_domainid_t domain) {
   std::optional<Participant> p;
   std::exception_ptr failure;
   std::thread creator([&] {
-    // A normal-priority thread on CPU 0: the threads Cyclone starts inherit both.
+    // A thread on CPU 0 at the caller's scheduling: the threads Cyclone starts inherit both.
+    // The nodes' main threads are normal; a plant node started under `chrt -f 50` (as the
+    // latency benchmark starts it) has every Cyclone thread at FIFO 50, as a drive's would be.
     cpu_set_t cpus;
     CPU_ZERO(&cpus);
     CPU_SET(0, &cpus);
@@ -53,6 +60,40 @@ Participant make_node_participant(dds_domainid_t domain) {
   creator.join();
   if (failure) std::rethrow_exception(failure);
   return std::move(*p);
+}
+
+rt::RealtimeReport raise_receive_threads(int priority) {
+  rt::RealtimeReport r;
+  const std::string what = "Cyclone's receive threads: SCHED_FIFO priority " + std::to_string(priority);
+  std::vector<std::string> raised;
+  std::error_code ec;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+    std::ifstream comm(task.path() / "comm");
+    std::string name;
+    if (!std::getline(comm, name) || (name != "recv" && name != "recvUC" && name != "recvMC")) continue;
+    const auto tid = static_cast<pid_t>(std::stol(task.path().filename().string()));
+    const sched_param p{.sched_priority = priority};
+    std::string refused = what;
+    refused.append(": ").append(name).append(": ");
+    if (sched_setscheduler(tid, SCHED_FIFO, &p) != 0) {
+      r.not_applied.push_back(refused.append(std::generic_category().message(errno)));
+      continue;
+    }
+    sched_param now{};
+    if (sched_getscheduler(tid) != SCHED_FIFO || sched_getparam(tid, &now) != 0 || now.sched_priority != priority) {
+      r.not_applied.push_back(refused.append("the kernel reports otherwise (sched_getscheduler)"));
+      continue;
+    }
+    raised.push_back(name);
+  }
+  if (!raised.empty()) {
+    std::string names;
+    for (const std::string& n : raised) names += (names.empty() ? " (" : ", ") + n;
+    r.applied.push_back(what + names + ", sched_getscheduler)");
+  } else if (r.not_applied.empty()) {
+    r.not_applied.push_back(what + ": none found among this process's threads");
+  }
+  return r;
 }
 
 void StopFlag::request(const char* why) noexcept {
@@ -407,6 +448,17 @@ struct Controller::Impl {
   }
 
   // After the run: the I/O thread's real-time setup as events, the link's report, the stop event.
+  // Cyclone's receive threads at their real-time priority (`--rt`): every state comes through
+  // them. Printed and published before the first state; a refusal with `--require-rt` ends the
+  // run before it starts.
+  void raise_receive(std::uint32_t run, bool require, std::ostream& out) {
+    const rt::RealtimeReport raised = raise_receive_threads(options.receive_priority);
+    print_realtime_report(raised, out);
+    for (const std::string& a : raised.applied) events.write(ehlc_EVENT_REALTIME_SETUP, run, a);
+    for (const std::string& n : raised.not_applied) events.write(ehlc_EVENT_REALTIME_SETUP, run, "NOT applied: " + n);
+    if (require && !raised.not_applied.empty()) throw rt::RealtimeRefused(raised.not_applied.front());
+  }
+
   void finish(const RunInfo& d, const CompensationResult& result, const IoPump& pump, const PlantLink& link,
               std::ostream& out) {
     const auto setup = [&](const rt::RealtimeReport& r) {
@@ -430,6 +482,13 @@ struct Controller::Impl {
     if (result.ended_early || rt::is_fault(result.stop.cause)) {
       out << "dds       run '" << d.run_name << "' ended after " << result.stats.ticks << " of " << d.ticks
           << " ticks: " << how << "\n";
+    }
+    if (const std::uint64_t shift = result.stats.start_shift_periods; shift > 0) {
+      const std::string late = "tick 0 came " + std::to_string(shift) + " periods after its phased start (" +
+                               std::to_string(static_cast<double>(shift) * period_s * 1e3) +
+                               " ms): the run's setup outlasted it; the phase was kept";
+      out << "dds       run '" << d.run_name << "': " << late << "\n";
+      events.write(ehlc_EVENT_WARNING, d.run_index, late);
     }
   }
 
@@ -481,9 +540,13 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
 
   PlantLink link(o.timing);
   // The I/O thread is real-time when the fast thread is (the run's real-time setup).
-  // With it, it spins for each command from 30 us before its tick to 100 us after it.
+  // With it, it spins for each command from 30 us before its tick until the command is out, at
+  // most 100 us after the tick; both at most a tenth and a quarter of the period, so that at
+  // 10 kHz it leaves CPU 0 to the plant's states (Cyclone's receive thread) and the slow threads.
   const bool rt_setup = c.threads.fast.enabled;
-  const SpinWindow spin{30'000, rt_setup ? 100'000 : 0};
+  const SpinWindow spin{std::min<std::int64_t>(30'000, c.loop.period_ns / 10),
+                        rt_setup ? std::min<std::int64_t>(100'000, c.loop.period_ns / 4) : 0};
+  if (rt_setup && o.receive_priority > 0) m.raise_receive(d.run_index, c.threads.require, out);
   std::optional<SetpointLink> topic_setpoints;
   if (o.setpoint_topic) topic_setpoints.emplace(setpoints);
   IoPump pump(link, m.transport, o.poll_ns, rt_setup ? o.io_thread : rt::ThreadRealtimeConfig{}, spin,

@@ -300,7 +300,29 @@ struct TrackingFromTelemetry {
   [[nodiscard]] double rms_m() const { return counted == 0 ? 0.0 : std::sqrt(sum_sq / static_cast<double>(counted)); }
 };
 
-// One block of ours; nothing when a stop request ended it.
+// What every block of ours measures, from the runtime's result.
+Block our_block(const CompensationResult& r, std::uint64_t ticks, const TrackingFromTelemetry& tracking) {
+  Block b;
+  b.program = Program::kOurs;
+  b.ticks = ticks;
+  b.wake.add(r.stats.wake_latency);
+  b.compute.add(r.stats.compute);
+  b.wakeups = r.stats.wake_latency.count();
+  b.misses = r.stats.overruns;
+  b.skipped_ticks = r.stats.skipped_ticks;
+  b.snapshots_applied = r.stats.snapshots_applied;
+  b.late_snapshots = r.stats.late_snapshots;
+  b.ring_overflows = r.learner_ring_overflows + r.telemetry_ring_overflows;
+  b.records = tracking.records;
+  b.tracking_rms_m = tracking.rms_m();
+  b.stop = rt::stop_cause_name(r.stop.cause);
+  b.sensor_misses = r.stats.sensor_misses;
+  b.start_shift_periods = r.stats.start_shift_periods;
+  return b;
+}
+
+// One block of ours against the simulated plant in this process; nothing when a stop request
+// ended it.
 std::optional<Block> run_our_block(std::int64_t rate_hz, std::uint64_t ticks, dds::StopFlag* stop,
                                    std::vector<std::string>& applied) {
   const PlantConfig plant_config = load_plant("");  // the embedded lab rig, as `ehlc control`
@@ -321,20 +343,127 @@ std::optional<Block> run_our_block(std::int64_t rate_hz, std::uint64_t ticks, dd
   const CompensationResult r = rt::run(plant, setpoints, law, initial, c, observers, &axis);
   if (stop != nullptr && stop->requested()) return std::nullopt;
   if (applied.empty()) applied = r.realtime.applied;
-  Block b;
-  b.program = Program::kOurs;
-  b.ticks = ticks;
-  b.wake.add(r.stats.wake_latency);
-  b.compute.add(r.stats.compute);
-  b.wakeups = r.stats.wake_latency.count();
-  b.misses = r.stats.overruns;
-  b.skipped_ticks = r.stats.skipped_ticks;
-  b.snapshots_applied = r.stats.snapshots_applied;
-  b.late_snapshots = r.stats.late_snapshots;
-  b.ring_overflows = r.learner_ring_overflows + r.telemetry_ring_overflows;
-  b.records = tracking.records;
-  b.tracking_rms_m = tracking.rms_m();
-  b.stop = rt::stop_cause_name(r.stop.cause);
+  return our_block(r, ticks, tracking);
+}
+
+// ---------------------------------------------------------------- ours over DDS
+
+// The plant node's place: CPU 0 at SCHED_FIFO 50, where PREEMPT_RT puts a NIC's IRQ threads,
+// the path a real actuator's states would come in by: below our DDS I/O thread (70) and the
+// fast thread (80, CPU 1), above Cyclone's, the learner's and telemetry's normal threads.
+constexpr int kPlantNodePriority = 50;
+// Its command watchdog: 200 ms without a command, at least 200 periods (dds.Nodes.realtime's).
+constexpr double kPlantWatchdogSeconds = 0.2;
+constexpr std::uint32_t kPlantWatchdogPeriods = 200;
+const char* const kChrt = "chrt";
+const char* const kTaskset = "taskset";
+
+// `chrt -f 50 taskset -c 0 ehlc plant-node --timing realtime ...`: the embedded lab rig, any
+// run at the period from y0, ending by itself a minute after the block should have.
+std::vector<std::string> plant_node_command(const Options& o, std::int64_t rate_hz, double y0, double seconds) {
+  std::ostringstream y;
+  y << std::setprecision(17) << y0;
+  return {kChrt,
+          "-f",
+          std::to_string(kPlantNodePriority),
+          kTaskset,
+          "-c",
+          std::to_string(kSlowCpu),
+          o.ehlc_program.string(),
+          "plant-node",
+          "--timing",
+          "realtime",
+          "--domain",
+          std::to_string(o.domain),
+          "--period-us",
+          std::to_string(period_ns_of(rate_hz) / 1000),
+          "--initial-position-m",
+          y.str(),
+          "--watchdog-periods",
+          std::to_string(std::max<std::uint64_t>(kPlantWatchdogPeriods, ticks_of(rate_hz, kPlantWatchdogSeconds))),
+          "--max-seconds",
+          std::to_string(static_cast<long>(std::ceil(seconds)) + 60)};
+}
+
+std::string dds_text() {
+  return "ours against ehlc plant-node --timing realtime (a fresh one per block, CPU " + std::to_string(kSlowCpu) +
+         ", SCHED_FIFO " + std::to_string(kPlantNodePriority) +
+         ") over DDS on the loopback interface: our DDS I/O thread at SCHED_FIFO 70 on CPU 0, Cyclone's threads, "
+         "telemetry published";
+}
+
+// Our side of a block over DDS: as `ehlc run --dds --timing realtime --rt` describes a run.
+dds::RunInfo dds_run(const PlantConfig& rig, const rt::RuntimeConfig& c, double y0, std::size_t index) {
+  dds::RunInfo d;
+  d.run_index = static_cast<std::uint32_t>(index);
+  d.run_count = 1;
+  d.scenario_name = "ehlc bench latency";
+  d.run_name = "block " + std::to_string(index + 1);
+  d.parameter_hash = dds::parameter_hash(rig.params, rig.drift, rig.noise);
+  d.seed = 1;
+  d.period_ns = c.loop.period_ns;
+  d.substep_s = rig.params.substep_s;
+  d.ticks = c.loop.ticks;
+  d.initial_position_m = y0;
+  return d;
+}
+
+// One block of ours against a fresh plant node over DDS, the controller's output in a log;
+// nothing when a stop request ended it. Throws std::runtime_error, quoting both logs, when the
+// plant node fails or the link does.
+std::optional<Block> run_our_block_over_dds(const Options& o, std::int64_t rate_hz, std::uint64_t ticks, double seconds,
+                                            std::size_t index, const std::filesystem::path& work,
+                                            std::vector<std::string>& applied) {
+  dds::StopFlag unstoppable;  // without a stop request's source
+  dds::StopFlag& stop = o.stop != nullptr ? *o.stop : unstoppable;
+  const PlantConfig rig = load_plant("");
+  const rt::RuntimeConfig c = our_runtime(rate_hz, ticks, rig.params);
+  const control::CompensationLaw law{control::CompensationConfig{}};
+  const fuzzy::RuleBase initial = empty_compensator();
+  law.check(initial);
+  const control::Reference reference;
+  const double y0 = reference.at(0.0);
+  ReferenceSetpoints setpoints(reference, c.loop.period_ns);
+  const std::filesystem::path plant_log = work / "plant-node.log";
+  const std::filesystem::path controller_log = work / "controller.log";
+  ToolProcess plant(plant_node_command(o, rate_hz, y0, seconds), plant_log);
+  const auto failed = [&](const std::string& what) {
+    return std::runtime_error("block " + std::to_string(index + 1) + " over DDS: " + what + "\nthe plant node's log:" +
+                              log_tail(plant_log) + "\nthe controller's log:" + log_tail(controller_log));
+  };
+  TrackingFromTelemetry tracking;
+  std::optional<CompensationResult> r;
+  dds::LinkReport link;
+  {
+    std::ofstream log(controller_log);
+    dds::NodeOptions n;
+    n.domain = static_cast<dds_domainid_t>(o.domain);
+    n.timing = LinkTiming::kRealtime;
+    n.peer_timeout = std::chrono::seconds(20);
+    dds::Controller controller(n, stop);
+    controller.await_enable("latency block", log);
+    if (stop.requested()) return std::nullopt;
+    try {
+      r.emplace(controller.run(
+          dds_run(rig, c, y0, index), law, initial, c, setpoints,
+          [&tracking](const CompensationRecord& rec) { tracking.add_from_telemetry(rec); }, log));
+    } catch (const rt::RealtimeRefused&) {
+      throw;
+    } catch (const std::exception& e) {
+      log.flush();
+      throw failed(e.what());
+    }
+    link = controller.last_report();
+  }
+  const std::optional<int> status = plant.wait_for(std::chrono::seconds(10), nullptr);
+  if (stop.requested()) return std::nullopt;
+  if (!status) throw failed("the plant node did not end within 10 s of the run");
+  if (*status != 0) throw failed("the plant node exited with status " + std::to_string(*status));
+  if (applied.empty()) applied = r->realtime.applied;
+  Block b = our_block(*r, ticks, tracking);
+  b.dds_states = link.pump.states;
+  b.dds_commands = link.pump.commands;
+  b.dds_added.add(link.pump.added_latency);
   return b;
 }
 
@@ -456,6 +585,7 @@ void merge(Condition& c, Block b) {
     c.ours_wake.merge(b.wake);
     c.ours_compute.merge(b.compute);
     c.ours_misses += b.misses;
+    c.ours_dds_added.merge(b.dds_added);
   } else {
     c.cyclictest_wake.merge(b.wake);
     c.cyclictest_misses += b.misses;
@@ -481,9 +611,15 @@ bool run_condition(RunState& s, Condition& c, std::ostream& progress) {
   for (int pair = 0; pair < s.result.pairs; ++pair) {
     for (const Program p : {Program::kOurs, Program::kCyclictest}) {
       const double started_s = std::chrono::duration<double>(Clock::now() - s.start).count();
-      std::optional<Block> b = p == Program::kOurs
-                                   ? run_our_block(c.rate_hz, ticks, s.options.stop, s.result.realtime_applied)
-                                   : run_peer_block(c.rate_hz, ticks, seconds, s.work.path(), s.options.stop);
+      std::optional<Block> b;
+      if (p == Program::kCyclictest) {
+        b = run_peer_block(c.rate_hz, ticks, seconds, s.work.path(), s.options.stop);
+      } else if (s.options.dds) {
+        b = run_our_block_over_dds(s.options, c.rate_hz, ticks, seconds, s.next, s.work.path(),
+                                   s.result.realtime_applied);
+      } else {
+        b = run_our_block(c.rate_hz, ticks, s.options.stop, s.result.realtime_applied);
+      }
       if (!b) return false;
       if (load) load->check_running();
       b->index = s.next++;
@@ -531,22 +667,30 @@ nlohmann::ordered_json block_json(const Block& b) {
     j["records"] = b.records;
     j["tracking_rms_mm"] = 1000.0 * b.tracking_rms_m;
     j["stop"] = b.stop;
+    j["sensor_misses"] = b.sensor_misses;
+    j["start_shift_periods"] = b.start_shift_periods;
+    if (b.dds_states > 0 || b.dds_commands > 0) {
+      j["dds"] = {{"states", b.dds_states},
+                  {"commands", b.dds_commands},
+                  {"added_latency_p99_us", us(b.dds_added.quantile_ns(0.99))}};
+    }
   }
   return j;
 }
 
-nlohmann::ordered_json condition_json(const Condition& c) {
+nlohmann::ordered_json condition_json(const Condition& c, bool dds) {
   nlohmann::ordered_json blocks = nlohmann::ordered_json::array();
   for (const Block& b : c.blocks) blocks.push_back(block_json(b));
+  nlohmann::ordered_json ours = {{"wake", summary_json(c.ours_wake)},
+                                 {"compute", summary_json(c.ours_compute)},
+                                 {"misses", c.ours_misses},
+                                 {"misses_per_million", per_million(c.ours_misses, c.ours_wake.count())}};
+  if (dds) ours["dds_added_latency"] = summary_json(c.ours_dds_added);
   return {{"rate_hz", c.rate_hz},
           {"block_seconds", c.block_seconds},
           {"period_us", us(static_cast<std::uint64_t>(period_ns_of(c.rate_hz)))},
           {"load", name_of(kBenchLoadNames, c.load)},
-          {"ours",
-           {{"wake", summary_json(c.ours_wake)},
-            {"compute", summary_json(c.ours_compute)},
-            {"misses", c.ours_misses},
-            {"misses_per_million", per_million(c.ours_misses, c.ours_wake.count())}}},
+          {"ours", std::move(ours)},
           {"cyclictest",
            {{"wake", summary_json(c.cyclictest_wake)},
             {"misses", c.cyclictest_misses},
@@ -582,6 +726,10 @@ void print_condition(const Condition& c, const Result& r, std::ostream& out) {
   out << "   " << c.cyclictest_misses << " (" << per_million(c.cyclictest_misses, c.cyclictest_wake.count())
       << " ppm)\n";
   print_row("ours compute", c.ours_compute, out);
+  if (r.dds) {
+    out << "\n";
+    print_row("ours DDS added", c.ours_dds_added, out);
+  }
   out << "\n  " << std::left << std::setw(40) << "ratio ours/cyclictest" << std::right << std::setprecision(2)
       << std::setw(10) << ratio(c.ours_wake.quantile_ns(0.99), c.cyclictest_wake.quantile_ns(0.99)) << std::setw(10)
       << ratio(c.ours_wake.quantile_ns(0.999), c.cyclictest_wake.quantile_ns(0.999)) << std::setprecision(1) << "\n";
@@ -692,6 +840,10 @@ void validate(const Options& o) {
   }
   if (o.pairs < 0) throw ConfigError("--pairs must be at least 1");
   if (o.pairs == 0 && !(o.minutes > 0.0)) throw ConfigError("--minutes must be more than 0");
+  if (o.domain < 0 || o.domain > 232) {
+    throw ConfigError("--domain " + std::to_string(o.domain) + ": a DDS domain id is 0 to 232");
+  }
+  if (o.dds && o.ehlc_program.empty()) throw ConfigError("--dds: the ehlc program (for ehlc plant-node) is not known");
 }
 
 double block_seconds_at(const Options& o, std::size_t rate_index) {
@@ -718,6 +870,7 @@ int pairs_per_condition(const Options& o) {
 Result run(const Options& o, std::ostream& progress) {
   validate(o);
   Result result;
+  result.dds = o.dds;
   result.machine = probe_machine();
   result.pairs = pairs_per_condition(o);
   const WorkDir work;
@@ -743,7 +896,7 @@ Result run(const Options& o, std::ostream& progress) {
 
 nlohmann::ordered_json to_json(const Result& r) {
   nlohmann::ordered_json conditions = nlohmann::ordered_json::array();
-  for (const Condition& c : r.conditions) conditions.push_back(condition_json(c));
+  for (const Condition& c : r.conditions) conditions.push_back(condition_json(c, r.dds));
   std::vector<std::int64_t> rates;
   std::vector<std::string> loads;
   for (const Condition& c : r.conditions) {
@@ -772,6 +925,7 @@ nlohmann::ordered_json to_json(const Result& r) {
              "ours: ticks that ended after the next deadline (overruns); cyclictest: wake-ups at least one "
              "period late"},
             {"overruns_trip", "off: overruns in a row do not stop our axis, each is counted as a miss"},
+            {"dds", r.dds ? nlohmann::ordered_json(dds_text()) : nlohmann::ordered_json()},
             {"realtime_applied", r.realtime_applied}}},
           {"conditions", std::move(conditions)}};
 }
@@ -791,7 +945,7 @@ void print_report(const Result& r, std::ostream& out) {
 std::vector<std::string> figure_lines(const Result& r) {
   std::vector<std::string> lines;
   for (const Condition& c : r.conditions) {
-    const std::string tag = rate_tag(c.rate_hz) + "_" + name_of(kBenchLoadNames, c.load);
+    const std::string tag = rate_tag(c.rate_hz) + "_" + name_of(kBenchLoadNames, c.load) + (r.dds ? "_dds" : "");
     const double p99 = ratio(c.ours_wake.quantile_ns(0.99), c.cyclictest_wake.quantile_ns(0.99));
     const double p999 = ratio(c.ours_wake.quantile_ns(0.999), c.cyclictest_wake.quantile_ns(0.999));
     std::ostringstream s;
@@ -819,6 +973,16 @@ void check_prerequisites(const Options& o) {
   const bool loaded = std::find(o.loads.begin(), o.loads.end(), Load::kLoaded) != o.loads.end();
   if (loaded && find_on_path(kLoadProgram).empty()) {
     missing += std::string(missing.empty() ? " " : ", ") + "stress-ng (the load)";
+  }
+  if (o.dds) {
+    for (const char* tool : {kChrt, kTaskset}) {
+      if (find_on_path(tool).empty()) {
+        missing += std::string(missing.empty() ? " " : ", ") + tool + " (util-linux: the plant node's placement)";
+      }
+    }
+    if (access(o.ehlc_program.c_str(), X_OK) != 0) {
+      throw std::runtime_error("--dds: cannot run " + o.ehlc_program.string() + " (the plant node)");
+    }
   }
   if (!missing.empty()) {
     throw std::runtime_error("not found on PATH:" + missing +
@@ -870,6 +1034,7 @@ void describe_plan(const Options& o, int pairs, std::ostream& out) {
   out << "ehlc bench latency: our fast loop (the tick, the learner and telemetry; SCHED_FIFO " << kFast.priority
       << " on CPU " << kFast.cpu << ") beside cyclictest with the same period, priority and CPU, in interleaved "
       << "blocks (ours, cyclictest, ...)\n";
+  if (o.dds) out << "dds         " << dds_text() << ", domain " << o.domain << "\n";
   out << "plan        " << conditions << (conditions == 1 ? " condition" : " conditions") << " (rates";
   for (const std::int64_t r : o.rates_hz) out << " " << rate_text(r);
   out << "; loads";

@@ -5,16 +5,21 @@
 #include "ehlc/io/dds.h"
 
 #include <gtest/gtest.h>
+#include <sched.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "ehlc.h"
+#include "ehlc/io/dds_controller.h"
 
 namespace ehlc::io::dds {
 namespace {
@@ -154,6 +159,38 @@ TEST(DdsLoopback, WithoutAConfigurationTheDomainRunsOnLoopback) {
   EXPECT_EQ(WEXITSTATUS(status), 0) << "2: no participant; 3: not on the loopback default";
   const Participant configured = make_participant(kDomain);
   EXPECT_FALSE(configured.on_loopback_default()) << "CYCLONEDDS_URI is set here: it configures the domain";
+}
+
+// The controller's receive threads (`--rt`): Cyclone's "recv" and "recvUC" of a participant
+// rise to SCHED_FIFO, as the kernel reports them thread by thread; without the privilege the
+// refusal is named. Each state comes through them: at normal priority, under load, states came
+// 50 ms late and tripped the axis at 10 kHz (ehlc bench latency --dds).
+TEST(DdsLoopback, TheReceiveThreadsRiseToSchedFifoAsTheKernelSeesThem) {
+  const Participant p = make_node_participant(kDomain);
+  const rt::RealtimeReport r = raise_receive_threads(60);
+  for (const std::string& a : r.applied) std::printf("  applied: %s\n", a.c_str());
+  for (const std::string& n : r.not_applied) std::printf("  not applied: %s\n", n.c_str());
+  if (geteuid() != 0) {
+    ASSERT_FALSE(r.not_applied.empty());
+    EXPECT_NE(r.not_applied.front().find("recv"), std::string::npos) << r.not_applied.front();
+    return;
+  }
+  ASSERT_EQ(r.not_applied.size(), 0U);
+  ASSERT_EQ(r.applied.size(), 1U);
+  int raised = 0;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::ifstream comm(task.path() / "comm");
+    std::string name;
+    std::getline(comm, name);
+    if (name != "recv" && name != "recvUC" && name != "recvMC") continue;
+    const auto tid = static_cast<pid_t>(std::stol(task.path().filename().string()));
+    sched_param now{};
+    EXPECT_EQ(sched_getscheduler(tid), SCHED_FIFO) << name;
+    ASSERT_EQ(sched_getparam(tid, &now), 0);
+    EXPECT_EQ(now.sched_priority, 60) << name;
+    ++raised;
+  }
+  EXPECT_GE(raised, 2) << "recv and recvUC (no multicast on loopback)";
 }
 
 TEST(DdsLoopback, AFailedCallNamesItsTopicAndTheReason) {

@@ -1,5 +1,6 @@
 // `ehlc bench latency`: the latency and jitter benchmark of the real loop beside cyclictest, for
 // a user on their own machine (io/latency_bench.h); bench/bench_latency.cpp runs the same.
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
@@ -19,6 +20,7 @@ Command add_bench_command(CLI::App& app) {
   io::latency_bench::add_options(*latency, *o);
   return {bench, [o] {
             o->plot_dir = plot_dir();
+            o->ehlc_program = std::filesystem::read_symlink("/proc/self/exe");  // --dds: ehlc plant-node
             return io::latency_bench::run_command(*o, std::cout);
           }};
 }

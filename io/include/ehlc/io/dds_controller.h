@@ -24,6 +24,7 @@
 #include "ehlc/io/compensation_runtime.h"
 #include "ehlc/io/dds_link.h"
 #include "ehlc/io/plant_link.h"
+#include "ehlc/rt/realtime_setup.h"
 #include "ehlc/rt/safety.h"
 
 namespace ehlc::io::dds {
@@ -47,11 +48,20 @@ struct NodeOptions {
   /// CPU 0, below the fast thread's 80 on CPU 1 and above Cyclone's and the learner's normal
   /// threads, so that a command is not queued behind them.
   rt::ThreadRealtimeConfig io_thread{.enabled = true, .fifo = true, .priority = 70, .cpu = 0, .lock_memory = false};
+  /// With `--rt`: Cyclone's receive threads (every state and request comes through them) at
+  /// SCHED_FIFO this, below the I/O thread, above the slow threads and a NIC's IRQ threads (50);
+  /// on CPU 0 as all of Cyclone's. 0: as Cyclone created them (normal priority).
+  int receive_priority = 60;
 };
 
 /// A participant on CPU 0 created by a normal-priority thread, so that Cyclone's threads inherit
 /// that (never the fast thread's SCHED_FIFO or CPU), with 1 MiB default thread stacks.
 Participant make_node_participant(dds_domainid_t domain);
+
+/// Cyclone's receive threads of this process ("recv", "recvUC", "recvMC", by name in
+/// /proc/self/task) at SCHED_FIFO `priority`, read back from the kernel (sched_getscheduler):
+/// what took effect and what did not, with the reason (not privileged: EPERM).
+rt::RealtimeReport raise_receive_threads(int priority);
 
 /// The stop request of a node or a command: a signal, --max-seconds, or a lost peer. Any
 /// thread. The axis attached (the run under way) is asked for its orderly stop with it.

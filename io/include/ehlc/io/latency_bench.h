@@ -49,11 +49,20 @@ struct Options {
   std::filesystem::path plot_dir;                   ///< holds latency_figure.py (cli::plot_dir())
   /// Where a stop request (SIGINT, SIGTERM) comes from; not owned; may be null.
   dds::StopFlag* stop = nullptr;
+  /// Our blocks against a plant node over DDS (`--dds`): each block a fresh `ehlc plant-node
+  /// --timing realtime` (this program, `ehlc_program`) on CPU 0 at SCHED_FIFO 50, where a NIC's
+  /// IRQ threads sit on PREEMPT_RT, and our controller node's side (its DDS I/O thread at FIFO 70
+  /// on CPU 0, Cyclone's threads, the telemetry topics) beside the fast thread; cyclictest's
+  /// blocks as without.
+  bool dds = false;
+  int domain = 0;                      ///< the DDS domain of the plant node and the controller
+  std::filesystem::path ehlc_program;  ///< the `ehlc` executable, for `ehlc plant-node`
 };
 
 /// Throws ConfigError naming the option that is out of range: a rate whose period is not a whole
 /// number of microseconds or lies outside [10 us, 1 s], a rate or load given twice, no rate or
-/// load, a block shorter than 1 s, no pair.
+/// load, a block shorter than 1 s, no pair, a DDS domain outside [0, 232], --dds without the
+/// ehlc program.
 void validate(const Options& options);
 
 /// The block length at the rate_index-th rate (Options::block_seconds).
@@ -110,6 +119,12 @@ struct Block {
   std::uint64_t records = 0;         ///< records the telemetry observer took
   double tracking_rms_m = 0.0;       ///< the RMS tracking error over the block, from the records
   std::string stop;                  ///< how the axis ended ("done", or a trip)
+  // Ours over DDS only (Options::dds).
+  std::uint64_t sensor_misses = 0;        ///< ticks that found no fresh state and held the last one
+  std::uint64_t start_shift_periods = 0;  ///< periods tick 0 came after its phased start (LoopStats)
+  std::uint64_t dds_states = 0;           ///< states the I/O thread took
+  std::uint64_t dds_commands = 0;         ///< commands it wrote
+  Histogram dds_added;                    ///< the controller's added latency per command (state or tick to write)
 };
 
 /// One (rate, load) condition: its blocks, in run order, and their histograms merged.
@@ -119,6 +134,7 @@ struct Condition {
   Load load = Load::kQuiet;
   std::vector<Block> blocks;
   Histogram ours_wake, ours_compute, cyclictest_wake;
+  Histogram ours_dds_added;  ///< over DDS: the controller's added latency per command
   std::uint64_t ours_misses = 0, cyclictest_misses = 0;
 };
 
@@ -132,6 +148,7 @@ struct Machine {
 
 struct Result {
   Machine machine;
+  bool dds = false;  ///< our blocks ran against a plant node over DDS
   std::vector<Condition> conditions;
   int pairs = 0;
   bool stopped = false;  ///< a stop request ended the run before its last block
@@ -153,7 +170,8 @@ struct Result {
 void print_report(const Result& result, std::ostream& out);
 
 /// `figure loop_p99_over_cyclictest_1khz_quiet 1.07 x`, `loop_p999_over_cyclictest_...` and
-/// `loop_misses_per_million_...`: three per condition, in run order.
+/// `loop_misses_per_million_...`: three per condition, in run order; over DDS each name ends in
+/// `_dds` (`loop_p99_over_cyclictest_1khz_quiet_dds`).
 [[nodiscard]] std::vector<std::string> figure_lines(const Result& result);
 
 /// The whole command, for `ehlc bench latency` and ehlc_bench_latency alike: checks the options

@@ -14,7 +14,8 @@
 
 namespace ehlc::io::latency_bench {
 
-/// Registers --minutes, --pairs, --rates, --loads, --block-seconds and --out on `cmd`, into `o`.
+/// Registers --minutes, --pairs, --rates, --loads, --block-seconds, --out, --dds and --domain on
+/// `cmd`, into `o`.
 inline void add_options(CLI::App& cmd, Options& o) {
   cmd.add_option("--minutes", o.minutes,
                  "The whole run, split evenly into pairs of blocks (ours, cyclictest) over the rate x load "
@@ -51,6 +52,12 @@ inline void add_options(CLI::App& cmd, Options& o) {
       ->check(CLI::Range(1.0, 86400.0))
       ->default_str("10");
   cmd.add_option("--out", o.out_dir, "Where latency.json and latency.png go")->capture_default_str();
+  cmd.add_flag("--dds", o.dds,
+               "Our blocks against a plant node over DDS (ehlc plant-node --timing realtime on CPU 0 at SCHED_FIFO "
+               "50), with the controller node's DDS I/O thread and telemetry; figures suffixed _dds");
+  cmd.add_option("--domain", o.domain, "With --dds: the DDS domain id")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
 }
 
 }  // namespace ehlc::io::latency_bench
