@@ -26,6 +26,7 @@ and exit status 1.
 """
 import csv
 import json
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -263,10 +264,17 @@ def draw(spec, base):
         fig.suptitle(spec["title"])
     fig.tight_layout()
     png = base / spec["png"]
+    tmp = png.with_name(f"{png.name}.tmp-{os.getpid()}")  # `ehlc plot` redraws in place: never a half PNG
     try:
-        fig.savefig(png, dpi=120)
+        with open(tmp, "wb") as f:
+            fig.savefig(f, dpi=120, format="png")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, png)
     except OSError as e:
         raise SpecError(f"cannot write {png}: {e.strerror or e}") from None
+    finally:
+        tmp.unlink(missing_ok=True)
     return png
 
 

@@ -109,6 +109,7 @@ rt::StopReport run_control_driver(const PlantConfig& plant_config, const Control
   const dds::AttachedAxis attached(options.stop, axis);
   const CompensationResult r = rt::run(plant, setpoints, law, initial, c, observers, &axis);
   report(c, r, tracking, reference, out);
+  if (csv) csv->finish();  // a write that failed is an error (exit 1), the report printed first
   return r.stop;
 }
 

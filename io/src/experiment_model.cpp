@@ -3,9 +3,10 @@
 // model (Fig. 10), and simulated direct compensation (Figs. 12-14).
 #include <algorithm>
 #include <array>
-#include <fstream>
+#include <sstream>
 
 #include "ehlc/fuzzy/online_learner.h"
+#include "ehlc/io/text_file.h"
 #include "experiment_detail.h"
 
 namespace ehlc::io::detail {
@@ -299,15 +300,14 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
 
   std::filesystem::create_directories(o.out_dir);
   const std::filesystem::path csv_path = o.out_dir / "model.csv";
-  std::ofstream csv(csv_path);
+  std::ostringstream csv;  // written whole once complete (text_file.h)
   csv << std::setprecision(9);
   json result;
   json fig = {{"csv", "model.csv"}, {"png", "figure.png"}, {"x", {{"column", "t_s"}, {"label", "time [s]"}}}};
   out << std::fixed << std::setprecision(2);
   ModelBench bench{e, training_spec, rig.config, stage, test_params, std::move(test), csv, result, fig};
   run_one(bench, out);
-  if (!csv) throw std::runtime_error("cannot write " + csv_path.string());
-  csv.close();
+  write_text_file_atomically(csv_path, csv.view());
   write_json(o.out_dir / "figure.json", fig);
   plot(o, o.out_dir / "figure.json");
   stage.save(o.out_dir);

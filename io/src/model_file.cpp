@@ -2,12 +2,12 @@
 #include "ehlc/io/model_file.h"
 
 #include <algorithm>
-#include <fstream>
 #include <iomanip>
 #include <ostream>
 #include <stdexcept>
 
 #include "ehlc/fuzzy/persistence.h"
+#include "ehlc/io/text_file.h"
 
 namespace ehlc::io {
 namespace {
@@ -59,9 +59,7 @@ void export_model_fll(const std::filesystem::path& path, const std::filesystem::
     out << fll;
     return;
   }
-  std::ofstream f(fll_path);
-  f << fll;
-  if (!f) throw std::runtime_error("cannot write " + fll_path.string());
+  write_text_file_atomically(fll_path, fll);
   log << "wrote " << fll_path.string() << "\n";
 }
 

@@ -2,8 +2,10 @@
 // to a temporary and renamed, never half-written).
 #include "ehlc/io/telemetry.h"
 
+#include <cerrno>
 #include <iomanip>
 #include <stdexcept>
+#include <system_error>
 #include <utility>
 
 #include "ehlc/io/text_file.h"
@@ -38,8 +40,12 @@ void write_telemetry_csv(const std::filesystem::path& path, const std::vector<Co
   });
 }
 
-TickCsvWriter::TickCsvWriter(const std::filesystem::path& path) : out_(path) {
-  if (!out_) throw std::runtime_error("cannot write " + path.string());
+TickCsvWriter::TickCsvWriter(const std::filesystem::path& path)
+    : path_(path), tmp_(temporary_name_of(path)), out_(tmp_, std::ios::binary | std::ios::trunc) {
+  if (!out_) {
+    throw std::runtime_error("cannot write " + path.string() + ": creating " + tmp_.string() + ": " +
+                             std::generic_category().message(errno));
+  }
   out_ << "tick,y_ref_m,y_m,v_m_s,omega_rad_s,omega_p_rad_s,omega_comp_rad_s,omega_ref_rad_s,null_weight,snapshot,"
           "state,mode\n";
   out_ << std::setprecision(9);
@@ -51,6 +57,28 @@ void TickCsvWriter::write_from_telemetry(const CompensationRecord& record) {
        << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << record.command.omega_ref_rad_s << ',' << s.null_weight
        << ',' << record.model_version << ',' << rt::axis_state_name(record.state) << ','
        << static_cast<int>(record.command.mode) << '\n';
+}
+
+TickCsvWriter::~TickCsvWriter() {
+  if (finished_) return;
+  out_.close();
+  std::error_code ignored;
+  std::filesystem::remove(tmp_, ignored);
+}
+
+void TickCsvWriter::finish() {
+  errno = 0;
+  out_.close();  // flushes; a write that failed before or now leaves the stream failed
+  if (!out_) {
+    const int e = errno;
+    std::error_code ignored;
+    std::filesystem::remove(tmp_, ignored);
+    throw std::runtime_error("cannot write " + path_.string() + ": writing " + tmp_.string() + ": " +
+                             (e != 0 ? std::generic_category().message(e) : std::string("a write failed")));
+  }
+  sync_path(tmp_);
+  finished_ = true;
+  publish_file(tmp_, path_);
 }
 
 }  // namespace ehlc::io

@@ -1,14 +1,45 @@
 // read_text_file: one reader for every configuration file, with the error naming the file;
-// the atomic writes: a temporary beside the file, renamed over it.
+// the durable writes: a temporary beside the file, written with write(2) so that every error
+// (ENOSPC, EFBIG, EIO) is seen with its reason, fsynced, renamed over it, the directory fsynced.
 #include "ehlc/io/text_file.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 
 #include "ehlc/io/config.h"
 
 namespace ehlc::io {
+namespace {
+
+std::string write_error_text(int error) { return std::generic_category().message(error); }
+
+// Closes its descriptor (an error path; the success path closes and checks itself).
+struct OwnedFd {
+  int fd = -1;
+  OwnedFd(const OwnedFd&) = delete;
+  OwnedFd& operator=(const OwnedFd&) = delete;
+  explicit OwnedFd(int f) : fd(f) {}
+  ~OwnedFd() {
+    if (fd >= 0) (void)::close(fd);
+  }
+};
+
+void remove_quietly(const std::filesystem::path& p) {
+  std::error_code ignored;
+  std::filesystem::remove(p, ignored);
+}
+
+std::filesystem::path directory_of(const std::filesystem::path& path) {
+  return path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+}
+
+}  // namespace
 
 std::string read_text_file(const std::filesystem::path& path, const std::string& what) {
   std::ifstream in(path);
@@ -18,32 +49,57 @@ std::string read_text_file(const std::filesystem::path& path, const std::string&
   return s.str();
 }
 
-void write_text_file_atomically(const std::filesystem::path& path, const std::string& text) {
-  write_file_atomically(path, [&text](std::ostream& f) { f << text; });
+std::filesystem::path temporary_name_of(const std::filesystem::path& path) {
+  std::filesystem::path tmp = path;
+  tmp += ".tmp-" + std::to_string(::getpid());
+  return tmp;
+}
+
+void sync_path(const std::filesystem::path& path) {
+  const OwnedFd f(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  if (f.fd < 0 || ::fsync(f.fd) != 0)
+    throw std::runtime_error("cannot sync " + path.string() + ": " + write_error_text(errno));
+}
+
+void publish_file(const std::filesystem::path& tmp, const std::filesystem::path& path) {
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int e = errno;
+    remove_quietly(tmp);
+    throw std::runtime_error("cannot write " + path.string() + ": renaming " + tmp.string() + ": " +
+                             write_error_text(e));
+  }
+  sync_path(directory_of(path));  // the rename itself durable
+}
+
+void write_text_file_atomically(const std::filesystem::path& path, std::string_view text) {
+  const std::filesystem::path tmp = temporary_name_of(path);
+  const auto fail = [&](const char* step, int error) {
+    remove_quietly(tmp);
+    throw std::runtime_error("cannot write " + path.string() + ": " + step + " " + tmp.string() + ": " +
+                             write_error_text(error));
+  };
+  {
+    OwnedFd f(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+    if (f.fd < 0) fail("creating", errno);
+    std::size_t done = 0;
+    while (done < text.size()) {
+      const ssize_t n = ::write(f.fd, text.data() + done, text.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) fail("writing", n < 0 ? errno : ENOSPC);
+      done += static_cast<std::size_t>(n);
+    }
+    if (::fsync(f.fd) != 0) fail("syncing", errno);
+    const int fd = f.fd;
+    f.fd = -1;
+    if (::close(fd) != 0) fail("closing", errno);
+  }
+  publish_file(tmp, path);
 }
 
 void write_file_atomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write) {
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  const auto remove_tmp = [&tmp] {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-  };
-  try {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    write(f);
-    f.flush();
-    if (!f) throw std::runtime_error("cannot write " + path.string());
-  } catch (...) {
-    remove_tmp();
-    throw;
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    remove_tmp();
-    throw std::runtime_error("cannot write " + path.string() + ": " + ec.message());
-  }
+  std::ostringstream s;
+  write(s);
+  write_text_file_atomically(path, s.view());
 }
 
 }  // namespace ehlc::io

@@ -49,16 +49,29 @@ class TelemetryRecorder {
 void write_telemetry_csv(const std::filesystem::path& path, const std::vector<CompensationRecord>& records,
                          double period_s, std::uint32_t every, const plant::DeadZone& dz);
 
-/// `ehlc control --csv`: one row per record as it arrives, by tick number.
+/// `ehlc control --csv`: one row per record as it arrives, by tick number, into PATH.tmp-PID,
+/// which finish() renames to PATH once it is complete and synced (text_file.h); not finished,
+/// the temporary is removed and PATH left as it was.
 class TickCsvWriter {
  public:
   /// Throws std::runtime_error naming the file when it cannot be written.
   explicit TickCsvWriter(const std::filesystem::path& path);
+  TickCsvWriter(const TickCsvWriter&) = delete;
+  TickCsvWriter& operator=(const TickCsvWriter&) = delete;
+  TickCsvWriter(TickCsvWriter&&) = delete;
+  TickCsvWriter& operator=(TickCsvWriter&&) = delete;
+  ~TickCsvWriter();
   /// Called from the runtime's record sink, like TelemetryRecorder::record_from_telemetry.
   void write_from_telemetry(const CompensationRecord& record);
+  /// After the run, from the thread that made it: flushes, syncs and renames the file; throws
+  /// std::runtime_error "cannot write PATH: REASON" when any write failed.
+  void finish();
 
  private:
+  std::filesystem::path path_;
+  std::filesystem::path tmp_;
   std::ofstream out_;
+  bool finished_ = false;
 };
 
 }  // namespace ehlc::io
