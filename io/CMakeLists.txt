@@ -20,7 +20,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_dds_config_fil
 configure_file(embedded_dds.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_dds.h @ONLY)
 
 ehlc_library(io
-  SOURCES config.cpp text_file.cpp plant_config.cpp scenario.cpp engine_demo.cpp
+  SOURCES config.cpp text_file.cpp output_dir.cpp plant_config.cpp scenario.cpp engine_demo.cpp
           experiment.cpp control_spec.cpp experiment_control.cpp experiment_model.cpp experiment_characteristic.cpp
           progress.cpp metrics.cpp telemetry.cpp results.cpp plant_characterisation.cpp control_driver.cpp
           model_file.cpp plot_script.cpp compensation_runtime.cpp dds.cpp dds_topics.cpp dds_echo.cpp dds_link.cpp

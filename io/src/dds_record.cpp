@@ -18,6 +18,7 @@
 
 #include "control_run.h"
 #include "control_spec.h"
+#include "ehlc/io/output_dir.h"
 #include "ehlc/io/telemetry.h"
 #include "ehlc/rt/command_hash.h"
 #include "experiment_detail.h"
@@ -359,7 +360,9 @@ void check_description(const Scenario& sc, const detail::ControlRun& run, const 
 // Turns the ended runs into their files, one after the other, on a thread of its own.
 class RunWriter {
  public:
-  RunWriter(const RecordOptions& o, Log& log) : o_(o), log_(log), thread_([this] { loop(); }) {}
+  /// Writes into `dir`, the staging directory of o.out_dir (output_dir.h); messages name o.out_dir.
+  RunWriter(const RecordOptions& o, std::filesystem::path dir, Log& log)
+      : o_(o), dir_(std::move(dir)), log_(log), thread_([this] { loop(); }) {}
   RunWriter(const RunWriter&) = delete;
   RunWriter& operator=(const RunWriter&) = delete;
   ~RunWriter() { (void)finish(); }
@@ -441,7 +444,7 @@ class RunWriter {
     const detail::Recording rec{result_of(r, start.model, ticks), recorder.take_filled(), counts.gaps, nullptr};
     const ControlMetrics m = compute_metrics(rec.records, detail::run_window(run, dz));
 
-    const std::filesystem::path dir = o_.out_dir / run.spec.name;
+    const std::filesystem::path dir = dir_ / run.spec.name;
     ExperimentOptions files = sc.options;
     files.plots = o_.plots;
     files.plot_dir = o_.plot_dir;
@@ -461,8 +464,8 @@ class RunWriter {
     for (const auto& [index, metrics] : sc.runs) scenario["runs"].push_back(metrics);
     if (sc.stage.present()) scenario["training"] = sc.stage.summary();
     detail::describe_scenario(scenario, sc.meta, sc.time_scale);
-    detail::write_json(o_.out_dir / "metrics.json", scenario);
-    out << "output    " << dir.string() << "/: telemetry.csv, metrics.json, figure.json"
+    detail::write_json(dir_ / "metrics.json", scenario);
+    out << "output    " << (o_.out_dir / run.spec.name).string() << "/: telemetry.csv, metrics.json, figure.json"
         << (o_.plots ? ", figure.png" : "") << "\n";
   }
 
@@ -479,6 +482,7 @@ class RunWriter {
   }
 
   const RecordOptions& o_;
+  const std::filesystem::path dir_;
   Log& log_;
   std::unique_ptr<Scenario> scenario_;  // the writer thread's
   std::mutex mutex_;
@@ -586,10 +590,12 @@ bool counts(const RecordedRun& r, bool& last) {
 
 int record(const RecordOptions& o, StopFlag& stop, std::ostream& out) {
   Log log(out);
-  std::filesystem::create_directories(o.out_dir);
+  // Written into DIR.tmp-PID, which replaces DIR once every run is written: a recorder killed
+  // or failing leaves the previous recording (output_dir.h).
+  OutputDir output(o.out_dir, "record");
   Endpoints endpoints(o);
   RunRouter router(o.drain);
-  RunWriter writer(o, log);
+  RunWriter writer(o, output.staging(), log);
   log.print("record    axis " + std::to_string(o.axis) + " on domain " + std::to_string(o.domain) + " into " +
             o.out_dir.string() + "/\n");
   const auto started = std::chrono::steady_clock::now();
@@ -625,6 +631,11 @@ int record(const RecordOptions& o, StopFlag& stop, std::ostream& out) {
     log.print(std::string("record    stopped (") + stop.why() + ") after " + std::to_string(recorded) + " runs\n");
   }
   const bool written = writer.finish();
+  if (written) {
+    output.commit();
+  } else {
+    log.print("record    nothing written to " + o.out_dir.string() + ": a run could not be written\n");
+  }
   const bool timed_out = !done && std::string(stop.why()) == "--max-seconds";
   return written && !timed_out ? 0 : 1;
 }

@@ -2,11 +2,12 @@
 // held-out points, saved, then relearnt online after the dynamics change.
 #include "ehlc/io/engine_demo.h"
 
+#include "ehlc/io/text_file.h"
+
 #include <nlohmann/json.hpp>
 
 #include <array>
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <ostream>
 #include <stdexcept>
@@ -134,9 +135,7 @@ void describe_dead_zone(const EngineDemoConfig& c, const RuleBase& rb, std::ostr
 void save_trained(const EngineDemoConfig& c, const RuleBase& rb, const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);
   save_rule_base(rb, dir / "model.ehlc");
-  std::ofstream fll(dir / "model.fll");
-  fll << to_fll(rb, c.name);
-  if (!fll) throw std::runtime_error("cannot write " + (dir / "model.fll").string());
+  write_text_file_atomically(dir / "model.fll", to_fll(rb, c.name));
 }
 
 // The dynamics change; the trained model is now wrong until online learning follows.
@@ -173,14 +172,13 @@ void write_metrics(const EngineDemoConfig& c, const RuleBase& rb, const DemoFigu
                  {"rms_error_after", f.rms_after_change},
                  {"rules_created", f.created_online},
                  {"forgetting", c.learning.forgetting}};
-  std::ofstream js(dir / "metrics.json");
-  js << m.dump(2) << "\n";
-  if (!js) throw std::runtime_error("cannot write " + (dir / "metrics.json").string());
+  write_text_file_atomically(dir / "metrics.json", m.dump(2) + "\n");
 }
 
 }  // namespace
 
-void run_engine_demo(const EngineDemoConfig& c, const std::filesystem::path& dir, std::ostream& out) {
+void run_engine_demo(const EngineDemoConfig& c, const std::filesystem::path& dir, std::ostream& out,
+                     const std::filesystem::path& shown_dir) {
   RuleBase rb = make_rule_base(c);
   DemoFigures f;
   out << std::fixed << std::setprecision(2);
@@ -191,7 +189,8 @@ void run_engine_demo(const EngineDemoConfig& c, const std::filesystem::path& dir
   relearn_online(c, rb, f, out);
   save_rule_base(rb, dir / "model-relearnt.ehlc");
   write_metrics(c, rb, f, dir);
-  out << "saved   " << (dir / "model.ehlc").string() << " (trained), model.fll (the same for fuzzylite),\n"
+  out << "saved   " << ((shown_dir.empty() ? dir : shown_dir) / "model.ehlc").string()
+      << " (trained), model.fll (the same for fuzzylite),\n"
       << "        model-relearnt.ehlc (after online learning), metrics.json\n";
 }
 

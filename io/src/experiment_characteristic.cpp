@@ -13,7 +13,7 @@ json run_characteristic(const ConfigTable& root, const ScenarioMeta& meta, const
   const PlantSpec rig = read_plant_spec(root, meta, false, false);
   root.reject_unknown_keys();
   if (o.check_only) return json::object();
-  characterise_plant(rig.config, {o.out_dir, o.plot_dir / "plant_figures.py", o.plots}, out);
+  characterise_plant(rig.config, {o.out_dir, o.plot_dir / "plant_figures.py", o.plots, o.shown_out_dir}, out);
   std::ifstream in(o.out_dir / "summary.json");
   json j = json::parse(in);
   j["profile"] = "both";  // the plant's own characteristic: no method, the same under either profile

@@ -35,6 +35,7 @@
 #include "ehlc/io/config.h"
 #include "ehlc/io/dds_controller.h"
 #include "ehlc/io/names.h"
+#include "ehlc/io/output_dir.h"
 #include "ehlc/io/plant_config.h"
 #include "ehlc/io/plot_script.h"
 #include "ehlc/io/simulated_plant.h"
@@ -893,7 +894,7 @@ int run_command(Options o, std::ostream& out) {
   const auto precision = out.precision();
   out << std::fixed;
   const rt::ProcessRealtimeResult process = setup_realtime(out);  // kept: it holds cpu_dma_latency
-  std::filesystem::create_directories(o.out_dir);                 // before measuring: one it cannot make
+  OutputDir output(o.out_dir, "bench latency");                   // before measuring: one it cannot make
   static dds::StopFlag stop;                                      // the signal thread's, for the process's life
   dds::stop_on_signals(stop);
   o.stop = &stop;
@@ -904,15 +905,19 @@ int run_command(Options o, std::ostream& out) {
     return kExitStopped;
   }
   r.realtime_applied.insert(r.realtime_applied.begin(), process.report.applied.begin(), process.report.applied.end());
-  const std::filesystem::path json = o.out_dir / "latency.json";
+  const std::filesystem::path json = output.staging() / "latency.json";
   write_text_file_atomically(json, to_json(r).dump(2) + "\n");
-  out << "\nwrote       " << json.string() << "\n";
   std::string plot_error;
   try {
     run_plot_script(o.plot_dir / "latency_figure.py", json);
-    out << "wrote       " << (o.out_dir / "latency.png").string() << "\n";
   } catch (const std::runtime_error& e) {
     plot_error = e.what();
+  }
+  output.commit();  // the figures with the histograms, or without when they could not be drawn
+  out << "\nwrote       " << (o.out_dir / "latency.json").string() << "\n";
+  if (plot_error.empty()) {
+    out << "wrote       " << (o.out_dir / "latency.png").string() << "\n";
+  } else {
     out << "error       the histograms were not drawn: " << plot_error << "\n";
   }
   print_report(r, out);

@@ -5,14 +5,15 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <numbers>
 #include <ostream>
+#include <sstream>
 #include <stdexcept>
 
 #include "ehlc/control/reference.h"
 #include "ehlc/io/plot_script.h"
+#include "ehlc/io/text_file.h"
 #include "ehlc/plant/dead_zone.h"
 #include "ehlc/training/closed_loop.h"
 
@@ -33,7 +34,7 @@ constexpr double kSettleSeconds = 20.0;  // the characteristic is drawn from the
 
 // One row per `every` ticks from `from_s` on; documented columns.
 void write_csv(const std::filesystem::path& path, const std::vector<TraceRow>& rows, double from_s, std::size_t every) {
-  std::ofstream f(path);
+  std::ostringstream f;
   f << "t_s,y_ref_m,y_m,v_m_s,omega_rad_s,omega_ref_rad_s,load_pressure_pa,p1_pa,p2_pa,accumulator_pa,temperature_c\n";
   f << std::setprecision(9);
   for (std::size_t i = 0; i < rows.size(); i += every) {
@@ -43,7 +44,7 @@ void write_csv(const std::filesystem::path& path, const std::vector<TraceRow>& r
       << ',' << r.load_pressure_pa << ',' << r.p1_pa << ',' << r.p2_pa << ',' << r.accumulator_pa << ','
       << r.temperature_c << '\n';
   }
-  if (!f) throw std::runtime_error("cannot write " + path.string());
+  write_text_file_atomically(path, f.view());
 }
 
 void describe_rig(const ActuatorParams& p, std::ostream& out) {
@@ -102,19 +103,20 @@ void characterise_plant(const PlantConfig& config, const CharacterisationOptions
   nlohmann::json summary;
   out << std::fixed << std::setprecision(2);
   describe_rig(config.params, out);
-  std::ofstream zones(options.out_dir / "dead_zones.csv");
+  std::ostringstream zones;
   zones << "load_kg,lower_rad_s,upper_rad_s,hysteresis_area\n";
   for (const double kg : {0.0, 15.0, 30.0, 60.0}) characterise_load(config, kg, options, zones, summary, out);
-  zones.close();
+  write_text_file_atomically(options.out_dir / "dead_zones.csv", zones.view());
   characterise_drift(config, options, summary, out);
-  std::ofstream(options.out_dir / "summary.json") << summary.dump(2) << "\n";
+  write_text_file_atomically(options.out_dir / "summary.json", summary.dump(2) + "\n");
+  const std::filesystem::path& shown = options.shown_dir.empty() ? options.out_dir : options.shown_dir;
   if (options.plots) {
     run_plot_script(options.plot_script, options.out_dir);
-    out << "figures " << (options.out_dir / "characteristic.png").string() << ", drift.png, p_sine.png\n";
+    out << "figures " << (shown / "characteristic.png").string() << ", drift.png, p_sine.png\n";
   }
   out << "data    CSV per run (columns: t_s, y_ref_m, y_m, v_m_s, omega_rad_s, omega_ref_rad_s, load_pressure_pa,\n"
-      << "        p1_pa, p2_pa, accumulator_pa, temperature_c), dead_zones.csv, summary.json in "
-      << options.out_dir.string() << "\n";
+      << "        p1_pa, p2_pa, accumulator_pa, temperature_c), dead_zones.csv, summary.json in " << shown.string()
+      << "\n";
 }
 
 }  // namespace ehlc::io

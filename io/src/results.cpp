@@ -6,13 +6,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
 
+#include "ehlc/io/output_dir.h"
 #include "ehlc/io/scenario.h"
 #include "ehlc/io/text_file.h"
 
@@ -109,11 +109,14 @@ std::vector<Item> check_all(const std::vector<std::filesystem::path>& files, con
   return items;
 }
 
-std::vector<json> run_all(const std::vector<Item>& items, const ResultsOptions& o, std::ostream& out) {
+// Every scenario into its folder of `dir` (the staging directory of o.out_dir).
+std::vector<json> run_all(const std::vector<Item>& items, const ResultsOptions& o, const std::filesystem::path& dir,
+                          std::ostream& out) {
   std::vector<json> results;
   for (const Item& it : items) {
     ExperimentOptions e = o.experiment;
-    e.out_dir = o.out_dir / it.meta.name;
+    e.out_dir = dir / it.meta.name;
+    e.shown_out_dir = o.out_dir / it.meta.name;
     out << "== " << it.meta.name << "\n";
     results.push_back(run_experiment(ConfigTable(it.doc.table, it.doc.source, ""), it.meta, e, out));
     results.back()["file"] = it.doc.source;
@@ -502,16 +505,23 @@ void write_load_pressure(const std::vector<json>& results, std::ostream& md) {
 
 void write_table(const std::filesystem::path& table, const std::string& text) {
   std::filesystem::create_directories(table.parent_path().empty() ? "." : table.parent_path());
-  std::ofstream f(table);
-  f << text;
-  if (!f) throw std::runtime_error("cannot write " + table.string());
+  write_text_file_atomically(table, text);
+}
+
+// The runs of every scenario, into o.out_dir as a whole (output_dir.h): the table is only
+// written once they all are.
+std::vector<json> run_into_out_dir(const ResultsOptions& o, std::ostream& out) {
+  const std::vector<Item> items = check_all(scenario_files(o.scenarios_dir), o.experiment);
+  OutputDir output(o.out_dir, "results");
+  std::vector<json> results = run_all(items, o, output.staging(), out);
+  output.commit();
+  return results;
 }
 
 }  // namespace
 
 bool run_results(const ResultsOptions& o, std::ostream& out) {
-  const std::vector<json> results =
-      o.from.empty() ? run_all(check_all(scenario_files(o.scenarios_dir), o.experiment), o, out) : read_results(o.from);
+  const std::vector<json> results = o.from.empty() ? run_into_out_dir(o, out) : read_results(o.from);
   std::ostringstream md;
   write_introduction(o, results, md);
   const bool all_hold = write_targets(results, o.from.empty(), md);

@@ -4,6 +4,7 @@
 #include <ostream>
 
 #include "ehlc/io/engine_demo.h"
+#include "ehlc/io/output_dir.h"
 #include "ehlc/io/text_file.h"
 #include "embedded_scenarios.h"
 
@@ -20,7 +21,9 @@ void run_demo(const ScenarioDocument& doc, const ConfigTable& root, const Scenar
   const EngineDemoConfig config = read_engine_demo(root, meta.name, meta.seed);
   root.reject_unknown_keys();
   out << "ehlc run: " << meta.name << " (" << label(doc) << ")\n";
-  run_engine_demo(config, dir, out);
+  OutputDir output(dir, "run");
+  run_engine_demo(config, output.staging(), out, dir);
+  output.commit();
 }
 
 void announce_experiment(const ScenarioDocument& doc, const ScenarioMeta& meta, std::ostream& out) {
@@ -28,12 +31,14 @@ void announce_experiment(const ScenarioDocument& doc, const ScenarioMeta& meta, 
       << (meta.figures.empty() ? "" : ", the paper's Fig. " + meta.figures) << "\n         " << meta.title << "\n";
 }
 
-void describe_outputs(ScenarioKind kind, const std::filesystem::path& dir, std::ostream& out) {
+// What the run wrote: figure.png only where figures were drawn.
+void describe_outputs(ScenarioKind kind, const std::filesystem::path& dir, bool plots, std::ostream& out) {
+  const char* figure = plots ? "figure.png, " : "";
   if (kind == ScenarioKind::kControl) {
     out << "output    " << dir.string() << "/: metrics.json, the trained models (*.ehlc); per run <run>/:\n"
-        << "          figure.png, telemetry.csv, metrics.json (columns and metrics: docs/scenarios.md)\n";
+        << "          " << figure << "telemetry.csv, metrics.json (columns and metrics: docs/scenarios.md)\n";
   } else if (kind == ScenarioKind::kModel) {
-    out << "output    " << dir.string() << "/: figure.png, model.csv, metrics.json, the trained models (*.ehlc)\n";
+    out << "output    " << dir.string() << "/: " << figure << "model.csv, metrics.json, the trained models (*.ehlc)\n";
   }
 }
 
@@ -66,10 +71,15 @@ void run_scenario(const ScenarioDocument& doc, const std::filesystem::path& out_
     return;
   }
   announce_experiment(doc, meta, out);
-  options.out_dir = dir;
+  // Written into DIR.tmp-PID, which replaces DIR when the run is complete: a run killed or
+  // failing leaves the previous DIR as it was (output_dir.h).
+  OutputDir output(dir, "run");
+  options.out_dir = output.staging();
+  options.shown_out_dir = dir;
   options.scenario_text = doc.text;
   (void)run_experiment(root, meta, options, out);
-  describe_outputs(meta.kind, dir, out);
+  output.commit();
+  describe_outputs(meta.kind, dir, options.plots, out);
 }
 
 }  // namespace ehlc::io

@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "ehlc/io/output_dir.h"
 #include "ehlc/io/plant_characterisation.h"
 
 namespace ehlc::cli {
@@ -24,7 +25,9 @@ void add_options(CLI::App& cmd, PlantArgs& a) {
 int run(const PlantArgs& a) {
   const io::PlantConfig plant = io::load_plant(a.params);
   std::cout << "ehlc plant: " << (a.params.empty() ? "embedded lab-rig" : a.params) << "\n";
-  io::characterise_plant(plant, {a.out_dir, plot_dir() / "plant_figures.py", !a.no_plots}, std::cout);
+  io::OutputDir output(a.out_dir, "plant");  // written whole, replacing the previous (output_dir.h)
+  io::characterise_plant(plant, {output.staging(), plot_dir() / "plant_figures.py", !a.no_plots, a.out_dir}, std::cout);
+  output.commit();
   return 0;
 }
 

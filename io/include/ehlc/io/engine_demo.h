@@ -34,7 +34,9 @@ struct EngineDemoConfig {
 EngineDemoConfig read_engine_demo(const ConfigTable& root, std::string name, std::uint64_t seed);
 
 /// Runs the demo, prints its report to `out` and writes model.ehlc, model.fll and
-/// metrics.json into `dir` (created if missing).
-void run_engine_demo(const EngineDemoConfig& config, const std::filesystem::path& dir, std::ostream& out);
+/// metrics.json into `dir` (created if missing), each durably (text_file.h); the report names
+/// `shown_dir` (the directory `dir` will become: output_dir.h), or `dir` when it is empty.
+void run_engine_demo(const EngineDemoConfig& config, const std::filesystem::path& dir, std::ostream& out,
+                     const std::filesystem::path& shown_dir = {});
 
 }  // namespace ehlc::io

@@ -64,8 +64,9 @@ struct DdsPlacement {
 DdsPlacement read_dds_placement(const ConfigTable& root);
 
 struct ExperimentOptions {
-  std::filesystem::path out_dir;
-  std::filesystem::path plot_dir;  ///< io/plots
+  std::filesystem::path out_dir;        ///< where the files are written (a staging directory: output_dir.h)
+  std::filesystem::path shown_out_dir;  ///< the directory messages name; empty: out_dir
+  std::filesystem::path plot_dir;       ///< io/plots
   bool plots = true;
   /// Multiplies every duration of the scenario (a quick version: 0.1); 1 = as written.
   double time_scale = 1.0;

@@ -11,14 +11,17 @@
 namespace ehlc::io {
 
 struct CharacterisationOptions {
-  std::filesystem::path out_dir;
+  std::filesystem::path out_dir;      ///< where the files are written (a staging directory: output_dir.h)
   std::filesystem::path plot_script;  ///< io/plots/plant_figures.py
   bool plots = true;
+  std::filesystem::path shown_dir;  ///< the directory messages name; empty: out_dir
 };
 
 /// Measures the static dead-zone and the v x omega characteristic at 0, 15, 30 and 60 kg, the
 /// characteristic before and after the drift, and a P-only sine run; writes CSV files, a
-/// summary.json and (with plots) the PNG figures into out_dir; prints a summary to `out`.
+/// summary.json and (with plots) the PNG figures into out_dir, each file durably
+/// (text_file.h); prints a summary to `out`. `ehlc plant` gives it a staging directory
+/// (output_dir.h); a scenario of kind characteristic, its own.
 void characterise_plant(const PlantConfig& config, const CharacterisationOptions& options, std::ostream& out);
 
 }  // namespace ehlc::io
