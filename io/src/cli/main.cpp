@@ -29,14 +29,19 @@
 // is); 7 `ehlc control` or `ehlc run` with --require-rt, or `ehlc bench latency`: a real-time
 // setting was refused (the message names it), nothing commanded or measured; `ehlc bench latency`
 // also 3 when SIGINT or SIGTERM stopped it (nothing written) and 1 when the tools are missing or
-// the figure could not be drawn; CLI11's own (105 and up) for a command line it refuses.
+// the figure could not be drawn; CLI11's own (105 and up) for a command line it refuses. A lost
+// write to standard output or standard error (a full disk, /dev/full) turns 0 into 1, with a
+// message on standard error.
 #include <CLI/CLI.hpp>
 
 #include <array>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <iostream>
+#include <string>
+#include <system_error>
 
 #include "commands.h"
 #include "ehlc/rt/realtime_setup.h"
@@ -72,17 +77,41 @@ std::filesystem::path plot_dir() {
 
 }  // namespace ehlc::cli
 
+namespace {
+
+// The command's exit code, unless standard output or standard error lost a write (a full
+// disk, /dev/full, a file size limit): then 1, with a message on standard error when it can
+// still take one. std::cout and std::cerr write through C's stdout and stderr (synchronised),
+// so their errors are C's.
+int checked_exit(int code) {
+  std::cout.flush();
+  errno = 0;
+  const bool out_failed = std::fflush(stdout) != 0 || std::ferror(stdout) != 0 || !std::cout;
+  const int out_errno = errno;
+  if (out_failed) {
+    std::cerr << "ehlc: error: cannot write standard output"
+              << (out_errno != 0 ? ": " + std::generic_category().message(out_errno) : std::string(" (a write failed)"))
+              << "\n";
+  }
+  std::cerr.flush();
+  const bool err_failed = std::fflush(stderr) != 0 || std::ferror(stderr) != 0 || !std::cerr;
+  return out_failed || err_failed ? (code == 0 ? 1 : code) : code;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   // Line by line into a file, a pipe or the journal too, as on a terminal: a node's log says
   // what it is doing while it does it (std::cout writes through C's stdout, synchronised).
   (void)std::setvbuf(stdout, nullptr, _IOLBF, BUFSIZ);
+  int code = 1;
   try {
-    return ehlc::cli::run(argc, argv);
+    code = ehlc::cli::run(argc, argv);
   } catch (const ehlc::rt::RealtimeRefused& e) {
     std::cerr << "ehlc: error: " << e.what() << "\n";
-    return ehlc::cli::kExitRealtimeRefused;
+    code = ehlc::cli::kExitRealtimeRefused;
   } catch (const std::exception& e) {
     std::cerr << "ehlc: error: " << e.what() << "\n";
   }
-  return 1;
+  return checked_exit(code);
 }
