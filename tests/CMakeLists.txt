@@ -129,6 +129,20 @@ if(EHLC_SANITIZE STREQUAL "")
 endif()
 
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+# Nothing lost (tests/cli/outputs_test.sh, issue 14): output directories written whole or not at
+# all, every lost write an error; one test per case, each a few seconds.
+foreach(_case IN ITEMS
+        KilledRunLeavesThePreviousCompleteResult:killed-run
+        FullDiskExitsNonZeroAndLeavesThePreviousResult:full-disk
+        StdoutWriteErrorExitsNonZeroWithAMessage:stdout
+        RefusesToReplaceADirectoryThatIsNotAnOutput:not-output
+        NoPlotsSummaryListsNoFigure:no-plots)
+  string(REPLACE ":" ";" _parts ${_case})
+  list(GET _parts 0 _name)
+  list(GET _parts 1 _arg)
+  add_test(NAME cli.Outputs.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/outputs_test.sh ${_arg} $<TARGET_FILE:ehlc>)
+  set_tests_properties(cli.Outputs.${_name} PROPERTIES TIMEOUT 60)
+endforeach()
 # `ehlc doctor` on this machine (tests/cli/doctor_test.sh): the table and the JSON agree, and
 # with the kernel, swap and RT throttling as the script reads them; exit code 6 on a FAIL.
 add_test(NAME cli.Doctor COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/doctor_test.sh $<TARGET_FILE:ehlc>)
