@@ -2,11 +2,11 @@
 #include "ehlc/io/output_dir.h"
 
 #include <fcntl.h>
-#include <signal.h>
-#include <stdio.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
+#include <cstdio>  // renameat2, RENAME_EXCHANGE (glibc, _GNU_SOURCE)
 #include <stdexcept>
 #include <system_error>
 #include <vector>

@@ -74,8 +74,15 @@ TEST(Telemetry, TheCsvFilesHaveTheirColumns) {
 
   const auto ticks = scratch("ticks.csv");
   {
+    TickCsvWriter unfinished(ticks);  // a run that failed: no file, no temporary
+    unfinished.write_from_telemetry(records[3]);
+  }
+  EXPECT_FALSE(std::filesystem::exists(ticks));
+  EXPECT_FALSE(std::filesystem::exists(temporary_name_of(ticks)));
+  {
     TickCsvWriter writer(ticks);
     writer.write_from_telemetry(records[3]);
+    writer.finish();
   }
   EXPECT_EQ(read_text_file(ticks, "ticks"),
             "tick,y_ref_m,y_m,v_m_s,omega_rad_s,omega_p_rad_s,omega_comp_rad_s,omega_ref_rad_s,null_weight,snapshot,"
