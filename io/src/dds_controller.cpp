@@ -62,6 +62,19 @@ Participant make_node_participant(dds_domainid_t domain) {
   return std::move(*p);
 }
 
+namespace {
+
+// With the real-time setup, the I/O thread spins for each command from 30 us before its tick
+// until the command is out, at most 100 us after the tick; both at most a tenth and a quarter of
+// the period, so that at 10 kHz it leaves CPU 0 to the plant's states (Cyclone's receive
+// threads) and the slow threads. Without it, it never spins.
+SpinWindow spin_window(std::int64_t period_ns, bool realtime) noexcept {
+  return {std::min<std::int64_t>(30'000, period_ns / 10),
+          realtime ? std::min<std::int64_t>(100'000, period_ns / 4) : 0};
+}
+
+}  // namespace
+
 rt::RealtimeReport raise_receive_threads(int priority) {
   rt::RealtimeReport r;
   const std::string what = "Cyclone's receive threads: SCHED_FIFO priority " + std::to_string(priority);
@@ -448,6 +461,13 @@ struct Controller::Impl {
   }
 
   // After the run: the I/O thread's real-time setup as events, the link's report, the stop event.
+  void announce(const RunInfo& d, std::int64_t period_ns) {
+    events.write(ehlc_EVENT_START, d.run_index,
+                 "run '" + d.run_name + "' starts: " + std::to_string(d.ticks) + " ticks of " +
+                     std::to_string(period_ns) + " ns, " +
+                     (options.timing == LinkTiming::kStepped ? "stepped" : "realtime"));
+  }
+
   // Cyclone's receive threads at their real-time priority (`--rt`): every state comes through
   // them. Printed and published before the first state; a refusal with `--require-rt` ends the
   // run before it starts.
@@ -540,12 +560,8 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
 
   PlantLink link(o.timing);
   // The I/O thread is real-time when the fast thread is (the run's real-time setup).
-  // With it, it spins for each command from 30 us before its tick until the command is out, at
-  // most 100 us after the tick; both at most a tenth and a quarter of the period, so that at
-  // 10 kHz it leaves CPU 0 to the plant's states (Cyclone's receive thread) and the slow threads.
   const bool rt_setup = c.threads.fast.enabled;
-  const SpinWindow spin{std::min<std::int64_t>(30'000, c.loop.period_ns / 10),
-                        rt_setup ? std::min<std::int64_t>(100'000, c.loop.period_ns / 4) : 0};
+  const SpinWindow spin = spin_window(c.loop.period_ns, rt_setup);
   if (rt_setup && o.receive_priority > 0) m.raise_receive(d.run_index, c.threads.require, out);
   std::optional<SetpointLink> topic_setpoints;
   if (o.setpoint_topic) topic_setpoints.emplace(setpoints);
@@ -574,10 +590,7 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   m.run_index = d.run_index;
   const auto observers = m.observers(sink, period_s, every, out);
 
-  m.events.write(ehlc_EVENT_START, d.run_index,
-                 "run '" + d.run_name + "' starts: " + std::to_string(d.ticks) + " ticks of " +
-                     std::to_string(c.loop.period_ns) + " ns, " +
-                     (o.timing == LinkTiming::kStepped ? "stepped" : "realtime"));
+  m.announce(d, c.loop.period_ns);
   rt::PlantIo& boundary = wrap ? wrap(link) : link;
   rt::SetpointSource& followed = topic_setpoints ? static_cast<rt::SetpointSource&>(*topic_setpoints) : setpoints;
   const AttachedAxis attached(&m.stop, axis);
