@@ -62,6 +62,7 @@ set(EHLC_DDS_DOMAIN_NODES_ENABLE 77)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
 # 78: bench.latency.Smoke's run over DDS (bench/CMakeLists.txt)
+set(EHLC_DDS_DOMAIN_NODES_INTRUDER 79)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp dds/topics_test.cpp dds/echo_test.cpp
             LIBS ehlc::io TIMEOUT 60)
@@ -117,6 +118,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
     ehlc_test(dds_nodes GUARD SOURCES dds_nodes/fast_thread_test.cpp LIBS ehlc::io TIMEOUT 60)
     target_compile_definitions(ehlc_dds_nodes_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_NODES_GUARD}
                                                             EHLC_TEST_DDS_DOMAIN_SETPOINT=${EHLC_DDS_DOMAIN_NODES_SETPOINT}
+                                                            EHLC_TEST_DDS_DOMAIN_INTRUDER=${EHLC_DDS_DOMAIN_NODES_INTRUDER}
                                                             EHLC_BINARY="$<TARGET_FILE:ehlc>")
     add_dependencies(ehlc_dds_nodes_tests ehlc)
   endif()

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <map>
@@ -14,6 +15,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "control_spec.h"
 #include "ehlc/io/dds_controller.h"
@@ -226,6 +229,7 @@ class Node {
     plant::Actuator actuator(p.params, p.drift, p.noise, p.own.seed);
     actuator.reset(p.own.initial_position_m);
     run_index_ = ctrl.info.run_index;
+    bind_to(ctrl.writer_participant);
     out_ << "plant     run '" << ctrl.info.run_name << "' (" << ctrl.info.run_index + 1 << " of " << ctrl.info.run_count
          << "): " << p.own.ticks << " ticks of " << p.own.period_ns << " ns, "
          << (o_.timing == LinkTiming::kStepped ? "stepped" : "realtime") << "\n"
@@ -240,7 +244,9 @@ class Node {
     ep_.events.write(ehlc_EVENT_STOP, run_index_,
                      "plant ends run '" + ctrl.info.run_name + "' after " + std::to_string(steps_) + " steps");
     out_ << "plant     run '" << ctrl.info.run_name << "': " << steps_ << " steps, " << commands_ << " commands, "
-         << watchdog_trips_ << " watchdog holds\n";
+         << watchdog_trips_ << " watchdog holds";
+    if (rejected_writers_ > 0) out_ << ", " << rejected_writers_ << " other command writers rejected";
+    out_ << "\n";
   }
 
   void publish(plant::Actuator& a, std::uint64_t sequence, std::uint32_t drive = 0) {
@@ -264,11 +270,47 @@ class Node {
           dds::check(dds_take(ep_.commands.get(), samples, &info, 1, 1), "dds_take(topic 'ehlc_actuator_command')");
       if (n == 0) break;
       if (!info.valid_data || c.actuator_id != o_.axis) continue;
+      if (!from_bound_controller(info.publication_handle)) continue;
       ++commands_;
       round_trips_->answered(c.state_sequence, rt::now_ns());
       newest = c;
     }
     return newest;
+  }
+
+  // The run's commands come from its controller alone: the participant that wrote the run
+  // description the plant serves. Any other writer of commands for this axis is rejected, named
+  // once in an event; exclusive ownership would be failover, not this (docs/dds.md).
+  void bind_to(const dds_guid_t& controller) {
+    bound_ = controller;
+    writers_.clear();
+    rejected_writers_ = 0;
+  }
+  bool from_bound_controller(dds_instance_handle_t writer) {
+    for (const auto& [handle, accepted] : writers_) {
+      if (handle == writer) return accepted;
+    }
+    dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(ep_.commands.get(), writer);
+    if (ep == nullptr) return false;  // gone meanwhile: nothing to bind it to
+    const bool accepted = std::memcmp(&ep->participant_key, &bound_, sizeof bound_) == 0;
+    if (!accepted) {
+      ++rejected_writers_;
+      const std::string text = "commands for axis " + std::to_string(o_.axis) + " from participant " +
+                               guid_text(ep->participant_key) +
+                               " rejected: the axis is bound to the controller of run " +
+                               std::to_string(run_index_ + 1) + " (participant " + guid_text(bound_) + ")";
+      out_ << "plant     " << text << "\n" << std::flush;
+      ep_.events.write(ehlc_EVENT_WARNING, run_index_, text);
+    }
+    dds_builtintopic_free_endpoint(ep);
+    writers_.emplace_back(writer, accepted);
+    return accepted;
+  }
+  static std::string guid_text(const dds_guid_t& g) {
+    std::ostringstream s;
+    s << std::hex << std::setfill('0');
+    for (const unsigned char b : g.v) s << std::setw(2) << static_cast<unsigned>(b);
+    return s.str();
   }
 
   void discard_commands() {
@@ -434,6 +476,9 @@ class Node {
   std::uint32_t run_index_ = 0;
   std::uint64_t steps_ = 0;
   std::uint64_t commands_ = 0;
+  dds_guid_t bound_{};                                           ///< the run's controller
+  std::vector<std::pair<dds_instance_handle_t, bool>> writers_;  ///< command writers seen: accepted?
+  std::uint64_t rejected_writers_ = 0;
   std::uint64_t watchdog_trips_ = 0;
   double u_ = 0.0;  // the pump speed being applied
   struct HoldStart {

@@ -3,6 +3,7 @@
 // first tick's wake-up to the last tick's command, the fast thread makes no heap call and
 // takes no lock (the allocation guard counts them on that thread only): every dds_* call is
 // the I/O thread's.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -11,6 +12,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <fstream>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -21,21 +23,40 @@
 #include "ehlc/io/dds_controller.h"
 #include "ehlc/io/plant_config.h"
 #include "ehlc/io/simulated_plant.h"
+#include "ehlc/rt/runtime.h"
 
 namespace ehlc::io::dds {
 namespace {
 
-// The plant node, killed with the test (and with this process: PR_SET_PDEATHSIG).
+// The plant node, killed with the test (and with this process: PR_SET_PDEATHSIG); its output in
+// `log` if given.
 class PlantProcess {
  public:
-  explicit PlantProcess(const std::string& domain) {
+  explicit PlantProcess(const std::string& domain, const char* timing = "realtime", const std::string& log = "") {
     pid_ = fork();
     if (pid_ == 0) {
       (void)prctl(PR_SET_PDEATHSIG, SIGKILL);
-      execl(EHLC_BINARY, EHLC_BINARY, "plant-node", "--timing", "realtime", "--domain", domain.c_str(), "--max-seconds",
+      if (!log.empty()) {
+        const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (fd >= 0) (void)dup2(fd, STDOUT_FILENO);
+      }
+      execl(EHLC_BINARY, EHLC_BINARY, "plant-node", "--timing", timing, "--domain", domain.c_str(), "--max-seconds",
             "50", static_cast<char*>(nullptr));
       _exit(127);
     }
+  }
+  /// Its exit status once it has ended by itself, waiting at most `timeout`.
+  std::optional<int> wait(std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (pid_ > 0 && std::chrono::steady_clock::now() < until) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return std::nullopt;
   }
   PlantProcess(const PlantProcess&) = delete;
   PlantProcess& operator=(const PlantProcess&) = delete;
@@ -201,6 +222,99 @@ TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
   ASSERT_FALSE(last.empty());
   for (const CompensationRecord& rec : last) EXPECT_EQ(rec.sample.y_ref_m, 0.16);
   EXPECT_NEAR(last.back().sample.y_m, 0.16, 0.005);  // 35 mm away at the start
+}
+
+// A second writer of commands for the axis, its own participant, writes a wild command for
+// every state the plant publishes (its sequence number, so that a stepped plant would take it
+// as the answer) all through a stepped run. The plant node binds to the controller that wrote
+// the run's description and rejects the other writer, saying so once: the run's commands are
+// exactly the in-process lockstep run's (its command hash), not one of the intruder's applied.
+TEST(DdsIntruder, ASecondCommandWriterIsRejectedAndTheRunIsTheInProcessOne) {
+  constexpr std::uint64_t kTicks = 2000;
+  const std::string log = ::testing::TempDir() + "intruder-plant.log";
+  PlantProcess plant(std::to_string(EHLC_TEST_DDS_DOMAIN_INTRUDER), "stepped", log);
+  StopFlag stop;
+  NodeOptions o;
+  o.domain = EHLC_TEST_DDS_DOMAIN_INTRUDER;
+  o.timing = LinkTiming::kStepped;
+  o.max_seconds = 50;
+  Controller controller(o, stop);
+
+  const Participant intruder(EHLC_TEST_DDS_DOMAIN_INTRUDER);
+  const Topics topics(intruder.get());
+  Writer<ehlc_ActuatorCommand> commands =
+      make_writer<ehlc_ActuatorCommand>(topics, topics.command, "ehlc_actuator_command");
+  Qos state_qos;
+  topic_qos("ehlc_actuator_state", state_qos);
+  Reader<ehlc_ActuatorState> states(intruder.get(), topics.state, state_qos, "ehlc_actuator_state");
+  std::atomic<bool> done{false};
+  std::atomic<std::uint64_t> written{0};
+  std::thread writer([&] {
+    while (!done.load(std::memory_order_acquire)) {
+      bool any = false;
+      while (const std::optional<ehlc_ActuatorState> s = states.take()) {
+        ehlc_ActuatorCommand c{};
+        c.actuator_id = 1;
+        c.state_sequence = s->sequence_number;
+        c.motor_speed_rad_s = 300.0;  // full speed, outward
+        c.mode = ehlc_COMMAND_RUN;
+        commands.write(c);
+        written.fetch_add(1, std::memory_order_relaxed);
+        any = true;
+      }
+      if (!any) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  });
+  struct Joiner {
+    std::atomic<bool>& done;
+    std::thread& t;
+    ~Joiner() {
+      done.store(true, std::memory_order_release);
+      t.join();
+    }
+  } joiner{done, writer};
+
+  const PlantConfig rig = load_plant("");
+  RunInfo d;
+  d.scenario_name = "intruder-test";
+  d.run_name = "run";
+  d.parameter_hash = parameter_hash(rig.params, rig.drift, rig.noise);
+  d.period_ns = 1'000'000;
+  d.substep_s = rig.params.substep_s;
+  d.ticks = kTicks;
+  d.initial_position_m = 0.125;
+  rt::RuntimeConfig c;
+  c.loop.mode = rt::Mode::kLockstep;
+  c.loop.ticks = kTicks;
+  const control::CompensationLaw law{control::CompensationConfig{}};
+  const fuzzy::RuleBase model(
+      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
+       fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
+      "omega");
+  const control::Reference reference;
+  ReferenceSetpoints setpoints(reference, c.loop.period_ns);
+  std::ostringstream out;
+  const CompensationResult r = controller.run(
+      d, law, model, c, setpoints, [](const CompensationRecord&) {}, out);
+  ASSERT_FALSE(r.ended_early) << out.str();
+  ASSERT_TRUE(plant.wait(std::chrono::seconds(10)).has_value()) << "the plant node did not end with the run";
+
+  // The same run in process: the plant node's actuator (seed 1) from y = 0.125 m.
+  plant::Actuator actuator(rig.params, rig.drift, rig.noise, 1);
+  actuator.reset(0.125);
+  SimulatedPlant sim(actuator, 1e-3);
+  ReferenceSetpoints again(reference, c.loop.period_ns);
+  const CompensationResult local = rt::run(sim, again, law, model, c);
+
+  std::ifstream in(log);
+  const std::string said((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::printf("  the intruder wrote %llu commands; over DDS hash %llx, in process %llx\n",
+              static_cast<unsigned long long>(written.load()), static_cast<unsigned long long>(r.command_hash),
+              static_cast<unsigned long long>(local.command_hash));
+  EXPECT_GT(written.load(), kTicks / 2) << "the intruder hardly wrote: nothing was tried";
+  EXPECT_NE(said.find("rejected: the axis is bound to the controller of run 1"), std::string::npos) << said;
+  EXPECT_NE(said.find("1 other command writers rejected"), std::string::npos) << said;
+  EXPECT_EQ(r.command_hash, local.command_hash) << "an intruder's command reached the plant";
 }
 
 }  // namespace
