@@ -369,7 +369,7 @@ Block read_peer_results(const std::filesystem::path& json) {
   Block b;
   b.program = Program::kCyclictest;
   try {
-    const nlohmann::json doc = nlohmann::json::parse(read_text_file(json, "cyclictest's results"));
+    const nlohmann::json doc = nlohmann::json::parse(read_text_file(json, "cyclictest's results", kDataFileMaxBytes));
     const nlohmann::json& thread = doc.at("thread").at("0");
     std::uint64_t binned = 0;
     for (const auto& [bin_us, count] : thread.at("histogram").items()) {

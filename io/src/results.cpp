@@ -128,7 +128,7 @@ std::optional<json> scenario_metrics(const std::filesystem::path& file) {
   if (!std::filesystem::is_regular_file(file)) return std::nullopt;
   json j;
   try {
-    j = json::parse(read_text_file(file, "metrics"));
+    j = json::parse(read_text_file(file, "metrics", kDataFileMaxBytes));
   } catch (const json::exception& e) {
     throw ConfigError(file.string() + ": " + e.what());
   }

@@ -62,6 +62,18 @@ std::string quoted_names(const Named<E> (&names)[N]) {
   return quoted_names(names_in(names));
 }
 
+/// What a configuration text may hold, checked before the TOML parser sees it (sizes, shape)
+/// and as its strings are read. Far beyond every shipped file (4 kB, keys of 2 parts, arrays 2
+/// deep, a note of 632 characters), they keep a wrong or hostile file from crashing the parser
+/// (it recurses per key part and per nesting level) or filling memory and metrics.json.
+struct ConfigLimits {
+  static constexpr std::size_t kMaxBytes = std::size_t{1} << 20;  ///< the whole text (text_file.h's cap)
+  static constexpr std::size_t kMaxKeyParts = 16;                 ///< a.b.c is 3; [scenario.reported] 2
+  static constexpr std::size_t kMaxNesting = 16;                  ///< arrays and inline tables in one another
+  static constexpr std::size_t kMaxText = 4096;                   ///< a string: a title, a note, a label
+  static constexpr std::size_t kMaxName = 64;                     ///< a name (an output directory)
+};
+
 /// A configuration that cannot be used; what() says where and why.
 class ConfigError : public std::runtime_error {
  public:
@@ -72,18 +84,22 @@ class ConfigTable {
  public:
   ConfigTable(const toml::table& table, std::string source, std::string path);
 
-  /// Parses TOML text; throws ConfigError with the parser's position on a syntax error.
+  /// Parses TOML text; throws ConfigError with the parser's position on a syntax error, and
+  /// before parsing, naming the line, on a text beyond ConfigLimits (its size, a key or
+  /// header of too many parts, arrays and inline tables nested too deep).
   static toml::table parse(std::string_view text, const std::string& source);
 
   ConfigTable table(const std::string& key) const;
   [[nodiscard]] bool has(const std::string& key) const;
 
+  /// A finite number (an integer or a float) in [min, max].
   double number(const std::string& key, double min, double max) const;
   double number_or(const std::string& key, double fallback, double min, double max) const;
   std::int64_t integer(const std::string& key, std::int64_t min, std::int64_t max) const;
   std::int64_t integer_or(const std::string& key, std::int64_t fallback, std::int64_t min, std::int64_t max) const;
   bool boolean_or(const std::string& key, bool fallback) const;
-  /// A non-empty string of letters, digits, '-' and '_' (a name that can become a file name).
+  /// A non-empty string of letters, digits, '-' and '_' (a name that can become a file name),
+  /// at most ConfigLimits::kMaxName long.
   std::string name(const std::string& key) const;
   /// One of the names of `names`, as its value; otherwise "KEY = 'x' is not one of 'a', 'b'".
   template <typename E, std::size_t N>
@@ -95,7 +111,7 @@ class ConfigTable {
     return has(key) ? choice(key, names) : fallback;
   }
   std::vector<std::int64_t> integers(const std::string& key, std::int64_t min, std::int64_t max) const;
-  /// A non-empty array of numbers, each in [min, max].
+  /// A non-empty array of finite numbers, each in [min, max].
   std::vector<double> numbers(const std::string& key, double min, double max) const;
   /// A non-empty array of strings, each one of the names of `names`, as their values.
   template <typename E, std::size_t N>
@@ -104,7 +120,7 @@ class ConfigTable {
     for (const std::size_t i : pick_each(key, names_in(names))) out.push_back(names[i].value);
     return out;
   }
-  /// Any string (empty allowed).
+  /// Any string (empty allowed) of at most ConfigLimits::kMaxText bytes.
   std::string text_or(const std::string& key, const std::string& fallback) const;
   /// An array of tables ([[key]]); empty when the key is absent.
   std::vector<ConfigTable> tables(const std::string& key) const;
@@ -122,6 +138,10 @@ class ConfigTable {
   /// The index in `names` of each string of the array at `key`.
   std::vector<std::size_t> pick_each(const std::string& key, std::span<const char* const> names) const;
   [[noreturn]] void fail(const std::string& key, const std::string& message) const;
+  /// Refuses a value that is not finite or outside [min, max].
+  void check_number(const std::string& key, double v, double min, double max) const;
+  /// Refuses a string longer than `max` bytes.
+  void check_length(const std::string& key, const std::string& v, std::size_t max) const;
 
   const toml::table* table_;
   std::string source_;

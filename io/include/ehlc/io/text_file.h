@@ -2,6 +2,7 @@
 // writing one whole.
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <functional>
 #include <ostream>
@@ -9,9 +10,24 @@
 
 namespace ehlc::io {
 
-/// The file's contents; throws ConfigError "cannot open WHAT PATH" (e.g. "cannot open scenario
-/// scenarios/x.toml") when it cannot be read.
-std::string read_text_file(const std::filesystem::path& path, const std::string& what);
+/// The most a configuration file (a scenario, a plant file) may hold: 1 MiB. The largest
+/// shipped scenario is 4 kB; the cap keeps a wrong file from filling memory.
+inline constexpr std::size_t kConfigFileMaxBytes = std::size_t{1} << 20;
+/// The most a data file that ehlc wrote itself (a run's metrics.json, cyclictest's results)
+/// may hold: 256 MiB.
+inline constexpr std::size_t kDataFileMaxBytes = std::size_t{256} << 20;
+
+/// The file's contents. Only a regular file is read (a FIFO would block, a device such as
+/// /dev/zero never ends), and only up to `max_bytes`, checked before reading and while reading.
+/// Throws ConfigError naming WHAT and PATH: "cannot open scenario scenarios/x.toml", "scenario
+/// /dev/zero is not a regular file (a character device): only regular files are read",
+/// "scenario big.toml holds 2097152 bytes, more than the 1048576 allowed".
+std::string read_text_file(const std::filesystem::path& path, const std::string& what,
+                           std::size_t max_bytes = kConfigFileMaxBytes);
+
+/// Throws the ConfigError of read_text_file when `path` is not a regular file of at most
+/// `max_bytes`, for readers that open the file themselves (the rule-base loader).
+void check_regular_file(const std::filesystem::path& path, const std::string& what, std::size_t max_bytes);
 
 /// Writes `text` to PATH.tmp and renames it to `path`, so that `path` is never half-written;
 /// throws std::runtime_error "cannot write PATH" (the temporary removed) on failure.

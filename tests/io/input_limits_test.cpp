@@ -1,0 +1,174 @@
+// The limits at the edge (issue 14): what a configuration file may hold and be, checked before
+// the TOML parser or anything else sees it, each refusal naming the file, the key or the line,
+// the value and what is allowed.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "ehlc/io/config.h"
+#include "ehlc/io/text_file.h"
+
+namespace ehlc::io {
+namespace {
+
+std::string parse_error(const std::string& text) {
+  try {
+    (void)ConfigTable::parse(text, "deep.toml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "parsed";
+}
+
+std::string parts(std::size_t n) {
+  std::string key = "a";
+  for (std::size_t i = 1; i < n; ++i) key += ".a";
+  return key;
+}
+
+TEST(InputLimits, ADottedKeyOf50000PartsIsRefusedBeforeTheParserSeesIt) {
+  // toml++ recursed once per part: this overflowed the stack (SIGSEGV) in every command.
+  EXPECT_EQ(parse_error("x = 1\n" + parts(50000) + " = 1\n"),
+            "deep.toml:2: a key of 50000 parts; at most 16 are allowed");
+}
+
+TEST(InputLimits, ATableHeaderOf50000PartsIsRefusedBeforeTheParserSeesIt) {
+  EXPECT_EQ(parse_error("[" + parts(50000) + "]\n"),
+            "deep.toml:1: a table header of 50000 parts; at most 16 are allowed");
+  EXPECT_EQ(parse_error("# c\n[[" + parts(50000) + "]]\n"),
+            "deep.toml:2: a table header of 50000 parts; at most 16 are allowed");
+}
+
+TEST(InputLimits, ADottedKeyInAnInlineTableCountsToo) {
+  EXPECT_EQ(parse_error("r = { b = 1, " + parts(17) + " = 2 }\n"),
+            "deep.toml:1: a key of 17 parts; at most 16 are allowed");
+}
+
+TEST(InputLimits, ArraysAndInlineTablesNestedDeeperThanTheCapAreRefused) {
+  EXPECT_EQ(parse_error("x = " + std::string(50000, '[') + std::string(50000, ']') + "\n"),
+            "deep.toml:1: arrays and inline tables nested 50000 deep; at most 16 are allowed");
+  std::string inline_tables = "x = ";
+  for (int i = 0; i < 20; ++i) inline_tables += "{ a = ";
+  inline_tables += "1" + std::string(20, '}') + "\n";
+  EXPECT_EQ(parse_error(inline_tables), "deep.toml:1: arrays and inline tables nested 20 deep; at most 16 are allowed");
+}
+
+TEST(InputLimits, KeysAndNestingAtTheCapAndDotsOrBracketsInStringsAreAccepted) {
+  std::string nested = "x = " + std::string(16, '[') + "1" + std::string(16, ']') + "\n";
+  EXPECT_EQ(parse_error(parts(16) + " = 1\n[" + parts(15) + ".b]\nc = 2\n" + nested), "parsed");
+  // Dots and brackets inside strings, quoted keys, comments and multi-line strings are not key
+  // parts or nesting.
+  const std::string dots(100, '.');
+  const std::string brackets(100, '[');
+  EXPECT_EQ(parse_error("\"" + dots + "\" = '" + dots + "' # " + dots + brackets +
+                        "\n"
+                        "s = \"\"\"\n" +
+                        brackets + "\n" + dots +
+                        "\n\"\"\"\n"
+                        "l = '''" +
+                        brackets +
+                        "'''\n"
+                        "e = \"\\\"" +
+                        brackets +
+                        "\"\n"
+                        "f = [1.5, 2.5, { a = 1.5, b = \"" +
+                        dots +
+                        "\" }]\n"
+                        "[t]\n'" +
+                        dots + "'.\"" + dots + "\" = { x = [ [ 1 ], [ 2 ] ] }\n"),
+            "parsed");
+}
+
+TEST(InputLimits, AConfigurationTextOverTheSizeCapIsRefusedBeforeParsing) {
+  EXPECT_EQ(parse_error(std::string(ConfigLimits::kMaxBytes + 1, '#')),
+            "deep.toml holds 1048577 bytes, more than the 1048576 allowed");
+}
+
+class InputFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("ehlc-input-limits-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  static std::string read_error(const std::filesystem::path& path, std::size_t cap = kConfigFileMaxBytes) {
+    try {
+      (void)read_text_file(path, "scenario", cap);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "read";
+  }
+
+  std::filesystem::path dir_;
+};
+
+TEST_F(InputFiles, AFifoIsRefusedWithoutWaitingForAWriter) {
+  const std::filesystem::path fifo = dir_ / "scenario.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_EQ(read_error(fifo),
+            "scenario " + fifo.string() + " is not a regular file (a FIFO): only regular files are read");
+}
+
+TEST_F(InputFiles, DevZeroIsRefusedInsteadOfReadForever) {
+  EXPECT_EQ(read_error("/dev/zero"),
+            "scenario /dev/zero is not a regular file (a character device): only regular files are read");
+  EXPECT_EQ(read_error(dir_),
+            "scenario " + dir_.string() + " is not a regular file (a directory): only regular files are read");
+}
+
+TEST_F(InputFiles, AFileOverTheSizeCapIsRefusedBeforeItIsRead) {
+  const std::filesystem::path big = dir_ / "big.toml";
+  std::ofstream(big) << std::string(2000, '#');
+  EXPECT_EQ(read_error(big, 1000), "scenario " + big.string() + " holds 2000 bytes, more than the 1000 allowed");
+  EXPECT_EQ(read_error(big, 2000), "read");
+  try {
+    check_regular_file(big, "model", 1999);
+    ADD_FAILURE() << "a file over the cap passed";
+  } catch (const ConfigError& e) {
+    EXPECT_STREQ(e.what(), ("model " + big.string() + " holds 2000 bytes, more than the 1999 allowed").c_str());
+  }
+}
+
+std::string key_error(const std::string& text) {
+  try {
+    const toml::table doc = ConfigTable::parse(text, "k.toml");
+    const ConfigTable root(doc, "k.toml", "");
+    const ConfigTable t = root.table("t");
+    if (t.has("x")) (void)t.number("x", 0.0, 10.0);
+    if (t.has("xs")) (void)t.numbers("xs", 0.0, 10.0);
+    if (t.has("name")) (void)t.name("name");
+    if (t.has("title")) (void)t.text_or("title", "");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+TEST(InputLimits, NanAndInfinityAreRefusedForEveryNumericKey) {
+  EXPECT_EQ(key_error("[t]\nx = nan\n"), "k.toml: t.x = nan is not a finite number; allowed: [0, 10]");
+  EXPECT_EQ(key_error("[t]\nx = -inf\n"), "k.toml: t.x = -inf is not a finite number; allowed: [0, 10]");
+  EXPECT_EQ(key_error("[t]\nxs = [1.0, +inf]\n"), "k.toml: t.xs[1] = inf is not a finite number; allowed: [0, 10]");
+  EXPECT_EQ(key_error("[t]\nx = 10\nxs = [0, 2.5]\n"), "accepted");
+}
+
+TEST(InputLimits, StringsOverTheirCapAreRefusedNamingTheKeyAndLength) {
+  // A 100 MB title was copied into metrics.json; a name becomes a directory.
+  EXPECT_EQ(key_error("[t]\ntitle = \"" + std::string(ConfigLimits::kMaxText + 1, 'x') + "\"\n"),
+            "k.toml: t.title is 4097 bytes long; at most 4096 are allowed");
+  EXPECT_EQ(key_error("[t]\nname = \"" + std::string(65, 'n') + "\"\n"),
+            "k.toml: t.name is 65 bytes long; at most 64 are allowed");
+  EXPECT_EQ(key_error("[t]\nname = \"" + std::string(64, 'n') + "\"\ntitle = \"" +
+                      std::string(ConfigLimits::kMaxText, 'x') + "\"\n"),
+            "accepted");
+}
+
+}  // namespace
+}  // namespace ehlc::io
