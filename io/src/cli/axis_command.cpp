@@ -32,7 +32,7 @@ Command add_axis_command(CLI::App& app) {
   cmd->add_option("--domain", a->domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   cmd->add_option("--actuator", a->axis, "Actuator id, the axis")->check(CLI::Range(0, 65535))->capture_default_str();
   cmd->add_option("--timeout", a->timeout_s, "Seconds to wait for the controller, then for its answer")
-      ->check(CLI::Range(0.1, 3600.0))
+      ->check(io::FiniteRange(0.1, 3600.0))
       ->capture_default_str();
   return {cmd, [a] {
             io::dds::AxisRequestOptions o;

@@ -10,6 +10,7 @@
 #include <functional>
 #include <string>
 
+#include "ehlc/io/cli_checks.h"
 #include "ehlc/io/config.h"
 
 namespace ehlc::cli {

@@ -28,10 +28,10 @@ struct ControlArgs {
 void add_loop_options(CLI::App& cmd, ControlArgs& a) {
   add_choice(cmd, "--mode", a.mode, io::kRuntimeNames, "How the ticks are run (docs/runtime.md)");
   cmd.add_option("--seconds", a.seconds, "Run length in plant seconds")
-      ->check(CLI::Range(0.001, 1e6))
+      ->check(io::FiniteRange(0.001, 1e6))
       ->capture_default_str();
   cmd.add_option("--period-us", a.period_us, "Control period (1000 = 1 kHz, 100 = 10 kHz)")
-      ->check(CLI::Range(10.0, 1e6))
+      ->check(io::FiniteRange(10.0, 1e6))
       ->capture_default_str();
   cmd.add_option("--batch", a.driver.runtime.schedule.batch_ticks, "Learning batch in ticks")
       ->check(CLI::Range(1, 4000))
@@ -42,7 +42,8 @@ void add_loop_options(CLI::App& cmd, ControlArgs& a) {
 }
 
 void add_law_options(CLI::App& cmd, ControlArgs& a) {
-  cmd.add_option("--learn-from", a.learn_from_s, "Switch learning on at this time (s)")->check(CLI::Range(0.0, 1e6));
+  cmd.add_option("--learn-from", a.learn_from_s, "Switch learning on at this time (s)")
+      ->check(io::FiniteRange(0.0, 1e6));
   cmd.add_flag("--no-learn", a.no_learn, "Keep the compensator fixed");
   cmd.add_flag("--no-compensation", a.no_compensation, "The P regulator alone");
   cmd.add_option("--model", a.driver.model_path, "Initial compensator h*(y_ref, v, y) (.ehlc)")

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 
+#include "ehlc/io/cli_checks.h"
 #include "ehlc/io/experiment.h"
 
 namespace ehlc::cli {
@@ -32,7 +33,7 @@ inline void add_dds_node_options(CLI::App& cmd, DdsNodeArgs& a) {
                       ->check(CLI::Range(0, 65535))
                       ->capture_default_str();
   cmd.add_option("--max-seconds", a.max_seconds, "Stop after this many wall-clock seconds (0: no limit)")
-      ->check(CLI::Range(0.0, 1e7));
+      ->check(io::FiniteRange(0.0, 1e7));
 }
 
 }  // namespace ehlc::cli

@@ -52,7 +52,7 @@ Command add_echo_command(CLI::App& app) {
       ->check(CLI::Range(0, 65535));
   c->add_option("--count", a->echo.count, "Exit after printing this many samples (0: no limit)")->capture_default_str();
   c->add_option("--max-seconds", a->echo.max_seconds, "Exit after this long (0: no limit)")
-      ->check(CLI::Range(0.0, 1e9))
+      ->check(io::FiniteRange(0.0, 1e9))
       ->capture_default_str();
   c->add_option("--every", a->echo.every, "Print the first of every K samples")
       ->check(CLI::PositiveNumber)

@@ -48,15 +48,15 @@ Command add_plant_node_command(CLI::App& app) {
   CLI::Option* embedded =
       cmd->add_flag("--default-scenario", a->default_scenario, "Serve the runs of the embedded default scenario");
   cmd->add_option("--time-scale", a->node.time_scale, "As the controller's `ehlc run --time-scale`")
-      ->check(CLI::Range(1e-3, 1.0));
+      ->check(io::FiniteRange(1e-3, 1.0));
   CLI::Option* params =
       cmd->add_option("--params", a->node.params, "Without a scenario: the plant file (default: the embedded lab rig)")
           ->check(CLI::ExistingFile);
   cmd->add_option("--period-us", a->node.period_us, "Without a scenario: the period")
-      ->check(CLI::Range(10.0, 1e6))
+      ->check(io::FiniteRange(10.0, 1e6))
       ->capture_default_str();
   cmd->add_option("--initial-position-m", a->node.initial_position_m, "Without a scenario: y at tick 0")
-      ->check(CLI::Range(0.0, 10.0))
+      ->check(io::FiniteRange(0.0, 10.0))
       ->capture_default_str();
   add_choice(*cmd, "--timing", a->node.timing, io::kTimingNames,
              "stepped: one period per command (deterministic); realtime: its own clock");
@@ -66,7 +66,7 @@ Command add_plant_node_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--peer-timeout", a->node.peer_timeout_s,
                   "Seconds to wait for the controller's endpoints and commands")
-      ->check(CLI::Range(0.1, 3600.0))
+      ->check(io::FiniteRange(0.1, 3600.0))
       ->capture_default_str();
   cmd->add_option("--latency-out", a->node.latency_out, "Write the round-trip times (state out -> command in) as JSON");
   add_dds_node_options(*cmd, a->dds);

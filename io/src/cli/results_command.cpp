@@ -27,7 +27,7 @@ void add_options(CLI::App& cmd, ResultsArgs& a) {
   a.table_option = cmd.add_option("--table", a.table, "The Markdown table to write (with --from: default printed)")
                        ->capture_default_str();
   CLI::Option* scale = cmd.add_option("--time-scale", a.time_scale, "Multiply every duration (0.1: a quick version)")
-                           ->check(CLI::Range(1e-3, 1.0));
+                           ->check(io::FiniteRange(1e-3, 1.0));
   CLI::Option* plots = cmd.add_flag("--no-plots", a.no_plots, "Write the data and metrics, no figures");
   cmd.add_option("--from", a.from,
                  "Run nothing: the table of the runs under DIR (out/<scenario>, a recording, or a folder of them)")

@@ -35,7 +35,7 @@ void add_options(CLI::App& cmd, RunArgs& a) {
       ->check(CLI::ExistingFile);
   cmd.add_option("-o,--out", a.out_dir, "Output directory (default: out/<scenario name>)");
   cmd.add_option("--time-scale", a.experiment.time_scale, "Multiply every duration (0.1: a quick version)")
-      ->check(CLI::Range(1e-3, 1.0));
+      ->check(io::FiniteRange(1e-3, 1.0));
   cmd.add_flag("--realtime", a.experiment.realtime_pacing, "Pace the runs in real time (default: lockstep, faster)");
   cmd.add_flag("--rt", a.experiment.realtime_setup,
                "Real-time pacing with the real-time setup: the process's (mlockall, small thread stacks, mallopt, "
@@ -55,10 +55,10 @@ void add_dds_options(CLI::App& cmd, RunArgs& a) {
                  "With --dds: telemetry every N ticks (default: every tick up to 1 kHz, one per ms above)")
       ->check(CLI::Range(1, 1000000));
   cmd.add_option("--phase-offset-us", a.phase_offset_us, "With --dds realtime: tick start after the state's arrival")
-      ->check(CLI::Range(0.0, 1e6))
+      ->check(io::FiniteRange(0.0, 1e6))
       ->capture_default_str();
   cmd.add_option("--peer-timeout", a.peer_timeout_s, "With --dds: seconds to wait for the plant")
-      ->check(CLI::Range(0.1, 3600.0))
+      ->check(io::FiniteRange(0.1, 3600.0))
       ->capture_default_str();
   cmd.add_flag("--setpoint-topic", a.setpoint_topic,
                "With --dds: follow the setpoint topic (ehlc_setpoint), the scenario's reference until the first");

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "ehlc/io/cli_checks.h"
 #include "ehlc/io/latency_bench.h"
 #include "ehlc/io/names.h"
 
@@ -19,7 +20,7 @@ inline void add_options(CLI::App& cmd, Options& o) {
   cmd.add_option("--minutes", o.minutes,
                  "The whole run, split evenly into pairs of blocks (ours, cyclictest) over the rate x load "
                  "conditions, at least one pair each")
-      ->check(CLI::Range(0.01, 100000.0))
+      ->check(io::FiniteRange(0.01, 100000.0))
       ->capture_default_str();
   cmd.add_option("--pairs", o.pairs, "Pairs of blocks per condition (overrides --minutes)")
       ->check(CLI::Range(1, 1000000));
@@ -48,7 +49,7 @@ inline void add_options(CLI::App& cmd, Options& o) {
                  "Each block's length: one for every rate, or one per rate in --rates order (10 s: 10^5 "
                  "wake-ups at 10 kHz, the least the comparison asks)")
       ->delimiter(',')
-      ->check(CLI::Range(1.0, 86400.0))
+      ->check(io::FiniteRange(1.0, 86400.0))
       ->default_str("10");
   cmd.add_option("--out", o.out_dir, "Where latency.json and latency.png go")->capture_default_str();
 }
