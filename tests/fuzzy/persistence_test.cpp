@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "ehlc/fuzzy/completion.h"
 #include "test_data.h"
@@ -143,6 +144,45 @@ TEST(Persistence, ValidatesEveryRuleBehindTheChecksum) {
   EXPECT_NE(error_after_edit(learnt_rule, 7, std::byte{0x7f}, 6, std::byte{0xf0}).find("non-finite"),
             std::string::npos);
   EXPECT_EQ(error_after_edit(learnt_rule, 0, std::byte{0x11}), "accepted");  // a different but valid consequent
+}
+
+}  // namespace
+}  // namespace ehlc::fuzzy
+
+namespace ehlc::fuzzy {
+namespace {
+
+TEST(Persistence, ExportFllWritesFiniteFeetForExtremeCentres) {
+  // The shoulders' outer feet, c_0 - (c_1 - c_0) and c_N + (c_N - c_{N-1}), overflowed to -inf
+  // and inf here; FLL holds no infinity.
+  const double big = 1.7e308;
+  RuleBase rb({Partition::from_centres("x", {-big, 0.0, big}), Partition::uniform("z", 0.0, 1.0, 2)}, "u");
+  for (Rule& r : rb.rules()) {
+    r.consequent = 1.0;
+    r.flags = 0;
+  }
+  const std::string fll = to_fll(rb, "extreme");
+  EXPECT_EQ(fll.find("inf"), std::string::npos) << fll;
+  // The edge sets' feet are their centres: "Triangle c c next" and "Triangle previous c c".
+  const auto term = [&fll](const std::string& name) {
+    const std::size_t at = fll.find("term: " + name + " Triangle ");
+    return at == std::string::npos ? std::string() : fll.substr(at, fll.find('\n', at) - at);
+  };
+  std::istringstream first(term("x_0").substr(std::string("term: x_0 Triangle ").size()));
+  double a = 0;
+  double b = 0;
+  double c = 0;
+  first >> a >> b >> c;
+  EXPECT_EQ(a, -big);
+  EXPECT_EQ(b, -big);
+  EXPECT_EQ(c, 0.0);
+  std::istringstream last(term("x_2").substr(std::string("term: x_2 Triangle ").size()));
+  last >> a >> b >> c;
+  EXPECT_EQ(a, 0.0);
+  EXPECT_EQ(b, big);
+  EXPECT_EQ(c, big);
+  // An ordinary partition keeps its feet beyond the range.
+  EXPECT_EQ(term("z_0"), "term: z_0 Triangle -1 0 1");
 }
 
 }  // namespace

@@ -306,8 +306,11 @@ std::string to_fll(const RuleBase& rules, std::string_view engine_name) {
     for (std::size_t k = 0; k < c.size(); ++k) {
       // Edge sets are shoulders: with the input locked to [c_0, c_{N-1}], a triangle whose
       // outer foot lies beyond the range has membership 1 at the edge centre.
-      const double left = k == 0 ? c[0] - (c[1] - c[0]) : c[k - 1];
-      const double right = k + 1 == c.size() ? c[k] + (c[k] - c[k - 1]) : c[k + 1];
+      // Centres near the largest doubles make that foot overflow to infinity, which FLL cannot
+      // hold: the centre itself is then the foot (membership 1 there, and nothing lies beyond).
+      const auto finite_or_centre = [&](double foot) { return std::isfinite(foot) ? foot : c[k]; };
+      const double left = k == 0 ? finite_or_centre(c[0] - (c[1] - c[0])) : c[k - 1];
+      const double right = k + 1 == c.size() ? finite_or_centre(c[k] + (c[k] - c[k - 1])) : c[k + 1];
       out << "  term: " << p.name() << "_" << k << " Triangle " << left << " " << c[k] << " " << right << "\n";
     }
   }
