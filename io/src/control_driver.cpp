@@ -11,6 +11,7 @@
 #include "ehlc/io/axis_safety.h"
 #include "ehlc/io/compensation_runtime.h"
 #include "ehlc/io/dds_controller.h"
+#include "ehlc/io/model_file.h"
 #include "ehlc/io/names.h"
 #include "ehlc/io/simulated_plant.h"
 #include "ehlc/io/telemetry.h"
@@ -19,7 +20,7 @@ namespace ehlc::io {
 namespace {
 
 fuzzy::RuleBase initial_model(const std::string& path) {
-  if (!path.empty()) return fuzzy::load_rule_base(path);
+  if (!path.empty()) return load_model_file(path, "--model " + path);
   return fuzzy::RuleBase(
       {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
        fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
@@ -90,6 +91,7 @@ rt::StopReport run_control_driver(const PlantConfig& plant_config, const Control
   }
   const control::CompensationLaw law(options.law);
   const fuzzy::RuleBase initial = initial_model(options.model_path);
+  if (!options.model_path.empty()) check_compensator_model(law, initial, "--model " + options.model_path);
   law.check(initial);
   plant::Actuator actuator(plant_config.params, plant_config.drift, plant_config.noise);
   const control::Reference reference;

@@ -2,15 +2,40 @@
 #include "ehlc/io/model_file.h"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <ostream>
+#include <span>
+#include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "ehlc/fuzzy/persistence.h"
+#include "ehlc/io/config.h"
+#include "ehlc/io/text_file.h"
 
 namespace ehlc::io {
 namespace {
+
+// The inputs and output of each compensator, in the order the law feeds them, as the training
+// stage names them (engine/training/src/training.cpp).
+struct CompensatorShape {
+  std::vector<std::string> inputs;
+  std::string output;
+};
+
+CompensatorShape expected_shape(const control::CompensationConfig& c) {
+  if (c.topology == control::Topology::kDirect) return {{"y", "omega", "v"}, "y_ref"};  // g*, eq. 5
+  if (c.load_pressure_input) return {{"y_ref", "v", "y", "P_l"}, "omega"};
+  return {{"y_ref", "v", "y"}, "omega"};
+}
+
+std::string listed(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return "(" + s + ")";
+}
 
 // What the rules hold: how many were interpolated, and the range of the defined consequents.
 struct RuleCensus {
@@ -34,8 +59,39 @@ RuleCensus census(const fuzzy::RuleBase& rb) {
 
 }  // namespace
 
+fuzzy::RuleBase load_model_file(const std::filesystem::path& path, const std::string& what) {
+  check_regular_file(path, what, kModelFileMaxBytes);
+  return fuzzy::load_rule_base(path);
+}
+
+void check_compensator_model(const control::CompensationLaw& law, const fuzzy::RuleBase& model,
+                             const std::string& what) {
+  const control::CompensationConfig& c = law.config();
+  if (c.topology == control::Topology::kPOnly) return;
+  const CompensatorShape want = expected_shape(c);
+  std::vector<std::string> have;
+  for (const fuzzy::Partition& p : model.inputs()) have.push_back(p.name());
+  if (have != want.inputs || model.output_name() != want.output) {
+    throw ConfigError(what + ": the model takes " + std::to_string(have.size()) + " inputs " + listed(have) +
+                      " and concludes " + model.output_name() + "; the compensator " + law.compensator_name() +
+                      " needs " + std::to_string(want.inputs.size()) + " inputs " + listed(want.inputs) +
+                      " and concludes " + want.output);
+  }
+  const std::span<const fuzzy::Rule> rules = model.rules();
+  for (std::size_t i = 0; i < rules.size(); ++i) {
+    const fuzzy::Rule& r = rules[i];
+    if (!r.is_null() && !(std::abs(r.consequent) <= c.consequent_bound)) {
+      std::ostringstream s;
+      s << what << ": rule " << i << " concludes " << r.consequent << ", outside the compensator's bound [-"
+        << c.consequent_bound << ", " << c.consequent_bound
+        << "] (every batch learnt from it would be refused: learning would never apply)";
+      throw ConfigError(s.str());
+    }
+  }
+}
+
 void describe_model_file(const std::filesystem::path& path, std::ostream& out) {
-  const fuzzy::RuleBase rb = fuzzy::load_rule_base(path);
+  const fuzzy::RuleBase rb = load_model_file(path, "rule base");
   out << path.string() << ": rule base, format version " << fuzzy::kRuleBaseFormatVersion << "\n";
   out << "  output  " << rb.output_name() << "\n";
   for (const fuzzy::Partition& p : rb.inputs()) {
@@ -52,7 +108,7 @@ void describe_model_file(const std::filesystem::path& path, std::ostream& out) {
 
 void export_model_fll(const std::filesystem::path& path, const std::filesystem::path& fll_path, std::ostream& out,
                       std::ostream& log) {
-  const fuzzy::RuleBase rb = fuzzy::load_rule_base(path);
+  const fuzzy::RuleBase rb = load_model_file(path, "rule base");
   const std::string name = path.stem().string();
   const std::string fll = fuzzy::to_fll(rb, name.empty() ? "ehlc" : name);
   if (fll_path.empty() || fll_path == "-") {

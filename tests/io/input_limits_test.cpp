@@ -9,9 +9,15 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
+#include "ehlc/fuzzy/persistence.h"
 #include "ehlc/io/config.h"
+#include "ehlc/io/control_driver.h"
+#include "ehlc/io/model_file.h"
+#include "ehlc/io/plant_config.h"
 #include "ehlc/io/text_file.h"
 
 namespace ehlc::io {
@@ -168,6 +174,83 @@ TEST(InputLimits, StringsOverTheirCapAreRefusedNamingTheKeyAndLength) {
   EXPECT_EQ(key_error("[t]\nname = \"" + std::string(64, 'n') + "\"\ntitle = \"" +
                       std::string(ConfigLimits::kMaxText, 'x') + "\"\n"),
             "accepted");
+}
+
+}  // namespace
+}  // namespace ehlc::io
+
+namespace ehlc::io {
+namespace {
+
+// `ehlc control --model FILE`: the file against the compensator it is to be.
+class ModelChecks : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("ehlc-model-checks-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  // A model with these inputs and output, every rule concluding `value`, saved as NAME.
+  std::string save(const std::string& name, const std::vector<std::string>& inputs, const std::string& output,
+                   double value) const {
+    std::vector<fuzzy::Partition> partitions;
+    for (const std::string& in : inputs) partitions.push_back(fuzzy::Partition::uniform(in, -1.0, 1.0, 3));
+    fuzzy::RuleBase rb(partitions, output);
+    for (fuzzy::Rule& r : rb.rules()) {
+      r.consequent = value;
+      r.flags = 0;
+    }
+    const std::filesystem::path path = dir_ / name;
+    fuzzy::save_rule_base(rb, path);
+    return path.string();
+  }
+
+  // What `ehlc control --model PATH --seconds 0.5` says before its first tick.
+  static std::string control_error(const std::string& model) {
+    ControlDriverOptions o;
+    o.model_path = model;
+    o.runtime.loop.period_ns = 1'000'000;
+    o.runtime.loop.ticks = 500;
+    std::ostringstream out;
+    try {
+      (void)run_control_driver(load_plant(""), o, out);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "ran";
+  }
+
+  std::filesystem::path dir_;
+};
+
+TEST_F(ModelChecks, TheInverseModelIsRefusedAsTheCompensatorNamingWhatItHoldsAndWhatIsNeeded) {
+  // g.ehlc, (y, omega, v) -> y_ref, once ran as h* at 29 % error with exit 0.
+  const std::string g = save("g.ehlc", {"y", "omega", "v"}, "y_ref", 0.1);
+  EXPECT_EQ(control_error(g), "--model " + g +
+                                  ": the model takes 3 inputs (y, omega, v) and concludes y_ref; the compensator "
+                                  "h*(y_ref, v, y) needs 3 inputs (y_ref, v, y) and concludes omega");
+  const std::string f = save("f.ehlc", {"y_ref", "omega", "v"}, "y", 0.1);
+  EXPECT_NE(control_error(f).find("the model takes 3 inputs (y_ref, omega, v) and concludes y"), std::string::npos);
+  const std::string four = save("h-pl.ehlc", {"y_ref", "v", "y", "P_l"}, "omega", 0.0);
+  EXPECT_NE(control_error(four).find("the model takes 4 inputs (y_ref, v, y, P_l)"), std::string::npos);
+  EXPECT_EQ(control_error(save("h.ehlc", {"y_ref", "v", "y"}, "omega", 1.0)), "ran");
+}
+
+TEST_F(ModelChecks, AnInitialModelBeyondTheConsequentBoundIsRefused) {
+  // Every batch learnt from it was refused: learning never applied, and the run exited 0.
+  const std::string h = save("h.ehlc", {"y_ref", "v", "y"}, "omega", 5000.0);
+  EXPECT_EQ(control_error(h), "--model " + h +
+                                  ": rule 0 concludes 5000, outside the compensator's bound [-1000, 1000] (every "
+                                  "batch learnt from it would be refused: learning would never apply)");
+}
+
+TEST_F(ModelChecks, ThePRegulatorAloneTakesAnyModel) {
+  control::CompensationConfig c;
+  c.topology = control::Topology::kPOnly;
+  const control::CompensationLaw law(c);
+  const std::string g = save("g.ehlc", {"y", "omega", "v"}, "y_ref", 5000.0);
+  EXPECT_NO_THROW(check_compensator_model(law, load_model_file(g, "model"), "--model g.ehlc"));
 }
 
 }  // namespace
