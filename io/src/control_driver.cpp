@@ -93,8 +93,9 @@ rt::StopReport run_control_driver(const PlantConfig& plant_config, const Control
   const fuzzy::RuleBase initial = initial_model(options.model_path);
   if (!options.model_path.empty()) check_compensator_model(law, initial, "--model " + options.model_path);
   law.check(initial);
-  plant::Actuator actuator(plant_config.params, plant_config.drift, plant_config.noise);
   const control::Reference reference;
+  check_reference_in_stroke(reference, plant_config.params, "ehlc control: ");
+  plant::Actuator actuator(plant_config.params, plant_config.drift, plant_config.noise);
   actuator.reset(reference.at(0.0));
   SimulatedPlant plant(actuator, static_cast<double>(c.loop.period_ns) * 1e-9);
   ReferenceSetpoints setpoints(reference, c.loop.period_ns);

@@ -6,6 +6,10 @@
 
 #include <cmath>
 #include <ostream>
+#include <sstream>
+
+#include "ehlc/io/compensation_runtime.h"
+#include "ehlc/io/memory_budget.h"
 
 namespace ehlc::io::detail {
 namespace {
@@ -220,6 +224,18 @@ ControlRun plan_run(const ControlSpec& s, const ExperimentOptions& o, const plan
   return run;
 }
 
+// A run keeps every tick's record (TelemetryRecorder) and the filled copy the metrics and the
+// telemetry file are made from, beside the training record and the models.
+void check_run_memory(const ControlRun& run, double training_bytes, const ExperimentOptions& o,
+                      const std::string& where) {
+  constexpr double kPerTick = 2.0 * sizeof(CompensationRecord) + 1.0;  // the records, and which arrived
+  const double ticks = static_cast<double>(run.runtime.loop.ticks);
+  std::ostringstream what;
+  what << ticks << " ticks of records at " << kPerTick << " bytes";
+  if (training_bytes > 0) what << ", and the training record's " << describe_bytes(training_bytes);
+  check_memory_budget(ticks * kPerTick + training_bytes, o.memory_budget_bytes, where, what.str());
+}
+
 std::string variant_where(const ConfigTable& root, const ControlSpec& s) {
   return root.source() + ": variant '" + s.name + "': ";
 }
@@ -253,9 +269,15 @@ ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta,
   std::vector<ControlSpec> specs = read_variants(root);
   for (ControlSpec& s : specs) settle(s, plan.training, o.time_scale, variant_where(root, s), out);
   check_training_length(plan.training, o.time_scale, root.source());
+  const double training_bytes = check_training_as_run(plan.training, plan.rig.config, o.time_scale, root.source());
   for (const ControlSpec& s : specs) {
-    plan.runs.push_back(plan_run(s, o, plan.rig.config.params, variant_where(root, s)));
+    const std::string where = variant_where(root, s);
+    const plant::ActuatorParams params = run_params(plan, s);
+    check_plant_as_run(params, plan.rig.config, where);
+    check_reference_in_stroke(s.reference, params, where);
+    plan.runs.push_back(plan_run(s, o, plan.rig.config.params, where));
     plan.runs.back().runtime.safety = safety;
+    check_run_memory(plan.runs.back(), training_bytes, o, where);
   }
   return plan;
 }

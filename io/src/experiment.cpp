@@ -59,6 +59,13 @@ TrainingSpec read_training(const ConfigTable& root) {
   const auto amplitudes = t.numbers("amplitudes_m", 1e-4, 1.0);
   const auto frequencies = t.numbers("frequencies_hz", 1e-3, 10.0);
   const double centre = t.number_or("centre_m", 0.125, 0.0, 10.0);
+  const std::size_t count = shapes.size() * amplitudes.size() * frequencies.size();
+  if (count > kMaxTrainingReferences) {
+    throw ConfigError(t.where("shapes") + " x amplitudes_m x frequencies_hz = " + std::to_string(shapes.size()) +
+                      " x " + std::to_string(amplitudes.size()) + " x " + std::to_string(frequencies.size()) + " = " +
+                      std::to_string(count) + " references; at most " + std::to_string(kMaxTrainingReferences) +
+                      " are allowed");
+  }
   for (const Reference::Shape shape : shapes) {
     for (const double a : amplitudes) {
       for (const double f : frequencies) s.runs.references.push_back({shape, centre, a, f});
@@ -71,6 +78,21 @@ TrainingSpec read_training(const ConfigTable& root) {
   s.complete = t.boolean_or("complete", true);
   t.reject_unknown_keys();
   return s;
+}
+
+double check_training_as_run(const TrainingSpec& training, const PlantConfig& rig, double time_scale,
+                             const std::string& source) {
+  if (!training.present) return 0.0;
+  plant::ActuatorParams params = rig.params;
+  if (!std::isnan(training.load_mass_kg)) params.load_mass_kg = training.load_mass_kg;
+  PlantConfig undrifted = rig;
+  undrifted.drift.enabled = false;  // the training stage runs without the drift (training::record_training)
+  check_plant_as_run(params, undrifted, source + ": [training] ");
+  for (const Reference& r : training.runs.references) check_reference_in_stroke(r, params, source + ": [training] ");
+  // The record: one row per period of every reference (training::record_training).
+  const double rows = static_cast<double>(training.runs.references.size()) *
+                      std::ceil(training.runs.seconds_per_reference * time_scale / training.runs.period_s);
+  return rows * static_cast<double>(sizeof(training::TraceRow));
 }
 
 std::string fmt(double v) {

@@ -12,6 +12,7 @@ json run_characteristic(const ConfigTable& root, const ScenarioMeta& meta, const
   // The characterisation sets its own loads and always runs the drift (docs/actuator.md).
   const PlantSpec rig = read_plant_spec(root, meta, false, false);
   root.reject_unknown_keys();
+  check_characterisation(rig.config, root.source() + ": ");
   if (o.check_only) return json::object();
   characterise_plant(rig.config, {o.out_dir, o.plot_dir / "plant_figures.py", o.plots}, out);
   std::ifstream in(o.out_dir / "summary.json");

@@ -66,6 +66,16 @@ struct TrainingSpec {
 /// [training], if there is one.
 TrainingSpec read_training(const ConfigTable& root);
 
+/// The most references a training stage may hold (shapes x amplitudes x frequencies; the
+/// shipped scenarios hold 18).
+inline constexpr std::size_t kMaxTrainingReferences = 1000;
+
+/// The training stage as it will run (the time scale, its load) checked against the rig: the
+/// simulator's checks with its load, each reference within the stroke, its record's memory.
+/// Returns the bytes of the training record.
+double check_training_as_run(const TrainingSpec& training, const PlantConfig& rig, double time_scale,
+                             const std::string& source);
+
 std::string fmt(double v);
 /// Writes `j` to `path` (to a temporary, then renamed: never half-written).
 void write_json(const std::filesystem::path& path, const json& j);

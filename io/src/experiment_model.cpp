@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <array>
 #include <fstream>
+#include <sstream>
 
 #include "ehlc/fuzzy/online_learner.h"
+#include "ehlc/io/memory_budget.h"
 #include "experiment_detail.h"
 
 namespace ehlc::io::detail {
@@ -276,6 +278,29 @@ void run_one(ModelBench& b, std::ostream& out) {
   }
 }
 
+// The experiment's runs against the rig as they will run, and the memory of their records: the
+// training record, the test run (twice: recorded, and again as the simulated-direct chain's) and
+// the load update's runs, one row per millisecond each (training::run_p_sine).
+void check_as_run(const ModelExperiment& e, const TrainingSpec& training, const PlantSpec& rig,
+                  const ExperimentOptions& o, const std::string& source) {
+  const double training_bytes = check_training_as_run(training, rig.config, o.time_scale, source);
+  plant::ActuatorParams test = rig.config.params;
+  if (!std::isnan(training.load_mass_kg)) test.load_mass_kg = training.load_mass_kg;
+  if (!std::isnan(e.load_mass_kg)) test.load_mass_kg = e.load_mass_kg;
+  PlantConfig undrifted = rig.config;
+  undrifted.drift.enabled = false;
+  check_plant_as_run(test, undrifted, source + ": [experiment] ");
+  check_reference_in_stroke(e.reference, test, source + ": [experiment] ");
+  const double period_s = training::TrainingSpec{}.period_s;
+  const double rows = 2.0 * std::ceil(e.seconds / period_s) +
+                      static_cast<double>(training.runs.references.size()) * std::ceil(e.update_seconds / period_s);
+  std::ostringstream what;
+  what << rows << " rows of records at " << sizeof(training::TraceRow) << " bytes, and the training record's "
+       << describe_bytes(training_bytes);
+  check_memory_budget(rows * sizeof(training::TraceRow) + training_bytes, o.memory_budget_bytes, source + ": ",
+                      what.str());
+}
+
 }  // namespace
 
 json run_model(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
@@ -288,6 +313,7 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
     training_spec.complete = false;
   }
   root.reject_unknown_keys();
+  check_as_run(e, training_spec, rig, o, root.source());
   if (o.check_only) return json::object();
 
   Training stage(training_spec, rig.config, o.time_scale);

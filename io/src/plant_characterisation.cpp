@@ -30,6 +30,8 @@ using training::TraceRow;
 constexpr Reference kSine{Reference::Shape::kSine, 0.125, 0.05, 0.1};  // 50 mm at 0.1 Hz about mid-stroke
 constexpr double kRunSeconds = 40.0;
 constexpr double kSettleSeconds = 20.0;  // the characteristic is drawn from the second half
+constexpr double kLoadsKg[] = {0.0, 15.0, 30.0, 60.0};
+constexpr double kDriftLoadKg = 60.0;
 
 // One row per `every` ticks from `from_s` on; documented columns.
 void write_csv(const std::filesystem::path& path, const std::vector<TraceRow>& rows, double from_s, std::size_t every) {
@@ -81,7 +83,7 @@ void characterise_load(const PlantConfig& config, double kg, const Characterisat
 void characterise_drift(const PlantConfig& config, const CharacterisationOptions& options, nlohmann::json& summary,
                         std::ostream& out) {
   ActuatorParams heavy = config.params;
-  heavy.load_mass_kg = 60.0;
+  heavy.load_mass_kg = kDriftLoadKg;
   ActuatorDrift drift = config.drift;
   drift.enabled = true;
   Actuator drifting(heavy, drift, config.noise);
@@ -97,14 +99,31 @@ void characterise_drift(const PlantConfig& config, const CharacterisationOptions
 
 }  // namespace
 
+void check_characterisation(const PlantConfig& config, const std::string& where) {
+  PlantConfig still = config;
+  still.drift.enabled = false;
+  for (const double kg : kLoadsKg) {
+    ActuatorParams p = config.params;
+    p.load_mass_kg = kg;
+    check_plant_as_run(p, still, where);
+    check_reference_in_stroke(kSine, p, where);
+  }
+  PlantConfig drifting = config;
+  drifting.drift.enabled = true;
+  ActuatorParams heavy = config.params;
+  heavy.load_mass_kg = kDriftLoadKg;
+  check_plant_as_run(heavy, drifting, where);
+}
+
 void characterise_plant(const PlantConfig& config, const CharacterisationOptions& options, std::ostream& out) {
+  check_characterisation(config, "the characterisation: ");
   std::filesystem::create_directories(options.out_dir);
   nlohmann::json summary;
   out << std::fixed << std::setprecision(2);
   describe_rig(config.params, out);
   std::ofstream zones(options.out_dir / "dead_zones.csv");
   zones << "load_kg,lower_rad_s,upper_rad_s,hysteresis_area\n";
-  for (const double kg : {0.0, 15.0, 30.0, 60.0}) characterise_load(config, kg, options, zones, summary, out);
+  for (const double kg : kLoadsKg) characterise_load(config, kg, options, zones, summary, out);
   zones.close();
   characterise_drift(config, options, summary, out);
   std::ofstream(options.out_dir / "summary.json") << summary.dump(2) << "\n";

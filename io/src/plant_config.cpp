@@ -2,6 +2,7 @@
 // and range-checked, the whole checked for consistency by the simulator itself.
 #include "ehlc/io/plant_config.h"
 
+#include <sstream>
 #include <stdexcept>
 
 #include "ehlc/io/text_file.h"
@@ -95,6 +96,29 @@ PlantConfig read_plant(const ConfigTable& root) {
     throw ConfigError(root.source() + ": " + e.what());
   }
   return c;
+}
+
+void check_plant_as_run(const plant::ActuatorParams& params, const PlantConfig& rig, const std::string& where) {
+  try {
+    const plant::Actuator check(params, rig.drift, rig.noise);
+  } catch (const std::invalid_argument& e) {
+    std::ostringstream s;
+    s << where << "with a load of " << params.load_mass_kg << " kg" << (rig.drift.enabled ? " and the drift" : "")
+      << ", as run: " << e.what();
+    throw ConfigError(s.str());
+  }
+}
+
+void check_reference_in_stroke(const control::Reference& reference, const plant::ActuatorParams& params,
+                               const std::string& where) {
+  const double lo = reference.centre_m - reference.amplitude_m;
+  const double hi = reference.centre_m + reference.amplitude_m;
+  if (!(lo >= 0.0 && hi <= params.stroke_m)) {
+    std::ostringstream s;
+    s << where << "the reference " << reference.centre_m << " +- " << reference.amplitude_m << " m (from " << lo
+      << " to " << hi << " m) leaves the plant's stroke [0, " << params.stroke_m << "] m";
+    throw ConfigError(s.str());
+  }
 }
 
 PlantConfig load_plant(const std::string& path) {

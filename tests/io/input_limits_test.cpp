@@ -7,8 +7,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -16,6 +18,7 @@
 #include "ehlc/fuzzy/persistence.h"
 #include "ehlc/io/config.h"
 #include "ehlc/io/control_driver.h"
+#include "ehlc/io/experiment.h"
 #include "ehlc/io/model_file.h"
 #include "ehlc/io/plant_config.h"
 #include "ehlc/io/text_file.h"
@@ -174,6 +177,132 @@ TEST(InputLimits, StringsOverTheirCapAreRefusedNamingTheKeyAndLength) {
   EXPECT_EQ(key_error("[t]\nname = \"" + std::string(64, 'n') + "\"\ntitle = \"" +
                       std::string(ConfigLimits::kMaxText, 'x') + "\"\n"),
             "accepted");
+}
+
+}  // namespace
+}  // namespace ehlc::io
+
+namespace ehlc::io {
+namespace {
+
+// Cross-checks between files, each before anything runs: a scenario read and checked as `ehlc
+// run` and `ehlc results` check it (check_only), in a folder with its plant file.
+class CrossChecks : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() / ("ehlc-cross-checks-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+    std::ifstream rig(std::string(EHLC_SOURCE_DIR) + "/scenarios/plant/lab-rig.toml");
+    std::ostringstream text;
+    text << rig.rdbuf();
+    rig_ = text.str();
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  // The lab rig with `key = value` instead of its line for that key.
+  void write_rig(const std::string& name, const std::map<std::string, std::string>& changes) const {
+    std::istringstream in(rig_);
+    std::ofstream out(dir_ / name);
+    for (std::string line; std::getline(in, line);) {
+      for (const auto& [key, value] : changes) {
+        if (line.rfind(key + " = ", 0) == 0) line = key + " = " + value;
+      }
+      out << line << "\n";
+    }
+  }
+
+  std::string check(const std::string& scenario, std::uint64_t budget = 0) const {
+    try {
+      const toml::table doc = ConfigTable::parse(scenario, "s.toml");
+      const ConfigTable root(doc, "s.toml", "");
+      const ScenarioMeta meta = read_meta(root, dir_);
+      ExperimentOptions o;
+      o.check_only = true;
+      o.progress = false;
+      o.memory_budget_bytes = budget;
+      std::ostringstream out;
+      (void)run_experiment(root, meta, o, out);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "accepted";
+  }
+
+  std::filesystem::path dir_;
+  std::string rig_;
+};
+
+const std::string kPOnly = R"([scenario]
+name = "p"
+kind = "control"
+[control]
+controller = "p-only"
+seconds = 10.0
+)";
+
+TEST_F(CrossChecks, TheSubstepIsCheckedAtTheRunsLoadNotTheFilesOnly) {
+  // 1 ms substeps resolve the resonance with 500 kg on the rig, not with the run's 0 kg.
+  write_rig("heavy.toml", {{"substep_s", "1.0e-3"}, {"load_mass_kg", "500.0"}});
+  EXPECT_EQ(check(kPOnly + "[plant]\nparams = \"heavy.toml\"\n"), "accepted");
+  const std::string light = check(kPOnly + "[plant]\nparams = \"heavy.toml\"\nload_mass_kg = 0.0\n");
+  EXPECT_EQ(light.rfind("s.toml: variant 'run': with a load of 0 kg, as run: actuator parameter substep_s is too "
+                        "long for the hydraulic resonance",
+                        0),
+            0U)
+      << light;
+  const std::string variant = check(kPOnly +
+                                    "[plant]\nparams = \"heavy.toml\"\n[[variant]]\nname = \"empty\"\n"
+                                    "load_mass_kg = 0.0\n");
+  EXPECT_NE(variant.find("variant 'empty': with a load of 0 kg, as run: actuator parameter substep_s"),
+            std::string::npos)
+      << variant;
+}
+
+TEST_F(CrossChecks, AReferenceBeyondTheStrokeIsRefused) {
+  write_rig("short.toml", {{"stroke_m", "0.01"}});
+  EXPECT_EQ(check(kPOnly + "[plant]\nparams = \"short.toml\"\n"),
+            "s.toml: variant 'run': the reference 0.125 +- 0.05 m (from 0.075 to 0.175 m) leaves the plant's stroke "
+            "[0, 0.01] m");
+  EXPECT_EQ(check(kPOnly + "reference = { centre_m = 0.02, amplitude_m = 0.056 }\n"),
+            "s.toml: variant 'run': the reference 0.02 +- 0.056 m (from -0.036 to 0.076 m) leaves the plant's stroke "
+            "[0, 0.25] m");
+  EXPECT_EQ(check(kPOnly + "reference = { centre_m = 0.194, amplitude_m = 0.056 }\n"), "accepted");
+}
+
+TEST_F(CrossChecks, TheMemoryARunWouldNeedIsRefusedBeforeItRunsWithTheFigure) {
+  std::string text = kPOnly;
+  text.replace(text.find("seconds = 10.0"), 14, "seconds = 1e6\nperiod_us = 10.0");
+  const std::string huge = check(text);
+  EXPECT_EQ(huge.rfind("s.toml: variant 'run': the run would need about 22444.9 GiB of memory (1e+11 ticks of records "
+                       "at 241 bytes), more than the memory budget of ",
+                       0),
+            0U)
+      << huge;
+  EXPECT_NE(huge.find("(half the physical memory; --memory-budget-mb sets another)"), std::string::npos) << huge;
+  // 10 s at 1 ms: 10^4 ticks, 2.3 MiB.
+  EXPECT_EQ(check(kPOnly, std::uint64_t{3} << 20), "accepted");
+  EXPECT_EQ(check(kPOnly, std::uint64_t{2} << 20),
+            "s.toml: variant 'run': the run would need about 2.3 MiB of memory (10000 ticks of records at 241 bytes), "
+            "more than the memory budget of 2.0 MiB (--memory-budget-mb)");
+}
+
+TEST_F(CrossChecks, TrainingSetsBeyondTheCapAreRefusedBeforeTheyAreBuilt) {
+  std::string many = "[";
+  for (int i = 1; i <= 40; ++i) many += (i > 1 ? ", " : "") + std::to_string(0.001 * i);
+  many += "]";
+  const std::string text = std::string(R"([scenario]
+name = "t"
+kind = "control"
+[control]
+seconds = 10.0
+[training]
+shapes = ["sine", "triangle"]
+seconds = 1.0
+amplitudes_m = )") + many +
+                           "\nfrequencies_hz = " + many + "\n";
+  EXPECT_EQ(check(text),
+            "s.toml: training.shapes x amplitudes_m x frequencies_hz = 2 x 40 x 40 = 3200 references; at "
+            "most 1000 are allowed");
 }
 
 }  // namespace

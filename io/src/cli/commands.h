@@ -6,12 +6,14 @@
 #include <CLI/CLI.hpp>
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <string>
 
 #include "ehlc/io/cli_checks.h"
 #include "ehlc/io/config.h"
+#include "ehlc/io/experiment.h"
 
 namespace ehlc::cli {
 
@@ -34,6 +36,17 @@ Command add_plot_command(CLI::App& app);        ///< ehlc plot DIR
 Command add_axis_command(CLI::App& app);        ///< ehlc axis enable|reset|stop
 Command add_doctor_command(CLI::App& app);      ///< ehlc doctor
 Command add_bench_command(CLI::App& app);       ///< ehlc bench latency
+
+/// --memory-budget-mb: the most memory a run may need, computed before it runs (default: half
+/// the physical memory; io/memory_budget.h).
+inline CLI::Option* add_memory_budget_option(CLI::App& cmd, io::ExperimentOptions& o) {
+  return cmd
+      .add_option_function<std::uint64_t>(
+          "--memory-budget-mb", [&o](const std::uint64_t& mb) { o.memory_budget_bytes = mb << 20U; },
+          "The most memory a run may need, computed from the scenario before it runs (default: half the "
+          "physical memory)")
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 30U));
+}
 
 /// The figure scripts: $EHLC_PLOT_DIR, or io/plots of the source tree.
 std::filesystem::path plot_dir();

@@ -23,7 +23,9 @@ void add_options(CLI::App& cmd, PlantArgs& a) {
 
 int run(const PlantArgs& a) {
   const io::PlantConfig plant = io::load_plant(a.params);
-  std::cout << "ehlc plant: " << (a.params.empty() ? "embedded lab-rig" : a.params) << "\n";
+  const std::string source = a.params.empty() ? "embedded lab-rig" : a.params;
+  io::check_characterisation(plant, source + ": ");  // at every load it runs, before anything is written
+  std::cout << "ehlc plant: " << source << "\n";
   io::characterise_plant(plant, {a.out_dir, plot_dir() / "plant_figures.py", !a.no_plots}, std::cout);
   return 0;
 }

@@ -15,6 +15,7 @@ struct ResultsArgs {
   std::string table = "docs/results.md";
   double time_scale = 1.0;
   bool no_plots = false;
+  io::ExperimentOptions experiment;  ///< the memory budget
   std::string from;
   CLI::Option* table_option = nullptr;
 };
@@ -29,6 +30,7 @@ void add_options(CLI::App& cmd, ResultsArgs& a) {
   CLI::Option* scale = cmd.add_option("--time-scale", a.time_scale, "Multiply every duration (0.1: a quick version)")
                            ->check(io::FiniteRange(1e-3, 1.0));
   CLI::Option* plots = cmd.add_flag("--no-plots", a.no_plots, "Write the data and metrics, no figures");
+  add_memory_budget_option(cmd, a.experiment);
   cmd.add_option("--from", a.from,
                  "Run nothing: the table of the runs under DIR (out/<scenario>, a recording, or a folder of them)")
       ->check(CLI::ExistingDirectory)
@@ -43,6 +45,7 @@ int run(const ResultsArgs& a) {
   options.scenarios_dir = a.scenarios;
   options.out_dir = a.out_dir;
   options.table = a.table;
+  options.experiment.memory_budget_bytes = a.experiment.memory_budget_bytes;
   options.experiment.time_scale = a.time_scale;
   options.experiment.plots = !a.no_plots;
   options.experiment.plot_dir = plot_dir();

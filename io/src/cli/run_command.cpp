@@ -44,6 +44,7 @@ void add_options(CLI::App& cmd, RunArgs& a) {
                "As --rt, and any refused setting is an error (exit 7) before a command is written");
   cmd.add_flag("--no-plots", a.no_plots, "Write the data and metrics, no figures");
   cmd.add_option("--run", a.experiment.only_runs, "Only these runs ([[variant]] names); default: all");
+  add_memory_budget_option(cmd, a.experiment);
 }
 
 void add_dds_options(CLI::App& cmd, RunArgs& a) {

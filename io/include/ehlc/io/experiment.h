@@ -74,7 +74,10 @@ struct ExperimentOptions {
   bool require_realtime = false;  ///< with realtime_setup: a refused setting throws rt::RealtimeRefused
   bool progress = true;           ///< a progress bar on a terminal
   bool check_only = false;        ///< read and check the whole file, run nothing, write nothing
-  std::string scenario_text;      ///< the file's text, for the run descriptions of a DDS run
+  /// The most memory a run may need, computed from the scenario before it runs (memory_budget.h);
+  /// 0: half the physical memory.
+  std::uint64_t memory_budget_bytes = 0;
+  std::string scenario_text;  ///< the file's text, for the run descriptions of a DDS run
   /// Control runs against a plant over DDS (`ehlc run --dds`) rather than the in-process
   /// simulator; not owned.
   dds::Controller* dds = nullptr;

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <iosfwd>
+#include <string>
 
 #include "ehlc/io/plant_config.h"
 
@@ -16,9 +17,16 @@ struct CharacterisationOptions {
   bool plots = true;
 };
 
+/// The rig as the characterisation runs it, checked before anything runs or is written: at each
+/// of its loads, and at 60 kg through the drift (the simulator's checks: the substep against the
+/// resonance, which a lighter load than the file's makes faster), its sine within the stroke.
+/// Throws ConfigError prefixed with `where`.
+void check_characterisation(const PlantConfig& config, const std::string& where);
+
 /// Measures the static dead-zone and the v x omega characteristic at 0, 15, 30 and 60 kg, the
 /// characteristic before and after the drift, and a P-only sine run; writes CSV files, a
 /// summary.json and (with plots) the PNG figures into out_dir; prints a summary to `out`.
+/// Checks the rig first (check_characterisation).
 void characterise_plant(const PlantConfig& config, const CharacterisationOptions& options, std::ostream& out);
 
 }  // namespace ehlc::io

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "ehlc/control/reference.h"
 #include "ehlc/io/config.h"
 #include "ehlc/plant/actuator.h"
 
@@ -21,5 +22,18 @@ PlantConfig read_plant(const ConfigTable& root);
 
 /// Loads a plant file, or the embedded default (scenarios/plant/lab-rig.toml) when path is empty.
 PlantConfig load_plant(const std::string& path);
+
+// The cross-checks of a run against its plant, before it runs: the file's values are checked
+// by read_plant, but a run changes them (its load, the drift), and its reference must fit.
+
+/// The simulator's own checks (Actuator's constructor: the substep against the hydraulic
+/// resonance, which a lighter load or colder oil makes faster) on the parameters as a run uses
+/// them; throws ConfigError "WHERE...: actuator parameter ..." naming the load and the drift.
+void check_plant_as_run(const plant::ActuatorParams& params, const PlantConfig& rig, const std::string& where);
+
+/// A reference whose range, centre_m +- amplitude_m, leaves the plant's stroke [0, stroke_m]:
+/// throws ConfigError "WHERE: ... leaves the stroke [0, S] m".
+void check_reference_in_stroke(const control::Reference& reference, const plant::ActuatorParams& params,
+                               const std::string& where);
 
 }  // namespace ehlc::io
