@@ -4,8 +4,12 @@
 // metrics of runs already on disk instead.
 #include "ehlc/io/results.h"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <optional>
@@ -507,9 +511,29 @@ void write_table(const std::filesystem::path& table, const std::string& text) {
   if (!f) throw std::runtime_error("cannot write " + table.string());
 }
 
+// The table's path checked before anything runs (it was written only after every run): not a
+// directory, and its nearest existing folder a folder this process may write in.
+void check_table_path(const std::filesystem::path& table) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(table, ec)) {
+    throw ConfigError("--table " + table.string() + " is a directory; it must name a file");
+  }
+  std::filesystem::path dir = table.parent_path().empty() ? std::filesystem::path(".") : table.parent_path();
+  while (!std::filesystem::exists(dir, ec) && dir.has_parent_path() && dir.parent_path() != dir)
+    dir = dir.parent_path();
+  if (!std::filesystem::is_directory(dir, ec)) {
+    throw ConfigError("--table " + table.string() + " cannot be written: " + dir.string() + " is not a directory");
+  }
+  if (::access(dir.c_str(), W_OK) != 0) {
+    throw ConfigError("--table " + table.string() + " cannot be written: " + dir.string() + ": " +
+                      std::strerror(errno));
+  }
+}
+
 }  // namespace
 
 bool run_results(const ResultsOptions& o, std::ostream& out) {
+  if (!o.table.empty()) check_table_path(o.table);
   const std::vector<json> results =
       o.from.empty() ? run_all(check_all(scenario_files(o.scenarios_dir), o.experiment), o, out) : read_results(o.from);
   std::ostringstream md;
