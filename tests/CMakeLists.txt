@@ -129,6 +129,13 @@ if(EHLC_SANITIZE STREQUAL "")
 endif()
 
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+# The limits at the command line's edge (tests/cli/edge_test.sh, issue 14): each bad input that
+# crashed, hung or was accepted, refused before anything runs; a second or less each.
+foreach(_case deep-keys nan-flags not-regular long-title stroke memory table-path)
+  add_test(NAME cli.Edge.${_case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/edge_test.sh ${_case} $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.Edge.${_case} PROPERTIES TIMEOUT 60)
+endforeach()
 # `ehlc doctor` on this machine (tests/cli/doctor_test.sh): the table and the JSON agree, and
 # with the kernel, swap and RT throttling as the script reads them; exit code 6 on a FAIL.
 add_test(NAME cli.Doctor COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/doctor_test.sh $<TARGET_FILE:ehlc>)
