@@ -25,7 +25,7 @@ fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
 # refused DESCRIPTION CODE PATTERN COMMAND...: exits CODE within 20 s and prints PATTERN.
 refused() {
   local what=$1 code=$2 pattern=$3; shift 3
-  timeout 20 "$@" >"$work/out" 2>&1
+  timeout -k 5 20 "$@" >"$work/out" 2>&1
   local got=$?
   if [ "$got" -ne "$code" ]; then fail "$what: exit $got, expected $code"; cat "$work/out"; return; fi
   grep -qF -- "$pattern" "$work/out" || { fail "$what: expected '$pattern' in:"; cat "$work/out"; }
