@@ -52,6 +52,10 @@ class ShapeScan {
     while (i_ < text_.size()) {
       const char c = text_[i_];
       if (c == '\\' && q == '"') {
+        if (at(i_ + 1) == '\n') {
+          if (!multi) return;  // invalid in a one-line string: the parser says so
+          ++line_;             // a line-ending backslash in a multi-line string
+        }
         i_ += 2;
         continue;
       }

@@ -94,6 +94,13 @@ TEST(InputLimits, KeysAndNestingAtTheCapAndDotsOrBracketsInStringsAreAccepted) {
             "parsed");
 }
 
+TEST(InputLimits, TheRefusalNamesTheLineAfterMultiLineStrings) {
+  // Lines 1-4 a multi-line basic string with a line-ending backslash, 5-7 a literal one, 8-10 an
+  // array over three lines: the key of line 11.
+  EXPECT_EQ(parse_error("a = \"\"\"\none \\\ntwo\n\"\"\"\nb = '''\n\n'''\nc = [\n1,\n]\n" + parts(17) + " = 1\n"),
+            "deep.toml:11: a key of 17 parts; at most 16 are allowed");
+}
+
 TEST(InputLimits, AConfigurationTextOverTheSizeCapIsRefusedBeforeParsing) {
   EXPECT_EQ(parse_error(std::string(ConfigLimits::kMaxBytes + 1, '#')),
             "deep.toml holds 1048577 bytes, more than the 1048576 allowed");
