@@ -9,12 +9,12 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 #include <vector>
 
 #include "ehlc/io/scenario.h"
@@ -526,7 +526,7 @@ void check_table_path(const std::filesystem::path& table) {
   }
   if (::access(dir.c_str(), W_OK) != 0) {
     throw ConfigError("--table " + table.string() + " cannot be written: " + dir.string() + ": " +
-                      std::strerror(errno));
+                      std::generic_category().message(errno));
   }
 }
 

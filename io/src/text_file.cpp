@@ -9,9 +9,9 @@
 
 #include <array>
 #include <cerrno>
-#include <cstring>
 #include <fstream>
 #include <stdexcept>
+#include <system_error>
 
 #include "ehlc/io/config.h"
 
@@ -75,7 +75,7 @@ std::string read_text_file(const std::filesystem::path& path, const std::string&
     if (n == 0) break;
     if (n < 0) {
       if (errno == EINTR) continue;
-      throw ConfigError("cannot read " + what + " " + path.string() + ": " + std::strerror(errno));
+      throw ConfigError("cannot read " + what + " " + path.string() + ": " + std::generic_category().message(errno));
     }
     text.append(buffer.data(), static_cast<std::size_t>(n));
     if (text.size() > max_bytes) {  // a file that grows while it is read
