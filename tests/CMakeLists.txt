@@ -61,6 +61,7 @@ set(EHLC_DDS_DOMAIN_NODES_KILL 76)
 set(EHLC_DDS_DOMAIN_NODES_ENABLE 77)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
+# 78: bench.latency.Smoke's run over DDS (bench/CMakeLists.txt)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp dds/topics_test.cpp dds/echo_test.cpp
             LIBS ehlc::io TIMEOUT 60)
@@ -135,6 +136,20 @@ foreach(_case deep-keys nan-flags not-regular long-title stroke memory table-pat
   add_test(NAME cli.Edge.${_case}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/edge_test.sh ${_case} $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.Edge.${_case} PROPERTIES TIMEOUT 60)
+endforeach()
+# Nothing lost (tests/cli/outputs_test.sh, issue 14): output directories written whole or not at
+# all, every lost write an error; one test per case, each a few seconds.
+foreach(_case IN ITEMS
+        KilledRunLeavesThePreviousCompleteResult:killed-run
+        FullDiskExitsNonZeroAndLeavesThePreviousResult:full-disk
+        StdoutWriteErrorExitsNonZeroWithAMessage:stdout
+        RefusesToReplaceADirectoryThatIsNotAnOutput:not-output
+        NoPlotsSummaryListsNoFigure:no-plots)
+  string(REPLACE ":" ";" _parts ${_case})
+  list(GET _parts 0 _name)
+  list(GET _parts 1 _arg)
+  add_test(NAME cli.Outputs.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/outputs_test.sh ${_arg} $<TARGET_FILE:ehlc>)
+  set_tests_properties(cli.Outputs.${_name} PROPERTIES TIMEOUT 60)
 endforeach()
 # `ehlc doctor` on this machine (tests/cli/doctor_test.sh): the table and the JSON agree, and
 # with the kernel, swap and RT throttling as the script reads them; exit code 6 on a FAIL.

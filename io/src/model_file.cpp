@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <ostream>
 #include <span>
@@ -115,9 +114,7 @@ void export_model_fll(const std::filesystem::path& path, const std::filesystem::
     out << fll;
     return;
   }
-  std::ofstream f(fll_path);
-  f << fll;
-  if (!f) throw std::runtime_error("cannot write " + fll_path.string());
+  write_text_file_atomically(fll_path, fll);
   log << "wrote " << fll_path.string() << "\n";
 }
 

@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "ehlc/io/output_dir.h"
 #include "ehlc/io/plant_characterisation.h"
 
 namespace ehlc::cli {
@@ -26,7 +27,9 @@ int run(const PlantArgs& a) {
   const std::string source = a.params.empty() ? "embedded lab-rig" : a.params;
   io::check_characterisation(plant, source + ": ");  // at every load it runs, before anything is written
   std::cout << "ehlc plant: " << source << "\n";
-  io::characterise_plant(plant, {a.out_dir, plot_dir() / "plant_figures.py", !a.no_plots}, std::cout);
+  io::OutputDir output(a.out_dir, "plant");  // written whole, replacing the previous (output_dir.h)
+  io::characterise_plant(plant, {output.staging(), plot_dir() / "plant_figures.py", !a.no_plots, a.out_dir}, std::cout);
+  output.commit();
   return 0;
 }
 
