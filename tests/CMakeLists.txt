@@ -123,7 +123,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
     add_dependencies(ehlc_dds_nodes_tests ehlc)
   endif()
 endif()
-ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
+ehlc_test(io SOURCES io/config_test.cpp io/input_limits_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
           io/record_test.cpp io/simulated_plant_test.cpp io/axis_session_test.cpp io/doctor_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).
@@ -132,6 +132,13 @@ if(EHLC_SANITIZE STREQUAL "")
 endif()
 
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+# The limits at the command line's edge (tests/cli/edge_test.sh, issue 14): each bad input that
+# crashed, hung or was accepted, refused before anything runs; a second or less each.
+foreach(_case deep-keys nan-flags not-regular long-title stroke memory table-path)
+  add_test(NAME cli.Edge.${_case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/edge_test.sh ${_case} $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.Edge.${_case} PROPERTIES TIMEOUT 60)
+endforeach()
 # Nothing lost (tests/cli/outputs_test.sh, issue 14): output directories written whole or not at
 # all, every lost write an error; one test per case, each a few seconds.
 foreach(_case IN ITEMS
