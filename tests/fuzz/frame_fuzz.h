@@ -587,6 +587,14 @@ inline RunOutcome fuzz_run(Choices& choices, std::uint64_t max_ticks) {
       fail(t, std::string("command mode ") + std::to_string(static_cast<int>(cmd.mode)) + " (" +
                   std::to_string(cmd.omega_ref_rad_s) + " rad/s) in state " + rt::axis_state_name(rec.state));
     }
+    // What the law tracked (the setpoint, or the stop's ramp and hold): never beyond the soft
+    // limits, where the axis is never to be sent (disabled and faulted command the valve at 0).
+    const bool tracking = rec.state != rt::AxisState::kDisabled && rec.state != rt::AxisState::kFaulted;
+    if (tracking && s.soft_limits && !(rec.sample.y_ref_m >= s.position_min_m && rec.sample.y_ref_m <= s.position_max_m)) {
+      ++fig.out_of_limit;
+      fail(t, "the axis is sent beyond the soft limits: y_ref " + std::to_string(rec.sample.y_ref_m) + " m in state " +
+                  rt::axis_state_name(rec.state));
+    }
     if (!transition_allowed(before, rec.state)) {
       fail(t, std::string("state ") + rt::axis_state_name(before) + " -> " + rt::axis_state_name(rec.state));
     }

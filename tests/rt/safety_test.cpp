@@ -79,8 +79,8 @@ RuleBase empty_compensator() {
 
 // Each fault from a tick on (kNever: not at all).
 struct Faults {
-  enum class Frame : std::uint8_t { kNone, kNaN, kInf, kAbsurd };
-  Frame frame = Frame::kNone;         // frames of NaN, +Inf, or y = 5 m and v = 100 m/s
+  enum class Frame : std::uint8_t { kNone, kNaN, kInf, kAbsurd, kPastTheEnd };
+  Frame frame = Frame::kNone;         // frames of NaN, +Inf, y = 5 m and v = 100 m/s, or y at the sensor's top
   std::uint64_t frame_from = kNever;  //   from this tick
   std::uint64_t frame_ticks = 0;      //   for this many (kNever: for ever)
   std::uint64_t stale_from = kNever;  // no frame from this tick on (read_from_rt false)
@@ -162,6 +162,7 @@ class FaultPlant final : public PlantIo {
         out.y_m = 5.0;
         out.v_m_s = 100.0;
         break;
+      case Faults::Frame::kPastTheEnd: out.y_m = rig_safety().sensor_position_max_m; break;  // valid, beyond the stroke
       case Faults::Frame::kNone: break;
     }
   }
@@ -579,6 +580,7 @@ const char* frame_name(Faults::Frame f) {
     case Faults::Frame::kNaN: return "NaN";
     case Faults::Frame::kInf: return "+Inf";
     case Faults::Frame::kAbsurd: return "absurd";
+    case Faults::Frame::kPastTheEnd: return "past the end";
     case Faults::Frame::kNone: break;
   }
   return "none";
@@ -830,6 +832,41 @@ TEST(AxisSafety, ARunawayTowardsTheEndTripsTheSoftLimitAndStopsBeforeTheEnd) {
   EXPECT_GT(at_trip->v_m_s, 0.04);  // it was running away at speed
   EXPECT_LE(rig.plant.max_y_m(), limit + 1e-3);
   EXPECT_LT(rig.plant.max_y_m(), loaded_rig().stroke_m - 2e-3);
+}
+
+// A single frame that says the piston is past the stroke's end (valid: within the sensor's range)
+// trips the soft limit; the stop starts from that frame's position. It must not send the axis
+// there: the stop's ramp and hold are limited to the soft limits as setpoints are. Before, the
+// ramp and the hold tracked 262.5 mm, past the stroke's end, at the full 157 rad/s for 0.3 s
+// (311 ticks; this loaded piston climbs slowly and got 15 mm, a lighter or nearer one would have
+// reached the end stop). Found by fuzz.SensorFrames.
+TEST(AxisSafety, AFramePastTheEndTripsTheSoftLimitAndTheStopStaysWithinIt) {
+  Faults f;
+  f.frame = Faults::Frame::kPastTheEnd;
+  f.frame_from = 1500;
+  f.frame_ticks = 1;
+  Rig rig(f);
+  const FaultyLaw law;
+  TestSetpoints near_the_end(0.22);
+  const Outcome o = run_on(rig, law, config(Mode::kSingleThread, 4000), &near_the_end);
+  EXPECT_EQ(o.result.stop.cause, StopCause::kSoftLimit) << stop_cause_name(o.result.stop.cause);
+  EXPECT_EQ(o.result.stop.stop_tick, 1500U);
+  EXPECT_EQ(o.result.stop.final_state, AxisState::kFaulted);
+  const SafetyConfig& s = rig_safety();
+  std::size_t beyond = 0;  // ticks whose setpoint, the stop's included, is beyond the soft limits
+  for (const Record& rec : o.records) {
+    const bool tracking = rec.state != AxisState::kDisabled && rec.state != AxisState::kFaulted;
+    if (tracking && (rec.sample.y_ref_m > s.position_max_m || rec.sample.y_ref_m < s.position_min_m)) {
+      if (beyond++ == 0) ADD_FAILURE() << "tick " << rec.tick << ", " << axis_state_name(rec.state) << ": y_ref " << rec.sample.y_ref_m;
+    }
+  }
+  EXPECT_EQ(beyond, 0U);
+  std::printf("  one frame at %.1f mm: the piston got to %.3f mm (the soft limit %.1f mm, the stroke's end %.1f mm)\n",
+              1000 * s.sensor_position_max_m, 1000 * rig.plant.max_y_m(), 1000 * s.position_max_m,
+              1000 * loaded_rig().stroke_m);
+  EXPECT_LE(rig.plant.max_y_m(), s.position_max_m + 1e-3);
+  EXPECT_LT(rig.plant.max_y_m(), loaded_rig().stroke_m - 2e-3);
+  EXPECT_LE(rig.hold_after_run_m(10.0), kHoldLimitM);
 }
 
 // ---------------------------------------------------------------- 8. setpoints refused

@@ -216,10 +216,18 @@ class Supervisor {
     last_v_ = (f.valid & control::kSignalVelocity) != 0 && std::isfinite(f.v_m_s) ? f.v_m_s : 0.0;
   }
 
-  /// What the law is to track in stopping, holding, enabling and braking: the ramp, or the hold.
+  /// What the law is to track in stopping, holding, enabling and braking: the ramp, or the hold;
+  /// with soft_limits, like every setpoint, never beyond them: there it stands at the limit. The
+  /// ramp starts from the frame in use, which may say the piston is beyond them (a frame within
+  /// the sensor range but past the soft limit trips it), and a ramp from a speed that trips them
+  /// ends beyond them; tracked as it was, the stop drove the piston towards the stroke's end.
   [[nodiscard]] control::Setpoint stop_setpoint() const noexcept {
-    if (state_ == AxisState::kStopping) return {ramp_y_, ramp_v_, ramp_a_, true, true};
-    return {hold_y_, 0.0, 0.0, true, true};
+    const control::Setpoint sp = state_ == AxisState::kStopping ? control::Setpoint{ramp_y_, ramp_v_, ramp_a_, true, true}
+                                                                : control::Setpoint{hold_y_, 0.0, 0.0, true, true};
+    if (s_.soft_limits && !(sp.y_m >= s_.position_min_m && sp.y_m <= s_.position_max_m)) {
+      return {clamp(sp.y_m, s_.position_min_m, s_.position_max_m), 0.0, 0.0, true, true};
+    }
+    return sp;
   }
   /// Braking with the hold speed kept over the valve's engage time (not after a sensor loss).
   [[nodiscard]] bool brake_with_hold() const noexcept { return state_ == AxisState::kBraking && hold_while_braking_; }
