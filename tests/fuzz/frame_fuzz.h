@@ -112,16 +112,16 @@ inline constexpr std::uint64_t kFuzzerMaxTicks = 3000;
 /// What a run is: drawn first from its choices.
 struct RunSetup {
   LawKind law = LawKind::kIndirectRecency;
-  bool tight_bound = false;     ///< a consequent bound the hostile frames can exceed (batches refused)
-  double load_kg = 0.0;         ///< on the rig
-  double start_y_m = 0.125;     ///< the piston at tick 0
-  double amplitude_m = 0.05;    ///< the sine's, about mid-stroke (beyond the soft limits: setpoints limited)
-  double frequency_hz = 0.5;    ///<
-  std::uint64_t ticks = 4000;   ///< the run's length (the stop's tail comes after it)
-  std::uint32_t batch = 200;    ///< learning batch B
-  std::uint32_t lag = 200;      ///< activation lag L
-  std::uint32_t hostile = 100;  ///< per 10 000 ticks, frames that are not the rig's own
-  std::uint32_t burst_max = 1;  ///< a hostile episode lasts 1 .. burst_max ticks
+  bool tight_bound = false;            ///< a consequent bound the hostile frames can exceed (batches refused)
+  double load_kg = 0.0;                ///< on the rig
+  double start_y_m = 0.125;            ///< the piston at tick 0
+  double amplitude_m = 0.05;           ///< the sine's, about mid-stroke (beyond the soft limits: setpoints limited)
+  double frequency_hz = 0.5;           ///<
+  std::uint64_t ticks = 4000;          ///< the run's length (the stop's tail comes after it)
+  std::uint32_t batch = 200;           ///< learning batch B
+  std::uint32_t lag = 200;             ///< activation lag L
+  std::uint32_t hostile = 100;         ///< per 10 000 ticks, frames that are not the rig's own
+  std::uint32_t burst_max = 1;         ///< a hostile episode lasts 1 .. burst_max ticks
   std::uint32_t held_per_million = 0;  ///< frames that say the drive holds the load
 };
 
@@ -284,12 +284,12 @@ class FuzzPlant final : public rt::PlantIo {
       case 5: return -1e300;
       case 6: return std::numeric_limits<double>::denorm_min();
       case 7: return -std::numeric_limits<double>::denorm_min() * 3.0;
-      case 8: return -std::abs(measured) - 1e-3;                // negative
-      case 9: return hi;                                        // at the range's edge: valid
-      case 10: return lo;                                       //
-      case 11: return std::nextafter(hi, kInf);                 // just beyond it
-      case 12: return std::nextafter(lo, -kInf);                //
-      case 13: return c_.uniform(lo, hi);                       // a lie within the range
+      case 8: return -std::abs(measured) - 1e-3;                   // negative
+      case 9: return hi;                                           // at the range's edge: valid
+      case 10: return lo;                                          //
+      case 11: return std::nextafter(hi, kInf);                    // just beyond it
+      case 12: return std::nextafter(lo, -kInf);                   //
+      case 13: return c_.uniform(lo, hi);                          // a lie within the range
       case 14: return measured * (1.0 + c_.uniform(-1e-9, 1e-9));  // nearly the truth
       default: return 0.0;
     }
@@ -328,7 +328,7 @@ class FuzzPlant final : public rt::PlantIo {
   // Repeated, out of order, wrapped sequence numbers and a plant clock that jumps.
   void scramble_sequence(control::SensorFrame& f) noexcept {
     switch (c_.below(5)) {
-      case 0: f.sequence = last_sequence_; break;  // repeated
+      case 0: f.sequence = last_sequence_; break;                                             // repeated
       case 1: f.sequence = last_sequence_ > 7 ? last_sequence_ - 1 - c_.below(7) : 0; break;  // back
       case 2: f.sequence = std::numeric_limits<std::uint64_t>::max() - c_.below(2); break;
       case 3: f.plant_time_ns = std::numeric_limits<std::int64_t>::min(); break;
@@ -354,18 +354,18 @@ class FuzzPlant final : public rt::PlantIo {
 
 struct Figures {
   std::uint64_t runs = 0;
-  std::uint64_t frames = 0;           ///< served (read_from_rt calls), the stop's tail included
-  std::uint64_t frames_hostile = 0;   ///< not the rig's own
-  std::uint64_t frames_missing = 0;   ///< read_from_rt false
-  std::uint64_t frames_refused = 0;   ///< fresh but invalid, as documented (and as counted)
-  std::uint64_t hostile_valid = 0;    ///< hostile but valid (in range, finite): used
-  std::uint64_t commands = 0;         ///< checked: finite, within the limit, of their state's kind
+  std::uint64_t frames = 0;               ///< served (read_from_rt calls), the stop's tail included
+  std::uint64_t frames_hostile = 0;       ///< not the rig's own
+  std::uint64_t frames_missing = 0;       ///< read_from_rt false
+  std::uint64_t frames_refused = 0;       ///< fresh but invalid, as documented (and as counted)
+  std::uint64_t hostile_valid = 0;        ///< hostile but valid (in range, finite): used
+  std::uint64_t commands = 0;             ///< checked: finite, within the limit, of their state's kind
   std::uint64_t commands_limit_hit = 0;   ///< |command| at the limit
-  std::uint64_t snapshots = 0;        ///< published snapshots checked
+  std::uint64_t snapshots = 0;            ///< published snapshots checked
   std::uint64_t snapshots_refused = 0;    ///< of those, republished after a refused batch
-  std::uint64_t rules_checked = 0;    ///< learnt consequents checked against the bound
-  std::uint64_t non_finite = 0;       ///< commands or consequents not finite: must stay 0
-  std::uint64_t out_of_limit = 0;     ///< commands beyond the limit, consequents beyond the bound: 0
+  std::uint64_t rules_checked = 0;        ///< learnt consequents checked against the bound
+  std::uint64_t non_finite = 0;           ///< commands or consequents not finite: must stay 0
+  std::uint64_t out_of_limit = 0;         ///< commands beyond the limit, consequents beyond the bound: 0
   std::array<std::uint64_t, 16> stops{};  ///< by StopCause
   std::array<std::uint64_t, 16> trips{};  ///< trip events by StopCause
   std::array<std::uint64_t, kLawKinds> law_runs{};
@@ -590,7 +590,8 @@ inline RunOutcome fuzz_run(Choices& choices, std::uint64_t max_ticks) {
     // What the law tracked (the setpoint, or the stop's ramp and hold): never beyond the soft
     // limits, where the axis is never to be sent (disabled and faulted command the valve at 0).
     const bool tracking = rec.state != rt::AxisState::kDisabled && rec.state != rt::AxisState::kFaulted;
-    if (tracking && s.soft_limits && !(rec.sample.y_ref_m >= s.position_min_m && rec.sample.y_ref_m <= s.position_max_m)) {
+    if (tracking && s.soft_limits &&
+        !(rec.sample.y_ref_m >= s.position_min_m && rec.sample.y_ref_m <= s.position_max_m)) {
       ++fig.out_of_limit;
       fail(t, "the axis is sent beyond the soft limits: y_ref " + std::to_string(rec.sample.y_ref_m) + " m in state " +
                   rt::axis_state_name(rec.state));
@@ -619,7 +620,8 @@ inline RunOutcome fuzz_run(Choices& choices, std::uint64_t max_ticks) {
       }
     }
     if (t >= valve_from && !(cmd.mode == control::CommandMode::kBrake && cmd.omega_ref_rad_s == 0.0)) {
-      fail(t, std::string("after the trip ") + rt::stop_cause_name(first_valve_trip) + " the command is not the valve at 0");
+      fail(t, std::string("after the trip ") + rt::stop_cause_name(first_valve_trip) +
+                  " the command is not the valve at 0");
     }
     before = rec.state;
   };
@@ -669,7 +671,8 @@ inline RunOutcome fuzz_run(Choices& choices, std::uint64_t max_ticks) {
   }
   const rt::AxisState final_state = rt::is_fault(cause) ? rt::AxisState::kFaulted : rt::AxisState::kDisabled;
   if (r.stop.final_state != final_state) {
-    fail(end, std::string("ended ") + rt::axis_state_name(r.stop.final_state) + ", not " + rt::axis_state_name(final_state));
+    fail(end,
+         std::string("ended ") + rt::axis_state_name(r.stop.final_state) + ", not " + rt::axis_state_name(final_state));
   }
   if (r.stop.frames_refused != oracle.refused_frames()) {
     fail(end, "frames refused: " + std::to_string(r.stop.frames_refused) + ", documented " +

@@ -35,17 +35,18 @@ void print_failure(const RunOutcome& o, const std::string& origin, const std::st
 }
 
 void print_figures(const Figures& f, double seconds) {
-  std::printf("frame fuzz: %llu runs, %llu frames in %.2f s (%.2f us a frame)\n", static_cast<unsigned long long>(f.runs),
-              static_cast<unsigned long long>(f.frames), seconds,
+  std::printf("frame fuzz: %llu runs, %llu frames in %.2f s (%.2f us a frame)\n",
+              static_cast<unsigned long long>(f.runs), static_cast<unsigned long long>(f.frames), seconds,
               f.frames > 0 ? seconds * 1e6 / static_cast<double>(f.frames) : 0.0);
   std::printf("  frames: %llu hostile (%llu of them valid and used), %llu missing, %llu refused\n",
               static_cast<unsigned long long>(f.frames_hostile), static_cast<unsigned long long>(f.hostile_valid),
               static_cast<unsigned long long>(f.frames_missing), static_cast<unsigned long long>(f.frames_refused));
-  std::printf("  commands checked: %llu (%llu at the limit); snapshots checked: %llu (%llu after a refused batch), "
-              "%llu learnt consequents\n",
-              static_cast<unsigned long long>(f.commands), static_cast<unsigned long long>(f.commands_limit_hit),
-              static_cast<unsigned long long>(f.snapshots), static_cast<unsigned long long>(f.snapshots_refused),
-              static_cast<unsigned long long>(f.rules_checked));
+  std::printf(
+      "  commands checked: %llu (%llu at the limit); snapshots checked: %llu (%llu after a refused batch), "
+      "%llu learnt consequents\n",
+      static_cast<unsigned long long>(f.commands), static_cast<unsigned long long>(f.commands_limit_hit),
+      static_cast<unsigned long long>(f.snapshots), static_cast<unsigned long long>(f.snapshots_refused),
+      static_cast<unsigned long long>(f.rules_checked));
   std::printf("  non-finite: %llu, out of limit or bound: %llu\n", static_cast<unsigned long long>(f.non_finite),
               static_cast<unsigned long long>(f.out_of_limit));
   std::printf("  stops:");
@@ -75,13 +76,13 @@ void print_run(std::uint64_t seed, const RunOutcome& o) {
   const Figures& f = o.figures;
   std::size_t cause = 0;
   while (cause + 1 < f.stops.size() && f.stops[cause] == 0) ++cause;
-  std::printf("seed %llu: %-26s %s bound, %2.0f kg, A %.3f m, f %.3f Hz, %4llu ticks, B %3u, L %3u, hostile %4u/10^4 "
-              "x%u: %5llu frames, %5llu at the limit, %3llu snapshots; %s\n",
-              static_cast<unsigned long long>(seed), ehlc::fuzz::law_kind_name(s.law), s.tight_bound ? "tight" : "wide ",
-              s.load_kg, s.amplitude_m, s.frequency_hz, static_cast<unsigned long long>(s.ticks), s.batch, s.lag,
-              s.hostile, s.burst_max, static_cast<unsigned long long>(f.frames),
-              static_cast<unsigned long long>(f.commands_limit_hit), static_cast<unsigned long long>(f.snapshots),
-              ehlc::rt::stop_cause_name(static_cast<ehlc::rt::StopCause>(cause)));
+  std::printf(
+      "seed %llu: %-26s %s bound, %2.0f kg, A %.3f m, f %.3f Hz, %4llu ticks, B %3u, L %3u, hostile %4u/10^4 "
+      "x%u: %5llu frames, %5llu at the limit, %3llu snapshots; %s\n",
+      static_cast<unsigned long long>(seed), ehlc::fuzz::law_kind_name(s.law), s.tight_bound ? "tight" : "wide ",
+      s.load_kg, s.amplitude_m, s.frequency_hz, static_cast<unsigned long long>(s.ticks), s.batch, s.lag, s.hostile,
+      s.burst_max, static_cast<unsigned long long>(f.frames), static_cast<unsigned long long>(f.commands_limit_hit),
+      static_cast<unsigned long long>(f.snapshots), ehlc::rt::stop_cause_name(static_cast<ehlc::rt::StopCause>(cause)));
 }
 
 bool parse_count(const char* text, std::uint64_t& out) {
@@ -116,7 +117,8 @@ int main(int argc, char** argv) {
       files.emplace_back(argv[i]);
       continue;
     }
-    if (target == nullptr || !has_value || !parse_count(argv[i + 1], *target) || (target == &max_ticks && *target < 2)) {
+    if (target == nullptr || !has_value || !parse_count(argv[i + 1], *target) ||
+        (target == &max_ticks && *target < 2)) {
       std::fprintf(stderr, "usage: %s [--frames N] [--seed S] [--runs R] [--max-ticks T>=2] [FILE...]\n", argv[0]);
       return 2;
     }
@@ -142,7 +144,7 @@ int main(int argc, char** argv) {
   for (std::uint64_t k = 0; files.empty() && (runs > 0 ? k < runs : total.frames < frames); ++k) {
     const std::uint64_t run_seed = seed + k;
     ehlc::fuzz::Choices choices(run_seed);
- const RunOutcome o = ehlc::fuzz::fuzz_run(choices, max_ticks);
+    const RunOutcome o = ehlc::fuzz::fuzz_run(choices, max_ticks);
     total.add(o.figures);
     if (verbose) print_run(run_seed, o);
     if (!o.failure.empty()) {

@@ -857,7 +857,8 @@ TEST(AxisSafety, AFramePastTheEndTripsTheSoftLimitAndTheStopStaysWithinIt) {
   for (const Record& rec : o.records) {
     const bool tracking = rec.state != AxisState::kDisabled && rec.state != AxisState::kFaulted;
     if (tracking && (rec.sample.y_ref_m > s.position_max_m || rec.sample.y_ref_m < s.position_min_m)) {
-      if (beyond++ == 0) ADD_FAILURE() << "tick " << rec.tick << ", " << axis_state_name(rec.state) << ": y_ref " << rec.sample.y_ref_m;
+      if (beyond++ == 0)
+        ADD_FAILURE() << "tick " << rec.tick << ", " << axis_state_name(rec.state) << ": y_ref " << rec.sample.y_ref_m;
     }
   }
   EXPECT_EQ(beyond, 0U);

@@ -222,8 +222,9 @@ class Supervisor {
   /// the sensor range but past the soft limit trips it), and a ramp from a speed that trips them
   /// ends beyond them; tracked as it was, the stop drove the piston towards the stroke's end.
   [[nodiscard]] control::Setpoint stop_setpoint() const noexcept {
-    const control::Setpoint sp = state_ == AxisState::kStopping ? control::Setpoint{ramp_y_, ramp_v_, ramp_a_, true, true}
-                                                                : control::Setpoint{hold_y_, 0.0, 0.0, true, true};
+    const control::Setpoint sp = state_ == AxisState::kStopping
+                                     ? control::Setpoint{ramp_y_, ramp_v_, ramp_a_, true, true}
+                                     : control::Setpoint{hold_y_, 0.0, 0.0, true, true};
     if (s_.soft_limits && !(sp.y_m >= s_.position_min_m && sp.y_m <= s_.position_max_m)) {
       return {clamp(sp.y_m, s_.position_min_m, s_.position_max_m), 0.0, 0.0, true, true};
     }
