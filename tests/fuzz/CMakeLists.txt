@@ -3,7 +3,9 @@
 # they are also built as libFuzzer programs for open-ended fuzzing.
 set(_seeds ${CMAKE_CURRENT_BINARY_DIR}/seeds)
 
-if(EHLC_BUILD_TESTS)
+# Every one of them runs one thread: ThreadSanitizer has nothing to race there, so the TSan
+# preset builds and runs none of them (they took 13 s of its CI time); release and ASan+UBSan do.
+if(EHLC_BUILD_TESTS AND NOT EHLC_SANITIZE STREQUAL "thread")
   add_executable(ehlc_fuzz_make_seeds make_seeds.cpp)
   target_link_libraries(ehlc_fuzz_make_seeds PRIVATE ehlc::fuzzy ehlc::build_flags)
 
@@ -24,16 +26,14 @@ if(EHLC_BUILD_TESTS)
   add_test(NAME fuzz.ScenarioReplay COMMAND ehlc_scenario_fuzz_replay ${_scenarios} --mutations 50000)
 
   # Sensor frames through the plant boundary into the real tick and learner (frame_fuzz.h):
-  # 10^6 frames in release; ASan+UBSan and TSan check the same code on fewer (one thread:
-  # TSan has nothing to race, and a sanitized tick is 5-20 times slower).
+  # 10^6 frames in release; ASan+UBSan checks the same code on fewer (a sanitized tick is 5-20
+  # times slower).
   add_executable(ehlc_frame_fuzz_seeded frame_fuzz_main.cpp)
   target_link_libraries(ehlc_frame_fuzz_seeded PRIVATE ehlc::io ehlc::build_flags)
   if(EHLC_SANITIZE STREQUAL "")
     set(_frames 1000000)
-  elseif(EHLC_SANITIZE STREQUAL "address")
-    set(_frames 100000)
   else()
-    set(_frames 30000)
+    set(_frames 100000)
   endif()
   add_test(NAME fuzz.SensorFrames COMMAND ehlc_frame_fuzz_seeded --frames ${_frames} --seed 1)
   set_tests_properties(fuzz.SensorFrames PROPERTIES TIMEOUT 120)
