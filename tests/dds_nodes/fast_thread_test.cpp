@@ -40,8 +40,10 @@ class PlantProcess {
         const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
         if (fd >= 0) (void)dup2(fd, STDOUT_FILENO);
       }
+      // A watchdog of 0.5 s: these tests are not about it (dds.Nodes.refusals is), and a loaded
+      // CI machine stalls an unprivileged controller for more than the default 50 ms.
       execl(EHLC_BINARY, EHLC_BINARY, "plant-node", "--timing", timing, "--domain", domain.c_str(), "--max-seconds",
-            "50", static_cast<char*>(nullptr));
+            "50", "--watchdog-periods", "500", static_cast<char*>(nullptr));
       _exit(127);
     }
   }
