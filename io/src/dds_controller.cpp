@@ -4,8 +4,10 @@
 #include <pthread.h>
 #include <sched.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -73,17 +75,40 @@ SpinWindow spin_window(std::int64_t period_ns, bool realtime) noexcept {
           realtime ? std::min<std::int64_t>(100'000, period_ns / 4) : 0};
 }
 
+std::string thread_name(const std::filesystem::path& task) {
+  std::ifstream comm(task / "comm");
+  std::string name;
+  std::getline(comm, name);
+  return name;
+}
+
+// A thread names itself once it runs (Cyclone's does, in ddsrt's start routine): until then it
+// carries the main thread's name. Cyclone's threads exist once their participant does, so this
+// waits, at most a second, until no thread but the main one carries that name.
+void wait_until_threads_are_named() {
+  const std::filesystem::path self = "/proc/self/task";
+  const std::string main_tid = std::to_string(getpid());
+  const std::string main_name = thread_name(self / main_tid);
+  const auto unnamed = [&] {
+    std::error_code ec;
+    for (const auto& task : std::filesystem::directory_iterator(self, ec))
+      if (task.path().filename() != main_tid && thread_name(task.path()) == main_name) return true;
+    return false;
+  };
+  for (int i = 0; i < 1000 && unnamed(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+}
+
 }  // namespace
 
 rt::RealtimeReport raise_receive_threads(int priority) {
+  wait_until_threads_are_named();
   rt::RealtimeReport r;
   const std::string what = "Cyclone's receive threads: SCHED_FIFO priority " + std::to_string(priority);
   std::vector<std::string> raised;
   std::error_code ec;
   for (const auto& task : std::filesystem::directory_iterator("/proc/self/task", ec)) {
-    std::ifstream comm(task.path() / "comm");
-    std::string name;
-    if (!std::getline(comm, name) || (name != "recv" && name != "recvUC" && name != "recvMC")) continue;
+    const std::string name = thread_name(task.path());
+    if (name != "recv" && name != "recvUC" && name != "recvMC") continue;
     const auto tid = static_cast<pid_t>(std::stol(task.path().filename().string()));
     const sched_param p{.sched_priority = priority};
     std::string refused = what;
@@ -141,10 +166,12 @@ void stop_on_signals(StopFlag& stop) {
     const sigset_t s = stop_signals();
     (void)pthread_sigmask(SIG_UNBLOCK, &s, nullptr);
   });
-  std::thread([&stop, set] {
+  std::thread waiter([&stop, set] {
     int sig = 0;
     while (sigwait(&set, &sig) == 0) stop.request(sig == SIGINT ? "SIGINT" : "SIGTERM");
-  }).detach();  // lives as long as the process, like the signal disposition it replaces
+  });
+  (void)pthread_setname_np(waiter.native_handle(), "ehlc-signals");  // named at once: see raise_receive_threads
+  waiter.detach();  // lives as long as the process, like the signal disposition it replaces
 }
 
 // ---- the controller
