@@ -145,6 +145,18 @@ foreach(_case IN ITEMS
   add_test(NAME cli.Outputs.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/outputs_test.sh ${_arg} $<TARGET_FILE:ehlc>)
   set_tests_properties(cli.Outputs.${_name} PROPERTIES TIMEOUT 60)
 endforeach()
+# Checkpoints of a run's learning (tests/cli/checkpoint_test.sh, issue 14): a whole file after
+# SIGKILL, --resume from it, `ehlc run` with one run; a few seconds each.
+foreach(_case IN ITEMS
+        AKilledRunLeavesAWholeCheckpointOfAPublishedSnapshot:killed
+        AResumedRunStartsFromTheCheckpointAndLearnsOn:resume
+        ScenarioRunsCheckpointAndResumeOneRun:run)
+  string(REPLACE ":" ";" _parts ${_case})
+  list(GET _parts 0 _name)
+  list(GET _parts 1 _arg)
+  add_test(NAME cli.Checkpoint.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/checkpoint_test.sh ${_arg} $<TARGET_FILE:ehlc>)
+  set_tests_properties(cli.Checkpoint.${_name} PROPERTIES TIMEOUT 60)
+endforeach()
 # `ehlc doctor` on this machine (tests/cli/doctor_test.sh): the table and the JSON agree, and
 # with the kernel, swap and RT throttling as the script reads them; exit code 6 on a FAIL.
 add_test(NAME cli.Doctor COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/doctor_test.sh $<TARGET_FILE:ehlc>)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iomanip>
 #include <memory>
+#include <optional>
 #include <ostream>
 
 #include "ehlc/fuzzy/persistence.h"
@@ -89,8 +90,17 @@ rt::StopReport run_control_driver(const PlantConfig& plant_config, const Control
     c.threads.require = options.require_realtime;
   }
   const control::CompensationLaw law(options.law);
-  const fuzzy::RuleBase initial = initial_model(options.model_path);
+  fuzzy::RuleBase initial = initial_model(options.model_path);
   law.check(initial);
+  const CheckpointOptions& ckpt = options.checkpoint;
+  std::uint64_t versions_before = 0;
+  if (ckpt.resuming()) {  // the learnt model instead of the empty grid, checked against it
+    ResumedModel resumed = load_checkpoint(ckpt.resume);
+    check_resumed_model(resumed.model, initial, law, ckpt.resume);
+    out << "resume      " << describe_resume(resumed, ckpt.resume) << "\n";
+    if (resumed.info) versions_before = resumed.info->total_version;
+    initial = std::move(resumed.model);
+  }
   plant::Actuator actuator(plant_config.params, plant_config.drift, plant_config.noise);
   const control::Reference reference;
   actuator.reset(reference.at(0.0));
@@ -105,11 +115,22 @@ rt::StopReport run_control_driver(const PlantConfig& plant_config, const Control
     if (csv) csv->write_from_telemetry(rec);
   };
   observers.realtime = [&out](const rt::RealtimeReport& rep) { print_realtime_report(rep, out); };  // before tick 0
+  std::optional<CheckpointSaver> saver;  // before tick 0: the starting model saved, the path proven
+  if (ckpt.saving()) {
+    saver.emplace(ckpt, "control", initial, versions_before, checkpoint_cpu(c));
+    observers.snapshots = saver->observer();
+  }
   rt::AxisControl axis;
   const dds::AttachedAxis attached(options.stop, axis);
   const CompensationResult r = rt::run(plant, setpoints, law, initial, c, observers, &axis);
   report(c, r, tracking, reference, out);
+  std::optional<CheckpointReport> saved;
+  if (saver) {
+    saved = saver->finish();  // the last snapshot saved
+    out << "checkpoint  " << describe(*saved, ckpt.every_s) << "\n";
+  }
   if (csv) csv->finish();  // a write that failed is an error (exit 1), the report printed first
+  if (saved) throw_if_failed(*saved);
   return r.stop;
 }
 

@@ -387,8 +387,8 @@ struct Controller::Impl {
   // What the runtime hands on: records to `sink` and, decimated, to the telemetry topic; loop
   // statistics; each snapshot's rule-base information (on the learner thread).
   rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> observers(
-      const rt::RecordSink<control::CompensationSample>& sink, double period_s, std::uint32_t every,
-      std::ostream& out) {
+      const rt::RecordSink<control::CompensationSample>& sink, double period_s, std::uint32_t every, std::ostream& out,
+      const rt::SnapshotSink<fuzzy::RuleBase>& also) {
     rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> obs;
     const std::uint16_t axis = options.axis;
     skipped_unsent = 0;
@@ -419,7 +419,7 @@ struct Controller::Impl {
     };
     previous_null.clear();
     previous_value.clear();
-    obs.snapshots = [this, axis](const rt::SnapshotInfo& info, const fuzzy::RuleBase& rb) {
+    obs.snapshots = [this, axis, also](const rt::SnapshotInfo& info, const fuzzy::RuleBase& rb) {
       ehlc_RuleBaseInfo r{};
       r.actuator_id = axis;
       r.version = info.version;
@@ -428,6 +428,7 @@ struct Controller::Impl {
       r.null_rules = static_cast<std::uint32_t>(rb.null_count());
       r.rules_changed = rules_changed(rb);
       rule_base.write(r);
+      if (also) also(info, rb);
     };
     return obs;
   }
@@ -525,7 +526,7 @@ LinkTiming Controller::timing() const noexcept { return impl_->options.timing; }
 CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
                                    rt::RuntimeConfig c, rt::SetpointSource& setpoints,
                                    const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out,
-                                   const LinkWrapper& wrap) {
+                                   const LinkWrapper& wrap, const rt::SnapshotSink<fuzzy::RuleBase>& snapshots) {
   Impl& m = *impl_;
   const NodeOptions& o = m.options;
   d.role = ehlc_ROLE_CONTROLLER;
@@ -572,7 +573,7 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   const std::uint32_t every = telemetry_every(o, c.loop.period_ns);
   m.report = LinkReport{};
   m.run_index = d.run_index;
-  const auto observers = m.observers(sink, period_s, every, out);
+  const auto observers = m.observers(sink, period_s, every, out, snapshots);
 
   m.events.write(ehlc_EVENT_START, d.run_index,
                  "run '" + d.run_name + "' starts: " + std::to_string(d.ticks) + " ticks of " +

@@ -3,9 +3,11 @@
 // metrics (made as control_run.h says), and a comparison figure when there are several.
 #include <algorithm>
 #include <map>
+#include <optional>
 
 #include "control_run.h"
 #include "control_spec.h"
+#include "ehlc/io/checkpoint.h"
 #include "ehlc/io/compensation_runtime.h"
 #include "ehlc/io/control_driver.h"
 #include "ehlc/io/dds_controller.h"
@@ -56,7 +58,7 @@ struct PlantSide {
 // every tick.
 Recording simulate(const ControlRun& run, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
                    const plant::ActuatorParams& params, const PlantSide& plant, const std::string& label, bool progress,
-                   std::ostream& out) {
+                   CheckpointSaver* saver, std::ostream& out) {
   const ControlSpec& s = run.spec;
   const rt::RuntimeConfig& c = run.runtime;
   ReferenceSetpoints setpoints(s.reference, c.loop.period_ns);
@@ -66,7 +68,10 @@ Recording simulate(const ControlRun& run, const control::CompensationLaw& law, c
     if (recorder.record_from_telemetry(record)) bar.update(recorder.received());
   };
   CompensationResult result = [&] {
-    if (plant.remote != nullptr) return plant.remote->run(*plant.description, law, model, c, setpoints, sink, out);
+    const rt::SnapshotSink<fuzzy::RuleBase> snapshots = saver != nullptr ? saver->observer() : nullptr;
+    if (plant.remote != nullptr) {
+      return plant.remote->run(*plant.description, law, model, c, setpoints, sink, out, {}, snapshots);
+    }
     plant::Actuator actuator(params, plant.rig.drift, plant.rig.noise);
     actuator.reset(s.reference.at(0.0));
     SimulatedPlant sim(actuator, run.period_s());
@@ -74,6 +79,7 @@ Recording simulate(const ControlRun& run, const control::CompensationLaw& law, c
     const dds::AttachedAxis attached(plant.stop, axis);
     rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> observers;
     observers.records = sink;
+    observers.snapshots = snapshots;
     observers.realtime = [&out](const rt::RealtimeReport& r) {  // before tick 0 (--rt)
       print_realtime_report(r, out);
     };
@@ -167,19 +173,64 @@ std::vector<const ControlRun*> selected_runs(const ControlPlan& plan, const Expe
   return runs;
 }
 
+// --checkpoint and --resume take one run that uses a model (and, to checkpoint, learns).
+void check_checkpoint_runs(const std::vector<const ControlRun*>& runs, const ControlPlan& plan,
+                           const ExperimentOptions& o) {
+  const CheckpointOptions& k = o.checkpoint;
+  if (!k.saving() && !k.resuming()) return;
+  const std::string flag = k.saving() ? "--checkpoint" : "--resume";
+  if (runs.size() != 1) {
+    std::string names;
+    for (const ControlRun& r : plan.runs) names += (names.empty() ? "" : ", ") + r.spec.name;
+    throw ConfigError(flag + " takes one run; choose it with --run (the runs: " + names + ")");
+  }
+  const ControlRun& run = *runs.front();
+  if (!run.compensates()) throw ConfigError(flag + ": run '" + run.spec.name + "' uses no model");
+  if (k.saving() && !run.runtime.schedule.learn) {
+    throw ConfigError("--checkpoint: run '" + run.spec.name + "' does not learn (nothing to save)");
+  }
+  if (k.resuming()) (void)load_checkpoint(k.resume);  // a file that is no model: refused before training
+}
+
+// The run's starting model, or the checkpoint it resumes from, checked against it.
+StartingModel start_of(const ControlRun& run, const control::CompensationLaw& law, Session& session,
+                       std::uint64_t& versions_before, std::ostream& out) {
+  StartingModel start = starting_model(run, law, session.stage, session.meta.seed);
+  versions_before = 0;
+  if (!session.o.checkpoint.resuming()) return start;
+  const std::filesystem::path& path = session.o.checkpoint.resume;
+  ResumedModel resumed = load_checkpoint(path);
+  check_resumed_model(resumed.model, start.model, law, path);
+  out << "resume    " << run.spec.name << ": " << describe_resume(resumed, path) << "\n";
+  if (resumed.info) versions_before = resumed.info->total_version;
+  resumed.model.set_null_policy(start.model.null_policy());  // the run's inference, as configured
+  return {std::move(resumed.model), 0};
+}
+
 // One run: its model, the run itself, its metrics, files and report; returns its metrics.json.
 json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
   const ControlSpec& s = run.spec;
   const control::CompensationLaw law(run.law);
   const plant::ActuatorParams params = run_params(session.plan, s);
   const plant::DeadZone dz = dead_zone_at(session.dead_zones, params);
-  const StartingModel start = starting_model(run, law, session.stage, session.meta.seed);
+  std::uint64_t versions_before = 0;
+  const StartingModel start = start_of(run, law, session, versions_before, out);
+  std::optional<CheckpointSaver> saver;  // before tick 0: the starting model saved, the path proven
+  if (session.o.checkpoint.saving()) {
+    saver.emplace(session.o.checkpoint, session.meta.name + "/" + s.name, start.model, versions_before,
+                  checkpoint_cpu(run.runtime));
+  }
   const dds::RunInfo description = describe_for_dds(
       session.plan, run,
       {session.meta.name, session.o.scenario_text, session.o.time_scale, session.index++, session.count});
   const PlantSide plant{session.plan.rig.config, session.o.dds, &description, session.o.stop};
-  const Recording rec =
-      simulate(run, law, start.model, params, plant, session.meta.name + "/" + s.name, session.o.progress, out);
+  const Recording rec = simulate(run, law, start.model, params, plant, session.meta.name + "/" + s.name,
+                                 session.o.progress, saver ? &*saver : nullptr, out);
+  if (saver) {
+    const CheckpointReport saved = saver->finish();  // the last snapshot saved
+    out << "checkpoint " << s.name << ": " << describe(saved, session.o.checkpoint.every_s) << "\n";
+    if (session.o.checkpoints != nullptr) session.o.checkpoints->push_back(saved);
+  }
   const ControlMetrics m = compute_metrics(rec.records, run_window(run, dz));
   const std::filesystem::path dir = session.o.out_dir / s.name;
   const bool several = session.plan.runs.size() > 1;
@@ -187,6 +238,9 @@ json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
                   session.o);
   if (run.runtime.schedule.learn) fuzzy::save_rule_base(rec.result.final_model, dir / "final-model.ehlc");
   json j = run_metrics_json(m, run, start, params.load_mass_kg, dz, rec);
+  if (session.o.checkpoint.resuming()) {
+    j["resumed_from"] = {{"path", session.o.checkpoint.resume.string()}, {"versions_before", versions_before}};
+  }
   write_json(dir / "metrics.json", j);
   report_run(run, m, rec, start.nulled, out);
   if (session.o.stops != nullptr) session.o.stops->push_back(rec.result.stop);
@@ -198,6 +252,7 @@ json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
 json run_control(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
   const ControlPlan plan = read_control_plan(root, meta, o, out);  // everything checked before anything runs
   const std::vector<const ControlRun*> runs = selected_runs(plan, o, root.source());
+  check_checkpoint_runs(runs, plan, o);
   if (o.check_only) return json::object();
   std::filesystem::create_directories(o.out_dir);
   out << std::fixed << std::setprecision(2);

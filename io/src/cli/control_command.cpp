@@ -4,6 +4,7 @@
 #include <iostream>
 #include <memory>
 
+#include "checkpoint_options.h"
 #include "commands.h"
 #include "ehlc/io/axis_safety.h"
 #include "ehlc/io/control_driver.h"
@@ -47,6 +48,8 @@ void add_law_options(CLI::App& cmd, ControlArgs& a) {
   cmd.add_flag("--no-compensation", a.no_compensation, "The P regulator alone");
   cmd.add_option("--model", a.driver.model_path, "Initial compensator h*(y_ref, v, y) (.ehlc)")
       ->check(CLI::ExistingFile);
+  add_checkpoint_options(cmd, a.driver.checkpoint);
+  cmd.get_option("--resume")->excludes("--model");
 }
 
 void add_io_options(CLI::App& cmd, ControlArgs& a) {

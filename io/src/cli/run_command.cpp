@@ -3,6 +3,7 @@
 #include <iostream>
 #include <memory>
 
+#include "checkpoint_options.h"
 #include "commands.h"
 #include "dds_options.h"
 #include "ehlc/io/axis_safety.h"
@@ -44,6 +45,7 @@ void add_options(CLI::App& cmd, RunArgs& a) {
                "As --rt, and any refused setting is an error (exit 7) before a command is written");
   cmd.add_flag("--no-plots", a.no_plots, "Write the data and metrics, no figures");
   cmd.add_option("--run", a.experiment.only_runs, "Only these runs ([[variant]] names); default: all");
+  add_checkpoint_options(cmd, a.experiment.checkpoint);  // one run: the scenario's only one, or --run's
 }
 
 void add_dds_options(CLI::App& cmd, RunArgs& a) {
@@ -68,8 +70,11 @@ void add_dds_options(CLI::App& cmd, RunArgs& a) {
   add_dds_node_options(cmd, a.node);
 }
 
-// The exit code of the runs (main.cpp): a trip in any, else a stop on request, else done.
-int finish(const io::dds::StopFlag& stop, const std::vector<rt::StopReport>& stops) {
+// The exit code of the runs (main.cpp): a trip in any, else a stop on request, else done; a
+// checkpoint that failed to save is an error (exit 1), its run's outputs written.
+int finish(const io::dds::StopFlag& stop, const std::vector<rt::StopReport>& stops,
+           const std::vector<io::CheckpointReport>& checkpoints) {
+  for (const io::CheckpointReport& c : checkpoints) io::throw_if_failed(c);
   int code = 0;
   for (const rt::StopReport& r : stops) code = std::max(code, io::exit_code(r));
   if (stop.requested()) {
@@ -90,11 +95,13 @@ int run(const RunArgs& a) {
   io::dds::StopFlag stop;
   io::dds::stop_on_signals(stop);  // before any thread starts: SIGINT, SIGTERM stop the run in order
   std::vector<rt::StopReport> stops;
+  std::vector<io::CheckpointReport> checkpoints;
   options.stop = &stop;
   options.stops = &stops;
+  options.checkpoints = &checkpoints;
   if (!a.dds) {
     io::run_scenario(doc, a.out_dir, options, std::cout);
-    return finish(stop, stops);
+    return finish(stop, stops, checkpoints);
   }
   DdsNodeArgs node = a.node;
   node.take_defaults(io::read_dds_placement(io::ConfigTable(doc.table, doc.source, "")));
@@ -117,7 +124,7 @@ int run(const RunArgs& a) {
             << io::name_of(io::kTimingNames, n.timing) << " plant\n"
             << std::flush;  // the nodes are up: what tools and tests wait for
   io::run_scenario(doc, a.out_dir, options, std::cout);
-  return finish(stop, stops);
+  return finish(stop, stops, checkpoints);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "ehlc/control/compensation.h"
+#include "ehlc/io/checkpoint.h"
 #include "ehlc/io/plant_config.h"
 #include "ehlc/rt/config.h"
 #include "ehlc/rt/realtime_setup.h"
@@ -23,8 +24,10 @@ struct ControlDriverOptions {
   control::CompensationConfig law;  ///< indirect compensation h*(y_ref, v, y) by default
   std::string model_path;           ///< initial compensator (.ehlc); empty: an empty 15^3 grid
   std::string csv_path;             ///< telemetry, one row per tick; empty: none
-  bool realtime_setup = false;      ///< SCHED_FIFO + affinity + mlockall for the fast thread
-  bool require_realtime = false;    ///< with realtime_setup: a refused setting throws rt::RealtimeRefused
+  /// --checkpoint, --checkpoint-every, --resume (checkpoint.h); --resume replaces model_path.
+  CheckpointOptions checkpoint;
+  bool realtime_setup = false;    ///< SCHED_FIFO + affinity + mlockall for the fast thread
+  bool require_realtime = false;  ///< with realtime_setup: a refused setting throws rt::RealtimeRefused
   /// Where a stop request (a signal) comes from: the run stops in order. Not owned; may be null.
   dds::StopFlag* stop = nullptr;
 };

@@ -132,11 +132,13 @@ class Controller {
   /// axis must be enabled (await_enable; std::logic_error if not). The
   /// runtime's mode follows the timing: stepped runs in lockstep (or the serial cycle as
   /// configured), realtime in real time. Throws std::runtime_error naming the fields on a
-  /// description mismatch, DdsError when the plant does not answer.
+  /// description mismatch, DdsError when the plant does not answer. `snapshots`, when given,
+  /// is called after the rule-base topic's sample with each snapshot (on the learner thread:
+  /// a checkpoint's handoff, checkpoint.h).
   CompensationResult run(RunInfo run, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
                          rt::RuntimeConfig config, rt::SetpointSource& setpoints,
                          const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out,
-                         const LinkWrapper& wrap = {});
+                         const LinkWrapper& wrap = {}, const rt::SnapshotSink<fuzzy::RuleBase>& snapshots = {});
   [[nodiscard]] const LinkReport& last_report() const noexcept;
   [[nodiscard]] LinkTiming timing() const noexcept;
 

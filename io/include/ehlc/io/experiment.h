@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "ehlc/io/checkpoint.h"
 #include "ehlc/io/config.h"
 #include "ehlc/io/names.h"
 #include "ehlc/rt/safety.h"
@@ -86,6 +87,11 @@ struct ExperimentOptions {
   dds::StopFlag* stop = nullptr;
   /// Each control run's stop report, in order, where given (the command's exit code).
   std::vector<rt::StopReport>* stops = nullptr;
+  /// --checkpoint and --resume (checkpoint.h): for one control run that compensates (the
+  /// scenario's only run, or the one --run names); others are a ConfigError before anything runs.
+  CheckpointOptions checkpoint;
+  /// Each checkpointing run's saver report, where given (a failed save: exit 1 once written).
+  std::vector<CheckpointReport>* checkpoints = nullptr;
 };
 
 /// Runs a scenario of kind control, model or characteristic (an engine demo is a ConfigError):
