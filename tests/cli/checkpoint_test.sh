@@ -2,8 +2,9 @@
 # Checkpoints of a run's learning (issue 14, io/checkpoint.h): --checkpoint, --checkpoint-every,
 # --resume. Usage: checkpoint_test.sh CASE EHLC_BINARY, one ctest test per case:
 #
-#   killed   a real-time `ehlc control` SIGKILLed mid-run leaves a whole checkpoint: it loads,
-#            its sidecar's CRC is the model's, its version a snapshot the run published
+#   killed   a long `ehlc control` SIGKILLed mid-run leaves a whole checkpoint: it loads, its
+#            sidecar's CRC is the model's, its version a snapshot the run published (lockstep,
+#            whose snapshots are the schedule's on a loaded machine too; the saver is the same)
 #   resume   a run resumed from a checkpoint starts from exactly its model (a --no-learn run's
 #            own starting checkpoint is the same file) and learns on: fewer null rules and a
 #            smaller error than a fresh start; the versions add up; a bad file is refused
@@ -29,16 +30,18 @@ rms_mm() { sed -n 's/^tracking *RMS error over the second half \([0-9.]*\) mm.*/
 
 case "$case" in
   killed)
-    "$ehlc" control --mode realtime --seconds 30 --checkpoint "$work/c.ehlc" --checkpoint-every 0.1 \
-      >"$work/killed.log" 2>&1 &
+    # 2000 s of plant time: about a minute here, killed long before its end.
+    "$ehlc" control --seconds 2000 --checkpoint "$work/c.ehlc" --checkpoint-every 0.05 >"$work/killed.log" 2>&1 &
     pid=$!
-    # Killed once it has saved a few snapshots (one per 200 ms batch), at no chosen moment of a save.
-    for _ in $(seq 300); do
+    # Killed once it has saved a few snapshots, at no chosen moment of a save.
+    for _ in $(seq 200); do
       v=$(side "$work/c.ehlc" version 2>/dev/null || echo 0)
       [ "$v" -ge 5 ] 2>/dev/null && break
-      sleep 0.02
+      kill -0 $pid 2>/dev/null || break
+      sleep 0.05
     done
-    sleep 0.$((RANDOM % 10))
+    sleep 0.$((RANDOM % 5))
+    kill -0 $pid 2>/dev/null || { fail "the run ended before it was killed"; show "$work/killed.log"; }
     kill -KILL $pid
     wait $pid 2>/dev/null
     "$ehlc" model info "$work/c.ehlc" >"$work/info.log" 2>&1 || { fail "the killed run's checkpoint does not load"; show "$work/info.log"; }

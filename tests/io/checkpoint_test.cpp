@@ -98,11 +98,14 @@ TEST(Checkpoint, SavesOnALowPriorityThreadOfItsOwnNeverTheLearnersAndEachFileIsA
   CheckpointOptions o;
   o.path = dir.path / "c.ehlc";
   o.every_s = 0.05;
-  // 1.2 s of indirect compensation learning from an empty grid, in real time: six snapshots.
+  // 2.4 s of indirect compensation learning from an empty grid, lockstep (its snapshots the
+  // schedule's whatever the machine's load: eleven), the learner slowed to 20 ms a batch so that
+  // the run spans several of the saver's intervals.
   rt::RuntimeConfig c;
-  c.loop.mode = rt::Mode::kRealtime;
+  c.loop.mode = rt::Mode::kLockstep;
   c.loop.period_ns = 1'000'000;
-  c.loop.ticks = 1200;
+  c.loop.ticks = 2400;
+  c.test.learner_delay = std::chrono::milliseconds(20);
   const control::CompensationLaw law(control::CompensationConfig{});
   const fuzzy::RuleBase initial = compensator_grid();
   plant::Actuator actuator{plant::ActuatorParams{}};
@@ -132,7 +135,7 @@ TEST(Checkpoint, SavesOnALowPriorityThreadOfItsOwnNeverTheLearnersAndEachFileIsA
   std::printf("  %llu snapshots published, %llu offered, %llu saves; learner thread %ld, saver thread %ld\n",
               static_cast<unsigned long long>(result.snapshots_published), static_cast<unsigned long long>(r.offered),
               static_cast<unsigned long long>(r.saves), learner_tid, tid);
-  ASSERT_GE(result.snapshots_published, 5U);
+  ASSERT_EQ(result.snapshots_published, 11U);
   EXPECT_EQ(r.offered, result.snapshots_published);
   EXPECT_GE(r.saves, 2U);
   EXPECT_EQ(r.failures, 0U);
