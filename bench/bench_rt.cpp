@@ -3,12 +3,15 @@
 // ring), the same tick for direct compensation (g*, 3 x 15 sets) and for the compensator with
 // the load pressure as a fourth input (15^4 rules, 16 active), and the snapshot exchange itself: publish (the learner
 // copying a 15^3 rule base into the free slot, then the reader's take) and the take of an unchanged snapshot. The plant
-// here is a stub that returns fixed sensors and drops the command, so the tick is measured without the simulator. Ends
-// with `figure` lines (medians).
+// here is a stub that returns fixed sensors and drops the command, so the tick is measured without the simulator. Also
+// what a checkpoint costs the learner per snapshot (io/checkpoint.h: the copy into the saver's triple buffer, with
+// the saver thread running). Ends with `figure` lines (medians).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -18,6 +21,7 @@
 #include "ehlc/control/compensation.h"
 #include "ehlc/control/reference.h"
 #include "ehlc/fuzzy/extraction.h"
+#include "ehlc/io/checkpoint.h"
 #include "ehlc/rt/boundary.h"
 #include "ehlc/rt/detail/fast_tick.h"
 #include "ehlc/rt/snapshot_buffer.h"
@@ -153,11 +157,36 @@ void BM_SnapshotTake(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(&buffer.take_from_rt());
 }
 
+// The learner's side of a checkpoint: the copy into the saver's triple buffer and its exchange,
+// the saver thread taking and saving snapshots meanwhile (every 10 ms, to a temporary file).
+void BM_CheckpointOffer(benchmark::State& state) {
+  const fuzzy::RuleBase& rules = compensator();
+  std::string dir = (std::filesystem::temp_directory_path() / "ehlc-bench-XXXXXX").string();
+  if (::mkdtemp(dir.data()) == nullptr) {
+    state.SkipWithError("no temporary directory");
+    return;
+  }
+  io::CheckpointOptions o;
+  o.path = std::filesystem::path(dir) / "bench.ehlc";
+  o.every_s = 0.01;
+  {
+    io::CheckpointSaver saver(o, "bench", rules, 0, -1);
+    std::uint64_t v = 0;
+    for (auto _ : state) {
+      ++v;
+      saver.offer_from_learner({v, v, true}, rules);
+    }
+    (void)saver.finish();
+  }
+  std::filesystem::remove_all(dir);
+}
+
 BENCHMARK(BM_ControlTick)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ControlTickDirect)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ControlTickWithPressure)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_SnapshotPublish)->Unit(benchmark::kMicrosecond)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_SnapshotTake)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_CheckpointOffer)->Unit(benchmark::kMicrosecond)->Repetitions(7)->ReportAggregatesOnly(true);
 
 }  // namespace
 
@@ -170,5 +199,6 @@ int main(int argc, char** argv) {
   std::printf("figure control_tick_pl_median %.1f ns\n", get("BM_ControlTickWithPressure"));
   std::printf("figure snapshot_publish_median %.0f ns\n", get("BM_SnapshotPublish"));
   std::printf("figure snapshot_take_median %.2f ns\n", get("BM_SnapshotTake"));
+  std::printf("figure checkpoint_offer_median %.0f ns\n", get("BM_CheckpointOffer"));
   return 0;
 }
