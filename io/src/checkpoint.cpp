@@ -1,7 +1,8 @@
 // CheckpointSaver: the learner's latest snapshot through a triple buffer to a thread of normal
-// priority that saves it every interval; load_checkpoint and check_resumed_model for --resume.
+// priority that saves it, with its sidecar, every interval; load_checkpoint and check_resumed_model for --resume.
 #include "ehlc/io/checkpoint.h"
 
+#include <fcntl.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/resource.h>
@@ -93,6 +94,59 @@ rt::RealtimeReport lower_this_thread(int cpu) {
     }
   }
   return r;
+}
+
+// Writes `bytes` to `tmp` and fsyncs it (as fuzzy::save_rule_base does); throws
+// std::runtime_error "cannot write PATH: REASON".
+void write_synced(const std::filesystem::path& tmp, const void* data, std::size_t size) {
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot write " + tmp.string() + ": " + std::generic_category().message(errno));
+  const auto* p = static_cast<const char*>(data);
+  std::size_t done = 0;
+  int error = 0;
+  while (done < size && error == 0) {
+    const ssize_t n = ::write(fd, p + done, size - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      error = n < 0 ? errno : ENOSPC;
+    } else {
+      done += static_cast<std::size_t>(n);
+    }
+  }
+  if (error == 0 && ::fsync(fd) != 0) error = errno;
+  if (::close(fd) != 0 && error == 0) error = errno;
+  if (error != 0) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw std::runtime_error("cannot write " + tmp.string() + ": " + std::generic_category().message(error));
+  }
+}
+
+// The model and its sidecar, each the way fuzzy::save_rule_base writes a model (a temporary
+// beside it, fsynced, renamed over it, the directory fsynced), with both temporaries complete
+// before the first rename and the two renames back to back: only a crash between those two
+// system calls leaves a sidecar of the previous save beside the new model, and its CRC says so.
+void write_pair(const std::filesystem::path& path, const std::vector<std::byte>& model, const std::string& side) {
+  const std::filesystem::path side_path = sidecar_of(path);
+  const std::filesystem::path model_tmp = temporary_name_of(path);
+  const std::filesystem::path side_tmp = temporary_name_of(side_path);
+  std::error_code ignored;
+  write_synced(model_tmp, model.data(), model.size());
+  try {
+    write_synced(side_tmp, side.data(), side.size());
+  } catch (...) {
+    std::filesystem::remove(model_tmp, ignored);
+    throw;
+  }
+  std::error_code ec;
+  std::filesystem::rename(model_tmp, path, ec);
+  if (!ec) std::filesystem::rename(side_tmp, side_path, ec);
+  if (ec) {
+    std::filesystem::remove(model_tmp, ignored);
+    std::filesystem::remove(side_tmp, ignored);
+    throw std::runtime_error("cannot replace " + path.string() + ": " + ec.message());
+  }
+  sync_path(path.has_parent_path() ? path.parent_path() : std::filesystem::path("."));
 }
 
 }  // namespace
@@ -264,7 +318,6 @@ void CheckpointSaver::save_newest() {
 void CheckpointSaver::save(const Slot& slot) {
   try {
     const std::vector<std::byte> bytes = fuzzy::serialize(slot.model);
-    fuzzy::save_rule_base(slot.model, options_.path);
     const nlohmann::json side = {
         {"format", "ehlc checkpoint 1"},         {"model", options_.path.filename().string()},
         {"model_crc32", crc_of(bytes)},          {"run", run_},
@@ -272,7 +325,7 @@ void CheckpointSaver::save(const Slot& slot) {
         {"accepted", slot.info.accepted},        {"total_version", versions_before_ + slot.info.version},
         {"null_rules", slot.model.null_count()}, {"cells", slot.model.cell_count()},
         {"saved_at", utc_now_iso8601()}};
-    write_text_file_atomically(sidecar_of(options_.path), side.dump(2) + "\n");
+    write_pair(options_.path, bytes, side.dump(2) + "\n");
     ++report_.saves;
     report_.last_version = slot.info.version;
     report_.saved_on_tid = static_cast<long>(::gettid());

@@ -7,8 +7,10 @@
 //   the free slot of a triple buffer, then      every interval, and once at the end: take the
 //   one atomic exchange; never waits, never     newest slot if it is newer than the last saved,
 //   locks, no file I/O, no allocation once      save it (fuzzy::save_rule_base: a temporary,
-//   the slots have the model's shape           fsync, rename, the directory fsynced), then its
-//                                               sidecar PATH.json, written the same way
+//   the slots have the model's shape           fsync, rename, the directory fsynced, as
+//                                               fuzzy::save_rule_base does), with its sidecar
+//                                               PATH.json: both temporaries complete first,
+//                                               then the two renames back to back
 //
 // The learner's timing does not depend on the saver: a slow disk makes the saver skip
 // snapshots (it saves the newest), never the learner wait. What a checkpoint holds is the model
