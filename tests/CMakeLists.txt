@@ -146,7 +146,8 @@ foreach(_case IN ITEMS
   set_tests_properties(cli.Outputs.${_name} PROPERTIES TIMEOUT 60)
 endforeach()
 # Checkpoints of a run's learning (tests/cli/checkpoint_test.sh, issue 14): a whole file after
-# SIGKILL, --resume from it, `ehlc run` with one run; a few seconds each.
+# SIGKILL, --resume from it, `ehlc run` with one run; a few seconds each. Not under TSan, to keep
+# CI within its time: the saver's threads are race-checked by tests/io/checkpoint_test.cpp.
 foreach(_case IN ITEMS
         AKilledRunLeavesAWholeCheckpointOfAPublishedSnapshot:killed
         AResumedRunStartsFromTheCheckpointAndLearnsOn:resume
@@ -154,6 +155,9 @@ foreach(_case IN ITEMS
   string(REPLACE ":" ";" _parts ${_case})
   list(GET _parts 0 _name)
   list(GET _parts 1 _arg)
+  if(EHLC_SANITIZE STREQUAL "thread")
+    break()
+  endif()
   add_test(NAME cli.Checkpoint.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/checkpoint_test.sh ${_arg} $<TARGET_FILE:ehlc>)
   set_tests_properties(cli.Checkpoint.${_name} PROPERTIES TIMEOUT 60)
 endforeach()
