@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include "ehlc/io/checkpoint.h"
+#include "ehlc/io/cli_checks.h"
 
 namespace ehlc::cli {
 
@@ -13,7 +14,7 @@ inline void add_checkpoint_options(CLI::App& cmd, io::CheckpointOptions& o) {
                  "Save the learnt compensator to this .ehlc every --checkpoint-every seconds and at the end, "
                  "atomically, from a low-priority thread (and PATH.json: which snapshot it is)");
   cmd.add_option("--checkpoint-every", o.every_s, "Wall-clock seconds between checkpoints")
-      ->check(CLI::Range(0.01, 86400.0))
+      ->check(io::FiniteRange(0.01, 86400.0))
       ->capture_default_str();
   cmd.add_option("--resume", o.resume,
                  "Start the compensator from this checkpoint (.ehlc) instead of the run's own starting model: "
