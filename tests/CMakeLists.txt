@@ -124,7 +124,8 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   endif()
 endif()
 ehlc_test(io SOURCES io/config_test.cpp io/input_limits_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
-          io/record_test.cpp io/simulated_plant_test.cpp io/axis_session_test.cpp io/doctor_test.cpp LIBS ehlc::io)
+          io/record_test.cpp io/simulated_plant_test.cpp io/axis_session_test.cpp io/doctor_test.cpp
+          io/checkpoint_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).
 if(EHLC_SANITIZE STREQUAL "")
@@ -152,6 +153,22 @@ foreach(_case IN ITEMS
   list(GET _parts 1 _arg)
   add_test(NAME cli.Outputs.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/outputs_test.sh ${_arg} $<TARGET_FILE:ehlc>)
   set_tests_properties(cli.Outputs.${_name} PROPERTIES TIMEOUT 60)
+endforeach()
+# Checkpoints of a run's learning (tests/cli/checkpoint_test.sh, issue 14): a whole file after
+# SIGKILL, --resume from it, `ehlc run` with one run; a few seconds each. Not under TSan, to keep
+# CI within its time: the saver's threads are race-checked by tests/io/checkpoint_test.cpp.
+foreach(_case IN ITEMS
+        AKilledRunLeavesAWholeCheckpointOfAPublishedSnapshot:killed
+        AResumedRunStartsFromTheCheckpointAndLearnsOn:resume
+        ScenarioRunsCheckpointAndResumeOneRun:run)
+  string(REPLACE ":" ";" _parts ${_case})
+  list(GET _parts 0 _name)
+  list(GET _parts 1 _arg)
+  if(EHLC_SANITIZE STREQUAL "thread")
+    break()
+  endif()
+  add_test(NAME cli.Checkpoint.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/checkpoint_test.sh ${_arg} $<TARGET_FILE:ehlc>)
+  set_tests_properties(cli.Checkpoint.${_name} PROPERTIES TIMEOUT 60)
 endforeach()
 # `ehlc doctor` on this machine (tests/cli/doctor_test.sh): the table and the JSON agree, and
 # with the kernel, swap and RT throttling as the script reads them; exit code 6 on a FAIL.
