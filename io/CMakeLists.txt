@@ -17,6 +17,29 @@ configure_file(embedded_scenarios.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/emb
 set(_dds_config_file ${CMAKE_CURRENT_SOURCE_DIR}/dds/loopback.xml)
 file(READ ${_dds_config_file} EHLC_DDS_LOOPBACK_XML)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_dds_config_file})
+# Cyclone's DDS Security plugins (docs/security.md): loaded by Cyclone with dlopen from the path
+# in the configuration, so the full path is found here. Debian's libddsc0debian puts them in a
+# directory of their own, beside libddsc; without them a secured domain is refused with that said,
+# and the security tests skip.
+set(EHLC_DDS_SECURITY_FOUND ON)
+foreach(_plugin auth ac crypto)
+  string(TOUPPER "${_plugin}" _upper)
+  find_library(EHLC_DDS_SECURITY_${_upper}_LIBRARY NAMES dds_security_${_plugin}
+               HINTS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/libddsc0debian /usr/lib/libddsc0debian)
+  if(EHLC_DDS_SECURITY_${_upper}_LIBRARY)
+    set(EHLC_DDS_SECURITY_${_upper} "${EHLC_DDS_SECURITY_${_upper}_LIBRARY}")
+  else()
+    set(EHLC_DDS_SECURITY_${_upper} "")
+    set(EHLC_DDS_SECURITY_FOUND OFF)
+  endif()
+endforeach()
+if(EHLC_DDS_SECURITY_FOUND)
+  message(STATUS "DDS Security plugins: ${EHLC_DDS_SECURITY_AUTH}, ${EHLC_DDS_SECURITY_AC}, ${EHLC_DDS_SECURITY_CRYPTO}")
+else()
+  message(STATUS "DDS Security plugins: not found (libdds_security_auth, _ac, _crypto): EHLC_DDS_SECURITY will be "
+                 "refused and the security tests skip")
+endif()
+set(EHLC_DDS_SECURITY_FOUND ${EHLC_DDS_SECURITY_FOUND} PARENT_SCOPE)
 configure_file(embedded_dds.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_dds.h @ONLY)
 
 ehlc_library(io
@@ -25,7 +48,7 @@ ehlc_library(io
           progress.cpp metrics.cpp telemetry.cpp results.cpp plant_characterisation.cpp control_driver.cpp
           model_file.cpp plot_script.cpp compensation_runtime.cpp dds.cpp dds_topics.cpp dds_echo.cpp dds_link.cpp
           dds_controller.cpp plant_link.cpp plant_node.cpp control_run.cpp dds_record.cpp axis_safety.cpp
-          axis_session.cpp dds_axis.cpp doctor.cpp latency_bench.cpp
+          axis_session.cpp dds_axis.cpp doctor.cpp latency_bench.cpp dds_security.cpp
   PUBLIC ehlc::rt ehlc::training ehlc::plant ehlc::control ehlc::fuzzy ehlc::idl
          tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
   NO_HEADER_CHECKS)

@@ -1,7 +1,11 @@
 #include "ehlc/io/dds.h"
 
 #include <cstdlib>
+#include <filesystem>
+#include <optional>
+#include <string>
 
+#include "ehlc/io/dds_security.h"
 #include "embedded_dds.h"
 
 namespace ehlc::io::dds {
@@ -64,21 +68,33 @@ const char* loopback_configuration() noexcept { return kLoopbackConfiguration; }
 
 namespace {
 
-// The domain on the loopback configuration, when the user has not configured one and this
-// process has not created it yet; an empty Entity otherwise.
-Entity default_domain(dds_domainid_t domain) {
+// The domain as this process configures it, when it has not created it yet; an empty Entity
+// where Cyclone reads CYCLONEDDS_URI itself or the domain exists already. Without
+// EHLC_DDS_SECURITY: the loopback configuration where the user has not configured one. With it
+// (docs/security.md): the user's configuration, or the loopback one, and the identity's
+// <Security> section after it.
+Entity default_domain(dds_domainid_t domain, bool& loopback) {
   // NOLINTNEXTLINE(concurrency-mt-unsafe): getenv races only with setenv, which ehlc never calls
   const char* uri = std::getenv("CYCLONEDDS_URI");
-  if (uri != nullptr && uri[0] != '\0') return {};
-  const dds_entity_t d = dds_create_domain(domain, kLoopbackConfiguration);
+  const bool configured = uri != nullptr && uri[0] != '\0';
+  const std::optional<std::filesystem::path> identity = security_from_environment();
+  if (configured && !identity) return {};
+  std::string config = configured ? std::string(uri) : std::string(kLoopbackConfiguration);
+  std::string what = configured ? "CYCLONEDDS_URI" : "the loopback configuration";
+  if (identity) {
+    config += "," + security_configuration(*identity);
+    what += " secured as " + identity->string();
+  }
+  const dds_entity_t d = dds_create_domain(domain, config.c_str());
   if (d == DDS_RETCODE_PRECONDITION_NOT_MET) return {};  // the domain exists in this process already
-  return {d, "dds_create_domain(domain " + std::to_string(domain) + ", the loopback configuration)"};
+  loopback = !configured;
+  return {d, "dds_create_domain(domain " + std::to_string(domain) + ", " + what + ")"};
 }
 
 }  // namespace
 
 Participant::Participant(dds_domainid_t domain)
-    : domain_(default_domain(domain)),
+    : domain_(default_domain(domain, loopback_)),
       participant_(dds_create_participant(domain, nullptr, nullptr),
                    "dds_create_participant(domain " + std::to_string(domain) + ")") {}
 

@@ -81,16 +81,19 @@ class Qos {
 /// A participant on `domain`, and the domain itself when this participant created it.
 /// CYCLONEDDS_URI configures the domain; where it is unset or empty, the shipped loopback
 /// configuration does (io/dds/loopback.xml, compiled in), so that nothing leaves the machine
-/// unless the user configures it (docs/dds.md).
+/// unless the user configures it (docs/dds.md). EHLC_DDS_SECURITY=DIR adds DDS Security with
+/// the identity in DIR to either (dds_security.h, docs/security.md); a file missing from DIR
+/// throws std::invalid_argument naming it.
 class Participant {
  public:
   explicit Participant(dds_domainid_t domain);
   [[nodiscard]] dds_entity_t get() const noexcept { return participant_.get(); }
   /// Whether this participant's domain runs on the compiled-in loopback configuration.
-  [[nodiscard]] bool on_loopback_default() const noexcept { return domain_.get() > 0; }
+  [[nodiscard]] bool on_loopback_default() const noexcept { return domain_.get() > 0 && loopback_; }
 
  private:
-  Entity domain_;  // declared first: deleted after the participant
+  bool loopback_ = false;  // set by the domain's creation, before it
+  Entity domain_;          // declared before the participant: deleted after it
   Entity participant_;
 };
 
