@@ -62,10 +62,15 @@ set(EHLC_DDS_DOMAIN_NODES_ENABLE 77)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
 # 78: bench.latency.Smoke's run over DDS (bench/CMakeLists.txt)
+# DDS Security (dds/security_test.cpp): 80 on the wire, 80-84 the process's domains mapped onto it.
+set(EHLC_DDS_DOMAIN_SECURITY_TEST 80)
+set(EHLC_DDS_DOMAIN_SECURITY_NODES 85)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp dds/topics_test.cpp dds/echo_test.cpp
+                        dds/security_test.cpp
             LIBS ehlc::io TIMEOUT 60)
-  target_compile_definitions(ehlc_dds_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_LOOPBACK_TEST})
+  target_compile_definitions(ehlc_dds_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_LOOPBACK_TEST}
+                                                    EHLC_TEST_DDS_DOMAIN_SECURITY=${EHLC_DDS_DOMAIN_SECURITY_TEST})
   # `ehlc topics` on the compiled-in loopback default (no CYCLONEDDS_URI), with a tag of this
   # build tree's: an empty domain of its own.
   string(MD5 _tag "${CMAKE_BINARY_DIR}")
@@ -106,6 +111,15 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
     set_tests_properties(dds.Nodes.${_case} PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=nodes-${_tag}"
                          ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
   endforeach()
+  # The nodes secured (tests/dds/security_nodes_test.sh, docs/security.md): release only, as the
+  # nodes' other cases; ASan runs the security code through dds/security_test.cpp. Exit 77: no
+  # DDS Security plugins in this build.
+  if(EHLC_SANITIZE STREQUAL "")
+    add_test(NAME dds.Security.nodes COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dds/security_nodes_test.sh
+                                             $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR} ${EHLC_DDS_DOMAIN_SECURITY_NODES})
+    set_tests_properties(dds.Security.nodes PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77
+                         ENVIRONMENT "EHLC_DDS_TAG=security-${_tag}" ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
+  endif()
   if(EHLC_SANITIZE STREQUAL "")
     set_tests_properties(dds.Nodes.realtime PROPERTIES RUN_SERIAL TRUE)
     set_tests_properties(dds.Nodes.kill PROPERTIES TIMEOUT 90)  # 30 s of the plant's hold, and its start
