@@ -14,10 +14,11 @@ include(GoogleTest)
 add_library(ehlc_test_support STATIC support/alloc_guard.cpp)
 target_link_libraries(ehlc_test_support PRIVATE ehlc::build_flags)
 
-# ehlc_test(<name> SOURCES ... LIBS ... [GUARD] [TIMEOUT s]): one GoogleTest executable per folder.
-# GUARD links the allocation guard whole (nothing calls its replacements by name).
+# ehlc_test(<name> SOURCES ... LIBS ... [GUARD] [TIMEOUT s] [PROPERTIES ...]): one GoogleTest
+# executable per folder. GUARD links the allocation guard whole (nothing calls its replacements by
+# name); PROPERTIES are more test properties of each of its tests.
 function(ehlc_test name)
-  cmake_parse_arguments(T "GUARD" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "GUARD" "TIMEOUT" "SOURCES;LIBS;PROPERTIES" ${ARGN})
   add_executable(ehlc_${name}_tests ${T_SOURCES})
   target_link_libraries(ehlc_${name}_tests PRIVATE ${T_LIBS} ehlc::build_flags GTest::gtest_main)
   if(T_GUARD)
@@ -30,7 +31,7 @@ function(ehlc_test name)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
-  gtest_discover_tests(ehlc_${name}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
+  gtest_discover_tests(ehlc_${name}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT} ${T_PROPERTIES})
 endfunction()
 
 ehlc_test(fuzzy GUARD
@@ -66,9 +67,18 @@ set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
 set(EHLC_DDS_DOMAIN_SECURITY_TEST 80)
 set(EHLC_DDS_DOMAIN_SECURITY_NODES 85)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
+  # The test PKI of the security tests (docs/security.md), made once per ctest run by the
+  # script, as a fixture: each test process would otherwise make its own (a dozen openssl runs).
+  # A test binary run by hand, without EHLC_TEST_SECURITY_PKI, makes its own.
+  set(_pki ${CMAKE_CURRENT_BINARY_DIR}/security-pki)
+  add_test(NAME dds.Security.pki COMMAND ${PROJECT_SOURCE_DIR}/security/make_test_pki.sh ${_pki} 1)
+  add_test(NAME dds.Security.pki.remove COMMAND ${CMAKE_COMMAND} -E rm -rf ${_pki})
+  set_tests_properties(dds.Security.pki PROPERTIES FIXTURES_SETUP ehlc_security_pki TIMEOUT 60)
+  set_tests_properties(dds.Security.pki.remove PROPERTIES FIXTURES_CLEANUP ehlc_security_pki)
   ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp dds/topics_test.cpp dds/echo_test.cpp
                         dds/security_test.cpp
-            LIBS ehlc::io TIMEOUT 60)
+            LIBS ehlc::io TIMEOUT 60
+            PROPERTIES FIXTURES_REQUIRED ehlc_security_pki ENVIRONMENT EHLC_TEST_SECURITY_PKI=${_pki})
   target_compile_definitions(ehlc_dds_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_LOOPBACK_TEST}
                                                     EHLC_TEST_DDS_DOMAIN_SECURITY=${EHLC_DDS_DOMAIN_SECURITY_TEST})
   # `ehlc topics` on the compiled-in loopback default (no CYCLONEDDS_URI), with a tag of this
@@ -116,8 +126,8 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   # DDS Security plugins in this build.
   if(EHLC_SANITIZE STREQUAL "")
     add_test(NAME dds.Security.nodes COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dds/security_nodes_test.sh
-                                             $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR} ${EHLC_DDS_DOMAIN_SECURITY_NODES})
-    set_tests_properties(dds.Security.nodes PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77
+                                             $<TARGET_FILE:ehlc> ${_pki} ${EHLC_DDS_DOMAIN_SECURITY_NODES})
+    set_tests_properties(dds.Security.nodes PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED ehlc_security_pki
                          ENVIRONMENT "EHLC_DDS_TAG=security-${_tag}" ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
   endif()
   if(EHLC_SANITIZE STREQUAL "")

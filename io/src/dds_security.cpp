@@ -15,23 +15,12 @@ std::string security_xml_escaped(const std::string& s) {
   out.reserve(s.size());
   for (const char c : s) {
     switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&apos;";
-        break;
-      default:
-        out += c;
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default: out += c;
     }
   }
   return out;
@@ -69,21 +58,24 @@ std::string security_configuration(const std::filesystem::path& identity_dir) {
                                 "_crypto) when it was configured; Debian's libddsc0debian ships them");
   }
   const std::filesystem::path dir = std::filesystem::absolute(identity_dir);
-  for (const char* name : kIdentityFiles) (void)identity_file_uri(dir, name);  // the first missing, in this order
   const SecurityPlugins p = security_plugins();
-  return "<Domain Id=\"any\"><Security>"
-         "<Authentication>" +
-         plugin_library(p.authentication) + "<IdentityCertificate>" + identity_file_uri(dir, "identity.pem") +
-         "</IdentityCertificate><PrivateKey>" + identity_file_uri(dir, "identity_key.pem") + "</PrivateKey><IdentityCA>" +
-         identity_file_uri(dir, "identity_ca.pem") +
-         "</IdentityCA></Authentication>"
-         "<AccessControl>" +
-         plugin_library(p.access_control) + "<PermissionsCA>" + identity_file_uri(dir, "permissions_ca.pem") +
-         "</PermissionsCA><Governance>" + identity_file_uri(dir, "governance.p7s") + "</Governance><Permissions>" +
-         identity_file_uri(dir, "permissions.p7s") +
-         "</Permissions></AccessControl>"
-         "<Cryptographic>" +
-         plugin_library(p.cryptographic) + "</Cryptographic></Security></Domain>";
+  const auto file = [&dir](const char* tag, const char* name) {
+    return std::string("<") + tag + ">" + identity_file_uri(dir, name) + "</" + tag + ">";
+  };
+  std::string c = "<Domain Id=\"any\"><Security><Authentication>";
+  c += plugin_library(p.authentication);
+  c += file("IdentityCertificate", "identity.pem");
+  c += file("PrivateKey", "identity_key.pem");
+  c += file("IdentityCA", "identity_ca.pem");
+  c += "</Authentication><AccessControl>";
+  c += plugin_library(p.access_control);
+  c += file("PermissionsCA", "permissions_ca.pem");
+  c += file("Governance", "governance.p7s");
+  c += file("Permissions", "permissions.p7s");
+  c += "</AccessControl><Cryptographic>";
+  c += plugin_library(p.cryptographic);
+  c += "</Cryptographic></Security></Domain>";
+  return c;
 }
 
 std::optional<std::filesystem::path> security_from_environment() {

@@ -1,16 +1,16 @@
 #!/usr/bin/env bash
-# The DDS nodes secured (docs/security.md), end to end: a test PKI made here by
-# security/make_test_pki.sh, then with EHLC_DDS_SECURITY
+# The DDS nodes secured (docs/security.md), end to end, with the identities of a test PKI made by
+# security/make_test_pki.sh (ctest's fixture, tests/CMakeLists.txt) and EHLC_DDS_SECURITY:
 #   - a plant node (plant identity) and `ehlc run --dds` (controller identity) run the default
 #     scenario's `learning` run at --time-scale 0.02, stepped, to its end (the grants are enough
 #     for the real nodes);
 #   - `ehlc echo ehlc_telemetry` as the monitor receives the controller's telemetry meanwhile;
 #   - `ehlc axis enable` as the monitor is refused: its writer is not allowed by security.
-# Usage: security_nodes_test.sh EHLC_BINARY SOURCE_DIR DOMAIN. Exit 77 (skipped) when this build
+# Usage: security_nodes_test.sh EHLC_BINARY PKI_DIR DOMAIN. Exit 77 (skipped) when this build
 # found no DDS Security plugins, and it says so.
 set -u
 ehlc=$1
-src=$2
+pki=$2
 domain=$3
 work=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
@@ -20,8 +20,7 @@ show() { for f in "$@"; do echo "--- $f"; tail -20 "$f"; done; }
 limit=40
 scale=0.02
 
-bash "$src/security/make_test_pki.sh" "$work/pki" 1 >"$work/pki.log" 2>&1 || { show "$work/pki.log"; exit 1; }
-as() { local identity=$1; shift; EHLC_DDS_SECURITY="$work/pki/$identity" "$ehlc" "$@"; }
+as() { local identity=$1; shift; EHLC_DDS_SECURITY="$pki/$identity" "$ehlc" "$@"; }
 
 # A build without the plugins refuses EHLC_DDS_SECURITY with that said: the one reason to skip.
 if as monitor topics --domain "$domain" --listen-ms 100 >"$work/probe.log" 2>&1; then :; else

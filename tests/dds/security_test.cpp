@@ -1,6 +1,6 @@
 // DDS Security (docs/security.md) with Cyclone's own plugins, on loopback: a test PKI made at
-// test time by security/make_test_pki.sh into a temporary directory, and participants with the
-// identities it makes. Each identity's participant runs on a domain of its own in this process,
+// test time by security/make_test_pki.sh (a ctest fixture, or this process), and participants
+// with the identities it makes. Each identity's participant runs on a domain of its own in this process,
 // all of them mapped onto one domain on the wire (ExternalDomainId, EHLC_TEST_DDS_DOMAIN_SECURITY)
 // so that they meet as separate processes would. Skipped, and saying so, only when this build
 // found no security plugins.
@@ -9,10 +9,11 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <cstring>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -37,6 +38,13 @@ constexpr dds_domainid_t kUnsecuredDomain = kWire + 3;
 // The test PKI of this process's tests (SecurityNodes::SetUpTestSuite).
 std::filesystem::path& pki() {
   static std::filesystem::path dir;
+  return dir;
+}
+
+// A new empty directory under /tmp, for this process alone.
+std::filesystem::path temporary_directory() {
+  char dir[] = "/tmp/ehlc-security-test-XXXXXX";
+  if (mkdtemp(dir) == nullptr) throw std::runtime_error("mkdtemp failed");
   return dir;
 }
 
@@ -70,22 +78,32 @@ struct Node {
   Entity participant;
 };
 
-// A test PKI made by the script into a temporary directory for this process's tests, removed
-// after them.
+// The test PKI: the one ctest's fixture made (EHLC_TEST_SECURITY_PKI, tests/CMakeLists.txt), or
+// one made by the script into a temporary directory for this process's tests and removed after
+// them.
 class SecurityNodes : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     if (!security_plugins_found()) return;
-    char dir[] = "/tmp/ehlc-security-test-XXXXXX";
-    ASSERT_NE(mkdtemp(dir), nullptr);
-    pki() = dir;
+    // NOLINTNEXTLINE(concurrency-mt-unsafe): no thread of this process calls setenv meanwhile
+    const char* given = std::getenv("EHLC_TEST_SECURITY_PKI");
+    if (given != nullptr && given[0] != '\0') {
+      pki() = given;
+      return;
+    }
+    pki() = temporary_directory();
+    made_here() = true;
     const std::string command = std::string("bash ") + EHLC_SOURCE_DIR + "/security/make_test_pki.sh " +
                                 pki().string() + " 1 > " + (pki() / "make_test_pki.log").string() + " 2>&1";
-    // NOLINTNEXTLINE(concurrency-mt-unsafe,cert-env33-c): the script, run once before any DDS thread exists
+    // NOLINTNEXTLINE(concurrency-mt-unsafe,cert-env33-c): the script, run before any DDS thread exists
     ASSERT_EQ(std::system(command.c_str()), 0) << command;
   }
   static void TearDownTestSuite() {
-    if (!pki().empty()) std::filesystem::remove_all(pki());
+    if (made_here()) std::filesystem::remove_all(pki());
+  }
+  static bool& made_here() {
+    static bool made = false;
+    return made;
   }
   void SetUp() override {
     if (!security_plugins_found()) {
@@ -125,7 +143,8 @@ TEST_F(SecurityNodes, AParticipantWithoutCredentialsSeesNoCommandEndpointAndComm
   const Entity controller_topic = controller.topic(name);
   const Entity intruder_topic = intruder.topic(name);
   Reader<ehlc_ActuatorCommand> commands(plant.participant.get(), plant_topic, TableQos(name).qos, name);
-  Writer<ehlc_ActuatorCommand> controller_writer(controller.participant.get(), controller_topic, TableQos(name).qos, name);
+  Writer<ehlc_ActuatorCommand> controller_writer(controller.participant.get(), controller_topic, TableQos(name).qos,
+                                                 name);
   Writer<ehlc_ActuatorCommand> intruder_writer(intruder.participant.get(), intruder_topic, TableQos(name).qos, name);
   // What the intruder can learn of the domain: the built-in topics, as any DDS tool reads them.
   const Entity publications(
@@ -242,7 +261,8 @@ TEST_F(SecurityNodes, EachIdentityWritesExactlyTheTopicsItsGrantNames) {
 }
 
 // EHLC_DDS_SECURITY=DIR secures every participant ehlc makes (here on CYCLONEDDS_URI's
-// configuration, the loopback file); a directory that lacks a file is named with the file.
+// configuration, the loopback file); a directory that lacks one of its files is refused with the
+// file named.
 TEST_F(SecurityNodes, EhlcDdsSecurityMakesParticipantsAuthenticateAsItsIdentity) {
   ASSERT_EQ(setenv("EHLC_DDS_SECURITY", (pki() / "monitor").c_str(), 1), 0);
   {
@@ -255,15 +275,24 @@ TEST_F(SecurityNodes, EhlcDdsSecurityMakesParticipantsAuthenticateAsItsIdentity)
   }
   ASSERT_EQ(unsetenv("EHLC_DDS_SECURITY"), 0);
 
-  const std::filesystem::path partial = pki() / "partial";
-  std::filesystem::create_directories(partial);
-  std::filesystem::copy_file(pki() / "monitor" / "identity.pem", partial / "identity.pem");
-  try {
-    (void)security_configuration(partial);
-    FAIL() << "an identity without its key was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("identity_key.pem"), std::string::npos) << e.what();
+  // Each file of an identity's directory missing in turn, the others there: named.
+  const std::filesystem::path scratch = temporary_directory();
+  for (const char* missing : kIdentityFiles) {
+    SCOPED_TRACE(missing);
+    const std::filesystem::path partial = scratch / (std::string("without-") + missing);
+    std::filesystem::create_directories(partial);
+    for (const char* name : kIdentityFiles) {
+      if (std::string(name) != missing) std::filesystem::copy_file(pki() / "monitor" / name, partial / name);
+    }
+    try {
+      (void)security_configuration(partial);
+      ADD_FAILURE() << "an identity directory without " << missing << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string("no file ") + (partial / missing).string()), std::string::npos)
+          << e.what();
+    }
   }
+  std::filesystem::remove_all(scratch);
 }
 
 }  // namespace

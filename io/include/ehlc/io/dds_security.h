@@ -23,9 +23,8 @@ struct SecurityPlugins {
 SecurityPlugins security_plugins() noexcept;
 
 /// The files of one identity's directory: what a node with that identity needs, and nothing more.
-inline constexpr std::array<const char*, 6> kIdentityFiles = {"identity.pem",       "identity_key.pem",
-                                                               "identity_ca.pem",    "permissions_ca.pem",
-                                                               "governance.p7s",     "permissions.p7s"};
+inline constexpr std::array<const char*, 6> kIdentityFiles = {
+    "identity.pem", "identity_key.pem", "identity_ca.pem", "permissions_ca.pem", "governance.p7s", "permissions.p7s"};
 
 /// A configuration fragment, <Domain Id="any"><Security>...</Security></Domain>, that makes a
 /// domain's participants authenticate as the identity in `identity_dir` under its governance and
