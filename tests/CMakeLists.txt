@@ -63,6 +63,7 @@ set(EHLC_DDS_DOMAIN_NODES_ENABLE 77)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
 # 78: bench.latency.Smoke's run over DDS (bench/CMakeLists.txt)
+set(EHLC_DDS_DOMAIN_NODES_INTRUDER 79)
 # DDS Security (dds/security_test.cpp): 80 on the wire, 80-84 the process's domains mapped onto it.
 set(EHLC_DDS_DOMAIN_SECURITY_TEST 80)
 set(EHLC_DDS_DOMAIN_SECURITY_NODES 85)
@@ -141,11 +142,12 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
     ehlc_test(dds_nodes GUARD SOURCES dds_nodes/fast_thread_test.cpp LIBS ehlc::io TIMEOUT 60)
     target_compile_definitions(ehlc_dds_nodes_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_NODES_GUARD}
                                                             EHLC_TEST_DDS_DOMAIN_SETPOINT=${EHLC_DDS_DOMAIN_NODES_SETPOINT}
+                                                            EHLC_TEST_DDS_DOMAIN_INTRUDER=${EHLC_DDS_DOMAIN_NODES_INTRUDER}
                                                             EHLC_BINARY="$<TARGET_FILE:ehlc>")
     add_dependencies(ehlc_dds_nodes_tests ehlc)
   endif()
 endif()
-ehlc_test(io SOURCES io/config_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
+ehlc_test(io SOURCES io/config_test.cpp io/input_limits_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
           io/record_test.cpp io/simulated_plant_test.cpp io/axis_session_test.cpp io/doctor_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).
@@ -154,6 +156,13 @@ if(EHLC_SANITIZE STREQUAL "")
 endif()
 
 add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+# The limits at the command line's edge (tests/cli/edge_test.sh, issue 14): each bad input that
+# crashed, hung or was accepted, refused before anything runs; a second or less each.
+foreach(_case deep-keys nan-flags not-regular long-title stroke memory table-path)
+  add_test(NAME cli.Edge.${_case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/edge_test.sh ${_case} $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.Edge.${_case} PROPERTIES TIMEOUT 60)
+endforeach()
 # Nothing lost (tests/cli/outputs_test.sh, issue 14): output directories written whole or not at
 # all, every lost write an error; one test per case, each a few seconds.
 foreach(_case IN ITEMS

@@ -4,12 +4,16 @@
 // metrics of runs already on disk instead.
 #include "ehlc/io/results.h"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <iomanip>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 #include <vector>
 
 #include "ehlc/io/output_dir.h"
@@ -131,7 +135,7 @@ std::optional<json> scenario_metrics(const std::filesystem::path& file) {
   if (!std::filesystem::is_regular_file(file)) return std::nullopt;
   json j;
   try {
-    j = json::parse(read_text_file(file, "metrics"));
+    j = json::parse(read_text_file(file, "metrics", kDataFileMaxBytes));
   } catch (const json::exception& e) {
     throw ConfigError(file.string() + ": " + e.what());
   }
@@ -518,9 +522,29 @@ std::vector<json> run_into_out_dir(const ResultsOptions& o, std::ostream& out) {
   return results;
 }
 
+// The table's path checked before anything runs (it was written only after every run): not a
+// directory, and its nearest existing folder a folder this process may write in.
+void check_table_path(const std::filesystem::path& table) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(table, ec)) {
+    throw ConfigError("--table " + table.string() + " is a directory; it must name a file");
+  }
+  std::filesystem::path dir = table.parent_path().empty() ? std::filesystem::path(".") : table.parent_path();
+  while (!std::filesystem::exists(dir, ec) && dir.has_parent_path() && dir.parent_path() != dir)
+    dir = dir.parent_path();
+  if (!std::filesystem::is_directory(dir, ec)) {
+    throw ConfigError("--table " + table.string() + " cannot be written: " + dir.string() + " is not a directory");
+  }
+  if (::access(dir.c_str(), W_OK) != 0) {
+    throw ConfigError("--table " + table.string() + " cannot be written: " + dir.string() + ": " +
+                      std::generic_category().message(errno));
+  }
+}
+
 }  // namespace
 
 bool run_results(const ResultsOptions& o, std::ostream& out) {
+  if (!o.table.empty()) check_table_path(o.table);
   const std::vector<json> results = o.from.empty() ? run_into_out_dir(o, out) : read_results(o.from);
   std::ostringstream md;
   write_introduction(o, results, md);
