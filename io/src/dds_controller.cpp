@@ -263,7 +263,7 @@ struct Controller::Impl {
         stop(s),
         participant(make_node_participant(o.domain)),
         topics(participant.get()),
-        transport(topics, o.axis, o.setpoint_topic),
+        transport(topics, o.axis, o.setpoint_topic, o.timing),
         telemetry(make_writer<ehlc_ControllerTelemetry>(topics, topics.telemetry, "ehlc_telemetry")),
         statistics(make_writer<ehlc_LoopStatistics>(topics, topics.loop_statistics, "ehlc_loop_statistics")),
         rule_base(make_writer<ehlc_RuleBaseInfo>(topics, topics.rule_base, "ehlc_rule_base")),

@@ -180,8 +180,11 @@ std::vector<Member> members(const ehlc_ActuatorState& s) {
 }
 
 std::vector<Member> members(const ehlc_ActuatorCommand& s) {
-  return {count("actuator_id", s.actuator_id), count("state_sequence", s.state_sequence),
-          integer("controller_time_ns", s.controller_time_ns), real("motor_speed_rad_s", s.motor_speed_rad_s),
+  return {count("actuator_id", s.actuator_id),
+          count("sequence_number", s.sequence_number),
+          count("state_sequence", s.state_sequence),
+          integer("controller_time_ns", s.controller_time_ns),
+          real("motor_speed_rad_s", s.motor_speed_rad_s),
           enumerator("mode", s.mode, kCommandModes)};
 }
 

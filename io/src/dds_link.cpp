@@ -297,6 +297,11 @@ void EventWriter::write(ehlc_EventKind kind, std::uint32_t run_index, const std:
   writer_.write(e);
 }
 
+void state_qos(LinkTiming timing, Qos& q) {
+  topic_qos("ehlc_actuator_state", q);
+  if (timing == LinkTiming::kRealtime) q.best_effort();
+}
+
 // ---- matching
 
 bool matched_with(dds_entity_t endpoint, bool writer, const dds_guid_t& peer) {
@@ -335,17 +340,17 @@ void wait_matched(const std::vector<dds_entity_t>& writers, const std::vector<dd
 
 namespace {
 
-Reader<ehlc_ActuatorState> make_state_reader(const Topics& t) {
+Reader<ehlc_ActuatorState> make_state_reader(const Topics& t, LinkTiming timing) {
   Qos q;
-  topic_qos("ehlc_actuator_state", q);
+  state_qos(timing, q);
   return {t.participant, t.state, q, "ehlc_actuator_state"};
 }
 
 }  // namespace
 
-ControllerTransport::ControllerTransport(const Topics& t, std::uint16_t axis, bool setpoints)
+ControllerTransport::ControllerTransport(const Topics& t, std::uint16_t axis, bool setpoints, LinkTiming timing)
     : axis_(axis),
-      states_(make_state_reader(t)),
+      states_(make_state_reader(t, timing)),
       commands_(make_writer<ehlc_ActuatorCommand>(t, t.command, "ehlc_actuator_command")),
       waitset_(dds_create_waitset(t.participant), "dds_create_waitset(controller I/O)"),
       condition_(dds_create_readcondition(states_.entity().get(), DDS_ANY_STATE),
@@ -382,7 +387,9 @@ void ControllerTransport::take_states(const std::function<void(const control::Se
 }
 
 void ControllerTransport::write_command(const CommandSample& c) {
-  commands_.write(to_command(axis_, c.state_sequence, rt::now_ns(), c.command));
+  ehlc_ActuatorCommand out = to_command(axis_, c.state_sequence, rt::now_ns(), c.command);
+  out.sequence_number = command_sequence_++;
+  commands_.write(out);
 }
 
 void ControllerTransport::discard_states() {

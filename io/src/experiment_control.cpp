@@ -28,6 +28,7 @@ json link_json(const dds::LinkReport& r) {
   const rt::LatencyHistogram& a = r.pump.added_latency;
   const rt::LatencyHistogram& h = r.pump.handoff;
   return {{"states", r.pump.states},
+          {"states_lost", r.pump.states_lost()},
           {"commands", r.pump.commands},
           {"states_skipped", r.states_skipped},
           {"state_ring_overflows", r.state_overflows},
@@ -96,7 +97,8 @@ Recording simulate(const ControlRun& run, const control::CompensationLaw& law, c
     rec.dds = link_json(plant.remote->last_report());
     rec.dds["timing"] = name_of(kTimingNames, plant.remote->timing());
     const json& a = rec.dds["added_latency_us"];
-    out << "dds       " << rec.dds["states"].get<std::uint64_t>() << " states, "
+    out << "dds       " << rec.dds["states"].get<std::uint64_t>() << " states ("
+        << rec.dds["states_lost"].get<std::uint64_t>() << " lost by sequence number), "
         << rec.dds["commands"].get<std::uint64_t>() << " commands; the controller's added latency p50 "
         << a["p50"].get<double>() << " us, p99 " << a["p99"].get<double>() << " us, max " << a["max"].get<double>()
         << " us\n";

@@ -110,7 +110,7 @@ struct Endpoints {
   explicit Endpoints(const PlantNodeOptions& o)
       : participant(dds::make_node_participant(o.domain)),
         topics(participant.get()),
-        states(dds::make_writer<ehlc_ActuatorState>(topics, topics.state, "ehlc_actuator_state")),
+        states(state_writer(topics, o.timing)),
         commands(reader<ehlc_ActuatorCommand>(topics, topics.command, "ehlc_actuator_command")),
         runs_out(dds::make_writer<ehlc_RunDescription>(topics, topics.run, "ehlc_run")),
         runs_in(dds_create_reader(topics.participant, topics.run.get(), qos("ehlc_run").get(), nullptr),
@@ -124,6 +124,12 @@ struct Endpoints {
                      "dds_waitset_attach(topic 'ehlc_actuator_command')");
   }
 
+  // Best-effort in real time, reliable in lockstep (dds::state_qos).
+  static dds::Writer<ehlc_ActuatorState> state_writer(const dds::Topics& t, LinkTiming timing) {
+    dds::Qos q;
+    dds::state_qos(timing, q);
+    return {t.participant, t.state, q, "ehlc_actuator_state"};
+  }
   static std::unique_ptr<dds::Qos> qos_ptr(const char* name) {
     auto q = std::make_unique<dds::Qos>();
     dds::topic_qos(name, *q);
@@ -243,8 +249,8 @@ class Node {
     }
     ep_.events.write(ehlc_EVENT_STOP, run_index_,
                      "plant ends run '" + ctrl.info.run_name + "' after " + std::to_string(steps_) + " steps");
-    out_ << "plant     run '" << ctrl.info.run_name << "': " << steps_ << " steps, " << commands_ << " commands, "
-         << watchdog_trips_ << " watchdog holds";
+    out_ << "plant     run '" << ctrl.info.run_name << "': " << steps_ << " steps, " << commands_ << " commands ("
+         << commands_lost() << " lost by sequence number), " << watchdog_trips_ << " watchdog holds";
     if (rejected_writers_ > 0) out_ << ", " << rejected_writers_ << " other command writers rejected";
     out_ << "\n";
   }
@@ -272,6 +278,11 @@ class Node {
       if (!info.valid_data || c.actuator_id != o_.axis) continue;
       if (!from_bound_controller(info.publication_handle)) continue;
       ++commands_;
+      if (commands_ == 1) first_command_ = c.sequence_number;
+      if (commands_ == 1 || c.sequence_number > last_command_) {
+        last_command_ = c.sequence_number;
+        ++commands_in_order_;
+      }
       round_trips_->answered(c.state_sequence, rt::now_ns());
       newest = c;
     }
@@ -317,6 +328,14 @@ class Node {
     while (take_commands()) {
     }
     commands_ = 0;
+    commands_in_order_ = 0;
+  }
+
+  // Commands the controller wrote that never came, by sequence number: the gaps between the
+  // run's first and its highest.
+  [[nodiscard]] std::uint64_t commands_lost() const noexcept {
+    const std::uint64_t span = commands_in_order_ == 0 ? 0 : last_command_ - first_command_ + 1;
+    return span > commands_in_order_ ? span - commands_in_order_ : 0;
   }
 
   // The controller's stop event for the current run, if it came.
@@ -476,6 +495,9 @@ class Node {
   std::uint32_t run_index_ = 0;
   std::uint64_t steps_ = 0;
   std::uint64_t commands_ = 0;
+  std::uint64_t first_command_ = 0;                              ///< the run's first command's sequence number
+  std::uint64_t last_command_ = 0;                               ///< the highest sequence number taken
+  std::uint64_t commands_in_order_ = 0;                          ///< commands above every earlier one
   dds_guid_t bound_{};                                           ///< the run's controller
   std::vector<std::pair<dds_instance_handle_t, bool>> writers_;  ///< command writers seen: accepted?
   std::uint64_t rejected_writers_ = 0;

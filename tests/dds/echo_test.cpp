@@ -88,12 +88,14 @@ TEST(DdsEcho, AStateSampleIsOneLineOfMembersWithTheirUnits) {
 TEST(DdsEcho, ACommandShowsItsModeByName) {
   ehlc_ActuatorCommand c{};
   c.actuator_id = 2;
+  c.sequence_number = 40;
   c.state_sequence = 41;
   c.controller_time_ns = 123'456'789;
   c.motor_speed_rad_s = -3.25;
   c.mode = ehlc_COMMAND_BRAKE;
   EXPECT_EQ(format_line(c, false),
-            "actuator_id=2 state_sequence=41 controller_time_ns=123456789 motor_speed_rad_s=-3.25 mode=COMMAND_BRAKE");
+            "actuator_id=2 sequence_number=40 state_sequence=41 controller_time_ns=123456789 motor_speed_rad_s=-3.25 "
+            "mode=COMMAND_BRAKE");
   EXPECT_EQ(to_json(c)["mode"], "COMMAND_BRAKE");
   c.mode = static_cast<ehlc_CommandMode>(3);  // a newer writer's mode: its number
   EXPECT_EQ(to_json(c)["mode"], 3);

@@ -32,6 +32,13 @@ struct Topics {
 /// The QoS of the table for topic `name`'s readers and writers.
 void topic_qos(const std::string& name, Qos& qos);
 
+/// The state topic's QoS for a run's timing: the table's (reliable) in lockstep, where one lost
+/// state would stall the run; best-effort in real time, where a state that came late is worth
+/// less than the next one, and a retransmission would only queue it behind that one. A
+/// best-effort reader matches a reliable writer too; a reliable reader does not match a
+/// best-effort writer (the nodes compare their timing before they wait for each other).
+void state_qos(LinkTiming timing, Qos& q);
+
 /// A writer or reader with the table's QoS for its topic.
 template <typename T>
 Writer<T> make_writer(const Topics& t, const Entity& topic, const std::string& name) {
@@ -131,8 +138,10 @@ void wait_matched(const std::vector<dds_entity_t>& writers, const std::vector<dd
 /// transport (plant_link.h). Waits on a waitset for state data.
 class ControllerTransport final : public Transport {
  public:
-  /// With `setpoints`, it also reads the axis's setpoints from the setpoint topic.
-  ControllerTransport(const Topics& t, std::uint16_t axis, bool setpoints = false);
+  /// With `setpoints`, it also reads the axis's setpoints from the setpoint topic. `timing`
+  /// sets the state reader's reliability (state_qos).
+  ControllerTransport(const Topics& t, std::uint16_t axis, bool setpoints = false,
+                      LinkTiming timing = LinkTiming::kStepped);
   void wait_until(std::int64_t until_ns) override;
   void take_states(const std::function<void(const control::SensorFrame&)>& on) override;
   void write_command(const CommandSample& c) override;
@@ -145,6 +154,7 @@ class ControllerTransport final : public Transport {
 
  private:
   std::uint16_t axis_;
+  std::uint64_t command_sequence_ = 0;  // the I/O thread's: every command this transport writes
   Reader<ehlc_ActuatorState> states_;
   Writer<ehlc_ActuatorCommand> commands_;
   std::optional<Reader<ehlc_Setpoint>> setpoints_;

@@ -147,7 +147,16 @@ struct PumpStats {
   /// From the state taken to the tick that read it: the phase (about the phase offset when
   /// the loop is phased right; negative values count as 0).
   rt::LatencyHistogram phase;
-  std::int64_t first_state_ns = 0;  ///< when the first state was taken (0: none)
+  std::int64_t first_state_ns = 0;   ///< when the first state was taken (0: none)
+  std::uint64_t first_sequence = 0;  ///< the first state's sequence number
+  std::uint64_t last_sequence = 0;   ///< the highest sequence number taken
+  std::uint64_t in_order = 0;        ///< states whose sequence number was above every earlier one
+  /// States the plant wrote that never came, by sequence number: the gaps between the first
+  /// and the highest taken (best-effort in real time: a lost state is not resent).
+  [[nodiscard]] std::uint64_t states_lost() const noexcept {
+    const std::uint64_t span = in_order == 0 ? 0 : last_sequence - first_sequence + 1;
+    return span > in_order ? span - in_order : 0;
+  }
 };
 
 /// When the I/O thread polls for the command without sleeping: around each tick of the loop's
