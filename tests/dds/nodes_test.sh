@@ -16,13 +16,10 @@
 #              plant killed mid-run trips the controller (sensor stale), which stays faulted when
 #              the plant comes back: an enable is refused until `ehlc axis reset`, and only then
 #              does the next run start
-#   realtime   the 30 s first run (scenarios/dds/first-run.toml) against a real-time plant node:
-#              runs to its end and settles within 2.5 % RMS and within 1 point of the lockstep
-#              run (1.10 %). Quiet here it settles at 1.12-1.19 %, whatever the sensor misses
-#              (6042 misses with the tick phased on the state's arrival: 1.19 %); a loaded CI
-#              machine gave 1.68 %. A broken real-time path gives tens of percent. The plant's
-#              watchdog is 200 periods, so that a VM stall does not end this run (refusals
-#              tests the watchdog)
+#   loss       10 % of the plant's states lost (Cyclone's Internal/Test/XmitLossiness on the plant
+#              node; best-effort state in real time): the controller holds the last state,
+#              counts the lost ones by sequence number (10 +- 2 % of those sent), and settles
+#              within 1.2x of the same 12 s run without loss; neither run trips
 # Usage: nodes_test.sh CASE EHLC_BINARY SOURCE_DIR DOMAIN. Every process has --max-seconds and
 # lives in this script's process group, killed when it ends.
 set -u
@@ -50,10 +47,11 @@ in_process() {
 }
 
 # over_dds SCENARIO OUT AXIS [ARGS...]: a plant node and a controller for one axis, stepped
-# unless ARGS say otherwise; waits for both.
+# unless ARGS say otherwise (the plant's: PLANT_ARGS, PLANT_ENV); waits for both.
 over_dds() {
   local scenario=$1 out=$2 axis=$3; shift 3
-  "$ehlc" plant-node "$scenario" --domain "$domain" --actuator "$axis" --max-seconds $limit "${PLANT_ARGS[@]}" \
+  env "${PLANT_ENV[@]}" "$ehlc" plant-node "$scenario" --domain "$domain" --actuator "$axis" --max-seconds $limit \
+    "${PLANT_ARGS[@]}" \
     >"$out.plant.log" 2>&1 &
   local plant=$!
   "$ehlc" run "$scenario" --dds --domain "$domain" --actuator "$axis" --max-seconds $limit --out "$out" --no-plots "$@" \
@@ -69,6 +67,7 @@ same_hash() {  # same_hash WHAT A/metrics.json B/metrics.json
 }
 
 PLANT_ARGS=()
+PLANT_ENV=()  # the plant node's environment beside ours (env NAME=VALUE...)
 scenario="$src/tests/dds/scenarios/stepped-noisy.toml"
 case "$case" in
   stepped)
@@ -251,19 +250,28 @@ EOF
     [ -f "$work/r5/after-reset/metrics.json" ] || fail "no metrics of the run after the reset"
     cat "$work/a1" "$work/a2" "$work/a3" "$work/a4"
     ;;
-  realtime)
-    scenario="$src/scenarios/dds/first-run.toml"
-    in_process "$scenario" "$work/local" --run learning
+  loss)
+    s="$src/tests/dds/scenarios/state-loss.toml"
     PLANT_ARGS=(--timing realtime --watchdog-periods 200)
-    over_dds "$scenario" "$work/rt" 1 --run learning --timing realtime
-    python3 - "$work/local/learning/metrics.json" "$work/rt/learning/metrics.json" <<'EOF' || fail "the real-time run over DDS"
+    over_dds "$s" "$work/whole" 1 --timing realtime
+    lossy="file://$src/io/dds/loopback.xml,<Internal><Test><XmitLossiness>100</XmitLossiness></Test></Internal>"
+    PLANT_ENV=("CYCLONEDDS_URI=$lossy")
+    over_dds "$s" "$work/lossy" 1 --timing realtime
+    python3 - "$work/whole/learning/metrics.json" "$work/lossy/learning/metrics.json" <<'EOF' || { fail "10 % of the states lost"; show "$work/lossy.log" "$work/lossy.plant.log"; }
 import json, sys
-lock, rt = (json.load(open(p)) for p in sys.argv[1:3])
-a, b = lock["rms_error_last_periods_percent"], rt["rms_error_last_periods_percent"]
-print(f"settled RMS error: lockstep in process {a:.2f} %, real time over DDS {b:.2f} % "
-      f"(added latency p99 {rt['dds']['added_latency_us']['p99']} us, {rt['sensor_misses']} sensor misses)")
-sys.exit(0 if b <= 2.5 and abs(b - a) <= 1.0 else 1)
+whole, lossy = (json.load(open(p)) for p in sys.argv[1:3])
+a, b = whole["rms_error_last_periods_percent"], lossy["rms_error_last_periods_percent"]
+sent = lossy["dds"]["states"] + lossy["dds"]["states_lost"]
+lost = 100.0 * lossy["dds"]["states_lost"] / sent
+print(f"states lost: {lossy['dds']['states_lost']} of {sent} ({lost:.1f} %; without loss "
+      f"{whole['dds']['states_lost']}); sensor misses {lossy['sensor_misses']} (without loss {whole['sensor_misses']})")
+print(f"settled RMS error: {b:.3f} % with 10 % of the states lost, {a:.3f} % without ({b / a:.2f}x)")
+ok = 8.0 <= lost <= 12.0 and b <= 1.2 * a
+sys.exit(0 if ok else 1)
 EOF
+    for log in "$work/whole.log" "$work/lossy.log"; do
+      grep -q "trip:" "$log" && { fail "a run tripped: $log"; show "$log"; }
+    done
     ;;
   *) echo "unknown case $case"; exit 2 ;;
 esac
