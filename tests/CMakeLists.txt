@@ -34,13 +34,25 @@ function(ehlc_test name)
   gtest_discover_tests(ehlc_${name}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT} ${T_PROPERTIES})
 endfunction()
 
-ehlc_test(fuzzy GUARD
-  SOURCES fuzzy/partition_test.cpp fuzzy/rule_base_test.cpp fuzzy/extraction_test.cpp fuzzy/online_learner_test.cpp
-          fuzzy/feedback_error_test.cpp fuzzy/persistence_test.cpp fuzzy/fuzzylite_oracle_test.cpp fuzzy/realtime_test.cpp
-  LIBS ehlc::fuzzy PkgConfig::FUZZYLITE)
-ehlc_test(plant SOURCES plant/actuator_test.cpp LIBS ehlc::plant ehlc::training)
-ehlc_test(control GUARD SOURCES control/reference_test.cpp control/compensation_test.cpp LIBS ehlc::control ehlc::plant)
-ehlc_test(training SOURCES training/training_test.cpp LIBS ehlc::training)
+# ThreadSanitizer looks for races: the TSan preset builds and runs the tests of code that runs on
+# more than one thread (rt/, io/, the signal and real-time command lines), not those of the
+# engine, which is single-threaded by design (fuzzy/, plant/, control/, training/: no test there
+# starts a thread), nor the command lines about files and input (cli.EndToEnd, cli.Edge,
+# cli.Outputs), whose threads are the runtime's, raced by rt/'s tests. It saves a minute of CI.
+set(EHLC_THREADED_ONLY OFF)
+if(EHLC_SANITIZE STREQUAL "thread")
+  set(EHLC_THREADED_ONLY ON)
+endif()
+if(NOT EHLC_THREADED_ONLY)
+  ehlc_test(fuzzy GUARD
+    SOURCES fuzzy/partition_test.cpp fuzzy/rule_base_test.cpp fuzzy/extraction_test.cpp fuzzy/online_learner_test.cpp
+            fuzzy/feedback_error_test.cpp fuzzy/persistence_test.cpp fuzzy/fuzzylite_oracle_test.cpp
+            fuzzy/realtime_test.cpp
+    LIBS ehlc::fuzzy PkgConfig::FUZZYLITE)
+  ehlc_test(plant SOURCES plant/actuator_test.cpp LIBS ehlc::plant ehlc::training)
+  ehlc_test(control GUARD SOURCES control/reference_test.cpp control/compensation_test.cpp LIBS ehlc::control ehlc::plant)
+  ehlc_test(training SOURCES training/training_test.cpp LIBS ehlc::training)
+endif()
 ehlc_test(rt GUARD
   SOURCES rt/activation_test.cpp rt/runtime_test.cpp rt/custom_law_test.cpp rt/serial_cycle_test.cpp
           rt/snapshot_stress_test.cpp rt/safety_test.cpp rt/process_setup_test.cpp
@@ -54,7 +66,7 @@ set(EHLC_DDS_DOMAIN_CLI_ECHO 66)
 set(EHLC_DDS_DOMAIN_NODES_STEPPED 67)
 set(EHLC_DDS_DOMAIN_NODES_TWO_AXES 68)
 set(EHLC_DDS_DOMAIN_NODES_DDSPERF 69)
-set(EHLC_DDS_DOMAIN_NODES_REALTIME 72)
+set(EHLC_DDS_DOMAIN_NODES_LOSS 72)
 set(EHLC_DDS_DOMAIN_NODES_GUARD 73)
 set(EHLC_DDS_DOMAIN_NODES_REFUSALS 74)
 set(EHLC_DDS_DOMAIN_NODES_SETPOINT 75)
@@ -62,7 +74,7 @@ set(EHLC_DDS_DOMAIN_NODES_KILL 76)
 set(EHLC_DDS_DOMAIN_NODES_ENABLE 77)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
-# 78: bench.latency.Smoke's run over DDS (bench/CMakeLists.txt)
+# 78: bench.latency.Smoke's run over DDS, 86: bench.soak.Short (bench/CMakeLists.txt)
 set(EHLC_DDS_DOMAIN_NODES_INTRUDER 79)
 # DDS Security (dds/security_test.cpp): 80 on the wire, 80-84 the process's domains mapped onto it.
 set(EHLC_DDS_DOMAIN_SECURITY_TEST 80)
@@ -108,9 +120,9 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   endforeach()
   # The nodes as processes (tests/dds/nodes_test.sh): the stepped run in every preset that runs
   # DDS (with `ehlc record` beside it, above); the others in release only, to keep CI within its
-  # time (ASan runs the same node code through the stepped run); the 30 s real-time run alone,
-  # as its figures depend on the timing.
-  foreach(_case stepped two-axes ddsperf refusals kill enable realtime)
+  # time (ASan runs the same node code through the stepped run); the real-time runs with states
+  # lost alone, as their figures depend on the timing.
+  foreach(_case stepped two-axes ddsperf refusals kill enable loss)
     string(TOUPPER "${_case}" _upper)
     string(REPLACE "-" "_" _upper "${_upper}")
     if(NOT _case STREQUAL "stepped" AND NOT EHLC_SANITIZE STREQUAL "")
@@ -132,7 +144,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
                          ENVIRONMENT "EHLC_DDS_TAG=security-${_tag}" ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
   endif()
   if(EHLC_SANITIZE STREQUAL "")
-    set_tests_properties(dds.Nodes.realtime PROPERTIES RUN_SERIAL TRUE)
+    set_tests_properties(dds.Nodes.loss PROPERTIES RUN_SERIAL TRUE)
     set_tests_properties(dds.Nodes.kill PROPERTIES TIMEOUT 90)  # 30 s of the plant's hold, and its start
   endif()
   # The fast thread against a plant-node process, under the allocation guard (release only:
@@ -156,28 +168,30 @@ if(EHLC_SANITIZE STREQUAL "")
   ehlc_test(experiment SOURCES io/experiment_test.cpp LIBS ehlc::io TIMEOUT 600)
 endif()
 
-add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
-# The limits at the command line's edge (tests/cli/edge_test.sh, issue 14): each bad input that
-# crashed, hung or was accepted, refused before anything runs; a second or less each.
-foreach(_case deep-keys nan-flags not-regular long-title stroke memory table-path)
-  add_test(NAME cli.Edge.${_case}
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/edge_test.sh ${_case} $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(cli.Edge.${_case} PROPERTIES TIMEOUT 60)
-endforeach()
-# Nothing lost (tests/cli/outputs_test.sh, issue 14): output directories written whole or not at
-# all, every lost write an error; one test per case, each a few seconds.
-foreach(_case IN ITEMS
-        KilledRunLeavesThePreviousCompleteResult:killed-run
-        FullDiskExitsNonZeroAndLeavesThePreviousResult:full-disk
-        StdoutWriteErrorExitsNonZeroWithAMessage:stdout
-        RefusesToReplaceADirectoryThatIsNotAnOutput:not-output
-        NoPlotsSummaryListsNoFigure:no-plots)
-  string(REPLACE ":" ";" _parts ${_case})
-  list(GET _parts 0 _name)
-  list(GET _parts 1 _arg)
-  add_test(NAME cli.Outputs.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/outputs_test.sh ${_arg} $<TARGET_FILE:ehlc>)
-  set_tests_properties(cli.Outputs.${_name} PROPERTIES TIMEOUT 60)
-endforeach()
+if(NOT EHLC_THREADED_ONLY)  # files and input: not raced (above)
+  add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+  # The limits at the command line's edge (tests/cli/edge_test.sh, issue 14): each bad input that
+  # crashed, hung or was accepted, refused before anything runs; a second or less each.
+  foreach(_case deep-keys nan-flags not-regular long-title stroke memory table-path)
+    add_test(NAME cli.Edge.${_case}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/edge_test.sh ${_case} $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+    set_tests_properties(cli.Edge.${_case} PROPERTIES TIMEOUT 60)
+  endforeach()
+  # Nothing lost (tests/cli/outputs_test.sh, issue 14): output directories written whole or not at
+  # all, every lost write an error; one test per case, each a few seconds.
+  foreach(_case IN ITEMS
+          KilledRunLeavesThePreviousCompleteResult:killed-run
+          FullDiskExitsNonZeroAndLeavesThePreviousResult:full-disk
+          StdoutWriteErrorExitsNonZeroWithAMessage:stdout
+          RefusesToReplaceADirectoryThatIsNotAnOutput:not-output
+          NoPlotsSummaryListsNoFigure:no-plots)
+    string(REPLACE ":" ";" _parts ${_case})
+    list(GET _parts 0 _name)
+    list(GET _parts 1 _arg)
+    add_test(NAME cli.Outputs.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/outputs_test.sh ${_arg} $<TARGET_FILE:ehlc>)
+    set_tests_properties(cli.Outputs.${_name} PROPERTIES TIMEOUT 60)
+  endforeach()
+endif()
 # Checkpoints of a run's learning (tests/cli/checkpoint_test.sh, issue 14): a whole file after
 # SIGKILL, --resume from it, `ehlc run` with one run; a few seconds each. Not under TSan, to keep
 # CI within its time: the saver's threads are race-checked by tests/io/checkpoint_test.cpp.
@@ -188,7 +202,7 @@ foreach(_case IN ITEMS
   string(REPLACE ":" ";" _parts ${_case})
   list(GET _parts 0 _name)
   list(GET _parts 1 _arg)
-  if(EHLC_SANITIZE STREQUAL "thread")
+  if(EHLC_THREADED_ONLY)
     break()
   endif()
   add_test(NAME cli.Checkpoint.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/checkpoint_test.sh ${_arg} $<TARGET_FILE:ehlc>)

@@ -1,0 +1,265 @@
+#!/usr/bin/python3
+"""The soak: the controller node in real time over DDS for a long run, its resources watched.
+
+A real-time plant node (`ehlc plant-node --timing realtime`, on CPU 0 at SCHED_FIFO 50 as root)
+and the controller (`ehlc run --dds --timing realtime --rt`) run scenarios/dds/first-run.toml
+(its run 'learning', indirect compensation learning from the start) for --seconds instead of 30; `ehlc echo` takes the
+controller's loop statistics (one sample a second). Every half second the controller's RSS
+(VmRSS), its open descriptors (/proc/PID/fd) and its threads (/proc/PID/status) are sampled.
+
+It checks, and exits 1 naming each that fails:
+  - RSS grows at most 1 MiB from 10 s into the run to its end;
+  - the descriptor and thread counts at the run's start (1 s in) equal those at its end;
+  - the wake-up latency p99 of the last 10 s is within 1.2x of the first 10 s's, against the
+    peer: cyclictest runs beside the loop all along (one thread, SCHED_FIFO 80, CPU 1, the same
+    period: the fast thread's settings), and the drift is ours (last over first) over
+    cyclictest's (last over first). Each window's p99 is the median of its ten 1-s p99 figures
+    (the controller publishes one a second; cyclictest's are taken from its samples the same
+    way). A VM's latency is not stationary: cyclictest alone here gave 5-s p99 figures from
+    46 us to 1942 us in one minute, and ours follows it; the drift is what is the controller's;
+  - zero commands lost by sequence number (the plant node counts the gaps);
+  - the run ends done (exit 0) and settles within 2.5 % RMS (the last reference period).
+Figures as the last lines (`figure <name> <value> <unit>`). CI runs 60 s (ctest bench.soak.Short,
+alone); `python3 bench/soak.py build/release/ehlc --seconds 3600` is the hour (docs/reliability.md).
+Not root: skipped (exit 77), as the real-time setup is part of what is soaked.
+
+Usage: soak.py EHLC_BINARY [--seconds S] [--domain D] [--out FILE.json]
+"""
+import argparse
+import json
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCENARIO = os.path.join(HERE, "..", "scenarios", "dds", "first-run.toml")
+RSS_GROWTH_KIB = 1024
+P99_RATIO = 1.2
+WINDOW_S = 10
+
+
+def proc_sample(pid):
+    """(RSS KiB, threads, descriptors) of a process, or None once it is gone."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            status = f.read()
+        fds = len(os.listdir(f"/proc/{pid}/fd"))
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    rss = int(re.search(r"^VmRSS:\s+(\d+) kB", status, re.M).group(1))
+    threads = int(re.search(r"^Threads:\s+(\d+)", status, re.M).group(1))
+    return rss, threads, fds
+
+
+def scenario_for(seconds, into):
+    """The first run's scenario with its run's length (`seconds` under [control]) set to `seconds`."""
+    with open(SCENARIO) as f:
+        text = f.read()
+    control = re.search(r"(?ms)^\[control\]$.*?(?=^\[)", text)
+    line = re.compile(r"(?m)^seconds = [0-9.]+")
+    if control is None or len(line.findall(control.group(0))) != 1:
+        sys.exit(f"{SCENARIO}: no single 'seconds = ...' under [control]")
+    text = text[:control.start()] + line.sub(f"seconds = {float(seconds)}", control.group(0)) + text[control.end():]
+    path = os.path.join(into, "soak.toml")
+    with open(path, "w") as f:
+        f.write(text)
+    return path
+
+
+def wait_for(path, pattern, seconds):
+    until = time.monotonic() + seconds
+    while time.monotonic() < until:
+        try:
+            with open(path) as f:
+                if re.search(pattern, f.read(), re.M):
+                    return True
+        except FileNotFoundError:
+            pass
+        time.sleep(0.05)
+    return False
+
+
+def window_p99(stats, first_tick, last_tick):
+    """The median of the per-second p99 wake-up latencies (us) of the samples whose interval
+    ended within [first_tick, last_tick]."""
+    p = [s["wake_latency_p99_s"] * 1e6 for s in stats if first_tick < s["ticks"] <= last_tick]
+    return (statistics.median(p), len(p)) if p else (float("nan"), 0)
+
+
+def peer_seconds(path, rate):
+    """cyclictest -v's samples ("thread: index: latency us"), as one p99 a second."""
+    per = int(rate)
+    values = []
+    with open(path) as f:
+        for line in f:
+            m = re.match(r"^\s*0:\s+(\d+):\s+(\d+)", line)
+            if m:
+                values.append(int(m.group(2)))
+    p99 = []
+    for i in range(0, len(values) - per + 1, per):
+        w = sorted(values[i:i + per])
+        p99.append(float(w[int(0.99 * len(w))]))
+    return p99
+
+
+def peer_window(p99, first_s, last_s):
+    w = p99[first_s:last_s]
+    return (statistics.median(w), len(w)) if w else (float("nan"), 0)
+
+
+def main():
+    a = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    a.add_argument("ehlc")
+    a.add_argument("--seconds", type=float, default=60.0)
+    a.add_argument("--domain", type=int, default=0)
+    a.add_argument("--out", help="the figures and samples as JSON")
+    args = a.parse_args()
+    if args.seconds < 2 * WINDOW_S + 5:
+        sys.exit(f"--seconds {args.seconds}: at least {2 * WINDOW_S + 5} (two {WINDOW_S} s windows apart)")
+    if os.geteuid() != 0:
+        print("skipped: the soak runs the controller with its real-time setup (--rt), which needs root")
+        return 77
+    work = tempfile.mkdtemp(prefix="ehlc-soak-")
+    scenario = scenario_for(args.seconds, work)
+    limit = str(args.seconds + 120)
+    common = ["--domain", str(args.domain), "--max-seconds", limit]
+    plant_log, ctl_log = os.path.join(work, "plant.log"), os.path.join(work, "controller.log")
+    plant = subprocess.Popen(["chrt", "-f", "50", "taskset", "-c", "0", args.ehlc, "plant-node", scenario,
+                              "--timing", "realtime", "--watchdog-periods", "200"] + common,
+                             stdout=open(plant_log, "w"), stderr=subprocess.STDOUT)
+    echo = subprocess.Popen([args.ehlc, "echo", "ehlc_loop_statistics", "--json", "--actuator", "1"] + common,
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    loop_stats = []
+    def read_statistics():
+        for line in echo.stdout:
+            try:
+                loop_stats.append(json.loads(line))
+            except ValueError:
+                pass  # not a sample
+    reader = threading.Thread(target=read_statistics)
+    reader.start()
+    out_dir = os.path.join(work, "out")
+    ctl = subprocess.Popen([args.ehlc, "run", scenario, "--dds", "--timing", "realtime", "--rt", "--run", "learning",
+                            "--no-plots", "--out", out_dir] + common,
+                           stdout=open(ctl_log, "w"), stderr=subprocess.STDOUT)
+    failures = []
+    if not wait_for(plant_log, r"^plant     run 'learning' \(1 of 1\)", 120):
+        failures.append("the run did not start within 120 s")
+    started = time.monotonic()
+    # The peer, for as long as the run: cyclictest with the fast thread's settings.
+    peer_log = os.path.join(work, "cyclictest.txt")
+    period_us = 1000  # first-run.toml's period, the default 1 ms
+    peer = subprocess.Popen(["cyclictest", "-q", "-m", "-t", "1", "-p", "80", "-a", "1", "-i", str(period_us),
+                             "-l", str(int(args.seconds * 1e6 / period_us)), "-v"],
+                            stdout=open(peer_log, "w"), stderr=subprocess.STDOUT)
+    samples = []  # (seconds into the run, rss KiB, threads, fds)
+    while ctl.poll() is None:
+        s = proc_sample(ctl.pid)
+        t = time.monotonic() - started
+        if s is not None and t <= args.seconds:
+            samples.append((t,) + s)
+        time.sleep(0.5)
+    ctl_rc = ctl.wait()
+    plant.wait(timeout=60)
+    peer.wait(timeout=60)
+    echo.terminate()
+    reader.join(timeout=10)
+    with open(ctl_log) as f:
+        ctl_text = f.read()
+    with open(plant_log) as f:
+        plant_text = f.read()
+    if ctl_rc != 0:
+        failures.append(f"the controller exited {ctl_rc}")
+    lost = re.search(r"commands \((\d+) lost by sequence number\)", plant_text)
+    commands_lost = int(lost.group(1)) if lost else -1
+    if commands_lost != 0:
+        failures.append(f"commands lost by sequence number: {commands_lost if lost else 'not reported'}")
+    metrics = {}
+    try:
+        with open(os.path.join(out_dir, "learning", "metrics.json")) as f:
+            metrics = json.load(f)
+    except (OSError, ValueError) as e:
+        failures.append(f"no metrics.json: {e}")
+    rms = metrics.get("rms_error_last_periods_percent", float("nan"))
+    if not rms <= 2.5:
+        failures.append(f"settled RMS error {rms} %, more than 2.5 %")
+
+    steady = [s for s in samples if s[0] >= WINDOW_S]
+    edge = [s for s in samples if 1.0 <= s[0] <= args.seconds - 1.0]
+    if not steady or not edge:
+        failures.append(f"too few resource samples ({len(samples)})")
+        steady = edge = samples or [(0, 0, 0, 0)]
+    rss_start, rss_end = steady[0][1], steady[-1][1]
+    rss_growth = max(s[1] for s in steady) - rss_start
+    threads_delta, fds_delta = edge[-1][2] - edge[0][2], edge[-1][3] - edge[0][3]
+    if rss_growth > RSS_GROWTH_KIB:
+        failures.append(f"RSS grew {rss_growth} KiB after {WINDOW_S} s (at most {RSS_GROWTH_KIB})")
+    if threads_delta != 0:
+        failures.append(f"threads: {edge[0][2]} at the start, {edge[-1][2]} at the end")
+    if fds_delta != 0:
+        failures.append(f"descriptors: {edge[0][3]} at the start, {edge[-1][3]} at the end")
+
+    # The tick rate, as the loop statistics count it (ticks so far, the interval each covers).
+    steps = [(b["ticks"] - a["ticks"]) / b["interval_s"] for a, b in zip(loop_stats, loop_stats[1:])
+             if b["interval_s"] > 0]
+    rate = statistics.median(steps) if steps else 1000.0
+    ticks = max((s["ticks"] for s in loop_stats), default=0)
+    window = int(WINDOW_S * rate)
+    first, n_first = window_p99(loop_stats, 0, window)
+    last, n_last = window_p99(loop_stats, ticks - window, ticks)
+    ratio = last / first if first > 0 else float("nan")
+    peer_p99 = peer_seconds(peer_log, rate)
+    seconds_run = len(peer_p99)
+    peer_first, _ = peer_window(peer_p99, 0, WINDOW_S)
+    peer_last, _ = peer_window(peer_p99, seconds_run - WINDOW_S, seconds_run)
+    peer_ratio = peer_last / peer_first if peer_first > 0 else float("nan")
+    drift = ratio / peer_ratio if peer_ratio > 0 else float("nan")
+    if n_first < WINDOW_S - 2 or n_last < WINDOW_S - 2 or seconds_run < 2 * WINDOW_S:
+        failures.append(f"loop statistics: {n_first} samples in the first {WINDOW_S} s, {n_last} in the last; "
+                        f"{seconds_run} s of cyclictest")
+    if not drift <= P99_RATIO:
+        failures.append(f"wake-up p99: last {WINDOW_S} s {last:.1f} us, {ratio:.2f}x the first's {first:.1f} us, "
+                        f"against cyclictest's {peer_ratio:.2f}x ({peer_first:.0f} -> {peer_last:.0f} us): "
+                        f"a drift of {drift:.2f}x")
+
+    dds = metrics.get("dds", {})
+    print(f"soak: {args.seconds:.0f} s in real time over DDS, {len(samples)} resource samples, "
+          f"{len(loop_stats)} loop-statistics samples")
+    print(f"  RSS {rss_start} KiB at {WINDOW_S} s, {rss_end} KiB at the end (largest growth {rss_growth} KiB); "
+          f"threads {edge[0][2]} -> {edge[-1][2]}; descriptors {edge[0][3]} -> {edge[-1][3]}")
+    print(f"  wake-up p99 (median of 1-s figures): first {WINDOW_S} s {first:.1f} us, last {WINDOW_S} s {last:.1f} us "
+          f"({ratio:.2f}x); cyclictest beside it {peer_first:.0f} us, {peer_last:.0f} us ({peer_ratio:.2f}x); "
+          f"drift {drift:.2f}x")
+    print(f"  commands lost {commands_lost}, states {dds.get('states')} ({dds.get('states_lost')} lost), "
+          f"sensor misses {metrics.get('sensor_misses')}, settled RMS {rms:.3f} %")
+    figures = [("soak_seconds", args.seconds, "s"), ("soak_rss_start", rss_start, "KiB"),
+               ("soak_rss_end", rss_end, "KiB"), ("soak_rss_growth", rss_growth, "KiB"),
+               ("soak_threads_delta", threads_delta, "threads"), ("soak_descriptors_delta", fds_delta, "fds"),
+               ("soak_p99_first", round(first, 1), "us"), ("soak_p99_last", round(last, 1), "us"),
+               ("soak_p99_ratio", round(ratio, 3), "x"), ("soak_peer_p99_first", peer_first, "us"),
+               ("soak_peer_p99_last", peer_last, "us"), ("soak_p99_drift", round(drift, 3), "x"), ("soak_commands_lost", commands_lost, "commands"),
+               ("soak_states_lost", dds.get("states_lost", -1), "states"), ("soak_rms_error", round(rms, 3), "%")]
+    if args.out:
+        with open(args.out + ".tmp", "w") as f:
+            json.dump({"figures": {n: v for n, v, _ in figures}, "samples": samples, "loop_statistics": loop_stats,
+                       "failures": failures}, f)
+        os.replace(args.out + ".tmp", args.out)
+    for what in failures:
+        print(f"FAIL: {what}")
+    if failures:
+        print("--- controller\n" + "\n".join(ctl_text.splitlines()[-15:]))
+        print("--- plant\n" + "\n".join(plant_text.splitlines()[-8:]))
+    shutil.rmtree(work, ignore_errors=True)
+    for n, v, u in figures:
+        print(f"figure {n} {v} {u}")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
