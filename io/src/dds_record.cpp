@@ -67,8 +67,9 @@ SampleCounts count_samples(const std::vector<CompensationRecord>& samples, std::
   c.stride = stride.value_or(1);
   c.expected = (ticks + c.stride - 1) / c.stride;
   c.gaps = c.expected > c.samples ? c.expected - c.samples : 0;
-  // Gaps before a sample that says ticks were skipped since the one before it: the skipped
-  // ticks explain at most as many missing samples as they cover.
+  // Gaps before a sample that says ticks were skipped since the one before it: each skipped
+  // tick explains at most one missing sample (the skips need not be in one run: ticks 20 and 30
+  // skipped apart, with every 10th tick published, are two samples missing and two ticks).
   std::vector<std::uint64_t> skipped_before(ticks, 0);
   for (const CompensationRecord& r : samples) {
     if (r.tick < ticks) skipped_before[r.tick] = r.skipped_before;
@@ -78,7 +79,7 @@ SampleCounts count_samples(const std::vector<CompensationRecord>& samples, std::
     if (seen[t] == 0) continue;
     const std::uint64_t from = previous ? *previous : 0;
     const std::uint64_t missing = t > from ? (t - from - 1) / c.stride : 0;
-    const std::uint64_t covered = (skipped_before[t] + c.stride - 1) / c.stride;
+    const std::uint64_t covered = skipped_before[t];
     c.skipped += missing < covered ? missing : covered;
     previous = t;
   }

@@ -111,6 +111,26 @@ TEST(Record, TheCountsFindTheStrideAndTheGaps) {
   EXPECT_EQ(c.gaps, 2U);
 }
 
+// The controller skipped ticks 20 and 30 apart (two overruns of one tick): the sample at 40 says
+// 2 ticks were skipped since the one at 10, and the two samples missing are theirs, none lost.
+// One skip of 12 ticks (50 to 61) explains the two samples it covers, not three; a gap that no
+// skip explains is a loss (cli.Record.realtime failed on the first case under load).
+TEST(Record, SkipsApartExplainASampleEachAndNoMore) {
+  std::vector<CompensationRecord> s;
+  for (const std::uint64_t t : {0U, 10U, 40U, 70U, 90U}) {
+    ehlc_ControllerTelemetry m = telemetry_at(t);
+    if (t == 40) m.skipped_before = 2;
+    if (t == 70) m.skipped_before = 12;
+    s.push_back(to_record(m));
+  }
+  const SampleCounts c = count_samples(s, 100);
+  EXPECT_EQ(c.stride, 10U);
+  EXPECT_EQ(c.expected, 10U);
+  EXPECT_EQ(c.gaps, 5U);     // 20, 30, 50, 60, 80
+  EXPECT_EQ(c.skipped, 4U);  // 20 and 30; 50 and 60
+  EXPECT_EQ(c.lost, 1U);     // 80
+}
+
 TEST(Record, TheResultTellsWhatTheTopicsSay) {
   RecordedRun r;
   rt::CommandHash expected;
