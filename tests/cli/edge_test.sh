@@ -69,6 +69,9 @@ case $case in
       "$ehlc" plant-node --initial-position-m nan
     refused "axis --timeout inf" 105 "--timeout: 'inf' is not a finite number in [0.1, 3600]" "$ehlc" axis stop --timeout inf
     refused "echo --max-seconds nan" 105 "--max-seconds: 'nan' is not a finite number" "$ehlc" echo x --max-seconds nan
+    refused "control --checkpoint-every nan" 105 "--checkpoint-every: 'nan' is not a finite number in [0.01, 86400]" \
+      "$ehlc" control --checkpoint c.ehlc --checkpoint-every nan
+    refused "run --checkpoint-every inf" 105 "--checkpoint-every: 'inf' is not a finite number" "$ehlc" run --checkpoint-every inf
     refused "bench latency --block-seconds 10,nan" 105 "--block-seconds: 'nan' is not a finite number in [1, 86400]" \
       "$ehlc" bench latency --block-seconds 10,nan
     # A finite value still runs as before.

@@ -225,7 +225,12 @@ EOF
     kill -9 "$plant"
     wait "$plant" 2>/dev/null
     wait_for "$work/c5" "faulted (sensor stale).*run 'after-reset' waits" || { fail "the controller did not stay faulted"; show "$work/c5"; }
-    grep -q "trip: sensor stale" "$work/c5" || fail "no sensor-stale trip"
+    # Within its watchdog time: the trip says how long the sensor had been stale (ms), at most
+    # the scenario's sensor_timeout_s (0.5 s) and two periods.
+    trip=$(grep -m1 "trip: sensor stale" "$work/c5")
+    echo "the plant killed: $trip"
+    python3 -c "import re,sys; v=float(re.search(r'sensor stale \(([-0-9.e+]+)\)', sys.argv[1]).group(1)); sys.exit(0 if 500 <= v <= 502 else 1)" "$trip" ||
+      { fail "no sensor-stale trip within 0.5 s of the last state"; show "$work/c5"; }
     # The plant comes back: nothing starts on its own, and an enable is refused until a reset.
     "$ehlc" plant-node "$s" --timing realtime --domain "$domain" --max-seconds $limit >"$work/p6" 2>&1 &
     plant=$!
@@ -247,7 +252,10 @@ EOF
     [ "$rc" -eq 4 ] || { fail "the controller exited $rc, not 4 (a run tripped)"; show "$work/c5"; }
     wait "$plant" || { fail "the second plant node"; show "$work/p6"; }
     grep -q "^plant     run 'after-reset' (2 of 2)" "$work/p6" || { fail "the run after the reset"; show "$work/p6"; }
-    [ -f "$work/r5/after-reset/metrics.json" ] || fail "no metrics of the run after the reset"
+    # The run after the reset, against the restarted plant (its sequence numbers from 0 again),
+    # ends done: the controller resynchronised, not tripped.
+    cause=$(json "$work/r5/after-reset/metrics.json" "d.get('stop', {}).get('cause', 'done')")  # no "stop": done
+    [ "$cause" = "done" ] || { fail "the run after the reset did not end done: $cause"; show "$work/c5" "$work/p6"; }
     cat "$work/a1" "$work/a2" "$work/a3" "$work/a4"
     ;;
   loss)
