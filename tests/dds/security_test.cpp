@@ -190,6 +190,67 @@ TEST_F(SecurityNodes, AParticipantWithoutCredentialsSeesNoCommandEndpointAndComm
   EXPECT_EQ(received.front(), 1.0);
 }
 
+// The rest of the topics an intruder would write: fake state to the controller, setpoints and
+// enable or reset requests to the controller (an operator's). Its writers match no secured
+// reader and nothing it writes arrives in 2 s of writing, while the plant's state does (so
+// discovery works, and it is security that keeps the intruder out).
+template <typename T>
+struct IntruderTry {
+  IntruderTry(const Node& reader_node, const Node& intruder, const std::string& name)
+      : reader_topic(reader_node.topic(name)),
+        intruder_topic(intruder.topic(name)),
+        reader(reader_node.participant.get(), reader_topic, TableQos(name).qos, name),
+        writer(intruder.participant.get(), intruder_topic, TableQos(name).qos, name) {}
+  Entity reader_topic;
+  Entity intruder_topic;
+  Reader<T> reader;
+  Writer<T> writer;
+  std::size_t received = 0;
+  void write_and_take(const T& sample) {
+    writer.write(sample);
+    while (reader.take()) ++received;
+  }
+};
+
+TEST_F(SecurityNodes, AParticipantWithoutCredentialsReachesNoStateSetpointOrRequestReader) {
+  const Node plant(kPlantDomain, "plant");
+  const Node controller(kControllerDomain, "controller");
+  const Node intruder(kUnsecuredDomain, "");
+  IntruderTry<ehlc_ActuatorState> state(controller, intruder, "ehlc_actuator_state");
+  IntruderTry<ehlc_Setpoint> setpoint(controller, intruder, "ehlc_setpoint");
+  IntruderTry<ehlc_AxisRequest> request(controller, intruder, "ehlc_axis_request");
+  const std::string name = "ehlc_actuator_state";
+  const Entity plant_topic = plant.topic(name);
+  Writer<ehlc_ActuatorState> plant_states(plant.participant.get(), plant_topic, TableQos(name).qos, name);
+  ASSERT_TRUE(eventually([&] { return plant_states.readers() > 0; }))
+      << "the plant's state writer never matched the controller's reader: authentication or permissions failed";
+  ehlc_ActuatorState fake{};
+  fake.actuator_id = 1;
+  fake.position_m = 0.2;
+  ehlc_Setpoint sp{};
+  sp.actuator_id = 1;
+  sp.position_m = 0.2;
+  ehlc_AxisRequest enable{};
+  enable.actuator_id = 1;
+  enable.request = ehlc_REQUEST_ENABLE;
+  std::string origin = "intruder";
+  enable.origin = origin.data();
+  const auto until = std::chrono::steady_clock::now() + 2s;
+  while (std::chrono::steady_clock::now() < until) {
+    state.write_and_take(fake);
+    setpoint.write_and_take(sp);
+    request.write_and_take(enable);
+    std::this_thread::sleep_for(50ms);
+  }
+  EXPECT_EQ(state.writer.readers(), 0U) << "the intruder's state writer matched a reader";
+  EXPECT_EQ(setpoint.writer.readers(), 0U) << "the intruder's setpoint writer matched a reader";
+  EXPECT_EQ(request.writer.readers(), 0U) << "the intruder's axis-request writer matched a reader";
+  EXPECT_EQ(state.received, 0U) << "a fake state reached the controller";
+  EXPECT_EQ(setpoint.received, 0U) << "a setpoint of the intruder reached the controller";
+  EXPECT_EQ(request.received, 0U) << "an enable request of the intruder reached the controller";
+  EXPECT_EQ(state.reader.writers(), 1U) << "the controller's state reader matched a writer besides the plant's";
+}
+
 // The read-only identity subscribes to telemetry and receives what the controller writes.
 TEST_F(SecurityNodes, TheMonitorReceivesTheControllersTelemetry) {
   const Node controller(kControllerDomain, "controller");
