@@ -531,6 +531,13 @@ std::unique_ptr<dds::Qos> qos_of(const char* topic) {
   return q;
 }
 
+// The state as the real-time plant node writes it: best-effort (dds::state_qos).
+std::unique_ptr<dds::Qos> realtime_state_qos() {
+  auto q = std::make_unique<dds::Qos>();
+  dds::state_qos(io::LinkTiming::kRealtime, *q);
+  return q;
+}
+
 struct Endpoints {
   explicit Endpoints(const Options& o)
       : participant(dds::make_node_participant(static_cast<dds_domainid_t>(o.domain))),
@@ -538,7 +545,7 @@ struct Endpoints {
         run_out(dds::make_writer<ehlc_RunDescription>(topics, topics.run, "ehlc_run")),
         run_in(dds_create_reader(participant.get(), topics.run.get(), qos_of("ehlc_run")->get(), nullptr),
                "dds_create_reader(topic 'ehlc_run')"),
-        states(participant.get(), topics.state, *qos_of("ehlc_actuator_state"), "ehlc_actuator_state"),
+        states(participant.get(), topics.state, *realtime_state_qos(), "ehlc_actuator_state"),
         commands(dds::make_writer<ehlc_ActuatorCommand>(topics, topics.command, "ehlc_actuator_command")),
         events(topics, kAxis, ehlc_ROLE_CONTROLLER),
         waitset(dds_create_waitset(participant.get()), "dds_create_waitset(bench)"),

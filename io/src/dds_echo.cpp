@@ -114,7 +114,12 @@ std::uint64_t echo_as(const TopicSpec& spec, const EchoOptions& o, std::ostream&
   Qos qos;
   apply(spec.qos, qos);
   const Entity topic = make_topic(participant.get(), *spec.type, spec.name, qos);
-  Reader<T> reader(participant.get(), topic, qos, spec.name);
+  // The state is best-effort from a real-time plant (dds::state_qos): a best-effort reader
+  // matches its writer in both timings, a reliable one only the lockstep plant's.
+  Qos reader_qos;
+  apply(spec.qos, reader_qos);
+  if (std::string_view(spec.name) == "ehlc_actuator_state") reader_qos.best_effort();
+  Reader<T> reader(participant.get(), topic, reader_qos, spec.name);
   // Woken when samples arrive, or after at most 100 ms to look at the clock and the stop.
   const Entity waitset(dds_create_waitset(participant.get()), "dds_create_waitset");
   const Entity arrived(dds_create_readcondition(reader.entity().get(), DDS_ANY_STATE),
