@@ -43,5 +43,33 @@ TEST(ActivationSchedule, LearningFromATickSkipsTheBatchesThatEndBeforeIt) {
   EXPECT_FALSE(off.publishes(3));
 }
 
+// The real-time loop counts the snapshots due by a tick, and when the oldest was due, without
+// visiting every tick (an overrun skips some): the counts and ticks are those of activates_at,
+// tick by tick, for every schedule of small batches, lags, starts and run lengths.
+TEST(ActivationSchedule, TheActivationsThroughATickAndTheNthTickAreActivatesAtsCount) {
+  for (const bool learn : {true, false}) {
+    for (std::uint32_t batch = 1; batch <= 5; ++batch) {
+      for (std::uint32_t lag = 0; lag <= 7; ++lag) {
+        for (std::uint64_t from = 0; from <= 9; ++from) {
+          for (std::uint64_t ticks = 0; ticks <= 23; ++ticks) {
+            const ActivationSchedule s(
+                {.learn = learn, .learn_from_tick = from, .batch_ticks = batch, .activation_lag_ticks = lag}, ticks);
+            std::uint64_t count = 0;
+            for (std::uint64_t t = 0; t < ticks + 5; ++t) {
+              if (t < ticks && s.activates_at(t)) {
+                ASSERT_EQ(s.nth_activation_tick(count), t) << "batch " << batch << " lag " << lag << " from " << from;
+                ++count;
+              }
+              ASSERT_EQ(s.activations_through(t), count)
+                  << "batch " << batch << " lag " << lag << " from " << from << " ticks " << ticks << " t " << t;
+            }
+            ASSERT_EQ(count, s.activations());
+          }
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace ehlc::rt

@@ -34,6 +34,20 @@ class ActivationSchedule {
   [[nodiscard]] bool activates_at(std::uint64_t tick) const noexcept {
     return tick >= lag_ && ends_batch(tick - lag_) && publishes(tick - lag_);
   }
+  /// How many snapshots become active at or before `tick` within the run (ticks skipped after
+  /// an overrun included: a snapshot whose tick was skipped is due all the same).
+  [[nodiscard]] std::uint64_t activations_through(std::uint64_t tick) const noexcept {
+    if (!learn_ || ticks_ == 0) return 0;
+    const std::uint64_t last = tick < ticks_ ? tick : ticks_ - 1;
+    if (last < lag_) return 0;
+    const std::uint64_t k_max = (last - lag_ + 1) / batch_;  // batches k ending at k*batch - 1 <= last - lag
+    const std::uint64_t k_min = from_ / batch_ + 1;          // the first learnt: k*batch - 1 >= from
+    return k_max >= k_min ? k_max - k_min + 1 : 0;
+  }
+  /// The tick at which the run's n-th snapshot (from 0) becomes active.
+  [[nodiscard]] std::uint64_t nth_activation_tick(std::uint64_t n) const noexcept {
+    return (from_ / batch_ + 1 + n) * batch_ - 1 + lag_;
+  }
   // [rt-end]
   /// How many snapshots become active within the run.
   [[nodiscard]] std::uint64_t activations() const noexcept { return activations_; }

@@ -1,6 +1,7 @@
 // Internal to the runtime: the four modes of run() (runtime.h describes them).
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -787,13 +788,19 @@ class ThreadedRun {
       freeze_from_rt(t, sup, 1.0);
       return;
     }
-    if (t < c_.loop.ticks && schedule_.activates_at(t)) ++due_;
+    if (t < c_.loop.ticks) due_ = schedule_.activations_through(t);
     const Snapshot<Model>* next = buffer_.peek_from_rt();
     if (next == nullptr || next->activation_tick > t) {
-      if (due_ <= stats.snapshots_applied) progress_tick_ = t;
+      // A stall: no progress for learner_stall_s, counted from the later of the last snapshot
+      // applied and the tick before the oldest one due was (whether or not the ticks around it
+      // ran: an overrun may have skipped them).
       const auto stall =
           static_cast<std::uint64_t>(c_.safety.learner_stall_s * 1e9 / static_cast<double>(c_.loop.period_ns));
-      if (due_ > stats.snapshots_applied && t - progress_tick_ > stall) freeze_from_rt(t, sup, 2.0);
+      if (due_ > stats.snapshots_applied) {
+        const std::uint64_t due_tick = schedule_.nth_activation_tick(stats.snapshots_applied);
+        const std::uint64_t from = std::max(applied_tick_, due_tick > 0 ? due_tick - 1 : 0);
+        if (t - from > stall) freeze_from_rt(t, sup, 2.0);
+      }
       return;
     }
     // Every snapshot due by now, in order (several only after a stall: each applied, and late).
@@ -804,7 +811,7 @@ class ThreadedRun {
       }
       (void)buffer_.take_from_rt();
       ++stats.snapshots_applied;
-      progress_tick_ = t;
+      applied_tick_ = t;
       if (delay > 0) {
         ++stats.late_snapshots;
         if (delay > stats.max_snapshot_delay_ticks) stats.max_snapshot_delay_ticks = delay;
@@ -924,10 +931,10 @@ class ThreadedRun {
   // store once it has the reports, before which the fast thread runs no tick.
   alignas(kFalseSharingRange) std::atomic<int> ready_{0};
   alignas(kFalseSharingRange) std::atomic<bool> go_{false};
-  bool frozen_ = false;              // the fast thread's: compensation frozen (degraded)
-  std::uint64_t due_ = 0;            // the fast thread's: activations due so far (kRealtime)
-  std::uint64_t progress_tick_ = 0;  // the fast thread's: the last tick nothing was overdue
-  std::uint64_t batch_end_;          // the learner's: the last tick of the batch it is filling
+  bool frozen_ = false;             // the fast thread's: compensation frozen (degraded)
+  std::uint64_t due_ = 0;           // the fast thread's: activations due so far (kRealtime)
+  std::uint64_t applied_tick_ = 0;  // the fast thread's: the tick the last snapshot was applied
+  std::uint64_t batch_end_;         // the learner's: the last tick of the batch it is filling
   RealtimeReport fast_report_;
   RealtimeReport slow_report_;
   RealtimeReport telemetry_report_;
