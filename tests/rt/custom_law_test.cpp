@@ -88,6 +88,10 @@ Outcome run_law(const DeadZoneInverseLaw& law, Mode mode) {
   RuntimeConfig c;
   c.loop.mode = mode;
   c.loop.ticks = kTicks;
+  // A loaded VM without real-time scheduling overruns several ticks in a row now and then: the
+  // overrun trip (5 in a row) ended the real-time run after about 500 ticks under load. It is
+  // not what this test is about (AxisSafety.ConsecutiveOverrunsTripAControlledStop is).
+  c.safety.overruns_trip = 1'000'000;
   std::vector<TickRecord<DeadZoneInverseLaw::Sample>> records;
   records.reserve(kTicks);
   RunResult<DeadZoneInverseLaw::Model> r =
@@ -144,6 +148,7 @@ TEST(CustomLaw, ALawDefinedOnlyInATestRunsOnTheTwoThreadRuntime) {
   if (realtime.result.stats.skipped_ticks == 0) {
     EXPECT_EQ(realtime.result.command_hash, single.result.command_hash);
   }
+  EXPECT_EQ(realtime.result.stop.cause, StopCause::kDone) << stop_cause_name(realtime.result.stop.cause);
   EXPECT_EQ(realtime.result.stats.wake_latency.count() + realtime.result.stats.skipped_ticks, kTicks);
   EXPECT_GE(realtime.result.stats.loop_wall_ns, 2'900'000'000);  // paced at 1 ms
   // And the law is a controller, not a stub: the dead-zone inverse tracks better than P alone.
