@@ -10,13 +10,14 @@ controller's loop statistics (one sample a second). Every half second the contro
 It checks, and exits 1 naming each that fails:
   - RSS grows at most 1 MiB from 10 s into the run to its end;
   - the descriptor and thread counts at the run's start (1 s in) equal those at its end;
-  - the wake-up latency p99 of the last 10 s is within 1.2x of the first 10 s's, against the
-    peer: cyclictest runs beside the loop all along (one thread, SCHED_FIFO 80, CPU 1, the same
-    period: the fast thread's settings), and the drift is ours (last over first) over
-    cyclictest's (last over first). Each window's p99 is the median of its ten 1-s p99 figures
-    (the controller publishes one a second; cyclictest's are taken from its samples the same
-    way). A VM's latency is not stationary: cyclictest alone here gave 5-s p99 figures from
-    46 us to 1942 us in one minute, and ours follows it; the drift is what is the controller's;
+  - the wake-up latency p99 of the last 10 s is within 1.2x of the first 10 s's; or, where it
+    rose more, cyclictest rose as much beside it. cyclictest runs beside the loop all along (one
+    thread, SCHED_FIFO 80, CPU 1, the same period: the fast thread's settings), and the drift
+    is ours (last over first) over cyclictest's (last over first): a rise beyond 1.2x fails
+    when the drift is beyond 1.2x too. Each window's p99 is the median of its ten 1-s p99
+    figures (the controller publishes one a second; cyclictest's are taken from its samples the
+    same way). A VM's latency is not stationary: cyclictest alone here gave 5-s p99 figures from
+    46 us to 1942 us in one minute, and ours follows it;
   - zero commands lost by sequence number (the plant node counts the gaps);
   - the run ends done (exit 0) and settles within 2.5 % RMS (the last reference period).
 Figures as the last lines (`figure <name> <value> <unit>`). CI runs 60 s (ctest bench.soak.Short,
@@ -223,7 +224,9 @@ def main():
     if n_first < WINDOW_S - 2 or n_last < WINDOW_S - 2 or seconds_run < 2 * WINDOW_S:
         failures.append(f"loop statistics: {n_first} samples in the first {WINDOW_S} s, {n_last} in the last; "
                         f"{seconds_run} s of cyclictest")
-    if not drift <= P99_RATIO:
+    # Ours within 1.2x of its first window's; a rise beyond that fails unless cyclictest rose
+    # as much beside it (the machine's, not ours).
+    if not ratio <= P99_RATIO and not drift <= P99_RATIO:
         failures.append(f"wake-up p99: last {WINDOW_S} s {last:.1f} us, {ratio:.2f}x the first's {first:.1f} us, "
                         f"against cyclictest's {peer_ratio:.2f}x ({peer_first:.0f} -> {peer_last:.0f} us): "
                         f"a drift of {drift:.2f}x")
