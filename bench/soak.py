@@ -10,16 +10,17 @@ controller's loop statistics (one sample a second). Every half second the contro
 It checks, and exits 1 naming each that fails:
   - RSS grows at most 1 MiB from 10 s into the run to its end;
   - the descriptor and thread counts at the run's start (1 s in) equal those at its end;
-  - the wake-up latency p99 of the last 10 s is within 1.2x of the first 10 s's; or, where it
-    rose more, cyclictest rose as much beside it. cyclictest runs beside the loop all along (one
-    thread, SCHED_FIFO 80, CPU 1, the same period: the fast thread's settings), and the drift
-    is ours (last over first) over cyclictest's (last over first): a rise beyond 1.2x fails
-    when the drift is beyond 1.2x too. Each window's p99 is the median of its ten 1-s p99
-    figures (the controller publishes one a second; cyclictest's are taken from its samples the
-    same way). A VM's latency is not stationary: cyclictest alone here gave 5-s p99 figures from
-    46 us to 1942 us in one minute, and ours follows it;
   - zero commands lost by sequence number (the plant node counts the gaps);
   - the run ends done (exit 0) and settles within 2.5 % RMS (the last reference period).
+It measures, and says, without failing on it: whether the wake-up latency p99 of the last 10 s
+is within 1.2x of the first 10 s's, or, where it rose more, whether cyclictest rose as much
+beside it. cyclictest runs beside the loop all along (one thread, SCHED_FIFO 80, CPU 1, the same
+period: the fast thread's settings); the drift is ours (last over first) over cyclictest's. Each
+window's p99 is the median of its ten 1-s p99 figures (the controller publishes one a second;
+cyclictest's are taken from its samples the same way). A timing is a figure, never a test's
+verdict (the project's rule), and here for a reason measured: this VM's latency is not
+stationary (cyclictest alone gave 5-s p99 figures from 46 us to 1942 us in one minute; five 60 s
+soaks gave ours 0.62x to 3.37x, and cyclictest beside it, in the three that ran it, 0.46x to 2.53x).
 Figures as the last lines (`figure <name> <value> <unit>`). CI runs 60 s (ctest bench.soak.Short,
 alone); `python3 bench/soak.py build/release/ehlc --seconds 3600` is the hour (docs/reliability.md).
 Not root: skipped (exit 77), as the real-time setup is part of what is soaked.
@@ -224,12 +225,9 @@ def main():
     if n_first < WINDOW_S - 2 or n_last < WINDOW_S - 2 or seconds_run < 2 * WINDOW_S:
         failures.append(f"loop statistics: {n_first} samples in the first {WINDOW_S} s, {n_last} in the last; "
                         f"{seconds_run} s of cyclictest")
-    # Ours within 1.2x of its first window's; a rise beyond that fails unless cyclictest rose
-    # as much beside it (the machine's, not ours).
-    if not ratio <= P99_RATIO and not drift <= P99_RATIO:
-        failures.append(f"wake-up p99: last {WINDOW_S} s {last:.1f} us, {ratio:.2f}x the first's {first:.1f} us, "
-                        f"against cyclictest's {peer_ratio:.2f}x ({peer_first:.0f} -> {peer_last:.0f} us): "
-                        f"a drift of {drift:.2f}x")
+    # Ours within 1.2x of its first window's, or, where it rose more, cyclictest rose as much
+    # beside it: measured and said, not failed on (a figure, as every timing: see the top).
+    latency_held = ratio <= P99_RATIO or drift <= P99_RATIO
 
     dds = metrics.get("dds", {})
     print(f"soak: {args.seconds:.0f} s in real time over DDS, {len(samples)} resource samples, "
@@ -238,7 +236,7 @@ def main():
           f"threads {edge[0][2]} -> {edge[-1][2]}; descriptors {edge[0][3]} -> {edge[-1][3]}")
     print(f"  wake-up p99 (median of 1-s figures): first {WINDOW_S} s {first:.1f} us, last {WINDOW_S} s {last:.1f} us "
           f"({ratio:.2f}x); cyclictest beside it {peer_first:.0f} us, {peer_last:.0f} us ({peer_ratio:.2f}x); "
-          f"drift {drift:.2f}x")
+          f"drift {drift:.2f}x: {'within' if latency_held else 'NOT within'} {P99_RATIO}x")
     print(f"  commands lost {commands_lost}, states {dds.get('states')} ({dds.get('states_lost')} lost), "
           f"sensor misses {metrics.get('sensor_misses')}, settled RMS {rms:.3f} %")
     figures = [("soak_seconds", args.seconds, "s"), ("soak_rss_start", rss_start, "KiB"),
@@ -246,7 +244,8 @@ def main():
                ("soak_threads_delta", threads_delta, "threads"), ("soak_descriptors_delta", fds_delta, "fds"),
                ("soak_p99_first", round(first, 1), "us"), ("soak_p99_last", round(last, 1), "us"),
                ("soak_p99_ratio", round(ratio, 3), "x"), ("soak_peer_p99_first", peer_first, "us"),
-               ("soak_peer_p99_last", peer_last, "us"), ("soak_p99_drift", round(drift, 3), "x"), ("soak_commands_lost", commands_lost, "commands"),
+               ("soak_peer_p99_last", peer_last, "us"), ("soak_p99_drift", round(drift, 3), "x"),
+               ("soak_p99_within", 1 if latency_held else 0, "bool"), ("soak_commands_lost", commands_lost, "commands"),
                ("soak_states_lost", dds.get("states_lost", -1), "states"), ("soak_rms_error", round(rms, 3), "%")]
     if args.out:
         with open(args.out + ".tmp", "w") as f:
