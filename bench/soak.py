@@ -54,9 +54,11 @@ def proc_sample(pid):
         fds = len(os.listdir(f"/proc/{pid}/fd"))
     except (FileNotFoundError, ProcessLookupError):
         return None
-    rss = int(re.search(r"^VmRSS:\s+(\d+) kB", status, re.M).group(1))
-    threads = int(re.search(r"^Threads:\s+(\d+)", status, re.M).group(1))
-    return rss, threads, fds
+    rss = re.search(r"^VmRSS:\s+(\d+) kB", status, re.M)
+    threads = re.search(r"^Threads:\s+(\d+)", status, re.M)
+    if rss is None or threads is None:
+        return None  # exited, not yet reaped: a zombie has no memory to report
+    return int(rss.group(1)), int(threads.group(1)), fds
 
 
 def scenario_for(seconds, into):
