@@ -32,6 +32,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
@@ -44,6 +45,22 @@ SCENARIO = os.path.join(HERE, "..", "scenarios", "dds", "first-run.toml")
 RSS_GROWTH_KIB = 1024
 P99_RATIO = 1.2
 WINDOW_S = 10
+
+
+CHILDREN = []  # every process the soak starts: killed at the end, however it ends
+
+
+def start(argv, **kw):
+    p = subprocess.Popen(argv, **kw)
+    CHILDREN.append(p)
+    return p
+
+
+def stop_children():
+    for p in CHILDREN:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
 
 
 def proc_sample(pid):
@@ -134,10 +151,10 @@ def main():
     limit = str(args.seconds + 120)
     common = ["--domain", str(args.domain), "--max-seconds", limit]
     plant_log, ctl_log = os.path.join(work, "plant.log"), os.path.join(work, "controller.log")
-    plant = subprocess.Popen(["chrt", "-f", "50", "taskset", "-c", "0", args.ehlc, "plant-node", scenario,
+    plant = start(["chrt", "-f", "50", "taskset", "-c", "0", args.ehlc, "plant-node", scenario,
                               "--timing", "realtime", "--watchdog-periods", "200"] + common,
                              stdout=open(plant_log, "w"), stderr=subprocess.STDOUT)
-    echo = subprocess.Popen([args.ehlc, "echo", "ehlc_loop_statistics", "--json", "--actuator", "1"] + common,
+    echo = start([args.ehlc, "echo", "ehlc_loop_statistics", "--json", "--actuator", "1"] + common,
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     loop_stats = []
     def read_statistics():
@@ -149,7 +166,7 @@ def main():
     reader = threading.Thread(target=read_statistics)
     reader.start()
     out_dir = os.path.join(work, "out")
-    ctl = subprocess.Popen([args.ehlc, "run", scenario, "--dds", "--timing", "realtime", "--rt", "--run", "learning",
+    ctl = start([args.ehlc, "run", scenario, "--dds", "--timing", "realtime", "--rt", "--run", "learning",
                             "--no-plots", "--out", out_dir] + common,
                            stdout=open(ctl_log, "w"), stderr=subprocess.STDOUT)
     failures = []
@@ -159,7 +176,7 @@ def main():
     # The peer, for as long as the run: cyclictest with the fast thread's settings.
     peer_log = os.path.join(work, "cyclictest.txt")
     period_us = 1000  # first-run.toml's period, the default 1 ms
-    peer = subprocess.Popen(["cyclictest", "-q", "-m", "-t", "1", "-p", "80", "-a", "1", "-i", str(period_us),
+    peer = start(["cyclictest", "-q", "-m", "-t", "1", "-p", "80", "-a", "1", "-i", str(period_us),
                              "-l", str(int(args.seconds * 1e6 / period_us)), "-v"],
                             stdout=open(peer_log, "w"), stderr=subprocess.STDOUT)
     samples = []  # (seconds into the run, rss KiB, threads, fds)
@@ -266,4 +283,9 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # a kill or ctest's timeout: the children too
+    try:
+        rc = main()
+    finally:
+        stop_children()
+    sys.exit(rc)
