@@ -197,8 +197,10 @@ def main():
         plant_text = f.read()
     if ctl_rc != 0:
         failures.append(f"the controller exited {ctl_rc}")
-    lost = re.search(r"commands \((\d+) lost by sequence number\)", plant_text)
+    lost = re.search(r"commands \((\d+) lost by sequence number[;)]", plant_text)
     commands_lost = int(lost.group(1)) if lost else -1
+    over = re.search(r"; (\d+) passed over for a newer one\)", plant_text)
+    passed_over = int(over.group(1)) if over else -1
     if commands_lost != 0:
         failures.append(f"commands lost by sequence number: {commands_lost if lost else 'not reported'}")
     metrics = {}
@@ -256,7 +258,8 @@ def main():
     print(f"  wake-up p99 (median of 1-s figures): first {WINDOW_S} s {first:.1f} us, last {WINDOW_S} s {last:.1f} us "
           f"({ratio:.2f}x); cyclictest beside it {peer_first:.0f} us, {peer_last:.0f} us ({peer_ratio:.2f}x); "
           f"drift {drift:.2f}x: {'within' if latency_held else 'NOT within'} {P99_RATIO}x")
-    print(f"  commands lost {commands_lost}, states {dds.get('states')} ({dds.get('states_lost')} lost), "
+    print(f"  commands lost {commands_lost} ({passed_over} passed over for a newer one), "
+          f"states {dds.get('states')} ({dds.get('states_lost')} lost), "
           f"sensor misses {metrics.get('sensor_misses')}, settled RMS {rms:.3f} %")
     figures = [("soak_seconds", args.seconds, "s"), ("soak_rss_start", rss_start, "KiB"),
                ("soak_rss_end", rss_end, "KiB"), ("soak_rss_growth", rss_growth, "KiB"),
@@ -265,6 +268,7 @@ def main():
                ("soak_p99_ratio", round(ratio, 3), "x"), ("soak_peer_p99_first", peer_first, "us"),
                ("soak_peer_p99_last", peer_last, "us"), ("soak_p99_drift", round(drift, 3), "x"),
                ("soak_p99_within", 1 if latency_held else 0, "bool"), ("soak_commands_lost", commands_lost, "commands"),
+               ("soak_commands_passed_over", passed_over, "commands"),
                ("soak_states_lost", dds.get("states_lost", -1), "states"), ("soak_rms_error", round(rms, 3), "%")]
     if args.out:
         with open(args.out + ".tmp", "w") as f:

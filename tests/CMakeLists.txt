@@ -72,6 +72,7 @@ set(EHLC_DDS_DOMAIN_NODES_REFUSALS 74)
 set(EHLC_DDS_DOMAIN_NODES_SETPOINT 75)
 set(EHLC_DDS_DOMAIN_NODES_KILL 76)
 set(EHLC_DDS_DOMAIN_NODES_ENABLE 77)
+set(EHLC_DDS_DOMAIN_NODES_STALL 89)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
 # 78: bench.latency.Smoke's run over DDS, 86: bench.soak.Short (bench/CMakeLists.txt)
@@ -122,7 +123,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   # DDS (with `ehlc record` beside it, above); the others in release only, to keep CI within its
   # time (ASan runs the same node code through the stepped run); the real-time runs with states
   # lost alone, as their figures depend on the timing.
-  foreach(_case stepped two-axes ddsperf refusals kill enable loss)
+  foreach(_case stepped two-axes ddsperf refusals kill enable loss stall)
     string(TOUPPER "${_case}" _upper)
     string(REPLACE "-" "_" _upper "${_upper}")
     if(NOT _case STREQUAL "stepped" AND NOT EHLC_SANITIZE STREQUAL "")

@@ -16,10 +16,13 @@ namespace {
 // delivered (one lost sample would stall it), so they are reliable; the controller's reports
 // are reliable with a depth that rides out a slow reader; what a late-joining tool must see at
 // once (the model, the run, the last events) is transient-local. An operator's request is
-// reliable and volatile: one written before this controller existed is never acted on.
+// reliable and volatile: one written before this controller existed is never acted on. The
+// commands keep 1024 (writer and reader): a plant node or link stalled for up to 1024 periods (1 s
+// at 1 kHz, past any command watchdog up to that) loses none; with 16, a 15 ms stall of the plant
+// node's process lost the commands queued behind it (docs/reliability.md, "Soak").
 const std::array<TopicSpec, 9> kTopics = {{
     {"ehlc_actuator_state", &ehlc_ActuatorState_desc, {true, false, 16}},
-    {"ehlc_actuator_command", &ehlc_ActuatorCommand_desc, {true, false, 16}},
+    {"ehlc_actuator_command", &ehlc_ActuatorCommand_desc, {true, false, 1024}},
     {"ehlc_setpoint", &ehlc_Setpoint_desc, {true, false, 1}},
     {"ehlc_telemetry", &ehlc_ControllerTelemetry_desc, {true, false, 1000}},
     {"ehlc_loop_statistics", &ehlc_LoopStatistics_desc, {true, false, 4}},

@@ -250,7 +250,8 @@ class Node {
     ep_.events.write(ehlc_EVENT_STOP, run_index_,
                      "plant ends run '" + ctrl.info.run_name + "' after " + std::to_string(steps_) + " steps");
     out_ << "plant     run '" << ctrl.info.run_name << "': " << steps_ << " steps, " << commands_ << " commands ("
-         << commands_lost() << " lost by sequence number), " << watchdog_trips_ << " watchdog holds";
+         << commands_lost() << " lost by sequence number; " << passed_over_ << " passed over for a newer one), "
+         << watchdog_trips_ << " watchdog holds";
     if (rejected_writers_ > 0) out_ << ", " << rejected_writers_ << " other command writers rejected";
     out_ << "\n";
   }
@@ -266,8 +267,10 @@ class Node {
   }
 
   // Takes the commands that have arrived for this axis; the newest, if any.
+  // The older ones taken with it were passed over (counted: they were not lost).
   std::optional<ehlc_ActuatorCommand> take_commands() {
     std::optional<ehlc_ActuatorCommand> newest;
+    std::uint64_t taken = 0;
     for (;;) {
       ehlc_ActuatorCommand c{};
       void* samples[1] = {&c};
@@ -285,7 +288,9 @@ class Node {
       }
       round_trips_->answered(c.state_sequence, rt::now_ns());
       newest = c;
+      ++taken;
     }
+    if (taken > 1) passed_over_ += taken - 1;
     return newest;
   }
 
@@ -329,6 +334,7 @@ class Node {
     }
     commands_ = 0;
     commands_in_order_ = 0;
+    passed_over_ = 0;
   }
 
   // Commands the controller wrote that never came, by sequence number: the gaps between the
@@ -498,6 +504,7 @@ class Node {
   std::uint64_t first_command_ = 0;                              ///< the run's first command's sequence number
   std::uint64_t last_command_ = 0;                               ///< the highest sequence number taken
   std::uint64_t commands_in_order_ = 0;                          ///< commands above every earlier one
+  std::uint64_t passed_over_ = 0;                                ///< taken with a newer one, not applied
   dds_guid_t bound_{};                                           ///< the run's controller
   std::vector<std::pair<dds_instance_handle_t, bool>> writers_;  ///< command writers seen: accepted?
   std::uint64_t rejected_writers_ = 0;

@@ -20,6 +20,10 @@
 #              node; best-effort state in real time): the controller holds the last state,
 #              counts the lost ones by sequence number (10 +- 2 % of those sent), and settles
 #              within 1.2x of the same 12 s run without loss; neither run trips
+#   stall      the plant node's process stopped (SIGSTOP) for 150 ms, three times, in a real-time
+#              run (inside its 1000-period command watchdog): no command is lost by sequence
+#              number (the commands' keep-last 1024 holds what the controller wrote meanwhile),
+#              the plant passes over the queued ones for the newest, nothing holds or trips
 # Usage: nodes_test.sh CASE EHLC_BINARY SOURCE_DIR DOMAIN. Every process has --max-seconds and
 # lives in this script's process group, killed when it ends.
 set -u
@@ -280,6 +284,33 @@ EOF
     for log in "$work/whole.log" "$work/lossy.log"; do
       grep -q "trip:" "$log" && { fail "a run tripped: $log"; show "$log"; }
     done
+    ;;
+  stall)
+    s="$src/tests/dds/scenarios/state-loss.toml"
+    "$ehlc" plant-node "$s" --timing realtime --watchdog-periods 1000 --domain "$domain" --max-seconds $limit \
+      >"$work/p7" 2>&1 &
+    plant=$!
+    "$ehlc" run "$s" --dds --timing realtime --domain "$domain" --max-seconds $limit --out "$work/r7" --no-plots \
+      >"$work/c7" 2>&1 &
+    controller=$!
+    wait_for "$work/p7" "^plant     run 'learning' (1 of 1)" || fail "the run did not start"
+    for _ in 1 2 3; do
+      sleep 2.5
+      kill -STOP "$plant"
+      sleep 0.15
+      kill -CONT "$plant"
+    done
+    wait "$controller" || { fail "the controller of the stalled plant exited $?"; show "$work/c7" "$work/p7"; }
+    wait "$plant" || { fail "the stalled plant node"; show "$work/p7"; }
+    line=$(grep "^plant     run 'learning': " "$work/p7")
+    echo "three stalls of 150 ms: $line"
+    python3 - "$line" <<'EOF' || { fail "commands lost behind a stall of the plant"; show "$work/p7" "$work/c7"; }
+import re, sys
+m = re.search(r"(\d+) commands \((\d+) lost by sequence number; (\d+) passed over for a newer one\), (\d+) watchdog", sys.argv[1])
+taken, lost, over, holds = (int(g) for g in m.groups())
+sys.exit(0 if taken > 10000 and lost == 0 and over >= 300 and holds == 0 else 1)
+EOF
+    grep -q "trip:" "$work/c7" && { fail "the run tripped"; show "$work/c7"; }
     ;;
   *) echo "unknown case $case"; exit 2 ;;
 esac
