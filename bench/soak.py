@@ -14,8 +14,9 @@ It checks, and exits 1 naming each that fails:
   - the run ends done (exit 0) and settles within 2.5 % RMS (the last reference period).
 It measures, and says, without failing on it: whether the wake-up latency p99 of the last 10 s
 is within 1.2x of the first 10 s's, or, where it rose more, whether cyclictest rose as much
-beside it. cyclictest runs beside the loop all along (one thread, SCHED_FIFO 80, CPU 1, the same
-period: the fast thread's settings); the drift is ours (last over first) over cyclictest's. Each
+beside it. cyclictest runs beside the loop all along (SCHED_FIFO 80, the same period: the fast
+thread's settings; one thread on CPU 1, the peer, and one on CPU 0, beside the plant node); the
+drift is ours (last over first) over cyclictest's. Each
 window's p99 is the median of its ten 1-s p99 figures (the controller publishes one a second;
 cyclictest's are taken from its samples the same way). A timing is a figure, never a test's
 verdict (the project's rule), and here for a reason measured: this VM's latency is not
@@ -114,19 +115,24 @@ def window_p99(stats, first_tick, last_tick):
 
 
 def peer_seconds(path, rate):
-    """cyclictest -v's samples ("thread: index: latency us"), as one p99 a second."""
+    """cyclictest -v's samples ("thread: index: latency us"): per thread (0 on CPU 0, 1 on CPU 1),
+    one p99 a second, and the worst samples as (latency us, seconds in)."""
     per = int(rate)
-    values = []
+    values = {0: [], 1: []}
     with open(path) as f:
         for line in f:
-            m = re.match(r"^\s*0:\s+(\d+):\s+(\d+)", line)
+            m = re.match(r"^\s*([01]):\s+(\d+):\s+(\d+)", line)
             if m:
-                values.append(int(m.group(2)))
-    p99 = []
-    for i in range(0, len(values) - per + 1, per):
-        w = sorted(values[i:i + per])
-        p99.append(float(w[int(0.99 * len(w))]))
-    return p99
+                values[int(m.group(1))].append(int(m.group(3)))
+    p99, worst = {}, {}
+    for thread, v in values.items():
+        p99[thread] = []
+        for i in range(0, len(v) - per + 1, per):
+            w = sorted(v[i:i + per])
+            p99[thread].append(float(w[int(0.99 * len(w))]))
+        top = sorted(range(len(v)), key=lambda i: v[i], reverse=True)[:3]
+        worst[thread] = [(v[i], round(i / rate, 1)) for i in top]
+    return p99, worst
 
 
 def peer_window(p99, first_s, last_s):
@@ -173,10 +179,12 @@ def main():
     if not wait_for(plant_log, r"^plant     run 'learning' \(1 of 1\)", 120):
         failures.append("the run did not start within 120 s")
     started = time.monotonic()
-    # The peer, for as long as the run: cyclictest with the fast thread's settings.
+    # The peer, for as long as the run: cyclictest with the fast thread's settings, one thread on
+    # each CPU (thread 1 on the fast thread's CPU 1 is the peer; thread 0 shares CPU 0 with the
+    # plant node and says whether a stall there was the machine's).
     peer_log = os.path.join(work, "cyclictest.txt")
     period_us = 1000  # first-run.toml's period, the default 1 ms
-    peer = start(["cyclictest", "-q", "-m", "-t", "1", "-p", "80", "-a", "1", "-i", str(period_us),
+    peer = start(["cyclictest", "-q", "-m", "-t", "2", "-p", "80", "-a", "0,1", "-i", str(period_us),
                              "-l", str(int(args.seconds * 1e6 / period_us)), "-v"],
                             stdout=open(peer_log, "w"), stderr=subprocess.STDOUT)
     samples = []  # (seconds into the run, rss KiB, threads, fds)
@@ -237,7 +245,8 @@ def main():
     first, n_first = window_p99(loop_stats, 0, window)
     last, n_last = window_p99(loop_stats, ticks - window, ticks)
     ratio = last / first if first > 0 else float("nan")
-    peer_p99 = peer_seconds(peer_log, rate)
+    peer_by_cpu, peer_worst = peer_seconds(peer_log, rate)
+    peer_p99 = peer_by_cpu[1]
     seconds_run = len(peer_p99)
     peer_first, _ = peer_window(peer_p99, 0, WINDOW_S)
     peer_last, _ = peer_window(peer_p99, seconds_run - WINDOW_S, seconds_run)
@@ -258,6 +267,9 @@ def main():
     print(f"  wake-up p99 (median of 1-s figures): first {WINDOW_S} s {first:.1f} us, last {WINDOW_S} s {last:.1f} us "
           f"({ratio:.2f}x); cyclictest beside it {peer_first:.0f} us, {peer_last:.0f} us ({peer_ratio:.2f}x); "
           f"drift {drift:.2f}x: {'within' if latency_held else 'NOT within'} {P99_RATIO}x")
+    for cpu in (0, 1):
+        print(f"  cyclictest on CPU {cpu}: worst " +
+              ", ".join(f"{us} us at {at} s" for us, at in peer_worst[cpu]))
     print(f"  commands lost {commands_lost} ({passed_over} passed over for a newer one), "
           f"states {dds.get('states')} ({dds.get('states_lost')} lost), "
           f"sensor misses {metrics.get('sensor_misses')}, settled RMS {rms:.3f} %")
@@ -266,7 +278,9 @@ def main():
                ("soak_threads_delta", threads_delta, "threads"), ("soak_descriptors_delta", fds_delta, "fds"),
                ("soak_p99_first", round(first, 1), "us"), ("soak_p99_last", round(last, 1), "us"),
                ("soak_p99_ratio", round(ratio, 3), "x"), ("soak_peer_p99_first", peer_first, "us"),
-               ("soak_peer_p99_last", peer_last, "us"), ("soak_p99_drift", round(drift, 3), "x"),
+               ("soak_peer_p99_last", peer_last, "us"),
+               ("soak_peer_max_cpu0", peer_worst[0][0][0] if peer_worst[0] else -1, "us"),
+               ("soak_peer_max_cpu1", peer_worst[1][0][0] if peer_worst[1] else -1, "us"), ("soak_p99_drift", round(drift, 3), "x"),
                ("soak_p99_within", 1 if latency_held else 0, "bool"), ("soak_commands_lost", commands_lost, "commands"),
                ("soak_commands_passed_over", passed_over, "commands"),
                ("soak_states_lost", dds.get("states_lost", -1), "states"), ("soak_rms_error", round(rms, 3), "%")]
