@@ -22,7 +22,7 @@ ehlc_library(plant
   HOT)
 
 ehlc_library(control
-  SOURCES reference.cpp compensation.cpp
+  SOURCES reference.cpp move_profile.cpp compensation.cpp
   PUBLIC ehlc::fuzzy
   HOT)
 

@@ -50,7 +50,7 @@ if(NOT EHLC_THREADED_ONLY)
             fuzzy/realtime_test.cpp
     LIBS ehlc::fuzzy PkgConfig::FUZZYLITE)
   ehlc_test(plant SOURCES plant/actuator_test.cpp LIBS ehlc::plant ehlc::training)
-  ehlc_test(control GUARD SOURCES control/reference_test.cpp control/compensation_test.cpp LIBS ehlc::control ehlc::plant)
+  ehlc_test(control GUARD SOURCES control/reference_test.cpp control/reference_kinds_test.cpp control/compensation_test.cpp LIBS ehlc::control ehlc::plant)
   ehlc_test(training SOURCES training/training_test.cpp LIBS ehlc::training)
 endif()
 ehlc_test(rt GUARD
