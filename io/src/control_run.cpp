@@ -24,6 +24,51 @@ fuzzy::RuleBase placeholder(const control::CompensationLaw& law) {
   return fuzzy::RuleBase(std::move(inputs), "u");
 }
 
+// metrics.json's "reference": the paper's waves as they always were, the others with their keys.
+json reference_json(const control::Reference& r) {
+  json j = {{"shape", name_of(kShapeNames, r.shape)}};
+  if (r.is_move()) {
+    j.update({{"centre_m", r.centre_m},
+              {"target_m", r.target_m},
+              {"frequency_hz", r.frequency_hz},
+              {"max_velocity_m_s", r.limits.velocity_m_s},
+              {"max_acceleration_m_s2", r.limits.acceleration_m_s2},
+              {"max_jerk_m_s3", r.limits.jerk_m_s3},
+              {"move_s", r.move_plan().duration_s()}});
+  } else if (r.shape == control::Reference::Shape::kMultiSine) {
+    j.update({{"centre_m", r.centre_m},
+              {"amplitudes_m", std::vector<double>(r.amplitudes_m.begin(), r.amplitudes_m.begin() + r.sines)},
+              {"frequencies_hz", std::vector<double>(r.frequencies_hz.begin(), r.frequencies_hz.begin() + r.sines)}});
+  } else if (r.shape == control::Reference::Shape::kChirp) {
+    j.update({{"centre_m", r.centre_m},
+              {"amplitude_m", r.amplitude_m},
+              {"start_frequency_hz", r.frequency_hz},
+              {"end_frequency_hz", r.end_frequency_hz},
+              {"sweep_s", r.sweep_s}});
+  } else {
+    j.update({{"amplitude_m", r.amplitude_m}, {"frequency_hz", r.frequency_hz}});
+  }
+  return j;
+}
+
+// The summary's words for the reference.
+std::string describe_reference(const control::Reference& r) {
+  std::ostringstream s;
+  s << name_of(kShapeNames, r.shape) << " ";
+  if (r.is_move()) {
+    s << r.centre_m * 1000 << " to " << r.target_m * 1000 << " mm and back every " << r.period_s() << " s ("
+      << r.move_plan().duration_s() << " s a move)";
+  } else if (r.shape == control::Reference::Shape::kMultiSine) {
+    s << r.sines << " sines, " << r.scale_m() * 1000 << " mm in all, the slowest at " << 1.0 / r.period_s() << " Hz";
+  } else if (r.shape == control::Reference::Shape::kChirp) {
+    s << r.amplitude_m * 1000 << " mm from " << r.frequency_hz << " to " << r.end_frequency_hz << " Hz over "
+      << r.sweep_s << " s";
+  } else {
+    s << r.amplitude_m * 1000 << " mm at " << r.frequency_hz << " Hz";
+  }
+  return s.str();
+}
+
 json events(const ControlRun& run) {
   json e = json::array();
   if (run.compensates() && run.spec.compensate_from_s > 0) {
@@ -101,9 +146,7 @@ void describe_run(json& j, const ControlRun& run, const StartingModel& start, do
   }
   j["load_pressure_input"] = s.load_pressure_input;
   j["runtime"] = name_of(kRuntimeNames, run.runtime.loop.mode);
-  j["reference"] = {{"shape", name_of(kShapeNames, s.reference.shape)},
-                    {"amplitude_m", s.reference.amplitude_m},
-                    {"frequency_hz", s.reference.frequency_hz}};
+  j["reference"] = reference_json(s.reference);
   j["seconds"] = s.seconds;
   j["compensate_from_s"] = s.compensate_from_s;
   j["learn_from_s"] = s.learn_from_s;
@@ -162,9 +205,8 @@ void describe_loop(json& j, const Recording& rec) {
 
 void report_run_line(const ControlRun& run, std::size_t nulled, std::ostream& out) {
   const ControlSpec& s = run.spec;
-  out << "run       " << s.name << ": " << describe_controller(s) << ", " << name_of(kShapeNames, s.reference.shape)
-      << " " << s.reference.amplitude_m * 1000 << " mm at " << s.reference.frequency_hz << " Hz, " << s.seconds
-      << " s, " << name_of(kRuntimeNames, run.runtime.loop.mode) << " runtime"
+  out << "run       " << s.name << ": " << describe_controller(s) << ", " << describe_reference(s.reference) << ", "
+      << s.seconds << " s, " << name_of(kRuntimeNames, run.runtime.loop.mode) << " runtime"
       << (nulled > 0 ? ", " + std::to_string(nulled) + " rules nulled" : std::string()) << "\n";
 }
 
@@ -226,7 +268,7 @@ RunWindow run_window(const ControlRun& run, const plant::DeadZone& dz) {
   RunWindow w;
   w.period_s = run.period_s();
   w.reference_period_s = run.spec.reference.period_s();
-  w.amplitude_m = run.spec.reference.amplitude_m;
+  w.amplitude_m = run.spec.reference.scale_m();  // the amplitude, a move's length, a multi-sine's peak
   w.learn_from_tick = std::max(run.runtime.schedule.learn_from_tick, run.law.compensate_from_tick);
   w.learning = run.runtime.schedule.learn;
   w.last_periods = run.spec.last_periods;

@@ -274,7 +274,7 @@ ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta,
     const std::string where = variant_where(root, s);
     const plant::ActuatorParams params = run_params(plan, s);
     check_plant_as_run(params, plan.rig.config, where);
-    check_reference_in_stroke(s.reference, params, where);
+    check_reference_feasible(s.reference, params, where);
     plan.runs.push_back(plan_run(s, o, plan.rig.config.params, where));
     plan.runs.back().runtime.safety = safety;
     check_run_memory(plan.runs.back(), training_bytes, o, where);

@@ -2,6 +2,7 @@
 // scenario's [scenario] and hands it to its kind.
 #include "ehlc/io/experiment.h"
 
+#include <algorithm>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -40,11 +41,82 @@ PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta, boo
   return p;
 }
 
-Reference read_reference(const ConfigTable& t, Reference base) {
-  base.shape = t.choice_or("shape", base.shape, kShapeNames);
+namespace {
+
+// A key of the shape being read: inherited from the base when the base has that shape (a
+// [[variant]] changing one key of [control]'s reference), else required.
+double shape_number(const ConfigTable& t, bool inherited, const std::string& key, double base, double min, double max) {
+  return inherited ? t.number_or(key, base, min, max) : t.number(key, min, max);
+}
+
+void read_move(const ConfigTable& t, Reference& r, bool inherited) {
+  r.target_m = shape_number(t, inherited, "target_m", r.target_m, 0.0, 10.0);
+  r.frequency_hz = t.number_or("frequency_hz", r.frequency_hz, 1e-4, 100.0);
+  if (!inherited) r.limits = {};
+  if (r.shape == Reference::Shape::kStep) {
+    r.limits.velocity_m_s = t.number_or("rate_limit_m_s", r.limits.velocity_m_s, 1e-6, 100.0);
+    r.limits.acceleration_m_s2 = 0.0;
+    r.limits.jerk_m_s3 = 0.0;
+  } else {
+    r.limits.velocity_m_s = shape_number(t, inherited, "max_velocity_m_s", r.limits.velocity_m_s, 1e-6, 100.0);
+    r.limits.acceleration_m_s2 =
+        shape_number(t, inherited, "max_acceleration_m_s2", r.limits.acceleration_m_s2, 1e-6, 1e4);
+    r.limits.jerk_m_s3 = r.shape == Reference::Shape::kSCurve
+                             ? shape_number(t, inherited, "max_jerk_m_s3", r.limits.jerk_m_s3, 1e-6, 1e6)
+                             : 0.0;
+  }
+  const double move_s = r.move_plan().duration_s();
+  if (move_s > 0.5 / r.frequency_hz) {
+    throw ConfigError(t.where("frequency_hz") + " = " + fmt(r.frequency_hz) + ": the move takes " + fmt(move_s) +
+                      " s within its limits, more than half the cycle (" + fmt(0.5 / r.frequency_hz) +
+                      " s: out in the first half, back in the second)");
+  }
+}
+
+void read_multi_sine(const ConfigTable& t, Reference& r, bool inherited) {
+  if (inherited && !t.has("amplitudes_m") && !t.has("frequencies_hz")) return;
+  const std::vector<double> amplitudes = t.numbers("amplitudes_m", 1e-4, 10.0);
+  const std::vector<double> frequencies = t.numbers("frequencies_hz", 1e-4, 100.0);
+  if (amplitudes.size() > Reference::kMaxSines) {  // (numbers() refuses an empty array)
+    throw ConfigError(t.where("amplitudes_m") + " holds " + std::to_string(amplitudes.size()) + " sines; at most " +
+                      std::to_string(Reference::kMaxSines) + " are allowed");
+  }
+  if (frequencies.size() != amplitudes.size()) {
+    throw ConfigError(t.where("frequencies_hz") + " holds " + std::to_string(frequencies.size()) +
+                      " frequencies for the " + std::to_string(amplitudes.size()) + " amplitudes of amplitudes_m");
+  }
+  r.sines = amplitudes.size();
+  r.amplitudes_m = {};
+  r.frequencies_hz = {};
+  std::copy(amplitudes.begin(), amplitudes.end(), r.amplitudes_m.begin());
+  std::copy(frequencies.begin(), frequencies.end(), r.frequencies_hz.begin());
+}
+
+void read_chirp(const ConfigTable& t, Reference& r, bool inherited) {
+  r.amplitude_m = t.number_or("amplitude_m", r.amplitude_m, 1e-4, 10.0);
+  r.frequency_hz = shape_number(t, inherited, "start_frequency_hz", r.frequency_hz, 1e-4, 100.0);
+  r.end_frequency_hz = shape_number(t, inherited, "end_frequency_hz", r.end_frequency_hz, 1e-4, 100.0);
+  r.sweep_s = shape_number(t, inherited, "sweep_s", r.sweep_s, 0.01, 1e6);
+}
+
+}  // namespace
+
+Reference read_reference(const ConfigTable& t, Reference base, ReferenceKinds kinds) {
+  const Reference::Shape shape = kinds == ReferenceKinds::kWaves ? t.choice_or("shape", base.shape, kWaveShapeNames)
+                                                                 : t.choice_or("shape", base.shape, kShapeNames);
+  const bool inherited = shape == base.shape;
+  base.shape = shape;
   base.centre_m = t.number_or("centre_m", base.centre_m, 0.0, 10.0);
-  base.amplitude_m = t.number_or("amplitude_m", base.amplitude_m, 1e-4, 10.0);
-  base.frequency_hz = t.number_or("frequency_hz", base.frequency_hz, 1e-4, 100.0);
+  if (base.is_move()) {
+    read_move(t, base, inherited);
+  } else if (shape == Reference::Shape::kMultiSine) {
+    read_multi_sine(t, base, inherited);
+  } else if (shape == Reference::Shape::kChirp) {
+    read_chirp(t, base, inherited);
+  } else {
+    base.amplitude_m = t.number_or("amplitude_m", base.amplitude_m, 1e-4, 10.0);
+    base.frequency_hz = t.number_or("frequency_hz", base.frequency_hz, 1e-4, 100.0);
+  }
   t.reject_unknown_keys();
   return base;
 }
@@ -55,7 +127,7 @@ TrainingSpec read_training(const ConfigTable& root) {
   const ConfigTable t = root.table("training");
   s.present = true;
   if (t.has("load_mass_kg")) s.load_mass_kg = t.number("load_mass_kg", 0.0, 10000.0);
-  const std::vector<Reference::Shape> shapes = t.choices("shapes", kShapeNames);
+  const std::vector<Reference::Shape> shapes = t.choices("shapes", kWaveShapeNames);
   const auto amplitudes = t.numbers("amplitudes_m", 1e-4, 1.0);
   const auto frequencies = t.numbers("frequencies_hz", 1e-3, 10.0);
   const double centre = t.number_or("centre_m", 0.125, 0.0, 10.0);

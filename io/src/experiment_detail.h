@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <iomanip>
 #include <limits>
@@ -41,8 +42,14 @@ struct PlantSpec {
 /// is refused).
 PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta, bool load_key, bool drift_key);
 
-/// A reference table, `{ shape, centre_m, amplitude_m, frequency_hz }`, over `base`.
-Reference read_reference(const ConfigTable& t, Reference base);
+/// Which references a table may hold: every kind (a control run's), or the paper's waves
+/// (a model experiment's test run, which measures against the amplitude of a periodic wave).
+enum class ReferenceKinds : std::uint8_t { kAll, kWaves };
+
+/// A reference table over `base`: `{ shape, centre_m, ... }` with the keys of its shape
+/// (docs/scenarios.md, References). A key of the shape that `base` does not have is required;
+/// a move that does not fit in half its cycle is refused.
+Reference read_reference(const ConfigTable& t, Reference base, ReferenceKinds kinds = ReferenceKinds::kAll);
 
 /// How a model is built from the training record beyond its kind: the speed inputs'
 /// partition and whether null rules are filled by interpolation afterwards.

@@ -31,7 +31,7 @@ ModelExperiment read_experiment(const ConfigTable& root, double time_scale) {
   const ConfigTable t = root.table("experiment");
   ModelExperiment e;
   e.kind = t.choice("name", kModelExperimentNames);
-  if (t.has("reference")) e.reference = read_reference(t.table("reference"), e.reference);
+  if (t.has("reference")) e.reference = read_reference(t.table("reference"), e.reference, ReferenceKinds::kWaves);
   e.seconds = t.number_or("seconds", e.seconds, 0.1, 1e5) * time_scale;
   e.profile = t.choice_or("profile", e.profile, kProfileNames);
   if (e.kind == ModelExperimentKind::kLoadUpdate) {

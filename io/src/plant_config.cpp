@@ -2,6 +2,8 @@
 // and range-checked, the whole checked for consistency by the simulator itself.
 #include "ehlc/io/plant_config.h"
 
+#include <cmath>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -109,14 +111,70 @@ void check_plant_as_run(const plant::ActuatorParams& params, const PlantConfig& 
   }
 }
 
+namespace {
+
+using Shape = control::Reference::Shape;
+
+// The reference as a scenario gives it, naming its keys.
+std::string describe_range(const control::Reference& r) {
+  std::ostringstream s;
+  if (r.is_move()) {
+    s << "a " << control::shape_name(r.shape) << " from reference.centre_m = " << r.centre_m
+      << " m to reference.target_m = " << r.target_m << " m";
+  } else if (r.shape == Shape::kMultiSine) {
+    s << "a multi-sine of " << r.centre_m << " +- " << r.scale_m() << " m (the sum of reference.amplitudes_m; from "
+      << r.lowest_m() << " to " << r.highest_m() << " m)";
+  } else {
+    s << r.centre_m << " +- " << r.amplitude_m << " m (from " << r.lowest_m() << " to " << r.highest_m() << " m)";
+  }
+  return s.str();
+}
+
+// The key that sets the reference's peak speed.
+const char* speed_key(const control::Reference& r) noexcept {
+  switch (r.shape) {
+    case Shape::kStep: return "reference.rate_limit_m_s";
+    case Shape::kTrapezoid:
+    case Shape::kSCurve: return "reference.max_velocity_m_s";
+    case Shape::kMultiSine: return "reference.amplitudes_m and frequencies_hz (2 pi sum f_i A_i)";
+    case Shape::kChirp: return "reference.amplitude_m and the higher of its frequencies (2 pi f A)";
+    default: return "reference.amplitude_m and frequency_hz";
+  }
+}
+
+}  // namespace
+
 void check_reference_in_stroke(const control::Reference& reference, const plant::ActuatorParams& params,
                                const std::string& where) {
-  const double lo = reference.centre_m - reference.amplitude_m;
-  const double hi = reference.centre_m + reference.amplitude_m;
+  const double lo = reference.lowest_m();
+  const double hi = reference.highest_m();
   if (!(lo >= 0.0 && hi <= params.stroke_m)) {
     std::ostringstream s;
-    s << where << "the reference " << reference.centre_m << " +- " << reference.amplitude_m << " m (from " << lo
-      << " to " << hi << " m) leaves the plant's stroke [0, " << params.stroke_m << "] m";
+    s << where << "the reference " << describe_range(reference) << " leaves the plant's stroke [0, " << params.stroke_m
+      << "] m";
+    throw ConfigError(s.str());
+  }
+}
+
+double top_piston_speed_m_s(const plant::ActuatorParams& params) noexcept {
+  const double cap_area_m2 = std::numbers::pi / 4.0 * params.bore_m * params.bore_m;
+  return params.displacement_m3_rad * params.max_speed_rad_s / cap_area_m2;
+}
+
+void check_reference_feasible(const control::Reference& reference, const plant::ActuatorParams& params,
+                              const std::string& where) {
+  check_reference_in_stroke(reference, params, where);
+  // The paper's waves keep the speeds they always had (its training stage asks up to 0.07 m/s
+  // of a 0.06 m/s rig, and saturates by design); a step without a rate limit jumps.
+  if (reference.shape == Shape::kSine || reference.shape == Shape::kTriangle) return;
+  const double v = reference.peak_speed_m_s();
+  if (std::isinf(v)) return;
+  const double top = top_piston_speed_m_s(params);
+  if (v > top) {
+    std::ostringstream s;
+    s << where << "the reference asks for " << v << " m/s (" << speed_key(reference)
+      << "), more than the actuator's top speed of " << top
+      << " m/s (the pump's full flow, displacement_m3_rad x max_speed_rad_s, into the cap side)";
     throw ConfigError(s.str());
   }
 }

@@ -276,7 +276,9 @@ TEST(ExperimentInput, BadScenariosAreRefusedByName) {
   EXPECT_EQ(error_of(t),
             "bad.toml: variant 'run': compensate_from_s = 5 is not before the end of the run (seconds = 0.5)");
   t = kControl + "reference = { shape = \"square\" }\n";
-  EXPECT_EQ(error_of(t), "bad.toml: control.reference.shape = 'square' is not one of 'sine', 'triangle'");
+  EXPECT_EQ(error_of(t),
+            "bad.toml: control.reference.shape = 'square' is not one of 'sine', 'triangle', 'step', 'trapezoid', "
+            "'s-curve', 'multi-sine', 'chirp'");
   t = kControl;
   t.replace(t.find("seconds = 0.5"), 13, "seconds = 0.3");
   EXPECT_EQ(error_of(t),

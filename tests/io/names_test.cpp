@@ -45,7 +45,10 @@ TEST(Names, EveryTableRoundTrips) {
   expect_round_trip(kTargetNames, {Target::kNone, Target::kIndirectWithLearning, Target::kIndirectWithoutLearning});
   expect_round_trip(kModelSourceNames, {ModelSource::kTrained, ModelSource::kEmpty});
   expect_round_trip(kNullPolicyNames, {fuzzy::NullPolicy::kExclude, fuzzy::NullPolicy::kAsZero});
-  expect_round_trip(kShapeNames, {control::Reference::Shape::kSine, control::Reference::Shape::kTriangle});
+  using Shape = control::Reference::Shape;
+  expect_round_trip(kShapeNames, {Shape::kSine, Shape::kTriangle, Shape::kStep, Shape::kTrapezoid, Shape::kSCurve,
+                                  Shape::kMultiSine, Shape::kChirp});
+  expect_round_trip(kWaveShapeNames, {Shape::kSine, Shape::kTriangle});
   expect_round_trip(kSpeedSetsNames, {SpeedSets::kDenseNearZero, SpeedSets::kUniform});
   expect_round_trip(kModelExperimentNames, {ModelExperimentKind::kLoadUpdate, ModelExperimentKind::kInverse,
                                             ModelExperimentKind::kSimulatedDirect});
@@ -60,6 +63,7 @@ TEST(Names, AgreeWithTheEnginesNames) {
   for (const Named<rt::Mode>& n : kRuntimeNames) EXPECT_STREQ(rt::mode_name(n.value), n.name);
   for (const Named<control::Topology>& n : kControllerNames) EXPECT_STREQ(control::topology_name(n.value), n.name);
   for (const Named<control::Reference::Shape>& n : kShapeNames) EXPECT_STREQ(control::shape_name(n.value), n.name);
+  for (const Named<control::Reference::Shape>& n : kWaveShapeNames) EXPECT_STREQ(control::shape_name(n.value), n.name);
   for (const Named<training::Dataset>& n : kDatasetNames) {
     EXPECT_EQ(training::dataset_name(n.value), n.name);
   }
@@ -90,7 +94,7 @@ std::string error_of(const std::string& text, void (*read)(const ConfigTable&)) 
 
 void read_runtime(const ConfigTable& t) { EXPECT_EQ(t.choice("runtime", kRuntimeNames), rt::Mode::kLegacy); }
 void read_shapes(const ConfigTable& t) {
-  EXPECT_EQ(t.choices("shapes", kShapeNames),
+  EXPECT_EQ(t.choices("shapes", kWaveShapeNames),
             (std::vector{control::Reference::Shape::kTriangle, control::Reference::Shape::kSine}));
 }
 

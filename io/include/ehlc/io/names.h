@@ -99,9 +99,16 @@ inline constexpr Named<ModelSource> kModelSourceNames[] = {{"trained", ModelSour
 inline constexpr Named<fuzzy::NullPolicy> kNullPolicyNames[] = {{"exclude", fuzzy::NullPolicy::kExclude},
                                                                 {"as-zero", fuzzy::NullPolicy::kAsZero}};
 
-/// A reference's shape, and [training] shapes.
-inline constexpr Named<control::Reference::Shape> kShapeNames[] = {{"sine", control::Reference::Shape::kSine},
-                                                                   {"triangle", control::Reference::Shape::kTriangle}};
+/// A reference's shape.
+inline constexpr Named<control::Reference::Shape> kShapeNames[] = {
+    {"sine", control::Reference::Shape::kSine},      {"triangle", control::Reference::Shape::kTriangle},
+    {"step", control::Reference::Shape::kStep},      {"trapezoid", control::Reference::Shape::kTrapezoid},
+    {"s-curve", control::Reference::Shape::kSCurve}, {"multi-sine", control::Reference::Shape::kMultiSine},
+    {"chirp", control::Reference::Shape::kChirp}};
+
+/// The periodic waves of the paper: [training] shapes, and a model experiment's reference.
+inline constexpr Named<control::Reference::Shape> kWaveShapeNames[] = {
+    {"sine", control::Reference::Shape::kSine}, {"triangle", control::Reference::Shape::kTriangle}};
 
 /// [training] speed_sets: the partition of the piston speed.
 enum class SpeedSets : std::uint8_t { kDenseNearZero, kUniform };

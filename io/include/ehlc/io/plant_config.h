@@ -31,9 +31,20 @@ PlantConfig load_plant(const std::string& path);
 /// them; throws ConfigError "WHERE...: actuator parameter ..." naming the load and the drift.
 void check_plant_as_run(const plant::ActuatorParams& params, const PlantConfig& rig, const std::string& where);
 
-/// A reference whose range, centre_m +- amplitude_m, leaves the plant's stroke [0, stroke_m]:
+/// A reference whose range (centre_m +- amplitude_m, a move's start and target, a
+/// multi-sine's centre +- the sum of its amplitudes) leaves the plant's stroke [0, stroke_m]:
 /// throws ConfigError "WHERE: ... leaves the stroke [0, S] m".
 void check_reference_in_stroke(const control::Reference& reference, const plant::ActuatorParams& params,
                                const std::string& where);
+
+/// The piston's top speed, extending: the pump's full flow D omega_max into the cap side's
+/// area (no leakage; retracting, into the smaller annulus, is faster).
+[[nodiscard]] double top_piston_speed_m_s(const plant::ActuatorParams& params) noexcept;
+
+/// check_reference_in_stroke, and for the references users send (not the paper's sine and
+/// triangle, nor a step without a rate limit) a peak speed beyond top_piston_speed_m_s:
+/// throws ConfigError "WHERE: the reference asks for V m/s (KEY), more than ...".
+void check_reference_feasible(const control::Reference& reference, const plant::ActuatorParams& params,
+                              const std::string& where);
 
 }  // namespace ehlc::io
