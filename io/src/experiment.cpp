@@ -65,6 +65,10 @@ void read_move(const ConfigTable& t, Reference& r, bool inherited) {
                              ? shape_number(t, inherited, "max_jerk_m_s3", r.limits.jerk_m_s3, 1e-6, 1e6)
                              : 0.0;
   }
+  if (!(std::fabs(r.target_m - r.centre_m) >= 1e-4)) {  // the metrics measure errors against the move's length
+    throw ConfigError(t.where("target_m") + " = " + fmt(r.target_m) + " is within 0.0001 m of centre_m = " +
+                      fmt(r.centre_m) + ", where the move starts: a move of at least 0.0001 m is needed");
+  }
   const double move_s = r.move_plan().duration_s();
   if (move_s > 0.5 / r.frequency_hz) {
     throw ConfigError(t.where("frequency_hz") + " = " + fmt(r.frequency_hz) + ": the move takes " + fmt(move_s) +

@@ -124,7 +124,10 @@ TEST(ReferenceConfig, AMultiSineNeedsOneFrequencyPerAmplitudeAndAtMostEightSines
             "s.toml: control.reference.amplitudes_m must be a non-empty array of numbers");
 }
 
-TEST(ReferenceConfig, AMoveThatDoesNotFitInHalfItsCycleIsRefused) {
+TEST(ReferenceConfig, AMoveThatDoesNotFitInHalfItsCycleOrGoesNowhereIsRefused) {
+  EXPECT_EQ(outcome(with_reference("{ shape = \"step\", centre_m = 0.1, target_m = 0.1 }")),
+            "s.toml: control.reference.target_m = 0.1 is within 0.0001 m of centre_m = 0.1, where the move starts: a "
+            "move of at least 0.0001 m is needed");
   // 0.1 m at 0.01 m/s: 10 s, in a 5 s half cycle at 0.1 Hz.
   EXPECT_EQ(outcome(with_reference("{ shape = \"step\", target_m = 0.225, rate_limit_m_s = 0.01 }")),
             "s.toml: control.reference.frequency_hz = 0.1: the move takes 10 s within its limits, more than half "
