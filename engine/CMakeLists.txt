@@ -22,7 +22,7 @@ ehlc_library(plant
   HOT)
 
 ehlc_library(control
-  SOURCES reference.cpp move_profile.cpp compensation.cpp
+  SOURCES reference.cpp move_profile.cpp profile_table.cpp compensation.cpp
   PUBLIC ehlc::fuzzy
   HOT)
 

@@ -39,6 +39,11 @@ json reference_json(const control::Reference& r) {
     j.update({{"centre_m", r.centre_m},
               {"amplitudes_m", std::vector<double>(r.amplitudes_m.begin(), r.amplitudes_m.begin() + r.sines)},
               {"frequencies_hz", std::vector<double>(r.frequencies_hz.begin(), r.frequencies_hz.begin() + r.sines)}});
+  } else if (r.shape == control::Reference::Shape::kProfile) {
+    j.update({{"points", r.profile != nullptr ? r.profile->points : 0},
+              {"duration_s", r.period_s()},
+              {"lowest_m", r.lowest_m()},
+              {"highest_m", r.highest_m()}});
   } else if (r.shape == control::Reference::Shape::kChirp) {
     j.update({{"centre_m", r.centre_m},
               {"amplitude_m", r.amplitude_m},
@@ -60,6 +65,8 @@ std::string describe_reference(const control::Reference& r) {
       << r.move_plan().duration_s() << " s a move)";
   } else if (r.shape == control::Reference::Shape::kMultiSine) {
     s << r.sines << " sines, " << r.scale_m() * 1000 << " mm in all, the slowest at " << 1.0 / r.period_s() << " Hz";
+  } else if (r.shape == control::Reference::Shape::kProfile) {
+    s << (r.profile != nullptr ? r.profile->points : 0) << " points over " << r.period_s() << " s";
   } else if (r.shape == control::Reference::Shape::kChirp) {
     s << r.amplitude_m * 1000 << " mm from " << r.frequency_hz << " to " << r.end_frequency_hz << " Hz over "
       << r.sweep_s << " s";

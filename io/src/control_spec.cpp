@@ -73,14 +73,19 @@ void read_method(const ConfigTable& t, ControlSpec& s) {
   if (t.has("interpolate")) s.interpolate = t.boolean_or("interpolate", true);
 }
 
-ControlSpec read_control(const ConfigTable& t, ControlSpec s) {
+ControlSpec read_control(const ConfigTable& t, ControlSpec s, const std::filesystem::path& base_dir) {
   s.label = t.text_or("label", s.label);
   s.target = t.choice_or("target", s.target, kTargetNames);
   s.figure = t.text_or("figure", s.figure);
   s.controller = t.choice_or("controller", s.controller, kControllerNames);
   read_method(t, s);
   s.load_pressure_input = t.boolean_or("load_pressure_input", s.load_pressure_input);
-  if (t.has("reference")) s.reference = read_reference(t.table("reference"), s.reference);
+  if (t.has("reference")) {
+    ProfileSource source{base_dir, s.profile_table, s.profile_file};
+    s.reference = read_reference(t.table("reference"), s.reference, ReferenceKinds::kAll, &source);
+    s.profile_table = source.table;
+    s.profile_file = source.file;
+  }
   s.seconds = t.number_or("seconds", s.seconds, 0.01, 1e6);
   s.compensate_from_s = t.number_or("compensate_from_s", s.compensate_from_s, 0.0, 1e6);
   s.learn_from_s = t.number_or("learn_from_s", s.learn_from_s, 0.0, 1e6);
@@ -94,9 +99,9 @@ ControlSpec read_control(const ConfigTable& t, ControlSpec s) {
 }
 
 // [control], then each [[variant]] over it; the whole file's keys are known after this.
-std::vector<ControlSpec> read_variants(const ConfigTable& root) {
+std::vector<ControlSpec> read_variants(const ConfigTable& root, const std::filesystem::path& base_dir) {
   const ConfigTable control_table = root.table("control");
-  const ControlSpec base = read_control(control_table, ControlSpec{});
+  const ControlSpec base = read_control(control_table, ControlSpec{}, base_dir);
   control_table.reject_unknown_keys();
   std::vector<ControlSpec> specs;
   ControlSpec inherited = base;  // a variant inherits the run, not its description
@@ -104,7 +109,7 @@ std::vector<ControlSpec> read_variants(const ConfigTable& root) {
   inherited.target = Target::kNone;
   inherited.figure.clear();
   for (const ConfigTable& v : root.tables("variant")) {
-    ControlSpec s = read_control(v, inherited);
+    ControlSpec s = read_control(v, inherited, base_dir);
     s.name = v.name("name");
     v.reject_unknown_keys();
     specs.push_back(s);
@@ -266,7 +271,7 @@ ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta,
   ControlPlan plan{read_plant_spec(root, meta, true, true), read_training(root), {}};
   (void)read_dds_placement(root);  // checked here with the rest; the DDS nodes read it themselves
   const rt::SafetyConfig safety = read_safety(root, safety_for(plan.rig.config.params));
-  std::vector<ControlSpec> specs = read_variants(root);
+  std::vector<ControlSpec> specs = read_variants(root, meta.base_dir);
   for (ControlSpec& s : specs) settle(s, plan.training, o.time_scale, variant_where(root, s), out);
   check_training_length(plan.training, o.time_scale, root.source());
   const double training_bytes = check_training_as_run(plan.training, plan.rig.config, o.time_scale, root.source());

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,6 +31,9 @@ struct ControlSpec {
   double feedback_error_rate = 3.0e-3;
   bool load_pressure_input = false;
   Reference reference;
+  /// A profile reference's points (reference.profile points into them) and its file.
+  std::shared_ptr<const control::ProfileTable> profile_table;
+  std::string profile_file;
   double seconds = 60.0;  ///< these three are scaled by the time scale
   double compensate_from_s = 0.0;
   double learn_from_s = 0.0;

@@ -3,6 +3,8 @@
 #include "ehlc/io/experiment.h"
 
 #include <algorithm>
+#include <cctype>
+#include <cstdlib>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -103,9 +105,86 @@ void read_chirp(const ConfigTable& t, Reference& r, bool inherited) {
   r.sweep_s = shape_number(t, inherited, "sweep_s", r.sweep_s, 0.01, 1e6);
 }
 
+// A profile keeps its base's points unless the table names a file.
+void read_profile(const ConfigTable& t, Reference& r, bool inherited, ProfileSource* source) {
+  if (source == nullptr) throw ConfigError(t.where("shape") + ": a profile reference is not allowed here");
+  if (!inherited || t.has("file") || source->table == nullptr) {
+    if (!t.has("file")) throw ConfigError(t.where("file") + " is missing");
+    source->file = t.text_or("file", "");
+    const std::filesystem::path path = source->base_dir / source->file;
+    source->table = load_profile_csv(path, t.where("file"));
+  }
+  r.profile = source->table.get();
+}
+
+// One row's numbers; FILE:LINE: in every error.
+std::vector<double> parse_row(const std::string& line, const std::string& at) {
+  std::vector<double> values;
+  std::istringstream fields(line);
+  for (std::string field; std::getline(fields, field, ',');) {
+    const std::size_t first = field.find_first_not_of(" \t\r");
+    const std::size_t last = field.find_last_not_of(" \t\r");
+    const std::string text = first == std::string::npos ? "" : field.substr(first, last - first + 1);
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) {
+      throw ConfigError(at + "'" + text + "' is not a finite number");
+    }
+    values.push_back(v);
+  }
+  return values;
+}
+
+// Checks a row against the rows before it and stores it.
+void add_row(control::ProfileTable& p, const std::vector<double>& row, std::size_t columns, const std::string& at) {
+  if (row.size() != columns) {
+    throw ConfigError(at + std::to_string(row.size()) + " columns, where the first row has " + std::to_string(columns));
+  }
+  if (p.points == control::ProfileTable::kMaxPoints) {
+    throw ConfigError(at + "more than " + std::to_string(control::ProfileTable::kMaxPoints) + " rows");
+  }
+  if (p.points == 0 && row[0] < 0.0) throw ConfigError(at + "time " + fmt(row[0]) + " s is negative");
+  if (p.points > 0 && !(row[0] > p.t_s[p.points - 1])) {
+    throw ConfigError(at + "time " + fmt(row[0]) + " s is not after the row before's " + fmt(p.t_s[p.points - 1]));
+  }
+  p.t_s[p.points] = row[0];
+  p.y_m[p.points] = row[1];
+  p.v_m_s[p.points] = columns == 3 ? row[2] : 0.0;
+  ++p.points;
+}
+
 }  // namespace
 
-Reference read_reference(const ConfigTable& t, Reference base, ReferenceKinds kinds) {
+std::shared_ptr<const control::ProfileTable> load_profile_csv(const std::filesystem::path& path,
+                                                              const std::string& what) {
+  const std::string text = read_text_file(path, what, std::size_t{16} << 20);
+  auto p = std::make_shared<control::ProfileTable>();
+  std::istringstream in(text);
+  std::size_t columns = 0;
+  std::size_t number = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++number;
+    const std::size_t start = line.find_first_not_of(" \t\r");
+    if (start == std::string::npos || line[start] == '#') continue;
+    const bool header = columns == 0 && p->points == 0 && (std::isalpha(static_cast<unsigned char>(line[start])) != 0);
+    if (header) continue;
+    const std::string at = path.string() + ":" + std::to_string(number) + ": ";
+    const std::vector<double> row = parse_row(line, at);
+    if (columns == 0) {
+      if (row.size() != 2 && row.size() != 3) {
+        throw ConfigError(at + std::to_string(row.size()) + " columns; a row is t_s, y_m[, v_m_s]");
+      }
+      columns = row.size();
+      p->has_velocity = columns == 3;
+    }
+    add_row(*p, row, columns, at);
+  }
+  if (p->points < 2)
+    throw ConfigError(path.string() + ": " + std::to_string(p->points) + " rows; at least 2 are needed");
+  return p;
+}
+
+Reference read_reference(const ConfigTable& t, Reference base, ReferenceKinds kinds, ProfileSource* profile) {
   const Reference::Shape shape = kinds == ReferenceKinds::kWaves ? t.choice_or("shape", base.shape, kWaveShapeNames)
                                                                  : t.choice_or("shape", base.shape, kShapeNames);
   const bool inherited = shape == base.shape;
@@ -117,6 +196,8 @@ Reference read_reference(const ConfigTable& t, Reference base, ReferenceKinds ki
     read_multi_sine(t, base, inherited);
   } else if (shape == Reference::Shape::kChirp) {
     read_chirp(t, base, inherited);
+  } else if (shape == Reference::Shape::kProfile) {
+    read_profile(t, base, inherited, profile);
   } else {
     base.amplitude_m = t.number_or("amplitude_m", base.amplitude_m, 1e-4, 10.0);
     base.frequency_hz = t.number_or("frequency_hz", base.frequency_hz, 1e-4, 100.0);

@@ -11,6 +11,7 @@
 #include <iomanip>
 #include <limits>
 #include <map>
+#include <memory>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -46,10 +47,26 @@ PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta, boo
 /// (a model experiment's test run, which measures against the amplitude of a periodic wave).
 enum class ReferenceKinds : std::uint8_t { kAll, kWaves };
 
+/// Where a profile reference's file is read from and who owns its points: in, the base's (a
+/// variant keeps [control]'s profile unless it names another file); out, the reference's.
+struct ProfileSource {
+  std::filesystem::path base_dir;  ///< a relative `file` is relative to the scenario's folder
+  std::shared_ptr<const control::ProfileTable> table;
+  std::string file;
+};
+
 /// A reference table over `base`: `{ shape, centre_m, ... }` with the keys of its shape
 /// (docs/scenarios.md, References). A key of the shape that `base` does not have is required;
-/// a move that does not fit in half its cycle is refused.
-Reference read_reference(const ConfigTable& t, Reference base, ReferenceKinds kinds = ReferenceKinds::kAll);
+/// a move that does not fit in half its cycle is refused. A profile needs `profile`.
+Reference read_reference(const ConfigTable& t, Reference base, ReferenceKinds kinds = ReferenceKinds::kAll,
+                         ProfileSource* profile = nullptr);
+
+/// The points of a profile reference from a CSV file: rows `t_s, y_m[, v_m_s]` (an optional
+/// header row, `#` comments), times strictly increasing from t >= 0, 2 to
+/// ProfileTable::kMaxPoints rows, every row with as many columns as the first. Throws
+/// ConfigError "FILE:LINE: ..." naming the row; `what` names the key that gave the file.
+std::shared_ptr<const control::ProfileTable> load_profile_csv(const std::filesystem::path& path,
+                                                              const std::string& what);
 
 /// How a model is built from the training record beyond its kind: the speed inputs'
 /// partition and whether null rules are filled by interpolation afterwards.

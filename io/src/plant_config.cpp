@@ -118,7 +118,9 @@ using Shape = control::Reference::Shape;
 // The reference as a scenario gives it, naming its keys.
 std::string describe_range(const control::Reference& r) {
   std::ostringstream s;
-  if (r.is_move()) {
+  if (r.shape == Shape::kProfile) {
+    s << "of the profile in reference.file (from " << r.lowest_m() << " to " << r.highest_m() << " m)";
+  } else if (r.is_move()) {
     s << "a " << control::shape_name(r.shape) << " from reference.centre_m = " << r.centre_m
       << " m to reference.target_m = " << r.target_m << " m";
   } else if (r.shape == Shape::kMultiSine) {
@@ -138,6 +140,7 @@ const char* speed_key(const control::Reference& r) noexcept {
     case Shape::kSCurve: return "reference.max_velocity_m_s";
     case Shape::kMultiSine: return "reference.amplitudes_m and frequencies_hz (2 pi sum f_i A_i)";
     case Shape::kChirp: return "reference.amplitude_m and the higher of its frequencies (2 pi f A)";
+    case Shape::kProfile: return "the profile in reference.file";
     default: return "reference.amplitude_m and frequency_hz";
   }
 }

@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <vector>
 
 #include "../support/alloc_guard.h"
 #include "ehlc/control/move_profile.h"
+#include "ehlc/control/profile_table.h"
 #include "ehlc/control/reference.h"
 
 namespace ehlc::control {
@@ -205,6 +207,51 @@ TEST(ReferenceKinds, TheWavesKeepTheirBoundsAndSpeeds) {
   EXPECT_EQ(tri.period_s(), 4.0);
 }
 
+TEST(ReferenceKinds, AProfileInterpolatesItsPointsAndHoldsTheLast) {
+  auto table = std::make_unique<ProfileTable>();
+  table->points = 4;
+  table->t_s = {0.0, 1.0, 3.0, 4.0};
+  table->y_m = {0.1, 0.12, 0.12, 0.08};
+  Reference r;
+  r.shape = Reference::Shape::kProfile;
+  r.profile = table.get();
+  EXPECT_EQ(r.at(-1.0), 0.1);
+  EXPECT_EQ(r.at(0.0), 0.1);
+  EXPECT_NEAR(r.at(0.5), 0.11, 1e-15);
+  EXPECT_NEAR(r.setpoint(0.5).v_m_s, 0.02, 1e-15);  // the segment's slope
+  EXPECT_EQ(r.at(1.0), 0.12);
+  EXPECT_NEAR(r.at(3.5), 0.10, 1e-15);
+  EXPECT_NEAR(r.setpoint(3.5).v_m_s, -0.04, 1e-15);
+  EXPECT_EQ(r.at(4.0), 0.08);
+  EXPECT_EQ(r.at(100.0), 0.08);  // held, at rest
+  EXPECT_EQ(r.setpoint(100.0).v_m_s, 0.0);
+  EXPECT_FALSE(r.setpoint(0.5).has_acceleration);
+  // Continuous in position everywhere, the points included.
+  for (double t = 0.0; t < 4.5; t += 1e-3) ASSERT_LE(std::fabs(r.at(t + 1e-3) - r.at(t)), 0.04 * 1e-3 + 1e-15) << t;
+  EXPECT_DOUBLE_EQ(r.period_s(), 4.0);
+  EXPECT_DOUBLE_EQ(r.scale_m(), 0.02);
+  EXPECT_DOUBLE_EQ(r.lowest_m(), 0.08);
+  EXPECT_DOUBLE_EQ(r.highest_m(), 0.12);
+  EXPECT_NEAR(r.peak_speed_m_s(), 0.04, 1e-15);
+  // Velocities given are interpolated as well.
+  table->has_velocity = true;
+  table->v_m_s = {0.0, 0.02, 0.0, 0.0};
+  EXPECT_NEAR(r.setpoint(0.5).v_m_s, 0.01, 1e-15);
+  EXPECT_NEAR(r.setpoint(2.0).v_m_s, 0.01, 1e-15);
+  EXPECT_NEAR(r.peak_speed_m_s(), 0.02, 1e-15);
+  // Every point is found: a full table, looked up at and between each point.
+  auto full = std::make_unique<ProfileTable>();
+  full->points = ProfileTable::kMaxPoints;
+  for (std::size_t i = 0; i < full->points; ++i) {
+    full->t_s[i] = 0.001 * static_cast<double>(i);
+    full->y_m[i] = static_cast<double>(i);
+  }
+  for (std::size_t i = 0; i + 1 < full->points; i += 997) {
+    EXPECT_EQ(full->at(full->t_s[i]).y_m, static_cast<double>(i));
+    EXPECT_NEAR(full->at(0.5 * (full->t_s[i] + full->t_s[i + 1])).y_m, static_cast<double>(i) + 0.5, 1e-6);
+  }
+}
+
 TEST(ReferenceKinds, NoneAllocatesOrLocks) {
   if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
   Reference chirp;
@@ -217,8 +264,16 @@ TEST(ReferenceKinds, NoneAllocatesOrLocks) {
   const Reference references[] = {move(Reference::Shape::kStep, 0.1, 0.12, {}),
                                   move(Reference::Shape::kTrapezoid, 0.1, 0.12, {0.02, 0.1, 0.0}),
                                   move(Reference::Shape::kSCurve, 0.1, 0.12, {0.02, 0.1, 1.0}), chirp, multi};
+  auto table = std::make_unique<ProfileTable>();
+  table->points = 3;
+  table->t_s = {0.0, 1.0, 2.0};
+  table->y_m = {0.1, 0.11, 0.1};
+  Reference profile;
+  profile.shape = Reference::Shape::kProfile;
+  profile.profile = table.get();
   double sum = 0.0;
   test::AllocationGuard guard;
+  for (int k = 0; k < 1000; ++k) sum += profile.setpoint(0.01 * k).y_m;
   for (const Reference& r : references) {
     for (int k = 0; k < 1000; ++k) sum += r.setpoint(0.01 * k).y_m;
   }

@@ -278,7 +278,7 @@ TEST(ExperimentInput, BadScenariosAreRefusedByName) {
   t = kControl + "reference = { shape = \"square\" }\n";
   EXPECT_EQ(error_of(t),
             "bad.toml: control.reference.shape = 'square' is not one of 'sine', 'triangle', 'step', 'trapezoid', "
-            "'s-curve', 'multi-sine', 'chirp'");
+            "'s-curve', 'multi-sine', 'chirp', 'profile'");
   t = kControl;
   t.replace(t.find("seconds = 0.5"), 13, "seconds = 0.3");
   EXPECT_EQ(error_of(t),

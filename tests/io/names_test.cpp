@@ -47,7 +47,7 @@ TEST(Names, EveryTableRoundTrips) {
   expect_round_trip(kNullPolicyNames, {fuzzy::NullPolicy::kExclude, fuzzy::NullPolicy::kAsZero});
   using Shape = control::Reference::Shape;
   expect_round_trip(kShapeNames, {Shape::kSine, Shape::kTriangle, Shape::kStep, Shape::kTrapezoid, Shape::kSCurve,
-                                  Shape::kMultiSine, Shape::kChirp});
+                                  Shape::kMultiSine, Shape::kChirp, Shape::kProfile});
   expect_round_trip(kWaveShapeNames, {Shape::kSine, Shape::kTriangle});
   expect_round_trip(kSpeedSetsNames, {SpeedSets::kDenseNearZero, SpeedSets::kUniform});
   expect_round_trip(kModelExperimentNames, {ModelExperimentKind::kLoadUpdate, ModelExperimentKind::kInverse,

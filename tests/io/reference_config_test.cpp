@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 
@@ -110,7 +111,7 @@ TEST(ReferenceConfig, MissingAndUnknownKeysAreRefusedByName) {
             "s.toml: control.reference.max_jerk_m_s3 = -1 is outside [1e-06, 1e+06]");
   EXPECT_EQ(outcome(with_reference("{ shape = \"square\" }")),
             "s.toml: control.reference.shape = 'square' is not one of 'sine', 'triangle', 'step', 'trapezoid', "
-            "'s-curve', 'multi-sine', 'chirp'");
+            "'s-curve', 'multi-sine', 'chirp', 'profile'");
 }
 
 TEST(ReferenceConfig, AMultiSineNeedsOneFrequencyPerAmplitudeAndAtMostEightSines) {
@@ -181,6 +182,59 @@ TEST(ReferenceConfig, TrainingAndModelExperimentsTakeOnlyThePapersWaves) {
                     "[0.05]\nfrequencies_hz = [0.1]\nseconds = 1.0\n[experiment]\nname = \"inverse\"\n"
                     "reference = { shape = \"chirp\" }\n"),
             "s.toml: experiment.reference.shape = 'chirp' is not one of 'sine', 'triangle'");
+}
+
+// A CSV file in the folder the scenarios above are read from; its name, as `file` gives it.
+std::string write_csv(const std::string& name, const std::string& text) {
+  const std::string file = "ehlc-profile-" + std::to_string(::getpid()) + "-" + name + ".csv";
+  std::ofstream(std::filesystem::temp_directory_path() / file) << text;
+  return file;
+}
+
+std::string profile(const std::string& file) { return "{ shape = \"profile\", file = \"" + file + "\" }"; }
+
+TEST(ReferenceConfig, AProfileIsReadFromItsCsvFileAndRuns) {
+  const std::string file = write_csv("ok", "t_s,y_m\n# a comment\n0.0, 0.10\n1.0, 0.12\n2.0, 0.12\n");
+  const std::string with_v = write_csv("v", "0.0,0.10,0.0\n1.0,0.12,0.02\n2.0,0.12,0.0\n");
+  json j;
+  ASSERT_EQ(outcome(with_reference(profile(file)) + "[[variant]]\nname = \"a\"\n[[variant]]\nname = \"v\"\n" +
+                        "reference = " + profile(with_v) + "\n",
+                    false, &j),
+            "accepted");
+  const json& r = j["runs"][0]["reference"];
+  EXPECT_EQ(r["shape"], "profile");
+  EXPECT_EQ(r["points"], 3);
+  EXPECT_EQ(r["duration_s"], 2.0);
+  EXPECT_EQ(r["highest_m"], 0.12);
+  EXPECT_EQ(j["runs"][1]["reference"]["points"], 3);
+  std::filesystem::remove(std::filesystem::temp_directory_path() / file);
+  std::filesystem::remove(std::filesystem::temp_directory_path() / with_v);
+}
+
+TEST(ReferenceConfig, ABadProfileIsRefusedNamingItsFileAndRow) {
+  const auto path = [](const std::string& file) { return (std::filesystem::temp_directory_path() / file).string(); };
+  const std::string back = write_csv("back", "0.0,0.1\n1.0,0.11\n0.5,0.12\n");
+  EXPECT_EQ(outcome(with_reference(profile(back))), path(back) + ":3: time 0.5 s is not after the row before's 1");
+  const std::string word = write_csv("word", "0.0,0.1\n1.0,fast\n");
+  EXPECT_EQ(outcome(with_reference(profile(word))), path(word) + ":2: 'fast' is not a finite number");
+  const std::string ragged = write_csv("ragged", "0.0,0.1\n1.0,0.11,0.0\n");
+  EXPECT_EQ(outcome(with_reference(profile(ragged))), path(ragged) + ":2: 3 columns, where the first row has 2");
+  const std::string one = write_csv("one", "t_s,y_m\n0.0,0.1\n");
+  EXPECT_EQ(outcome(with_reference(profile(one))), path(one) + ": 1 rows; at least 2 are needed");
+  const std::string wide = write_csv("wide", "0.0,0.1,0,0\n");
+  EXPECT_EQ(outcome(with_reference(profile(wide))), path(wide) + ":1: 4 columns; a row is t_s, y_m[, v_m_s]");
+  const std::string high = write_csv("high", "0.0,0.1\n10.0,0.3\n");
+  EXPECT_EQ(outcome(with_reference(profile(high))),
+            "s.toml: variant 'run': the reference of the profile in reference.file (from 0.1 to 0.3 m) leaves the "
+            "plant's stroke [0, 0.25] m");
+  const std::string fast = write_csv("fast", "0.0,0.1\n0.1,0.12\n");  // 0.2 m/s
+  EXPECT_EQ(outcome(with_reference(profile(fast)))
+                .rfind("s.toml: variant 'run': the reference asks for 0.2 m/s (the profile in reference.file)", 0),
+            0U);
+  EXPECT_EQ(outcome(with_reference("{ shape = \"profile\" }")), "s.toml: control.reference.file is missing");
+  const std::string missing = outcome(with_reference(profile("no-such-file.csv")));
+  EXPECT_NE(missing.find("no-such-file.csv"), std::string::npos) << missing;
+  for (const std::string& f : {back, word, ragged, one, wide, high, fast}) std::filesystem::remove(path(f));
 }
 
 }  // namespace ehlc::io::reference_config_test

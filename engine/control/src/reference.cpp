@@ -88,6 +88,7 @@ Setpoint Reference::setpoint(double t_s) const noexcept {
   if (is_move()) return move_setpoint(*this, t_s);
   if (shape == Shape::kMultiSine) return multi_sine_setpoint(*this, t_s);
   if (shape == Shape::kChirp) return chirp_setpoint(*this, t_s);
+  if (shape == Shape::kProfile) return profile != nullptr ? profile->at(t_s) : Setpoint{centre_m};
   Setpoint s;
   s.has_velocity = true;
   if (shape == Shape::kSine) {
@@ -118,6 +119,7 @@ MovePlan Reference::move_plan() const noexcept {
 
 double Reference::period_s() const noexcept {
   if (shape == Shape::kChirp) return 1.0 / end_frequency_hz;
+  if (shape == Shape::kProfile) return profile != nullptr ? profile->duration_s() : 0.0;
   if (shape == Shape::kMultiSine) {
     double slowest = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < std::min(sines, kMaxSines); ++i) slowest = std::min(slowest, frequencies_hz[i]);
@@ -128,15 +130,22 @@ double Reference::period_s() const noexcept {
 
 double Reference::scale_m() const noexcept {
   if (is_move()) return std::fabs(target_m - centre_m);
+  if (shape == Shape::kProfile) return 0.5 * (highest_m() - lowest_m());
   if (shape != Shape::kMultiSine) return amplitude_m;
   double sum = 0.0;
   for (std::size_t i = 0; i < std::min(sines, kMaxSines); ++i) sum += std::fabs(amplitudes_m[i]);
   return sum;
 }
 
-double Reference::lowest_m() const noexcept { return is_move() ? std::min(centre_m, target_m) : centre_m - scale_m(); }
+double Reference::lowest_m() const noexcept {
+  if (shape == Shape::kProfile) return profile != nullptr ? profile->lowest_m() : centre_m;
+  return is_move() ? std::min(centre_m, target_m) : centre_m - scale_m();
+}
 
-double Reference::highest_m() const noexcept { return is_move() ? std::max(centre_m, target_m) : centre_m + scale_m(); }
+double Reference::highest_m() const noexcept {
+  if (shape == Shape::kProfile) return profile != nullptr ? profile->highest_m() : centre_m;
+  return is_move() ? std::max(centre_m, target_m) : centre_m + scale_m();
+}
 
 double Reference::peak_speed_m_s() const noexcept {
   switch (shape) {
@@ -150,6 +159,7 @@ double Reference::peak_speed_m_s() const noexcept {
       }
       return sum;
     }
+    case Shape::kProfile: return profile != nullptr ? profile->peak_speed_m_s() : 0.0;
     default: break;
   }
   const MovePlan p = move_plan();
@@ -166,6 +176,7 @@ const char* shape_name(Reference::Shape s) noexcept {
     case Reference::Shape::kSCurve: return "s-curve";
     case Reference::Shape::kMultiSine: return "multi-sine";
     case Reference::Shape::kChirp: return "chirp";
+    case Reference::Shape::kProfile: return "profile";
   }
   return "?";
 }

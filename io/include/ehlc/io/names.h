@@ -104,7 +104,7 @@ inline constexpr Named<control::Reference::Shape> kShapeNames[] = {
     {"sine", control::Reference::Shape::kSine},      {"triangle", control::Reference::Shape::kTriangle},
     {"step", control::Reference::Shape::kStep},      {"trapezoid", control::Reference::Shape::kTrapezoid},
     {"s-curve", control::Reference::Shape::kSCurve}, {"multi-sine", control::Reference::Shape::kMultiSine},
-    {"chirp", control::Reference::Shape::kChirp}};
+    {"chirp", control::Reference::Shape::kChirp},    {"profile", control::Reference::Shape::kProfile}};
 
 /// The periodic waves of the paper: [training] shapes, and a model experiment's reference.
 inline constexpr Named<control::Reference::Shape> kWaveShapeNames[] = {

@@ -18,6 +18,7 @@
 //     chirp: y = c + A sin(phi(t)), with the instantaneous frequency phi'/(2 pi) rising (or
 //         falling) linearly from f0 = frequency_hz to f1 = end_frequency_hz over sweep_s,
 //         phi(t) = 2 pi (f0 t + (f1 - f0) t^2 / (2 T)), then held at f1 (phase continuous).
+//     profile: points (t, y[, v]) interpolated linearly (profile_table.h), held after the last.
 #pragma once
 
 #include <array>
@@ -25,12 +26,13 @@
 #include <cstdint>
 
 #include "ehlc/control/move_profile.h"
+#include "ehlc/control/profile_table.h"
 #include "ehlc/control/signals.h"
 
 namespace ehlc::control {
 
 struct Reference {
-  enum class Shape : std::uint8_t { kSine, kTriangle, kStep, kTrapezoid, kSCurve, kMultiSine, kChirp };
+  enum class Shape : std::uint8_t { kSine, kTriangle, kStep, kTrapezoid, kSCurve, kMultiSine, kChirp, kProfile };
   static constexpr std::size_t kMaxSines = 8;
 
   Shape shape = Shape::kSine;
@@ -44,6 +46,8 @@ struct Reference {
   std::size_t sines = 0;                           ///< multi-sine: the components used
   double end_frequency_hz = 1.0;                   ///< chirp: f1
   double sweep_s = 10.0;                           ///< chirp: T
+  /// profile: the points, owned by whoever loaded them (io), alive and unchanged for the run.
+  const ProfileTable* profile = nullptr;
 
   // [rt-begin] evaluated by the fast thread's setpoint source
   /// The position at t.
@@ -54,10 +58,10 @@ struct Reference {
   // [rt-end]
 
   /// The period the metrics' periods follow: 1/f (a move's out-and-back cycle), a
-  /// multi-sine's slowest component's, a chirp's at its end frequency.
+  /// multi-sine's slowest component's, a chirp's at its end frequency, a profile's duration.
   [[nodiscard]] double period_s() const noexcept;
   /// What errors are measured against: the amplitude, a move's length, a multi-sine's peak
-  /// (the sum of its amplitudes).
+  /// (the sum of its amplitudes), half a profile's range.
   [[nodiscard]] double scale_m() const noexcept;
   /// The lowest and highest positions it reaches.
   [[nodiscard]] double lowest_m() const noexcept;
@@ -71,7 +75,7 @@ struct Reference {
   }
 };
 
-/// "sine", "triangle", "step", "trapezoid", "s-curve", "multi-sine" or "chirp".
+/// "sine", "triangle", "step", "trapezoid", "s-curve", "multi-sine", "chirp" or "profile".
 const char* shape_name(Reference::Shape s) noexcept;
 
 }  // namespace ehlc::control
