@@ -117,6 +117,10 @@ void read_profile(const ConfigTable& t, Reference& r, bool inherited, ProfileSou
   r.profile = source->table.get();
 }
 
+[[noreturn]] void refuse_field(const std::string& at, const std::string& text) {
+  throw ConfigError(at + "'" + text + "' is not a finite number");
+}
+
 // One row's numbers; FILE:LINE: in every error.
 std::vector<double> parse_row(const std::string& line, const std::string& at) {
   std::vector<double> values;
@@ -128,7 +132,7 @@ std::vector<double> parse_row(const std::string& line, const std::string& at) {
     char* end = nullptr;
     const double v = std::strtod(text.c_str(), &end);
     if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) {
-      throw ConfigError(at + "'" + text + "' is not a finite number");
+      refuse_field(at, text);
     }
     values.push_back(v);
   }
