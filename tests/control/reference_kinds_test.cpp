@@ -96,6 +96,17 @@ TEST(MoveProfile, TheSCurveCoversEachCaseOfItsSevenSegments) {
     EXPECT_EQ(p.at(p.duration_s()).y_m, c.d);
     EXPECT_NEAR(p.at(p.duration_s() - 1e-7).y_m, c.d, 1e-12);
     EXPECT_NEAR(p.at(p.duration_s() - 1e-7).v_m_s, 0.0, 1e-9);
+    // Sampled: the jerk within J, the acceleration and velocity continuous, within their peaks.
+    const double dt = 1e-5;
+    MoveState last = p.at(0.0);
+    for (double tau = dt; tau <= p.duration_s() + dt; tau += dt) {
+      const MoveState m = p.at(tau);
+      ASSERT_LE(std::fabs(m.a_m_s2 - last.a_m_s2), c.j * dt * (1 + 1e-6) + 1e-12) << c.d << " " << c.j << " " << tau;
+      ASSERT_LE(std::fabs(m.v_m_s - last.v_m_s), p.peak_acceleration_m_s2 * dt * (1 + 1e-6) + 1e-12) << tau;
+      ASSERT_LE(std::fabs(m.y_m - last.y_m), p.peak_velocity_m_s * dt * (1 + 1e-6) + 1e-12) << tau;
+      ASSERT_GE(m.v_m_s, -1e-12) << tau;  // never backwards
+      last = m;
+    }
   }
 }
 
