@@ -50,7 +50,7 @@ if(NOT EHLC_THREADED_ONLY)
             fuzzy/realtime_test.cpp
     LIBS ehlc::fuzzy PkgConfig::FUZZYLITE)
   ehlc_test(plant SOURCES plant/actuator_test.cpp LIBS ehlc::plant ehlc::training)
-  ehlc_test(control GUARD SOURCES control/reference_test.cpp control/compensation_test.cpp LIBS ehlc::control ehlc::plant)
+  ehlc_test(control GUARD SOURCES control/reference_test.cpp control/reference_kinds_test.cpp control/compensation_test.cpp LIBS ehlc::control ehlc::plant)
   ehlc_test(training SOURCES training/training_test.cpp LIBS ehlc::training)
 endif()
 ehlc_test(rt GUARD
@@ -162,7 +162,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
 endif()
 ehlc_test(io SOURCES io/config_test.cpp io/input_limits_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
           io/record_test.cpp io/simulated_plant_test.cpp io/axis_session_test.cpp io/doctor_test.cpp
-          io/checkpoint_test.cpp LIBS ehlc::io)
+          io/checkpoint_test.cpp io/reference_config_test.cpp LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).
 if(EHLC_SANITIZE STREQUAL "")

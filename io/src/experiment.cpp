@@ -2,6 +2,9 @@
 // scenario's [scenario] and hands it to its kind.
 #include "ehlc/io/experiment.h"
 
+#include <algorithm>
+#include <cctype>
+#include <cstdlib>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -40,11 +43,169 @@ PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta, boo
   return p;
 }
 
-Reference read_reference(const ConfigTable& t, Reference base) {
-  base.shape = t.choice_or("shape", base.shape, kShapeNames);
+namespace {
+
+// A key of the shape being read: inherited from the base when the base has that shape (a
+// [[variant]] changing one key of [control]'s reference), else required.
+double shape_number(const ConfigTable& t, bool inherited, const std::string& key, double base, double min, double max) {
+  return inherited ? t.number_or(key, base, min, max) : t.number(key, min, max);
+}
+
+void read_move(const ConfigTable& t, Reference& r, bool inherited) {
+  r.target_m = shape_number(t, inherited, "target_m", r.target_m, 0.0, 10.0);
+  r.frequency_hz = t.number_or("frequency_hz", r.frequency_hz, 1e-4, 100.0);
+  if (!inherited) r.limits = {};
+  if (r.shape == Reference::Shape::kStep) {
+    r.limits.velocity_m_s = t.number_or("rate_limit_m_s", r.limits.velocity_m_s, 1e-6, 100.0);
+    r.limits.acceleration_m_s2 = 0.0;
+    r.limits.jerk_m_s3 = 0.0;
+  } else {
+    r.limits.velocity_m_s = shape_number(t, inherited, "max_velocity_m_s", r.limits.velocity_m_s, 1e-6, 100.0);
+    r.limits.acceleration_m_s2 =
+        shape_number(t, inherited, "max_acceleration_m_s2", r.limits.acceleration_m_s2, 1e-6, 1e4);
+    r.limits.jerk_m_s3 = r.shape == Reference::Shape::kSCurve
+                             ? shape_number(t, inherited, "max_jerk_m_s3", r.limits.jerk_m_s3, 1e-6, 1e6)
+                             : 0.0;
+  }
+  if (!(std::fabs(r.target_m - r.centre_m) >= 1e-4)) {  // the metrics measure errors against the move's length
+    throw ConfigError(t.where("target_m") + " = " + fmt(r.target_m) + " is within 0.0001 m of centre_m = " +
+                      fmt(r.centre_m) + ", where the move starts: a move of at least 0.0001 m is needed");
+  }
+  const double move_s = r.move_plan().duration_s();
+  if (move_s > 0.5 / r.frequency_hz) {
+    throw ConfigError(t.where("frequency_hz") + " = " + fmt(r.frequency_hz) + ": the move takes " + fmt(move_s) +
+                      " s within its limits, more than half the cycle (" + fmt(0.5 / r.frequency_hz) +
+                      " s: out in the first half, back in the second)");
+  }
+}
+
+void read_multi_sine(const ConfigTable& t, Reference& r, bool inherited) {
+  if (inherited && !t.has("amplitudes_m") && !t.has("frequencies_hz")) return;
+  const std::vector<double> amplitudes = t.numbers("amplitudes_m", 1e-4, 10.0);
+  const std::vector<double> frequencies = t.numbers("frequencies_hz", 1e-4, 100.0);
+  if (amplitudes.size() > Reference::kMaxSines) {  // (numbers() refuses an empty array)
+    throw ConfigError(t.where("amplitudes_m") + " holds " + std::to_string(amplitudes.size()) + " sines; at most " +
+                      std::to_string(Reference::kMaxSines) + " are allowed");
+  }
+  if (frequencies.size() != amplitudes.size()) {
+    throw ConfigError(t.where("frequencies_hz") + " holds " + std::to_string(frequencies.size()) +
+                      " frequencies for the " + std::to_string(amplitudes.size()) + " amplitudes of amplitudes_m");
+  }
+  r.sines = amplitudes.size();
+  r.amplitudes_m = {};
+  r.frequencies_hz = {};
+  std::copy(amplitudes.begin(), amplitudes.end(), r.amplitudes_m.begin());
+  std::copy(frequencies.begin(), frequencies.end(), r.frequencies_hz.begin());
+}
+
+void read_chirp(const ConfigTable& t, Reference& r, bool inherited) {
+  r.amplitude_m = t.number_or("amplitude_m", r.amplitude_m, 1e-4, 10.0);
+  r.frequency_hz = shape_number(t, inherited, "start_frequency_hz", r.frequency_hz, 1e-4, 100.0);
+  r.end_frequency_hz = shape_number(t, inherited, "end_frequency_hz", r.end_frequency_hz, 1e-4, 100.0);
+  r.sweep_s = shape_number(t, inherited, "sweep_s", r.sweep_s, 0.01, 1e6);
+}
+
+// A profile keeps its base's points unless the table names a file.
+void read_profile(const ConfigTable& t, Reference& r, bool inherited, ProfileSource* source) {
+  if (source == nullptr) throw ConfigError(t.where("shape") + ": a profile reference is not allowed here");
+  if (!inherited || t.has("file") || source->table == nullptr) {
+    if (!t.has("file")) throw ConfigError(t.where("file") + " is missing");
+    source->file = t.text_or("file", "");
+    const std::filesystem::path path = source->base_dir / source->file;
+    source->table = load_profile_csv(path, t.where("file"));
+  }
+  r.profile = source->table.get();
+}
+
+[[noreturn]] void refuse_field(const std::string& at, const std::string& text) {
+  throw ConfigError(at + "'" + text + "' is not a finite number");
+}
+
+// One row's numbers; FILE:LINE: in every error.
+std::vector<double> parse_row(const std::string& line, const std::string& at) {
+  std::vector<double> values;
+  std::istringstream fields(line);
+  for (std::string field; std::getline(fields, field, ',');) {
+    const std::size_t first = field.find_first_not_of(" \t\r");
+    const std::size_t last = field.find_last_not_of(" \t\r");
+    const std::string text = first == std::string::npos ? "" : field.substr(first, last - first + 1);
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) {
+      refuse_field(at, text);
+    }
+    values.push_back(v);
+  }
+  return values;
+}
+
+// Checks a row against the rows before it and stores it.
+void add_row(control::ProfileTable& p, const std::vector<double>& row, std::size_t columns, const std::string& at) {
+  if (row.size() != columns) {
+    throw ConfigError(at + std::to_string(row.size()) + " columns, where the first row has " + std::to_string(columns));
+  }
+  if (p.points == control::ProfileTable::kMaxPoints) {
+    throw ConfigError(at + "more than " + std::to_string(control::ProfileTable::kMaxPoints) + " rows");
+  }
+  if (p.points == 0 && row[0] < 0.0) throw ConfigError(at + "time " + fmt(row[0]) + " s is negative");
+  if (p.points > 0 && !(row[0] > p.t_s[p.points - 1])) {
+    throw ConfigError(at + "time " + fmt(row[0]) + " s is not after the row before's " + fmt(p.t_s[p.points - 1]));
+  }
+  p.t_s[p.points] = row[0];
+  p.y_m[p.points] = row[1];
+  p.v_m_s[p.points] = columns == 3 ? row[2] : 0.0;
+  ++p.points;
+}
+
+}  // namespace
+
+std::shared_ptr<const control::ProfileTable> load_profile_csv(const std::filesystem::path& path,
+                                                              const std::string& what) {
+  const std::string text = read_text_file(path, what, std::size_t{16} << 20);
+  auto p = std::make_shared<control::ProfileTable>();
+  std::istringstream in(text);
+  std::size_t columns = 0;
+  std::size_t number = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++number;
+    const std::size_t start = line.find_first_not_of(" \t\r");
+    if (start == std::string::npos || line[start] == '#') continue;
+    const bool header = columns == 0 && p->points == 0 && (std::isalpha(static_cast<unsigned char>(line[start])) != 0);
+    if (header) continue;
+    const std::string at = path.string() + ":" + std::to_string(number) + ": ";
+    const std::vector<double> row = parse_row(line, at);
+    if (columns == 0) {
+      if (row.size() != 2 && row.size() != 3) {
+        throw ConfigError(at + std::to_string(row.size()) + " columns; a row is t_s, y_m[, v_m_s]");
+      }
+      columns = row.size();
+      p->has_velocity = columns == 3;
+    }
+    add_row(*p, row, columns, at);
+  }
+  if (p->points < 2)
+    throw ConfigError(path.string() + ": " + std::to_string(p->points) + " rows; at least 2 are needed");
+  return p;
+}
+
+Reference read_reference(const ConfigTable& t, Reference base, ReferenceKinds kinds, ProfileSource* profile) {
+  const Reference::Shape shape = kinds == ReferenceKinds::kWaves ? t.choice_or("shape", base.shape, kWaveShapeNames)
+                                                                 : t.choice_or("shape", base.shape, kShapeNames);
+  const bool inherited = shape == base.shape;
+  base.shape = shape;
   base.centre_m = t.number_or("centre_m", base.centre_m, 0.0, 10.0);
-  base.amplitude_m = t.number_or("amplitude_m", base.amplitude_m, 1e-4, 10.0);
-  base.frequency_hz = t.number_or("frequency_hz", base.frequency_hz, 1e-4, 100.0);
+  if (base.is_move()) {
+    read_move(t, base, inherited);
+  } else if (shape == Reference::Shape::kMultiSine) {
+    read_multi_sine(t, base, inherited);
+  } else if (shape == Reference::Shape::kChirp) {
+    read_chirp(t, base, inherited);
+  } else if (shape == Reference::Shape::kProfile) {
+    read_profile(t, base, inherited, profile);
+  } else {
+    base.amplitude_m = t.number_or("amplitude_m", base.amplitude_m, 1e-4, 10.0);
+    base.frequency_hz = t.number_or("frequency_hz", base.frequency_hz, 1e-4, 100.0);
+  }
   t.reject_unknown_keys();
   return base;
 }
@@ -55,7 +216,7 @@ TrainingSpec read_training(const ConfigTable& root) {
   const ConfigTable t = root.table("training");
   s.present = true;
   if (t.has("load_mass_kg")) s.load_mass_kg = t.number("load_mass_kg", 0.0, 10000.0);
-  const std::vector<Reference::Shape> shapes = t.choices("shapes", kShapeNames);
+  const std::vector<Reference::Shape> shapes = t.choices("shapes", kWaveShapeNames);
   const auto amplitudes = t.numbers("amplitudes_m", 1e-4, 1.0);
   const auto frequencies = t.numbers("frequencies_hz", 1e-3, 10.0);
   const double centre = t.number_or("centre_m", 0.125, 0.0, 10.0);
