@@ -123,7 +123,13 @@ json to_json(const ControlMetrics& m) {
             {"dead_zone_fraction", m.dead_zone_fraction},
             {"omega_oscillation_rad_s", m.omega_oscillation_rad_s},
             {"saturation_fraction", m.saturation_fraction},
-            {"stable", m.stable()},
+            {"rms_error_saturated_percent", m.rms_saturated_percent},
+            {"rms_error_unsaturated_percent", m.rms_unsaturated_percent},
+            {"error_growth", m.error_growth},
+            {"command_reversals", m.command_reversals},
+            {"reference_reversals", m.reference_reversals},
+            {"saturated", m.saturated()},
+            {"unstable", m.unstable()},
             {"period_rms_error_percent", m.period_rms_percent}};
   if (m.rms_before_learning_percent > 0) {
     j["rms_error_before_learning_percent"] = m.rms_before_learning_percent;
@@ -152,6 +158,7 @@ void describe_run(json& j, const ControlRun& run, const StartingModel& start, do
                          {"cycle_s", run.period_s() * s.batch}};
   }
   j["load_pressure_input"] = s.load_pressure_input;
+  j["kp_rad_s_per_m"] = run.law.regulator.gain_rad_s_per_m;
   j["runtime"] = name_of(kRuntimeNames, run.runtime.loop.mode);
   j["reference"] = reference_json(s.reference);
   j["seconds"] = s.seconds;
@@ -317,9 +324,12 @@ void report_run(const ControlRun& run, const ControlMetrics& m, const Recording&
   report_learning(run, m, out);
   const rt::LoopStats& st = rec.result.stats;
   out << "\n          pump in the dead-zone " << 100.0 * m.dead_zone_fraction << " % of the time, omega oscillation "
-      << m.omega_oscillation_rad_s << " rad/s, saturated " << 100.0 * m.saturation_fraction << " %"
-      << (m.stable() ? "" : " (UNSTABLE)") << ",\n          " << st.snapshots_applied << " rule-base versions applied, "
-      << st.late_snapshots + st.overruns << " deadline misses\n";
+      << m.omega_oscillation_rad_s << " rad/s, saturated " << 100.0 * m.saturation_fraction << " %";
+  if (m.saturation_fraction > 0.0) out << " (error there " << m.rms_saturated_percent << " % RMS)";
+  out << (m.saturated() ? " (AT CAPACITY)" : "") << ",\n          command reversals " << m.command_reversals
+      << " against the reference's " << m.reference_reversals << ", error envelope x" << m.error_growth
+      << (m.unstable() ? " (UNSTABLE)" : "") << ",\n          " << st.snapshots_applied
+      << " rule-base versions applied, " << st.late_snapshots + st.overruns << " deadline misses\n";
   // The stop, where it was not the run's end (done) as planned.
   const rt::StopReport& stop = rec.result.stop;
   if (stop.cause != rt::StopCause::kDone || stop.learner_degraded) {

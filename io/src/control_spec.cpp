@@ -80,6 +80,7 @@ ControlSpec read_control(const ConfigTable& t, ControlSpec s, const std::filesys
   s.controller = t.choice_or("controller", s.controller, kControllerNames);
   read_method(t, s);
   s.load_pressure_input = t.boolean_or("load_pressure_input", s.load_pressure_input);
+  s.kp_rad_s_per_m = t.number_or("kp_rad_s_per_m", s.kp_rad_s_per_m, 1.0, 1e7);
   if (t.has("reference")) {
     ProfileSource source{base_dir, s.profile_table, s.profile_file};
     s.reference = read_reference(t.table("reference"), s.reference, ReferenceKinds::kAll, &source);
@@ -194,6 +195,7 @@ control::CompensationConfig law_config(const ControlSpec& s, double stroke_m) {
   control::CompensationConfig c;
   c.topology = s.controller;
   c.load_pressure_input = s.load_pressure_input;
+  c.regulator.gain_rad_s_per_m = s.kp_rad_s_per_m;
   const double ticks_per_s = 1e6 / s.period_us;
   c.compensate_from_tick = static_cast<std::uint64_t>(std::llround(s.compensate_from_s * ticks_per_s));
   c.learning_rule = learning_rule(s.learning);

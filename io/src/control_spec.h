@@ -30,6 +30,7 @@ struct ControlSpec {
   double forgetting = 0.99;
   double feedback_error_rate = 3.0e-3;
   bool load_pressure_input = false;
+  double kp_rad_s_per_m = control::PRegulator{}.gain_rad_s_per_m;  ///< the run's K_p (training keeps the default)
   Reference reference;
   /// A profile reference's points (reference.profile points into them) and its file.
   std::shared_ptr<const control::ProfileTable> profile_table;

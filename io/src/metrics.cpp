@@ -8,8 +8,12 @@
 
 namespace ehlc::io {
 
-bool ControlMetrics::stable() const noexcept {
-  return omega_oscillation_rad_s < kMaxStableOscillation && saturation_fraction <= kMaxStableSaturation;
+bool ControlMetrics::saturated() const noexcept { return saturation_fraction > kSaturatedFraction; }
+
+bool ControlMetrics::unstable() const noexcept {
+  return !(omega_oscillation_rad_s < kUnstableOscillation) ||
+         command_reversals > kUnstableReversals * reference_reversals + 2 ||
+         (error_growth > kUnstableGrowth && max_last_percent > kUnstableGrowthFloor);
 }
 
 namespace {
@@ -42,6 +46,8 @@ void error_figures(const std::vector<CompensationRecord>& samples, const RunWind
                    ControlMetrics& m) {
   double sum = 0.0;
   double sum_last = 0.0;
+  double sum_saturated = 0.0;
+  std::size_t saturated = 0;
   std::size_t in_band = 0;
   for (std::size_t i = 0; i < l.n; ++i) {
     const double e = error_m(samples[i]);
@@ -50,16 +56,38 @@ void error_figures(const std::vector<CompensationRecord>& samples, const RunWind
     if (i >= l.last_from) {
       sum_last += e * e;
       m.max_last_percent = std::max(m.max_last_percent, std::abs(e) * l.scale);
-    }
-    if (i >= l.last_from && std::abs(samples[i].sample.omega_ref_rad_s) >= 0.999 * w.command_limit_rad_s) {
-      m.saturation_fraction += 1.0;
+      if (std::abs(samples[i].sample.omega_ref_rad_s) >= 0.999 * w.command_limit_rad_s) {
+        ++saturated;
+        sum_saturated += e * e;
+      }
     }
     in_band += w.dead_zone.contains(samples[i].sample.omega_rad_s) ? 1U : 0U;
   }
+  const std::size_t steady = l.n - l.last_from;
   m.rms_percent = std::sqrt(sum / static_cast<double>(l.n)) * l.scale;
-  m.rms_last_percent = std::sqrt(sum_last / static_cast<double>(l.n - l.last_from)) * l.scale;
+  m.rms_last_percent = std::sqrt(sum_last / static_cast<double>(steady)) * l.scale;
   m.dead_zone_fraction = static_cast<double>(in_band) / static_cast<double>(l.n);
-  m.saturation_fraction /= static_cast<double>(l.n - l.last_from);
+  m.saturation_fraction = static_cast<double>(saturated) / static_cast<double>(steady);
+  if (saturated > 0) m.rms_saturated_percent = std::sqrt(sum_saturated / static_cast<double>(saturated)) * l.scale;
+  if (saturated < steady) {
+    m.rms_unsaturated_percent =
+        std::sqrt((sum_last - sum_saturated) / static_cast<double>(steady - saturated)) * l.scale;
+  }
+}
+
+// The error envelope's growth over the steady state: the largest |e| of its last period over
+// that of its first; 1 with fewer than two periods in it, or a first period without error.
+double error_growth(const std::vector<CompensationRecord>& samples, const Layout& l) {
+  const std::size_t periods = (l.n - l.last_from) / l.per_period;
+  if (periods < 2) return 1.0;
+  const auto envelope = [&](std::size_t from) {
+    double m = 0.0;
+    for (std::size_t i = from; i < from + l.per_period; ++i) m = std::max(m, std::abs(error_m(samples[i])));
+    return m;
+  };
+  const double first = envelope(l.last_from);
+  const double last = envelope(l.n - l.per_period);
+  return first > 0.0 ? last / first : 1.0;
 }
 
 std::vector<double> period_rms(const std::vector<CompensationRecord>& samples, const Layout& l) {
@@ -143,6 +171,30 @@ double omega_oscillation(const std::vector<CompensationRecord>& samples, const R
   return counted > 0 ? std::sqrt(osc / static_cast<double>(counted)) : 0.0;
 }
 
+// Sign changes over the steady state of a signal that counts only beyond +-threshold (a
+// hysteresis: a signal that dwells between the thresholds keeps its last side).
+template <typename Signal>
+std::uint64_t reversals(const Layout& l, double threshold, Signal signal) {
+  std::uint64_t count = 0;
+  int side = 0;
+  for (std::size_t i = l.last_from; i < l.n; ++i) {
+    const double x = signal(i);
+    const int now = x > threshold ? 1 : (x < -threshold ? -1 : 0);
+    if (now != 0 && side != 0 && now != side) ++count;
+    if (now != 0) side = now;
+  }
+  return count;
+}
+
+// The command's swings across half its limit, and the reference's reversals of direction.
+void reversal_figures(const std::vector<CompensationRecord>& samples, const RunWindow& w, const Layout& l,
+                      ControlMetrics& m) {
+  m.command_reversals =
+      reversals(l, 0.5 * w.command_limit_rad_s, [&](std::size_t i) { return samples[i].sample.omega_ref_rad_s; });
+  m.reference_reversals = reversals(
+      l, 0.0, [&](std::size_t i) { return i > 0 ? samples[i].sample.y_ref_m - samples[i - 1].sample.y_ref_m : 0.0; });
+}
+
 }  // namespace
 
 ControlMetrics compute_metrics(const std::vector<CompensationRecord>& samples, const RunWindow& w) {
@@ -153,6 +205,8 @@ ControlMetrics compute_metrics(const std::vector<CompensationRecord>& samples, c
   m.period_rms_percent = period_rms(samples, l);
   learning_figures(samples, w, l, m);
   m.omega_oscillation_rad_s = omega_oscillation(samples, w, l);
+  m.error_growth = error_growth(samples, l);
+  reversal_figures(samples, w, l, m);
   return m;
 }
 

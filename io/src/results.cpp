@@ -231,7 +231,7 @@ bool write_stability_row(const std::vector<json>& results, std::ostream& md) {
   for (const json& r : results) {
     if (!r.contains("runs")) continue;
     for (const json& run : r["runs"]) {
-      const std::size_t fails = run["stable"].get<bool>() ? 0U : 1U;
+      const std::size_t fails = run["unstable"].get<bool>() ? 1U : 0U;
       const RunNames n = names_of(run);
       if (n.runtime == rt::Mode::kLegacy || run["profile"].get<std::string>() == "paper" ||
           n.learning == Learning::kTableLookup) {
@@ -267,8 +267,11 @@ bool write_targets(const std::vector<json>& results, bool required, std::ostream
                               required, md) &&
              all_hold;
   all_hold = write_stability_row(results, md) && all_hold;
-  md << "\nA run is *stable* when, in its steady state, the pump speed's oscillation about its 100 ms moving mean\n"
-     << "stays below 5 rad/s and the command sits at the motor's speed limit at most 1 % of the time.\n";
+  md << "\nA run is *unstable* when, in its steady state, the pump speed's oscillation about its 100 ms moving mean\n"
+     << "reaches 5 rad/s, or its command swings across half its limit more than twice as often as the reference\n"
+     << "reverses (and twice more), or the error's envelope grows more than 1.5x from the first period to the\n"
+     << "last while above 10 % of the amplitude. A run at the motor's speed limit more than 1 % of the time is\n"
+     << "*saturated* (at capacity), not unstable by that alone: the error while saturated is given apart.\n";
   return all_hold;
 }
 
@@ -304,6 +307,14 @@ void write_characteristic(const json& r, std::ostream& md) {
      << num(r["drift"]["temperature_end_c"], 0, " °C") << "; figures `characteristic.png`, `drift.png`.\n";
 }
 
+// "0.0 %", or the share at the limit and the error there: "12.3 % (4.10 % RMS there)".
+std::string saturation_cell(const json& run) {
+  const double share = run["saturation_fraction"].get<double>();
+  std::string cell = num(share * 100.0, 1, " %");
+  if (share > 0.0) cell += " (" + pct(run["rms_error_saturated_percent"]) + " RMS there)";
+  return cell;
+}
+
 void write_run_row(const json& run, std::ostream& md) {
   const std::string name = run["name"].get<std::string>();
   const std::string label = run["label"].get<std::string>();
@@ -313,9 +324,8 @@ void write_run_row(const json& run, std::ostream& md) {
      << pct(run.value("rms_error_before_learning_percent", json())) << " | "
      << pct(run.value("rms_error_first_period_after_percent", json())) << " | " << num(run["time_to_halve_s"], 1, " s")
      << " | " << num(run["dead_zone_fraction"].get<double>() * 100.0, 1, " %") << " | "
-     << num(run["omega_oscillation_rad_s"], 2, " rad/s") << " | "
-     << num(run["saturation_fraction"].get<double>() * 100.0, 1, " %") << " | "
-     << (run["stable"].get<bool>() ? "yes" : "**no**") << " | " << run["snapshots"]["applied"].get<std::uint64_t>()
+     << num(run["omega_oscillation_rad_s"], 2, " rad/s") << " | " << saturation_cell(run) << " | "
+     << (run["unstable"].get<bool>() ? "**yes**" : "no") << " | " << run["snapshots"]["applied"].get<std::uint64_t>()
      << " | " << run["deadline_misses"].get<std::uint64_t>() << " |\n";
 }
 
@@ -364,7 +374,7 @@ void write_periods(const json& runs, std::ostream& md) {
 
 void write_control_runs(const json& r, std::ostream& md) {
   md << "| Run | Steady error | Whole run | Max (steady) | Before learning (and compensation) | First period after | "
-        "Halved after | Pump in dead-zone | Omega oscillation | Saturated | Stable | Versions applied | Deadline "
+        "Halved after | Pump in dead-zone | Omega oscillation | Saturated | Unstable | Versions applied | Deadline "
         "misses "
         "|\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -408,7 +418,7 @@ std::string figure_value(const json* run) {
   if (!run->contains("max_error_last_periods_percent")) return "the plant's, no method";
   std::string v = "max " + pct((*run)["max_error_last_periods_percent"]) + " · RMS " +
                   pct((*run)["rms_error_last_periods_percent"]);
-  if (!(*run)["stable"].get<bool>()) v += " **(unstable)**";
+  if ((*run)["unstable"].get<bool>()) v += " **(unstable)**";
   return v;
 }
 

@@ -126,9 +126,61 @@ TEST(Experiments, TheSerialCycleOscillatesMoreThanTheDoubleBuffer) {
         legacy, a["omega_oscillation_rad_s"].get<double>(), b["omega_oscillation_rad_s"].get<double>(), ratio,
         steady(a), steady(b));
     EXPECT_GT(ratio, 10.0);
-    EXPECT_FALSE(a["stable"].get<bool>());
-    EXPECT_TRUE(b["stable"].get<bool>());
+    EXPECT_TRUE(a["unstable"].get<bool>());
+    EXPECT_FALSE(b["unstable"].get<bool>());
   }
+}
+
+// Indirect compensation learning from 10 s (fig28's training and run) with one variant: K_p
+// and the sine's amplitude and frequency as given.
+json fig28_like(const std::string& name, double kp, double amplitude_m, double frequency_hz, double seconds) {
+  std::string text = read(kScenarios / "fig28-indirect-learning.toml");
+  text = text.substr(0, text.find("[[variant]]"));  // [scenario], [training], [control]
+  const std::string ref = "reference = { shape = \"sine\", amplitude_m = 0.05, frequency_hz = 0.1 }";
+  text.replace(text.find(ref), ref.size(),
+               "reference = { shape = \"sine\", amplitude_m = " + std::to_string(amplitude_m) +
+                   ", frequency_hz = " + std::to_string(frequency_hz) + " }\nkp_rad_s_per_m = " + std::to_string(kp));
+  const std::string length = "seconds = 150.0";
+  text.replace(text.find(length), length.size(), "seconds = " + std::to_string(seconds));
+  text += "[[variant]]\nname = \"run\"\nlearning = \"recency-mean\"\n\n[safety]\nsoft_limits = false\n";
+  return run_of(run_text(text, name + ".toml"), "run");
+}
+
+TEST(Experiments, ASineAtTheSpeedLimitThatTracksIsSaturatedNotUnstable) {
+  // 80 mm at 0.12 Hz asks for 60 mm/s at its centre: the command sits at the limit there.
+  const json run = fig28_like("at-capacity", 5000.0, 0.08, 0.12, 80.0);
+  std::printf(
+      "80 mm at 0.12 Hz: steady error %.2f %%, saturated %.1f %% (error there %.2f %%), %d command reversals "
+      "against %d, unstable %d\n",
+      steady(run), 100.0 * run["saturation_fraction"].get<double>(), run["rms_error_saturated_percent"].get<double>(),
+      run["command_reversals"].get<int>(), run["reference_reversals"].get<int>(), run["unstable"].get<bool>() ? 1 : 0);
+  EXPECT_TRUE(run["saturated"].get<bool>());
+  EXPECT_FALSE(run["unstable"].get<bool>());
+  EXPECT_LT(steady(run), 2.0);
+}
+
+TEST(Experiments, FiveTimesTheGainCyclesOnThePapersSerialCycleNotAtOneKilohertz) {
+  // The P regulator alone (fig06-16), at K_p and 5 K_p, every 1 ms and once per 200 ms cycle.
+  std::string text = read(kScenarios / "fig06-16-p-only.toml");
+  text +=
+      "\n[[variant]]\nname = \"run-x5\"\nkp_rad_s_per_m = 25000.0\n"
+      "\n[[variant]]\nname = \"paper-x5\"\nprofile = \"paper\"\nkp_rad_s_per_m = 25000.0\n"
+      "\n[safety]\nsoft_limits = false\n";
+  const json s = run_text(text, "p-only-gain.toml");
+  for (const char* name : {"run", "run-x5", "paper", "paper-x5"}) {
+    const json& r = run_of(s, name);
+    std::printf(
+        "P alone, %s (K_p %.0f): steady %.2f %%, omega oscillation %.2f rad/s, %d command reversals against %d, "
+        "saturated %.1f %%, unstable %d\n",
+        name, r["kp_rad_s_per_m"].get<double>(), steady(r), r["omega_oscillation_rad_s"].get<double>(),
+        r["command_reversals"].get<int>(), r["reference_reversals"].get<int>(),
+        100.0 * r["saturation_fraction"].get<double>(), r["unstable"].get<bool>() ? 1 : 0);
+  }
+  EXPECT_EQ(run_of(s, "paper-x5")["kp_rad_s_per_m"].get<double>(), 25000.0);
+  EXPECT_FALSE(run_of(s, "run")["unstable"].get<bool>());
+  EXPECT_FALSE(run_of(s, "run-x5")["unstable"].get<bool>());  // the 1 kHz loop's margin holds 5x
+  EXPECT_FALSE(run_of(s, "paper")["unstable"].get<bool>());
+  EXPECT_TRUE(run_of(s, "paper-x5")["unstable"].get<bool>());  // held for 200 ms, 5x cycles
 }
 
 TEST(Experiments, LoadChangesTheTrainedModelGetsWrongAreLearnt) {
@@ -140,7 +192,7 @@ TEST(Experiments, LoadChangesTheTrainedModelGetsWrongAreLearnt) {
       std::printf("%s/%s: %.2f %% steady (without learning %.2f %%), halved after %.1f s\n", name, learnt, steady(run),
                   without, run["time_to_halve_s"].get<double>());
       EXPECT_LT(steady(run) * 4.0, without) << learnt;
-      EXPECT_TRUE(run["stable"].get<bool>()) << learnt;
+      EXPECT_FALSE(run["unstable"].get<bool>()) << learnt;
     }
     // The adaptation run starts from the trained model's error at the new load.
     const json& adaptation = run_of(s, "adaptation");
@@ -154,11 +206,11 @@ TEST(Experiments, ThePaperProfileRingsInItsSerialCycleAndNotOnTheDoubleBuffer) {
   const json& s = scenario("paper-departures");
   const json& paper = run_of(s, "1-paper");
   const json& buffered = run_of(s, "2-double-buffer");
-  std::printf("the paper profile: %.2f %% steady (stable %d); on the double buffer %.2f %% (stable %d)\n",
-              steady(paper), paper["stable"].get<bool>() ? 1 : 0, steady(buffered),
-              buffered["stable"].get<bool>() ? 1 : 0);
-  EXPECT_FALSE(paper["stable"].get<bool>());
-  EXPECT_TRUE(buffered["stable"].get<bool>());
+  std::printf("the paper profile: %.2f %% steady (unstable %d); on the double buffer %.2f %% (unstable %d)\n",
+              steady(paper), paper["unstable"].get<bool>() ? 1 : 0, steady(buffered),
+              buffered["unstable"].get<bool>() ? 1 : 0);
+  EXPECT_TRUE(paper["unstable"].get<bool>());
+  EXPECT_FALSE(buffered["unstable"].get<bool>());
   EXPECT_LT(steady(buffered) * 10.0, steady(paper));
   // The ladder ends in the project's default, command for command.
   EXPECT_EQ(run_of(s, "6-recency-mean")["command_hash"],
@@ -188,7 +240,7 @@ TEST(Experiments, DirectCompensationLearningTheMeasuredRelationBecomesUnstable) 
       "direct compensation learning the measured relation: steady error %.2f %% (without learning %.2f %%), "
       "saturated %.1f %% of the time\n",
       steady(learning), steady(fixed), 100.0 * learning["saturation_fraction"].get<double>());
-  EXPECT_FALSE(learning["stable"].get<bool>());
+  EXPECT_TRUE(learning["unstable"].get<bool>());
   EXPECT_GT(steady(learning), 4.0 * steady(fixed));
 }
 

@@ -40,7 +40,9 @@ TEST(Metrics, ErrorsAreInPercentOfTheAmplitude) {
   EXPECT_NEAR(m.max_percent, 10.0, 1e-6);
   ASSERT_EQ(m.period_rms_percent.size(), 5U);
   EXPECT_FALSE(m.time_to_halve_s);  // no learning
-  EXPECT_TRUE(m.stable());
+  EXPECT_FALSE(m.unstable());
+  EXPECT_FALSE(m.saturated());
+  EXPECT_NEAR(m.error_growth, 1.0, 1e-6);  // the same envelope in both steady periods
 }
 
 TEST(Metrics, TheHalvingTimeCountsFromTheStartOfLearning) {
@@ -153,7 +155,73 @@ TEST(Metrics, DeadZoneSaturationAndOscillation) {
   EXPECT_NEAR(m.saturation_fraction, 0.05, 1e-12);
   // omega alternates 0, 30, 30, 30 about a mean of 22.5: RMS deviation sqrt(3) * 7.5.
   EXPECT_NEAR(m.omega_oscillation_rad_s, std::sqrt(3.0) * 7.5, 0.1);
-  EXPECT_FALSE(m.stable());
+  EXPECT_TRUE(m.unstable());  // by the oscillation
+  EXPECT_TRUE(m.saturated());
+}
+
+TEST(Metrics, SaturationAloneIsAtCapacityNotUnstableAndItsErrorIsGivenApart) {
+  // A smooth pump speed; the command at the limit for the last 300 ticks of each period with
+  // 4 mm of error there, 1 mm elsewhere.
+  std::vector<CompensationRecord> s;
+  for (std::uint64_t t = 0; t < 4000; ++t) {
+    const bool at_limit = t % 1000 >= 700;
+    const double omega = 100.0 * std::sin(2.0 * std::numbers::pi * static_cast<double>(t) / 1000.0);
+    s.push_back(sample(t, at_limit ? 0.004 : 0.001, omega, at_limit ? -157.08 : 50.0));
+  }
+  const ControlMetrics m = compute_metrics(s, window());
+  EXPECT_NEAR(m.saturation_fraction, 0.3, 1e-12);
+  EXPECT_NEAR(m.rms_saturated_percent, 8.0, 1e-9);  // 4 mm of 50 mm
+  EXPECT_NEAR(m.rms_unsaturated_percent, 2.0, 1e-9);
+  EXPECT_NEAR(m.rms_last_percent, std::sqrt(0.3 * 64.0 + 0.7 * 4.0), 1e-9);
+  EXPECT_TRUE(m.saturated());
+  EXPECT_FALSE(m.unstable());
+}
+
+TEST(Metrics, ACommandCyclingThroughItsLimitsIsUnstableOneFollowingItsReferenceIsAtCapacity) {
+  // A 1 Hz sine reference (two reversals a period, four in the steady state) tracked within
+  // 1 mm, the pump speed smooth; the command at the limit throughout, its sign either the
+  // reference's direction or a 5 Hz square wave.
+  const auto run = [](bool cycling) {
+    std::vector<CompensationRecord> s;
+    for (std::uint64_t t = 0; t < 4000; ++t) {
+      const double phase = 2.0 * std::numbers::pi * static_cast<double>(t) / 1000.0;
+      const double rising = std::cos(phase);
+      const double square = std::sin(5.0 * phase + 0.5);
+      CompensationRecord r = sample(t, 0.001, 20.0, 157.08 * ((cycling ? square : rising) >= 0.0 ? 1.0 : -1.0));
+      r.sample.y_ref_m = 0.1 + 0.05 * std::sin(phase);
+      r.sample.y_m = r.sample.y_ref_m - 0.001;
+      s.push_back(r);
+    }
+    return compute_metrics(s, window());
+  };
+  const ControlMetrics following = run(false);
+  EXPECT_EQ(following.reference_reversals, 4U);
+  EXPECT_EQ(following.command_reversals, 4U);
+  EXPECT_TRUE(following.saturated());
+  EXPECT_FALSE(following.unstable());
+  const ControlMetrics cycling = run(true);
+  EXPECT_EQ(cycling.reference_reversals, 4U);
+  EXPECT_EQ(cycling.command_reversals, 20U);  // ten a second
+  EXPECT_TRUE(cycling.unstable());
+}
+
+TEST(Metrics, AGrowingErrorEnvelopeIsUnstableAboveItsFloorOnly) {
+  // A sine error whose amplitude doubles each period: 1.6, 3.2, 6.4, 12.8 mm.
+  const auto growing = [](double start_m) {
+    std::vector<CompensationRecord> s;
+    for (std::uint64_t t = 0; t < 4000; ++t) {
+      const double a = start_m * std::pow(2.0, static_cast<double>(t / 1000));
+      s.push_back(sample(t, a * std::sin(2.0 * std::numbers::pi * static_cast<double>(t) / 1000.0)));
+    }
+    return compute_metrics(s, window());
+  };
+  const ControlMetrics big = growing(0.0016);  // the steady state's last period peaks at 25.6 %
+  EXPECT_NEAR(big.error_growth, 2.0, 1e-6);
+  EXPECT_TRUE(big.unstable());
+  const ControlMetrics small = growing(0.0001);  // grows as much, but peaks at 1.6 %
+  EXPECT_NEAR(small.error_growth, 2.0, 1e-6);
+  EXPECT_FALSE(small.unstable());
+  EXPECT_FALSE(small.saturated());
 }
 
 TEST(Metrics, TheSteadyStateIsTheLastWholePeriods) {

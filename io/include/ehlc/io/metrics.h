@@ -53,16 +53,38 @@ struct ControlMetrics {
   double omega_oscillation_rad_s = 0.0;
   /// Share of the last N periods' ticks with the command at the motor's speed limit.
   double saturation_fraction = 0.0;
+  /// The steady state's RMS error over its ticks at the command limit, and over the others
+  /// (0 where there are none): what saturation costs, apart from the rest.
+  double rms_saturated_percent = 0.0;
+  double rms_unsaturated_percent = 0.0;
+  /// The error envelope's growth over the steady state: the largest |y_ref - y| of its last
+  /// reference period over that of its first (1 with fewer than two periods in it).
+  double error_growth = 1.0;
+  /// Over the steady state: the command's swings from beyond +half its limit to beyond -half
+  /// (or back), and the reference's reversals of direction. A loop that follows its reference
+  /// reverses its command about as often as the reference reverses; a limit cycle through the
+  /// limits, many times more often.
+  std::uint64_t command_reversals = 0;
+  std::uint64_t reference_reversals = 0;
   std::vector<double> period_rms_percent;  ///< RMS error of each full reference period
 
-  /// The loop neither rings nor runs into its limits in the steady state: omega oscillation
-  /// below kMaxStableOscillation and the command saturated at most kMaxStableSaturation of
-  /// the time. A sine that the actuator can follow needs neither.
-  [[nodiscard]] bool stable() const noexcept;
+  /// At capacity: the command sits at the motor's speed limit more than kSaturatedFraction of
+  /// the steady state. Not a fault by itself: a loop at capacity may track.
+  [[nodiscard]] bool saturated() const noexcept;
+  /// The loop rings, cycles or diverges in the steady state: the pump speed's oscillation about
+  /// its 100 ms moving mean at least kUnstableOscillation; or the command reversing across half
+  /// its limit more than kUnstableReversals times as often as the reference reverses (and twice
+  /// more); or the error envelope growing by more than kUnstableGrowth while above
+  /// kUnstableGrowthFloor of the amplitude. Saturation alone (a command pinned at the limit
+  /// while the reference goes one way) raises none of them.
+  [[nodiscard]] bool unstable() const noexcept;
 };
 
-inline constexpr double kMaxStableOscillation = 5.0;  ///< rad/s
-inline constexpr double kMaxStableSaturation = 0.01;
+inline constexpr double kUnstableOscillation = 5.0;     ///< rad/s
+inline constexpr double kUnstableGrowth = 1.5;          ///< the envelope's last over first period
+inline constexpr std::uint64_t kUnstableReversals = 2;  ///< command reversals per reference reversal
+inline constexpr double kUnstableGrowthFloor = 10.0;    ///< % of the amplitude
+inline constexpr double kSaturatedFraction = 0.01;
 
 /// The steady-state window is the last min(N, whole periods in the run) periods, or the whole
 /// run when it is shorter than one period. samples[i] must be tick i. Throws
