@@ -32,7 +32,8 @@ ehlc=$2
 src=$3
 domain=$4
 work=$(mktemp -d)
-trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
+# A job stopped by a case (SIGSTOP) is continued first, or its SIGTERM would wait for ever.
+trap 'kill -CONT $(jobs -p) 2>/dev/null; kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
 fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
 show() { for f in "$@"; do echo "--- $f"; tail -20 "$f"; done; }

@@ -131,24 +131,17 @@ TEST(Experiments, TheSerialCycleOscillatesMoreThanTheDoubleBuffer) {
   }
 }
 
-// Indirect compensation learning from 10 s (fig28's training and run) with one variant: K_p
-// and the sine's amplitude and frequency as given.
-json fig28_like(const std::string& name, double kp, double amplitude_m, double frequency_hz, double seconds) {
+TEST(Experiments, ASineAtTheSpeedLimitThatTracksIsSaturatedNotUnstable) {
+  // fig28's training and run (indirect compensation learning from 10 s) with one variant, its
+  // sine 80 mm at 0.12 Hz for 80 s: 60 mm/s at its centre, where the command sits at the limit.
   std::string text = read(kScenarios / "fig28-indirect-learning.toml");
   text = text.substr(0, text.find("[[variant]]"));  // [scenario], [training], [control]
-  const std::string ref = "reference = { shape = \"sine\", amplitude_m = 0.05, frequency_hz = 0.1 }";
-  text.replace(text.find(ref), ref.size(),
-               "reference = { shape = \"sine\", amplitude_m = " + std::to_string(amplitude_m) +
-                   ", frequency_hz = " + std::to_string(frequency_hz) + " }\nkp_rad_s_per_m = " + std::to_string(kp));
+  const std::string ref = "amplitude_m = 0.05, frequency_hz = 0.1";
+  text.replace(text.find(ref), ref.size(), "amplitude_m = 0.08, frequency_hz = 0.12");
   const std::string length = "seconds = 150.0";
-  text.replace(text.find(length), length.size(), "seconds = " + std::to_string(seconds));
-  text += "[[variant]]\nname = \"run\"\nlearning = \"recency-mean\"\n\n[safety]\nsoft_limits = false\n";
-  return run_of(run_text(text, name + ".toml"), "run");
-}
-
-TEST(Experiments, ASineAtTheSpeedLimitThatTracksIsSaturatedNotUnstable) {
-  // 80 mm at 0.12 Hz asks for 60 mm/s at its centre: the command sits at the limit there.
-  const json run = fig28_like("at-capacity", 5000.0, 0.08, 0.12, 80.0);
+  text.replace(text.find(length), length.size(), "seconds = 80.0");
+  text += "[[variant]]\nname = \"run\"\nlearning = \"recency-mean\"\n";
+  const json run = run_of(run_text(text, "at-capacity.toml"), "run");
   std::printf(
       "80 mm at 0.12 Hz: steady error %.2f %%, saturated %.1f %% (error there %.2f %%), %d command reversals "
       "against %d, unstable %d\n",
