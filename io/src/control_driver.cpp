@@ -69,6 +69,10 @@ void report(const rt::RuntimeConfig& c, const CompensationResult& r, const Track
   for (const rt::AxisEvent& e : r.events) {
     if (e.kind != rt::AxisEvent::Kind::kTicksSkipped) out << "event       " << describe(e, period_s) << "\n";
   }
+  if (r.overrun_events > rt::kOverrunEventsKept) {
+    out << "events      " << r.overrun_events << " overruns, the first " << rt::kOverrunEventsKept
+        << " kept in the result (every one sent as an event)\n";
+  }
   out << "stop        " << describe(r.stop, period_s) << "; " << r.stop.tail_ticks << " ticks after the run\n";
   if (!r.learner_error.empty()) out << "learner     failed: " << r.learner_error << "\n";
   if (!r.telemetry_error.empty()) out << "telemetry   failed: " << r.telemetry_error << "\n";

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <new>
 #include <optional>
@@ -950,6 +951,36 @@ TEST(AxisSafety, AStalledFastThreadSkipsToTheNextDeadlineWithoutCatchingUp) {
     expected = rec.tick + 1;
   }
   EXPECT_EQ(o.records.size(), rig.plant.write_count());
+}
+
+// A slow machine overruns thousands of times an hour: the result keeps the first
+// kOverrunEventsKept overrun events and counts the rest, every other event (a trip after them)
+// is kept, the observer sees them all, and the list never reallocates (it grew a soak's heap).
+TEST(AxisSafety, AResultKeepsTheFirstOverrunEventsCountsTheRestAndNeverGrows) {
+  RunResult<int> result(0);
+  ASSERT_GE(result.events.capacity(), kEventsReserved);
+  const AxisEvent* const storage = result.events.data();
+  detail::EventRing ring;
+  struct Observers {
+    std::function<void(const AxisEvent&)> events;
+  } observers;
+  std::uint64_t observed = 0;
+  observers.events = [&observed](const AxisEvent&) { ++observed; };
+  detail::ObserverFault fault;
+  constexpr std::uint64_t kOverruns = 3 * kOverrunEventsKept;
+  for (std::uint64_t t = 0; t < kOverruns; ++t) {
+    ASSERT_TRUE(ring.try_push({t, Kind::kTicksSkipped, AxisState::kRunning, AxisState::kRunning, {}, 2.0}));
+    if (t % 32 == 31) (void)detail::drain_events(ring, result, observers, fault);
+  }
+  ASSERT_TRUE(
+      ring.try_push({kOverruns, Kind::kTrip, AxisState::kRunning, AxisState::kStopping, StopCause::kOverruns, 10.0}));
+  ASSERT_TRUE(detail::drain_events(ring, result, observers, fault));
+  EXPECT_EQ(result.overrun_events, kOverruns);
+  EXPECT_EQ(observed, kOverruns + 1);
+  ASSERT_EQ(result.events.size(), kOverrunEventsKept + 1);
+  for (std::size_t i = 0; i < kOverrunEventsKept; ++i) EXPECT_EQ(result.events[i].tick, i);
+  EXPECT_EQ(result.events.back().kind, Kind::kTrip);
+  EXPECT_EQ(result.events.data(), storage);
 }
 
 // A stall across the run's last tick, longer than the stop's whole tail: the loop skips past

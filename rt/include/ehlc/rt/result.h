@@ -1,6 +1,7 @@
 // What a run of the runtime returns and where its records go (runtime.h).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -14,9 +15,19 @@
 
 namespace ehlc::rt {
 
+/// The overrun events (AxisEvent::Kind::kTicksSkipped) a result keeps: the first of a run, in
+/// order; the rest are counted (RunResult::overrun_events) and in stats.overruns, and
+/// every one still reaches the events observer. A slow VM overruns thousands of times an hour,
+/// and a list that grows with them grew the controller's heap by 1 MiB in a soak (a vector's
+/// doubling, docs/reliability.md). Every other event is kept: a run has few of them.
+inline constexpr std::size_t kOverrunEventsKept = 1024;
+/// The event list's capacity reserved with the result, before tick 0: the overruns kept and
+/// room for the other events of a run (transitions, trips, refusals).
+inline constexpr std::size_t kEventsReserved = kOverrunEventsKept + 256;
+
 template <typename Model>
 struct RunResult {
-  explicit RunResult(Model model) : final_model(std::move(model)) {}
+  explicit RunResult(Model model) : final_model(std::move(model)) { events.reserve(kEventsReserved); }
   std::uint64_t command_hash = 0;  ///< CommandHash of every tick's command (command_hash.h)
   LoopStats stats;
   std::uint64_t snapshots_published = 0;
@@ -32,11 +43,12 @@ struct RunResult {
   bool ended_early = false;
   Model final_model;  ///< the learner's model at the end
   RealtimeReport realtime;
-  StopReport stop;                ///< how the axis ended the run (safety.h)
-  std::vector<AxisEvent> events;  ///< what the fast thread reported, in order
-  std::uint64_t events_dropped = 0;
-  std::string learner_error;    ///< non-empty: the learner threw; compensation froze (degraded)
-  std::string telemetry_error;  ///< non-empty: an observer threw and was not called again
+  StopReport stop;                   ///< how the axis ended the run (safety.h)
+  std::vector<AxisEvent> events;     ///< what the fast thread reported, in order (kOverrunEventsKept)
+  std::uint64_t events_dropped = 0;  ///< the event ring's overflows: never reached the slow side
+  std::uint64_t overrun_events = 0;  ///< overrun events drained; those beyond kOverrunEventsKept are not in `events`
+  std::string learner_error;         ///< non-empty: the learner threw; compensation froze (degraded)
+  std::string telemetry_error;       ///< non-empty: an observer threw and was not called again
 };
 
 /// Called on the slow side with every tick's record (telemetry, recording); may be empty.

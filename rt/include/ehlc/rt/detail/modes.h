@@ -168,7 +168,8 @@ bool drain_events(EventRing& ring, Result& result, const Observers& observers, O
   bool any = false;
   while (const std::optional<AxisEvent> e = ring.try_pop()) {
     any = true;
-    result.events.push_back(*e);
+    const bool overrun = e->kind == AxisEvent::Kind::kTicksSkipped;
+    if (!overrun || ++result.overrun_events <= kOverrunEventsKept) result.events.push_back(*e);
     if (observers.events) (void)fault.call([&] { observers.events(*e); });
   }
   return any;
