@@ -75,6 +75,36 @@ TEST(CompensationLaw, IndirectCompensationAddsTheModelToTheRegulator) {
   EXPECT_STREQ(law.compensator_name(), "h*(y_ref, v, y, P_l)");
 }
 
+// Anticipation asks h* at the reference's velocity, not the measured one: a model that
+// concludes the speed input's sign (+-10 rad/s) turns with the reference at a corner while the
+// piston still moves the old way; without a velocity in the setpoint it asks at 0 (v cells
+// between -1 and +1: 0 infers the mean, 0 rad/s). Learning still takes the measured v.
+TEST(CompensationLaw, AnticipationAsksTheModelAtTheReferencesVelocity) {
+  RuleBase h({Partition::uniform("y_ref", 0.0, 0.25, 2), Partition::uniform("v", -1.0, 1.0, 2),
+              Partition::uniform("y", 0.0, 0.25, 2)},
+             "omega");
+  for (std::uint32_t cell = 0; cell < h.cell_count(); ++cell) {
+    std::array<double, 3> centre{};
+    h.cell_centre(cell, centre);
+    h.set_rule(cell, centre[1] > 0.0 ? 10.0 : -10.0, 1.0F);
+  }
+  CompensationConfig c;
+  const CompensationLaw paper(c);
+  c.anticipation = Anticipation::kReferenceVelocity;
+  const CompensationLaw ahead(c);
+  EXPECT_STREQ(anticipation_name(c.anticipation), "reference-velocity");
+  TickInput in = input(0, 0.125, full_frame(0.125, 1.0, 20.0, 0.0));  // still rising at full speed
+  in.setpoint.v_m_s = -1.0;                                           // the reference already falls
+  in.setpoint.has_velocity = true;
+  EXPECT_DOUBLE_EQ(paper.feedforward_from_rt(in, h).value, 10.0);
+  EXPECT_DOUBLE_EQ(ahead.feedforward_from_rt(in, h).value, -10.0);
+  in.setpoint.has_velocity = false;  // a jump, or a triangle's corner tick
+  EXPECT_DOUBLE_EQ(ahead.feedforward_from_rt(in, h).value, 0.0);
+  EXPECT_DOUBLE_EQ(paper.feedforward_from_rt(in, h).value, 10.0);
+  // The sample the learner gets carries the measured speed either way.
+  EXPECT_DOUBLE_EQ(step_from_rt(ahead, in, h).sample.v_m_s, 1.0);
+}
+
 TEST(CompensationLaw, TheCommandIsLimitedToTheMotorsRange) {
   const CompensationLaw law(CompensationConfig{});
   const RuleBase h = constant_model(3, 500.0);

@@ -34,6 +34,14 @@ CompensationLaw::CompensationLaw(const CompensationConfig& config) : config_(con
   }
 }
 
+const char* anticipation_name(Anticipation a) noexcept {
+  switch (a) {
+    case Anticipation::kNone: return "none";
+    case Anticipation::kReferenceVelocity: return "reference-velocity";
+  }
+  return "?";
+}
+
 std::size_t CompensationLaw::input_count() const noexcept {
   return config_.topology == Topology::kIndirect && config_.load_pressure_input ? 4 : 3;
 }
@@ -67,7 +75,11 @@ Feedforward CompensationLaw::feedforward_from_rt(const TickInput& in, const Mode
   if (!compensating(in.tick)) return {};
   std::array<double, 4> x{};
   const SensorFrame& f = in.frame;
-  const std::size_t n = inputs(in.setpoint.y_m, f.y_m, f.v_m_s, f.omega_rad_s, f.load_pressure_pa, x);
+  const bool anticipating =
+      config_.topology == Topology::kIndirect && config_.anticipation == Anticipation::kReferenceVelocity;
+  const double v_ref = in.setpoint.has_velocity ? in.setpoint.v_m_s : 0.0;
+  const double v = anticipating ? v_ref : f.v_m_s;
+  const std::size_t n = inputs(in.setpoint.y_m, f.y_m, v, f.omega_rad_s, f.load_pressure_pa, x);
   const fuzzy::Inference inf = model.infer(std::span<const double>(x.data(), n));
   return {inf.value, inf.null_weight, inf.defined};
 }

@@ -4,7 +4,11 @@
 // Topologies, each limited to the regulator's range +-omega_max:
 //   kPOnly     the P regulator alone (Figs. 6, 16):      omega_ref = K_p (y_ref - y)
 //   kIndirect  indirect compensation (eqs. 6-7, Fig. 21): omega_ref = K_p (y_ref - y) + omega_comp,
-//              omega_comp = h*(y_ref, v, y), or h*(y_ref, v, y, P_l) with load_pressure_input
+//              omega_comp = h*(y_ref, v, y), or h*(y_ref, v, y, P_l) with load_pressure_input;
+//              with Anticipation::kReferenceVelocity (ours) h* is asked at the reference's
+//              velocity instead of the measured one, h*(y_ref, dy_ref/dt, y): the pump speed
+//              for moving as the reference moves, which turns at a corner with the reference
+//              rather than after the piston
 //   kDirect    direct compensation (eq. 5, Fig. 15):      y*_ref = g*(y_ref, omega, v),
 //                                                         omega_ref = K_p (y*_ref - y)
 // The compensator acts from compensate_from_tick on (the P regulator alone before); where the
@@ -41,14 +45,23 @@ enum class Topology : std::uint8_t { kPOnly, kIndirect, kDirect };
 /// "p-only", "indirect", "direct".
 const char* topology_name(Topology t) noexcept;
 
+/// kIndirect: the speed the compensator is asked at. kNone: the measured piston speed v (the
+/// paper's h*(y_ref, v, y)); kReferenceVelocity: the setpoint's velocity dy_ref/dt (0 where it
+/// gives none: a step's jump, a triangle's corner). The model and its learning are the same:
+/// the measured relation (y_ref, v, y) -> omega; only the question asked of it changes.
+enum class Anticipation : std::uint8_t { kNone, kReferenceVelocity };
+/// "none", "reference-velocity".
+const char* anticipation_name(Anticipation a) noexcept;
+
 enum class LearningRule : std::uint8_t { kRecencyMean, kTableLookup, kFeedbackError };
 /// "recency-mean", "table-lookup", "feedback-error".
 const char* learning_rule_name(LearningRule r) noexcept;
 
 struct CompensationConfig {
   Topology topology = Topology::kIndirect;
-  bool load_pressure_input = false;        ///< kIndirect: h* takes P_l as a fourth input
-  std::uint64_t compensate_from_tick = 0;  ///< the P regulator alone before this tick
+  bool load_pressure_input = false;                 ///< kIndirect: h* takes P_l as a fourth input
+  Anticipation anticipation = Anticipation::kNone;  ///< kIndirect: the speed h* is asked at
+  std::uint64_t compensate_from_tick = 0;           ///< the P regulator alone before this tick
   PRegulator regulator;
   LearningRule learning_rule = LearningRule::kRecencyMean;
   fuzzy::LearningConfig learning;                                ///< kRecencyMean
@@ -105,7 +118,7 @@ class CompensationLaw {
 
   /// How many inputs the compensator takes (3, or 4 with the load pressure).
   [[nodiscard]] std::size_t input_count() const noexcept;
-  /// "h*(y_ref, v, y)", "h*(y_ref, v, y, P_l)" or "g*(y_ref, omega, v)".
+  /// "h*(y_ref, v, y)", "h*(y_ref, v, y, P_l)" or "g*(y_ref, omega, v)" (the model's inputs).
   [[nodiscard]] const char* compensator_name() const noexcept;
   [[nodiscard]] const CompensationConfig& config() const noexcept { return config_; }
 
