@@ -136,11 +136,12 @@ json to_json(const ControlMetrics& m) {
     j["rms_error_first_period_after_percent"] = m.rms_first_period_after_percent;
   }
   j["time_to_halve_s"] = m.time_to_halve_s ? json(*m.time_to_halve_s) : json(nullptr);
+  j["rms_error_settled_percent"] = m.rms_settled_percent ? json(*m.rms_settled_percent) : json(nullptr);
   return j;
 }
 
 // What the run was: its controller, reference, timing, load and starting model.
-void describe_run(json& j, const ControlRun& run, const StartingModel& start, double load_mass_kg,
+void describe_run(json& j, const ControlRun& run, const StartingModel& start, const PlantConfig& rig,
                   const plant::DeadZone& dz) {
   const ControlSpec& s = run.spec;
   j["name"] = s.name;
@@ -158,13 +159,17 @@ void describe_run(json& j, const ControlRun& run, const StartingModel& start, do
                          {"cycle_s", run.period_s() * s.batch}};
   }
   j["load_pressure_input"] = s.load_pressure_input;
+  j["anticipation"] = name_of(kAnticipationNames, s.anticipation.value_or(control::Anticipation::kNone));
   j["kp_rad_s_per_m"] = run.law.regulator.gain_rad_s_per_m;
   j["runtime"] = name_of(kRuntimeNames, run.runtime.loop.mode);
   j["reference"] = reference_json(s.reference);
   j["seconds"] = s.seconds;
   j["compensate_from_s"] = s.compensate_from_s;
   j["learn_from_s"] = s.learn_from_s;
-  j["load_mass_kg"] = load_mass_kg;
+  j["load_mass_kg"] = rig.params.load_mass_kg;
+  j["accumulator_pa"] = rig.params.accumulator_pa;  // the run's plant at its start
+  j["oil_temperature_c"] = rig.params.temperature_c;
+  j["drift"] = rig.drift.enabled;
   j["dead_zone_rad_s"] = {dz.lower_rad_s, dz.upper_rad_s};
   j["model"] = {{"source", name_of(kModelSourceNames, s.model)},
                 {"nulled_rules", start.nulled},
@@ -288,6 +293,7 @@ RunWindow run_window(const ControlRun& run, const plant::DeadZone& dz) {
   w.last_periods = run.spec.last_periods;
   w.dead_zone = dz;
   w.command_limit_rad_s = run.law.regulator.limit_rad_s;
+  w.settle_s = run.spec.settle_s;
   return w;
 }
 
@@ -306,10 +312,10 @@ void write_run_files(const std::filesystem::path& dir, const std::string& title,
   plot(o, dir / "figure.json");
 }
 
-json run_metrics_json(const ControlMetrics& m, const ControlRun& run, const StartingModel& start, double load_mass_kg,
-                      const plant::DeadZone& dz, const Recording& rec) {
+json run_metrics_json(const ControlMetrics& m, const ControlRun& run, const StartingModel& start,
+                      const PlantConfig& rig, const plant::DeadZone& dz, const Recording& rec) {
   json j = to_json(m);
-  describe_run(j, run, start, load_mass_kg, dz);
+  describe_run(j, run, start, rig, dz);
   describe_loop(j, rec);
   return j;
 }
@@ -321,6 +327,10 @@ void report_run(const ControlRun& run, const ControlMetrics& m, const Recording&
   out << "          error " << m.rms_last_percent << " % RMS over "
       << (steady_periods > 0 ? "the last " + std::to_string(steady_periods) + " periods" : std::string("the run"))
       << " (whole run " << m.rms_percent << " %, max " << m.max_last_percent << " %)";
+  if (m.rms_settled_percent) {
+    out << ",\n          settled " << *m.rms_settled_percent << " % RMS (" << run.spec.settle_s
+        << " s after each move's start left out)";
+  }
   report_learning(run, m, out);
   const rt::LoopStats& st = rec.result.stats;
   out << "\n          pump in the dead-zone " << 100.0 * m.dead_zone_fraction << " % of the time, omega oscillation "

@@ -62,8 +62,8 @@ void write_run_files(const std::filesystem::path& dir, const std::string& title,
 
 /// A run's metrics.json: its metrics, what the run was (describe_run) and what the runtime did
 /// (snapshots, deadline misses, lost telemetry, the command hash, the link over DDS).
-json run_metrics_json(const ControlMetrics& m, const ControlRun& run, const StartingModel& start, double load_mass_kg,
-                      const plant::DeadZone& dz, const Recording& rec);
+json run_metrics_json(const ControlMetrics& m, const ControlRun& run, const StartingModel& start,
+                      const PlantConfig& rig, const plant::DeadZone& dz, const Recording& rec);
 
 /// The run's lines of the report.
 void report_run(const ControlRun& run, const ControlMetrics& m, const Recording& rec, std::size_t nulled,

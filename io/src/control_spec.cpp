@@ -28,6 +28,7 @@ void apply_paper_profile(ControlSpec& s) {
   s.samples = SampleRate::kOnePerCycle;
   s.regulator = RegulatorRate::kPerCycle;
   s.extrapolation_gain = 1.0;
+  s.anticipation = control::Anticipation::kNone;  // h*(y_ref, v, y), eq. 6
   s.speed_sets = SpeedSets::kUniform;
   s.interpolate = false;
 }
@@ -43,6 +44,7 @@ void apply_project_profile(ControlSpec& s) {
   s.samples = defaults.samples;
   s.regulator = defaults.regulator;
   s.extrapolation_gain = defaults.extrapolation_gain;
+  s.anticipation.reset();
   s.speed_sets.reset();
   s.interpolate.reset();
 }
@@ -80,6 +82,7 @@ ControlSpec read_control(const ConfigTable& t, ControlSpec s, const std::filesys
   s.controller = t.choice_or("controller", s.controller, kControllerNames);
   read_method(t, s);
   s.load_pressure_input = t.boolean_or("load_pressure_input", s.load_pressure_input);
+  if (t.has("anticipation")) s.anticipation = t.choice("anticipation", kAnticipationNames);
   s.kp_rad_s_per_m = t.number_or("kp_rad_s_per_m", s.kp_rad_s_per_m, 1.0, 1e7);
   if (t.has("reference")) {
     ProfileSource source{base_dir, s.profile_table, s.profile_file};
@@ -94,7 +97,11 @@ ControlSpec read_control(const ConfigTable& t, ControlSpec s, const std::filesys
   s.null_fraction = t.number_or("null_fraction", s.null_fraction, 0.0, 1.0);
   s.null_policy = t.choice_or("null_policy", s.null_policy, kNullPolicyNames);
   if (t.has("load_mass_kg")) s.load_mass_kg = t.number("load_mass_kg", 0.0, 10000.0);
+  if (t.has("accumulator_pa")) s.accumulator_pa = t.number("accumulator_pa", 1.0e5, 1.0e8);
+  if (t.has("oil_temperature_c")) s.oil_temperature_c = t.number("oil_temperature_c", -20.0, 100.0);
+  if (t.has("drift")) s.drift = t.boolean_or("drift", false);
   s.last_periods = static_cast<std::uint32_t>(t.integer_or("last_periods", s.last_periods, 1, 1000));
+  s.settle_s = t.number_or("settle_s", s.settle_s, 0.0, 1e6);
   s.telemetry_every = static_cast<std::uint32_t>(t.integer_or("telemetry_every", s.telemetry_every, 1, 100000));
   return s;
 }
@@ -151,6 +158,21 @@ void settle(ControlSpec& s, const TrainingSpec& training, double time_scale, con
   if (s.controller != control::Topology::kPOnly && !training.present) {
     throw ConfigError(where + "it compensates, but there is no [training] (the model and its partitions come from it)");
   }
+  if (s.settle_s > 0.0 && s.settle_s >= 0.5 * s.reference.period_s()) {
+    throw ConfigError(where + "settle_s = " + fmt(s.settle_s) +
+                      " s leaves nothing to score of each half reference period (" + fmt(0.5 * s.reference.period_s()) +
+                      " s)");
+  }
+  // Anticipation by default (ours), measured over the evaluation set's every reference kind
+  // (docs/results.md, Evaluation set); the paper profile pins the paper's h*(y_ref, v, y).
+  if (s.controller != control::Topology::kIndirect &&
+      s.anticipation.value_or(control::Anticipation::kNone) != control::Anticipation::kNone) {
+    throw ConfigError(where + "anticipation is for indirect compensation: h* is asked at the reference's velocity");
+  }
+  if (!s.anticipation) {
+    s.anticipation = s.controller == control::Topology::kIndirect ? control::Anticipation::kReferenceVelocity
+                                                                  : control::Anticipation::kNone;
+  }
   if (direct && s.load_pressure_input) {
     throw ConfigError(where + "load_pressure_input is for indirect compensation; g*(y_ref, omega, v) has no P_l");
   }
@@ -195,6 +217,7 @@ control::CompensationConfig law_config(const ControlSpec& s, double stroke_m) {
   control::CompensationConfig c;
   c.topology = s.controller;
   c.load_pressure_input = s.load_pressure_input;
+  c.anticipation = s.anticipation.value_or(control::Anticipation::kNone);
   c.regulator.gain_rad_s_per_m = s.kp_rad_s_per_m;
   const double ticks_per_s = 1e6 / s.period_us;
   c.compensate_from_tick = static_cast<std::uint64_t>(std::llround(s.compensate_from_s * ticks_per_s));
@@ -279,8 +302,9 @@ ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta,
   const double training_bytes = check_training_as_run(plan.training, plan.rig.config, o.time_scale, root.source());
   for (const ControlSpec& s : specs) {
     const std::string where = variant_where(root, s);
-    const plant::ActuatorParams params = run_params(plan, s);
-    check_plant_as_run(params, plan.rig.config, where);
+    const PlantConfig rig = run_plant(plan, s);
+    const plant::ActuatorParams& params = rig.params;
+    check_plant_as_run(params, rig, where);
     check_reference_feasible(s.reference, params, where);
     plan.runs.push_back(plan_run(s, o, plan.rig.config.params, where));
     plan.runs.back().runtime.safety = safety;
@@ -311,18 +335,25 @@ control::LearningRule learning_rule(Learning learning) noexcept {
 
 std::string describe_controller(const ControlSpec& s) {
   if (s.controller == control::Topology::kPOnly) return "P regulator alone";
+  const bool ahead = s.anticipation == control::Anticipation::kReferenceVelocity;  // settled
+  const std::string v = ahead ? "v_ref" : "v";
   const std::string d = s.controller == control::Topology::kDirect ? "direct compensation g*(y_ref, omega, v)"
-                        : s.load_pressure_input                    ? "indirect compensation h*(y_ref, v, y, P_l)"
-                                                                   : "indirect compensation h*(y_ref, v, y)";
+                        : s.load_pressure_input ? "indirect compensation h*(y_ref, " + v + ", y, P_l)"
+                                                : "indirect compensation h*(y_ref, " + v + ", y)";
   if (s.learning == Learning::kOff) return d + ", no learning";
   return d + ", " + control::learning_rule_name(learning_rule(s.learning)) + " learning";
 }
 
-plant::ActuatorParams run_params(const ControlPlan& plan, const ControlSpec& s) {
-  plant::ActuatorParams params = plan.rig.config.params;
-  if (!std::isnan(s.load_mass_kg)) params.load_mass_kg = s.load_mass_kg;
-  return params;
+PlantConfig run_plant(const ControlPlan& plan, const ControlSpec& s) {
+  PlantConfig p = plan.rig.config;
+  if (!std::isnan(s.load_mass_kg)) p.params.load_mass_kg = s.load_mass_kg;
+  if (!std::isnan(s.accumulator_pa)) p.params.accumulator_pa = s.accumulator_pa;
+  if (!std::isnan(s.oil_temperature_c)) p.params.temperature_c = s.oil_temperature_c;
+  if (s.drift) p.drift.enabled = *s.drift;
+  return p;
 }
+
+plant::ActuatorParams run_params(const ControlPlan& plan, const ControlSpec& s) { return run_plant(plan, s).params; }
 
 dds::RunInfo describe_for_dds(const ControlPlan& plan, const ControlRun& run, const RunIdentity& id) {
   dds::RunInfo d;
@@ -333,8 +364,9 @@ dds::RunInfo describe_for_dds(const ControlPlan& plan, const ControlRun& run, co
   d.scenario_text = id.scenario_text;
   d.scenario_hash = dds::fnv1a(id.scenario_text);
   d.time_scale = id.time_scale;
-  const plant::ActuatorParams params = run_params(plan, run.spec);
-  d.parameter_hash = dds::parameter_hash(params, plan.rig.config.drift, plan.rig.config.noise);
+  const PlantConfig rig = run_plant(plan, run.spec);
+  const plant::ActuatorParams& params = rig.params;
+  d.parameter_hash = dds::parameter_hash(params, rig.drift, rig.noise);
   d.seed = 1;  // the simulated sensors' seed: Actuator's default, as every in-process run uses
   d.period_ns = run.runtime.loop.period_ns;
   d.substep_s = params.substep_s;

@@ -30,6 +30,9 @@ struct ControlSpec {
   double forgetting = 0.99;
   double feedback_error_rate = 3.0e-3;
   bool load_pressure_input = false;
+  /// The speed h* is asked at; unset: the profile's default, settled by read_control_plan
+  /// (the project's indirect compensation: the reference's velocity; else none).
+  std::optional<control::Anticipation> anticipation;
   double kp_rad_s_per_m = control::PRegulator{}.gain_rad_s_per_m;  ///< the run's K_p (training keeps the default)
   Reference reference;
   /// A profile reference's points (reference.profile points into them) and its file.
@@ -53,7 +56,14 @@ struct ControlSpec {
   double null_fraction = 0.0;
   fuzzy::NullPolicy null_policy = fuzzy::NullPolicy::kExclude;
   double load_mass_kg = kNoOverride;
+  /// The run's plant where it leaves the training point (the training stage keeps the rig's):
+  /// the accumulator's charge and the oil's temperature at the start, and the drift from them.
+  double accumulator_pa = kNoOverride;
+  double oil_temperature_c = kNoOverride;
+  std::optional<bool> drift;
   std::uint32_t last_periods = 3;
+  /// > 0: the settled error leaves out this long after each move's start (a step's settling).
+  double settle_s = 0.0;
   std::uint32_t telemetry_every = 10;
 };
 
@@ -88,7 +98,10 @@ control::LearningRule learning_rule(Learning learning) noexcept;
 /// "indirect compensation h*(y_ref, v, y), measured-relation learning", for the report.
 std::string describe_controller(const ControlSpec& s);
 
-/// The simulated plant's parameters for a run: the rig's, with the run's load.
+/// The simulated plant a run meets: the rig's, with the run's load, accumulator charge, oil
+/// temperature and drift where the run gives them.
+PlantConfig run_plant(const ControlPlan& plan, const ControlSpec& s);
+/// Its parameters (run_plant(plan, s).params).
 plant::ActuatorParams run_params(const ControlPlan& plan, const ControlSpec& s);
 
 /// Which scenario file a run comes from, as the run description names it.

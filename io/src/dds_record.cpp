@@ -435,7 +435,8 @@ class RunWriter {
     check_description(sc, run, d);
     const std::uint64_t ticks = run.runtime.loop.ticks;
     const control::CompensationLaw law(run.law);
-    const plant::ActuatorParams params = detail::run_params(sc.plan, run.spec);
+    const PlantConfig rig = detail::run_plant(sc.plan, run.spec);
+    const plant::ActuatorParams& params = rig.params;
     const plant::DeadZone dz = detail::dead_zone_at(sc.dead_zones, params);
     const detail::StartingModel start = detail::starting_model(run, law, sc.stage, sc.meta.seed);
 
@@ -452,7 +453,7 @@ class RunWriter {
     const bool several = sc.plan.runs.size() > 1;
     detail::write_run_files(dir, detail::figure_title(sc.meta) + (several ? " [" + run.spec.name + "]" : ""), run,
                             rec.records, dz, files);
-    detail::json j = detail::run_metrics_json(m, run, start, params.load_mass_kg, dz, rec);
+    detail::json j = detail::run_metrics_json(m, run, start, rig, dz, rec);
     if (!counts.every_tick()) j["command_hash"] = nullptr;  // not every command is known
     j["recording"] = {{"samples", counts.samples}, {"expected", counts.expected}, {"gaps", counts.gaps},
                       {"skipped", counts.skipped}, {"lost", counts.lost},         {"stride", counts.stride}};

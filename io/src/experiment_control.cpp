@@ -2,6 +2,7 @@
 // [[variant]] (read and checked by control_spec.cpp), each with its telemetry, figure and
 // metrics (made as control_run.h says), and a comparison figure when there are several.
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <optional>
 
@@ -213,7 +214,13 @@ StartingModel start_of(const ControlRun& run, const control::CompensationLaw& la
 json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
   const ControlSpec& s = run.spec;
   const control::CompensationLaw law(run.law);
-  const plant::ActuatorParams params = run_params(session.plan, s);
+  const PlantConfig rig = run_plant(session.plan, s);
+  const plant::ActuatorParams& params = rig.params;
+  if (!std::isnan(s.load_mass_kg) || !std::isnan(s.accumulator_pa) || !std::isnan(s.oil_temperature_c) || s.drift) {
+    out << "plant     " << s.name << ": load " << params.load_mass_kg << " kg, accumulator "
+        << params.accumulator_pa * 1e-5 << " bar, oil " << params.temperature_c << " C"
+        << (rig.drift.enabled ? ", drifting" : "") << "\n";
+  }
   const plant::DeadZone dz = dead_zone_at(session.dead_zones, params);
   std::uint64_t versions_before = 0;
   const StartingModel start = start_of(run, law, session, versions_before, out);
@@ -225,7 +232,7 @@ json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
   const dds::RunInfo description = describe_for_dds(
       session.plan, run,
       {session.meta.name, session.o.scenario_text, session.o.time_scale, session.index++, session.count});
-  const PlantSide plant{session.plan.rig.config, session.o.dds, &description, session.o.stop};
+  const PlantSide plant{rig, session.o.dds, &description, session.o.stop};
   const Recording rec = simulate(run, law, start.model, params, plant, session.meta.name + "/" + s.name,
                                  session.o.progress, saver ? &*saver : nullptr, out);
   if (saver) {
@@ -239,7 +246,7 @@ json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
   write_run_files(dir, figure_title(session.meta) + (several ? " [" + s.name + "]" : ""), run, rec.records, dz,
                   session.o);
   if (run.runtime.schedule.learn) fuzzy::save_rule_base(rec.result.final_model, dir / "final-model.ehlc");
-  json j = run_metrics_json(m, run, start, params.load_mass_kg, dz, rec);
+  json j = run_metrics_json(m, run, start, rig, dz, rec);
   if (session.o.checkpoint.resuming()) {
     j["resumed_from"] = {{"path", session.o.checkpoint.resume.string()}, {"versions_before", versions_before}};
   }

@@ -64,6 +64,19 @@ void error_figures(const std::vector<CompensationRecord>& samples, const RunWind
     in_band += w.dead_zone.contains(samples[i].sample.omega_rad_s) ? 1U : 0U;
   }
   const std::size_t steady = l.n - l.last_from;
+  if (w.settle_s > 0.0) {
+    const std::size_t half = std::max<std::size_t>(1, l.per_period / 2);
+    const auto settle = static_cast<std::size_t>(std::llround(w.settle_s / w.period_s));
+    double sum_settled = 0.0;
+    std::size_t settled = 0;
+    for (std::size_t i = l.last_from; i < l.n; ++i) {
+      if (i % half < settle) continue;
+      const double e = error_m(samples[i]);
+      sum_settled += e * e;
+      ++settled;
+    }
+    if (settled > 0) m.rms_settled_percent = std::sqrt(sum_settled / static_cast<double>(settled)) * l.scale;
+  }
   m.rms_percent = std::sqrt(sum / static_cast<double>(l.n)) * l.scale;
   m.rms_last_percent = std::sqrt(sum_last / static_cast<double>(steady)) * l.scale;
   m.dead_zone_fraction = static_cast<double>(in_band) / static_cast<double>(l.n);

@@ -164,6 +164,11 @@ double top_piston_speed_m_s(const plant::ActuatorParams& params) noexcept {
   return params.displacement_m3_rad * params.max_speed_rad_s / cap_area_m2;
 }
 
+double top_piston_acceleration_m_s2(const plant::ActuatorParams& params) noexcept {
+  const double cap_area_m2 = std::numbers::pi / 4.0 * params.bore_m * params.bore_m;
+  return params.displacement_m3_rad * params.max_accel_rad_s2 / cap_area_m2;
+}
+
 void check_reference_feasible(const control::Reference& reference, const plant::ActuatorParams& params,
                               const std::string& where) {
   check_reference_in_stroke(reference, params, where);
@@ -178,6 +183,15 @@ void check_reference_feasible(const control::Reference& reference, const plant::
     s << where << "the reference asks for " << v << " m/s (" << speed_key(reference)
       << "), more than the actuator's top speed of " << top
       << " m/s (the pump's full flow, displacement_m3_rad x max_speed_rad_s, into the cap side)";
+    throw ConfigError(s.str());
+  }
+  if (reference.shape != Shape::kTrapezoid && reference.shape != Shape::kSCurve) return;
+  const double top_a = top_piston_acceleration_m_s2(params);
+  if (reference.limits.acceleration_m_s2 > top_a) {
+    std::ostringstream s;
+    s << where << "the reference asks for " << reference.limits.acceleration_m_s2
+      << " m/s^2 (reference.max_acceleration_m_s2), more than the actuator's top acceleration of " << top_a
+      << " m/s^2 (the motor's limit, displacement_m3_rad x max_accel_rad_s2, into the cap side)";
     throw ConfigError(s.str());
   }
 }

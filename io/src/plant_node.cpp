@@ -82,7 +82,8 @@ class OwnRuns {
       own.run_count = ctrl.run_count;
       own.scenario_text.clear();
       own.timing = o_.timing;
-      return {own, detail::run_params(*plan_, it->spec), plan_->rig.config.drift, plan_->rig.config.noise};
+      const PlantConfig rig = detail::run_plant(*plan_, it->spec);
+      return {own, rig.params, rig.drift, rig.noise};
     }
     // One plant for any run: the scenario is the controller's business.
     RunInfo own = ctrl;

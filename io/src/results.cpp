@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cmath>
 #include <iomanip>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -79,12 +80,18 @@ struct Item {
   ScenarioMeta meta;
 };
 
+// The scenarios of `dir`, then those of its evaluation set, `dir/eval/` (where there is one).
 std::vector<std::filesystem::path> scenario_files(const std::filesystem::path& dir) {
   std::vector<std::filesystem::path> files;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    if (entry.is_regular_file() && entry.path().extension() == ".toml") files.push_back(entry.path());
-  }
-  std::sort(files.begin(), files.end());
+  const auto add = [&files](const std::filesystem::path& from) {
+    const std::size_t before = files.size();
+    for (const auto& entry : std::filesystem::directory_iterator(from)) {
+      if (entry.is_regular_file() && entry.path().extension() == ".toml") files.push_back(entry.path());
+    }
+    std::sort(files.begin() + static_cast<std::ptrdiff_t>(before), files.end());
+  };
+  add(dir);
+  if (std::filesystem::is_directory(dir / "eval")) add(dir / "eval");
   if (files.empty()) throw ConfigError("no scenario files (*.toml) in " + dir.string());
   return files;
 }
@@ -202,7 +209,10 @@ bool write_target_row(const std::vector<json>& results, Target target, const cha
     for (const json& run : r["runs"]) {
       if (names_of(run).target != target) continue;
       found = true;
-      const double v = run["rms_error_last_periods_percent"].get<double>();
+      // A step is scored once it has settled (settle_s), where the run gives that figure.
+      const json& settled = run["rms_error_settled_percent"];
+      const double v =
+          settled.is_number() ? settled.get<double>() : run["rms_error_last_periods_percent"].get<double>();
       const bool holds = v <= limit;
       hold = hold && holds;
       md << "| " << what << " ≤ " << num(limit, 0, " %") << " | " << paper << " | " << pct(v) << " | "
@@ -216,6 +226,12 @@ bool write_target_row(const std::vector<json>& results, Target target, const cha
     return !required;
   }
   return hold;
+}
+
+// A run of the evaluation set with the paper's compensator inputs, h*(y_ref, v, y): the set's
+// comparison, not the project's default (a step cycles through its limits without anticipation).
+bool paper_inputs_in_eval(const json& scenario, const json& run) {
+  return scenario["scenario"].get<std::string>().starts_with("eval-") && run["anticipation"] == "none";
 }
 
 // The row of the stability target: no run of the project's method on the double-buffer
@@ -234,7 +250,7 @@ bool write_stability_row(const std::vector<json>& results, std::ostream& md) {
       const std::size_t fails = run["unstable"].get<bool>() ? 1U : 0U;
       const RunNames n = names_of(run);
       if (n.runtime == rt::Mode::kLegacy || run["profile"].get<std::string>() == "paper" ||
-          n.learning == Learning::kTableLookup) {
+          n.learning == Learning::kTableLookup || paper_inputs_in_eval(r, run)) {
         ++apart_runs;
         apart_unstable += fails;
         continue;
@@ -250,8 +266,10 @@ bool write_stability_row(const std::vector<json>& results, std::ostream& md) {
   md << "| No instability of the project's method on the double-buffer runtime, in any scenario | unstable with its "
         "serial cycle (Fig. 19) | "
      << unstable << " of " << runs << " runs unstable; largest omega oscillation " << num(worst, 2, " rad/s")
-     << " (the serial cycle, the paper profile and the table look-up update: " << apart_unstable << " of " << apart_runs
-     << " unstable) | " << worst_run << " | " << (unstable == 0 ? "yes" : "**no**") << " |\n";
+     << " (the serial cycle, the paper profile, the table look-up update and the evaluation set's runs without "
+        "anticipation: "
+     << apart_unstable << " of " << apart_runs << " unstable) | " << worst_run << " | "
+     << (unstable == 0 ? "yes" : "**no**") << " |\n";
   return unstable == 0;
 }
 
@@ -265,6 +283,10 @@ bool write_targets(const std::vector<json>& results, bool required, std::ostream
   all_hold = write_target_row(results, Target::kIndirectWithoutLearning,
                               "Indirect compensation without learning, steady error", "about 5 % (Fig. 27)", 3.0,
                               required, md) &&
+             all_hold;
+  all_hold = write_target_row(results, Target::kEval,
+                              "The evaluation set (scenarios/eval/) with learning, steady error (a step's settled)",
+                              "not in the paper", 2.0, required, md) &&
              all_hold;
   all_hold = write_stability_row(results, md) && all_hold;
   md << "\nA run is *unstable* when, in its steady state, the pump speed's oscillation about its 100 ms moving mean\n"
@@ -387,7 +409,8 @@ void write_control_runs(const json& r, std::ostream& md) {
 void write_experiments(const std::vector<json>& results, std::ostream& md) {
   md << "\n## Experiments\n";
   for (const json& r : results) {
-    md << "\n### Fig. " << r["figures"].get<std::string>() << ": " << r["title"].get<std::string>() << "\n\n"
+    const std::string figures = r["figures"].get<std::string>();
+    md << "\n### " << (figures.empty() ? "" : "Fig. " + figures + ": ") << r["title"].get<std::string>() << "\n\n"
        << "`" << r["file"].get<std::string>() << "`. **The paper:** " << r["paper"].get<std::string>() << "\n\n";
     if (!r["note"].get<std::string>().empty()) md << "**Note:** " << r["note"].get<std::string>() << "\n\n";
     switch (kind_of(r)) {
@@ -495,6 +518,44 @@ void write_profiles(const std::vector<json>& results, std::ostream& md) {
   }
 }
 
+// The evaluation set (scenarios/eval/): each reference at the training point and off it, with the
+// project's anticipation and with the paper's compensator inputs.
+std::string eval_cell(const json* run) {
+  if (run == nullptr) return "–";
+  const json& settled = (*run)["rms_error_settled_percent"];
+  std::string c = pct(settled.is_number() ? settled : (*run)["rms_error_last_periods_percent"]);
+  if ((*run)["unstable"].get<bool>()) c += " (unstable)";
+  if ((*run)["saturated"].get<bool>()) c += " (saturated)";
+  return c;
+}
+
+void write_evaluation_set(const std::vector<json>& results, std::ostream& md) {
+  md << "\n## The evaluation set: references users send, at and off the training point\n\n"
+     << "`scenarios/eval/`: indirect compensation learning from the start, 120 s (the multi-sine 300 s), at the\n"
+     << "training point (the rig as trained: no added load, 40 bar, 25 C) and off it (+40 kg, the accumulator at\n"
+     << "32 bar, the oil 20 K warmer at 45 C, drifting, 30 % of the rules null), with the project's default,\n"
+     << "*anticipation* (h* asked at the reference's velocity, h*(y_ref, dy_ref/dt, y)), and with the paper's\n"
+     << "inputs h*(y_ref, v, y). Steady error over the last three periods (three out-and-back moves), in % of\n"
+     << "the amplitude, a move's length, a multi-sine's peak or half a profile's range; a step's from 2 s after\n"
+     << "each jump (`settle_s`). The five references sine to step are held to 2 % (target `eval`); the\n"
+     << "multi-sine, the chirp (at 1 Hz in its steady state) and the profile (its steady state the whole run)\n"
+     << "are reported.\n\n"
+     << "| Reference | Training point, anticipation | Training point, paper's h* | Off-training, anticipation | "
+        "Off-training, paper's h* |\n|---|---|---|---|---|\n";
+  for (const json& r : results) {
+    if (!r.contains("runs") || !r["scenario"].get<std::string>().starts_with("eval-")) continue;
+    std::map<std::string, const json*> by_name;
+    for (const json& run : r["runs"]) by_name[run["name"].get<std::string>()] = &run;
+    const auto at = [&by_name](const char* name) {
+      const auto it = by_name.find(name);
+      return it == by_name.end() ? nullptr : it->second;
+    };
+    md << "| " << r["scenario"].get<std::string>().substr(5) << " | " << eval_cell(at("training-point")) << " | "
+       << eval_cell(at("training-point-no-anticipation")) << " | " << eval_cell(at("off-training")) << " | "
+       << eval_cell(at("off-training-no-anticipation")) << " |\n";
+  }
+}
+
 // P_l as a fourth input: each scenario that runs indirect compensation with and without it.
 void write_load_pressure(const std::vector<json>& results, std::ostream& md) {
   md << "\n## The load pressure P_l as a fourth input of h*\n\n"
@@ -560,6 +621,7 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
   write_introduction(o, results, md);
   const bool all_hold = write_targets(results, o.from.empty(), md);
   write_profiles(results, md);
+  write_evaluation_set(results, md);
   write_experiments(results, md);
   write_load_pressure(results, md);
   if (o.table.empty()) {

@@ -26,8 +26,9 @@ if [ "$mode" = full ]; then
     cat "$work/log"; echo "FAIL: ehlc results failed"; exit 1; }
   runs="$work/out/results"
 else
-  for f in "$src"/scenarios/*.toml; do
+  for f in "$src"/scenarios/*.toml "$src"/scenarios/eval/*.toml; do
     name=$(basename "$f" .toml)
+    case $f in */eval/*) name=eval-$name ;; esac  # the scenario's own name, as `ehlc results` names it
     [ "$name" = engine-demo ] && continue
     "$ehlc" run "$f" --time-scale 0.05 --no-plots --out "$work/runs/$name" >"$work/log" 2>&1 || {
       cat "$work/log"; echo "FAIL: $name did not run"; exit 1; }

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -69,6 +70,26 @@ const json& run_of(const json& scenario_result, const std::string& run) {
 }
 
 double steady(const json& run) { return run["rms_error_last_periods_percent"].get<double>(); }
+
+// A scenario file of the evaluation set (scenarios/eval/), its paths relative to its folder.
+json run_eval(const std::string& name) {
+  const std::filesystem::path file = kScenarios / "eval" / (name + ".toml");
+  const std::string text = read(file);
+  const toml::table doc = ConfigTable::parse(text, file.string());
+  const ConfigTable root(doc, file.string(), "");
+  const ScenarioMeta meta = read_meta(root, file.parent_path());
+  ExperimentOptions o = quiet(meta.name);
+  std::ostringstream out;
+  json j = run_experiment(root, meta, o, out);
+  std::filesystem::remove_all(o.out_dir);
+  return j;
+}
+
+// The figure the evaluation set is held to: the steady error, a step's once it has settled.
+double scored(const json& run) {
+  const json& settled = run["rms_error_settled_percent"];
+  return settled.is_number() ? settled.get<double>() : steady(run);
+}
 
 TEST(Experiments, LearningLowersTheSteadyStateErrorOfTheIncompleteModel) {
   const json& s = scenario("fig23-25-incomplete-sine");
@@ -399,6 +420,62 @@ TEST(ExperimentInput, AShortScenarioRunsAndWritesItsFiles) {
   EXPECT_EQ(rows, 50U);
   EXPECT_EQ(j["runs"].size(), 2U);
   std::filesystem::remove_all(o.out_dir);
+}
+
+}  // namespace
+}  // namespace ehlc::io
+
+namespace ehlc::io {
+namespace {
+
+// The evaluation set (issue 15): with learning from the start and the project's default
+// anticipation (h* asked at the reference's velocity), every reference of it within 2 % of its
+// amplitude or move in steady state (a step's settled), at the training point and at +40 kg,
+// 32 bar, oil +20 K, drifting, 30 % null rules; and never unstable. Without anticipation (the
+// paper's h*(y_ref, v, y)) the corners cost it: a triangle, a trapezoid, an S-curve above 2 %,
+// a step cycling through its limits.
+TEST(Experiments, TheEvaluationSetTracksWithinTwoPercentAtAndOffTheTrainingPointWithAnticipation) {
+  for (const char* name : {"sine", "triangle", "trapezoid", "s-curve", "step"}) {
+    const json s = run_eval(name);
+    for (const char* where : {"training-point", "off-training"}) {
+      const json& ahead = run_of(s, where);
+      const json& paper = run_of(s, std::string(where) + "-no-anticipation");
+      std::printf("  %-9s %-14s anticipation %5.2f %%, without %6.2f %%%s\n", name, where, scored(ahead), scored(paper),
+                  paper["unstable"].get<bool>() ? " (unstable)" : "");
+      EXPECT_EQ(ahead["anticipation"], "reference-velocity");
+      EXPECT_EQ(paper["anticipation"], "none");
+      EXPECT_EQ(ahead["target"], "eval");
+      EXPECT_LE(scored(ahead), 2.0) << name << " " << where;
+      EXPECT_FALSE(ahead["unstable"].get<bool>()) << name << " " << where;
+      // A sine has no corner: the paper's inputs hold it too (0.94 % at the training point).
+      if (std::string(name) != "sine") {
+        EXPECT_GT(scored(paper), 2.0) << name << " " << where;
+      }
+    }
+    // The off-training point is the plant the issue names, and the training stage did not meet it.
+    const json& off = run_of(s, "off-training");
+    EXPECT_EQ(off["load_mass_kg"].get<double>(), 40.0);
+    EXPECT_EQ(off["accumulator_pa"].get<double>(), 32.0e5);
+    EXPECT_EQ(off["oil_temperature_c"].get<double>(), 45.0);
+    EXPECT_TRUE(off["drift"].get<bool>());
+    EXPECT_FALSE(run_of(s, "training-point")["drift"].get<bool>());
+  }
+}
+
+// The references the set reports without holding them to 2 %: a multi-sine, a chirp to 1 Hz
+// and a CSV profile, each run, finite and stable with anticipation.
+TEST(Experiments, TheMultiSineChirpAndProfileOfTheSetRunAndAreReported) {
+  for (const char* name : {"multi-sine", "chirp", "profile"}) {
+    const json s = run_eval(name);
+    for (const char* where : {"training-point", "off-training", "training-point-no-anticipation"}) {
+      const json& r = run_of(s, where);
+      std::printf("  %-10s %-30s %6.2f %%%s\n", name, where, scored(r), r["unstable"].get<bool>() ? " (unstable)" : "");
+      EXPECT_TRUE(std::isfinite(scored(r)));
+      EXPECT_TRUE(r["target"].is_null());
+    }
+    EXPECT_FALSE(run_of(s, "training-point")["unstable"].get<bool>()) << name;
+    EXPECT_LT(scored(run_of(s, "training-point")), scored(run_of(s, "training-point-no-anticipation"))) << name;
+  }
 }
 
 }  // namespace

@@ -42,7 +42,9 @@ TEST(Names, EveryTableRoundTrips) {
   expect_round_trip(kConflictNames, {fuzzy::ConflictRule::kReplace, fuzzy::ConflictRule::kHigherDegree});
   expect_round_trip(kRegulatorRateNames, {RegulatorRate::kEveryTick, RegulatorRate::kPerCycle});
   expect_round_trip(kSampleRateNames, {SampleRate::kEveryTick, SampleRate::kOnePerCycle});
-  expect_round_trip(kTargetNames, {Target::kNone, Target::kIndirectWithLearning, Target::kIndirectWithoutLearning});
+  expect_round_trip(kTargetNames,
+                    {Target::kNone, Target::kIndirectWithLearning, Target::kIndirectWithoutLearning, Target::kEval});
+  expect_round_trip(kAnticipationNames, {control::Anticipation::kNone, control::Anticipation::kReferenceVelocity});
   expect_round_trip(kModelSourceNames, {ModelSource::kTrained, ModelSource::kEmpty});
   expect_round_trip(kNullPolicyNames, {fuzzy::NullPolicy::kExclude, fuzzy::NullPolicy::kAsZero});
   using Shape = control::Reference::Shape;

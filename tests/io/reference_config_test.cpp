@@ -174,6 +174,60 @@ TEST(ReferenceConfig, AReferenceBeyondTheStrokeOrTheActuatorsSpeedIsRefusedNamin
   EXPECT_EQ(outcome(with_reference("{ shape = \"sine\", amplitude_m = 0.05, frequency_hz = 1.0 }")), "accepted");
 }
 
+// A move's acceleration limit beyond what the motor can give the piston (D alpha_max into the
+// cap side: 1.14 m/s^2 for the lab rig) is refused, naming the key; at the limit it is not.
+TEST(ReferenceConfig, AMovesAccelerationBeyondTheActuatorsIsRefusedNamingItsKey) {
+  const double top = top_piston_acceleration_m_s2(plant::ActuatorParams{});
+  EXPECT_NEAR(top, 1.13985, 1e-5);
+  for (const char* shape : {"trapezoid", "s-curve"}) {
+    const std::string jerk = std::string(shape) == "s-curve" ? ", max_jerk_m_s3 = 50.0" : "";
+    const std::string refused = outcome(with_reference("{ shape = \"" + std::string(shape) +
+                                                       "\", target_m = 0.175, max_velocity_m_s = 0.03, "
+                                                       "max_acceleration_m_s2 = 2.0" +
+                                                       jerk + " }"));
+    EXPECT_EQ(refused.rfind("s.toml: variant 'run': the reference asks for 2 m/s^2 (reference.max_acceleration_m_s2), "
+                            "more than the actuator's top acceleration of 1.13985 m/s^2",
+                            0),
+              0U)
+        << refused;
+    EXPECT_EQ(outcome(with_reference("{ shape = \"" + std::string(shape) +
+                                     "\", target_m = 0.175, max_velocity_m_s = 0.03, max_acceleration_m_s2 = 1.1" +
+                                     jerk + " }")),
+              "accepted");
+  }
+}
+
+// settle_s leaves out the start of each half period: at least half of it is nothing to score.
+TEST(ReferenceConfig, ASettlingTimeOfHalfTheReferencePeriodOrMoreIsRefused) {
+  const std::string step = with_reference("{ shape = \"step\", target_m = 0.145, frequency_hz = 0.1 }");
+  EXPECT_EQ(outcome(step + "settle_s = 2.0\n"), "accepted");
+  EXPECT_EQ(outcome(step + "settle_s = 5.0\n"),
+            "s.toml: variant 'run': settle_s = 5 s leaves nothing to score of each half reference period (5 s)");
+}
+
+// Anticipation asks h* at the reference's velocity: the P regulator alone and direct compensation
+// have no h*; the run's plant off the training point is read per run.
+TEST(ReferenceConfig, AnticipationIsIndirectCompensationsAndTheRunsPlantIsItsOwn) {
+  EXPECT_EQ(
+      outcome(kRun + "anticipation = \"reference-velocity\"\n"),
+      "s.toml: variant 'run': anticipation is for indirect compensation: h* is asked at the reference's velocity");
+  EXPECT_EQ(outcome(kRun + "anticipation = \"none\"\n"), "accepted");
+  EXPECT_EQ(
+      outcome(kRun + "anticipation = \"ahead\"\n").rfind("s.toml: control.anticipation = 'ahead' is not one of", 0),
+      0U);
+  json j;
+  ASSERT_EQ(outcome(kRun + "accumulator_pa = 32.0e5\noil_temperature_c = 45.0\ndrift = true\nload_mass_kg = 40.0\n",
+                    false, &j),
+            "accepted");
+  const json& run = j["runs"][0];
+  EXPECT_EQ(run["accumulator_pa"].get<double>(), 32.0e5);
+  EXPECT_EQ(run["oil_temperature_c"].get<double>(), 45.0);
+  EXPECT_TRUE(run["drift"].get<bool>());
+  EXPECT_EQ(run["load_mass_kg"].get<double>(), 40.0);
+  EXPECT_EQ(run["anticipation"], "none");  // the P regulator alone asks no h*
+  EXPECT_EQ(outcome(kRun + "oil_temperature_c = 200.0\n").rfind("s.toml: control.oil_temperature_c = 200", 0), 0U);
+}
+
 TEST(ReferenceConfig, TrainingAndModelExperimentsTakeOnlyThePapersWaves) {
   EXPECT_EQ(outcome("[scenario]\nname = \"m\"\nkind = \"model\"\n[training]\nshapes = [\"step\"]\namplitudes_m = "
                     "[0.05]\nfrequencies_hz = [0.1]\nseconds = 1.0\n[experiment]\nname = \"inverse\"\n"),

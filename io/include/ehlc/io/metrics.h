@@ -24,6 +24,9 @@ struct RunWindow {
   double halving_window_s = 2.0;
   plant::DeadZone dead_zone;            ///< the plant's static dead-zone band
   double command_limit_rad_s = 157.08;  ///< the regulator's output limit
+  /// > 0: the settled error (ControlMetrics::rms_settled_percent) leaves out this long after
+  /// the start of each half reference period, where a move (a step's jump) begins.
+  double settle_s = 0.0;
 };
 
 struct ControlMetrics {
@@ -67,6 +70,9 @@ struct ControlMetrics {
   std::uint64_t command_reversals = 0;
   std::uint64_t reference_reversals = 0;
   std::vector<double> period_rms_percent;  ///< RMS error of each full reference period
+  /// With RunWindow::settle_s: the steady state's RMS error over its ticks at least settle_s
+  /// after the start of their half period (a step scored once it has settled); else empty.
+  std::optional<double> rms_settled_percent;
 
   /// At capacity: the command sits at the motor's speed limit more than kSaturatedFraction of
   /// the steady state. Not a fault by itself: a loop at capacity may track.

@@ -74,6 +74,10 @@ inline constexpr Named<Profile> kProfileNames[] = {{"project", Profile::kProject
 inline constexpr Named<fuzzy::ConflictRule> kConflictNames[] = {{"replace", fuzzy::ConflictRule::kReplace},
                                                                 {"higher-degree", fuzzy::ConflictRule::kHigherDegree}};
 
+/// anticipation: the speed indirect compensation asks h* at (control::Anticipation).
+inline constexpr Named<control::Anticipation> kAnticipationNames[] = {
+    {"none", control::Anticipation::kNone}, {"reference-velocity", control::Anticipation::kReferenceVelocity}};
+
 /// regulator: how often the serial cycle (runtime = "legacy") computes the P regulator.
 enum class RegulatorRate : std::uint8_t { kEveryTick, kPerCycle };
 inline constexpr Named<RegulatorRate> kRegulatorRateNames[] = {{"every-tick", RegulatorRate::kEveryTick},
@@ -85,10 +89,12 @@ inline constexpr Named<SampleRate> kSampleRateNames[] = {{"every-tick", SampleRa
                                                          {"one-per-cycle", SampleRate::kOnePerCycle}};
 
 /// target: the results table's claim that a run stands for.
-enum class Target : std::uint8_t { kNone, kIndirectWithLearning, kIndirectWithoutLearning };
+/// `eval`: a run of the evaluation set (scenarios/eval/), held to 2 % steady (settled) error.
+enum class Target : std::uint8_t { kNone, kIndirectWithLearning, kIndirectWithoutLearning, kEval };
 inline constexpr Named<Target> kTargetNames[] = {{"none", Target::kNone},
                                                  {"indirect-with-learning", Target::kIndirectWithLearning},
-                                                 {"indirect-without-learning", Target::kIndirectWithoutLearning}};
+                                                 {"indirect-without-learning", Target::kIndirectWithoutLearning},
+                                                 {"eval", Target::kEval}};
 
 /// model: the compensator a run starts from.
 enum class ModelSource : std::uint8_t { kTrained, kEmpty };

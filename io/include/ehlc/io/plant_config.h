@@ -41,9 +41,14 @@ void check_reference_in_stroke(const control::Reference& reference, const plant:
 /// area (no leakage; retracting, into the smaller annulus, is faster).
 [[nodiscard]] double top_piston_speed_m_s(const plant::ActuatorParams& params) noexcept;
 
+/// The piston's top acceleration, extending: the motor's acceleration limit's flow rate
+/// D alpha_max into the cap side (no compressibility: the oil's spring only delays it).
+[[nodiscard]] double top_piston_acceleration_m_s2(const plant::ActuatorParams& params) noexcept;
+
 /// check_reference_in_stroke, and for the references users send (not the paper's sine and
-/// triangle, nor a step without a rate limit) a peak speed beyond top_piston_speed_m_s:
-/// throws ConfigError "WHERE: the reference asks for V m/s (KEY), more than ...".
+/// triangle, nor a step without a rate limit) a peak speed beyond top_piston_speed_m_s, and a
+/// move's acceleration limit beyond top_piston_acceleration_m_s2: throws ConfigError "WHERE:
+/// the reference asks for V m/s (KEY), more than ...".
 void check_reference_feasible(const control::Reference& reference, const plant::ActuatorParams& params,
                               const std::string& where);
 
