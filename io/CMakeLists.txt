@@ -45,7 +45,7 @@ configure_file(embedded_dds.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_
 ehlc_library(io
   SOURCES config.cpp text_file.cpp output_dir.cpp plant_config.cpp scenario.cpp engine_demo.cpp
           experiment.cpp control_spec.cpp experiment_control.cpp experiment_model.cpp experiment_characteristic.cpp
-          progress.cpp metrics.cpp telemetry.cpp results.cpp plant_characterisation.cpp control_driver.cpp
+          progress.cpp metrics.cpp telemetry.cpp results.cpp sweep.cpp plant_characterisation.cpp control_driver.cpp
           model_file.cpp plot_script.cpp compensation_runtime.cpp dds.cpp dds_topics.cpp dds_echo.cpp dds_link.cpp
           dds_controller.cpp plant_link.cpp plant_node.cpp control_run.cpp dds_record.cpp axis_safety.cpp
           axis_session.cpp dds_axis.cpp doctor.cpp latency_bench.cpp memory_budget.cpp checkpoint.cpp
@@ -69,7 +69,7 @@ add_executable(ehlc src/cli/main.cpp src/cli/run_command.cpp src/cli/results_com
                     src/cli/plant_command.cpp src/cli/control_command.cpp src/cli/topics_command.cpp
                     src/cli/echo_command.cpp src/cli/plant_node_command.cpp src/cli/record_command.cpp
                     src/cli/plot_command.cpp src/cli/axis_command.cpp src/cli/doctor_command.cpp
-                    src/cli/bench_command.cpp src/cli/realtime_options.cpp)
+                    src/cli/bench_command.cpp src/cli/sweep_command.cpp src/cli/realtime_options.cpp)
 target_include_directories(ehlc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Plot scripts are run from the source tree (EHLC_PLOT_DIR in the environment overrides).
 target_compile_definitions(ehlc PRIVATE EHLC_PLOT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")

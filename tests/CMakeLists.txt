@@ -209,6 +209,12 @@ foreach(_case IN ITEMS
   add_test(NAME cli.Checkpoint.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/checkpoint_test.sh ${_arg} $<TARGET_FILE:ehlc>)
   set_tests_properties(cli.Checkpoint.${_name} PROPERTIES TIMEOUT 60)
 endforeach()
+# `ehlc sweep` (tests/cli/sweep_test.sh, issue 15): the CI's 2 x 2 grid, its tables and heat map, a
+# grid from a file, bad axes refused. Release only: each point is an `ehlc run` of full length.
+if(EHLC_SANITIZE STREQUAL "")
+  add_test(NAME cli.Sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.Sweep PROPERTIES TIMEOUT 120)
+endif()
 # `ehlc doctor` on this machine (tests/cli/doctor_test.sh): the table and the JSON agree, and
 # with the kernel, swap and RT throttling as the script reads them; exit code 6 on a FAIL.
 add_test(NAME cli.Doctor COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/doctor_test.sh $<TARGET_FILE:ehlc>)
