@@ -4,13 +4,13 @@ their values (the figures depend on the machine; nothing here passes or fails on
 
 First, in no time, bad command lines are refused with the option named and a non-zero exit, by
 `ehlc bench latency` and ehlc_bench_latency alike (the same options). Then, as root, one run of
-`ehlc bench latency --pairs 1 --block-seconds 2,10 --out TMP`, the default rates (1 kHz, 10 kHz)
-and loads (quiet, loaded): 8 blocks, of 2 s at 1 kHz and 10 s (10^5 wake-ups) at 10 kHz, to keep
+`ehlc bench latency --pairs 1 --block-seconds 2,3 --out TMP`, the default rates (1 kHz, 10 kHz)
+and loads (quiet, loaded): 8 blocks, of 2 s at 1 kHz and 3 s (3 x 10^4 wake-ups) at 10 kHz, to keep
 CI within its time. It checks that the run exits 0; that its last 12 lines
 are figure lines (`figure <name> <value> <unit>`), 3 figures x 2 rates x 2 loads; that
 latency.json parses, holds the four conditions, each with blocks that alternate ours,
 cyclictest, ..., numbered in run order, and that every block spans block_seconds x rate periods,
-with at least 10^5 wake-ups per 10 kHz block for cyclictest and, for ours, its wake-ups and the
+with at least 3 x 10^4 wake-ups per 10 kHz block for cyclictest and, for ours, its wake-ups and the
 ticks it skipped after overruns adding up to them; that latency.png is a PNG. Then, over DDS,
 ehlc_bench_latency --dds (one 2 s pair at 1 kHz quiet, against an `ehlc plant-node` on the
 test's own DDS domain): its 3 figure lines suffixed _dds, states and commands through the link, the block done. Not root: skipped
@@ -29,8 +29,8 @@ import time
 FIGURE = re.compile(r"^figure [a-z0-9_]+ [-+0-9.eE]+ [A-Za-z/%]+$")  # as bench/check_figures.sh
 RATES = [1000, 10000]
 LOADS = ["quiet", "loaded"]
-BLOCK_SECONDS = {1000: 2, 10000: 10}
-WAKEUPS_AT_10KHZ = 100000
+BLOCK_SECONDS = {1000: 2, 10000: 3}
+WAKEUPS_AT_10KHZ = 30000
 
 failures = []
 

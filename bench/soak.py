@@ -196,7 +196,11 @@ def main():
         time.sleep(0.5)
     ctl_rc = ctl.wait()
     plant.wait(timeout=60)
-    peer.wait(timeout=60)
+    try:  # cyclictest runs the whole length: a run that ended early ends it
+        peer.wait(timeout=60 if ctl_rc == 0 else 2)
+    except subprocess.TimeoutExpired:
+        peer.send_signal(signal.SIGINT)
+        peer.wait(timeout=10)
     echo.terminate()
     reader.join(timeout=10)
     with open(ctl_log) as f:

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -213,6 +214,88 @@ void write_markdown(const std::filesystem::path& path, const std::vector<Row>& r
   });
 }
 
+// The base must be a control scenario with a training stage and a controller.
+void check_base(const ScenarioDocument& base) {
+  const ConfigTable root(base.table, base.source, "");
+  if (root.table("scenario").text_or("kind", "") != "control" || !base.table.contains("training") ||
+      !base.table.contains("control")) {
+    throw ConfigError(base.source + ": a sweep's base is a control scenario with [training] and [control]");
+  }
+}
+
+std::string exit_text(int status) {
+  return WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
+                           : "signal " + std::to_string(WTERMSIG(status));
+}
+
+// The last lines of a point's log: the sweep's directory is not kept when a point fails.
+std::string log_tail(const std::filesystem::path& log) {
+  std::ifstream in(log);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  std::string tail;
+  for (std::size_t i = lines.size() > 8 ? lines.size() - 8 : 0; i < lines.size(); ++i) tail += "  " + lines[i] + "\n";
+  return tail;
+}
+
+// Runs every point, `jobs` at a time, each on a core of its own; throws naming the first that
+// failed, once those running have ended.
+void run_points(const SweepOptions& o, const std::vector<Point>& points, const std::filesystem::path& at, unsigned jobs,
+                unsigned cores, std::ostream& out) {
+  std::map<pid_t, std::pair<std::size_t, int>> running;  // pid -> (point, cpu)
+  std::vector<int> free_cpus;
+  for (unsigned c = 0; c < jobs; ++c) free_cpus.push_back(static_cast<int>(c % cores));
+  std::size_t next = 0;
+  std::string failed;
+  const auto start_more = [&] {
+    while (next < points.size() && failed.empty() && !free_cpus.empty()) {
+      const Point& p = points[next];
+      const int cpu = free_cpus.back();
+      free_cpus.pop_back();
+      const pid_t pid =
+          spawn_point(o.ehlc_program, at / (p.name() + ".toml"), at / p.name(), at / (p.name() + ".log"), cpu);
+      running[pid] = {next++, cpu};
+    }
+  };
+  start_more();
+  while (!running.empty()) {
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, 0);
+    if (pid < 0 && errno == EINTR) continue;
+    if (pid < 0) break;
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const Point& p = points[it->second.first];
+    free_cpus.push_back(it->second.second);
+    running.erase(it);
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+      out << "point     " << p.name() << ": " << p.load_kg << " kg, " << p.accumulator_bar << " bar, "
+          << p.temperature_c << " C, " << shape_text(p.reference) << " " << p.amplitude_mm << " mm at "
+          << p.frequency_hz << " Hz\n";
+    } else if (failed.empty()) {
+      failed = "sweep: point " + p.name() + " failed (" + exit_text(status) + "); the end of its log:\n" +
+               log_tail(at / (p.name() + ".log"));
+    }
+    start_more();
+  }
+  if (!failed.empty()) throw std::runtime_error(failed);
+}
+
+void report(const std::vector<Row>& rows, double seconds, const SweepOptions& o, std::ostream& out) {
+  std::size_t unstable = 0;
+  std::size_t within = 0;
+  double worst = 0.0;
+  for (const Row& r : rows) {
+    unstable += r.with.unstable ? 1U : 0U;
+    within += r.with.error <= 2.0 ? 1U : 0U;
+    worst = std::max(worst, r.with.error);
+  }
+  out << "sweep     " << rows.size() << " points in " << fixed(seconds, 1) << " s: " << within
+      << " within 2 % with the default (the worst " << fixed(worst, 2) << " %), " << unstable << " unstable\n"
+      << "wrote     " << (o.out_dir / "sweep.csv").string() << ", " << (o.out_dir / "sweep.md").string()
+      << (o.plots ? ", " + (o.out_dir / "heatmap.png").string() : std::string()) << "\n";
+}
+
 }  // namespace
 
 SweepGrid read_sweep_grid(const std::filesystem::path& file, SweepGrid grid) {
@@ -249,91 +332,33 @@ void check_sweep_grid(const SweepGrid& g) {
 void run_sweep(const SweepOptions& o, std::ostream& out) {
   check_sweep_grid(o.grid);
   const ScenarioDocument base = load_scenario(o.scenario);
-  {
-    const ConfigTable root(base.table, base.source, "");
-    if (root.table("scenario").text_or("kind", "") != "control" || !base.table.contains("training") ||
-        !base.table.contains("control")) {
-      throw ConfigError(base.source + ": a sweep's base is a control scenario with [training] and [control]");
-    }
-  }
+  check_base(base);
   const std::vector<Point> points = points_of(o.grid);
-  // Every point's scenario checked before the first runs (`ehlc run` would refuse it later, one
-  // point in).
+  // Every point's scenario made before the first runs.
   std::vector<std::string> texts;
   texts.reserve(points.size());
   for (const Point& p : points) texts.push_back(point_scenario(base.table, p));
   OutputDir dir(o.out_dir, "ehlc sweep");
-  const std::filesystem::path staging = dir.staging();
-  std::filesystem::create_directories(staging / "points");
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    write_text_file_atomically(staging / "points" / (points[i].name() + ".toml"), texts[i]);
-  }
+  const std::filesystem::path at = dir.staging() / "points";
+  std::filesystem::create_directories(at);
+  for (std::size_t i = 0; i < points.size(); ++i)
+    write_text_file_atomically(at / (points[i].name() + ".toml"), texts[i]);
   const unsigned cores = std::max(1U, std::thread::hardware_concurrency());
   const unsigned jobs = o.jobs > 0 ? o.jobs : cores;
   out << "sweep     " << points.size() << " points of " << base.source << " (3 runs each), " << jobs << " at a time\n";
   const auto start = std::chrono::steady_clock::now();
-  std::map<pid_t, std::pair<std::size_t, int>> running;  // pid -> (point, cpu)
-  std::vector<int> free_cpus;
-  for (unsigned c = 0; c < jobs; ++c) free_cpus.push_back(static_cast<int>(c % cores));
-  std::size_t next = 0;
-  std::string failed;
-  while ((next < points.size() && failed.empty()) || !running.empty()) {
-    while (next < points.size() && failed.empty() && !free_cpus.empty()) {
-      const Point& p = points[next];
-      const int cpu = free_cpus.back();
-      free_cpus.pop_back();
-      const std::filesystem::path at = staging / "points";
-      running[spawn_point(o.ehlc_program, at / (p.name() + ".toml"), at / p.name(), at / (p.name() + ".log"), cpu)] = {
-          next, cpu};
-      ++next;
-    }
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
-    if (pid < 0) {
-      if (errno == EINTR) continue;
-      break;
-    }
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
-    const Point& p = points[it->second.first];
-    free_cpus.push_back(it->second.second);
-    running.erase(it);
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-      if (failed.empty()) {
-        failed = "sweep: point " + p.name() + " failed (" +
-                 (WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
-                                    : "signal " + std::to_string(WTERMSIG(status))) +
-                 "); its log: " + (o.out_dir / "points" / (p.name() + ".log")).string() + " (kept in " +
-                 staging.string() + " until the next sweep into " + o.out_dir.string() + ")";
-      }
-      continue;
-    }
-    out << "point     " << p.name() << ": " << p.load_kg << " kg, " << p.accumulator_bar << " bar, " << p.temperature_c
-        << " C, " << shape_text(p.reference) << " " << p.amplitude_mm << " mm at " << p.frequency_hz << " Hz\n";
-  }
-  if (!failed.empty()) throw std::runtime_error(failed);
+  run_points(o, points, at, jobs, cores, out);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::vector<Row> rows;
   for (const Point& p : points) {
-    const auto by_run = outcomes(staging / "points" / p.name() / "metrics.json");
+    const auto by_run = outcomes(at / p.name() / "metrics.json");
     rows.push_back({p, by_run.at(kDefaultRun), by_run.at(kPaperRun), by_run.at(kNoLearningRun)});
   }
-  write_csv(staging / "sweep.csv", rows);
-  write_markdown(staging / "sweep.md", rows, base.source, seconds);
-  if (o.plots) run_plot_script(o.plot_dir / "sweep_heatmap.py", staging / "sweep.csv");
+  write_csv(dir.staging() / "sweep.csv", rows);
+  write_markdown(dir.staging() / "sweep.md", rows, base.source, seconds);
+  if (o.plots) run_plot_script(o.plot_dir / "sweep_heatmap.py", dir.staging() / "sweep.csv");
   dir.commit();
-  std::size_t unstable = 0;
-  std::size_t within = 0;
-  double worst = 0.0;
-  for (const Row& r : rows) {
-    unstable += r.with.unstable ? 1U : 0U;
-    within += r.with.error <= 2.0 ? 1U : 0U;
-    worst = std::max(worst, r.with.error);
-  }
-  out << "sweep     " << points.size() << " points in " << fixed(seconds, 1) << " s: " << within
-      << " within 2 % with the default (the worst " << fixed(worst, 2) << " %), " << unstable << " unstable\n"
-      << "wrote     " << (o.out_dir / "sweep.csv").string() << ", " << (o.out_dir / "sweep.md").string()
-      << (o.plots ? ", " + (o.out_dir / "heatmap.png").string() : std::string()) << "\n";
+  report(rows, seconds, o, out);
 }
 
 }  // namespace ehlc::io
