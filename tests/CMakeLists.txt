@@ -135,16 +135,6 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
     set_tests_properties(dds.Nodes.${_case} PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=nodes-${_tag}"
                          ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
   endforeach()
-  # COST: ctest starts the longest tests first (their seconds in a CI run), so that one of them
-  # does not start last and leave the other core idle at the end.
-  foreach(_cost kill:38 loss:28 stall:14 enable:13 refusals:12 two-axes:7 stepped:7)
-    string(REPLACE ":" ";" _parts ${_cost})
-    list(GET _parts 0 _case)
-    list(GET _parts 1 _seconds)
-    if(TEST dds.Nodes.${_case})
-      set_tests_properties(dds.Nodes.${_case} PROPERTIES COST ${_seconds})
-    endif()
-  endforeach()
   # The nodes secured (tests/dds/security_nodes_test.sh, docs/security.md): release only, as the
   # nodes' other cases; ASan runs the security code through dds/security_test.cpp. Exit 77: no
   # DDS Security plugins in this build.
@@ -181,7 +171,6 @@ endif()
 
 if(NOT EHLC_THREADED_ONLY)  # files and input: not raced (above)
   add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(cli.EndToEnd PROPERTIES COST 20)
   # The limits at the command line's edge (tests/cli/edge_test.sh, issue 14): each bad input that
   # crashed, hung or was accepted, refused before anything runs; a second or less each.
   foreach(_case deep-keys nan-flags not-regular long-title stroke memory table-path)
@@ -224,7 +213,7 @@ endforeach()
 # grid from a file, bad axes refused. Release only: each point is an `ehlc run` of full length.
 if(EHLC_SANITIZE STREQUAL "")
   add_test(NAME cli.Sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(cli.Sweep PROPERTIES TIMEOUT 120 COST 11)
+  set_tests_properties(cli.Sweep PROPERTIES TIMEOUT 120)
 endif()
 # `ehlc doctor` on this machine (tests/cli/doctor_test.sh): the table and the JSON agree, and
 # with the kernel, swap and RT throttling as the script reads them; exit code 6 on a FAIL.

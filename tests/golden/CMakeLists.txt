@@ -6,11 +6,10 @@
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   add_test(NAME golden.QuickCommandHashes
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_golden.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR} quick)
-  # COST: ctest starts the longest first (seconds as measured), so that the last to end is not one of them.
-set_tests_properties(golden.QuickCommandHashes PROPERTIES TIMEOUT 900 COST 17)
+  set_tests_properties(golden.QuickCommandHashes PROPERTIES TIMEOUT 900)
 endif()
 if(EHLC_SANITIZE STREQUAL "")
   add_test(NAME golden.FullCommandHashesAndResultsTable
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_golden.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR} full)
-  set_tests_properties(golden.FullCommandHashesAndResultsTable PROPERTIES TIMEOUT 900 COST 58)
+  set_tests_properties(golden.FullCommandHashesAndResultsTable PROPERTIES TIMEOUT 900)
 endif()
