@@ -13,6 +13,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
@@ -257,7 +258,17 @@ void run_points(const SweepOptions& o, const std::vector<Point>& points, const s
       running[pid] = {next++, cpu};
     }
   };
-  start_more();
+  // A point that cannot start ends the sweep: those already running are killed and reaped first.
+  const auto start_or_stop = [&] {
+    try {
+      start_more();
+    } catch (...) {
+      for (const auto& [pid, slot] : running) (void)kill(pid, SIGKILL);
+      for (const auto& [pid, slot] : running) (void)waitpid(pid, nullptr, 0);
+      throw;
+    }
+  };
+  start_or_stop();
   while (!running.empty()) {
     int status = 0;
     const pid_t pid = waitpid(-1, &status, 0);
@@ -276,7 +287,7 @@ void run_points(const SweepOptions& o, const std::vector<Point>& points, const s
       failed = "sweep: point " + p.name() + " failed (" + exit_text(status) + "); the end of its log:\n" +
                log_tail(at / (p.name() + ".log"));
     }
-    start_more();
+    start_or_stop();
   }
   if (!failed.empty()) throw std::runtime_error(failed);
 }

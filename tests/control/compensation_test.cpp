@@ -226,26 +226,31 @@ TEST(CompensationLaw, HoldKeepsALoadedPistonWhereZeroSpeedLetsItSink) {
 
 TEST(RealTime, EveryPerTickMethodOfTheLawMakesNoHeapCall) {
   if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
-  for (const Topology topology : {Topology::kDirect, Topology::kIndirect, Topology::kPOnly}) {
-    CompensationConfig c;
-    c.topology = topology;
-    c.load_pressure_input = topology == Topology::kIndirect;
-    const CompensationLaw law(c);
-    const RuleBase model = constant_model(law.input_count(), topology == Topology::kDirect ? 0.125 : 5.0);
-    double sum = 0.0;
-    test::AllocationGuard guard;
-    for (std::uint64_t t = 0; t < 1000; ++t) {
-      const TickInput in = input(t, 0.125 + 1e-5 * static_cast<double>(t), full_frame(0.12, 0.01, 20.0, 5.0e5));
-      if (!law.frame_valid_from_rt(in.frame)) sum += 1e9;
-      const LawStep<CompensationSample> step = step_from_rt(law, in, model);
-      sum += step.command.omega_ref_rad_s;
-      sum += law.restamp_from_rt(in, step).sample.y_m;
-      sum += law.hold_from_rt(in, model).omega_ref_rad_s;
+  for (const bool ahead : {false, true}) {  // anticipation: h* asked at the setpoint's velocity
+    for (const Topology topology : {Topology::kDirect, Topology::kIndirect, Topology::kPOnly}) {
+      CompensationConfig c;
+      c.topology = topology;
+      c.load_pressure_input = topology == Topology::kIndirect;
+      c.anticipation = ahead ? Anticipation::kReferenceVelocity : Anticipation::kNone;
+      const CompensationLaw law(c);
+      const RuleBase model = constant_model(law.input_count(), topology == Topology::kDirect ? 0.125 : 5.0);
+      double sum = 0.0;
+      test::AllocationGuard guard;
+      for (std::uint64_t t = 0; t < 1000; ++t) {
+        TickInput in = input(t, 0.125 + 1e-5 * static_cast<double>(t), full_frame(0.12, 0.01, 20.0, 5.0e5));
+        in.setpoint.v_m_s = 0.01;
+        in.setpoint.has_velocity = t % 2 == 0;
+        if (!law.frame_valid_from_rt(in.frame)) sum += 1e9;
+        const LawStep<CompensationSample> step = step_from_rt(law, in, model);
+        sum += step.command.omega_ref_rad_s;
+        sum += law.restamp_from_rt(in, step).sample.y_m;
+        sum += law.hold_from_rt(in, model).omega_ref_rad_s;
+      }
+      EXPECT_EQ(guard.calls(), 0U) << topology_name(topology);
+      EXPECT_EQ(guard.lock_calls(), 0U) << topology_name(topology);
+      EXPECT_TRUE(std::isfinite(sum));
+      EXPECT_LT(sum, 1e9);
     }
-    EXPECT_EQ(guard.calls(), 0U) << topology_name(topology);
-    EXPECT_EQ(guard.lock_calls(), 0U) << topology_name(topology);
-    EXPECT_TRUE(std::isfinite(sum));
-    EXPECT_LT(sum, 1e9);
   }
 }
 
