@@ -14,13 +14,20 @@ include(GoogleTest)
 add_library(ehlc_test_support STATIC support/alloc_guard.cpp)
 target_link_libraries(ehlc_test_support PRIVATE ehlc::build_flags)
 
-# ehlc_test(<name> SOURCES ... LIBS ... [GUARD] [TIMEOUT s] [PROPERTIES ...]): one GoogleTest
-# executable per folder. GUARD links the allocation guard whole (nothing calls its replacements by
-# name); PROPERTIES are more test properties of each of its tests.
+# ehlc_test(<name> SOURCES ... LIBS ... [GUARD] [TIMED] [TIMEOUT s] [PROPERTIES ...]): one
+# GoogleTest executable per folder. GUARD links the allocation guard whole (nothing calls its
+# replacements by name); PROPERTIES are more test properties of each of its tests.
+# The test files are compiled at -Og in the optimised builds, half the time of -O2 (the io tests:
+# 17 s against 34 s here), against libraries built as the preset builds them; TIMED keeps the
+# preset's level for the tests whose timing is the point (the fast thread's loop, instantiated
+# in them: rt/, dds_nodes/). The command streams are the same bits at any level (golden/).
 function(ehlc_test name)
-  cmake_parse_arguments(T "GUARD" "TIMEOUT" "SOURCES;LIBS;PROPERTIES" ${ARGN})
+  cmake_parse_arguments(T "GUARD;TIMED" "TIMEOUT" "SOURCES;LIBS;PROPERTIES" ${ARGN})
   add_executable(ehlc_${name}_tests ${T_SOURCES})
   target_link_libraries(ehlc_${name}_tests PRIVATE ${T_LIBS} ehlc::build_flags GTest::gtest_main)
+  if(NOT T_TIMED)
+    target_compile_options(ehlc_${name}_tests PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-Og>)
+  endif()
   if(T_GUARD)
     target_link_libraries(ehlc_${name}_tests PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,ehlc_test_support>")
   endif()
@@ -53,7 +60,7 @@ if(NOT EHLC_THREADED_ONLY)
   ehlc_test(control GUARD SOURCES control/reference_test.cpp control/reference_kinds_test.cpp control/compensation_test.cpp LIBS ehlc::control ehlc::plant)
   ehlc_test(training SOURCES training/training_test.cpp LIBS ehlc::training)
 endif()
-ehlc_test(rt GUARD
+ehlc_test(rt GUARD TIMED
   SOURCES rt/activation_test.cpp rt/runtime_test.cpp rt/custom_law_test.cpp rt/serial_cycle_test.cpp
           rt/snapshot_stress_test.cpp rt/safety_test.cpp rt/process_setup_test.cpp
   LIBS ehlc::rt ehlc::io)
@@ -152,7 +159,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   # the sanitizers bring their own allocator), and the setpoint topic followed; each test on a
   # domain of its own, as ctest runs them side by side.
   if(EHLC_SANITIZE STREQUAL "")
-    ehlc_test(dds_nodes GUARD SOURCES dds_nodes/fast_thread_test.cpp LIBS ehlc::io TIMEOUT 60)
+    ehlc_test(dds_nodes GUARD TIMED SOURCES dds_nodes/fast_thread_test.cpp LIBS ehlc::io TIMEOUT 60)
     target_compile_definitions(ehlc_dds_nodes_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_NODES_GUARD}
                                                             EHLC_TEST_DDS_DOMAIN_SETPOINT=${EHLC_DDS_DOMAIN_NODES_SETPOINT}
                                                             EHLC_TEST_DDS_DOMAIN_INTRUDER=${EHLC_DDS_DOMAIN_NODES_INTRUDER}
