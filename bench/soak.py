@@ -220,6 +220,13 @@ def main():
     passed_over = int(over.group(1)) if over else -1
     if commands_lost != 0:
         failures.append(f"commands lost by sequence number: {commands_lost if lost else 'not reported'}")
+    # The longest wait for a command at the plant, and how old the command ending it was: near the
+    # gap, written on time and held back on the way; young, written late (io/src/plant_node.cpp).
+    gaps_line = re.search(r"longest gaps between commands: (.*)", plant_text)
+    gaps = [tuple(float(x) for x in g) for g in
+            re.findall(r"([0-9.]+) ms at ([0-9.]+) s \((\d+) commands to sequence \d+, written ([-0-9.]+) to ([-0-9.]+) ms",
+                       gaps_line.group(1))] if gaps_line else []
+    gap_ms, gap_at, gap_count, gap_age, _ = gaps[0] if gaps else (-1.0, -1.0, -1, -1.0, -1.0)
     metrics = {}
     try:
         with open(os.path.join(out_dir, "learning", "metrics.json")) as f:
@@ -282,6 +289,9 @@ def main():
     print(f"  commands lost {commands_lost} ({passed_over} passed over for a newer one), "
           f"states {dds.get('states')} ({dds.get('states_lost')} lost), "
           f"sensor misses {metrics.get('sensor_misses')}, settled RMS {rms:.3f} %")
+    print("  longest gaps between commands at the plant: " +
+          ", ".join(f"{g:.1f} ms at {at:.1f} s ({n:.0f} commands then, written {old:.1f} to {new:.1f} ms before)"
+                    for g, at, n, old, new in gaps))
     figures = [("soak_seconds", args.seconds, "s"), ("soak_rss_start", rss_start, "KiB"),
                ("soak_rss_end", rss_end, "KiB"), ("soak_rss_growth", rss_growth, "KiB"),
                ("soak_threads_delta", threads_delta, "threads"), ("soak_descriptors_delta", fds_delta, "fds"),
@@ -292,6 +302,7 @@ def main():
                ("soak_peer_max_cpu1", peer_worst[1][0][0] if peer_worst[1] else -1, "us"), ("soak_p99_drift", round(drift, 3), "x"),
                ("soak_p99_within", 1 if latency_held else 0, "bool"), ("soak_commands_lost", commands_lost, "commands"),
                ("soak_commands_passed_over", passed_over, "commands"),
+               ("soak_command_gap_max", round(gap_ms, 1), "ms"), ("soak_command_gap_age", round(gap_age, 1), "ms"),
                ("soak_states_lost", dds.get("states_lost", -1), "states"), ("soak_rms_error", round(rms, 3), "%")]
     if args.out:
         with open(args.out + ".tmp", "w") as f:

@@ -255,6 +255,20 @@ class Node {
          << watchdog_trips_ << " watchdog holds";
     if (rejected_writers_ > 0) out_ << ", " << rejected_writers_ << " other command writers rejected";
     out_ << "\n";
+    if (o_.timing == LinkTiming::kRealtime && gaps_[0].ns > 0) {
+      // Where the longest waits for a command went: commands written on time and held back on the
+      // way arrive together and old (the first's age near the gap); written late, they arrive young.
+      std::ostringstream line;
+      line << std::fixed << std::setprecision(3) << "plant     longest gaps between commands:";
+      for (const Gap& g : gaps_) {
+        if (g.ns == 0) break;
+        line << (&g == gaps_.data() ? " " : ", ") << static_cast<double>(g.ns) * 1e-6 << " ms at " << g.at_s << " s ("
+             << g.count << " commands to sequence " << g.sequence << ", written "
+             << static_cast<double>(g.oldest_age_ns) * 1e-6 << " to " << static_cast<double>(g.newest_age_ns) * 1e-6
+             << " ms before they were taken)";
+      }
+      out_ << line.str() << "\n";
+    }
   }
 
   void publish(plant::Actuator& a, std::uint64_t sequence, std::uint32_t drive = 0) {
@@ -288,9 +302,11 @@ class Node {
         ++commands_in_order_;
       }
       round_trips_->answered(c.state_sequence, rt::now_ns());
+      if (taken == 0) batch_oldest_ns_ = c.controller_time_ns;
       newest = c;
       ++taken;
     }
+    batch_ = taken;
     if (taken > 1) passed_over_ += taken - 1;
     return newest;
   }
@@ -432,6 +448,7 @@ class Node {
     const std::int64_t watchdog = period * o_.watchdog_periods;
     steps_ = 0;
     u_ = 0.0;
+    gaps_ = {};
     bool holding = false;
     bool ignored = false;
     std::int64_t last_command = rt::now_ns();
@@ -450,6 +467,10 @@ class Node {
       const std::int64_t now = rt::now_ns();
       if (const std::optional<ehlc_ActuatorCommand> cmd = take_commands()) {
         advance_to(now);
+        if (commands_ > batch_) {
+          note_gap({now - last_command, a.time_s(), now - batch_oldest_ns_, now - cmd->controller_time_ns, batch_,
+                    cmd->sequence_number});
+        }
         last_command = now;
         if (!holding) {
           apply(a, dds::to_command(*cmd));
@@ -510,6 +531,23 @@ class Node {
   std::vector<std::pair<dds_instance_handle_t, bool>> writers_;  ///< command writers seen: accepted?
   std::uint64_t rejected_writers_ = 0;
   std::uint64_t watchdog_trips_ = 0;
+  std::uint64_t batch_ = 0;           ///< the commands the last take_commands took
+  std::int64_t batch_oldest_ns_ = 0;  ///< the controller's clock when it wrote the first of them
+  struct Gap {                        // a wait between two commands taken, in real time
+    std::int64_t ns = 0;              ///< how long
+    double at_s = 0.0;                ///< the plant's time at its end
+    std::int64_t oldest_age_ns = 0;   ///< the commands ending it: the first taken this long after it was written,
+    std::int64_t newest_age_ns = 0;   ///< the last this long
+    std::uint64_t count = 0;          ///< how many
+    std::uint64_t sequence = 0;       ///< the last one's sequence number
+  };
+  std::array<Gap, 3> gaps_{};  ///< the run's three longest, longest first
+  void note_gap(const Gap& g) noexcept {
+    if (g.ns <= gaps_.back().ns) return;
+    gaps_.back() = g;
+    for (std::size_t i = gaps_.size() - 1; i > 0 && gaps_[i].ns > gaps_[i - 1].ns; --i)
+      std::swap(gaps_[i], gaps_[i - 1]);
+  }
   double u_ = 0.0;  // the pump speed being applied
   struct HoldStart {
     std::uint64_t step = 0;
