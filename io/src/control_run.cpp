@@ -43,7 +43,8 @@ json reference_json(const control::Reference& r) {
     j.update({{"points", r.profile != nullptr ? r.profile->points : 0},
               {"duration_s", r.period_s()},
               {"lowest_m", r.lowest_m()},
-              {"highest_m", r.highest_m()}});
+              {"highest_m", r.highest_m()},
+              {"repeat", r.repeat}});
   } else if (r.shape == control::Reference::Shape::kChirp) {
     j.update({{"centre_m", r.centre_m},
               {"amplitude_m", r.amplitude_m},
@@ -66,7 +67,8 @@ std::string describe_reference(const control::Reference& r) {
   } else if (r.shape == control::Reference::Shape::kMultiSine) {
     s << r.sines << " sines, " << r.scale_m() * 1000 << " mm in all, the slowest at " << 1.0 / r.period_s() << " Hz";
   } else if (r.shape == control::Reference::Shape::kProfile) {
-    s << (r.profile != nullptr ? r.profile->points : 0) << " points over " << r.period_s() << " s";
+    s << (r.profile != nullptr ? r.profile->points : 0) << " points over " << r.period_s() << " s"
+      << (r.repeat ? ", repeated" : "");
   } else if (r.shape == control::Reference::Shape::kChirp) {
     s << r.amplitude_m * 1000 << " mm from " << r.frequency_hz << " to " << r.end_frequency_hz << " Hz over "
       << r.sweep_s << " s";
@@ -160,6 +162,7 @@ void describe_run(json& j, const ControlRun& run, const StartingModel& start, co
   }
   j["load_pressure_input"] = s.load_pressure_input;
   j["anticipation"] = name_of(kAnticipationNames, s.anticipation.value_or(control::Anticipation::kNone));
+  j["anticipation_lead_s"] = s.anticipation_lead_s.value_or(0.0);
   j["kp_rad_s_per_m"] = run.law.regulator.gain_rad_s_per_m;
   j["runtime"] = name_of(kRuntimeNames, run.runtime.loop.mode);
   j["reference"] = reference_json(s.reference);

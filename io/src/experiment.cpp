@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdlib>
 #include <optional>
 #include <sstream>
@@ -115,6 +116,16 @@ void read_profile(const ConfigTable& t, Reference& r, bool inherited, ProfileSou
     source->table = load_profile_csv(path, t.where("file"));
   }
   r.profile = source->table.get();
+  r.repeat = t.boolean_or("repeat", inherited && r.repeat);
+  const control::ProfileTable& p = *r.profile;
+  const std::size_t last = p.points - 1;
+  // Repeated, its end runs into its start: a jump there would be a step each cycle.
+  if (r.repeat && (std::fabs(p.y_m[last] - p.y_m[0]) > 1e-6 || std::fabs(p.v_m_s[last] - p.v_m_s[0]) > 1e-6)) {
+    throw ConfigError(t.where("repeat") + " = true needs the profile to end as it starts: " + source->file +
+                      " starts at " + fmt(p.y_m[0]) + " m" + (p.has_velocity ? ", " + fmt(p.v_m_s[0]) + " m/s" : "") +
+                      " and ends at " + fmt(p.y_m[last]) + " m" +
+                      (p.has_velocity ? ", " + fmt(p.v_m_s[last]) + " m/s" : ""));
+  }
 }
 
 [[noreturn]] void refuse_field(const std::string& at, const std::string& text) {

@@ -263,6 +263,30 @@ TEST(ReferenceKinds, AProfileInterpolatesItsPointsAndHoldsTheLast) {
   }
 }
 
+// Repeated, a profile runs its points again from the first once they end: its period the
+// points' span, continuous where the file ends as it starts.
+TEST(ReferenceKinds, ARepeatedProfileRunsItsPointsAgainFromTheFirst) {
+  auto table = std::make_unique<ProfileTable>();
+  table->points = 3;
+  table->t_s = {1.0, 2.0, 3.0};
+  table->y_m = {0.1, 0.12, 0.1};
+  Reference r;
+  r.shape = Reference::Shape::kProfile;
+  r.profile = table.get();
+  EXPECT_EQ(r.at(3.5), 0.1);  // once: held after the last point
+  r.repeat = true;
+  EXPECT_EQ(r.at(0.5), 0.1);  // before the first point: the first, as once
+  EXPECT_NEAR(r.at(1.5), 0.11, 1e-15);
+  EXPECT_NEAR(r.at(3.5), 0.11, 1e-15);  // 1.5 s again
+  EXPECT_NEAR(r.setpoint(3.5).v_m_s, 0.02, 1e-15);
+  EXPECT_NEAR(r.setpoint(4.5).v_m_s, -0.02, 1e-15);  // 2.5 s again
+  EXPECT_NEAR(r.at(102.5), 0.11, 1e-12);             // the hundredth time round
+  EXPECT_DOUBLE_EQ(r.period_s(), 2.0);
+  EXPECT_DOUBLE_EQ(table->wrapped(3.0), 1.0);
+  EXPECT_DOUBLE_EQ(table->wrapped(0.5), 0.5);
+  for (double t = 0.0; t < 10.0; t += 1e-3) ASSERT_LE(std::fabs(r.at(t + 1e-3) - r.at(t)), 0.02 * 1e-3 + 1e-12) << t;
+}
+
 TEST(ReferenceKinds, NoneAllocatesOrLocks) {
   if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
   Reference chirp;

@@ -212,6 +212,9 @@ TEST(ReferenceConfig, AnticipationIsIndirectCompensationsAndTheRunsPlantIsItsOwn
       outcome(kRun + "anticipation = \"reference-velocity\"\n"),
       "s.toml: variant 'run': anticipation is for indirect compensation: h* is asked at the reference's velocity");
   EXPECT_EQ(outcome(kRun + "anticipation = \"none\"\n"), "accepted");
+  EXPECT_EQ(outcome(kRun + "anticipation = \"none\"\nanticipation_lead_s = 0.03\n"),
+            "s.toml: variant 'run': anticipation_lead_s = 0.03 s needs anticipation = \"reference-velocity\" (it leads "
+            "the reference's velocity)");
   EXPECT_EQ(
       outcome(kRun + "anticipation = \"ahead\"\n").rfind("s.toml: control.anticipation = 'ahead' is not one of", 0),
       0U);
@@ -263,6 +266,23 @@ TEST(ReferenceConfig, AProfileIsReadFromItsCsvFileAndRuns) {
   EXPECT_EQ(j["runs"][1]["reference"]["points"], 3);
   std::filesystem::remove(std::filesystem::temp_directory_path() / file);
   std::filesystem::remove(std::filesystem::temp_directory_path() / with_v);
+}
+
+// `repeat = true` runs a profile again and again; it must end as it starts, else each cycle
+// would begin with a jump.
+TEST(ReferenceConfig, AProfileRepeatsOnlyIfItEndsAsItStarts) {
+  const std::string closed = write_csv("closed", "0.0,0.10\n1.0,0.12\n2.0,0.10\n");
+  const std::string open = write_csv("open", "0.0,0.10\n1.0,0.12\n");
+  const std::string repeated = "{ shape = \"profile\", repeat = true, file = \"";
+  json j;
+  ASSERT_EQ(outcome(with_reference(repeated + closed + "\" }"), false, &j), "accepted");
+  EXPECT_TRUE(j["runs"][0]["reference"]["repeat"].get<bool>());
+  EXPECT_EQ(outcome(with_reference(repeated + open + "\" }")),
+            "s.toml: control.reference.repeat = true needs the profile to end as it starts: " + open +
+                " starts at 0.1 m and ends at 0.12 m");
+  EXPECT_EQ(outcome(with_reference("{ shape = \"sine\", repeat = true }")),
+            "s.toml: unknown key 'repeat' in [control.reference]");
+  for (const std::string& f : {closed, open}) std::filesystem::remove(std::filesystem::temp_directory_path() / f);
 }
 
 TEST(ReferenceConfig, ABadProfileIsRefusedNamingItsFileAndRow) {

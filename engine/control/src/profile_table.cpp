@@ -32,6 +32,12 @@ Setpoint ProfileTable::at(double t) const noexcept {
   s.v_m_s = has_velocity ? v_m_s[lo] + (v_m_s[hi] - v_m_s[lo]) * u : (y_m[hi] - y_m[lo]) / span;
   return s;
 }
+
+double ProfileTable::wrapped(double t) const noexcept {
+  const double span = duration_s();
+  if (points < 2 || !(span > 0.0) || t <= t_s[0]) return t;
+  return t_s[0] + std::fmod(t - t_s[0], span);
+}
 // [rt-end]
 
 double ProfileTable::lowest_m() const noexcept {

@@ -88,7 +88,9 @@ Setpoint Reference::setpoint(double t_s) const noexcept {
   if (is_move()) return move_setpoint(*this, t_s);
   if (shape == Shape::kMultiSine) return multi_sine_setpoint(*this, t_s);
   if (shape == Shape::kChirp) return chirp_setpoint(*this, t_s);
-  if (shape == Shape::kProfile) return profile != nullptr ? profile->at(t_s) : Setpoint{centre_m};
+  if (shape == Shape::kProfile) {
+    return profile != nullptr ? profile->at(repeat ? profile->wrapped(t_s) : t_s) : Setpoint{centre_m};
+  }
   Setpoint s;
   s.has_velocity = true;
   if (shape == Shape::kSine) {

@@ -29,6 +29,8 @@ struct ProfileTable {
   // [rt-begin] evaluated by the fast thread's setpoint source
   /// The interpolated setpoint at t (a binary search: at most 17 steps).
   [[nodiscard]] Setpoint at(double t) const noexcept;
+  /// t brought into the points' span, for a profile that repeats: t0 + (t - t0) mod duration.
+  [[nodiscard]] double wrapped(double t) const noexcept;
   // [rt-end]
 
   [[nodiscard]] double duration_s() const noexcept { return points == 0 ? 0.0 : t_s[points - 1] - t_s[0]; }

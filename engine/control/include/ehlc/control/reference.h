@@ -48,6 +48,7 @@ struct Reference {
   double sweep_s = 10.0;                           ///< chirp: T
   /// profile: the points, owned by whoever loaded them (io), alive and unchanged for the run.
   const ProfileTable* profile = nullptr;
+  bool repeat = false;  ///< profile: its points again from the first once they end (its ends meet)
 
   // [rt-begin] evaluated by the fast thread's setpoint source
   /// The position at t.
