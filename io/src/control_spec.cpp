@@ -29,6 +29,7 @@ void apply_paper_profile(ControlSpec& s) {
   s.regulator = RegulatorRate::kPerCycle;
   s.extrapolation_gain = 1.0;
   s.anticipation = control::Anticipation::kNone;  // h*(y_ref, v, y), eq. 6
+  s.anticipation_lead_s.reset();
   s.speed_sets = SpeedSets::kUniform;
   s.interpolate = false;
 }
@@ -45,6 +46,7 @@ void apply_project_profile(ControlSpec& s) {
   s.regulator = defaults.regulator;
   s.extrapolation_gain = defaults.extrapolation_gain;
   s.anticipation.reset();
+  s.anticipation_lead_s.reset();
   s.speed_sets.reset();
   s.interpolate.reset();
 }
@@ -83,6 +85,7 @@ ControlSpec read_control(const ConfigTable& t, ControlSpec s, const std::filesys
   read_method(t, s);
   s.load_pressure_input = t.boolean_or("load_pressure_input", s.load_pressure_input);
   if (t.has("anticipation")) s.anticipation = t.choice("anticipation", kAnticipationNames);
+  if (t.has("anticipation_lead_s")) s.anticipation_lead_s = t.number("anticipation_lead_s", 0.0, 0.5);
   s.kp_rad_s_per_m = t.number_or("kp_rad_s_per_m", s.kp_rad_s_per_m, 1.0, 1e7);
   if (t.has("reference")) {
     ProfileSource source{base_dir, s.profile_table, s.profile_file};
@@ -173,6 +176,10 @@ void settle(ControlSpec& s, const TrainingSpec& training, double time_scale, con
     s.anticipation = s.controller == control::Topology::kIndirect ? control::Anticipation::kReferenceVelocity
                                                                   : control::Anticipation::kNone;
   }
+  if (s.anticipation_lead_s && *s.anticipation != control::Anticipation::kReferenceVelocity) {
+    throw ConfigError(where + "anticipation_lead_s = " + fmt(*s.anticipation_lead_s) +
+                      " s needs anticipation = \"reference-velocity\" (it leads the reference's velocity)");
+  }
   if (direct && s.load_pressure_input) {
     throw ConfigError(where + "load_pressure_input is for indirect compensation; g*(y_ref, omega, v) has no P_l");
   }
@@ -218,6 +225,7 @@ control::CompensationConfig law_config(const ControlSpec& s, double stroke_m) {
   c.topology = s.controller;
   c.load_pressure_input = s.load_pressure_input;
   c.anticipation = s.anticipation.value_or(control::Anticipation::kNone);
+  c.anticipation_lead_s = s.anticipation_lead_s.value_or(0.0);
   c.regulator.gain_rad_s_per_m = s.kp_rad_s_per_m;
   const double ticks_per_s = 1e6 / s.period_us;
   c.compensate_from_tick = static_cast<std::uint64_t>(std::llround(s.compensate_from_s * ticks_per_s));

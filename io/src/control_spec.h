@@ -33,6 +33,8 @@ struct ControlSpec {
   /// The speed h* is asked at; unset: the profile's default, settled by read_control_plan
   /// (the project's indirect compensation: the reference's velocity; else none).
   std::optional<control::Anticipation> anticipation;
+  /// With anticipation: h* asked at v_ref + lead a_ref (control::CompensationConfig); unset: 0.
+  std::optional<double> anticipation_lead_s;
   double kp_rad_s_per_m = control::PRegulator{}.gain_rad_s_per_m;  ///< the run's K_p (training keeps the default)
   Reference reference;
   /// A profile reference's points (reference.profile points into them) and its file.

@@ -78,6 +78,11 @@ tail_ticks=$(sed -n 's/^stop        .*; \([0-9]*\) ticks after the run$/\1/p' "$
 [ "$(wc -l <"$work/control.csv")" -eq $((4001 + ${tail_ticks:-0})) ] && [ "${tail_ticks:-0}" -gt 0 ] ||
   { echo "FAIL: telemetry CSV should have 4000 rows and the stop's ${tail_ticks:-?}"; failures=$((failures + 1)); }
 tail -1 "$work/control.csv" | grep -q ",disabled,2$" || { echo "FAIL: the CSV's last row is not the valve, disabled"; failures=$((failures + 1)); }
+check "control, anticipating" "$ehlc" control --seconds 4 --anticipation reference-velocity --anticipation-lead 0.03
+grep -q "compensator h\*(y_ref, v_ref, y)" "$work/out" && [ "$(grep "commands" "$work/out")" != "$hash_lockstep" ] ||
+  { echo "FAIL: control --anticipation asks h* as without it"; cat "$work/out"; failures=$((failures + 1)); }
+expect_error "control, a lead without anticipation" "--anticipation-lead needs --anticipation reference-velocity" \
+  "$ehlc" control --anticipation-lead 0.03
 check "control, real time with the real-time setup" "$ehlc" control --seconds 1 --mode realtime --rt
 grep -q "^wake-up" "$work/out" && grep -q "^rt " "$work/out" || { echo "FAIL: control realtime report"; cat "$work/out"; failures=$((failures + 1)); }
 expect_error "control with a bad mode" "--mode: 'fastest' is not one of 'lockstep', 'single-thread', 'realtime', 'legacy'" \

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 #include <vector>
 
 #include "../support/alloc_guard.h"
@@ -103,6 +104,35 @@ TEST(CompensationLaw, AnticipationAsksTheModelAtTheReferencesVelocity) {
   EXPECT_DOUBLE_EQ(paper.feedforward_from_rt(in, h).value, 10.0);
   // The sample the learner gets carries the measured speed either way.
   EXPECT_DOUBLE_EQ(step_from_rt(ahead, in, h).sample.v_m_s, 1.0);
+}
+
+// With a lead, h* is asked at the velocity the reference will have that long ahead,
+// v_ref + lead a_ref, where the setpoint gives its acceleration (the model here: 10 v rad/s).
+TEST(CompensationLaw, TheAnticipationsLeadAsksAheadByTheReferencesAcceleration) {
+  RuleBase h({Partition::uniform("y_ref", 0.0, 0.25, 2), Partition::uniform("v", -1.0, 1.0, 2),
+              Partition::uniform("y", 0.0, 0.25, 2)},
+             "omega");
+  for (std::uint32_t cell = 0; cell < h.cell_count(); ++cell) {
+    std::array<double, 3> centre{};
+    h.cell_centre(cell, centre);
+    h.set_rule(cell, centre[1] > 0.0 ? 10.0 : -10.0, 1.0F);
+  }
+  CompensationConfig c;
+  c.anticipation = Anticipation::kReferenceVelocity;
+  const CompensationLaw at_v_ref(c);
+  c.anticipation_lead_s = 0.1;
+  const CompensationLaw ahead(c);
+  TickInput in = input(0, 0.125, full_frame(0.125, 0.0, 20.0, 0.0));
+  in.setpoint.v_m_s = 0.2;
+  in.setpoint.has_velocity = true;
+  in.setpoint.a_m_s2 = 2.0;
+  in.setpoint.has_acceleration = true;
+  EXPECT_NEAR(at_v_ref.feedforward_from_rt(in, h).value, 2.0, 1e-12);
+  EXPECT_NEAR(ahead.feedforward_from_rt(in, h).value, 4.0, 1e-12);  // at 0.2 + 0.1 x 2 m/s
+  in.setpoint.has_acceleration = false;                             // a profile's segment, a triangle
+  EXPECT_NEAR(ahead.feedforward_from_rt(in, h).value, 2.0, 1e-12);
+  c.anticipation_lead_s = -0.01;
+  EXPECT_THROW(CompensationLaw{c}, std::invalid_argument);
 }
 
 TEST(CompensationLaw, TheCommandIsLimitedToTheMotorsRange) {

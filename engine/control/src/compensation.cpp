@@ -29,6 +29,9 @@ CompensationLaw::CompensationLaw(const CompensationConfig& config) : config_(con
     throw std::invalid_argument("feedback_error_rate must be > 0 and finite");
   }
   if (!(config.consequent_bound > 0)) throw std::invalid_argument("consequent_bound must be > 0");
+  if (!(config.anticipation_lead_s >= 0.0 && config.anticipation_lead_s <= 1.0)) {
+    throw std::invalid_argument("anticipation_lead_s must be within [0, 1] s");
+  }
   if (!(config.regulator.limit_rad_s > 0) || !std::isfinite(config.regulator.gain_rad_s_per_m)) {
     throw std::invalid_argument("the P regulator needs a finite gain and a limit > 0");
   }
@@ -77,7 +80,9 @@ Feedforward CompensationLaw::feedforward_from_rt(const TickInput& in, const Mode
   const SensorFrame& f = in.frame;
   const bool anticipating =
       config_.topology == Topology::kIndirect && config_.anticipation == Anticipation::kReferenceVelocity;
-  const double v_ref = in.setpoint.has_velocity ? in.setpoint.v_m_s : 0.0;
+  const Setpoint& sp = in.setpoint;
+  const double lead = sp.has_acceleration ? config_.anticipation_lead_s * sp.a_m_s2 : 0.0;
+  const double v_ref = sp.has_velocity ? sp.v_m_s + lead : 0.0;
   const double v = anticipating ? v_ref : f.v_m_s;
   const std::size_t n = inputs(in.setpoint.y_m, f.y_m, v, f.omega_rad_s, f.load_pressure_pa, x);
   const fuzzy::Inference inf = model.infer(std::span<const double>(x.data(), n));

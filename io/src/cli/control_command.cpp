@@ -3,6 +3,7 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 
 #include "checkpoint_options.h"
 #include "commands.h"
@@ -49,6 +50,12 @@ void add_law_options(CLI::App& cmd, ControlArgs& a) {
   cmd.add_flag("--no-compensation", a.no_compensation, "The P regulator alone");
   cmd.add_option("--model", a.driver.model_path, "Initial compensator h*(y_ref, v, y) (.ehlc)")
       ->check(CLI::ExistingFile);
+  add_choice(cmd, "--anticipation", a.driver.law.anticipation, io::kAnticipationNames,
+             "The speed h* is asked at: the measured (none, the paper's eq. 6) or the reference's "
+             "(reference-velocity, the scenarios' default; docs/scenarios.md)");
+  cmd.add_option("--anticipation-lead", a.driver.law.anticipation_lead_s,
+                 "With --anticipation reference-velocity: h* asked at v_ref + lead a_ref (s)")
+      ->check(io::FiniteRange(0.0, 0.5));
   add_checkpoint_options(cmd, a.driver.checkpoint);
   cmd.get_option("--resume")->excludes("--model");
 }
@@ -80,12 +87,20 @@ io::ControlDriverOptions driver_options(const ControlArgs& a) {
 
 int run(const ControlArgs& a) {
   io::ControlDriverOptions options = driver_options(a);
+  if (options.law.anticipation_lead_s > 0.0 && options.law.anticipation != control::Anticipation::kReferenceVelocity) {
+    throw std::invalid_argument(
+        "--anticipation-lead needs --anticipation reference-velocity (it leads the reference's "
+        "velocity)");
+  }
+  const bool ahead = options.law.topology == control::Topology::kIndirect &&
+                     options.law.anticipation == control::Anticipation::kReferenceVelocity;
   // First: before the signal thread and the run's threads exist, reported before the first tick.
   const auto process = setup_realtime_process(options.realtime_setup, options.require_realtime, std::cout);
   io::dds::StopFlag stop;
   io::dds::stop_on_signals(stop);  // before any thread starts: SIGINT, SIGTERM stop the axis in order
   options.stop = &stop;
-  std::cout << "ehlc control: P regulator + fuzzy compensator h*(y_ref, v, y) on the simulated actuator\n"
+  std::cout << "ehlc control: P regulator + fuzzy compensator h*(y_ref, " << (ahead ? "v_ref" : "v")
+            << ", y) on the simulated actuator\n"
             << std::flush;  // the loop is about to start: what a test that signals it waits for
   const rt::StopReport r = io::run_control_driver(io::load_plant(a.params), options, std::cout);
   if (stop.requested()) std::cout << "stopped     on " << stop.why() << "\n";

@@ -61,7 +61,11 @@ struct CompensationConfig {
   Topology topology = Topology::kIndirect;
   bool load_pressure_input = false;                 ///< kIndirect: h* takes P_l as a fourth input
   Anticipation anticipation = Anticipation::kNone;  ///< kIndirect: the speed h* is asked at
-  std::uint64_t compensate_from_tick = 0;           ///< the P regulator alone before this tick
+  /// kReferenceVelocity: h* is asked at the velocity the reference will have this long ahead,
+  /// v_ref + lead a_ref (where the setpoint gives its acceleration), for the lag from the speed
+  /// command to the piston's speed (the motor's, 30 ms on the lab rig); 0: at v_ref.
+  double anticipation_lead_s = 0.0;
+  std::uint64_t compensate_from_tick = 0;  ///< the P regulator alone before this tick
   PRegulator regulator;
   LearningRule learning_rule = LearningRule::kRecencyMean;
   fuzzy::LearningConfig learning;                                ///< kRecencyMean
