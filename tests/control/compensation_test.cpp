@@ -76,11 +76,9 @@ TEST(CompensationLaw, IndirectCompensationAddsTheModelToTheRegulator) {
   EXPECT_STREQ(law.compensator_name(), "h*(y_ref, v, y, P_l)");
 }
 
-// Anticipation asks h* at the reference's velocity, not the measured one: a model that
-// concludes the speed input's sign (+-10 rad/s) turns with the reference at a corner while the
-// piston still moves the old way; without a velocity in the setpoint it asks at 0 (v cells
-// between -1 and +1: 0 infers the mean, 0 rad/s). Learning still takes the measured v.
-TEST(CompensationLaw, AnticipationAsksTheModelAtTheReferencesVelocity) {
+// h*(y_ref, v, y) of the speed input alone: two sets over v in [-1, 1], -10 and +10 rad/s at
+// their centres, so that it infers 10 v rad/s between them.
+RuleBase speed_sign_model() {
   RuleBase h({Partition::uniform("y_ref", 0.0, 0.25, 2), Partition::uniform("v", -1.0, 1.0, 2),
               Partition::uniform("y", 0.0, 0.25, 2)},
              "omega");
@@ -89,6 +87,15 @@ TEST(CompensationLaw, AnticipationAsksTheModelAtTheReferencesVelocity) {
     h.cell_centre(cell, centre);
     h.set_rule(cell, centre[1] > 0.0 ? 10.0 : -10.0, 1.0F);
   }
+  return h;
+}
+
+// Anticipation asks h* at the reference's velocity, not the measured one: a model that
+// concludes the speed input's sign (+-10 rad/s) turns with the reference at a corner while the
+// piston still moves the old way; without a velocity in the setpoint it asks at 0 (v cells
+// between -1 and +1: 0 infers the mean, 0 rad/s). Learning still takes the measured v.
+TEST(CompensationLaw, AnticipationAsksTheModelAtTheReferencesVelocity) {
+  const RuleBase h = speed_sign_model();
   CompensationConfig c;
   const CompensationLaw paper(c);
   c.anticipation = Anticipation::kReferenceVelocity;
@@ -109,14 +116,7 @@ TEST(CompensationLaw, AnticipationAsksTheModelAtTheReferencesVelocity) {
 // With a lead, h* is asked at the velocity the reference will have that long ahead,
 // v_ref + lead a_ref, where the setpoint gives its acceleration (the model here: 10 v rad/s).
 TEST(CompensationLaw, TheAnticipationsLeadAsksAheadByTheReferencesAcceleration) {
-  RuleBase h({Partition::uniform("y_ref", 0.0, 0.25, 2), Partition::uniform("v", -1.0, 1.0, 2),
-              Partition::uniform("y", 0.0, 0.25, 2)},
-             "omega");
-  for (std::uint32_t cell = 0; cell < h.cell_count(); ++cell) {
-    std::array<double, 3> centre{};
-    h.cell_centre(cell, centre);
-    h.set_rule(cell, centre[1] > 0.0 ? 10.0 : -10.0, 1.0F);
-  }
+  const RuleBase h = speed_sign_model();
   CompensationConfig c;
   c.anticipation = Anticipation::kReferenceVelocity;
   const CompensationLaw at_v_ref(c);
@@ -262,6 +262,7 @@ TEST(RealTime, EveryPerTickMethodOfTheLawMakesNoHeapCall) {
       c.topology = topology;
       c.load_pressure_input = topology == Topology::kIndirect;
       c.anticipation = ahead ? Anticipation::kReferenceVelocity : Anticipation::kNone;
+      c.anticipation_lead_s = ahead ? 0.03 : 0.0;  // and ahead by the setpoint's acceleration
       const CompensationLaw law(c);
       const RuleBase model = constant_model(law.input_count(), topology == Topology::kDirect ? 0.125 : 5.0);
       double sum = 0.0;
@@ -270,6 +271,8 @@ TEST(RealTime, EveryPerTickMethodOfTheLawMakesNoHeapCall) {
         TickInput in = input(t, 0.125 + 1e-5 * static_cast<double>(t), full_frame(0.12, 0.01, 20.0, 5.0e5));
         in.setpoint.v_m_s = 0.01;
         in.setpoint.has_velocity = t % 2 == 0;
+        in.setpoint.a_m_s2 = 0.02;
+        in.setpoint.has_acceleration = t % 4 == 0;
         if (!law.frame_valid_from_rt(in.frame)) sum += 1e9;
         const LawStep<CompensationSample> step = step_from_rt(law, in, model);
         sum += step.command.omega_ref_rad_s;

@@ -309,6 +309,8 @@ TEST(ReferenceKinds, NoneAllocatesOrLocks) {
   double sum = 0.0;
   test::AllocationGuard guard;
   for (int k = 0; k < 1000; ++k) sum += profile.setpoint(0.01 * k).y_m;
+  profile.repeat = true;  // five times round its 2 s
+  for (int k = 0; k < 1000; ++k) sum += profile.setpoint(0.01 * k).y_m;
   for (const Reference& r : references) {
     for (int k = 0; k < 1000; ++k) sum += r.setpoint(0.01 * k).y_m;
   }
