@@ -286,7 +286,8 @@ struct Rig {
 struct Outcome {
   Result result;
   std::vector<Record> records;
-  std::vector<AxisEvent> observed;  // through RunObservers::events
+  std::vector<AxisEvent> observed;       // through RunObservers::events
+  std::vector<IntervalStats> intervals;  // through RunObservers::stats
 };
 
 // Observers that throw (case 13): the record sink at its n-th record, the events observer at its first event.
@@ -301,6 +302,8 @@ Outcome run_on(Rig& rig, const FaultyLaw& law, const RuntimeConfig& c, SetpointS
   std::vector<Record> records;
   records.reserve(c.loop.ticks + 2000);
   std::vector<AxisEvent> observed;
+  std::vector<IntervalStats> intervals;
+  intervals.reserve(c.loop.ticks / 100 + 10);
   RunObservers<control::CompensationSample, RuleBase> observers;
   observers.records = [&](const Record& r) {
     if (records.size() + 1 == throwing.record) throw std::runtime_error("the test's record sink is full");
@@ -310,8 +313,34 @@ Outcome run_on(Rig& rig, const FaultyLaw& law, const RuntimeConfig& c, SetpointS
     if (throwing.event) throw std::logic_error("the test's events observer fails");
     observed.push_back(e);
   };
+  observers.stats = [&](const IntervalStats& s) { intervals.push_back(s); };
   Result r = run(rig.plant, setpoints != nullptr ? *setpoints : sine, law, empty_compensator(), c, observers, control);
-  return {std::move(r), std::move(records), std::move(observed)};
+  return {std::move(r), std::move(records), std::move(observed), std::move(intervals)};
+}
+
+// The live statistics of a run with intervals of `every` ticks: an interval ends at the tick
+// after which the run's ticks gone by (run, or skipped after it) reach or pass a multiple of
+// `every`, and at the run's end; the records say where that is. Together they cover every tick
+// run, and the last one counts every tick skipped.
+void expect_intervals(const Outcome& o, std::uint64_t ticks, std::uint64_t every) {
+  std::vector<std::uint64_t> ends;
+  for (std::size_t i = 0; i < o.records.size() && o.records[i].tick < ticks; ++i) {
+    const std::uint64_t t = o.records[i].tick;
+    const std::uint64_t skipped = i + 1 < o.records.size() ? o.records[i + 1].skipped_before : 0;
+    const std::uint64_t gone = std::min(t + 1 + skipped, ticks);
+    if (gone / every > t / every || gone == ticks) ends.push_back(gone);
+  }
+  std::vector<std::uint64_t> observed;
+  std::uint64_t run = 0;
+  for (const IntervalStats& s : o.intervals) {
+    observed.push_back(s.ticks);
+    run += s.interval_ticks;
+  }
+  EXPECT_EQ(observed, ends);
+  ASSERT_FALSE(o.intervals.empty());
+  EXPECT_EQ(o.intervals.back().ticks, ticks);
+  EXPECT_EQ(o.intervals.back().skipped_ticks, o.result.stats.skipped_ticks);
+  EXPECT_EQ(run, o.result.stats.wake_latency.count());
 }
 
 // ---------------------------------------------------------------- the four judgements
@@ -915,7 +944,10 @@ TEST(AxisSafety, AStalledFastThreadSkipsToTheNextDeadlineWithoutCatchingUp) {
   f.stall = std::chrono::milliseconds(50);
   Rig rig(f);
   const FaultyLaw law;
-  const Outcome o = run_on(rig, law, config(Mode::kRealtime, kTicks));
+  RuntimeConfig c = config(Mode::kRealtime, kTicks);
+  c.loop.stats_every_ticks = 20;  // the stall skips past two of them
+  const Outcome o = run_on(rig, law, c);
+  expect_intervals(o, kTicks, 20);
   expect_safe_stop("a 50 ms stall at 500, realtime", rig, o, {StopCause::kDone, first_run_from(rig, kTicks)});
   const Result& r = o.result;
   // Every tick of the run is either run (one command each) or skipped, and so is every tick of
@@ -992,9 +1024,19 @@ TEST(AxisSafety, AStallAcrossTheRunsEndStillEndsOnTheValve) {
   f.stall = std::chrono::milliseconds(1200);
   Rig rig(f);
   const FaultyLaw law;
-  const Outcome o = run_on(rig, law, config(Mode::kRealtime, kTicks));
+  RuntimeConfig c = config(Mode::kRealtime, kTicks);
+  c.loop.stats_every_ticks = 100;
+  const Outcome o = run_on(rig, law, c);
+  expect_intervals(o, kTicks, 100);
   EXPECT_GT(o.result.stop.stop_tick, kTicks + 1000) << "the stall skipped past the tail's bound";
   expect_safe_stop("1.2 s stall at the last tick, realtime", rig, o, {StopCause::kDone, first_run_from(rig, kTicks)});
+  // The run's ticks after the stall were skipped, and they count among its ticks as a skip in
+  // its middle does (they did not: a run that skipped its last two read 1998 ticks of 2000).
+  const Result& r = o.result;
+  EXPECT_FALSE(r.ended_early);
+  EXPECT_EQ(r.stats.ticks, kTicks);
+  EXPECT_GE(r.stats.skipped_ticks, kTicks - 1 - rig.plant.stalled_at());
+  EXPECT_EQ(r.stats.wake_latency.count() + r.stats.skipped_ticks, kTicks);
 }
 
 // ---------------------------------------------------------------- 11. the learner

@@ -52,9 +52,9 @@ class LatencyHistogram {
 };
 
 struct LoopStats {
-  LatencyHistogram wake_latency;  ///< actual wake-up minus deadline (real-time mode)
-  LatencyHistogram compute;       ///< tick start to command written
-  std::uint64_t ticks = 0;
+  LatencyHistogram wake_latency;        ///< actual wake-up minus deadline (real-time mode)
+  LatencyHistogram compute;             ///< tick start to command written
+  std::uint64_t ticks = 0;              ///< the run's ticks gone by: run, or skipped after an overrun
   std::uint64_t overruns = 0;           ///< ticks that ended after the next deadline
   std::uint64_t skipped_ticks = 0;      ///< ticks skipped after overruns (never run, never commanded)
   std::uint64_t sensor_misses = 0;      ///< ticks without a fresh sensor frame

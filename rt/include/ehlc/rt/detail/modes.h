@@ -668,8 +668,14 @@ class ThreadedRun {
       const bool over = end.after_from_rt(t, fast.plant_ended_from_rt(), sup);
       // (not after the last tick: ticks skipped after it would be counted but never come)
       skipped = lockstep_ || over ? 0 : overrun_policy_from_rt(t, end_ns, deadline, stats, sup);
-      if (observers_.stats && in_run && ((t + 1) % stats_every_ == 0 || t + 1 == c_.loop.ticks || over)) {
-        end_interval_from_rt(t + 1, stats);
+      if (in_run) {
+        // The run's ticks gone by count the ones skipped after this one, at its end as in its
+        // middle; an interval ends at each multiple of stats_every_ they reach or skip past.
+        const std::uint64_t gone = t + 1 + skipped < c_.loop.ticks ? t + 1 + skipped : c_.loop.ticks;
+        stats.ticks = gone;
+        if (observers_.stats && (gone / stats_every_ > t / stats_every_ || gone == c_.loop.ticks || over)) {
+          end_interval_from_rt(gone, stats);
+        }
       }
       if (over) break;
       t += skipped;
