@@ -9,6 +9,8 @@ controller's loop statistics (one sample a second). Every half second the contro
 
 It checks, and exits 1 naming each that fails:
   - RSS grows at most 1 MiB from 10 s into the run to its end;
+  - so does the heap in use, as the controller's loop statistics give it (mallinfo2: a leak the
+    heap reserve would keep out of RSS still shows here);
   - the descriptor and thread counts at the run's start (1 s in) equal those at its end;
   - zero commands lost by sequence number (the plant node counts the gaps);
   - the run ends done (exit 0) and settles within 2.5 % RMS (the last reference period).
@@ -244,6 +246,18 @@ def main():
         steady = edge = samples or [(0, 0, 0, 0)]
     rss_start, rss_end = steady[0][1], steady[-1][1]
     rss_growth = max(s[1] for s in steady) - rss_start
+    # The heap in use, from the loop statistics after the first 10 s (KiB), as RSS is.
+    heap = [(s["ticks"], s["heap_in_use_bytes"] // 1024, s["heap_system_bytes"] // 1024) for s in loop_stats
+            if "heap_in_use_bytes" in s]
+    steady_heap = [h for h in heap if h[0] >= WINDOW_S * 1000]  # first-run.toml's 1 kHz
+    if not steady_heap:
+        failures.append(f"no heap figures in the loop statistics ({len(heap)} samples)")
+        steady_heap = [(0, 0, 0)]
+    heap_start, heap_end = steady_heap[0][1], steady_heap[-1][1]
+    heap_growth = max(h[1] for h in steady_heap) - heap_start
+    heap_system_end = steady_heap[-1][2]
+    if heap_growth > RSS_GROWTH_KIB:
+        failures.append(f"heap in use grew {heap_growth} KiB after {WINDOW_S} s (at most {RSS_GROWTH_KIB})")
     threads_delta, fds_delta = edge[-1][2] - edge[0][2], edge[-1][3] - edge[0][3]
     if rss_growth > RSS_GROWTH_KIB:
         failures.append(f"RSS grew {rss_growth} KiB after {WINDOW_S} s (at most {RSS_GROWTH_KIB})")
@@ -280,6 +294,8 @@ def main():
           f"{len(loop_stats)} loop-statistics samples")
     print(f"  RSS {rss_start} KiB at {WINDOW_S} s, {rss_end} KiB at the end (largest growth {rss_growth} KiB); "
           f"threads {edge[0][2]} -> {edge[-1][2]}; descriptors {edge[0][3]} -> {edge[-1][3]}")
+    print(f"  heap in use {heap_start} KiB at {WINDOW_S} s, {heap_end} KiB at the end (largest growth {heap_growth} KiB); "
+          f"{heap_system_end} KiB taken from the system at the end")
     print(f"  wake-up p99 (median of 1-s figures): first {WINDOW_S} s {first:.1f} us, last {WINDOW_S} s {last:.1f} us "
           f"({ratio:.2f}x); cyclictest beside it {peer_first:.0f} us, {peer_last:.0f} us ({peer_ratio:.2f}x); "
           f"drift {drift:.2f}x: {'within' if latency_held else 'NOT within'} {P99_RATIO}x")
@@ -294,6 +310,8 @@ def main():
                     for g, at, n, old, new in gaps))
     figures = [("soak_seconds", args.seconds, "s"), ("soak_rss_start", rss_start, "KiB"),
                ("soak_rss_end", rss_end, "KiB"), ("soak_rss_growth", rss_growth, "KiB"),
+               ("soak_heap_in_use_start", heap_start, "KiB"), ("soak_heap_in_use_end", heap_end, "KiB"),
+               ("soak_heap_in_use_growth", heap_growth, "KiB"), ("soak_heap_system_end", heap_system_end, "KiB"),
                ("soak_threads_delta", threads_delta, "threads"), ("soak_descriptors_delta", fds_delta, "fds"),
                ("soak_p99_first", round(first, 1), "us"), ("soak_p99_last", round(last, 1), "us"),
                ("soak_p99_ratio", round(ratio, 3), "x"), ("soak_peer_p99_first", peer_first, "us"),

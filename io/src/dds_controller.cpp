@@ -22,6 +22,7 @@
 #include "ehlc/io/axis_safety.h"
 #include "ehlc/io/control_driver.h"
 #include "ehlc/rt/clock.h"
+#include "ehlc/rt/process_setup.h"
 
 namespace ehlc::io::dds {
 
@@ -218,6 +219,9 @@ ehlc_LoopStatistics to_statistics(std::uint16_t axis, const rt::IntervalStats& s
   o.late_snapshots = s.late_snapshots;
   o.sensor_misses = s.sensor_misses;
   o.ring_overflows = s.ring_overflows;
+  const rt::HeapView heap = rt::read_heap();  // on the telemetry thread: mallinfo2 takes the arenas' locks
+  o.heap_in_use_bytes = heap.in_use_bytes;
+  o.heap_system_bytes = heap.system_bytes;
   return o;
 }
 

@@ -237,7 +237,9 @@ std::vector<Member> members(const ehlc_LoopStatistics& s) {
           count("overruns", s.overruns),
           count("late_snapshots", s.late_snapshots),
           count("sensor_misses", s.sensor_misses),
-          count("ring_overflows", s.ring_overflows)};
+          count("ring_overflows", s.ring_overflows),
+          count("heap_in_use_bytes", s.heap_in_use_bytes),
+          count("heap_system_bytes", s.heap_system_bytes)};
 }
 
 std::vector<Member> members(const ehlc_RuleBaseInfo& s) {

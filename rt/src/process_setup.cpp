@@ -10,9 +10,13 @@
 #include <exception>
 #include <fstream>
 #include <iterator>
+#include <latch>
+#include <memory>
 #include <string>
 #include <system_error>
+#include <thread>
 #include <utility>
+#include <vector>
 
 namespace ehlc::rt {
 namespace {
@@ -94,6 +98,53 @@ void tune_malloc(int arenas, RealtimeReport& r) {
   }
 }
 
+// `bytes` allocated in the calling thread's arena with every page written; freed with the result.
+std::unique_ptr<char[]> touched_block(std::size_t bytes) {
+  auto block = std::make_unique_for_overwrite<char[]>(bytes);
+  const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+  volatile char* const c = block.get();  // volatile: the writes are the point
+  for (std::size_t i = 0; i < bytes; i += page) c[i] = 0;
+  return block;
+}
+
+void reserve_heap(std::size_t bytes, int arenas, RealtimeReport& r) {
+  const std::string what = std::string(kWho) + "heap reserve " + std::to_string(bytes / 1024) + " KiB in each of " +
+                           std::to_string(arenas) + " arenas";
+  const HeapView before = read_heap();
+  try {
+    // The main arena from this thread; the others from threads that hold their blocks until
+    // every one has its own (a thread allocating while another holds an arena gets a new one
+    // up to M_ARENA_MAX), then free them and end: their arenas keep the memory (no trimming)
+    // for the threads that take them over.
+    const auto others = static_cast<std::size_t>(arenas > 1 ? arenas - 1 : 0);
+    std::latch all_hold(static_cast<std::ptrdiff_t>(others));
+    std::vector<std::thread> threads;
+    threads.reserve(others);
+    for (std::size_t i = 0; i < others; ++i) {
+      threads.emplace_back([bytes, &all_hold] {
+        const std::unique_ptr<char[]> block = touched_block(bytes);
+        all_hold.arrive_and_wait();
+      });
+    }
+    for (std::thread& t : threads) t.join();
+    (void)touched_block(bytes);
+  } catch (const std::exception& e) {
+    r.not_applied.push_back(what + ": " + e.what());
+    return;
+  }
+  // The proof is malloc's own count: the reserve is free heap now.
+  const HeapView after = read_heap();
+  const std::size_t wanted = bytes * static_cast<std::size_t>(arenas);
+  const std::string counted = " (mallinfo2: free heap " + std::to_string(before.free_bytes / 1024) + " KiB before, " +
+                              std::to_string(after.free_bytes / 1024) + " KiB after)";
+  if (after.free_bytes >= wanted) {
+    r.applied.push_back(what + ", written and freed" + counted);
+  } else {
+    r.not_applied.push_back(what + ": not kept as free heap" + counted +
+                            (after.system_bytes == 0 ? "; a sanitizer's allocator answers mallinfo2" : ""));
+  }
+}
+
 DmaLatencyHold hold_dma_latency(RealtimeReport& r, std::int64_t& read_back) {
   const std::string what = std::string(kWho) + "/dev/cpu_dma_latency 0 us";
   // NOLINTNEXTLINE(cppcoreguidelines-pro-type-vararg): open(2) is variadic
@@ -143,12 +194,19 @@ ProcessKernelView read_process_memory() {
   return v;
 }
 
+HeapView read_heap() noexcept {
+  const struct mallinfo2 m = mallinfo2();
+  return {m.arena + m.hblkhd, m.uordblks + m.hblkhd, m.fordblks};
+}
+
 ProcessRealtimeResult apply_realtime_to_process(const ProcessRealtimeConfig& c) {
   ProcessRealtimeResult out;
   // malloc first: the arenas and the heap's behaviour before mlockall locks what exists.
   if (c.tune_malloc) tune_malloc(c.malloc_arenas, out.report);
   if (c.default_stack_bytes > 0) set_default_stack(c.default_stack_bytes, out.report, out.kernel.default_stack_bytes);
   if (c.lock_memory) lock_memory(out.report);
+  // After mlockall: the reserve's pages are locked as they are written.
+  if (c.tune_malloc && c.heap_reserve_bytes > 0) reserve_heap(c.heap_reserve_bytes, c.malloc_arenas, out.report);
   if (c.hold_dma_latency) out.dma_latency = hold_dma_latency(out.report, out.kernel.dma_latency_us);
   const ProcessKernelView m = read_process_memory();
   out.kernel.vm_lck_kib = m.vm_lck_kib;

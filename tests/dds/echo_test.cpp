@@ -165,11 +165,14 @@ TEST(DdsEcho, LoopStatisticsShowEveryFigure) {
   l.late_snapshots = 2;
   l.sensor_misses = 3;
   l.ring_overflows = 0;
+  l.heap_in_use_bytes = 123456;
+  l.heap_system_bytes = 16777216;
   EXPECT_EQ(format_line(l, false),
             "actuator_id=1 ticks=5000 interval_s=1 wake_latency_p50_s=2e-06 wake_latency_p99_s=1.5e-05 "
             "wake_latency_max_s=4e-05 compute_p50_s=1e-06 compute_p99_s=3e-06 compute_max_s=9e-06 overruns=1 "
-            "late_snapshots=2 sensor_misses=3 ring_overflows=0");
+            "late_snapshots=2 sensor_misses=3 ring_overflows=0 heap_in_use_bytes=123456 heap_system_bytes=16777216");
   EXPECT_EQ(to_json(l)["wake_latency_p99_s"], 1.5e-5);
+  EXPECT_EQ(to_json(l)["heap_in_use_bytes"], 123456);
 }
 
 TEST(DdsEcho, ARuleBaseVersionShowsItsCounts) {

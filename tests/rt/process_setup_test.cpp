@@ -15,7 +15,10 @@
 #include <array>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
+#include <memory>
 #include <string>
+#include <thread>
 
 #include "ehlc/rt/realtime_setup.h"
 
@@ -54,6 +57,18 @@ std::string check_in_child() {
   if (has_line(p.report.applied, "cpu_dma_latency") != (p.dma_latency.held() && p.kernel.dma_latency_us == 0)) {
     wrong += "cpu_dma_latency report and read-back disagree\n";
   }
+  // The heap reserve: reported applied exactly when malloc counts it as free heap.
+  const ProcessRealtimeConfig defaults;
+  const HeapView heap = read_heap();
+  const bool reserved = has_line(p.report.applied, "heap reserve");
+  const std::size_t wanted = defaults.heap_reserve_bytes * static_cast<std::size_t>(defaults.malloc_arenas);
+  if (reserved != (heap.free_bytes >= wanted)) {
+    wrong += "heap reserve reported " + std::to_string(reserved) + ", free heap " + std::to_string(heap.free_bytes) +
+             " bytes\n";
+  }
+#if !defined(EHLC_SANITIZED)
+  if (!reserved) wrong += "the heap reserve was not applied\n";
+#endif
   ThreadRealtimeConfig t;
   t.enabled = true;
   t.cpu = 0;
@@ -83,8 +98,8 @@ std::string drop_privileges() {
   return "";
 }
 
-// Runs the check in a forked child; what it found wrong, empty when the report matches.
-std::string run_in_child(bool unprivileged) {
+// Runs `check` in a forked child; what it found wrong, empty when all is as it should be.
+std::string run_in_child(bool unprivileged, const std::function<std::string()>& check = check_in_child) {
   std::array<int, 2> fds{};
   if (pipe(fds.data()) != 0) return "pipe failed";
   std::fflush(stdout);
@@ -93,7 +108,7 @@ std::string run_in_child(bool unprivileged) {
   if (child == 0) {
     (void)close(fds[0]);
     std::string wrong = unprivileged ? drop_privileges() : "";
-    if (wrong.empty()) wrong = check_in_child();
+    if (wrong.empty()) wrong = check();
     if (unprivileged && sched_getscheduler(0) == SCHED_FIFO) wrong += "SCHED_FIFO granted without privileges\n";
     (void)!write(fds[1], wrong.data(), wrong.size());
     _exit(0);
@@ -120,6 +135,53 @@ TEST(ProcessSetup, TheReportMatchesTheKernelInAForkedChild) {
 }
 
 TEST(ProcessSetup, TheRefusalsMatchTheKernelWithoutPrivileges) { EXPECT_EQ(run_in_child(true), ""); }
+
+// How much VmRSS grows when a thread started after the setup allocates and writes 1 MiB (as
+// Cyclone DDS's receive thread takes a receive buffer), with a heap reserve of `reserve`
+// bytes; "" and the growth in KiB through `grown_kib`, or what went wrong.
+std::string rss_growth_of_a_late_megabyte(std::size_t reserve, long long& grown_kib) {
+  ProcessRealtimeConfig c;
+  c.heap_reserve_bytes = reserve;
+  c.hold_dma_latency = false;
+  const ProcessRealtimeResult p = apply_realtime_to_process(c);
+  std::string wrong;
+  std::thread late([&grown_kib, &wrong] {
+    const std::int64_t before = read_process_memory().vm_rss_kib;
+    auto block = std::make_unique_for_overwrite<char[]>(std::size_t{1024} * 1024);
+    volatile char* const bytes = block.get();
+    for (std::size_t i = 0; i < std::size_t{1024} * 1024; i += 4096) bytes[i] = 1;
+    const std::int64_t after = read_process_memory().vm_rss_kib;
+    if (before < 0 || after < 0) wrong = "VmRSS not read\n";
+    grown_kib = after - before;
+  });
+  late.join();
+  std::printf("    reserve %zu KiB: VmRSS grew %lld KiB for the late thread's 1 MiB\n%s", reserve / 1024, grown_kib,
+              p.report.summary().c_str());
+  std::fflush(stdout);
+  return wrong;
+}
+
+// The reserve is why a megabyte allocated mid-run does not grow RSS; without one, it does
+// (the check is that the test could fail).
+TEST(ProcessSetup, AMegabyteAllocatedByALaterThreadComesFromTheHeapReserve) {
+#if defined(EHLC_SANITIZED)
+  GTEST_SKIP() << "sanitizer builds replace the allocator: no arena, no reserve";
+#endif
+  const std::string with = run_in_child(false, [] {
+    long long grown = -1;
+    std::string wrong = rss_growth_of_a_late_megabyte(ProcessRealtimeConfig{}.heap_reserve_bytes, grown);
+    if (grown > 128) wrong += "with the reserve, VmRSS grew " + std::to_string(grown) + " KiB\n";
+    return wrong;
+  });
+  EXPECT_EQ(with, "");
+  const std::string without = run_in_child(false, [] {
+    long long grown = -1;
+    std::string wrong = rss_growth_of_a_late_megabyte(0, grown);
+    if (grown < 512) wrong += "without a reserve, VmRSS grew only " + std::to_string(grown) + " KiB\n";
+    return wrong;
+  });
+  EXPECT_EQ(without, "");
+}
 
 }  // namespace
 }  // namespace ehlc::rt

@@ -1,6 +1,7 @@
 // Process-wide real-time setup, applied in main before any thread (ours or Cyclone DDS's)
 // exists: locked memory, a small default thread stack, a malloc that neither trims nor unmaps
-// nor grows an arena per thread, and /dev/cpu_dma_latency held at 0. What took effect is read
+// nor grows an arena per thread, a heap reserved in every arena, and /dev/cpu_dma_latency held
+// at 0. What took effect is read
 // back from the kernel (/proc/self/status, pthread_getattr_default_np, the latency file), not
 // taken from return codes: under ASan and TSan mlockall returns 0 and locks nothing.
 #pragma once
@@ -21,6 +22,12 @@ struct ProcessRealtimeConfig {
   std::size_t default_stack_bytes = std::size_t{512} * 1024;
   bool tune_malloc = true;  ///< M_TRIM_THRESHOLD large, M_MMAP_MAX 0, M_ARENA_MAX `malloc_arenas`
   int malloc_arenas = 2;
+  /// With tune_malloc: this many bytes allocated in each of the `malloc_arenas` arenas, every
+  /// page written, and freed again, so that what any thread allocates later (Cyclone DDS's
+  /// receive buffers, 1 MiB each) comes from memory already locked and resident: no page fault
+  /// on that thread, and no step in RSS (an hour's soak grew 1 MiB in one step at 2543 s
+  /// without it). 0: none.
+  std::size_t heap_reserve_bytes = std::size_t{8} * 1024 * 1024;
   bool hold_dma_latency = true;  ///< /dev/cpu_dma_latency at 0 us while the result lives
 };
 
@@ -60,5 +67,16 @@ struct ProcessRealtimeResult {
 
 /// VmLck and VmRSS of /proc/self/status in KiB (-1 for a field it cannot read).
 [[nodiscard]] ProcessKernelView read_process_memory();
+
+/// The heap as malloc counts it over every arena (mallinfo2): what it took from the system,
+/// what is allocated, what is free. Heap in use is the leak measure that a reserve
+/// (heap_reserve_bytes) does not hide, as it hides growth from RSS. It takes every arena's
+/// lock: never on the fast thread. All 0 where a sanitizer's allocator answers instead.
+struct HeapView {
+  std::size_t system_bytes = 0;  ///< mallinfo2 arena + hblkhd
+  std::size_t in_use_bytes = 0;  ///< uordblks + hblkhd
+  std::size_t free_bytes = 0;    ///< fordblks
+};
+[[nodiscard]] HeapView read_heap() noexcept;
 
 }  // namespace ehlc::rt
