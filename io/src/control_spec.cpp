@@ -141,17 +141,7 @@ std::vector<ControlSpec> read_variants(const ConfigTable& root, const std::files
 // needs of the scenario.
 void settle(ControlSpec& s, const TrainingSpec& training, double time_scale, const std::string& where,
             std::ostream& out) {
-  // The project's defaults, from the comparisons in docs/results.md: indirect compensation
-  // learns the measured relation by a recency-weighted mean; direct compensation by feedback
-  // error, because learning its measured relation (y, omega, v) -> y*_ref online, by the
-  // recency mean or by the paper's table look-up, ended in a limit cycle (fig17-18's note).
   const bool direct = s.controller == control::Topology::kDirect;
-  if (s.learning == Learning::kDefault) s.learning = direct ? Learning::kFeedbackError : Learning::kRecencyMean;
-  if (direct && s.profile == Profile::kProject &&
-      (s.learning == Learning::kRecencyMean || s.learning == Learning::kTableLookup)) {
-    out << "warning   variant '" << s.name << "': direct compensation learning the measured relation online "
-        << "ended in a limit cycle whenever it was measured (docs/paper-method.md)\n";
-  }
   const ModelBuild from_training = training.build();
   if (!s.speed_sets) s.speed_sets = from_training.dense_speeds ? SpeedSets::kDenseNearZero : SpeedSets::kUniform;
   if (!s.interpolate) s.interpolate = from_training.interpolate;
@@ -175,6 +165,22 @@ void settle(ControlSpec& s, const TrainingSpec& training, double time_scale, con
   if (!s.anticipation) {
     s.anticipation = s.controller == control::Topology::kIndirect ? control::Anticipation::kReferenceVelocity
                                                                   : control::Anticipation::kNone;
+  }
+  // The project's default learning rule, per compensator, each from a comparison in
+  // docs/results.md: direct compensation learns by feedback error, because learning its
+  // measured relation (y, omega, v) -> y*_ref online, by the recency mean or by the paper's
+  // table look-up, ended in a limit cycle (fig17-18's note); indirect compensation with
+  // anticipation by feedback error as well (every reference of the evaluation set within 2 %,
+  // where the recency mean left the multi-sine and the profile above it); with the paper's
+  // inputs h*(y_ref, v, y), by the recency-weighted mean of the measured relation (fig28).
+  if (s.learning == Learning::kDefault) {
+    const bool anticipating = *s.anticipation == control::Anticipation::kReferenceVelocity;
+    s.learning = direct || anticipating ? Learning::kFeedbackError : Learning::kRecencyMean;
+  }
+  if (direct && s.profile == Profile::kProject &&
+      (s.learning == Learning::kRecencyMean || s.learning == Learning::kTableLookup)) {
+    out << "warning   variant '" << s.name << "': direct compensation learning the measured relation online "
+        << "ended in a limit cycle whenever it was measured (docs/paper-method.md)\n";
   }
   if (s.anticipation_lead_s && *s.anticipation != control::Anticipation::kReferenceVelocity) {
     throw ConfigError(where + "anticipation_lead_s = " + fmt(*s.anticipation_lead_s) +

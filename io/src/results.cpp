@@ -519,7 +519,7 @@ void write_profiles(const std::vector<json>& results, std::ostream& md) {
 }
 
 // The evaluation set (scenarios/eval/): each reference at the training point and off it, with the
-// project's anticipation and with the paper's compensator inputs.
+// project's default (anticipation, feedback-error learning) and with the paper's compensator inputs.
 std::string eval_cell(const json* run) {
   if (run == nullptr) return "–";
   const json& settled = (*run)["rms_error_settled_percent"];
@@ -531,16 +531,18 @@ std::string eval_cell(const json* run) {
 
 void write_evaluation_set(const std::vector<json>& results, std::ostream& md) {
   md << "\n## The evaluation set: references users send, at and off the training point\n\n"
-     << "`scenarios/eval/`: indirect compensation learning from the start, 120 s (the multi-sine 300 s), at the\n"
+     << "`scenarios/eval/`: indirect compensation learning from the start, 120 s (the multi-sine 300 s, the profile\n"
+     << "240 s), at the "
      << "training point (the rig as trained: no added load, 40 bar, 25 C) and off it (+40 kg, the accumulator at\n"
      << "32 bar, the oil 20 K warmer at 45 C, drifting, 30 % of the rules null), with the project's default,\n"
-     << "*anticipation* (h* asked at the reference's velocity, h*(y_ref, dy_ref/dt, y)), and with the paper's\n"
-     << "inputs h*(y_ref, v, y). Steady error over the last three periods (three out-and-back moves), in % of\n"
-     << "the amplitude, a move's length, a multi-sine's peak or half a profile's range; a step's from 2 s after\n"
-     << "each jump (`settle_s`). The five references sine to step are held to 2 % (target `eval`); the\n"
-     << "multi-sine, the chirp (at 1 Hz in its steady state) and the profile (its steady state the whole run)\n"
-     << "are reported.\n\n"
-     << "| Reference | Training point, anticipation | Training point, paper's h* | Off-training, anticipation | "
+     << "*anticipation* (h* asked at the reference's velocity, h*(y_ref, dy_ref/dt, y)) learning by feedback\n"
+     << "error at that speed, and with the paper's inputs h*(y_ref, v, y) learning the measured relation by the\n"
+     << "recency mean (docs/paper-method.md, steps 6 to 8). Steady error over the last three periods (three\n"
+     << "out-and-back moves, three machine cycles), in % of the amplitude, a move's length, a multi-sine's peak or\n"
+     << "half a profile's range; a step's from 2 s after each jump (`settle_s`). Every reference but the chirp is\n"
+     << "held to 2 % (target `eval`); the chirp, at 1 Hz in its steady state, is reported.\n\n"
+     << "| Reference | Training point, project's default | Training point, paper's h* | Off-training, project's "
+        "default | "
         "Off-training, paper's h* |\n|---|---|---|---|---|\n";
   for (const json& r : results) {
     if (!r.contains("runs") || !r["scenario"].get<std::string>().starts_with("eval-")) continue;

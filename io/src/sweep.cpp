@@ -199,8 +199,9 @@ void write_markdown(const std::filesystem::path& path, const std::vector<Row>& r
                     double seconds) {
   write_file_atomically(path, [&](std::ostream& o) {
     o << "# ehlc sweep of " << base << "\n\n"
-      << rows.size() << " operating points, each three single-thread runs: the project's default (anticipation), "
-      << "the paper's compensator inputs h*(y_ref, v, y), and the default without learning. Steady RMS error in % of "
+      << rows.size() << " operating points, each three single-thread runs: the project's default (anticipation, "
+      << "learning by feedback error), the paper's compensator inputs h*(y_ref, v, y) (learning by the recency mean), "
+      << "and the default without learning. Steady RMS error in % of "
       << "the amplitude over the last three reference periods; the learning gain is the error without learning "
       << "over the error with it. " << fixed(seconds, 1) << " s.\n\n"
       << "| Point | Load | Accumulator | Oil | Reference | Default | Paper's h* | No learning | Learning gain |\n"

@@ -81,6 +81,13 @@ tail -1 "$work/control.csv" | grep -q ",disabled,2$" || { echo "FAIL: the CSV's 
 check "control, anticipating" "$ehlc" control --seconds 4 --anticipation reference-velocity --anticipation-lead 0.03
 grep -q "compensator h\*(y_ref, v_ref, y)" "$work/out" && [ "$(grep "commands" "$work/out")" != "$hash_lockstep" ] ||
   { echo "FAIL: control --anticipation asks h* as without it"; cat "$work/out"; failures=$((failures + 1)); }
+grep -q "compensator h\*(y_ref, v_ref, y), feedback-error learning" "$work/out" ||
+  { echo "FAIL: control --anticipation does not learn by feedback error by default"; cat "$work/out"; failures=$((failures + 1)); }
+check "control, anticipating, the recency mean" "$ehlc" control --seconds 4 --anticipation reference-velocity --learning recency-mean
+grep -q "compensator h\*(y_ref, v_ref, y), recency-mean learning" "$work/out" ||
+  { echo "FAIL: control --learning recency-mean"; cat "$work/out"; failures=$((failures + 1)); }
+grep -q "compensator h\*(y_ref, v, y), recency-mean learning" <("$ehlc" control --seconds 1) ||
+  { echo "FAIL: control without anticipation should learn by the recency mean"; failures=$((failures + 1)); }
 expect_error "control, a lead without anticipation" "--anticipation-lead needs --anticipation reference-velocity" \
   "$ehlc" control --anticipation-lead 0.03
 check "control, real time with the real-time setup" "$ehlc" control --seconds 1 --mode realtime --rt

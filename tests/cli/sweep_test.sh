@@ -46,6 +46,8 @@ d = runs["default"]
 assert d["runtime"] == "single-thread" and d["load_mass_kg"] == 40.0 and d["accumulator_pa"] == 32e5, d
 assert d["anticipation"] == "reference-velocity" and runs["paper-inputs"]["anticipation"] == "none"
 assert runs["no-learning"]["learning"] == "off"
+# The default learns by feedback error at the speed h* is asked at; the paper's inputs by the recency mean.
+assert d["learning"] == "feedback-error" and runs["paper-inputs"]["learning"] == "recency-mean", d["learning"]
 PY
 
 # The axes from a file's [sweep]; the flags override it.

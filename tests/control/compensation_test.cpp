@@ -109,8 +109,41 @@ TEST(CompensationLaw, AnticipationAsksTheModelAtTheReferencesVelocity) {
   in.setpoint.has_velocity = false;  // a jump, or a triangle's corner tick
   EXPECT_DOUBLE_EQ(ahead.feedforward_from_rt(in, h).value, 0.0);
   EXPECT_DOUBLE_EQ(paper.feedforward_from_rt(in, h).value, 10.0);
-  // The sample the learner gets carries the measured speed either way.
+  // The sample the learner gets carries the measured speed either way, and the one h* was
+  // asked at.
   EXPECT_DOUBLE_EQ(step_from_rt(ahead, in, h).sample.v_m_s, 1.0);
+  EXPECT_DOUBLE_EQ(step_from_rt(ahead, in, h).sample.v_asked_m_s, 0.0);
+  EXPECT_DOUBLE_EQ(step_from_rt(paper, in, h).sample.v_asked_m_s, 1.0);
+  in.setpoint.has_velocity = true;
+  EXPECT_DOUBLE_EQ(step_from_rt(ahead, in, h).sample.v_asked_m_s, -1.0);
+}
+
+// Feedback-error learning moves h* where the command was inferred from: with anticipation, at
+// the reference's velocity (it moved the cells of the measured speed, which the command had not
+// come from: a step's jump, v_ref 0 and the piston fast, taught the cells of the fast piston).
+TEST(CompensationLaw, FeedbackErrorLearningMovesTheModelAtTheSpeedItWasAskedAt) {
+  for (const bool ahead : {false, true}) {
+    CompensationConfig c;
+    c.learning_rule = LearningRule::kFeedbackError;
+    c.anticipation = ahead ? Anticipation::kReferenceVelocity : Anticipation::kNone;
+    const CompensationLaw law(c);
+    RuleBase h({Partition::uniform("y_ref", 0.0, 0.25, 2), Partition::uniform("v", -1.0, 1.0, 2),
+                Partition::uniform("y", 0.0, 0.25, 2)},
+               "omega");
+    for (std::uint32_t cell = 0; cell < h.cell_count(); ++cell) h.set_rule(cell, 0.0, 1.0F);
+    TickInput in = input(0, 0.0, full_frame(0.0, 1.0, 20.0, 0.0));  // the piston rises at full speed
+    in.setpoint.v_m_s = -1.0;                                       // the reference falls
+    in.setpoint.has_velocity = true;
+    in.setpoint.y_m = 0.25;  // above: omega_p > 0
+    const LawStep<CompensationSample> step = step_from_rt(law, in, h);
+    ASSERT_GT(step.sample.omega_p_rad_s, 0.0);
+    ASSERT_TRUE(law.learn(std::span<const CompensationSample>(&step.sample, 1), h));
+    // Cells (y_ref, v, y): y_ref at 0.25 (index 1), y at 0 (index 0); v -1 is index 0, +1 index 1.
+    const double at_falling = h.rule(1 + 2 * 0 + 4 * 0).consequent;
+    const double at_rising = h.rule(1 + 2 * 1 + 4 * 0).consequent;
+    EXPECT_GT(ahead ? at_falling : at_rising, 0.0) << (ahead ? "anticipating" : "the paper's inputs");
+    EXPECT_EQ(ahead ? at_rising : at_falling, 0.0) << (ahead ? "anticipating" : "the paper's inputs");
+  }
 }
 
 // With a lead, h* is asked at the velocity the reference will have that long ahead,
@@ -198,7 +231,7 @@ TEST(CompensationLaw, LearnsTheMeasuredPumpSpeedAndRefusesRulesBeyondItsBound) {
               Partition::uniform("y", 0.0, 0.25, 3)},
              "omega");
   // At a cell centre, so the sample reaches one cell with full weight.
-  const CompensationSample s{0.125, 0.125, 0.125, 0.0, 42.0, 0.0, 0.0, 0.0, 0.0, 1.0};
+  const CompensationSample s{0.125, 0.125, 0.125, 0.0, 42.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0};
   ASSERT_TRUE(law.learn(std::span<const CompensationSample>(&s, 1), h));
   const std::array<double, 3> x{0.125, 0.0, 0.125};
   EXPECT_DOUBLE_EQ(h.infer(x).value, 42.0);

@@ -429,21 +429,24 @@ namespace ehlc::io {
 namespace {
 
 // The evaluation set (issue 15): with learning from the start and the project's default
-// anticipation (h* asked at the reference's velocity), every reference of it within 2 % of its
-// amplitude or move in steady state (a step's settled), at the training point and at +40 kg,
-// 32 bar, oil +20 K, drifting, 30 % null rules; and never unstable. Without anticipation (the
-// paper's h*(y_ref, v, y)) the corners cost it: a triangle, a trapezoid, an S-curve above 2 %,
-// a step cycling through its limits.
-TEST(Experiments, TheEvaluationSetTracksWithinTwoPercentAtAndOffTheTrainingPointWithAnticipation) {
-  for (const char* name : {"sine", "triangle", "trapezoid", "s-curve", "step"}) {
+// (anticipation, h* asked at the reference's velocity, learnt by feedback error there), every
+// reference of it but the chirp within 2 % of its amplitude, move or range in steady state (a
+// step's settled), at the training point and at +40 kg, 32 bar, oil +20 K, drifting, 30 % null
+// rules; and never unstable. With the paper's h*(y_ref, v, y) (and the recency mean) the
+// corners cost it: a triangle, a trapezoid, an S-curve, a multi-sine, a profile above 2 %, a
+// step cycling through its limits.
+TEST(Experiments, TheEvaluationSetTracksWithinTwoPercentAtAndOffTheTrainingPointWithTheDefault) {
+  for (const char* name : {"sine", "triangle", "trapezoid", "s-curve", "step", "multi-sine", "profile"}) {
     const json s = run_eval(name);
     for (const char* where : {"training-point", "off-training"}) {
       const json& ahead = run_of(s, where);
       const json& paper = run_of(s, std::string(where) + "-no-anticipation");
-      std::printf("  %-9s %-14s anticipation %5.2f %%, without %6.2f %%%s\n", name, where, scored(ahead), scored(paper),
-                  paper["unstable"].get<bool>() ? " (unstable)" : "");
+      std::printf("  %-10s %-14s the default %5.2f %%, the paper's inputs %6.2f %%%s\n", name, where, scored(ahead),
+                  scored(paper), paper["unstable"].get<bool>() ? " (unstable)" : "");
       EXPECT_EQ(ahead["anticipation"], "reference-velocity");
+      EXPECT_EQ(ahead["learning"], "feedback-error");
       EXPECT_EQ(paper["anticipation"], "none");
+      EXPECT_EQ(paper["learning"], "recency-mean");
       EXPECT_EQ(ahead["target"], "eval");
       EXPECT_LE(scored(ahead), 2.0) << name << " " << where;
       EXPECT_FALSE(ahead["unstable"].get<bool>()) << name << " " << where;
@@ -462,20 +465,18 @@ TEST(Experiments, TheEvaluationSetTracksWithinTwoPercentAtAndOffTheTrainingPoint
   }
 }
 
-// The references the set reports without holding them to 2 %: a multi-sine, a chirp to 1 Hz
-// and a CSV profile, each run, finite and stable with anticipation.
-TEST(Experiments, TheMultiSineChirpAndProfileOfTheSetRunAndAreReported) {
-  for (const char* name : {"multi-sine", "chirp", "profile"}) {
-    const json s = run_eval(name);
-    for (const char* where : {"training-point", "off-training", "training-point-no-anticipation"}) {
-      const json& r = run_of(s, where);
-      std::printf("  %-10s %-30s %6.2f %%%s\n", name, where, scored(r), r["unstable"].get<bool>() ? " (unstable)" : "");
-      EXPECT_TRUE(std::isfinite(scored(r)));
-      EXPECT_TRUE(r["target"].is_null());
-    }
-    EXPECT_FALSE(run_of(s, "training-point")["unstable"].get<bool>()) << name;
-    EXPECT_LT(scored(run_of(s, "training-point")), scored(run_of(s, "training-point-no-anticipation"))) << name;
+// The chirp to 1 Hz, reported without being held to 2 % (its steady state is above 0.5 Hz):
+// it runs, finite and stable with the default, and better than with the paper's inputs.
+TEST(Experiments, TheChirpOfTheSetRunsAndIsReported) {
+  const json s = run_eval("chirp");
+  for (const char* where : {"training-point", "off-training", "training-point-no-anticipation"}) {
+    const json& r = run_of(s, where);
+    std::printf("  chirp %-30s %6.2f %%%s\n", where, scored(r), r["unstable"].get<bool>() ? " (unstable)" : "");
+    EXPECT_TRUE(std::isfinite(scored(r)));
+    EXPECT_TRUE(r["target"].is_null());
   }
+  EXPECT_FALSE(run_of(s, "training-point")["unstable"].get<bool>());
+  EXPECT_LT(scored(run_of(s, "training-point")), scored(run_of(s, "training-point-no-anticipation")));
 }
 
 }  // namespace

@@ -147,7 +147,7 @@ std::uint64_t checksum(const RingRecord& r) {
   mix(std::bit_cast<std::uint64_t>(r.command.omega_ref_rad_s));
   mix(static_cast<std::uint64_t>(r.command.mode));
   for (const double v : {s.y_ref_m, s.y_cmd_m, s.y_m, s.v_m_s, s.omega_rad_s, s.load_pressure_pa, s.omega_p_rad_s,
-                         s.omega_comp_rad_s, s.omega_ref_rad_s, s.null_weight}) {
+                         s.omega_comp_rad_s, s.omega_ref_rad_s, s.null_weight, s.v_asked_m_s}) {
     mix(std::bit_cast<std::uint64_t>(v));
   }
   return sum;
@@ -158,7 +158,8 @@ RingRecord ring_record(std::uint64_t tick) {
   RingRecord r;
   r.tick = tick;
   r.command = {field(0), static_cast<control::CommandMode>(tick % 3)};
-  r.sample = {field(1), field(2), field(3), field(4), field(5), field(6), field(7), field(8), field(9), field(10)};
+  r.sample = {field(1), field(2), field(3), field(4),  field(5), field(6),
+              field(7), field(8), field(9), field(10), field(11)};
   r.model_version = checksum(r);
   return r;
 }

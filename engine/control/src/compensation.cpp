@@ -74,17 +74,20 @@ std::size_t CompensationLaw::inputs(double y_ref_m, double y_m, double v_m_s, do
   return config_.load_pressure_input ? 4 : 3;
 }
 
+double CompensationLaw::asked_speed_from_rt(const TickInput& in) const noexcept {
+  const bool anticipating =
+      config_.topology == Topology::kIndirect && config_.anticipation == Anticipation::kReferenceVelocity;
+  if (!anticipating) return in.frame.v_m_s;
+  const Setpoint& sp = in.setpoint;
+  const double lead = sp.has_acceleration ? config_.anticipation_lead_s * sp.a_m_s2 : 0.0;
+  return sp.has_velocity ? sp.v_m_s + lead : 0.0;
+}
+
 Feedforward CompensationLaw::feedforward_from_rt(const TickInput& in, const Model& model) const noexcept {
   if (!compensating(in.tick)) return {};
   std::array<double, 4> x{};
   const SensorFrame& f = in.frame;
-  const bool anticipating =
-      config_.topology == Topology::kIndirect && config_.anticipation == Anticipation::kReferenceVelocity;
-  const Setpoint& sp = in.setpoint;
-  const double lead = sp.has_acceleration ? config_.anticipation_lead_s * sp.a_m_s2 : 0.0;
-  const double v_ref = sp.has_velocity ? sp.v_m_s + lead : 0.0;
-  const double v = anticipating ? v_ref : f.v_m_s;
-  const std::size_t n = inputs(in.setpoint.y_m, f.y_m, v, f.omega_rad_s, f.load_pressure_pa, x);
+  const std::size_t n = inputs(in.setpoint.y_m, f.y_m, asked_speed_from_rt(in), f.omega_rad_s, f.load_pressure_pa, x);
   const fuzzy::Inference inf = model.infer(std::span<const double>(x.data(), n));
   return {inf.value, inf.null_weight, inf.defined};
 }
@@ -100,9 +103,9 @@ LawStep<CompensationSample> CompensationLaw::command_from_rt(const TickInput& in
   double command = omega_p + omega_comp;
   command = command > limit ? limit : (command < -limit ? -limit : command);
   const SensorFrame& f = in.frame;
-  return {
-      {command, CommandMode::kRun},
-      {y_ref, y_cmd, f.y_m, f.v_m_s, f.omega_rad_s, f.load_pressure_pa, omega_p, omega_comp, command, ff.null_weight}};
+  return {{command, CommandMode::kRun},
+          {y_ref, y_cmd, f.y_m, f.v_m_s, f.omega_rad_s, f.load_pressure_pa, omega_p, omega_comp, command,
+           ff.null_weight, asked_speed_from_rt(in)}};
 }
 
 Command CompensationLaw::hold_from_rt(const TickInput& in, const Model& model) const noexcept {
@@ -137,6 +140,7 @@ LawStep<CompensationSample> CompensationLaw::restamp_from_rt(
   step.sample.v_m_s = f.v_m_s;
   step.sample.omega_rad_s = f.omega_rad_s;
   step.sample.load_pressure_pa = f.load_pressure_pa;
+  step.sample.v_asked_m_s = asked_speed_from_rt(in);
   return step;
 }
 // [rt-end]
@@ -145,8 +149,11 @@ void CompensationLaw::learn_one(const Sample& s, Model& model) const noexcept {
   std::array<double, 4> x{};
   const bool direct = config_.topology == Topology::kDirect;
   if (config_.learning_rule == LearningRule::kFeedbackError) {
-    // The regulator's output is the model's error at the inputs it was inferred from.
-    const std::size_t n = inputs(s.y_ref_m, s.y_m, s.v_m_s, s.omega_rad_s, s.load_pressure_pa, x);
+    // The regulator's output is the model's error at the inputs it was inferred from: for h*,
+    // the speed it was asked at (the reference's, anticipating; it was the measured v, which
+    // moved cells the command was not inferred from).
+    const double v = direct ? s.v_m_s : s.v_asked_m_s;
+    const std::size_t n = inputs(s.y_ref_m, s.y_m, v, s.omega_rad_s, s.load_pressure_pa, x);
     const double delta = direct ? s.y_ref_m - s.y_m : s.omega_p_rad_s;
     (void)fuzzy::feedback_error_update(model, std::span<const double>(x.data(), n), delta, config_.feedback_error_rate);
     return;

@@ -25,6 +25,7 @@ struct ControlArgs {
   double learn_from_s = 0.0;
   bool no_learn = false;
   bool no_compensation = false;
+  io::Learning learning = io::Learning::kDefault;
 };
 
 void add_loop_options(CLI::App& cmd, ControlArgs& a) {
@@ -53,6 +54,9 @@ void add_law_options(CLI::App& cmd, ControlArgs& a) {
   add_choice(cmd, "--anticipation", a.driver.law.anticipation, io::kAnticipationNames,
              "The speed h* is asked at: the measured (none, the paper's eq. 6) or the reference's "
              "(reference-velocity, the scenarios' default; docs/scenarios.md)");
+  add_choice(cmd, "--learning", a.learning, io::kLearningNames,
+             "What h* learns by (docs/scenarios.md); default: feedback-error with --anticipation "
+             "reference-velocity, recency-mean without, as in a scenario");
   cmd.add_option("--anticipation-lead", a.driver.law.anticipation_lead_s,
                  "With --anticipation reference-velocity: h* asked at v_ref + lead a_ref (s)")
       ->check(io::FiniteRange(0.0, 0.5));
@@ -79,7 +83,18 @@ io::ControlDriverOptions driver_options(const ControlArgs& a) {
   if (d.realtime_setup && a.mode == rt::Mode::kLockstep) d.runtime.loop.mode = rt::Mode::kRealtime;
   d.runtime.loop.period_ns = static_cast<std::int64_t>(a.period_us * 1e3);
   d.runtime.loop.ticks = static_cast<std::uint64_t>(std::llround(a.seconds * 1e6 / a.period_us));
-  d.runtime.schedule.learn = !a.no_learn;
+  d.runtime.schedule.learn = !a.no_learn && a.learning != io::Learning::kOff;
+  // The scenarios' default (control_spec.cpp): feedback error when anticipating, else the recency mean.
+  const bool anticipating = d.law.anticipation == control::Anticipation::kReferenceVelocity;
+  switch (a.learning) {
+    case io::Learning::kDefault:
+      d.law.learning_rule = anticipating ? control::LearningRule::kFeedbackError : control::LearningRule::kRecencyMean;
+      break;
+    case io::Learning::kRecencyMean: d.law.learning_rule = control::LearningRule::kRecencyMean; break;
+    case io::Learning::kTableLookup: d.law.learning_rule = control::LearningRule::kTableLookup; break;
+    case io::Learning::kFeedbackError: d.law.learning_rule = control::LearningRule::kFeedbackError; break;
+    case io::Learning::kOff: break;
+  }
   if (a.no_compensation) d.law.topology = control::Topology::kPOnly;
   d.runtime.schedule.learn_from_tick = static_cast<std::uint64_t>(std::llround(a.learn_from_s * 1e6 / a.period_us));
   return d;
@@ -99,8 +114,11 @@ int run(const ControlArgs& a) {
   io::dds::StopFlag stop;
   io::dds::stop_on_signals(stop);  // before any thread starts: SIGINT, SIGTERM stop the axis in order
   options.stop = &stop;
-  std::cout << "ehlc control: P regulator + fuzzy compensator h*(y_ref, " << (ahead ? "v_ref" : "v")
-            << ", y) on the simulated actuator\n"
+  const std::string learning = options.runtime.schedule.learn
+                                   ? std::string(control::learning_rule_name(options.law.learning_rule)) + " learning"
+                                   : "no learning";
+  std::cout << "ehlc control: P regulator + fuzzy compensator h*(y_ref, " << (ahead ? "v_ref" : "v") << ", y), "
+            << learning << ", on the simulated actuator\n"
             << std::flush;  // the loop is about to start: what a test that signals it waits for
   const rt::StopReport r = io::run_control_driver(io::load_plant(a.params), options, std::cout);
   if (stop.requested()) std::cout << "stopped     on " << stop.why() << "\n";

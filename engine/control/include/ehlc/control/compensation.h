@@ -24,7 +24,8 @@
 //                  under ConflictRule::kHigherDegree only when its degree is higher)
 //   kFeedbackError feedback-error learning (the paper's ref. [4]): the regulator's output is
 //                  the model's error; h* moves along omega_p, g* along y_ref - y
-//                  (fuzzy::feedback_error_update)
+//                  (fuzzy::feedback_error_update), at the inputs the command was inferred
+//                  from (with anticipation, h* at the reference's velocity)
 // docs/paper-method.md compares them.
 // A batch whose result holds a rule beyond +-consequent_bound is refused (learn() returns false).
 #pragma once
@@ -86,6 +87,9 @@ struct CompensationSample {
   double omega_comp_rad_s;  ///< the compensator's part
   double omega_ref_rad_s;   ///< the command written
   double null_weight;       ///< share of the compensation resting on null rules
+  /// kIndirect: the speed h* was asked at, v, or with anticipation the reference's (where
+  /// feedback-error learning moves the model: at the inputs the command was inferred from)
+  double v_asked_m_s;
 };
 
 class CompensationLaw {
@@ -134,6 +138,9 @@ class CompensationLaw {
   std::size_t inputs(double y_ref_m, double y_m, double v_m_s, double omega_rad_s, double load_pressure_pa,
                      std::array<double, 4>& x) const noexcept;
   void learn_one(const Sample& s, Model& model) const noexcept;
+  // kIndirect: the speed h* is asked at this tick, the measured v or, anticipating, the
+  // reference's v_ref + lead a_ref (0 where the setpoint gives no velocity).
+  [[nodiscard]] double asked_speed_from_rt(const TickInput& in) const noexcept;
 
   CompensationConfig config_;
   fuzzy::OnlineLearner learner_;
