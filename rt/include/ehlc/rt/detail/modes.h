@@ -662,21 +662,12 @@ class ThreadedRun {
         hash_.add(record.command.omega_ref_rad_s);
         stats.compute.record(end_ns - start);
         interval_->compute.record(end_ns - start);
-        stats.ticks = t + 1;
       }
       usage.after_tick_from_rt(t, c_.loop.ticks);
       const bool over = end.after_from_rt(t, fast.plant_ended_from_rt(), sup);
       // (not after the last tick: ticks skipped after it would be counted but never come)
       skipped = lockstep_ || over ? 0 : overrun_policy_from_rt(t, end_ns, deadline, stats, sup);
-      if (in_run) {
-        // The run's ticks gone by count the ones skipped after this one, at its end as in its
-        // middle; an interval ends at each multiple of stats_every_ they reach or skip past.
-        const std::uint64_t gone = t + 1 + skipped < c_.loop.ticks ? t + 1 + skipped : c_.loop.ticks;
-        stats.ticks = gone;
-        if (observers_.stats && (gone / stats_every_ > t / stats_every_ || gone == c_.loop.ticks || over)) {
-          end_interval_from_rt(gone, stats);
-        }
-      }
+      if (in_run) count_ticks_from_rt(t, skipped, over, stats);
       if (over) break;
       t += skipped;
     }
@@ -713,6 +704,19 @@ class ThreadedRun {
     }
     take_in_real_time_from_rt(t, stats, sup);
     return start;
+  }
+  // [rt-end]
+
+  // [rt-begin] the fast loop's count of the run's ticks
+  // The run's ticks gone by after tick t count the ones skipped after it, at the run's end as in
+  // its middle; an interval of the live statistics ends at each multiple of stats_every_ they
+  // reach or skip past, and at the run's end.
+  void count_ticks_from_rt(std::uint64_t t, std::uint32_t skipped, bool over, LoopStats& stats) noexcept {
+    const std::uint64_t gone = t + 1 + skipped < c_.loop.ticks ? t + 1 + skipped : c_.loop.ticks;
+    stats.ticks = gone;
+    if (observers_.stats && (gone / stats_every_ > t / stats_every_ || gone == c_.loop.ticks || over)) {
+      end_interval_from_rt(gone, stats);
+    }
   }
   // [rt-end]
 
