@@ -280,16 +280,16 @@ TEST_F(CrossChecks, TheMemoryARunWouldNeedIsRefusedBeforeItRunsWithTheFigure) {
   std::string text = kPOnly;
   text.replace(text.find("seconds = 10.0"), 14, "seconds = 1e6\nperiod_us = 10.0");
   const std::string huge = check(text);
-  EXPECT_EQ(huge.rfind("s.toml: variant 'run': the run would need about 22444.9 GiB of memory (1e+11 ticks of records "
-                       "at 241 bytes), more than the memory budget of ",
+  EXPECT_EQ(huge.rfind("s.toml: variant 'run': the run would need about 23935.0 GiB of memory (1e+11 ticks of records "
+                       "at 257 bytes), more than the memory budget of ",
                        0),
             0U)
       << huge;
   EXPECT_NE(huge.find("(half the physical memory; --memory-budget-mb sets another)"), std::string::npos) << huge;
-  // 10 s at 1 ms: 10^4 ticks, 2.3 MiB.
+  // 10 s at 1 ms: 10^4 ticks, 2.5 MiB.
   EXPECT_EQ(check(kPOnly, std::uint64_t{3} << 20), "accepted");
   EXPECT_EQ(check(kPOnly, std::uint64_t{2} << 20),
-            "s.toml: variant 'run': the run would need about 2.3 MiB of memory (10000 ticks of records at 241 bytes), "
+            "s.toml: variant 'run': the run would need about 2.5 MiB of memory (10000 ticks of records at 257 bytes), "
             "more than the memory budget of 2.0 MiB (--memory-budget-mb)");
 }
 
