@@ -166,17 +166,8 @@ void settle(ControlSpec& s, const TrainingSpec& training, double time_scale, con
     s.anticipation = s.controller == control::Topology::kIndirect ? control::Anticipation::kReferenceVelocity
                                                                   : control::Anticipation::kNone;
   }
-  // The project's default learning rule, per compensator, each from a comparison in
-  // docs/results.md: direct compensation learns by feedback error, because learning its
-  // measured relation (y, omega, v) -> y*_ref online, by the recency mean or by the paper's
-  // table look-up, ended in a limit cycle (fig17-18's note); indirect compensation with
-  // anticipation by feedback error as well (every reference of the evaluation set within 2 %,
-  // where the recency mean left the multi-sine and the profile above it); with the paper's
-  // inputs h*(y_ref, v, y), by the recency-weighted mean of the measured relation (fig28).
-  if (s.learning == Learning::kDefault) {
-    const bool anticipating = *s.anticipation == control::Anticipation::kReferenceVelocity;
-    s.learning = direct || anticipating ? Learning::kFeedbackError : Learning::kRecencyMean;
-  }
+  // The project's default learning, per compensator (names.h says which comparison chose it).
+  if (s.learning == Learning::kDefault) s.learning = default_learning(s.controller, *s.anticipation);
   if (direct && s.profile == Profile::kProject &&
       (s.learning == Learning::kRecencyMean || s.learning == Learning::kTableLookup)) {
     out << "warning   variant '" << s.name << "': direct compensation learning the measured relation online "
@@ -334,17 +325,6 @@ training::ModelKind model_kind(const ControlSpec& s) noexcept {
 
 ModelBuild model_build(const ControlSpec& s) noexcept {
   return {s.speed_sets.value_or(SpeedSets::kDenseNearZero) == SpeedSets::kDenseNearZero, s.interpolate.value_or(true)};
-}
-
-control::LearningRule learning_rule(Learning learning) noexcept {
-  switch (learning) {
-    case Learning::kFeedbackError: return control::LearningRule::kFeedbackError;
-    case Learning::kTableLookup: return control::LearningRule::kTableLookup;
-    case Learning::kDefault:
-    case Learning::kRecencyMean:
-    case Learning::kOff: break;
-  }
-  return control::LearningRule::kRecencyMean;
 }
 
 std::string describe_controller(const ControlSpec& s) {

@@ -95,8 +95,6 @@ ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta,
 training::ModelKind model_kind(const ControlSpec& s) noexcept;
 /// How that model is built (speed partition, interpolation), as the run settled it.
 ModelBuild model_build(const ControlSpec& s) noexcept;
-/// The rule the compensator learns by.
-control::LearningRule learning_rule(Learning learning) noexcept;
 /// "indirect compensation h*(y_ref, v, y), measured-relation learning", for the report.
 std::string describe_controller(const ControlSpec& s);
 

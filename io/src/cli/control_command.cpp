@@ -84,18 +84,11 @@ io::ControlDriverOptions driver_options(const ControlArgs& a) {
   d.runtime.loop.period_ns = static_cast<std::int64_t>(a.period_us * 1e3);
   d.runtime.loop.ticks = static_cast<std::uint64_t>(std::llround(a.seconds * 1e6 / a.period_us));
   d.runtime.schedule.learn = !a.no_learn && a.learning != io::Learning::kOff;
-  // The scenarios' default (control_spec.cpp): feedback error when anticipating, else the recency mean.
-  const bool anticipating = d.law.anticipation == control::Anticipation::kReferenceVelocity;
-  switch (a.learning) {
-    case io::Learning::kDefault:
-      d.law.learning_rule = anticipating ? control::LearningRule::kFeedbackError : control::LearningRule::kRecencyMean;
-      break;
-    case io::Learning::kRecencyMean: d.law.learning_rule = control::LearningRule::kRecencyMean; break;
-    case io::Learning::kTableLookup: d.law.learning_rule = control::LearningRule::kTableLookup; break;
-    case io::Learning::kFeedbackError: d.law.learning_rule = control::LearningRule::kFeedbackError; break;
-    case io::Learning::kOff: break;
-  }
   if (a.no_compensation) d.law.topology = control::Topology::kPOnly;
+  // As in a scenario: the project's default learning for the compensator and the speed it is asked at.
+  const io::Learning learning =
+      a.learning == io::Learning::kDefault ? io::default_learning(d.law.topology, d.law.anticipation) : a.learning;
+  d.law.learning_rule = io::learning_rule(learning);
   d.runtime.schedule.learn_from_tick = static_cast<std::uint64_t>(std::llround(a.learn_from_s * 1e6 / a.period_us));
   return d;
 }

@@ -65,6 +65,28 @@ inline constexpr Named<Learning> kLearningNames[] = {{"default", Learning::kDefa
                                                      {"feedback-error", Learning::kFeedbackError},
                                                      {"off", Learning::kOff}};
 
+/// What a run learns by when it does not say (kDefault), for the project profile, each from a
+/// comparison in the docs: feedback error for direct compensation (its measured relation
+/// learnt online ended in a limit cycle, docs/paper-method.md) and for indirect compensation
+/// with anticipation (the evaluation set, docs/scenarios.md); the recency mean of the measured
+/// relation for indirect compensation with the paper's inputs h*(y_ref, v, y) (Fig. 28).
+constexpr Learning default_learning(control::Topology topology, control::Anticipation anticipation) noexcept {
+  const bool anticipating = anticipation == control::Anticipation::kReferenceVelocity;
+  return topology == control::Topology::kDirect || anticipating ? Learning::kFeedbackError : Learning::kRecencyMean;
+}
+
+/// The compensator's rule for a resolved Learning (kOff learns nothing; its rule is unused).
+constexpr control::LearningRule learning_rule(Learning learning) noexcept {
+  switch (learning) {
+    case Learning::kFeedbackError: return control::LearningRule::kFeedbackError;
+    case Learning::kTableLookup: return control::LearningRule::kTableLookup;
+    case Learning::kDefault:
+    case Learning::kRecencyMean:
+    case Learning::kOff: break;
+  }
+  return control::LearningRule::kRecencyMean;
+}
+
 /// profile: whose method a run follows by default (docs/paper-method.md): the project's, or
 /// the paper's as written. A run's own keys override its profile's.
 enum class Profile : std::uint8_t { kProject, kPaper };
