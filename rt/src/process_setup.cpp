@@ -6,12 +6,14 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <exception>
 #include <fstream>
 #include <iterator>
 #include <latch>
 #include <memory>
+#include <new>
 #include <string>
 #include <system_error>
 #include <thread>
@@ -111,25 +113,44 @@ void reserve_heap(std::size_t bytes, int arenas, RealtimeReport& r) {
   const std::string what = std::string(kWho) + "heap reserve " + std::to_string(bytes / 1024) + " KiB in each of " +
                            std::to_string(arenas) + " arenas";
   const HeapView before = read_heap();
+  // The main arena from this thread; the others from threads that hold their blocks until
+  // every one has its own (a thread allocating while another holds an arena gets a new one up
+  // to M_ARENA_MAX), then free them and end: their arenas keep the memory (no trimming) for the
+  // threads that take them over.
+  const auto others = static_cast<std::size_t>(arenas > 1 ? arenas - 1 : 0);
+  std::latch all_hold(static_cast<std::ptrdiff_t>(others));
+  std::atomic<bool> helper_failed{false};
+  std::vector<std::thread> threads;
+  std::string error;
   try {
-    // The main arena from this thread; the others from threads that hold their blocks until
-    // every one has its own (a thread allocating while another holds an arena gets a new one
-    // up to M_ARENA_MAX), then free them and end: their arenas keep the memory (no trimming)
-    // for the threads that take them over.
-    const auto others = static_cast<std::size_t>(arenas > 1 ? arenas - 1 : 0);
-    std::latch all_hold(static_cast<std::ptrdiff_t>(others));
-    std::vector<std::thread> threads;
     threads.reserve(others);
     for (std::size_t i = 0; i < others; ++i) {
-      threads.emplace_back([bytes, &all_hold] {
-        const std::unique_ptr<char[]> block = touched_block(bytes);
+      threads.emplace_back([bytes, &all_hold, &helper_failed] {
+        std::unique_ptr<char[]> block;
+        try {
+          block = touched_block(bytes);
+        } catch (const std::bad_alloc&) {
+          helper_failed.store(true);
+        }
         all_hold.arrive_and_wait();
       });
     }
-    for (std::thread& t : threads) t.join();
-    (void)touched_block(bytes);
   } catch (const std::exception& e) {
-    r.not_applied.push_back(what + ": " + e.what());
+    error = e.what();  // a thread that could not start (or no room for them)
+  }
+  // The threads that never started never arrive: count them, so that those that did can end.
+  all_hold.count_down(static_cast<std::ptrdiff_t>(others - threads.size()));
+  for (std::thread& t : threads) t.join();
+  if (helper_failed.load()) error = "a helper thread's block: std::bad_alloc";
+  if (error.empty()) {
+    try {
+      (void)touched_block(bytes);
+    } catch (const std::bad_alloc& e) {
+      error = e.what();
+    }
+  }
+  if (!error.empty()) {
+    r.not_applied.push_back(what + ": " + error);
     return;
   }
   // The proof is malloc's own count: the reserve is free heap now.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -24,6 +25,20 @@ Reference move(Reference::Shape shape, double from, double to, MoveLimits limits
   r.target_m = to;
   r.limits = limits;
   r.frequency_hz = frequency_hz;
+  return r;
+}
+
+// A profile reference on `table`, which gets the points (t_s, y_m).
+template <std::size_t N>
+Reference profile_on(ProfileTable& table, const std::array<double, N>& t_s, const std::array<double, N>& y_m) {
+  table.points = N;
+  for (std::size_t i = 0; i < N; ++i) {
+    table.t_s[i] = t_s[i];
+    table.y_m[i] = y_m[i];
+  }
+  Reference r;
+  r.shape = Reference::Shape::kProfile;
+  r.profile = &table;
   return r;
 }
 
@@ -220,12 +235,7 @@ TEST(ReferenceKinds, TheWavesKeepTheirBoundsAndSpeeds) {
 
 TEST(ReferenceKinds, AProfileInterpolatesItsPointsAndHoldsTheLast) {
   auto table = std::make_unique<ProfileTable>();
-  table->points = 4;
-  table->t_s = {0.0, 1.0, 3.0, 4.0};
-  table->y_m = {0.1, 0.12, 0.12, 0.08};
-  Reference r;
-  r.shape = Reference::Shape::kProfile;
-  r.profile = table.get();
+  Reference r = profile_on<4>(*table, {0.0, 1.0, 3.0, 4.0}, {0.1, 0.12, 0.12, 0.08});
   EXPECT_EQ(r.at(-1.0), 0.1);
   EXPECT_EQ(r.at(0.0), 0.1);
   EXPECT_NEAR(r.at(0.5), 0.11, 1e-15);
@@ -267,12 +277,7 @@ TEST(ReferenceKinds, AProfileInterpolatesItsPointsAndHoldsTheLast) {
 // points' span, continuous where the file ends as it starts.
 TEST(ReferenceKinds, ARepeatedProfileRunsItsPointsAgainFromTheFirst) {
   auto table = std::make_unique<ProfileTable>();
-  table->points = 3;
-  table->t_s = {1.0, 2.0, 3.0};
-  table->y_m = {0.1, 0.12, 0.1};
-  Reference r;
-  r.shape = Reference::Shape::kProfile;
-  r.profile = table.get();
+  Reference r = profile_on<3>(*table, {1.0, 2.0, 3.0}, {0.1, 0.12, 0.1});
   EXPECT_EQ(r.at(3.5), 0.1);  // once: held after the last point
   r.repeat = true;
   EXPECT_EQ(r.at(0.5), 0.1);  // before the first point: the first, as once
@@ -300,12 +305,7 @@ TEST(ReferenceKinds, NoneAllocatesOrLocks) {
                                   move(Reference::Shape::kTrapezoid, 0.1, 0.12, {0.02, 0.1, 0.0}),
                                   move(Reference::Shape::kSCurve, 0.1, 0.12, {0.02, 0.1, 1.0}), chirp, multi};
   auto table = std::make_unique<ProfileTable>();
-  table->points = 3;
-  table->t_s = {0.0, 1.0, 2.0};
-  table->y_m = {0.1, 0.11, 0.1};
-  Reference profile;
-  profile.shape = Reference::Shape::kProfile;
-  profile.profile = table.get();
+  Reference profile = profile_on<3>(*table, {0.0, 1.0, 2.0}, {0.1, 0.11, 0.1});
   double sum = 0.0;
   test::AllocationGuard guard;
   for (int k = 0; k < 1000; ++k) sum += profile.setpoint(0.01 * k).y_m;

@@ -1,9 +1,9 @@
 // Process-wide real-time setup, applied in main before any thread (ours or Cyclone DDS's)
 // exists: locked memory, a small default thread stack, a malloc that neither trims nor unmaps
 // nor grows an arena per thread, a heap reserved in every arena, and /dev/cpu_dma_latency held
-// at 0. What took effect is read
-// back from the kernel (/proc/self/status, pthread_getattr_default_np, the latency file), not
-// taken from return codes: under ASan and TSan mlockall returns 0 and locks nothing.
+// at 0. What took effect is read back from the kernel (/proc/self/status,
+// pthread_getattr_default_np, the latency file) and from malloc (mallinfo2), not taken from
+// return codes: under ASan and TSan mlockall returns 0 and locks nothing.
 #pragma once
 
 #include <cstddef>
@@ -23,10 +23,10 @@ struct ProcessRealtimeConfig {
   bool tune_malloc = true;  ///< M_TRIM_THRESHOLD large, M_MMAP_MAX 0, M_ARENA_MAX `malloc_arenas`
   int malloc_arenas = 2;
   /// With tune_malloc: this many bytes allocated in each of the `malloc_arenas` arenas, every
-  /// page written, and freed again, so that what any thread allocates later (Cyclone DDS's
-  /// receive buffers, 1 MiB each) comes from memory already locked and resident: no page fault
-  /// on that thread, and no step in RSS (an hour's soak grew 1 MiB in one step at 2543 s
-  /// without it). 0: none.
+  /// page written, and freed again, so that what any thread allocates later (a Cyclone DDS
+  /// receive buffer is 1 MiB) comes from memory already locked and resident: no page fault on
+  /// that thread, and no step in RSS (two hours' soaks without it each grew 1 MiB in one step,
+  /// at 2527 s and 2543 s; docs/reliability.md, Soak). 0: none.
   std::size_t heap_reserve_bytes = std::size_t{8} * 1024 * 1024;
   bool hold_dma_latency = true;  ///< /dev/cpu_dma_latency at 0 us while the result lives
 };
