@@ -468,8 +468,11 @@ class Node {
       if (const std::optional<ehlc_ActuatorCommand> cmd = take_commands()) {
         advance_to(now);
         if (commands_ > batch_) {
-          note_gap({now - last_command, a.time_s(), now - batch_oldest_ns_, now - cmd->controller_time_ns, batch_,
-                    cmd->sequence_number});
+          // The ages from the take's end: the take, one sample at a time, may pick up a command
+          // written while it ran (after `now`), as the receive thread delivers a backlog.
+          const std::int64_t taken_at = rt::now_ns();
+          note_gap({now - last_command, a.time_s(), taken_at - batch_oldest_ns_, taken_at - cmd->controller_time_ns,
+                    batch_, cmd->sequence_number});
         }
         last_command = now;
         if (!holding) {
@@ -536,7 +539,7 @@ class Node {
   struct Gap {                        // a wait between two commands taken, in real time
     std::int64_t ns = 0;              ///< how long
     double at_s = 0.0;                ///< the plant's time at its end
-    std::int64_t oldest_age_ns = 0;   ///< the commands ending it: the first taken this long after it was written,
+    std::int64_t oldest_age_ns = 0;   ///< the commands ending it, at the take's end: the first this long old,
     std::int64_t newest_age_ns = 0;   ///< the last this long
     std::uint64_t count = 0;          ///< how many
     std::uint64_t sequence = 0;       ///< the last one's sequence number
