@@ -467,13 +467,7 @@ class Node {
       const std::int64_t now = rt::now_ns();
       if (const std::optional<ehlc_ActuatorCommand> cmd = take_commands()) {
         advance_to(now);
-        if (commands_ > batch_) {
-          // The ages from the take's end: the take, one sample at a time, may pick up a command
-          // written while it ran (after `now`), as the receive thread delivers a backlog.
-          const std::int64_t taken_at = rt::now_ns();
-          note_gap({now - last_command, a.time_s(), taken_at - batch_oldest_ns_, taken_at - cmd->controller_time_ns,
-                    batch_, cmd->sequence_number});
-        }
+        if (commands_ > batch_) note_gap(now - last_command, a.time_s(), *cmd);
         last_command = now;
         if (!holding) {
           apply(a, dds::to_command(*cmd));
@@ -545,8 +539,14 @@ class Node {
     std::uint64_t sequence = 0;       ///< the last one's sequence number
   };
   std::array<Gap, 3> gaps_{};  ///< the run's three longest, longest first
-  void note_gap(const Gap& g) noexcept {
-    if (g.ns <= gaps_.back().ns) return;
+  // The wait of `ns` before the batch just taken, its last command `newest`. The ages from the
+  // take's end: the take, one sample at a time, may pick up a command written while it ran (after
+  // the wait ended), as the receive thread delivers a backlog.
+  void note_gap(std::int64_t ns, double at_s, const ehlc_ActuatorCommand& newest) noexcept {
+    if (ns <= gaps_.back().ns) return;
+    const std::int64_t taken_at = rt::now_ns();
+    const Gap g{
+        ns, at_s, taken_at - batch_oldest_ns_, taken_at - newest.controller_time_ns, batch_, newest.sequence_number};
     gaps_.back() = g;
     for (std::size_t i = gaps_.size() - 1; i > 0 && gaps_[i].ns > gaps_[i - 1].ns; --i)
       std::swap(gaps_[i], gaps_[i - 1]);
