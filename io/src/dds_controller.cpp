@@ -201,6 +201,7 @@ ehlc_ControllerTelemetry to_telemetry(std::uint16_t axis, const CompensationReco
   t.axis_state = static_cast<ehlc_AxisState>(r.state);
   t.command_mode = static_cast<ehlc_CommandMode>(r.command.mode);
   t.skipped_before = r.skipped_before;
+  t.asked_velocity_m_s = s.v_asked_m_s;
   return t;
 }
 

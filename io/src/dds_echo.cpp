@@ -221,7 +221,8 @@ std::vector<Member> members(const ehlc_ControllerTelemetry& s) {
           count("model_version", s.model_version),
           enumerator("axis_state", s.axis_state, kAxisStates),
           enumerator("command_mode", s.command_mode, kCommandModes),
-          count("skipped_before", s.skipped_before)};
+          count("skipped_before", s.skipped_before),
+          real("asked_velocity_m_s", s.asked_velocity_m_s)};
 }
 
 std::vector<Member> members(const ehlc_LoopStatistics& s) {

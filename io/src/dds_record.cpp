@@ -46,6 +46,7 @@ CompensationRecord to_record(const ehlc_ControllerTelemetry& t) noexcept {
   s.omega_comp_rad_s = t.compensation_rad_s;
   s.omega_ref_rad_s = t.command_rad_s;
   s.null_weight = t.null_weight;
+  s.v_asked_m_s = t.asked_velocity_m_s;
   return r;
 }
 

@@ -26,7 +26,7 @@ void write_telemetry_csv(const std::filesystem::path& path, const std::vector<Co
                          double period_s, std::uint32_t every, const plant::DeadZone& dz) {
   write_file_atomically(path, [&](std::ostream& f) {
     f << "t_s,y_ref_m,y_cmd_m,y_m,e_m,v_m_s,omega_rad_s,omega_ref_rad_s,omega_p_rad_s,omega_comp_rad_s,"
-         "load_pressure_pa,null_weight,snapshot,in_dead_zone\n";
+         "load_pressure_pa,null_weight,snapshot,in_dead_zone,v_asked_m_s\n";
     f << std::setprecision(9);
     for (std::size_t i = 0; i < records.size(); i += every) {
       const control::CompensationSample& s = records[i].sample;
@@ -35,7 +35,7 @@ void write_telemetry_csv(const std::filesystem::path& path, const std::vector<Co
         << ',' << s.y_ref_m - s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ','
         << records[i].command.omega_ref_rad_s << ',' << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ','
         << s.load_pressure_pa << ',' << s.null_weight << ',' << records[i].model_version << ',' << (in_dz ? 1 : 0)
-        << '\n';
+        << ',' << s.v_asked_m_s << '\n';
     }
   });
 }
@@ -47,7 +47,7 @@ TickCsvWriter::TickCsvWriter(const std::filesystem::path& path)
                              std::generic_category().message(errno));
   }
   out_ << "tick,y_ref_m,y_m,v_m_s,omega_rad_s,omega_p_rad_s,omega_comp_rad_s,omega_ref_rad_s,null_weight,snapshot,"
-          "state,mode\n";
+          "state,mode,v_asked_m_s\n";
   out_ << std::setprecision(9);
 }
 
@@ -56,7 +56,7 @@ void TickCsvWriter::write_from_telemetry(const CompensationRecord& record) {
   out_ << record.tick << ',' << s.y_ref_m << ',' << s.y_m << ',' << s.v_m_s << ',' << s.omega_rad_s << ','
        << s.omega_p_rad_s << ',' << s.omega_comp_rad_s << ',' << record.command.omega_ref_rad_s << ',' << s.null_weight
        << ',' << record.model_version << ',' << rt::axis_state_name(record.state) << ','
-       << static_cast<int>(record.command.mode) << '\n';
+       << static_cast<int>(record.command.mode) << ',' << s.v_asked_m_s << '\n';
 }
 
 TickCsvWriter::~TickCsvWriter() {

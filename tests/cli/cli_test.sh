@@ -77,7 +77,7 @@ check "control, single thread" "$ehlc" control --seconds 4 --mode single-thread 
 tail_ticks=$(sed -n 's/^stop        .*; \([0-9]*\) ticks after the run$/\1/p' "$work/out")
 [ "$(wc -l <"$work/control.csv")" -eq $((4001 + ${tail_ticks:-0})) ] && [ "${tail_ticks:-0}" -gt 0 ] ||
   { echo "FAIL: telemetry CSV should have 4000 rows and the stop's ${tail_ticks:-?}"; failures=$((failures + 1)); }
-tail -1 "$work/control.csv" | grep -q ",disabled,2$" || { echo "FAIL: the CSV's last row is not the valve, disabled"; failures=$((failures + 1)); }
+tail -1 "$work/control.csv" | grep -q ",disabled,2,[^,]*$" || { echo "FAIL: the CSV's last row is not the valve, disabled"; failures=$((failures + 1)); }
 check "control, anticipating" "$ehlc" control --seconds 4 --anticipation reference-velocity --anticipation-lead 0.03
 grep -q "compensator h\*(y_ref, v_ref, y)" "$work/out" && [ "$(grep "commands" "$work/out")" != "$hash_lockstep" ] ||
   { echo "FAIL: control --anticipation asks h* as without it"; cat "$work/out"; failures=$((failures + 1)); }

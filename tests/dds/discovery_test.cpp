@@ -109,7 +109,7 @@ TEST(DdsDiscovery, AToolWithoutOurTypesFindsTheTopicsAndTheirMembers) {
   ASSERT_GE(telemetry.size(), 3U);
   EXPECT_EQ(telemetry[0], "actuator_id");
   EXPECT_EQ(telemetry[1], "tick");
-  EXPECT_EQ(telemetry.back(), "skipped_before");
+  EXPECT_EQ(telemetry.back(), "asked_velocity_m_s");  // appended after skipped_before
 }
 
 }  // namespace

@@ -139,12 +139,13 @@ TEST(DdsEcho, TelemetryShowsEveryColumn) {
   t.axis_state = ehlc_AXIS_STOPPING;
   t.command_mode = ehlc_COMMAND_HOLD;
   t.skipped_before = 2;
+  t.asked_velocity_m_s = 0.025;
   EXPECT_EQ(
       format_line(t, false),
       "actuator_id=1 tick=1000 time_s=1 reference_m=0.1 position_command_m=0.11 position_m=0.099 error_m=0.001 "
       "velocity_m_s=0.02 motor_speed_rad_s=30 command_rad_s=31.5 regulator_rad_s=20 compensation_rad_s=11.5 "
       "load_pressure_pa=200000 null_weight=0.25 model_version=4 axis_state=AXIS_STOPPING command_mode=COMMAND_HOLD "
-      "skipped_before=2");
+      "skipped_before=2 asked_velocity_m_s=0.025");
   EXPECT_EQ(to_json(t)["model_version"], 4);
   EXPECT_EQ(to_json(t)["axis_state"], "AXIS_STOPPING");
   EXPECT_EQ(to_json(t)["error_m"], 0.001);

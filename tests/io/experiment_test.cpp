@@ -5,12 +5,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace ehlc::io {
 namespace {
@@ -419,6 +421,51 @@ TEST(ExperimentInput, AShortScenarioRunsAndWritesItsFiles) {
   while (std::getline(csv, line)) ++rows;
   EXPECT_EQ(rows, 50U);
   EXPECT_EQ(j["runs"].size(), 2U);
+  std::filesystem::remove_all(o.out_dir);
+}
+
+// telemetry.csv's columns by name, one vector of values each.
+std::map<std::string, std::vector<double>> read_columns(const std::filesystem::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  for (std::istringstream h(line); std::getline(h, line, ',');) names.push_back(line);
+  std::map<std::string, std::vector<double>> columns;
+  while (std::getline(in, line)) {
+    std::istringstream row(line);
+    std::string cell;
+    for (std::size_t c = 0; c < names.size() && std::getline(row, cell, ','); ++c)
+      columns[names[c]].push_back(std::stod(cell));
+  }
+  return columns;
+}
+
+// The speed the compensator was asked at is in telemetry.csv: the reference's velocity with
+// anticipation (here a central difference of y_ref, rows 10 ms apart), the measured v with the
+// paper's inputs.
+TEST(ExperimentInput, TelemetryShowsTheSpeedTheCompensatorWasAskedAt) {
+  const toml::table doc = ConfigTable::parse(kControl +
+                                                 "[[variant]]\nname = \"ahead\"\n"
+                                                 "[[variant]]\nname = \"paper\"\nanticipation = \"none\"\n",
+                                             "asked.toml");
+  const ConfigTable root(doc, "asked.toml", "");
+  const ExperimentOptions o = quiet("asked");
+  std::ostringstream out;
+  (void)run_experiment(root, read_meta(root, kScenarios), o, out);
+  auto ahead = read_columns(o.out_dir / "ahead" / "telemetry.csv");
+  const std::vector<double>& y_ref = ahead["y_ref_m"];
+  const std::vector<double>& asked = ahead["v_asked_m_s"];
+  ASSERT_EQ(asked.size(), 50U);
+  double largest = 0.0;
+  for (std::size_t i = 1; i + 1 < asked.size(); ++i) {
+    const double v_ref = (y_ref[i + 1] - y_ref[i - 1]) / 0.02;
+    EXPECT_NEAR(asked[i], v_ref, 1e-6) << "row " << i;
+    largest = std::max(largest, std::fabs(asked[i] - ahead["v_m_s"][i]));
+  }
+  EXPECT_GT(largest, 1e-3);  // the reference's velocity, not the piston's
+  auto paper = read_columns(o.out_dir / "paper" / "telemetry.csv");
+  EXPECT_EQ(paper["v_asked_m_s"], paper["v_m_s"]);
   std::filesystem::remove_all(o.out_dir);
 }
 

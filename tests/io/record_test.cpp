@@ -67,6 +67,7 @@ TEST(Record, ATelemetrySampleIsTheTickRecordItWasMadeFrom) {
   t.load_pressure_pa = 1.9e5;
   t.null_weight = 0.25;
   t.model_version = 3;
+  t.asked_velocity_m_s = 0.15;
   const CompensationRecord r = to_record(t);
   EXPECT_EQ(r.tick, 42U);
   EXPECT_EQ(r.model_version, 3U);
@@ -81,6 +82,7 @@ TEST(Record, ATelemetrySampleIsTheTickRecordItWasMadeFrom) {
   EXPECT_EQ(r.sample.omega_comp_rad_s, -1.0);
   EXPECT_EQ(r.sample.load_pressure_pa, 1.9e5);
   EXPECT_EQ(r.sample.null_weight, 0.25);
+  EXPECT_EQ(r.sample.v_asked_m_s, 0.15);
 }
 
 TEST(Record, TheCountsFindTheStrideAndTheGaps) {

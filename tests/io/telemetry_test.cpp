@@ -20,6 +20,7 @@ CompensationRecord record(std::uint64_t tick, double y) {
   r.sample.y_ref_m = 0.1;
   r.sample.y_m = y;
   r.sample.omega_rad_s = 20.0;
+  r.sample.v_asked_m_s = 0.03;
   r.model_version = 7;
   return r;
 }
@@ -63,9 +64,9 @@ TEST(Telemetry, TheCsvFilesHaveTheirColumns) {
   std::getline(rows, line);
   EXPECT_EQ(line,
             "t_s,y_ref_m,y_cmd_m,y_m,e_m,v_m_s,omega_rad_s,omega_ref_rad_s,omega_p_rad_s,omega_comp_rad_s,"
-            "load_pressure_pa,null_weight,snapshot,in_dead_zone");
+            "load_pressure_pa,null_weight,snapshot,in_dead_zone,v_asked_m_s");
   std::getline(rows, line);
-  EXPECT_EQ(line, "0,0.1,0,0.09,0.01,0,20,0,0,0,0,0,7,0");
+  EXPECT_EQ(line, "0,0.1,0,0.09,0.01,0,20,0,0,0,0,0,7,0,0.03");
   std::getline(rows, line);
   EXPECT_EQ(line.rfind("0.01,", 0), 0U) << line;  // every 10th tick, in seconds
   std::getline(rows, line);
@@ -86,8 +87,8 @@ TEST(Telemetry, TheCsvFilesHaveTheirColumns) {
   }
   EXPECT_EQ(read_text_file(ticks, "ticks"),
             "tick,y_ref_m,y_m,v_m_s,omega_rad_s,omega_p_rad_s,omega_comp_rad_s,omega_ref_rad_s,null_weight,snapshot,"
-            "state,mode\n"
-            "3,0.1,0.09,0,20,0,0,0,0,7,running,0\n");
+            "state,mode,v_asked_m_s\n"
+            "3,0.1,0.09,0,20,0,0,0,0,7,running,0,0.03\n");
   std::filesystem::remove(ticks);
   EXPECT_THROW(TickCsvWriter("/nonexistent-dir/x.csv"), std::runtime_error);
 }
