@@ -124,8 +124,10 @@ void write_synced(const std::filesystem::path& tmp, const void* data, std::size_
 
 // The model and its sidecar, each the way fuzzy::save_rule_base writes a model (a temporary
 // beside it, fsynced, renamed over it, the directory fsynced), with both temporaries complete
-// before the first rename and the two renames back to back: only a crash between those two
-// system calls leaves a sidecar of the previous save beside the new model, and its CRC says so.
+// before the first rename and the two renames back to back, the sidecar's first. A crash
+// between those two system calls leaves the new sidecar beside the previous model, which the
+// sidecar's `previous` record describes (CheckpointSaver::save): the pair describes itself
+// whenever it is cut.
 void write_pair(const std::filesystem::path& path, const std::vector<std::byte>& model, const std::string& side) {
   const std::filesystem::path side_path = sidecar_of(path);
   const std::filesystem::path model_tmp = temporary_name_of(path);
@@ -139,14 +141,35 @@ void write_pair(const std::filesystem::path& path, const std::vector<std::byte>&
     throw;
   }
   std::error_code ec;
-  std::filesystem::rename(model_tmp, path, ec);
-  if (!ec) std::filesystem::rename(side_tmp, side_path, ec);
+  std::filesystem::rename(side_tmp, side_path, ec);
+  if (!ec) std::filesystem::rename(model_tmp, path, ec);
   if (ec) {
     std::filesystem::remove(model_tmp, ignored);
     std::filesystem::remove(side_tmp, ignored);
     throw std::runtime_error("cannot replace " + path.string() + ": " + ec.message());
   }
   sync_path(path.has_parent_path() ? path.parent_path() : std::filesystem::path("."));
+}
+
+// The file's bytes; empty when it cannot be read.
+std::vector<std::byte> bytes_of(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::byte> bytes;
+  for (std::istreambuf_iterator<char> it(in), end; it != end; ++it) bytes.push_back(static_cast<std::byte>(*it));
+  return bytes;
+}
+
+// The sidecar's record of the model beside it: the sidecar itself (less its `previous`), or,
+// after a save cut between its two renames, its `previous` record. Null when neither has the
+// model's CRC-32 (a sidecar from elsewhere); throws nlohmann's exceptions for one unreadable.
+nlohmann::json record_of(const nlohmann::json& side, std::uint32_t model_crc) {
+  nlohmann::json current = side;
+  current.erase("previous");
+  if (current.at("model_crc32").get<std::uint32_t>() == model_crc) return current;
+  if (side.contains("previous") && side.at("previous").at("model_crc32").get<std::uint32_t>() == model_crc) {
+    return side.at("previous");
+  }
+  return nullptr;
 }
 
 }  // namespace
@@ -158,11 +181,14 @@ ResumedModel load_checkpoint(const std::filesystem::path& path) {
   const std::filesystem::path side = sidecar_of(path);
   std::error_code ec;
   if (!std::filesystem::exists(side, ec)) return r;
-  std::ifstream model_in(path, std::ios::binary);
-  std::vector<std::byte> bytes;
-  for (std::istreambuf_iterator<char> it(model_in), end; it != end; ++it) bytes.push_back(static_cast<std::byte>(*it));
+  const std::vector<std::byte> bytes = bytes_of(path);
   try {
-    const nlohmann::json j = nlohmann::json::parse(read_text_file(side, "checkpoint sidecar"));
+    const nlohmann::json side_json = nlohmann::json::parse(read_text_file(side, "checkpoint sidecar"));
+    const nlohmann::json j = record_of(side_json, crc_of(bytes));
+    if (j.is_null()) {
+      r.note = side.string() + " describes another save of the model (its CRC-32 differs): ignored";
+      return r;
+    }
     CheckpointInfo info;
     info.run = j.at("run").get<std::string>();
     info.version = j.at("version").get<std::uint64_t>();
@@ -170,11 +196,7 @@ ResumedModel load_checkpoint(const std::filesystem::path& path) {
     info.total_version = j.at("total_version").get<std::uint64_t>();
     info.saved_at = j.at("saved_at").get<std::string>();
     info.model_crc = j.at("model_crc32").get<std::uint32_t>();
-    if (info.model_crc != crc_of(bytes)) {
-      r.note = side.string() + " describes another save of the model (its CRC-32 differs): ignored";
-    } else {
-      r.info = info;
-    }
+    r.info = info;
   } catch (const std::exception& e) {
     r.note = side.string() + " unreadable, ignored: " + e.what();
   }
@@ -256,6 +278,19 @@ CheckpointSaver::CheckpointSaver(const CheckpointOptions& options, std::string r
     throw std::invalid_argument("--checkpoint-every must be a positive number of seconds");
   }
   report_.path = options_.path;
+  // A pair already there (a --resume from the same path, a run before): the record of its model,
+  // the `previous` of the first save.
+  try {
+    std::error_code ec;
+    if (std::filesystem::exists(sidecar_of(options_.path), ec)) {
+      const nlohmann::json side =
+          nlohmann::json::parse(read_text_file(sidecar_of(options_.path), "checkpoint sidecar"));
+      const nlohmann::json record = record_of(side, crc_of(bytes_of(options_.path)));
+      if (!record.is_null()) on_disk_record_ = record.dump();
+    }
+  } catch (const std::exception&) {
+    // unreadable: the first save has no `previous`, and only a crash within it shows that
+  }
   slots_[front_].info.version = 0;
   save(slots_[front_]);  // the starting model: the path proven writable before the first tick
   if (report_.failures > 0) throw std::runtime_error("cannot write checkpoint: " + report_.last_error);
@@ -318,14 +353,17 @@ void CheckpointSaver::save_newest() {
 void CheckpointSaver::save(const Slot& slot) {
   try {
     const std::vector<std::byte> bytes = fuzzy::serialize(slot.model);
-    const nlohmann::json side = {
+    const nlohmann::json record = {
         {"format", "ehlc checkpoint 1"},         {"model", options_.path.filename().string()},
         {"model_crc32", crc_of(bytes)},          {"run", run_},
         {"version", slot.info.version},          {"activation_tick", slot.info.activation_tick},
         {"accepted", slot.info.accepted},        {"total_version", versions_before_ + slot.info.version},
         {"null_rules", slot.model.null_count()}, {"cells", slot.model.cell_count()},
         {"saved_at", utc_now_iso8601()}};
+    nlohmann::json side = record;
+    if (!on_disk_record_.empty()) side["previous"] = nlohmann::json::parse(on_disk_record_);
     write_pair(options_.path, bytes, side.dump(2) + "\n");
+    on_disk_record_ = record.dump();
     ++report_.saves;
     report_.last_version = slot.info.version;
     report_.saved_on_tid = static_cast<long>(::gettid());

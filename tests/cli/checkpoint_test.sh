@@ -18,13 +18,17 @@ trap 'rm -rf "$work"' EXIT
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 show() { sed 's/^/    /' "$1"; }
-# A sidecar's field: side FILE KEY
-side() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1] + ".json"))[sys.argv[2]])' "$1" "$2"; }
-# The sidecar's CRC equals the model file's (its last four bytes, little-endian).
-crc_agrees() {
-  python3 -c 'import json,sys; b=open(sys.argv[1],"rb").read(); j=json.load(open(sys.argv[1]+".json"))
-sys.exit(0 if int.from_bytes(b[-4:],"little")==j["model_crc32"] else 1)' "$1"
-}
+# side FILE KEY: a field of the sidecar's record of the model beside it; crc_agrees FILE: there is
+# one. The record is the sidecar's own or, after a save cut between its two renames, its
+# `previous` (io/src/checkpoint.cpp): the one whose CRC is the model file's (its last four bytes,
+# little-endian).
+record='import json,sys
+b=open(sys.argv[1],"rb").read(); j=json.load(open(sys.argv[1]+".json")); crc=int.from_bytes(b[-4:],"little")
+r=next((x for x in (j, j.get("previous")) if x is not None and x["model_crc32"]==crc), None)'
+side() { python3 -c "$record"'
+print(r[sys.argv[2]])' "$1" "$2"; }
+crc_agrees() { python3 -c "$record"'
+sys.exit(0 if r is not None else 1)' "$1"; }
 # "tracking    RMS error over the second half 1.23 mm (...)": the mm figure.
 rms_mm() { sed -n 's/^tracking *RMS error over the second half \([0-9.]*\) mm.*/\1/p' "$1"; }
 

@@ -174,6 +174,31 @@ TEST(Checkpoint, ASidecarOfAnotherSaveIsIgnoredAndSaid) {
   EXPECT_EQ(r.model, model);
 }
 
+// A save cut between its two renames (the sidecar's first) leaves the new sidecar beside the
+// previous model: its `previous` record is the model's, and --resume reads that one.
+TEST(Checkpoint, ASaveCutBetweenItsRenamesLeavesASidecarThatStillDescribesTheModel) {
+  TempDir dir;
+  CheckpointOptions o;
+  o.path = dir.path / "c.ehlc";
+  fuzzy::RuleBase before = compensator_grid();
+  before.set_rule(2, 0.5, 1.0F);
+  { CheckpointSaver saver(o, "first", before, 7, -1); }
+  fuzzy::RuleBase after = before;
+  after.set_rule(3, 1.0, 1.0F);
+  { CheckpointSaver saver(o, "second", after, 9, -1); }  // its first save: `previous` is the first run's
+  EXPECT_EQ(load_checkpoint(o.path).info->run, "second");
+  fuzzy::save_rule_base(before, o.path);  // as if the model's rename had not happened
+  const ResumedModel r = load_checkpoint(o.path);
+  ASSERT_TRUE(r.info.has_value()) << r.note;
+  EXPECT_EQ(r.info->run, "first");
+  EXPECT_EQ(r.info->total_version, 7U);
+  EXPECT_EQ(r.model, before);
+  // One level only: the sidecar's `previous` has none of its own.
+  const nlohmann::json side = sidecar(o.path);
+  EXPECT_EQ(side["previous"]["run"], "first");
+  EXPECT_FALSE(side["previous"].contains("previous"));
+}
+
 TEST(Checkpoint, AnUnwritablePathIsAnErrorBeforeTheRun) {
   CheckpointOptions o;
   o.path = "/nonexistent-dir/c.ehlc";

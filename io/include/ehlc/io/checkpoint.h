@@ -66,8 +66,9 @@ struct ResumedModel {
 };
 
 /// Loads PATH (the model) and PATH.json (its sidecar, if any). Throws std::runtime_error naming
-/// the file when the model cannot be read. A sidecar whose CRC is not the model's (a crash
-/// between the two renames) is ignored, and `note` says so.
+/// the file when the model cannot be read. The sidecar's record is its own, or, when a save was
+/// cut between its two renames (the sidecar's first), its `previous` record, the one with the
+/// model's CRC-32; a sidecar with neither (one from elsewhere) is ignored, and `note` says so.
 ResumedModel load_checkpoint(const std::filesystem::path& path);
 
 /// Refuses (std::invalid_argument naming `file`) a model that does not fit the run whose
@@ -140,6 +141,7 @@ class CheckpointSaver {
   std::atomic<std::uint64_t> offered_{0};
   std::uint64_t saved_version_ = 0;  // the saver's (and finish's, once it is joined)
   bool saved_any_ = false;
+  std::string on_disk_record_;  // the saver's: the JSON record of the model now at the path, if known
   CheckpointReport report_;
   std::mutex wake_mutex_;  // the caller and the saver only: the learner never takes it
   std::condition_variable wake_;
