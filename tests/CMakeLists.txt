@@ -122,7 +122,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
       continue()  # release only, as the nodes' other cases below
     endif()
     add_test(NAME cli.Record.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/record_test.sh ${_case}
-                                              $<TARGET_FILE:ehlc> ${EHLC_DDS_DOMAIN_CLI_RECORD_${_upper}})
+                                              $<TARGET_FILE:ehlc> ${EHLC_DDS_DOMAIN_CLI_RECORD_${_upper}} ${PROJECT_SOURCE_DIR})
     set_tests_properties(cli.Record.${_case} PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
                          ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
   endforeach()

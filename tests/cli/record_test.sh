@@ -7,12 +7,13 @@
 #             recording and on the offline run's directory (the same run rows), and `ehlc plot`
 #             on the recording (skipped without python3-matplotlib).
 #   realtime  against a real-time plant with --telemetry-every 10: every tenth tick, no gap.
-# Usage: record_test.sh CASE EHLC_BINARY DOMAIN. Every process has --max-seconds and is killed
-# when this script ends.
+# Usage: record_test.sh CASE EHLC_BINARY DOMAIN SOURCE_DIR. Every process has --max-seconds and
+# is killed when this script ends.
 set -u
 case=$1
 ehlc=$2
 domain=$3
+src=$4
 work=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
@@ -55,15 +56,19 @@ PY
 
 # record TIMING [CONTROLLER ARGS...]: a plant node, the recorder (ready before the controller
 # starts) and the controller of the `learning` run; waits for all three.
+# The scenario of both nodes: the embedded default unless SCENARIO names a file.
+SCENARIO=
 record() {
   local timing=$1; shift
-  "$ehlc" plant-node --default-scenario --time-scale $scale --timing "$timing" --domain "$domain" \
+  local plant_scenario=(--default-scenario) run_scenario=()
+  [ -n "$SCENARIO" ] && plant_scenario=("$SCENARIO") && run_scenario=("$SCENARIO")
+  "$ehlc" plant-node "${plant_scenario[@]}" --time-scale $scale --timing "$timing" --domain "$domain" \
     --max-seconds $limit >"$work/plant.log" 2>&1 &
   local plant=$!
   "$ehlc" record --out "$work/rec" --domain "$domain" --max-seconds $limit --no-plots >"$work/record.log" 2>&1 &
   local recorder=$!
   for _ in $(seq 100); do grep -q "^record    axis 1" "$work/record.log" && break; sleep 0.1; done
-  "$ehlc" run --dds --domain "$domain" --timing "$timing" --run learning --time-scale $scale --out "$work/dds" \
+  "$ehlc" run "${run_scenario[@]}" --dds --domain "$domain" --timing "$timing" --run learning --time-scale $scale --out "$work/dds" \
     --no-plots --max-seconds $limit "$@" >"$work/dds.log" 2>&1 || { fail "the controller ($timing)"; show "$work/dds.log"; }
   wait "$recorder" || { fail "ehlc record ($timing) exited $?"; show "$work/record.log"; }
   wait "$plant" || { fail "the plant node ($timing)"; show "$work/plant.log"; }
@@ -114,6 +119,11 @@ case "$case" in
     fi
     ;;
   realtime)
+    # The default scenario with the DDS scenarios' sensor timeout: this VM stalls a process for
+    # tens of ms now and then (CI: 50 ms without a state tripped it once, the plant's commands
+    # 100 ms apart); the default 50 ms is the PREEMPT_RT box's, and a trip is not what this tests.
+    SCENARIO="$work/default-0.5s.toml"
+    { cat "$src/scenarios/fig23-25-incomplete-sine.toml"; printf '\n[safety]\nsensor_timeout_s = 0.5\n'; } >"$SCENARIO"
     record realtime --telemetry-every 10
     # Every 10th tick, none lost; a tick the controller skipped after an overrun is no sample.
     [ "$(recorded expected)/$(recorded lost)/$(recorded stride)" = "300/0/10" ] &&

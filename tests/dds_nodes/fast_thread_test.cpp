@@ -127,8 +127,11 @@ TEST(DdsFastThread, TheRealTimeLoopAgainstAPlantNodeMakesNoHeapCallAndTakesNoLoc
   rt::RuntimeConfig c;
   c.loop.mode = rt::Mode::kRealtime;
   c.loop.ticks = kTicks;
-  // A loaded 2-core VM without real-time scheduling overruns ticks in a row: not what this tests.
+  // A loaded 2-core VM without real-time scheduling overruns ticks in a row, and stalls a process
+  // for tens of ms now and then (CI: no state for 50 ms, the default, tripped it once): not what
+  // this tests. The DDS scenarios' 0.5 s (scenarios/dds/first-run.toml).
   c.safety.overruns_trip = 100'000;
+  c.safety.sensor_timeout_s = 0.5;
   const control::CompensationLaw law{control::CompensationConfig{}};
   const fuzzy::RuleBase model(
       {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
@@ -200,8 +203,11 @@ TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
   rt::RuntimeConfig c;
   c.loop.mode = rt::Mode::kRealtime;
   c.loop.ticks = kTicks;
-  // A loaded 2-core VM without real-time scheduling overruns ticks in a row: not what this tests.
+  // A loaded 2-core VM without real-time scheduling overruns ticks in a row, and stalls a process
+  // for tens of ms now and then (CI: no state for 50 ms, the default, tripped it once): not what
+  // this tests. The DDS scenarios' 0.5 s (scenarios/dds/first-run.toml).
   c.safety.overruns_trip = 100'000;
+  c.safety.sensor_timeout_s = 0.5;
   control::CompensationConfig law_config;
   law_config.topology = control::Topology::kPOnly;  // the regulator alone: what is followed is the point
   const control::CompensationLaw law{law_config};
