@@ -56,13 +56,15 @@ PY
 
 # record TIMING [CONTROLLER ARGS...]: a plant node, the recorder (ready before the controller
 # starts) and the controller of the `learning` run; waits for all three.
-# The scenario of both nodes: the embedded default unless SCENARIO names a file.
+# The scenario of both nodes: the embedded default unless SCENARIO names a file; PLANT_ARGS, more
+# of the plant node's.
 SCENARIO=
+PLANT_ARGS=()
 record() {
   local timing=$1; shift
   local plant_scenario=(--default-scenario) run_scenario=()
   [ -n "$SCENARIO" ] && plant_scenario=("$SCENARIO") && run_scenario=("$SCENARIO")
-  "$ehlc" plant-node "${plant_scenario[@]}" --time-scale $scale --timing "$timing" --domain "$domain" \
+  "$ehlc" plant-node "${plant_scenario[@]}" "${PLANT_ARGS[@]}" --time-scale $scale --timing "$timing" --domain "$domain" \
     --max-seconds $limit >"$work/plant.log" 2>&1 &
   local plant=$!
   "$ehlc" record --out "$work/rec" --domain "$domain" --max-seconds $limit --no-plots >"$work/record.log" 2>&1 &
@@ -119,9 +121,12 @@ case "$case" in
     fi
     ;;
   realtime)
-    # The default scenario with the DDS scenarios' sensor timeout: this VM stalls a process for
-    # tens of ms now and then (CI: 50 ms without a state tripped it once, the plant's commands
-    # 100 ms apart); the default 50 ms is the PREEMPT_RT box's, and a trip is not what this tests.
+    # The default scenario with the DDS scenarios' sensor timeout, and the plant's command
+    # watchdog at 500 periods: this VM stalls a process for tens of ms now and then (local CI
+    # runs: 50 ms without a state tripped the controller once, 50 without a command held the
+    # plant once); the defaults of 50 ms are the PREEMPT_RT box's, and a trip is not what this
+    # tests (dds.Nodes.refusals and enable are).
+    PLANT_ARGS=(--watchdog-periods 500)
     SCENARIO="$work/default-0.5s.toml"
     { cat "$src/scenarios/fig23-25-incomplete-sine.toml"; printf '\n[safety]\nsensor_timeout_s = 0.5\n'; } >"$SCENARIO"
     record realtime --telemetry-every 10
