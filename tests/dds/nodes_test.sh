@@ -118,7 +118,7 @@ EOF
     export CYCLONEDDS_URI_DDSPERF="file://$src/io/dds/loopback.xml"
     CYCLONEDDS_URI=$CYCLONEDDS_URI_DDSPERF ddsperf -D 20 -i "$domain" pong >"$work/pong" 2>&1 &
     CYCLONEDDS_URI=$CYCLONEDDS_URI_DDSPERF ddsperf -D 20 -i "$domain" ping 1000Hz >"$work/ping" 2>&1 &
-    PLANT_ARGS=(--timing realtime)
+    PLANT_ARGS=(--timing realtime --watchdog-periods 500)  # VM stalls of 100 ms: not what this tests
     over_dds "$scenario" "$work/dds" 1 --run learning --timing realtime &
     nodes=$!
     # Both nodes have their endpoints once they say so (the run itself lasts 3 s more).
@@ -193,9 +193,11 @@ EOF
     ;;
   kill)
     # The controller killed (SIGKILL) while the plant lifts +60 kg: the plant's command watchdog
-    # closes the load-holding valve; the piston moves less than 1 mm in the 30 s after.
+    # closes the load-holding valve; the piston moves less than 1 mm in the 30 s after. 200
+    # periods: this VM holds back the commands for 100 ms now and then (a local CI run held at
+    # 0.8 s with 20, before the kill).
     hold="$src/tests/dds/scenarios/hold-60kg.toml"
-    "$ehlc" plant-node "$hold" --timing realtime --watchdog-periods 20 --domain "$domain" --max-seconds 48 \
+    "$ehlc" plant-node "$hold" --timing realtime --watchdog-periods 200 --domain "$domain" --max-seconds 48 \
       >"$work/p4" 2>&1 &
     plant=$!
     "$ehlc" run "$hold" --dds --timing realtime --domain "$domain" --max-seconds $limit --out "$work/r4" \
@@ -219,7 +221,8 @@ EOF
     "$ehlc" run "$s" --dds --timing realtime --enable request --peer-timeout 2 --domain "$domain" --max-seconds $limit \
       --out "$work/r5" --no-plots >"$work/c5" 2>&1 &
     controller=$!
-    "$ehlc" plant-node "$s" --timing realtime --domain "$domain" --max-seconds $limit >"$work/p5" 2>&1 &
+    "$ehlc" plant-node "$s" --timing realtime --watchdog-periods 500 --domain "$domain" --max-seconds $limit \
+      >"$work/p5" 2>&1 &  # 500: VM stalls of 100 ms would hold it before the kill this case is about
     plant=$!
     wait_for "$work/c5" "disabled: waiting for an enable.*run 'tripped' waits" || fail "the controller did not wait for an enable"
     sleep 1
