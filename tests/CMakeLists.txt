@@ -125,12 +125,12 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
                                               $<TARGET_FILE:ehlc> ${EHLC_DDS_DOMAIN_CLI_RECORD_${_upper}} ${PROJECT_SOURCE_DIR})
     set_tests_properties(cli.Record.${_case} PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
                          ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
+    if(_case STREQUAL "realtime")
+      # Its real-time run at normal scheduling, beside a CPU-bound test (the evaluation set's),
+      # went 100 ms without a command in a local CI run: alone, as dds.Nodes.loss (4 s).
+      set_tests_properties(cli.Record.realtime PROPERTIES RUN_SERIAL TRUE)
+    endif()
   endforeach()
-  if(EHLC_SANITIZE STREQUAL "")
-    # Its real-time run at normal scheduling, beside a CPU-bound test (the evaluation set's), went
-    # 100 ms without a command in a local CI run: alone, as dds.Nodes.loss (4 s).
-    set_tests_properties(cli.Record.realtime PROPERTIES RUN_SERIAL TRUE)
-  endif()
   # The nodes as processes (tests/dds/nodes_test.sh): the stepped run in every preset that runs
   # DDS (with `ehlc record` beside it, above); the others in release only, to keep CI within its
   # time (ASan runs the same node code through the stepped run); the real-time runs with states
