@@ -174,7 +174,8 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
 endif()
 ehlc_test(io SOURCES io/config_test.cpp io/input_limits_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
           io/record_test.cpp io/simulated_plant_test.cpp io/axis_session_test.cpp io/doctor_test.cpp
-          io/checkpoint_test.cpp io/reference_config_test.cpp LIBS ehlc::io)
+          io/checkpoint_test.cpp io/reference_config_test.cpp io/sequence_check_test.cpp io/drive_limits_test.cpp
+          LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).
 if(EHLC_SANITIZE STREQUAL "")

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <optional>
 #include <ostream>
 #include <sstream>
@@ -371,10 +372,11 @@ struct Controller::Impl {
   // Answers requests: a stop asks `axis` for its orderly stop (with --enable auto it ends the
   // session, as a signal does); an enable or a reset is refused while the run is under way.
   void watch(PlantLink& link, const IoPump& pump, const std::atomic<bool>& done, rt::AxisControl& axis,
-             std::uint32_t index) {
+             std::uint32_t index, std::ostream& out) {
     std::uint64_t seen = 0;
     auto since = std::chrono::steady_clock::now();
     while (!done.load(std::memory_order_acquire)) {
+      tell_notices(index, out);
       (void)take_requests(index, nullptr, [&](AxisRequest r) {
         RequestAnswer a = AxisSession::request_during_run(r, axis.state());
         if (r == AxisRequest::kStop) {
@@ -397,9 +399,39 @@ struct Controller::Impl {
     }
   }
 
-  // Our description, the plant's (refused on a mismatch), the plant's endpoints matched.
+  // What the I/O thread noticed in the state stream (StreamNotice), on stdout and as a warning
+  // event: the first sample of each foreign writer, the first out of sequence of each kind.
+  void tell_notices(std::uint32_t index, std::ostream& out) {
+    while (const std::optional<StreamNotice> n = transport.pop_notice()) {
+      const std::string axis = "states for axis " + std::to_string(options.axis);
+      const std::string number = "sequence number " + std::to_string(n->sequence);
+      std::string text;
+      switch (n->kind) {
+        case StreamNotice::Kind::kForeignWriter:
+          text = axis + " from participant " + guid_text(n->participant) +
+                 " refused: the axis is bound to the plant of run " + std::to_string(index + 1) + " (participant " +
+                 guid_text(bound_plant) + ")";
+          break;
+        case StreamNotice::Kind::kBackwards:
+          text = axis + " from the plant: " + number + " is not above the last one taken (" + std::to_string(n->bound) +
+                 "): refused, and counted out of sequence";
+          break;
+        case StreamNotice::Kind::kAhead:
+          text = axis + " from the plant: " + number + " is more than the plant can have sent by now (at most " +
+                 std::to_string(n->bound) + "): refused, and counted out of sequence";
+          break;
+      }
+      events.write(ehlc_EVENT_WARNING, index, text);
+      const std::lock_guard<std::mutex> lock(out_mutex);
+      out << "dds       " << text << "\n" << std::flush;
+    }
+  }
+
+  // Our description, the plant's (refused on a mismatch), the plant's endpoints matched; the
+  // state stream bound to the participant that wrote the plant's description.
   void handshake(const RunInfo& d) {
     transport.discard_states();
+    const std::int64_t described = rt::now_ns();  // the plant numbers no state of this run before
     write_run(run_writer, options.axis, d);
     const ReceivedRun plant = await_plant(d.run_index);
     const std::vector<std::string> diff = differences(d, plant.info);
@@ -410,6 +442,8 @@ struct Controller::Impl {
     }
     wait_matched({transport.command_writer()}, {transport.state_reader()}, plant.writer_participant,
                  options.peer_timeout, "axis " + std::to_string(options.axis));
+    bound_plant = plant.writer_participant;
+    transport.bind({plant.writer_participant, options.bind_states, options.timing, described, d.period_ns});
   }
 
   // Tick 0's time: the phase offset after a state's arrival, the plant's clock placed by the
@@ -458,7 +492,10 @@ struct Controller::Impl {
     };
     // The threads' real-time setup, printed and as events, before tick 0 (the run's thread).
     obs.realtime = [this, index, &out](const rt::RealtimeReport& r) {
-      print_realtime_report(r, out);
+      {
+        const std::lock_guard<std::mutex> lock(out_mutex);  // the watcher tells notices meanwhile
+        print_realtime_report(r, out);
+      }
       for (const std::string& a : r.applied) events.write(ehlc_EVENT_REALTIME_SETUP, index, a);
       for (const std::string& n : r.not_applied) events.write(ehlc_EVENT_REALTIME_SETUP, index, "NOT applied: " + n);
     };
@@ -519,8 +556,10 @@ struct Controller::Impl {
       for (const std::string& n : r.not_applied)
         events.write(ehlc_EVENT_REALTIME_SETUP, d.run_index, "NOT applied: " + n);
     };
-    setup(pump.report());  // the runtime's threads: before tick 0 (observers)
+    setup(pump.report());            // the runtime's threads: before tick 0 (observers)
+    tell_notices(d.run_index, out);  // the I/O thread's last, after the watcher
     report.pump = pump.stats();
+    report.stream = transport.stream();
     report.state_overflows = link.state_overflows();
     report.command_overflows = link.command_overflows();
     report.states_skipped = link.states_skipped();
@@ -565,6 +604,8 @@ struct Controller::Impl {
   std::uint32_t run_index = 0;       // the run under way, for its events
   std::uint32_t next_index = 0;      // the run to come, for the events before it
   std::uint32_t skipped_unsent = 0;  // the telemetry thread's: skipped ticks not yet published
+  dds_guid_t bound_plant{};          // the run's plant (the handshake's), for the notices
+  std::mutex out_mutex;              // `out` during a run: the watcher's notices, the runtime's report
 };
 
 Controller::Controller(const NodeOptions& options, StopFlag& stop) : impl_(std::make_unique<Impl>(options, stop)) {}
@@ -602,14 +643,15 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
               topic_setpoints ? &*topic_setpoints : nullptr);
   std::atomic<bool> done{false};
   rt::AxisControl axis;
-  std::thread watcher([&] { m.watch(link, pump, done, axis, d.run_index); });
-  struct Joiner {  // the watcher ends with this scope, whichever way it is left
+  std::thread watcher([&] { m.watch(link, pump, done, axis, d.run_index, out); });
+  struct Joiner {  // the watcher ends with the run, or with this scope, whichever way it is left
     std::atomic<bool>& done;
     std::thread& t;
-    ~Joiner() {
+    void join() {
       done.store(true, std::memory_order_release);
-      t.join();
+      if (t.joinable()) t.join();
     }
+    ~Joiner() { join(); }
   } joiner{done, watcher};
 
   if (o.timing == LinkTiming::kRealtime) {
@@ -631,6 +673,7 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   CompensationResult result = rt::run(boundary, followed, law, model, c, observers, &axis);
   m.session.ended(result.stop);
   pump.join();
+  joiner.join();                                            // before `out` is the main thread's again
   dispose_run(m.run_writer, o.axis, ehlc_ROLE_CONTROLLER);  // over: a plant that joins later serves nothing
   m.next_index = d.run_index + 1;
   m.finish(d, result, pump, link, out);

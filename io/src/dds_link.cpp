@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <iomanip>
 #include <sstream>
 #include <thread>
 
@@ -336,6 +337,38 @@ void wait_matched(const std::vector<dds_entity_t>& writers, const std::vector<dd
   }
 }
 
+std::string guid_text(const dds_guid_t& g) {
+  std::ostringstream s;
+  s << std::hex << std::setfill('0');
+  for (const unsigned char b : g.v) s << std::setw(2) << static_cast<unsigned>(b);
+  return s.str();
+}
+
+// ---- binding a stream to the run's peer
+
+void WriterBinding::bind(const dds_guid_t& participant, bool enforce) {
+  bound_ = participant;
+  enforce_ = enforce;
+  writers_.clear();
+  foreign_writers_ = 0;
+}
+
+WriterBinding::Seen WriterBinding::check(dds_entity_t reader, dds_instance_handle_t writer, dds_guid_t& participant) {
+  for (const auto& [handle, bound] : writers_) {
+    if (handle == writer) return bound ? Seen::kBound : Seen::kForeign;
+  }
+  dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader, writer);
+  if (ep == nullptr) return Seen::kGone;  // unmatched meanwhile: nothing to bind it to
+  std::memcpy(&participant, &ep->participant_key, sizeof participant);
+  dds_builtintopic_free_endpoint(ep);
+  const bool bound = !enforce_ || std::memcmp(&participant, &bound_, sizeof participant) == 0;
+  if (writers_.size() >= kRemembered) return bound ? Seen::kBound : Seen::kForeign;
+  writers_.emplace_back(writer, bound);
+  if (bound) return Seen::kBound;
+  ++foreign_writers_;
+  return Seen::kNewForeign;
+}
+
 // ---- the controller's transport
 
 namespace {
@@ -381,8 +414,39 @@ void ControllerTransport::wait_until(std::int64_t until_ns) {
 }
 
 void ControllerTransport::take_states(const std::function<void(const control::SensorFrame&)>& on) {
-  while (const std::optional<ehlc_ActuatorState> s = states_.take()) {
-    if (s->actuator_id == axis_) on(to_frame(*s));
+  dds_sample_info_t info;
+  while (const std::optional<ehlc_ActuatorState> s = states_.take(info)) {
+    if (s->actuator_id == axis_) take_state(*s, info, on);
+  }
+}
+
+// The bound plant's states alone, before anything reads their values (a stranger's NaN is
+// refused as foreign, not as invalid sensor data), and only those in sequence.
+void ControllerTransport::take_state(const ehlc_ActuatorState& s, const dds_sample_info_t& info,
+                                     const std::function<void(const control::SensorFrame&)>& on) {
+  const std::int64_t now = rt::now_ns();
+  dds_guid_t writer{};
+  switch (writers_.check(states_.entity().get(), info.publication_handle, writer)) {
+    case WriterBinding::Seen::kBound: break;
+    case WriterBinding::Seen::kNewForeign:
+      notice({StreamNotice::Kind::kForeignWriter, writer, s.sequence_number, 0, now});
+      [[fallthrough]];
+    case WriterBinding::Seen::kForeign: ++foreign_; return;
+    case WriterBinding::Seen::kGone: return;
+  }
+  const std::uint64_t limit = binding_.timing == LinkTiming::kStepped
+                                  ? command_sequence_  // state k + 1 answers command k
+                                  : realtime_limit(binding_.since_ns, now, binding_.period_ns);
+  switch (sequence_.check(s.sequence_number, limit)) {
+    case SequenceCheck::Verdict::kTaken: on(to_frame(s)); return;
+    case SequenceCheck::Verdict::kBackwards:
+      if (!std::exchange(noticed_backwards_, true))
+        notice({StreamNotice::Kind::kBackwards, writer, s.sequence_number, sequence_.last(), now});
+      return;
+    case SequenceCheck::Verdict::kAhead:
+      if (!std::exchange(noticed_ahead_, true))
+        notice({StreamNotice::Kind::kAhead, writer, s.sequence_number, limit, now});
+      return;
   }
 }
 
@@ -396,5 +460,17 @@ void ControllerTransport::discard_states() {
   while (states_.take()) {
   }
 }
+
+void ControllerTransport::bind(const StateBinding& b) {
+  binding_ = b;
+  writers_.bind(b.plant, b.enforce);
+  sequence_ = SequenceCheck{};
+  foreign_ = 0;
+  command_sequence_ = 0;
+  noticed_backwards_ = false;
+  noticed_ahead_ = false;
+}
+
+StateStream ControllerTransport::stream() const noexcept { return {sequence_, foreign_, writers_.foreign_writers()}; }
 
 }  // namespace ehlc::io::dds

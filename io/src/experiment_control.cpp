@@ -28,24 +28,28 @@ json link_json(const dds::LinkReport& r) {
   const auto us = [](std::uint64_t ns) { return static_cast<double>(ns) / 1e3; };
   const rt::LatencyHistogram& a = r.pump.added_latency;
   const rt::LatencyHistogram& h = r.pump.handoff;
-  return {{"states", r.pump.states},
-          {"states_lost", r.pump.states_lost()},
-          {"commands", r.pump.commands},
-          {"states_skipped", r.states_skipped},
-          {"state_ring_overflows", r.state_overflows},
-          {"command_ring_overflows", r.command_overflows},
-          {"telemetry_written", r.telemetry_written},
-          {"ended_early", r.ended_early},
-          {"added_latency_us",
-           {{"p50", us(a.quantile_ns(0.5))},
-            {"p99", us(a.quantile_ns(0.99))},
-            {"p999", us(a.quantile_ns(0.999))},
-            {"max", us(a.max_ns())}}},
-          {"handoff_us", {{"p50", us(h.quantile_ns(0.5))}, {"p99", us(h.quantile_ns(0.99))}, {"max", us(h.max_ns())}}},
-          {"phase_us",
-           {{"p1", us(r.pump.phase.quantile_ns(0.01))},
-            {"p50", us(r.pump.phase.quantile_ns(0.5))},
-            {"p99", us(r.pump.phase.quantile_ns(0.99))}}}};
+  return {
+      {"states", r.pump.states},
+      {"states_lost", r.stream.sequence.lost()},
+      {"states_out_of_sequence", {{"backwards", r.stream.sequence.backwards()}, {"ahead", r.stream.sequence.ahead()}}},
+      {"states_foreign", r.stream.foreign},
+      {"foreign_state_writers", r.stream.foreign_writers},
+      {"commands", r.pump.commands},
+      {"states_skipped", r.states_skipped},
+      {"state_ring_overflows", r.state_overflows},
+      {"command_ring_overflows", r.command_overflows},
+      {"telemetry_written", r.telemetry_written},
+      {"ended_early", r.ended_early},
+      {"added_latency_us",
+       {{"p50", us(a.quantile_ns(0.5))},
+        {"p99", us(a.quantile_ns(0.99))},
+        {"p999", us(a.quantile_ns(0.999))},
+        {"max", us(a.max_ns())}}},
+      {"handoff_us", {{"p50", us(h.quantile_ns(0.5))}, {"p99", us(h.quantile_ns(0.99))}, {"max", us(h.max_ns())}}},
+      {"phase_us",
+       {{"p1", us(r.pump.phase.quantile_ns(0.01))},
+        {"p50", us(r.pump.phase.quantile_ns(0.5))},
+        {"p99", us(r.pump.phase.quantile_ns(0.99))}}}};
 }
 
 // Where a run's plant is: simulated in this process, or a DDS participant (`ehlc run --dds`).
@@ -98,11 +102,18 @@ Recording simulate(const ControlRun& run, const control::CompensationLaw& law, c
     rec.dds = link_json(plant.remote->last_report());
     rec.dds["timing"] = name_of(kTimingNames, plant.remote->timing());
     const json& a = rec.dds["added_latency_us"];
-    out << "dds       " << rec.dds["states"].get<std::uint64_t>() << " states ("
-        << rec.dds["states_lost"].get<std::uint64_t>() << " lost by sequence number), "
-        << rec.dds["commands"].get<std::uint64_t>() << " commands; the controller's added latency p50 "
+    const dds::StateStream& stream = plant.remote->last_report().stream;
+    out << "dds       " << rec.dds["states"].get<std::uint64_t>() << " states (" << stream.sequence.lost()
+        << " lost by sequence number";
+    if (const std::uint64_t odd = stream.sequence.backwards() + stream.sequence.ahead(); odd > 0)
+      out << ", " << odd << " out of sequence refused";
+    out << "), " << rec.dds["commands"].get<std::uint64_t>() << " commands; the controller's added latency p50 "
         << a["p50"].get<double>() << " us, p99 " << a["p99"].get<double>() << " us, max " << a["max"].get<double>()
         << " us\n";
+    if (stream.foreign > 0) {
+      out << "dds       " << stream.foreign << " states from " << stream.foreign_writers
+          << " writers of other participants refused (the axis is bound to its plant)\n";
+    }
   }
   if (rec.lost > 0) {
     out << "warning   " << s.name << ": " << rec.lost << " of the " << ran

@@ -146,12 +146,7 @@ void IoPump::loop() {
       const std::int64_t now = rt::now_ns();
       if (stats_.states == 0) {
         stats_.first_state_ns = now;
-        stats_.first_sequence = f.sequence;
         first_state_.store(now, std::memory_order_release);
-      }
-      if (stats_.in_order == 0 || f.sequence > stats_.last_sequence) {
-        stats_.last_sequence = f.sequence;
-        ++stats_.in_order;
       }
       ++stats_.states;
       states_taken_.store(stats_.states, std::memory_order_relaxed);

@@ -21,6 +21,7 @@
 #include "control_spec.h"
 #include "ehlc/io/dds_controller.h"
 #include "ehlc/io/dds_link.h"
+#include "ehlc/io/drive_limits.h"
 #include "ehlc/io/plant_config.h"
 #include "ehlc/io/scenario.h"
 #include "ehlc/io/simulated_plant.h"
@@ -186,6 +187,12 @@ class Node {
   Node(const PlantNodeOptions& o, dds::StopFlag& stop, std::ostream& out)
       : o_(o), stop_(stop), out_(out), own_(o, out), ep_(o), started_(std::chrono::steady_clock::now()) {
     round_trips_ = std::make_unique<RoundTrips>();
+    if (!o.drive.empty()) {
+      drive_text_ = read_text_file(o.drive, "drive file");
+      // Refused before any run: a drive file that the first run would refuse.
+      (void)limits_for(load_plant("").params, 1e-3);
+      out_ << "plant     drive limits from " << o.drive.string() << "\n";
+    }
   }
 
   int serve() {
@@ -211,6 +218,9 @@ class Node {
   // The controller's description of a run other than the last one served; nothing once stopped.
   std::optional<dds::ReceivedRun> await_controller(std::optional<std::uint32_t> last) {
     out_ << "plant     axis " << o_.axis << ": waiting for a controller on domain " << o_.domain << "\n" << std::flush;
+    if (std::optional<dds::ReceivedRun> r = std::exchange(next_run_, std::nullopt)) {
+      if (!last || r->info.run_index != *last) return r;  // came while a held run went on
+    }
     while (!time_up()) {
       // Alive only: a run the controller has ended (a plant node started after it) is not served.
       if (std::optional<dds::ReceivedRun> r = dds::take_run(ep_.runs_in.get(), o_.axis, ehlc_ROLE_CONTROLLER, true)) {
@@ -221,7 +231,17 @@ class Node {
     return std::nullopt;
   }
 
+  // The drive's limits for a run's plant: from the drive file over the plant's defaults.
+  [[nodiscard]] DriveLimits limits_for(const plant::ActuatorParams& p, double period_s) const {
+    const DriveLimits defaults = default_drive_limits(p, period_s);
+    if (drive_text_.empty()) return defaults;
+    const std::string source = o_.drive.string();
+    const toml::table doc = ConfigTable::parse(drive_text_, source);
+    return read_drive_limits(ConfigTable(doc, source, ""), defaults, p.stroke_m);
+  }
+
   void serve_run(const dds::ReceivedRun& ctrl) {
+    const std::int64_t described = rt::now_ns();  // the controller numbers no command of this run before
     const OwnRuns::Plant p = own_.plant_for(ctrl.info);
     dds::write_run(ep_.runs_out, o_.axis, p.own);
     const std::vector<std::string> diff = dds::differences(ctrl.info, p.own);
@@ -236,7 +256,9 @@ class Node {
     plant::Actuator actuator(p.params, p.drift, p.noise, p.own.seed);
     actuator.reset(p.own.initial_position_m);
     run_index_ = ctrl.info.run_index;
-    bind_to(ctrl.writer_participant);
+    limits_ = limits_for(p.params, static_cast<double>(p.own.period_ns) * 1e-9);
+    bind_to(ctrl.writer_participant, described, p.own.period_ns);
+    out_ << "plant     drive: " << describe(limits_) << (drive_text_.empty() ? " (the plant's defaults)" : "") << "\n";
     out_ << "plant     run '" << ctrl.info.run_name << "' (" << ctrl.info.run_index + 1 << " of " << ctrl.info.run_count
          << "): " << p.own.ticks << " ticks of " << p.own.period_ns << " ns, "
          << (o_.timing == LinkTiming::kStepped ? "stepped" : "realtime") << "\n"
@@ -251,10 +273,20 @@ class Node {
     ep_.events.write(ehlc_EVENT_STOP, run_index_,
                      "plant ends run '" + ctrl.info.run_name + "' after " + std::to_string(steps_) + " steps");
     out_ << "plant     run '" << ctrl.info.run_name << "': " << steps_ << " steps, " << commands_ << " commands ("
-         << commands_lost() << " lost by sequence number; " << passed_over_ << " passed over for a newer one), "
-         << watchdog_trips_ << " watchdog holds";
-    if (rejected_writers_ > 0) out_ << ", " << rejected_writers_ << " other command writers rejected";
+         << sequence_.lost() << " lost by sequence number; " << passed_over_ << " passed over for a newer one";
+    if (const std::uint64_t odd = sequence_.backwards() + sequence_.ahead(); odd > 0)
+      out_ << "; " << odd << " out of sequence refused";
+    if (guard_.not_finite() + guard_.out_of_range() > 0)
+      out_ << "; " << guard_.not_finite() << " not finite, " << guard_.out_of_range() << " out of range";
+    out_ << "), " << watchdog_trips_ << " watchdog holds";
+    if (hold_.active() && watchdog_trips_ == 0) out_ << ", drive held (" << hold_cause_ << ")";
+    if (writers_.foreign_writers() > 0) out_ << ", " << writers_.foreign_writers() << " other command writers rejected";
     out_ << "\n";
+    if (hold_.active()) {
+      const std::string line = hold_.describe(position_, sim_time_, valve_closed_, limits_);
+      out_ << "plant     " << line << "\n";
+      ep_.events.write(ehlc_EVENT_WARNING, run_index_, line);
+    }
     if (o_.timing == LinkTiming::kRealtime && gaps_[0].ns > 0) {
       // Where the longest waits for a command went: commands written on time and held back on the
       // way arrive together and old (the first's age near the gap); written late, they arrive young.
@@ -281,10 +313,17 @@ class Node {
     round_trips_->written(sequence, rt::now_ns());
   }
 
-  // Takes the commands that have arrived for this axis; the newest, if any.
-  // The older ones taken with it were passed over (counted: they were not lost).
-  std::optional<ehlc_ActuatorCommand> take_commands() {
-    std::optional<ehlc_ActuatorCommand> newest;
+  // A command taken, with what the drive makes of it (CommandGuard).
+  struct Taken {
+    ehlc_ActuatorCommand command;
+    CommandGuard::Taken drive;
+  };
+
+  // Takes the commands that have arrived for this axis from the bound controller, in sequence;
+  // the newest, if any. The older ones taken with it were passed over (counted: they were not
+  // lost). Each is checked by the drive (its faults counted, the first of each kind named).
+  std::optional<Taken> take_commands() {
+    std::optional<Taken> newest;
     std::uint64_t taken = 0;
     for (;;) {
       ehlc_ActuatorCommand c{};
@@ -295,15 +334,12 @@ class Node {
       if (n == 0) break;
       if (!info.valid_data || c.actuator_id != o_.axis) continue;
       if (!from_bound_controller(info.publication_handle)) continue;
+      if (!in_sequence(c.sequence_number)) continue;
       ++commands_;
-      if (commands_ == 1) first_command_ = c.sequence_number;
-      if (commands_ == 1 || c.sequence_number > last_command_) {
-        last_command_ = c.sequence_number;
-        ++commands_in_order_;
-      }
       round_trips_->answered(c.state_sequence, rt::now_ns());
       if (taken == 0) batch_oldest_ns_ = c.controller_time_ns;
-      newest = c;
+      newest = Taken{c, guard_.take(c.motor_speed_rad_s)};
+      if (newest->drive.fault != CommandFault::kNone) report_fault(info.publication_handle, newest->drive.fault, c);
       ++taken;
     }
     batch_ = taken;
@@ -311,59 +347,95 @@ class Node {
     return newest;
   }
 
-  // The run's commands come from its controller alone: the participant that wrote the run
-  // description the plant serves. Any other writer of commands for this axis is rejected, named
-  // once in an event; exclusive ownership would be failover, not this (docs/dds.md).
-  void bind_to(const dds_guid_t& controller) {
-    bound_ = controller;
-    writers_.clear();
-    rejected_writers_ = 0;
-  }
-  bool from_bound_controller(dds_instance_handle_t writer) {
-    for (const auto& [handle, accepted] : writers_) {
-      if (handle == writer) return accepted;
-    }
-    dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(ep_.commands.get(), writer);
-    if (ep == nullptr) return false;  // gone meanwhile: nothing to bind it to
-    const bool accepted = std::memcmp(&ep->participant_key, &bound_, sizeof bound_) == 0;
-    if (!accepted) {
-      ++rejected_writers_;
-      const std::string text = "commands for axis " + std::to_string(o_.axis) + " from participant " +
-                               guid_text(ep->participant_key) +
-                               " rejected: the axis is bound to the controller of run " +
-                               std::to_string(run_index_ + 1) + " (participant " + guid_text(bound_) + ")";
+  // The bound controller's commands in sequence: numbered from 0 each run, one per tick, so at
+  // most one per period since the run's description came (real time), or one per state (stepped).
+  bool in_sequence(std::uint64_t sequence) {
+    const std::uint64_t limit =
+        o_.timing == LinkTiming::kStepped ? steps_ : realtime_limit(described_ns_, rt::now_ns(), period_ns_);
+    const SequenceCheck::Verdict v = sequence_.check(sequence, limit);
+    if (v == SequenceCheck::Verdict::kTaken) return true;
+    const bool back = v == SequenceCheck::Verdict::kBackwards;
+    if (!std::exchange(back ? told_backwards_ : told_ahead_, true)) {
+      const std::string text =
+          "commands for axis " + std::to_string(o_.axis) + " from the controller: sequence number " +
+          std::to_string(sequence) +
+          (back ? " is not above the last one taken (" + std::to_string(sequence_.last()) + ")"
+                : " is more than the controller can have sent by now (at most " + std::to_string(limit) + ")") +
+          ": refused, and counted out of sequence";
       out_ << "plant     " << text << "\n" << std::flush;
       ep_.events.write(ehlc_EVENT_WARNING, run_index_, text);
     }
-    dds_builtintopic_free_endpoint(ep);
-    writers_.emplace_back(writer, accepted);
-    return accepted;
-  }
-  static std::string guid_text(const dds_guid_t& g) {
-    std::ostringstream s;
-    s << std::hex << std::setfill('0');
-    for (const unsigned char b : g.v) s << std::setw(2) << static_cast<unsigned>(b);
-    return s.str();
+    return false;
   }
 
+  // The first command of each kind of fault from each writer, named on stdout and as an event.
+  void report_fault(dds_instance_handle_t writer, CommandFault fault, const ehlc_ActuatorCommand& c) {
+    for (const auto& [w, f] : faults_told_) {
+      if (w == writer && f == fault) return;
+    }
+    faults_told_.emplace_back(writer, fault);
+    std::ostringstream text;
+    text << "commands for axis " << o_.axis << " from the controller: " << command_fault_name(fault) << " ("
+         << c.motor_speed_rad_s << " rad/s, sequence number " << c.sequence_number << ", at step " << steps_ << "): "
+         << (fault == CommandFault::kNotFinite
+                 ? "not applied, the last command stays"
+                 : "limited to " + std::to_string(limits_.max_motor_speed_rad_s) + " rad/s")
+         << "; " << limits_.bad_commands_trip << " bad commands in a row hold the drive";
+    out_ << "plant     " << text.str() << "\n" << std::flush;
+    ep_.events.write(ehlc_EVENT_WARNING, run_index_, text.str());
+  }
+
+  // The run's commands come from its controller alone: the participant that wrote the run
+  // description the plant serves. Any other writer of commands for this axis is rejected, named
+  // once in an event; exclusive ownership would be failover, not this (docs/dds.md).
+  // Everything of the run's own starts here: its controller, the numbers of its commands, the
+  // drive's checks and hold.
+  void bind_to(const dds_guid_t& controller, std::int64_t described_ns, std::int64_t period_ns) {
+    writers_.bind(controller);
+    described_ns_ = described_ns;
+    period_ns_ = period_ns;
+    steps_ = 0;
+    guard_ = CommandGuard(limits_);
+    faults_told_.clear();
+    hold_ = HoldWatch{};
+    hold_cause_.clear();
+    held_ = false;
+    controller_stopped_ = false;
+  }
+  bool from_bound_controller(dds_instance_handle_t writer) {
+    dds_guid_t participant{};
+    switch (writers_.check(ep_.commands.get(), writer, participant)) {
+      case dds::WriterBinding::Seen::kBound: return true;
+      case dds::WriterBinding::Seen::kNewForeign: {
+        const std::string text =
+            "commands for axis " + std::to_string(o_.axis) + " from participant " + dds::guid_text(participant) +
+            " rejected: the axis is bound to the controller of run " + std::to_string(run_index_ + 1) +
+            " (participant " + dds::guid_text(writers_.bound()) + ")";
+        out_ << "plant     " << text << "\n" << std::flush;
+        ep_.events.write(ehlc_EVENT_WARNING, run_index_, text);
+        return false;
+      }
+      case dds::WriterBinding::Seen::kForeign:
+      case dds::WriterBinding::Seen::kGone: return false;
+    }
+    return false;
+  }
+
+  // Before the run's first state: what is left of an earlier run, counted as nothing.
   void discard_commands() {
     while (take_commands()) {
     }
     commands_ = 0;
-    commands_in_order_ = 0;
     passed_over_ = 0;
+    sequence_ = SequenceCheck{};
+    guard_ = CommandGuard(limits_);
+    faults_told_.clear();
+    told_backwards_ = told_ahead_ = false;
   }
 
-  // Commands the controller wrote that never came, by sequence number: the gaps between the
-  // run's first and its highest.
-  [[nodiscard]] std::uint64_t commands_lost() const noexcept {
-    const std::uint64_t span = commands_in_order_ == 0 ? 0 : last_command_ - first_command_ + 1;
-    return span > commands_in_order_ ? span - commands_in_order_ : 0;
-  }
-
-  // The controller's stop event for the current run, if it came.
+  // The controller's stop event for the current run has come (remembered for the run).
   bool controller_stopped() {
-    bool stopped = false;
+    bool stopped = controller_stopped_;
     for (;;) {
       void* samples[1] = {nullptr};
       dds_sample_info_t info;
@@ -377,7 +449,24 @@ class Node {
       }
       (void)dds::check(dds_return_loan(ep_.events_in.get(), samples, n), "dds_return_loan(topic 'ehlc_event')");
     }
+    controller_stopped_ = stopped;
     return stopped;
+  }
+
+  // Whether the real-time run is over, asked every 64 periods: the node's time is up, or its
+  // controller has stopped. A held drive goes on holding (and the report measures the load's
+  // drift) until the run's planned end, or until its controller describes the next run.
+  bool run_over() {
+    if (time_up()) return true;
+    if (!controller_stopped()) return false;
+    if (!held_) return true;
+    if (std::optional<dds::ReceivedRun> r = dds::take_run(ep_.runs_in.get(), o_.axis, ehlc_ROLE_CONTROLLER, true)) {
+      if (r->info.run_index != run_index_) {
+        next_run_ = std::move(r);
+        return true;
+      }
+    }
+    return false;
   }
 
   void wait_for_command(std::int64_t until_ns) {
@@ -395,11 +484,11 @@ class Node {
     steps_ = 0;
     publish(a, 0);
     for (;;) {
-      std::optional<ehlc_ActuatorCommand> cmd;
+      std::optional<Taken> cmd;
       std::int64_t since = rt::now_ns();
       while (!cmd) {
         cmd = take_commands();
-        if (cmd && cmd->state_sequence != steps_) cmd.reset();  // an older answer repeated
+        if (cmd && cmd->command.state_sequence != steps_) cmd.reset();  // an older answer repeated
         if (cmd) break;
         if (time_up()) return;
         if (controller_stopped()) return;
@@ -410,30 +499,67 @@ class Node {
         }
         wait_for_command(rt::now_ns() + 1'000'000);
       }
-      apply(a, dds::to_command(*cmd));
+      if (!held_) apply(a, *cmd);
+      if (!held_ && guard_.tripped()) command_hold(a);
       a.step(u_, period_s);
       ++steps_;
-      publish(a, steps_);
+      watch_motion(a);
+      publish(a, steps_, held_ ? control::kDriveHeld : 0U);
     }
   }
 
-  // The drive's contract (docs/dds.md): the motor follows the speed command in every mode;
-  // COMMAND_BRAKE closes the load-holding valve, the others open it.
-  void apply(plant::Actuator& a, const control::Command& c) {
-    u_ = std::isfinite(c.omega_ref_rad_s) ? c.omega_ref_rad_s : 0.0;
-    a.command_holding_valve(c.mode == control::CommandMode::kBrake);
+  // The drive's contract (docs/dds.md): the motor follows the speed command in every mode (as
+  // the drive limits it); COMMAND_BRAKE closes the load-holding valve, the others open it. A
+  // command that is not finite changes nothing: the last one stays.
+  void apply(plant::Actuator& a, const Taken& t) {
+    if (!t.drive.apply) return;
+    u_ = t.drive.omega;
+    a.command_holding_valve(dds::to_command(t.command).mode == control::CommandMode::kBrake);
   }
 
-  // The command watchdog's hold: the pump at zero, the valve closed, an event. Returns true.
-  bool watchdog_hold(plant::Actuator& a) {
+  // The drive's hold, whatever its cause: the pump at zero, the load-holding valve closed, an
+  // EVENT_TRIP, and DRIVE_HELD in every state from now on; nothing restarts it within the run.
+  void hold(plant::Actuator& a, const char* cause, const std::string& why) {
     u_ = 0.0;
     a.command_holding_valve(true);
+    held_ = true;
+    hold_cause_ = cause;
+    hold_.start(cause, steps_, a.state()[plant::Actuator::kX], a.time_s());
+    const std::string text = why + "; load-holding valve closed, pump speed 0 (DRIVE_HELD)";
+    out_ << "plant     step " << steps_ << ": " << text << "\n" << std::flush;
+    ep_.events.write(ehlc_EVENT_TRIP, run_index_, text);
+  }
+
+  void watchdog_hold(plant::Actuator& a) {
     ++watchdog_trips_;
-    hold_from_ = {steps_, a.state()[plant::Actuator::kX], a.time_s()};
-    ep_.events.write(ehlc_EVENT_TRIP, run_index_,
-                     "command watchdog: no command for " + std::to_string(o_.watchdog_periods) +
-                         " periods; load-holding valve closed, pump speed 0");
-    return true;
+    hold(a, "watchdog", "command watchdog: no command for " + std::to_string(o_.watchdog_periods) + " periods");
+  }
+
+  void command_hold(plant::Actuator& a) {
+    hold(a, "command",
+         std::to_string(limits_.bad_commands_trip) + " commands in a row " + command_fault_name(guard_.trip_fault()));
+  }
+
+  // The drive's own measurement (the simulator's state, not the sensor card's noisy frame)
+  // against its window, speed and braking distance; after a hold, the load watched.
+  void watch_motion(plant::Actuator& a) {
+    const double y = a.state()[plant::Actuator::kX];
+    const double v = a.state()[plant::Actuator::kV];
+    position_ = y;
+    sim_time_ = a.time_s();
+    valve_closed_ = a.holding_valve_closed();
+    if (held_) {
+      hold_.update(y, v, a.time_s());
+      return;
+    }
+    const DriveTrip t = check_motion(limits_, y, v);
+    if (t == DriveTrip::kNone) return;
+    std::ostringstream why;
+    why << std::fixed << std::setprecision(3) << drive_trip_name(t) << " at y = " << y * 1e3 << " mm, v = " << v * 1e3
+        << " mm/s (stopping distance " << stopping_distance_m(limits_, v) * 1e3 << " mm; the window "
+        << limits_.position_min_m * 1e3 << "-" << limits_.position_max_m * 1e3 << " mm, speed limit "
+        << limits_.max_speed_m_s * 1e3 << " mm/s)";
+    hold(a, t == DriveTrip::kOverspeed ? "overspeed" : "braking", why.str());
   }
 
   // Realtime: its own clock; the command switches at the instant it arrives. The command
@@ -449,7 +575,6 @@ class Node {
     steps_ = 0;
     u_ = 0.0;
     gaps_ = {};
-    bool holding = false;
     bool ignored = false;
     std::int64_t last_command = rt::now_ns();
     std::int64_t integrated_to = rt::now_ns();
@@ -465,13 +590,14 @@ class Node {
     while (steps_ < limit) {
       wait_for_command(next);
       const std::int64_t now = rt::now_ns();
-      if (const std::optional<ehlc_ActuatorCommand> cmd = take_commands()) {
+      if (const std::optional<Taken> cmd = take_commands()) {
         advance_to(now);
-        if (commands_ > batch_) note_gap(now - last_command, a.time_s(), *cmd);
+        if (commands_ > batch_) note_gap(now - last_command, a.time_s(), cmd->command);
         last_command = now;
-        if (!holding) {
-          apply(a, dds::to_command(*cmd));
-        } else if (!ignored) {
+        if (!held_) {
+          apply(a, *cmd);
+          if (guard_.tripped()) command_hold(a);
+        } else if (!ignored && hold_cause_ == "watchdog") {
           ignored = true;
           ep_.events.write(ehlc_EVENT_WARNING, run_index_,
                            "commands again at step " + std::to_string(steps_) +
@@ -482,18 +608,10 @@ class Node {
       advance_to(next);
       ++steps_;
       next += period;
-      if (!holding && commands_ > 0 && now - last_command > watchdog) holding = watchdog_hold(a);
-      publish(a, steps_, holding ? control::kDriveHeld : 0U);  // from the hold on, every state says so
-      if (++checks % 64 == 0 && (controller_stopped() || time_up())) break;
-    }
-    if (holding) {
-      const double moved_mm = (a.state()[plant::Actuator::kX] - hold_from_.y_m) * 1e3;
-      std::ostringstream line;
-      line << std::fixed << std::setprecision(3) << "watchdog hold from step " << hold_from_.step
-           << " at y = " << hold_from_.y_m * 1e3 << " mm: moved " << moved_mm << " mm in "
-           << a.time_s() - hold_from_.time_s << " s, valve " << (a.holding_valve_closed() ? "closed" : "open");
-      out_ << "plant     " << line.str() << "\n";
-      ep_.events.write(ehlc_EVENT_WARNING, run_index_, line.str());
+      if (!held_ && commands_ > 0 && now - last_command > watchdog) watchdog_hold(a);
+      watch_motion(a);
+      publish(a, steps_, held_ ? control::kDriveHeld : 0U);  // from the hold on, every state says so
+      if (++checks % 64 == 0 && run_over()) break;
     }
   }
 
@@ -520,13 +638,23 @@ class Node {
   std::uint32_t run_index_ = 0;
   std::uint64_t steps_ = 0;
   std::uint64_t commands_ = 0;
-  std::uint64_t first_command_ = 0;                              ///< the run's first command's sequence number
-  std::uint64_t last_command_ = 0;                               ///< the highest sequence number taken
-  std::uint64_t commands_in_order_ = 0;                          ///< commands above every earlier one
-  std::uint64_t passed_over_ = 0;                                ///< taken with a newer one, not applied
-  dds_guid_t bound_{};                                           ///< the run's controller
-  std::vector<std::pair<dds_instance_handle_t, bool>> writers_;  ///< command writers seen: accepted?
-  std::uint64_t rejected_writers_ = 0;
+  std::uint64_t passed_over_ = 0;  ///< taken with a newer one, not applied
+  dds::WriterBinding writers_;     ///< the run's controller, and the other command writers seen
+  SequenceCheck sequence_;         ///< the bound controller's commands
+  bool told_backwards_ = false, told_ahead_ = false;
+  std::int64_t described_ns_ = 0;  ///< when the run's description came: no command numbered before
+  std::int64_t period_ns_ = 0;
+  std::string drive_text_;  ///< the drive file (--drive), read once
+  DriveLimits limits_;      ///< the run's
+  CommandGuard guard_{limits_};
+  std::vector<std::pair<dds_instance_handle_t, CommandFault>> faults_told_;  ///< named once per writer and kind
+  bool held_ = false;
+  std::string hold_cause_;
+  HoldWatch hold_;
+  double position_ = 0.0, sim_time_ = 0.0;  ///< the drive's last measurement, for the report
+  bool valve_closed_ = false;
+  bool controller_stopped_ = false;
+  std::optional<dds::ReceivedRun> next_run_;  ///< described while a held run went on
   std::uint64_t watchdog_trips_ = 0;
   std::uint64_t batch_ = 0;           ///< the commands the last take_commands took
   std::int64_t batch_oldest_ns_ = 0;  ///< the controller's clock when it wrote the first of them
@@ -552,11 +680,6 @@ class Node {
       std::swap(gaps_[i], gaps_[i - 1]);
   }
   double u_ = 0.0;  // the pump speed being applied
-  struct HoldStart {
-    std::uint64_t step = 0;
-    double y_m = 0.0;
-    double time_s = 0.0;
-  } hold_from_;
 };
 
 }  // namespace

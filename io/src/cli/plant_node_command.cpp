@@ -69,6 +69,10 @@ Command add_plant_node_command(CLI::App& app) {
       ->check(io::FiniteRange(0.1, 3600.0))
       ->capture_default_str();
   cmd->add_option("--latency-out", a->node.latency_out, "Write the round-trip times (state out -> command in) as JSON");
+  cmd->add_option("--drive", a->node.drive,
+                  "The drive's own limits, a [drive] table (window, speed, braking, commands; docs/dds.md); "
+                  "default: from the plant's parameters")
+      ->check(CLI::ExistingFile);
   add_dds_node_options(*cmd, a->dds);
   scenario->excludes(params)->excludes(embedded);
   embedded->excludes(params);

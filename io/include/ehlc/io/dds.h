@@ -163,10 +163,14 @@ class Reader {
 
   /// The next valid sample, if one is there (never blocks).
   std::optional<T> take() {
+    dds_sample_info_t info;
+    return take(info);
+  }
+  /// The same, with its sample info (its writer: info.publication_handle).
+  std::optional<T> take(dds_sample_info_t& info) {
     for (;;) {
       T sample{};
       void* samples[1] = {&sample};
-      dds_sample_info_t info;
       const dds_return_t n = dds_take(reader_.get(), samples, &info, 1, 1);
       if (n < 0) throw DdsError("dds_take(topic '" + name_ + "')", n);
       if (n == 0) return std::nullopt;

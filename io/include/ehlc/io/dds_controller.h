@@ -44,6 +44,10 @@ struct NodeOptions {
   bool setpoint_topic = false;
   /// Who enables each run: the session itself, or an operator's request (axis_session.h).
   EnableMode enable = EnableMode::kAuto;
+  /// Take states only from the participant that wrote the plant's run description in the
+  /// handshake (docs/dds.md, "One plant per run"). false is a test seam, never a user's
+  /// setting: it shows what the binding keeps out.
+  bool bind_states = true;
   /// The I/O thread's placement when the run has the real-time setup (`--rt`): SCHED_FIFO 70 on
   /// CPU 0, below the fast thread's 80 on CPU 1 and above Cyclone's and the learner's normal
   /// threads, so that a command is not queued behind them.
@@ -103,6 +107,7 @@ void stop_on_signals(StopFlag& stop);
 /// What one run over DDS adds to the runtime's result.
 struct LinkReport {
   PumpStats pump;
+  StateStream stream;  ///< the bound plant's states: lost, out of sequence; other writers' refused
   std::uint64_t state_overflows = 0;
   std::uint64_t command_overflows = 0;
   std::uint64_t states_skipped = 0;

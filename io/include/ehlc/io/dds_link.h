@@ -19,6 +19,8 @@
 #include "ehlc/io/dds.h"
 #include "ehlc/io/plant_config.h"
 #include "ehlc/io/plant_link.h"
+#include "ehlc/io/sequence_check.h"
+#include "ehlc/rt/spsc_ring.h"
 
 namespace ehlc::io::dds {
 
@@ -132,6 +134,72 @@ bool matched_with(dds_entity_t endpoint, bool writer, const dds_guid_t& peer);
 void wait_matched(const std::vector<dds_entity_t>& writers, const std::vector<dds_entity_t>& readers,
                   const dds_guid_t& peer, std::chrono::milliseconds timeout, const std::string& what);
 
+/// A participant's GUID as 32 hex digits, as the nodes name peers in their events.
+std::string guid_text(const dds_guid_t& g);
+
+// ---- binding a stream to the run's peer
+
+/// Which writers of one reader belong to the participant a run is bound to (its peer in the
+/// handshake): each writer's participant is looked up once (the reader's matched-publication
+/// data) and remembered by the writer's instance handle. Used by the plant for commands and by
+/// the controller for states; not for the fast thread.
+class WriterBinding {
+ public:
+  enum class Seen : std::uint8_t {
+    kBound,       ///< the bound participant's writer (or any writer, with the binding off)
+    kForeign,     ///< another participant's, seen before
+    kNewForeign,  ///< another participant's, seen for the first time: name it
+    kGone,        ///< no longer matched: nothing to bind it to (refused, not named)
+  };
+  /// Binds to `participant` and forgets the writers seen before. `enforce` false takes every
+  /// writer (a test seam: what the binding keeps out shows when it is off).
+  void bind(const dds_guid_t& participant, bool enforce = true);
+  /// `writer` of `reader`: whose it is; for a foreign writer its participant in `participant`.
+  Seen check(dds_entity_t reader, dds_instance_handle_t writer, dds_guid_t& participant);
+  [[nodiscard]] const dds_guid_t& bound() const noexcept { return bound_; }
+  /// Writers of other participants seen since bind().
+  [[nodiscard]] std::uint32_t foreign_writers() const noexcept { return foreign_writers_; }
+
+ private:
+  static constexpr std::size_t kRemembered = 256;  // beyond: looked up each time, never named again
+  dds_guid_t bound_{};
+  bool enforce_ = true;
+  std::vector<std::pair<dds_instance_handle_t, bool>> writers_;  // handle, bound?
+  std::uint32_t foreign_writers_ = 0;
+};
+
+/// What the controller's transport noticed in the state stream, for a thread that may block to
+/// tell (stdout, an event): the first sample of each foreign writer, and the first sample out
+/// of sequence of each kind, per run.
+struct StreamNotice {
+  enum class Kind : std::uint8_t { kForeignWriter, kBackwards, kAhead };
+  Kind kind = Kind::kForeignWriter;
+  dds_guid_t participant{};  ///< kForeignWriter: the writer's participant
+  std::uint64_t sequence = 0;
+  std::uint64_t bound = 0;    ///< kBackwards: the last number taken; kAhead: the limit it passed
+  std::int64_t taken_ns = 0;  ///< when the I/O thread took it
+};
+
+/// One run's state stream at the controller, read after the I/O thread has stopped.
+struct StateStream {
+  SequenceCheck sequence;             ///< the bound plant's states: taken, lost, out of sequence
+  std::uint64_t foreign = 0;          ///< states for the axis from other participants, refused
+  std::uint32_t foreign_writers = 0;  ///< the writers of those
+};
+
+/// A run's binding of the state stream: whose states the controller takes, and what bounds
+/// their sequence numbers (the plant starts each run's from 0).
+struct StateBinding {
+  dds_guid_t plant{};   ///< the participant that wrote the plant's run description
+  bool enforce = true;  ///< false: any participant's states are taken (NodeOptions::bind_states)
+  LinkTiming timing = LinkTiming::kStepped;
+  /// Realtime: when the controller's description went out; the plant cannot have started the
+  /// run, nor numbered a state, before (realtime_limit). Stepped: state k+1 comes only after
+  /// command k, so the commands written bound it.
+  std::int64_t since_ns = 0;
+  std::int64_t period_ns = 0;
+};
+
 // ---- the controller's transport
 
 /// States of one axis from the state topic, commands to the command topic; the I/O thread's
@@ -148,13 +216,31 @@ class ControllerTransport final : public Transport {
   void take_setpoints(const std::function<void(const control::Setpoint&)>& on) override;
   /// Drops every state waiting (before a run starts).
   void discard_states();
+  /// Before a run's I/O thread starts: takes states from `b.plant` alone, numbers the run's
+  /// commands from 0 again, and counts the run's stream from nothing.
+  void bind(const StateBinding& b);
+  /// The next notice, if any (one thread at a time other than the I/O thread: the watcher).
+  std::optional<StreamNotice> pop_notice() noexcept { return notices_.try_pop(); }
+  /// The run's stream, after the I/O thread has stopped.
+  [[nodiscard]] StateStream stream() const noexcept;
 
   [[nodiscard]] dds_entity_t state_reader() const noexcept { return states_.entity().get(); }
   [[nodiscard]] dds_entity_t command_writer() const noexcept { return commands_.entity().get(); }
 
  private:
+  void take_state(const ehlc_ActuatorState& s, const dds_sample_info_t& info,
+                  const std::function<void(const control::SensorFrame&)>& on);
+  void notice(const StreamNotice& n) noexcept { (void)notices_.try_push(n); }  // full: the counts still say it
+
   std::uint16_t axis_;
-  std::uint64_t command_sequence_ = 0;  // the I/O thread's: every command this transport writes
+  std::uint64_t command_sequence_ = 0;  // the I/O thread's: the run's commands, from 0
+  StateBinding binding_;
+  WriterBinding writers_;           // the I/O thread's, once the run's pump runs
+  SequenceCheck sequence_;          // the I/O thread's
+  std::uint64_t foreign_ = 0;       // the I/O thread's
+  bool noticed_backwards_ = false;  // the first of each kind per run is told
+  bool noticed_ahead_ = false;
+  rt::SpscRing<StreamNotice, 64> notices_;  // the I/O thread -> the watcher
   Reader<ehlc_ActuatorState> states_;
   Writer<ehlc_ActuatorCommand> commands_;
   std::optional<Reader<ehlc_Setpoint>> setpoints_;

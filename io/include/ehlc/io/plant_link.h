@@ -126,7 +126,8 @@ class Transport {
   virtual ~Transport() = default;
   /// Returns when a state may have arrived, or at `until_ns` (CLOCK_MONOTONIC) at the latest.
   virtual void wait_until(std::int64_t until_ns) = 0;
-  /// Takes every state that has arrived for this axis, oldest first, into `on`.
+  /// Takes every state that has arrived for this axis from the plant, oldest first, into `on`:
+  /// only the bound plant's, in sequence (a transport refuses the others before the ring).
   virtual void take_states(const std::function<void(const control::SensorFrame&)>& on) = 0;
   /// Sends a command.
   virtual void write_command(const CommandSample& c) = 0;
@@ -147,16 +148,9 @@ struct PumpStats {
   /// From the state taken to the tick that read it: the phase (about the phase offset when
   /// the loop is phased right; negative values count as 0).
   rt::LatencyHistogram phase;
-  std::int64_t first_state_ns = 0;   ///< when the first state was taken (0: none)
-  std::uint64_t first_sequence = 0;  ///< the first state's sequence number
-  std::uint64_t last_sequence = 0;   ///< the highest sequence number taken
-  std::uint64_t in_order = 0;        ///< states whose sequence number was above every earlier one
-  /// States the plant wrote that never came, by sequence number: the gaps between the first
-  /// and the highest taken (best-effort in real time: a lost state is not resent).
-  [[nodiscard]] std::uint64_t states_lost() const noexcept {
-    const std::uint64_t span = in_order == 0 ? 0 : last_sequence - first_sequence + 1;
-    return span > in_order ? span - in_order : 0;
-  }
+  std::int64_t first_state_ns = 0;  ///< when the first state was taken (0: none)
+  // What was lost, refused and out of sequence is the transport's to count: it knows whose
+  // samples they are (ControllerTransport::stream(), dds_link.h).
 };
 
 /// When the I/O thread polls for the command without sleeping: around each tick of the loop's

@@ -8,7 +8,11 @@
 //   realtime  its own clock: every period it integrates the elapsed period (the command
 //             switching at the instant it arrived, so the transport's delay is in the physics),
 //             measures and publishes. Its command watchdog: no command for N periods -> the
-//             hold action (zero pump speed, the load held by the pump's valves) and an event.
+//             hold action (zero pump speed, the load-holding valve closed) and an event.
+//
+// Either way the drive keeps limits of its own (drive_limits.h): a window, a speed, a braking
+// distance, and commands that are finite and in range; each holds the drive as the watchdog does.
+// It takes commands only from the participant it compared descriptions with, in sequence.
 //
 // Before tick 0 it compares the controller's description with its own, computed from its own
 // scenario file (or plant file, period and initial position), and refuses a mismatch.
@@ -44,6 +48,8 @@ struct PlantNodeOptions {
   double max_seconds = 0.0;  ///< wall-clock limit; 0: none
   double peer_timeout_s = 20.0;
   std::filesystem::path latency_out;  ///< round-trip histogram (JSON) of the runs served; empty: none
+  /// The drive's own limits (drive_limits.h), a [drive] table; empty: the plant's defaults.
+  std::filesystem::path drive;
 };
 
 /// Serves runs until the controller's last one (its description's run_count), the time limit
