@@ -87,6 +87,14 @@ set(EHLC_DDS_DOMAIN_NODES_INTRUDER 79)
 # DDS Security (dds/security_test.cpp): 80 on the wire, 80-84 the process's domains mapped onto it.
 set(EHLC_DDS_DOMAIN_SECURITY_TEST 80)
 set(EHLC_DDS_DOMAIN_SECURITY_NODES 85)
+set(EHLC_DDS_DOMAIN_SECURITY_STATE_INTRUDER 88)
+# The trust boundary (dds_nodes/trust_test.cpp, issue 26): one domain a test.
+set(EHLC_DDS_DOMAIN_STATES_STEPPED 90)
+set(EHLC_DDS_DOMAIN_STATES_REALTIME 91)
+set(EHLC_DDS_DOMAIN_STATES_NAN 92)
+set(EHLC_DDS_DOMAIN_STATES_REBIND 93)
+set(EHLC_DDS_DOMAIN_DRIVE_RUNAWAY 94)
+set(EHLC_DDS_DOMAIN_DRIVE_COMMANDS 95)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   # The test PKI of the security tests (docs/security.md), made once per ctest run by the
   # script, as a fixture: each test process would otherwise make its own (a dozen openssl runs).
@@ -150,11 +158,23 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   # The nodes secured (tests/dds/security_nodes_test.sh, docs/security.md): release only, as the
   # nodes' other cases; ASan runs the security code through dds/security_test.cpp. Exit 77: no
   # DDS Security plugins in this build.
+  # state-intruder: a second participant with the granted plant identity writes states for the
+  # axis (ehlc_test_state_intruder, tests/dds/state_intruder.h): security admits it, the binding
+  # refuses it (issue 26).
   if(EHLC_SANITIZE STREQUAL "")
-    add_test(NAME dds.Security.nodes COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dds/security_nodes_test.sh
-                                             $<TARGET_FILE:ehlc> ${_pki} ${EHLC_DDS_DOMAIN_SECURITY_NODES})
-    set_tests_properties(dds.Security.nodes PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED ehlc_security_pki
-                         ENVIRONMENT "EHLC_DDS_TAG=security-${_tag}" ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
+    add_executable(ehlc_test_state_intruder dds/state_intruder_main.cpp)
+    target_link_libraries(ehlc_test_state_intruder PRIVATE ehlc::io ehlc::build_flags)
+    foreach(_case IN ITEMS nodes:NODES state-intruder:STATE_INTRUDER)
+      string(REPLACE ":" ";" _pair ${_case})
+      list(GET _pair 0 _name)
+      list(GET _pair 1 _upper)
+      add_test(NAME dds.Security.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dds/security_nodes_test.sh ${_name}
+                                                  $<TARGET_FILE:ehlc> ${_pki} ${EHLC_DDS_DOMAIN_SECURITY_${_upper}}
+                                                  $<TARGET_FILE:ehlc_test_state_intruder>)
+      set_tests_properties(dds.Security.${_name} PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77
+                           FIXTURES_REQUIRED ehlc_security_pki ENVIRONMENT "EHLC_DDS_TAG=security-${_name}-${_tag}"
+                           ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
+    endforeach()
   endif()
   if(EHLC_SANITIZE STREQUAL "")
     set_tests_properties(dds.Nodes.loss PROPERTIES RUN_SERIAL TRUE)
@@ -164,10 +184,17 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   # the sanitizers bring their own allocator), and the setpoint topic followed; each test on a
   # domain of its own, as ctest runs them side by side.
   if(EHLC_SANITIZE STREQUAL "")
-    ehlc_test(dds_nodes GUARD TIMED SOURCES dds_nodes/fast_thread_test.cpp LIBS ehlc::io TIMEOUT 60)
+    ehlc_test(dds_nodes GUARD TIMED SOURCES dds_nodes/fast_thread_test.cpp dds_nodes/trust_test.cpp LIBS ehlc::io
+              TIMEOUT 60)
     target_compile_definitions(ehlc_dds_nodes_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_NODES_GUARD}
                                                             EHLC_TEST_DDS_DOMAIN_SETPOINT=${EHLC_DDS_DOMAIN_NODES_SETPOINT}
                                                             EHLC_TEST_DDS_DOMAIN_INTRUDER=${EHLC_DDS_DOMAIN_NODES_INTRUDER}
+                                                            EHLC_TEST_DDS_DOMAIN_STATES_STEPPED=${EHLC_DDS_DOMAIN_STATES_STEPPED}
+                                                            EHLC_TEST_DDS_DOMAIN_STATES_REALTIME=${EHLC_DDS_DOMAIN_STATES_REALTIME}
+                                                            EHLC_TEST_DDS_DOMAIN_STATES_NAN=${EHLC_DDS_DOMAIN_STATES_NAN}
+                                                            EHLC_TEST_DDS_DOMAIN_STATES_REBIND=${EHLC_DDS_DOMAIN_STATES_REBIND}
+                                                            EHLC_TEST_DDS_DOMAIN_DRIVE_RUNAWAY=${EHLC_DDS_DOMAIN_DRIVE_RUNAWAY}
+                                                            EHLC_TEST_DDS_DOMAIN_DRIVE_COMMANDS=${EHLC_DDS_DOMAIN_DRIVE_COMMANDS}
                                                             EHLC_BINARY="$<TARGET_FILE:ehlc>")
     add_dependencies(ehlc_dds_nodes_tests ehlc)
   endif()

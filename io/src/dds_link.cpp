@@ -437,6 +437,10 @@ void ControllerTransport::take_state(const ehlc_ActuatorState& s, const dds_samp
   const std::uint64_t limit = binding_.timing == LinkTiming::kStepped
                                   ? command_sequence_  // state k + 1 answers command k
                                   : realtime_limit(binding_.since_ns, now, binding_.period_ns);
+  if (sequence_.taken() == 0 && s.sequence_number > limit) {
+    ++earlier_run_;  // before the run's first state: the plant's last run, published after our discard
+    return;
+  }
   switch (sequence_.check(s.sequence_number, limit)) {
     case SequenceCheck::Verdict::kTaken: on(to_frame(s)); return;
     case SequenceCheck::Verdict::kBackwards:
@@ -466,6 +470,7 @@ void ControllerTransport::bind(const StateBinding& b) {
   writers_.bind(b.plant, b.enforce);
   sequence_ = SequenceCheck{};
   foreign_ = 0;
+  earlier_run_ = 0;
   command_sequence_ = 0;
   noticed_backwards_ = false;
   noticed_ahead_ = false;

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <optional>
 #include <ostream>
@@ -282,6 +283,13 @@ class Node {
     if (hold_.active() && watchdog_trips_ == 0) out_ << ", drive held (" << hold_cause_ << ")";
     if (writers_.foreign_writers() > 0) out_ << ", " << writers_.foreign_writers() << " other command writers rejected";
     out_ << "\n";
+    {
+      std::ostringstream range;  // the drive's own measurement: where the piston went, whatever the network said
+      range << std::fixed << std::setprecision(3) << "plant     run '" << ctrl.info.run_name << "': the piston between "
+            << low_m_ * 1e3 << " and " << high_m_ * 1e3 << " mm (the drive's window " << limits_.position_min_m * 1e3
+            << "-" << limits_.position_max_m * 1e3 << " mm)\n";
+      out_ << range.str();
+    }
     if (hold_.active()) {
       const std::string line = hold_.describe(position_, sim_time_, valve_closed_, limits_);
       out_ << "plant     " << line << "\n";
@@ -352,6 +360,7 @@ class Node {
   bool in_sequence(std::uint64_t sequence) {
     const std::uint64_t limit =
         o_.timing == LinkTiming::kStepped ? steps_ : realtime_limit(described_ns_, rt::now_ns(), period_ns_);
+    if (sequence_.taken() == 0 && sequence > limit) return false;  // the controller's last run, after our discard
     const SequenceCheck::Verdict v = sequence_.check(sequence, limit);
     if (v == SequenceCheck::Verdict::kTaken) return true;
     const bool back = v == SequenceCheck::Verdict::kBackwards;
@@ -401,6 +410,8 @@ class Node {
     hold_cause_.clear();
     held_ = false;
     controller_stopped_ = false;
+    low_m_ = std::numeric_limits<double>::infinity();
+    high_m_ = -std::numeric_limits<double>::infinity();
   }
   bool from_bound_controller(dds_instance_handle_t writer) {
     dds_guid_t participant{};
@@ -482,7 +493,8 @@ class Node {
     const double period_s = static_cast<double>(d.period_ns) * 1e-9;
     const std::int64_t patience = std::llround(o_.peer_timeout_s * 1e9);
     steps_ = 0;
-    publish(a, 0);
+    watch_motion(a);
+    publish(a, 0, held_ ? control::kDriveHeld : 0U);
     for (;;) {
       std::optional<Taken> cmd;
       std::int64_t since = rt::now_ns();
@@ -546,6 +558,8 @@ class Node {
     const double y = a.state()[plant::Actuator::kX];
     const double v = a.state()[plant::Actuator::kV];
     position_ = y;
+    low_m_ = std::min(low_m_, y);
+    high_m_ = std::max(high_m_, y);
     sim_time_ = a.time_s();
     valve_closed_ = a.holding_valve_closed();
     if (held_) {
@@ -583,7 +597,8 @@ class Node {
       if (t > integrated_to) a.step(u_, static_cast<double>(t - integrated_to) * 1e-9);
       integrated_to = std::max(integrated_to, t);
     };
-    publish(a, 0);
+    watch_motion(a);
+    publish(a, 0, held_ ? control::kDriveHeld : 0U);
     // Ends when the controller says so, or two seconds after the run's last tick.
     const std::uint64_t limit = d.ticks + static_cast<std::uint64_t>(2'000'000'000 / period);
     std::uint64_t checks = 0;
@@ -652,6 +667,7 @@ class Node {
   std::string hold_cause_;
   HoldWatch hold_;
   double position_ = 0.0, sim_time_ = 0.0;  ///< the drive's last measurement, for the report
+  double low_m_ = 0.0, high_m_ = 0.0;       ///< the run's lowest and highest
   bool valve_closed_ = false;
   bool controller_stopped_ = false;
   std::optional<dds::ReceivedRun> next_run_;  ///< described while a held run went on

@@ -1,17 +1,24 @@
 #!/usr/bin/env bash
 # The DDS nodes secured (docs/security.md), end to end, with the identities of a test PKI made by
 # security/make_test_pki.sh (ctest's fixture, tests/CMakeLists.txt) and EHLC_DDS_SECURITY:
-#   - a plant node (plant identity) and `ehlc run --dds` (controller identity) run the default
-#     scenario's `learning` run at --time-scale 0.02, stepped, to its end (the grants are enough
-#     for the real nodes);
-#   - `ehlc echo ehlc_telemetry` as the monitor receives the controller's telemetry meanwhile;
-#   - `ehlc axis enable` as the monitor is refused: its writer is not allowed by security.
-# Usage: security_nodes_test.sh EHLC_BINARY PKI_DIR DOMAIN. Exit 77 (skipped) when this build
-# found no DDS Security plugins, and it says so.
+#   nodes           a plant node (plant identity) and `ehlc run --dds` (controller identity) run
+#                   the default scenario's `learning` run at --time-scale 0.02, stepped, to its
+#                   end (the grants are enough for the real nodes); `ehlc echo ehlc_telemetry` as
+#                   the monitor receives the controller's telemetry meanwhile; `ehlc axis enable`
+#                   as the monitor is refused: its writer is not allowed by security
+#   state-intruder  the same run beside a second participant holding the granted plant identity
+#                   (ehlc_test_state_intruder) that writes plausible states for the axis numbered
+#                   above the plant's: security admits it (its writer matches the controller's
+#                   reader), the controller's binding refuses it, naming it, and the run's command
+#                   hash is the offline run's
+# Usage: security_nodes_test.sh CASE EHLC_BINARY PKI_DIR DOMAIN [INTRUDER_BINARY]. Exit 77
+# (skipped) when this build found no DDS Security plugins, and it says so.
 set -u
-ehlc=$1
-pki=$2
-domain=$3
+case=$1
+ehlc=$2
+pki=$3
+domain=$4
+intruder_binary=${5:-}
 work=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
 failures=0
@@ -31,24 +38,64 @@ if as monitor topics --domain "$domain" --listen-ms 100 >"$work/probe.log" 2>&1;
   fail "ehlc topics as the monitor"; show "$work/probe.log"
 fi
 
-as plant plant-node --default-scenario --time-scale $scale --timing stepped --domain "$domain" --max-seconds $limit \
-  >"$work/plant.log" 2>&1 &
-plant=$!
-as monitor echo ehlc_telemetry --domain "$domain" --count 5 --max-seconds $limit >"$work/echo.log" 2>&1 &
-echo=$!
-as controller run --dds --domain "$domain" --timing stepped --run learning --time-scale $scale --out "$work/dds" \
-  --no-plots --max-seconds $limit >"$work/dds.log" 2>&1 || { fail "the secured controller's run"; show "$work/dds.log"; }
-wait "$plant" || { fail "the secured plant node"; show "$work/plant.log"; }
-wait "$echo" || { fail "ehlc echo as the monitor"; show "$work/echo.log"; }
-[ -s "$work/dds/learning/telemetry.csv" ] || fail "the secured run wrote no telemetry.csv"
-[ "$(grep -c '^actuator_id=1 tick=' "$work/echo.log")" = 5 ] ||
-  { fail "the monitor did not receive 5 telemetry samples"; show "$work/echo.log"; }
+# plant_node: the secured plant node serving the default scenario, stepped, in the background.
+plant_node() {
+  as plant plant-node --default-scenario --time-scale $scale --timing stepped --domain "$domain" --max-seconds $limit \
+    >"$work/plant.log" 2>&1 &
+  plant=$!
+}
+# controller: the secured controller's `learning` run, to its end.
+controller() {
+  as controller run --dds --domain "$domain" --timing stepped --run learning --time-scale $scale --out "$work/dds" \
+    --no-plots --max-seconds $limit >"$work/dds.log" 2>&1 || { fail "the secured controller's run"; show "$work/dds.log"; }
+  wait "$plant" || { fail "the secured plant node"; show "$work/plant.log"; }
+  [ -s "$work/dds/learning/telemetry.csv" ] || fail "the secured run wrote no telemetry.csv"
+}
 
-if as monitor axis enable --domain "$domain" --timeout 2 >"$work/axis.log" 2>&1; then
-  fail "ehlc axis enable as the monitor succeeded"
-fi
-grep -q "dds_create_writer(topic 'ehlc_axis_request'): Not Allowed By Security" "$work/axis.log" ||
-  { fail "ehlc axis enable as the monitor: not refused by security"; show "$work/axis.log"; }
-
-[ $failures -eq 0 ] && echo "ok: the secured nodes ran; the monitor read telemetry and could not enable the axis"
+case "$case" in
+  nodes)
+    plant_node
+    as monitor echo ehlc_telemetry --domain "$domain" --count 5 --max-seconds $limit >"$work/echo.log" 2>&1 &
+    echo=$!
+    controller
+    wait "$echo" || { fail "ehlc echo as the monitor"; show "$work/echo.log"; }
+    [ "$(grep -c '^actuator_id=1 tick=' "$work/echo.log")" = 5 ] ||
+      { fail "the monitor did not receive 5 telemetry samples"; show "$work/echo.log"; }
+    if as monitor axis enable --domain "$domain" --timeout 2 >"$work/axis.log" 2>&1; then
+      fail "ehlc axis enable as the monitor succeeded"
+    fi
+    grep -q "dds_create_writer(topic 'ehlc_axis_request'): Not Allowed By Security" "$work/axis.log" ||
+      { fail "ehlc axis enable as the monitor: not refused by security"; show "$work/axis.log"; }
+    [ $failures -eq 0 ] && echo "ok: the secured nodes ran; the monitor read telemetry and could not enable the axis"
+    ;;
+  state-intruder)
+    "$ehlc" run --run learning --time-scale $scale --out "$work/local" --no-plots >"$work/local.log" 2>&1 ||
+      { fail "the offline run"; show "$work/local.log"; }
+    EHLC_DDS_SECURITY="$pki/plant" "$intruder_binary" --domain "$domain" --max-seconds $limit >"$work/intruder.log" 2>&1 &
+    intruder=$!
+    plant_node
+    controller
+    kill -TERM "$intruder"
+    wait "$intruder" || { fail "the intruder"; show "$work/intruder.log"; }
+    grep "refused: the axis is bound to the plant of run 1" "$work/dds.log" ||
+      { fail "the controller did not name the second plant identity's writer"; show "$work/dds.log"; }
+    python3 - "$work/intruder.log" "$work/dds/learning/metrics.json" "$work/local/learning/metrics.json" <<'EOF' ||
+import json, re, sys
+said = open(sys.argv[1]).read()
+m = re.search(r"wrote ([0-9]+) states; its writer matched at most ([0-9]+) readers of other participants", said)
+dds, local = json.load(open(sys.argv[2])), json.load(open(sys.argv[3]))
+written, admitted = int(m.group(1)), int(m.group(2))
+foreign = dds["dds"]["states_foreign"]
+print(f"the plant identity's second writer: {written} states written, matched by {admitted} reader(s) of other "
+      f"participants (security admitted it), {foreign} refused by the binding; command hash "
+      f"{dds['command_hash']} over DDS, {local['command_hash']} offline")
+ok = written > 100 and admitted >= 1 and foreign > 100 and dds["dds"]["foreign_state_writers"] == 1
+sys.exit(0 if ok and dds["command_hash"] == local["command_hash"] else 1)
+EOF
+      { fail "security admitted the second plant writer, but the binding did not keep it out (or it never wrote)"
+        show "$work/intruder.log" "$work/dds.log"; }
+    [ $failures -eq 0 ] && echo "ok: security admitted a second writer of the plant's identity; the binding refused it"
+    ;;
+  *) echo "unknown case $case"; exit 2 ;;
+esac
 exit $((failures > 0))

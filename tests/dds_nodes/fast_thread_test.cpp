@@ -3,12 +3,7 @@
 // first tick's wake-up to the last tick's command, the fast thread makes no heap call and
 // takes no lock (the allocation guard counts them on that thread only): every dds_* call is
 // the I/O thread's.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -24,54 +19,13 @@
 #include "ehlc/io/plant_config.h"
 #include "ehlc/io/simulated_plant.h"
 #include "ehlc/rt/runtime.h"
+#include "node_run.h"
+#include "plant_process.h"
 
 namespace ehlc::io::dds {
 namespace {
 
-// The plant node, killed with the test (and with this process: PR_SET_PDEATHSIG); its output in
-// `log` if given.
-class PlantProcess {
- public:
-  explicit PlantProcess(const std::string& domain, const char* timing = "realtime", const std::string& log = "") {
-    pid_ = fork();
-    if (pid_ == 0) {
-      (void)prctl(PR_SET_PDEATHSIG, SIGKILL);
-      if (!log.empty()) {
-        const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (fd >= 0) (void)dup2(fd, STDOUT_FILENO);
-      }
-      // A watchdog of 0.5 s: these tests are not about it (dds.Nodes.refusals is), and a loaded
-      // CI machine stalls an unprivileged controller for more than the default 50 ms.
-      execl(EHLC_BINARY, EHLC_BINARY, "plant-node", "--timing", timing, "--domain", domain.c_str(), "--max-seconds",
-            "50", "--watchdog-periods", "500", static_cast<char*>(nullptr));
-      _exit(127);
-    }
-  }
-  /// Its exit status once it has ended by itself, waiting at most `timeout`.
-  std::optional<int> wait(std::chrono::milliseconds timeout) {
-    const auto until = std::chrono::steady_clock::now() + timeout;
-    while (pid_ > 0 && std::chrono::steady_clock::now() < until) {
-      int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return std::nullopt;
-  }
-  PlantProcess(const PlantProcess&) = delete;
-  PlantProcess& operator=(const PlantProcess&) = delete;
-  ~PlantProcess() {
-    if (pid_ > 0) {
-      (void)kill(pid_, SIGKILL);
-      (void)waitpid(pid_, nullptr, 0);
-    }
-  }
-
- private:
-  pid_t pid_ = -1;
-};
+using test::PlantProcess;
 
 // Counts on the fast thread from tick 1 (tick 0 may still be setting the thread up) to the
 // last command of the safe stop after the run's last tick (the valve at zero speed).
@@ -116,14 +70,7 @@ TEST(DdsFastThread, TheRealTimeLoopAgainstAPlantNodeMakesNoHeapCallAndTakesNoLoc
 
   // The plant node without a scenario serves any run on the embedded lab rig from y = 0.125 m.
   const PlantConfig rig = load_plant("");
-  RunInfo d;
-  d.scenario_name = "fast-thread-test";
-  d.run_name = "run";
-  d.parameter_hash = parameter_hash(rig.params, rig.drift, rig.noise);
-  d.period_ns = 1'000'000;
-  d.substep_s = rig.params.substep_s;
-  d.ticks = kTicks;
-  d.initial_position_m = 0.125;
+  const RunInfo d = test::node_run("fast-thread-test", kTicks, rig);
   rt::RuntimeConfig c;
   c.loop.mode = rt::Mode::kRealtime;
   c.loop.ticks = kTicks;
@@ -133,10 +80,7 @@ TEST(DdsFastThread, TheRealTimeLoopAgainstAPlantNodeMakesNoHeapCallAndTakesNoLoc
   c.safety.overruns_trip = 100'000;
   c.safety.sensor_timeout_s = 0.5;
   const control::CompensationLaw law{control::CompensationConfig{}};
-  const fuzzy::RuleBase model(
-      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
-       fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
-      "omega");
+  const fuzzy::RuleBase model = test::empty_compensator();
   const control::Reference reference;
   ReferenceSetpoints setpoints(reference, c.loop.period_ns);
   std::optional<CountingBoundary> counting;
@@ -192,14 +136,7 @@ TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
   } joiner{done, publisher};
 
   const PlantConfig rig = load_plant("");
-  RunInfo d;
-  d.scenario_name = "setpoint-topic-test";
-  d.run_name = "run";
-  d.parameter_hash = parameter_hash(rig.params, rig.drift, rig.noise);
-  d.period_ns = 1'000'000;
-  d.substep_s = rig.params.substep_s;
-  d.ticks = kTicks;
-  d.initial_position_m = 0.125;
+  const RunInfo d = test::node_run("setpoint-topic-test", kTicks, rig);
   rt::RuntimeConfig c;
   c.loop.mode = rt::Mode::kRealtime;
   c.loop.ticks = kTicks;
@@ -211,10 +148,7 @@ TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
   control::CompensationConfig law_config;
   law_config.topology = control::Topology::kPOnly;  // the regulator alone: what is followed is the point
   const control::CompensationLaw law{law_config};
-  const fuzzy::RuleBase model(
-      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 3), fuzzy::Partition::uniform("v", -0.05, 0.05, 3),
-       fuzzy::Partition::uniform("y", 0.0, 0.25, 3)},
-      "omega");
+  const fuzzy::RuleBase model = test::empty_compensator(3);
   const control::Reference reference;
   ReferenceSetpoints scenario_reference(reference, c.loop.period_ns);
   std::vector<CompensationRecord> last;
@@ -283,22 +217,12 @@ TEST(DdsIntruder, ASecondCommandWriterIsRejectedAndTheRunIsTheInProcessOne) {
   } joiner{done, writer};
 
   const PlantConfig rig = load_plant("");
-  RunInfo d;
-  d.scenario_name = "intruder-test";
-  d.run_name = "run";
-  d.parameter_hash = parameter_hash(rig.params, rig.drift, rig.noise);
-  d.period_ns = 1'000'000;
-  d.substep_s = rig.params.substep_s;
-  d.ticks = kTicks;
-  d.initial_position_m = 0.125;
+  const RunInfo d = test::node_run("intruder-test", kTicks, rig);
   rt::RuntimeConfig c;
   c.loop.mode = rt::Mode::kLockstep;
   c.loop.ticks = kTicks;
   const control::CompensationLaw law{control::CompensationConfig{}};
-  const fuzzy::RuleBase model(
-      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
-       fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
-      "omega");
+  const fuzzy::RuleBase model = test::empty_compensator();
   const control::Reference reference;
   ReferenceSetpoints setpoints(reference, c.loop.period_ns);
   std::ostringstream out;
@@ -308,11 +232,7 @@ TEST(DdsIntruder, ASecondCommandWriterIsRejectedAndTheRunIsTheInProcessOne) {
   ASSERT_TRUE(plant.wait(std::chrono::seconds(10)).has_value()) << "the plant node did not end with the run";
 
   // The same run in process: the plant node's actuator (seed 1) from y = 0.125 m.
-  plant::Actuator actuator(rig.params, rig.drift, rig.noise, 1);
-  actuator.reset(0.125);
-  SimulatedPlant sim(actuator, 1e-3);
-  ReferenceSetpoints again(reference, c.loop.period_ns);
-  const CompensationResult local = rt::run(sim, again, law, model, c);
+  const CompensationResult local = test::in_process(rig, law, model, c, reference);
 
   std::ifstream in(log);
   const std::string said((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

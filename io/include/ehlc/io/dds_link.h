@@ -185,6 +185,9 @@ struct StateStream {
   SequenceCheck sequence;             ///< the bound plant's states: taken, lost, out of sequence
   std::uint64_t foreign = 0;          ///< states for the axis from other participants, refused
   std::uint32_t foreign_writers = 0;  ///< the writers of those
+  /// The bound plant's states numbered beyond this run before its first one: its earlier run's
+  /// last (it publishes until it sees our stop event), dropped without a fault.
+  std::uint64_t earlier_run = 0;
 };
 
 /// A run's binding of the state stream: whose states the controller takes, and what bounds
@@ -238,6 +241,7 @@ class ControllerTransport final : public Transport {
   WriterBinding writers_;           // the I/O thread's, once the run's pump runs
   SequenceCheck sequence_;          // the I/O thread's
   std::uint64_t foreign_ = 0;       // the I/O thread's
+  std::uint64_t earlier_run_ = 0;   // the I/O thread's
   bool noticed_backwards_ = false;  // the first of each kind per run is told
   bool noticed_ahead_ = false;
   rt::SpscRing<StreamNotice, 64> notices_;  // the I/O thread -> the watcher
