@@ -49,7 +49,7 @@ ehlc_library(io
           model_file.cpp plot_script.cpp compensation_runtime.cpp dds.cpp dds_topics.cpp dds_echo.cpp dds_link.cpp
           dds_controller.cpp plant_link.cpp plant_node.cpp control_run.cpp dds_record.cpp axis_safety.cpp
           axis_session.cpp dds_axis.cpp doctor.cpp latency_bench.cpp memory_budget.cpp checkpoint.cpp
-          dds_security.cpp drive_limits.cpp
+          dds_security.cpp dds_exposure.cpp drive_limits.cpp
   PUBLIC ehlc::rt ehlc::training ehlc::plant ehlc::control ehlc::fuzzy ehlc::idl
          tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
   NO_HEADER_CHECKS)

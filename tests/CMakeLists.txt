@@ -80,6 +80,7 @@ set(EHLC_DDS_DOMAIN_NODES_SETPOINT 75)
 set(EHLC_DDS_DOMAIN_NODES_KILL 76)
 set(EHLC_DDS_DOMAIN_NODES_ENABLE 77)
 set(EHLC_DDS_DOMAIN_NODES_STALL 89)
+set(EHLC_DDS_DOMAIN_NODES_EXPOSURE 96)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
 # 78: bench.latency.Smoke's run over DDS, 86: bench.soak.Short (bench/CMakeLists.txt)
@@ -143,7 +144,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   # DDS (with `ehlc record` beside it, above); the others in release only, to keep CI within its
   # time (ASan runs the same node code through the stepped run); the real-time runs with states
   # lost alone, as their figures depend on the timing.
-  foreach(_case stepped two-axes ddsperf refusals kill enable loss stall)
+  foreach(_case stepped two-axes ddsperf refusals kill enable loss stall exposure)
     string(TOUPPER "${_case}" _upper)
     string(REPLACE "-" "_" _upper "${_upper}")
     if(NOT _case STREQUAL "stepped" AND NOT EHLC_SANITIZE STREQUAL "")
@@ -202,6 +203,7 @@ endif()
 ehlc_test(io SOURCES io/config_test.cpp io/input_limits_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
           io/record_test.cpp io/simulated_plant_test.cpp io/axis_session_test.cpp io/doctor_test.cpp
           io/checkpoint_test.cpp io/reference_config_test.cpp io/sequence_check_test.cpp io/drive_limits_test.cpp
+          io/dds_exposure_test.cpp
           LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).

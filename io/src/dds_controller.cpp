@@ -22,6 +22,7 @@
 
 #include "ehlc/io/axis_safety.h"
 #include "ehlc/io/control_driver.h"
+#include "ehlc/io/dds_exposure.h"
 #include "ehlc/rt/clock.h"
 #include "ehlc/rt/process_setup.h"
 
@@ -278,7 +279,10 @@ struct Controller::Impl {
         requests(make_request_reader(topics)),
         events(topics, o.axis, ehlc_ROLE_CONTROLLER),
         session(o.enable),
-        started(std::chrono::steady_clock::now()) {}
+        started(std::chrono::steady_clock::now()),
+        exposure(dds::exposure_warning(exposure_from_environment())) {
+    if (!exposure.empty()) events.write(ehlc_EVENT_WARNING, 0, exposure);
+  }
 
   static Reader<ehlc_AxisRequest> make_request_reader(const Topics& t) {
     Qos q;
@@ -604,6 +608,7 @@ struct Controller::Impl {
   std::uint32_t run_index = 0;       // the run under way, for its events
   std::uint32_t next_index = 0;      // the run to come, for the events before it
   std::uint32_t skipped_unsent = 0;  // the telemetry thread's: skipped ticks not yet published
+  std::string exposure;              // the start's warning: unsecured beyond loopback (dds_exposure.h)
   dds_guid_t bound_plant{};          // the run's plant (the handshake's), for the notices
   std::mutex out_mutex;              // `out` during a run: the watcher's notices, the runtime's report
 };
@@ -612,6 +617,7 @@ Controller::Controller(const NodeOptions& options, StopFlag& stop) : impl_(std::
 Controller::~Controller() = default;
 
 const LinkReport& Controller::last_report() const noexcept { return impl_->report; }
+const std::string& Controller::exposure_warning() const noexcept { return impl_->exposure; }
 void Controller::await_enable(const std::string& run_name, std::ostream& out) { impl_->await_enable(run_name, out); }
 const AxisSession& Controller::session() const noexcept { return impl_->session; }
 LinkTiming Controller::timing() const noexcept { return impl_->options.timing; }

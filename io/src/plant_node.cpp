@@ -21,6 +21,7 @@
 
 #include "control_spec.h"
 #include "ehlc/io/dds_controller.h"
+#include "ehlc/io/dds_exposure.h"
 #include "ehlc/io/dds_link.h"
 #include "ehlc/io/drive_limits.h"
 #include "ehlc/io/plant_config.h"
@@ -188,6 +189,10 @@ class Node {
   Node(const PlantNodeOptions& o, dds::StopFlag& stop, std::ostream& out)
       : o_(o), stop_(stop), out_(out), own_(o, out), ep_(o), started_(std::chrono::steady_clock::now()) {
     round_trips_ = std::make_unique<RoundTrips>();
+    if (const std::string warning = dds::exposure_warning(dds::exposure_from_environment()); !warning.empty()) {
+      out_ << "warning   " << warning << "\n";
+      ep_.events.write(ehlc_EVENT_WARNING, 0, warning);
+    }
     if (!o.drive.empty()) {
       drive_text_ = read_text_file(o.drive, "drive file");
       // Refused before any run: a drive file that the first run would refuse.

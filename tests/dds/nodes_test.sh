@@ -20,6 +20,8 @@
 #              node; best-effort state in real time): the controller holds the last state,
 #              counts the lost ones by sequence number (10 +- 2 % of those sent), and settles
 #              within 1.2x of the same 12 s run without loss; neither run trips
+#   exposure   both nodes on a configuration they cannot read as loopback, unsecured: each warns
+#              at its start, on stdout and as an EVENT_WARNING; on the loopback default neither does
 #   stall      the plant node's process stopped (SIGSTOP) for 150 ms, three times, in a real-time
 #              run (inside its 1000-period command watchdog): no command is lost by sequence
 #              number (the commands' keep-last 1024 holds what the controller wrote meanwhile),
@@ -136,6 +138,34 @@ EOF
     [ "${participants:-0}" -ge 4 ] || fail "ehlc topics saw ${participants:-0} participants, not the 2 nodes and 2 ddsperf"
     [ "$failures" -eq 0 ] || show "$work/topics"
     grep -q "rtt\|RTT\|mean" "$work/ping" || { fail "ddsperf ping measured nothing"; show "$work/ping"; }
+    ;;
+  exposure)
+    # Both nodes say at their start when they run unsecured beyond loopback. The configuration is
+    # the shipped loopback file with its interface named through a variable: Cyclone expands it to
+    # lo (the test stays on loopback), ehlc cannot read it as loopback and so warns, as it would
+    # of eth0 (the classification itself: tests/io/dds_exposure_test.cpp).
+    sed 's/name="lo"/name="${EHLC_EXPOSURE_INTERFACE:-lo}"/' "$src/io/dds/loopback.xml" >"$work/cyclonedds.xml"
+    export CYCLONEDDS_URI="file://$work/cyclonedds.xml"
+    "$ehlc" echo ehlc_event --domain "$domain" --json --max-seconds 15 >"$work/events" 2>&1 &
+    events=$!
+    sleep 0.5
+    over_dds "$scenario" "$work/dds" 1 --run learning
+    kill -INT "$events"
+    wait "$events"
+    want='DDS Security is off and the domain is not confined to loopback (CYCLONEDDS_URI names the interface ${EHLC_EXPOSURE_INTERFACE:-lo})'
+    for f in dds.log dds.plant.log events; do
+      grep -qF "$want" "$work/$f" || { fail "$f does not warn of the unsecured interface"; show "$work/$f"; }
+    done
+    python3 - "$work/events" <<'EOF' || { fail "not both nodes' warnings as events"; show "$work/events"; }
+import json, sys
+warned = {e["role"] for e in map(json.loads, open(sys.argv[1]))
+          if e["kind"] == "EVENT_WARNING" and "DDS Security is off" in e["text"]}
+print(f"warning events from roles {sorted(warned)}")
+sys.exit(0 if len(warned) == 2 else 1)
+EOF
+    unset CYCLONEDDS_URI
+    over_dds "$scenario" "$work/quiet" 1 --run learning
+    grep -q "DDS Security is off" "$work/quiet.log" "$work/quiet.plant.log" && fail "a warning on the loopback default"
     ;;
   refusals)
     "$ehlc" plant-node "$scenario" --time-scale 0.5 --domain "$domain" --max-seconds $limit >"$work/p1" 2>&1 &

@@ -122,8 +122,9 @@ int run(const RunArgs& a) {
   // A real-time plant: the lockstep runs become real-time runs, as --realtime makes them.
   if (n.timing == io::LinkTiming::kRealtime) options.realtime_pacing = true;
   std::cout << "dds       controller of axis " << n.axis << " on domain " << n.domain << ", "
-            << io::name_of(io::kTimingNames, n.timing) << " plant\n"
-            << std::flush;  // the nodes are up: what tools and tests wait for
+            << io::name_of(io::kTimingNames, n.timing) << " plant\n";
+  if (!controller.exposure_warning().empty()) std::cout << "warning   " << controller.exposure_warning() << "\n";
+  std::cout << std::flush;  // the nodes are up: what tools and tests wait for
   io::run_scenario(doc, a.out_dir, options, std::cout);
   return finish(stop, stops, checkpoints);
 }

@@ -145,6 +145,9 @@ class Controller {
                          const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out,
                          const LinkWrapper& wrap = {}, const rt::SnapshotSink<fuzzy::RuleBase>& snapshots = {});
   [[nodiscard]] const LinkReport& last_report() const noexcept;
+  /// The warning of its start when it runs without DDS Security beyond loopback (dds_exposure.h;
+  /// also written as an EVENT_WARNING); empty otherwise.
+  [[nodiscard]] const std::string& exposure_warning() const noexcept;
   [[nodiscard]] LinkTiming timing() const noexcept;
 
  private:
