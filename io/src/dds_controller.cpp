@@ -407,24 +407,24 @@ struct Controller::Impl {
   // event: the first sample of each foreign writer, the first out of sequence of each kind.
   void tell_notices(std::uint32_t index, std::ostream& out) {
     while (const std::optional<StreamNotice> n = transport.pop_notice()) {
-      const std::string axis = "states for axis " + std::to_string(options.axis);
-      const std::string number = "sequence number " + std::to_string(n->sequence);
-      std::string text;
+      std::ostringstream o;
+      o << "states for axis " << options.axis;
       switch (n->kind) {
         case StreamNotice::Kind::kForeignWriter:
-          text = axis + " from participant " + guid_text(n->participant) +
-                 " refused: the axis is bound to the plant of run " + std::to_string(index + 1) + " (participant " +
-                 guid_text(bound_plant) + ")";
+          o << " from participant " << guid_text(n->participant) << " refused: the axis is bound to the plant of run "
+            << index + 1 << " (participant " << guid_text(bound_plant) << ")";
           break;
         case StreamNotice::Kind::kBackwards:
-          text = axis + " from the plant: " + number + " is not above the last one taken (" + std::to_string(n->bound) +
-                 "): refused, and counted out of sequence";
+          o << " from the plant: sequence number " << n->sequence << " is not above the last one taken (" << n->bound
+            << "): refused, and counted out of sequence";
           break;
         case StreamNotice::Kind::kAhead:
-          text = axis + " from the plant: " + number + " is more than the plant can have sent by now (at most " +
-                 std::to_string(n->bound) + "): refused, and counted out of sequence";
+          o << " from the plant: sequence number " << n->sequence
+            << " is more than the plant can have sent by now (at most " << n->bound
+            << "): refused, and counted out of sequence";
           break;
       }
+      const std::string text = o.str();
       events.write(ehlc_EVENT_WARNING, index, text);
       const std::lock_guard<std::mutex> lock(out_mutex);
       out << "dds       " << text << "\n" << std::flush;

@@ -278,8 +278,14 @@ class Node {
     }
     ep_.events.write(ehlc_EVENT_STOP, run_index_,
                      "plant ends run '" + ctrl.info.run_name + "' after " + std::to_string(steps_) + " steps");
-    out_ << "plant     run '" << ctrl.info.run_name << "': " << steps_ << " steps, " << commands_ << " commands ("
-         << sequence_.lost() << " lost by sequence number; " << passed_over_ << " passed over for a newer one";
+    report_run(ctrl.info.run_name);
+  }
+
+  // The run's summary: its commands, the drive's holds, where the piston went, the longest
+  // waits between commands.
+  void report_run(const std::string& name) {
+    out_ << "plant     run '" << name << "': " << steps_ << " steps, " << commands_ << " commands (" << sequence_.lost()
+         << " lost by sequence number; " << passed_over_ << " passed over for a newer one";
     if (const std::uint64_t odd = sequence_.backwards() + sequence_.ahead(); odd > 0)
       out_ << "; " << odd << " out of sequence refused";
     if (guard_.not_finite() + guard_.out_of_range() > 0)
@@ -290,7 +296,7 @@ class Node {
     out_ << "\n";
     {
       std::ostringstream range;  // the drive's own measurement: where the piston went, whatever the network said
-      range << std::fixed << std::setprecision(3) << "plant     run '" << ctrl.info.run_name << "': the piston between "
+      range << std::fixed << std::setprecision(3) << "plant     run '" << name << "': the piston between "
             << low_m_ * 1e3 << " and " << high_m_ * 1e3 << " mm (the drive's window " << limits_.position_min_m * 1e3
             << "-" << limits_.position_max_m * 1e3 << " mm)\n";
       out_ << range.str();

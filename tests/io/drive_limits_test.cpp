@@ -54,6 +54,21 @@ TEST(DriveLimits, ADriveFileSetsItsKeysOverTheDefaultsAndRefusesWhatItDoesNotKno
   }
 }
 
+// The shipped drive file writes out the lab rig's derived limits at 1 kHz: it says what they are.
+TEST(DriveLimits, TheShippedDriveFileIsTheLabRigsDerivedLimits) {
+  const DriveLimits derived = lab_rig_drive();
+  const DriveLimits file =
+      load_drive_limits(std::string(EHLC_SOURCE_DIR) + "/scenarios/drive/lab-rig.toml", DriveLimits{}, 0.25);
+  EXPECT_DOUBLE_EQ(file.position_min_m, derived.position_min_m);
+  EXPECT_DOUBLE_EQ(file.position_max_m, derived.position_max_m);
+  EXPECT_NEAR(file.max_speed_m_s, derived.max_speed_m_s, 1e-4);
+  EXPECT_NEAR(file.braking_deceleration_m_s2, derived.braking_deceleration_m_s2, 5e-3);
+  EXPECT_NEAR(file.reaction_s, derived.reaction_s, 1e-12);
+  EXPECT_NEAR(file.max_motor_speed_rad_s, derived.max_motor_speed_rad_s, 1e-9);
+  EXPECT_NEAR(file.command_range_rad_s, derived.command_range_rad_s, 1e-9);
+  EXPECT_EQ(file.bad_commands_trip, derived.bad_commands_trip);
+}
+
 TEST(DriveLimits, TheBrakingCheckHoldsWhenTheStopWouldReachTheEdgeItMovesTowards) {
   const DriveLimits d = lab_rig_drive();
   const double v = 0.06;  // the top speed, extending
