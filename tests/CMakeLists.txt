@@ -94,6 +94,7 @@ set(EHLC_DDS_DOMAIN_STATES_STEPPED 90)
 set(EHLC_DDS_DOMAIN_STATES_REALTIME 91)
 set(EHLC_DDS_DOMAIN_STATES_NAN 92)
 set(EHLC_DDS_DOMAIN_STATES_REBIND 93)
+set(EHLC_DDS_DOMAIN_STATES_TWO_PLANTS 97)
 set(EHLC_DDS_DOMAIN_DRIVE_RUNAWAY 94)
 set(EHLC_DDS_DOMAIN_DRIVE_COMMANDS 95)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
@@ -194,6 +195,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
                                                             EHLC_TEST_DDS_DOMAIN_STATES_REALTIME=${EHLC_DDS_DOMAIN_STATES_REALTIME}
                                                             EHLC_TEST_DDS_DOMAIN_STATES_NAN=${EHLC_DDS_DOMAIN_STATES_NAN}
                                                             EHLC_TEST_DDS_DOMAIN_STATES_REBIND=${EHLC_DDS_DOMAIN_STATES_REBIND}
+                                                            EHLC_TEST_DDS_DOMAIN_STATES_TWO_PLANTS=${EHLC_DDS_DOMAIN_STATES_TWO_PLANTS}
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_RUNAWAY=${EHLC_DDS_DOMAIN_DRIVE_RUNAWAY}
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_COMMANDS=${EHLC_DDS_DOMAIN_DRIVE_COMMANDS}
                                                             EHLC_BINARY="$<TARGET_FILE:ehlc>")

@@ -8,6 +8,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -280,7 +281,7 @@ struct Controller::Impl {
         events(topics, o.axis, ehlc_ROLE_CONTROLLER),
         session(o.enable),
         started(std::chrono::steady_clock::now()),
-        exposure(dds::exposure_warning(exposure_from_environment())) {
+        exposure(dds::exposure_warning(exposure_from_environment(static_cast<int>(o.domain)))) {
     if (!exposure.empty()) events.write(ehlc_EVENT_WARNING, 0, exposure);
   }
 
@@ -357,9 +358,13 @@ struct Controller::Impl {
   ReceivedRun await_plant(std::uint32_t index) {
     const auto until = std::chrono::steady_clock::now() + options.peer_timeout;
     for (;;) {
-      if (std::optional<ReceivedRun> r = take_run(run_reader.get(), options.axis, ehlc_ROLE_PLANT)) {
-        if (r->info.run_index == index) return *r;
+      std::optional<ReceivedRun> found;
+      for (ReceivedRun& r : take_runs(run_reader.get(), options.axis, ehlc_ROLE_PLANT)) {
+        if (r.info.run_index != index) continue;
+        if (found) refuse_second_plant(*found, r);
+        found = std::move(r);
       }
+      if (found) return *found;
       if (stop.requested())
         throw std::runtime_error(std::string("stopped (") + stop.why() + ") before the run started");
       if (std::chrono::steady_clock::now() > until) {
@@ -381,6 +386,7 @@ struct Controller::Impl {
     auto since = std::chrono::steady_clock::now();
     while (!done.load(std::memory_order_acquire)) {
       tell_notices(index, out);
+      watch_for_second_plant(index, out);
       (void)take_requests(index, nullptr, [&](AxisRequest r) {
         RequestAnswer a = AxisSession::request_during_run(r, axis.state());
         if (r == AxisRequest::kStop) {
@@ -401,6 +407,60 @@ struct Controller::Impl {
       (void)time_up();
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
+  }
+
+  // Until the plant's endpoints have matched ours (by participant), refusing the run if another
+  // participant answers it as its plant meanwhile, and once more after.
+  void await_matched(const ReceivedRun& plant) {
+    const auto until = std::chrono::steady_clock::now() + options.peer_timeout;
+    const auto others = [&] {
+      for (const ReceivedRun& r : take_runs(run_reader.get(), options.axis, ehlc_ROLE_PLANT)) {
+        if (r.info.run_index == plant.info.run_index) refuse_second_plant(plant, r);
+      }
+    };
+    while (!matched_with(transport.command_writer(), true, plant.writer_participant) ||
+           !matched_with(transport.state_reader(), false, plant.writer_participant)) {
+      others();
+      if (std::chrono::steady_clock::now() > until) {
+        throw DdsError("axis " + std::to_string(options.axis) + ": the plant's endpoints did not match within " +
+                           std::to_string(options.peer_timeout.count()) + " ms",
+                       DDS_RETCODE_TIMEOUT);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    others();
+  }
+
+  // During a run: a participant other than the run's plant answering the run as its plant (a
+  // plant node that came back, a stranger) is named once; the run stays bound to its plant, and
+  // the other's states are refused as foreign.
+  void watch_for_second_plant(std::uint32_t index, std::ostream& out) {
+    for (const ReceivedRun& r : take_runs(run_reader.get(), options.axis, ehlc_ROLE_PLANT)) {
+      if (r.info.run_index != index || told_second_plant ||
+          std::memcmp(&r.writer_participant, &bound_plant, sizeof bound_plant) == 0)
+        continue;
+      told_second_plant = true;
+      const std::string text = "participant " + guid_text(r.writer_participant) + " answered run " +
+                               std::to_string(index + 1) + " as axis " + std::to_string(options.axis) +
+                               "'s plant too; the run stays bound to its plant (participant " + guid_text(bound_plant) +
+                               ")";
+      events.write(ehlc_EVENT_WARNING, index, text);
+      const std::lock_guard<std::mutex> lock(out_mutex);
+      out << "dds       " << text << "\n" << std::flush;
+    }
+  }
+
+  // Two participants answered the run as its plant (two plant nodes for one axis, or a stranger
+  // that answered too): the run is refused, naming both, rather than bound to either.
+  void refuse_second_plant(const ReceivedRun& first, const ReceivedRun& second) {
+    if (std::memcmp(&first.writer_participant, &second.writer_participant, sizeof first.writer_participant) == 0)
+      return;  // the same plant, describing itself again
+    const std::string text = "run " + std::to_string(first.info.run_index + 1) +
+                             " refused: two participants answered as axis " + std::to_string(options.axis) +
+                             "'s plant (" + guid_text(first.writer_participant) + " and " +
+                             guid_text(second.writer_participant) + "); one plant per axis";
+    events.write(ehlc_EVENT_WARNING, first.info.run_index, text);
+    throw std::runtime_error(text);
   }
 
   // What the I/O thread noticed in the state stream (StreamNotice), on stdout and as a warning
@@ -444,9 +504,9 @@ struct Controller::Impl {
       events.write(ehlc_EVENT_WARNING, d.run_index, text);
       throw std::runtime_error(text);
     }
-    wait_matched({transport.command_writer()}, {transport.state_reader()}, plant.writer_participant,
-                 options.peer_timeout, "axis " + std::to_string(options.axis));
+    await_matched(plant);
     bound_plant = plant.writer_participant;
+    told_second_plant = false;
     transport.bind({plant.writer_participant, options.bind_states, options.timing, described, d.period_ns});
   }
 
@@ -610,6 +670,7 @@ struct Controller::Impl {
   std::uint32_t skipped_unsent = 0;  // the telemetry thread's: skipped ticks not yet published
   std::string exposure;              // the start's warning: unsecured beyond loopback (dds_exposure.h)
   dds_guid_t bound_plant{};          // the run's plant (the handshake's), for the notices
+  bool told_second_plant = false;    // the watcher's: a second plant answering the run, named once
   std::mutex out_mutex;              // `out` during a run: the watcher's notices, the runtime's report
 };
 

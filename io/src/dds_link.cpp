@@ -243,7 +243,13 @@ void dispose_run(Writer<ehlc_RunDescription>& w, std::uint16_t axis, std::uint16
 }
 
 std::optional<ReceivedRun> take_run(dds_entity_t reader, std::uint16_t axis, std::uint16_t role, bool alive_only) {
-  std::optional<ReceivedRun> newest;
+  std::vector<ReceivedRun> all = take_runs(reader, axis, role, alive_only);
+  if (all.empty()) return std::nullopt;
+  return std::move(all.back());
+}
+
+std::vector<ReceivedRun> take_runs(dds_entity_t reader, std::uint16_t axis, std::uint16_t role, bool alive_only) {
+  std::vector<ReceivedRun> taken;
   for (;;) {
     void* samples[1] = {nullptr};  // loaned: the type holds strings
     dds_sample_info_t info;
@@ -273,11 +279,11 @@ std::optional<ReceivedRun> take_run(dds_entity_t reader, std::uint16_t axis, std
         std::memcpy(&r.writer_participant, &ep->participant_key, sizeof r.writer_participant);
         dds_builtintopic_free_endpoint(ep);
       }
-      newest = std::move(r);
+      taken.push_back(std::move(r));
     }
     (void)check(dds_return_loan(reader, samples, n), "dds_return_loan(topic 'ehlc_run')");
   }
-  return newest;
+  return taken;
 }
 
 // ---- events
@@ -437,7 +443,7 @@ void ControllerTransport::take_state(const ehlc_ActuatorState& s, const dds_samp
   const std::uint64_t limit = binding_.timing == LinkTiming::kStepped
                                   ? command_sequence_  // state k + 1 answers command k
                                   : realtime_limit(binding_.since_ns, now, binding_.period_ns);
-  if (sequence_.taken() == 0 && s.sequence_number > limit) {
+  if (sequence_.taken() == 0 && s.sequence_number > limit && earlier_run_ < kEarlierRunAtMost) {
     ++earlier_run_;  // before the run's first state: the plant's last run, published after our discard
     return;
   }
@@ -476,6 +482,8 @@ void ControllerTransport::bind(const StateBinding& b) {
   noticed_ahead_ = false;
 }
 
-StateStream ControllerTransport::stream() const noexcept { return {sequence_, foreign_, writers_.foreign_writers()}; }
+StateStream ControllerTransport::stream() const noexcept {
+  return {sequence_, foreign_, writers_.foreign_writers(), earlier_run_};
+}
 
 }  // namespace ehlc::io::dds

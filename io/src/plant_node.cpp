@@ -66,6 +66,14 @@ class OwnRuns {
     plant::SensorNoise noise;
   };
 
+  // Every plant this node may run: its scenario's runs', or its one plant.
+  [[nodiscard]] std::vector<plant::ActuatorParams> plants() const {
+    if (!plan_) return {rig_.params};
+    std::vector<plant::ActuatorParams> all;
+    for (const detail::ControlRun& r : plan_->runs) all.push_back(detail::run_plant(*plan_, r.spec).params);
+    return all;
+  }
+
   // Our description of the run the controller describes, and the plant to run it with.
   [[nodiscard]] Plant plant_for(const RunInfo& ctrl) const {
     if (plan_) {
@@ -189,14 +197,15 @@ class Node {
   Node(const PlantNodeOptions& o, dds::StopFlag& stop, std::ostream& out)
       : o_(o), stop_(stop), out_(out), own_(o, out), ep_(o), started_(std::chrono::steady_clock::now()) {
     round_trips_ = std::make_unique<RoundTrips>();
-    if (const std::string warning = dds::exposure_warning(dds::exposure_from_environment()); !warning.empty()) {
+    if (const std::string warning = dds::exposure_warning(dds::exposure_from_environment(static_cast<int>(o.domain)));
+        !warning.empty()) {
       out_ << "warning   " << warning << "\n";
       ep_.events.write(ehlc_EVENT_WARNING, 0, warning);
     }
     if (!o.drive.empty()) {
       drive_text_ = read_text_file(o.drive, "drive file");
-      // Refused before any run: a drive file that the first run would refuse.
-      (void)limits_for(load_plant("").params, 1e-3);
+      // Refused before any run: a drive file that one of the node's plants would refuse.
+      for (const plant::ActuatorParams& p : own_.plants()) (void)limits_for(p, 1e-3);
       out_ << "plant     drive limits from " << o.drive.string() << "\n";
     }
   }
@@ -288,6 +297,7 @@ class Node {
          << " lost by sequence number; " << passed_over_ << " passed over for a newer one";
     if (const std::uint64_t odd = sequence_.backwards() + sequence_.ahead(); odd > 0)
       out_ << "; " << odd << " out of sequence refused";
+    if (earlier_run_ > 0) out_ << "; " << earlier_run_ << " of its earlier run dropped";
     if (guard_.not_finite() + guard_.out_of_range() > 0)
       out_ << "; " << guard_.not_finite() << " not finite, " << guard_.out_of_range() << " out of range";
     out_ << "), " << watchdog_trips_ << " watchdog holds";
@@ -371,7 +381,10 @@ class Node {
   bool in_sequence(std::uint64_t sequence) {
     const std::uint64_t limit =
         o_.timing == LinkTiming::kStepped ? steps_ : realtime_limit(described_ns_, rt::now_ns(), period_ns_);
-    if (sequence_.taken() == 0 && sequence > limit) return false;  // the controller's last run, after our discard
+    if (sequence_.taken() == 0 && sequence > limit && earlier_run_ < dds::kEarlierRunAtMost) {
+      ++earlier_run_;  // the controller's last run, after our discard
+      return false;
+    }
     const SequenceCheck::Verdict v = sequence_.check(sequence, limit);
     if (v == SequenceCheck::Verdict::kTaken) return true;
     const bool back = v == SequenceCheck::Verdict::kBackwards;
@@ -421,6 +434,7 @@ class Node {
     hold_cause_.clear();
     held_ = false;
     controller_stopped_ = false;
+    stopped_at_ns_ = 0;
     low_m_ = std::numeric_limits<double>::infinity();
     high_m_ = -std::numeric_limits<double>::infinity();
   }
@@ -450,6 +464,7 @@ class Node {
     commands_ = 0;
     passed_over_ = 0;
     sequence_ = SequenceCheck{};
+    earlier_run_ = 0;
     guard_ = CommandGuard(limits_);
     faults_told_.clear();
     told_backwards_ = told_ahead_ = false;
@@ -477,11 +492,15 @@ class Node {
 
   // Whether the real-time run is over, asked every 64 periods: the node's time is up, or its
   // controller has stopped. A held drive goes on holding (and the report measures the load's
-  // drift) until the run's planned end, or until its controller describes the next run.
+  // drift) until the run's planned end, kHeldAfterStop at most after the controller's stop, or
+  // until its controller describes the next run.
+  static constexpr std::int64_t kHeldAfterStop = 30'000'000'000;
   bool run_over() {
     if (time_up()) return true;
     if (!controller_stopped()) return false;
     if (!held_) return true;
+    if (stopped_at_ns_ == 0) stopped_at_ns_ = rt::now_ns();
+    if (rt::now_ns() - stopped_at_ns_ > kHeldAfterStop) return true;
     if (std::optional<dds::ReceivedRun> r = dds::take_run(ep_.runs_in.get(), o_.axis, ehlc_ROLE_CONTROLLER, true)) {
       if (r->info.run_index != run_index_) {
         next_run_ = std::move(r);
@@ -518,7 +537,9 @@ class Node {
         if (rt::now_ns() - since > patience) {
           ep_.events.write(ehlc_EVENT_TRIP, run_index_,
                            "no command for state " + std::to_string(steps_) + " within the peer timeout");
-          throw std::runtime_error("the controller stopped answering at state " + std::to_string(steps_));
+          throw std::runtime_error("the controller stopped answering at state " + std::to_string(steps_) + " (" +
+                                   std::to_string(sequence_.backwards() + sequence_.ahead()) +
+                                   " of its commands refused out of sequence)");
         }
         wait_for_command(rt::now_ns() + 1'000'000);
       }
@@ -634,7 +655,10 @@ class Node {
       advance_to(next);
       ++steps_;
       next += period;
-      if (!held_ && commands_ > 0 && now - last_command > watchdog) watchdog_hold(a);
+      // Armed by the first command taken, or by the bound controller's commands refused out of
+      // sequence: a controller whose every command is refused holds the drive, not nothing.
+      const bool armed = commands_ > 0 || sequence_.backwards() + sequence_.ahead() > 0;
+      if (!held_ && armed && now - last_command > watchdog) watchdog_hold(a);
       watch_motion(a);
       publish(a, steps_, held_ ? control::kDriveHeld : 0U);  // from the hold on, every state says so
       if (++checks % 64 == 0 && run_over()) break;
@@ -667,6 +691,7 @@ class Node {
   std::uint64_t passed_over_ = 0;  ///< taken with a newer one, not applied
   dds::WriterBinding writers_;     ///< the run's controller, and the other command writers seen
   SequenceCheck sequence_;         ///< the bound controller's commands
+  std::uint64_t earlier_run_ = 0;  ///< its earlier run's, before this run's first: dropped
   bool told_backwards_ = false, told_ahead_ = false;
   std::int64_t described_ns_ = 0;  ///< when the run's description came: no command numbered before
   std::int64_t period_ns_ = 0;
@@ -681,6 +706,7 @@ class Node {
   double low_m_ = 0.0, high_m_ = 0.0;       ///< the run's lowest and highest
   bool valve_closed_ = false;
   bool controller_stopped_ = false;
+  std::int64_t stopped_at_ns_ = 0;            ///< when a held run's controller was seen stopped
   std::optional<dds::ReceivedRun> next_run_;  ///< described while a held run went on
   std::uint64_t watchdog_trips_ = 0;
   std::uint64_t batch_ = 0;           ///< the commands the last take_commands took

@@ -156,6 +156,7 @@ TEST(DdsStateBinding, InRealTimeThePistonStaysWithinTheSoftLimitsAndTheStrangerI
   Settled quiet;
   const CompensationResult without = run(0, quiet_out, quiet);
   ASSERT_FALSE(without.ended_early) << quiet_out.str();
+  const StateStream first = controller.last_report().stream;
 
   StateIntruder intruder(domain, {});
   std::ostringstream out;
@@ -179,6 +180,13 @@ TEST(DdsStateBinding, InRealTimeThePistonStaysWithinTheSoftLimitsAndTheStrangerI
   EXPECT_EQ(occurrences(quiet_out.str(), kNamed), 0U);
   EXPECT_GT(low, limits.position_min_m * 1e3);
   EXPECT_LT(high, limits.position_max_m * 1e3);
+  // The real plant's stream in sequence in both runs; the second run's start may drop the first's
+  // last states (published until the plant saw the stop event), counted apart, not as faults.
+  std::printf("  states of the first run dropped at the second's start: %llu\n",
+              static_cast<unsigned long long>(s.earlier_run));
+  EXPECT_EQ(first.sequence.backwards() + first.sequence.ahead(), 0U);
+  EXPECT_EQ(s.sequence.backwards() + s.sequence.ahead(), 0U) << out.str();
+  EXPECT_LE(s.earlier_run, kEarlierRunAtMost);
 }
 
 // NaN states from a stranger: refused because of whose they are, before anything reads their
@@ -278,6 +286,44 @@ TEST(DdsStateBinding, APlantThatComesBackIsBoundAnewAndTheOldOneIsRefused) {
   EXPECT_GT(run2.foreign, 0U) << "the first plant node never came back during run 2:\n" << read_file(log1);
   EXPECT_EQ(run2.foreign_writers, 1U);
   EXPECT_EQ(occurrences(out2.str(), "refused: the axis is bound to the plant of run 2"), 1U) << out2.str();
+  EXPECT_EQ(occurrences(out2.str(), "answered run 2 as axis 1's plant too; the run stays bound to its plant"), 1U)
+      << out2.str();
+}
+
+// A participant that answers the run as its plant beside the real plant node (here one that
+// answers before it is asked, its description already there when the controller's goes out): the
+// controller refuses the run, naming both, rather than binding to either.
+TEST(DdsStateBinding, TwoParticipantsAnsweringOneRunAsItsPlantAreRefused) {
+  const dds_domainid_t domain = EHLC_TEST_DDS_DOMAIN_STATES_TWO_PLANTS;
+  PlantProcess plant(std::to_string(domain), "stepped");
+  StopFlag stop;
+  Controller controller(node_options(domain, LinkTiming::kStepped), stop);
+  const PlantConfig rig = load_plant("");
+  const RunInfo d = test::node_run("two-plants", 1000, rig);
+  const Participant stranger(domain);
+  const Topics topics(stranger.get());
+  Writer<ehlc_RunDescription> answers = make_writer<ehlc_RunDescription>(topics, topics.run, "ehlc_run");
+  RunInfo mine = d;
+  mine.role = ehlc_ROLE_PLANT;
+  mine.timing = LinkTiming::kStepped;
+  write_run(answers, 1, mine);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // discovered, its answer delivered
+
+  const rt::RuntimeConfig c = runtime(rt::Mode::kLockstep, 1000);
+  const control::Reference reference;
+  ReferenceSetpoints setpoints(reference, c.loop.period_ns);
+  std::ostringstream out;
+  try {
+    (void)controller.run(
+        d, control::CompensationLaw{control::CompensationConfig{}}, test::empty_compensator(), c, setpoints,
+        [](const CompensationRecord&) {}, out);
+    ADD_FAILURE() << "the run started with two plants answering it:\n" << out.str();
+  } catch (const std::runtime_error& e) {
+    std::printf("  %s\n", e.what());
+    EXPECT_NE(std::string(e.what()).find("run 1 refused: two participants answered as axis 1's plant ("),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // The plant file of the lab rig lifting +60 kg, written for a plant node's --params.

@@ -62,6 +62,28 @@ TEST(DdsExposure, SecuredIsNotWarnedOfOnAnyInterface) {
   EXPECT_EQ(exposure_warning(section), "");
 }
 
+// Cyclone matches names without regard to case, reads fragments with `</>` closes, and applies a
+// <Domain Id> section to that domain alone: so does the check.
+TEST(DdsExposure, NamesAreReadAsCycloneReadsThemAndAnotherDomainsSectionIsNotRead) {
+  const Exposure upper = exposure_of(
+      "<General><Interfaces><NetworkInterface name=\"lo\"/><networkinterface Name=\"eth0\"/></Interfaces></General>",
+      false);
+  EXPECT_FALSE(upper.loopback);
+  EXPECT_EQ(upper.interfaces.size(), 2U);
+  EXPECT_FALSE(exposure_of("<General><Interfaces><NetworkInterface AutoDetermine=\"TRUE\"/></></>", false).loopback);
+  EXPECT_TRUE(exposure_of("<General><Interfaces><NetworkInterface name=\"lo\"/></></>", false).loopback);
+  const std::string eth0 = "<General><Interfaces><NetworkInterface name=\"eth0\"/></Interfaces></General>";
+  const std::string secured_7 = ",<Domain Id=\"7\"><Security></Security></Domain>";
+  EXPECT_FALSE(exposure_of(eth0 + secured_7, false, 3).secured);  // domain 7's section: not ours
+  EXPECT_TRUE(exposure_of(eth0 + secured_7, false, 7).secured);
+  EXPECT_TRUE(
+      exposure_of("<Domain Id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces></General>"
+                  "</Domain>,<Domain Id=\"9\"><General><Interfaces><NetworkInterface name=\"eth0\"/></Interfaces>"
+                  "</General></Domain>",
+                  false, 3)
+          .loopback);
+}
+
 TEST(DdsExposure, AnUnreadableConfigurationIsNotTakenForLoopback) {
   const Exposure missing = exposure_of("file:///no/such/cyclonedds.xml", false);
   EXPECT_FALSE(missing.loopback);

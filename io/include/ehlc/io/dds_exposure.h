@@ -26,10 +26,13 @@ struct Exposure {
 };
 
 /// Of a CYCLONEDDS_URI value (empty: the compiled-in loopback configuration), with or without
-/// EHLC_DDS_SECURITY set.
-Exposure exposure_of(const std::string& uri, bool security_from_environment);
-/// Of this process's environment.
-Exposure exposure_from_environment();
+/// EHLC_DDS_SECURITY set, for domain `domain` (a <Domain Id> of another id is not read; -1: any).
+/// Element and attribute names are matched as Cyclone matches them, without regard to case; a
+/// name given by prefix alone, or an interface through an environment variable, is not read as
+/// loopback.
+Exposure exposure_of(const std::string& uri, bool security_from_environment, int domain = -1);
+/// Of this process's environment, for domain `domain`.
+Exposure exposure_from_environment(int domain);
 
 /// The warning a node gives at its start, with the fix; empty when it is secured or confined to
 /// loopback.

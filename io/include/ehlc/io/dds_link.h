@@ -107,6 +107,9 @@ struct ReceivedRun {
 /// disposed since (dispose_run: the run is over).
 std::optional<ReceivedRun> take_run(dds_entity_t reader, std::uint16_t axis, std::uint16_t role,
                                     bool alive_only = false);
+/// The same, every one that arrived, oldest first.
+std::vector<ReceivedRun> take_runs(dds_entity_t reader, std::uint16_t axis, std::uint16_t role,
+                                   bool alive_only = false);
 
 // ---- events
 
@@ -186,9 +189,14 @@ struct StateStream {
   std::uint64_t foreign = 0;          ///< states for the axis from other participants, refused
   std::uint32_t foreign_writers = 0;  ///< the writers of those
   /// The bound plant's states numbered beyond this run before its first one: its earlier run's
-  /// last (it publishes until it sees our stop event), dropped without a fault.
+  /// last (it publishes until it sees our stop event), dropped without a fault; at most
+  /// kEarlierRunAtMost, the rest are sequence faults (a plant that numbers across runs).
   std::uint64_t earlier_run = 0;
 };
+
+/// How many of an earlier run's samples a node drops, before the run's first, without a fault:
+/// a node checks for its peer's stop event every 64 periods, so no more of them come.
+inline constexpr std::uint64_t kEarlierRunAtMost = 64;
 
 /// A run's binding of the state stream: whose states the controller takes, and what bounds
 /// their sequence numbers (the plant starts each run's from 0).
