@@ -97,6 +97,7 @@ set(EHLC_DDS_DOMAIN_STATES_REBIND 93)
 set(EHLC_DDS_DOMAIN_STATES_TWO_PLANTS 97)
 set(EHLC_DDS_DOMAIN_DRIVE_RUNAWAY 94)
 set(EHLC_DDS_DOMAIN_DRIVE_COMMANDS 95)
+set(EHLC_DDS_DOMAIN_DRIVE_SEQUENCE 98)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   # The test PKI of the security tests (docs/security.md), made once per ctest run by the
   # script, as a fixture: each test process would otherwise make its own (a dozen openssl runs).
@@ -198,6 +199,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
                                                             EHLC_TEST_DDS_DOMAIN_STATES_TWO_PLANTS=${EHLC_DDS_DOMAIN_STATES_TWO_PLANTS}
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_RUNAWAY=${EHLC_DDS_DOMAIN_DRIVE_RUNAWAY}
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_COMMANDS=${EHLC_DDS_DOMAIN_DRIVE_COMMANDS}
+                                                            EHLC_TEST_DDS_DOMAIN_DRIVE_SEQUENCE=${EHLC_DDS_DOMAIN_DRIVE_SEQUENCE}
                                                             EHLC_BINARY="$<TARGET_FILE:ehlc>")
     add_dependencies(ehlc_dds_nodes_tests ehlc)
   endif()

@@ -455,5 +455,43 @@ TEST(DdsDrive, CommandsNotFiniteOrOutOfRangeAreNamedOnceAndARunOfThemHoldsTheDri
   EXPECT_NE(said.find("command hold from step 1004"), std::string::npos) << said;
 }
 
+// A controller that numbers its commands beyond the run (as one that numbers them across runs
+// would, from 10^6): the plant drops the first 64 as an earlier run's, refuses the rest out of
+// sequence, naming it, and its command watchdog, armed by them, holds the drive: not a drive left
+// unheeded with nothing said.
+TEST(DdsDrive, AControllerWhoseEveryCommandIsOutOfSequenceHoldsTheDrive) {
+  const dds_domainid_t domain = EHLC_TEST_DDS_DOMAIN_DRIVE_SEQUENCE;
+  const std::string log = ::testing::TempDir() + "drive-sequence-plant.log";
+  PlantProcess plant(std::to_string(domain), "realtime", log);
+  const Participant fake(domain);
+  const Topics topics(fake.get());
+  Writer<ehlc_RunDescription> runs = make_writer<ehlc_RunDescription>(topics, topics.run, "ehlc_run");
+  Writer<ehlc_ActuatorCommand> commands =
+      make_writer<ehlc_ActuatorCommand>(topics, topics.command, "ehlc_actuator_command");
+  Qos q;
+  state_qos(LinkTiming::kRealtime, q);
+  Reader<ehlc_ActuatorState> states(fake.get(), topics.state, q, "ehlc_actuator_state");
+  RunInfo d = test::node_run("drive-sequence", 1000, load_plant(""));
+  d.timing = LinkTiming::kRealtime;
+  write_run(runs, 1, d);
+  // One command a period, answering the newest state, for 2 s.
+  std::uint64_t newest = 0;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  for (std::uint64_t k = 0; std::chrono::steady_clock::now() < until; ++k) {
+    while (const std::optional<ehlc_ActuatorState> st = states.take()) newest = st->sequence_number;
+    ehlc_ActuatorCommand c = to_command(1, newest, rt::now_ns(), {0.0, control::CommandMode::kRun});
+    c.sequence_number = 1'000'000 + k;
+    commands.write(c);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_TRUE(plant.wait(std::chrono::seconds(10)).has_value()) << "the plant node did not end the run";
+  const std::string said = read_file(log);
+  std::printf("%s", said.c_str());
+  EXPECT_NE(said.find("is more than the controller can have sent by now"), std::string::npos) << said;
+  EXPECT_NE(said.find("command watchdog: no command for 500 periods"), std::string::npos) << said;
+  EXPECT_NE(said.find("; 64 of its earlier run dropped"), std::string::npos) << said;
+  EXPECT_NE(said.find(", 1 watchdog holds"), std::string::npos) << said;
+}
+
 }  // namespace
 }  // namespace ehlc::io::dds
