@@ -412,22 +412,13 @@ struct Controller::Impl {
   // Until the plant's endpoints have matched ours (by participant), refusing the run if another
   // participant answers it as its plant meanwhile, and once more after.
   void await_matched(const ReceivedRun& plant) {
-    const auto until = std::chrono::steady_clock::now() + options.peer_timeout;
     const auto others = [&] {
       for (const ReceivedRun& r : take_runs(run_reader.get(), options.axis, ehlc_ROLE_PLANT)) {
         if (r.info.run_index == plant.info.run_index) refuse_second_plant(plant, r);
       }
     };
-    while (!matched_with(transport.command_writer(), true, plant.writer_participant) ||
-           !matched_with(transport.state_reader(), false, plant.writer_participant)) {
-      others();
-      if (std::chrono::steady_clock::now() > until) {
-        throw DdsError("axis " + std::to_string(options.axis) + ": the plant's endpoints did not match within " +
-                           std::to_string(options.peer_timeout.count()) + " ms",
-                       DDS_RETCODE_TIMEOUT);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
+    wait_matched({transport.command_writer()}, {transport.state_reader()}, plant.writer_participant,
+                 options.peer_timeout, "axis " + std::to_string(options.axis), others);
     others();
   }
 

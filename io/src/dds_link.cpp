@@ -328,9 +328,11 @@ bool matched_with(dds_entity_t endpoint, bool writer, const dds_guid_t& peer) {
 }
 
 void wait_matched(const std::vector<dds_entity_t>& writers, const std::vector<dds_entity_t>& readers,
-                  const dds_guid_t& peer, std::chrono::milliseconds timeout, const std::string& what) {
+                  const dds_guid_t& peer, std::chrono::milliseconds timeout, const std::string& what,
+                  const std::function<void()>& meanwhile) {
   const auto until = std::chrono::steady_clock::now() + timeout;
   for (;;) {
+    if (meanwhile) meanwhile();
     bool all = true;
     for (const dds_entity_t w : writers) all = all && matched_with(w, true, peer);
     for (const dds_entity_t r : readers) all = all && matched_with(r, false, peer);
@@ -443,12 +445,9 @@ void ControllerTransport::take_state(const ehlc_ActuatorState& s, const dds_samp
   const std::uint64_t limit = binding_.timing == LinkTiming::kStepped
                                   ? command_sequence_  // state k + 1 answers command k
                                   : realtime_limit(binding_.since_ns, now, binding_.period_ns);
-  if (sequence_.taken() == 0 && s.sequence_number > limit && earlier_run_ < kEarlierRunAtMost) {
-    ++earlier_run_;  // before the run's first state: the plant's last run, published after our discard
-    return;
-  }
   switch (sequence_.check(s.sequence_number, limit)) {
     case SequenceCheck::Verdict::kTaken: on(to_frame(s)); return;
+    case SequenceCheck::Verdict::kEarlierRun: return;  // the plant's last run, published after our discard
     case SequenceCheck::Verdict::kBackwards:
       if (!std::exchange(noticed_backwards_, true))
         notice({StreamNotice::Kind::kBackwards, writer, s.sequence_number, sequence_.last(), now});
@@ -476,14 +475,11 @@ void ControllerTransport::bind(const StateBinding& b) {
   writers_.bind(b.plant, b.enforce);
   sequence_ = SequenceCheck{};
   foreign_ = 0;
-  earlier_run_ = 0;
   command_sequence_ = 0;
   noticed_backwards_ = false;
   noticed_ahead_ = false;
 }
 
-StateStream ControllerTransport::stream() const noexcept {
-  return {sequence_, foreign_, writers_.foreign_writers(), earlier_run_};
-}
+StateStream ControllerTransport::stream() const noexcept { return {sequence_, foreign_, writers_.foreign_writers()}; }
 
 }  // namespace ehlc::io::dds

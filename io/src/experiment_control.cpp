@@ -34,7 +34,7 @@ json link_json(const dds::LinkReport& r) {
       {"states_out_of_sequence", {{"backwards", r.stream.sequence.backwards()}, {"ahead", r.stream.sequence.ahead()}}},
       {"states_foreign", r.stream.foreign},
       {"foreign_state_writers", r.stream.foreign_writers},
-      {"states_of_an_earlier_run", r.stream.earlier_run},
+      {"states_of_an_earlier_run", r.stream.sequence.earlier_run()},
       {"commands", r.pump.commands},
       {"states_skipped", r.states_skipped},
       {"state_ring_overflows", r.state_overflows},

@@ -287,21 +287,21 @@ class Node {
     }
     ep_.events.write(ehlc_EVENT_STOP, run_index_,
                      "plant ends run '" + ctrl.info.run_name + "' after " + std::to_string(steps_) + " steps");
-    report_run(ctrl.info.run_name);
+    report_run(ctrl.info.run_name, actuator);
   }
 
   // The run's summary: its commands, the drive's holds, where the piston went, the longest
   // waits between commands.
-  void report_run(const std::string& name) {
+  void report_run(const std::string& name, const plant::Actuator& a) {
     out_ << "plant     run '" << name << "': " << steps_ << " steps, " << commands_ << " commands (" << sequence_.lost()
          << " lost by sequence number; " << passed_over_ << " passed over for a newer one";
     if (const std::uint64_t odd = sequence_.backwards() + sequence_.ahead(); odd > 0)
       out_ << "; " << odd << " out of sequence refused";
-    if (earlier_run_ > 0) out_ << "; " << earlier_run_ << " of its earlier run dropped";
+    if (sequence_.earlier_run() > 0) out_ << "; " << sequence_.earlier_run() << " of its earlier run dropped";
     if (guard_.not_finite() + guard_.out_of_range() > 0)
       out_ << "; " << guard_.not_finite() << " not finite, " << guard_.out_of_range() << " out of range";
     out_ << "), " << watchdog_trips_ << " watchdog holds";
-    if (hold_.active() && watchdog_trips_ == 0) out_ << ", drive held (" << hold_cause_ << ")";
+    if (hold_.active() && watchdog_trips_ == 0) out_ << ", drive held (" << hold_.cause() << ")";
     if (writers_.foreign_writers() > 0) out_ << ", " << writers_.foreign_writers() << " other command writers rejected";
     out_ << "\n";
     {
@@ -312,7 +312,8 @@ class Node {
       out_ << range.str();
     }
     if (hold_.active()) {
-      const std::string line = hold_.describe(position_, sim_time_, valve_closed_, limits_);
+      const std::string line =
+          hold_.describe(a.state()[plant::Actuator::kX], a.time_s(), a.holding_valve_closed(), limits_);
       out_ << "plant     " << line << "\n";
       ep_.events.write(ehlc_EVENT_WARNING, run_index_, line);
     }
@@ -381,12 +382,9 @@ class Node {
   bool in_sequence(std::uint64_t sequence) {
     const std::uint64_t limit =
         o_.timing == LinkTiming::kStepped ? steps_ : realtime_limit(described_ns_, rt::now_ns(), period_ns_);
-    if (sequence_.taken() == 0 && sequence > limit && earlier_run_ < dds::kEarlierRunAtMost) {
-      ++earlier_run_;  // the controller's last run, after our discard
-      return false;
-    }
     const SequenceCheck::Verdict v = sequence_.check(sequence, limit);
     if (v == SequenceCheck::Verdict::kTaken) return true;
+    if (v == SequenceCheck::Verdict::kEarlierRun) return false;  // the controller's last run, after our discard
     const bool back = v == SequenceCheck::Verdict::kBackwards;
     if (!std::exchange(back ? told_backwards_ : told_ahead_, true)) {
       const std::string text =
@@ -418,11 +416,10 @@ class Node {
     ep_.events.write(ehlc_EVENT_WARNING, run_index_, text.str());
   }
 
-  // The run's commands come from its controller alone: the participant that wrote the run
-  // description the plant serves. Any other writer of commands for this axis is rejected, named
-  // once in an event; exclusive ownership would be failover, not this (docs/dds.md).
-  // Everything of the run's own starts here: its controller, the numbers of its commands, the
-  // drive's checks and hold.
+  // Everything of the run's own starts here: its controller (the participant that wrote the run
+  // description the plant serves: any other writer of commands for this axis is rejected, named
+  // once; exclusive ownership would be failover, not this, docs/dds.md), the numbers of its
+  // commands, the drive's checks and hold.
   void bind_to(const dds_guid_t& controller, std::int64_t described_ns, std::int64_t period_ns) {
     writers_.bind(controller);
     described_ns_ = described_ns;
@@ -431,8 +428,6 @@ class Node {
     guard_ = CommandGuard(limits_);
     faults_told_.clear();
     hold_ = HoldWatch{};
-    hold_cause_.clear();
-    held_ = false;
     controller_stopped_ = false;
     stopped_at_ns_ = 0;
     low_m_ = std::numeric_limits<double>::infinity();
@@ -464,7 +459,6 @@ class Node {
     commands_ = 0;
     passed_over_ = 0;
     sequence_ = SequenceCheck{};
-    earlier_run_ = 0;
     guard_ = CommandGuard(limits_);
     faults_told_.clear();
     told_backwards_ = told_ahead_ = false;
@@ -498,7 +492,7 @@ class Node {
   bool run_over() {
     if (time_up()) return true;
     if (!controller_stopped()) return false;
-    if (!held_) return true;
+    if (!held()) return true;
     if (stopped_at_ns_ == 0) stopped_at_ns_ = rt::now_ns();
     if (rt::now_ns() - stopped_at_ns_ > kHeldAfterStop) return true;
     if (std::optional<dds::ReceivedRun> r = dds::take_run(ep_.runs_in.get(), o_.axis, ehlc_ROLE_CONTROLLER, true)) {
@@ -524,7 +518,7 @@ class Node {
     const std::int64_t patience = std::llround(o_.peer_timeout_s * 1e9);
     steps_ = 0;
     watch_motion(a);
-    publish(a, 0, held_ ? control::kDriveHeld : 0U);
+    publish(a, 0, held() ? control::kDriveHeld : 0U);
     for (;;) {
       std::optional<Taken> cmd;
       std::int64_t since = rt::now_ns();
@@ -543,12 +537,12 @@ class Node {
         }
         wait_for_command(rt::now_ns() + 1'000'000);
       }
-      if (!held_) apply(a, *cmd);
-      if (!held_ && guard_.tripped()) command_hold(a);
+      if (!held()) apply(a, *cmd);
+      if (!held() && guard_.tripped()) command_hold(a);
       a.step(u_, period_s);
       ++steps_;
       watch_motion(a);
-      publish(a, steps_, held_ ? control::kDriveHeld : 0U);
+      publish(a, steps_, held() ? control::kDriveHeld : 0U);
     }
   }
 
@@ -566,13 +560,13 @@ class Node {
   void hold(plant::Actuator& a, const char* cause, const std::string& why) {
     u_ = 0.0;
     a.command_holding_valve(true);
-    held_ = true;
-    hold_cause_ = cause;
     hold_.start(cause, steps_, a.state()[plant::Actuator::kX], a.time_s());
     const std::string text = why + "; load-holding valve closed, pump speed 0 (DRIVE_HELD)";
     out_ << "plant     step " << steps_ << ": " << text << "\n" << std::flush;
     ep_.events.write(ehlc_EVENT_TRIP, run_index_, text);
   }
+
+  [[nodiscard]] bool held() const noexcept { return hold_.active(); }
 
   void watchdog_hold(plant::Actuator& a) {
     ++watchdog_trips_;
@@ -589,12 +583,9 @@ class Node {
   void watch_motion(plant::Actuator& a) {
     const double y = a.state()[plant::Actuator::kX];
     const double v = a.state()[plant::Actuator::kV];
-    position_ = y;
     low_m_ = std::min(low_m_, y);
     high_m_ = std::max(high_m_, y);
-    sim_time_ = a.time_s();
-    valve_closed_ = a.holding_valve_closed();
-    if (held_) {
+    if (held()) {
       hold_.update(y, v, a.time_s());
       return;
     }
@@ -630,7 +621,7 @@ class Node {
       integrated_to = std::max(integrated_to, t);
     };
     watch_motion(a);
-    publish(a, 0, held_ ? control::kDriveHeld : 0U);
+    publish(a, 0, held() ? control::kDriveHeld : 0U);
     // Ends when the controller says so, or two seconds after the run's last tick.
     const std::uint64_t limit = d.ticks + static_cast<std::uint64_t>(2'000'000'000 / period);
     std::uint64_t checks = 0;
@@ -641,10 +632,10 @@ class Node {
         advance_to(now);
         if (commands_ > batch_) note_gap(now - last_command, a.time_s(), cmd->command);
         last_command = now;
-        if (!held_) {
+        if (!held()) {
           apply(a, *cmd);
           if (guard_.tripped()) command_hold(a);
-        } else if (!ignored && hold_cause_ == "watchdog") {
+        } else if (!ignored && watchdog_trips_ > 0) {
           ignored = true;
           ep_.events.write(ehlc_EVENT_WARNING, run_index_,
                            "commands again at step " + std::to_string(steps_) +
@@ -658,9 +649,9 @@ class Node {
       // Armed by the first command taken, or by the bound controller's commands refused out of
       // sequence: a controller whose every command is refused holds the drive, not nothing.
       const bool armed = commands_ > 0 || sequence_.backwards() + sequence_.ahead() > 0;
-      if (!held_ && armed && now - last_command > watchdog) watchdog_hold(a);
+      if (!held() && armed && now - last_command > watchdog) watchdog_hold(a);
       watch_motion(a);
-      publish(a, steps_, held_ ? control::kDriveHeld : 0U);  // from the hold on, every state says so
+      publish(a, steps_, held() ? control::kDriveHeld : 0U);  // from the hold on, every state says so
       if (++checks % 64 == 0 && run_over()) break;
     }
   }
@@ -691,7 +682,6 @@ class Node {
   std::uint64_t passed_over_ = 0;  ///< taken with a newer one, not applied
   dds::WriterBinding writers_;     ///< the run's controller, and the other command writers seen
   SequenceCheck sequence_;         ///< the bound controller's commands
-  std::uint64_t earlier_run_ = 0;  ///< its earlier run's, before this run's first: dropped
   bool told_backwards_ = false, told_ahead_ = false;
   std::int64_t described_ns_ = 0;  ///< when the run's description came: no command numbered before
   std::int64_t period_ns_ = 0;
@@ -699,12 +689,8 @@ class Node {
   DriveLimits limits_;      ///< the run's
   CommandGuard guard_{limits_};
   std::vector<std::pair<dds_instance_handle_t, CommandFault>> faults_told_;  ///< named once per writer and kind
-  bool held_ = false;
-  std::string hold_cause_;
   HoldWatch hold_;
-  double position_ = 0.0, sim_time_ = 0.0;  ///< the drive's last measurement, for the report
-  double low_m_ = 0.0, high_m_ = 0.0;       ///< the run's lowest and highest
-  bool valve_closed_ = false;
+  double low_m_ = 0.0, high_m_ = 0.0;  ///< the run's lowest and highest
   bool controller_stopped_ = false;
   std::int64_t stopped_at_ns_ = 0;            ///< when a held run's controller was seen stopped
   std::optional<dds::ReceivedRun> next_run_;  ///< described while a held run went on

@@ -183,10 +183,10 @@ TEST(DdsStateBinding, InRealTimeThePistonStaysWithinTheSoftLimitsAndTheStrangerI
   // The real plant's stream in sequence in both runs; the second run's start may drop the first's
   // last states (published until the plant saw the stop event), counted apart, not as faults.
   std::printf("  states of the first run dropped at the second's start: %llu\n",
-              static_cast<unsigned long long>(s.earlier_run));
+              static_cast<unsigned long long>(s.sequence.earlier_run()));
   EXPECT_EQ(first.sequence.backwards() + first.sequence.ahead(), 0U);
   EXPECT_EQ(s.sequence.backwards() + s.sequence.ahead(), 0U) << out.str();
-  EXPECT_LE(s.earlier_run, kEarlierRunAtMost);
+  EXPECT_LE(s.sequence.earlier_run(), SequenceCheck::kEarlierRunAtMost);
 }
 
 // NaN states from a stranger: refused because of whose they are, before anything reads their

@@ -85,6 +85,21 @@ TEST(SequenceCheck, NoLossCountAboveTheTicksRunWhateverArrives) {
   EXPECT_GT(s.ahead(), kTicks - 10);
 }
 
+// Before the run's first number, one beyond the limit is the writer's earlier run: dropped and
+// counted apart, 64 at most; more are faults (a writer that numbers across runs), and none once
+// the run's first is taken.
+TEST(SequenceCheck, AnEarlierRunsNumbersBeforeTheFirstAreDroppedApartSixtyFourAtMost) {
+  SequenceCheck s;
+  for (std::uint64_t i = 0; i < SequenceCheck::kEarlierRunAtMost; ++i)
+    ASSERT_EQ(s.check(30'000 + i, limit_at(0)), Verdict::kEarlierRun);
+  EXPECT_EQ(s.check(30'100, limit_at(0)), Verdict::kAhead);
+  EXPECT_EQ(s.check(0, limit_at(0)), Verdict::kTaken);
+  EXPECT_EQ(s.check(30'101, limit_at(1)), Verdict::kAhead);
+  EXPECT_EQ(s.earlier_run(), SequenceCheck::kEarlierRunAtMost);
+  EXPECT_EQ(s.ahead(), 2U);
+  EXPECT_EQ(s.lost(), 0U);
+}
+
 TEST(SequenceCheck, TheRealtimeLimitIsThePeriodsElapsedWithATenthOfAPercentAndTwo) {
   EXPECT_EQ(realtime_limit(0, 0, 1'000'000), 2U);
   EXPECT_EQ(realtime_limit(5'000'000, 1'000'000, 1'000'000), 2U);  // before the start: the start's

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -133,9 +134,10 @@ class EventWriter {
 bool matched_with(dds_entity_t endpoint, bool writer, const dds_guid_t& peer);
 
 /// Waits until every endpoint in `writers` and `readers` is matched with `peer`, or throws
-/// DdsError naming `what` after `timeout`.
+/// DdsError naming `what` after `timeout`; calls `meanwhile` (when given) at each look.
 void wait_matched(const std::vector<dds_entity_t>& writers, const std::vector<dds_entity_t>& readers,
-                  const dds_guid_t& peer, std::chrono::milliseconds timeout, const std::string& what);
+                  const dds_guid_t& peer, std::chrono::milliseconds timeout, const std::string& what,
+                  const std::function<void()>& meanwhile = {});
 
 /// A participant's GUID as 32 hex digits, as the nodes name peers in their events.
 std::string guid_text(const dds_guid_t& g);
@@ -188,15 +190,7 @@ struct StateStream {
   SequenceCheck sequence;             ///< the bound plant's states: taken, lost, out of sequence
   std::uint64_t foreign = 0;          ///< states for the axis from other participants, refused
   std::uint32_t foreign_writers = 0;  ///< the writers of those
-  /// The bound plant's states numbered beyond this run before its first one: its earlier run's
-  /// last (it publishes until it sees our stop event), dropped without a fault; at most
-  /// kEarlierRunAtMost, the rest are sequence faults (a plant that numbers across runs).
-  std::uint64_t earlier_run = 0;
 };
-
-/// How many of an earlier run's samples a node drops, before the run's first, without a fault:
-/// a node checks for its peer's stop event every 64 periods, so no more of them come.
-inline constexpr std::uint64_t kEarlierRunAtMost = 64;
 
 /// A run's binding of the state stream: whose states the controller takes, and what bounds
 /// their sequence numbers (the plant starts each run's from 0).
@@ -249,7 +243,6 @@ class ControllerTransport final : public Transport {
   WriterBinding writers_;           // the I/O thread's, once the run's pump runs
   SequenceCheck sequence_;          // the I/O thread's
   std::uint64_t foreign_ = 0;       // the I/O thread's
-  std::uint64_t earlier_run_ = 0;   // the I/O thread's
   bool noticed_backwards_ = false;  // the first of each kind per run is told
   bool noticed_ahead_ = false;
   rt::SpscRing<StreamNotice, 64> notices_;  // the I/O thread -> the watcher

@@ -103,6 +103,8 @@ class HoldWatch {
   void start(const char* cause, std::uint64_t step, double y_m, double time_s) noexcept;
   void update(double y_m, double v_m_s, double time_s) noexcept;
   [[nodiscard]] bool active() const noexcept { return cause_ != nullptr; }
+  /// Why it holds ("watchdog", "braking", ...); nullptr while it does not.
+  [[nodiscard]] const char* cause() const noexcept { return cause_; }
   /// "<cause> hold from step N at y = Y mm: moved X mm in S s, valve closed; ..." (y_m, time_s,
   /// valve: the end's).
   [[nodiscard]] std::string describe(double y_m, double time_s, bool valve_closed, const DriveLimits& d) const;

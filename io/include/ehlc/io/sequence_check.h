@@ -8,7 +8,11 @@
 // count of last - first + 1 - taken and a "newest above the highest seen" filter did.
 //
 // The limit is the caller's: the periods elapsed since the writer could first have heard of the
-// run (realtime_limit), or, in lockstep, the answers the other side has given.
+// run (realtime_limit), or, in lockstep, the answers the other side has given. Before the run's
+// first number taken, one beyond the limit is the writer's earlier run (a node publishes until it
+// sees its peer's stop event, checked every 64 periods): up to kEarlierRunAtMost of them are
+// dropped and counted apart, not as faults; beyond that they are faults (a writer that numbers
+// across runs).
 #pragma once
 
 #include <cstdint>
@@ -18,13 +22,19 @@ namespace ehlc::io {
 class SequenceCheck {
  public:
   enum class Verdict : std::uint8_t {
-    kTaken,      ///< above the last one taken and within the limit; the numbers between, lost
-    kBackwards,  ///< at or below the last one taken: refused
-    kAhead,      ///< beyond the limit, more than the writer can have sent: refused
+    kTaken,       ///< above the last one taken and within the limit; the numbers between, lost
+    kBackwards,   ///< at or below the last one taken: refused
+    kAhead,       ///< beyond the limit, more than the writer can have sent: refused
+    kEarlierRun,  ///< beyond the limit before the run's first: the writer's earlier run, dropped
   };
+  static constexpr std::uint64_t kEarlierRunAtMost = 64;
 
   /// `limit`: the highest sequence number the writer can have sent by now.
   Verdict check(std::uint64_t sequence, std::uint64_t limit) noexcept {
+    if (sequence > limit && taken_ == 0 && earlier_run_ < kEarlierRunAtMost) {
+      ++earlier_run_;
+      return Verdict::kEarlierRun;
+    }
     if (sequence > limit) {
       ++ahead_;
       return Verdict::kAhead;
@@ -44,6 +54,8 @@ class SequenceCheck {
   [[nodiscard]] std::uint64_t taken() const noexcept { return taken_; }
   [[nodiscard]] std::uint64_t backwards() const noexcept { return backwards_; }
   [[nodiscard]] std::uint64_t ahead() const noexcept { return ahead_; }
+  /// The earlier run's, dropped before this run's first.
+  [[nodiscard]] std::uint64_t earlier_run() const noexcept { return earlier_run_; }
   /// The last number taken (0 before the first).
   [[nodiscard]] std::uint64_t last() const noexcept { return last_; }
 
@@ -53,6 +65,7 @@ class SequenceCheck {
   std::uint64_t lost_ = 0;
   std::uint64_t backwards_ = 0;
   std::uint64_t ahead_ = 0;
+  std::uint64_t earlier_run_ = 0;
 };
 
 /// The highest sequence number a writer that numbers one sample per period from 0, and that
