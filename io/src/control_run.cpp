@@ -109,7 +109,7 @@ json control_figure(const std::string& title, const ControlRun& run, const plant
     omega["series"].push_back(series("omega_comp_rad_s", "omega_comp", 1.0, "dashed"));
   }
   panels.push_back(omega);
-  if (run.runtime.loop.mode == rt::Mode::kLegacy || !run.compensates()) {
+  if (run.runtime.loop.mode == rt::Mode::kSerialCycle || !run.compensates()) {
     panels.push_back({{"ylabel", "piston speed [mm/s]"}, {"series", {series("v_m_s", "v", 1000.0)}}});
   }
   return {{"title", title},      {"csv", "telemetry.csv"},
@@ -155,7 +155,7 @@ void describe_run(json& j, const ControlRun& run, const StartingModel& start, co
   j["learning"] = name_of(kLearningNames, run.runtime.schedule.learn ? s.learning : Learning::kOff);
   j["conflict"] = name_of(kConflictNames, s.conflict);
   j["samples"] = name_of(kSampleRateNames, s.samples);
-  if (run.runtime.loop.mode == rt::Mode::kLegacy) {
+  if (run.runtime.loop.mode == rt::Mode::kSerialCycle) {
     j["serial_cycle"] = {{"regulator", name_of(kRegulatorRateNames, s.regulator)},
                          {"extrapolation_gain", s.extrapolation_gain},
                          {"cycle_s", run.period_s() * s.batch}};

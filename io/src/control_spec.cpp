@@ -21,7 +21,7 @@ namespace {
 void apply_paper_profile(ControlSpec& s) {
   s.learning = Learning::kTableLookup;
   s.conflict = fuzzy::ConflictRule::kReplace;
-  s.runtime = rt::Mode::kLegacy;
+  s.runtime = rt::Mode::kSerialCycle;
   s.period_us = 1000.0;  // the simulated plant's step; the cycle is `batch` of them
   s.batch = 200;
   s.lag = 1;
@@ -34,7 +34,7 @@ void apply_paper_profile(ControlSpec& s) {
   s.interpolate = false;
 }
 
-// The project's method: recency-weighted mean from every tick on the double-buffer runtime.
+// The project's method: recency-weighted mean from every tick on the two-thread runtime.
 void apply_project_profile(ControlSpec& s) {
   const ControlSpec defaults;
   s.learning = Learning::kDefault;
@@ -180,9 +180,9 @@ void settle(ControlSpec& s, const TrainingSpec& training, double time_scale, con
   if (direct && s.load_pressure_input) {
     throw ConfigError(where + "load_pressure_input is for indirect compensation; g*(y_ref, omega, v) has no P_l");
   }
-  if (s.runtime != rt::Mode::kLegacy) {
+  if (s.runtime != rt::Mode::kSerialCycle) {
     if (s.serial_keys_given) {
-      throw ConfigError(where + "regulator and extrapolation_gain are the serial cycle's (runtime = \"legacy\")");
+      throw ConfigError(where + "regulator and extrapolation_gain are the serial cycle's (runtime = \"serial-cycle\")");
     }
     s.regulator = RegulatorRate::kEveryTick;  // a profile's serial settings do not apply
     s.extrapolation_gain = ControlSpec{}.extrapolation_gain;

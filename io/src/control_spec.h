@@ -48,8 +48,8 @@ struct ControlSpec {
   std::uint32_t batch = 200;
   std::uint32_t lag = 200;
   SampleRate samples = SampleRate::kEveryTick;
-  RegulatorRate regulator = RegulatorRate::kEveryTick;  ///< runtime = "legacy" only
-  double extrapolation_gain = 1.0;                      ///< runtime = "legacy" only
+  RegulatorRate regulator = RegulatorRate::kEveryTick;  ///< runtime = "serial-cycle" only
+  double extrapolation_gain = 1.0;                      ///< runtime = "serial-cycle" only
   bool serial_keys_given = false;                       ///< the file set regulator or extrapolation_gain
   /// The trained model's speed partition and offline interpolation; unset: [training]'s.
   std::optional<SpeedSets> speed_sets;

@@ -239,7 +239,7 @@ std::uint32_t telemetry_every(const NodeOptions& o, std::int64_t period_ns) {
 // stepped one a loop that may wait for each state.
 rt::Mode mode_for(LinkTiming timing, rt::Mode mode, const std::string& run) {
   if (timing == LinkTiming::kRealtime) {
-    if (mode == rt::Mode::kLegacy || mode == rt::Mode::kSingleThread) {
+    if (mode == rt::Mode::kSerialCycle || mode == rt::Mode::kSingleThread) {
       throw std::runtime_error("run '" + run + "': the " + std::string(rt::mode_name(mode)) +
                                " runtime is not paced; against a real-time plant use --timing stepped");
     }

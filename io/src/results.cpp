@@ -234,7 +234,7 @@ bool paper_inputs_in_eval(const json& scenario, const json& run) {
   return scenario["scenario"].get<std::string>().starts_with("eval-") && run["anticipation"] == "none";
 }
 
-// The row of the stability target: no run of the project's method on the double-buffer
+// The row of the stability target: no run of the project's method on the two-thread
 // runtime is unstable. The serial cycle's runs, the paper profile's and the runs that learn by
 // the paper's table look-up are counted apart. False when one of the project's is unstable.
 bool write_stability_row(const std::vector<json>& results, std::ostream& md) {
@@ -249,7 +249,7 @@ bool write_stability_row(const std::vector<json>& results, std::ostream& md) {
     for (const json& run : r["runs"]) {
       const std::size_t fails = run["unstable"].get<bool>() ? 1U : 0U;
       const RunNames n = names_of(run);
-      if (n.runtime == rt::Mode::kLegacy || run["profile"].get<std::string>() == "paper" ||
+      if (n.runtime == rt::Mode::kSerialCycle || run["profile"].get<std::string>() == "paper" ||
           n.learning == Learning::kTableLookup || paper_inputs_in_eval(r, run)) {
         ++apart_runs;
         apart_unstable += fails;
@@ -263,7 +263,7 @@ bool write_stability_row(const std::vector<json>& results, std::ostream& md) {
       }
     }
   }
-  md << "| No instability of the project's method on the double-buffer runtime, in any scenario | unstable with its "
+  md << "| No instability of the project's method on the two-thread runtime, in any scenario | unstable with its "
         "serial cycle (Fig. 19) | "
      << unstable << " of " << runs << " runs unstable; largest omega oscillation " << num(worst, 2, " rad/s")
      << " (the serial cycle, the paper profile, the table look-up update and the evaluation set's runs without "
@@ -351,22 +351,22 @@ void write_run_row(const json& run, std::ostream& md) {
      << " | " << run["deadline_misses"].get<std::uint64_t>() << " |\n";
 }
 
-// The serial cycle beside the same controller, learning the same way, on the double-buffer runtime.
-void write_legacy_comparison(const json& runs, std::ostream& md) {
-  for (const json& legacy : runs) {
-    const RunNames l = names_of(legacy);
-    if (l.runtime != rt::Mode::kLegacy) continue;
+// The serial cycle beside the same controller, learning the same way, on the two-thread runtime.
+void write_serial_cycle_comparison(const json& runs, std::ostream& md) {
+  for (const json& serial : runs) {
+    const RunNames l = names_of(serial);
+    if (l.runtime != rt::Mode::kSerialCycle) continue;
     for (const json& peer : runs) {
       const RunNames p = names_of(peer);
-      if (p.runtime == rt::Mode::kLegacy || p.controller != l.controller || p.learning != l.learning ||
-          peer["profile"] != legacy["profile"]) {
+      if (p.runtime == rt::Mode::kSerialCycle || p.controller != l.controller || p.learning != l.learning ||
+          peer["profile"] != serial["profile"]) {
         continue;
       }
-      md << "\nThe serial cycle against the double-buffer runtime, " << legacy["controller"].get<std::string>()
-         << " compensation: omega oscillation " << num(legacy["omega_oscillation_rad_s"], 2) << " against "
+      md << "\nThe serial cycle against the two-thread runtime, " << serial["controller"].get<std::string>()
+         << " compensation: omega oscillation " << num(serial["omega_oscillation_rad_s"], 2) << " against "
          << num(peer["omega_oscillation_rad_s"], 2) << " rad/s ("
-         << num(legacy["omega_oscillation_rad_s"].get<double>() / peer["omega_oscillation_rad_s"].get<double>(), 1, "x")
-         << "), steady error " << pct(legacy["rms_error_last_periods_percent"]) << " against "
+         << num(serial["omega_oscillation_rad_s"].get<double>() / peer["omega_oscillation_rad_s"].get<double>(), 1, "x")
+         << "), steady error " << pct(serial["rms_error_last_periods_percent"]) << " against "
          << pct(peer["rms_error_last_periods_percent"]) << ".\n";
       break;
     }
@@ -401,7 +401,7 @@ void write_control_runs(const json& r, std::ostream& md) {
         "|\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const json& run : r["runs"]) write_run_row(run, md);
-  write_legacy_comparison(r["runs"], md);
+  write_serial_cycle_comparison(r["runs"], md);
   if (r.value("show_periods", false)) write_periods(r["runs"], md);
 }
 

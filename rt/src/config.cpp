@@ -13,7 +13,7 @@ const char* mode_name(Mode m) noexcept {
     case Mode::kSingleThread: return "single-thread";
     case Mode::kLockstep: return "lockstep";
     case Mode::kRealtime: return "realtime";
-    case Mode::kLegacy: return "legacy";
+    case Mode::kSerialCycle: return "serial-cycle";
   }
   return "?";
 }

@@ -92,10 +92,10 @@ expect_error "control, a lead without anticipation" "--anticipation-lead needs -
   "$ehlc" control --anticipation-lead 0.03
 check "control, real time with the real-time setup" "$ehlc" control --seconds 1 --mode realtime --rt
 grep -q "^wake-up" "$work/out" && grep -q "^rt " "$work/out" || { echo "FAIL: control realtime report"; cat "$work/out"; failures=$((failures + 1)); }
-expect_error "control with a bad mode" "--mode: 'fastest' is not one of 'lockstep', 'single-thread', 'realtime', 'legacy'" \
+expect_error "control with a bad mode" "--mode: 'fastest' is not one of 'lockstep', 'single-thread', 'realtime', 'serial-cycle'" \
   "$ehlc" control --mode fastest
 sed 's/^controller = "indirect"/controller = "indirect"\nruntime = "fastest"/' "$src/scenarios/fig23-25-incomplete-sine.toml" >"$work/bad-runtime.toml"
-expect_error "bad runtime" "control.runtime = 'fastest' is not one of 'lockstep', 'single-thread', 'realtime', 'legacy'" \
+expect_error "bad runtime" "control.runtime = 'fastest' is not one of 'lockstep', 'single-thread', 'realtime', 'serial-cycle'" \
   "$ehlc" run "$work/bad-runtime.toml" --out "$work/bad-runtime"
 [ -e "$work/bad-runtime" ] && { echo "FAIL: a scenario with a bad runtime wrote output"; failures=$((failures + 1)); }
 check "run help" "$ehlc" run --help

@@ -4,7 +4,7 @@
 #   check_golden.sh EHLC SOURCE_DIR quick   every scenario at --time-scale 0.05 (every preset)
 #   check_golden.sh EHLC SOURCE_DIR full    `ehlc results` at full length (release): it must
 #                                           exit 0 (every target of the table holds, among them
-#                                           no unstable run on the double buffer), give the
+#                                           no unstable run on the two-thread runtime), give the
 #                                           hashes, and docs/results.md must be what it measures
 #
 # Any difference fails and names the run: a build that changes one bit of one command (another

@@ -138,15 +138,15 @@ TEST(Experiments, TheRecencyMeanLearnsBetterThanFeedbackError) {
 
 TEST(Experiments, TheSerialCycleOscillatesMoreThanTheDoubleBuffer) {
   const json& s = scenario("fig19-legacy-instability");
-  for (const auto& [legacy, buffered] :
-       {std::pair{"legacy", "double-buffer"}, {"direct-legacy", "direct-double-buffer"}}) {
-    const json& a = run_of(s, legacy);
+  for (const auto& [serial, buffered] :
+       {std::pair{"serial-cycle", "two-thread"}, {"direct-serial-cycle", "direct-two-thread"}}) {
+    const json& a = run_of(s, serial);
     const json& b = run_of(s, buffered);
     const double ratio = a["omega_oscillation_rad_s"].get<double>() / b["omega_oscillation_rad_s"].get<double>();
     std::printf(
-        "%s: omega oscillation %.2f rad/s against %.2f on the double buffer (%.1fx), steady error %.1f %% against %.2f "
+        "%s: omega oscillation %.2f rad/s against %.2f on the two-thread runtime (%.1fx), steady error %.1f %% against %.2f "
         "%%\n",
-        legacy, a["omega_oscillation_rad_s"].get<double>(), b["omega_oscillation_rad_s"].get<double>(), ratio,
+        serial, a["omega_oscillation_rad_s"].get<double>(), b["omega_oscillation_rad_s"].get<double>(), ratio,
         steady(a), steady(b));
     EXPECT_GT(ratio, 10.0);
     EXPECT_TRUE(a["unstable"].get<bool>());
@@ -221,8 +221,8 @@ TEST(Experiments, ThePaperProfileRingsInItsSerialCycleAndNotOnTheDoubleBuffer) {
   // docs/paper-method.md: the serial cycle's delay, not the paper's learning, makes it ring.
   const json& s = scenario("paper-departures");
   const json& paper = run_of(s, "1-paper");
-  const json& buffered = run_of(s, "2-double-buffer");
-  std::printf("the paper profile: %.2f %% steady (unstable %d); on the double buffer %.2f %% (unstable %d)\n",
+  const json& buffered = run_of(s, "2-two-thread");
+  std::printf("the paper profile: %.2f %% steady (unstable %d); on the two-thread runtime %.2f %% (unstable %d)\n",
               steady(paper), paper["unstable"].get<bool>() ? 1 : 0, steady(buffered),
               buffered["unstable"].get<bool>() ? 1 : 0);
   EXPECT_TRUE(paper["unstable"].get<bool>());
@@ -361,7 +361,7 @@ TEST(ExperimentInput, BadScenariosAreRefusedByName) {
             "bad.toml: variant 'run': load_pressure_input is for indirect compensation; g*(y_ref, omega, v) "
             "has no P_l");
   EXPECT_EQ(error_of(kControl + "regulator = \"per-cycle\"\n"),
-            "bad.toml: variant 'run': regulator and extrapolation_gain are the serial cycle's (runtime = \"legacy\")");
+            "bad.toml: variant 'run': regulator and extrapolation_gain are the serial cycle's (runtime = \"serial-cycle\")");
   EXPECT_EQ(error_of(kControl + "profile = \"papers\"\n"),
             "bad.toml: control.profile = 'papers' is not one of 'project', 'paper'");
   EXPECT_EQ(error_of("[scenario]\nname = \"c\"\nkind = \"characteristic\"\n[plant]\ndrift = true\n"),
@@ -383,7 +383,7 @@ TEST(ExperimentInput, ThePaperProfileSetsThePapersMethodAndARunsKeysOverrideIt) 
   const json j = run_experiment(root, meta, o, out);
   const json& paper = run_of(j, "paper");
   EXPECT_EQ(paper["profile"], "paper");
-  EXPECT_EQ(paper["runtime"], "legacy");
+  EXPECT_EQ(paper["runtime"], "serial-cycle");
   EXPECT_EQ(paper["learning"], "table-lookup");
   EXPECT_EQ(paper["conflict"], "replace");
   EXPECT_EQ(paper["samples"], "one-per-cycle");

@@ -34,7 +34,7 @@ TEST(Names, EveryTableRoundTrips) {
   using rt::Mode;
   expect_round_trip(kScenarioKindNames, {ScenarioKind::kEngineDemo, ScenarioKind::kControl, ScenarioKind::kModel,
                                          ScenarioKind::kCharacteristic});
-  expect_round_trip(kRuntimeNames, {Mode::kSingleThread, Mode::kLockstep, Mode::kRealtime, Mode::kLegacy});
+  expect_round_trip(kRuntimeNames, {Mode::kSingleThread, Mode::kLockstep, Mode::kRealtime, Mode::kSerialCycle});
   expect_round_trip(kControllerNames, {Topology::kPOnly, Topology::kIndirect, Topology::kDirect});
   expect_round_trip(kLearningNames, {Learning::kDefault, Learning::kRecencyMean, Learning::kTableLookup,
                                      Learning::kFeedbackError, Learning::kOff});
@@ -77,7 +77,7 @@ TEST(Names, AgreeWithTheEnginesNames) {
 }
 
 TEST(Names, ListInTheTablesOrder) {
-  EXPECT_EQ(quoted_names(kRuntimeNames), "'lockstep', 'single-thread', 'realtime', 'legacy'");
+  EXPECT_EQ(quoted_names(kRuntimeNames), "'lockstep', 'single-thread', 'realtime', 'serial-cycle'");
   EXPECT_EQ(quoted_names(kControllerNames), "'p-only', 'indirect', 'direct'");
   EXPECT_EQ(quoted_names(kLearningNames), "'default', 'recency-mean', 'table-lookup', 'feedback-error', 'off'");
 }
@@ -94,18 +94,18 @@ std::string error_of(const std::string& text, void (*read)(const ConfigTable&)) 
   return "accepted";
 }
 
-void read_runtime(const ConfigTable& t) { EXPECT_EQ(t.choice("runtime", kRuntimeNames), rt::Mode::kLegacy); }
+void read_runtime(const ConfigTable& t) { EXPECT_EQ(t.choice("runtime", kRuntimeNames), rt::Mode::kSerialCycle); }
 void read_shapes(const ConfigTable& t) {
   EXPECT_EQ(t.choices("shapes", kWaveShapeNames),
             (std::vector{control::Reference::Shape::kTriangle, control::Reference::Shape::kSine}));
 }
 
 TEST(Names, ConfigTableReadsChoicesAsEnums) {
-  EXPECT_EQ(error_of("runtime = \"legacy\"", read_runtime), "accepted");
+  EXPECT_EQ(error_of("runtime = \"serial-cycle\"", read_runtime), "accepted");
   EXPECT_EQ(error_of("runtime = \"fastest\"", read_runtime),
-            "n.toml: runtime = 'fastest' is not one of 'lockstep', 'single-thread', 'realtime', 'legacy'");
+            "n.toml: runtime = 'fastest' is not one of 'lockstep', 'single-thread', 'realtime', 'serial-cycle'");
   EXPECT_EQ(error_of("runtime = 3", read_runtime),
-            "n.toml: runtime must be a string, one of 'lockstep', 'single-thread', 'realtime', 'legacy'");
+            "n.toml: runtime must be a string, one of 'lockstep', 'single-thread', 'realtime', 'serial-cycle'");
   EXPECT_EQ(error_of("", read_runtime), "n.toml: runtime is missing");
   EXPECT_EQ(error_of("shapes = [\"triangle\", \"sine\"]", read_shapes), "accepted");
   EXPECT_EQ(error_of("shapes = [\"sine\", \"square\"]", read_shapes),

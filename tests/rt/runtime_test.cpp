@@ -313,10 +313,10 @@ TEST(Runtime, WithoutLearningTheCompensatorStaysAsItWas) {
 }
 
 TEST(Runtime, LegacySerialLoopRunsAndDiffersFromTheDoubleBuffer) {
-  const Result legacy = run_mode(Mode::kLegacy, 4000);
+  const Result serial = run_mode(Mode::kSerialCycle, 4000);
   const Result single = run_mode(Mode::kSingleThread, 4000);
-  EXPECT_NE(legacy.command_hash, single.command_hash);
-  EXPECT_GT(legacy.snapshots_published, 15U);
+  EXPECT_NE(serial.command_hash, single.command_hash);
+  EXPECT_GT(serial.snapshots_published, 15U);
 }
 
 // A plant that counts the commands written to it, and whether they came one per tick, in order.
@@ -453,7 +453,7 @@ TEST(Runtime, TheModelMustHaveTheControllersInputs) {
 }
 
 // Every controller and learning rule, with compensation switched on at 0.5 s and learning at
-// 1 s: lockstep equals the single-thread reference, and the legacy loop runs and differs.
+// 1 s: lockstep equals the single-thread reference, and the serial cycle runs and differs.
 TEST(Runtime, EveryControllerIsDeterministicAcrossModes) {
   struct Case {
     const char* name;
@@ -490,7 +490,7 @@ TEST(Runtime, EveryControllerIsDeterministicAcrossModes) {
     std::uint64_t hashes[3] = {};
     std::uint64_t applied = 0;
     int i = 0;
-    for (const Mode mode : {Mode::kSingleThread, Mode::kLockstep, Mode::kLegacy}) {
+    for (const Mode mode : {Mode::kSingleThread, Mode::kLockstep, Mode::kSerialCycle}) {
       Rig rig;
       RuntimeConfig c = config(mode, 3000);
       c.schedule.learn_from_tick = 1000;
@@ -498,7 +498,7 @@ TEST(Runtime, EveryControllerIsDeterministicAcrossModes) {
       hashes[i++] = r.command_hash;
       if (mode == Mode::kSingleThread) applied = r.stats.snapshots_applied;
     }
-    std::printf("  %-26s single %016llx lockstep %016llx legacy %016llx\n", k.name,
+    std::printf("  %-26s single %016llx lockstep %016llx serial-cycle %016llx\n", k.name,
                 static_cast<unsigned long long>(hashes[0]), static_cast<unsigned long long>(hashes[1]),
                 static_cast<unsigned long long>(hashes[2]));
     EXPECT_EQ(hashes[0], hashes[1]) << k.name;

@@ -1,4 +1,4 @@
-// The serial cycle (Mode::kLegacy) as the paper runs it: in each cycle of B ticks the frame
+// The serial cycle (Mode::kSerialCycle) as the paper runs it: in each cycle of B ticks the frame
 // acquired on its first tick is learnt, the compensation inferred from it and extrapolated,
 // the regulator added, and the command acts from the next cycle's first tick, held. A law
 // that logs every call shows the order, the inputs and the extrapolation.
@@ -104,7 +104,7 @@ Outcome run_serial(bool regulator_every_tick, double gain, std::uint32_t sample_
   ConstantSetpoint setpoint;
   const LoggingLaw law{&o.log};
   RuntimeConfig c;
-  c.loop.mode = Mode::kLegacy;
+  c.loop.mode = Mode::kSerialCycle;
   c.loop.ticks = 16;  // four cycles of four ticks
   c.schedule.batch_ticks = 4;
   c.schedule.activation_lag_ticks = 1;

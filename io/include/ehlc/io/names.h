@@ -38,7 +38,7 @@ inline constexpr Named<ScenarioKind> kScenarioKindNames[] = {{"engine-demo", Sce
 inline constexpr Named<rt::Mode> kRuntimeNames[] = {{"lockstep", rt::Mode::kLockstep},
                                                     {"single-thread", rt::Mode::kSingleThread},
                                                     {"realtime", rt::Mode::kRealtime},
-                                                    {"legacy", rt::Mode::kLegacy}};
+                                                    {"serial-cycle", rt::Mode::kSerialCycle}};
 
 /// `--timing` of the DDS nodes (plant_link.h).
 inline constexpr Named<LinkTiming> kTimingNames[] = {{"stepped", LinkTiming::kStepped},
@@ -100,7 +100,7 @@ inline constexpr Named<fuzzy::ConflictRule> kConflictNames[] = {{"replace", fuzz
 inline constexpr Named<control::Anticipation> kAnticipationNames[] = {
     {"none", control::Anticipation::kNone}, {"reference-velocity", control::Anticipation::kReferenceVelocity}};
 
-/// regulator: how often the serial cycle (runtime = "legacy") computes the P regulator.
+/// regulator: how often the serial cycle (runtime = "serial-cycle") computes the P regulator.
 enum class RegulatorRate : std::uint8_t { kEveryTick, kPerCycle };
 inline constexpr Named<RegulatorRate> kRegulatorRateNames[] = {{"every-tick", RegulatorRate::kEveryTick},
                                                                {"per-cycle", RegulatorRate::kPerCycle}};

@@ -14,8 +14,8 @@
 namespace ehlc::rt {
 
 /// How the ticks are run (runtime.h describes each).
-enum class Mode : std::uint8_t { kSingleThread, kLockstep, kRealtime, kLegacy };
-/// "single-thread", "lockstep", "realtime", "legacy".
+enum class Mode : std::uint8_t { kSingleThread, kLockstep, kRealtime, kSerialCycle };
+/// "single-thread", "lockstep", "realtime", "serial-cycle".
 const char* mode_name(Mode m) noexcept;
 
 struct LoopConfig {
@@ -42,7 +42,7 @@ struct LearningSchedule {
   std::uint32_t sample_every_ticks = 1;
 };
 
-/// The serial cycle (Mode::kLegacy): a cycle of B ticks (LearningSchedule::batch_ticks) whose
+/// The serial cycle (Mode::kSerialCycle): a cycle of B ticks (LearningSchedule::batch_ticks) whose
 /// computation, started on the cycle's first tick with that tick's acquisition, finishes one
 /// cycle later: learning, inference and, unless the regulator runs every tick, the feedback.
 /// The compensation is extrapolated over that delay, c_k + gain (c_k - c_{k-1}).
@@ -119,7 +119,7 @@ struct TestHooks {
 struct RuntimeConfig {
   LoopConfig loop;
   LearningSchedule schedule;
-  SerialCycle serial;   ///< kLegacy only
+  SerialCycle serial;   ///< kSerialCycle only
   SafetyConfig safety;  ///< the axis's state machine, safe stop and watchdogs (safety.h)
   ThreadPlacement threads;
   TestHooks test;

@@ -17,7 +17,7 @@
 //                  skips to the next deadline ahead; the skipped ticks are counted, never run. The
 //                  learner's final model depends on timing here; compare commands.
 // Snapshots whose activation tick lies beyond the run are not learnt or published.
-//   kLegacy        a serial loop after the paper's §II-C: one thread; once per cycle of B ticks
+//   kSerialCycle        a serial loop after the paper's §II-C: one thread; once per cycle of B ticks
 //                  it learns the last cycle and computes the feedforward from the frame and
 //                  setpoint read a cycle earlier, extrapolated linearly, c_n + (c_n - c_{n-1});
 //                  the law's feedback still runs every tick. Compensation starts at the first
@@ -25,7 +25,7 @@
 //
 // Thread rules: run() is called from one thread and returns when every thread it started has
 // ended. The plant and the setpoint source are called from the fast thread only (the caller's
-// thread in kSingleThread and kLegacy); the law from
+// thread in kSingleThread and kSerialCycle); the law from
 // the fast thread (the _from_rt methods) and the learner (learn), read-only; the sink from the
 // telemetry thread (or, single-threaded, from the caller's).
 #pragma once

@@ -8,7 +8,7 @@
 //     step = law.command_from_rt(in, ff)          with the feedback, limited: the Command and the
 //                                                 tick's Sample (for the learner and telemetry)
 //
-// Two steps, not one, because the paper's serial loop (rt's legacy mode) computes the
+// Two steps, not one, because the paper's serial loop (rt's serial cycle) computes the
 // feedforward once per 200 ms cycle from data one cycle old and extrapolates it; every other
 // mode calls both in a row (step_from_rt below). When the serial loop runs the feedback once
 // per cycle too, it holds the cycle's step and each tick asks

@@ -270,18 +270,18 @@ ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& l
   return result;
 }
 
-// ---- kLegacy: the serial cycle (config.h, SerialCycle) ----
+// ---- kSerialCycle: the serial cycle (config.h, SerialCycle) ----
 // Cycle k spans ticks [kB, (k+1)B). Its first tick acquires the frame F_k; the computation on
 // F_k, in the paper's order (learn from F_k's sample, infer the compensation from F_k,
 // extrapolate it, add the regulator), takes the cycle and its command acts from the next
 // cycle's first tick. Until the first computation ends the command is zero, or the regulator
 // alone when it runs every tick.
 template <control::ControlLaw Law>
-class SerialRun {
+class SerialCycleRun {
  public:
   using Sample = typename Law::Sample;
 
-  SerialRun(PlantIo& plant, SetpointSource& setpoints, const Law& law, const typename Law::Model& initial,
+  SerialCycleRun(PlantIo& plant, SetpointSource& setpoints, const Law& law, const typename Law::Model& initial,
             const RuntimeConfig& c, AxisControl* control)
       : law_(law),
         c_(c),
@@ -965,7 +965,7 @@ RunResult<typename Law::Model> run(PlantIo& plant, SetpointSource& setpoints, co
   law.check(initial);
   switch (config.loop.mode) {
     case Mode::kSingleThread: return detail::run_single(plant, setpoints, law, initial, config, observers, control);
-    case Mode::kLegacy: return detail::SerialRun<Law>(plant, setpoints, law, initial, config, control).run(observers);
+    case Mode::kSerialCycle: return detail::SerialCycleRun<Law>(plant, setpoints, law, initial, config, control).run(observers);
     case Mode::kLockstep:
     case Mode::kRealtime:
       return detail::ThreadedRun<Law>(plant, setpoints, law, initial, config, observers, control).run();
