@@ -1,5 +1,6 @@
 # ehlc: electro-hydraulic learning control.
-# Modules and their one-way dependencies: io -> rt -> engine (see docs/architecture.md).
+# Modules and their one-way dependencies: io -> rt -> engine, and io's rooms among themselves
+# (docs/architecture.md).
 cmake_minimum_required(VERSION 3.25)
 project(ehlc VERSION 0.1.0 LANGUAGES C CXX)
 
@@ -53,17 +54,20 @@ elseif(NOT EHLC_SANITIZE STREQUAL "")
 endif()
 
 
-# ehlc_library(<name> [INTERFACE] [DIR <dir>] [SOURCES <file>...] [PUBLIC <dep>...]
-#              [PRIVATE <dep>...] [HOT] [NO_HEADER_CHECKS])
-# The library ehlc::<name>: public headers in <dir>/include/ehlc/<name>/, sources in <dir>/src/
-# (<dir> defaults to ./<name>, or . when that does not exist). It sees only the headers of the
-# targets it links, and with EHLC_HEADER_CHECKS each public header is compiled on its own
-# against exactly those, so a header that includes what its layer may not use fails the build.
-# NO_HEADER_CHECKS: the top layer (io), which may include anything, skips them to save CI time.
+# ehlc_library(<name> [INTERFACE] [DIR <dir>] [HEADERS <folder>] [SOURCES <file>...]
+#              [PUBLIC <dep>...] [PRIVATE <dep>...] [HOT])
+# The library ehlc::<name>: public headers in <dir>/include/ehlc/<folder>/ (<folder> defaults to
+# <name>; io's rooms use io/<room>), sources in <dir>/src/ (<dir> defaults to ./<name>, or .
+# when that does not exist). It sees only the headers of the targets it links, and with
+# EHLC_HEADER_CHECKS each public header is compiled on its own against exactly those, so a
+# header that includes what its layer may not use fails the build.
 # HOT: the maths the fast thread runs, built at -O3 in the optimised builds without sanitizers
 # (sanitizer presets keep their own level).
 function(ehlc_library name)
-  cmake_parse_arguments(L "INTERFACE;HOT;NO_HEADER_CHECKS" "DIR" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  cmake_parse_arguments(L "INTERFACE;HOT" "DIR;HEADERS" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  if(NOT L_HEADERS)
+    set(L_HEADERS ${name})
+  endif()
   if(NOT L_DIR)
     set(L_DIR ${CMAKE_CURRENT_SOURCE_DIR}/${name})
     if(NOT IS_DIRECTORY ${L_DIR})
@@ -85,8 +89,8 @@ function(ehlc_library name)
     endif()
   endif()
   add_library(ehlc::${name} ALIAS ${target})
-  if(EHLC_HEADER_CHECKS AND NOT L_NO_HEADER_CHECKS)
-    file(GLOB_RECURSE headers CONFIGURE_DEPENDS RELATIVE ${L_DIR}/include ${L_DIR}/include/ehlc/${name}/*.h)
+  if(EHLC_HEADER_CHECKS)
+    file(GLOB_RECURSE headers CONFIGURE_DEPENDS RELATIVE ${L_DIR}/include ${L_DIR}/include/ehlc/${L_HEADERS}/*.h)
     set(checks)
     foreach(h IN LISTS headers)
       string(MAKE_C_IDENTIFIER ${h} id)

@@ -26,6 +26,7 @@ ehlc_bench(rt 6 LIBS ehlc::rt ehlc::training ehlc::io benchmark::benchmark)
 # alone (RUN_SERIAL: the timing is the point), release only (a sanitizer's timing is its own).
 find_package(CLI11 REQUIRED)
 ehlc_bench(latency 12 LIBS ehlc::io CLI11::CLI11 NO_TEST)
+target_include_directories(ehlc_bench_latency PRIVATE ${PROJECT_SOURCE_DIR}/io/cli)  # cli/latency_bench_cli.h, with CLI11
 target_compile_definitions(ehlc_bench_latency PRIVATE EHLC_PLOT_DIR="${PROJECT_SOURCE_DIR}/io/plots"
                                                    EHLC_PROGRAM="$<TARGET_FILE:ehlc>")
 add_dependencies(ehlc_bench_latency ehlc)

@@ -65,11 +65,11 @@
 #include "alloc_guard.h"
 #include "ehlc/control/compensation.h"
 #include "ehlc/control/reference.h"
-#include "ehlc/io/compensation_runtime.h"
-#include "ehlc/io/dds_controller.h"
-#include "ehlc/io/dds_link.h"
-#include "ehlc/io/plant_config.h"
-#include "ehlc/io/simulated_plant.h"
+#include "ehlc/io/dds/transport.h"
+#include "ehlc/io/files/plant_config.h"
+#include "ehlc/io/nodes/controller_node.h"
+#include "ehlc/io/rig/compensation_runtime.h"
+#include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/rt/clock.h"
 #include "ehlc/rt/detail/fast_tick.h"
 
@@ -493,7 +493,7 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
   no.timing = io::LinkTiming::kRealtime;
   d.phase_us = static_cast<double>(no.phase_offset_ns) / 1e3;
   Child plant = start_plant(o, s, name);
-  dds::StopFlag stop;
+  io::StopFlag stop;
   dds::Controller controller(no, stop);
   CountingSetpoints setpoints(s.reference, s.ticks);
   std::ostringstream out;

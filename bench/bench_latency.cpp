@@ -12,12 +12,12 @@
 #include <filesystem>
 #include <iostream>
 
-#include "ehlc/io/latency_bench_cli.h"
+#include "cli/latency_bench_cli.h"
 #include "ehlc/rt/realtime_setup.h"
 
 namespace {
 
-constexpr int kExitRealtimeRefused = 7;  // as ehlc's (io/src/cli/main.cpp)
+constexpr int kExitRealtimeRefused = 7;  // as ehlc's (io/cli/main.cpp)
 
 // The figure scripts: $EHLC_PLOT_DIR, or io/plots of the source tree (as ehlc's cli::plot_dir()).
 std::filesystem::path plot_dir() {

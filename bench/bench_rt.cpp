@@ -21,7 +21,7 @@
 #include "ehlc/control/compensation.h"
 #include "ehlc/control/reference.h"
 #include "ehlc/fuzzy/extraction.h"
-#include "ehlc/io/checkpoint.h"
+#include "ehlc/io/files/checkpoint.h"
 #include "ehlc/rt/boundary.h"
 #include "ehlc/rt/detail/fast_tick.h"
 #include "ehlc/rt/snapshot_buffer.h"

@@ -1,6 +1,20 @@
-# io: the ehlc program's outer layer: plant adapters behind the runtime's boundary (the
-# simulated actuator now, DDS next), scenario files and their validation, the experiments and
-# their metrics, telemetry, figures (io/plots/), the results table and the command line.
+# io: the ehlc program's outer layer, in rooms of one idea each (docs/architecture.md), each a
+# library whose public headers are io/<room>/include/ehlc/io/<room>/ and whose dependencies point
+# one way (tests/lint/check_layers.py holds the table):
+#
+#   base         text files, output directories, config tables, progress, plot scripts, child
+#                processes, the stop flag and signals, the real-time report
+#   files        what a run reads and writes: plant files, names of every enum, metrics,
+#                telemetry, checkpoints, model files, drive limits, safety limits, memory budget
+#   rig          the local rig: the simulated plant behind the runtime's boundary, the
+#                compensation law's runtime, the default compensator, `ehlc control`'s run
+#   dds          Cyclone DDS's thin face, topics, QoS, security, the exposure check, the
+#                transport, the rings and the I/O thread
+#   experiments  scenario files and their experiments, the results table, the sweep, the plant's
+#                characteristic
+#   nodes        the controller node, the plant node, the recorder, echo, the axis session
+#   tools        the doctor and the latency benchmark
+#   cli          the ehlc program: main and one file per command (CLI11 is seen here only)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -42,22 +56,52 @@ endif()
 set(EHLC_DDS_SECURITY_FOUND ${EHLC_DDS_SECURITY_FOUND} PARENT_SCOPE)
 configure_file(embedded_dds.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_dds.h @ONLY)
 
-ehlc_library(io
-  SOURCES config.cpp text_file.cpp output_dir.cpp plant_config.cpp scenario.cpp engine_demo.cpp
-          experiment.cpp control_spec.cpp experiment_control.cpp experiment_model.cpp experiment_characteristic.cpp
-          progress.cpp metrics.cpp telemetry.cpp results.cpp sweep.cpp plant_characterisation.cpp control_driver.cpp
-          model_file.cpp plot_script.cpp compensation_runtime.cpp dds.cpp dds_topics.cpp dds_echo.cpp dds_link.cpp
-          dds_controller.cpp plant_link.cpp plant_node.cpp control_run.cpp dds_record.cpp axis_safety.cpp
-          axis_session.cpp dds_axis.cpp doctor.cpp latency_bench.cpp memory_budget.cpp checkpoint.cpp
-          dds_security.cpp dds_exposure.cpp drive_limits.cpp
-  PUBLIC ehlc::rt ehlc::training ehlc::plant ehlc::control ehlc::fuzzy ehlc::idl
-         tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-  NO_HEADER_CHECKS)
-target_include_directories(ehlc_io PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-# The library in two translation units: its files share nlohmann::json, toml++ and the DDS
-# headers, which each would parse again (it halves the build's time, and clang-tidy's: the lint
-# runs on these translation units, its diagnostics in each source file they include).
-set_target_properties(ehlc_io PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 20)
+
+ehlc_library(io_base DIR ${CMAKE_CURRENT_SOURCE_DIR}/base HEADERS io/base
+  SOURCES config.cpp text_file.cpp output_dir.cpp progress.cpp plot_script.cpp stop.cpp realtime_report.cpp
+  PUBLIC ehlc::rt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+
+ehlc_library(io_files DIR ${CMAKE_CURRENT_SOURCE_DIR}/files HEADERS io/files
+  SOURCES plant_config.cpp metrics.cpp telemetry.cpp memory_budget.cpp checkpoint.cpp model_file.cpp
+          drive_limits.cpp axis_safety.cpp
+  PUBLIC ehlc::io_base ehlc::training ehlc::control ehlc::plant ehlc::fuzzy ehlc::rt)
+target_include_directories(ehlc_io_files PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+
+ehlc_library(io_rig DIR ${CMAKE_CURRENT_SOURCE_DIR}/rig HEADERS io/rig
+  SOURCES compensation_runtime.cpp local_run.cpp
+  PUBLIC ehlc::io_files)
+
+ehlc_library(io_dds DIR ${CMAKE_CURRENT_SOURCE_DIR}/dds HEADERS io/dds
+  SOURCES api.cpp topics.cpp security.cpp exposure.cpp transport.cpp io_pump.cpp
+  PUBLIC ehlc::io_files ehlc::idl)
+target_include_directories(ehlc_io_dds PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+
+ehlc_library(io_experiments DIR ${CMAKE_CURRENT_SOURCE_DIR}/experiments HEADERS io/experiments
+  SOURCES experiment.cpp scenario.cpp engine_demo.cpp control_plan.cpp control_experiment.cpp run_outputs.cpp
+          model_experiment.cpp characteristic_experiment.cpp plant_characterisation.cpp results.cpp sweep.cpp
+  PUBLIC ehlc::io_rig)
+target_include_directories(ehlc_io_experiments PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+
+ehlc_library(io_nodes DIR ${CMAKE_CURRENT_SOURCE_DIR}/nodes HEADERS io/nodes
+  SOURCES controller_node.cpp remote_plant.cpp plant_node.cpp recorder.cpp echo.cpp axis_session.cpp axis_client.cpp
+  PUBLIC ehlc::io_dds ehlc::io_experiments)
+
+ehlc_library(io_tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools HEADERS io/tools
+  SOURCES doctor.cpp latency_bench.cpp
+  PUBLIC ehlc::io_nodes)
+
+# The whole of io, for the tests and benchmarks that use several rooms.
+add_library(ehlc_io INTERFACE)
+target_link_libraries(ehlc_io INTERFACE ehlc::io_tools)
+add_library(ehlc::io ALIAS ehlc_io)
+
+# Each room in one translation unit where it has several files: they share nlohmann::json,
+# toml++ and the DDS headers, which each would parse again (it halves the build's time, and
+# clang-tidy's: the lint runs on these translation units, its diagnostics in each source file
+# they include).
+foreach(_room base files rig dds experiments nodes tools)
+  set_target_properties(ehlc_io_${_room} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+endforeach()
 # clang-tidy takes a translation unit's configuration from its main file's folder: the unity
 # files' (build/lint/io/CMakeFiles/...) find io's checks here, and the project's above it.
 if(EHLC_LINT)
@@ -65,11 +109,11 @@ if(EHLC_LINT)
 endif()
 
 # The command line: main.cpp and one file per command, over the library.
-add_executable(ehlc src/cli/main.cpp src/cli/run_command.cpp src/cli/results_command.cpp src/cli/model_command.cpp
-                    src/cli/plant_command.cpp src/cli/control_command.cpp src/cli/topics_command.cpp
-                    src/cli/echo_command.cpp src/cli/plant_node_command.cpp src/cli/record_command.cpp
-                    src/cli/plot_command.cpp src/cli/axis_command.cpp src/cli/doctor_command.cpp
-                    src/cli/bench_command.cpp src/cli/sweep_command.cpp src/cli/realtime_options.cpp)
+add_executable(ehlc cli/main.cpp cli/run_command.cpp cli/results_command.cpp cli/model_command.cpp
+                    cli/plant_command.cpp cli/control_command.cpp cli/topics_command.cpp
+                    cli/echo_command.cpp cli/plant_node_command.cpp cli/record_command.cpp
+                    cli/plot_command.cpp cli/axis_command.cpp cli/doctor_command.cpp
+                    cli/bench_command.cpp cli/sweep_command.cpp cli/realtime_options.cpp)
 target_include_directories(ehlc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Plot scripts are run from the source tree (EHLC_PLOT_DIR in the environment overrides).
 target_compile_definitions(ehlc PRIVATE EHLC_PLOT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")

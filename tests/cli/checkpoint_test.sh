@@ -20,7 +20,7 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 show() { sed 's/^/    /' "$1"; }
 # side FILE KEY: a field of the sidecar's record of the model beside it; crc_agrees FILE: there is
 # one. The record is the sidecar's own or, after a save cut between its two renames, its
-# `previous` (io/src/checkpoint.cpp): the one whose CRC is the model file's (its last four bytes,
+# `previous` (io/files/src/checkpoint.cpp): the one whose CRC is the model file's (its last four bytes,
 # little-endian).
 record='import json,sys
 b=open(sys.argv[1],"rb").read(); j=json.load(open(sys.argv[1]+".json")); crc=int.from_bytes(b[-4:],"little")

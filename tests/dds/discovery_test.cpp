@@ -23,7 +23,7 @@
 
 #include "child_guard.h"
 #include "ehlc.h"
-#include "ehlc/io/dds.h"
+#include "ehlc/io/dds/api.h"
 
 namespace ehlc::io::dds::discovery_test {
 namespace {

@@ -2,7 +2,7 @@
 // the table shown by its IDL name (checked against the type objects the generated code
 // carries), the selection of samples, and the echo of a child process's writers: one axis of
 // two on a volatile topic, the history of transient-local ones with their strings.
-#include "ehlc/io/dds_echo.h"
+#include "ehlc/io/nodes/echo.h"
 
 #include <dds/dds.h>
 // Cyclone's type library (installed with it): ddsi_typewrap.h needs ddsi_xqos.h first.
@@ -28,8 +28,8 @@
 
 #include "child_guard.h"
 #include "ehlc.h"
-#include "ehlc/io/dds.h"
-#include "ehlc/io/dds_topics.h"
+#include "ehlc/io/dds/api.h"
+#include "ehlc/io/dds/topics.h"
 
 namespace ehlc::io::dds::echo_test {
 namespace {
@@ -326,7 +326,7 @@ void expect_every_member(dds_entity_t participant, const std::string& name) {
   const Entity t = make_topic(participant, *spec.type, spec.name, qos);
   const std::vector<std::string> idl = idl_members(participant, t);
   EXPECT_FALSE(idl.empty()) << name << ": no type object";
-  EXPECT_EQ(names_of(members(T{})), idl) << name << ": dds_echo.cpp's members() and idl/ehlc.idl differ";
+  EXPECT_EQ(names_of(members(T{})), idl) << name << ": nodes/src/echo.cpp's members() and idl/ehlc.idl differ";
 }
 
 TEST(DdsEcho, EveryMemberOfEveryTopicTypeIsShownByItsIdlName) {

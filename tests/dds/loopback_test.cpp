@@ -2,7 +2,7 @@
 // read back field for field, samples keyed by actuator, and a failed call named in its error.
 // Each test binary runs on its own domain id (tests/CMakeLists.txt) with the shipped loopback
 // configuration and a discovery tag of its own, so parallel presets on one host never meet.
-#include "ehlc/io/dds.h"
+#include "ehlc/io/dds/api.h"
 
 #include <gtest/gtest.h>
 #include <sched.h>
@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "ehlc.h"
-#include "ehlc/io/dds_controller.h"
+#include "ehlc/io/nodes/controller_node.h"
 
 namespace ehlc::io::dds {
 namespace {

@@ -19,9 +19,9 @@
 #include <vector>
 
 #include "ehlc.h"
-#include "ehlc/io/dds.h"
-#include "ehlc/io/dds_security.h"
-#include "ehlc/io/dds_topics.h"
+#include "ehlc/io/dds/api.h"
+#include "ehlc/io/dds/security.h"
+#include "ehlc/io/dds/topics.h"
 
 namespace ehlc::io::dds::security_test {
 namespace {

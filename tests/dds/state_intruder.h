@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "ehlc/control/signals.h"
-#include "ehlc/io/dds_link.h"
+#include "ehlc/io/dds/transport.h"
 
 namespace ehlc::test {
 
@@ -53,7 +53,7 @@ class StateIntruder {
 
  private:
   // Best-effort: it matches the plant's writer at either timing (a reliable reader would not
-  // match a real-time plant's best-effort writer, dds_link.h's state_qos).
+  // match a real-time plant's best-effort writer, dds/transport.h's state_qos).
   static io::dds::Reader<ehlc_ActuatorState> make_reader(const io::dds::Topics& t) {
     io::dds::Qos q;
     io::dds::state_qos(io::LinkTiming::kRealtime, q);

@@ -1,7 +1,7 @@
 // The topic table, and what `ehlc topics` reads off a domain: a child process writes every
 // topic with the table's QoS (and reads two), the parent lists the domain from the built-in
 // topics alone.
-#include "ehlc/io/dds_topics.h"
+#include "ehlc/io/dds/topics.h"
 
 #include <gtest/gtest.h>
 #include <signal.h>

@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "../support/alloc_guard.h"
-#include "ehlc/io/dds_controller.h"
-#include "ehlc/io/plant_config.h"
-#include "ehlc/io/simulated_plant.h"
+#include "ehlc/io/files/plant_config.h"
+#include "ehlc/io/nodes/controller_node.h"
+#include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/rt/runtime.h"
 #include "node_run.h"
 #include "plant_process.h"

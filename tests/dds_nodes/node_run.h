@@ -7,10 +7,10 @@
 #include <cstdint>
 #include <string>
 
-#include "ehlc/io/compensation_runtime.h"
-#include "ehlc/io/dds_link.h"
-#include "ehlc/io/plant_config.h"
-#include "ehlc/io/simulated_plant.h"
+#include "ehlc/io/dds/transport.h"
+#include "ehlc/io/files/plant_config.h"
+#include "ehlc/io/rig/compensation_runtime.h"
+#include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/rt/runtime.h"
 
 namespace ehlc::test {

@@ -21,8 +21,8 @@
 #include <vector>
 
 #include "../dds/state_intruder.h"
-#include "ehlc/io/axis_safety.h"
-#include "ehlc/io/dds_controller.h"
+#include "ehlc/io/files/axis_safety.h"
+#include "ehlc/io/nodes/controller_node.h"
 #include "node_run.h"
 #include "plant_process.h"
 

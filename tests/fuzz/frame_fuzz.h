@@ -39,9 +39,9 @@
 
 #include "ehlc/control/compensation.h"
 #include "ehlc/control/reference.h"
-#include "ehlc/io/axis_safety.h"
-#include "ehlc/io/compensation_runtime.h"
-#include "ehlc/io/simulated_plant.h"
+#include "ehlc/io/files/axis_safety.h"
+#include "ehlc/io/rig/compensation_runtime.h"
+#include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/numeric/random.h"
 #include "ehlc/rt/runtime.h"
 

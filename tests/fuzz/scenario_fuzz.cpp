@@ -7,9 +7,9 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "ehlc/io/config.h"
-#include "ehlc/io/engine_demo.h"
-#include "ehlc/io/experiment.h"
+#include "ehlc/io/base/config.h"
+#include "ehlc/io/experiments/engine_demo.h"
+#include "ehlc/io/experiments/experiment.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace ehlc::io;

@@ -1,7 +1,7 @@
 // Checkpoints (io/checkpoint.h): the learner's snapshots handed to a saver thread of normal
 // priority, saved at the interval, never on the learner's thread, each file whole and the very
 // snapshot its sidecar names; --resume's model checked against the run's compensator.
-#include "ehlc/io/checkpoint.h"
+#include "ehlc/io/files/checkpoint.h"
 
 #include <gtest/gtest.h>
 #include <sched.h>
@@ -21,8 +21,8 @@
 #include <thread>
 
 #include "ehlc/fuzzy/persistence.h"
-#include "ehlc/io/compensation_runtime.h"
-#include "ehlc/io/simulated_plant.h"
+#include "ehlc/io/rig/compensation_runtime.h"
+#include "ehlc/io/rig/simulated_plant.h"
 
 namespace ehlc::io {
 namespace {

@@ -1,9 +1,9 @@
-#include "ehlc/io/config.h"
+#include "ehlc/io/base/config.h"
 
 #include <gtest/gtest.h>
 
-#include "ehlc/io/engine_demo.h"
-#include "ehlc/io/experiment.h"
+#include "ehlc/io/experiments/engine_demo.h"
+#include "ehlc/io/experiments/experiment.h"
 
 namespace ehlc::io {
 namespace {
@@ -84,7 +84,7 @@ TEST(Config, ReportsSyntaxErrorsWithTheirPosition) {
 #include <fstream>
 #include <sstream>
 
-#include "ehlc/io/plant_config.h"
+#include "ehlc/io/files/plant_config.h"
 
 namespace ehlc::io {
 namespace {

@@ -1,6 +1,6 @@
 // How exposed a DDS configuration is (io/dds_exposure.h), read as Cyclone reads it, without
 // creating a participant: the tests stay on loopback.
-#include "ehlc/io/dds_exposure.h"
+#include "ehlc/io/dds/exposure.h"
 
 #include <gtest/gtest.h>
 

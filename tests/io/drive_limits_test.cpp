@@ -1,14 +1,14 @@
 // The drive's own limits (io/drive_limits.h) without DDS: their defaults from the lab rig, a
 // drive file's table, the braking check, and the commands' guard.
-#include "ehlc/io/drive_limits.h"
+#include "ehlc/io/files/drive_limits.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
-#include "ehlc/io/axis_safety.h"
-#include "ehlc/io/plant_config.h"
+#include "ehlc/io/files/axis_safety.h"
+#include "ehlc/io/files/plant_config.h"
 
 namespace ehlc::io {
 namespace {

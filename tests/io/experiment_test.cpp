@@ -1,7 +1,7 @@
 // The paper's experiments, run from the scenario files as `ehlc run` runs them (without the
 // figures), and the claims the results table makes about them. The runs are deterministic, so
 // these figures are the same on every run of a build; the margins below are the tests' own.
-#include "ehlc/io/experiment.h"
+#include "ehlc/io/experiments/experiment.h"
 
 #include <gtest/gtest.h>
 
@@ -144,7 +144,8 @@ TEST(Experiments, TheSerialCycleOscillatesMoreThanTheDoubleBuffer) {
     const json& b = run_of(s, buffered);
     const double ratio = a["omega_oscillation_rad_s"].get<double>() / b["omega_oscillation_rad_s"].get<double>();
     std::printf(
-        "%s: omega oscillation %.2f rad/s against %.2f on the two-thread runtime (%.1fx), steady error %.1f %% against %.2f "
+        "%s: omega oscillation %.2f rad/s against %.2f on the two-thread runtime (%.1fx), steady error %.1f %% against "
+        "%.2f "
         "%%\n",
         serial, a["omega_oscillation_rad_s"].get<double>(), b["omega_oscillation_rad_s"].get<double>(), ratio,
         steady(a), steady(b));
@@ -360,8 +361,9 @@ TEST(ExperimentInput, BadScenariosAreRefusedByName) {
   EXPECT_EQ(error_of(t),
             "bad.toml: variant 'run': load_pressure_input is for indirect compensation; g*(y_ref, omega, v) "
             "has no P_l");
-  EXPECT_EQ(error_of(kControl + "regulator = \"per-cycle\"\n"),
-            "bad.toml: variant 'run': regulator and extrapolation_gain are the serial cycle's (runtime = \"serial-cycle\")");
+  EXPECT_EQ(
+      error_of(kControl + "regulator = \"per-cycle\"\n"),
+      "bad.toml: variant 'run': regulator and extrapolation_gain are the serial cycle's (runtime = \"serial-cycle\")");
   EXPECT_EQ(error_of(kControl + "profile = \"papers\"\n"),
             "bad.toml: control.profile = 'papers' is not one of 'project', 'paper'");
   EXPECT_EQ(error_of("[scenario]\nname = \"c\"\nkind = \"characteristic\"\n[plant]\ndrift = true\n"),

@@ -16,12 +16,12 @@
 #include <vector>
 
 #include "ehlc/fuzzy/persistence.h"
-#include "ehlc/io/config.h"
-#include "ehlc/io/control_driver.h"
-#include "ehlc/io/experiment.h"
-#include "ehlc/io/model_file.h"
-#include "ehlc/io/plant_config.h"
-#include "ehlc/io/text_file.h"
+#include "ehlc/io/base/config.h"
+#include "ehlc/io/base/text_file.h"
+#include "ehlc/io/experiments/experiment.h"
+#include "ehlc/io/files/model_file.h"
+#include "ehlc/io/files/plant_config.h"
+#include "ehlc/io/rig/local_run.h"
 
 namespace ehlc::io {
 namespace {

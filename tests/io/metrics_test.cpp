@@ -1,4 +1,4 @@
-#include "ehlc/io/metrics.h"
+#include "ehlc/io/files/metrics.h"
 
 #include <gtest/gtest.h>
 

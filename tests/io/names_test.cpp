@@ -1,6 +1,6 @@
 // The name tables of io/names.h: each names every value of its enum once, parsing and printing
 // are inverse, and where the engine names an enum too, the table says the same.
-#include "ehlc/io/names.h"
+#include "ehlc/io/files/names.h"
 
 #include <gtest/gtest.h>
 

@@ -1,15 +1,15 @@
 // The fast thread's handoff to the I/O thread (io/plant_link.h) with an in-process fake
 // transport, so that TSan sees every access between the two threads (Debian's Cyclone DDS is
 // not built with it): a stepped plant behind the fake gives the in-process run bit for bit.
-#include "ehlc/io/plant_link.h"
+#include "ehlc/io/dds/io_pump.h"
 
 #include <gtest/gtest.h>
 
 #include <deque>
 
-#include "ehlc/io/compensation_runtime.h"
-#include "ehlc/io/plant_config.h"
-#include "ehlc/io/simulated_plant.h"
+#include "ehlc/io/files/plant_config.h"
+#include "ehlc/io/rig/compensation_runtime.h"
+#include "ehlc/io/rig/simulated_plant.h"
 
 namespace ehlc::io {
 namespace {

@@ -9,9 +9,9 @@
 #include <sstream>
 #include <string>
 
-#include "ehlc/io/config.h"
-#include "ehlc/io/experiment.h"
-#include "ehlc/io/plant_config.h"
+#include "ehlc/io/base/config.h"
+#include "ehlc/io/experiments/experiment.h"
+#include "ehlc/io/files/plant_config.h"
 
 namespace ehlc::io::reference_config_test {
 

@@ -1,5 +1,5 @@
 // The telemetry sinks: one slot per tick with lost records held over, and the CSV layouts.
-#include "ehlc/io/telemetry.h"
+#include "ehlc/io/files/telemetry.h"
 
 #include <gtest/gtest.h>
 
@@ -8,8 +8,8 @@
 #include <sstream>
 #include <string>
 
-#include "ehlc/io/config.h"
-#include "ehlc/io/text_file.h"
+#include "ehlc/io/base/config.h"
+#include "ehlc/io/base/text_file.h"
 
 namespace ehlc::io {
 namespace {

@@ -1,17 +1,25 @@
 #!/usr/bin/python3
-"""Checks which project headers each layer includes.
+"""Checks which project headers each layer, and each of io's rooms, includes.
 
 The build already refuses an include of a library the layer does not link (each library sees
-only its dependencies' headers). This check is finer: rt links control for the signal
-vocabulary and the control-law interface, and must not name a particular controller, so it
-may include only ehlc/control/law.h and ehlc/control/signals.h of it.
+only its dependencies' headers). This check is finer, and it holds the table of io's rooms
+(docs/architecture.md) in one place:
+- rt links control for the signal vocabulary and the control-law interface, and must not name a
+  particular controller, so it may include only ehlc/control/law.h and ehlc/control/signals.h;
+- each io room may include the engine, rt, and the rooms below it in ROOMS; no other room (so
+  there is no cycle between them); <dds/dds.h> and the generated DDS types only in the rooms
+  of DDS_ROOMS; <CLI/CLI.hpp> only in the command line.
 
 Usage: check_layers.py SOURCE_DIR
+       check_layers.py --self-test     show that a wrong include is caught, one of each kind
 """
 import os
 import re
+import shutil
 import sys
+import tempfile
 
+ENGINE = ["numeric/", "fuzzy/", "plant/", "control/", "training/"]
 ALLOWED = {
     "engine/numeric": ["numeric/"],
     "engine/fuzzy": ["fuzzy/", "numeric/"],
@@ -20,30 +28,98 @@ ALLOWED = {
     "engine/training": ["training/", "control/", "plant/", "fuzzy/", "numeric/"],
     "rt": ["rt/", "control/law.h", "control/signals.h"],
 }
-INCLUDE = re.compile(r'^\s*#\s*include\s+"ehlc/([^"]+)"')
+# io's rooms, each with the rooms it may include (besides itself, the engine and rt).
+ROOMS = {
+    "base": [],
+    "files": ["base"],
+    "rig": ["files", "base"],
+    "dds": ["files", "base"],
+    "experiments": ["rig", "files", "base"],
+    "nodes": ["experiments", "dds", "rig", "files", "base"],
+    "tools": ["nodes", "experiments", "dds", "rig", "files", "base"],
+    "cli": ["tools", "nodes", "experiments", "dds", "rig", "files", "base"],
+}
+DDS_ROOMS = {"dds", "nodes", "tools", "cli"}
+for room, below in ROOMS.items():
+    ALLOWED["io/" + room] = ENGINE + ["rt/", "io/" + room + "/"] + ["io/" + b + "/" for b in below]
+INCLUDE = re.compile(r'^\s*#\s*include\s+["<]([^">]+)[">]')
 
 
-def main(args):
-    if len(args) != 1:
-        print(__doc__)
-        return 2
-    root = args[0]
-    problems = 0
+def problems_of(root):
+    """(files checked, [problem lines])"""
+    problems = []
     files = 0
     for layer, allowed in ALLOWED.items():
+        room = layer[3:] if layer.startswith("io/") else None
         for dirpath, _, names in os.walk(os.path.join(root, layer)):
             for name in sorted(names):
                 if not name.endswith((".h", ".cpp")):
                     continue
                 files += 1
                 path = os.path.join(dirpath, name)
+                rel = os.path.relpath(path, root)
                 with open(path, encoding="utf-8") as f:
                     for number, line in enumerate(f, start=1):
                         m = INCLUDE.match(line)
-                        if m and not any(m.group(1).startswith(a) for a in allowed):
-                            print(f"{os.path.relpath(path, root)}:{number}: {layer} may not include ehlc/{m.group(1)}")
-                            problems += 1
-    print(f"layers: {files} files, {problems} includes across the layers")
+                        if not m:
+                            continue
+                        header = m.group(1)
+                        if header.startswith("ehlc/"):
+                            inner = header[len("ehlc/"):]
+                            if inner == "ehlc.h":  # the DDS types generated from idl/
+                                if room not in DDS_ROOMS:
+                                    problems.append(f"{rel}:{number}: io/{room} may not include the DDS types ({header})")
+                            elif not any(inner.startswith(a) for a in allowed):
+                                problems.append(f"{rel}:{number}: {layer} may not include {header}")
+                        elif header.startswith("dds/") and (room is None or room not in DDS_ROOMS):
+                            problems.append(f"{rel}:{number}: {layer} may not include <{header}> (only {', '.join(sorted(DDS_ROOMS))})")
+                        elif header.startswith("CLI/") and room != "cli":
+                            problems.append(f"{rel}:{number}: {layer} may not include <{header}> (only io/cli)")
+    return files, problems
+
+
+def self_test():
+    """Each kind of wrong include, planted in a copy of a tiny tree, must be reported."""
+    cases = [
+        ("io/base/src/a.cpp", '#include "ehlc/io/files/names.h"\n', "io/base may not include ehlc/io/files/names.h"),
+        ("io/files/src/a.cpp", '#include "ehlc/io/rig/local_run.h"\n', "io/files may not include ehlc/io/rig/local_run.h"),
+        ("io/experiments/include/ehlc/io/experiments/a.h", '#include "ehlc/io/nodes/controller_node.h"\n',
+         "io/experiments may not include ehlc/io/nodes/controller_node.h"),
+        ("io/rig/src/a.cpp", "#include <dds/dds.h>\n", "io/rig may not include <dds/dds.h>"),
+        ("io/experiments/src/a.cpp", '#include "ehlc/ehlc.h"\n', "io/experiments may not include the DDS types"),
+        ("io/tools/src/a.cpp", "#include <CLI/CLI.hpp>\n", "io/tools may not include <CLI/CLI.hpp>"),
+        ("rt/src/a.cpp", '#include "ehlc/control/compensation.h"\n', "rt may not include ehlc/control/compensation.h"),
+    ]
+    good = [("io/nodes/src/b.cpp", '#include "ehlc/io/experiments/experiment.h"\n#include <dds/dds.h>\n'),
+            ("io/cli/b.cpp", '#include "ehlc/io/tools/doctor.h"\n#include <CLI/CLI.hpp>\n')]
+    failed = 0
+    for path, text, expected in cases:
+        root = tempfile.mkdtemp()
+        try:
+            for p, t in good + [(path, text)]:
+                os.makedirs(os.path.join(root, os.path.dirname(p)), exist_ok=True)
+                with open(os.path.join(root, p), "w") as f:
+                    f.write(t)
+            _, problems = problems_of(root)
+            if len(problems) != 1 or expected not in problems[0]:
+                print(f"self-test: {path} with {text.strip()}: expected '{expected}', got {problems}")
+                failed += 1
+        finally:
+            shutil.rmtree(root)
+    print(f"layers self-test: {len(cases)} wrong includes, {failed} not caught")
+    return 1 if failed else 0
+
+
+def main(args):
+    if args == ["--self-test"]:
+        return self_test()
+    if len(args) != 1:
+        print(__doc__)
+        return 2
+    files, problems = problems_of(args[0])
+    for p in problems:
+        print(p)
+    print(f"layers: {files} files, {len(problems)} includes across the layers")
     return 1 if problems or files == 0 else 0
 
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "ehlc/control/law.h"
-#include "ehlc/io/simulated_plant.h"
+#include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/plant/dead_zone.h"
 #include "ehlc/rt/runtime.h"
 

@@ -19,8 +19,8 @@
 #include <vector>
 
 #include "../support/alloc_guard.h"
-#include "ehlc/io/compensation_runtime.h"
-#include "ehlc/io/simulated_plant.h"
+#include "ehlc/io/rig/compensation_runtime.h"
+#include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/rt/activation.h"
 #include "ehlc/rt/clock.h"
 #include "ehlc/rt/config.h"

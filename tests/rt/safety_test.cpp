@@ -31,9 +31,9 @@
 #include <vector>
 
 #include "ehlc/control/compensation.h"
-#include "ehlc/io/axis_safety.h"
-#include "ehlc/io/compensation_runtime.h"
-#include "ehlc/io/simulated_plant.h"
+#include "ehlc/io/files/axis_safety.h"
+#include "ehlc/io/rig/compensation_runtime.h"
+#include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/rt/runtime.h"
 
 namespace ehlc::rt::safety_test {

@@ -1,0 +1,47 @@
+// `ehlc axis enable|reset|stop`: an operator's request to the controller of an axis over DDS
+// (io/dds_axis.h); the controller's answer on standard output.
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "ehlc/io/files/names.h"
+#include "ehlc/io/nodes/axis_client.h"
+
+namespace ehlc::cli {
+namespace {
+
+struct AxisArgs {
+  io::AxisRequest request = io::AxisRequest::kEnable;
+  int domain = 0;
+  int axis = 1;
+  double timeout_s = 10.0;
+};
+
+// Exit code 5 when the controller refused (main.cpp).
+constexpr int kExitRefused = 5;
+
+}  // namespace
+
+Command add_axis_command(CLI::App& app) {
+  auto a = std::make_shared<AxisArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "axis", "Ask the controller of an axis (`ehlc run --dds --enable request`) to enable, reset or stop it");
+  add_choice(*cmd, "request", a->request, io::kAxisRequestNames,
+             "enable (start the next run), reset (a faulted axis back to disabled) or stop (the run's orderly stop)")
+      ->required();
+  cmd->add_option("--domain", a->domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  cmd->add_option("--actuator", a->axis, "Actuator id, the axis")->check(CLI::Range(0, 65535))->capture_default_str();
+  cmd->add_option("--timeout", a->timeout_s, "Seconds to wait for the controller, then for its answer")
+      ->check(io::FiniteRange(0.1, 3600.0))
+      ->capture_default_str();
+  return {cmd, [a] {
+            io::dds::AxisRequestOptions o;
+            o.domain = static_cast<dds_domainid_t>(a->domain);
+            o.axis = static_cast<std::uint16_t>(a->axis);
+            o.request = a->request;
+            o.timeout = std::chrono::milliseconds(static_cast<std::int64_t>(a->timeout_s * 1e3));
+            return io::dds::send_axis_request(o, std::cout) ? 0 : kExitRefused;
+          }};
+}
+
+}  // namespace ehlc::cli

@@ -1,0 +1,28 @@
+// `ehlc axis enable|reset|stop`: an operator's request to the controller of one axis over DDS
+// (the topic ehlc_axis_request, axis_session.h), and the controller's answer (ehlc_event).
+#pragma once
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstdint>
+#include <iosfwd>
+
+#include "ehlc/io/nodes/axis_session.h"
+
+namespace ehlc::io::dds {
+
+struct AxisRequestOptions {
+  dds_domainid_t domain = 0;
+  std::uint16_t axis = 1;
+  AxisRequest request = AxisRequest::kEnable;
+  std::chrono::milliseconds timeout{10'000};  ///< for a controller to match, then for its answer
+};
+
+/// Waits for a controller's request reader, writes the request and waits for the answer that
+/// names it, printing it to `out` ("axis 1: request enable #...: accepted: disabled -> enabling
+/// ..."). Returns whether it was accepted; throws DdsError when no controller matched or
+/// answered within the timeout.
+bool send_axis_request(const AxisRequestOptions& o, std::ostream& out);
+
+}  // namespace ehlc::io::dds

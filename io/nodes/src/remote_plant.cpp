@@ -1,0 +1,85 @@
+// The remote plant over DDS (remote_plant.h).
+#include "ehlc/io/nodes/remote_plant.h"
+
+#include <ostream>
+
+namespace ehlc::io::dds {
+
+RunInfo describe_for_dds(const detail::ControlPlan& plan, const detail::ControlRun& run,
+                         const detail::RunIdentity& id) {
+  RunInfo d;
+  d.run_index = id.index;
+  d.run_count = id.count;
+  d.scenario_name = id.scenario_name;
+  d.run_name = run.spec.name;
+  d.scenario_text = id.scenario_text;
+  d.scenario_hash = fnv1a(id.scenario_text);
+  d.time_scale = id.time_scale;
+  const PlantConfig rig = detail::run_plant(plan, run.spec);
+  const plant::ActuatorParams& params = rig.params;
+  d.parameter_hash = parameter_hash(params, rig.drift, rig.noise);
+  d.seed = 1;  // the simulated sensors' seed: Actuator's default, as every in-process run uses
+  d.period_ns = run.runtime.loop.period_ns;
+  d.substep_s = params.substep_s;
+  d.ticks = run.runtime.loop.ticks;
+  d.initial_position_m = run.spec.reference.at(0.0);
+  return d;
+}
+
+nlohmann::json link_json(const LinkReport& r) {
+  const auto us = [](std::uint64_t ns) { return static_cast<double>(ns) / 1e3; };
+  const rt::LatencyHistogram& a = r.pump.added_latency;
+  const rt::LatencyHistogram& h = r.pump.handoff;
+  return {
+      {"states", r.pump.states},
+      {"states_lost", r.stream.sequence.lost()},
+      {"states_out_of_sequence", {{"backwards", r.stream.sequence.backwards()}, {"ahead", r.stream.sequence.ahead()}}},
+      {"states_foreign", r.stream.foreign},
+      {"foreign_state_writers", r.stream.foreign_writers},
+      {"states_of_an_earlier_run", r.stream.sequence.earlier_run()},
+      {"commands", r.pump.commands},
+      {"states_skipped", r.states_skipped},
+      {"state_ring_overflows", r.state_overflows},
+      {"command_ring_overflows", r.command_overflows},
+      {"telemetry_written", r.telemetry_written},
+      {"ended_early", r.ended_early},
+      {"added_latency_us",
+       {{"p50", us(a.quantile_ns(0.5))},
+        {"p99", us(a.quantile_ns(0.99))},
+        {"p999", us(a.quantile_ns(0.999))},
+        {"max", us(a.max_ns())}}},
+      {"handoff_us", {{"p50", us(h.quantile_ns(0.5))}, {"p99", us(h.quantile_ns(0.99))}, {"max", us(h.max_ns())}}},
+      {"phase_us",
+       {{"p1", us(r.pump.phase.quantile_ns(0.01))},
+        {"p50", us(r.pump.phase.quantile_ns(0.5))},
+        {"p99", us(r.pump.phase.quantile_ns(0.99))}}}};
+}
+
+CompensationResult DdsRemotePlant::run(const detail::ControlPlan& plan, const detail::ControlRun& run,
+                                       const detail::RunIdentity& id, const control::CompensationLaw& law,
+                                       const fuzzy::RuleBase& model, rt::SetpointSource& setpoints,
+                                       const rt::RecordSink<control::CompensationSample>& sink,
+                                       const rt::SnapshotSink<fuzzy::RuleBase>& snapshots, std::ostream& out) {
+  return controller_.run(describe_for_dds(plan, run, id), law, model, run.runtime, setpoints, sink, out, {}, snapshots);
+}
+
+nlohmann::json DdsRemotePlant::report_link(std::ostream& out) const {
+  nlohmann::json j = link_json(controller_.last_report());
+  j["timing"] = name_of(kTimingNames, controller_.timing());
+  const nlohmann::json& a = j["added_latency_us"];
+  const StateStream& stream = controller_.last_report().stream;
+  out << "dds       " << j["states"].get<std::uint64_t>() << " states (" << stream.sequence.lost()
+      << " lost by sequence number";
+  if (const std::uint64_t odd = stream.sequence.backwards() + stream.sequence.ahead(); odd > 0)
+    out << ", " << odd << " out of sequence refused";
+  out << "), " << j["commands"].get<std::uint64_t>() << " commands; the controller's added latency p50 "
+      << a["p50"].get<double>() << " us, p99 " << a["p99"].get<double>() << " us, max " << a["max"].get<double>()
+      << " us\n";
+  if (stream.foreign > 0) {
+    out << "dds       " << stream.foreign << " states from " << stream.foreign_writers
+        << " writers of other participants refused (the axis is bound to its plant)\n";
+  }
+  return j;
+}
+
+}  // namespace ehlc::io::dds
