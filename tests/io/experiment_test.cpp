@@ -136,7 +136,7 @@ TEST(Experiments, TheRecencyMeanLearnsBetterThanFeedbackError) {
   EXPECT_LT(measured, fel);
 }
 
-TEST(Experiments, TheSerialCycleOscillatesMoreThanTheDoubleBuffer) {
+TEST(Experiments, TheSerialCycleOscillatesMoreThanTheTwoThreadRuntime) {
   const json& s = scenario("fig19-legacy-instability");
   for (const auto& [serial, buffered] :
        {std::pair{"serial-cycle", "two-thread"}, {"direct-serial-cycle", "direct-two-thread"}}) {
@@ -218,7 +218,7 @@ TEST(Experiments, LoadChangesTheTrainedModelGetsWrongAreLearnt) {
   }
 }
 
-TEST(Experiments, ThePaperProfileRingsInItsSerialCycleAndNotOnTheDoubleBuffer) {
+TEST(Experiments, ThePaperProfileRingsInItsSerialCycleAndNotOnTheTwoThreadRuntime) {
   // docs/paper-method.md: the serial cycle's delay, not the paper's learning, makes it ring.
   const json& s = scenario("paper-departures");
   const json& paper = run_of(s, "1-paper");

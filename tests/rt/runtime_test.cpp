@@ -312,7 +312,7 @@ TEST(Runtime, WithoutLearningTheCompensatorStaysAsItWas) {
   EXPECT_EQ(r.final_model, empty_compensator());
 }
 
-TEST(Runtime, LegacySerialLoopRunsAndDiffersFromTheDoubleBuffer) {
+TEST(Runtime, TheSerialCycleRunsAndDiffersFromTheTwoThreadRuntime) {
   const Result serial = run_mode(Mode::kSerialCycle, 4000);
   const Result single = run_mode(Mode::kSingleThread, 4000);
   EXPECT_NE(serial.command_hash, single.command_hash);
