@@ -1,7 +1,7 @@
 // The checks of numeric command-line options (CLI11), one definition for `ehlc` and the bench
-// programs: CLI::Range lets NaN through (every comparison with it is false), so `--seconds nan`
-// ran forever and `--learn-from nan` switched learning off. Header-only, for the programs that
-// parse with CLI11 (the io library does not link it).
+// programs: CLI::Range lets NaN through (every comparison with it is false), so these refuse
+// every value that is not a finite number in its range. Header-only, for the programs that
+// parse with CLI11 (only io/cli and the bench programs link it).
 #pragma once
 
 #include <CLI/CLI.hpp>

@@ -1,7 +1,6 @@
 // A doorbell for the slow threads: the fast thread rings it (an eventfd write, non-blocking,
 // no allocation, no lock of ours), a slow thread sleeps on it until it rings or its timeout
-// passes. It replaces polling: the learner and the telemetry thread used to wake every 500 us
-// and 200 us to find an empty ring, on a 2-core box where each wake-up competes with the DDS
+// passes, rather than polling an empty ring: on a 2-core box each wake-up competes with the DDS
 // I/O thread and, on a VM, with the host. A condition variable would do the same job with a
 // mutex the fast thread could block on; an eventfd cannot block the writer (EFD_NONBLOCK, and
 // its counter would need 2^64 - 1 rings to be full).

@@ -1,6 +1,6 @@
 // The memory a scenario's run would hold at its peak, computed from the scenario before
-// anything runs, against a budget: a run of `seconds = 1e6` at a 10 us period keeps 10^11
-// ticks' records, which ended in std::bad_alloc hours in.
+// anything runs, against a budget: a run of `seconds = 1e6` at a 10 us period would keep 10^11
+// ticks' records, so it is refused before its first tick rather than failing hours in.
 #pragma once
 
 #include <cstdint>
