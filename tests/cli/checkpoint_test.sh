@@ -10,14 +10,11 @@
 #            smaller error than a fresh start; the versions add up; a bad file is refused
 #   run      `ehlc run`: one run checkpointed and resumed (metrics.json says from what), and
 #            --checkpoint without a single run refused before anything runs
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
 case=$1
 ehlc=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-show() { sed 's/^/    /' "$1"; }
+show() { sed 's/^/    /' "$1"; }  # indented, whole
 # side FILE KEY: a field of the sidecar's record of the model beside it; crc_agrees FILE: there is
 # one. The record is the sidecar's own or, after a save cut between its two renames, its
 # `previous` (io/files/src/checkpoint.cpp): the one whose CRC is the model file's (its last four bytes,
@@ -109,10 +106,6 @@ case "$case" in
     python3 -c 'import json,sys; m=json.load(open(sys.argv[1])); sys.exit(0 if m["resumed_from"]["path"]==sys.argv[2] else 1)' \
       "$work/res/learning/metrics.json" "$work/c.ehlc" || fail "metrics.json does not say what it resumed from"
     ;;
-  *)
-    echo "unknown case $case"
-    exit 2
-    ;;
+  *) unknown_case "$case" ;;
 esac
-[ $failures -eq 0 ] && echo "PASS: $case"
-exit $((failures > 0))
+finish "PASS: $case"

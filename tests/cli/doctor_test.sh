@@ -5,12 +5,9 @@
 # swap, RT throttling, transparent hugepages) agree with it. On a kernel without PREEMPT_RT
 # (this CI's VM) the kernel item fails with its fix, so the exit code is 6.
 # Usage: doctor_test.sh EHLC_BINARY
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, fail, finish (tests/lib.sh)
 ehlc=$1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
 
 "$ehlc" doctor >"$work/table" 2>"$work/err"
 rc_table=$?
@@ -87,5 +84,4 @@ rc=$?
 rc=$?
 { [ "$rc" -ne 0 ] && [ "$rc" -ne 6 ]; } || fail "doctor --fast-cpu -1 exited $rc (want CLI11's refusal)"
 
-if [ "$failures" -eq 0 ]; then echo "cli doctor: all checks passed"; fi
-exit "$failures"
+finish "cli doctor: all checks passed"

@@ -2,12 +2,11 @@
 # `ehlc echo` end to end on an empty domain of its own: a second of a topic as JSON lines
 # (nothing to print, exit 0), the end on SIGINT and SIGTERM (exit 0), and an unknown topic
 # (exit 1, the error names it and the known topics). Usage: echo_test.sh EHLC_BINARY DOMAIN
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, finish (tests/lib.sh)
 ehlc=$1
 domain=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-failures=0
+# fail MESSAGE: the lib's, and what the last command printed
 fail() { echo "FAIL: $1"; cat "$work/out" "$work/err" 2>/dev/null; failures=$((failures + 1)); }
 
 start=$(date +%s)
@@ -35,5 +34,4 @@ else
   done
 fi
 
-if [ "$failures" -eq 0 ]; then echo "cli echo: all checks passed"; fi
-exit "$failures"
+finish "cli echo: all checks passed"

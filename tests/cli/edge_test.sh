@@ -14,14 +14,11 @@
 #                  it would need; --memory-budget-mb
 #   table-path     results --table under a file: refused before the first run
 # Usage: edge_test.sh CASE EHLC_BINARY SOURCE_DIR
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, fail, finish (tests/lib.sh)
 case=$1
 ehlc=$2
 src=$3
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
 # refused DESCRIPTION CODE PATTERN COMMAND...: exits CODE within 20 s and prints PATTERN.
 refused() {
   local what=$1 code=$2 pattern=$3; shift 3
@@ -126,7 +123,6 @@ case $case in
     refused "results --table a directory" 1 "--table $work/scenarios is a directory; it must name a file" \
       "$ehlc" results --scenarios "$work/scenarios" --out "$work/runs" --time-scale 0.05 --table "$work/scenarios"
     ;;
-  *) echo "unknown case $case"; exit 2 ;;
+  *) unknown_case "$case" ;;
 esac
-if [ "$failures" -eq 0 ]; then echo "edge $case: all checks passed"; fi
-exit "$failures"
+finish "edge $case: all checks passed"

@@ -10,14 +10,11 @@
 #                message (on standard error when standard output failed)
 #   not-output   a directory without the .ehlc-output marker is never replaced
 #   no-plots     --no-plots runs do not list figure.png among their outputs
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
 case=$1
 ehlc=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-show() { sed 's/^/    /' "$1"; }
+show() { sed 's/^/    /' "$1"; }  # indented, whole
 # A digest of every file under DIR with its name: equal digests, the same output.
 digest() { (cd "$1" && find . -type f -print0 | sort -z | xargs -0 sha256sum) | sha256sum | cut -d' ' -f1; }
 quick() { "$ehlc" run --time-scale 0.05 --no-plots "$@"; }
@@ -110,7 +107,6 @@ case "$case" in
     grep -q "telemetry.csv, metrics.json" "$work/log" || { fail "the summary lists no telemetry.csv, metrics.json"; show "$work/log"; }
     ;;
 
-  *) echo "unknown case $case"; exit 2 ;;
+  *) unknown_case "$case" ;;
 esac
-[ $failures -eq 0 ] && echo "outputs $case: ok"
-exit $((failures > 0))
+finish "outputs $case: ok"

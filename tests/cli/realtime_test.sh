@@ -3,14 +3,11 @@
 # "applied" lines, comes before the run's results; unprivileged (setpriv drops CAP_SYS_NICE and
 # CAP_IPC_LOCK, no memlock limit), --require-rt refuses with exit 7, names what was refused and
 # commands nothing. Usage: realtime_test.sh EHLC_BINARY
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
 ehlc=$1
-work=$(mktemp -d)
 chmod 755 "$work"  # the unprivileged run's working directory
-trap 'rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
-show() { echo "--- $1"; cat "$1"; }
+show_lines=+1  # show: the whole file
 command -v setpriv >/dev/null || { echo "setpriv (util-linux) not found"; exit 1; }
 
 if [ "$(id -u)" -eq 0 ]; then
@@ -50,5 +47,4 @@ if grep -qE '^(ehlc control: |commands    hash|stop        )' "$work/user.log"; 
 fi
 show "$work/user.log"
 
-[ "$failures" -eq 0 ] && echo "PASS" || echo "$failures failure(s)"
-[ "$failures" -eq 0 ]
+finish "PASS"

@@ -9,17 +9,13 @@
 #   realtime  against a real-time plant with --telemetry-every 10: every tenth tick, no gap.
 # Usage: record_test.sh CASE EHLC_BINARY DOMAIN SOURCE_DIR. Every process has --max-seconds and
 # is killed when this script ends.
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, fail, show, json, finish (tests/lib.sh)
+on_exit kill_jobs
 case=$1
 ehlc=$2
 domain=$3
 src=$4
-work=$(mktemp -d)
-trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
-show() { for f in "$@"; do echo "--- $f"; tail -20 "$f"; done; }
-json() { /usr/bin/python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
 limit=40
 scale=0.02
 
@@ -139,11 +135,7 @@ case "$case" in
     [ "$(json "$work/rec/learning/metrics.json" "d['runtime']")" = "realtime" ] || fail "the runtime is not named realtime"
     [ "$(wc -l <"$work/rec/learning/telemetry.csv")" -eq 301 ] || fail "telemetry.csv should have 300 rows"
     ;;
-  *)
-    echo "unknown case $case"
-    exit 2
-    ;;
+  *) unknown_case "$case" ;;
 esac
 
-if [ "$failures" -eq 0 ]; then echo "record $case: all checks passed"; fi
-exit "$failures"
+finish "record $case: all checks passed"

@@ -4,14 +4,12 @@
 # the load-holding valve) and ends disabled; the exit code is 3 (stopped on request), the stop
 # is told on the terminal, in the telemetry (the CSV's state column) and in metrics.json.
 # Usage: signal_test.sh EHLC_BINARY SOURCE_DIR
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
+on_exit kill_jobs
 ehlc=$1
 src=$2
-work=$(mktemp -d)
-trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
-show() { for f in "$@"; do echo "--- $f"; tail -30 "$f"; done; }
+show_lines=30
 
 # `ehlc control` in real time, SIGINT after 1.5 s of a 10 s run: the 0.1 Hz sine's piston then
 # moves at 60 % of its peak speed, so the stop goes through its ramp. (At 2.5 s, the sine's peak,
@@ -70,5 +68,4 @@ sys.exit(0 if stop["cause"] == "stop requested" and stop["final_state"] == "disa
 PY
 fi
 
-if [ "$failures" -eq 0 ]; then echo "signals: all checks passed"; fi
-exit "$failures"
+finish "signals: all checks passed"

@@ -2,13 +2,10 @@
 # `ehlc sweep` (issue 15): the CI's 2 x 2 grid (two loads x two accumulator charges, the sine of
 # scenarios/eval/sine.toml), its table, CSV and heat map, each point's run; a grid from a TOML
 # file's [sweep]; a bad axis refused before anything runs. Usage: sweep_test.sh EHLC SOURCE_DIR
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, fail, finish (tests/lib.sh)
 ehlc=$1
 src=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 cd "$work" || exit 1
 ln -s "$src/scenarios" scenarios
 
@@ -72,5 +69,4 @@ out=$("$ehlc" sweep --grid bad.toml --out sw3 2>&1); rc=$?
 out=$("$ehlc" sweep scenarios/fig10-inverse-model.toml --out sw3 2>&1); rc=$?
 [ $rc -eq 1 ] && grep -q "a sweep's base is a control scenario" <<<"$out" || fail "a model scenario as base: rc $rc: $out"
 
-[ $failures -eq 0 ] && echo "all checks passed"
-exit $((failures > 0))
+finish "all checks passed"

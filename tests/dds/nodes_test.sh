@@ -29,18 +29,14 @@
 #              longest wait between commands is a stall's, ended by the commands queued meanwhile
 # Usage: nodes_test.sh CASE EHLC_BINARY SOURCE_DIR DOMAIN. Every process has --max-seconds and
 # lives in this script's process group, killed when it ends.
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, fail, show, json, finish (tests/lib.sh)
+# A job stopped by a case (SIGSTOP) is continued first, or its SIGTERM would wait for ever.
+on_exit kill_jobs --cont
 case=$1
 ehlc=$2
 src=$3
 domain=$4
-work=$(mktemp -d)
-# A job stopped by a case (SIGSTOP) is continued first, or its SIGTERM would wait for ever.
-trap 'kill -CONT $(jobs -p) 2>/dev/null; kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
-show() { for f in "$@"; do echo "--- $f"; tail -20 "$f"; done; }
-json() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(eval(sys.argv[2]))" "$@"; }
 limit=50
 # wait_for FILE PATTERN: until grep finds PATTERN in FILE (20 s at most).
 wait_for() {
@@ -358,8 +354,7 @@ gap, count, oldest, newest = float(m.group(1)), int(m.group(2)), float(m.group(3
 sys.exit(0 if gap >= 140 and count >= 1 and oldest >= 100 and 0 <= newest <= oldest else 1)
 EOF
     ;;
-  *) echo "unknown case $case"; exit 2 ;;
+  *) unknown_case "$case" ;;
 esac
 
-if [ "$failures" -eq 0 ]; then echo "dds nodes ($case): all checks passed"; fi
-exit "$failures"
+finish "dds nodes ($case): all checks passed"

@@ -13,17 +13,14 @@
 #                   hash is the offline run's
 # Usage: security_nodes_test.sh CASE EHLC_BINARY PKI_DIR DOMAIN [INTRUDER_BINARY]. Exit 77
 # (skipped) when this build found no DDS Security plugins, and it says so.
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
+on_exit kill_jobs
 case=$1
 ehlc=$2
 pki=$3
 domain=$4
 intruder_binary=${5:-}
-work=$(mktemp -d)
-trap 'kill $(jobs -p) 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $1"; failures=$((failures + 1)); }
-show() { for f in "$@"; do echo "--- $f"; tail -20 "$f"; done; }
 limit=40
 scale=0.02
 
@@ -66,7 +63,7 @@ case "$case" in
     fi
     grep -q "dds_create_writer(topic 'ehlc_axis_request'): Not Allowed By Security" "$work/axis.log" ||
       { fail "ehlc axis enable as the monitor: not refused by security"; show "$work/axis.log"; }
-    [ $failures -eq 0 ] && echo "ok: the secured nodes ran; the monitor read telemetry and could not enable the axis"
+    finish "ok: the secured nodes ran; the monitor read telemetry and could not enable the axis"
     ;;
   state-intruder)
     "$ehlc" run --run learning --time-scale $scale --out "$work/local" --no-plots >"$work/local.log" 2>&1 ||
@@ -94,8 +91,7 @@ sys.exit(0 if ok and dds["command_hash"] == local["command_hash"] else 1)
 EOF
       { fail "security admitted the second plant writer, but the binding did not keep it out (or it never wrote)"
         show "$work/intruder.log" "$work/dds.log"; }
-    [ $failures -eq 0 ] && echo "ok: security admitted a second writer of the plant's identity; the binding refused it"
+    finish "ok: security admitted a second writer of the plant's identity; the binding refused it"
     ;;
-  *) echo "unknown case $case"; exit 2 ;;
+  *) unknown_case "$case" ;;
 esac
-exit $((failures > 0))

@@ -9,12 +9,11 @@
 #
 # Any difference fails and names the run: a build that changes one bit of one command (another
 # optimisation level, a sanitizer, a refactoring) is caught.
-set -u
+# shellcheck source-path=SCRIPTDIR source=../lib.sh
+. "$(dirname "$0")/../lib.sh"  # $work, fail, finish (tests/lib.sh)
 ehlc=$1
 src=$2
 mode=$3
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
 golden="$src/tests/golden/command_hashes.txt"
 scale=$([ "$mode" = full ] && echo 1 || echo 0.05)
 
@@ -36,7 +35,7 @@ else
   runs="$work/runs"
 fi
 
-/usr/bin/python3 - "$golden" "$scale" "$runs" <<'PY'
+/usr/bin/python3 - "$golden" "$scale" "$runs" <<'PY' || failures=$((failures + 1))  # it prints its own FAIL lines
 import glob, json, os, sys
 golden, scale, runs = sys.argv[1], sys.argv[2], sys.argv[3]
 expected = {}
@@ -57,14 +56,13 @@ for run in sorted(set(expected) | set(measured)):
 print(f"golden: {len(measured)} runs at time scale {scale}, {bad} different from tests/golden/command_hashes.txt")
 sys.exit(1 if bad or not measured else 0)
 PY
-status=$?
 if [ "$mode" = full ]; then
   if diff -u "$src/docs/results.md" "$work/results.md" >"$work/diff"; then
     echo "golden: docs/results.md is what this build measures"
   else
     head -40 "$work/diff"
-    echo "FAIL: docs/results.md differs from what this build measures (./setup.sh results rewrites it)"
-    status=1
+    fail "docs/results.md differs from what this build measures (./setup.sh results rewrites it)"
   fi
 fi
-exit $status
+# shellcheck disable=SC2119  # no message: the summary above is the python's
+finish
