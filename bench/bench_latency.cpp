@@ -12,7 +12,7 @@
 #include <filesystem>
 #include <iostream>
 
-#include "cli/latency_bench_cli.h"
+#include "latency_bench_cli.h"
 #include "ehlc/rt/realtime_setup.h"
 
 namespace {

@@ -4,7 +4,7 @@
 #include <iostream>
 #include <memory>
 
-#include "cli/latency_bench_cli.h"
+#include "latency_bench_cli.h"
 #include "commands.h"
 
 namespace ehlc::cli {
