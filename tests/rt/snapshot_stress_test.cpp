@@ -133,8 +133,8 @@ TEST(SnapshotBuffer, TheWriterRunsUpToSlotsMinusOneAheadAndTheReaderTakesThemInO
 }
 
 // The record the fast thread hands to the learner and to telemetry, as the runtime's rings hold
-// it (detail/modes.h), every field a different function of the tick and model_version the
-// checksum of the others, so a record torn between two writes of a slot shows.
+// it (detail/threaded_channels.h), every field a different function of the tick and
+// model_version the checksum of the others, so a record torn between two writes of a slot shows.
 using RingRecord = TickRecord<control::CompensationSample>;
 using RecordRing = SpscRing<RingRecord, kRingCapacity>;
 static_assert(sizeof(RingRecord) > 64, "a record spans cache lines, so a torn copy can happen");
