@@ -1,6 +1,10 @@
-# The tests mirror the source folders: fuzzy/, plant/, control/, training/, rt/, io/ (GoogleTest
-# suites), cli/ (the command line end to end), golden/ (the command streams of every shipped
-# scenario, bit for bit), fuzz/ (everything that parses input) and lint/ (the static checks).
+# The tests mirror the source folders: fuzzy/, plant/, control/, training/, rt/, and io/<room>/
+# for io's rooms (GoogleTest suites; io/cli/ the command line end to end, io/nodes/ the DDS
+# nodes as processes too), golden/ (the command streams of every shipped scenario, bit for bit),
+# fuzz/ (everything that parses input) and lint/ (the static checks); lib.sh is the shell tests'
+# shared preamble. The io suites are four executables by what they need, not by room: io (no
+# DDS, every preset), experiment (the experiments at length), dds (DDS on loopback) and nodes
+# (the nodes and the fast thread over DDS).
 if(NOT EHLC_BUILD_TESTS)
   add_subdirectory(fuzz)  # fuzzers only
   return()
@@ -20,7 +24,7 @@ target_link_libraries(ehlc_test_support PRIVATE ehlc::build_flags)
 # The test files are compiled at -Og in the optimised builds, half the time of -O2 (the io tests:
 # 17 s against 34 s here), against libraries built as the preset builds them; TIMED keeps the
 # preset's level for the tests whose timing is the point (the fast thread's loop, instantiated
-# in them: rt/, dds_nodes/). The command streams are the same bits at any level (golden/).
+# in them: rt/, io/nodes/). The command streams are the same bits at any level (golden/).
 function(ehlc_test name)
   cmake_parse_arguments(T "GUARD;TIMED" "TIMEOUT" "SOURCES;LIBS;PROPERTIES" ${ARGN})
   add_executable(ehlc_${name}_tests ${T_SOURCES})
@@ -85,11 +89,11 @@ set(EHLC_DDS_DOMAIN_CLI_RECORD_STEPPED 70)
 set(EHLC_DDS_DOMAIN_CLI_RECORD_REALTIME 71)
 # 78: bench.latency.Smoke's run over DDS, 86: bench.soak.Short (bench/CMakeLists.txt)
 set(EHLC_DDS_DOMAIN_NODES_INTRUDER 79)
-# DDS Security (dds/security_test.cpp): 80 on the wire, 80-84 the process's domains mapped onto it.
+# DDS Security (io/dds/security_test.cpp): 80 on the wire, 80-84 the process's domains mapped onto it.
 set(EHLC_DDS_DOMAIN_SECURITY_TEST 80)
 set(EHLC_DDS_DOMAIN_SECURITY_NODES 85)
 set(EHLC_DDS_DOMAIN_SECURITY_STATE_INTRUDER 88)
-# The trust boundary (dds_nodes/trust_test.cpp, issue 26): one domain a test.
+# The trust boundary (io/nodes/trust_test.cpp, issue 26): one domain a test.
 set(EHLC_DDS_DOMAIN_STATES_STEPPED 90)
 set(EHLC_DDS_DOMAIN_STATES_REALTIME 91)
 set(EHLC_DDS_DOMAIN_STATES_NAN 92)
@@ -107,8 +111,8 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   add_test(NAME dds.Security.pki.remove COMMAND ${CMAKE_COMMAND} -E rm -rf ${_pki})
   set_tests_properties(dds.Security.pki PROPERTIES FIXTURES_SETUP ehlc_security_pki TIMEOUT 60)
   set_tests_properties(dds.Security.pki.remove PROPERTIES FIXTURES_CLEANUP ehlc_security_pki)
-  ehlc_test(dds SOURCES dds/loopback_test.cpp dds/discovery_test.cpp dds/topics_test.cpp dds/echo_test.cpp
-                        dds/security_test.cpp
+  ehlc_test(dds SOURCES io/dds/loopback_test.cpp io/dds/discovery_test.cpp io/dds/topics_test.cpp io/nodes/echo_test.cpp
+                        io/dds/security_test.cpp
             LIBS ehlc::io TIMEOUT 60
             PROPERTIES FIXTURES_REQUIRED ehlc_security_pki ENVIRONMENT EHLC_TEST_SECURITY_PKI=${_pki})
   target_compile_definitions(ehlc_dds_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_LOOPBACK_TEST}
@@ -121,18 +125,18 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
                        ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:"
                        PASS_REGULAR_EXPRESSION "^domain ${EHLC_DDS_DOMAIN_CLI_TOPICS}: 0 other participants, 0 topics")
   # `ehlc echo` the same way: a second of an empty topic as JSON, the end on SIGINT, an unknown topic.
-  add_test(NAME cli.Echo COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/echo_test.sh $<TARGET_FILE:ehlc>
+  add_test(NAME cli.Echo COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/echo_test.sh $<TARGET_FILE:ehlc>
                                  ${EHLC_DDS_DOMAIN_CLI_ECHO})
   set_tests_properties(cli.Echo PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
                        ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
-  # `ehlc record` beside the two nodes (tests/cli/record_test.sh): stepped, the offline run's
+  # `ehlc record` beside the two nodes (tests/io/cli/record_test.sh): stepped, the offline run's
   # files byte for byte, then `results --from` and `plot`; realtime, every 10th tick, no gap.
   foreach(_case stepped realtime)
     string(TOUPPER "${_case}" _upper)
     if(_case STREQUAL "realtime" AND NOT EHLC_SANITIZE STREQUAL "")
       continue()  # release only, as the nodes' other cases below
     endif()
-    add_test(NAME cli.Record.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/record_test.sh ${_case}
+    add_test(NAME cli.Record.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/record_test.sh ${_case}
                                               $<TARGET_FILE:ehlc> ${EHLC_DDS_DOMAIN_CLI_RECORD_${_upper}} ${PROJECT_SOURCE_DIR})
     set_tests_properties(cli.Record.${_case} PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
                          ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
@@ -142,7 +146,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
       set_tests_properties(cli.Record.realtime PROPERTIES RUN_SERIAL TRUE)
     endif()
   endforeach()
-  # The nodes as processes (tests/dds/nodes_test.sh): the stepped run in every preset that runs
+  # The nodes as processes (tests/io/nodes/nodes_test.sh): the stepped run in every preset that runs
   # DDS (with `ehlc record` beside it, above); the others in release only, to keep CI within its
   # time (ASan runs the same node code through the stepped run); the real-time runs with states
   # lost alone, as their figures depend on the timing.
@@ -153,25 +157,25 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
       continue()
     endif()
     add_test(NAME dds.Nodes.${_case}
-             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dds/nodes_test.sh ${_case} $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/nodes/nodes_test.sh ${_case} $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR}
                      ${EHLC_DDS_DOMAIN_NODES_${_upper}})
     set_tests_properties(dds.Nodes.${_case} PROPERTIES TIMEOUT 60 ENVIRONMENT "EHLC_DDS_TAG=nodes-${_tag}"
                          ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
   endforeach()
-  # The nodes secured (tests/dds/security_nodes_test.sh, docs/security.md): release only, as the
-  # nodes' other cases; ASan runs the security code through dds/security_test.cpp. Exit 77: no
+  # The nodes secured (tests/io/nodes/security_nodes_test.sh, docs/security.md): release only, as the
+  # nodes' other cases; ASan runs the security code through io/dds/security_test.cpp. Exit 77: no
   # DDS Security plugins in this build.
   # state-intruder: a second participant with the granted plant identity writes states for the
-  # axis (ehlc_test_state_intruder, tests/dds/state_intruder.h): security admits it, the binding
+  # axis (ehlc_test_state_intruder, tests/io/nodes/state_intruder.h): security admits it, the binding
   # refuses it (issue 26).
   if(EHLC_SANITIZE STREQUAL "")
-    add_executable(ehlc_test_state_intruder dds/state_intruder_main.cpp)
+    add_executable(ehlc_test_state_intruder io/nodes/state_intruder_main.cpp)
     target_link_libraries(ehlc_test_state_intruder PRIVATE ehlc::io ehlc::build_flags)
     foreach(_case IN ITEMS nodes:NODES state-intruder:STATE_INTRUDER)
       string(REPLACE ":" ";" _pair ${_case})
       list(GET _pair 0 _name)
       list(GET _pair 1 _upper)
-      add_test(NAME dds.Security.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/dds/security_nodes_test.sh ${_name}
+      add_test(NAME dds.Security.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/nodes/security_nodes_test.sh ${_name}
                                                   $<TARGET_FILE:ehlc> ${_pki} ${EHLC_DDS_DOMAIN_SECURITY_${_upper}}
                                                   $<TARGET_FILE:ehlc_test_state_intruder>)
       set_tests_properties(dds.Security.${_name} PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77
@@ -187,9 +191,9 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   # the sanitizers bring their own allocator), and the setpoint topic followed; each test on a
   # domain of its own, as ctest runs them side by side.
   if(EHLC_SANITIZE STREQUAL "")
-    ehlc_test(dds_nodes GUARD TIMED SOURCES dds_nodes/fast_thread_test.cpp dds_nodes/trust_test.cpp LIBS ehlc::io
+    ehlc_test(nodes GUARD TIMED SOURCES io/nodes/fast_thread_test.cpp io/nodes/trust_test.cpp LIBS ehlc::io
               TIMEOUT 60)
-    target_compile_definitions(ehlc_dds_nodes_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_NODES_GUARD}
+    target_compile_definitions(ehlc_nodes_tests PRIVATE EHLC_TEST_DDS_DOMAIN=${EHLC_DDS_DOMAIN_NODES_GUARD}
                                                             EHLC_TEST_DDS_DOMAIN_SETPOINT=${EHLC_DDS_DOMAIN_NODES_SETPOINT}
                                                             EHLC_TEST_DDS_DOMAIN_INTRUDER=${EHLC_DDS_DOMAIN_NODES_INTRUDER}
                                                             EHLC_TEST_DDS_DOMAIN_STATES_STEPPED=${EHLC_DDS_DOMAIN_STATES_STEPPED}
@@ -201,30 +205,30 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_COMMANDS=${EHLC_DDS_DOMAIN_DRIVE_COMMANDS}
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_SEQUENCE=${EHLC_DDS_DOMAIN_DRIVE_SEQUENCE}
                                                             EHLC_BINARY="$<TARGET_FILE:ehlc>")
-    add_dependencies(ehlc_dds_nodes_tests ehlc)
+    add_dependencies(ehlc_nodes_tests ehlc)
   endif()
 endif()
-ehlc_test(io SOURCES io/config_test.cpp io/input_limits_test.cpp io/metrics_test.cpp io/names_test.cpp io/telemetry_test.cpp io/plant_link_test.cpp
-          io/record_test.cpp io/simulated_plant_test.cpp io/axis_session_test.cpp io/doctor_test.cpp
-          io/checkpoint_test.cpp io/reference_config_test.cpp io/sequence_check_test.cpp io/drive_limits_test.cpp
-          io/dds_exposure_test.cpp
+ehlc_test(io SOURCES io/experiments/config_test.cpp io/experiments/input_limits_test.cpp io/files/metrics_test.cpp io/files/names_test.cpp io/files/telemetry_test.cpp io/dds/io_pump_test.cpp
+          io/nodes/recorder_test.cpp io/rig/simulated_plant_test.cpp io/nodes/axis_session_test.cpp io/tools/doctor_test.cpp
+          io/files/checkpoint_test.cpp io/experiments/reference_config_test.cpp io/dds/sequence_check_test.cpp io/files/drive_limits_test.cpp
+          io/dds/exposure_test.cpp
           LIBS ehlc::io)
 # The paper's experiments at full length: release builds only (the sanitizer builds run every
 # scenario in its quick version through golden.QuickCommandHashes).
 if(EHLC_SANITIZE STREQUAL "")
-  ehlc_test(experiment SOURCES io/experiment_test.cpp LIBS ehlc::io TIMEOUT 600)
+  ehlc_test(experiment SOURCES io/experiments/experiment_test.cpp LIBS ehlc::io TIMEOUT 600)
 endif()
 
 if(NOT EHLC_THREADED_ONLY)  # files and input: not raced (above)
-  add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
-  # The limits at the command line's edge (tests/cli/edge_test.sh, issue 14): each bad input that
+  add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+  # The limits at the command line's edge (tests/io/cli/edge_test.sh, issue 14): each bad input that
   # crashed, hung or was accepted, refused before anything runs; a second or less each.
   foreach(_case deep-keys nan-flags not-regular long-title stroke memory table-path)
     add_test(NAME cli.Edge.${_case}
-             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/edge_test.sh ${_case} $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/edge_test.sh ${_case} $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
     set_tests_properties(cli.Edge.${_case} PROPERTIES TIMEOUT 60)
   endforeach()
-  # Nothing lost (tests/cli/outputs_test.sh, issue 14): output directories written whole or not at
+  # Nothing lost (tests/io/cli/outputs_test.sh, issue 14): output directories written whole or not at
   # all, every lost write an error; one test per case, each a few seconds.
   foreach(_case IN ITEMS
           KilledRunLeavesThePreviousCompleteResult:killed-run
@@ -235,13 +239,13 @@ if(NOT EHLC_THREADED_ONLY)  # files and input: not raced (above)
     string(REPLACE ":" ";" _parts ${_case})
     list(GET _parts 0 _name)
     list(GET _parts 1 _arg)
-    add_test(NAME cli.Outputs.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/outputs_test.sh ${_arg} $<TARGET_FILE:ehlc>)
+    add_test(NAME cli.Outputs.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/outputs_test.sh ${_arg} $<TARGET_FILE:ehlc>)
     set_tests_properties(cli.Outputs.${_name} PROPERTIES TIMEOUT 60)
   endforeach()
 endif()
-# Checkpoints of a run's learning (tests/cli/checkpoint_test.sh, issue 14): a whole file after
+# Checkpoints of a run's learning (tests/io/cli/checkpoint_test.sh, issue 14): a whole file after
 # SIGKILL, --resume from it, `ehlc run` with one run; a few seconds each. Not under TSan, to keep
-# CI within its time: the saver's threads are race-checked by tests/io/checkpoint_test.cpp.
+# CI within its time: the saver's threads are race-checked by tests/io/files/checkpoint_test.cpp.
 foreach(_case IN ITEMS
         AKilledRunLeavesAWholeCheckpointOfAPublishedSnapshot:killed
         AResumedRunStartsFromTheCheckpointAndLearnsOn:resume
@@ -252,28 +256,28 @@ foreach(_case IN ITEMS
   if(EHLC_THREADED_ONLY)
     break()
   endif()
-  add_test(NAME cli.Checkpoint.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/checkpoint_test.sh ${_arg} $<TARGET_FILE:ehlc>)
+  add_test(NAME cli.Checkpoint.${_name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/checkpoint_test.sh ${_arg} $<TARGET_FILE:ehlc>)
   set_tests_properties(cli.Checkpoint.${_name} PROPERTIES TIMEOUT 60)
 endforeach()
-# `ehlc sweep` (tests/cli/sweep_test.sh, issue 15): the CI's 2 x 2 grid, its tables and heat map, a
+# `ehlc sweep` (tests/io/cli/sweep_test.sh, issue 15): the CI's 2 x 2 grid, its tables and heat map, a
 # grid from a file, bad axes refused. Release only: each point is an `ehlc run` of full length.
 if(EHLC_SANITIZE STREQUAL "")
-  add_test(NAME cli.Sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+  add_test(NAME cli.Sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/sweep_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.Sweep PROPERTIES TIMEOUT 120)
 endif()
-# `ehlc doctor` on this machine (tests/cli/doctor_test.sh): the table and the JSON agree, and
+# `ehlc doctor` on this machine (tests/io/cli/doctor_test.sh): the table and the JSON agree, and
 # with the kernel, swap and RT throttling as the script reads them; exit code 6 on a FAIL.
-add_test(NAME cli.Doctor COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/doctor_test.sh $<TARGET_FILE:ehlc>)
+add_test(NAME cli.Doctor COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/doctor_test.sh $<TARGET_FILE:ehlc>)
 set_tests_properties(cli.Doctor PROPERTIES TIMEOUT 60)
-# SIGINT and SIGTERM during real-time runs (tests/cli/signal_test.sh): release only, as a timed
+# SIGINT and SIGTERM during real-time runs (tests/io/cli/signal_test.sh): release only, as a timed
 # real-time run; the sanitizers run the same stop through tests/rt/safety_test.cpp.
 if(EHLC_SANITIZE STREQUAL "")
-  add_test(NAME cli.Signals COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/signal_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+  add_test(NAME cli.Signals COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/signal_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.Signals PROPERTIES TIMEOUT 60)
-  # `--rt` and `--require-rt` (tests/cli/realtime_test.sh): as root the report before the run;
+  # `--rt` and `--require-rt` (tests/io/cli/realtime_test.sh): as root the report before the run;
   # unprivileged (setpriv) exit 7, the refusal named, nothing commanded. Release only: under
   # ASan and TSan mlockall locks nothing.
-  add_test(NAME cli.Realtime COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/realtime_test.sh $<TARGET_FILE:ehlc>)
+  add_test(NAME cli.Realtime COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/realtime_test.sh $<TARGET_FILE:ehlc>)
   set_tests_properties(cli.Realtime PROPERTIES TIMEOUT 60)
   # The threads' report before tick 0 against the kernel's view, unprivileged (the user nobody,
   # no CAP_SYS_NICE): SCHED_FIFO refused, and the report must say so (as root, in the suite).

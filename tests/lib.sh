@@ -1,5 +1,5 @@
 # shellcheck shell=bash
-# The preamble and helpers the shell tests share (tests/cli/*.sh, tests/dds/*.sh,
+# The preamble and helpers the shell tests share (tests/io/cli/*.sh, tests/io/nodes/*.sh,
 # tests/golden/check_golden.sh). Sourced first thing by each, before it reads its arguments:
 #
 #   # shellcheck source=../lib.sh

@@ -37,7 +37,7 @@ constexpr std::optional<E> value_of(const Named<E> (&names)[N], std::string_view
   return std::nullopt;
 }
 
-/// The name of `value` in `names` ("?" if the table lacks it; tests/io/names_test.cpp checks
+/// The name of `value` in `names` ("?" if the table lacks it; tests/io/files/names_test.cpp checks
 /// that every table names each value once).
 template <typename E, std::size_t N>
 constexpr const char* name_of(const Named<E> (&names)[N], E value) noexcept {

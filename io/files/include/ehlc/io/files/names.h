@@ -5,7 +5,7 @@
 // dds/io_pump.h, EnableMode and AxisRequest in nodes/axis_session.h, the benchmark's Load in
 // tools/latency_bench.h). Where the engine names an enum too (rt::mode_name, control::topology_name,
 // control::shape_name, training::dataset_name), the table agrees with it
-// (tests/io/names_test.cpp).
+// (tests/io/files/names_test.cpp).
 #pragma once
 
 #include <cstdint>

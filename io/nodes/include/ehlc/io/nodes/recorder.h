@@ -49,7 +49,7 @@ struct RecordOptions {
 /// run could not be written.
 int record(const RecordOptions& o, StopFlag& stop, std::ostream& out);
 
-// ---- the parts of a recording (tests/io/record_test.cpp)
+// ---- the parts of a recording (tests/io/nodes/recorder_test.cpp)
 
 /// A telemetry sample as the tick record it was made from.
 CompensationRecord to_record(const ehlc_ControllerTelemetry& t) noexcept;

@@ -3,8 +3,8 @@
 # "applied" lines, comes before the run's results; unprivileged (setpriv drops CAP_SYS_NICE and
 # CAP_IPC_LOCK, no memlock limit), --require-rt refuses with exit 7, names what was refused and
 # commands nothing. Usage: realtime_test.sh EHLC_BINARY
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
 ehlc=$1
 chmod 755 "$work"  # the unprivileged run's working directory
 show_lines=+1  # show: the whole file

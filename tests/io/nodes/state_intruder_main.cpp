@@ -1,5 +1,5 @@
 // ehlc_test_state_intruder: state_intruder.h as a process of its own, so that it can hold an
-// identity of its own (EHLC_DDS_SECURITY) beside the nodes: tests/dds/security_nodes_test.sh runs it
+// identity of its own (EHLC_DDS_SECURITY) beside the nodes: tests/io/nodes/security_nodes_test.sh runs it
 // with the granted plant identity. It writes plausible states for the axis, numbered above the
 // plant's, until SIGINT or SIGTERM or --max-seconds, then prints what it wrote and how many
 // readers of other participants its writer matched at most (what security admitted it to).

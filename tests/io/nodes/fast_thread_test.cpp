@@ -14,7 +14,7 @@
 #include <thread>
 #include <vector>
 
-#include "../support/alloc_guard.h"
+#include "../../support/alloc_guard.h"
 #include "ehlc/io/files/plant_config.h"
 #include "ehlc/io/nodes/controller_node.h"
 #include "ehlc/io/rig/simulated_plant.h"

@@ -9,8 +9,8 @@
 #   realtime  against a real-time plant with --telemetry-every 10: every tenth tick, no gap.
 # Usage: record_test.sh CASE EHLC_BINARY DOMAIN SOURCE_DIR. Every process has --max-seconds and
 # is killed when this script ends.
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, fail, show, json, finish (tests/lib.sh)
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, fail, show, json, finish (tests/lib.sh)
 on_exit kill_jobs
 case=$1
 ehlc=$2

@@ -2,8 +2,8 @@
 # `ehlc echo` end to end on an empty domain of its own: a second of a topic as JSON lines
 # (nothing to print, exit 0), the end on SIGINT and SIGTERM (exit 0), and an unknown topic
 # (exit 1, the error names it and the known topics). Usage: echo_test.sh EHLC_BINARY DOMAIN
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, finish (tests/lib.sh)
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, finish (tests/lib.sh)
 ehlc=$1
 domain=$2
 # fail MESSAGE: the lib's, and what the last command printed

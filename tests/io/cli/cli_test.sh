@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # End-to-end checks of the ehlc command line: the default run, the saved models, and clear
 # errors for bad input. Usage: cli_test.sh EHLC_BINARY SOURCE_DIR
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, fail, check COMMAND, expect_error PATTERN COMMAND, finish
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, fail, check COMMAND, expect_error PATTERN COMMAND, finish
 ehlc=$1
 src=$2
 

@@ -29,8 +29,8 @@
 #              longest wait between commands is a stall's, ended by the commands queued meanwhile
 # Usage: nodes_test.sh CASE EHLC_BINARY SOURCE_DIR DOMAIN. Every process has --max-seconds and
 # lives in this script's process group, killed when it ends.
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, fail, show, json, finish (tests/lib.sh)
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, fail, show, json, finish (tests/lib.sh)
 # A job stopped by a case (SIGSTOP) is continued first, or its SIGTERM would wait for ever.
 on_exit kill_jobs --cont
 case=$1
@@ -72,7 +72,7 @@ same_hash() {  # same_hash WHAT A/metrics.json B/metrics.json
 
 PLANT_ARGS=()
 PLANT_ENV=()  # the plant node's environment beside ours (env NAME=VALUE...)
-scenario="$src/tests/dds/scenarios/stepped-noisy.toml"
+scenario="$src/tests/io/nodes/scenarios/stepped-noisy.toml"
 case "$case" in
   stepped)
     in_process "$scenario" "$work/local"
@@ -139,7 +139,7 @@ EOF
     # Both nodes say at their start when they run unsecured beyond loopback. The configuration is
     # the shipped loopback file with its interface named through a variable: Cyclone expands it to
     # lo (the test stays on loopback), ehlc cannot read it as loopback and so warns, as it would
-    # of eth0 (the classification itself: tests/io/dds_exposure_test.cpp).
+    # of eth0 (the classification itself: tests/io/dds/exposure_test.cpp).
     sed 's/name="lo"/name="${EHLC_EXPOSURE_INTERFACE:-lo}"/' "$src/io/dds/loopback.xml" >"$work/cyclonedds.xml"
     export CYCLONEDDS_URI="file://$work/cyclonedds.xml"
     "$ehlc" echo ehlc_event --domain "$domain" --json --max-seconds 15 >"$work/events" 2>&1 &
@@ -222,7 +222,7 @@ EOF
     # closes the load-holding valve; the piston moves less than 1 mm in the 30 s after. 200
     # periods: this VM holds back the commands for 100 ms now and then (a local CI run held at
     # 0.8 s with 20, before the kill).
-    hold="$src/tests/dds/scenarios/hold-60kg.toml"
+    hold="$src/tests/io/nodes/scenarios/hold-60kg.toml"
     "$ehlc" plant-node "$hold" --timing realtime --watchdog-periods 200 --domain "$domain" --max-seconds 48 \
       >"$work/p4" 2>&1 &
     plant=$!
@@ -243,7 +243,7 @@ sys.exit(0 if valve == "closed" and seconds >= 30 and abs(moved) < 1.0 else 1)
 EOF
     ;;
   enable)
-    s="$src/tests/dds/scenarios/enable-after-trip.toml"
+    s="$src/tests/io/nodes/scenarios/enable-after-trip.toml"
     "$ehlc" run "$s" --dds --timing realtime --enable request --peer-timeout 2 --domain "$domain" --max-seconds $limit \
       --out "$work/r5" --no-plots >"$work/c5" 2>&1 &
     controller=$!
@@ -294,7 +294,7 @@ EOF
     cat "$work/a1" "$work/a2" "$work/a3" "$work/a4"
     ;;
   loss)
-    s="$src/tests/dds/scenarios/state-loss.toml"
+    s="$src/tests/io/nodes/scenarios/state-loss.toml"
     PLANT_ARGS=(--timing realtime --watchdog-periods 200)
     over_dds "$s" "$work/whole" 1 --timing realtime
     lossy="file://$src/io/dds/loopback.xml,<Internal><Test><XmitLossiness>100</XmitLossiness></Test></Internal>"
@@ -317,7 +317,7 @@ EOF
     done
     ;;
   stall)
-    s="$src/tests/dds/scenarios/state-loss.toml"
+    s="$src/tests/io/nodes/scenarios/state-loss.toml"
     "$ehlc" plant-node "$s" --timing realtime --watchdog-periods 1000 --domain "$domain" --max-seconds $limit \
       >"$work/p7" 2>&1 &
     plant=$!

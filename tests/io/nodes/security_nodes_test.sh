@@ -13,8 +13,8 @@
 #                   hash is the offline run's
 # Usage: security_nodes_test.sh CASE EHLC_BINARY PKI_DIR DOMAIN [INTRUDER_BINARY]. Exit 77
 # (skipped) when this build found no DDS Security plugins, and it says so.
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
 on_exit kill_jobs
 case=$1
 ehlc=$2

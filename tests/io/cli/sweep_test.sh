@@ -2,8 +2,8 @@
 # `ehlc sweep` (issue 15): the CI's 2 x 2 grid (two loads x two accumulator charges, the sine of
 # scenarios/eval/sine.toml), its table, CSV and heat map, each point's run; a grid from a TOML
 # file's [sweep]; a bad axis refused before anything runs. Usage: sweep_test.sh EHLC SOURCE_DIR
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, fail, finish (tests/lib.sh)
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, fail, finish (tests/lib.sh)
 ehlc=$1
 src=$2
 cd "$work" || exit 1

@@ -14,8 +14,8 @@
 #                  it would need; --memory-budget-mb
 #   table-path     results --table under a file: refused before the first run
 # Usage: edge_test.sh CASE EHLC_BINARY SOURCE_DIR
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, fail, finish (tests/lib.sh)
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, fail, finish (tests/lib.sh)
 case=$1
 ehlc=$2
 src=$3

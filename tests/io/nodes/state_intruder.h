@@ -1,8 +1,8 @@
 // A third participant that writes states for an axis beside the real plant (issue 26): it reads
 // the plant's own state stream and, for each plant state k, writes one of its own numbered k +
 // lead (above the plant's), plausible (a position inside the stroke, every validity bit set) or
-// not (NaN). Used in process by tests/dds_nodes/trust_test.cpp and, as its own process with a
-// granted plant identity, by ehlc_test_state_intruder (tests/dds/security_nodes_test.sh).
+// not (NaN). Used in process by tests/io/nodes/trust_test.cpp and, as its own process with a
+// granted plant identity, by ehlc_test_state_intruder (tests/io/nodes/security_nodes_test.sh).
 #pragma once
 
 #include <atomic>

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "../dds/state_intruder.h"
+#include "state_intruder.h"
 #include "ehlc/io/files/axis_safety.h"
 #include "ehlc/io/nodes/controller_node.h"
 #include "node_run.h"

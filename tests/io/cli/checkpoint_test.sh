@@ -10,8 +10,8 @@
 #            smaller error than a fresh start; the versions add up; a bad file is refused
 #   run      `ehlc run`: one run checkpointed and resumed (metrics.json says from what), and
 #            --checkpoint without a single run refused before anything runs
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
 case=$1
 ehlc=$2
 show() { sed 's/^/    /' "$1"; }  # indented, whole

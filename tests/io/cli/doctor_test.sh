@@ -5,8 +5,8 @@
 # swap, RT throttling, transparent hugepages) agree with it. On a kernel without PREEMPT_RT
 # (this CI's VM) the kernel item fails with its fix, so the exit code is 6.
 # Usage: doctor_test.sh EHLC_BINARY
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, fail, finish (tests/lib.sh)
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, fail, finish (tests/lib.sh)
 ehlc=$1
 
 "$ehlc" doctor >"$work/table" 2>"$work/err"

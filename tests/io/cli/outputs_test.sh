@@ -10,8 +10,8 @@
 #                message (on standard error when standard output failed)
 #   not-output   a directory without the .ehlc-output marker is never replaced
 #   no-plots     --no-plots runs do not list figure.png among their outputs
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
 case=$1
 ehlc=$2
 show() { sed 's/^/    /' "$1"; }  # indented, whole

@@ -4,8 +4,8 @@
 # the load-holding valve) and ends disabled; the exit code is 3 (stopped on request), the stop
 # is told on the terminal, in the telemetry (the CSV's state column) and in metrics.json.
 # Usage: signal_test.sh EHLC_BINARY SOURCE_DIR
-# shellcheck source-path=SCRIPTDIR source=../lib.sh
-. "$(dirname "$0")/../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
+# shellcheck source-path=SCRIPTDIR source=../../lib.sh
+. "$(dirname "$0")/../../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
 on_exit kill_jobs
 ehlc=$1
 src=$2

@@ -26,7 +26,7 @@
 #include <thread>
 #include <vector>
 
-#include "child_guard.h"
+#include "../dds/child_guard.h"
 #include "ehlc.h"
 #include "ehlc/io/dds/api.h"
 #include "ehlc/io/dds/topics.h"
