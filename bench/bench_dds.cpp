@@ -3,7 +3,7 @@
 // the same loopback configuration (io/dds/loopback.xml) and a domain and discovery tag of the
 // bench's own:
 //
-//   io_thread        the default (io/dds_controller.h): the fast thread on CPU 1 exchanges states
+//   io_thread        the default (io/nodes/controller_node.h): the fast thread on CPU 1 exchanges states
 //                    and commands with the DDS I/O thread on CPU 0 through PlantLink's two
 //                    lock-free rings; the real dds::Controller, tick 0 phased by it, the phase
 //                    offset after the third state its I/O thread took.

@@ -1,4 +1,4 @@
-// The latency and jitter benchmark of the real loop beside cyclictest (io/latency_bench.h): the
+// The latency and jitter benchmark of the real loop beside cyclictest (io/tools/latency_bench.h): the
 // same command as `ehlc bench latency`, with the same options, as a bench program. It ends with
 // its figure lines, `figure loop_p99_over_cyclictest_1khz_quiet 1.07 x`, ... (three per rate x
 // load condition). As root: without the real-time setup it refuses (exit 7) before measuring.

@@ -1,5 +1,5 @@
 // `ehlc axis enable|reset|stop`: an operator's request to the controller of an axis over DDS
-// (io/dds_axis.h); the controller's answer on standard output.
+// (io/nodes/axis_client.h); the controller's answer on standard output.
 #include <iostream>
 #include <memory>
 

@@ -1,5 +1,5 @@
 // `ehlc bench latency`: the latency and jitter benchmark of the real loop beside cyclictest, for
-// a user on their own machine (io/latency_bench.h); bench/bench_latency.cpp runs the same.
+// a user on their own machine (io/tools/latency_bench.h); bench/bench_latency.cpp runs the same.
 #include <filesystem>
 #include <iostream>
 #include <memory>

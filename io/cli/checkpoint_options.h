@@ -1,4 +1,4 @@
-// The checkpoint options of `ehlc control` and `ehlc run` (io/checkpoint.h, docs/runtime.md).
+// The checkpoint options of `ehlc control` and `ehlc run` (io/files/checkpoint.h, docs/runtime.md).
 #pragma once
 
 #include <CLI/CLI.hpp>

@@ -39,7 +39,7 @@ Command add_bench_command(CLI::App& app);       ///< ehlc bench latency
 Command add_sweep_command(CLI::App& app);       ///< ehlc sweep [SCENARIO]
 
 /// --memory-budget-mb: the most memory a run may need, computed before it runs (default: half
-/// the physical memory; io/memory_budget.h).
+/// the physical memory; io/files/memory_budget.h).
 inline CLI::Option* add_memory_budget_option(CLI::App& cmd, io::ExperimentOptions& o) {
   return cmd
       .add_option_function<std::uint64_t>(
@@ -52,7 +52,7 @@ inline CLI::Option* add_memory_budget_option(CLI::App& cmd, io::ExperimentOption
 /// The figure scripts: $EHLC_PLOT_DIR, or io/plots of the source tree.
 std::filesystem::path plot_dir();
 
-/// An option that takes one of the names of `names` (io/names.h) into `value`, whose name is
+/// An option that takes one of the names of `names` (io/files/names.h) into `value`, whose name is
 /// shown as the default; any other is refused with the valid names.
 template <typename E, std::size_t N>
 CLI::Option* add_choice(CLI::App& app, const std::string& flags, E& value, const io::Named<E> (&names)[N],

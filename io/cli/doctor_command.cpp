@@ -1,5 +1,5 @@
 // `ehlc doctor`: whether this machine is fit to run the controller node in real time
-// (io/doctor.h), as a table or one JSON document; read-only.
+// (io/tools/doctor.h), as a table or one JSON document; read-only.
 #include <iostream>
 #include <memory>
 

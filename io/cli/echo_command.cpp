@@ -1,4 +1,4 @@
-// ehlc echo TOPIC: the samples of one DDS topic as they arrive, one line each (io/dds_echo.h).
+// ehlc echo TOPIC: the samples of one DDS topic as they arrive, one line each (io/nodes/echo.h).
 #include <signal.h>
 
 #include <csignal>

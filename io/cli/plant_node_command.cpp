@@ -1,4 +1,4 @@
-// `ehlc plant-node [SCENARIO]`: the simulated actuator as a DDS participant (io/plant_node.h).
+// `ehlc plant-node [SCENARIO]`: the simulated actuator as a DDS participant (io/nodes/plant_node.h).
 #include <iostream>
 #include <memory>
 

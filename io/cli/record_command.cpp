@@ -1,5 +1,5 @@
 // `ehlc record --out DIR`: the controller's runs of one axis, recorded over DDS into the files
-// an offline run writes (io/dds_record.h).
+// an offline run writes (io/nodes/recorder.h).
 #include <iostream>
 #include <memory>
 

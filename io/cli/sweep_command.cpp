@@ -1,4 +1,4 @@
-// `ehlc sweep [SCENARIO]`: one controller over a grid of operating points (io/sweep.h); each
+// `ehlc sweep [SCENARIO]`: one controller over a grid of operating points (io/experiments/sweep.h); each
 // axis from the command line, or all of them from a TOML file's [sweep].
 #include <iostream>
 #include <memory>

@@ -1,4 +1,4 @@
-// The checks of `ehlc doctor` (io/doctor.h): each reads what the kernel says in the files under
+// The checks of `ehlc doctor` (io/tools/doctor.h): each reads what the kernel says in the files under
 // the root directory, or what the probe gathered, and says what it found and how to fix it.
 // docs/deploy.md says why each matters.
 #include "ehlc/io/tools/doctor.h"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Checkpoints of a run's learning (issue 14, io/checkpoint.h): --checkpoint, --checkpoint-every,
+# Checkpoints of a run's learning (issue 14, io/files/checkpoint.h): --checkpoint, --checkpoint-every,
 # --resume. Usage: checkpoint_test.sh CASE EHLC_BINARY, one ctest test per case:
 #
 #   killed   a long `ehlc control` SIGKILLed mid-run leaves a whole checkpoint: it loads, its

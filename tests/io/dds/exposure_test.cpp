@@ -1,4 +1,4 @@
-// How exposed a DDS configuration is (io/dds_exposure.h), read as Cyclone reads it, without
+// How exposed a DDS configuration is (io/dds/exposure.h), read as Cyclone reads it, without
 // creating a participant: the tests stay on loopback.
 #include "ehlc/io/dds/exposure.h"
 

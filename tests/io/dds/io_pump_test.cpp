@@ -1,4 +1,4 @@
-// The fast thread's handoff to the I/O thread (io/plant_link.h) with an in-process fake
+// The fast thread's handoff to the I/O thread (io/dds/io_pump.h) with an in-process fake
 // transport, so that TSan sees every access between the two threads (Debian's Cyclone DDS is
 // not built with it): a stepped plant behind the fake gives the in-process run bit for bit.
 #include "ehlc/io/dds/io_pump.h"

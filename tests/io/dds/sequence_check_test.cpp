@@ -1,4 +1,4 @@
-// The sequence arithmetic of both nodes (io/sequence_check.h): losses are the gaps between
+// The sequence arithmetic of both nodes (io/dds/sequence_check.h): losses are the gaps between
 // consecutive numbers taken, each bounded by what the writer can have sent; a foreign, wrapped
 // or wild number is a fault of its own and never the number later ones are compared with.
 #include "ehlc/io/dds/sequence_check.h"

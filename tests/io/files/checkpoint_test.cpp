@@ -1,4 +1,4 @@
-// Checkpoints (io/checkpoint.h): the learner's snapshots handed to a saver thread of normal
+// Checkpoints (io/files/checkpoint.h): the learner's snapshots handed to a saver thread of normal
 // priority, saved at the interval, never on the learner's thread, each file whole and the very
 // snapshot its sidecar names; --resume's model checked against the run's compensator.
 #include "ehlc/io/files/checkpoint.h"

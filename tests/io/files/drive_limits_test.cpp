@@ -1,4 +1,4 @@
-// The drive's own limits (io/drive_limits.h) without DDS: their defaults from the lab rig, a
+// The drive's own limits (io/files/drive_limits.h) without DDS: their defaults from the lab rig, a
 // drive file's table, the braking check, and the commands' guard.
 #include "ehlc/io/files/drive_limits.h"
 

@@ -1,4 +1,4 @@
-// The name tables of io/names.h: each names every value of its enum once, parsing and printing
+// The name tables of io/files/names.h: each names every value of its enum once, parsing and printing
 // are inverse, and where the engine names an enum too, the table says the same.
 #include "ehlc/io/files/names.h"
 

@@ -1,4 +1,4 @@
-// The axis between runs (io/axis_session.h): a run starts only from disabled and only on an
+// The axis between runs (io/nodes/axis_session.h): a run starts only from disabled and only on an
 // enable; nothing leaves faulted but a reset; no automatic restart in either mode.
 #include "ehlc/io/nodes/axis_session.h"
 

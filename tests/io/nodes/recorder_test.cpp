@@ -1,4 +1,4 @@
-// The recorder's parts without DDS (io/dds_record.h): telemetry back into tick records, the
+// The recorder's parts without DDS (io/nodes/recorder.h): telemetry back into tick records, the
 // counts of a recording, what the runtime's result becomes, and the samples sorted into runs
 // as the controller's topics deliver them (in order per topic, not across topics).
 #include "ehlc/io/nodes/recorder.h"

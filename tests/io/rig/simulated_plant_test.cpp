@@ -1,4 +1,4 @@
-// The simulated actuator behind the plant boundary (io/simulated_plant.h): its drive's brake is
+// The simulated actuator behind the plant boundary (io/rig/simulated_plant.h): its drive's brake is
 // the load-holding valve, closed by kBrake commands and opened by kRun and kHold.
 #include "ehlc/io/rig/simulated_plant.h"
 

@@ -1,4 +1,4 @@
-// `ehlc doctor`'s checks (io/doctor.h) on fake /proc, /sys and /dev trees in a temporary
+// `ehlc doctor`'s checks (io/tools/doctor.h) on fake /proc, /sys and /dev trees in a temporary
 // directory: a PREEMPT_RT box set up for the node passes, a VM-like box fails on the kernel and
 // the limits and warns on the isolation, each with its fix; and the probe agrees with the kernel.
 #include "ehlc/io/tools/doctor.h"

@@ -1,5 +1,5 @@
 // The runtime's boundary: where the fast thread gets its sensor frames and setpoints and where
-// its commands go. The simulated actuator (io/simulated_plant.h) is one plant behind it, the
+// its commands go. The simulated actuator (io/rig/simulated_plant.h) is one plant behind it, the
 // DDS plant of io/ another; a reference evaluated in the process is one setpoint source, a
 // setpoint topic another. rt knows none of them.
 //

@@ -41,7 +41,7 @@ class LatencyHistogram {
   /// "min/p50/p99/p99.9/max" in us.
   [[nodiscard]] std::string summary_us() const;
   /// The counts: bin b holds [b, b + 1) us, the last one (index kBins) everything from 5 ms on.
-  /// For merging histograms of several runs (io/latency_bench.h).
+  /// For merging histograms of several runs (io/tools/latency_bench.h).
   [[nodiscard]] std::span<const std::uint64_t> bins() const noexcept { return bins_; }
 
  private:

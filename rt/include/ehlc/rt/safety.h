@@ -66,7 +66,7 @@ struct SafetyConfig {
   double enable_s = 0.0;                ///< the valve's release time, holding where the piston is; 0: at once
   // Soft position limits, with soft_limits: the stop from the current speed, at
   // stop_deceleration_m_s2, must end within them, and setpoints are limited to them. rt knows no
-  // plant: io sets them from the actuator's stroke (io/axis_safety.h).
+  // plant: io sets them from the actuator's stroke (io/files/axis_safety.h).
   bool soft_limits = false;
   double position_min_m = -1.0e9;
   double position_max_m = 1.0e9;

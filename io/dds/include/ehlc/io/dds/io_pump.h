@@ -1,6 +1,6 @@
 // A plant in another process, as the runtime's plant boundary sees it: the fast thread reads
 // states from one lock-free ring and writes commands to another; an I/O thread on the other
-// core moves them to and from a transport (DDS in io/dds_link.h, an in-process fake in the
+// core moves them to and from a transport (DDS in io/dds/transport.h, an in-process fake in the
 // TSan test). The fast thread never calls the transport: Cyclone's dds_write takes about ten
 // mutexes and dds_take three, shared with its normal-priority threads (docs/dds.md).
 //

@@ -1,5 +1,5 @@
-// The pieces both DDS nodes are built from (the controller, io/dds_controller.h; the plant,
-// io/plant_node.h): every topic of the table on one participant, the conversions between the
+// The pieces both DDS nodes are built from (the controller, io/nodes/controller_node.h; the plant,
+// io/nodes/plant_node.h): every topic of the table on one participant, the conversions between the
 // topic types and the runtime's signals, the run description both nodes compare before tick 0,
 // events, the controller's transport for its I/O thread, and matching with a known peer.
 //

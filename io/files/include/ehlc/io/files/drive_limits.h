@@ -37,7 +37,7 @@ struct DriveLimits {
 };
 
 /// From the plant's parameters and period: the window 1 % of the stroke inside each end (the
-/// controller's soft limits are 2 %, io/axis_safety.h), 1.5x the top piston speed (retracting,
+/// controller's soft limits are 2 %, io/files/axis_safety.h), 1.5x the top piston speed (retracting,
 /// into the annulus), braking at the motor's torque-limited deceleration through the cap side
 /// (top_piston_acceleration_m_s2: the valve alone stops it sooner), a reaction of the valve's
 /// engage time and two periods, the motor's rated speed, a command range of twice it (a
