@@ -83,7 +83,8 @@ ehlc_library(io_experiments DIR ${CMAKE_CURRENT_SOURCE_DIR}/experiments HEADERS 
 target_include_directories(ehlc_io_experiments PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 ehlc_library(io_nodes DIR ${CMAKE_CURRENT_SOURCE_DIR}/nodes HEADERS io/nodes
-  SOURCES controller_node.cpp remote_plant.cpp plant_node.cpp recorder.cpp echo.cpp axis_session.cpp axis_client.cpp
+  SOURCES controller_node.cpp controller_binding.cpp controller_watch.cpp controller_publish.cpp node_participant.cpp
+          remote_plant.cpp plant_node.cpp recorder.cpp echo.cpp axis_session.cpp axis_client.cpp
   PUBLIC ehlc::io_dds ehlc::io_experiments)
 
 ehlc_library(io_tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools HEADERS io/tools
