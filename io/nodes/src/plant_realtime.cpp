@@ -1,0 +1,94 @@
+// The plant node's real-time run (plant_node_impl.h): its own clock, each command switching at
+// its arrival, the command watchdog, the run's end, and the longest waits between commands.
+#include "plant_node_impl.h"
+
+#include <sys/prctl.h>
+
+#include <algorithm>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "ehlc/rt/clock.h"
+
+namespace ehlc::io::plant_node {
+
+void Node::serve_realtime(plant::Actuator& a, const dds::RunInfo& d) {
+  // Its waits end at the next period's instant: the default 50 us timer slack would publish
+  // each state up to 50 us late, and the controller's tick, phased on the earliest arrival,
+  // would miss it more often.
+  (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+  const std::int64_t period = d.period_ns;
+  const std::int64_t watchdog = period * o_.watchdog_periods;
+  steps_ = 0;
+  u_ = 0.0;
+  gaps_ = {};
+  bool ignored = false;
+  std::int64_t last_command = rt::now_ns();
+  std::int64_t integrated_to = rt::now_ns();
+  std::int64_t next = integrated_to + period;
+  const auto advance_to = [&](std::int64_t t) {
+    if (t > integrated_to) a.step(u_, static_cast<double>(t - integrated_to) * 1e-9);
+    integrated_to = std::max(integrated_to, t);
+  };
+  watch_motion(a);
+  publish(a, 0, held() ? control::kDriveHeld : 0U);
+  // Ends when the controller says so, or two seconds after the run's last tick.
+  const std::uint64_t limit = d.ticks + static_cast<std::uint64_t>(2'000'000'000 / period);
+  std::uint64_t checks = 0;
+  while (steps_ < limit) {
+    wait_for_command(next);
+    const std::int64_t now = rt::now_ns();
+    if (const std::optional<Taken> cmd = take_commands()) {
+      advance_to(now);
+      if (commands_ > batch_) note_gap(now - last_command, a.time_s(), cmd->command);
+      last_command = now;
+      if (!held()) {
+        apply(a, *cmd);
+        if (guard_.tripped()) command_hold(a);
+      } else if (!ignored && watchdog_trips_ > 0) {
+        ignored = true;
+        ep_.events.write(ehlc_EVENT_WARNING, run_index_,
+                         "commands again at step " + std::to_string(steps_) +
+                             ": ignored, the valve stays closed (no automatic restart after a trip)");
+      }
+    }
+    if (now < next) continue;
+    advance_to(next);
+    ++steps_;
+    next += period;
+    // Armed by the first command taken, or by the bound controller's commands refused out of
+    // sequence: a controller whose every command is refused holds the drive, not nothing.
+    const bool armed = commands_ > 0 || sequence_.backwards() + sequence_.ahead() > 0;
+    if (!held() && armed && now - last_command > watchdog) watchdog_hold(a);
+    watch_motion(a);
+    publish(a, steps_, held() ? control::kDriveHeld : 0U);  // from the hold on, every state says so
+    if (++checks % 64 == 0 && run_over()) break;
+  }
+}
+
+bool Node::run_over() {
+  if (time_up()) return true;
+  if (!controller_stopped()) return false;
+  if (!held()) return true;
+  if (stopped_at_ns_ == 0) stopped_at_ns_ = rt::now_ns();
+  if (rt::now_ns() - stopped_at_ns_ > kHeldAfterStop) return true;
+  if (std::optional<dds::ReceivedRun> r = dds::take_run(ep_.runs_in.get(), o_.axis, ehlc_ROLE_CONTROLLER, true)) {
+    if (r->info.run_index != run_index_) {
+      next_run_ = std::move(r);
+      return true;
+    }
+  }
+  return false;
+}
+
+void Node::note_gap(std::int64_t ns, double at_s, const ehlc_ActuatorCommand& newest) noexcept {
+  if (ns <= gaps_.back().ns) return;
+  const std::int64_t taken_at = rt::now_ns();
+  const Gap g{
+      ns, at_s, taken_at - batch_oldest_ns_, taken_at - newest.controller_time_ns, batch_, newest.sequence_number};
+  gaps_.back() = g;
+  for (std::size_t i = gaps_.size() - 1; i > 0 && gaps_[i].ns > gaps_[i - 1].ns; --i) std::swap(gaps_[i], gaps_[i - 1]);
+}
+
+}  // namespace ehlc::io::plant_node
