@@ -87,7 +87,8 @@ ehlc_library(io_nodes DIR ${CMAKE_CURRENT_SOURCE_DIR}/nodes HEADERS io/nodes
           remote_plant.cpp
           plant_node.cpp plant_runs.cpp plant_link.cpp plant_drive.cpp plant_stepped.cpp plant_realtime.cpp
           plant_summary.cpp
-          recorder.cpp echo.cpp axis_session.cpp axis_client.cpp
+          recorder.cpp recorded_run.cpp run_router.cpp run_writer.cpp
+          echo.cpp axis_session.cpp axis_client.cpp
   PUBLIC ehlc::io_dds ehlc::io_experiments)
 
 ehlc_library(io_tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools HEADERS io/tools
