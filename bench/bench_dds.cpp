@@ -69,6 +69,7 @@
 #include "ehlc/io/files/plant_config.h"
 #include "ehlc/io/nodes/controller_node.h"
 #include "ehlc/io/rig/compensation_runtime.h"
+#include "ehlc/io/rig/local_rig.h"
 #include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/rt/clock.h"
 #include "ehlc/rt/detail/fast_tick.h"
@@ -383,9 +384,7 @@ dds_return_t counted(DdsCalls::Call& into, Call call) noexcept {
 struct Setup {
   explicit Setup(const Options& o)
       : law(control::CompensationConfig{}),
-        model({fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
-               fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
-              "omega"),
+        model(io::default_compensator()),
         rig(io::load_plant("")),
         ticks(static_cast<std::uint64_t>(std::llround(o.seconds * 1e9 / static_cast<double>(kPeriodNs)))) {
     law.check(model);

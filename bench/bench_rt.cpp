@@ -22,6 +22,7 @@
 #include "ehlc/control/reference.h"
 #include "ehlc/fuzzy/extraction.h"
 #include "ehlc/io/files/checkpoint.h"
+#include "ehlc/io/rig/local_rig.h"
 #include "ehlc/rt/boundary.h"
 #include "ehlc/rt/detail/fast_tick.h"
 #include "ehlc/rt/snapshot_buffer.h"
@@ -67,9 +68,7 @@ struct Snapshot {
 };
 
 fuzzy::RuleBase trained_compensator() {
-  fuzzy::RuleBase rb({fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15),
-                      fuzzy::Partition::uniform("v", -0.05, 0.05, 15), fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
-                     "omega");
+  fuzzy::RuleBase rb = io::default_compensator();
   const training::GeneratedData d = training::generate({training::Dataset::kPumpInverse, 200000, 1.0, 1.0, 7});
   fuzzy::extract(rb, d.inputs, d.outputs);
   return rb;

@@ -68,7 +68,7 @@ ehlc_library(io_files DIR ${CMAKE_CURRENT_SOURCE_DIR}/files HEADERS io/files
 target_include_directories(ehlc_io_files PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 ehlc_library(io_rig DIR ${CMAKE_CURRENT_SOURCE_DIR}/rig HEADERS io/rig
-  SOURCES compensation_runtime.cpp local_run.cpp
+  SOURCES compensation_runtime.cpp local_rig.cpp local_run.cpp
   PUBLIC ehlc::io_files)
 
 ehlc_library(io_dds DIR ${CMAKE_CURRENT_SOURCE_DIR}/dds HEADERS io/dds

@@ -20,7 +20,7 @@
 
 #include "../support/alloc_guard.h"
 #include "ehlc/io/rig/compensation_runtime.h"
-#include "ehlc/io/rig/simulated_plant.h"
+#include "ehlc/io/rig/local_rig.h"
 #include "ehlc/rt/activation.h"
 #include "ehlc/rt/clock.h"
 #include "ehlc/rt/config.h"
@@ -38,24 +38,13 @@ using fuzzy::RuleBase;
 using Record = io::CompensationRecord;
 using Result = io::CompensationResult;
 
-// The compensator h*(y_ref, v, y) on the rig's ranges, empty: everything it knows it learns.
-RuleBase empty_compensator() {
-  return RuleBase({Partition::uniform("y_ref", 0.0, 0.25, 15), Partition::uniform("v", -0.05, 0.05, 15),
-                   Partition::uniform("y", 0.0, 0.25, 15)},
-                  "omega");
-}
+using io::default_compensator;
 
 constexpr control::Reference kSine{control::Reference::Shape::kSine, 0.125, 0.05, 0.1};
 
 // The simulated actuator behind the boundary, at rest at the reference's start, tracking kSine.
-struct Rig {
-  explicit Rig(std::int64_t period_ns = 1'000'000, bool reset = true)
-      : plant(actuator, static_cast<double>(period_ns) * 1e-9), setpoints(kSine, period_ns) {
-    if (reset) actuator.reset(kSine.at(0.0));
-  }
-  plant::Actuator actuator{plant::ActuatorParams{}};
-  io::SimulatedPlant plant;
-  io::ReferenceSetpoints setpoints;
+struct Rig : io::LocalRig {
+  explicit Rig(std::int64_t period_ns = 1'000'000) : io::LocalRig(plant::ActuatorParams{}, kSine, period_ns) {}
 };
 
 RuntimeConfig config(Mode mode, std::uint64_t ticks, std::uint32_t lag = 200) {
@@ -70,7 +59,7 @@ Result run_mode(Mode mode, std::uint64_t ticks, std::uint32_t lag = 200,
                 const RecordSink<control::CompensationSample>& sink = {}) {
   Rig rig;
   const CompensationLaw law(CompensationConfig{});
-  return run(rig.plant, rig.setpoints, law, empty_compensator(), config(mode, ticks, lag), sink);
+  return run(rig.plant, rig.setpoints, law, default_compensator(), config(mode, ticks, lag), sink);
 }
 
 // ---- snapshots in real time, checked from the run's activation log (TestHooks::activation_log)
@@ -196,7 +185,7 @@ RuntimeConfig activation_config(Mode mode) {
 
 Result run_config(const RuntimeConfig& c) {
   Rig rig(c.loop.period_ns);
-  return run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
+  return run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), default_compensator(), c);
 }
 
 void print_run(const char* name, const Result& r, const Applied& a) {
@@ -259,7 +248,8 @@ struct CommandLog {
 
 Result run_logged(const RuntimeConfig& c, CommandLog& commands) {
   Rig rig(c.loop.period_ns);
-  return run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c, commands.sink());
+  return run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), default_compensator(), c,
+             commands.sink());
 }
 
 // Real time gives the reference's commands, tick for tick, up to the first tick that the
@@ -304,12 +294,12 @@ TEST(RealTime, RealTimeGivesTheSingleThreadCommandsUntilTheTimingIntervenes) {
 }
 
 TEST(Runtime, WithoutLearningTheCompensatorStaysAsItWas) {
-  Rig rig(1'000'000, false);
+  Rig rig;
   RuntimeConfig c = config(Mode::kLockstep, 2000);
   c.schedule.learn = false;
-  const Result r = run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
+  const Result r = run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), default_compensator(), c);
   EXPECT_EQ(r.snapshots_published, 0U);
-  EXPECT_EQ(r.final_model, empty_compensator());
+  EXPECT_EQ(r.final_model, default_compensator());
 }
 
 TEST(Runtime, TheSerialCycleRunsAndDiffersFromTheTwoThreadRuntime) {
@@ -341,7 +331,7 @@ class WriteCountingPlant final : public PlantIo {
 };
 
 TEST(Runtime, ASlowLearnerDelaysOnlyTheSnapshots) {
-  Rig rig(1'000'000, false);
+  Rig rig;
   WriteCountingPlant plant(rig.plant);
   RuntimeConfig c = config(Mode::kRealtime, 3000);
   c.test.learner_delay = std::chrono::seconds(1);  // each snapshot 800 ms after its activation tick
@@ -349,7 +339,7 @@ TEST(Runtime, ASlowLearnerDelaysOnlyTheSnapshots) {
   c.test.catch_up_after_overruns = true;           // every tick runs (the skip-ahead is safety_test's)
   ActivationLog log = sized_log(c.loop.ticks);
   c.test.activation_log = &log;
-  const Result r = run(plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c);
+  const Result r = run(plant, rig.setpoints, CompensationLaw(CompensationConfig{}), default_compensator(), c);
   std::printf("  slow learner: %llu snapshots applied, %llu late (up to %llu ticks), compute %s, %llu overruns\n",
               static_cast<unsigned long long>(r.stats.snapshots_applied),
               static_cast<unsigned long long>(r.stats.late_snapshots),
@@ -417,10 +407,10 @@ TEST(Runtime, ALearntRuleOutOfBoundsIsRejectedAndCounted) {
   CompensationConfig law;
   law.consequent_bound = 1.0;  // the pump speeds it sees are far larger
   const Result r =
-      run(rig.plant, rig.setpoints, CompensationLaw(law), empty_compensator(), config(Mode::kLockstep, 2000));
+      run(rig.plant, rig.setpoints, CompensationLaw(law), default_compensator(), config(Mode::kLockstep, 2000));
   EXPECT_EQ(r.snapshots_rejected, r.snapshots_published);
   EXPECT_GT(r.snapshots_rejected, 5U);
-  EXPECT_EQ(r.final_model, empty_compensator());  // every bad result dropped, the last good kept
+  EXPECT_EQ(r.final_model, default_compensator());  // every bad result dropped, the last good kept
 }
 
 TEST(Runtime, RejectsInvalidConfigurations) {
@@ -428,16 +418,16 @@ TEST(Runtime, RejectsInvalidConfigurations) {
   const CompensationLaw law(CompensationConfig{});
   RuntimeConfig c;
   c.schedule.batch_ticks = 0;
-  EXPECT_THROW(run(rig.plant, rig.setpoints, law, empty_compensator(), c), std::invalid_argument);
+  EXPECT_THROW(run(rig.plant, rig.setpoints, law, default_compensator(), c), std::invalid_argument);
   c = RuntimeConfig{};
   c.schedule.activation_lag_ticks = 0;
-  EXPECT_THROW(run(rig.plant, rig.setpoints, law, empty_compensator(), c), std::invalid_argument);
+  EXPECT_THROW(run(rig.plant, rig.setpoints, law, default_compensator(), c), std::invalid_argument);
   c = RuntimeConfig{};
   c.schedule.activation_lag_ticks = 9000;
-  EXPECT_THROW(run(rig.plant, rig.setpoints, law, empty_compensator(), c), std::invalid_argument);
+  EXPECT_THROW(run(rig.plant, rig.setpoints, law, default_compensator(), c), std::invalid_argument);
   c = RuntimeConfig{};
   c.loop.period_ns = 5'000;
-  EXPECT_THROW(run(rig.plant, rig.setpoints, law, empty_compensator(), c), std::invalid_argument);
+  EXPECT_THROW(run(rig.plant, rig.setpoints, law, default_compensator(), c), std::invalid_argument);
 }
 
 TEST(Runtime, TheModelMustHaveTheControllersInputs) {
@@ -445,7 +435,7 @@ TEST(Runtime, TheModelMustHaveTheControllersInputs) {
   CompensationConfig law;
   law.load_pressure_input = true;
   try {
-    (void)run(rig.plant, rig.setpoints, CompensationLaw(law), empty_compensator(), config(Mode::kLockstep, 10));
+    (void)run(rig.plant, rig.setpoints, CompensationLaw(law), default_compensator(), config(Mode::kLockstep, 10));
     FAIL() << "a 3-input model was accepted for h*(y_ref, v, y, P_l)";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "the compensator h*(y_ref, v, y, P_l) needs 4 inputs; the model has 3");
@@ -475,7 +465,7 @@ TEST(Runtime, EveryControllerIsDeterministicAcrossModes) {
         : k.pressure ? RuleBase({Partition::uniform("y_ref", 0.0, 0.25, 7), Partition::uniform("v", -0.05, 0.05, 7),
                                  Partition::uniform("y", 0.0, 0.25, 7), Partition::uniform("P_l", -2e6, 2e6, 7)},
                                 "omega")
-                     : empty_compensator();
+                     : default_compensator();
     if (direct) {
       for (std::uint32_t cell = 0; cell < model.cell_count(); ++cell) {
         model.set_rule(cell, model.inputs()[0].centres()[cell % 9], 1.0F);  // g* = y_ref to start
@@ -546,7 +536,7 @@ class FlakyPlant final : public PlantIo {
 TEST(Runtime, AMissingOrInvalidFrameIsCountedAndTheLastValidOneHeld) {
   Rig rig;
   FlakyPlant flaky(rig.plant);
-  const Result r = run(flaky, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(),
+  const Result r = run(flaky, rig.setpoints, CompensationLaw(CompensationConfig{}), default_compensator(),
                        config(Mode::kSingleThread, 3000));
   EXPECT_EQ(r.stats.invalid_frames, 1000U);
   EXPECT_EQ(r.stats.sensor_misses, 1000U);
@@ -560,13 +550,13 @@ struct Snap {
 
 TEST(RealTime, AControlTickMakesNoHeapCallAndTakesNoLock) {
   if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
-  Rig rig(1'000'000, false);
+  Rig rig;
   WriteCountingPlant plant(rig.plant);
-  RuleBase h = empty_compensator();
+  RuleBase h = default_compensator();
   for (std::uint32_t cell = 0; cell < h.cell_count(); ++cell) h.set_rule(cell, 10.0, 1.0F);  // compensates anywhere
   // Version 1 (h) published before the ticks, taken by the first; the slot it frees keeps the
   // empty compensator, which the test publishes as version 2 for the second half.
-  SnapshotBuffer<Snap> buffer(Snap{empty_compensator(), 0});
+  SnapshotBuffer<Snap> buffer(Snap{default_compensator(), 0});
   Snap* first = buffer.write_slot(std::chrono::seconds(1));
   ASSERT_NE(first, nullptr);
   *first = Snap{h, 1};
@@ -681,7 +671,8 @@ TEST(RealTime, TheThreadsSetupIsReportedBeforeTickZeroAsTheKernelSeesIt) {
     writes_before = plant.writes.load(std::memory_order_relaxed);
     seen = r;
   };
-  const Result r = run(plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c, observers);
+  const Result r =
+      run(plant, rig.setpoints, CompensationLaw(CompensationConfig{}), default_compensator(), c, observers);
   const std::string s = seen.summary();
   std::printf("  before tick 0 (%llu commands written):\n%s  the kernel at tick 0: policy %d, priority %d, %s\n",
               static_cast<unsigned long long>(writes_before), s.c_str(), plant.policy, plant.priority,
@@ -734,7 +725,7 @@ TEST(RealTime, TheRealTimeFastLoopMakesNoHeapCallAndTakesNoLock) {
   if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
   Rig rig;
   CountingPlant counting(rig.plant, 1998);
-  const Result r = run(counting, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(),
+  const Result r = run(counting, rig.setpoints, CompensationLaw(CompensationConfig{}), default_compensator(),
                        config(Mode::kRealtime, 2000), [](const Record&) {});
   EXPECT_GT(r.stats.snapshots_applied, 5U);  // snapshots switched during the measured ticks
   EXPECT_EQ(counting.heap_calls_, 0U);
@@ -750,7 +741,7 @@ TEST(RealTime, TheSlowThreadsWakeOncePerBatchRatherThanPoll) {
   RuntimeConfig c = config(Mode::kRealtime, 2000);
   c.safety.overruns_trip = 1'000'000;  // a loaded VM overruns now and then: not what is tested
   std::uint64_t observed = 0;
-  const Result r = run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c,
+  const Result r = run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), default_compensator(), c,
                        [&observed](const Record& rec) { observed += rec.tick < 2000 ? 1 : 0; });
   const std::uint64_t batches = c.loop.ticks / c.schedule.batch_ticks;
   std::printf("  %llu batches: the learner woke %llu times, the telemetry thread %llu; %llu snapshots applied\n",
@@ -820,7 +811,7 @@ TEST(RealTime, TheFastThreadTakesNoPageFaultAndSwitchesOnlyToSleepOver1e5TicksAt
   ThreadUsage usage;
   usage.warmup_ticks = kWarmup;
   c.test.fast_usage = &usage;
-  const Result r = run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), empty_compensator(), c,
+  const Result r = run(rig.plant, rig.setpoints, CompensationLaw(CompensationConfig{}), default_compensator(), c,
                        [](const Record&) {});
   ASSERT_TRUE(usage.measured);
   const std::int64_t minor = usage.at_end.minor_faults - usage.at_warmup.minor_faults;

@@ -33,7 +33,7 @@
 #include "ehlc/control/compensation.h"
 #include "ehlc/io/files/axis_safety.h"
 #include "ehlc/io/rig/compensation_runtime.h"
-#include "ehlc/io/rig/simulated_plant.h"
+#include "ehlc/io/rig/local_rig.h"
 #include "ehlc/rt/runtime.h"
 
 namespace ehlc::rt::safety_test {
@@ -43,7 +43,6 @@ using control::Command;
 using control::CommandMode;
 using control::CompensationConfig;
 using control::CompensationLaw;
-using fuzzy::Partition;
 using fuzzy::RuleBase;
 using Record = io::CompensationRecord;
 using Result = io::CompensationResult;
@@ -69,12 +68,7 @@ const SafetyConfig& rig_safety() {
 
 std::uint64_t ticks_of(double seconds) { return static_cast<std::uint64_t>(std::ceil(seconds / kPeriodS - 1e-9)); }
 
-// The compensator h*(y_ref, v, y) on the rig's ranges, empty: everything it knows it learns.
-RuleBase empty_compensator() {
-  return RuleBase({Partition::uniform("y_ref", 0.0, 0.25, 15), Partition::uniform("v", -0.05, 0.05, 15),
-                   Partition::uniform("y", 0.0, 0.25, 15)},
-                  "omega");
-}
+using io::default_compensator;
 
 // ---------------------------------------------------------------- what the test plant injects
 
@@ -260,13 +254,12 @@ RuntimeConfig config(Mode mode, std::uint64_t ticks) {
   return c;
 }
 
+// The loaded rig at rest at mid-stroke, where kSine starts, behind the test plant.
 struct Rig {
-  explicit Rig(const Faults& faults = {}, std::size_t capacity = 20000)
-      : sim(actuator, kPeriodS), plant(sim, faults, capacity) {
-    actuator.reset(kMid);
-  }
-  plant::Actuator actuator{loaded_rig()};
-  io::SimulatedPlant sim;
+  explicit Rig(const Faults& faults = {}, std::size_t capacity = 20000) : plant(local.plant, faults, capacity) {}
+  io::LocalRig local{loaded_rig(), kSine, kPeriodNs};
+  plant::Actuator& actuator = local.actuator;
+  io::SimulatedPlant& sim = local.plant;
   FaultPlant plant;
 
   // (c): the actuator on the last command written (the valve left as it was) for `seconds` of
@@ -314,7 +307,8 @@ Outcome run_on(Rig& rig, const FaultyLaw& law, const RuntimeConfig& c, SetpointS
     observed.push_back(e);
   };
   observers.stats = [&](const IntervalStats& s) { intervals.push_back(s); };
-  Result r = run(rig.plant, setpoints != nullptr ? *setpoints : sine, law, empty_compensator(), c, observers, control);
+  Result r =
+      run(rig.plant, setpoints != nullptr ? *setpoints : sine, law, default_compensator(), c, observers, control);
   return {std::move(r), std::move(records), std::move(observed), std::move(intervals)};
 }
 

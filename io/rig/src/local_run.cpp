@@ -2,7 +2,6 @@
 // the second half of the run and the loop's own statistics.
 #include "ehlc/io/rig/local_run.h"
 
-#include <cmath>
 #include <iomanip>
 #include <memory>
 #include <optional>
@@ -15,35 +14,14 @@
 #include "ehlc/io/files/names.h"
 #include "ehlc/io/files/telemetry.h"
 #include "ehlc/io/rig/compensation_runtime.h"
-#include "ehlc/io/rig/simulated_plant.h"
+#include "ehlc/io/rig/local_rig.h"
 
 namespace ehlc::io {
 namespace {
 
 fuzzy::RuleBase initial_model(const std::string& path) {
-  if (!path.empty()) return load_model_file(path, "--model " + path);
-  return fuzzy::RuleBase(
-      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
-       fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
-      "omega");
+  return path.empty() ? default_compensator() : load_model_file(path, "--model " + path);
 }
-
-// The RMS tracking error over the ticks from `from` on.
-struct TrackingError {
-  std::uint64_t from = 0;
-  std::uint64_t to = 0;  ///< the run's end: the safe stop after it is not tracking
-  double sum_sq = 0.0;
-  std::uint64_t counted = 0;
-
-  /// From the runtime's record sink (its telemetry thread).
-  void add_from_telemetry(const CompensationRecord& rec) {
-    if (rec.tick < from || rec.tick >= to || rec.state != rt::AxisState::kRunning) return;
-    const double e = rec.sample.y_ref_m - rec.sample.y_m;
-    sum_sq += e * e;
-    ++counted;
-  }
-  [[nodiscard]] double rms_m() const { return std::sqrt(sum_sq / static_cast<double>(counted)); }
-};
 
 void report(const rt::RuntimeConfig& c, const CompensationResult& r, const TrackingError& tracking,
             const control::Reference& reference, std::ostream& out) {
@@ -52,7 +30,7 @@ void report(const rt::RuntimeConfig& c, const CompensationResult& r, const Track
   out << "mode        " << name_of(kRuntimeNames, c.loop.mode) << ", " << st.ticks << " ticks of "
       << static_cast<double>(c.loop.period_ns) / 1e3 << " us, batches of " << c.schedule.batch_ticks
       << ", activation lag " << c.schedule.activation_lag_ticks << " ticks\n";
-  if (tracking.counted > 0) {
+  if (tracking.counted() > 0) {
     out << "tracking    RMS error over the second half " << 1000.0 * tracking.rms_m() << " mm ("
         << 100.0 * tracking.rms_m() / reference.amplitude_m << " % of the amplitude)\n";
   }
@@ -103,10 +81,7 @@ rt::StopReport run_control_driver(const PlantConfig& plant_config, const Control
   }
   const control::Reference reference;
   check_reference_in_stroke(reference, plant_config.params, "ehlc control: ");
-  plant::Actuator actuator(plant_config.params, plant_config.drift, plant_config.noise);
-  actuator.reset(reference.at(0.0));
-  SimulatedPlant plant(actuator, static_cast<double>(c.loop.period_ns) * 1e-9);
-  ReferenceSetpoints setpoints(reference, c.loop.period_ns);
+  LocalRig rig(plant_config, reference, c.loop.period_ns);
   std::unique_ptr<TickCsvWriter> csv;
   if (!options.csv_path.empty()) csv = std::make_unique<TickCsvWriter>(options.csv_path);
   TrackingError tracking{c.loop.ticks / 2, c.loop.ticks};
@@ -123,7 +98,7 @@ rt::StopReport run_control_driver(const PlantConfig& plant_config, const Control
   }
   rt::AxisControl axis;
   const AttachedAxis attached(options.stop, axis);
-  const CompensationResult r = rt::run(plant, setpoints, law, initial, c, observers, &axis);
+  const CompensationResult r = rt::run(rig.plant, rig.setpoints, law, initial, c, observers, &axis);
   report(c, r, tracking, reference, out);
   std::optional<CheckpointReport> saved;
   if (saver) {

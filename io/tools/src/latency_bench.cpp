@@ -40,6 +40,7 @@
 #include "ehlc/io/files/plant_config.h"
 #include "ehlc/io/nodes/controller_node.h"
 #include "ehlc/io/rig/compensation_runtime.h"
+#include "ehlc/io/rig/local_rig.h"
 #include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/rt/process_setup.h"
 
@@ -257,14 +258,6 @@ class LoadGenerator {
 
 // ---------------------------------------------------------------- ours
 
-// `ehlc control`'s default compensator: an empty 15^3 grid, learnt online.
-fuzzy::RuleBase empty_compensator() {
-  return fuzzy::RuleBase(
-      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
-       fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
-      "omega");
-}
-
 // As `ehlc control --rt` runs, at `rate_hz` for `ticks` ticks: the learner learning a batch
 // every 0.2 s whatever the rate (200 ticks at 1 kHz, 2000 at 10 kHz), its snapshot active 0.2 s
 // later, each capped to fit the rings (config.h); a refused real-time setting is an error. One
@@ -287,23 +280,21 @@ rt::RuntimeConfig our_runtime(std::int64_t rate_hz, std::uint64_t ticks, const p
   return c;
 }
 
-// What the telemetry observer does with every record: the tracking error, as `ehlc control`.
-struct TrackingFromTelemetry {
-  std::uint64_t records = 0;
-  std::uint64_t counted = 0;
-  double sum_sq = 0.0;
-  void add_from_telemetry(const CompensationRecord& rec) {
-    ++records;
-    if (rec.state != rt::AxisState::kRunning) return;
-    const double e = rec.sample.y_ref_m - rec.sample.y_m;
-    sum_sq += e * e;
-    ++counted;
+// What both kinds of our blocks run, as `ehlc control` does: its law and empty compensator on
+// the embedded lab rig, tracking the default reference, on our_runtime's settings.
+struct OurSetup {
+  OurSetup(std::int64_t rate_hz, std::uint64_t ticks) : runtime(our_runtime(rate_hz, ticks, rig.params)) {
+    law.check(initial);
   }
-  [[nodiscard]] double rms_m() const { return counted == 0 ? 0.0 : std::sqrt(sum_sq / static_cast<double>(counted)); }
+  PlantConfig rig = load_plant("");
+  rt::RuntimeConfig runtime;
+  control::CompensationLaw law{control::CompensationConfig{}};
+  fuzzy::RuleBase initial = default_compensator();
+  control::Reference reference;
 };
 
 // What every block of ours measures, from the runtime's result.
-Block our_block(const CompensationResult& r, std::uint64_t ticks, const TrackingFromTelemetry& tracking) {
+Block our_block(const CompensationResult& r, std::uint64_t ticks, const TrackingError& tracking) {
   Block b;
   b.program = Program::kOurs;
   b.ticks = ticks;
@@ -315,7 +306,7 @@ Block our_block(const CompensationResult& r, std::uint64_t ticks, const Tracking
   b.snapshots_applied = r.stats.snapshots_applied;
   b.late_snapshots = r.stats.late_snapshots;
   b.ring_overflows = r.learner_ring_overflows + r.telemetry_ring_overflows;
-  b.records = tracking.records;
+  b.records = tracking.records();
   b.tracking_rms_m = tracking.rms_m();
   b.stop = rt::stop_cause_name(r.stop.cause);
   b.sensor_misses = r.stats.sensor_misses;
@@ -327,22 +318,14 @@ Block our_block(const CompensationResult& r, std::uint64_t ticks, const Tracking
 // ended it.
 std::optional<Block> run_our_block(std::int64_t rate_hz, std::uint64_t ticks, StopFlag* stop,
                                    std::vector<std::string>& applied) {
-  const PlantConfig plant_config = load_plant("");  // the embedded lab rig, as `ehlc control`
-  const rt::RuntimeConfig c = our_runtime(rate_hz, ticks, plant_config.params);
-  const control::CompensationLaw law{control::CompensationConfig{}};
-  const fuzzy::RuleBase initial = empty_compensator();
-  law.check(initial);
-  plant::Actuator actuator(plant_config.params, plant_config.drift, plant_config.noise);
-  const control::Reference reference;
-  actuator.reset(reference.at(0.0));
-  SimulatedPlant plant(actuator, static_cast<double>(c.loop.period_ns) * 1e-9);
-  ReferenceSetpoints setpoints(reference, c.loop.period_ns);
-  TrackingFromTelemetry tracking;
+  const OurSetup s(rate_hz, ticks);
+  LocalRig rig(s.rig, s.reference, s.runtime.loop.period_ns);
+  TrackingError tracking;
   rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> observers;
   observers.records = [&tracking](const CompensationRecord& rec) { tracking.add_from_telemetry(rec); };
   rt::AxisControl axis;
   const AttachedAxis attached(stop, axis);
-  const CompensationResult r = rt::run(plant, setpoints, law, initial, c, observers, &axis);
+  const CompensationResult r = rt::run(rig.plant, rig.setpoints, s.law, s.initial, s.runtime, observers, &axis);
   if (stop != nullptr && stop->requested()) return std::nullopt;
   if (applied.empty()) applied = r.realtime.applied;
   return our_block(r, ticks, tracking);
@@ -418,14 +401,9 @@ std::optional<Block> run_our_block_over_dds(const Options& o, std::int64_t rate_
                                             std::vector<std::string>& applied) {
   StopFlag unstoppable;  // without a stop request's source
   StopFlag& stop = o.stop != nullptr ? *o.stop : unstoppable;
-  const PlantConfig rig = load_plant("");
-  const rt::RuntimeConfig c = our_runtime(rate_hz, ticks, rig.params);
-  const control::CompensationLaw law{control::CompensationConfig{}};
-  const fuzzy::RuleBase initial = empty_compensator();
-  law.check(initial);
-  const control::Reference reference;
-  const double y0 = reference.at(0.0);
-  ReferenceSetpoints setpoints(reference, c.loop.period_ns);
+  const OurSetup s(rate_hz, ticks);
+  const double y0 = s.reference.at(0.0);
+  ReferenceSetpoints setpoints(s.reference, s.runtime.loop.period_ns);
   const std::filesystem::path plant_log = work / "plant-node.log";
   const std::filesystem::path controller_log = work / "controller.log";
   ToolProcess plant(plant_node_command(o, rate_hz, y0, seconds), plant_log);
@@ -433,7 +411,7 @@ std::optional<Block> run_our_block_over_dds(const Options& o, std::int64_t rate_
     return std::runtime_error("block " + std::to_string(index + 1) + " over DDS: " + what + "\nthe plant node's log:" +
                               log_tail(plant_log) + "\nthe controller's log:" + log_tail(controller_log));
   };
-  TrackingFromTelemetry tracking;
+  TrackingError tracking;
   std::optional<CompensationResult> r;
   dds::LinkReport link;
   {
@@ -447,7 +425,7 @@ std::optional<Block> run_our_block_over_dds(const Options& o, std::int64_t rate_
     if (stop.requested()) return std::nullopt;
     try {
       r.emplace(controller.run(
-          dds_run(rig, c, y0, index), law, initial, c, setpoints,
+          dds_run(s.rig, s.runtime, y0, index), s.law, s.initial, s.runtime, setpoints,
           [&tracking](const CompensationRecord& rec) { tracking.add_from_telemetry(rec); }, log));
     } catch (const rt::RealtimeRefused&) {
       throw;

@@ -22,17 +22,10 @@
 
 #include "ehlc/fuzzy/persistence.h"
 #include "ehlc/io/rig/compensation_runtime.h"
-#include "ehlc/io/rig/simulated_plant.h"
+#include "ehlc/io/rig/local_rig.h"
 
 namespace ehlc::io {
 namespace {
-
-fuzzy::RuleBase compensator_grid() {
-  return fuzzy::RuleBase(
-      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 15), fuzzy::Partition::uniform("v", -0.05, 0.05, 15),
-       fuzzy::Partition::uniform("y", 0.0, 0.25, 15)},
-      "omega");
-}
 
 // A fresh directory, removed with the test.
 struct TempDir {
@@ -66,7 +59,7 @@ TEST(Checkpoint, SavesTheNewestSnapshotAtTheIntervalAndNothingWhenNothingIsNew) 
   CheckpointOptions o;
   o.path = dir.path / "c.ehlc";
   o.every_s = 0.1;
-  fuzzy::RuleBase model = compensator_grid();
+  fuzzy::RuleBase model = default_compensator();
   CheckpointSaver saver(o, "test", model, 0, -1);
   EXPECT_EQ(sidecar(o.path)["version"], 0);  // the starting model, at once
   // A new snapshot every 10 ms for 1 s: about ten intervals, each saving the newest.
@@ -107,12 +100,8 @@ TEST(Checkpoint, SavesOnALowPriorityThreadOfItsOwnNeverTheLearnersAndEachFileIsA
   c.loop.ticks = 2400;
   c.test.learner_delay = std::chrono::milliseconds(20);
   const control::CompensationLaw law(control::CompensationConfig{});
-  const fuzzy::RuleBase initial = compensator_grid();
-  plant::Actuator actuator{plant::ActuatorParams{}};
-  const control::Reference reference;
-  actuator.reset(reference.at(0.0));
-  SimulatedPlant plant(actuator, 1e-3);
-  ReferenceSetpoints setpoints(reference, c.loop.period_ns);
+  const fuzzy::RuleBase initial = default_compensator();
+  LocalRig rig(plant::ActuatorParams{}, control::Reference{}, c.loop.period_ns);
 
   CheckpointSaver saver(o, "test", initial, 0, -1);
   std::mutex m;
@@ -124,7 +113,7 @@ TEST(Checkpoint, SavesOnALowPriorityThreadOfItsOwnNeverTheLearnersAndEachFileIsA
     learner_tid = static_cast<long>(::gettid());
     published.emplace(info.version, rb);
   });
-  const CompensationResult result = rt::run(plant, setpoints, law, initial, c, observers);
+  const CompensationResult result = rt::run(rig.plant, rig.setpoints, law, initial, c, observers);
   // The saver, alive until finish: its name and scheduling as the kernel has them.
   const long tid = saver.thread_tid();
   ASSERT_NE(tid, 0);
@@ -162,7 +151,7 @@ TEST(Checkpoint, ASidecarOfAnotherSaveIsIgnoredAndSaid) {
   TempDir dir;
   CheckpointOptions o;
   o.path = dir.path / "c.ehlc";
-  fuzzy::RuleBase model = compensator_grid();
+  fuzzy::RuleBase model = default_compensator();
   { CheckpointSaver saver(o, "test", model, 7, -1); }
   EXPECT_EQ(load_checkpoint(o.path).info->total_version, 7U);
   // The model replaced without its sidecar (a crash between the two renames).
@@ -180,7 +169,7 @@ TEST(Checkpoint, ASaveCutBetweenItsRenamesLeavesASidecarThatStillDescribesTheMod
   TempDir dir;
   CheckpointOptions o;
   o.path = dir.path / "c.ehlc";
-  fuzzy::RuleBase before = compensator_grid();
+  fuzzy::RuleBase before = default_compensator();
   before.set_rule(2, 0.5, 1.0F);
   { CheckpointSaver saver(o, "first", before, 7, -1); }
   fuzzy::RuleBase after = before;
@@ -202,12 +191,12 @@ TEST(Checkpoint, ASaveCutBetweenItsRenamesLeavesASidecarThatStillDescribesTheMod
 TEST(Checkpoint, AnUnwritablePathIsAnErrorBeforeTheRun) {
   CheckpointOptions o;
   o.path = "/nonexistent-dir/c.ehlc";
-  EXPECT_THROW(CheckpointSaver(o, "test", compensator_grid(), 0, -1), std::runtime_error);
+  EXPECT_THROW(CheckpointSaver(o, "test", default_compensator(), 0, -1), std::runtime_error);
 }
 
 TEST(Checkpoint, AResumedModelThatDoesNotFitTheCompensatorIsRefusedNamingTheFile) {
   const control::CompensationLaw law(control::CompensationConfig{});
-  const fuzzy::RuleBase expected = compensator_grid();
+  const fuzzy::RuleBase expected = default_compensator();
   const auto refused = [&](const fuzzy::RuleBase& model) {
     try {
       check_resumed_model(model, expected, law, "ckpt.ehlc");

@@ -80,7 +80,7 @@ TEST(DdsFastThread, TheRealTimeLoopAgainstAPlantNodeMakesNoHeapCallAndTakesNoLoc
   c.safety.overruns_trip = 100'000;
   c.safety.sensor_timeout_s = 0.5;
   const control::CompensationLaw law{control::CompensationConfig{}};
-  const fuzzy::RuleBase model = test::empty_compensator();
+  const fuzzy::RuleBase model = io::default_compensator();
   const control::Reference reference;
   ReferenceSetpoints setpoints(reference, c.loop.period_ns);
   std::optional<CountingBoundary> counting;
@@ -148,7 +148,7 @@ TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
   control::CompensationConfig law_config;
   law_config.topology = control::Topology::kPOnly;  // the regulator alone: what is followed is the point
   const control::CompensationLaw law{law_config};
-  const fuzzy::RuleBase model = test::empty_compensator(3);
+  const fuzzy::RuleBase model = io::default_compensator(3);
   const control::Reference reference;
   ReferenceSetpoints scenario_reference(reference, c.loop.period_ns);
   std::vector<CompensationRecord> last;
@@ -222,7 +222,7 @@ TEST(DdsIntruder, ASecondCommandWriterIsRejectedAndTheRunIsTheInProcessOne) {
   c.loop.mode = rt::Mode::kLockstep;
   c.loop.ticks = kTicks;
   const control::CompensationLaw law{control::CompensationConfig{}};
-  const fuzzy::RuleBase model = test::empty_compensator();
+  const fuzzy::RuleBase model = io::default_compensator();
   const control::Reference reference;
   ReferenceSetpoints setpoints(reference, c.loop.period_ns);
   std::ostringstream out;

@@ -1,7 +1,7 @@
 // What the tests against a plant node without a scenario share: that plant node serves any run
 // on its plant (the embedded lab rig, or --params) from y = 0.125 m, seed 1, so a run is
-// described by its name, length and place in the session; the controller's starting model; and
-// the same run in process, for its command hash.
+// described by its name, length and place in the session; and the same run in process, for its
+// command hash. The controller's starting model is io::default_compensator (local_rig.h).
 #pragma once
 
 #include <cstdint>
@@ -10,7 +10,7 @@
 #include "ehlc/io/dds/transport.h"
 #include "ehlc/io/files/plant_config.h"
 #include "ehlc/io/rig/compensation_runtime.h"
-#include "ehlc/io/rig/simulated_plant.h"
+#include "ehlc/io/rig/local_rig.h"
 #include "ehlc/rt/runtime.h"
 
 namespace ehlc::test {
@@ -31,23 +31,12 @@ inline io::dds::RunInfo node_run(const std::string& scenario, std::uint64_t tick
   return d;
 }
 
-/// A model with every rule null, `sets` fuzzy sets an input (the default compensator's grid).
-inline fuzzy::RuleBase empty_compensator(std::size_t sets = 15) {
-  return fuzzy::RuleBase(
-      {fuzzy::Partition::uniform("y_ref", 0.0, 0.25, sets), fuzzy::Partition::uniform("v", -0.05, 0.05, sets),
-       fuzzy::Partition::uniform("y", 0.0, 0.25, sets)},
-      "omega");
-}
-
 /// The run in process against the plant node's actuator (seed 1) from y = 0.125 m.
 inline io::CompensationResult in_process(const io::PlantConfig& rig, const control::CompensationLaw& law,
                                          const fuzzy::RuleBase& model, const rt::RuntimeConfig& c,
                                          const control::Reference& reference) {
-  plant::Actuator actuator(rig.params, rig.drift, rig.noise, 1);
-  actuator.reset(0.125);
-  io::SimulatedPlant sim(actuator, 1e-3);
-  io::ReferenceSetpoints setpoints(reference, c.loop.period_ns);
-  return rt::run(sim, setpoints, law, model, c);
+  io::LocalRig local(rig, reference, c.loop.period_ns, 0.125);
+  return rt::run(local.plant, local.setpoints, law, model, c);
 }
 
 }  // namespace ehlc::test

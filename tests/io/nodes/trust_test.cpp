@@ -101,7 +101,7 @@ TEST(DdsStateBinding, PlausibleStatesFromAThirdParticipantAreRefusedAndTheSteppe
   const PlantConfig rig = load_plant("");
   const rt::RuntimeConfig c = runtime(rt::Mode::kLockstep, kTicks);
   const control::CompensationLaw law{control::CompensationConfig{}};
-  const fuzzy::RuleBase model = test::empty_compensator();
+  const fuzzy::RuleBase model = io::default_compensator();
   const control::Reference reference;
   ReferenceSetpoints setpoints(reference, c.loop.period_ns);
   std::ostringstream out;
@@ -141,7 +141,7 @@ TEST(DdsStateBinding, InRealTimeThePistonStaysWithinTheSoftLimitsAndTheStrangerI
   c.safety.position_min_m = limits.position_min_m;
   c.safety.position_max_m = limits.position_max_m;
   const control::CompensationLaw law{control::CompensationConfig{}};
-  const fuzzy::RuleBase model = test::empty_compensator();
+  const fuzzy::RuleBase model = io::default_compensator();
   const control::Reference reference;
   const auto run = [&](std::uint32_t index, std::ostringstream& out, Settled& settled) {
     ReferenceSetpoints setpoints(reference, c.loop.period_ns);
@@ -206,7 +206,7 @@ TEST(DdsStateBinding, NotFiniteStatesFromAStrangerAreRefusedAsForeignNotAsInvali
   ReferenceSetpoints setpoints(reference, c.loop.period_ns);
   std::ostringstream out;
   const CompensationResult r = controller.run(
-      test::node_run("state-intruder-nan", kTicks, rig), law, test::empty_compensator(), c, setpoints,
+      test::node_run("state-intruder-nan", kTicks, rig), law, io::default_compensator(), c, setpoints,
       [](const CompensationRecord&) {}, out);
   intruder.stop();
   const StateStream& s = controller.last_report().stream;
@@ -253,7 +253,7 @@ TEST(DdsStateBinding, APlantThatComesBackIsBoundAnewAndTheOldOneIsRefused) {
   const PlantConfig rig = load_plant("");
   const rt::RuntimeConfig c = runtime(rt::Mode::kLockstep, kTicks);
   const control::CompensationLaw law{control::CompensationConfig{}};
-  const fuzzy::RuleBase model = test::empty_compensator();
+  const fuzzy::RuleBase model = io::default_compensator();
   const control::Reference reference;
   std::ostringstream out1;
   ReferenceSetpoints s1(reference, c.loop.period_ns);
@@ -315,7 +315,7 @@ TEST(DdsStateBinding, TwoParticipantsAnsweringOneRunAsItsPlantAreRefused) {
   std::ostringstream out;
   try {
     (void)controller.run(
-        d, control::CompensationLaw{control::CompensationConfig{}}, test::empty_compensator(), c, setpoints,
+        d, control::CompensationLaw{control::CompensationConfig{}}, io::default_compensator(), c, setpoints,
         [](const CompensationRecord&) {}, out);
     ADD_FAILURE() << "the run started with two plants answering it:\n" << out.str();
   } catch (const std::runtime_error& e) {
@@ -388,7 +388,7 @@ TEST(DdsDrive, ARunawayControllerIsBrakedInsideTheDrivesWindowAndTheLoadHeldOnTh
   std::optional<RunawayBoundary> runaway;
   std::ostringstream out;
   const CompensationResult r = controller.run(
-      test::node_run("drive-runaway", kTicks, rig), law, test::empty_compensator(), c, setpoints,
+      test::node_run("drive-runaway", kTicks, rig), law, io::default_compensator(), c, setpoints,
       [](const CompensationRecord&) {}, out,
       [&](rt::PlantIo& link) -> rt::PlantIo& {
         RunawayBoundary::Plan plan;
@@ -441,7 +441,7 @@ TEST(DdsDrive, CommandsNotFiniteOrOutOfRangeAreNamedOnceAndARunOfThemHoldsTheDri
   std::optional<RunawayBoundary> faulty;
   std::ostringstream out;
   const CompensationResult r = controller.run(
-      test::node_run("drive-commands", kTicks, rig), law, test::empty_compensator(), c, setpoints,
+      test::node_run("drive-commands", kTicks, rig), law, io::default_compensator(), c, setpoints,
       [](const CompensationRecord&) {}, out,
       [&](rt::PlantIo& link) -> rt::PlantIo& { return faulty.emplace(link, plan); });
   ASSERT_TRUE(plant.wait(std::chrono::seconds(10)).has_value()) << "the plant node did not end with the run";
