@@ -35,17 +35,15 @@
 //   S: seconds of each of the five measurements (default 10); D: our domain id (default 90,
 //   ddsperf on D + 1); PATH: the ehlc program (default: the one built with this bench); --keep:
 //   leave the plant nodes' and ddsperf's output in the temporary folder.
-#include <fcntl.h>
-#include <spawn.h>
 #include <sys/resource.h>
 #include <sys/utsname.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -65,6 +63,7 @@
 #include "alloc_guard.h"
 #include "ehlc/control/compensation.h"
 #include "ehlc/control/reference.h"
+#include "ehlc/io/base/process.h"
 #include "ehlc/io/dds/transport.h"
 #include "ehlc/io/files/plant_config.h"
 #include "ehlc/io/nodes/controller_node.h"
@@ -115,62 +114,16 @@ std::string text(const Quantiles& q) {
 
 // ---- child processes
 
-/// A process of ours (a plant node, ddsperf) with its output in a file; killed and reaped however
-/// the bench ends, if it has not ended by itself.
-class Child {
- public:
-  Child(std::vector<std::string> argv, const std::vector<std::string>& extra_env, const std::filesystem::path& log) {
-    std::vector<char*> args;
-    args.reserve(argv.size() + 1);
-    for (std::string& a : argv) args.push_back(a.data());
-    args.push_back(nullptr);
-    std::vector<std::string> env_text(extra_env);
-    for (char** e = environ; *e != nullptr; ++e) env_text.emplace_back(*e);
-    std::vector<char*> env;
-    env.reserve(env_text.size() + 1);
-    for (std::string& e : env_text) env.push_back(e.data());
-    env.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    (void)posix_spawn_file_actions_init(&actions);
-    (void)posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    (void)posix_spawn_file_actions_adddup2(&actions, 1, 2);
-    const int rc = posix_spawnp(&pid_, args[0], &actions, nullptr, args.data(), env.data());
-    (void)posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0) throw std::runtime_error("cannot start " + argv[0] + ": " + std::generic_category().message(rc));
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  ~Child() {
-    if (pid_ <= 0) return;
-    (void)kill(pid_, SIGKILL);
-    int status = 0;
-    (void)waitpid(pid_, &status, 0);
-  }
-
-  /// Waits until it ends, at most `timeout`; its exit status, or nothing when it is still running.
-  std::optional<int> wait_for(std::chrono::milliseconds timeout) {
-    const auto until = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      int status = 0;
-      const pid_t r = waitpid(pid_, &status, WNOHANG);
-      if (r == pid_) {
-        pid_ = 0;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      if (r < 0 || std::chrono::steady_clock::now() > until) return std::nullopt;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-  }
-  /// SIGTERM, then SIGKILL if it has not ended within a second.
-  void stop() {
-    if (pid_ <= 0) return;
-    (void)kill(pid_, SIGTERM);
-    (void)wait_for(std::chrono::seconds(1));
-  }
-
- private:
-  pid_t pid_ = 0;
-};
+/// A process of ours (a plant node, ddsperf) with its output in `log` and `env` added to our
+/// environment; killed and reaped however the bench ends, if it has not ended by itself.
+io::ChildProcess start_child(std::vector<std::string> argv, std::vector<std::string> env,
+                             const std::filesystem::path& log) {
+  io::ChildOptions c;
+  c.argv = std::move(argv);
+  c.environment = std::move(env);
+  c.log = log;
+  return io::ChildProcess(std::move(c));
+}
 
 std::string read_text(const std::filesystem::path& p) {
   std::ifstream in(p);
@@ -275,23 +228,22 @@ class DdsperfPair {
   DdsperfPair(const Options& o, int domain, double seconds, const std::string& name)
       : log_(o.dir / (name + "-ping.txt")),
         env_{std::string("CYCLONEDDS_URI=") + dds::loopback_configuration()},
-        pong_(std::make_unique<Child>(
-            std::vector<std::string>{"ddsperf", "-i", std::to_string(domain), "-D", seconds_text(seconds + 10), "pong"},
-            env_, o.dir / (name + "-pong.txt"))) {
+        pong_(start_child({"ddsperf", "-i", std::to_string(domain), "-D", seconds_text(seconds + 10), "pong"}, env_,
+                          o.dir / (name + "-pong.txt"))) {
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the pong's participant up first
-    ping_ = std::make_unique<Child>(std::vector<std::string>{"ddsperf", "-i", std::to_string(domain), "-D",
-                                                             seconds_text(seconds), "ping", "1000Hz"},
-                                    env_, log_);
+    ping_.emplace(start_child({"ddsperf", "-i", std::to_string(domain), "-D", seconds_text(seconds), "ping", "1000Hz"},
+                              env_, log_));
     seconds_ = seconds;
   }
 
   /// Waits for the ping to end and parses its output.
   Ddsperf finish() {
-    const std::optional<int> status = ping_->wait_for(std::chrono::milliseconds(std::llround(seconds_ * 1e3) + 15000));
-    pong_->stop();
+    const std::optional<io::ExitStatus> status =
+        ping_->wait_for(std::chrono::milliseconds(std::llround(seconds_ * 1e3) + 15000));
+    (void)pong_.stop(SIGTERM, std::chrono::seconds(1));
     Ddsperf r = parse_ddsperf(read_text(log_));
     if (!status) r.note = "ddsperf ping did not end";
-    if (status && *status != 0) r.note = "ddsperf ping exited with status " + std::to_string(*status);
+    if (status && !status->ok()) r.note = "ddsperf ping exited with status " + std::to_string(status->code);
     return r;
   }
 
@@ -300,8 +252,8 @@ class DdsperfPair {
 
   std::filesystem::path log_;
   std::vector<std::string> env_;
-  std::unique_ptr<Child> pong_;
-  std::unique_ptr<Child> ping_;
+  io::ChildProcess pong_;
+  std::optional<io::ChildProcess> ping_;
   double seconds_ = 0;
 };
 
@@ -424,15 +376,14 @@ struct Setup {
 };
 
 /// `ehlc plant-node --timing realtime` without a scenario, for one run, its round trips to a file.
-Child start_plant(const Options& o, const Setup& s, const std::string& name) {
+io::ChildProcess start_plant(const Options& o, const Setup& s, const std::string& name) {
   char y0[32];
   std::snprintf(y0, sizeof y0, "%.17g", s.reference.at(0.0));
-  return {{o.ehlc, "plant-node", "--timing", "realtime", "--domain", std::to_string(o.domain), "--period-us",
-           std::to_string(kPeriodNs / 1000), "--initial-position-m", y0, "--latency-out",
-           (o.dir / (name + "-round-trip.json")).string(), "--max-seconds", std::to_string(std::lround(o.seconds + 40)),
-           "--peer-timeout", "20"},
-          {},
-          o.dir / (name + "-plant.txt")};
+  return start_child({o.ehlc, "plant-node", "--timing", "realtime", "--domain", std::to_string(o.domain), "--period-us",
+                      std::to_string(kPeriodNs / 1000), "--initial-position-m", y0, "--latency-out",
+                      (o.dir / (name + "-round-trip.json")).string(), "--max-seconds",
+                      std::to_string(std::lround(o.seconds + 40)), "--peer-timeout", "20"},
+                     {}, o.dir / (name + "-plant.txt"));
 }
 
 double json_number(const std::string& j, const char* key) {
@@ -470,10 +421,10 @@ void take_counts(Design& d, const CountingSetpoints& sp) {
 }
 
 /// The plant node ends its run on the controller's stop event; then its round trips are written.
-void finish_plant(const Options& o, Child& plant, Design& d) {
-  const std::optional<int> status = plant.wait_for(std::chrono::seconds(10));
+void finish_plant(const Options& o, io::ChildProcess& plant, Design& d) {
+  const std::optional<io::ExitStatus> status = plant.wait_for(std::chrono::seconds(10));
   if (!status) d.notes.push_back("the plant node did not end within 10 s of the run");
-  if (status && *status != 0) d.notes.push_back("the plant node exited with status " + std::to_string(*status));
+  if (status && !status->ok()) d.notes.push_back("the plant node exited with status " + std::to_string(status->code));
   d.round_trip = read_round_trip(o, d.name);
   d.ok = d.round_trip.ok;
   if (!d.ok)
@@ -491,7 +442,7 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
   no.axis = kAxis;
   no.timing = io::LinkTiming::kRealtime;
   d.phase_us = static_cast<double>(no.phase_offset_ns) / 1e3;
-  Child plant = start_plant(o, s, name);
+  io::ChildProcess plant = start_plant(o, s, name);
   io::StopFlag stop;
   dds::Controller controller(no, stop);
   CountingSetpoints setpoints(s.reference, s.ticks);
@@ -671,7 +622,7 @@ Design run_fast_thread_dds(const Options& o, const Setup& s, std::uint32_t index
   d.name = name;
   d.what = "the fast thread on CPU 1 calls dds_take and dds_write itself (rt::run, tick 0 phased after a state)";
   d.phase_us = static_cast<double>(dds::NodeOptions{}.phase_offset_ns) / 1e3;
-  Child plant = start_plant(o, s, name);
+  io::ChildProcess plant = start_plant(o, s, name);
   Endpoints ep(o);
   const dds::RunInfo info = s.info(index, name);
   ep.handshake(info);
@@ -757,7 +708,7 @@ Design run_waitset(const Options& o, const Setup& s, std::uint32_t index, const 
   d.name = name;
   d.what = "a loop on CPU 1 (SCHED_FIFO 80) blocks in dds_waitset_wait, one tick per state sample";
   d.phase_us = 0;
-  Child plant = start_plant(o, s, name);
+  io::ChildProcess plant = start_plant(o, s, name);
   Endpoints ep(o);
   ep.handshake(s.info(index, name));
   CountingSetpoints setpoints(s.reference, s.ticks);

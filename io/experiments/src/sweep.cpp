@@ -1,19 +1,11 @@
 #include "ehlc/io/experiments/sweep.h"
 
-#include <fcntl.h>
-#include <sched.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <toml++/toml.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
@@ -21,17 +13,15 @@
 #include <optional>
 #include <sstream>
 #include <stdexcept>
-#include <system_error>
 #include <thread>
 
 #include "ehlc/io/base/config.h"
 #include "ehlc/io/base/output_dir.h"
 #include "ehlc/io/base/plot_script.h"
+#include "ehlc/io/base/process.h"
 #include "ehlc/io/base/text_file.h"
 #include "ehlc/io/experiments/scenario.h"
 #include "ehlc/io/files/names.h"
-
-extern char** environ;  // NOLINT(readability-redundant-declaration): posix_spawn's environment
 
 namespace ehlc::io {
 namespace {
@@ -118,28 +108,18 @@ std::string point_scenario(const toml::table& base, const Point& p) {
   return s.str();
 }
 
-// One `ehlc run` of a point, its output in its log, on the CPU given.
-pid_t spawn_point(const std::filesystem::path& program, const std::filesystem::path& scenario,
-                  const std::filesystem::path& out, const std::filesystem::path& log, int cpu) {
-  std::vector<std::string> argv = {program.string(), "run", scenario.string(), "--out", out.string(), "--no-plots"};
-  std::vector<char*> args;
-  args.reserve(argv.size() + 1);
-  for (std::string& a : argv) args.push_back(a.data());
-  args.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  (void)posix_spawn_file_actions_init(&actions);
-  (void)posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  (void)posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
-  (void)posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0)
-    throw std::runtime_error("sweep: cannot start " + program.string() + ": " + std::generic_category().message(rc));
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  CPU_SET(static_cast<std::size_t>(cpu), &set);
-  (void)sched_setaffinity(pid, sizeof set, &set);  // one point per core; a refusal only costs the placement
-  return pid;
+// One `ehlc run` of a point, its output in its log, on the CPU given (one point per core).
+ChildProcess start_point(const std::filesystem::path& program, const std::filesystem::path& scenario,
+                         const std::filesystem::path& out, const std::filesystem::path& log, int cpu) {
+  ChildOptions c;
+  c.argv = {program.string(), "run", scenario.string(), "--out", out.string(), "--no-plots"};
+  c.log = log;
+  c.cpu = cpu;
+  try {
+    return ChildProcess(std::move(c));
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("sweep: ") + e.what());
+  }
 }
 
 struct Outcome {
@@ -225,26 +205,25 @@ void check_base(const ScenarioDocument& base) {
   }
 }
 
-std::string exit_text(int status) {
-  return WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
-                           : "signal " + std::to_string(WTERMSIG(status));
-}
-
 // The last lines of a point's log: the sweep's directory is not kept when a point fails.
 std::string log_tail(const std::filesystem::path& log) {
-  std::ifstream in(log);
-  std::vector<std::string> lines;
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
   std::string tail;
-  for (std::size_t i = lines.size() > 8 ? lines.size() - 8 : 0; i < lines.size(); ++i) tail += "  " + lines[i] + "\n";
+  for (const std::string& line : last_lines(log, 8)) tail += "  " + line + "\n";
   return tail;
 }
+
+// A point under way, on its CPU.
+struct RunningPoint {
+  ChildProcess process;
+  std::size_t point = 0;
+  int cpu = 0;
+};
 
 // Runs every point, `jobs` at a time, each on a core of its own; throws naming the first that
 // failed, once those running have ended.
 void run_points(const SweepOptions& o, const std::vector<Point>& points, const std::filesystem::path& at, unsigned jobs,
                 unsigned cores, std::ostream& out) {
-  std::map<pid_t, std::pair<std::size_t, int>> running;  // pid -> (point, cpu)
+  std::vector<RunningPoint> running;
   std::vector<int> free_cpus;
   for (unsigned c = 0; c < jobs; ++c) free_cpus.push_back(static_cast<int>(c % cores));
   std::size_t next = 0;
@@ -254,41 +233,32 @@ void run_points(const SweepOptions& o, const std::vector<Point>& points, const s
       const Point& p = points[next];
       const int cpu = free_cpus.back();
       free_cpus.pop_back();
-      const pid_t pid =
-          spawn_point(o.ehlc_program, at / (p.name() + ".toml"), at / p.name(), at / (p.name() + ".log"), cpu);
-      running[pid] = {next++, cpu};
+      running.push_back(
+          {start_point(o.ehlc_program, at / (p.name() + ".toml"), at / p.name(), at / (p.name() + ".log"), cpu), next++,
+           cpu});
     }
   };
-  // A point that cannot start ends the sweep: those already running are killed and reaped first.
-  const auto start_or_stop = [&] {
-    try {
-      start_more();
-    } catch (...) {
-      for (const auto& [pid, slot] : running) (void)kill(pid, SIGKILL);
-      for (const auto& [pid, slot] : running) (void)waitpid(pid, nullptr, 0);
-      throw;
-    }
-  };
-  start_or_stop();
+  // A point that cannot start ends the sweep: those already running are killed and reaped with
+  // `running`.
+  start_more();
   while (!running.empty()) {
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
-    if (pid < 0 && errno == EINTR) continue;
-    if (pid < 0) break;
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
-    const Point& p = points[it->second.first];
-    free_cpus.push_back(it->second.second);
-    running.erase(it);
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+    std::vector<ChildProcess*> children;
+    for (RunningPoint& r : running) children.push_back(&r.process);
+    const std::optional<std::pair<std::size_t, ExitStatus>> ended = wait_for_any(children);
+    if (!ended) break;
+    const auto [index, status] = *ended;
+    const Point& p = points[running[index].point];
+    free_cpus.push_back(running[index].cpu);
+    running.erase(running.begin() + static_cast<std::ptrdiff_t>(index));
+    if (status.ok()) {
       out << "point     " << p.name() << ": " << p.load_kg << " kg, " << p.accumulator_bar << " bar, "
           << p.temperature_c << " C, " << shape_text(p.reference) << " " << p.amplitude_mm << " mm at "
           << p.frequency_hz << " Hz\n";
     } else if (failed.empty()) {
-      failed = "sweep: point " + p.name() + " failed (" + exit_text(status) + "); the end of its log:\n" +
+      failed = "sweep: point " + p.name() + " failed (" + status.text() + "); the end of its log:\n" +
                log_tail(at / (p.name() + ".log"));
     }
-    start_or_stop();
+    start_more();
   }
   if (!failed.empty()) throw std::runtime_error(failed);
 }

@@ -3,19 +3,13 @@
 // figure lines.
 #include "ehlc/io/tools/latency_bench.h"
 
-#include <fcntl.h>
-#include <pthread.h>
-#include <sched.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/utsname.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
+#include <csignal>
 #include <fstream>
 #include <iomanip>
 #include <limits>
@@ -25,7 +19,6 @@
 #include <span>
 #include <sstream>
 #include <stdexcept>
-#include <system_error>
 #include <thread>
 
 #include "ehlc/control/compensation.h"
@@ -33,6 +26,7 @@
 #include "ehlc/io/base/config.h"
 #include "ehlc/io/base/output_dir.h"
 #include "ehlc/io/base/plot_script.h"
+#include "ehlc/io/base/process.h"
 #include "ehlc/io/base/realtime_report.h"
 #include "ehlc/io/base/text_file.h"
 #include "ehlc/io/files/axis_safety.h"
@@ -93,103 +87,23 @@ double ratio(std::uint64_t ours_ns, std::uint64_t peer_ns) {
 
 // ---------------------------------------------------------------- child processes
 
-// The directories of PATH that hold an executable `name`, the first; empty when none does.
-std::string find_on_path(const std::string& name) {
-  // NOLINTNEXTLINE(concurrency-mt-unsafe): read by the main thread before any other starts
-  const char* path = std::getenv("PATH");
-  std::istringstream dirs(path != nullptr ? path : "/usr/bin:/bin");
-  for (std::string dir; std::getline(dirs, dir, ':');) {
-    std::string candidate = (dir.empty() ? std::string(".") : dir) + "/" + name;
-    if (access(candidate.c_str(), X_OK) == 0) return candidate;
-  }
-  return {};
+// A tool run beside the benchmark (cyclictest, stress-ng, a plant node), its output in `log`. It
+// gets a process group of its own, so that a terminal's SIGINT reaches this process alone and
+// the tool is stopped in order, and SIGINT and SIGTERM unblocked (our threads block them for
+// the signal thread, stop_on_signals).
+ChildProcess start_tool(std::vector<std::string> argv, const std::filesystem::path& log) {
+  ChildOptions c;
+  c.argv = std::move(argv);
+  c.log = log;
+  c.own_group = true;
+  c.default_signals = true;
+  return ChildProcess(std::move(c));
 }
-
-// A tool run beside the benchmark (cyclictest, stress-ng), its output in `log`. It gets a process
-// group of its own, so that a terminal's SIGINT reaches this process alone and the tool is
-// stopped in order, and SIGINT and SIGTERM unblocked (our threads block them for the signal
-// thread, stop_on_signals, and a blocked mask survives exec). It is killed with its group and
-// reaped however the benchmark ends.
-class ToolProcess {
- public:
-  ToolProcess(std::vector<std::string> argv, const std::filesystem::path& log) : name_(argv.at(0)) {
-    std::vector<char*> args;
-    args.reserve(argv.size() + 1);
-    for (std::string& a : argv) args.push_back(a.data());
-    args.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    (void)posix_spawn_file_actions_init(&actions);
-    (void)posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    (void)posix_spawn_file_actions_adddup2(&actions, 1, 2);
-    posix_spawnattr_t attr;
-    (void)posix_spawnattr_init(&attr);
-    sigset_t none;
-    sigset_t stops;
-    (void)sigemptyset(&none);
-    (void)sigemptyset(&stops);
-    (void)sigaddset(&stops, SIGINT);
-    (void)sigaddset(&stops, SIGTERM);
-    (void)posix_spawnattr_setsigmask(&attr, &none);
-    (void)posix_spawnattr_setsigdefault(&attr, &stops);
-    (void)posix_spawnattr_setpgroup(&attr, 0);
-    (void)posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETPGROUP);
-    const int rc = posix_spawnp(&pid_, args[0], &actions, &attr, args.data(), environ);
-    (void)posix_spawnattr_destroy(&attr);
-    (void)posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0) throw std::runtime_error("cannot start " + name_ + ": " + std::generic_category().message(rc));
-  }
-  ToolProcess(const ToolProcess&) = delete;
-  ToolProcess& operator=(const ToolProcess&) = delete;
-  ~ToolProcess() { (void)stop(SIGKILL, std::chrono::seconds(5)); }
-
-  /// Its exit status (128 + the signal that ended it) once it has ended, waiting at most
-  /// `timeout` and no longer than a stop request; nothing while it still runs.
-  std::optional<int> wait_for(std::chrono::milliseconds timeout, const StopFlag* stop) {
-    const auto until = Clock::now() + timeout;
-    while (pid_ > 0) {
-      siginfo_t info{};
-      // WNOWAIT: an ended process stays a zombie, its pid (its group's id) still ours, until
-      // what it left of its group (stress-ng's workers) is killed; then it is reaped.
-      if (waitid(P_PID, static_cast<id_t>(pid_), &info, WEXITED | WNOHANG | WNOWAIT) != 0) return std::nullopt;
-      if (info.si_pid == pid_) {
-        (void)kill(-pid_, SIGKILL);
-        int status = 0;
-        (void)waitpid(pid_, &status, 0);
-        pid_ = 0;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      if (Clock::now() >= until || (stop != nullptr && stop->requested())) return std::nullopt;
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return std::nullopt;
-  }
-  /// Sends `sig` to its group and waits at most `grace`, then SIGKILL; its exit status.
-  std::optional<int> stop(int sig, std::chrono::milliseconds grace) {
-    if (pid_ <= 0) return std::nullopt;
-    (void)kill(-pid_, sig);  // its group's id is its pid (POSIX_SPAWN_SETPGROUP 0), not reaped yet
-    std::optional<int> status = wait_for(grace, nullptr);
-    if (!status && pid_ > 0) {
-      (void)kill(-pid_, SIGKILL);
-      status = wait_for(std::chrono::seconds(5), nullptr);
-    }
-    return status;
-  }
-  [[nodiscard]] const std::string& name() const noexcept { return name_; }
-
- private:
-  std::string name_;
-  pid_t pid_ = 0;  ///< 0 once reaped
-};
 
 // The last lines of a tool's log, for an error that quotes it.
 std::string log_tail(const std::filesystem::path& log) {
-  std::ifstream in(log);
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) {
-    if (!l.empty()) lines.push_back(l);
-  }
   std::string tail;
-  for (std::size_t i = lines.size() > 5 ? lines.size() - 5 : 0; i < lines.size(); ++i) tail += "\n  " + lines[i];
+  for (const std::string& line : last_lines(log, 5)) tail += "\n  " + line;
   return tail.empty() ? " (no output)" : tail;
 }
 
@@ -233,10 +147,10 @@ std::vector<std::string> with_timeout(std::vector<std::string> argv, double seco
 class LoadGenerator {
  public:
   LoadGenerator(const std::filesystem::path& work, double seconds_needed)
-      : log_(work / "stress-ng.log"), process_(with_timeout(load_command(), seconds_needed + 60.0), log_) {
+      : log_(work / "stress-ng.log"), process_(start_tool(with_timeout(load_command(), seconds_needed + 60.0), log_)) {
     std::this_thread::sleep_for(std::chrono::duration<double>(kLoadSettleSeconds));
-    if (const std::optional<int> status = process_.wait_for(std::chrono::milliseconds(0), nullptr)) {
-      throw std::runtime_error("stress-ng ended at once (exit status " + std::to_string(*status) +
+    if (const std::optional<ExitStatus> status = process_.wait_for(std::chrono::milliseconds(0))) {
+      throw std::runtime_error("stress-ng ended at once (exit status " + std::to_string(status->code) +
                                "):" + log_tail(log_));
     }
   }
@@ -245,15 +159,15 @@ class LoadGenerator {
   ~LoadGenerator() { (void)process_.stop(SIGTERM, std::chrono::seconds(5)); }
   /// Throws when stress-ng has ended: the blocks after it would not have been loaded.
   void check_running() {
-    if (const std::optional<int> status = process_.wait_for(std::chrono::milliseconds(0), nullptr)) {
-      throw std::runtime_error("stress-ng ended during the loaded blocks (exit status " + std::to_string(*status) +
+    if (const std::optional<ExitStatus> status = process_.wait_for(std::chrono::milliseconds(0))) {
+      throw std::runtime_error("stress-ng ended during the loaded blocks (exit status " + std::to_string(status->code) +
                                "):" + log_tail(log_));
     }
   }
 
  private:
   std::filesystem::path log_;
-  ToolProcess process_;
+  ChildProcess process_;
 };
 
 // ---------------------------------------------------------------- ours
@@ -406,7 +320,7 @@ std::optional<Block> run_our_block_over_dds(const Options& o, std::int64_t rate_
   ReferenceSetpoints setpoints(s.reference, s.runtime.loop.period_ns);
   const std::filesystem::path plant_log = work / "plant-node.log";
   const std::filesystem::path controller_log = work / "controller.log";
-  ToolProcess plant(plant_node_command(o, rate_hz, y0, seconds), plant_log);
+  ChildProcess plant = start_tool(plant_node_command(o, rate_hz, y0, seconds), plant_log);
   const auto failed = [&](const std::string& what) {
     return std::runtime_error("block " + std::to_string(index + 1) + " over DDS: " + what + "\nthe plant node's log:" +
                               log_tail(plant_log) + "\nthe controller's log:" + log_tail(controller_log));
@@ -435,10 +349,10 @@ std::optional<Block> run_our_block_over_dds(const Options& o, std::int64_t rate_
     }
     link = controller.last_report();
   }
-  const std::optional<int> status = plant.wait_for(std::chrono::seconds(10), nullptr);
+  const std::optional<ExitStatus> status = plant.wait_for(std::chrono::seconds(10));
   if (stop.requested()) return std::nullopt;
   if (!status) throw failed("the plant node did not end within 10 s of the run");
-  if (*status != 0) throw failed("the plant node exited with status " + std::to_string(*status));
+  if (!status->ok()) throw failed("the plant node exited with status " + std::to_string(status->code));
   if (applied.empty()) applied = r->realtime.applied;
   Block b = our_block(*r, ticks, tracking);
   b.dds_states = link.pump.states;
@@ -511,16 +425,16 @@ std::optional<Block> run_peer_block(std::int64_t rate_hz, std::uint64_t loops, d
   const std::filesystem::path json = work / "cyclictest.json";
   const std::filesystem::path log = work / "cyclictest.log";
   std::filesystem::remove(json);
-  ToolProcess peer(peer_command(rate_hz, loops, json), log);
+  ChildProcess peer = start_tool(peer_command(rate_hz, loops, json), log);
   const auto limit = std::chrono::milliseconds(static_cast<long>(seconds * 2000.0) + 30'000);
-  const std::optional<int> status = peer.wait_for(limit, stop);
+  const std::optional<ExitStatus> status = peer.wait_for(limit, stop);
   if (!status && stop != nullptr && stop->requested()) {
     (void)peer.stop(SIGINT, std::chrono::seconds(2));
     return std::nullopt;
   }
   if (!status) throw std::runtime_error("cyclictest did not finish within " + std::to_string(limit.count()) + " ms");
-  if (*status != 0)
-    throw std::runtime_error("cyclictest exited with status " + std::to_string(*status) + ":" + log_tail(log));
+  if (!status->ok())
+    throw std::runtime_error("cyclictest exited with status " + std::to_string(status->code) + ":" + log_tail(log));
   Block b = read_peer_results(json);
   b.ticks = loops;
   // A wake-up at least one period late missed its deadline: one period and more, in whole us.
