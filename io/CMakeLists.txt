@@ -93,7 +93,9 @@ ehlc_library(io_nodes DIR ${CMAKE_CURRENT_SOURCE_DIR}/nodes HEADERS io/nodes
   PUBLIC ehlc::io_dds ehlc::io_experiments)
 
 ehlc_library(io_tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools HEADERS io/tools
-  SOURCES doctor.cpp doctor_machine.cpp doctor_cpus.cpp doctor_irqs.cpp doctor_process.cpp doctor_memory.cpp latency_bench.cpp
+  SOURCES doctor.cpp doctor_machine.cpp doctor_cpus.cpp doctor_irqs.cpp doctor_process.cpp doctor_memory.cpp
+          latency_bench.cpp latency_work_dir.cpp latency_load.cpp latency_ours.cpp latency_dds.cpp
+          latency_cyclictest.cpp latency_json.cpp latency_tables.cpp
   PUBLIC ehlc::io_nodes)
 
 # The whole of io, for the tests and benchmarks that use several rooms.
