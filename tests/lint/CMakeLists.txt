@@ -1,7 +1,8 @@
 # Static checks, as ctest tests labelled `lint`.
 #   every build:  lint.Flags (this build's compiler flags), lint.RealTimeRegions (and its
 #                 self-test), lint.Layers (which headers each layer and each of io's rooms
-#                 includes; its self-test plants a wrong include of each kind)
+#                 includes; its self-test plants a wrong include of each kind), lint.FileSize
+#                 (no file of rt/ or io/ over 600 lines; and its self-test)
 #   EHLC_LINT:    lint.Packages (setup.sh installs everything found below), lint.Format
 #                 (clang-format) and lint.Tidy (clang-tidy), once per CI run
 find_program(EHLC_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
@@ -16,10 +17,12 @@ add_test(NAME lint.RealTimeRegions COMMAND ${EHLC_PYTHON3} ${_lint}/check_rt_reg
 add_test(NAME lint.RealTimeRegionsSelfTest COMMAND ${EHLC_PYTHON3} ${_lint}/check_rt_regions.py --self-test)
 add_test(NAME lint.Layers COMMAND ${EHLC_PYTHON3} ${_lint}/check_layers.py ${PROJECT_SOURCE_DIR})
 add_test(NAME lint.LayersSelfTest COMMAND ${EHLC_PYTHON3} ${_lint}/check_layers.py --self-test)
+add_test(NAME lint.FileSize COMMAND ${EHLC_PYTHON3} ${_lint}/check_file_size.py ${PROJECT_SOURCE_DIR})
+add_test(NAME lint.FileSizeSelfTest COMMAND ${EHLC_PYTHON3} ${_lint}/check_file_size.py --self-test)
 
 # What the build, the tests and the lint use, for lint.Packages.
 find_program(EHLC_CYCLICTEST cyclictest PATHS /usr/bin /usr/sbin REQUIRED)  # the latency benchmark's peer
-find_program(EHLC_STRESS_NG stress-ng PATHS /usr/bin /usr/sbin REQUIRED)     # and its load (io/latency_bench.h)
+find_program(EHLC_STRESS_NG stress-ng PATHS /usr/bin /usr/sbin REQUIRED)     # and its load (io/tools/latency_bench.h)
 set(_required "")
 if(EHLC_LINT)
   set(_required REQUIRED)
