@@ -12,8 +12,8 @@
 #include <filesystem>
 #include <iostream>
 
-#include "latency_bench_cli.h"
 #include "ehlc/rt/realtime_setup.h"
+#include "latency_bench_cli.h"
 
 namespace {
 

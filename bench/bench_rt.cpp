@@ -4,8 +4,8 @@
 // the load pressure as a fourth input (15^4 rules, 16 active), and the snapshot exchange itself: publish (the learner
 // copying a 15^3 rule base into the free slot, then the reader's take) and the take of an unchanged snapshot. The plant
 // here is a stub that returns fixed sensors and drops the command, so the tick is measured without the simulator. Also
-// what a checkpoint costs the learner per snapshot (io/files/checkpoint.h: the copy into the saver's triple buffer, with
-// the saver thread running). Ends with `figure` lines (medians).
+// what a checkpoint costs the learner per snapshot (io/files/checkpoint.h: the copy into the saver's triple buffer,
+// with the saver thread running). Ends with `figure` lines (medians).
 #include <benchmark/benchmark.h>
 
 #include <chrono>

@@ -86,7 +86,7 @@ target_include_directories(ehlc_io_experiments PRIVATE ${CMAKE_CURRENT_BINARY_DI
 ehlc_library(io_nodes DIR ${CMAKE_CURRENT_SOURCE_DIR}/nodes HEADERS io/nodes
   SOURCES controller_node.cpp controller_binding.cpp controller_watch.cpp controller_publish.cpp node_participant.cpp
           remote_plant.cpp
-          plant_node.cpp plant_runs.cpp plant_link.cpp plant_drive.cpp plant_stepped.cpp plant_realtime.cpp
+          plant_node.cpp plant_runs.cpp plant_streams.cpp plant_drive.cpp plant_stepped.cpp plant_realtime.cpp
           plant_summary.cpp
           recorder.cpp recorded_run.cpp run_router.cpp run_writer.cpp
           echo.cpp axis_session.cpp axis_client.cpp

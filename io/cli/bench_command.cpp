@@ -4,8 +4,8 @@
 #include <iostream>
 #include <memory>
 
-#include "latency_bench_cli.h"
 #include "commands.h"
+#include "latency_bench_cli.h"
 
 namespace ehlc::cli {
 

@@ -17,7 +17,7 @@ namespace ehlc::cli {
 namespace {
 
 struct ControlArgs {
-  io::ControlDriverOptions driver;
+  io::LocalRunOptions driver;
   std::string params;  ///< empty: the embedded lab-rig
   rt::Mode mode = rt::Mode::kLockstep;
   double seconds = 20.0;
@@ -75,8 +75,8 @@ void add_io_options(CLI::App& cmd, ControlArgs& a) {
 }
 
 // The options in ticks of the control period.
-io::ControlDriverOptions driver_options(const ControlArgs& a) {
-  io::ControlDriverOptions d = a.driver;
+io::LocalRunOptions driver_options(const ControlArgs& a) {
+  io::LocalRunOptions d = a.driver;
   d.realtime_setup = d.realtime_setup || d.require_realtime;
   d.runtime.loop.mode = a.mode;
   // The thread settings apply to the real-time mode's threads: --rt makes a lockstep run real time.
@@ -94,7 +94,7 @@ io::ControlDriverOptions driver_options(const ControlArgs& a) {
 }
 
 int run(const ControlArgs& a) {
-  io::ControlDriverOptions options = driver_options(a);
+  io::LocalRunOptions options = driver_options(a);
   if (options.law.anticipation_lead_s > 0.0 && options.law.anticipation != control::Anticipation::kReferenceVelocity) {
     throw std::invalid_argument(
         "--anticipation-lead needs --anticipation reference-velocity (it leads the reference's "
@@ -113,7 +113,7 @@ int run(const ControlArgs& a) {
   std::cout << "ehlc control: P regulator + fuzzy compensator h*(y_ref, " << (ahead ? "v_ref" : "v") << ", y), "
             << learning << ", on the simulated actuator\n"
             << std::flush;  // the loop is about to start: what a test that signals it waits for
-  const rt::StopReport r = io::run_control_driver(io::load_plant(a.params), options, std::cout);
+  const rt::StopReport r = io::run_local(io::load_plant(a.params), options, std::cout);
   if (stop.requested()) std::cout << "stopped     on " << stop.why() << "\n";
   return io::exit_code(r);
 }

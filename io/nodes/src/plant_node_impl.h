@@ -1,7 +1,7 @@
 // Private to io/nodes: the plant node (`ehlc plant-node`, nodes/plant_node.h) for the files that
 // implement it. It serves one run after another (plant_node.cpp) with the plant its runs give
 // it (plant_runs.h), over its endpoints: states out, the bound controller's commands in
-// (plant_link.cpp). The drive holds itself on its own limits (plant_drive.cpp); a run is
+// (plant_streams.cpp). The drive holds itself on its own limits (plant_drive.cpp); a run is
 // stepped (plant_stepped.cpp) or in real time (plant_realtime.cpp); its summary, and the
 // node's, at the end (plant_summary.cpp).
 #pragma once
@@ -94,7 +94,7 @@ class Node {
   [[nodiscard]] DriveLimits limits_for(const plant::ActuatorParams& p, double period_s) const;
   void serve_run(const dds::ReceivedRun& ctrl);
 
-  // ---- the link: states out, the bound controller's commands in (plant_link.cpp)
+  // ---- the streams: states out, the bound controller's commands in (plant_streams.cpp)
 
   void publish(plant::Actuator& a, std::uint64_t sequence, std::uint32_t drive = 0);
   // A command taken, with what the drive makes of it (CommandGuard).

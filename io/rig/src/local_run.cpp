@@ -1,4 +1,4 @@
-// run_control_driver: the runtime against the simulated actuator, with the tracking error over
+// run_local: the runtime against the simulated actuator, with the tracking error over
 // the second half of the run and the loop's own statistics.
 #include "ehlc/io/rig/local_run.h"
 
@@ -58,8 +58,7 @@ void report(const rt::RuntimeConfig& c, const CompensationResult& r, const Track
 
 }  // namespace
 
-rt::StopReport run_control_driver(const PlantConfig& plant_config, const ControlDriverOptions& options,
-                                  std::ostream& out) {
+rt::StopReport run_local(const PlantConfig& plant_config, const LocalRunOptions& options, std::ostream& out) {
   rt::RuntimeConfig c = options.runtime;
   c.safety = safety_for(plant_config.params);
   if (options.realtime_setup) {

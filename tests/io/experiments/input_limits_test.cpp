@@ -344,13 +344,13 @@ class ModelChecks : public ::testing::Test {
 
   // What `ehlc control --model PATH --seconds 0.5` says before its first tick.
   static std::string control_error(const std::string& model) {
-    ControlDriverOptions o;
+    LocalRunOptions o;
     o.model_path = model;
     o.runtime.loop.period_ns = 1'000'000;
     o.runtime.loop.ticks = 500;
     std::ostringstream out;
     try {
-      (void)run_control_driver(load_plant(""), o, out);
+      (void)run_local(load_plant(""), o, out);
     } catch (const ConfigError& e) {
       return e.what();
     }

@@ -20,11 +20,11 @@
 #include <string>
 #include <vector>
 
-#include "state_intruder.h"
 #include "ehlc/io/files/axis_safety.h"
 #include "ehlc/io/nodes/controller_node.h"
 #include "node_run.h"
 #include "plant_process.h"
+#include "state_intruder.h"
 
 namespace ehlc::io::dds {
 namespace {

@@ -16,7 +16,7 @@
 
 namespace ehlc::io {
 
-struct ControlDriverOptions {
+struct LocalRunOptions {
   rt::RuntimeConfig runtime;
   control::CompensationConfig law;  ///< indirect compensation h*(y_ref, v, y) by default
   std::string model_path;           ///< initial compensator (.ehlc); empty: an empty 15^3 grid
@@ -31,6 +31,6 @@ struct ControlDriverOptions {
 
 /// Runs options.runtime.loop.ticks ticks (the axis's safety from the plant, axis_safety.h),
 /// prints the report to `out` and returns how the axis ended.
-rt::StopReport run_control_driver(const PlantConfig& plant, const ControlDriverOptions& options, std::ostream& out);
+rt::StopReport run_local(const PlantConfig& plant, const LocalRunOptions& options, std::ostream& out);
 
 }  // namespace ehlc::io

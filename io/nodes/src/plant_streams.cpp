@@ -1,4 +1,4 @@
-// The plant node's side of the link (plant_node_impl.h): its endpoints, its states out, and in
+// The plant node's streams (plant_node_impl.h): its endpoints, its states out, and in
 // the commands of the run's controller only, in sequence, each checked by the drive.
 #include "plant_node_impl.h"
 
