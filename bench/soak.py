@@ -225,7 +225,7 @@ def main():
     if commands_lost != 0:
         failures.append(f"commands lost by sequence number: {commands_lost if lost else 'not reported'}")
     # The longest wait for a command at the plant, and how old the command ending it was: near the
-    # gap, written on time and held back on the way; young, written late (io/nodes/src/plant_node.cpp).
+    # gap, written on time and held back on the way; young, written late (io/nodes/src/plant_realtime.cpp, plant_summary.cpp).
     gaps_line = re.search(r"longest gaps between commands: (.*)", plant_text)
     gaps = [tuple(float(x) for x in g) for g in
             re.findall(r"([0-9.]+) ms at ([0-9.]+) s \((\d+) commands to sequence \d+, written ([-0-9.]+) to ([-0-9.]+) ms",

@@ -7,8 +7,10 @@ only its dependencies' headers). This check is finer, and it holds the table of 
 - rt links control for the signal vocabulary and the control-law interface, and must not name a
   particular controller, so it may include only ehlc/control/law.h and ehlc/control/signals.h;
 - each io room may include the engine, rt, and the rooms below it in ROOMS; no other room (so
-  there is no cycle between them); <dds/dds.h> and the generated DDS types only in the rooms
-  of DDS_ROOMS; <CLI/CLI.hpp> only in the command line.
+  there is no cycle between them), and a relative path never leaves its own layer (another
+  room's public headers by their ehlc/ path, its private ones not at all); <dds/dds.h> and the DDS types generated from idl/ ("ehlc.h") only in the rooms
+  of DDS_ROOMS; the compiled-in defaults (GENERATED) only where they are read; <CLI/CLI.hpp>
+  only in the command line.
 
 Usage: check_layers.py SOURCE_DIR
        check_layers.py --self-test     show that a wrong include is caught, one of each kind
@@ -40,6 +42,7 @@ ROOMS = {
     "cli": ["tools", "nodes", "experiments", "dds", "rig", "files", "base"],
 }
 DDS_ROOMS = {"dds", "nodes", "tools", "cli"}
+GENERATED = {"embedded_dds.h": {"dds"}, "embedded_scenarios.h": {"files", "experiments", "cli"}}
 for room, below in ROOMS.items():
     ALLOWED["io/" + room] = ENGINE + ["rt/", "io/" + room + "/"] + ["io/" + b + "/" for b in below]
 INCLUDE = re.compile(r'^\s*#\s*include\s+["<]([^">]+)[">]')
@@ -64,12 +67,21 @@ def problems_of(root):
                         if not m:
                             continue
                         header = m.group(1)
-                        if header.startswith("ehlc/"):
+                        if header == "ehlc.h":  # the DDS types generated from idl/
+                            if room not in DDS_ROOMS:
+                                problems.append(f"{rel}:{number}: {layer} may not include the DDS types ({header})")
+                        elif header in GENERATED:
+                            if room not in GENERATED[header]:
+                                problems.append(f"{rel}:{number}: {layer} may not include {header}")
+                        elif "../" in header:
+                            target = os.path.relpath(os.path.normpath(os.path.join(dirpath, header)), root)
+                            owner = next((l for l in ALLOWED if target.startswith(l + os.sep)), None)
+                            if owner is not None and owner != layer:  # another layer's, its private files too
+                                problems.append(f"{rel}:{number}: {layer} may not include {header} ({target}): "
+                                                "another layer's file by a relative path")
+                        elif header.startswith("ehlc/"):
                             inner = header[len("ehlc/"):]
-                            if inner == "ehlc.h":  # the DDS types generated from idl/
-                                if room not in DDS_ROOMS:
-                                    problems.append(f"{rel}:{number}: io/{room} may not include the DDS types ({header})")
-                            elif not any(inner.startswith(a) for a in allowed):
+                            if not any(inner.startswith(a) for a in allowed):
                                 problems.append(f"{rel}:{number}: {layer} may not include {header}")
                         elif header.startswith("dds/") and (room is None or room not in DDS_ROOMS):
                             problems.append(f"{rel}:{number}: {layer} may not include <{header}> (only {', '.join(sorted(DDS_ROOMS))})")
@@ -86,11 +98,19 @@ def self_test():
         ("io/experiments/include/ehlc/io/experiments/a.h", '#include "ehlc/io/nodes/controller_node.h"\n',
          "io/experiments may not include ehlc/io/nodes/controller_node.h"),
         ("io/rig/src/a.cpp", "#include <dds/dds.h>\n", "io/rig may not include <dds/dds.h>"),
-        ("io/experiments/src/a.cpp", '#include "ehlc/ehlc.h"\n', "io/experiments may not include the DDS types"),
+        ("io/experiments/src/a.cpp", '#include "ehlc.h"\n', "io/experiments may not include the DDS types"),
+        ("io/files/src/a.cpp", '#include "embedded_dds.h"\n', "io/files may not include embedded_dds.h"),
+        ("io/experiments/src/a.cpp", '#include "../../nodes/src/b.cpp"\n',
+         "io/experiments may not include ../../nodes/src/b.cpp"),
+        ("io/tools/src/a.cpp", '#include "../../experiments/src/c.h"\n',
+         "io/tools may not include ../../experiments/src/c.h"),
         ("io/tools/src/a.cpp", "#include <CLI/CLI.hpp>\n", "io/tools may not include <CLI/CLI.hpp>"),
         ("rt/src/a.cpp", '#include "ehlc/control/compensation.h"\n', "rt may not include ehlc/control/compensation.h"),
     ]
-    good = [("io/nodes/src/b.cpp", '#include "ehlc/io/experiments/experiment.h"\n#include <dds/dds.h>\n'),
+    good = [("io/nodes/src/b.cpp", '#include "ehlc/io/experiments/experiment.h"\n#include <dds/dds.h>\n'
+             '#include "ehlc.h"\n#include "../src/c.h"\n'),
+            ("io/nodes/src/c.h", ''),
+            ("io/experiments/src/c.h", '#include "embedded_scenarios.h"\n'),
             ("io/cli/b.cpp", '#include "ehlc/io/tools/doctor.h"\n#include <CLI/CLI.hpp>\n')]
     failed = 0
     for path, text, expected in cases:

@@ -23,6 +23,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr std::chrono::milliseconds kPoll{10};  // how often a wait looks whether a child has ended
+constexpr std::chrono::seconds kKillWait{5};    // the longest a kill waits for the child to be reaped
 
 ExitStatus status_of(int status) {
   if (WIFEXITED(status)) return {WEXITSTATUS(status), 0};
@@ -127,7 +128,10 @@ ChildProcess::~ChildProcess() { kill_now(); }
 void ChildProcess::kill_now() noexcept {
   if (pid_ <= 0) return;
   (void)::kill(own_group_ ? -pid_ : pid_, SIGKILL);
-  (void)reap(true);
+  // At most kKillWait: a child stuck in the kernel (uninterruptible sleep) is left to init
+  // rather than hanging whoever ends with it.
+  const auto until = Clock::now() + kKillWait;
+  while (pid_ > 0 && !reap(false) && Clock::now() < until) std::this_thread::sleep_for(kPoll);
 }
 
 std::optional<ExitStatus> ChildProcess::reap(bool block) {
@@ -165,7 +169,7 @@ std::optional<ExitStatus> ChildProcess::stop(int sig, std::chrono::milliseconds 
   std::optional<ExitStatus> status = wait_for(grace);
   if (!status && pid_ > 0) {
     (void)::kill(own_group_ ? -pid_ : pid_, SIGKILL);
-    status = wait_for(std::chrono::seconds(5));
+    status = wait_for(kKillWait);
   }
   return status;
 }

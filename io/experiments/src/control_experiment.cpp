@@ -16,7 +16,7 @@
 #include "ehlc/io/files/metrics.h"
 #include "ehlc/io/files/telemetry.h"
 #include "ehlc/io/rig/compensation_runtime.h"
-#include "ehlc/io/rig/local_run.h"
+#include "ehlc/io/rig/local_rig.h"
 #include "ehlc/io/rig/simulated_plant.h"
 
 namespace ehlc::io::detail {
@@ -36,11 +36,10 @@ struct PlantSide {
 // Runs the law on the runtime against a fresh simulated actuator, or the DDS plant, recording
 // every tick.
 Recording simulate(const ControlRun& run, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
-                   const plant::ActuatorParams& params, const PlantSide& plant, const std::string& label, bool progress,
-                   CheckpointSaver* saver, std::ostream& out) {
+                   const PlantSide& plant, const std::string& label, bool progress, CheckpointSaver* saver,
+                   std::ostream& out) {
   const ControlSpec& s = run.spec;
   const rt::RuntimeConfig& c = run.runtime;
-  ReferenceSetpoints setpoints(s.reference, c.loop.period_ns);
   TelemetryRecorder recorder(c.loop.ticks);
   Progress bar(label, c.loop.ticks, s.seconds, progress && plant.remote == nullptr);
   const auto sink = [&](const CompensationRecord& record) {
@@ -49,11 +48,10 @@ Recording simulate(const ControlRun& run, const control::CompensationLaw& law, c
   CompensationResult result = [&] {
     const rt::SnapshotSink<fuzzy::RuleBase> snapshots = saver != nullptr ? saver->observer() : nullptr;
     if (plant.remote != nullptr) {
+      ReferenceSetpoints setpoints(s.reference, c.loop.period_ns);
       return plant.remote->run(*plant.plan, run, plant.id, law, model, setpoints, sink, snapshots, out);
     }
-    plant::Actuator actuator(params, plant.rig.drift, plant.rig.noise);
-    actuator.reset(s.reference.at(0.0));
-    SimulatedPlant sim(actuator, run.period_s());
+    LocalRig rig(plant.rig, s.reference, c.loop.period_ns);
     rt::AxisControl axis;
     const AttachedAxis attached(plant.stop, axis);
     rt::RunObservers<control::CompensationSample, fuzzy::RuleBase> observers;
@@ -62,7 +60,7 @@ Recording simulate(const ControlRun& run, const control::CompensationLaw& law, c
     observers.realtime = [&out](const rt::RealtimeReport& r) {  // before tick 0 (--rt)
       print_realtime_report(r, out);
     };
-    return rt::run(sim, setpoints, law, model, c, observers, &axis);
+    return rt::run(rig.plant, rig.setpoints, law, model, c, observers, &axis);
   }();
   bar.finish();
   // Lost: ticks run, not skipped after an overrun, whose record the ring dropped (a run that
@@ -203,8 +201,8 @@ json run_variant(const ControlRun& run, Session& session, std::ostream& out) {
       &session.plan,
       {session.meta.name, session.o.scenario_text, session.o.time_scale, session.index++, session.count},
       session.o.stop};
-  const Recording rec = simulate(run, law, start.model, params, plant, session.meta.name + "/" + s.name,
-                                 session.o.progress, saver ? &*saver : nullptr, out);
+  const Recording rec = simulate(run, law, start.model, plant, session.meta.name + "/" + s.name, session.o.progress,
+                                 saver ? &*saver : nullptr, out);
   if (saver) {
     const CheckpointReport saved = saver->finish();  // the last snapshot saved
     out << "checkpoint " << s.name << ": " << describe(saved, session.o.checkpoint.every_s) << "\n";

@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
-# The limits at the edge of the command line (issue 14), one case per ctest test, each a bad
-# input that once crashed, hung or was silently accepted, now refused with a message naming the
-# file, key or flag, the value and what is allowed, before anything runs:
-#   deep-keys      a dotted key and a table header of 50,000 parts (once SIGSEGV, exit 139) in
-#                  a scenario (run, results) and a plant file (plant, control): exit 1
-#   nan-flags      --seconds nan (ran forever), --learn-from nan (learning silently off), inf
-#                  and nan for the other numeric flags: refused naming the flag
-#   not-regular    /dev/zero (grew memory without bound) and a FIFO (hung) as a scenario, a
-#                  plant file and a model; a 2 MiB scenario: refused naming the file and the cap
-#   long-title     a title over 4096 bytes (a 100 MB one was copied into metrics.json)
+# The limits at the edge of the command line, one case per ctest test: each a bad input that,
+# unchecked, would crash, hang or be silently accepted, refused with a message naming the file,
+# key or flag, the value and what is allowed, before anything runs:
+#   deep-keys      a dotted key and a table header of 50,000 parts (unchecked: the parser's
+#                  recursion overflows the stack) in a scenario (run, results) and a plant file
+#                  (plant, control): exit 1
+#   nan-flags      --seconds nan (a run without end), --learn-from nan (learning silently off),
+#                  inf and nan for the other numeric flags: refused naming the flag
+#   not-regular    /dev/zero (memory without bound) and a FIFO (a hang) as a scenario, a plant
+#                  file and a model; a 2 MiB scenario: refused naming the file and the cap
+#   long-title     a title over 4096 bytes (unchecked, copied into every metrics.json)
 #   stroke         a plant of 10 mm stroke against the 50 mm reference: run and control refuse it
-#   memory         seconds = 1e6 at a 10 us period (bad_alloc hours in): refused with the figure
-#                  it would need; --memory-budget-mb
+#   memory         seconds = 1e6 at a 10 us period (more memory than the machine has, found only
+#                  hours in): refused with the figure it would need; --memory-budget-mb
 #   table-path     results --table under a file: refused before the first run
 # Usage: edge_test.sh CASE EHLC_BINARY SOURCE_DIR
 # shellcheck source-path=SCRIPTDIR source=../../lib.sh

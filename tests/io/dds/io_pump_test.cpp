@@ -9,6 +9,7 @@
 
 #include "ehlc/io/files/plant_config.h"
 #include "ehlc/io/rig/compensation_runtime.h"
+#include "ehlc/io/rig/local_rig.h"
 #include "ehlc/io/rig/simulated_plant.h"
 
 namespace ehlc::io {
@@ -44,11 +45,7 @@ class FakeSteppedPlant final : public Transport {
   std::uint64_t step_ = 0;
 };
 
-fuzzy::RuleBase empty_model() {
-  return fuzzy::RuleBase({fuzzy::Partition::uniform("y_ref", 0.0, 0.25, 9),
-                          fuzzy::Partition::uniform("v", -0.05, 0.05, 9), fuzzy::Partition::uniform("y", 0.0, 0.25, 9)},
-                         "omega");
-}
+fuzzy::RuleBase empty_model() { return default_compensator(9); }
 
 TEST(PlantLink, AFastThreadBehindTheRingsRunsTheInProcessRunBitForBit) {
   PlantConfig rig = load_plant("");
@@ -60,11 +57,8 @@ TEST(PlantLink, AFastThreadBehindTheRingsRunsTheInProcessRunBitForBit) {
   const control::CompensationLaw law{control::CompensationConfig{}};
   const control::Reference reference;
 
-  plant::Actuator local(rig.params, rig.drift, rig.noise);
-  local.reset(reference.at(0.0));
-  SimulatedPlant sim(local, 1e-3);
-  ReferenceSetpoints s1(reference, c.loop.period_ns);
-  const CompensationResult expected = rt::run(sim, s1, law, empty_model(), c);
+  LocalRig local(rig, reference, c.loop.period_ns);
+  const CompensationResult expected = rt::run(local.plant, local.setpoints, law, empty_model(), c);
 
   plant::Actuator remote(rig.params, rig.drift, rig.noise);
   remote.reset(reference.at(0.0));

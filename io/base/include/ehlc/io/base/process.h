@@ -55,14 +55,13 @@ class ChildProcess {
   ChildProcess& operator=(const ChildProcess&) = delete;
   ChildProcess(ChildProcess&& other) noexcept;
   ChildProcess& operator=(ChildProcess&& other) noexcept;
-  /// Still running: killed (SIGKILL, with its group when it has one) and reaped.
+  /// Still running: killed (SIGKILL, with its group when it has one) and reaped, waiting 5 s at
+  /// the most.
   ~ChildProcess();
 
   /// Its status once it has ended, waiting at most `timeout` and no longer than a stop request;
   /// nothing while it still runs.
   std::optional<ExitStatus> wait_for(std::chrono::milliseconds timeout, const StopFlag* stop = nullptr);
-  /// Its status once it has ended, however long that takes.
-  ExitStatus wait();
   /// Sends `sig` (to its group when it has one), waits at most `grace`, then SIGKILL; its status,
   /// nothing when it had already been reaped.
   std::optional<ExitStatus> stop(int sig, std::chrono::milliseconds grace);

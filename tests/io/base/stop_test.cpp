@@ -1,0 +1,49 @@
+// The stop flag (io/base/stop.h): its first reason kept, the axis attached asked for its orderly
+// stop by a request that comes before or during the attachment, and no axis once detached.
+#include "ehlc/io/base/stop.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace ehlc::io {
+namespace {
+
+TEST(StopFlag, TheFirstReasonIsKept) {
+  StopFlag stop;
+  EXPECT_FALSE(stop.requested());
+  EXPECT_EQ(stop.why(), nullptr);
+  stop.request("SIGTERM");
+  stop.request("SIGINT");
+  EXPECT_TRUE(stop.requested());
+  EXPECT_EQ(std::string(stop.why()), "SIGTERM");
+}
+
+TEST(StopFlag, TheAttachedAxisIsAskedToStopWhetherTheRequestCameBeforeOrDuring) {
+  StopFlag during;
+  rt::AxisControl a;
+  {
+    const AttachedAxis attached(&during, a);
+    EXPECT_FALSE(a.stop_requested());
+    during.request("during");
+    EXPECT_TRUE(a.stop_requested());
+  }
+  StopFlag before;
+  before.request("before");
+  rt::AxisControl b;
+  const AttachedAxis attached(&before, b);
+  EXPECT_TRUE(b.stop_requested());
+}
+
+TEST(StopFlag, ADetachedAxisIsLeftAlone) {
+  StopFlag stop;
+  rt::AxisControl axis;
+  { const AttachedAxis attached(&stop, axis); }
+  stop.request("after");
+  EXPECT_FALSE(axis.stop_requested());
+  const AttachedAxis none(nullptr, axis);  // no flag: nothing to attach to
+  EXPECT_FALSE(axis.stop_requested());
+}
+
+}  // namespace
+}  // namespace ehlc::io
