@@ -448,10 +448,13 @@ void expect_safe_stop(const std::string& name, Rig& rig, const Outcome& o, const
   double v0 = 0.0;  // the piston's speed at the stop
   if (controlled) {
     // The ramp from the frame's speed at the stop to standstill, at the stop's deceleration,
-    // in ticks run (one step per tick run), and a tick each side.
-    for (const std::uint64_t t : {r.stop_tick - 1, r.stop_tick}) {
-      if (const Written* w = write_at(writes, t)) v0 = std::max(v0, std::abs(w->v_m_s));
-    }
+    // in ticks run (one step per tick run), and a tick each side. The frame in use when a stop
+    // begins is that of the last tick run before it, which in real time may be several ticks
+    // earlier (the ticks between skipped after an overrun), or the stop tick's own.
+    const auto before = std::lower_bound(writes.begin(), writes.end(), r.stop_tick,
+                                         [](const Written& w, std::uint64_t t) { return w.tick < t; });
+    if (before != writes.begin()) v0 = std::abs(std::prev(before)->v_m_s);
+    if (const Written* w = write_at(writes, r.stop_tick)) v0 = std::max(v0, std::abs(w->v_m_s));
     ramp_bound = static_cast<std::uint64_t>(std::ceil(v0 / (s.stop_deceleration_m_s2 * kPeriodS))) + 2;
     const auto ramp_ticks = static_cast<std::uint64_t>(std::count_if(
         writes.begin(), writes.end(), [&](const Written& w) { return w.tick > r.stop_tick && w.tick <= r.hold_tick; }));
