@@ -78,8 +78,8 @@ target_include_directories(ehlc_io_dds PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gener
 
 ehlc_library(io_experiments DIR ${CMAKE_CURRENT_SOURCE_DIR}/experiments HEADERS io/experiments
   SOURCES experiment.cpp scenario.cpp engine_demo.cpp control_plan.cpp control_experiment.cpp run_outputs.cpp
-          model_experiment.cpp characteristic_experiment.cpp plant_characterisation.cpp results.cpp results_table.cpp
-          results_targets.cpp results_comparisons.cpp sweep.cpp
+          model_experiment.cpp characteristic_experiment.cpp stability_experiment.cpp plant_characterisation.cpp
+          results.cpp results_table.cpp results_targets.cpp results_comparisons.cpp results_stability.cpp sweep.cpp
   PUBLIC ehlc::io_rig)
 target_include_directories(ehlc_io_experiments PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 

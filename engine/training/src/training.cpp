@@ -23,7 +23,7 @@ std::vector<TraceRow> record_training(const ActuatorParams& params, const Sensor
   }
   std::vector<TraceRow> rows;
   for (const Reference& ref : spec.references) {
-    Actuator plant(params, ActuatorDrift{}, noise);
+    Actuator plant(params, ActuatorDrift{}, noise, spec.seed);
     const std::vector<TraceRow> run = run_p_sine(plant, spec.regulator, ref, spec.seconds_per_reference, spec.period_s);
     rows.insert(rows.end(), run.begin(), run.end());
   }

@@ -341,6 +341,22 @@ std::string ConfigTable::text_or(const std::string& key, const std::string& fall
   return v;
 }
 
+std::vector<std::string> ConfigTable::texts(const std::string& key) const {
+  const toml::node& n = require(key);
+  const toml::array* a = n.as_array();
+  if (a == nullptr || a->empty()) fail(key, "must be a non-empty array of strings");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const toml::node& e = *a->get(i);
+    const std::string item = key + "[" + std::to_string(i) + "]";
+    if (!e.is_string() || e.value<std::string>()->empty()) fail(item, "must be a non-empty string");
+    std::string v = *e.value<std::string>();
+    check_length(item, v, ConfigLimits::kMaxText);
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
 std::vector<ConfigTable> ConfigTable::tables(const std::string& key) const {
   if (!has(key)) return {};
   const toml::node& n = require(key);

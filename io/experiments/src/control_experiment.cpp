@@ -235,7 +235,7 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
   out << std::fixed << std::setprecision(2);
   out << "plant     " << plan.rig.source << ", load " << plan.rig.config.params.load_mass_kg << " kg"
       << (plan.rig.config.drift.enabled ? ", drifting" : "") << "\n";
-  Training stage(plan.training, plan.rig.config, o.time_scale);
+  Training stage(plan.training, plan.rig.config, o.time_scale, o.training_records, o.training_key);
   train(plan, stage, out);
   Session session{plan, meta, o, stage, {}, 0, static_cast<std::uint32_t>(runs.size())};
   json result = {{"runs", json::array()}};

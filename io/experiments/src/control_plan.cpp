@@ -4,8 +4,10 @@
 
 #include "ehlc/io/files/axis_safety.h"
 
+#include <algorithm>
 #include <cmath>
 #include <ostream>
+#include <set>
 #include <sstream>
 
 #include "ehlc/io/files/memory_budget.h"
@@ -15,9 +17,11 @@ namespace ehlc::io::detail {
 namespace {
 
 // The paper's method as written (docs/paper-method.md): Wang's table look-up online, one
-// sample per 200 ms serial cycle in which acquisition, learning, inference and the P regulator
-// share the cycle, the compensation extrapolated linearly over the cycle's delay; uniform sets
-// and no offline interpolation.
+// sample per 200 ms serial cycle in which the compensation and the learning are computed
+// (§II-C), the compensation acting one cycle late and held, added to the P regulator's signal,
+// which runs at the sampling rate on the fresh measurement (§I-B, §III-A); no extrapolation
+// (§II-C's balancing is Fig. 19's alone: its scenario sets the gain 1); uniform sets and no
+// offline interpolation.
 void apply_paper_profile(ControlSpec& s) {
   s.learning = Learning::kTableLookup;
   s.conflict = fuzzy::ConflictRule::kReplace;
@@ -26,8 +30,8 @@ void apply_paper_profile(ControlSpec& s) {
   s.batch = 200;
   s.lag = 1;
   s.samples = SampleRate::kOnePerCycle;
-  s.regulator = RegulatorRate::kPerCycle;
-  s.extrapolation_gain = 1.0;
+  s.regulator = RegulatorRate::kEveryTick;
+  s.extrapolation_gain = 0.0;
   s.anticipation = control::Anticipation::kNone;  // h*(y_ref, v, y), eq. 6
   s.anticipation_lead_s.reset();
   s.speed_sets = SpeedSets::kUniform;
@@ -145,6 +149,8 @@ void settle(ControlSpec& s, const TrainingSpec& training, double time_scale, con
   const ModelBuild from_training = training.build();
   if (!s.speed_sets) s.speed_sets = from_training.dense_speeds ? SpeedSets::kDenseNearZero : SpeedSets::kUniform;
   if (!s.interpolate) s.interpolate = from_training.interpolate;
+  // One K_p for the training stage and the run, unless [training] gives its own.
+  s.training_kp_rad_s_per_m = training.kp_given ? from_training.training_kp_rad_s_per_m : s.kp_rad_s_per_m;
   s.seconds *= time_scale;
   s.compensate_from_s *= time_scale;
   s.learn_from_s *= time_scale;
@@ -304,7 +310,13 @@ ControlPlan read_control_plan(const ConfigTable& root, const ScenarioMeta& meta,
   std::vector<ControlSpec> specs = read_variants(root, meta.base_dir);
   for (ControlSpec& s : specs) settle(s, plan.training, o.time_scale, variant_where(root, s), out);
   check_training_length(plan.training, o.time_scale, root.source());
-  const double training_bytes = check_training_as_run(plan.training, plan.rig.config, o.time_scale, root.source());
+  // One training record per K_p the runs' models are trained at.
+  std::set<double> training_gains;
+  for (const ControlSpec& s : specs) {
+    if (s.controller != control::Topology::kPOnly) training_gains.insert(s.training_kp_rad_s_per_m);
+  }
+  const double training_bytes = static_cast<double>(std::max<std::size_t>(training_gains.size(), 1)) *
+                                check_training_as_run(plan.training, plan.rig.config, o.time_scale, root.source());
   for (const ControlSpec& s : specs) {
     const std::string where = variant_where(root, s);
     const PlantConfig rig = run_plant(plan, s);
@@ -324,7 +336,8 @@ training::ModelKind model_kind(const ControlSpec& s) noexcept {
 }
 
 ModelBuild model_build(const ControlSpec& s) noexcept {
-  return {s.speed_sets.value_or(SpeedSets::kDenseNearZero) == SpeedSets::kDenseNearZero, s.interpolate.value_or(true)};
+  return {s.speed_sets.value_or(SpeedSets::kDenseNearZero) == SpeedSets::kDenseNearZero, s.interpolate.value_or(true),
+          s.training_kp_rad_s_per_m};
 }
 
 std::string describe_controller(const ControlSpec& s) {

@@ -24,11 +24,13 @@ PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta, boo
   std::string params = "lab-rig";
   double load = kNoOverride;
   std::optional<bool> drift;
+  std::uint64_t seed = 1;
   if (root.has("plant")) {
     const ConfigTable t = root.table("plant");
     params = t.text_or("params", params);
     if (load_key && t.has("load_mass_kg")) load = t.number("load_mass_kg", 0.0, 10000.0);
     if (drift_key && t.has("drift")) drift = t.boolean_or("drift", false);
+    seed = static_cast<std::uint64_t>(t.integer_or("seed", 1, 0, INT64_MAX));
     t.reject_unknown_keys();
   }
   if (params == "lab-rig") {
@@ -41,6 +43,7 @@ PlantSpec read_plant_spec(const ConfigTable& root, const ScenarioMeta& meta, boo
   }
   if (!std::isnan(load)) p.config.params.load_mass_kg = load;
   if (drift) p.config.drift.enabled = *drift;
+  p.config.noise_seed = seed;
   return p;
 }
 
@@ -248,6 +251,8 @@ TrainingSpec read_training(const ConfigTable& root) {
   s.model.dense_speeds_near_zero =
       t.choice_or("speed_sets", SpeedSets::kDenseNearZero, kSpeedSetsNames) == SpeedSets::kDenseNearZero;
   s.complete = t.boolean_or("complete", true);
+  s.kp_given = t.has("kp_rad_s_per_m");
+  s.runs.regulator.gain_rad_s_per_m = t.number_or("kp_rad_s_per_m", s.runs.regulator.gain_rad_s_per_m, 1.0, 1e7);
   t.reject_unknown_keys();
   return s;
 }
@@ -351,6 +356,7 @@ nlohmann::json run_experiment(const ConfigTable& root, const ScenarioMeta& meta,
     case ScenarioKind::kControl: j = detail::run_control(root, meta, o, out); break;
     case ScenarioKind::kModel: j = detail::run_model(root, meta, o, out); break;
     case ScenarioKind::kCharacteristic: j = detail::run_characteristic(root, meta, o, out); break;
+    case ScenarioKind::kStability: j = detail::run_stability(root, meta, o, out); break;
     case ScenarioKind::kEngineDemo:
       throw ConfigError(root.source() + ": kind '" + name_of(kScenarioKindNames, meta.kind) + "' is not an experiment");
   }

@@ -94,6 +94,7 @@ fuzzy::RuleBase updated_model(const ModelBench& b, std::size_t& samples) {
   training::TrainingSpec update_runs;
   update_runs.references = b.training.runs.references;
   update_runs.seconds_per_reference = b.e.update_seconds;
+  update_runs.seed = b.rig.noise_seed;
   const std::vector<training::TraceRow> examples = training::record_training(b.test_params, b.rig.noise, update_runs);
   fuzzy::RuleBase updated = b.stage.model(b.e.model);
   const fuzzy::OnlineLearner learner({b.e.forgetting, b.e.assignment, 0.0});
@@ -126,7 +127,7 @@ double half_range(const ModelBench& b) {
 // For scale: the trained model on the same reference at the load it was trained at.
 Rms error_at_training_load(const ModelBench& b) {
   const fuzzy::RuleBase& trained = b.stage.model(b.e.model);
-  plant::Actuator same(b.stage.params(), plant::ActuatorDrift{}, b.rig.noise);
+  plant::Actuator same(b.stage.params(), plant::ActuatorDrift{}, b.rig.noise, b.rig.noise_seed);
   Rms rms;
   for (const training::TraceRow& r : training::run_p_sine(same, control::PRegulator{}, b.e.reference, b.e.seconds)) {
     rms.add(training::model_target(b.e.model, r) - infer_row(trained, b.e.model, r));
@@ -319,7 +320,7 @@ json run_model(const ConfigTable& root, const ScenarioMeta& meta, const Experime
   Training stage(training_spec, rig.config, o.time_scale);
   plant::ActuatorParams test_params = stage.params();
   if (!std::isnan(e.load_mass_kg)) test_params.load_mass_kg = e.load_mass_kg;
-  plant::Actuator test_plant(test_params, plant::ActuatorDrift{}, rig.config.noise);
+  plant::Actuator test_plant(test_params, plant::ActuatorDrift{}, rig.config.noise, rig.config.noise_seed);
   std::vector<training::TraceRow> test =
       training::run_p_sine(test_plant, control::PRegulator{}, e.reference, e.seconds);
 

@@ -164,6 +164,7 @@ bool run_results(const ResultsOptions& o, std::ostream& out) {
   results_table::write_introduction(o, results, md);
   const bool all_hold = results_table::write_targets(results, o.from.empty(), md);
   results_table::write_profiles(results, md);
+  results_table::write_paper_stability(results, md);
   results_table::write_evaluation_set(results, md);
   results_table::write_experiments(results, md);
   results_table::write_load_pressure(results, md);

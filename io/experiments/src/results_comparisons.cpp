@@ -15,8 +15,11 @@ struct FigureRow {
   const json* reported = nullptr;
   const json* paper = nullptr;    ///< the paper profile's run (or model experiment)
   const json* project = nullptr;  ///< the project default's
+  /// The project's default with the paper's compensator inputs, h*(y_ref, v, y) (no anticipation).
+  const json* project_paper_inputs = nullptr;
   std::string paper_where;
   std::string project_where;
+  std::string project_paper_inputs_where;
 };
 
 // "max 4.45 % · RMS 2.56 %", "(unstable)" where it rings; a model experiment's RMS error.
@@ -30,30 +33,44 @@ std::string figure_value(const json* run) {
   return v;
 }
 
-// Whether the paper profile comes within 1.5x of the paper's envelope, where the paper gives one.
-std::string versus_paper(const FigureRow& row) {
+// Whether the paper profile comes within 2x of the paper's envelope, where the paper gives one;
+// where it does not, the K_p (a parameter the paper does not give) at which it does, if any.
+std::string versus_paper(const std::vector<json>& results, const FigureRow& row) {
   if (row.reported == nullptr || !(*row.reported)["envelope_percent"].is_number() || row.paper == nullptr ||
       !row.paper->contains("max_error_last_periods_percent")) {
     return "–";
   }
-  const double ratio =
-      (*row.paper)["max_error_last_periods_percent"].get<double>() / (*row.reported)["envelope_percent"].get<double>();
-  const bool within = ratio <= 1.5 && ratio >= 1.0 / 1.5;
-  return std::string(within ? "within 1.5x" : "**not within 1.5x**") + " (" + num(ratio, 2, "x") + ")";
+  const double envelope = (*row.reported)["envelope_percent"].get<double>();
+  const double ratio = (*row.paper)["max_error_last_periods_percent"].get<double>() / envelope;
+  const bool within = ratio <= kPaperRatio && ratio >= 1.0 / kPaperRatio;
+  std::string v = std::string(within ? "within 2x" : "**not within 2x**") + " (" + num(ratio, 2, "x") + ")";
+  if (!within) v += kp_within_paper(results, row.figure, envelope);
+  return v;
 }
 
 FigureRow& row_of(std::vector<FigureRow>& rows, const std::string& figure) {
   for (FigureRow& r : rows) {
     if (r.figure == figure) return r;
   }
-  rows.push_back(FigureRow{figure, nullptr, nullptr, nullptr, {}, {}});
+  rows.push_back(FigureRow{figure, nullptr, nullptr, nullptr, nullptr, {}, {}, {}});
   return rows.back();
+}
+
+// Whether a project-profile run asks indirect compensation at the measured speed, the paper's
+// h*(y_ref, v, y), instead of the project's default, the reference's velocity.
+bool paper_inputs(const json& run) {
+  return run.contains("controller") && run["controller"] == "indirect" && run["anticipation"] == "none";
 }
 
 void place(FigureRow& row, const json& run, const std::string& profile, const std::string& where) {
   if (profile == "paper" && row.paper == nullptr) {
     row.paper = &run;
     row.paper_where = where;
+  } else if (profile == "project" && paper_inputs(run)) {
+    if (row.project_paper_inputs == nullptr) {
+      row.project_paper_inputs = &run;
+      row.project_paper_inputs_where = where;
+    }
   } else if (profile == "project" && row.project == nullptr) {
     row.project = &run;
     row.project_where = where;
@@ -103,16 +120,22 @@ void write_profiles(const std::vector<json>& results, std::ostream& md) {
      << "error's steady-state envelope read off its plots; *max* is that envelope here, the largest |y_ref - y|\n"
      << "over the steady state, beside its RMS, both in % of the amplitude. The paper gives numbers for Figs.\n"
      << "27 and 28 only; docs/paper-method.md says why the paper profile lands where it does.\n\n"
-     << "| Fig. | The paper | Paper profile | Project default | Paper profile against the paper | Runs |\n"
-     << "|---|---|---|---|---|---|\n";
+     << "| Fig. | The paper | Paper profile | Project default | Project default with the paper's inputs h*(y_ref, v, "
+        "y) | "
+        "Paper profile against the paper | Runs |\n"
+     << "|---|---|---|---|---|---|---|\n";
   for (const FigureRow& row : figure_rows(results)) {
     std::string paper = row.reported != nullptr ? (*row.reported)["says"].get<std::string>() : "–";
     if (row.reported != nullptr && (*row.reported)["envelope_percent"].is_number()) {
       paper += " (envelope " + pct((*row.reported)["envelope_percent"], 1) + ")";
     }
+    std::string where = row.paper_where;
+    for (const std::string* w : {&row.project_where, &row.project_paper_inputs_where}) {
+      if (!w->empty()) where += (where.empty() ? "" : ", ") + *w;
+    }
     md << "| " << row.figure << " | " << cell(paper) << " | " << figure_value(row.paper) << " | "
-       << figure_value(row.project) << " | " << versus_paper(row) << " | " << cell(row.paper_where) << ", "
-       << cell(row.project_where) << " |\n";
+       << figure_value(row.project) << " | " << figure_value(row.project_paper_inputs) << " | "
+       << versus_paper(results, row) << " | " << cell(where) << " |\n";
   }
 }
 

@@ -183,6 +183,9 @@ void write_experiments(const std::vector<json>& results, std::ostream& md) {
     switch (kind_of(r)) {
       case ScenarioKind::kModel: md << "**Measured:** " << model_summary(r) << ".\n"; break;
       case ScenarioKind::kCharacteristic: write_characteristic(r, md); break;
+      case ScenarioKind::kStability:
+        md << "**Measured:** the section on the paper profile's pattern of stability.\n";
+        break;
       case ScenarioKind::kControl:
       case ScenarioKind::kEngineDemo: write_control_runs(r, md); break;
     }

@@ -2,7 +2,7 @@
 // section by section from the scenarios' metrics.json: the introduction and every experiment
 // (results_table.cpp), the targets (results_targets.cpp), and the comparisons: the paper beside
 // its method and ours, the evaluation set, the load pressure as a fourth input
-// (results_comparisons.cpp).
+// (results_comparisons.cpp), the paper profile's stability and K_p (results_stability.cpp).
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -54,8 +54,17 @@ void write_introduction(const ResultsOptions& o, const std::vector<json>& result
 // Returns whether every target holds; a target no run is tagged with counts against it only when
 // every target is `required` (every scenario was run).
 bool write_targets(const std::vector<json>& results, bool required, std::ostream& md);
+// The target row of the paper profile's pattern of stability (results_stability.cpp).
+bool write_paper_pattern_row(const std::vector<json>& results, bool required, std::ostream& md);
 // Every figure of the paper: what it reports, the paper profile's run, the project default's.
 void write_profiles(const std::vector<json>& results, std::ostream& md);
+// The paper profile's stability at K_p +-20 % and over seeds, and the K_p table.
+void write_paper_stability(const std::vector<json>& results, std::ostream& md);
+// How near the paper profile comes to the paper's envelope: within kPaperRatio of it either way.
+inline constexpr double kPaperRatio = 2.0;
+// "; within 2x at K_p 10000 (0.93x, the K_p table)": the K_p nearest the run's at which the
+// figure's paper-profile run comes within kPaperRatio of `envelope` and is stable; "" if none.
+std::string kp_within_paper(const std::vector<json>& results, const std::string& figure, double envelope);
 void write_evaluation_set(const std::vector<json>& results, std::ostream& md);
 // Every experiment, with what the paper says.
 void write_experiments(const std::vector<json>& results, std::ostream& md);

@@ -99,6 +99,7 @@ bool write_targets(const std::vector<json>& results, bool required, std::ostream
                               "not in the paper", 2.0, required, md) &&
              all_hold;
   all_hold = write_stability_row(results, md) && all_hold;
+  all_hold = write_paper_pattern_row(results, required, md) && all_hold;
   md << "\nA run is *unstable* when, in its steady state, the pump speed's oscillation about its 100 ms moving mean\n"
      << "reaches 5 rad/s, or its command swings across half its limit more than twice as often as the reference\n"
      << "reverses (and twice more), or the error's envelope grows more than 1.5x from the first period to the\n"

@@ -139,6 +139,11 @@ json to_json(const ControlMetrics& m) {
   }
   j["time_to_halve_s"] = m.time_to_halve_s ? json(*m.time_to_halve_s) : json(nullptr);
   j["rms_error_settled_percent"] = m.rms_settled_percent ? json(*m.rms_settled_percent) : json(nullptr);
+  if (m.speed_loop) {
+    j["speed_loop"] = {{"compensation_rad_s_per_m_s", m.speed_loop->compensation_rad_s_per_m_s},
+                       {"plant_m_s_per_rad_s", m.speed_loop->plant_m_s_per_rad_s},
+                       {"gain", m.speed_loop->gain}};
+  }
   return j;
 }
 
@@ -164,6 +169,7 @@ void describe_run(json& j, const ControlRun& run, const StartingModel& start, co
   j["anticipation"] = name_of(kAnticipationNames, s.anticipation.value_or(control::Anticipation::kNone));
   j["anticipation_lead_s"] = s.anticipation_lead_s.value_or(0.0);
   j["kp_rad_s_per_m"] = run.law.regulator.gain_rad_s_per_m;
+  if (run.compensates()) j["training_kp_rad_s_per_m"] = s.training_kp_rad_s_per_m;
   j["runtime"] = name_of(kRuntimeNames, run.runtime.loop.mode);
   j["reference"] = reference_json(s.reference);
   j["seconds"] = s.seconds;
@@ -173,6 +179,7 @@ void describe_run(json& j, const ControlRun& run, const StartingModel& start, co
   j["accumulator_pa"] = rig.params.accumulator_pa;  // the run's plant at its start
   j["oil_temperature_c"] = rig.params.temperature_c;
   j["drift"] = rig.drift.enabled;
+  j["sensor_seed"] = rig.noise_seed;
   j["dead_zone_rad_s"] = {dz.lower_rad_s, dz.upper_rad_s};
   j["model"] = {{"source", name_of(kModelSourceNames, s.model)},
                 {"nulled_rules", start.nulled},
@@ -297,6 +304,8 @@ RunWindow run_window(const ControlRun& run, const plant::DeadZone& dz) {
   w.dead_zone = dz;
   w.command_limit_rad_s = run.law.regulator.limit_rad_s;
   w.settle_s = run.spec.settle_s;
+  w.speed_loop = run.compensates() && run.law.topology == control::Topology::kIndirect &&
+                 run.law.anticipation == control::Anticipation::kNone;
   return w;
 }
 

@@ -1,6 +1,8 @@
 // compute_metrics: a control run's figures from its records, window by window.
 #include "ehlc/io/files/metrics.h"
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -208,6 +210,38 @@ void reversal_figures(const std::vector<CompensationRecord>& samples, const RunW
       l, 0.0, [&](std::size_t i) { return i > 0 ? samples[i].sample.y_ref_m - samples[i - 1].sample.y_ref_m : 0.0; });
 }
 
+// The least-squares coefficients from the normal equations xtx b = xty, or empty where they
+// are singular.
+template <int N>
+std::optional<Eigen::Matrix<double, N, 1>> least_squares(const Eigen::Matrix<double, N, N>& xtx,
+                                                         const Eigen::Matrix<double, N, 1>& xty) {
+  const Eigen::FullPivLU<Eigen::Matrix<double, N, N>> lu(xtx);
+  if (!lu.isInvertible()) return std::nullopt;
+  return lu.solve(xty);
+}
+
+std::optional<SpeedLoop> speed_loop(const std::vector<CompensationRecord>& samples, const RunWindow& w,
+                                    const Layout& l) {
+  Eigen::Matrix4d comp_xtx = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d comp_xty = Eigen::Vector4d::Zero();
+  Eigen::Matrix2d plant_xtx = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d plant_xty = Eigen::Vector2d::Zero();
+  for (std::size_t i = l.last_from; i < l.n; ++i) {
+    const control::CompensationSample& s = samples[i].sample;
+    const Eigen::Vector4d x(s.v_m_s, s.y_ref_m, s.y_m, 1.0);
+    comp_xtx += x * x.transpose();
+    comp_xty += x * s.omega_comp_rad_s;
+    if (w.dead_zone.contains(s.omega_rad_s)) continue;
+    const Eigen::Vector2d p(s.omega_rad_s, 1.0);
+    plant_xtx += p * p.transpose();
+    plant_xty += p * s.v_m_s;
+  }
+  const auto comp = least_squares<4>(comp_xtx, comp_xty);
+  const auto plant = least_squares<2>(plant_xtx, plant_xty);
+  if (!comp || !plant || !((*comp)(0) != 0.0)) return std::nullopt;
+  return SpeedLoop{(*comp)(0), (*plant)(0), (*comp)(0) * (*plant)(0)};
+}
+
 }  // namespace
 
 ControlMetrics compute_metrics(const std::vector<CompensationRecord>& samples, const RunWindow& w) {
@@ -220,6 +254,7 @@ ControlMetrics compute_metrics(const std::vector<CompensationRecord>& samples, c
   m.omega_oscillation_rad_s = omega_oscillation(samples, w, l);
   m.error_growth = error_growth(samples, l);
   reversal_figures(samples, w, l, m);
+  if (w.speed_loop) m.speed_loop = speed_loop(samples, w, l);
   return m;
 }
 

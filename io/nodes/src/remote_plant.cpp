@@ -18,7 +18,7 @@ RunInfo describe_for_dds(const detail::ControlPlan& plan, const detail::ControlR
   const PlantConfig rig = detail::run_plant(plan, run.spec);
   const plant::ActuatorParams& params = rig.params;
   d.parameter_hash = parameter_hash(params, rig.drift, rig.noise);
-  d.seed = 1;  // the simulated sensors' seed: Actuator's default, as every in-process run uses
+  d.seed = rig.noise_seed;  // the simulated sensors' seed, as the in-process run uses it
   d.period_ns = run.runtime.loop.period_ns;
   d.substep_s = params.substep_s;
   d.ticks = run.runtime.loop.ticks;

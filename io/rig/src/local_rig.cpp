@@ -17,7 +17,7 @@ fuzzy::RuleBase default_compensator(std::size_t sets) {
 
 LocalRig::LocalRig(const PlantConfig& config, const control::Reference& reference, std::int64_t period_ns,
                    std::optional<double> start_m)
-    : actuator(config.params, config.drift, config.noise),
+    : actuator(config.params, config.drift, config.noise, config.noise_seed),
       plant(actuator, period_s_of(period_ns)),
       setpoints(reference, period_ns) {
   actuator.reset(start_m.value_or(reference.at(0.0)));

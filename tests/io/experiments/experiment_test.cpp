@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -176,15 +177,19 @@ TEST(Experiments, ASineAtTheSpeedLimitThatTracksIsSaturatedNotUnstable) {
   EXPECT_LT(steady(run), 2.0);
 }
 
-TEST(Experiments, FiveTimesTheGainCyclesOnThePapersSerialCycleNotAtOneKilohertz) {
-  // The P regulator alone (fig06-16), at K_p and 5 K_p, every 1 ms and once per 200 ms cycle.
+TEST(Experiments, FiveTimesTheGainCyclesOnceThePRegulatorIsInTheSerialCycleNotAtOneKilohertz) {
+  // The P regulator alone (fig06-16), at K_p and 5 K_p, every 1 ms (the project's, the paper
+  // profile's) and once per 200 ms cycle (the serial cycle's other reading).
   std::string text = read(kScenarios / "fig06-16-p-only.toml");
   text +=
       "\n[[variant]]\nname = \"run-x5\"\nkp_rad_s_per_m = 25000.0\n"
       "\n[[variant]]\nname = \"paper-x5\"\nprofile = \"paper\"\nkp_rad_s_per_m = 25000.0\n"
+      "\n[[variant]]\nname = \"cycle\"\nprofile = \"paper\"\nregulator = \"per-cycle\"\n"
+      "\n[[variant]]\nname = \"cycle-x5\"\nprofile = \"paper\"\nregulator = \"per-cycle\"\n"
+      "kp_rad_s_per_m = 25000.0\n"
       "\n[safety]\nsoft_limits = false\n";
   const json s = run_text(text, "p-only-gain.toml");
-  for (const char* name : {"run", "run-x5", "paper", "paper-x5"}) {
+  for (const char* name : {"run", "run-x5", "paper", "paper-x5", "cycle", "cycle-x5"}) {
     const json& r = run_of(s, name);
     std::printf(
         "P alone, %s (K_p %.0f): steady %.2f %%, omega oscillation %.2f rad/s, %d command reversals against %d, "
@@ -197,7 +202,10 @@ TEST(Experiments, FiveTimesTheGainCyclesOnThePapersSerialCycleNotAtOneKilohertz)
   EXPECT_FALSE(run_of(s, "run")["unstable"].get<bool>());
   EXPECT_FALSE(run_of(s, "run-x5")["unstable"].get<bool>());  // the 1 kHz loop's margin holds 5x
   EXPECT_FALSE(run_of(s, "paper")["unstable"].get<bool>());
-  EXPECT_TRUE(run_of(s, "paper-x5")["unstable"].get<bool>());  // held for 200 ms, 5x cycles
+  EXPECT_FALSE(run_of(s, "paper-x5")["unstable"].get<bool>());  // the paper profile's regulator: every 1 ms
+  EXPECT_EQ(run_of(s, "paper")["command_hash"], run_of(s, "run")["command_hash"]);  // P alone: the same loop
+  EXPECT_FALSE(run_of(s, "cycle")["unstable"].get<bool>());
+  EXPECT_TRUE(run_of(s, "cycle-x5")["unstable"].get<bool>());  // held for 200 ms, 5x cycles
 }
 
 TEST(Experiments, LoadChangesTheTrainedModelGetsWrongAreLearnt) {
@@ -218,20 +226,64 @@ TEST(Experiments, LoadChangesTheTrainedModelGetsWrongAreLearnt) {
   }
 }
 
-TEST(Experiments, ThePaperProfileRingsInItsSerialCycleAndNotOnTheTwoThreadRuntime) {
-  // docs/paper-method.md: the serial cycle's delay, not the paper's learning, makes it ring.
+TEST(Experiments, ThePaperProfileRingsOnlyWhereItsCompensationIsExtrapolated) {
+  // docs/paper-method.md: the serial cycle held one cycle late is stable; §II-C's balancing by
+  // linear extrapolation, or the P regulator in the cycle too, makes it ring.
   const json& s = scenario("paper-departures");
-  const json& paper = run_of(s, "1-paper");
-  const json& buffered = run_of(s, "2-two-thread");
-  std::printf("the paper profile: %.2f %% steady (unstable %d); on the two-thread runtime %.2f %% (unstable %d)\n",
-              steady(paper), paper["unstable"].get<bool>() ? 1 : 0, steady(buffered),
-              buffered["unstable"].get<bool>() ? 1 : 0);
-  EXPECT_TRUE(paper["unstable"].get<bool>());
-  EXPECT_FALSE(buffered["unstable"].get<bool>());
-  EXPECT_LT(steady(buffered) * 10.0, steady(paper));
+  for (const char* name :
+       {"1-paper", "2-two-thread", "paper-extrapolated", "paper-extrapolated-tenth", "paper-regulator-per-cycle",
+        "paper-regulator-per-cycle-no-extrapolation", "off-1-paper", "off-paper-extrapolated"}) {
+    const json& r = run_of(s, name);
+    std::printf("%s: max %.2f %%, RMS %.2f %% steady, omega oscillation %.2f rad/s, saturated %.1f %%, unstable %d\n",
+                name, r["max_error_last_periods_percent"].get<double>(), steady(r),
+                r["omega_oscillation_rad_s"].get<double>(), 100.0 * r["saturation_fraction"].get<double>(),
+                r["unstable"].get<bool>() ? 1 : 0);
+  }
+  EXPECT_FALSE(run_of(s, "1-paper")["unstable"].get<bool>());
+  EXPECT_FALSE(run_of(s, "off-1-paper")["unstable"].get<bool>());
+  EXPECT_TRUE(run_of(s, "paper-extrapolated")["unstable"].get<bool>());
+  EXPECT_TRUE(run_of(s, "off-paper-extrapolated")["unstable"].get<bool>());
+  EXPECT_TRUE(run_of(s, "paper-regulator-per-cycle")["unstable"].get<bool>());  // the reading before
+  EXPECT_FALSE(run_of(s, "2-two-thread")["unstable"].get<bool>());
+  EXPECT_LT(steady(run_of(s, "2-two-thread")), steady(run_of(s, "1-paper")));
   // The ladder ends in the project's default, command for command.
   EXPECT_EQ(run_of(s, "6-recency-mean")["command_hash"],
             run_of(scenario("fig28-indirect-learning"), "recency-mean")["command_hash"]);
+  EXPECT_EQ(run_of(s, "8-feedback-error")["command_hash"],
+            run_of(scenario("fig28-indirect-learning"), "default")["command_hash"]);
+}
+
+// The paper's pattern of stability (scenarios/paper-stability.toml): every compensating figure's
+// paper-profile run stable but Fig. 19's, as run and at K_p 20 % lower and higher (the model
+// trained at the same K_p). The direct compensation's Figs. 17-18 are marginal there (the
+// results table gives their margin): their off-nominal flags are printed, not asserted.
+TEST(Experiments, ThePaperProfileIsStableInEveryCompensatingFigureButFigureNineteen) {
+  std::string text = read(kScenarios / "paper-stability.toml");
+  const std::size_t from = text.find("kp_scales = ");
+  text.replace(from, text.find('\n', from) - from, "kp_scales = [0.8, 1.2]");
+  const std::size_t seeds = text.find("seeds = ");
+  text.erase(seeds, text.find('\n', seeds) - seeds);
+  const std::size_t noisy = text.find("noisy_plant = ");
+  text.erase(noisy, text.find('\n', noisy) - noisy);
+  const json s = run_text(text, "paper-stability.toml");
+  std::set<std::string> figures;
+  for (const json& f : s["stability_runs"]) {
+    const std::string figure = f["figure"].get<std::string>();
+    figures.insert(figure);
+    const bool direct = figure == "17" || figure == "18";
+    for (const json& c : f["cases"]) {
+      const bool unstable = c["unstable"].get<bool>();
+      std::printf("Fig. %s (%s/%s) %s: max %.2f %%, RMS %.2f %%, %s, %s at %.2f of its limit\n", figure.c_str(),
+                  f["scenario"].get<std::string>().c_str(), f["run"].get<std::string>().c_str(),
+                  c["case"].get<std::string>().c_str(), c["max_error_last_periods_percent"].get<double>(),
+                  c["rms_error_last_periods_percent"].get<double>(), unstable ? "UNSTABLE" : "stable",
+                  c["margin"]["criterion"].get<std::string>().c_str(), c["margin"]["fraction"].get<double>());
+      if (direct && c["case"] != "nominal") continue;
+      EXPECT_EQ(unstable, figure == "19") << "Fig. " << figure << ", " << c["case"];
+      EXPECT_EQ(f["paper_unstable"].get<bool>(), figure == "19");
+    }
+  }
+  EXPECT_EQ(figures, (std::set<std::string>{"17", "18", "19", "23", "24-25", "26", "27", "28", "31", "32"}));
 }
 
 TEST(Experiments, DirectCompensationWithLearningLowersTheError) {
@@ -389,8 +441,8 @@ TEST(ExperimentInput, ThePaperProfileSetsThePapersMethodAndARunsKeysOverrideIt) 
   EXPECT_EQ(paper["learning"], "table-lookup");
   EXPECT_EQ(paper["conflict"], "replace");
   EXPECT_EQ(paper["samples"], "one-per-cycle");
-  EXPECT_EQ(paper["serial_cycle"]["regulator"], "per-cycle");
-  EXPECT_EQ(paper["serial_cycle"]["extrapolation_gain"], 1.0);
+  EXPECT_EQ(paper["serial_cycle"]["regulator"], "every-tick");  // §I-B, §III-A
+  EXPECT_EQ(paper["serial_cycle"]["extrapolation_gain"], 0.0);  // §II-C's balancing is Fig. 19's alone
   EXPECT_EQ(paper["model"]["speed_sets"], "uniform");
   EXPECT_EQ(paper["model"]["interpolated"], false);
   EXPECT_EQ(paper["snapshots"]["applied"], 4U);  // one learnt sample per 200 ms cycle of 1 s
@@ -400,6 +452,59 @@ TEST(ExperimentInput, ThePaperProfileSetsThePapersMethodAndARunsKeysOverrideIt) 
   EXPECT_EQ(buffered["learning"], "table-lookup");
   EXPECT_TRUE(std::filesystem::exists(o.out_dir / "h-uniform-raw.ehlc"));
   std::filesystem::remove_all(o.out_dir);
+}
+
+json run_short(const std::string& text, const std::string& name) {
+  const toml::table doc = ConfigTable::parse(text, name + ".toml");
+  const ConfigTable root(doc, name + ".toml", "");
+  const ScenarioMeta meta = read_meta(root, kScenarios);
+  const ExperimentOptions o = quiet(name);
+  std::ostringstream out;
+  json j = run_experiment(root, meta, o, out);
+  j["files"] = json::array();
+  for (const auto& e : std::filesystem::directory_iterator(o.out_dir)) {
+    if (e.path().extension() == ".ehlc") j["files"].push_back(e.path().filename().string());
+  }
+  std::filesystem::remove_all(o.out_dir);
+  return j;
+}
+
+TEST(ExperimentInput, TheTrainingStageRunsAtTheRunsKpUnlessTrainingSetsItsOwn) {
+  const std::string variants =
+      "[[variant]]\nname = \"nominal\"\n[[variant]]\nname = \"twice\"\nkp_rad_s_per_m = 10000.0\n"
+      "[[variant]]\nname = \"twice-again\"\nkp_rad_s_per_m = 10000.0\n";
+  const json one = run_short(kControl + variants, "kp-one");
+  EXPECT_EQ(run_of(one, "nominal")["training_kp_rad_s_per_m"], 5000.0);
+  EXPECT_EQ(run_of(one, "twice")["training_kp_rad_s_per_m"], 10000.0);
+  EXPECT_EQ(run_of(one, "twice")["kp_rad_s_per_m"], 10000.0);
+  // One record per K_p, each model extracted once; the model at another K_p named for it.
+  EXPECT_EQ(one["files"].size(), 2U) << one["files"];
+  EXPECT_NE(std::find(one["files"].begin(), one["files"].end(), "h-kp10000.ehlc"), one["files"].end()) << one["files"];
+  // [training]'s own K_p: every run's model is trained at it, whatever the run's.
+  std::string fixed = kControl;
+  fixed.replace(fixed.find("sets = 5"), 8, "sets = 5\nkp_rad_s_per_m = 5000.0");
+  const json two = run_short(fixed + variants, "kp-fixed");
+  EXPECT_EQ(run_of(two, "twice")["training_kp_rad_s_per_m"], 5000.0);
+  EXPECT_EQ(run_of(two, "twice")["kp_rad_s_per_m"], 10000.0);
+  EXPECT_EQ(two["files"].size(), 1U) << two["files"];
+  // A model trained at the run's K_p commands otherwise than one trained at 5000.
+  EXPECT_NE(run_of(one, "twice")["command_hash"], run_of(two, "twice")["command_hash"]);
+  EXPECT_EQ(run_of(one, "nominal")["command_hash"], run_of(two, "nominal")["command_hash"]);
+  EXPECT_EQ(error_of(fixed.replace(fixed.find("kp_rad_s_per_m = 5000.0"), 23, "kp_rad_s_per_m = 0.5")),
+            "bad.toml: training.kp_rad_s_per_m = 0.5 is outside [1, 1e+07]");
+}
+
+TEST(ExperimentInput, TheSensorNoiseSeedIsThePlantsAndTheSameSeedGivesTheSameRun) {
+  const std::string noisy =
+      std::string("[plant]\nparams = \"") + (kScenarios / "plant" / "noisy-rig.toml").string() + "\"\n";
+  const std::string variants = "[[variant]]\nname = \"run\"\n";
+  const json one = run_short(kControl + variants + noisy + "seed = 1\n", "seed-one");
+  const json again = run_short(kControl + variants + noisy, "seed-default");  // 1 by default
+  const json two = run_short(kControl + variants + noisy + "seed = 2\n", "seed-two");
+  EXPECT_EQ(run_of(one, "run")["sensor_seed"], 1U);
+  EXPECT_EQ(run_of(two, "run")["sensor_seed"], 2U);
+  EXPECT_EQ(run_of(one, "run")["command_hash"], run_of(again, "run")["command_hash"]);
+  EXPECT_NE(run_of(one, "run")["command_hash"], run_of(two, "run")["command_hash"]);
 }
 
 TEST(ExperimentInput, AShortScenarioRunsAndWritesItsFiles) {

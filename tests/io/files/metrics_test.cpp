@@ -45,6 +45,33 @@ TEST(Metrics, ErrorsAreInPercentOfTheAmplitude) {
   EXPECT_NEAR(m.error_growth, 1.0, 1e-6);  // the same envelope in both steady periods
 }
 
+TEST(Metrics, TheSpeedLoopIsTheCompensationsSlopeInVTimesThePlants) {
+  // A plant giving 0.4 mm/s per rad/s out of its dead-zone (-5..8 rad/s), and a compensation
+  // of 2000 rad/s per m/s of the measured speed, plus terms in y_ref and y: a loop gain of 0.8.
+  std::vector<CompensationRecord> s;
+  for (std::uint64_t t = 0; t < 5000; ++t) {
+    const double phase = 2.0 * std::numbers::pi * static_cast<double>(t) / 1000.0;
+    const double omega = 100.0 * std::sin(phase);
+    CompensationRecord r = sample(t, 0.0, omega);
+    r.sample.y_m = 0.1 + 0.01 * std::sin(2.0 * phase);
+    r.sample.y_ref_m = r.sample.y_m + 0.002 * std::cos(3.0 * phase);
+    r.sample.v_m_s = r.sample.omega_rad_s > 8.0 || r.sample.omega_rad_s < -5.0 ? 4e-4 * omega : 0.0;
+    r.sample.omega_comp_rad_s = 2000.0 * r.sample.v_m_s + 300.0 * r.sample.y_ref_m - 50.0 * r.sample.y_m + 1.0;
+    s.push_back(r);
+  }
+  RunWindow w = window();
+  EXPECT_FALSE(compute_metrics(s, w).speed_loop);  // only where asked (indirect, at the measured speed)
+  w.speed_loop = true;
+  const ControlMetrics m = compute_metrics(s, w);
+  ASSERT_TRUE(m.speed_loop);
+  EXPECT_NEAR(m.speed_loop->compensation_rad_s_per_m_s, 2000.0, 1e-6);
+  EXPECT_NEAR(m.speed_loop->plant_m_s_per_rad_s, 4e-4, 1e-12);
+  EXPECT_NEAR(m.speed_loop->gain, 0.8, 1e-9);
+  // A compensation that never moves closes no loop.
+  for (CompensationRecord& r : s) r.sample.omega_comp_rad_s = 0.0;
+  EXPECT_FALSE(compute_metrics(s, w).speed_loop);
+}
+
 TEST(Metrics, TheHalvingTimeCountsFromTheStartOfLearning) {
   std::vector<CompensationRecord> s;
   for (std::uint64_t t = 0; t < 6000; ++t) s.push_back(sample(t, t < 3000 ? 0.01 : 0.001));

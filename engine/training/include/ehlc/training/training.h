@@ -30,6 +30,7 @@ struct TrainingSpec {
   double seconds_per_reference = 40.0;
   double period_s = 1.0e-3;
   control::PRegulator regulator;
+  std::uint64_t seed = 1;  ///< the sensor noise's (plant::Actuator's)
 };
 
 /// The training record: every reference's run, in order (t_s restarts at 0 for each).

@@ -122,6 +122,8 @@ class ConfigTable {
   }
   /// Any string (empty allowed) of at most ConfigLimits::kMaxText bytes.
   std::string text_or(const std::string& key, const std::string& fallback) const;
+  /// A non-empty array of non-empty strings, each of at most ConfigLimits::kMaxText bytes.
+  std::vector<std::string> texts(const std::string& key) const;
   /// An array of tables ([[key]]); empty when the key is absent.
   std::vector<ConfigTable> tables(const std::string& key) const;
 

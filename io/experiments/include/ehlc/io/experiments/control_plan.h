@@ -34,7 +34,10 @@ struct ControlSpec {
   std::optional<control::Anticipation> anticipation;
   /// With anticipation: h* asked at v_ref + lead a_ref (control::CompensationConfig); unset: 0.
   std::optional<double> anticipation_lead_s;
-  double kp_rad_s_per_m = control::PRegulator{}.gain_rad_s_per_m;  ///< the run's K_p (training keeps the default)
+  double kp_rad_s_per_m = control::PRegulator{}.gain_rad_s_per_m;  ///< the run's K_p
+  /// The K_p its model is trained at: [training]'s kp_rad_s_per_m if it gives one, else the
+  /// run's own (settled by read_control_plan).
+  double training_kp_rad_s_per_m = control::PRegulator{}.gain_rad_s_per_m;
   Reference reference;
   /// A profile reference's points (reference.profile points into them) and its file.
   std::shared_ptr<const control::ProfileTable> profile_table;

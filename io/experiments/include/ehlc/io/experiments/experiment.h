@@ -62,6 +62,8 @@ struct DdsPlacement {
 /// Reads [dds], refusing other keys (ConfigError naming them); empty when there is none.
 DdsPlacement read_dds_placement(const ConfigTable& root);
 
+struct TrainingRecordCache;  // scenario_parts.h
+
 struct ExperimentOptions {
   std::filesystem::path out_dir;        ///< where the files are written (a staging directory: output_dir.h)
   std::filesystem::path shown_out_dir;  ///< the directory messages name; empty: out_dir
@@ -93,6 +95,10 @@ struct ExperimentOptions {
   CheckpointOptions checkpoint;
   /// Each checkpointing run's saver report, where given (a failed save: exit 1 once written).
   std::vector<CheckpointReport>* checkpoints = nullptr;
+  /// Training records to share with other experiments of the same [plant] and [training]
+  /// (`training_key` says which: a stability scenario's cases); not owned, may be null.
+  TrainingRecordCache* training_records = nullptr;
+  std::string training_key;
 };
 
 /// Runs a scenario of kind control, model or characteristic (an engine demo is a ConfigError):

@@ -14,6 +14,7 @@
 #include <memory>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ehlc/control/reference.h"
@@ -25,6 +26,18 @@
 #include "ehlc/plant/dead_zone.h"
 #include "ehlc/training/closed_loop.h"
 #include "ehlc/training/training.h"
+
+namespace ehlc::io {
+
+using TrainingRecord = std::shared_ptr<const std::vector<training::TraceRow>>;
+
+/// Training records shared by experiments whose [plant] and [training] are the same (a stability
+/// scenario's, experiment.h): keyed by ExperimentOptions::training_key and the K_p.
+struct TrainingRecordCache {
+  std::map<std::pair<std::string, double>, TrainingRecord> records;
+};
+
+}  // namespace ehlc::io
 
 namespace ehlc::io::detail {
 
@@ -68,11 +81,13 @@ Reference read_reference(const ConfigTable& t, Reference base, ReferenceKinds ki
 std::shared_ptr<const control::ProfileTable> load_profile_csv(const std::filesystem::path& path,
                                                               const std::string& what);
 
-/// How a model is built from the training record beyond its kind: the speed inputs'
-/// partition and whether null rules are filled by interpolation afterwards.
+/// How a model is built beyond its kind: the speed inputs' partition, whether null rules are
+/// filled by interpolation afterwards, and the K_p of the training stage's P regulator that
+/// made the record it is extracted from.
 struct ModelBuild {
   bool dense_speeds = true;
   bool interpolate = true;
+  double training_kp_rad_s_per_m = control::PRegulator{}.gain_rad_s_per_m;
   friend auto operator<=>(const ModelBuild&, const ModelBuild&) = default;
 };
 
@@ -82,9 +97,14 @@ struct TrainingSpec {
   training::TrainingSpec runs;
   training::ModelOptions model;
   bool complete = true;
+  /// [training]'s kp_rad_s_per_m: every run's model is trained at it. Unset: each run's model
+  /// is trained at the run's own K_p (one value for both), runs.regulator's K_p the nominal.
+  bool kp_given = false;
 
-  /// [training]'s own choice (speed_sets, complete).
-  [[nodiscard]] ModelBuild build() const noexcept { return {model.dense_speeds_near_zero, complete}; }
+  /// [training]'s own choice (speed_sets, complete, kp_rad_s_per_m).
+  [[nodiscard]] ModelBuild build() const noexcept {
+    return {model.dense_speeds_near_zero, complete, runs.regulator.gain_rad_s_per_m};
+  }
 };
 
 /// [training], if there is one.
@@ -110,20 +130,34 @@ void plot(const ExperimentOptions& o, const std::filesystem::path& spec);
 /// One series of a figure spec.
 json series(const std::string& column, const std::string& label, double scale = 1.0, const char* style = "solid");
 
-/// The training stage of a scenario: the record is made once, each model extracted once.
+/// The training stage of a scenario: the record is made once per K_p (or taken from `cache`
+/// under `key`, where given), each model extracted once.
 class Training {
  public:
-  Training(const TrainingSpec& spec, const PlantConfig& plant, double time_scale) : spec_(spec), plant_(plant) {
+  Training(const TrainingSpec& spec, const PlantConfig& plant, double time_scale, TrainingRecordCache* cache = nullptr,
+           std::string key = {})
+      : spec_(spec), plant_(plant), cache_(cache), key_(std::move(key)) {
     spec_.runs.seconds_per_reference *= time_scale;
+    spec_.runs.seed = plant.noise_seed;
     if (!std::isnan(spec.load_mass_kg)) plant_.params.load_mass_kg = spec.load_mass_kg;
   }
 
   [[nodiscard]] bool present() const noexcept { return spec_.present; }
   [[nodiscard]] const plant::ActuatorParams& params() const noexcept { return plant_.params; }
 
-  const std::vector<training::TraceRow>& rows() {
-    if (rows_.empty()) rows_ = training::record_training(plant_.params, plant_.noise, spec_.runs);
-    return rows_;
+  /// The training record at the K_p of `build`, made once per K_p.
+  const std::vector<training::TraceRow>& rows(const ModelBuild& build) {
+    const double kp = build.training_kp_rad_s_per_m;
+    TrainingRecord& rows = rows_[kp];
+    if (rows) return *rows;
+    if (cache_ != nullptr) {
+      TrainingRecord& cached = cache_->records[{key_, kp}];
+      if (!cached) cached = record(kp);
+      rows = cached;
+    } else {
+      rows = record(kp);
+    }
+    return *rows;
   }
 
   /// The model extracted from the training record as [training] says.
@@ -138,16 +172,18 @@ class Training {
     training::ModelOptions options = spec_.model;
     options.dense_speeds_near_zero = build.dense_speeds;
     fuzzy::ExtractionReport report;
-    fuzzy::RuleBase rb = training::extract_model(kind, rows(), options, &report);
+    const std::vector<training::TraceRow>& record = rows(build);
+    fuzzy::RuleBase rb = training::extract_model(kind, record, options, &report);
     const std::size_t nulls = rb.null_count();
     std::size_t filled = 0;
     if (build.interpolate) filled = fuzzy::complete_by_interpolation(rb).filled;
-    const double rms = training::model_rms_error(kind, rb, rows());
+    const double rms = training::model_rms_error(kind, rb, record);
     summary_["models"][name(key)] = {{"cells", rb.cell_count()},
                                      {"rules_extracted", report.rules_created},
                                      {"null_after_extraction", nulls},
                                      {"interpolated", filled},
                                      {"speed_sets", build.dense_speeds ? "dense-near-zero" : "uniform"},
+                                     {"training_kp_rad_s_per_m", build.training_kp_rad_s_per_m},
                                      {"rms_fit_on_training", rms}};
     return models_.emplace(key, std::move(rb)).first->second;
   }
@@ -157,7 +193,8 @@ class Training {
     j["load_mass_kg"] = plant_.params.load_mass_kg;
     j["references"] = spec_.runs.references.size();
     j["seconds_per_reference"] = spec_.runs.seconds_per_reference;
-    j["samples"] = rows_.size();
+    j["samples"] = samples();
+    j["kp_rad_s_per_m"] = spec_.runs.regulator.gain_rad_s_per_m;
     j["sets"] = spec_.model.sets;
     return j;
   }
@@ -168,8 +205,8 @@ class Training {
 
   void describe(std::ostream& out) const {
     out << "training  P regulator, " << spec_.runs.references.size() << " references x "
-        << spec_.runs.seconds_per_reference << " s at " << plant_.params.load_mass_kg << " kg: " << rows_.size()
-        << " samples\n";
+        << spec_.runs.seconds_per_reference << " s at " << plant_.params.load_mass_kg << " kg: " << samples()
+        << " samples" << other_gains() << "\n";
     for (const auto& [key, rb] : models_) {
       const json& m = summary_["models"][name(key)];
       out << "          " << std::left << std::setw(30) << training::model_name(key.kind) << std::right
@@ -186,10 +223,37 @@ class Training {
     friend auto operator<=>(const Key&, const Key&) = default;
   };
 
+  [[nodiscard]] TrainingRecord record(double kp) const {
+    training::TrainingSpec runs = spec_.runs;
+    runs.regulator.gain_rad_s_per_m = kp;
+    return std::make_shared<const std::vector<training::TraceRow>>(
+        training::record_training(plant_.params, plant_.noise, runs));
+  }
+
+  // One record's samples (every K_p's record has as many).
+  [[nodiscard]] std::size_t samples() const noexcept { return rows_.empty() ? 0 : rows_.begin()->second->size(); }
+
+  // ", K_p 5000 rad/s per m, and again at K_p 20000" where a run's model was trained at another
+  // K_p than [training]'s or that is not the default; nothing otherwise.
+  [[nodiscard]] std::string other_gains() const {
+    std::string s;
+    for (const auto& [kp, rows] : rows_) {
+      if (kp != spec_.runs.regulator.gain_rad_s_per_m) s += (s.empty() ? "" : ", ") + fmt(kp);
+    }
+    const double nominal = spec_.runs.regulator.gain_rad_s_per_m;
+    if (s.empty() && nominal == control::PRegulator{}.gain_rad_s_per_m) return "";
+    return ", K_p " + fmt(nominal) + " rad/s per m" + (s.empty() ? "" : ", and again at K_p " + s);
+  }
+
   // The [training] build keeps the model's plain name and file; another adds what differs.
   [[nodiscard]] std::string suffix(const ModelBuild& b) const {
-    if (b == spec_.build()) return "";
-    return std::string(b.dense_speeds ? "-dense" : "-uniform") + (b.interpolate ? "-interpolated" : "-raw");
+    const ModelBuild nominal = spec_.build();
+    std::string s;
+    if (b.dense_speeds != nominal.dense_speeds || b.interpolate != nominal.interpolate) {
+      s = std::string(b.dense_speeds ? "-dense" : "-uniform") + (b.interpolate ? "-interpolated" : "-raw");
+    }
+    if (b.training_kp_rad_s_per_m != nominal.training_kp_rad_s_per_m) s += "-kp" + fmt(b.training_kp_rad_s_per_m);
+    return s;
   }
   [[nodiscard]] std::string name(const Key& k) const { return training::model_name(k.kind) + suffix(k.build); }
   [[nodiscard]] std::string file_name(const Key& k) const {
@@ -202,7 +266,9 @@ class Training {
 
   TrainingSpec spec_;
   PlantConfig plant_;
-  std::vector<training::TraceRow> rows_;
+  TrainingRecordCache* cache_;
+  std::string key_;
+  std::map<double, TrainingRecord> rows_;  ///< the training record per K_p
   std::map<Key, fuzzy::RuleBase> models_;
   json summary_ = json::object();
 };
@@ -213,5 +279,6 @@ json run_control(const ConfigTable& root, const ScenarioMeta& meta, const Experi
 json run_model(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out);
 json run_characteristic(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o,
                         std::ostream& out);
+json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out);
 
 }  // namespace ehlc::io::detail

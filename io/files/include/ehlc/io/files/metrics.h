@@ -27,6 +27,21 @@ struct RunWindow {
   /// > 0: the settled error (ControlMetrics::rms_settled_percent) leaves out this long after
   /// the start of each half reference period, where a move (a step's jump) begins.
   double settle_s = 0.0;
+  /// Indirect compensation asked at the measured speed, h*(y_ref, v, y): measure the loop the
+  /// compensation closes through v (ControlMetrics::speed_loop).
+  bool speed_loop = false;
+};
+
+/// The loop indirect compensation closes through h*'s speed input when it is asked at the
+/// measured speed: over the steady state, the compensation's slope in v (least squares of
+/// omega_comp on v, y_ref, y and a constant) and the plant's (of v on omega and a constant,
+/// over the ticks with the pump out of its dead-zone); their product is the loop's gain. Near
+/// 1, the compensation is nearly the speed the piston already has: delayed, such a loop is
+/// marginal, and extrapolated it rings (docs/paper-method.md).
+struct SpeedLoop {
+  double compensation_rad_s_per_m_s = 0.0;
+  double plant_m_s_per_rad_s = 0.0;
+  double gain = 0.0;
 };
 
 struct ControlMetrics {
@@ -73,6 +88,9 @@ struct ControlMetrics {
   /// With RunWindow::settle_s: the steady state's RMS error over its ticks at least settle_s
   /// after the start of their half period (a step scored once it has settled); else empty.
   std::optional<double> rms_settled_percent;
+  /// With RunWindow::speed_loop, where both slopes are defined (a compensation that moves, a
+  /// pump out of its dead-zone); else empty.
+  std::optional<SpeedLoop> speed_loop;
 
   /// At capacity: the command sits at the motor's speed limit more than kSaturatedFraction of
   /// the steady state. Not a fault by itself: a loop at capacity may track.

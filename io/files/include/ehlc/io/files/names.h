@@ -25,11 +25,12 @@ namespace ehlc::io {
 // ---------------------------------------------------------------- [scenario]
 
 /// What a scenario file runs (experiment.h describes each kind).
-enum class ScenarioKind : std::uint8_t { kEngineDemo, kControl, kModel, kCharacteristic };
+enum class ScenarioKind : std::uint8_t { kEngineDemo, kControl, kModel, kCharacteristic, kStability };
 inline constexpr Named<ScenarioKind> kScenarioKindNames[] = {{"engine-demo", ScenarioKind::kEngineDemo},
                                                              {"control", ScenarioKind::kControl},
                                                              {"model", ScenarioKind::kModel},
-                                                             {"characteristic", ScenarioKind::kCharacteristic}};
+                                                             {"characteristic", ScenarioKind::kCharacteristic},
+                                                             {"stability", ScenarioKind::kStability}};
 
 // ---------------------------------------------------------------- kind = "control"
 

@@ -2,6 +2,7 @@
 // with every key required, range-checked and named in errors; unknown keys are refused.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "ehlc/control/reference.h"
@@ -14,6 +15,8 @@ struct PlantConfig {
   plant::ActuatorParams params;
   plant::ActuatorDrift drift;
   plant::SensorNoise noise;
+  /// The simulated sensors' noise stream (a scenario's [plant] seed; Actuator's default 1).
+  std::uint64_t noise_seed = 1;
 };
 
 /// Reads the plant tables of `root` (motor, pump, ..., drift); checks physical consistency by

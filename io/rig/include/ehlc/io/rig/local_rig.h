@@ -29,7 +29,7 @@ namespace ehlc::io {
 /// setpoint boundary, both at one period; the piston at rest where the reference starts, or at
 /// `start_m`. Neither copied nor moved: the plant holds the actuator.
 struct LocalRig {
-  /// The plant file's actuator: its parameters, drift and sensor noise (seed 1).
+  /// The plant file's actuator: its parameters, drift and sensor noise (config.noise_seed).
   LocalRig(const PlantConfig& config, const control::Reference& reference, std::int64_t period_ns,
            std::optional<double> start_m = std::nullopt);
   /// An actuator of `params`, without drift or sensor noise.

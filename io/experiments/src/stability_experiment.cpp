@@ -1,0 +1,250 @@
+// kind = "stability" (docs/scenarios.md): the paper profile's runs that stand for a figure, in
+// other scenario files, run again with K_p scaled (the training stage at the same K_p) and on a
+// noisy rig over several seeds: whether each figure's stable or unstable flag holds away from
+// the nominal set-up, and how near each run came to the instability criteria (its margin).
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <ostream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ehlc/io/experiments/control_plan.h"
+#include "ehlc/io/experiments/scenario.h"
+#include "ehlc/io/experiments/scenario_parts.h"
+#include "ehlc/io/files/metrics.h"
+
+namespace ehlc::io::detail {
+namespace {
+
+// One set-up the figures are run at: K_p times `kp_scale`, on the noisy rig with `seed` or not.
+struct Case {
+  std::string name;
+  double kp_scale = 1.0;
+  bool noisy = false;
+  std::int64_t seed = 1;
+};
+
+struct StabilitySpec {
+  std::vector<std::filesystem::path> scenarios;
+  std::set<std::string> unstable_figures;  ///< the paper's pattern: these ring, the others do not
+  std::vector<Case> cases;
+  std::filesystem::path noisy_plant;
+};
+
+std::string scale_name(double s) {
+  std::ostringstream o;
+  o << "kp-x" << s;
+  return o.str();
+}
+
+StabilitySpec read_stability(const ConfigTable& root, const ScenarioMeta& meta) {
+  const ConfigTable t = root.table("stability");
+  StabilitySpec s;
+  for (const std::string& f : t.texts("scenarios")) s.scenarios.push_back(meta.base_dir / f);
+  if (t.has("unstable_figures")) {
+    for (const std::string& f : t.texts("unstable_figures")) s.unstable_figures.insert(f);
+  }
+  s.cases.push_back({"nominal", 1.0, false, 1});
+  for (const double k : t.numbers("kp_scales", 0.01, 100.0)) {
+    if (k == 1.0) throw ConfigError(t.where("kp_scales") + ": 1 is the nominal case, run anyway");
+    s.cases.push_back({scale_name(k), k, false, 1});
+  }
+  if (t.has("seeds")) {
+    s.noisy_plant = meta.base_dir / t.text_or("noisy_plant", "plant/noisy-rig.toml");
+    for (const std::int64_t seed : t.integers("seeds", 0, INT64_MAX)) {
+      s.cases.push_back({"noisy-seed-" + std::to_string(seed), 1.0, true, seed});
+    }
+  } else if (t.has("noisy_plant")) {
+    throw ConfigError(t.where("noisy_plant") + " needs seeds: the noisy rig's seeds to run it with");
+  }
+  t.reject_unknown_keys();
+  root.reject_unknown_keys();
+  return s;
+}
+
+// K_p times `scale` in [control], in every [[variant]] that sets its own, and in [training].
+void scale_gains(toml::table& doc, double scale) {
+  const double nominal = control::PRegulator{}.gain_rad_s_per_m;
+  const auto scaled = [&](toml::table& t, bool always) {
+    const std::optional<double> kp = t["kp_rad_s_per_m"].value<double>();
+    if (kp || always) t.insert_or_assign("kp_rad_s_per_m", kp.value_or(nominal) * scale);
+  };
+  if (toml::table* c = doc["control"].as_table()) scaled(*c, true);
+  if (toml::table* tr = doc["training"].as_table()) scaled(*tr, false);
+  if (toml::array* vs = doc["variant"].as_array()) {
+    for (toml::node& v : *vs) {
+      if (toml::table* vt = v.as_table()) scaled(*vt, false);
+    }
+  }
+}
+
+// The rig with sensor noise, seeded; refused where the scenario has a plant of its own.
+void make_noisy(toml::table& doc, const Case& c, const StabilitySpec& s, const std::string& source) {
+  if (!doc.contains("plant")) doc.insert("plant", toml::table{});
+  toml::table& plant = *doc["plant"].as_table();
+  const std::string params = plant["params"].value_or(std::string("lab-rig"));
+  if (params != "lab-rig") {
+    throw ConfigError(source + ": [plant] params = '" + params +
+                      "': the noisy cases replace the embedded lab-rig only (the noisy rig is the lab-rig with noise)");
+  }
+  plant.insert_or_assign("params", s.noisy_plant.string());
+  plant.insert_or_assign("seed", c.seed);
+}
+
+// The runs of a scenario that stand for a compensating figure with the paper profile.
+std::vector<std::string> figure_runs(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o) {
+  std::ostringstream ignored;
+  const ControlPlan plan = read_control_plan(root, meta, o, ignored);
+  std::vector<std::string> names;
+  for (const ControlRun& r : plan.runs) {
+    if (r.spec.profile == Profile::kPaper && !r.spec.figure.empty() && r.compensates()) names.push_back(r.spec.name);
+  }
+  return names;
+}
+
+// The criterion nearest its limit, as the fraction of the way from a quiet run to the limit
+// (1 and more: flagged unstable): the pump speed's oscillation of its limit; the command's
+// reversals beyond the reference's, of the limit's excess over them; the error envelope's
+// growth beyond none (x1), of the limit's (x1.5), where the error is above the floor.
+json margin_of(const json& run) {
+  const double osc = run["omega_oscillation_rad_s"].get<double>() / kUnstableOscillation;
+  const double reference = run["reference_reversals"].get<double>();
+  const double reversal_limit = static_cast<double>(kUnstableReversals) * reference + 2.0;
+  const double rev = std::max(0.0, run["command_reversals"].get<double>() - reference) / (reversal_limit - reference);
+  const bool above_floor = run["max_error_last_periods_percent"].get<double>() > kUnstableGrowthFloor;
+  const double growth =
+      above_floor ? std::max(0.0, run["error_growth"].get<double>() - 1.0) / (kUnstableGrowth - 1.0) : 0.0;
+  const char* by = "oscillation";
+  double worst = osc;
+  if (rev > worst) {
+    worst = rev;
+    by = "reversals";
+  }
+  if (growth > worst) {
+    worst = growth;
+    by = "growth";
+  }
+  return {{"fraction", worst}, {"criterion", by}};
+}
+
+// What makes a scenario's training record: its [plant] and [training] as run, and the time scale.
+std::string training_key(const toml::table& doc, double time_scale) {
+  std::ostringstream key;
+  key << time_scale << "\n";
+  for (const char* part : {"plant", "training"}) {
+    if (const toml::table* t = doc[part].as_table()) key << "[" << part << "]\n" << *t << "\n";
+  }
+  return key.str();
+}
+
+struct Scenario {
+  ScenarioDocument doc;
+  ScenarioMeta meta;
+  std::vector<std::string> runs;
+};
+
+}  // namespace
+
+json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const ExperimentOptions& o, std::ostream& out) {
+  const StabilitySpec spec = read_stability(root, meta);
+  if (o.remote != nullptr || o.checkpoint.saving() || o.checkpoint.resuming()) {
+    throw ConfigError(root.source() +
+                      ": a stability scenario runs the simulated rig only (no --dds, --checkpoint, --resume)");
+  }
+  // Every file and every case checked before anything runs.
+  std::vector<Scenario> scenarios;
+  for (const std::filesystem::path& f : spec.scenarios) {
+    Scenario s{load_scenario(f), {}, {}};
+    const ConfigTable r(s.doc.table, s.doc.source, "");
+    s.meta = read_meta(r, s.doc.base_dir);
+    if (s.meta.kind != ScenarioKind::kControl)
+      throw ConfigError(root.source() + ": " + f.string() + " is not a control scenario");
+    s.runs = figure_runs(r, s.meta, o);
+    if (s.runs.empty()) {
+      throw ConfigError(root.source() + ": " + f.string() +
+                        " has no paper-profile run that stands for a compensating figure");
+    }
+    for (const Case& c : spec.cases) {
+      toml::table doc = s.doc.table;
+      scale_gains(doc, c.kp_scale);
+      if (c.noisy) make_noisy(doc, c, spec, s.doc.source);
+      ExperimentOptions check = o;
+      check.check_only = true;
+      check.only_runs = s.runs;
+      std::ostringstream ignored;
+      (void)run_experiment(ConfigTable(doc, s.doc.source + " (" + c.name + ")", ""), s.meta, check, ignored);
+    }
+    scenarios.push_back(std::move(s));
+  }
+  json j = {{"kind", "stability"}, {"cases", json::array()}, {"stability_runs", json::array()}};
+  for (const Case& c : spec.cases) {
+    j["cases"].push_back({{"name", c.name}, {"kp_scale", c.kp_scale}, {"noisy", c.noisy}, {"seed", c.seed}});
+  }
+  if (o.check_only) return j;
+  out << std::fixed << std::setprecision(2);
+  // Case by case, so that the scenarios of one [plant] and [training] share their training
+  // records (the same inputs make the same record) and only one case's are held at a time.
+  std::vector<std::vector<json>> per_run(scenarios.size());
+  std::vector<std::vector<std::string>> figure(scenarios.size());
+  for (std::size_t k = 0; k < scenarios.size(); ++k) {
+    per_run[k].assign(scenarios[k].runs.size(), json::array());
+    figure[k].resize(scenarios[k].runs.size());
+  }
+  for (const Case& c : spec.cases) {
+    TrainingRecordCache records;
+    for (std::size_t k = 0; k < scenarios.size(); ++k) {
+      const Scenario& s = scenarios[k];
+      toml::table doc = s.doc.table;
+      scale_gains(doc, c.kp_scale);
+      if (c.noisy) make_noisy(doc, c, spec, s.doc.source);
+      ExperimentOptions e = o;
+      e.out_dir = o.out_dir / s.meta.name / c.name;
+      e.only_runs = s.runs;
+      e.progress = false;
+      e.plots = false;  // the figures' own scenarios draw them; these are their margins
+      e.training_records = &records;
+      e.training_key = training_key(doc, o.time_scale);
+      std::ostringstream log;
+      const json result = run_experiment(ConfigTable(doc, s.doc.source + " (" + c.name + ")", ""), s.meta, e, log);
+      for (const json& run : result["runs"]) {
+        const auto at = std::find(s.runs.begin(), s.runs.end(), run["name"].get<std::string>());
+        if (at == s.runs.end()) continue;
+        const auto i = static_cast<std::size_t>(at - s.runs.begin());
+        const json margin = margin_of(run);
+        per_run[k][i].push_back(
+            {{"case", c.name},
+             {"kp_rad_s_per_m", run["kp_rad_s_per_m"]},
+             {"unstable", run["unstable"]},
+             {"saturated", run["saturated"]},
+             {"max_error_last_periods_percent", run["max_error_last_periods_percent"]},
+             {"rms_error_last_periods_percent", run["rms_error_last_periods_percent"]},
+             {"omega_oscillation_rad_s", run["omega_oscillation_rad_s"]},
+             {"error_growth", run["error_growth"]},
+             {"margin", margin},
+             {"speed_loop_gain", run.contains("speed_loop") ? run["speed_loop"]["gain"] : json(nullptr)},
+             {"command_hash", run["command_hash"]}});
+        figure[k][i] = run["figure"].get<std::string>();
+        out << "stability " << s.meta.name << "/" << s.runs[i] << " " << c.name << ": max "
+            << run["max_error_last_periods_percent"].get<double>() << " % RMS "
+            << run["rms_error_last_periods_percent"].get<double>() << " %, "
+            << (run["unstable"].get<bool>() ? "UNSTABLE" : "stable") << " (" << margin["criterion"].get<std::string>()
+            << " at " << margin["fraction"].get<double>() << " of its limit)\n";
+      }
+    }
+  }
+  for (std::size_t k = 0; k < scenarios.size(); ++k) {
+    for (std::size_t i = 0; i < scenarios[k].runs.size(); ++i) {
+      j["stability_runs"].push_back({{"figure", figure[k][i]},
+                                     {"scenario", scenarios[k].meta.name},
+                                     {"run", scenarios[k].runs[i]},
+                                     {"paper_unstable", spec.unstable_figures.count(figure[k][i]) > 0},
+                                     {"cases", per_run[k][i]}});
+    }
+  }
+  return j;
+}
+
+}  // namespace ehlc::io::detail
