@@ -10,7 +10,8 @@
 #                compensation law's runtime, the default compensator, `ehlc control`'s run
 #   dds          Cyclone DDS's thin face, topics, QoS, security, the exposure check, the
 #                transport, the rings and the I/O thread
-#   experiments  scenario files and their experiments, the results table, the sweep, the plant's
+#   experiments  scenario files and their experiments (control, model, characteristic, the paper
+#                profile's stability), the results table, the sweep, the plant's
 #                characteristic
 #   nodes        the controller node, the plant node, the recorder, echo, the axis session
 #   tools        the doctor and the latency benchmark

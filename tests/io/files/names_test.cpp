@@ -33,7 +33,7 @@ TEST(Names, EveryTableRoundTrips) {
   using control::Topology;
   using rt::Mode;
   expect_round_trip(kScenarioKindNames, {ScenarioKind::kEngineDemo, ScenarioKind::kControl, ScenarioKind::kModel,
-                                         ScenarioKind::kCharacteristic});
+                                         ScenarioKind::kCharacteristic, ScenarioKind::kStability});
   expect_round_trip(kRuntimeNames, {Mode::kSingleThread, Mode::kLockstep, Mode::kRealtime, Mode::kSerialCycle});
   expect_round_trip(kControllerNames, {Topology::kPOnly, Topology::kIndirect, Topology::kDirect});
   expect_round_trip(kLearningNames, {Learning::kDefault, Learning::kRecencyMean, Learning::kTableLookup,
