@@ -105,7 +105,7 @@ int run(const ControlArgs& a) {
   // First: before the signal thread and the run's threads exist, reported before the first tick.
   const auto process = setup_realtime_process(options.realtime_setup, options.require_realtime, std::cout);
   io::StopFlag stop;
-  io::stop_on_signals(stop);  // before any thread starts: SIGINT, SIGTERM stop the axis in order
+  io::stop_on_signals(stop);  // before any thread starts: SIGINT, SIGTERM, SIGHUP, SIGQUIT stop the axis in order
   options.stop = &stop;
   const std::string learning = options.runtime.schedule.learn
                                    ? std::string(control::learning_rule_name(options.law.learning_rule)) + " learning"

@@ -95,7 +95,7 @@ int run(const RunArgs& a) {
   options.plot_dir = plot_dir();
   const io::ScenarioDocument doc = io::load_scenario(a.scenario);
   io::StopFlag stop;
-  io::stop_on_signals(stop);  // before any thread starts: SIGINT, SIGTERM stop the run in order
+  io::stop_on_signals(stop);  // before any thread starts: SIGINT, SIGTERM, SIGHUP, SIGQUIT stop the run in order
   std::vector<rt::StopReport> stops;
   std::vector<io::CheckpointReport> checkpoints;
   options.stop = &stop;

@@ -63,8 +63,7 @@ void set_attributes(posix_spawnattr_t& attr, const ChildOptions& o) {
     sigset_t stops;
     (void)sigemptyset(&none);
     (void)sigemptyset(&stops);
-    (void)sigaddset(&stops, SIGINT);
-    (void)sigaddset(&stops, SIGTERM);
+    for (const int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGPIPE}) (void)sigaddset(&stops, sig);  // stop.h's
     (void)posix_spawnattr_setsigmask(&attr, &none);
     (void)posix_spawnattr_setsigdefault(&attr, &stops);
     flags |= POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF;

@@ -22,12 +22,25 @@ void StopFlag::attach(rt::AxisControl* axis) noexcept {
 
 namespace {
 
+// The signals that end the process by default and that a user or a supervisor sends to end it:
+// each asks for the orderly stop, named.
+constexpr struct {
+  int number;
+  const char* name;
+} kStopSignals[] = {{SIGINT, "SIGINT"}, {SIGTERM, "SIGTERM"}, {SIGHUP, "SIGHUP"}, {SIGQUIT, "SIGQUIT"}};
+
 sigset_t stop_signals() {
   sigset_t set;
   sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
+  for (const auto& s : kStopSignals) sigaddset(&set, s.number);
   return set;
+}
+
+const char* signal_name(int number) {
+  for (const auto& s : kStopSignals) {
+    if (s.number == number) return s.name;
+  }
+  return "a signal";
 }
 
 }  // namespace
@@ -35,14 +48,19 @@ sigset_t stop_signals() {
 void stop_on_signals(StopFlag& stop) {
   const sigset_t set = stop_signals();
   (void)pthread_sigmask(SIG_BLOCK, &set, nullptr);
-  // A child (the plotter) starts with the signals it would have had.
+  // A write to a pipe whose reader is gone (`ehlc ... | head`) fails with EPIPE instead of
+  // ending the process mid-run: the axis goes on to its end or its orderly stop.
+  (void)signal(SIGPIPE, SIG_IGN);
+  // A child (the plotter, a benchmark's peer) starts with the signals it would have had: an
+  // ignored signal would stay ignored across exec.
   (void)pthread_atfork(nullptr, nullptr, [] {
     const sigset_t s = stop_signals();
     (void)pthread_sigmask(SIG_UNBLOCK, &s, nullptr);
+    (void)signal(SIGPIPE, SIG_DFL);
   });
   std::thread waiter([&stop, set] {
     int sig = 0;
-    while (sigwait(&set, &sig) == 0) stop.request(sig == SIGINT ? "SIGINT" : "SIGTERM");
+    while (sigwait(&set, &sig) == 0) stop.request(signal_name(sig));
   });
   (void)pthread_setname_np(waiter.native_handle(), "ehlc-signals");  // named before any other thread can look for it
   waiter.detach();  // lives as long as the process, like the signal disposition it replaces

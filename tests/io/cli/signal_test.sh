@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# SIGINT and SIGTERM during real-time runs: the signal-handling thread asks the axis for its
-# orderly stop, which goes through its three stages (the controlled stop, the closed-loop hold,
-# the load-holding valve) and ends disabled; the exit code is 3 (stopped on request), the stop
-# is told on the terminal, in the telemetry (the CSV's state column) and in metrics.json.
+# SIGINT, SIGTERM, SIGHUP and SIGQUIT during real-time runs: the signal-handling thread asks the
+# axis for its orderly stop, which goes through its three stages (the controlled stop, the
+# closed-loop hold, the load-holding valve) and ends disabled; the exit code is 3 (stopped on
+# request), the stop is told on the terminal, in the telemetry (the CSV's state column) and in
+# metrics.json. SIGPIPE is ignored: the run goes on to its end.
 # Usage: signal_test.sh EHLC_BINARY SOURCE_DIR
 # shellcheck source-path=SCRIPTDIR source=../../lib.sh
 . "$(dirname "$0")/../../lib.sh"  # $work, fail, show, finish (tests/lib.sh)
@@ -42,6 +43,42 @@ ok = ok and last["mode"] == "2" and float(last["omega_ref_rad_s"]) == 0.0
 sys.exit(0 if ok else 1)
 PY
 grep -A12 "^event" "$work/control.log" | head -12
+
+# SIGHUP and SIGQUIT (a closed terminal, a Ctrl-backslash) end the run as SIGINT does: the orderly
+# stop, exit 3, the telemetry written whole, not a death by the signal's default action.
+for sig in HUP QUIT; do
+  "$ehlc" control --mode realtime --seconds 10 --csv "$work/$sig.csv" >"$work/$sig.log" 2>&1 &
+  pid=$!
+  sleep 1.5
+  kill -"$sig" "$pid"
+  wait "$pid"
+  rc=$?
+  [ "$rc" -eq 3 ] || { fail "ehlc control exited $rc after SIG$sig, not 3 (stopped on request)"; show "$work/$sig.log"; }
+  for want in "running -> stopping (stop requested)" "braking -> disabled (stop requested)" "stopped     on SIG$sig"; do
+    grep -qF "$want" "$work/$sig.log" || { fail "ehlc control did not print '$want' after SIG$sig"; show "$work/$sig.log"; }
+  done
+  tail -1 "$work/$sig.csv" | grep -q ",disabled," || fail "SIG$sig: the telemetry does not end disabled"
+done
+
+# SIGPIPE is ignored: sent mid-run, and from a reader that goes away (`| head -1`), the run goes
+# on to its end (a write to the closed pipe fails; the axis does not notice).
+"$ehlc" control --mode realtime --seconds 3 --csv "$work/pipe.csv" >"$work/pipe.log" 2>&1 &
+pid=$!
+sleep 1
+kill -PIPE "$pid"
+wait "$pid"
+rc=$?
+[ "$rc" -eq 0 ] || { fail "ehlc control exited $rc after SIGPIPE, not 0 (run to its end)"; show "$work/pipe.log"; }
+grep -q "stop        disabled (done)" "$work/pipe.log" || { fail "SIGPIPE: the run did not end done"; show "$work/pipe.log"; }
+"$ehlc" control --mode realtime --seconds 3 --csv "$work/head.csv" 2>"$work/head.err" | head -1 >"$work/head.log"
+rc=${PIPESTATUS[0]}
+[ "$rc" -ne 141 ] || fail "ehlc control died of SIGPIPE when its reader went away (exit 141)"
+python3 - "$work/head.csv" <<'PY' || fail "a closed stdout cut the run short"
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+print(f"with stdout closed: {len(rows)} telemetry rows, the last {rows[-1]['state']}")
+sys.exit(0 if len(rows) >= 3000 and rows[-1]["state"] == "disabled" else 1)
+PY
 
 # `ehlc run --realtime`, SIGTERM: the same stop, in metrics.json, and the runs after it not run.
 "$ehlc" run "$src/scenarios/dds/first-run.toml" --realtime --out "$work/run" --no-plots >"$work/run.log" 2>&1 &

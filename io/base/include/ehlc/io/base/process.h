@@ -3,10 +3,10 @@
 // reaped however the one who started it ends.
 //
 // posix_spawn runs no pthread_atfork handler, so a child would start with the signal mask of
-// the thread that spawned it: stop_on_signals (stop.h) blocks SIGINT and SIGTERM in every
-// thread, and a blocked mask survives exec. ChildOptions::default_signals gives the child them
-// back; own_group gives it a process group of its own, so that a terminal's SIGINT reaches us
-// alone and we stop the child in order, with whatever it started.
+// the thread that spawned it: stop_on_signals (stop.h) blocks SIGINT, SIGTERM, SIGHUP and
+// SIGQUIT in every thread and ignores SIGPIPE, and a blocked mask and an ignored signal survive
+// exec. ChildOptions::default_signals gives the child them back; own_group gives it a process group of its own, so that
+// a terminal's SIGINT reaches us alone and we stop the child in order, with whatever it started.
 #pragma once
 
 #include <sys/types.h>
@@ -38,7 +38,7 @@ struct ChildOptions {
   std::filesystem::path log;      ///< its stdout and stderr, the file created or truncated
   /// A process group of its own, which every signal we send it reaches (what it started too).
   bool own_group = false;
-  /// No signal blocked and SIGINT and SIGTERM at their default actions.
+  /// No signal blocked, and stop_on_signals' signals (and SIGPIPE) at their default actions.
   bool default_signals = false;
   /// "NAME=value" entries that replace or add to this process's environment.
   std::vector<std::string> environment;

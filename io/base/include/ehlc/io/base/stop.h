@@ -41,9 +41,11 @@ class AttachedAxis {
   StopFlag* stop_;
 };
 
-/// Blocks SIGINT and SIGTERM in the calling thread (call it before any thread starts, so every
-/// thread inherits the mask) and starts a thread that waits for them and requests `stop`; child
-/// processes get them unblocked (pthread_atfork). Returns immediately.
+/// Blocks SIGINT, SIGTERM, SIGHUP and SIGQUIT in the calling thread (call it before any thread
+/// starts, so every thread inherits the mask) and starts a thread that waits for them and
+/// requests `stop`, naming the signal: each ends the run through its orderly stop. SIGPIPE is
+/// ignored (a write to a closed pipe fails with EPIPE instead of killing the process mid-run).
+/// Child processes get the defaults back (pthread_atfork). Returns immediately.
 void stop_on_signals(StopFlag& stop);
 
 }  // namespace ehlc::io
