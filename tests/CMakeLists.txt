@@ -219,8 +219,13 @@ if(EHLC_SANITIZE STREQUAL "")
   ehlc_test(experiment SOURCES io/experiments/experiment_test.cpp LIBS ehlc::io TIMEOUT 600)
 endif()
 
+find_program(EHLC_SYSTEMD_ANALYZE systemd-analyze PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)  # cli.SystemdUnits
 if(NOT EHLC_THREADED_ONLY)  # files and input: not raced (above)
   add_test(NAME cli.EndToEnd COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/cli_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
+  # The shipped systemd units (io/cli/systemd/) through systemd-analyze verify, as docs/deploy.md
+  # shows them (tests/io/cli/units_test.sh); systemd-analyze comes with setup.sh's packages.
+  add_test(NAME cli.SystemdUnits COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/units_test.sh $<TARGET_FILE:ehlc>
+                                         ${PROJECT_SOURCE_DIR} ${EHLC_SYSTEMD_ANALYZE})
   # The limits at the command line's edge (tests/io/cli/edge_test.sh, issue 14): each bad input that
   # crashed, hung or was accepted, refused before anything runs; a second or less each.
   foreach(_case deep-keys nan-flags not-regular long-title stroke memory table-path)

@@ -40,6 +40,7 @@ set(_found
   "python3 ${EHLC_PYTHON3}"
   "cyclictest ${EHLC_CYCLICTEST}"
   "stress-ng ${EHLC_STRESS_NG}"
+  "systemd-analyze ${EHLC_SYSTEMD_ANALYZE}"
   "eigen ${Eigen3_DIR}/Eigen3Config.cmake"
   "zlib ${ZLIB_INCLUDE_DIR}/zlib.h"
   "gtest ${GTest_DIR}/GTestConfig.cmake"
