@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
+#include <map>
 #include <ostream>
 #include <set>
 #include <sstream>
@@ -14,6 +15,7 @@
 #include "ehlc/io/experiments/control_plan.h"
 #include "ehlc/io/experiments/scenario.h"
 #include "ehlc/io/experiments/scenario_parts.h"
+#include "ehlc/io/files/memory_budget.h"
 #include "ehlc/io/files/metrics.h"
 
 namespace ehlc::io::detail {
@@ -154,8 +156,10 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
     throw ConfigError(root.source() +
                       ": a stability scenario runs the simulated rig only (no --dds, --checkpoint, --resume)");
   }
-  // Every file and every case checked before anything runs.
+  // Every file and every case checked before anything runs; the training records a case
+  // shares (one per [plant] and [training] and K_p) held against the memory budget.
   std::vector<Scenario> scenarios;
+  std::vector<std::map<std::pair<std::string, double>, double>> shared(spec.cases.size());
   for (const std::filesystem::path& f : spec.scenarios) {
     Scenario s{load_scenario(f), {}, {}};
     const ConfigTable r(s.doc.table, s.doc.source, "");
@@ -167,7 +171,8 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
       throw ConfigError(root.source() + ": " + f.string() +
                         " has no paper-profile run that stands for a compensating figure");
     }
-    for (const Case& c : spec.cases) {
+    for (std::size_t k = 0; k < spec.cases.size(); ++k) {
+      const Case& c = spec.cases[k];
       toml::table doc = s.doc.table;
       scale_gains(doc, c.kp_scale);
       if (c.noisy) make_noisy(doc, c, spec, s.doc.source);
@@ -175,9 +180,23 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
       check.check_only = true;
       check.only_runs = s.runs;
       std::ostringstream ignored;
-      (void)run_experiment(ConfigTable(doc, s.doc.source + " (" + c.name + ")", ""), s.meta, check, ignored);
+      const ConfigTable as_run(doc, s.doc.source + " (" + c.name + ")", "");
+      (void)run_experiment(as_run, s.meta, check, ignored);
+      const ControlPlan plan = read_control_plan(as_run, s.meta, check, ignored);
+      const double bytes = check_training_as_run(plan.training, plan.rig.config, o.time_scale, as_run.source());
+      for (const ControlRun& run : plan.runs) {
+        if (std::find(s.runs.begin(), s.runs.end(), run.spec.name) == s.runs.end()) continue;
+        shared[k][{training_key(doc, o.time_scale), run.spec.training_kp_rad_s_per_m}] = bytes;
+      }
     }
     scenarios.push_back(std::move(s));
+  }
+  for (std::size_t k = 0; k < spec.cases.size(); ++k) {
+    double bytes = 0.0;
+    for (const auto& [key, b] : shared[k]) bytes += b;
+    check_memory_budget(bytes, o.memory_budget_bytes, root.source() + ": case '" + spec.cases[k].name + "': ",
+                        std::to_string(shared[k].size()) +
+                            " training records its scenarios share, beside each run's own, checked with its scenario");
   }
   json j = {{"kind", "stability"}, {"cases", json::array()}, {"stability_runs", json::array()}};
   for (const Case& c : spec.cases) {

@@ -247,6 +247,24 @@ controller = "p-only"
 seconds = 10.0
 )";
 
+TEST_F(CrossChecks, AStabilityScenarioHoldsTheTrainingRecordsItsCasesShareToTheBudget) {
+  // Fig. 27's and Fig. 31's scenarios train on different [training] tables (31 at 30 kg): each
+  // needs about 97 MiB alone (its 63 MB training record, its 150 s run's records), the nominal
+  // case both records together, 121 MiB.
+  const std::string src = std::string(EHLC_SOURCE_DIR) + "/scenarios/";
+  const std::string text = "[scenario]\nname = \"st\"\nkind = \"stability\"\n[stability]\nscenarios = [\"" + src +
+                           "fig27-indirect-no-learning.toml\", \"" + src +
+                           "fig31-load-240.toml\"]\nkp_scales = [2.0]\n";
+  EXPECT_EQ(check(text), "accepted");
+  EXPECT_EQ(check(text, std::uint64_t{130} << 20), "accepted");
+  const std::string refused = check(text, std::uint64_t{110} << 20);
+  EXPECT_EQ(refused.rfind("s.toml: case 'nominal': the run would need about 120.", 0), 0U) << refused;
+  EXPECT_NE(refused.find("2 training records its scenarios share"), std::string::npos) << refused;
+  std::string nominal = text;
+  nominal.replace(nominal.find("[2.0]"), 5, "[1.0, 2.0]");
+  EXPECT_EQ(check(nominal), "s.toml: stability.kp_scales: 1 is the nominal case, run anyway") << check(nominal);
+}
+
 TEST_F(CrossChecks, TheSubstepIsCheckedAtTheRunsLoadNotTheFilesOnly) {
   // 1 ms substeps resolve the resonance with 500 kg on the rig, not with the run's 0 kg.
   write_rig("heavy.toml", {{"substep_s", "1.0e-3"}, {"load_mass_kg", "500.0"}});
