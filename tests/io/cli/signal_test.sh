@@ -12,15 +12,22 @@ ehlc=$1
 src=$2
 show_lines=30
 
+# control_signalled NAME SECONDS SIGNAL AFTER: `ehlc control` in real time for SECONDS, its
+# telemetry in $work/NAME.csv and its output in $work/NAME.log, sent SIGNAL AFTER seconds in;
+# sets rc to its exit code.
+control_signalled() {
+  "$ehlc" control --mode realtime --seconds "$2" --csv "$work/$1.csv" >"$work/$1.log" 2>&1 &
+  local pid=$!
+  sleep "$4"
+  kill -"$3" "$pid"
+  wait "$pid"
+  rc=$?
+}
+
 # `ehlc control` in real time, SIGINT after 1.5 s of a 10 s run: the 0.1 Hz sine's piston then
 # moves at 60 % of its peak speed, so the stop goes through its ramp. (At 2.5 s, the sine's peak,
 # the piston is at standstill and the stop holds at once, skipping the stage this test looks for.)
-"$ehlc" control --mode realtime --seconds 10 --csv "$work/t.csv" >"$work/control.log" 2>&1 &
-pid=$!
-sleep 1.5
-kill -INT "$pid"
-wait "$pid"
-rc=$?
+control_signalled control 10 INT 1.5
 [ "$rc" -eq 3 ] || fail "ehlc control exited $rc after SIGINT, not 3 (stopped on request)"
 for want in "running -> stopping (stop requested)" "stopping -> holding (stop requested)" \
             "holding -> braking (stop requested)" "braking -> disabled (stop requested)" \
@@ -29,7 +36,7 @@ for want in "running -> stopping (stop requested)" "stopping -> holding (stop re
 done
 # The telemetry: the states in order, once each, the commands after the hold not kRun (mode 0),
 # the last one the valve (mode 2) at zero speed.
-python3 - "$work/t.csv" <<'PY' || { fail "the telemetry of the stop"; show "$work/control.log"; }
+python3 - "$work/control.csv" <<'PY' || { fail "the telemetry of the stop"; show "$work/control.log"; }
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 states = [r["state"] for r in rows]
@@ -47,12 +54,7 @@ grep -A12 "^event" "$work/control.log" | head -12
 # SIGHUP and SIGQUIT (a closed terminal, a Ctrl-backslash) end the run as SIGINT does: the orderly
 # stop, exit 3, the telemetry written whole, not a death by the signal's default action.
 for sig in HUP QUIT; do
-  "$ehlc" control --mode realtime --seconds 10 --csv "$work/$sig.csv" >"$work/$sig.log" 2>&1 &
-  pid=$!
-  sleep 1.5
-  kill -"$sig" "$pid"
-  wait "$pid"
-  rc=$?
+  control_signalled "$sig" 10 "$sig" 1.5
   [ "$rc" -eq 3 ] || { fail "ehlc control exited $rc after SIG$sig, not 3 (stopped on request)"; show "$work/$sig.log"; }
   for want in "running -> stopping (stop requested)" "braking -> disabled (stop requested)" "stopped     on SIG$sig"; do
     grep -qF "$want" "$work/$sig.log" || { fail "ehlc control did not print '$want' after SIG$sig"; show "$work/$sig.log"; }
@@ -62,12 +64,7 @@ done
 
 # SIGPIPE is ignored: sent mid-run, and from a reader that goes away (`| head -1`), the run goes
 # on to its end (a write to the closed pipe fails; the axis does not notice).
-"$ehlc" control --mode realtime --seconds 3 --csv "$work/pipe.csv" >"$work/pipe.log" 2>&1 &
-pid=$!
-sleep 1
-kill -PIPE "$pid"
-wait "$pid"
-rc=$?
+control_signalled pipe 3 PIPE 1
 [ "$rc" -eq 0 ] || { fail "ehlc control exited $rc after SIGPIPE, not 0 (run to its end)"; show "$work/pipe.log"; }
 grep -q "stop        disabled (done)" "$work/pipe.log" || { fail "SIGPIPE: the run did not end done"; show "$work/pipe.log"; }
 "$ehlc" control --mode realtime --seconds 3 --csv "$work/head.csv" 2>"$work/head.err" | head -1 >"$work/head.log"
