@@ -42,16 +42,21 @@ std::string error_cell(const json* c) {
   return v;
 }
 
+// A case that changes the K_p alone (the K_p table's), not the rig or the extrapolation.
+bool gain_only(const json& c) { return !c["noisy"].get<bool>() && c["extrapolation_gain"].is_null(); }
+
 std::string case_title(const json& c) {
   if (c["noisy"].get<bool>()) return "noisy rig, seed " + std::to_string(c["seed"].get<std::int64_t>());
+  if (!c["extrapolation_gain"].is_null()) return "extrapolated, g = " + num(c["extrapolation_gain"], 1);
   if (c["kp_scale"].get<double>() == 1.0) return "as run";
   return "K_p x" + num(c["kp_scale"], 1);
 }
 
-// Whether a case belongs in the pattern's table: the nominal, K_p within 20 %, the noisy seeds.
+// Whether a case belongs in the pattern's table: the nominal, K_p within 20 %, the noisy seeds,
+// the extrapolated runs.
 bool near_nominal(const json& c) {
   const double k = c["kp_scale"].get<double>();
-  return c["noisy"].get<bool>() || (k >= 0.8 - 1e-9 && k <= 1.2 + 1e-9);
+  return !gain_only(c) || (k >= 0.8 - 1e-9 && k <= 1.2 + 1e-9);
 }
 
 }  // namespace
@@ -67,7 +72,7 @@ std::string kp_within_paper(const std::vector<json>& results, const std::string&
       for (const json& d : (*s)["cases"]) {
         if (d["name"] == c["case"]) described = &d;
       }
-      if (described == nullptr || (*described)["noisy"].get<bool>() || c["unstable"].get<bool>()) continue;
+      if (described == nullptr || !gain_only(*described) || c["unstable"].get<bool>()) continue;
       const double ratio = c["max_error_last_periods_percent"].get<double>() / envelope;
       if (ratio > kPaperRatio || ratio < 1.0 / kPaperRatio) continue;
       const double distance = std::abs(std::log((*described)["kp_scale"].get<double>()));
@@ -113,7 +118,9 @@ void write_paper_stability(const std::vector<json>& results, std::ostream& md) {
      << "The paper profile's run of every compensating figure (`" << (*s)["file"].get<std::string>()
      << "`) as run, with K_p 20 % lower and higher (the training stage\n"
      << "at the same K_p), and on the noisy rig (`scenarios/plant/noisy-rig.toml`: sensor noise, a 12-bit card) with\n"
-     << "three seeds. Each cell gives the stability flag and the instability criterion nearest its limit, as the\n"
+     << "three seeds, and with §II-C's linear extrapolation of the compensation (g = 1) in every figure's paper\n"
+     << "run, not only Fig. 19's. Each cell gives the stability flag and the instability criterion nearest its limit, "
+        "as the\n"
      << "fraction of the way from a quiet run (0) to the limit (1): *oscillation*, the pump speed's about its 100 ms\n"
      << "mean, of 5 rad/s; *reversals*, the command's beyond the reference's, of the limit's excess over them (twice\n"
      << "the reference's and two more); *growth*, of the error's envelope beyond none, of the limit's 1.5x (where the\n"
@@ -143,7 +150,7 @@ void write_paper_stability(const std::vector<json>& results, std::ostream& md) {
      << "its own). The paper's envelopes: about 5 % in Fig. 27, 2.5 % in Fig. 28.\n\n";
   std::vector<const json*> gains;
   for (const json& c : (*s)["cases"]) {
-    if (!c["noisy"].get<bool>()) gains.push_back(&c);
+    if (gain_only(c)) gains.push_back(&c);
   }
   std::sort(gains.begin(), gains.end(), [](const json* a, const json* b) {
     return (*a)["kp_scale"].get<double>() < (*b)["kp_scale"].get<double>();

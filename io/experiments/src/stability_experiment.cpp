@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iomanip>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <set>
 #include <sstream>
@@ -27,6 +28,7 @@ struct Case {
   double kp_scale = 1.0;
   bool noisy = false;
   std::int64_t seed = 1;
+  std::optional<double> extrapolation_gain;  ///< set in each run the case runs (serial cycle)
 };
 
 struct StabilitySpec {
@@ -49,18 +51,23 @@ StabilitySpec read_stability(const ConfigTable& root, const ScenarioMeta& meta) 
   if (t.has("unstable_figures")) {
     for (const std::string& f : t.texts("unstable_figures")) s.unstable_figures.insert(f);
   }
-  s.cases.push_back({"nominal", 1.0, false, 1});
+  s.cases.push_back({"nominal", 1.0, false, 1, std::nullopt});
   for (const double k : t.numbers("kp_scales", 0.01, 100.0)) {
     if (k == 1.0) throw ConfigError(t.where("kp_scales") + ": 1 is the nominal case, run anyway");
-    s.cases.push_back({scale_name(k), k, false, 1});
+    s.cases.push_back({scale_name(k), k, false, 1, std::nullopt});
   }
   if (t.has("seeds")) {
     s.noisy_plant = meta.base_dir / t.text_or("noisy_plant", "plant/noisy-rig.toml");
     for (const std::int64_t seed : t.integers("seeds", 0, INT64_MAX)) {
-      s.cases.push_back({"noisy-seed-" + std::to_string(seed), 1.0, true, seed});
+      s.cases.push_back({"noisy-seed-" + std::to_string(seed), 1.0, true, seed, std::nullopt});
     }
   } else if (t.has("noisy_plant")) {
     throw ConfigError(t.where("noisy_plant") + " needs seeds: the noisy rig's seeds to run it with");
+  }
+  if (t.has("extrapolation_gains")) {
+    for (const double g : t.numbers("extrapolation_gains", -10.0, 10.0)) {
+      s.cases.push_back({"extrapolated-" + fmt(g), 1.0, false, 1, g});
+    }
   }
   t.reject_unknown_keys();
   root.reject_unknown_keys();
@@ -79,6 +86,19 @@ void scale_gains(toml::table& doc, double scale) {
   if (toml::array* vs = doc["variant"].as_array()) {
     for (toml::node& v : *vs) {
       if (toml::table* vt = v.as_table()) scaled(*vt, false);
+    }
+  }
+}
+
+// The extrapolation gain `gain` in each of `runs` (serial-cycle runs: a figure's paper runs).
+void extrapolate(toml::table& doc, const std::vector<std::string>& runs, double gain) {
+  if (toml::array* vs = doc["variant"].as_array()) {
+    for (toml::node& v : *vs) {
+      toml::table* vt = v.as_table();
+      if (vt == nullptr) continue;
+      const std::optional<std::string> name = (*vt)["name"].value<std::string>();
+      if (name && std::find(runs.begin(), runs.end(), *name) != runs.end())
+        vt->insert_or_assign("extrapolation_gain", gain);
     }
   }
 }
@@ -176,6 +196,7 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
       toml::table doc = s.doc.table;
       scale_gains(doc, c.kp_scale);
       if (c.noisy) make_noisy(doc, c, spec, s.doc.source);
+      if (c.extrapolation_gain) extrapolate(doc, s.runs, *c.extrapolation_gain);
       ExperimentOptions check = o;
       check.check_only = true;
       check.only_runs = s.runs;
@@ -200,7 +221,11 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
   }
   json j = {{"kind", "stability"}, {"cases", json::array()}, {"stability_runs", json::array()}};
   for (const Case& c : spec.cases) {
-    j["cases"].push_back({{"name", c.name}, {"kp_scale", c.kp_scale}, {"noisy", c.noisy}, {"seed", c.seed}});
+    j["cases"].push_back({{"name", c.name},
+                          {"kp_scale", c.kp_scale},
+                          {"noisy", c.noisy},
+                          {"seed", c.seed},
+                          {"extrapolation_gain", c.extrapolation_gain ? json(*c.extrapolation_gain) : json(nullptr)}});
   }
   if (o.check_only) return j;
   out << std::fixed << std::setprecision(2);
@@ -219,6 +244,7 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
       toml::table doc = s.doc.table;
       scale_gains(doc, c.kp_scale);
       if (c.noisy) make_noisy(doc, c, spec, s.doc.source);
+      if (c.extrapolation_gain) extrapolate(doc, s.runs, *c.extrapolation_gain);
       ExperimentOptions e = o;
       e.out_dir = o.out_dir / s.meta.name / c.name;
       e.only_runs = s.runs;

@@ -255,8 +255,9 @@ TEST(Experiments, ThePaperProfileRingsOnlyWhereItsCompensationIsExtrapolated) {
 
 // The paper's pattern of stability (scenarios/paper-stability.toml): every compensating figure's
 // paper-profile run stable but Fig. 19's, as run and at K_p 20 % lower and higher (the model
-// trained at the same K_p). The direct compensation's Figs. 17-18 are marginal there (the
-// results table gives their margin): their off-nominal flags are printed, not asserted.
+// trained at the same K_p), and every one unstable with §II-C's extrapolation. The direct
+// compensation's Figs. 17-18 are marginal off K_p (the results table gives their margin): their
+// flags at K_p +-20 % are printed, not asserted.
 TEST(Experiments, ThePaperProfileIsStableInEveryCompensatingFigureButFigureNineteen) {
   std::string text = read(kScenarios / "paper-stability.toml");
   const std::size_t from = text.find("kp_scales = ");
@@ -278,6 +279,10 @@ TEST(Experiments, ThePaperProfileIsStableInEveryCompensatingFigureButFigureNinet
                   c["case"].get<std::string>().c_str(), c["max_error_last_periods_percent"].get<double>(),
                   c["rms_error_last_periods_percent"].get<double>(), unstable ? "UNSTABLE" : "stable",
                   c["margin"]["criterion"].get<std::string>().c_str(), c["margin"]["fraction"].get<double>());
+      if (c["case"] == "extrapolated-1") {  // §II-C's balancing in every figure: every one rings
+        EXPECT_TRUE(unstable) << "Fig. " << figure << " with the extrapolation";
+        continue;
+      }
       if (direct && c["case"] != "nominal") continue;
       EXPECT_EQ(unstable, figure == "19") << "Fig. " << figure << ", " << c["case"];
       EXPECT_EQ(f["paper_unstable"].get<bool>(), figure == "19");
