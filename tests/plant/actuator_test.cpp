@@ -218,6 +218,20 @@ TEST(Actuator, DriftMovesTheConditionsLinearlyAndResetRestartsIt) {
   EXPECT_EQ(plant.time_s(), 0.0);
 }
 
+TEST(Actuator, ItsClockCountsWholeNanosecondsAndDoesNotDriftOverMillionsOfSubSteps) {
+  // 500 s of 1 ms steps, ten 0.1 ms sub-steps each: summed in floating point, 5 million
+  // additions would leave the clock off by up to about 0.1 us; counted in nanoseconds it is exact.
+  Actuator plant(ActuatorParams{});
+  plant.reset(0.125);
+  for (int i = 0; i < 500000; ++i) plant.step(0.0, 1e-3);
+  EXPECT_EQ(plant.time_ns(), std::int64_t{500} * 1000 * 1000 * 1000);
+  EXPECT_EQ(plant.time_s(), 500.0);
+  plant.step(0.0, 2.5e-4);  // a step of another length, to the nanosecond
+  EXPECT_EQ(plant.time_ns(), std::int64_t{500} * 1000 * 1000 * 1000 + 250000);
+  plant.reset(0.125);
+  EXPECT_EQ(plant.time_ns(), 0);
+}
+
 TEST(Actuator, StaysStableWithThickColdOilAndALightPiston) {
   ActuatorParams p;
   p.temperature_c = -20.0;

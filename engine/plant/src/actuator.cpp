@@ -146,6 +146,7 @@ double Actuator::bulk_modulus(double p_pa) const noexcept {
 // [rt-end]
 
 void Actuator::reset(double x_m) noexcept {
+  clock_ns_ = 0;
   time_s_ = 0.0;
   update_conditions();
   state_.setZero();
@@ -176,11 +177,16 @@ void Actuator::step(double omega_ref_rad_s, double dt_s) noexcept {
   const auto steps = static_cast<long>(n < 1.0 ? 1.0 : (n > 1e7 ? 1e7 : n));  // bounded
   const double h = dt_s / static_cast<double>(steps);
   const double ref = std::isfinite(omega_ref_rad_s) ? omega_ref_rad_s : 0.0;
+  // The clock in whole nanoseconds, the sub-steps' time from the step's start: no time summed
+  // in floating point, so a week or a month of steps keeps its timestamps to the nanosecond.
+  const double start_s = static_cast<double>(clock_ns_) / 1e9;
   for (long i = 0; i < steps; ++i) {
     substep(ref, h);
-    time_s_ += h;
+    time_s_ = start_s + static_cast<double>(i + 1) * h;
     if (valve_closed_ != valve_commanded_closed_) advance_holding_valve(h);
   }
+  clock_ns_ += std::llround(dt_s * 1e9);
+  time_s_ = static_cast<double>(clock_ns_) / 1e9;  // correctly rounded: whole seconds exact
 }
 
 void Actuator::command_holding_valve(bool close) noexcept {

@@ -254,14 +254,15 @@ TEST(Experiments, ThePaperProfileRingsOnlyWhereItsCompensationIsExtrapolated) {
 }
 
 // The paper's pattern of stability (scenarios/paper-stability.toml): every compensating figure's
-// paper-profile run stable but Fig. 19's, as run and at K_p 20 % lower and higher (the model
-// trained at the same K_p), and every one unstable with §II-C's extrapolation. The direct
-// compensation's Figs. 17-18 are marginal off K_p (the results table gives their margin): their
-// flags at K_p +-20 % are printed, not asserted.
+// paper-profile run stable but Fig. 19's, as run and at K_p 20 % higher (the model trained at
+// the same K_p), and every one unstable with §II-C's extrapolation. The direct compensation's
+// Figs. 17-18 are marginal off K_p: their flags at K_p x1.2 are printed, not asserted. Every
+// case's flags (K_p x0.8 too, the noisy seeds) are pinned by the results table, which
+// golden.FullCommandHashesAndResultsTable compares with docs/results.md.
 TEST(Experiments, ThePaperProfileIsStableInEveryCompensatingFigureButFigureNineteen) {
   std::string text = read(kScenarios / "paper-stability.toml");
   const std::size_t from = text.find("kp_scales = ");
-  text.replace(from, text.find('\n', from) - from, "kp_scales = [0.8, 1.2]");
+  text.replace(from, text.find('\n', from) - from, "kp_scales = [1.2]");
   const std::size_t seeds = text.find("seeds = ");
   text.erase(seeds, text.find('\n', seeds) - seeds);
   const std::size_t noisy = text.find("noisy_plant = ");

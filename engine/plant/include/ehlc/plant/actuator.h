@@ -191,7 +191,10 @@ class Actuator {
   SensorSample measure() noexcept;
 
   [[nodiscard]] const State& state() const noexcept { return state_; }
+  /// Time since the last reset: the sum of the steps' lengths, each to the nanosecond, kept as
+  /// an integer count (time_ns); in seconds, exact to the nanosecond for 104 days.
   [[nodiscard]] double time_s() const noexcept { return time_s_; }
+  [[nodiscard]] std::int64_t time_ns() const noexcept { return clock_ns_; }
   [[nodiscard]] bool stuck() const noexcept { return stuck_; }
   [[nodiscard]] const ActuatorParams& params() const noexcept { return params_; }
   /// Current accumulator pressure and oil temperature (after drift).
@@ -214,7 +217,8 @@ class Actuator {
   numeric::Random rng_;
   State state_ = State::Zero();
   bool stuck_ = true;
-  double time_s_ = 0.0;
+  std::int64_t clock_ns_ = 0;  // the steps' lengths summed, in whole nanoseconds
+  double time_s_ = 0.0;        // clock_ns_ in seconds; within a step, its sub-steps' time
   // Load-holding valve: the physical state, the last command, and the delay left until the
   // state follows the command (counted only while they differ).
   bool valve_closed_ = false;

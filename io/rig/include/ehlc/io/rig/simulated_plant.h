@@ -22,7 +22,7 @@ class SimulatedPlant final : public rt::PlantIo {
   bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override {
     const plant::SensorSample s = actuator_.measure();
     out.sequence = tick;
-    out.plant_time_ns = std::llround(actuator_.time_s() * 1e9);
+    out.plant_time_ns = actuator_.time_ns();
     out.y_m = s.y_m;
     out.v_m_s = s.v_m_s;
     out.omega_rad_s = s.omega_rad_s;
