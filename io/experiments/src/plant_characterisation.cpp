@@ -61,7 +61,7 @@ void characterise_load(const PlantConfig& config, double kg, const Characterisat
   ActuatorParams p = config.params;
   p.load_mass_kg = kg;
   const DeadZone dz = plant::measure_dead_zone(p);
-  Actuator actuator(p, ActuatorDrift{}, config.noise);
+  Actuator actuator(p, ActuatorDrift{}, config.noise, config.noise_seed);
   const auto rows = training::run_p_sine(actuator, PRegulator{}, kSine, kRunSeconds);
   const double area = training::hysteresis_area(rows, kSettleSeconds);
   write_csv(options.out_dir / ("characteristic_" + std::to_string(static_cast<int>(kg)) + "kg.csv"), rows,
@@ -87,7 +87,7 @@ void characterise_drift(const PlantConfig& config, const CharacterisationOptions
   heavy.load_mass_kg = kDriftLoadKg;
   ActuatorDrift drift = config.drift;
   drift.enabled = true;
-  Actuator drifting(heavy, drift, config.noise);
+  Actuator drifting(heavy, drift, config.noise, config.noise_seed);
   const auto drift_rows = training::run_p_sine(drifting, PRegulator{}, kSine, drift.duration_s + kSettleSeconds);
   write_csv(options.out_dir / "drift.csv", drift_rows, 0.0, 5);
   out << "drift   60 kg over " << drift.duration_s << " s: accumulator " << heavy.accumulator_pa / 1e5 << " -> "

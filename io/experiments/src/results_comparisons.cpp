@@ -43,7 +43,8 @@ std::string versus_paper(const std::vector<json>& results, const FigureRow& row)
   const double envelope = (*row.reported)["envelope_percent"].get<double>();
   const double ratio = (*row.paper)["max_error_last_periods_percent"].get<double>() / envelope;
   const bool within = ratio <= kPaperRatio && ratio >= 1.0 / kPaperRatio;
-  std::string v = std::string(within ? "within 2x" : "**not within 2x**") + " (" + num(ratio, 2, "x") + ")";
+  const std::string bound = "within " + num(kPaperRatio, 0, "x");
+  std::string v = (within ? bound : "**not " + bound + "**") + " (" + num(ratio, 2, "x") + ")";
   if (!within) v += kp_within_paper(results, row.figure, envelope);
   return v;
 }

@@ -1,7 +1,8 @@
 // The results table's account of the paper profile's stability (results_table.h), from the
 // stability scenario (kind = "stability", scenarios/paper-stability.toml): the target that the
 // paper's pattern holds (stable in every compensating figure but those the paper shows ringing),
-// each figure's margin at K_p +-20 % and on the noisy rig over three seeds, and the K_p table.
+// each figure's margin at K_p +-20 %, on the noisy rig over three seeds and with the
+// extrapolation, and the K_p table.
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -80,7 +81,7 @@ std::string kp_within_paper(const std::vector<json>& results, const std::string&
     }
     if (best == nullptr) return "; at no K_p of the K_p table";
     const json* c = case_of(f, (*best)["name"].get<std::string>());
-    return "; within 2x at K_p " + num((*c)["kp_rad_s_per_m"], 0) + " (" +
+    return "; within " + num(kPaperRatio, 0, "x") + " at K_p " + num((*c)["kp_rad_s_per_m"], 0) + " (" +
            num((*c)["max_error_last_periods_percent"].get<double>() / envelope, 2, "x") + ", the K_p table)";
   }
   return "";
