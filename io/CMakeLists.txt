@@ -14,6 +14,7 @@
 #                profile's stability), the results table, the sweep, the plant's
 #                characteristic
 #   nodes        the controller node, the plant node, the recorder, echo, the axis session
+#   service      the controller as a service (`ehlc serve`): segments, checkpoints, systemd
 #   tools        the doctor and the latency benchmark
 #   cli          the ehlc program: main and one file per command (CLI11 is seen here only)
 find_package(CLI11 REQUIRED)
@@ -93,6 +94,10 @@ ehlc_library(io_nodes DIR ${CMAKE_CURRENT_SOURCE_DIR}/nodes HEADERS io/nodes
           echo.cpp axis_session.cpp axis_client.cpp
   PUBLIC ehlc::io_dds ehlc::io_experiments)
 
+ehlc_library(io_service DIR ${CMAKE_CURRENT_SOURCE_DIR}/service HEADERS io/service
+  SOURCES service.cpp checkpoint_dir.cpp local_axis.cpp served_run.cpp
+  PUBLIC ehlc::io_nodes)
+
 ehlc_library(io_tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools HEADERS io/tools
   SOURCES doctor.cpp doctor_machine.cpp doctor_cpus.cpp doctor_irqs.cpp doctor_process.cpp doctor_memory.cpp
           latency_bench.cpp latency_work_dir.cpp latency_load.cpp latency_ours.cpp latency_dds.cpp
@@ -101,14 +106,14 @@ ehlc_library(io_tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools HEADERS io/tools
 
 # The whole of io, for the tests and benchmarks that use several rooms.
 add_library(ehlc_io INTERFACE)
-target_link_libraries(ehlc_io INTERFACE ehlc::io_tools)
+target_link_libraries(ehlc_io INTERFACE ehlc::io_tools ehlc::io_service)
 add_library(ehlc::io ALIAS ehlc_io)
 
 # Each room in one translation unit where it has several files: they share nlohmann::json,
 # toml++ and the DDS headers, which each would parse again (it halves the build's time, and
 # clang-tidy's: the lint runs on these translation units, its diagnostics in each source file
 # they include).
-foreach(_room base files rig dds experiments nodes tools)
+foreach(_room base files rig dds experiments nodes service tools)
   set_target_properties(ehlc_io_${_room} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
 endforeach()
 # clang-tidy takes a translation unit's configuration from its main file's folder: the unity

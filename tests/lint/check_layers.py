@@ -38,10 +38,11 @@ ROOMS = {
     "dds": ["files", "base"],
     "experiments": ["rig", "files", "base"],
     "nodes": ["experiments", "dds", "rig", "files", "base"],
+    "service": ["nodes", "experiments", "dds", "rig", "files", "base"],
     "tools": ["nodes", "experiments", "dds", "rig", "files", "base"],
-    "cli": ["tools", "nodes", "experiments", "dds", "rig", "files", "base"],
+    "cli": ["service", "tools", "nodes", "experiments", "dds", "rig", "files", "base"],
 }
-DDS_ROOMS = {"dds", "nodes", "tools", "cli"}
+DDS_ROOMS = {"dds", "nodes", "service", "tools", "cli"}
 GENERATED = {"embedded_dds.h": {"dds"}, "embedded_scenarios.h": {"files", "experiments", "cli"}}
 for room, below in ROOMS.items():
     ALLOWED["io/" + room] = ENGINE + ["rt/", "io/" + room + "/"] + ["io/" + b + "/" for b in below]

@@ -144,11 +144,17 @@ class AxisControl {
   /// The axis's state as the fast thread last set it.
   [[nodiscard]] AxisState state() const noexcept { return state_.load(std::memory_order_relaxed); }
   void set_state_from_rt(AxisState s) noexcept { state_.store(s, std::memory_order_relaxed); }
+  /// The fast thread's heartbeat: how many ticks it has run since the control was made (one
+  /// more at the end of every tick, whatever the state). A watchdog on another thread reads it
+  /// to tell a ticking axis from a hung one (the service's systemd watchdog, docs/deploy.md).
+  [[nodiscard]] std::uint64_t heartbeat() const noexcept { return beats_.load(std::memory_order_relaxed); }
+  void beat_from_rt() noexcept { beats_.store(beats_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed); }
 
  private:
   static_assert(std::atomic<AxisState>::is_always_lock_free);
   alignas(kFalseSharingRange) std::atomic<bool> stop_{false};                       // written by any thread
   alignas(kFalseSharingRange) std::atomic<AxisState> state_{AxisState::kDisabled};  // by the fast thread
+  std::atomic<std::uint64_t> beats_{0};                                             // by the fast thread
 };
 
 }  // namespace ehlc::rt

@@ -250,7 +250,10 @@ class Supervisor {
       if (report_.brake_tick == 0 && c.mode == control::CommandMode::kBrake) report_.brake_tick = t;
       report_.last_tick = t;
     }
-    if (control_ != nullptr) control_->set_state_from_rt(state_);
+    if (control_ != nullptr) {
+      control_->set_state_from_rt(state_);
+      control_->beat_from_rt();
+    }
     return c;
   }
 

@@ -1,0 +1,28 @@
+// The run a service serves (service.h): one run of a control scenario, its starting model
+// trained as `ehlc run` trains it.
+#pragma once
+
+#include <ostream>
+#include <string>
+
+#include "ehlc/io/experiments/scenario.h"
+#include "ehlc/io/files/plant_config.h"
+#include "ehlc/io/service/service.h"
+
+namespace ehlc::io::service {
+
+/// The served run and its plant.
+struct ServedScenario {
+  ServedRun run;
+  PlantConfig plant;
+  double start_m = 0.0;  ///< where the run's reference starts
+  std::string scenario_name;
+  std::string run_name;
+};
+
+/// The run `run_name` of `doc` (the scenario's only run when empty), which must compensate;
+/// the training stage run for it (described on `out`). Throws ConfigError naming what is wrong.
+ServedScenario served_scenario(const ScenarioDocument& doc, const std::string& run_name, double time_scale,
+                               std::ostream& out);
+
+}  // namespace ehlc::io::service

@@ -1,0 +1,210 @@
+// The service in process (io/service/service.h, local_axis.h): segments on a scripted
+// operator's enables, the model carried across them, a stop, a trip and a reset as documented,
+// the same commands on a second run, and the checkpoints kept and resumed from.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ehlc/io/experiments/scenario.h"
+#include "ehlc/io/files/checkpoint.h"
+#include "ehlc/io/service/checkpoint_dir.h"
+#include "ehlc/io/service/local_axis.h"
+#include "ehlc/io/service/served_run.h"
+#include "ehlc/io/service/service.h"
+
+namespace ehlc::io::service {
+namespace {
+
+using Kind = OperatorStep::Kind;
+
+// A simulated hour in release; sanitizers a simulated six minutes (the same script, scaled).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr double kScale = 0.1;
+#else
+constexpr double kScale = 1.0;
+#endif
+
+std::uint64_t ticks_of(double seconds) { return static_cast<std::uint64_t>(seconds * kScale * 1000.0); }
+
+// The script of acceptance: enable; stop at 10 min; enable; the position sensor failed at 15 min (a trip);
+// an enable refused while faulted; reset; enable; the last segment runs to the hour.
+std::vector<OperatorStep> hour_script() {
+  return {{Kind::kEnable, 0}, {Kind::kStop, ticks_of(600)},
+          {Kind::kEnable, 0}, {Kind::kTrip, ticks_of(900)},
+          {Kind::kEnable, 0}, {Kind::kReset, 0},
+          {Kind::kEnable, 0}};
+}
+
+class NullStatus final : public ServiceStatus {
+ public:
+  void ready() override { ++readies; }
+  void status(const std::string& text) override { lines.push_back(text); }
+  int readies = 0;
+  std::vector<std::string> lines;
+};
+
+struct Served {
+  ServiceReport report;
+  std::string out;
+  std::uint64_t service_ticks = 0;
+};
+
+const ServedScenario& default_learning() {
+  static const ServedScenario s = [] {
+    std::ostringstream out;
+    return served_scenario(load_scenario({}), "learning", 1.0, out);
+  }();
+  return s;
+}
+
+Served serve(const std::vector<OperatorStep>& script, const std::filesystem::path& state_dir = {},
+             std::uint64_t last_segment_ticks = ticks_of(2100)) {
+  const ServedScenario& sc = default_learning();
+  ServedRun run = sc.run;
+  run.runtime.loop.mode = rt::Mode::kLockstep;
+  MovesConfig moves;
+  moves.start_m = sc.start_m;
+  LocalServiceAxis axis(sc.plant, moves, run.runtime.loop.period_ns, script);
+  ServiceOptions o;
+  o.state_dir = state_dir;
+  o.segment_ticks = last_segment_ticks;
+  o.settle_ticks = 5000;
+  StopFlag stop;
+  Liveness live;
+  NullStatus status;
+  std::ostringstream out;
+  Served s;
+  s.report = run_service(run, axis, o, stop, live, status, out);
+  s.out = out.str();
+  s.service_ticks = axis.service_ticks();
+  EXPECT_EQ(status.readies, 1);
+  return s;
+}
+
+TEST(Service, AnHourOfSegmentsStopTripResetAndTheModelCarriedAcross) {
+  const Served s = serve(hour_script());
+  SCOPED_TRACE(s.out);
+  ASSERT_EQ(s.report.segments.size(), 3U);
+  const SegmentReport& a = s.report.segments[0];
+  const SegmentReport& b = s.report.segments[1];
+  const SegmentReport& c = s.report.segments[2];
+  // The stop on request: an orderly stop, disabled; the trip: faulted on the lost sensors.
+  EXPECT_EQ(a.stop.cause, rt::StopCause::kRequested);
+  EXPECT_EQ(a.stop.final_state, rt::AxisState::kDisabled);
+  EXPECT_EQ(a.stop.stop_tick, ticks_of(600));
+  EXPECT_EQ(b.stop.cause, rt::StopCause::kSensorInvalid);
+  EXPECT_EQ(b.stop.final_state, rt::AxisState::kFaulted);
+  EXPECT_EQ(c.stop.cause, rt::StopCause::kDone);
+  // The enable while faulted was refused, said so, and started nothing.
+  EXPECT_NE(s.out.find("enable: refused: the axis is faulted"), std::string::npos);
+  // The whole hour ran, one segment after the other.
+  EXPECT_GE(s.service_ticks, ticks_of(3600));
+  // Learning carried across: every segment learnt, and each started where the last ended.
+  EXPECT_GT(a.versions, 0U);
+  EXPECT_GT(b.versions, 0U);
+  EXPECT_GT(c.versions, 0U);
+  EXPECT_EQ(b.total_versions, a.total_versions + b.versions);
+  EXPECT_EQ(c.total_versions, b.total_versions + c.versions);
+  EXPECT_LE(c.null_rules, a.null_rules);
+  EXPECT_NE(s.out.find("segment 2 starts from model version " + std::to_string(a.total_versions)), std::string::npos);
+  // Tracking with the model learnt so far: the last segment's settled error within a few mm.
+  EXPECT_GT(c.rms_error_m, 0.0);
+  EXPECT_LT(c.rms_error_m, 0.01);
+  EXPECT_EQ(s.report.exit_code, 0);
+}
+
+TEST(Service, TheSameScriptCommandsTheSameTickForTick) {
+  const std::vector<OperatorStep> script = {{Kind::kEnable, 0}, {Kind::kStop, ticks_of(60)}, {Kind::kEnable, 0}};
+  const Served one = serve(script, {}, ticks_of(60));
+  const Served two = serve(script, {}, ticks_of(60));
+  ASSERT_EQ(one.report.segments.size(), 2U);
+  ASSERT_EQ(two.report.segments.size(), 2U);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(one.report.segments[i].command_hash, two.report.segments[i].command_hash) << "segment " << i + 1;
+  }
+  EXPECT_NE(one.report.segments[0].command_hash, one.report.segments[1].command_hash);
+}
+
+TEST(Service, CheckpointsAreKeptAndTheNextServiceResumesFromTheNewest) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "ehlc-service-checkpoints";
+  std::filesystem::remove_all(dir);
+  const std::vector<OperatorStep> script = {{Kind::kEnable, 0},
+                                            {Kind::kStop, ticks_of(30)},
+                                            {Kind::kEnable, 0},
+                                            {Kind::kStop, ticks_of(30)},
+                                            {Kind::kEnable, 0}};
+  const Served first = serve(script, dir, ticks_of(30));
+  ASSERT_EQ(first.report.segments.size(), 3U);
+  EXPECT_TRUE(first.report.resumed_from.empty());
+  const std::vector<std::filesystem::path> saved = CheckpointDir(dir, 5).list();
+  ASSERT_EQ(saved.size(), 3U);
+  EXPECT_EQ(saved.back().filename(), "checkpoint-000003.ehlc");
+  const ResumedModel last = load_checkpoint(saved.back());
+  ASSERT_TRUE(last.info.has_value());
+  EXPECT_EQ(last.info->total_version, first.report.segments.back().total_versions);
+
+  // A second service on the same folder starts from it, and numbers on.
+  const Served second = serve({{Kind::kEnable, 0}}, dir, ticks_of(30));
+  EXPECT_EQ(second.report.resumed_from, saved.back().string());
+  ASSERT_EQ(second.report.segments.size(), 1U);
+  EXPECT_GT(second.report.segments[0].total_versions, last.info->total_version);
+  EXPECT_TRUE(std::filesystem::exists(dir / "checkpoint-000004.ehlc"));
+
+  // Kept: the newest 5 only.
+  for (int i = 0; i < 2; ++i) (void)serve({{Kind::kEnable, 0}}, dir, ticks_of(10));
+  const std::vector<std::filesystem::path> kept = CheckpointDir(dir, 5).list();
+  ASSERT_EQ(kept.size(), 5U);
+  EXPECT_EQ(kept.front().filename(), "checkpoint-000002.ehlc");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Service, ACheckpointOfAnotherPlantOrAnotherRunIsRefusedAndSaid) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "ehlc-service-foreign";
+  std::filesystem::remove_all(dir);
+  const ServedScenario& sc = default_learning();
+  const control::CompensationLaw law(sc.run.law);
+  {
+    CheckpointOptions k;
+    k.path = dir / "checkpoint-000001.ehlc";
+    std::filesystem::create_directories(dir);
+    CheckpointSaver other_plant(k, checkpoint_identity(sc.run.name, sc.run.parameter_hash ^ 1U), sc.run.model, 7, -1);
+    (void)other_plant.finish();
+    k.path = dir / "checkpoint-000002.ehlc";
+    CheckpointSaver other_run(k, checkpoint_identity("another/run", sc.run.parameter_hash), sc.run.model, 9, -1);
+    (void)other_run.finish();
+  }
+  std::ostringstream out;
+  const CheckpointDir d(dir, 5);
+  EXPECT_FALSE(d.newest_usable(checkpoint_identity(sc.run.name, sc.run.parameter_hash), sc.run.model, law, false, out));
+  EXPECT_NE(out.str().find("checkpoint-000002.ehlc: saved by 'another/run'"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("checkpoint-000001.ehlc: learnt under plant parameters"), std::string::npos) << out.str();
+  std::ostringstream any;
+  const std::optional<Resumed> r =
+      d.newest_usable(checkpoint_identity(sc.run.name, sc.run.parameter_hash), sc.run.model, law, true, any);
+  ASSERT_TRUE(r.has_value()) << any.str();
+  EXPECT_EQ(r->path.filename(), "checkpoint-000001.ehlc");
+  EXPECT_EQ(r->total_version, 7U);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SetpointMoves, MovesBetweenTargetsSmoothlyAndHolds) {
+  MovesConfig c;
+  const SetpointMoves m(c);
+  EXPECT_DOUBLE_EQ(m.at(0.0).y_m, c.start_m);
+  for (std::uint64_t k = 0; k < 100; ++k) {
+    EXPECT_GE(m.target(k), c.min_m);
+    EXPECT_LE(m.target(k), c.max_m);
+  }
+  EXPECT_DOUBLE_EQ(m.at(c.move_s + 0.1).y_m, m.target(0));
+  EXPECT_DOUBLE_EQ(m.at(c.move_s + 0.1).v_m_s, 0.0);
+  EXPECT_NEAR(m.at(c.dwell_s - 1e-9).y_m, m.at(c.dwell_s).y_m, 1e-9);  // continuous at the next move's start
+  // The velocity is the position's derivative.
+  const double t = c.dwell_s + 0.4;
+  EXPECT_NEAR(m.at(t).v_m_s, (m.at(t + 1e-6).y_m - m.at(t - 1e-6).y_m) / 2e-6, 1e-6);
+}
+
+}  // namespace
+}  // namespace ehlc::io::service
