@@ -25,7 +25,7 @@ PACKAGES=(
   openssl                                     # DDS Security: the test PKI (security/make_test_pki.sh)
   rt-tests                                    # cyclictest, the latency peer
   stress-ng                                   # the latency benchmark's load (ehlc bench latency)
-  systemd                                     # systemd-analyze: the shipped units checked (io/cli/systemd)
+  systemd libsystemd-dev                      # systemd-analyze (the shipped units checked), sd_notify (ehlc serve)
   clang libclang-rt-14-dev                    # the libFuzzer preset
   clang-format clang-tidy                     # the lint
 )

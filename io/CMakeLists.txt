@@ -95,8 +95,12 @@ ehlc_library(io_nodes DIR ${CMAKE_CURRENT_SOURCE_DIR}/nodes HEADERS io/nodes
   PUBLIC ehlc::io_dds ehlc::io_experiments)
 
 ehlc_library(io_service DIR ${CMAKE_CURRENT_SOURCE_DIR}/service HEADERS io/service
-  SOURCES service.cpp checkpoint_dir.cpp local_axis.cpp served_run.cpp
+  SOURCES service.cpp checkpoint_dir.cpp local_axis.cpp served_run.cpp dds_axis.cpp notify.cpp
   PUBLIC ehlc::io_nodes)
+# systemd's notify protocol (service/notify.h): Debian's libsystemd-dev.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+target_link_libraries(ehlc_io_service PRIVATE PkgConfig::LIBSYSTEMD)
 
 ehlc_library(io_tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools HEADERS io/tools
   SOURCES doctor.cpp doctor_machine.cpp doctor_cpus.cpp doctor_irqs.cpp doctor_process.cpp doctor_memory.cpp
@@ -127,7 +131,7 @@ add_executable(ehlc cli/main.cpp cli/run_command.cpp cli/results_command.cpp cli
                     cli/plant_command.cpp cli/control_command.cpp cli/topics_command.cpp
                     cli/echo_command.cpp cli/plant_node_command.cpp cli/record_command.cpp
                     cli/plot_command.cpp cli/axis_command.cpp cli/doctor_command.cpp
-                    cli/bench_command.cpp cli/sweep_command.cpp cli/realtime_options.cpp)
+                    cli/bench_command.cpp cli/sweep_command.cpp cli/serve_command.cpp cli/realtime_options.cpp)
 target_include_directories(ehlc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Plot scripts are run from the source tree (EHLC_PLOT_DIR in the environment overrides).
 target_compile_definitions(ehlc PRIVATE EHLC_PLOT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/plots")

@@ -37,6 +37,7 @@ Command add_axis_command(CLI::App& app);        ///< ehlc axis enable|reset|stop
 Command add_doctor_command(CLI::App& app);      ///< ehlc doctor
 Command add_bench_command(CLI::App& app);       ///< ehlc bench latency
 Command add_sweep_command(CLI::App& app);       ///< ehlc sweep [SCENARIO]
+Command add_serve_command(CLI::App& app);       ///< ehlc serve [SCENARIO]
 
 /// --memory-budget-mb: the most memory a run may need, computed before it runs (default: half
 /// the physical memory; io/files/memory_budget.h).

@@ -59,7 +59,7 @@ int run(int argc, char** argv) {
                                add_plant_command(app), add_control_command(app),    add_topics_command(app),
                                add_echo_command(app),  add_plant_node_command(app), add_record_command(app),
                                add_plot_command(app),  add_axis_command(app),       add_doctor_command(app),
-                               add_bench_command(app), add_sweep_command(app)};
+                               add_bench_command(app), add_sweep_command(app), add_serve_command(app)};
   CLI11_PARSE(app, argc, argv);
   for (const Command& c : commands) {
     if (c.app->parsed()) return c.run();

@@ -73,6 +73,9 @@ Command add_plant_node_command(CLI::App& app) {
                   "The drive's own limits, a [drive] table (window, speed, braking, commands; docs/dds.md); "
                   "default: from the plant's parameters")
       ->check(CLI::ExistingFile);
+  cmd->add_flag("--service", a->node.service,
+                "A service's plant (`ehlc serve`): segments without end against one actuator, each from where the "
+                "last left the piston");
   add_dds_node_options(*cmd, a->dds);
   scenario->excludes(params)->excludes(embedded);
   embedded->excludes(params);

@@ -60,7 +60,7 @@ struct Controller::Impl {
 
   // kRequest: waits for the run's enable, answering requests; kAuto: the session's own enable,
   // none after a trip or a stop request (the stop flag set instead).
-  void await_enable(const std::string& name, std::ostream& out);
+  void await_enable(const std::string& name, std::ostream& out, const std::function<void()>& beat);
   // Whether the stop flag is set, setting it when the node's time is up.
   bool time_up() const;
 

@@ -90,7 +90,7 @@ std::optional<AxisRequest> Controller::Impl::request_of(ehlc_AxisRequestKind k) 
   return std::nullopt;
 }
 
-void Controller::Impl::await_enable(const std::string& name, std::ostream& out) {
+void Controller::Impl::await_enable(const std::string& name, std::ostream& out, const std::function<void()>& beat) {
   const std::uint32_t index = next_index;
   // kAuto enables at once: a stop request meanwhile ends the session (as a signal would).
   (void)take_requests(index, &out, [this](AxisRequest r) {
@@ -110,6 +110,7 @@ void Controller::Impl::await_enable(const std::string& name, std::ostream& out) 
   for (;;) {
     (void)take_requests(index, &out, [this](AxisRequest r) { return session.request(r); });
     if (session.enabled() || time_up()) return;
+    if (beat) beat();
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
 }
@@ -192,14 +193,17 @@ Controller::~Controller() = default;
 
 const LinkReport& Controller::last_report() const noexcept { return impl_->report; }
 const std::string& Controller::exposure_warning() const noexcept { return impl_->exposure; }
-void Controller::await_enable(const std::string& run_name, std::ostream& out) { impl_->await_enable(run_name, out); }
+void Controller::await_enable(const std::string& run_name, std::ostream& out, const std::function<void()>& beat) {
+  impl_->await_enable(run_name, out, beat);
+}
 const AxisSession& Controller::session() const noexcept { return impl_->session; }
 LinkTiming Controller::timing() const noexcept { return impl_->options.timing; }
 
 CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
                                    rt::RuntimeConfig c, rt::SetpointSource& setpoints,
                                    const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out,
-                                   const LinkWrapper& wrap, const rt::SnapshotSink<fuzzy::RuleBase>& snapshots) {
+                                   const LinkWrapper& wrap, const rt::SnapshotSink<fuzzy::RuleBase>& snapshots,
+                                   rt::AxisControl* external_axis) {
   Impl& m = *impl_;
   const NodeOptions& o = m.options;
   d.role = ehlc_ROLE_CONTROLLER;
@@ -222,7 +226,8 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   IoPump pump(link, m.transport, o.poll_ns, rt_setup ? o.io_thread : rt::ThreadRealtimeConfig{}, spin,
               topic_setpoints ? &*topic_setpoints : nullptr);
   std::atomic<bool> done{false};
-  rt::AxisControl axis;
+  rt::AxisControl own_axis;
+  rt::AxisControl& axis = external_axis != nullptr ? *external_axis : own_axis;
   std::thread watcher([&] { m.watch(link, pump, done, axis, d.run_index, out); });
   struct Joiner {  // the watcher ends with the run, or with this scope, whichever way it is left
     std::atomic<bool>& done;

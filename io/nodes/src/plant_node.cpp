@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <optional>
 #include <ostream>
 #include <stdexcept>
@@ -43,8 +44,9 @@ int Node::serve() {
     const std::optional<dds::ReceivedRun> ctrl = await_controller(last_index);
     if (!ctrl) return finish(0);
     last_index = ctrl->info.run_index;
+    last_writer_ = ctrl->writer_participant;
     serve_run(*ctrl);
-    if (ctrl->info.run_index + 1 >= ctrl->info.run_count) return finish(0);
+    if (!o_.service && ctrl->info.run_index + 1 >= ctrl->info.run_count) return finish(0);
   }
 }
 
@@ -58,13 +60,19 @@ bool Node::time_up() {
 
 std::optional<dds::ReceivedRun> Node::await_controller(std::optional<std::uint32_t> last) {
   out_ << "plant     axis " << o_.axis << ": waiting for a controller on domain " << o_.domain << "\n" << std::flush;
+  // A run not served yet: another index, or (a service's plant) another controller, started
+  // again and numbering its segments from 0 again.
+  const auto fresh = [&](const dds::ReceivedRun& r) {
+    return !last || r.info.run_index != *last ||
+           (o_.service && std::memcmp(&r.writer_participant, &last_writer_, sizeof last_writer_) != 0);
+  };
   if (std::optional<dds::ReceivedRun> r = std::exchange(next_run_, std::nullopt)) {
-    if (!last || r->info.run_index != *last) return r;  // came while a held run went on
+    if (fresh(*r)) return r;  // came while a held run went on
   }
   while (!time_up()) {
     // Alive only: a run the controller has ended (a plant node started after it) is not served.
     if (std::optional<dds::ReceivedRun> r = dds::take_run(ep_.runs_in.get(), o_.axis, ehlc_ROLE_CONTROLLER, true)) {
-      if (!last || r->info.run_index != *last) return r;
+      if (fresh(*r)) return r;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
@@ -92,8 +100,13 @@ void Node::serve_run(const dds::ReceivedRun& ctrl) {
   }
   dds::wait_matched({ep_.states.entity().get()}, {ep_.commands.get()}, ctrl.writer_participant,
                     std::chrono::milliseconds(std::llround(o_.peer_timeout_s * 1e3)), "plant node");
-  plant::Actuator actuator(p.params, p.drift, p.noise, p.own.seed);
-  actuator.reset(p.own.initial_position_m);
+  std::optional<plant::Actuator> fresh;
+  std::optional<plant::Actuator>& held_plant = o_.service ? kept_ : fresh;  // a service's: one for the node's life
+  if (!held_plant) {
+    held_plant.emplace(p.params, p.drift, p.noise, p.own.seed);
+    held_plant->reset(p.own.initial_position_m);
+  }
+  plant::Actuator& actuator = *held_plant;
   run_index_ = ctrl.info.run_index;
   limits_ = limits_for(p.params, static_cast<double>(p.own.period_ns) * 1e-9);
   bind_to(ctrl.writer_participant, described, p.own.period_ns);

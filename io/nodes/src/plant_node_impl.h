@@ -196,6 +196,8 @@ class Node {
   std::int64_t stopped_at_ns_ = 0;            ///< when a held run's controller was seen stopped
   std::optional<dds::ReceivedRun> next_run_;  ///< described while a held run went on
   std::uint64_t watchdog_trips_ = 0;
+  std::optional<plant::Actuator> kept_;  ///< service mode: the actuator of every run
+  dds_guid_t last_writer_{};             ///< the controller of the last run served
   std::uint64_t batch_ = 0;           ///< the commands the last take_commands took
   std::int64_t batch_oldest_ns_ = 0;  ///< the controller's clock when it wrote the first of them
   struct Gap {                        // a wait between two commands taken, in real time

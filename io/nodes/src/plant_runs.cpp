@@ -58,6 +58,10 @@ OwnRuns::Plant OwnRuns::plant_for(const RunInfo& ctrl) const {
     RunInfo own = dds::describe_for_dds(*plan_, *it, {meta_.name, doc_->text, o_.time_scale, ctrl.run_index, 1});
     own.role = ehlc_ROLE_PLANT;
     own.run_count = ctrl.run_count;
+    if (o_.service) {  // a service's segment: as long as its controller says, from where the piston is
+      own.ticks = ctrl.ticks;
+      own.initial_position_m = ctrl.initial_position_m;
+    }
     own.scenario_text.clear();
     own.timing = o_.timing;
     const PlantConfig rig = detail::run_plant(*plan_, it->spec);

@@ -8,19 +8,19 @@
 #include "ehlc/io/experiments/experiment.h"
 #include "ehlc/io/experiments/run_outputs.h"
 #include "ehlc/io/experiments/scenario_parts.h"
+#include "ehlc/io/nodes/remote_plant.h"
 
 namespace ehlc::io::service {
 
-ServedScenario served_scenario(const ScenarioDocument& doc, const std::string& run_name, double time_scale,
+ServedScenario served_scenario(const ScenarioDocument& doc, const std::string& run_name, const ExperimentOptions& o,
                                std::ostream& out) {
+  const double time_scale = o.time_scale;
   const ConfigTable root(doc.table, doc.source, "");
   const ScenarioMeta meta = read_meta(root, doc.base_dir);
   if (meta.kind != ScenarioKind::kControl) {
     throw ConfigError(doc.source + ": a service serves a run of a control scenario (kind = \"control\")");
   }
-  ExperimentOptions eo;
-  eo.time_scale = time_scale;
-  const detail::ControlPlan plan = detail::read_control_plan(root, meta, eo, out);
+  const detail::ControlPlan plan = detail::read_control_plan(root, meta, o, out);
   std::string names;
   for (const detail::ControlRun& r : plan.runs) names += (names.empty() ? "" : ", ") + r.spec.name;
   const detail::ControlRun* run = nullptr;
@@ -45,7 +45,11 @@ ServedScenario served_scenario(const ScenarioDocument& doc, const std::string& r
   const PlantConfig plant = detail::run_plant(plan, run->spec);
   ServedScenario s{ServedRun{meta.name + "/" + run->spec.name, run->law, std::move(start.model), run->runtime,
                              dds::parameter_hash(plant.params, plant.drift, plant.noise), run->runtime.schedule.learn},
-                   plant, run->spec.reference.at(0.0), meta.name, run->spec.name};
+                   plant,
+                   run->spec.reference.at(0.0),
+                   meta.name,
+                   run->spec.name,
+                   dds::describe_for_dds(plan, *run, {meta.name, doc.text, time_scale, 0, 1})};
   return s;
 }
 

@@ -82,6 +82,7 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
   ServiceReport report;
   fuzzy::RuleBase model = run.model;
   std::uint64_t total_versions = 0;
+  std::uint64_t service_ticks = 0;  // every segment's ticks so far
   std::optional<CheckpointDir> dir;
   if (!o.state_dir.empty()) {
     dir.emplace(o.state_dir, o.keep_checkpoints);
@@ -116,6 +117,9 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
     s.model = &model;
     s.config = run.runtime;
     s.config.loop.ticks = o.segment_ticks;
+    // The run's start of learning is in the service's time: a later segment learns from its start.
+    const std::uint64_t learn_from = run.runtime.schedule.learn_from_tick;
+    s.config.schedule.learn_from_tick = learn_from > service_ticks ? learn_from - service_ticks : 0;
     s.observers.records = [&tally](const CompensationRecord& r) { tally.add_from_telemetry(r); };
     if (saver) s.observers.snapshots = saver->observer();
     s.axis = &control;
@@ -138,6 +142,7 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
     seg.command_hash = result.command_hash;
     if (run.learns) model = std::move(result.final_model);
     total_versions += result.snapshots_published;
+    service_ticks += result.stats.ticks;
     seg.total_versions = total_versions;
     seg.null_rules = model.null_count();
     if (saver) {

@@ -55,7 +55,7 @@ struct Served {
 const ServedScenario& default_learning() {
   static const ServedScenario s = [] {
     std::ostringstream out;
-    return served_scenario(load_scenario({}), "learning", 1.0, out);
+    return served_scenario(load_scenario({}), "learning", ExperimentOptions{}, out);
   }();
   return s;
 }

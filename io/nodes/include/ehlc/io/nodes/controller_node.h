@@ -94,7 +94,8 @@ class Controller {
   /// on an operator's request with --enable request, meanwhile answering every request on
   /// ehlc_event and telling `out`), or once the stop flag is set. With --enable auto after a
   /// trip or a stop request it sets the stop flag: no run starts again.
-  void await_enable(const std::string& run_name, std::ostream& out);
+  /// `beat`, when given, is called every 5 ms while it waits (a service's watchdog, io/service).
+  void await_enable(const std::string& run_name, std::ostream& out, const std::function<void()>& beat = {});
   [[nodiscard]] const AxisSession& session() const noexcept;
 
   /// Runs `run` (its description filled in but for role and timing) against the plant; the
@@ -103,11 +104,13 @@ class Controller {
   /// configured), realtime in real time. Throws std::runtime_error naming the fields on a
   /// description mismatch, DdsError when the plant does not answer. `snapshots`, when given,
   /// is called after the rule-base topic's sample with each snapshot (on the learner thread:
-  /// a checkpoint's handoff, checkpoint.h).
+  /// a checkpoint's handoff, checkpoint.h). `axis`, when given, is the run's control (a
+  /// service's, whose watchdog reads its heartbeat); else the run makes its own.
   CompensationResult run(RunInfo run, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
                          rt::RuntimeConfig config, rt::SetpointSource& setpoints,
                          const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out,
-                         const LinkWrapper& wrap = {}, const rt::SnapshotSink<fuzzy::RuleBase>& snapshots = {});
+                         const LinkWrapper& wrap = {}, const rt::SnapshotSink<fuzzy::RuleBase>& snapshots = {},
+                         rt::AxisControl* axis = nullptr);
   [[nodiscard]] const LinkReport& last_report() const noexcept;
   /// The warning of its start when it runs without DDS Security beyond loopback (dds/exposure.h;
   /// also written as an EVENT_WARNING); empty otherwise.

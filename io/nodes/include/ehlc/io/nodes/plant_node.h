@@ -47,10 +47,14 @@ struct PlantNodeOptions {
   std::filesystem::path latency_out;  ///< round-trip histogram (JSON) of the runs served; empty: none
   /// The drive's own limits (drive_limits.h), a [drive] table; empty: the plant's defaults.
   std::filesystem::path drive;
+  /// A service's plant (`ehlc serve`'s segments): runs without end, any number of them, each as
+  /// long as its controller describes it, against one actuator for the node's life, so that
+  /// each goes on from where the last left the piston (its clock too).
+  bool service = false;
 };
 
-/// Serves runs until the controller's last one (its description's run_count), the time limit
-/// or a signal. Returns the exit status: 0 when every run was served; throws for a refused
+/// Serves runs until the controller's last one (its description's run_count; in service mode,
+/// never), the time limit or a signal. Returns the exit status: 0 when every run was served; throws for a refused
 /// description or a controller that stopped answering.
 int run_plant_node(const PlantNodeOptions& options, StopFlag& stop, std::ostream& out);
 

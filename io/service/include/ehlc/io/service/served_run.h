@@ -5,6 +5,8 @@
 #include <ostream>
 #include <string>
 
+#include "ehlc/io/dds/transport.h"
+#include "ehlc/io/experiments/experiment.h"
 #include "ehlc/io/experiments/scenario.h"
 #include "ehlc/io/files/plant_config.h"
 #include "ehlc/io/service/service.h"
@@ -18,11 +20,13 @@ struct ServedScenario {
   double start_m = 0.0;  ///< where the run's reference starts
   std::string scenario_name;
   std::string run_name;
+  dds::RunInfo description;  ///< the run as both nodes describe it (its segments: ticks and index changed)
 };
 
-/// The run `run_name` of `doc` (the scenario's only run when empty), which must compensate;
-/// the training stage run for it (described on `out`). Throws ConfigError naming what is wrong.
-ServedScenario served_scenario(const ScenarioDocument& doc, const std::string& run_name, double time_scale,
+/// The run `run_name` of `doc` (the scenario's only run when empty), which must compensate,
+/// read with `o`'s time scale and real-time settings as `ehlc run` reads it; the training stage
+/// run for it (described on `out`). Throws ConfigError naming what is wrong.
+ServedScenario served_scenario(const ScenarioDocument& doc, const std::string& run_name, const ExperimentOptions& o,
                                std::ostream& out);
 
 }  // namespace ehlc::io::service

@@ -1,0 +1,194 @@
+// `ehlc serve [SCENARIO.toml]`: the controller as a service (io/service/service.h,
+// docs/deploy.md): one run of the scenario served as segments on the operator's enables, the
+// learnt model carried across them and checkpointed, until SIGTERM.
+#include <cstdlib>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "commands.h"
+#include "dds_options.h"
+#include "ehlc/io/base/config.h"
+#include "ehlc/io/experiments/scenario.h"
+#include "ehlc/io/files/axis_safety.h"
+#include "ehlc/io/files/names.h"
+#include "ehlc/io/nodes/controller_node.h"
+#include "ehlc/io/service/dds_axis.h"
+#include "ehlc/io/service/local_axis.h"
+#include "ehlc/io/service/notify.h"
+#include "ehlc/io/service/served_run.h"
+#include "ehlc/io/service/service.h"
+#include "realtime_options.h"
+
+namespace ehlc::cli {
+namespace {
+
+struct ServeArgs {
+  std::string scenario;  ///< empty: the embedded default
+  std::string run;
+  io::ExperimentOptions experiment;
+  std::string state_dir;
+  bool no_checkpoints = false;
+  std::size_t keep = 5;
+  double checkpoint_every_s = 60.0;
+  bool any_plant = false;
+  std::string local_script;  ///< non-empty: in process, this operator
+  double local_last_s = 0.0;
+  std::uint32_t max_segments = 0;
+  DdsNodeArgs node;
+  io::LinkTiming timing = io::LinkTiming::kStepped;
+  double peer_timeout_s = 20.0;
+  double phase_offset_us = 200.0;
+  std::uint32_t telemetry_every = 0;
+};
+
+// "enable,stop@600,enable,trip@900,reset,enable": the in-process operator (local_axis.h); the
+// times in seconds into the segment.
+std::vector<io::service::OperatorStep> parse_script(const std::string& text, double period_s) {
+  using Kind = io::service::OperatorStep::Kind;
+  std::vector<io::service::OperatorStep> steps;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const std::size_t at = item.find('@');
+    const std::string verb = item.substr(0, at);
+    io::service::OperatorStep s;
+    if (verb == "enable")
+      s.kind = Kind::kEnable;
+    else if (verb == "reset")
+      s.kind = Kind::kReset;
+    else if (verb == "stop")
+      s.kind = Kind::kStop;
+    else if (verb == "trip")
+      s.kind = Kind::kTrip;
+    else
+      throw io::ConfigError("--local: '" + item + "' is not enable, reset, stop@S or trip@S");
+    const bool timed = s.kind == Kind::kStop || s.kind == Kind::kTrip;
+    if (timed != (at != std::string::npos)) {
+      throw io::ConfigError("--local: '" + item + "': stop and trip take @SECONDS, enable and reset none");
+    }
+    if (timed) {
+      char* end = nullptr;
+      const std::string num = item.substr(at + 1);
+      const double seconds = std::strtod(num.c_str(), &end);
+      if (num.empty() || *end != '\0' || !(seconds >= 0.0) || seconds > 1e9) {
+        throw io::ConfigError("--local: '" + item + "': the seconds must be a number from 0 to 1e9");
+      }
+      s.ticks = static_cast<std::uint64_t>(std::llround(seconds / period_s));
+    }
+    steps.push_back(s);
+  }
+  return steps;
+}
+
+void add_options(CLI::App& cmd, ServeArgs& a) {
+  cmd.add_option("scenario", a.scenario, "Scenario file (TOML) with the run to serve (default: the embedded one)")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--run", a.run, "The run to serve ([[variant]] name); default: the scenario's only one");
+  cmd.add_option("--time-scale", a.experiment.time_scale, "Multiply the training stage's durations (tests)")
+      ->check(io::FiniteRange(1e-3, 1.0));
+  cmd.add_flag("--rt", a.experiment.realtime_setup, "The real-time setup, as `ehlc run --rt`");
+  cmd.add_flag("--require-rt", a.experiment.require_realtime, "As --rt, and any refused setting is an error (exit 7)");
+  cmd.add_option("--state-dir", a.state_dir,
+                 "The checkpoints' folder (default: $STATE_DIRECTORY/axisN under systemd, else ./ehlc-state/axisN)");
+  cmd.add_flag("--no-checkpoints", a.no_checkpoints, "Keep no checkpoints (and resume from none)");
+  cmd.add_option("--keep-checkpoints", a.keep, "Checkpoints kept, the newest")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  cmd.add_option("--checkpoint-every", a.checkpoint_every_s, "Wall-clock seconds between saves in a segment")
+      ->check(io::FiniteRange(0.01, 86400.0))
+      ->capture_default_str();
+  cmd.add_flag("--any-plant", a.any_plant, "Resume from a checkpoint learnt under another plant's parameters");
+  cmd.add_option("--local", a.local_script,
+                 "In process, against the simulated plant with moving setpoints, the operator's script: e.g. "
+                 "enable,stop@600,enable,trip@900,reset,enable (seconds into each segment)");
+  cmd.add_option("--local-last", a.local_last_s, "With --local: seconds of a segment the script does not end")
+      ->check(io::FiniteRange(0.0, 1e9));
+  cmd.add_option("--max-segments", a.max_segments, "End after this many segments (0: no limit)");
+  add_choice(cmd, "--timing", a.timing, io::kTimingNames, "Over DDS: stepped or realtime (the plant's clock)");
+  cmd.add_option("--peer-timeout", a.peer_timeout_s, "Over DDS: seconds to wait for the plant")
+      ->check(io::FiniteRange(0.1, 3600.0))
+      ->capture_default_str();
+  cmd.add_option("--phase-offset-us", a.phase_offset_us, "Over DDS realtime: tick start after the state's arrival")
+      ->check(io::FiniteRange(0.0, 1e6))
+      ->capture_default_str();
+  cmd.add_option("--telemetry-every", a.telemetry_every, "Over DDS: telemetry every N ticks")
+      ->check(CLI::Range(1, 1000000));
+  add_dds_node_options(cmd, a.node);
+}
+
+std::filesystem::path state_dir_of(const ServeArgs& a, int axis) {
+  if (!a.state_dir.empty()) return a.state_dir;
+  const char* systemd = std::getenv("STATE_DIRECTORY");  // StateDirectory= in the unit
+  const std::filesystem::path base = systemd != nullptr && *systemd != '\0' ? systemd : "ehlc-state";
+  return base / ("axis" + std::to_string(axis));
+}
+
+int serve(const ServeArgs& a) {
+  io::ExperimentOptions options = a.experiment;
+  options.realtime_setup = options.realtime_setup || options.require_realtime;
+  const auto process = setup_realtime_process(options.realtime_setup, options.require_realtime, std::cout);
+  if (options.realtime_setup || a.timing == io::LinkTiming::kRealtime) options.realtime_pacing = true;
+  const io::ScenarioDocument doc = io::load_scenario(a.scenario);
+  io::StopFlag stop;
+  io::stop_on_signals(stop);
+  io::service::ServedScenario served = io::service::served_scenario(doc, a.run, options, std::cout);
+  io::service::ServiceOptions so;
+  DdsNodeArgs node = a.node;
+  node.take_defaults(io::read_dds_placement(io::ConfigTable(doc.table, doc.source, "")));
+  if (!a.no_checkpoints) so.state_dir = state_dir_of(a, node.axis);
+  so.keep_checkpoints = a.keep;
+  so.checkpoint_every_s = a.checkpoint_every_s;
+  so.any_plant = a.any_plant;
+  so.max_segments = a.max_segments;
+  io::service::Liveness live;
+  io::service::SystemdNotifier notifier(live);
+  std::cout << "service   " << served.run.name << (a.local_script.empty() ? " over DDS" : " in process")
+            << (so.state_dir.empty() ? ", no checkpoints" : ", checkpoints in " + so.state_dir.string())
+            << (notifier.watchdog_usec() > 0
+                    ? ", systemd watchdog " + std::to_string(notifier.watchdog_usec() / 1000) + " ms"
+                    : std::string())
+            << "\n";
+  io::service::ServiceReport report;
+  if (!a.local_script.empty()) {
+    const double period_s = static_cast<double>(served.run.runtime.loop.period_ns) * 1e-9;
+    if (a.local_last_s > 0.0) so.segment_ticks = static_cast<std::uint64_t>(std::llround(a.local_last_s / period_s));
+    io::service::MovesConfig moves;
+    moves.start_m = served.start_m;
+    io::service::LocalServiceAxis axis(served.plant, moves, served.run.runtime.loop.period_ns,
+                                       parse_script(a.local_script, period_s));
+    report = io::service::run_service(served.run, axis, so, stop, live, notifier, std::cout);
+  } else {
+    io::dds::NodeOptions n;
+    n.domain = static_cast<dds_domainid_t>(node.domain);
+    n.axis = static_cast<std::uint16_t>(node.axis);
+    n.max_seconds = node.max_seconds;
+    n.timing = a.timing;
+    n.telemetry_every = a.telemetry_every;
+    n.phase_offset_ns = static_cast<std::int64_t>(a.phase_offset_us * 1e3);
+    n.peer_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(a.peer_timeout_s * 1e3));
+    n.setpoint_topic = true;
+    n.enable = io::EnableMode::kRequest;
+    io::dds::Controller controller(n, stop);
+    std::cout << "dds       controller of axis " << n.axis << " on domain " << n.domain << ", "
+              << io::name_of(io::kTimingNames, n.timing) << " plant, setpoints from ehlc_setpoint\n";
+    if (!controller.exposure_warning().empty()) std::cout << "warning   " << controller.exposure_warning() << "\n";
+    std::cout << std::flush;
+    io::service::DdsServiceAxis axis(controller, served.description);
+    report = io::service::run_service(served.run, axis, so, stop, live, notifier, std::cout);
+  }
+  if (report.exit_code != 0) return report.exit_code;
+  return stop.requested() ? io::kExitStopped : 0;
+}
+
+}  // namespace
+
+Command add_serve_command(CLI::App& app) {
+  auto args = std::make_shared<ServeArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "serve", "Serve a run as a service: segments on `ehlc axis enable`, learning kept across them (docs/deploy.md)");
+  add_options(*cmd, *args);
+  return {cmd, [args] { return serve(*args); }};
+}
+
+}  // namespace ehlc::cli
