@@ -174,7 +174,7 @@ int serve(const ServeArgs& a) {
               << io::name_of(io::kTimingNames, n.timing) << " plant, setpoints from ehlc_setpoint\n";
     if (!controller.exposure_warning().empty()) std::cout << "warning   " << controller.exposure_warning() << "\n";
     std::cout << std::flush;
-    io::service::DdsServiceAxis axis(controller, served.description);
+    io::service::DdsServiceAxis axis(controller, served.description, stop);
     report = io::service::run_service(served.run, axis, so, stop, live, notifier, std::cout);
   }
   if (report.exit_code != 0) return report.exit_code;

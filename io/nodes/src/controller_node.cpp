@@ -199,6 +199,12 @@ void Controller::await_enable(const std::string& run_name, std::ostream& out, co
 const AxisSession& Controller::session() const noexcept { return impl_->session; }
 LinkTiming Controller::timing() const noexcept { return impl_->options.timing; }
 
+bool Controller::plant_matched() const {
+  dds_subscription_matched_status_t s{};
+  return dds_get_subscription_matched_status(impl_->transport.state_reader(), &s) == DDS_RETCODE_OK &&
+         s.current_count > 0;
+}
+
 CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& law, const fuzzy::RuleBase& model,
                                    rt::RuntimeConfig c, rt::SetpointSource& setpoints,
                                    const rt::RecordSink<control::CompensationSample>& sink, std::ostream& out,

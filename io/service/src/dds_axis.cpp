@@ -1,9 +1,11 @@
 // The service over DDS (dds_axis.h).
 #include "ehlc/io/service/dds_axis.h"
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <thread>
 
 #include "ehlc/io/nodes/axis_session.h"
 
@@ -55,6 +57,17 @@ class HoldSetpoints final : public rt::SetpointSource {
 bool DdsServiceAxis::await_enable(const std::function<void()>& beat, std::ostream& out) {
   controller_.await_enable(description_.run_name, out, beat);
   return controller_.session().enabled();
+}
+
+bool DdsServiceAxis::await_plant(const std::function<void()>& beat, std::ostream& out) {
+  out << "service   waiting for the plant (a plant node's state writer on the domain)\n" << std::flush;
+  while (!controller_.plant_matched()) {
+    if (stop_.requested()) return false;
+    beat();
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  out << "service   the plant is there (its state writer matched)\n" << std::flush;
+  return true;
 }
 
 CompensationResult DdsServiceAxis::run_segment(const Segment& s, std::ostream& out) {

@@ -95,10 +95,16 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
       out << "resume    no checkpoint to resume from in " << dir->dir().string() << ": the run's own model\n";
     }
   }
+  const auto beat = [&live] { live.loop_beat(); };
+  status.status("starting: waiting for the plant");
   out << std::flush;
   live.loop_beat();
+  if (!axis.await_plant(beat, out) || stop.requested()) {
+    report.end = stop.requested() ? std::string(stop.why()) : "no plant";
+    out << "service   ended on " << report.end << " before its plant came\n" << std::flush;
+    return report;
+  }
   status.ready();
-  const auto beat = [&live] { live.loop_beat(); };
   for (std::uint32_t index = 0; o.max_segments == 0 || index < o.max_segments; ++index) {
     status.status(axis.state_text() + ", waiting for an enable; " + std::to_string(index) + " segments run");
     if (stop.requested() || !axis.await_enable(beat, out) || stop.requested()) break;

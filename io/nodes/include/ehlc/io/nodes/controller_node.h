@@ -116,6 +116,9 @@ class Controller {
   /// also written as an EVENT_WARNING); empty otherwise.
   [[nodiscard]] const std::string& exposure_warning() const noexcept;
   [[nodiscard]] LinkTiming timing() const noexcept;
+  /// Whether a plant's state writer for this domain is matched by the node's state reader (a
+  /// plant node is up); between runs, as a service waits for its plant.
+  [[nodiscard]] bool plant_matched() const;
 
  private:
   struct Impl;

@@ -17,16 +17,18 @@ namespace ehlc::io::service {
 class DdsServiceAxis final : public ServiceAxis {
  public:
   /// `controller` with NodeOptions::enable kRequest and the setpoint topic on.
-  DdsServiceAxis(dds::Controller& controller, dds::RunInfo description) noexcept
-      : controller_(controller), description_(std::move(description)) {}
+  DdsServiceAxis(dds::Controller& controller, dds::RunInfo description, const StopFlag& stop) noexcept
+      : controller_(controller), description_(std::move(description)), stop_(stop) {}
 
   bool await_enable(const std::function<void()>& beat, std::ostream& out) override;
+  bool await_plant(const std::function<void()>& beat, std::ostream& out) override;
   CompensationResult run_segment(const Segment& segment, std::ostream& out) override;
   [[nodiscard]] std::string state_text() const override;
 
  private:
   dds::Controller& controller_;
   dds::RunInfo description_;
+  const StopFlag& stop_;
 };
 
 }  // namespace ehlc::io::service

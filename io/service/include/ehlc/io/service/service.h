@@ -126,6 +126,14 @@ class ServiceAxis {
   /// service is to end (false: a signal, the time limit, no operator left), calling `beat` at
   /// least every 50 ms while it waits. Says each request's answer on `out`.
   virtual bool await_enable(const std::function<void()>& beat, std::ostream& out) = 0;
+  /// Before the service says it is ready: waits until its plant is there (over DDS, the plant
+  /// node's state writer matched), calling `beat` as await_enable does; false if the service is
+  /// to end first. In process the plant is always there.
+  virtual bool await_plant(const std::function<void()>& beat, std::ostream& out) {
+    (void)beat;
+    (void)out;
+    return true;
+  }
   /// Runs one segment (rt::run against the plant) and returns how it ended.
   virtual CompensationResult run_segment(const Segment& segment, std::ostream& out) = 0;
   /// The axis between segments: "disabled", "faulted (sensor stale)".
