@@ -38,6 +38,7 @@ Command add_doctor_command(CLI::App& app);      ///< ehlc doctor
 Command add_bench_command(CLI::App& app);       ///< ehlc bench latency
 Command add_sweep_command(CLI::App& app);       ///< ehlc sweep [SCENARIO]
 Command add_serve_command(CLI::App& app);       ///< ehlc serve [SCENARIO]
+Command add_setpoint_command(CLI::App& app);    ///< ehlc setpoint POSITION
 
 /// --memory-budget-mb: the most memory a run may need, computed before it runs (default: half
 /// the physical memory; io/files/memory_budget.h).

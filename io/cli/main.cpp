@@ -55,11 +55,11 @@ int run(int argc, char** argv) {
   CLI::App app{"ehlc: fuzzy learning control of an electro-hydraulic actuator"};
   app.set_version_flag("--version", "ehlc 0.1.0");
   app.require_subcommand(1);
-  const std::array commands = {add_run_command(app),   add_results_command(app),    add_model_command(app),
-                               add_plant_command(app), add_control_command(app),    add_topics_command(app),
-                               add_echo_command(app),  add_plant_node_command(app), add_record_command(app),
-                               add_plot_command(app),  add_axis_command(app),       add_doctor_command(app),
-                               add_bench_command(app), add_sweep_command(app), add_serve_command(app)};
+  const std::array commands = {
+      add_run_command(app),     add_results_command(app), add_model_command(app), add_plant_command(app),
+      add_control_command(app), add_topics_command(app),  add_echo_command(app),  add_plant_node_command(app),
+      add_record_command(app),  add_plot_command(app),    add_axis_command(app),  add_doctor_command(app),
+      add_bench_command(app),   add_sweep_command(app),   add_serve_command(app), add_setpoint_command(app)};
   CLI11_PARSE(app, argc, argv);
   for (const Command& c : commands) {
     if (c.app->parsed()) return c.run();

@@ -70,12 +70,21 @@ void PlantLink::write_from_rt(std::uint64_t tick, const control::Command& comman
 }
 
 control::Setpoint SetpointLink::setpoint_from_rt(std::uint64_t tick) noexcept {
-  // Bounded: the ring holds at most 256 setpoints.
-  for (std::size_t i = 0; i < 256; ++i) {
-    const std::optional<control::Setpoint> s = ring_.try_pop();
-    if (!s) break;
-    newest_ = *s;
+  // Bounded: the ring holds at most 256 setpoints. Each in turn, until one is due later.
+  for (std::size_t i = 0; i <= 256; ++i) {
+    if (!have_pending_) {
+      const std::optional<TimedSetpoint> s = ring_.try_pop();
+      if (!s) break;
+      pending_ = *s;
+      have_pending_ = true;
+    }
+    if (pending_.apply_tick > tick) break;  // early: held until its tick
+    if (pending_.apply_tick != 0 && pending_.apply_tick < tick) {
+      late_.store(late_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+    }
+    newest_ = pending_.setpoint;
     have_ = true;
+    have_pending_ = false;
     taken_.store(taken_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
   }
   return have_ ? newest_ : before_.setpoint_from_rt(tick);
@@ -176,7 +185,7 @@ void IoPump::loop() {
       const bool done = done_.load(std::memory_order_acquire);  // before the last drain
       transport_.take_states(on_state);
       if (setpoints_ != nullptr) {
-        transport_.take_setpoints([this](const control::Setpoint& sp) { (void)setpoints_->push_from_io(sp); });
+        transport_.take_setpoints([this](const TimedSetpoint& sp) { (void)setpoints_->push_from_io(sp); });
       }
       const bool sent = send();
       if (done) break;

@@ -104,14 +104,16 @@ control::Command to_command(const ehlc_ActuatorCommand& c) noexcept {
   return out;
 }
 
-control::Setpoint to_setpoint(const ehlc_Setpoint& s) noexcept {
-  control::Setpoint out;
+TimedSetpoint to_setpoint(const ehlc_Setpoint& s) noexcept {
+  TimedSetpoint timed;
+  timed.apply_tick = s.apply_tick;
+  control::Setpoint& out = timed.setpoint;
   out.y_m = s.position_m;
   out.has_velocity = s.has_velocity;
   out.v_m_s = s.has_velocity ? s.velocity_m_s : 0.0;
   out.has_acceleration = s.has_acceleration;
   out.a_m_s2 = s.has_acceleration ? s.acceleration_m_s2 : 0.0;
-  return out;
+  return timed;
 }
 
 // ---- the run description
@@ -405,7 +407,7 @@ ControllerTransport::ControllerTransport(const Topics& t, std::uint16_t axis, bo
   }
 }
 
-void ControllerTransport::take_setpoints(const std::function<void(const control::Setpoint&)>& on) {
+void ControllerTransport::take_setpoints(const std::function<void(const TimedSetpoint&)>& on) {
   if (!setpoints_) return;
   while (const std::optional<ehlc_Setpoint> s = setpoints_->take()) {
     if (s->actuator_id == axis_ && std::isfinite(s->position_m)) on(to_setpoint(*s));

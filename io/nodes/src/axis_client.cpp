@@ -58,6 +58,7 @@ bool send_axis_request(const AxisRequestOptions& o, std::ostream& out) {
   // Unique to this requester: the pid and the clock (the answer's text names it).
   r.request_id = (static_cast<std::uint64_t>(getpid()) << 32U) ^ static_cast<std::uint64_t>(rt::now_ns());
   r.request = kind_of(o.request);
+  r.at_tick = o.at_tick;
   r.origin = const_cast<char*>(who.c_str());  // NOLINT(cppcoreguidelines-pro-type-const-cast): write only reads it
   writer.write(r);
 
@@ -82,6 +83,33 @@ bool send_axis_request(const AxisRequestOptions& o, std::ostream& out) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+}
+
+void send_setpoint(const SetpointOptions& o, std::ostream& out) {
+  const Participant participant(o.domain);
+  const Topics topics(participant.get());
+  Writer<ehlc_Setpoint> writer = make_writer<ehlc_Setpoint>(topics, topics.setpoint, "ehlc_setpoint");
+  const std::string where = "axis " + std::to_string(o.axis) + " on domain " + std::to_string(o.domain);
+  const auto until = std::chrono::steady_clock::now() + o.timeout;
+  while (writer.readers() == 0) {  // the controllers' setpoint readers
+    if (std::chrono::steady_clock::now() > until) {
+      throw DdsError("no controller of " + where + " follows setpoints within " + std::to_string(o.timeout.count()) +
+                         " ms (is `ehlc serve` or `ehlc run --dds --setpoint-topic` running?)",
+                     DDS_RETCODE_TIMEOUT);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ehlc_Setpoint s{};
+  s.actuator_id = o.axis;
+  s.sequence_number = static_cast<std::uint64_t>(rt::now_ns());
+  s.position_m = o.position_m;
+  s.apply_tick = o.apply_tick;
+  writer.write(s);
+  const dds_return_t rc = dds_wait_for_acks(writer.entity().get(), DDS_MSECS(o.timeout.count()));
+  if (rc != DDS_RETCODE_OK) throw DdsError("the setpoint for " + where + " was not acknowledged", rc);
+  out << "setpoint  axis " << o.axis << ": " << o.position_m << " m"
+      << (o.apply_tick > 0 ? " at tick " + std::to_string(o.apply_tick) : std::string(" at once"))
+      << ", acknowledged\n";
 }
 
 }  // namespace ehlc::io::dds

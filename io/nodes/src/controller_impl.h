@@ -38,7 +38,7 @@ struct Controller::Impl {
   static std::optional<AxisRequest> request_of(ehlc_AxisRequestKind k) noexcept;
 
   // Takes the requests for this axis, answers each with answer_for(request) on ehlc_event
-  // ("request enable #7 from ...: accepted, ..."), and to `out` when there is one; returns the
+  // ("request enable #7 from ...: accepted, ..."), answer_for(kind, sample), and to `out` when there is one; returns the
   // requests taken. Any thread but the fast one (the main thread, the watcher).
   template <typename AnswerFor>
   int take_requests(std::uint32_t index, std::ostream* out, AnswerFor&& answer_for) {
@@ -47,7 +47,7 @@ struct Controller::Impl {
       if (r.actuator_id != options.axis) return;
       ++taken;
       const std::optional<AxisRequest> kind = request_of(r.request);
-      const RequestAnswer a = kind ? answer_for(*kind) : RequestAnswer{false, {}, {}, "refused: an unknown request"};
+      const RequestAnswer a = kind ? answer_for(*kind, r) : RequestAnswer{false, {}, {}, "refused: an unknown request"};
       const std::string text = std::string("request ") + (kind ? axis_request_name(*kind) : "?") + " #" +
                                std::to_string(r.request_id) + " from " + (r.origin != nullptr ? r.origin : "?") + ": " +
                                (a.accepted ? "accepted: " : "") + a.text;

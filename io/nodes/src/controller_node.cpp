@@ -93,7 +93,7 @@ std::optional<AxisRequest> Controller::Impl::request_of(ehlc_AxisRequestKind k) 
 void Controller::Impl::await_enable(const std::string& name, std::ostream& out, const std::function<void()>& beat) {
   const std::uint32_t index = next_index;
   // kAuto enables at once: a stop request meanwhile ends the session (as a signal would).
-  (void)take_requests(index, &out, [this](AxisRequest r) {
+  (void)take_requests(index, &out, [this](AxisRequest r, const ehlc_AxisRequest&) {
     RequestAnswer a = session.request(r);
     if (r == AxisRequest::kStop && session.mode() == EnableMode::kAuto) stop.request("a stop request (ehlc axis stop)");
     return a;
@@ -108,7 +108,7 @@ void Controller::Impl::await_enable(const std::string& name, std::ostream& out, 
   events.write(ehlc_EVENT_STATE, index, why);
   out << "axis      " << why << "\n" << std::flush;  // what tools and tests wait for
   for (;;) {
-    (void)take_requests(index, &out, [this](AxisRequest r) { return session.request(r); });
+    (void)take_requests(index, &out, [this](AxisRequest r, const ehlc_AxisRequest&) { return session.request(r); });
     if (session.enabled() || time_up()) return;
     if (beat) beat();
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -268,6 +268,10 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   dispose_run(m.run_writer, o.axis, ehlc_ROLE_CONTROLLER);  // over: a plant that joins later serves nothing
   m.next_index = d.run_index + 1;
   m.finish(d, result, pump, link, out);
+  if (topic_setpoints && topic_setpoints->taken() > 0) {
+    out << "dds       run '" << d.run_name << "': " << topic_setpoints->taken() << " setpoints from ehlc_setpoint, "
+        << topic_setpoints->late() << " after their tick\n";
+  }
   return result;
 }
 

@@ -21,11 +21,16 @@ void Controller::Impl::watch(PlantLink& link, const IoPump& pump, const std::ato
   while (!done.load(std::memory_order_acquire)) {
     tell_notices(index, out);
     watch_for_second_plant(index, out);
-    (void)take_requests(index, nullptr, [&](AxisRequest r) {
+    (void)take_requests(index, nullptr, [&](AxisRequest r, const ehlc_AxisRequest& sample) {
       RequestAnswer a = AxisSession::request_during_run(r, axis.state());
       if (r == AxisRequest::kStop) {
         if (options.enable == EnableMode::kAuto) stop.request("a stop request (ehlc axis stop)");
-        axis.request_stop();
+        if (sample.at_tick > 0) {
+          axis.request_stop_at(sample.at_tick);  // a stepped run stops at that tick, every time
+          a.text += " at tick " + std::to_string(sample.at_tick);
+        } else {
+          axis.request_stop();
+        }
       }
       return a;
     });

@@ -200,7 +200,8 @@ std::vector<Member> members(const ehlc_Setpoint& s) {
           flag("has_velocity", s.has_velocity),
           real("velocity_m_s", s.velocity_m_s),
           flag("has_acceleration", s.has_acceleration),
-          real("acceleration_m_s2", s.acceleration_m_s2)};
+          real("acceleration_m_s2", s.acceleration_m_s2),
+          count("apply_tick", s.apply_tick)};
 }
 
 std::vector<Member> members(const ehlc_ControllerTelemetry& s) {
@@ -280,7 +281,7 @@ std::vector<Member> members(const ehlc_Event& s) {
 
 std::vector<Member> members(const ehlc_AxisRequest& s) {
   return {count("actuator_id", s.actuator_id), count("request_id", s.request_id),
-          enumerator("request", s.request, kAxisRequests), text("origin", s.origin)};
+          enumerator("request", s.request, kAxisRequests), text("origin", s.origin), count("at_tick", s.at_tick)};
 }
 
 ordered_json to_json(const std::vector<Member>& sample) {

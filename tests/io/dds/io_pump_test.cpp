@@ -93,5 +93,28 @@ TEST(PlantLink, AStoppedLinkEndsTheRunEarly) {
   EXPECT_EQ(r.stop.final_state, rt::AxisState::kFaulted);
 }
 
+// The setpoint topic's ticks: one that comes early is held until its tick, one after it at once
+// and counted late; with none the source before it (the scenario's reference, a service's hold).
+TEST(SetpointLink, HoldsAnEarlySetpointUntilItsTickAndCountsALateOne) {
+  class Constant final : public rt::SetpointSource {
+   public:
+    control::Setpoint setpoint_from_rt(std::uint64_t) noexcept override { return {0.1, 0.0, 0.0, true, true}; }
+  } before;
+  SetpointLink link(before);
+  EXPECT_DOUBLE_EQ(link.setpoint_from_rt(0).y_m, 0.1);
+  ASSERT_TRUE(link.push_from_io({{0.15, 0.0, 0.0, true, true}, 10}));
+  ASSERT_TRUE(link.push_from_io({{0.16, 0.0, 0.0, true, true}, 20}));
+  EXPECT_DOUBLE_EQ(link.setpoint_from_rt(9).y_m, 0.1);  // not yet
+  EXPECT_DOUBLE_EQ(link.setpoint_from_rt(10).y_m, 0.15);
+  EXPECT_DOUBLE_EQ(link.setpoint_from_rt(19).y_m, 0.15);
+  EXPECT_DOUBLE_EQ(link.setpoint_from_rt(20).y_m, 0.16);
+  EXPECT_EQ(link.late(), 0U);
+  ASSERT_TRUE(link.push_from_io({{0.17, 0.0, 0.0, true, true}, 25}));  // came at tick 30: late
+  ASSERT_TRUE(link.push_from_io({{0.18, 0.0, 0.0, true, true}, 0}));   // at once
+  EXPECT_DOUBLE_EQ(link.setpoint_from_rt(30).y_m, 0.18);
+  EXPECT_EQ(link.late(), 1U);
+  EXPECT_EQ(link.taken(), 4U);
+}
+
 }  // namespace
 }  // namespace ehlc::io

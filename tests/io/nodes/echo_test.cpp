@@ -111,9 +111,10 @@ TEST(DdsEcho, ASetpointShowsItsFlags) {
   p.velocity_m_s = 0.05;
   p.has_acceleration = false;
   p.acceleration_m_s2 = std::numeric_limits<double>::infinity();
+  p.apply_tick = 1500;
   EXPECT_EQ(format_line(p, false),
             "actuator_id=3 sequence_number=9 position_m=0.2 has_velocity=true velocity_m_s=0.05 "
-            "has_acceleration=false acceleration_m_s2=inf");
+            "has_acceleration=false acceleration_m_s2=inf apply_tick=1500");
   const ordered_json j = to_json(p);
   EXPECT_EQ(j["has_velocity"], true);
   EXPECT_TRUE(j["acceleration_m_s2"].is_null());

@@ -140,6 +140,13 @@ class AxisControl {
  public:
   /// Asks the axis for an orderly stop (StopCause::kRequested).
   void request_stop() noexcept { stop_.store(true, std::memory_order_relaxed); }
+  /// Asks for it at `tick` of the run (at once if the run is past it): an operator's stop that
+  /// a stepped run takes at the same tick every time.
+  void request_stop_at(std::uint64_t tick) noexcept { stop_at_.store(tick, std::memory_order_relaxed); }
+  /// Whether a stop is asked for at `tick`.
+  [[nodiscard]] bool stop_requested(std::uint64_t tick) const noexcept {
+    return stop_.load(std::memory_order_relaxed) || tick >= stop_at_.load(std::memory_order_relaxed);
+  }
   [[nodiscard]] bool stop_requested() const noexcept { return stop_.load(std::memory_order_relaxed); }
   /// The axis's state as the fast thread last set it.
   [[nodiscard]] AxisState state() const noexcept { return state_.load(std::memory_order_relaxed); }
@@ -155,6 +162,7 @@ class AxisControl {
   alignas(kFalseSharingRange) std::atomic<bool> stop_{false};                       // written by any thread
   alignas(kFalseSharingRange) std::atomic<AxisState> state_{AxisState::kDisabled};  // by the fast thread
   std::atomic<std::uint64_t> beats_{0};                                             // by the fast thread
+  std::atomic<std::uint64_t> stop_at_{UINT64_MAX};                                  // by any thread
 };
 
 }  // namespace ehlc::rt

@@ -135,7 +135,7 @@ class Supervisor {
   /// Once per tick after the frame: enable (the first tick with a valid frame), the requests
   /// from outside, the soft limits, and the stop's timers.
   void advance_from_rt(std::uint64_t t, const control::SensorFrame& f) noexcept {
-    if (control_ != nullptr && control_->stop_requested()) stop_from_rt(t, StopCause::kRequested);
+    if (control_ != nullptr && control_->stop_requested(t)) stop_from_rt(t, StopCause::kRequested);
     switch (state_) {
       case AxisState::kDisabled:
         if (!stopped_ && have_frame_) {

@@ -100,6 +100,12 @@ class PlantLink final : public rt::PlantIo {
 /// Setpoints from another participant (the setpoint topic), as the runtime's setpoint boundary
 /// sees them: the I/O thread pushes each into a lock-free ring, the fast thread follows the
 /// newest. Until the first arrives it follows `before`, the scenario's reference.
+/// A setpoint from the topic, and the run's tick it applies at (0: at once).
+struct TimedSetpoint {
+  control::Setpoint setpoint;
+  std::uint64_t apply_tick = 0;
+};
+
 class SetpointLink final : public rt::SetpointSource {
  public:
   explicit SetpointLink(rt::SetpointSource& before) noexcept : before_(before) {}
@@ -109,13 +115,18 @@ class SetpointLink final : public rt::SetpointSource {
   // [rt-end]
 
   /// I/O thread: a setpoint from the transport; false (counted) when the ring is full.
-  bool push_from_io(const control::Setpoint& s) noexcept { return ring_.try_push(s); }
+  bool push_from_io(const TimedSetpoint& s) noexcept { return ring_.try_push(s); }
   /// Setpoints the fast thread has taken (fast side's count; relaxed read elsewhere).
   [[nodiscard]] std::uint64_t taken() const noexcept { return taken_.load(std::memory_order_relaxed); }
+  /// Of those, the ones taken after their tick (they came late, or behind a later one).
+  [[nodiscard]] std::uint64_t late() const noexcept { return late_.load(std::memory_order_relaxed); }
 
  private:
   rt::SetpointSource& before_;
-  rt::SpscRing<control::Setpoint, 256> ring_;
+  rt::SpscRing<TimedSetpoint, 256> ring_;
+  TimedSetpoint pending_{};  // the ring's head, taken early: held until its tick
+  bool have_pending_ = false;
+  std::atomic<std::uint64_t> late_{0};
   control::Setpoint newest_{};
   bool have_ = false;
   std::atomic<std::uint64_t> taken_{0};
@@ -137,7 +148,7 @@ class Transport {
   virtual void write_command(const CommandSample& c) = 0;
   /// Takes every setpoint that has arrived for this axis, oldest first, into `on` (a transport
   /// without a setpoint topic has none).
-  virtual void take_setpoints(const std::function<void(const control::Setpoint&)>& on) { (void)on; }
+  virtual void take_setpoints(const std::function<void(const TimedSetpoint&)>& on) { (void)on; }
 };
 
 /// The I/O thread's figures, read once it has stopped.

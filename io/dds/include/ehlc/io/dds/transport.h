@@ -57,7 +57,7 @@ control::SensorFrame to_frame(const ehlc_ActuatorState& s) noexcept;
 ehlc_ActuatorCommand to_command(std::uint16_t axis, std::uint64_t state_sequence, std::int64_t time_ns,
                                 const control::Command& c) noexcept;
 control::Command to_command(const ehlc_ActuatorCommand& c) noexcept;
-control::Setpoint to_setpoint(const ehlc_Setpoint& s) noexcept;
+TimedSetpoint to_setpoint(const ehlc_Setpoint& s) noexcept;
 
 // ---- the run description
 
@@ -218,7 +218,7 @@ class ControllerTransport final : public Transport {
   void wait_until(std::int64_t until_ns) override;
   void take_states(const std::function<void(const control::SensorFrame&)>& on) override;
   void write_command(const CommandSample& c) override;
-  void take_setpoints(const std::function<void(const control::Setpoint&)>& on) override;
+  void take_setpoints(const std::function<void(const TimedSetpoint&)>& on) override;
   /// Drops every state waiting (before a run starts).
   void discard_states();
   /// Before a run's I/O thread starts: takes states from `b.plant` alone, numbers the run's

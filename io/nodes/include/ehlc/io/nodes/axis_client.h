@@ -17,6 +17,7 @@ struct AxisRequestOptions {
   std::uint16_t axis = 1;
   AxisRequest request = AxisRequest::kEnable;
   std::chrono::milliseconds timeout{10'000};  ///< for a controller to match, then for its answer
+  std::uint64_t at_tick = 0;                  ///< a stop: at this tick of the run (0: at once)
 };
 
 /// Waits for a controller's request reader, writes the request and waits for the answer that
@@ -24,5 +25,19 @@ struct AxisRequestOptions {
 /// ..."). Returns whether it was accepted; throws DdsError when no controller matched or
 /// answered within the timeout.
 bool send_axis_request(const AxisRequestOptions& o, std::ostream& out);
+
+/// `ehlc setpoint`: one position setpoint for the axis, on ehlc_setpoint.
+struct SetpointOptions {
+  dds_domainid_t domain = 0;
+  std::uint16_t axis = 1;
+  double position_m = 0.0;
+  std::uint64_t apply_tick = 0;  ///< the run's tick it applies at (0: at once)
+  std::chrono::milliseconds timeout{10'000};
+};
+
+/// Waits for a controller's setpoint reader, writes the setpoint and waits until the readers
+/// have acknowledged it (it is reliable), saying so on `out`. Throws DdsError when no
+/// controller matched or acknowledged it within the timeout.
+void send_setpoint(const SetpointOptions& o, std::ostream& out);
 
 }  // namespace ehlc::io::dds
