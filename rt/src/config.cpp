@@ -50,7 +50,8 @@ ActivationSchedule::ActivationSchedule(const LearningSchedule& s, std::uint64_t 
       lag_(s.activation_lag_ticks),
       stride_(s.sample_every_ticks == 0 ? 1 : s.sample_every_ticks),
       ticks_(run_ticks) {
-  for (std::uint64_t end = batch_ - 1; end + lag_ < ticks_; end += batch_) activations_ += learns(end) ? 1U : 0U;
+  // In closed form: a service's segment is 2^52 ticks long (a loop over its batches would not end).
+  activations_ = activations_through(ticks_ == 0 ? 0 : ticks_ - 1);
 }
 
 }  // namespace ehlc::rt

@@ -71,5 +71,29 @@ TEST(ActivationSchedule, TheActivationsThroughATickAndTheNthTickAreActivatesAtsC
   }
 }
 
+// The run's count of activations in closed form, against the batches counted one by one, and
+// at once for a service's segment of 2^52 ticks.
+TEST(ActivationSchedule, TheActivationsOfARunAreTheBatchesCountedOneByOne) {
+  for (const std::uint32_t batch : {1U, 7U, 200U}) {
+    for (const std::uint32_t lag : {1U, 5U, 200U}) {
+      for (const std::uint64_t from : {0ULL, 3ULL, 199ULL, 200ULL, 1000ULL}) {
+        for (const std::uint64_t ticks : {0ULL, 1ULL, 199ULL, 200ULL, 401ULL, 5000ULL}) {
+          LearningSchedule s;
+          s.batch_ticks = batch;
+          s.activation_lag_ticks = lag;
+          s.learn_from_tick = from;
+          const ActivationSchedule a(s, ticks);
+          std::uint64_t counted = 0;
+          for (std::uint64_t end = batch - 1; end + lag < ticks; end += batch) counted += a.learns(end) ? 1U : 0U;
+          EXPECT_EQ(a.activations(), counted) << batch << " " << lag << " " << from << " " << ticks;
+        }
+      }
+    }
+  }
+  LearningSchedule s;
+  const ActivationSchedule segment(s, std::uint64_t{1} << 52U);
+  EXPECT_EQ(segment.activations(), ((std::uint64_t{1} << 52U) - s.activation_lag_ticks) / s.batch_ticks);
+}
+
 }  // namespace
 }  // namespace ehlc::rt

@@ -156,7 +156,7 @@ class Node {
   // drift) until the run's planned end, kHeldAfterStop at most after the controller's stop, or
   // until its controller describes the next run.
   static constexpr std::int64_t kHeldAfterStop = 30'000'000'000;
-  bool run_over();
+  bool run_over(std::int64_t silent_ns);
   // The wait of `ns` before the batch just taken, its last command `newest`. The ages from the
   // take's end: the take, one sample at a time, may pick up a command written while it ran (after
   // the wait ended), as the receive thread delivers a backlog.

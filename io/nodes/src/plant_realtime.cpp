@@ -5,6 +5,7 @@
 #include <sys/prctl.h>
 
 #include <algorithm>
+#include <cstring>
 #include <optional>
 #include <string>
 #include <utility>
@@ -63,18 +64,28 @@ void Node::serve_realtime(plant::Actuator& a, const dds::RunInfo& d) {
     if (!held() && armed && now - last_command > watchdog) watchdog_hold(a);
     watch_motion(a);
     publish(a, steps_, held() ? control::kDriveHeld : 0U);  // from the hold on, every state says so
-    if (++checks % 64 == 0 && run_over()) break;
+    if (++checks % 64 == 0 && run_over(now - last_command)) break;
   }
 }
 
-bool Node::run_over() {
+bool Node::run_over(std::int64_t silent_ns) {
   if (time_up()) return true;
+  // A service's plant outlives its controller: one gone without its stop (killed) leaves the
+  // drive held by the watchdog; after the peer timeout the run is over, and the node waits for
+  // the next controller (the service started again).
+  if (o_.service && held() && silent_ns > std::llround(o_.peer_timeout_s * 1e9)) {
+    ep_.events.write(ehlc_EVENT_WARNING, run_index_, "the controller is gone: the run ends, the drive held");
+    out_ << "plant     no command for " << o_.peer_timeout_s
+         << " s: the controller is gone; the run ends, the drive held\n";
+    return true;
+  }
   if (!controller_stopped()) return false;
   if (!held()) return true;
   if (stopped_at_ns_ == 0) stopped_at_ns_ = rt::now_ns();
   if (rt::now_ns() - stopped_at_ns_ > kHeldAfterStop) return true;
   if (std::optional<dds::ReceivedRun> r = dds::take_run(ep_.runs_in.get(), o_.axis, ehlc_ROLE_CONTROLLER, true)) {
-    if (r->info.run_index != run_index_) {
+    if (r->info.run_index != run_index_ ||
+        (o_.service && std::memcmp(&r->writer_participant, &last_writer_, sizeof last_writer_) != 0)) {
       next_run_ = std::move(r);
       return true;
     }

@@ -27,6 +27,10 @@ void Node::serve_stepped(plant::Actuator& a, const dds::RunInfo& d) {
       if (time_up()) return;
       if (controller_stopped()) return;
       if (rt::now_ns() - since > patience) {
+        if (o_.service) {  // a service's plant outlives its controller (killed): held, it waits for the next
+          hold(a, "controller gone", "no command for state " + std::to_string(steps_) + " within the peer timeout");
+          return;
+        }
         ep_.events.write(ehlc_EVENT_TRIP, run_index_,
                          "no command for state " + std::to_string(steps_) + " within the peer timeout");
         throw std::runtime_error("the controller stopped answering at state " + std::to_string(steps_) + " (" +
