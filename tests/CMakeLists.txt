@@ -102,6 +102,9 @@ set(EHLC_DDS_DOMAIN_STATES_TWO_PLANTS 97)
 set(EHLC_DDS_DOMAIN_DRIVE_RUNAWAY 94)
 set(EHLC_DDS_DOMAIN_DRIVE_COMMANDS 95)
 set(EHLC_DDS_DOMAIN_DRIVE_SEQUENCE 98)
+# The service (tests/io/cli/serve_test.sh, issue 29).
+set(EHLC_DDS_DOMAIN_CLI_SERVE_SEGMENTS 99)
+set(EHLC_DDS_DOMAIN_CLI_SERVE_RESTART 100)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   # The test PKI of the security tests (docs/security.md), made once per ctest run by the
   # script, as a fixture: each test process would otherwise make its own (a dozen openssl runs).
@@ -145,6 +148,15 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
       # went 100 ms without a command in a local CI run: alone, as dds.Nodes.loss (4 s).
       set_tests_properties(cli.Record.realtime PROPERTIES RUN_SERIAL TRUE)
     endif()
+  endforeach()
+  # `ehlc serve` over DDS, stepped (tests/io/cli/serve_test.sh): segments, a stop, a trip, a
+  # reset, the same commands twice; SIGKILL and the resume from its checkpoint.
+  foreach(_case segments restart)
+    string(TOUPPER "${_case}" _upper)
+    add_test(NAME cli.Serve.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/serve_test.sh ${_case}
+                                             $<TARGET_FILE:ehlc> ${EHLC_DDS_DOMAIN_CLI_SERVE_${_upper}} ${PROJECT_SOURCE_DIR})
+    set_tests_properties(cli.Serve.${_case} PROPERTIES TIMEOUT 180 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
+                         ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
   endforeach()
   # The nodes as processes (tests/io/nodes/nodes_test.sh): the stepped run in every preset that runs
   # DDS (with `ehlc record` beside it, above); the others in release only, to keep CI within its
