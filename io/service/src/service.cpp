@@ -144,6 +144,7 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
     seg.stop = result.stop;
     seg.rms_error_m = tally.rms_error_m();
     seg.max_error_m = tally.max_error_m();
+    seg.counted = tally.counted();
     seg.versions = result.snapshots_published;
     seg.command_hash = result.command_hash;
     if (run.learns) model = std::move(result.final_model);
@@ -171,6 +172,7 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
     constexpr std::size_t kReportsKept = 64;  // the newest: a service's report does not grow with its enables
     if (report.segments.size() == kReportsKept) report.segments.erase(report.segments.begin());
     report.segments.push_back(seg);
+    if (o.on_segment) o.on_segment(seg);
   }
   report.end = stop.requested() ? std::string(stop.why()) : "the operator's end";
   report.exit_code = axis.state_text().rfind("faulted", 0) == 0 ? kExitTripped : 0;

@@ -22,6 +22,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <ostream>
@@ -140,6 +141,8 @@ class ServiceAxis {
   [[nodiscard]] virtual std::string state_text() const = 0;
 };
 
+struct SegmentReport;
+
 /// The service's options (`ehlc serve`).
 struct ServiceOptions {
   std::filesystem::path state_dir;  ///< the checkpoints' folder; empty: none kept
@@ -149,6 +152,9 @@ struct ServiceOptions {
   std::uint32_t max_segments = 0;  ///< 0: no limit (tests)
   std::uint64_t segment_ticks = kUnboundedTicks;
   std::uint64_t settle_ticks = 0;  ///< each segment's error counted from this many ticks after its start
+  /// Called on the service's thread with each segment's report as it ends (the week's
+  /// benchmark samples its days there); may be empty.
+  std::function<void(const SegmentReport&)> on_segment;
 };
 
 /// What the service needs of its run: the law, the starting model and the run's runtime
@@ -166,6 +172,7 @@ struct ServedRun {
 struct SegmentReport {
   std::uint32_t index = 0;
   std::uint64_t ticks = 0;
+  std::uint64_t counted = 0;  ///< the ticks the error is over
   rt::StopReport stop;
   double rms_error_m = 0.0;
   double max_error_m = 0.0;

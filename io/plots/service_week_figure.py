@@ -1,0 +1,43 @@
+#!/usr/bin/python3
+"""The service's week (bench/bench_service.cpp): per simulated day, RSS and heap, threads and
+descriptors, the settled error and the model's version.
+
+Usage: service_week_figure.py SERVICE_WEEK_JSON OUT_PNG
+"""
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def main():
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    days = json.load(open(sys.argv[1]))["days"]
+    d = [x["day"] for x in days]
+    fig, ax = plt.subplots(4, 1, figsize=(7, 9), sharex=True)
+    ax[0].plot(d, [x["rss_kib"] / 1024 for x in days], "o-", label="RSS")
+    ax[0].plot(d, [x["heap_bytes"] / 1048576 for x in days], "s-", label="heap in use")
+    ax[0].set_ylabel("MiB")
+    ax[0].legend()
+    ax[1].plot(d, [x["threads"] for x in days], "o-", label="threads")
+    ax[1].plot(d, [x["fds"] for x in days], "s-", label="descriptors")
+    ax[1].legend()
+    ax[2].plot(d, [x["settled_rms_mm"] for x in days], "o-")
+    ax[2].set_ylabel("settled error RMS [mm]")
+    ax[3].plot(d, [x["version"] for x in days], "o-")
+    ax[3].set_ylabel("model version")
+    ax[3].set_xlabel("simulated day")
+    fig.suptitle("ehlc serve, in process: a simulated week")
+    fig.tight_layout()
+    tmp = sys.argv[2] + ".tmp.png"
+    fig.savefig(tmp, dpi=100)
+    os.replace(tmp, sys.argv[2])
+
+
+if __name__ == "__main__":
+    main()
