@@ -4,8 +4,8 @@
 // accumulator drifting over the week (the plant's drift), and an operator who enables and stops
 // three times a day, the position sensor failing once on day 4 (a trip, then a reset).
 // Checkpoints on, as in service mode. Per simulated day: RSS, heap in use (at the day's end),
-// the most threads and descriptors seen while its segments ran, the settled error (RMS from 60 s into each segment), the model's version and null
-// rules, the segments and trips. Ends with figure lines; the days as JSON and a plot.
+// the most threads and descriptors seen while its segments ran, the settled error (RMS from 60 s into each segment),
+// the model's version and null rules, the segments and trips. Ends with figure lines; the days as JSON and a plot.
 //
 //   ehlc_bench_service [--days 7] [--out DIR]     (a week takes about 10 minutes here)
 #include <malloc.h>
@@ -71,8 +71,10 @@ int main(int argc, char** argv) {
   std::filesystem::path out_dir = "out/bench-service";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--days") days = std::strtod(argv[i + 1], nullptr);
-    else if (a == "--out") out_dir = argv[i + 1];
+    if (a == "--days")
+      days = std::strtod(argv[i + 1], nullptr);
+    else if (a == "--out")
+      out_dir = argv[i + 1];
     else {
       std::cerr << "usage: ehlc_bench_service [--days D] [--out DIR]\n";
       return 2;
@@ -87,8 +89,8 @@ int main(int argc, char** argv) {
   std::filesystem::remove_all(state);
 
   std::ostringstream training;
-  ehlc::io::service::ServedScenario served =
-      ehlc::io::service::served_scenario(ehlc::io::load_scenario({}), "learning", ehlc::io::ExperimentOptions{}, training);
+  ehlc::io::service::ServedScenario served = ehlc::io::service::served_scenario(
+      ehlc::io::load_scenario({}), "learning", ehlc::io::ExperimentOptions{}, training);
   ehlc::io::service::ServedRun run = served.run;
   run.runtime.loop.mode = ehlc::rt::Mode::kLockstep;
   const double day_s = 86400.0;
@@ -155,10 +157,11 @@ int main(int argc, char** argv) {
     today.rms_mm = counted > 0 ? std::sqrt(sum_sq / static_cast<double>(counted)) * 1e3 : 0.0;
     table.push_back(today);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    std::printf("day %d  RSS %ld KiB  heap %zu B  threads %ld  fds %ld  settled error RMS %.3f mm (max %.3f)  "
-                "model version %llu, %zu rules null  segments %d, trips %d  (%.0f s)\n",
-                today.day, today.rss_kib, today.heap_bytes, today.threads, today.fds, today.rms_mm, today.max_mm,
-                static_cast<unsigned long long>(today.version), today.null_rules, today.segments, today.trips, wall);
+    std::printf(
+        "day %d  RSS %ld KiB  heap %zu B  threads %ld  fds %ld  settled error RMS %.3f mm (max %.3f)  "
+        "model version %llu, %zu rules null  segments %d, trips %d  (%.0f s)\n",
+        today.day, today.rss_kib, today.heap_bytes, today.threads, today.fds, today.rms_mm, today.max_mm,
+        static_cast<unsigned long long>(today.version), today.null_rules, today.segments, today.trips, wall);
     std::fflush(stdout);
     today = Day{};
     sum_sq = 0.0;
@@ -177,12 +180,21 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  nlohmann::json j = {{"days", nlohmann::json::array()}, {"simulated_s", static_cast<double>(axis.service_ticks()) * 1e-3},
+  nlohmann::json j = {{"days", nlohmann::json::array()},
+                      {"simulated_s", static_cast<double>(axis.service_ticks()) * 1e-3},
                       {"wall_s", wall_s}};
   for (const Day& d : table) {
-    j["days"].push_back({{"day", d.day}, {"rss_kib", d.rss_kib}, {"heap_bytes", d.heap_bytes}, {"threads", d.threads},
-                         {"fds", d.fds}, {"settled_rms_mm", d.rms_mm}, {"max_mm", d.max_mm}, {"version", d.version},
-                         {"null_rules", d.null_rules}, {"segments", d.segments}, {"trips", d.trips}});
+    j["days"].push_back({{"day", d.day},
+                         {"rss_kib", d.rss_kib},
+                         {"heap_bytes", d.heap_bytes},
+                         {"threads", d.threads},
+                         {"fds", d.fds},
+                         {"settled_rms_mm", d.rms_mm},
+                         {"max_mm", d.max_mm},
+                         {"version", d.version},
+                         {"null_rules", d.null_rules},
+                         {"segments", d.segments},
+                         {"trips", d.trips}});
   }
   const std::filesystem::path json_path = out_dir / "service-week.json";
   {
@@ -201,11 +213,11 @@ int main(int argc, char** argv) {
     threads_constant = threads_constant && d.threads == first.threads;
     fds_constant = fds_constant && d.fds == first.fds;
   }
-  std::printf("the last day against the first: RSS %+ld KiB, heap %+lld B, threads %s, descriptors %s, settled error "
-              "%+.3f mm\n",
-              last.rss_kib - first.rss_kib,
-              static_cast<long long>(last.heap_bytes) - static_cast<long long>(first.heap_bytes),
-              threads_constant ? "constant" : "CHANGED", fds_constant ? "constant" : "CHANGED", last.rms_mm - first.rms_mm);
+  std::printf(
+      "the last day against the first: RSS %+ld KiB, heap %+lld B, threads %s, descriptors %s, settled error "
+      "%+.3f mm\n",
+      last.rss_kib - first.rss_kib, static_cast<long long>(last.heap_bytes) - static_cast<long long>(first.heap_bytes),
+      threads_constant ? "constant" : "CHANGED", fds_constant ? "constant" : "CHANGED", last.rms_mm - first.rms_mm);
   std::printf("figure service_days %zu days\n", table.size());
   std::printf("figure service_rss_growth %ld KiB\n", last.rss_kib - first.rss_kib);
   std::printf("figure service_heap_growth %lld B\n",

@@ -40,6 +40,8 @@ struct ServeArgs {
   double peer_timeout_s = 20.0;
   double phase_offset_us = 200.0;
   std::uint32_t telemetry_every = 0;
+  io::service::RecordingOptions recording;
+  double record_part_mb = 64.0;
 };
 
 // "enable,stop@600,enable,trip@900,reset,enable": the in-process operator (local_axis.h); the
@@ -114,6 +116,18 @@ void add_options(CLI::App& cmd, ServeArgs& a) {
       ->capture_default_str();
   cmd.add_option("--telemetry-every", a.telemetry_every, "Over DDS: telemetry every N ticks")
       ->check(CLI::Range(1, 1000000));
+  cmd.add_option("--record", a.recording.dir,
+                 "Record the telemetry into this folder: rotating parts (part-NNNNNN/telemetry.csv and figure.json, "
+                 "docs/deploy.md), on a low-priority thread; a full disk stops the recorder, never the control");
+  cmd.add_option("--record-every", a.recording.every_ticks, "With --record: one tick in N")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  cmd.add_option("--record-part-mb", a.record_part_mb, "With --record: a part's size cap [MB]")
+      ->check(io::FiniteRange(0.01, 1e6))
+      ->capture_default_str();
+  cmd.add_option("--record-parts", a.recording.parts, "With --record: the parts kept, the newest")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   add_dds_node_options(cmd, a.node);
 }
 
@@ -141,6 +155,8 @@ int serve(const ServeArgs& a) {
   so.checkpoint_every_s = a.checkpoint_every_s;
   so.any_plant = a.any_plant;
   so.max_segments = a.max_segments;
+  so.recording = a.recording;
+  so.recording.part_bytes = static_cast<std::uint64_t>(a.record_part_mb * 1e6);
   io::service::Liveness live;
   io::service::SystemdNotifier notifier(live);
   std::cout << "service   " << served.run.name << (a.local_script.empty() ? " over DDS" : " in process")

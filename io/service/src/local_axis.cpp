@@ -123,7 +123,7 @@ CompensationResult LocalServiceAxis::run_segment(const Segment& s, std::ostream&
   session_.started();
   CompensationResult result = rt::run(scripted, setpoints, *s.law, *s.model, s.config, s.observers, s.axis);
   session_.ended(result.stop);
-  service_ticks_ += result.stats.ticks;
+  service_ticks_ += result.stats.ticks + result.stop.tail_ticks;  // the plant ran the stop after the last tick too
   return result;
 }
 

@@ -84,6 +84,13 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
   std::uint64_t total_versions = 0;
   std::uint64_t service_ticks = 0;  // every segment's ticks so far
   std::optional<CheckpointDir> dir;
+  std::optional<Recorder> recorder;
+  if (!o.recording.dir.empty()) {
+    recorder.emplace(o.recording, period_s);
+    out << "record    every " << o.recording.every_ticks << " ticks into " << o.recording.dir.string() << ", parts of "
+        << o.recording.part_bytes << " bytes, the newest " << o.recording.parts << " kept\n";
+  }
+  bool told_recorder = false;
   if (!o.state_dir.empty()) {
     dir.emplace(o.state_dir, o.keep_checkpoints);
     if (std::optional<Resumed> r = dir->newest_usable(identity, run.model, law, o.any_plant, out)) {
@@ -126,7 +133,12 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
     // The run's start of learning is in the service's time: a later segment learns from its start.
     const std::uint64_t learn_from = run.runtime.schedule.learn_from_tick;
     s.config.schedule.learn_from_tick = learn_from > service_ticks ? learn_from - service_ticks : 0;
-    s.observers.records = [&tally](const CompensationRecord& r) { tally.add_from_telemetry(r); };
+    const std::uint64_t offset = service_ticks;  // the segment's first tick in service time
+    Recorder* const rec = recorder ? &*recorder : nullptr;
+    s.observers.records = [&tally, rec, index, offset](const CompensationRecord& r) {
+      tally.add_from_telemetry(r);
+      if (rec != nullptr) rec->offer_from_telemetry(index + 1, offset + r.tick, r);
+    };
     if (saver) s.observers.snapshots = saver->observer();
     s.axis = &control;
     out << "service   segment " << index + 1 << " starts from model version " << total_versions << " ("
@@ -149,7 +161,7 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
     seg.command_hash = result.command_hash;
     if (run.learns) model = std::move(result.final_model);
     total_versions += result.snapshots_published;
-    service_ticks += result.stats.ticks;
+    service_ticks += result.stats.ticks + result.stop.tail_ticks;  // the safe stop after the last tick ran too
     seg.total_versions = total_versions;
     seg.null_rules = model.null_count();
     if (saver) {
@@ -169,12 +181,27 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
         << " ticks; model version " << total_versions << " (+" << seg.versions << "), " << seg.null_rules
         << " rules null; command hash " << hash.str() << "\n"
         << std::flush;
+    if (recorder) {
+      const RecorderStats rs = recorder->stats();
+      if (rs.failed && !told_recorder) {
+        told_recorder = true;
+        out << "warning   the recorder stopped: " << rs.error << " (the control goes on; " << rs.written
+            << " rows written)\n";
+        status.status("recorder stopped: " + rs.error);
+      }
+    }
     constexpr std::size_t kReportsKept = 64;  // the newest: a service's report does not grow with its enables
     if (report.segments.size() == kReportsKept) report.segments.erase(report.segments.begin());
     report.segments.push_back(seg);
     if (o.on_segment) o.on_segment(seg);
   }
   report.end = stop.requested() ? std::string(stop.why()) : "the operator's end";
+  if (recorder) {
+    report.recording = recorder->finish();  // its last rows written
+    out << "record    " << report.recording.written << " rows in " << report.recording.parts_begun << " parts ("
+        << report.recording.parts_removed << " removed), " << report.recording.dropped << " dropped"
+        << (report.recording.failed ? ", stopped: " + report.recording.error : std::string()) << "\n";
+  }
   report.exit_code = axis.state_text().rfind("faulted", 0) == 0 ? kExitTripped : 0;
   status.status("ended: " + report.end);
   out << "service   ended on " << report.end << ": " << axis.state_text() << "\n" << std::flush;

@@ -2,8 +2,11 @@
 // operator's enables, the model carried across them, a stop, a trip and a reset as documented,
 // the same commands on a second run, and the checkpoints kept and resumed from.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -61,7 +64,7 @@ const ServedScenario& default_learning() {
 }
 
 Served serve(const std::vector<OperatorStep>& script, const std::filesystem::path& state_dir = {},
-             std::uint64_t last_segment_ticks = ticks_of(2100)) {
+             std::uint64_t last_segment_ticks = ticks_of(2100), const RecordingOptions& recording = {}) {
   const ServedScenario& sc = default_learning();
   ServedRun run = sc.run;
   run.runtime.loop.mode = rt::Mode::kLockstep;
@@ -72,6 +75,7 @@ Served serve(const std::vector<OperatorStep>& script, const std::filesystem::pat
   o.state_dir = state_dir;
   o.segment_ticks = last_segment_ticks;
   o.settle_ticks = 5000;
+  o.recording = recording;
   StopFlag stop;
   Liveness live;
   NullStatus status;
@@ -187,6 +191,80 @@ TEST(Service, ACheckpointOfAnotherPlantOrAnotherRunIsRefusedAndSaid) {
   ASSERT_TRUE(r.has_value()) << any.str();
   EXPECT_EQ(r->path.filename(), "checkpoint-000001.ehlc");
   EXPECT_EQ(r->total_version, 7U);
+  std::filesystem::remove_all(dir);
+}
+
+// The recorder: every 10th tick in parts of at most ~40 kB, the newest 3 kept, numbered on; its
+// parts are what `ehlc plot` reads (a figure.json beside each telemetry.csv).
+TEST(ServiceRecorder, RotatesItsPartsWithinTheirSizeAndCount) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "ehlc-service-recording";
+  std::filesystem::remove_all(dir);
+  RecordingOptions r;
+  r.dir = dir;
+  r.every_ticks = 10;
+  r.part_bytes = 40'000;
+  r.parts = 3;
+  const std::vector<OperatorStep> script = {{Kind::kEnable, 0}, {Kind::kStop, 30'000}, {Kind::kEnable, 0}};
+  const Served s = serve(script, {}, 30'000, r);
+  SCOPED_TRACE(s.out);
+  const RecorderStats& st = s.report.recording;
+  EXPECT_FALSE(st.failed) << st.error;
+  EXPECT_EQ(st.dropped, 0U);
+  // Every 10th tick of both segments (their stops' ticks too), in parts of about 40 kB each.
+  EXPECT_EQ(st.written, (s.service_ticks + 9) / 10);
+  EXPECT_GT(st.parts_begun, 3U);
+  EXPECT_EQ(st.parts_removed, st.parts_begun - 3);
+  std::vector<std::string> parts;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) parts.push_back(e.path().filename().string());
+  std::sort(parts.begin(), parts.end());
+  ASSERT_EQ(parts.size(), 3U);
+  EXPECT_EQ(parts.back(),
+            "part-" + std::string(6 - std::to_string(st.parts_begun).size(), '0') + std::to_string(st.parts_begun));
+  for (const std::string& p : parts) {
+    const std::filesystem::path csv = dir / p / "telemetry.csv";
+    EXPECT_TRUE(std::filesystem::exists(dir / p / "figure.json"));
+    EXPECT_LT(std::filesystem::file_size(csv), 40'000U + 200U);  // the cap and the row that crossed it
+    std::ifstream in(csv);
+    std::string header;
+    std::getline(in, header);
+    EXPECT_EQ(header.rfind("t_s,segment,tick,state,y_ref_m,y_m,e_m,", 0), 0U);
+  }
+  // A second service numbers on.
+  const Served again = serve({{Kind::kEnable, 0}}, {}, 1000, r);
+  EXPECT_TRUE(std::filesystem::exists(dir / ("part-" + std::string(6 - std::to_string(st.parts_begun + 1).size(), '0') +
+                                             std::to_string(st.parts_begun + 1))));
+  std::filesystem::remove_all(dir);
+}
+
+// A disk that takes no more (the process's file size limit, RLIMIT_FSIZE, at 64 kB: the part's
+// writes fail with EFBIG, SIGXFSZ ignored) stops the recorder, says so, and leaves the control as
+// it is: the same commands as without a recorder.
+TEST(ServiceRecorder, AFullDiskStopsTheRecorderNeverTheControl) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "ehlc-service-full";
+  std::filesystem::remove_all(dir);
+  RecordingOptions r;
+  r.dir = dir;
+  r.every_ticks = 1;
+  const std::vector<OperatorStep> script = {{Kind::kEnable, 0}, {Kind::kStop, 20'000}, {Kind::kEnable, 0}};
+  const Served none = serve(script, {}, 20'000);
+  rlimit before{};
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &before), 0);
+  rlimit small = before;
+  small.rlim_cur = 64'000;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  const Served full = serve(script, {}, 20'000, r);
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &before), 0);
+  SCOPED_TRACE(full.out);
+  EXPECT_TRUE(full.report.recording.failed);
+  EXPECT_NE(full.report.recording.error.find("File too large"), std::string::npos) << full.report.recording.error;
+  EXPECT_GT(full.report.recording.written, 0U);
+  EXPECT_NE(full.out.find("warning   the recorder stopped: "), std::string::npos);
+  ASSERT_EQ(full.report.segments.size(), 2U);
+  ASSERT_EQ(none.report.segments.size(), 2U);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(full.report.segments[i].command_hash, none.report.segments[i].command_hash);
+    EXPECT_EQ(full.report.segments[i].stop.cause, none.report.segments[i].stop.cause);
+  }
   std::filesystem::remove_all(dir);
 }
 

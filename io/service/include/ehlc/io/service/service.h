@@ -33,6 +33,7 @@
 #include "ehlc/fuzzy/rule_base.h"
 #include "ehlc/io/base/stop.h"
 #include "ehlc/io/files/records.h"
+#include "ehlc/io/service/recorder.h"
 #include "ehlc/rt/config.h"
 #include "ehlc/rt/result.h"
 #include "ehlc/rt/safety.h"
@@ -155,6 +156,7 @@ struct ServiceOptions {
   /// Called on the service's thread with each segment's report as it ends (the week's
   /// benchmark samples its days there); may be empty.
   std::function<void(const SegmentReport&)> on_segment;
+  RecordingOptions recording;  ///< the telemetry on disk (recorder.h); no folder: none
 };
 
 /// What the service needs of its run: the law, the starting model and the run's runtime
@@ -185,6 +187,7 @@ struct SegmentReport {
 
 struct ServiceReport {
   std::vector<SegmentReport> segments;
+  RecorderStats recording;   ///< with a recorder: what it did
   std::string resumed_from;  ///< the checkpoint the service started from (empty: the run's model)
   std::string end;           ///< why the service ended
   int exit_code = 0;         ///< 0 on a signal or the operator's end; 4 after a trip not reset
