@@ -170,13 +170,16 @@ int main(int argc, char** argv) {
   ehlc::io::StopFlag stop;
   ehlc::io::service::Liveness live;
   ehlc::io::service::ServiceStatus status;
-  std::ostringstream log;
+  // The service's lines to a file, as journald would take them (not into memory: the heap's
+  // growth is the service's alone).
+  std::ofstream log(out_dir / "service.log");
   (void)ehlc::io::service::run_service(run, axis, o, stop, live, status, log);
+  log.close();
   done = true;
   sampler.join();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   if (table.empty()) {
-    std::cerr << "no whole day was run\n" << log.str();
+    std::cerr << "no whole day was run (" << (out_dir / "service.log").string() << ")\n";
     return 1;
   }
 

@@ -16,6 +16,7 @@ struct AxisArgs {
   int axis = 1;
   double timeout_s = 10.0;
   std::uint64_t at_tick = 0;
+  std::uint64_t checkpoint = 0;
 };
 
 struct SetpointArgs {
@@ -36,7 +37,8 @@ Command add_axis_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "axis", "Ask the controller of an axis (`ehlc run --dds --enable request`) to enable, reset or stop it");
   add_choice(*cmd, "request", a->request, io::kAxisRequestNames,
-             "enable (start the next run), reset (a faulted axis back to disabled) or stop (the run's orderly stop)")
+             "enable (start the next run), reset (a faulted axis back to disabled), stop (the run's orderly stop); "
+             "a service's learning between segments: freeze, learn, revert --checkpoint N")
       ->required();
   cmd->add_option("--domain", a->domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   cmd->add_option("--actuator", a->axis, "Actuator id, the axis")->check(CLI::Range(0, 65535))->capture_default_str();
@@ -45,7 +47,11 @@ Command add_axis_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--at-tick", a->at_tick,
                   "stop: at this tick of the run under way (a stepped run stops there every time); default: at once");
+  cmd->add_option("--checkpoint", a->checkpoint, "revert: the checkpoint's number (checkpoint-NNNNNN.ehlc)");
   return {cmd, [a] {
+            if ((a->checkpoint > 0) != (a->request == io::AxisRequest::kRevert)) {
+              throw io::ConfigError("--checkpoint: a revert, and only a revert, names its checkpoint");
+            }
             if (a->at_tick > 0 && a->request != io::AxisRequest::kStop) {
               throw io::ConfigError("--at-tick: only a stop takes a tick");
             }
@@ -55,6 +61,7 @@ Command add_axis_command(CLI::App& app) {
             o.request = a->request;
             o.timeout = std::chrono::milliseconds(static_cast<std::int64_t>(a->timeout_s * 1e3));
             o.at_tick = a->at_tick;
+            o.checkpoint = a->checkpoint;
             return io::dds::send_axis_request(o, std::cout) ? 0 : kExitRefused;
           }};
 }

@@ -1,10 +1,13 @@
 // `ehlc serve [SCENARIO.toml]`: the controller as a service (io/service/service.h,
 // docs/deploy.md): one run of the scenario served as segments on the operator's enables, the
 // learnt model carried across them and checkpointed, until SIGTERM.
+#include <algorithm>
 #include <cstdlib>
 #include <iostream>
+#include <iterator>
 #include <memory>
 #include <sstream>
+#include <utility>
 
 #include "commands.h"
 #include "dds_options.h"
@@ -55,19 +58,28 @@ std::vector<io::service::OperatorStep> parse_script(const std::string& text, dou
     const std::size_t at = item.find('@');
     const std::string verb = item.substr(0, at);
     io::service::OperatorStep s;
-    if (verb == "enable")
-      s.kind = Kind::kEnable;
-    else if (verb == "reset")
-      s.kind = Kind::kReset;
-    else if (verb == "stop")
-      s.kind = Kind::kStop;
-    else if (verb == "trip")
-      s.kind = Kind::kTrip;
-    else
-      throw io::ConfigError("--local: '" + item + "' is not enable, reset, stop@S or trip@S");
+    static const std::pair<const char*, Kind> kVerbs[] = {
+        {"enable", Kind::kEnable}, {"reset", Kind::kReset}, {"stop", Kind::kStop},    {"trip", Kind::kTrip},
+        {"freeze", Kind::kFreeze}, {"learn", Kind::kLearn}, {"revert", Kind::kRevert}};
+    const auto known =
+        std::find_if(std::begin(kVerbs), std::end(kVerbs), [&](const auto& v) { return verb == v.first; });
+    if (known == std::end(kVerbs)) {
+      throw io::ConfigError("--local: '" + item + "' is not enable, reset, freeze, learn, revert@N, stop@S or trip@S");
+    }
+    s.kind = known->second;
     const bool timed = s.kind == Kind::kStop || s.kind == Kind::kTrip;
-    if (timed != (at != std::string::npos)) {
-      throw io::ConfigError("--local: '" + item + "': stop and trip take @SECONDS, enable and reset none");
+    const bool numbered = s.kind == Kind::kRevert;
+    if ((timed || numbered) != (at != std::string::npos)) {
+      throw io::ConfigError("--local: '" + item +
+                            "': stop and trip take @SECONDS, revert @CHECKPOINT, the others none");
+    }
+    if (numbered) {
+      char* end = nullptr;
+      const std::string num = item.substr(at + 1);
+      const unsigned long long n = std::strtoull(num.c_str(), &end, 10);
+      if (num.empty() || *end != '\0' || n == 0)
+        throw io::ConfigError("--local: '" + item + "': a checkpoint number from 1");
+      s.ticks = n;
     }
     if (timed) {
       char* end = nullptr;

@@ -19,6 +19,9 @@ ehlc_AxisRequestKind kind_of(AxisRequest r) noexcept {
     case AxisRequest::kEnable: return ehlc_REQUEST_ENABLE;
     case AxisRequest::kReset: return ehlc_REQUEST_RESET;
     case AxisRequest::kStop: return ehlc_REQUEST_STOP;
+    case AxisRequest::kFreeze: return ehlc_REQUEST_FREEZE;
+    case AxisRequest::kLearn: return ehlc_REQUEST_LEARN;
+    case AxisRequest::kRevert: return ehlc_REQUEST_REVERT;
   }
   return ehlc_REQUEST_STOP;
 }
@@ -59,6 +62,7 @@ bool send_axis_request(const AxisRequestOptions& o, std::ostream& out) {
   r.request_id = (static_cast<std::uint64_t>(getpid()) << 32U) ^ static_cast<std::uint64_t>(rt::now_ns());
   r.request = kind_of(o.request);
   r.at_tick = o.at_tick;
+  r.checkpoint = o.checkpoint;
   r.origin = const_cast<char*>(who.c_str());  // NOLINT(cppcoreguidelines-pro-type-const-cast): write only reads it
   writer.write(r);
 

@@ -10,6 +10,9 @@ const char* axis_request_name(AxisRequest r) noexcept {
     case AxisRequest::kEnable: return "enable";
     case AxisRequest::kReset: return "reset";
     case AxisRequest::kStop: return "stop";
+    case AxisRequest::kFreeze: return "freeze";
+    case AxisRequest::kLearn: return "learn";
+    case AxisRequest::kRevert: return "revert";
   }
   return "?";
 }
@@ -26,9 +29,22 @@ std::string transition(AxisState from, AxisState to) {
 
 }  // namespace
 
-RequestAnswer AxisSession::request(AxisRequest r) {
+RequestAnswer AxisSession::request(AxisRequest r, std::uint64_t checkpoint) {
   const AxisState s = state_;
+  const std::string now = rt::axis_state_name(s);
   switch (r) {
+    case AxisRequest::kFreeze:
+      frozen_ = true;
+      return answer(true, s, s, now + ": learning frozen from the next segment (the model as it is)");
+    case AxisRequest::kLearn:
+      frozen_ = false;
+      return answer(true, s, s, now + ": learning again from the next segment");
+    case AxisRequest::kRevert:
+      if (checkpoint == 0) return answer(false, s, s, "refused: a revert names its checkpoint (--checkpoint N)");
+      revert_ = checkpoint;
+      return answer(true, s, s,
+                    now + ": the next segment starts from checkpoint " + std::to_string(checkpoint) +
+                        " (if it is there and fits)");
     case AxisRequest::kEnable:
       if (s == AxisState::kFaulted) {
         return answer(false, s, s,
@@ -78,6 +94,12 @@ RequestAnswer AxisSession::request_during_run(AxisRequest r, AxisState now) {
       return answer(false, now, now,
                     std::string("refused: a run is under way (") + rt::axis_state_name(now) +
                         "); a reset acknowledges a fault after its run");
+    case AxisRequest::kFreeze:
+    case AxisRequest::kLearn:
+    case AxisRequest::kRevert:
+      return answer(false, now, now,
+                    std::string("refused: a segment is under way (") + rt::axis_state_name(now) +
+                        "); the learning is the operator's between segments (stop first)");
   }
   return answer(false, now, now, "refused: an unknown request");
 }

@@ -86,6 +86,9 @@ std::optional<AxisRequest> Controller::Impl::request_of(ehlc_AxisRequestKind k) 
     case ehlc_REQUEST_ENABLE: return AxisRequest::kEnable;
     case ehlc_REQUEST_RESET: return AxisRequest::kReset;
     case ehlc_REQUEST_STOP: return AxisRequest::kStop;
+    case ehlc_REQUEST_FREEZE: return AxisRequest::kFreeze;
+    case ehlc_REQUEST_LEARN: return AxisRequest::kLearn;
+    case ehlc_REQUEST_REVERT: return AxisRequest::kRevert;
   }
   return std::nullopt;
 }
@@ -93,8 +96,8 @@ std::optional<AxisRequest> Controller::Impl::request_of(ehlc_AxisRequestKind k) 
 void Controller::Impl::await_enable(const std::string& name, std::ostream& out, const std::function<void()>& beat) {
   const std::uint32_t index = next_index;
   // kAuto enables at once: a stop request meanwhile ends the session (as a signal would).
-  (void)take_requests(index, &out, [this](AxisRequest r, const ehlc_AxisRequest&) {
-    RequestAnswer a = session.request(r);
+  (void)take_requests(index, &out, [this](AxisRequest r, const ehlc_AxisRequest& sample) {
+    RequestAnswer a = session.request(r, sample.checkpoint);
     if (r == AxisRequest::kStop && session.mode() == EnableMode::kAuto) stop.request("a stop request (ehlc axis stop)");
     return a;
   });
@@ -108,7 +111,9 @@ void Controller::Impl::await_enable(const std::string& name, std::ostream& out, 
   events.write(ehlc_EVENT_STATE, index, why);
   out << "axis      " << why << "\n" << std::flush;  // what tools and tests wait for
   for (;;) {
-    (void)take_requests(index, &out, [this](AxisRequest r, const ehlc_AxisRequest&) { return session.request(r); });
+    (void)take_requests(index, &out, [this](AxisRequest r, const ehlc_AxisRequest& sample) {
+      return session.request(r, sample.checkpoint);
+    });
     if (session.enabled() || time_up()) return;
     if (beat) beat();
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -197,6 +202,7 @@ void Controller::await_enable(const std::string& run_name, std::ostream& out, co
   impl_->await_enable(run_name, out, beat);
 }
 const AxisSession& Controller::session() const noexcept { return impl_->session; }
+AxisSession& Controller::session() noexcept { return impl_->session; }
 LinkTiming Controller::timing() const noexcept { return impl_->options.timing; }
 
 bool Controller::plant_matched() const {

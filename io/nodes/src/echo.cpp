@@ -40,7 +40,8 @@ const std::array<const char*, 7> kAxisStates = {"AXIS_DISABLED", "AXIS_ENABLING"
 const std::array<const char*, 2> kPlantTimings = {"TIMING_STEPPED", "TIMING_REALTIME"};
 const std::array<const char*, 6> kEventKinds = {"EVENT_START",   "EVENT_STOP",           "EVENT_TRIP",
                                                 "EVENT_WARNING", "EVENT_REALTIME_SETUP", "EVENT_STATE"};
-const std::array<const char*, 3> kAxisRequests = {"REQUEST_ENABLE", "REQUEST_RESET", "REQUEST_STOP"};
+const std::array<const char*, 6> kAxisRequests = {"REQUEST_ENABLE", "REQUEST_RESET", "REQUEST_STOP",
+                                                  "REQUEST_FREEZE", "REQUEST_LEARN", "REQUEST_REVERT"};
 
 std::string summary(std::string_view s) {
   return "<" + std::to_string(s.size()) + " bytes, fnv1a " + std::to_string(fnv1a(s)) + ">";
@@ -280,8 +281,12 @@ std::vector<Member> members(const ehlc_Event& s) {
 }
 
 std::vector<Member> members(const ehlc_AxisRequest& s) {
-  return {count("actuator_id", s.actuator_id), count("request_id", s.request_id),
-          enumerator("request", s.request, kAxisRequests), text("origin", s.origin), count("at_tick", s.at_tick)};
+  return {count("actuator_id", s.actuator_id),
+          count("request_id", s.request_id),
+          enumerator("request", s.request, kAxisRequests),
+          text("origin", s.origin),
+          count("at_tick", s.at_tick),
+          count("checkpoint", s.checkpoint)};
 }
 
 ordered_json to_json(const std::vector<Member>& sample) {

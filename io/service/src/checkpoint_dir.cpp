@@ -66,52 +66,66 @@ std::vector<std::filesystem::path> CheckpointDir::list() const {
   return paths;
 }
 
+std::optional<Resumed> CheckpointDir::usable(const std::filesystem::path& path, const std::string& identity,
+                                             const fuzzy::RuleBase& expected, const control::CompensationLaw& law,
+                                             bool any_plant, std::ostream& out) const {
+  const auto [run, plant] = split_identity(identity);
+  const auto refuse = [&](const std::string& why) {
+    out << "resume    refused " << path.string() << ": " << why << "\n";
+    return std::nullopt;
+  };
+  try {
+    ResumedModel r = load_checkpoint(path);
+    if (!r.info) return refuse(r.note.empty() ? "no sidecar (" + path.filename().string() + ".json)" : r.note);
+    const auto [their_run, their_plant] = split_identity(r.info->run);
+    if (their_run != run) return refuse("saved by '" + their_run + "', this service runs '" + run + "'");
+    if (their_plant != plant) {
+      if (!any_plant) {
+        return refuse("learnt under plant parameters " + their_plant + ", this plant's are " + plant +
+                      " (--any-plant loads it)");
+      }
+      out << "resume    " << path.string() << " was learnt under plant parameters " << their_plant
+          << ", this plant's are " << plant << ": loaded (--any-plant)\n";
+    }
+    check_resumed_model(r.model, expected, law, path);
+    out << "resume    " << describe_resume(r, path) << "\n";
+    return Resumed{path, std::move(r.model), r.info->total_version};
+  } catch (const std::exception& e) {
+    return refuse(e.what());
+  }
+}
+
 std::optional<Resumed> CheckpointDir::newest_usable(const std::string& identity, const fuzzy::RuleBase& expected,
                                                     const control::CompensationLaw& law, bool any_plant,
                                                     std::ostream& out) const {
   const std::vector<std::filesystem::path> all = list();
-  const auto [run, plant] = split_identity(identity);
   for (auto it = all.rbegin(); it != all.rend(); ++it) {
-    const std::filesystem::path& path = *it;
-    const auto refuse = [&](const std::string& why) {
-      out << "resume    refused " << path.string() << ": " << why << "\n";
-    };
-    try {
-      ResumedModel r = load_checkpoint(path);
-      if (!r.info) {
-        refuse(r.note.empty() ? "no sidecar (" + path.filename().string() + ".json)" : r.note);
-        continue;
-      }
-      const auto [their_run, their_plant] = split_identity(r.info->run);
-      if (their_run != run) {
-        refuse("saved by '" + their_run + "', this service runs '" + run + "'");
-        continue;
-      }
-      if (their_plant != plant) {
-        if (!any_plant) {
-          refuse("learnt under plant parameters " + their_plant + ", this plant's are " + plant +
-                 " (--any-plant loads it)");
-          continue;
-        }
-        out << "resume    " << path.string() << " was learnt under plant parameters " << their_plant
-            << ", this plant's are " << plant << ": loaded (--any-plant)\n";
-      }
-      check_resumed_model(r.model, expected, law, path);
-      out << "resume    " << describe_resume(r, path) << "\n";
-      return Resumed{path, std::move(r.model), r.info->total_version};
-    } catch (const std::exception& e) {
-      refuse(e.what());
-    }
+    if (std::optional<Resumed> r = usable(*it, identity, expected, law, any_plant, out)) return r;
   }
   return std::nullopt;
 }
 
+std::optional<Resumed> CheckpointDir::numbered(std::uint64_t n, const std::string& identity,
+                                               const fuzzy::RuleBase& expected, const control::CompensationLaw& law,
+                                               bool any_plant, std::ostream& out) const {
+  const std::filesystem::path path = path_of(n);
+  if (!std::filesystem::exists(path)) {
+    out << "resume    refused checkpoint " << n << ": no " << path.string() << " (the newest " << keep_
+        << " are kept)\n";
+    return std::nullopt;
+  }
+  return usable(path, identity, expected, law, any_plant, out);
+}
+
+std::filesystem::path CheckpointDir::path_of(std::uint64_t n) const {
+  char name[40];
+  (void)std::snprintf(name, sizeof name, "checkpoint-%06llu.ehlc", static_cast<unsigned long long>(n));
+  return dir_ / name;
+}
+
 std::filesystem::path CheckpointDir::next_path() const {
   const std::vector<std::filesystem::path> all = list();
-  const std::uint64_t next = all.empty() ? 1 : *number_of(all.back()) + 1;
-  char name[40];
-  (void)std::snprintf(name, sizeof name, "checkpoint-%06llu.ehlc", static_cast<unsigned long long>(next));
-  return dir_ / name;
+  return path_of(all.empty() ? 1 : *number_of(all.back()) + 1);
 }
 
 void CheckpointDir::prune(std::ostream& out) const {

@@ -86,6 +86,11 @@ CompensationResult DdsServiceAxis::run_segment(const Segment& s, std::ostream& o
                          s.observers.snapshots, s.axis);
 }
 
+ServiceAxis::LearningHand DdsServiceAxis::take_learning_hand() {
+  AxisSession& session = controller_.session();
+  return {session.learning_frozen(), session.take_revert()};
+}
+
 std::string DdsServiceAxis::state_text() const {
   const AxisSession& session = controller_.session();
   return session.state() == rt::AxisState::kFaulted ? session.why_not_enabled() : "disabled";

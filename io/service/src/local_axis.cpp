@@ -99,8 +99,15 @@ bool LocalServiceAxis::await_enable(const std::function<void()>& beat, std::ostr
     if (step.kind == OperatorStep::Kind::kStop || step.kind == OperatorStep::Kind::kTrip) break;  // a segment's
     ++next_;
     beat();
-    const AxisRequest r = step.kind == OperatorStep::Kind::kEnable ? AxisRequest::kEnable : AxisRequest::kReset;
-    const RequestAnswer a = session_.request(r);
+    AxisRequest r = AxisRequest::kReset;
+    switch (step.kind) {
+      case OperatorStep::Kind::kEnable: r = AxisRequest::kEnable; break;
+      case OperatorStep::Kind::kFreeze: r = AxisRequest::kFreeze; break;
+      case OperatorStep::Kind::kLearn: r = AxisRequest::kLearn; break;
+      case OperatorStep::Kind::kRevert: r = AxisRequest::kRevert; break;
+      default: break;
+    }
+    const RequestAnswer a = session_.request(r, step.kind == OperatorStep::Kind::kRevert ? step.ticks : 0);
     out << "axis      " << axis_request_name(r) << ": " << a.text << "\n";
     if (session_.enabled()) return true;
   }

@@ -115,8 +115,26 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
   for (std::uint32_t index = 0; o.max_segments == 0 || index < o.max_segments; ++index) {
     status.status(axis.state_text() + ", waiting for an enable; " + std::to_string(index) + " segments run");
     if (stop.requested() || !axis.await_enable(beat, out) || stop.requested()) break;
+    const ServiceAxis::LearningHand hand = axis.take_learning_hand();
+    if (hand.revert != 0) {
+      std::optional<Resumed> r;
+      if (dir) {
+        r = dir->numbered(hand.revert, identity, run.model, law, o.any_plant, out);
+      } else {
+        out << "resume    refused checkpoint " << hand.revert << ": the service keeps no checkpoints\n";
+      }
+      if (r) {
+        r->model.set_null_policy(run.model.null_policy());
+        model = std::move(r->model);
+        total_versions = r->total_version;
+        out << "service   reverted to " << r->path.string() << " (model version " << total_versions << ")\n";
+      }
+    }
+    const bool learns = run.learns && !hand.frozen;
+    if (run.learns && hand.frozen)
+      out << "service   learning frozen (ehlc axis freeze): the segment runs the model as it is\n";
     std::optional<CheckpointSaver> saver;
-    if (dir && run.learns) {
+    if (dir && learns) {
       CheckpointOptions k;
       k.path = dir->next_path();
       k.every_s = o.checkpoint_every_s;
@@ -133,6 +151,7 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
     // The run's start of learning is in the service's time: a later segment learns from its start.
     const std::uint64_t learn_from = run.runtime.schedule.learn_from_tick;
     s.config.schedule.learn_from_tick = learn_from > service_ticks ? learn_from - service_ticks : 0;
+    s.config.schedule.learn = learns;
     const std::uint64_t offset = service_ticks;  // the segment's first tick in service time
     Recorder* const rec = recorder ? &*recorder : nullptr;
     s.observers.records = [&tally, rec, index, offset](const CompensationRecord& r) {
@@ -157,10 +176,11 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
     seg.rms_error_m = tally.rms_error_m();
     seg.max_error_m = tally.max_error_m();
     seg.counted = tally.counted();
-    seg.versions = result.snapshots_published;
+    // The model's versions: the batches learnt and accepted (a refused batch republishes the last).
+    seg.versions = result.snapshots_published - result.snapshots_rejected;
     seg.command_hash = result.command_hash;
-    if (run.learns) model = std::move(result.final_model);
-    total_versions += result.snapshots_published;
+    if (learns) model = std::move(result.final_model);
+    total_versions += seg.versions;
     service_ticks += result.stats.ticks + result.stop.tail_ticks;  // the safe stop after the last tick ran too
     seg.total_versions = total_versions;
     seg.null_rules = model.null_count();

@@ -194,6 +194,38 @@ TEST(Service, ACheckpointOfAnotherPlantOrAnotherRunIsRefusedAndSaid) {
   std::filesystem::remove_all(dir);
 }
 
+// The operator's hand on learning between segments: frozen, a segment learns nothing and keeps
+// no checkpoint; learning again, it does; a revert starts the next segment from that checkpoint.
+TEST(Service, TheOperatorFreezesLearningAndRevertsTheModelToACheckpoint) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "ehlc-service-hand";
+  std::filesystem::remove_all(dir);
+  const std::vector<OperatorStep> script = {
+      {Kind::kEnable, 0}, {Kind::kStop, 40'000},                         // 1: learns (from 20 s), checkpoint 1
+      {Kind::kFreeze, 0}, {Kind::kEnable, 0},    {Kind::kStop, 20'000},  // 2: frozen
+      {Kind::kLearn, 0},  {Kind::kEnable, 0},    {Kind::kStop, 20'000},  // 3: learns, checkpoint 2
+      {Kind::kRevert, 1}, {Kind::kEnable, 0},    {Kind::kStop, 1'000},   // 4: from checkpoint 1
+      {Kind::kRevert, 9}, {Kind::kEnable, 0},    {Kind::kStop, 1'000}};  // 5: no checkpoint 9, goes on
+  const Served s = serve(script, dir, 100'000);
+  SCOPED_TRACE(s.out);
+  ASSERT_EQ(s.report.segments.size(), 5U);
+  const auto& seg = s.report.segments;
+  EXPECT_GT(seg[0].versions, 0U);
+  EXPECT_EQ(seg[1].versions, 0U);  // frozen
+  EXPECT_EQ(seg[1].total_versions, seg[0].total_versions);
+  EXPECT_TRUE(seg[1].checkpoint.empty());
+  EXPECT_GT(seg[2].versions, 0U);
+  EXPECT_NE(s.out.find("learning frozen (ehlc axis freeze)"), std::string::npos);
+  EXPECT_NE(s.out.find("service   reverted to " + (dir / "checkpoint-000001.ehlc").string() + " (model version " +
+                       std::to_string(seg[0].total_versions) + ")"),
+            std::string::npos);
+  EXPECT_NE(s.out.find("segment 4 starts from model version " + std::to_string(seg[0].total_versions) + " "),
+            std::string::npos);
+  EXPECT_NE(s.out.find("refused checkpoint 9: no "), std::string::npos);
+  EXPECT_NE(s.out.find("segment 5 starts from model version " + std::to_string(seg[3].total_versions) + " "),
+            std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
 // The recorder: every 10th tick in parts of at most ~40 kB, the newest 3 kept, numbered on; its
 // parts are what `ehlc plot` reads (a figure.json beside each telemetry.csv).
 TEST(ServiceRecorder, RotatesItsPartsWithinTheirSizeAndCount) {

@@ -18,6 +18,7 @@ struct AxisRequestOptions {
   AxisRequest request = AxisRequest::kEnable;
   std::chrono::milliseconds timeout{10'000};  ///< for a controller to match, then for its answer
   std::uint64_t at_tick = 0;                  ///< a stop: at this tick of the run (0: at once)
+  std::uint64_t checkpoint = 0;               ///< a revert: the checkpoint's number
 };
 
 /// Waits for a controller's request reader, writes the request and waits for the answer that

@@ -25,15 +25,16 @@ namespace ehlc::io {
 
 enum class EnableMode : std::uint8_t { kAuto, kRequest };
 
-enum class AxisRequest : std::uint8_t { kEnable, kReset, kStop };
+enum class AxisRequest : std::uint8_t { kEnable, kReset, kStop, kFreeze, kLearn, kRevert };
 
 /// `ehlc run --dds --enable`.
 inline constexpr Named<EnableMode> kEnableNames[] = {{"auto", EnableMode::kAuto}, {"request", EnableMode::kRequest}};
 
 /// `ehlc axis REQUEST`.
 inline constexpr Named<AxisRequest> kAxisRequestNames[] = {
-    {"enable", AxisRequest::kEnable}, {"reset", AxisRequest::kReset}, {"stop", AxisRequest::kStop}};
-/// "enable", "reset", "stop".
+    {"enable", AxisRequest::kEnable}, {"reset", AxisRequest::kReset}, {"stop", AxisRequest::kStop},
+    {"freeze", AxisRequest::kFreeze}, {"learn", AxisRequest::kLearn}, {"revert", AxisRequest::kRevert}};
+/// "enable", "reset", "stop", "freeze", "learn", "revert".
 const char* axis_request_name(AxisRequest r) noexcept;
 
 /// The answer to a request: accepted or refused, the state before and after, and why.
@@ -48,8 +49,9 @@ class AxisSession {
  public:
   explicit AxisSession(EnableMode mode) noexcept : mode_(mode) {}
 
-  /// A request between runs.
-  RequestAnswer request(AxisRequest r);
+  /// A request between runs. Freeze, learn and revert are a service's (`ehlc serve`): they
+  /// take effect from its next segment; a revert names its checkpoint's number (`checkpoint`).
+  RequestAnswer request(AxisRequest r, std::uint64_t checkpoint = 0);
   /// A request while a run is under way, the axis in `now`: a stop is accepted (the caller asks
   /// the axis for it), an enable or a reset refused.
   [[nodiscard]] static RequestAnswer request_during_run(AxisRequest r, rt::AxisState now);
@@ -67,6 +69,14 @@ class AxisSession {
   void ended(const rt::StopReport& r) noexcept;
 
   [[nodiscard]] rt::AxisState state() const noexcept { return state_; }
+  /// A service's learning: frozen (freeze) or not (learn); the checkpoint a revert asked for,
+  /// taken by the service before its next segment (0: none).
+  [[nodiscard]] bool learning_frozen() const noexcept { return frozen_; }
+  std::uint64_t take_revert() noexcept {
+    const std::uint64_t r = revert_;
+    revert_ = 0;
+    return r;
+  }
   [[nodiscard]] EnableMode mode() const noexcept { return mode_; }
 
  private:
@@ -75,6 +85,8 @@ class AxisSession {
   rt::StopCause fault_ = rt::StopCause::kNone;
   bool enable_pending_ = false;
   bool auto_ended_ = false;  // kAuto: a run tripped or was stopped on request
+  bool frozen_ = false;
+  std::uint64_t revert_ = 0;
 };
 
 }  // namespace ehlc::io

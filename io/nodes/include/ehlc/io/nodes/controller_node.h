@@ -97,6 +97,8 @@ class Controller {
   /// `beat`, when given, is called every 5 ms while it waits (a service's watchdog, io/service).
   void await_enable(const std::string& run_name, std::ostream& out, const std::function<void()>& beat = {});
   [[nodiscard]] const AxisSession& session() const noexcept;
+  /// Between runs (a service's learning requests, taken before its next segment).
+  [[nodiscard]] AxisSession& session() noexcept;
 
   /// Runs `run` (its description filled in but for role and timing) against the plant; the
   /// axis must be enabled (await_enable; std::logic_error if not). The

@@ -46,6 +46,11 @@ class CheckpointDir {
   /// took and why it refused the others it tried.
   std::optional<Resumed> newest_usable(const std::string& identity, const fuzzy::RuleBase& expected,
                                        const control::CompensationLaw& law, bool any_plant, std::ostream& out) const;
+  /// Checkpoint `n` (an operator's revert, `ehlc axis revert --checkpoint N`), with the same
+  /// checks, or none (said why).
+  std::optional<Resumed> numbered(std::uint64_t n, const std::string& identity, const fuzzy::RuleBase& expected,
+                                  const control::CompensationLaw& law, bool any_plant, std::ostream& out) const;
+  [[nodiscard]] std::filesystem::path path_of(std::uint64_t n) const;
   /// The path of the next checkpoint: one past the highest number there.
   [[nodiscard]] std::filesystem::path next_path() const;
   /// Removes all but the newest `keep` checkpoints (and their sidecars); says each on `out`.
@@ -54,6 +59,10 @@ class CheckpointDir {
   [[nodiscard]] const std::filesystem::path& dir() const noexcept { return dir_; }
 
  private:
+  std::optional<Resumed> usable(const std::filesystem::path& path, const std::string& identity,
+                                const fuzzy::RuleBase& expected, const control::CompensationLaw& law, bool any_plant,
+                                std::ostream& out) const;
+
   std::filesystem::path dir_;
   std::size_t keep_;
 };

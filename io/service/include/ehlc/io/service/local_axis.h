@@ -49,9 +49,9 @@ class SetpointMoves {
 /// `ticks` into it: a stop request, or the position sensor failed (NaN: the supervisor trips on
 /// the invalid frames); a segment without either runs its ServiceOptions::segment_ticks.
 struct OperatorStep {
-  enum class Kind : std::uint8_t { kEnable, kStop, kTrip, kReset };
+  enum class Kind : std::uint8_t { kEnable, kStop, kTrip, kReset, kFreeze, kLearn, kRevert };
   Kind kind = Kind::kEnable;
-  std::uint64_t ticks = 0;
+  std::uint64_t ticks = 0;  ///< kStop, kTrip: the tick; kRevert: the checkpoint's number
 };
 
 class LocalServiceAxis final : public ServiceAxis {
@@ -62,6 +62,7 @@ class LocalServiceAxis final : public ServiceAxis {
   bool await_enable(const std::function<void()>& beat, std::ostream& out) override;
   CompensationResult run_segment(const Segment& segment, std::ostream& out) override;
   [[nodiscard]] std::string state_text() const override;
+  LearningHand take_learning_hand() override { return {session_.learning_frozen(), session_.take_revert()}; }
 
   /// Ticks run in every segment so far: the service's time, the generator's.
   [[nodiscard]] std::uint64_t service_ticks() const noexcept { return service_ticks_; }

@@ -140,6 +140,13 @@ class ServiceAxis {
   virtual CompensationResult run_segment(const Segment& segment, std::ostream& out) = 0;
   /// The axis between segments: "disabled", "faulted (sensor stale)".
   [[nodiscard]] virtual std::string state_text() const = 0;
+  /// The operator's hand on learning before the next segment (`ehlc axis freeze|learn|revert`):
+  /// whether it is frozen, and the checkpoint a revert asked for (0: none; taken once).
+  struct LearningHand {
+    bool frozen = false;
+    std::uint64_t revert = 0;
+  };
+  virtual LearningHand take_learning_hand() { return {}; }
 };
 
 struct SegmentReport;
@@ -178,7 +185,7 @@ struct SegmentReport {
   rt::StopReport stop;
   double rms_error_m = 0.0;
   double max_error_m = 0.0;
-  std::uint64_t versions = 0;        ///< snapshots published in the segment
+  std::uint64_t versions = 0;        ///< the model's versions learnt in the segment (accepted batches)
   std::uint64_t total_versions = 0;  ///< since the model's first (checkpoints resumed included)
   std::size_t null_rules = 0;
   std::uint64_t command_hash = 0;
