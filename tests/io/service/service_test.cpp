@@ -136,11 +136,11 @@ TEST(Service, CheckpointsAreKeptAndTheNextServiceResumesFromTheNewest) {
   const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "ehlc-service-checkpoints";
   std::filesystem::remove_all(dir);
   const std::vector<OperatorStep> script = {{Kind::kEnable, 0},
-                                            {Kind::kStop, ticks_of(30)},
+                                            {Kind::kStop, 30'000},
                                             {Kind::kEnable, 0},
-                                            {Kind::kStop, ticks_of(30)},
+                                            {Kind::kStop, 30'000},
                                             {Kind::kEnable, 0}};
-  const Served first = serve(script, dir, ticks_of(30));
+  const Served first = serve(script, dir, 30'000);
   ASSERT_EQ(first.report.segments.size(), 3U);
   EXPECT_TRUE(first.report.resumed_from.empty());
   const std::vector<std::filesystem::path> saved = CheckpointDir(dir, 5).list();
@@ -151,14 +151,14 @@ TEST(Service, CheckpointsAreKeptAndTheNextServiceResumesFromTheNewest) {
   EXPECT_EQ(last.info->total_version, first.report.segments.back().total_versions);
 
   // A second service on the same folder starts from it, and numbers on.
-  const Served second = serve({{Kind::kEnable, 0}}, dir, ticks_of(30));
+  const Served second = serve({{Kind::kEnable, 0}}, dir, 30'000);
   EXPECT_EQ(second.report.resumed_from, saved.back().string());
   ASSERT_EQ(second.report.segments.size(), 1U);
   EXPECT_GT(second.report.segments[0].total_versions, last.info->total_version);
   EXPECT_TRUE(std::filesystem::exists(dir / "checkpoint-000004.ehlc"));
 
   // Kept: the newest 5 only.
-  for (int i = 0; i < 2; ++i) (void)serve({{Kind::kEnable, 0}}, dir, ticks_of(10));
+  for (int i = 0; i < 2; ++i) (void)serve({{Kind::kEnable, 0}}, dir, 10'000);
   const std::vector<std::filesystem::path> kept = CheckpointDir(dir, 5).list();
   ASSERT_EQ(kept.size(), 5U);
   EXPECT_EQ(kept.front().filename(), "checkpoint-000002.ehlc");
