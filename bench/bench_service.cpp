@@ -25,6 +25,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ehlc/io/base/plot_script.h"
 #include "ehlc/io/experiments/scenario.h"
 #include "ehlc/io/service/local_axis.h"
 #include "ehlc/io/service/served_run.h"
@@ -66,7 +67,7 @@ struct Day {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int week(int argc, char** argv) {
   double days = 7.0;
   std::filesystem::path out_dir = "out/bench-service";
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -110,7 +111,7 @@ int main(int argc, char** argv) {
     for (int k = 0; k < 3; ++k) {
       script.push_back({Kind::kEnable, 0});
       const bool trip = d == 3 && k == 1;
-      script.push_back({trip ? Kind::kTrip : Kind::kStop, ticks(per_segment_s) - (trip ? 0 : 0)});
+      script.push_back({trip ? Kind::kTrip : Kind::kStop, ticks(per_segment_s)});
       if (trip) script.push_back({Kind::kReset, 0});
     }
   }
@@ -205,9 +206,11 @@ int main(int argc, char** argv) {
     f << j.dump(2) << "\n";
   }
   std::filesystem::rename(out_dir / "service-week.json.tmp", json_path);
-  const std::string plot = std::string("/usr/bin/python3 ") + EHLC_PLOT_DIR + "/service_week_figure.py " +
-                           json_path.string() + " " + (out_dir / "service-week.png").string();
-  if (std::system(plot.c_str()) != 0) std::cerr << "the plot was not drawn (python3-matplotlib?)\n";
+  try {
+    ehlc::io::run_plot_script(std::filesystem::path(EHLC_PLOT_DIR) / "service_week_figure.py", json_path);
+  } catch (const std::exception& e) {
+    std::cerr << "the plot was not drawn: " << e.what() << "\n";
+  }
 
   const Day& first = table.front();
   const Day& last = table.back();
@@ -231,4 +234,13 @@ int main(int argc, char** argv) {
   std::printf("figure service_settled_error_last_day %.4f mm\n", last.rms_mm);
   std::printf("figure service_wall %.1f s\n", wall_s);
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return week(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "ehlc_bench_service: " << e.what() << "\n";
+    return 1;
+  }
 }

@@ -2,7 +2,7 @@
 """The service's week (bench/bench_service.cpp): per simulated day, RSS and heap, threads and
 descriptors, the settled error and the model's version.
 
-Usage: service_week_figure.py SERVICE_WEEK_JSON OUT_PNG
+Usage: service_week_figure.py SERVICE_WEEK_JSON     (writes service-week.png beside it)
 """
 import json
 import os
@@ -15,8 +15,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 
 def main():
-    if len(sys.argv) != 3:
+    if len(sys.argv) != 2:
         sys.exit(__doc__)
+    png = os.path.join(os.path.dirname(os.path.abspath(sys.argv[1])), "service-week.png")
     days = json.load(open(sys.argv[1]))["days"]
     d = [x["day"] for x in days]
     fig, ax = plt.subplots(4, 1, figsize=(7, 9), sharex=True)
@@ -34,9 +35,9 @@ def main():
     ax[3].set_xlabel("simulated day")
     fig.suptitle("ehlc serve, in process: a simulated week")
     fig.tight_layout()
-    tmp = sys.argv[2] + ".tmp.png"
+    tmp = png + ".tmp.png"
     fig.savefig(tmp, dpi=100)
-    os.replace(tmp, sys.argv[2])
+    os.replace(tmp, png)
 
 
 if __name__ == "__main__":

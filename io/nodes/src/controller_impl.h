@@ -38,8 +38,8 @@ struct Controller::Impl {
   static std::optional<AxisRequest> request_of(ehlc_AxisRequestKind k) noexcept;
 
   // Takes the requests for this axis, answers each with answer_for(request) on ehlc_event
-  // ("request enable #7 from ...: accepted, ..."), answer_for(kind, sample), and to `out` when there is one; returns the
-  // requests taken. Any thread but the fast one (the main thread, the watcher).
+  // ("request enable #7 from ...: accepted, ..."), answer_for(kind, sample), and to `out` when there is one; returns
+  // the requests taken. Any thread but the fast one (the main thread, the watcher).
   template <typename AnswerFor>
   int take_requests(std::uint32_t index, std::ostream* out, AnswerFor&& answer_for) {
     int taken = 0;

@@ -198,15 +198,15 @@ class Node {
   std::uint64_t watchdog_trips_ = 0;
   std::optional<plant::Actuator> kept_;  ///< service mode: the actuator of every run
   dds_guid_t last_writer_{};             ///< the controller of the last run served
-  std::uint64_t batch_ = 0;           ///< the commands the last take_commands took
-  std::int64_t batch_oldest_ns_ = 0;  ///< the controller's clock when it wrote the first of them
-  struct Gap {                        // a wait between two commands taken, in real time
-    std::int64_t ns = 0;              ///< how long
-    double at_s = 0.0;                ///< the plant's time at its end
-    std::int64_t oldest_age_ns = 0;   ///< the commands ending it, at the take's end: the first this long old,
-    std::int64_t newest_age_ns = 0;   ///< the last this long
-    std::uint64_t count = 0;          ///< how many
-    std::uint64_t sequence = 0;       ///< the last one's sequence number
+  std::uint64_t batch_ = 0;              ///< the commands the last take_commands took
+  std::int64_t batch_oldest_ns_ = 0;     ///< the controller's clock when it wrote the first of them
+  struct Gap {                           // a wait between two commands taken, in real time
+    std::int64_t ns = 0;                 ///< how long
+    double at_s = 0.0;                   ///< the plant's time at its end
+    std::int64_t oldest_age_ns = 0;      ///< the commands ending it, at the take's end: the first this long old,
+    std::int64_t newest_age_ns = 0;      ///< the last this long
+    std::uint64_t count = 0;             ///< how many
+    std::uint64_t sequence = 0;          ///< the last one's sequence number
   };
   std::array<Gap, 3> gaps_{};  ///< the run's three longest, longest first
   double u_ = 0.0;             // the pump speed being applied

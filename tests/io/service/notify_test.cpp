@@ -36,8 +36,9 @@ class NotifySocket {
     sockaddr_un a{};
     a.sun_family = AF_UNIX;
     path_.string().copy(a.sun_path, sizeof a.sun_path - 1);
-    EXPECT_EQ(bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a),
-              0);  // NOLINT(cppcoreguidelines-pro-type-reinterpret-cast)
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): bind takes the sockaddr_un as a sockaddr
+    const int bound = bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    EXPECT_EQ(bound, 0);
     timeval tv{0, 10'000};
     (void)setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   }

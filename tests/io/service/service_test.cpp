@@ -118,6 +118,12 @@ TEST(Service, AnHourOfSegmentsStopTripResetAndTheModelCarriedAcross) {
   EXPECT_GT(c.rms_error_m, 0.0);
   EXPECT_LT(c.rms_error_m, 0.01);
   EXPECT_EQ(s.report.exit_code, 0);
+  // The whole hour again: the same commands, segment by segment.
+  const Served again = serve(hour_script());
+  ASSERT_EQ(again.report.segments.size(), 3U);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(again.report.segments[i].command_hash, s.report.segments[i].command_hash) << "segment " << i + 1;
+  }
 }
 
 TEST(Service, TheSameScriptCommandsTheSameTickForTick) {
@@ -135,11 +141,8 @@ TEST(Service, TheSameScriptCommandsTheSameTickForTick) {
 TEST(Service, CheckpointsAreKeptAndTheNextServiceResumesFromTheNewest) {
   const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "ehlc-service-checkpoints";
   std::filesystem::remove_all(dir);
-  const std::vector<OperatorStep> script = {{Kind::kEnable, 0},
-                                            {Kind::kStop, 30'000},
-                                            {Kind::kEnable, 0},
-                                            {Kind::kStop, 30'000},
-                                            {Kind::kEnable, 0}};
+  const std::vector<OperatorStep> script = {
+      {Kind::kEnable, 0}, {Kind::kStop, 30'000}, {Kind::kEnable, 0}, {Kind::kStop, 30'000}, {Kind::kEnable, 0}};
   const Served first = serve(script, dir, 30'000);
   ASSERT_EQ(first.report.segments.size(), 3U);
   EXPECT_TRUE(first.report.resumed_from.empty());
