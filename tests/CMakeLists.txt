@@ -150,8 +150,13 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
     endif()
   endforeach()
   # `ehlc serve` over DDS, stepped (tests/io/cli/serve_test.sh): segments, a stop, a trip, a
-  # reset, the same commands twice; SIGKILL and the resume from its checkpoint.
+  # reset, the same commands twice; SIGKILL and the resume from its checkpoint. Release only, as
+  # the nodes' processes below (CI's time: 35 s under ASan); ASan runs the service's code in
+  # process (Service.*) and the nodes' through dds.Nodes.stepped.
   foreach(_case segments restart)
+    if(NOT EHLC_SANITIZE STREQUAL "")
+      continue()
+    endif()
     string(TOUPPER "${_case}" _upper)
     add_test(NAME cli.Serve.${_case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/serve_test.sh ${_case}
                                              $<TARGET_FILE:ehlc> ${EHLC_DDS_DOMAIN_CLI_SERVE_${_upper}} ${PROJECT_SOURCE_DIR})

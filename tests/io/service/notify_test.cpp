@@ -135,7 +135,9 @@ TEST(SystemdNotify, ReadyOnceThePlantIsThereAndTheWatchdogOnlyWhileAlive) {
   ASSERT_EQ(setenv("WATCHDOG_USEC", "100000", 1), 0);  // 100 ms: a ping every 50 ms while alive
   (void)unsetenv("WATCHDOG_PID");
   std::ostringstream training;
-  const ServedScenario served = served_scenario(load_scenario({}), "learning", ExperimentOptions{}, training);
+  ExperimentOptions quick;  // the training stage at a tenth of its length
+  quick.time_scale = 0.1;
+  const ServedScenario served = served_scenario(load_scenario({}), "learning", quick, training);
   ServedRun run = served.run;
   TestAxis axis(served);
   Liveness live;

@@ -58,7 +58,9 @@ struct Served {
 const ServedScenario& default_learning() {
   static const ServedScenario s = [] {
     std::ostringstream out;
-    return served_scenario(load_scenario({}), "learning", ExperimentOptions{}, out);
+    ExperimentOptions quick;  // the training stage at a tenth of its length: each test process trains its own
+    quick.time_scale = 0.1;
+    return served_scenario(load_scenario({}), "learning", quick, out);
   }();
   return s;
 }
