@@ -4,10 +4,12 @@
 
 #include <CLI/CLI.hpp>
 
+#include <chrono>
 #include <cstdint>
 
 #include "cli_checks.h"
 #include "ehlc/io/experiments/experiment.h"
+#include "ehlc/io/nodes/controller_node.h"
 
 namespace ehlc::cli {
 
@@ -34,6 +36,27 @@ inline void add_dds_node_options(CLI::App& cmd, DdsNodeArgs& a) {
                       ->capture_default_str();
   cmd.add_option("--max-seconds", a.max_seconds, "Stop after this many wall-clock seconds (0: no limit)")
       ->check(io::FiniteRange(0.0, 1e7));
+}
+
+/// What a controller node takes from the command line (`ehlc run --dds`, `ehlc serve`): where
+/// it meets its plant, how it is paced, how long it waits for it.
+struct ControllerArgs {
+  io::LinkTiming timing = io::LinkTiming::kStepped;
+  std::uint32_t telemetry_every = 0;
+  double phase_offset_us = 200.0;
+  double peer_timeout_s = 20.0;
+};
+
+inline io::dds::NodeOptions controller_node_options(const DdsNodeArgs& node, const ControllerArgs& c) {
+  io::dds::NodeOptions n;
+  n.domain = static_cast<dds_domainid_t>(node.domain);
+  n.axis = static_cast<std::uint16_t>(node.axis);
+  n.max_seconds = node.max_seconds;
+  n.timing = c.timing;
+  n.telemetry_every = c.telemetry_every;
+  n.phase_offset_ns = static_cast<std::int64_t>(c.phase_offset_us * 1e3);
+  n.peer_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(c.peer_timeout_s * 1e3));
+  return n;
 }
 
 }  // namespace ehlc::cli

@@ -107,14 +107,8 @@ int run(const RunArgs& a) {
   }
   DdsNodeArgs node = a.node;
   node.take_defaults(io::read_dds_placement(io::ConfigTable(doc.table, doc.source, "")));
-  io::dds::NodeOptions n;
-  n.domain = static_cast<dds_domainid_t>(node.domain);
-  n.axis = static_cast<std::uint16_t>(node.axis);
-  n.max_seconds = node.max_seconds;
-  n.timing = a.timing;
-  n.telemetry_every = a.telemetry_every;
-  n.phase_offset_ns = static_cast<std::int64_t>(a.phase_offset_us * 1e3);
-  n.peer_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(a.peer_timeout_s * 1e3));
+  io::dds::NodeOptions n =
+      controller_node_options(node, {a.timing, a.telemetry_every, a.phase_offset_us, a.peer_timeout_s});
   n.setpoint_topic = a.setpoint_topic;
   n.enable = a.enable;
   io::dds::Controller controller(n, stop);

@@ -187,14 +187,8 @@ int serve(const ServeArgs& a) {
                                        parse_script(a.local_script, period_s));
     report = io::service::run_service(served.run, axis, so, stop, live, notifier, std::cout);
   } else {
-    io::dds::NodeOptions n;
-    n.domain = static_cast<dds_domainid_t>(node.domain);
-    n.axis = static_cast<std::uint16_t>(node.axis);
-    n.max_seconds = node.max_seconds;
-    n.timing = a.timing;
-    n.telemetry_every = a.telemetry_every;
-    n.phase_offset_ns = static_cast<std::int64_t>(a.phase_offset_us * 1e3);
-    n.peer_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(a.peer_timeout_s * 1e3));
+    io::dds::NodeOptions n =
+        controller_node_options(node, {a.timing, a.telemetry_every, a.phase_offset_us, a.peer_timeout_s});
     n.setpoint_topic = true;
     n.enable = io::EnableMode::kRequest;
     io::dds::Controller controller(n, stop);
