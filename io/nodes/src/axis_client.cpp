@@ -35,6 +35,19 @@ std::string origin() {
          ")";
 }
 
+// Until a controller's reader of `writer`'s topic has matched; DdsError after the timeout,
+// saying what was waited for.
+template <typename T>
+void await_readers(const Writer<T>& writer, std::chrono::milliseconds timeout, const std::string& who) {
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (writer.readers() == 0) {
+    if (std::chrono::steady_clock::now() > until) {
+      throw DdsError(who + " within " + std::to_string(timeout.count()) + " ms", DDS_RETCODE_TIMEOUT);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
 }  // namespace
 
 bool send_axis_request(const AxisRequestOptions& o, std::ostream& out) {
@@ -46,15 +59,9 @@ bool send_axis_request(const AxisRequestOptions& o, std::ostream& out) {
   Reader<ehlc_Event> answers(participant.get(), topics.event, q, "ehlc_event");
   const std::string where = "axis " + std::to_string(o.axis) + " on domain " + std::to_string(o.domain);
 
-  const auto until = std::chrono::steady_clock::now() + o.timeout;
-  while (writer.readers() == 0) {  // the controllers' request readers
-    if (std::chrono::steady_clock::now() > until) {
-      throw DdsError("no controller of " + where + " took requests within " + std::to_string(o.timeout.count()) +
-                         " ms (is `ehlc run --dds` running?)",
-                     DDS_RETCODE_TIMEOUT);
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  // The controllers' request readers.
+  await_readers(writer, o.timeout,
+                "no controller of " + where + " took requests (is `ehlc run --dds` or `ehlc serve` running?)");
   const std::string who = origin();
   ehlc_AxisRequest r{};
   r.actuator_id = o.axis;
@@ -94,15 +101,10 @@ void send_setpoint(const SetpointOptions& o, std::ostream& out) {
   const Topics topics(participant.get());
   Writer<ehlc_Setpoint> writer = make_writer<ehlc_Setpoint>(topics, topics.setpoint, "ehlc_setpoint");
   const std::string where = "axis " + std::to_string(o.axis) + " on domain " + std::to_string(o.domain);
-  const auto until = std::chrono::steady_clock::now() + o.timeout;
-  while (writer.readers() == 0) {  // the controllers' setpoint readers
-    if (std::chrono::steady_clock::now() > until) {
-      throw DdsError("no controller of " + where + " follows setpoints within " + std::to_string(o.timeout.count()) +
-                         " ms (is `ehlc serve` or `ehlc run --dds --setpoint-topic` running?)",
-                     DDS_RETCODE_TIMEOUT);
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  // The controllers' setpoint readers.
+  await_readers(writer, o.timeout,
+                "no controller of " + where +
+                    " follows setpoints (is `ehlc serve` or `ehlc run --dds --setpoint-topic` running?)");
   ehlc_Setpoint s{};
   s.actuator_id = o.axis;
   s.sequence_number = static_cast<std::uint64_t>(rt::now_ns());

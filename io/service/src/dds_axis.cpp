@@ -12,44 +12,45 @@
 namespace ehlc::io::service {
 namespace {
 
-// Until a setpoint comes: the position where the axis was enabled, taken from the first valid
-// frame of the segment (the frame is read before the setpoint, on the fast thread).
-class HoldWhereEnabled final : public rt::SetpointSource, public rt::PlantIo {
+// Until a setpoint comes: the position where the axis was enabled, taken from the segment's
+// first valid frame by the tap on the plant link (the frame is read before the setpoint, both
+// on the fast thread). Before that frame the axis is not enabled (the supervisor waits for
+// one), and the hold is the run's initial position: never NaN, which would count as a refused
+// setpoint.
+class HoldWhereEnabled final : public rt::SetpointSource {
  public:
-  explicit HoldWhereEnabled(rt::PlantIo& link) noexcept : link_(link) {}
+  explicit HoldWhereEnabled(double before_m) noexcept : hold_m_(before_m) {}
   // [rt-begin] the fast thread, every tick
-  bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override {
-    const bool fresh = link_.read_from_rt(tick, out);
-    if (fresh && !have_ && std::isfinite(out.y_m) && (out.valid & control::kSignalPosition) != 0U) {
-      hold_m_ = out.y_m;
-      have_ = true;
-    }
-    return fresh;
-  }
-  void write_from_rt(std::uint64_t tick, const control::Command& c) noexcept override { link_.write_from_rt(tick, c); }
-  [[nodiscard]] bool ended_from_rt() const noexcept override { return link_.ended_from_rt(); }
-  control::Setpoint setpoint_from_rt(std::uint64_t) noexcept override {
-    // Before any frame: NaN, which the supervisor refuses (it holds the axis's own position).
-    return {have_ ? hold_m_ : std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0, true, true};
+  control::Setpoint setpoint_from_rt(std::uint64_t) noexcept override { return {hold_m_, 0.0, 0.0, true, true}; }
+  void frame_from_rt(const control::SensorFrame& f) noexcept {
+    if (have_ || !std::isfinite(f.y_m) || (f.valid & control::kSignalPosition) == 0U) return;
+    hold_m_ = f.y_m;
+    have_ = true;
   }
   // [rt-end]
 
  private:
-  rt::PlantIo& link_;
-  double hold_m_ = 0.0;
+  double hold_m_;
   bool have_ = false;
 };
 
-// The two faces of the hold, made once the controller hands over its link (LinkWrapper).
-class HoldSetpoints final : public rt::SetpointSource {
+// The plant link, its fresh frames shown to the hold.
+class FrameTap final : public rt::PlantIo {
  public:
-  // [rt-begin]
-  control::Setpoint setpoint_from_rt(std::uint64_t tick) noexcept override {
-    return hold_ != nullptr ? hold_->setpoint_from_rt(tick)
-                            : control::Setpoint{std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0, true, true};
+  FrameTap(rt::PlantIo& link, HoldWhereEnabled& hold) noexcept : link_(link), hold_(hold) {}
+  // [rt-begin] the fast thread, every tick
+  bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override {
+    const bool fresh = link_.read_from_rt(tick, out);
+    if (fresh) hold_.frame_from_rt(out);
+    return fresh;
   }
+  void write_from_rt(std::uint64_t tick, const control::Command& c) noexcept override { link_.write_from_rt(tick, c); }
+  [[nodiscard]] bool ended_from_rt() const noexcept override { return link_.ended_from_rt(); }
   // [rt-end]
-  HoldWhereEnabled* hold_ = nullptr;
+
+ private:
+  rt::PlantIo& link_;
+  HoldWhereEnabled& hold_;
 };
 
 }  // namespace
@@ -75,15 +76,11 @@ CompensationResult DdsServiceAxis::run_segment(const Segment& s, std::ostream& o
   d.run_index = s.index;
   d.run_count = std::numeric_limits<std::uint32_t>::max();  // a service's: no last segment
   d.ticks = s.config.loop.ticks;
-  HoldSetpoints setpoints;
-  std::optional<HoldWhereEnabled> hold;
-  const dds::LinkWrapper wrap = [&](rt::PlantIo& link) -> rt::PlantIo& {
-    hold.emplace(link);
-    setpoints.hold_ = &*hold;
-    return *hold;
-  };
-  return controller_.run(d, *s.law, *s.model, s.config, setpoints, s.observers.records, out, wrap,
-                         s.observers.snapshots, s.axis);
+  HoldWhereEnabled hold(d.initial_position_m);
+  std::optional<FrameTap> tap;
+  const dds::LinkWrapper wrap = [&](rt::PlantIo& link) -> rt::PlantIo& { return tap.emplace(link, hold); };
+  return controller_.run(d, *s.law, *s.model, s.config, hold, s.observers.records, out, wrap, s.observers.snapshots,
+                         s.axis);
 }
 
 ServiceAxis::LearningHand DdsServiceAxis::take_learning_hand() {

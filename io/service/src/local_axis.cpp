@@ -85,11 +85,12 @@ control::Setpoint SetpointMoves::at(double t_s) const noexcept {
 }
 
 LocalServiceAxis::LocalServiceAxis(const PlantConfig& plant, const MovesConfig& moves, std::int64_t period_ns,
-                                   std::vector<OperatorStep> script)
+                                   std::vector<OperatorStep> script, PlantWrapper wrap)
     : actuator_(plant.params, plant.drift, plant.noise, plant.noise_seed),
       moves_(moves),
       period_ns_(period_ns),
-      script_(std::move(script)) {
+      script_(std::move(script)),
+      wrap_(std::move(wrap)) {
   actuator_.reset(moves.start_m);
 }
 
@@ -128,7 +129,8 @@ CompensationResult LocalServiceAxis::run_segment(const Segment& s, std::ostream&
   ScriptedPlant scripted(plant, *s.axis, stop_at, lose_at);
   MovesSource setpoints(moves_, service_ticks_, period_ns_);
   session_.started();
-  CompensationResult result = rt::run(scripted, setpoints, *s.law, *s.model, s.config, s.observers, s.axis);
+  rt::PlantIo& boundary = wrap_ ? wrap_(scripted) : scripted;
+  CompensationResult result = rt::run(boundary, setpoints, *s.law, *s.model, s.config, s.observers, s.axis);
   session_.ended(result.stop);
   service_ticks_ += result.stats.ticks + result.stop.tail_ticks;  // the plant ran the stop after the last tick too
   return result;

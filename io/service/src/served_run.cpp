@@ -45,10 +45,7 @@ ServedScenario served_scenario(const ScenarioDocument& doc, const std::string& r
   const PlantConfig plant = detail::run_plant(plan, run->spec);
   ServedScenario s{ServedRun{meta.name + "/" + run->spec.name, run->law, std::move(start.model), run->runtime,
                              dds::parameter_hash(plant.params, plant.drift, plant.noise), run->runtime.schedule.learn},
-                   plant,
-                   run->spec.reference.at(0.0),
-                   meta.name,
-                   run->spec.name,
+                   plant, run->spec.reference.at(0.0),
                    dds::describe_for_dds(plan, *run, {meta.name, doc.text, time_scale, 0, 1})};
   return s;
 }

@@ -57,10 +57,7 @@ std::string mm(double m) {
 }  // namespace
 
 void SegmentTally::add_from_telemetry(const CompensationRecord& r) noexcept {
-  ++records_;
-  last_y_ = r.sample.y_m;
   if (r.state != rt::AxisState::kRunning) return;
-  ++running_;
   if (first_running_ == std::numeric_limits<std::uint64_t>::max()) first_running_ = r.tick;
   if (r.tick < first_running_ + settle_) return;
   const double e = r.sample.y_ref_m - r.sample.y_m;
@@ -222,7 +219,7 @@ ServiceReport run_service(ServedRun& run, ServiceAxis& axis, const ServiceOption
         << report.recording.parts_removed << " removed), " << report.recording.dropped << " dropped"
         << (report.recording.failed ? ", stopped: " + report.recording.error : std::string()) << "\n";
   }
-  report.exit_code = axis.state_text().rfind("faulted", 0) == 0 ? kExitTripped : 0;
+  report.exit_code = axis.state() == rt::AxisState::kFaulted ? kExitTripped : 0;
   status.status("ended: " + report.end);
   out << "service   ended on " << report.end << ": " << axis.state_text() << "\n" << std::flush;
   return report;

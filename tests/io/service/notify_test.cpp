@@ -101,6 +101,7 @@ class TestAxis final : public ServiceAxis {
     return rt::run(stalling, setpoints_, *s.law, *s.model, c, s.observers, s.axis);
   }
   [[nodiscard]] std::string state_text() const override { return "disabled"; }
+  [[nodiscard]] rt::AxisState state() const override { return rt::AxisState::kDisabled; }
 
   std::atomic<bool> plant_up{false}, enable{false}, stall{false}, stop_segment{false}, end{false};
 

@@ -24,6 +24,7 @@ class DdsServiceAxis final : public ServiceAxis {
   bool await_plant(const std::function<void()>& beat, std::ostream& out) override;
   CompensationResult run_segment(const Segment& segment, std::ostream& out) override;
   [[nodiscard]] std::string state_text() const override;
+  [[nodiscard]] rt::AxisState state() const override { return controller_.session().state(); }
   LearningHand take_learning_hand() override;
 
  private:

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -56,12 +57,17 @@ struct OperatorStep {
 
 class LocalServiceAxis final : public ServiceAxis {
  public:
+  /// A test seam: the boundary the segment's runtime drives, given the scripted plant (default:
+  /// that plant itself), as the controller node's LinkWrapper.
+  using PlantWrapper = std::function<rt::PlantIo&(rt::PlantIo& plant)>;
+
   LocalServiceAxis(const PlantConfig& plant, const MovesConfig& moves, std::int64_t period_ns,
-                   std::vector<OperatorStep> script);
+                   std::vector<OperatorStep> script, PlantWrapper wrap = {});
 
   bool await_enable(const std::function<void()>& beat, std::ostream& out) override;
   CompensationResult run_segment(const Segment& segment, std::ostream& out) override;
   [[nodiscard]] std::string state_text() const override;
+  [[nodiscard]] rt::AxisState state() const override { return session_.state(); }
   LearningHand take_learning_hand() override { return {session_.learning_frozen(), session_.take_revert()}; }
 
   /// Ticks run in every segment so far: the service's time, the generator's.
@@ -76,6 +82,7 @@ class LocalServiceAxis final : public ServiceAxis {
   std::size_t next_ = 0;  // the script's next step
   AxisSession session_{EnableMode::kRequest};
   std::uint64_t service_ticks_ = 0;
+  PlantWrapper wrap_;
 };
 
 }  // namespace ehlc::io::service

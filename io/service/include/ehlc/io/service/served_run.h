@@ -17,9 +17,7 @@ namespace ehlc::io::service {
 struct ServedScenario {
   ServedRun run;
   PlantConfig plant;
-  double start_m = 0.0;  ///< where the run's reference starts
-  std::string scenario_name;
-  std::string run_name;
+  double start_m = 0.0;      ///< where the run's reference starts
   dds::RunInfo description;  ///< the run as both nodes describe it (its segments: ticks and index changed)
 };
 

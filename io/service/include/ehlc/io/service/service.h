@@ -53,24 +53,17 @@ class SegmentTally {
 
   void add_from_telemetry(const CompensationRecord& r) noexcept;
 
-  [[nodiscard]] std::uint64_t records() const noexcept { return records_; }
-  [[nodiscard]] std::uint64_t running() const noexcept { return running_; }
   [[nodiscard]] std::uint64_t counted() const noexcept { return counted_; }
   /// 0 when nothing counted.
   [[nodiscard]] double rms_error_m() const noexcept;
   [[nodiscard]] double max_error_m() const noexcept { return max_abs_; }
-  /// The last record's position and reference (the piston where the segment left it).
-  [[nodiscard]] double last_y_m() const noexcept { return last_y_; }
 
  private:
   std::uint64_t settle_;
-  std::uint64_t records_ = 0;
-  std::uint64_t running_ = 0;  // running ticks seen
   std::uint64_t counted_ = 0;
   std::uint64_t first_running_ = std::numeric_limits<std::uint64_t>::max();
   double sum_sq_ = 0.0;
   double max_abs_ = 0.0;
-  double last_y_ = 0.0;
 };
 
 /// What the service's watchdog reads (notify.h): the service loop's own beat, and the fast
@@ -140,6 +133,8 @@ class ServiceAxis {
   virtual CompensationResult run_segment(const Segment& segment, std::ostream& out) = 0;
   /// The axis between segments: "disabled", "faulted (sensor stale)".
   [[nodiscard]] virtual std::string state_text() const = 0;
+  /// The axis between segments: disabled or faulted.
+  [[nodiscard]] virtual rt::AxisState state() const = 0;
   /// The operator's hand on learning before the next segment (`ehlc axis freeze|learn|revert`):
   /// whether it is frozen, and the checkpoint a revert asked for (0: none; taken once).
   struct LearningHand {
