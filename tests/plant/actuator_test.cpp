@@ -253,6 +253,41 @@ TEST(Actuator, StaysStableWithThickColdOilAndALightPiston) {
   }
 }
 
+// A load put on later (the service's part loaded while the axis stands) is, from then on, the
+// load as if it had been there from the start: the same trajectory, bit for bit; a load that is
+// negative, not a number, or so light that the sub-step no longer fits the resonance is refused.
+TEST(Actuator, ALoadPutOnLaterActsAsTheLoadFromTheStart) {
+  ActuatorParams heavy;
+  heavy.load_mass_kg = 240.0;
+  Actuator from_start(heavy);
+  Actuator later(ActuatorParams{});
+  later.set_load_mass_kg(240.0);
+  EXPECT_EQ(later.params().load_mass_kg, 240.0);
+  const auto a = run_p_sine(from_start, PRegulator{}, kSine, 3.0);
+  const auto b = run_p_sine(later, PRegulator{}, kSine, 3.0);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(TraceRow)), 0);
+  const auto c = run_p_sine(later, PRegulator{}, kSine, 3.0);  // and it changes the motion
+  Actuator none(ActuatorParams{});
+  const auto d = run_p_sine(none, PRegulator{}, kSine, 3.0);
+  EXPECT_NE(std::memcmp(c.data(), d.data(), c.size() * sizeof(TraceRow)), 0);
+  for (const double bad : {-1.0, std::nan("")}) {
+    try {
+      later.set_load_mass_kg(bad);
+      ADD_FAILURE() << "accepted a load of " << bad << " kg";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("load_mass_kg"), std::string::npos) << e.what();
+    }
+  }
+  ActuatorParams coarse;
+  coarse.moving_mass_kg = 0.2;
+  coarse.load_mass_kg = 100.0;
+  coarse.substep_s = 6e-4;  // fits 100 kg, not the bare 0.2 kg piston
+  Actuator loaded(coarse);
+  EXPECT_THROW(loaded.set_load_mass_kg(0.0), std::invalid_argument);
+  EXPECT_EQ(loaded.params().load_mass_kg, 100.0);  // refused, left as it was
+}
+
 TEST(Actuator, RefusesUnphysicalParameters) {
   ActuatorParams p;
   p.rod_m = 0.05;

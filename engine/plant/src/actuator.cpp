@@ -101,23 +101,35 @@ Actuator::Actuator(const ActuatorParams& p, const ActuatorDrift& drift, const Se
   const double pi = std::numbers::pi;
   area_cap_ = pi * p.bore_m * p.bore_m / 4.0;
   area_rod_ = area_cap_ - pi * p.rod_m * p.rod_m / 4.0;
-  {
-    // The piston against the oil springs is integrated explicitly: h * omega_n must stay well
-    // below 2. Stiffest case: piston at either end (smallest chamber), oil at its stiffest.
-    const double coldest = drift.enabled ? std::min(p.temperature_c, drift.temperature_end_c) : p.temperature_c;
-    const double beta = p.oil_bulk_modulus_pa * (1.0 - p.bulk_modulus_per_k * (coldest - p.reference_temperature_c));
-    const double k_cap = beta * area_cap_ * area_cap_ / p.dead_volume_cap_m3;
-    const double k_rod = beta * area_rod_ * area_rod_ / p.dead_volume_rod_m3;
-    const double omega_n = std::sqrt((k_cap + k_rod) / (p.moving_mass_kg + p.load_mass_kg));
-    if (p.substep_s * omega_n > 0.5) {
-      throw std::invalid_argument("actuator parameter substep_s is too long for the hydraulic resonance (" +
-                                  std::to_string(omega_n / (2 * pi)) + " Hz at the stroke ends): use at most " +
-                                  std::to_string(0.5 / omega_n) + " s");
-    }
-  }
+  check_substep(p, drift);
   weight_n_ = (p.moving_mass_kg + p.load_mass_kg) * kGravity * std::sin(p.incline_deg * pi / 180.0);
   update_conditions();
   reset(p.stroke_m / 2.0);
+}
+
+void Actuator::check_substep(const ActuatorParams& p, const ActuatorDrift& drift) const {
+  // The piston against the oil springs is integrated explicitly: h * omega_n must stay well
+  // below 2. Stiffest case: piston at either end (smallest chamber), oil at its stiffest.
+  const double pi = std::numbers::pi;
+  const double coldest = drift.enabled ? std::min(p.temperature_c, drift.temperature_end_c) : p.temperature_c;
+  const double beta = p.oil_bulk_modulus_pa * (1.0 - p.bulk_modulus_per_k * (coldest - p.reference_temperature_c));
+  const double k_cap = beta * area_cap_ * area_cap_ / p.dead_volume_cap_m3;
+  const double k_rod = beta * area_rod_ * area_rod_ / p.dead_volume_rod_m3;
+  const double omega_n = std::sqrt((k_cap + k_rod) / (p.moving_mass_kg + p.load_mass_kg));
+  if (p.substep_s * omega_n > 0.5) {
+    throw std::invalid_argument("actuator parameter substep_s is too long for the hydraulic resonance (" +
+                                std::to_string(omega_n / (2 * pi)) + " Hz at the stroke ends): use at most " +
+                                std::to_string(0.5 / omega_n) + " s");
+  }
+}
+
+void Actuator::set_load_mass_kg(double kg) {
+  require(std::isfinite(kg) && kg >= 0, "load_mass_kg", "must be >= 0");
+  ActuatorParams p = params_;
+  p.load_mass_kg = kg;
+  check_substep(p, drift_);
+  params_.load_mass_kg = kg;
+  weight_n_ = (p.moving_mass_kg + kg) * kGravity * std::sin(p.incline_deg * std::numbers::pi / 180.0);
 }
 
 // [rt-begin] the simulator runs on the fast thread (io::SimulatedPlant)

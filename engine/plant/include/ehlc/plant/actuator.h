@@ -179,6 +179,12 @@ class Actuator {
   /// (at most 10^7, so a step longer than 10^7 sub-steps uses longer ones).
   void step(double omega_ref_rad_s, double dt_s) noexcept;
 
+  /// Changes the load (m_load) from now on, the state and the clock left as they are: a part
+  /// loaded or unloaded while the axis stands (the service's load through its days). Throws
+  /// std::invalid_argument naming load_mass_kg when it is negative or not finite, or when the
+  /// lighter load would make substep_s too long for the resonance (as the constructor checks).
+  void set_load_mass_kg(double kg);
+
   /// Commands the load-holding valve: closed (true) or open (false). The valve reaches the
   /// commanded state holding_valve_engage_s (closing) or holding_valve_release_s (opening) of
   /// simulated time later, at a sub-step's end; a delay of 0 switches it now. The same command
@@ -208,6 +214,7 @@ class Actuator {
 
  private:
   void substep(double omega_ref, double h) noexcept;
+  void check_substep(const ActuatorParams& p, const ActuatorDrift& drift) const;
   void update_conditions() noexcept;
   void advance_holding_valve(double h) noexcept;
 
