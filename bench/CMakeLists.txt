@@ -39,7 +39,7 @@ if(EHLC_BUILD_TESTS AND EHLC_SANITIZE STREQUAL "")
 endif()
 # The service for a simulated week in process (bench/bench_service.cpp, about 10 minutes here:
 # `build/release/bench/ehlc_bench_service`); its figure lines checked on a simulated 0.02 day.
-ehlc_bench(service 8 LIBS ehlc::io ARGS --days 0.02 --out ${CMAKE_CURRENT_BINARY_DIR}/service-figure-lines)
+ehlc_bench(service 11 LIBS ehlc::io ARGS --days 0.02 --out ${CMAKE_CURRENT_BINARY_DIR}/service-figure-lines)
 target_compile_definitions(ehlc_bench_service PRIVATE EHLC_PLOT_DIR="${PROJECT_SOURCE_DIR}/io/plots")
 # The DDS round trip of three controller designs against `ehlc plant-node` processes, beside
 # ddsperf (cyclonedds-tools); the heap and lock counts come from the test support's interposed

@@ -1,8 +1,9 @@
 // The service for a simulated week, in process (io/service/local_axis.h): the default
 // scenario's `learning` run served against the simulated plant, stepped as fast as it runs
 // (lockstep), with setpoints moving between random targets, the oil temperature and the
-// accumulator drifting over the week (the plant's drift), and an operator who enables and stops
-// three times a day, the position sensor failing once on day 4 (a trip, then a reset).
+// accumulator drifting over the week (the plant's drift), the load changed each morning (0, 80,
+// 160, 240, 160, 80, 0 kg: day 7's is day 1's), and an operator who enables and stops three
+// times a day, the position sensor failing once on day 4 (a trip, then a reset).
 // Checkpoints on, as in service mode. Per simulated day: RSS, heap in use (at the day's end),
 // the most threads and descriptors seen while its segments ran, the settled error (RMS from 60 s into each segment),
 // the model's version and null rules, the segments and trips. Ends with figure lines; the days as JSON and a plot.
@@ -63,7 +64,15 @@ struct Day {
   std::size_t null_rules = 0;
   int segments = 0;
   int trips = 0;
+  double load_kg = 0.0;
 };
+
+// The load each day (from 0), put on before its first segment: up to 240 kg (the paper's Fig.
+// 31) and back, a week's day 7 as its day 1.
+double load_of_day(int d) {
+  static constexpr double kLoads[] = {0.0, 80.0, 160.0, 240.0, 160.0, 80.0, 0.0};
+  return kLoads[d % 7];
+}
 
 }  // namespace
 
@@ -108,6 +117,9 @@ int week(int argc, char** argv) {
   const auto ticks = [](double s) { return static_cast<std::uint64_t>(std::llround(s * 1000.0)); };
   std::vector<OperatorStep> script;
   for (int d = 0; d < whole_days; ++d) {
+    OperatorStep load{Kind::kLoad, 0};
+    load.kg = load_of_day(d);
+    script.push_back(load);
     for (int k = 0; k < 3; ++k) {
       script.push_back({Kind::kEnable, 0});
       const bool trip = d == 3 && k == 1;
@@ -151,6 +163,7 @@ int week(int argc, char** argv) {
     today.null_rules = s.null_rules;
     if ((s.index + 1) % 3 != 0) return;
     today.day = static_cast<int>(table.size()) + 1;
+    today.load_kg = load_of_day(today.day - 1);
     today.rss_kib = status_kib("VmRSS:");
     today.heap_bytes = mallinfo2().uordblks;
     today.threads = most_threads.exchange(0);
@@ -159,9 +172,9 @@ int week(int argc, char** argv) {
     table.push_back(today);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     std::printf(
-        "day %d  RSS %ld KiB  heap %zu B  threads %ld  fds %ld  settled error RMS %.3f mm (max %.3f)  "
+        "day %d  load %.0f kg  RSS %ld KiB  heap %zu B  threads %ld  fds %ld  settled error RMS %.3f mm (max %.3f)  "
         "model version %llu, %zu rules null  segments %d, trips %d  (%.0f s)\n",
-        today.day, today.rss_kib, today.heap_bytes, today.threads, today.fds, today.rms_mm, today.max_mm,
+        today.day, today.load_kg, today.rss_kib, today.heap_bytes, today.threads, today.fds, today.rms_mm, today.max_mm,
         static_cast<unsigned long long>(today.version), today.null_rules, today.segments, today.trips, wall);
     std::fflush(stdout);
     today = Day{};
@@ -189,6 +202,7 @@ int week(int argc, char** argv) {
                       {"wall_s", wall_s}};
   for (const Day& d : table) {
     j["days"].push_back({{"day", d.day},
+                         {"load_kg", d.load_kg},
                          {"rss_kib", d.rss_kib},
                          {"heap_bytes", d.heap_bytes},
                          {"threads", d.threads},
@@ -232,6 +246,11 @@ int week(int argc, char** argv) {
   std::printf("figure service_fds_growth %ld fds\n", last.fds - first.fds);
   std::printf("figure service_settled_error_first_day %.4f mm\n", first.rms_mm);
   std::printf("figure service_settled_error_last_day %.4f mm\n", last.rms_mm);
+  // In % of the setpoints' half range (the moves' amplitude: the experiments' normalisation).
+  const double amplitude_mm = 0.5 * (moves.max_m - moves.min_m) * 1e3;
+  std::printf("figure service_settled_error_first_day_pct %.4f %%\n", 100.0 * first.rms_mm / amplitude_mm);
+  std::printf("figure service_settled_error_last_day_pct %.4f %%\n", 100.0 * last.rms_mm / amplitude_mm);
+  std::printf("figure service_settled_error_change %+.4f pp\n", 100.0 * (last.rms_mm - first.rms_mm) / amplitude_mm);
   std::printf("figure service_wall %.1f s\n", wall_s);
   return 0;
 }

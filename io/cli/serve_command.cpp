@@ -59,19 +59,28 @@ std::vector<io::service::OperatorStep> parse_script(const std::string& text, dou
     const std::string verb = item.substr(0, at);
     io::service::OperatorStep s;
     static const std::pair<const char*, Kind> kVerbs[] = {
-        {"enable", Kind::kEnable}, {"reset", Kind::kReset}, {"stop", Kind::kStop},    {"trip", Kind::kTrip},
-        {"freeze", Kind::kFreeze}, {"learn", Kind::kLearn}, {"revert", Kind::kRevert}};
+        {"enable", Kind::kEnable}, {"reset", Kind::kReset}, {"stop", Kind::kStop},     {"trip", Kind::kTrip},
+        {"freeze", Kind::kFreeze}, {"learn", Kind::kLearn}, {"revert", Kind::kRevert}, {"load", Kind::kLoad}};
     const auto known =
         std::find_if(std::begin(kVerbs), std::end(kVerbs), [&](const auto& v) { return verb == v.first; });
     if (known == std::end(kVerbs)) {
-      throw io::ConfigError("--local: '" + item + "' is not enable, reset, freeze, learn, revert@N, stop@S or trip@S");
+      throw io::ConfigError("--local: '" + item +
+                            "' is not enable, reset, freeze, learn, revert@N, load@KG, stop@S or trip@S");
     }
     s.kind = known->second;
     const bool timed = s.kind == Kind::kStop || s.kind == Kind::kTrip;
     const bool numbered = s.kind == Kind::kRevert;
-    if ((timed || numbered) != (at != std::string::npos)) {
+    const bool weighed = s.kind == Kind::kLoad;
+    if ((timed || numbered || weighed) != (at != std::string::npos)) {
       throw io::ConfigError("--local: '" + item +
-                            "': stop and trip take @SECONDS, revert @CHECKPOINT, the others none");
+                            "': stop and trip take @SECONDS, revert @CHECKPOINT, load @KG, the others none");
+    }
+    if (weighed) {
+      char* end = nullptr;
+      const std::string num = item.substr(at + 1);
+      s.kg = std::strtod(num.c_str(), &end);
+      if (num.empty() || *end != '\0' || !(s.kg >= 0.0) || s.kg > 1e5)
+        throw io::ConfigError("--local: '" + item + "': the load in kg, from 0 to 1e5");
     }
     if (numbered) {
       char* end = nullptr;
@@ -113,9 +122,10 @@ void add_options(CLI::App& cmd, ServeArgs& a) {
       ->check(io::FiniteRange(0.01, 86400.0))
       ->capture_default_str();
   cmd.add_flag("--any-plant", a.any_plant, "Resume from a checkpoint learnt under another plant's parameters");
-  cmd.add_option("--local", a.local_script,
-                 "In process, against the simulated plant with moving setpoints, the operator's script: e.g. "
-                 "enable,stop@600,enable,trip@900,reset,enable (seconds into each segment)");
+  cmd.add_option(
+      "--local", a.local_script,
+      "In process, against the simulated plant with moving setpoints, the operator's script: e.g. "
+      "enable,stop@600,load@80,enable,trip@900,reset,enable (seconds into each segment; load@KG between them)");
   cmd.add_option("--local-last", a.local_last_s, "With --local: seconds of a segment the script does not end")
       ->check(io::FiniteRange(0.0, 1e9));
   cmd.add_option("--max-segments", a.max_segments, "End after this many segments (0: no limit)");

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """The service's week (bench/bench_service.cpp): per simulated day, RSS and heap, threads and
-descriptors, the settled error and the model's version.
+descriptors, the settled error (and the day's load) and the model's version.
 
 Usage: service_week_figure.py SERVICE_WEEK_JSON     (writes service-week.png beside it)
 """
@@ -30,6 +30,10 @@ def main():
     ax[1].legend()
     ax[2].plot(d, [x["settled_rms_mm"] for x in days], "o-")
     ax[2].set_ylabel("settled error RMS [mm]")
+    if all("load_kg" in x for x in days):
+        load = ax[2].twinx()
+        load.step(d, [x["load_kg"] for x in days], "--", where="mid", color="gray")
+        load.set_ylabel("load [kg]", color="gray")
     ax[3].plot(d, [x["version"] for x in days], "o-")
     ax[3].set_ylabel("model version")
     ax[3].set_xlabel("simulated day")

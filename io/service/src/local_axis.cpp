@@ -100,6 +100,11 @@ bool LocalServiceAxis::await_enable(const std::function<void()>& beat, std::ostr
     if (step.kind == OperatorStep::Kind::kStop || step.kind == OperatorStep::Kind::kTrip) break;  // a segment's
     ++next_;
     beat();
+    if (step.kind == OperatorStep::Kind::kLoad) {
+      actuator_.set_load_mass_kg(step.kg);
+      out << "plant     load " << step.kg << " kg\n";
+      continue;
+    }
     AxisRequest r = AxisRequest::kReset;
     switch (step.kind) {
       case OperatorStep::Kind::kEnable: r = AxisRequest::kEnable; break;

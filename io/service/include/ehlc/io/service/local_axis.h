@@ -48,11 +48,14 @@ class SetpointMoves {
 
 /// What the scripted operator does, in order. kStop and kTrip end the segment under way at
 /// `ticks` into it: a stop request, or the position sensor failed (NaN: the supervisor trips on
-/// the invalid frames); a segment without either runs its ServiceOptions::segment_ticks.
+/// the invalid frames); a segment without either runs its ServiceOptions::segment_ticks. kLoad
+/// puts a part of `kg` on the piston (the load from then on; 0 takes it off) while the axis
+/// stands: the plant changes, the model has to follow.
 struct OperatorStep {
-  enum class Kind : std::uint8_t { kEnable, kStop, kTrip, kReset, kFreeze, kLearn, kRevert };
+  enum class Kind : std::uint8_t { kEnable, kStop, kTrip, kReset, kFreeze, kLearn, kRevert, kLoad };
   Kind kind = Kind::kEnable;
   std::uint64_t ticks = 0;  ///< kStop, kTrip: the tick; kRevert: the checkpoint's number
+  double kg = 0.0;          ///< kLoad: the load's mass
 };
 
 class LocalServiceAxis final : public ServiceAxis {
