@@ -96,6 +96,7 @@ ehlc_library(io_nodes DIR ${CMAKE_CURRENT_SOURCE_DIR}/nodes HEADERS io/nodes
 
 ehlc_library(io_service DIR ${CMAKE_CURRENT_SOURCE_DIR}/service HEADERS io/service
   SOURCES service.cpp checkpoint_dir.cpp local_axis.cpp served_run.cpp dds_axis.cpp notify.cpp recorder.cpp
+    recording.cpp
   PUBLIC ehlc::io_nodes)
 # systemd's notify protocol (service/notify.h): Debian's libsystemd-dev.
 find_package(PkgConfig REQUIRED)

@@ -1,10 +1,14 @@
 // `ehlc results`: every experiment scenario, and the results table; exit code 2 when a target
-// does not hold. `ehlc results --from DIR`: the table of runs already on disk, printed.
+// does not hold. `ehlc results --from DIR`: the table of runs already on disk, printed, or of a
+// service's recording (io/service/recording.h).
 #include <iostream>
 #include <memory>
+#include <sstream>
 
 #include "commands.h"
+#include "ehlc/io/base/text_file.h"
 #include "ehlc/io/experiments/results.h"
+#include "ehlc/io/service/recording.h"
 
 namespace ehlc::cli {
 namespace {
@@ -17,7 +21,9 @@ struct ResultsArgs {
   bool no_plots = false;
   io::ExperimentOptions experiment;  ///< the memory budget
   std::string from;
+  double settle_s = 60.0;
   CLI::Option* table_option = nullptr;
+  CLI::Option* settle_option = nullptr;
 };
 
 void add_options(CLI::App& cmd, ResultsArgs& a) {
@@ -38,9 +44,33 @@ void add_options(CLI::App& cmd, ResultsArgs& a) {
       ->excludes(out)
       ->excludes(scale)
       ->excludes(plots);
+  a.settle_option =
+      cmd.add_option("--settle", a.settle_s,
+                     "With --from a service's recording: seconds after each segment began to run its error is settled")
+          ->check(io::FiniteRange(0.0, 1e9))
+          ->capture_default_str();
+}
+
+// `--from DIR` where DIR is a service's recording (`ehlc serve --record DIR`): its segments.
+int recording_results(const ResultsArgs& a) {
+  const io::service::Recording rec = io::service::read_recording(a.from, a.settle_s);
+  std::ostringstream md;
+  io::service::write_recording_table(rec, md);
+  if (a.table_option->count() == 0) {
+    std::cout << md.str();
+    return 0;
+  }
+  io::write_text_file_atomically(a.table, md.str());
+  std::cout << "wrote " << a.table << " (" << rec.segments.size() << " segments of " << rec.rows << " rows)\n";
+  return 0;
 }
 
 int run(const ResultsArgs& a) {
+  if (!a.from.empty() && io::service::is_recording(a.from)) return recording_results(a);
+  if (a.settle_option->count() > 0) {
+    throw io::ConfigError("--settle: only with --from a service's recording (part-NNNNNN folders); " +
+                          (a.from.empty() ? std::string("no --from") : a.from + " is none"));
+  }
   io::ResultsOptions options;
   options.scenarios_dir = a.scenarios;
   options.out_dir = a.out_dir;

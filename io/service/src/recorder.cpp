@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ehlc/io/base/text_file.h"
+#include "ehlc/rt/realtime_setup.h"
 
 namespace ehlc::io::service {
 namespace {
@@ -78,6 +79,7 @@ Recorder::Recorder(const RecordingOptions& o, double period_s)
   const auto found = parts_in(o_.dir);
   part_ = found.empty() ? 0 : found.back().first;
   thread_ = std::thread([this] { loop(); });
+  (void)rt::name_thread(thread_, "ehlc-recorder");
 }
 
 Recorder::~Recorder() { (void)finish(); }
@@ -160,7 +162,7 @@ bool Recorder::write(const Row& r) {
     if (!begin_part()) return false;
   }
   const int n =
-      std::fprintf(file_, "%.9g,%u,%llu,%s,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%llu\n",
+      std::fprintf(file_, "%.4f,%u,%llu,%s,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%llu\n",
                    static_cast<double>(r.service_tick) * period_s_, r.segment, static_cast<unsigned long long>(r.tick),
                    rt::axis_state_name(r.state), r.y_ref, r.y, r.y_ref - r.y, r.v, r.omega, r.omega_ref, r.omega_comp,
                    static_cast<unsigned long long>(r.snapshot));

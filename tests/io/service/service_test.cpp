@@ -5,16 +5,19 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "ehlc/io/base/config.h"
 #include "ehlc/io/experiments/scenario.h"
 #include "ehlc/io/files/checkpoint.h"
 #include "ehlc/io/service/checkpoint_dir.h"
 #include "ehlc/io/service/local_axis.h"
+#include "ehlc/io/service/recording.h"
 #include "ehlc/io/service/served_run.h"
 #include "ehlc/io/service/service.h"
 
@@ -302,6 +305,113 @@ TEST(ServiceRecorder, AFullDiskStopsTheRecorderNeverTheControl) {
     EXPECT_EQ(full.report.segments[i].command_hash, none.report.segments[i].command_hash);
     EXPECT_EQ(full.report.segments[i].stop.cause, none.report.segments[i].stop.cause);
   }
+  std::filesystem::remove_all(dir);
+}
+
+// `ehlc results --from` of a recording (recording.h), on rows written by hand: two parts, a
+// segment across them, a restart (the numbers and the time go back: the next life), the error
+// over the running rows only (a lost sensor's NaN left out), settled from settle_s after the
+// first running row; a last line cut short left out and said, a spoilt row an error naming its line.
+TEST(ServiceRecording, TheReaderSumsEachSegmentAcrossPartsAndLives) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "ehlc-service-rows";
+  std::filesystem::remove_all(dir);
+  const std::string header =
+      "t_s,segment,tick,state,y_ref_m,y_m,e_m,v_m_s,omega_rad_s,omega_ref_rad_s,omega_comp_rad_s,snapshot\n";
+  const auto row = [](double t, int segment, int tick, const char* state, double e, int snapshot) {
+    std::ostringstream o;
+    o << t << "," << segment << "," << tick << "," << state << ",0.1," << 0.1 - e << "," << e << ",0,0,0,0," << snapshot
+      << "\n";
+    return o.str();
+  };
+  std::filesystem::create_directories(dir / "part-000007");
+  std::filesystem::create_directories(dir / "part-000008");
+  std::ofstream(dir / "part-000007" / "telemetry.csv")
+      << header << row(0.00, 1, 0, "enabling", 0.5, 0) << row(0.01, 1, 10, "running", 0.003, 0)
+      << row(0.02, 1, 20, "running", -0.004, 1);
+  std::ofstream(dir / "part-000008" / "telemetry.csv")
+      << header << row(0.03, 1, 30, "running", 0.0, 2) << row(0.04, 1, 40, "stopping", 0.2, 2)
+      << row(0.05, 2, 0, "running", 0.001, 2) << row(0.06, 2, 10, "faulted", std::nan(""), 3)
+      << row(0.00, 1, 0, "running", -0.002, 0);  // the service restarted
+  const Recording r = read_recording(dir, 0.02);
+  EXPECT_EQ(r.parts, (std::vector<std::uint64_t>{7, 8}));
+  EXPECT_EQ(r.rows, 8U);
+  ASSERT_EQ(r.segments.size(), 3U);
+  const RecordedSegment& a = r.segments[0];
+  EXPECT_EQ(a.life, 1U);
+  EXPECT_EQ(a.rows, 5U);
+  EXPECT_EQ(a.running, 3U);
+  EXPECT_NEAR(a.rms_error_m(), std::sqrt((9e-6 + 16e-6) / 3.0), 1e-12);
+  EXPECT_NEAR(a.max_error_m, 0.004, 1e-12);
+  EXPECT_EQ(a.settled, 1U);  // 20 ms after its first running row (tick 10): tick 30 alone
+  EXPECT_NEAR(a.settled_rms_m(), 0.0, 1e-12);
+  EXPECT_EQ(a.first_version, 0U);
+  EXPECT_EQ(a.last_version, 2U);
+  EXPECT_EQ(a.last_state, "stopping");
+  EXPECT_EQ(r.segments[1].segment, 2U);
+  EXPECT_EQ(r.segments[1].running, 1U);  // the faulted row, NaN, counts for nothing
+  EXPECT_EQ(r.segments[1].last_state, "faulted");
+  EXPECT_EQ(r.segments[2].life, 2U);
+  EXPECT_EQ(r.segments[2].segment, 1U);
+  EXPECT_TRUE(r.notes.empty());
+  std::ostringstream md;
+  write_recording_table(r, md);
+  EXPECT_NE(md.str().find("| 2 | 1 | 0.000 - 0.000 s | 0 - 0 | 1 | 2.000 mm |"), std::string::npos) << md.str();
+
+  { std::ofstream(dir / "part-000008" / "telemetry.csv", std::ios::app) << "0.01,1,10,runn"; }
+  const Recording cut = read_recording(dir, 0.02);
+  EXPECT_EQ(cut.rows, 8U);
+  ASSERT_EQ(cut.notes.size(), 1U);
+  EXPECT_NE(cut.notes[0].find("part-000008/telemetry.csv:7: its last line is cut short"), std::string::npos)
+      << cut.notes[0];
+
+  std::ofstream(dir / "part-000007" / "telemetry.csv")
+      << header << row(0.00, 1, 0, "enabling", 0.5, 0) << "soon,1,10,running,0.1,0.1,0,0,0,0,0,0\n"
+      << row(0.02, 1, 20, "running", -0.004, 1);
+  try {
+    (void)read_recording(dir);
+    ADD_FAILURE() << "a spoilt row was read";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("part-000007/telemetry.csv:3: t_s is not"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+  EXPECT_THROW((void)read_recording(dir.parent_path() / "ehlc-no-recording-here"), ConfigError);
+}
+
+// The recorder's own parts, read back: every row written, each segment's settled error close to
+// the service's own segment line (that counts every tick; the recording every 10th); a second
+// service's segments are the next life's.
+TEST(ServiceRecording, TheRecordersPartsReadBackAsTheServicesSegments) {
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "ehlc-service-reading";
+  std::filesystem::remove_all(dir);
+  RecordingOptions r;
+  r.dir = dir;
+  r.every_ticks = 10;
+  r.part_bytes = 100'000;
+  r.parts = 1000;
+  const std::vector<OperatorStep> script = {{Kind::kEnable, 0}, {Kind::kStop, 12'000}, {Kind::kEnable, 0}};
+  const Served s = serve(script, {}, 12'000, r);
+  SCOPED_TRACE(s.out);
+  ASSERT_EQ(s.report.segments.size(), 2U);
+  ASSERT_EQ(s.report.recording.dropped, 0U);
+  const Recording rec = read_recording(dir, 5.0);  // serve()'s settle_ticks: 5000
+  EXPECT_GT(rec.parts.size(), 1U);
+  EXPECT_EQ(rec.rows, s.report.recording.written);
+  ASSERT_EQ(rec.segments.size(), 2U);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const RecordedSegment& got = rec.segments[i];
+    const SegmentReport& said = s.report.segments[i];
+    EXPECT_EQ(got.life, 1U);
+    EXPECT_EQ(got.segment, i + 1);
+    EXPECT_NEAR(static_cast<double>(got.settled), static_cast<double>(said.counted) / 10.0, 1.0);
+    EXPECT_NEAR(got.settled_rms_m(), said.rms_error_m, 0.05 * said.rms_error_m);
+    EXPECT_LE(got.settled_max_m, said.max_error_m);
+    EXPECT_LE(got.first_version, got.last_version);
+  }
+  (void)serve({{Kind::kEnable, 0}}, {}, 2'000, r);
+  const Recording two = read_recording(dir, 5.0);
+  ASSERT_EQ(two.segments.size(), 3U);
+  EXPECT_EQ(two.segments[2].life, 2U);
+  EXPECT_EQ(two.segments[2].segment, 1U);
   std::filesystem::remove_all(dir);
 }
 
