@@ -1,6 +1,7 @@
 // The service's own per-tick code on the fast thread (io/service/local_axis.h: the scripted
 // plant, the moving setpoints; the supervisor's stop at a tick and its heartbeat) under the
-// allocation and lock counter, in a real-time segment of a service run in process.
+// allocation and lock counter, in a real-time segment of a service run in process; and the DDS
+// service's hold where it was enabled with its frame tap (io/service/hold.h), in a run of their own.
 #include <gtest/gtest.h>
 
 #include <optional>
@@ -8,6 +9,8 @@
 
 #include "../support/alloc_guard.h"
 #include "ehlc/io/experiments/scenario.h"
+#include "ehlc/io/rig/simulated_plant.h"
+#include "ehlc/io/service/hold.h"
 #include "ehlc/io/service/local_axis.h"
 #include "ehlc/io/service/served_run.h"
 #include "ehlc/io/service/service.h"
@@ -72,6 +75,34 @@ TEST(ServiceFastThread, ASegmentsTicksMakeNoHeapCallAndTakeNoLock) {
   ASSERT_TRUE(counting.has_value());
   EXPECT_EQ(counting->heap_calls, 0U);
   EXPECT_EQ(counting->lock_calls, 0U);
+}
+
+// The DDS service's setpoint until one comes, the position where it was enabled (hold.h), fed
+// by the tap on the plant link: the same count over a real-time run against the simulated plant.
+TEST(ServiceFastThread, TheHoldWhereEnabledAndItsFrameTapMakeNoHeapCallAndTakeNoLock) {
+  if (!test::AllocationGuard::available()) GTEST_SKIP() << "sanitizer builds replace the allocator";
+  std::ostringstream training;
+  ExperimentOptions quick;
+  quick.time_scale = 0.1;
+  const ServedScenario sc = served_scenario(load_scenario({}), "learning", quick, training);
+  rt::RuntimeConfig config = sc.run.runtime;
+  config.loop.mode = rt::Mode::kRealtime;
+  config.loop.ticks = 2200;
+  config.schedule.learn_from_tick = 0;
+  plant::Actuator actuator(sc.plant.params, sc.plant.drift, sc.plant.noise, sc.plant.noise_seed);
+  actuator.reset(sc.start_m);
+  SimulatedPlant simulated(actuator, static_cast<double>(config.loop.period_ns) * 1e-9);
+  HoldWhereEnabled hold(sc.start_m + 0.02);  // before the first frame: another position
+  FrameTap tap(simulated, hold);
+  ServiceCountingPlant counting(tap, 2000);
+  const control::CompensationLaw law(sc.run.law);
+  const CompensationResult r = rt::run(counting, hold, law, sc.run.model, config);
+  EXPECT_EQ(r.stop.cause, rt::StopCause::kDone);
+  EXPECT_GT(r.snapshots_published, 3U);  // snapshots taken meanwhile
+  EXPECT_EQ(counting.heap_calls, 0U);
+  EXPECT_EQ(counting.lock_calls, 0U);
+  // It held the first frame's position (the piston at rest where it was put), not the one before.
+  EXPECT_NEAR(hold.setpoint_from_rt(0).y_m, sc.start_m, 1e-3);
 }
 
 }  // namespace
