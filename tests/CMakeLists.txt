@@ -67,6 +67,7 @@ endif()
 ehlc_test(rt GUARD TIMED
   SOURCES rt/activation_test.cpp rt/runtime_test.cpp rt/custom_law_test.cpp rt/serial_cycle_test.cpp
           rt/snapshot_stress_test.cpp rt/safety_test.cpp rt/process_setup_test.cpp rt/service_guard_test.cpp
+          rt/thread_names_test.cpp
   LIBS ehlc::rt ehlc::io)
 # DDS on loopback, each test binary on a domain id of its own (this table) with the shipped
 # loopback configuration. Debian's libddsc is not built with sanitizers, so the TSan preset

@@ -94,4 +94,15 @@ RealtimeReport apply_realtime_to_this_thread(const ThreadRealtimeConfig& c, cons
   return r;
 }
 
+bool name_thread(std::thread& t, const char* name) noexcept {
+  if (!t.joinable() || name == nullptr) return false;
+  char cut[16] = {};  // the kernel's TASK_COMM_LEN, its terminator included
+  std::size_t n = 0;
+  while (n + 1 < sizeof cut && name[n] != '\0') {
+    cut[n] = name[n];
+    ++n;
+  }
+  return pthread_setname_np(t.native_handle(), cut) == 0;
+}
+
 }  // namespace ehlc::rt

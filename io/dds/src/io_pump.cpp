@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "ehlc/rt/clock.h"
+#include "ehlc/rt/realtime_setup.h"
 
 namespace ehlc::io {
 namespace {
@@ -101,7 +102,9 @@ IoPump::IoPump(PlantLink& link, Transport& transport, std::int64_t poll_ns, cons
       stats_holder_(std::make_unique<PumpStats>()),
       stats_(*stats_holder_),
       placement_(placement),
-      thread_([this] { loop(); }) {}
+      thread_([this] { loop(); }) {
+  (void)rt::name_thread(thread_, "ehlc-io");
+}
 
 IoPump::~IoPump() {
   if (thread_.joinable()) {

@@ -22,6 +22,7 @@
 #include "ehlc/io/dds/exposure.h"
 #include "ehlc/io/files/axis_safety.h"
 #include "ehlc/rt/clock.h"
+#include "ehlc/rt/realtime_setup.h"
 
 namespace ehlc::io::dds {
 namespace {
@@ -241,6 +242,7 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   rt::AxisControl own_axis;
   rt::AxisControl& axis = external_axis != nullptr ? *external_axis : own_axis;
   std::thread watcher([&] { m.watch(link, pump, done, axis, d.run_index, out); });
+  (void)rt::name_thread(watcher, "ehlc-watch");
   struct Joiner {  // the watcher ends with the run, or with this scope, whichever way it is left
     std::atomic<bool>& done;
     std::thread& t;

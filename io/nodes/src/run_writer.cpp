@@ -14,6 +14,7 @@
 #include "ehlc/io/experiments/run_outputs.h"
 #include "ehlc/io/files/telemetry.h"
 #include "ehlc/io/nodes/remote_plant.h"
+#include "ehlc/rt/realtime_setup.h"
 
 namespace ehlc::io::dds::recording {
 
@@ -105,7 +106,9 @@ void check_description(const Scenario& sc, const detail::ControlRun& run, const 
 }  // namespace
 
 RunWriter::RunWriter(const RecordOptions& o, std::filesystem::path dir, Log& log)
-    : o_(o), dir_(std::move(dir)), log_(log), thread_([this] { loop(); }) {}
+    : o_(o), dir_(std::move(dir)), log_(log), thread_([this] { loop(); }) {
+  (void)rt::name_thread(thread_, "ehlc-writer");
+}
 
 RunWriter::~RunWriter() { (void)finish(); }
 

@@ -5,6 +5,8 @@
 
 #include <chrono>
 
+#include "ehlc/rt/realtime_setup.h"
+
 namespace ehlc::io::service {
 
 SystemdNotifier::SystemdNotifier(const Liveness& live) : live_(live) {
@@ -24,7 +26,10 @@ SystemdNotifier::~SystemdNotifier() {
 
 void SystemdNotifier::ready() {
   (void)sd_notify(0, "READY=1");
-  if (usec_ > 0 && !thread_.joinable()) thread_ = std::thread([this] { watchdog_loop(); });
+  if (usec_ > 0 && !thread_.joinable()) {
+    thread_ = std::thread([this] { watchdog_loop(); });
+    (void)rt::name_thread(thread_, "ehlc-notify");
+  }
 }
 
 void SystemdNotifier::status(const std::string& text) { (void)sd_notify(0, ("STATUS=" + text).c_str()); }

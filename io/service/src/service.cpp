@@ -14,6 +14,7 @@
 #include "ehlc/io/files/axis_safety.h"
 #include "ehlc/io/files/checkpoint.h"
 #include "ehlc/io/service/checkpoint_dir.h"
+#include "ehlc/rt/realtime_setup.h"
 
 namespace ehlc::io::service {
 namespace {
@@ -32,6 +33,7 @@ class SegmentWatcher {
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
       }
     });
+    (void)rt::name_thread(thread_, "ehlc-segwatch");
   }
   ~SegmentWatcher() {
     done_.store(true, std::memory_order_release);

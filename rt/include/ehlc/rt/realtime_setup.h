@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace ehlc::rt {
@@ -34,5 +35,11 @@ class RealtimeRefused : public std::runtime_error {
 
 /// Applies `config` to the calling thread; never throws for a refused setting.
 RealtimeReport apply_realtime_to_this_thread(const ThreadRealtimeConfig& config, const char* thread_name);
+
+/// Names the thread `t` for `ps -L`, `top -H` and /proc/PID/task/TID/comm, by the thread that
+/// started it (the named thread makes no call): "ehlc-fast", "ehlc-io", ... (docs/deploy.md). A
+/// name longer than the kernel's 15 characters is cut; false when the thread is not running or
+/// the kernel refused.
+bool name_thread(std::thread& t, const char* name) noexcept;
 
 }  // namespace ehlc::rt
