@@ -104,7 +104,7 @@ set(EHLC_DDS_DOMAIN_DRIVE_RUNAWAY 94)
 set(EHLC_DDS_DOMAIN_DRIVE_COMMANDS 95)
 set(EHLC_DDS_DOMAIN_DRIVE_SEQUENCE 98)
 # The service (tests/io/cli/serve_test.sh, issue 29).
-set(EHLC_DDS_DOMAIN_CLI_SERVE_SEGMENTS 99)
+set(EHLC_DDS_DOMAIN_CLI_SERVE_HOUR 99)
 set(EHLC_DDS_DOMAIN_CLI_SERVE_RESTART 100)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   # The test PKI of the security tests (docs/security.md), made once per ctest run by the
@@ -150,11 +150,13 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
       set_tests_properties(cli.Record.realtime PROPERTIES RUN_SERIAL TRUE)
     endif()
   endforeach()
-  # `ehlc serve` over DDS, stepped (tests/io/cli/serve_test.sh): segments, a stop, a trip, a
-  # reset, the same commands twice; SIGKILL and the resume from its checkpoint. Release only, as
-  # the nodes' processes below (CI's time: 35 s under ASan); ASan runs the service's code in
-  # process (Service.*) and the nodes' through dds.Nodes.stepped.
-  foreach(_case segments restart)
+  # `ehlc serve` over DDS, stepped (tests/io/cli/serve_test.sh): a simulated hour of segments,
+  # setpoints from the topic, a stop, a trip, a reset, the same commands twice; SIGKILL and the
+  # resume from its checkpoint. Release only, as the nodes' processes below (CI's time); ASan
+  # runs the service's code in process (Service.*) and the nodes' through dds.Nodes.stepped. The
+  # hour (two of them, about a minute each here) starts first (COST): the short tests fill the
+  # other core meanwhile.
+  foreach(_case hour restart)
     if(NOT EHLC_SANITIZE STREQUAL "")
       continue()
     endif()
@@ -164,6 +166,9 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
     set_tests_properties(cli.Serve.${_case} PROPERTIES TIMEOUT 180 ENVIRONMENT "EHLC_DDS_TAG=cli-${_tag}"
                          ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
   endforeach()
+  if(EHLC_SANITIZE STREQUAL "")
+    set_tests_properties(cli.Serve.hour PROPERTIES TIMEOUT 900 COST 1500)
+  endif()
   # The nodes as processes (tests/io/nodes/nodes_test.sh): the stepped run in every preset that runs
   # DDS (with `ehlc record` beside it, above); the others in release only, to keep CI within its
   # time (ASan runs the same node code through the stepped run); the real-time runs with states
@@ -203,7 +208,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   endif()
   if(EHLC_SANITIZE STREQUAL "")
     set_tests_properties(dds.Nodes.loss PROPERTIES RUN_SERIAL TRUE)
-    set_tests_properties(dds.Nodes.kill PROPERTIES TIMEOUT 90)  # 30 s of the plant's hold, and its start
+    set_tests_properties(dds.Nodes.kill PROPERTIES TIMEOUT 90 COST 500)  # 30 s of the plant's hold, and its start; early
   endif()
   # The fast thread against a plant-node process, under the allocation guard (release only:
   # the sanitizers bring their own allocator), and the setpoint topic followed; each test on a

@@ -2,13 +2,14 @@
 # `ehlc serve` over DDS (io/service): a plant node in service mode and the service, stepped,
 # on a domain of their own, the operator's requests and setpoints from `ehlc axis` and
 # `ehlc setpoint`, each stamped with its tick so that the segments are deterministic.
-#   segments  enable; a setpoint at tick 4000, a stop at 12000 (segment 1, disabled); enable; a
-#             setpoint beyond the drive's window (a drive file's 200 mm) at 3000: the drive
-#             holds and the axis trips (segment 2, faulted); an enable refused (exit 5); reset;
-#             enable; a stop at 6000 (segment 3); SIGTERM ends the service through its stop
-#             (exit 3). Each transition as docs/deploy.md says, the model carried across the
-#             segments (each starts from the version the last ended with) and checkpointed (3
-#             files); then the whole script again: every segment's command hash the same.
+#   hour      a simulated hour on a 10 ms loop (tests/io/service/scenarios/service-hour.toml):
+#             enable; four setpoints from the topic, a stop at 20 min (segment 1); enable; a
+#             setpoint, then one beyond the drive's window at 15 min: a trip (segment 2); an
+#             enable refused; reset; enable; three setpoints, a stop at 25 min (segment 3);
+#             SIGTERM (exit 3). Each transition as docs/deploy.md says, every setpoint taken
+#             before its tick, the hour's ticks all run, the model carried across the segments
+#             (each starts from the version the last ended with) and checkpointed (3 files);
+#             then the whole hour again: every segment's command hash the same.
 #   restart   checkpoints every 0.2 s; enable; the service killed (SIGKILL) mid-segment; started
 #             again it resumes from the newest checkpoint (named), waits disabled, and the next
 #             segment starts from the learnt model; the plant node, held, waits for it.
@@ -24,11 +25,15 @@ limit=120
 scale=0.1  # the training stage's durations (the served run's model), not the segments'
 show_lines=+1
 
+# The scenario both nodes run: the embedded default, or the hour's (its file for both).
+plant_scenario=(--default-scenario)
+serve_scenario=()
+
 # start_nodes LOG_TAG [SERVE ARGS...]: the plant node (service mode, the drive file) and the
 # service, both on $domain; waits until the service says its plant is there.
 start_nodes() {
   local tag=$1; shift
-  "$ehlc" plant-node --default-scenario --service --timing stepped --time-scale $scale --domain "$domain" \
+  "$ehlc" plant-node "${plant_scenario[@]}" --service --timing stepped --time-scale $scale --domain "$domain" \
     --drive "$work/drive.toml" --peer-timeout 2 --max-seconds $limit >"$work/plant-$tag.log" 2>&1 &
   plant=$!
   start_service "$tag" "$@"
@@ -37,16 +42,17 @@ start_nodes() {
 # start_service LOG_TAG [SERVE ARGS...]
 start_service() {
   local tag=$1; shift
-  "$ehlc" serve --run learning --timing stepped --time-scale $scale --domain "$domain" --state-dir "$work/state-$tag" \
+  "$ehlc" serve "${serve_scenario[@]}" --run learning --timing stepped --time-scale $scale --domain "$domain" --state-dir "$work/state-$tag" \
     --max-seconds $limit "$@" >"$work/serve-$tag.log" 2>&1 &
   service=$!
   wait_for "$work/serve-$tag.log" "^axis      disabled: waiting for an enable" || { fail "the service did not wait for an enable"; show "$work/serve-$tag.log"; }
 }
 
-# wait_for FILE PATTERN [COUNT]: until FILE has COUNT lines matching PATTERN (1), 60 s at most.
+# wait_for FILE PATTERN [TENTHS]: until FILE has a line matching PATTERN, TENTHS of a second at
+# most (600: a minute).
 wait_for() {
-  for _ in $(seq 600); do
-    [ "$(grep -c "$2" "$1" 2>/dev/null)" -ge "${3:-1}" ] && return 0
+  for _ in $(seq "${3:-600}"); do
+    grep -q "$2" "$1" 2>/dev/null && return 0
     sleep 0.1
   done
   return 1
@@ -57,23 +63,26 @@ setpoint() { "$ehlc" setpoint "$@" --domain "$domain" >>"$work/operator.log" 2>&
 
 printf '[drive]\nposition_max_m = 0.200\n' >"$work/drive.toml"
 
-# segments TAG: the script of the case; the segments' lines in $work/segments-TAG.
-segments() {
+# hour TAG: the hour's script (10 ms ticks: 6000 a minute); the segments' lines in
+# $work/segments-TAG. Each segment's setpoints are sent once it is enabled, each acknowledged
+# before the next, all well before their ticks.
+hour() {
   local tag=$1 log
   start_nodes "$tag"
   log="$work/serve-$tag.log"
   axis enable || fail "enable 1"
-  setpoint 0.15 --at-tick 4000 || fail "setpoint 1"
-  axis stop --at-tick 12000 || fail "stop 1"
-  wait_for "$log" "^service   segment 1 ended" || { fail "segment 1 did not end"; show "$log"; }
+  for sp in 0.15@12000 0.10@30000 0.14@54000 0.09@84000; do setpoint "${sp%@*}" --at-tick "${sp#*@}" || fail "setpoint $sp"; done
+  axis stop --at-tick 120000 || fail "stop 1"
+  wait_for "$log" "^service   segment 1 ended" 1200 || { fail "segment 1 did not end"; show "$log"; }
   axis enable || fail "enable 2"
-  setpoint 0.23 --at-tick 3000 || fail "setpoint 2"
-  wait_for "$log" "^service   segment 2 ended" || { fail "segment 2 did not end"; show "$log"; }
+  for sp in 0.12@12000 0.23@90000; do setpoint "${sp%@*}" --at-tick "${sp#*@}" || fail "setpoint $sp"; done
+  wait_for "$log" "^service   segment 2 ended" 1200 || { fail "segment 2 did not end"; show "$log"; }
   if axis enable; then fail "an enable while faulted was accepted"; fi
   axis reset || fail "reset"
   axis enable || fail "enable 3"
-  axis stop --at-tick 6000 || fail "stop 3"
-  wait_for "$log" "^service   segment 3 ended" || { fail "segment 3 did not end"; show "$log"; }
+  for sp in 0.13@12000 0.08@36000 0.16@90000; do setpoint "${sp%@*}" --at-tick "${sp#*@}" || fail "setpoint $sp"; done
+  axis stop --at-tick 150000 || fail "stop 3"
+  wait_for "$log" "^service   segment 3 ended" 1200 || { fail "segment 3 did not end"; show "$log"; }
   kill -TERM "$service"
   local rc=0
   wait "$service" || rc=$?
@@ -89,32 +98,41 @@ hash_of() { sed -n "${1}p" "$work/segments-$2" | sed 's/.*command hash //'; }
 version_after() { sed -n "${1}p" "$work/segments-$2" | sed 's/.*model version \([0-9]*\) .*/\1/'; }
 
 case "$case" in
-  segments)
-    segments one
+  hour)
+    plant_scenario=("$src/tests/io/service/scenarios/service-hour.toml")
+    serve_scenario=("$src/tests/io/service/scenarios/service-hour.toml")
+    limit=600
+    hour one
     log="$work/serve-one.log"
     [ "$(wc -l <"$work/segments-one")" = 3 ] || { fail "not 3 segments"; show "$log"; }
-    grep -q "^service   segment 1 ended after 12[0-9][0-9][0-9] ticks .*: disabled (stop requested): stop from tick 12000 " "$log" ||
-      fail "segment 1 did not stop at tick 12000"
-    grep -q "^service   segment 2 ended .*: faulted (drive held)" "$log" || fail "segment 2 did not trip on the drive's hold"
-    grep -q "^service   segment 3 ended after 6[0-9][0-9][0-9] ticks .*: disabled (stop requested): stop from tick 6000 " "$log" ||
-      fail "segment 3 did not stop at tick 6000"
+    grep -q "^service   segment 1 ended after 1200[0-9][0-9] ticks .*: disabled (stop requested): stop from tick 120000 " "$log" ||
+      fail "segment 1 did not stop at tick 120000 (20 min)"
+    grep -q "^service   segment 2 ended after 90[0-9][0-9][0-9] ticks .*: faulted (drive held)" "$log" ||
+      fail "segment 2 did not trip on the drive's hold at tick 90000 (15 min)"
+    grep -q "^service   segment 3 ended after 1500[0-9][0-9] ticks .*: disabled (stop requested): stop from tick 150000 " "$log" ||
+      fail "segment 3 did not stop at tick 150000 (25 min)"
     grep -q "refused: the axis is faulted (drive held); reset first" "$work/operator.log" || { fail "the refused enable"; show "$work/operator.log"; }
     grep -q "faulted -> disabled" "$work/operator.log" || fail "the reset's answer"
-    grep -q "setpoints from ehlc_setpoint, 0 after their tick" "$log" || fail "a setpoint came after its tick"
+    grep -q "^service   ended on SIGTERM" "$log" || fail "the service's end on SIGTERM"
+    # Every setpoint from the topic taken, none after its tick: 4, 2 and 3 of them.
+    for n in 4 2 3; do
+      grep -q "$n setpoints from ehlc_setpoint, 0 after their tick" "$log" || { fail "a segment's $n setpoints were not all in time"; grep "setpoints from" "$log"; }
+    done
+    seconds=$(sed 's/.* ticks (\([0-9.]*\) s).*/\1/' "$work/segments-one" | awk '{ s += $1 } END { print s }')
+    awk -v s="$seconds" 'BEGIN { exit !(s >= 3600) }' || fail "the segments ran $seconds s, not the hour"
     for n in 2 3; do
       grep -q "^service   segment $n starts from model version $(version_after $((n - 1)) one) " "$log" ||
         fail "segment $n did not start from segment $((n - 1))'s model (version $(version_after $((n - 1)) one))"
     done
     [ "$(version_after 3 one)" -gt "$(version_after 1 one)" ] || fail "no learning across the segments"
     [ "$(find "$work/state-one" -name 'checkpoint-*.ehlc' | wc -l)" = 3 ] || fail "not 3 checkpoints"
-    grep -q "^service   ended on SIGTERM" "$log" || fail "the service's end on SIGTERM"
-    # The whole script again: the same commands, segment by segment.
     : >"$work/operator.log"
-    segments two
+    hour two
     for n in 1 2 3; do
       [ -n "$(hash_of $n one)" ] && [ "$(hash_of $n one)" = "$(hash_of $n two)" ] ||
         fail "segment $n's command hash differs: $(hash_of $n one) and $(hash_of $n two)"
     done
+    echo "the hour: $seconds s of service time, twice, the same commands"
     ;;
   restart)
     start_nodes first --checkpoint-every 0.2
