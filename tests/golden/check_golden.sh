@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # The command streams of every shipped scenario against tests/golden/command_hashes.txt.
 #
-#   check_golden.sh EHLC SOURCE_DIR quick   every scenario at --time-scale 0.05 (every preset)
+#   check_golden.sh EHLC SOURCE_DIR quick [NAME|!NAME]   every scenario at --time-scale 0.05
+#                                           (every preset); with NAME that scenario alone, with
+#                                           !NAME all the others, so that ctest runs the two
+#                                           halves side by side
 #   check_golden.sh EHLC SOURCE_DIR full    `ehlc results` at full length (release): it must
 #                                           exit 0 (every target of the table holds, among them
 #                                           no unstable run on the two-thread runtime), give the
@@ -14,6 +17,7 @@
 ehlc=$1
 src=$2
 mode=$3
+only=${4:-}
 golden="$src/tests/golden/command_hashes.txt"
 scale=$([ "$mode" = full ] && echo 1 || echo 0.05)
 
@@ -29,20 +33,29 @@ else
     name=$(basename "$f" .toml)
     case $f in */eval/*) name=eval-$name ;; esac  # the scenario's own name, as `ehlc results` names it
     [ "$name" = engine-demo ] && continue
+    case $only in
+      "") ;;
+      !*) [ "$name" != "${only#!}" ] || continue ;;
+      *) [ "$name" = "$only" ] || continue ;;
+    esac
+    [ -z "$only" ] || echo "$name" >>"$work/shard"
     "$ehlc" run "$f" --time-scale 0.05 --no-plots --out "$work/runs/$name" >"$work/log" 2>&1 || {
       cat "$work/log"; echo "FAIL: $name did not run"; exit 1; }
   done
   runs="$work/runs"
 fi
 
-/usr/bin/python3 - "$golden" "$scale" "$runs" <<'PY' || failures=$((failures + 1))  # it prints its own FAIL lines
+[ -f "$work/shard" ] || : >"$work/shard"  # full: every scenario
+/usr/bin/python3 - "$golden" "$scale" "$runs" "$work/shard" <<'PY' || failures=$((failures + 1))  # it prints its own FAIL lines
 import glob, json, os, sys
-golden, scale, runs = sys.argv[1], sys.argv[2], sys.argv[3]
+golden, scale, runs, shard_file = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
+shard = set(open(shard_file).read().split())  # empty: every scenario's runs are this check's
 expected = {}
 for line in open(golden):
     parts = line.split()
     if len(parts) == 3 and not line.startswith("#") and parts[0] == scale:
-        expected[parts[1]] = parts[2]
+        if not shard or parts[1].split("/")[0] in shard:
+            expected[parts[1]] = parts[2]
 measured = {}
 for f in glob.glob(os.path.join(runs, "*", "*", "metrics.json")):
     run = os.path.relpath(os.path.dirname(f), runs)
@@ -53,8 +66,11 @@ for run in sorted(set(expected) | set(measured)):
     if e != m:
         bad += 1
         print(f"FAIL: {run} at time scale {scale}: golden {e or '(none)'}, measured {m or '(no run)'}")
-print(f"golden: {len(measured)} runs at time scale {scale}, {bad} different from tests/golden/command_hashes.txt")
-sys.exit(1 if bad or not measured else 0)
+print(f"golden: {len(measured)} runs at time scale {scale}{' of ' + str(len(shard)) + ' scenarios' if shard else ''}, "
+      f"{bad} different from tests/golden/command_hashes.txt")
+# A half may hold no run the file keeps (the stability scenario's cases lie deeper: the full
+# run's results table checks them); the whole must.
+sys.exit(1 if bad or (not measured and (expected or not shard)) else 0)
 PY
 if [ "$mode" = full ]; then
   if diff -u "$src/docs/results.md" "$work/results.md" >"$work/diff"; then
