@@ -4,11 +4,12 @@
 // accumulator drifting over the week (the plant's drift), the load changed each morning (0, 80,
 // 160, 240, 160, 80, 0 kg: day 7's is day 1's), and an operator who enables and stops three
 // times a day, the position sensor failing once on day 4 (a trip, then a reset).
-// Checkpoints on, as in service mode. Per simulated day: RSS, heap in use (at the day's end),
-// the most threads and descriptors seen while its segments ran, the settled error (RMS from 60 s into each segment),
-// the model's version and null rules, the segments and trips. Ends with figure lines; the days as JSON and a plot.
+// Checkpoints on, as in service mode. Per simulated day: RSS, heap in use and descriptors (at
+// the day's end), the most threads seen while its segments ran (and the most descriptors), the
+// settled error (RMS from 60 s into each segment), the model's version and null rules, the
+// segments and trips. Ends with figure lines; the days as JSON and a plot.
 //
-//   ehlc_bench_service [--days 7] [--out DIR]     (a week takes about 10 minutes here)
+//   ehlc_bench_service [--days 7] [--out DIR]     (a week takes about 20 minutes here)
 #include <malloc.h>
 
 #include <atomic>
@@ -58,6 +59,7 @@ struct Day {
   std::size_t heap_bytes = 0;
   long threads = 0;
   long fds = 0;
+  long fds_peak = 0;
   double rms_mm = 0.0;
   double max_mm = 0.0;
   std::uint64_t version = 0;
@@ -167,15 +169,20 @@ int week(int argc, char** argv) {
     today.rss_kib = status_kib("VmRSS:");
     today.heap_bytes = mallinfo2().uordblks;
     today.threads = most_threads.exchange(0);
-    today.fds = most_fds.exchange(0);
+    // Descriptors at the day's end, between segments: the checkpoint written and closed, nothing
+    // in flight (the most seen while the segments ran counts a checkpoint being written, or the
+    // sampler's own directory handle, now and then: reported beside, as the peak).
+    today.fds = descriptors();
+    today.fds_peak = most_fds.exchange(0);
     today.rms_mm = counted > 0 ? std::sqrt(sum_sq / static_cast<double>(counted)) * 1e3 : 0.0;
     table.push_back(today);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     std::printf(
-        "day %d  load %.0f kg  RSS %ld KiB  heap %zu B  threads %ld  fds %ld  settled error RMS %.3f mm (max %.3f)  "
-        "model version %llu, %zu rules null  segments %d, trips %d  (%.0f s)\n",
-        today.day, today.load_kg, today.rss_kib, today.heap_bytes, today.threads, today.fds, today.rms_mm, today.max_mm,
-        static_cast<unsigned long long>(today.version), today.null_rules, today.segments, today.trips, wall);
+        "day %d  load %.0f kg  RSS %ld KiB  heap %zu B  threads %ld  fds %ld (peak %ld)  settled error RMS %.3f mm "
+        "(max %.3f)  model version %llu, %zu rules null  segments %d, trips %d  (%.0f s)\n",
+        today.day, today.load_kg, today.rss_kib, today.heap_bytes, today.threads, today.fds, today.fds_peak,
+        today.rms_mm, today.max_mm, static_cast<unsigned long long>(today.version), today.null_rules, today.segments,
+        today.trips, wall);
     std::fflush(stdout);
     today = Day{};
     sum_sq = 0.0;
@@ -207,6 +214,7 @@ int week(int argc, char** argv) {
                          {"heap_bytes", d.heap_bytes},
                          {"threads", d.threads},
                          {"fds", d.fds},
+                         {"fds_peak", d.fds_peak},
                          {"settled_rms_mm", d.rms_mm},
                          {"max_mm", d.max_mm},
                          {"version", d.version},
