@@ -162,7 +162,7 @@ bool Recorder::write(const Row& r) {
     if (!begin_part()) return false;
   }
   const int n =
-      std::fprintf(file_, "%.4f,%u,%llu,%s,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%llu\n",
+      std::fprintf(file_, "%.6f,%u,%llu,%s,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%llu\n",
                    static_cast<double>(r.service_tick) * period_s_, r.segment, static_cast<unsigned long long>(r.tick),
                    rt::axis_state_name(r.state), r.y_ref, r.y, r.y_ref - r.y, r.v, r.omega, r.omega_ref, r.omega_comp,
                    static_cast<unsigned long long>(r.snapshot));

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
@@ -50,9 +49,8 @@ struct Row {
 bool parse_double(std::string_view f, double& v) {
   const std::string s(f);  // strtod: from_chars of doubles is not in every libstdc++ this builds with
   char* end = nullptr;
-  errno = 0;
-  v = std::strtod(s.c_str(), &end);
-  return !s.empty() && end == s.c_str() + s.size() && errno != ERANGE;
+  v = std::strtod(s.c_str(), &end);  // a subnormal's ERANGE is still the value written
+  return !s.empty() && end == s.c_str() + s.size();
 }
 
 template <typename T>
@@ -116,7 +114,11 @@ Recording read_recording(const std::filesystem::path& dir, double settle_s) {
   std::uint32_t life = 1;
   RecordedSegment* seg = nullptr;
   double last_t = -1.0;
-  double period_s = 0.0;  // the smallest step of t_s seen within a segment: the settling's clock
+  // The segment's own: whether the axis ran yet (its first running row, NaN or not, starts the
+  // settling, as SegmentTally's first running record does), and its period, from the span of
+  // its rows (t_s is rounded to the microsecond; over a span the rounding vanishes).
+  bool began = false;
+  double period_s = 1.0e-3;  // until a segment's rows give theirs
   for (const auto& [number, file] : parts) {
     rec.parts.push_back(number);
     std::ifstream in(file, std::ios::binary);
@@ -125,25 +127,24 @@ Recording read_recording(const std::filesystem::path& dir, double settle_s) {
     std::uint64_t line_no = 0;
     while (std::getline(in, line)) {
       ++line_no;
-      const bool cut = in.eof();  // no newline after it: the recorder stopped mid-row
-      const bool last = cut || in.peek() == std::char_traits<char>::eof();
+      if (in.eof()) {  // no newline after it: the recorder stopped while writing it (it ends each row with one)
+        rec.notes.push_back(file.string() + ":" + std::to_string(line_no) +
+                            ": its last line is cut short (the recorder stopped while writing it); left out");
+        break;
+      }
       if (line_no == 1) {
         if (line != kHeader) throw ConfigError(file.string() + ":1: not the recorder's header (" + kHeader + ")");
         continue;
       }
       Row r;
-      const char* bad = parse_row(line, r);
-      if (bad != nullptr || cut) {
-        if (last) {
-          rec.notes.push_back(file.string() + ":" + std::to_string(line_no) +
-                              ": its last line is cut short (the recorder stopped while writing it); left out");
-          break;
-        }
+      if (const char* bad = parse_row(line, r)) {
         throw ConfigError(file.string() + ":" + std::to_string(line_no) + ": " + bad + " is not as the recorder " +
                           "writes it (" + kHeader + ")");
       }
+      // Within a segment the ticks rise and the time does: a number, a tick or a time that goes
+      // back is the next life's (the service restarted).
       const bool next_life = seg != nullptr && (r.t_s < last_t || r.segment < seg->segment ||
-                                                (r.segment == seg->segment && r.tick < seg->last_tick));
+                                                (r.segment == seg->segment && r.tick <= seg->last_tick));
       if (next_life) ++life;
       if (seg == nullptr || next_life || r.segment != seg->segment) {
         rec.segments.push_back({});
@@ -153,9 +154,9 @@ Recording read_recording(const std::filesystem::path& dir, double settle_s) {
         seg->from_s = r.t_s;
         seg->first_tick = r.tick;
         seg->first_version = r.snapshot;
-      } else if (r.tick > seg->last_tick) {
-        const double step = (r.t_s - last_t) / static_cast<double>(r.tick - seg->last_tick);
-        if (step > 0.0 && (period_s == 0.0 || step < period_s)) period_s = step;
+        began = false;
+      } else {
+        period_s = (r.t_s - seg->from_s) / static_cast<double>(r.tick - seg->first_tick);
       }
       last_t = r.t_s;
       ++rec.rows;
@@ -164,27 +165,28 @@ Recording read_recording(const std::filesystem::path& dir, double settle_s) {
       seg->last_tick = r.tick;
       seg->last_version = r.snapshot;
       seg->last_state = std::string(r.state);
-      if (r.state == "running" && std::isfinite(r.e_m)) {  // a lost sensor's rows (NaN) count for nothing
-        const double sq = r.e_m * r.e_m;
-        if (seg->running == 0) seg->first_running_tick = r.tick;
-        ++seg->running;
-        seg->sum_sq_m2 += sq;
-        seg->max_error_m = std::max(seg->max_error_m, std::abs(r.e_m));
-        // Settled: from settle_s after the axis began to run, in the segment's ticks (1 ms
-        // until two rows of the segment give the recording's period).
-        const double period = period_s > 0.0 ? period_s : 1.0e-3;
-        if (static_cast<double>(r.tick - seg->first_running_tick) * period >= settle_s - 0.5 * period) {
-          ++seg->settled;
-          seg->settled_sum_sq_m2 += sq;
-          seg->settled_max_m = std::max(seg->settled_max_m, std::abs(r.e_m));
-        }
+      if (r.state != "running") continue;
+      if (!began) {
+        began = true;
+        seg->first_running_tick = r.tick;
+      }
+      if (!std::isfinite(r.e_m)) continue;  // a lost sensor's rows count for nothing
+      const double sq = r.e_m * r.e_m;
+      ++seg->running;
+      seg->sum_sq_m2 += sq;
+      seg->max_error_m = std::max(seg->max_error_m, std::abs(r.e_m));
+      if (static_cast<double>(r.tick - seg->first_running_tick) * period_s >= settle_s - 0.5 * period_s) {
+        ++seg->settled;
+        seg->settled_sum_sq_m2 += sq;
+        seg->settled_max_m = std::max(seg->settled_max_m, std::abs(r.e_m));
       }
     }
   }
-  if (!rec.segments.empty() && rec.segments.front().first_tick > 0) {
-    rec.notes.push_back("segment " + std::to_string(rec.segments.front().segment) + "'s first rows (from tick 0 to " +
-                        std::to_string(rec.segments.front().first_tick) +
-                        ") were in parts removed before (the recording keeps its newest parts)");
+  if (!rec.segments.empty() && rec.parts.front() > 1 && rec.segments.front().first_tick > 0) {
+    rec.notes.push_back("the parts before part " + std::to_string(rec.parts.front()) +
+                        " were removed (the recording keeps its newest): segment " +
+                        std::to_string(rec.segments.front().segment) + "'s rows from tick " +
+                        std::to_string(rec.segments.front().first_tick) + " on, its settling counted from there");
   }
   return rec;
 }
@@ -193,7 +195,7 @@ void write_recording_table(const Recording& r, std::ostream& md) {
   md << "# The service's recording\n\n"
      << "`" << r.dir.string() << "`: " << r.parts.size() << (r.parts.size() == 1 ? " part (" : " parts (")
      << r.parts.front() << " to " << r.parts.back() << "), " << r.rows << " rows, " << r.segments.size()
-     << " segments. Error y_ref - y over the rows while the "
+     << (r.segments.size() == 1 ? " segment" : " segments") << ". Error y_ref - y over the rows while the "
      << "axis ran; settled from " << r.settle_s
      << " s after each segment began to run; the snapshots are the model versions the rows ran, counted from 0 in each "
         "segment (generated by `ehlc results --from`).\n\n"

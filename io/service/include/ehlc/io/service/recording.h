@@ -5,9 +5,10 @@
 // A segment is known by the service's life and its number: the numbers start at 1 again when
 // the service restarts (its time too), so a segment number that goes back, or a time that goes
 // back, begins the next life. The error counts the rows recorded while the axis was running
-// (a lost sensor's, NaN, left out); "settled" counts those from `settle_s` after the segment's
-// first running row, as the service's own segment line counts its ticks (service.h's
-// SegmentTally): recorded every tick, the two agree.
+// (a lost sensor's, NaN, left out), as the service's own segment line counts its ticks (service.h's
+// SegmentTally; `ehlc serve` counts from the first running tick): recorded every tick, the two
+// agree. "Settled" counts those from `settle_s` after the segment's first running row, as the
+// tally does with ServiceOptions::settle_ticks.
 #pragma once
 
 #include <cstdint>
@@ -29,7 +30,7 @@ struct RecordedSegment {
   std::uint64_t running = 0;  ///< rows while the axis ran (the error's)
   double sum_sq_m2 = 0.0;     ///< of those rows' error
   double max_error_m = 0.0;
-  std::uint64_t first_running_tick = 0;  ///< the first running row's tick
+  std::uint64_t first_running_tick = 0;  ///< the first running row's tick (the settling's start)
   std::uint64_t settled = 0;             ///< running rows from settle_s after the first
   double settled_sum_sq_m2 = 0.0;
   double settled_max_m = 0.0;
@@ -54,8 +55,8 @@ struct Recording {
 [[nodiscard]] bool is_recording(const std::filesystem::path& dir);
 
 /// Reads every part of the recording in `dir`. Throws ConfigError naming the file and its line
-/// when a line is not a row of the recorder's layout (a last line cut short, as a stop or a full
-/// disk leaves it, is left out and noted instead), or when there is no part.
+/// when a line is not a row of the recorder's layout (a last line without its newline, as a stop
+/// or a full disk leaves it, is left out and noted instead), or when there is no part.
 Recording read_recording(const std::filesystem::path& dir, double settle_s = 60.0);
 
 /// The recording's segments as a Markdown table, with what was left out.
