@@ -47,8 +47,8 @@ struct ServeArgs {
   double record_part_mb = 64.0;
 };
 
-// "enable,stop@600,enable,trip@900,reset,enable": the in-process operator (local_axis.h); the
-// times in seconds into the segment.
+// "enable,stop@600,load@80,enable,trip@900,reset,enable": the in-process operator
+// (local_axis.h); the times in seconds into the segment, the load in kg.
 std::vector<io::service::OperatorStep> parse_script(const std::string& text, double period_s) {
   using Kind = io::service::OperatorStep::Kind;
   std::vector<io::service::OperatorStep> steps;

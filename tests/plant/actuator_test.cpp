@@ -253,10 +253,23 @@ TEST(Actuator, StaysStableWithThickColdOilAndALightPiston) {
   }
 }
 
-// A load put on later (the service's part loaded while the axis stands) is, from then on, the
-// load as if it had been there from the start: the same trajectory, bit for bit; a load that is
-// negative, not a number, or so light that the sub-step no longer fits the resonance is refused.
+// A load put on later (the service's part loaded while the axis stands) leaves the state and
+// the clock as they are, and is from then on the load as if it had been there from the start
+// (after a reset the same trajectory, bit for bit); a load that is negative, not a number, or
+// so light that the sub-step no longer fits the resonance is refused, naming load_mass_kg.
 TEST(Actuator, ALoadPutOnLaterActsAsTheLoadFromTheStart) {
+  {
+    Actuator moving(ActuatorParams{});
+    Actuator same(ActuatorParams{});
+    for (int i = 0; i < 500; ++i) moving.step(40.0, 1e-3), same.step(40.0, 1e-3);
+    const Actuator::State before = moving.state();
+    const std::int64_t clock = moving.time_ns();
+    moving.set_load_mass_kg(240.0);
+    EXPECT_TRUE(moving.state() == before);
+    EXPECT_EQ(moving.time_ns(), clock);
+    for (int i = 0; i < 500; ++i) moving.step(40.0, 1e-3), same.step(40.0, 1e-3);
+    EXPECT_FALSE(moving.state() == same.state());  // the load moves otherwise from then on
+  }
   ActuatorParams heavy;
   heavy.load_mass_kg = 240.0;
   Actuator from_start(heavy);
@@ -284,7 +297,13 @@ TEST(Actuator, ALoadPutOnLaterActsAsTheLoadFromTheStart) {
   coarse.load_mass_kg = 100.0;
   coarse.substep_s = 6e-4;  // fits 100 kg, not the bare 0.2 kg piston
   Actuator loaded(coarse);
-  EXPECT_THROW(loaded.set_load_mass_kg(0.0), std::invalid_argument);
+  try {
+    loaded.set_load_mass_kg(0.0);
+    ADD_FAILURE() << "accepted a load too light for the sub-step";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("load_mass_kg"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("substep_s is too long"), std::string::npos) << e.what();
+  }
   EXPECT_EQ(loaded.params().load_mass_kg, 100.0);  // refused, left as it was
 }
 

@@ -127,7 +127,12 @@ void Actuator::set_load_mass_kg(double kg) {
   require(std::isfinite(kg) && kg >= 0, "load_mass_kg", "must be >= 0");
   ActuatorParams p = params_;
   p.load_mass_kg = kg;
-  check_substep(p, drift_);
+  try {
+    check_substep(p, drift_);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("actuator parameter load_mass_kg " + std::to_string(kg) +
+                                " kg is too light: " + e.what());
+  }
   params_.load_mass_kg = kg;
   weight_n_ = (p.moving_mass_kg + kg) * kGravity * std::sin(p.incline_deg * std::numbers::pi / 180.0);
 }

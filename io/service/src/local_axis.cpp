@@ -91,6 +91,13 @@ LocalServiceAxis::LocalServiceAxis(const PlantConfig& plant, const MovesConfig& 
       period_ns_(period_ns),
       script_(std::move(script)),
       wrap_(std::move(wrap)) {
+  // Every load of the script checked now, as the plant would take it: a refusal is the
+  // script's error before the service starts, never the service's end between segments.
+  for (const OperatorStep& s : script_) {
+    if (s.kind != OperatorStep::Kind::kLoad) continue;
+    plant::Actuator check(plant.params, plant.drift);
+    check.set_load_mass_kg(s.kg);
+  }
   actuator_.reset(moves.start_m);
 }
 

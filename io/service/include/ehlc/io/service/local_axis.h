@@ -64,6 +64,8 @@ class LocalServiceAxis final : public ServiceAxis {
   /// that plant itself), as the controller node's LinkWrapper.
   using PlantWrapper = std::function<rt::PlantIo&(rt::PlantIo& plant)>;
 
+  /// Throws std::invalid_argument naming load_mass_kg when a kLoad step of the script is one
+  /// the plant refuses (plant::Actuator::set_load_mass_kg).
   LocalServiceAxis(const PlantConfig& plant, const MovesConfig& moves, std::int64_t period_ns,
                    std::vector<OperatorStep> script, PlantWrapper wrap = {});
 
