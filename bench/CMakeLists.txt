@@ -37,7 +37,7 @@ if(EHLC_BUILD_TESTS AND EHLC_SANITIZE STREQUAL "")
                    $<TARGET_FILE:ehlc_bench_latency> 78)  # its DDS domain (tests/CMakeLists.txt's table)
   set_tests_properties(bench.latency.Smoke PROPERTIES RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
 endif()
-# The service for a simulated week in process (bench/bench_service.cpp, about 10 minutes here:
+# The service for a simulated week in process (bench/bench_service.cpp, 13 to 25 minutes here:
 # `build/release/bench/ehlc_bench_service`); its figure lines checked on a simulated 0.02 day.
 ehlc_bench(service 11 LIBS ehlc::io ARGS --days 0.02 --out ${CMAKE_CURRENT_BINARY_DIR}/service-figure-lines)
 target_compile_definitions(ehlc_bench_service PRIVATE EHLC_PLOT_DIR="${PROJECT_SOURCE_DIR}/io/plots")

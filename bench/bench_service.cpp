@@ -9,7 +9,7 @@
 // settled error (RMS from 60 s into each segment), the model's version and null rules, the
 // segments and trips. Ends with figure lines; the days as JSON and a plot.
 //
-//   ehlc_bench_service [--days 7] [--out DIR]     (a week takes about 20 minutes here)
+//   ehlc_bench_service [--days 7] [--out DIR]     (a week took 779 s here, beside other work 1494 s)
 #include <malloc.h>
 
 #include <atomic>
@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -146,12 +147,21 @@ int week(int argc, char** argv) {
   // joined): the most seen each day, sampled every 200 ms.
   std::atomic<long> most_threads{0}, most_fds{0};
   std::atomic<bool> done{false};
+  // One count of the descriptors at a time: each holds a handle on /proc/self/fd while it counts.
+  std::mutex counting;
+  const auto count_descriptors = [&counting] {
+    const std::lock_guard<std::mutex> lock(counting);
+    return descriptors();
+  };
+  const auto raise_to = [](std::atomic<long>& most, long v) {
+    long seen = most.load();
+    while (v > seen && !most.compare_exchange_weak(seen, v)) {
+    }
+  };
   std::thread sampler([&] {
     while (!done.load()) {
-      const long t = status_kib("Threads:");
-      const long f = descriptors();
-      if (t > most_threads.load()) most_threads = t;
-      if (f > most_fds.load()) most_fds = f;
+      raise_to(most_threads, status_kib("Threads:"));
+      raise_to(most_fds, count_descriptors());
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
   });
@@ -172,7 +182,7 @@ int week(int argc, char** argv) {
     // Descriptors at the day's end, between segments: the checkpoint written and closed, nothing
     // in flight (the most seen while the segments ran counts a checkpoint being written, or the
     // sampler's own directory handle, now and then: reported beside, as the peak).
-    today.fds = descriptors();
+    today.fds = count_descriptors();
     today.fds_peak = most_fds.exchange(0);
     today.rms_mm = counted > 0 ? std::sqrt(sum_sq / static_cast<double>(counted)) * 1e3 : 0.0;
     table.push_back(today);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -46,9 +47,13 @@ TEST(ThreadNames, ARunsThreadsAreNamedForPsAndTop) {
 }
 
 TEST(ThreadNames, ANameLongerThanTheKernelsIsCutNotRefused) {
-  std::thread t([] { std::this_thread::sleep_for(std::chrono::milliseconds(200)); });
+  std::atomic<bool> release{false};
+  std::thread t([&release] {
+    while (!release.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  });
   EXPECT_TRUE(name_thread(t, "ehlc-a-name-longer-than-fifteen"));
-  const std::vector<std::string> names = thread_names_now();
+  const std::vector<std::string> names = thread_names_now();  // the thread runs until released
+  release = true;
   t.join();
   EXPECT_NE(std::find(names.begin(), names.end(), "ehlc-a-name-lon"), names.end());
   std::thread ended([] {});

@@ -330,11 +330,12 @@ TEST(ServiceRecording, TheReaderSumsEachSegmentAcrossPartsAndLives) {
       << row(0.02, 1, 20, "running", -0.004, 1);
   std::ofstream(dir / "part-000008" / "telemetry.csv")
       << header << row(0.03, 1, 30, "running", 0.0, 2) << row(0.04, 1, 40, "stopping", 0.2, 2)
-      << row(0.05, 2, 0, "running", 0.001, 2) << row(0.06, 2, 10, "faulted", std::nan(""), 3)
+      << row(0.05, 2, 0, "running", 0.001, 2) << row(0.055, 2, 5, "running", std::nan(""), 2)
+      << row(0.06, 2, 10, "faulted", std::nan(""), 3)
       << row(0.00, 1, 0, "running", -0.002, 0);  // the service restarted
   const Recording r = read_recording(dir, 0.02);
   EXPECT_EQ(r.parts, (std::vector<std::uint64_t>{7, 8}));
-  EXPECT_EQ(r.rows, 8U);
+  EXPECT_EQ(r.rows, 9U);
   ASSERT_EQ(r.segments.size(), 3U);
   const RecordedSegment& a = r.segments[0];
   EXPECT_EQ(a.life, 1U);
@@ -348,7 +349,9 @@ TEST(ServiceRecording, TheReaderSumsEachSegmentAcrossPartsAndLives) {
   EXPECT_EQ(a.last_version, 2U);
   EXPECT_EQ(a.last_state, "stopping");
   EXPECT_EQ(r.segments[1].segment, 2U);
-  EXPECT_EQ(r.segments[1].running, 1U);  // the faulted row, NaN, counts for nothing
+  EXPECT_EQ(r.segments[1].rows, 3U);
+  EXPECT_EQ(r.segments[1].running, 1U);  // the running NaN row and the faulted one count for nothing
+  EXPECT_NEAR(r.segments[1].rms_error_m(), 0.001, 1e-12);
   EXPECT_EQ(r.segments[1].last_state, "faulted");
   EXPECT_EQ(r.segments[2].life, 2U);
   EXPECT_EQ(r.segments[2].segment, 1U);
@@ -359,19 +362,24 @@ TEST(ServiceRecording, TheReaderSumsEachSegmentAcrossPartsAndLives) {
 
   { std::ofstream(dir / "part-000008" / "telemetry.csv", std::ios::app) << "0.01,1,10,runn"; }
   const Recording cut = read_recording(dir, 0.02);
-  EXPECT_EQ(cut.rows, 8U);
+  EXPECT_EQ(cut.rows, 9U);
   ASSERT_EQ(cut.notes.size(), 1U);
-  EXPECT_NE(cut.notes[0].find("part-000008/telemetry.csv:7: its last line is cut short"), std::string::npos)
+  EXPECT_NE(cut.notes[0].find("part-000008/telemetry.csv:8: its last line is cut short"), std::string::npos)
       << cut.notes[0];
 
-  std::ofstream(dir / "part-000007" / "telemetry.csv")
-      << header << row(0.00, 1, 0, "enabling", 0.5, 0) << "soon,1,10,running,0.1,0.1,0,0,0,0,0,0\n"
-      << row(0.02, 1, 20, "running", -0.004, 1);
-  try {
-    (void)read_recording(dir);
-    ADD_FAILURE() << "a spoilt row was read";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("part-000007/telemetry.csv:3: t_s is not"), std::string::npos) << e.what();
+  // A spoilt row is an error, in the middle of a part or as its last line (it has its newline:
+  // no stop cut it short).
+  for (const bool at_the_end : {false, true}) {
+    std::ofstream f(dir / "part-000007" / "telemetry.csv");
+    f << header << row(0.00, 1, 0, "enabling", 0.5, 0) << "soon,1,10,running,0.1,0.1,0,0,0,0,0,0\n";
+    if (!at_the_end) f << row(0.02, 1, 20, "running", -0.004, 1);
+    f.close();
+    try {
+      (void)read_recording(dir);
+      ADD_FAILURE() << "a spoilt row was read";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("part-000007/telemetry.csv:3: t_s is not"), std::string::npos) << e.what();
+    }
   }
   std::filesystem::remove_all(dir);
   EXPECT_THROW((void)read_recording(dir.parent_path() / "ehlc-no-recording-here"), ConfigError);
@@ -413,6 +421,27 @@ TEST(ServiceRecording, TheRecordersPartsReadBackAsTheServicesSegments) {
   EXPECT_EQ(two.segments[2].life, 2U);
   EXPECT_EQ(two.segments[2].segment, 1U);
   std::filesystem::remove_all(dir);
+}
+
+// The operator puts a part on between segments (load@KG): said, and the plant's from then on; a
+// load the plant refuses is the script's error before the service starts.
+TEST(ServiceLoad, APartPutOnBetweenSegmentsIsThePlantsLoadAndABadOneIsRefusedAtTheStart) {
+  const ServedScenario& sc = default_learning();
+  OperatorStep load{Kind::kLoad, 0};
+  load.kg = 120.0;
+  LocalServiceAxis axis(sc.plant, MovesConfig{}, sc.run.runtime.loop.period_ns, {load, {Kind::kEnable, 0}});
+  std::ostringstream out;
+  EXPECT_TRUE(axis.await_enable([] {}, out));
+  EXPECT_NE(out.str().find("plant     load 120 kg"), std::string::npos) << out.str();
+  EXPECT_EQ(axis.actuator().params().load_mass_kg, 120.0);
+  OperatorStep bad{Kind::kLoad, 0};
+  bad.kg = -5.0;
+  try {
+    LocalServiceAxis refused(sc.plant, MovesConfig{}, sc.run.runtime.loop.period_ns, {{Kind::kEnable, 0}, bad});
+    ADD_FAILURE() << "a load of -5 kg was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("load_mass_kg"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SetpointMoves, MovesBetweenTargetsSmoothlyAndHolds) {

@@ -117,8 +117,9 @@ class ThreadedRun {
     if (!ch_.startup.error.empty()) return {};
     try {
       if (c_.test.fail_thread == role) throw std::system_error(EAGAIN, std::generic_category(), "injected by a test");
+      const std::string full = std::string("ehlc-") + name;  // ehlc-fast, ehlc-learner, ehlc-telemetry
       std::thread t(std::forward<F>(body));
-      (void)name_thread(t, (std::string("ehlc-") + name).c_str());  // ehlc-fast, ehlc-learner, ehlc-telemetry
+      (void)name_thread(t, full.c_str());
       return t;
     } catch (const std::system_error& e) {
       ch_.startup.error = std::string("could not start the ") + name + " thread: " + e.what();
