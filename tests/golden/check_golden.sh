@@ -38,23 +38,30 @@ else
       !*) [ "$name" != "${only#!}" ] || continue ;;
       *) [ "$name" = "$only" ] || continue ;;
     esac
-    [ -z "$only" ] || echo "$name" >>"$work/shard"
     "$ehlc" run "$f" --time-scale 0.05 --no-plots --out "$work/runs/$name" >"$work/log" 2>&1 || {
       cat "$work/log"; echo "FAIL: $name did not run"; exit 1; }
   done
   runs="$work/runs"
 fi
 
-[ -f "$work/shard" ] || : >"$work/shard"  # full: every scenario
-/usr/bin/python3 - "$golden" "$scale" "$runs" "$work/shard" <<'PY' || failures=$((failures + 1))  # it prints its own FAIL lines
+/usr/bin/python3 - "$golden" "$scale" "$runs" "$only" <<'PY' || failures=$((failures + 1))  # it prints its own FAIL lines
 import glob, json, os, sys
-golden, scale, runs, shard_file = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
-shard = set(open(shard_file).read().split())  # empty: every scenario's runs are this check's
+golden, scale, runs, only = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
+
+
+def ours(run):
+    """Whether the file's run is this check's: NAME's alone, all but NAME's (!NAME), or every one."""
+    scenario = run.split("/")[0]
+    if not only:
+        return True
+    return scenario != only[1:] if only.startswith("!") else scenario == only
+
+
 expected = {}
 for line in open(golden):
     parts = line.split()
     if len(parts) == 3 and not line.startswith("#") and parts[0] == scale:
-        if not shard or parts[1].split("/")[0] in shard:
+        if ours(parts[1]):
             expected[parts[1]] = parts[2]
 measured = {}
 for f in glob.glob(os.path.join(runs, "*", "*", "metrics.json")):
@@ -66,11 +73,12 @@ for run in sorted(set(expected) | set(measured)):
     if e != m:
         bad += 1
         print(f"FAIL: {run} at time scale {scale}: golden {e or '(none)'}, measured {m or '(no run)'}")
-print(f"golden: {len(measured)} runs at time scale {scale}{' of ' + str(len(shard)) + ' scenarios' if shard else ''}, "
+print(f"golden: {len(measured)} runs at time scale {scale}{' (' + only + ')' if only else ''}, "
       f"{bad} different from tests/golden/command_hashes.txt")
-# A half may hold no run the file keeps (the stability scenario's cases lie deeper: the full
-# run's results table checks them); the whole must.
-sys.exit(1 if bad or (not measured and (expected or not shard)) else 0)
+# One scenario alone may hold none of the runs the file keeps (the stability scenario's cases lie
+# deeper: its half shows they run, under the sanitizers too, and the full run's results table
+# checks what they measure); every scenario, or all but one, must.
+sys.exit(1 if bad or (not measured and (not only or only.startswith("!"))) else 0)
 PY
 if [ "$mode" = full ]; then
   if diff -u "$src/docs/results.md" "$work/results.md" >"$work/diff"; then
