@@ -5,10 +5,10 @@
 // A segment is known by the service's life and its number: the numbers start at 1 again when
 // the service restarts (its time too), so a segment number that goes back, or a time that goes
 // back, begins the next life. The error counts the rows recorded while the axis was running
-// (a lost sensor's, NaN, left out), as the service's own segment line counts its ticks (service.h's
-// SegmentTally; `ehlc serve` counts from the first running tick): recorded every tick with none
-// dropped, the two count the same rows. "Settled" counts those from `settle_s` after the segment's first running row, as the
-// tally does with ServiceOptions::settle_ticks.
+// (a lost sensor's, NaN, left out), as the service's own segment line counts its ticks
+// (service.h's SegmentTally; `ehlc serve` counts from the first running tick): recorded every
+// tick with none dropped, the two count the same rows. "Settled" counts those from `settle_s`
+// after the segment's first running row, as the tally does with ServiceOptions::settle_ticks.
 #pragma once
 
 #include <cstdint>
