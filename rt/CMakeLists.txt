@@ -6,4 +6,5 @@
 find_package(Threads REQUIRED)
 ehlc_library(rt
   SOURCES clock.cpp config.cpp doorbell.cpp loop_stats.cpp process_setup.cpp realtime_setup.cpp safety.cpp
+    wake_word.cpp
   PUBLIC ehlc::control Threads::Threads)

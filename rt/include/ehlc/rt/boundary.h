@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "ehlc/control/signals.h"
+#include "ehlc/rt/clock.h"
 
 namespace ehlc::rt {
 
@@ -19,6 +20,15 @@ class PlantIo {
   PlantIo(const PlantIo&) = delete;
   PlantIo& operator=(const PlantIo&) = delete;
   virtual ~PlantIo() = default;
+  /// kRealtime, before each tick: returns at `deadline_ns` (CLOCK_MONOTONIC), the tick's instant
+  /// on the loop's schedule. A plant that can tell when the frame for `tick` has arrived may
+  /// return as soon as it has, before the deadline, and then returns true (the tick on
+  /// arrival); the deadline stays the latest start, and a frame not there by then is a miss.
+  virtual bool wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept {
+    (void)tick;
+    sleep_until_ns(deadline_ns);
+    return false;
+  }
   /// The sensor frame for `tick`. False when none is available; the runtime counts it and
   /// holds the previous valid frame.
   virtual bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept = 0;

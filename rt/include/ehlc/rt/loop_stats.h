@@ -52,7 +52,10 @@ class LatencyHistogram {
 };
 
 struct LoopStats {
-  LatencyHistogram wake_latency;        ///< actual wake-up minus deadline (real-time mode)
+  LatencyHistogram wake_latency;  ///< actual wake-up minus deadline (real-time mode)
+  /// Real-time ticks that started on their frame's arrival before the deadline
+  /// (PlantIo::wait_from_rt): not in wake_latency.
+  std::uint64_t arrival_ticks = 0;
   LatencyHistogram compute;             ///< tick start to command written
   std::uint64_t ticks = 0;              ///< the run's ticks gone by: run, or skipped after an overrun
   std::uint64_t overruns = 0;           ///< ticks that ended after the next deadline
