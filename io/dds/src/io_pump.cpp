@@ -2,26 +2,17 @@
 #include "ehlc/io/dds/io_pump.h"
 
 #include <sys/prctl.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <exception>
+#include <string>
 #include <thread>
 
 #include "ehlc/rt/clock.h"
 #include "ehlc/rt/realtime_setup.h"
 
 namespace ehlc::io {
-namespace {
-
-// A spinning thread's pause: lets the sibling hyper-thread run, saves power.
-inline void cpu_relax() noexcept {
-#if defined(__x86_64__) || defined(__i386__)
-  __builtin_ia32_pause();
-#endif
-}
-
-}  // namespace
-
 // [rt-begin] the fast thread's side of the link
 bool PlantLink::read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept {
   read_ns_ = rt::now_ns();
@@ -59,6 +50,24 @@ bool PlantLink::read_from_rt(std::uint64_t tick, control::SensorFrame& out) noex
   return fresh;
 }
 
+bool PlantLink::wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept {
+  if (!on_arrival_ || timing_ != LinkTiming::kRealtime) {
+    rt::sleep_until_ns(deadline_ns);
+    return false;
+  }
+  const std::uint64_t want = first_sequence_ + tick + 1;  // newest_pushed_ counts from 1
+  // Bounded: each pass ends in a state pushed, a signal or the deadline; a ring's worth of
+  // states (or wake-ups) without tick t's is a plant far off its sequence: the deadline then.
+  for (std::size_t i = 0; i < kCapacity; ++i) {
+    const std::uint32_t seen = state_word_.value();
+    if (newest_pushed_.load(std::memory_order_acquire) >= want) return true;
+    if (rt::now_ns() >= deadline_ns) return false;
+    (void)state_word_.wait_until(seen, deadline_ns);
+  }
+  rt::sleep_until_ns(deadline_ns);
+  return false;
+}
+
 void PlantLink::write_from_rt(std::uint64_t tick, const control::Command& command) noexcept {
   CommandSample c;
   c.tick = tick;
@@ -68,6 +77,7 @@ void PlantLink::write_from_rt(std::uint64_t tick, const control::Command& comman
   c.tick_read_ns = read_ns_;
   c.pushed_ns = rt::now_ns();
   (void)commands_.try_push(c);
+  command_word_.raise_from_rt();
 }
 
 control::Setpoint SetpointLink::setpoint_from_rt(std::uint64_t tick) noexcept {
@@ -92,45 +102,43 @@ control::Setpoint SetpointLink::setpoint_from_rt(std::uint64_t tick) noexcept {
 }
 // [rt-end]
 
-IoPump::IoPump(PlantLink& link, Transport& transport, std::int64_t poll_ns, const rt::ThreadRealtimeConfig& placement,
-               SpinWindow spin, SetpointLink* setpoints)
+bool PlantLink::push_state_from_io(const StateSample& s) noexcept {
+  const bool pushed = states_.try_push(s);
+  if (pushed) {
+    newest_pushed_.store(s.frame.sequence + 1, std::memory_order_release);  // after the ring's release
+    state_word_.raise_from_rt();
+  }
+  return pushed;
+}
+
+IoPump::IoPump(PlantLink& link, Transport& transport, LinkTiming timing, std::int64_t poll_ns,
+               const IoPlacement& placement, SetpointLink* setpoints)
     : link_(link),
       transport_(transport),
+      timing_(timing),
       poll_ns_(poll_ns),
-      spin_(spin),
       setpoints_(setpoints),
       stats_holder_(std::make_unique<PumpStats>()),
       stats_(*stats_holder_),
-      placement_(placement),
-      thread_([this] { loop(); }) {
+      placement_(placement) {
+  if (timing_ == LinkTiming::kRealtime) {
+    state_thread_ = std::thread([this] { run_guarded(&IoPump::state_loop, "DDS I/O state thread", state_report_); });
+    (void)rt::name_thread(state_thread_, "ehlc-io-state");
+    thread_ = std::thread([this] { run_guarded(&IoPump::command_loop, "DDS I/O command thread", report_); });
+  } else {
+    thread_ = std::thread([this] { run_guarded(&IoPump::polling_loop, "DDS I/O thread", report_); });
+  }
   (void)rt::name_thread(thread_, "ehlc-io");
 }
 
 IoPump::~IoPump() {
-  if (thread_.joinable()) {
+  if (thread_.joinable() || state_thread_.joinable()) {
     done_.store(true, std::memory_order_release);
-    thread_.join();
+    transport_.interrupt();
+    link_.wake_command_side();
+    if (state_thread_.joinable()) state_thread_.join();
+    if (thread_.joinable()) thread_.join();
   }
-}
-
-// Around each tick of the schedule, [T - before, T + for): 0, poll for its command without
-// sleeping; elsewhere when to wake: when a state comes, at the next window, or after the poll
-// interval.
-std::int64_t IoPump::next_wake(std::int64_t now, bool sent, std::int64_t& served_tick) const noexcept {
-  const std::int64_t start = tick0_ns_.load(std::memory_order_acquire);
-  const std::int64_t period = tick_period_ns_.load(std::memory_order_acquire);
-  const std::int64_t wake = now + poll_ns_;
-  if (spin_.for_ns <= 0 || start <= 0 || period <= 0) return wake;
-  const std::int64_t k = now + spin_.before_ns < start ? 0 : (now + spin_.before_ns - start) / period;
-  const std::int64_t tick = start + k * period;
-  if (sent && now >= tick - spin_.before_ns) served_tick = k;
-  if (now >= tick - spin_.before_ns && now < tick + spin_.for_ns && served_tick != k) return 0;
-  return std::min(wake, (now < tick - spin_.before_ns ? tick : tick + period) - spin_.before_ns);
-}
-
-void IoPump::spin_around_ticks(std::int64_t tick0_ns, std::int64_t period_ns) noexcept {
-  tick_period_ns_.store(period_ns, std::memory_order_release);
-  tick0_ns_.store(tick0_ns, std::memory_order_release);
 }
 
 std::int64_t IoPump::earliest_origin_ns(std::int64_t period_ns) const noexcept {
@@ -145,64 +153,128 @@ std::int64_t IoPump::earliest_origin_ns(std::int64_t period_ns) const noexcept {
 
 void IoPump::join() {
   done_.store(true, std::memory_order_release);
+  transport_.interrupt();
+  link_.wake_command_side();
+  if (state_thread_.joinable()) state_thread_.join();  // the last states, then the last commands
   if (thread_.joinable()) thread_.join();
+  for (const std::string& a : state_report_.applied) report_.applied.push_back("state thread: " + a);
+  for (const std::string& n : state_report_.not_applied) report_.not_applied.push_back("state thread: " + n);
+  state_report_ = {};
+  if (state_failure_) std::rethrow_exception(state_failure_);
   if (failure_) std::rethrow_exception(failure_);
 }
 
-void IoPump::loop() {
+namespace {
+
+bool usage_now(std::int64_t& cpu_ns, std::uint64_t& voluntary, std::uint64_t& involuntary) noexcept {
+  rusage u{};
+  if (getrusage(RUSAGE_THREAD, &u) != 0) return false;
+  const auto ns = [](const timeval& t) {
+    return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_usec * 1000;
+  };
+  cpu_ns = ns(u.ru_utime) + ns(u.ru_stime);
+  voluntary = static_cast<std::uint64_t>(u.ru_nvcsw);
+  involuntary = static_cast<std::uint64_t>(u.ru_nivcsw);
+  return true;
+}
+
+}  // namespace
+
+void IoPump::run_guarded(void (IoPump::*loop)(), const char* name, rt::RealtimeReport& report) noexcept {
   // Waits of tens of microseconds: the default 50 us timer slack would more than double them.
   (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
-  report_ = rt::apply_realtime_to_this_thread(placement_, "DDS I/O thread");
+  const bool state_side = loop == &IoPump::state_loop;
+  std::exception_ptr& failure = state_side ? state_failure_ : failure_;
+  ThreadUse& use = state_side ? stats_.states_use : stats_.commands_use;
+  std::int64_t cpu0 = 0;
+  std::uint64_t vol0 = 0;
+  std::uint64_t invol0 = 0;
   try {
-    const auto on_state = [this](const control::SensorFrame& f) {
-      const std::int64_t now = rt::now_ns();
-      if (stats_.states == 0) {
-        stats_.first_state_ns = now;
-        first_state_.store(now, std::memory_order_release);
-      }
-      ++stats_.states;
-      states_taken_.store(stats_.states, std::memory_order_relaxed);
-      last_state_.store(now, std::memory_order_release);
-      const std::size_t n = arrivals_.load(std::memory_order_relaxed);  // only this thread writes it
-      if (n < kArrivals) {
-        arrival_[n] = {f.sequence, now};
-        arrivals_.store(n + 1, std::memory_order_release);  // publishes arrival_[n]
-      }
-      (void)link_.push_state_from_io({f, now});
-    };
-    const auto send = [this] {
-      bool sent = false;
-      while (const std::optional<CommandSample> c = link_.pop_command_from_io()) {
-        sent = true;
-        const std::int64_t before = rt::now_ns();
-        transport_.write_command(*c);
-        ++stats_.commands;
-        stats_.added_latency.record(before - std::max(c->state_taken_ns, c->tick_read_ns));
-        stats_.handoff.record(before - c->pushed_ns);
-        stats_.phase.record(c->tick_read_ns - c->state_taken_ns);
-      }
-      return sent;
-    };
-    std::int64_t served_tick = -1;  // the last tick whose command went out within its window
-    for (;;) {
-      const bool done = done_.load(std::memory_order_acquire);  // before the last drain
-      transport_.take_states(on_state);
-      if (setpoints_ != nullptr) {
-        transport_.take_setpoints([this](const TimedSetpoint& sp) { (void)setpoints_->push_from_io(sp); });
-      }
-      const bool sent = send();
-      if (done) break;
-      const std::int64_t now = rt::now_ns();
-      const std::int64_t wake = next_wake(now, sent, served_tick);
-      if (wake == 0) {
-        for (int i = 0; i < 32; ++i) cpu_relax();
-        continue;
-      }
-      transport_.wait_until(wake);
+    report = rt::apply_realtime_to_this_thread(state_side ? placement_.states : placement_.commands, name);
+    const bool measured = usage_now(cpu0, vol0, invol0);
+    const std::int64_t start = rt::now_ns();
+    (this->*loop)();
+    std::int64_t cpu1 = 0;
+    std::uint64_t vol1 = 0;
+    std::uint64_t invol1 = 0;
+    if (measured && usage_now(cpu1, vol1, invol1)) {
+      use = {cpu1 - cpu0, rt::now_ns() - start, vol1 - vol0, invol1 - invol0};
     }
   } catch (...) {
-    failure_ = std::current_exception();
+    failure = std::current_exception();
     link_.stop();
+    if (state_side) link_.wake_command_side();  // the command side's last drain, then its end
+  }
+}
+
+void IoPump::take_states() {
+  const auto on_state = [this](const control::SensorFrame& f) {
+    const std::int64_t now = rt::now_ns();
+    if (stats_.states == 0) {
+      stats_.first_state_ns = now;
+      first_state_.store(now, std::memory_order_release);
+    }
+    ++stats_.states;
+    states_taken_.store(stats_.states, std::memory_order_relaxed);
+    last_state_.store(now, std::memory_order_release);
+    const std::size_t n = arrivals_.load(std::memory_order_relaxed);  // only this thread writes it
+    if (n < kArrivals) {
+      arrival_[n] = {f.sequence, now};
+      arrivals_.store(n + 1, std::memory_order_release);  // publishes arrival_[n]
+    }
+    (void)link_.push_state_from_io({f, now});
+  };
+  transport_.take_states(on_state);
+  if (setpoints_ != nullptr) {
+    transport_.take_setpoints([this](const TimedSetpoint& sp) { (void)setpoints_->push_from_io(sp); });
+  }
+}
+
+bool IoPump::send() {
+  bool sent = false;
+  while (const std::optional<CommandSample> c = link_.pop_command_from_io()) {
+    sent = true;
+    const std::int64_t before = rt::now_ns();
+    transport_.write_command(*c);
+    ++stats_.commands;
+    stats_.added_latency.record(before - std::max(c->state_taken_ns, c->tick_read_ns));
+    stats_.handoff.record(before - c->pushed_ns);
+    stats_.phase.record(c->tick_read_ns - c->state_taken_ns);
+  }
+  return sent;
+}
+
+void IoPump::polling_loop() {
+  for (;;) {
+    const bool done = done_.load(std::memory_order_acquire);  // before the last drain
+    take_states();
+    (void)send();
+    if (done) break;
+    transport_.wait_until(rt::now_ns() + poll_ns_);
+  }
+}
+
+// Wakes per state (the waitset), and when interrupted to stop; the timeout only bounds a wait
+// on a plant that has gone quiet.
+void IoPump::state_loop() {
+  constexpr std::int64_t kQuiet = 100'000'000;
+  for (;;) {
+    const bool done = done_.load(std::memory_order_acquire);  // before the last take
+    take_states();
+    if (done) break;
+    transport_.wait_until(rt::now_ns() + kQuiet);
+  }
+}
+
+// Wakes per command the fast thread pushed (its command word), and when woken to stop.
+void IoPump::command_loop() {
+  constexpr std::int64_t kQuiet = 100'000'000;
+  for (;;) {
+    const std::uint32_t seen = link_.command_word().value();  // before the drain: a later push wakes us
+    const bool done = done_.load(std::memory_order_acquire);  // before the last drain
+    (void)send();
+    if (done) break;
+    (void)link_.command_word().wait_until(seen, rt::now_ns() + kQuiet);
   }
 }
 

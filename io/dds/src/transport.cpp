@@ -397,9 +397,11 @@ ControllerTransport::ControllerTransport(const Topics& t, std::uint16_t axis, bo
       commands_(make_writer<ehlc_ActuatorCommand>(t, t.command, "ehlc_actuator_command")),
       waitset_(dds_create_waitset(t.participant), "dds_create_waitset(controller I/O)"),
       condition_(dds_create_readcondition(states_.entity().get(), DDS_ANY_STATE),
-                 "dds_create_readcondition(topic 'ehlc_actuator_state')") {
+                 "dds_create_readcondition(topic 'ehlc_actuator_state')"),
+      interrupt_(dds_create_guardcondition(t.participant), "dds_create_guardcondition(controller I/O)") {
   (void)check(dds_waitset_attach(waitset_.get(), condition_.get(), 0),
               "dds_waitset_attach(topic 'ehlc_actuator_state')");
+  (void)check(dds_waitset_attach(waitset_.get(), interrupt_.get(), 1), "dds_waitset_attach(guard condition)");
   if (setpoints) {
     Qos q;
     topic_qos("ehlc_setpoint", q);
@@ -421,6 +423,10 @@ void ControllerTransport::wait_until(std::int64_t until_ns) {
   dds_attach_t triggered[1];
   const dds_return_t rc = dds_waitset_wait(waitset_.get(), triggered, 1, span);
   if (rc < 0) throw DdsError("dds_waitset_wait(controller I/O)", rc);  // the text only on failure
+}
+
+void ControllerTransport::interrupt() {
+  (void)check(dds_set_guardcondition(interrupt_.get(), true), "dds_set_guardcondition(controller I/O)");
 }
 
 void ControllerTransport::take_states(const std::function<void(const control::SensorFrame&)>& on) {
@@ -473,6 +479,7 @@ void ControllerTransport::discard_states() {
 }
 
 void ControllerTransport::bind(const StateBinding& b) {
+  (void)check(dds_set_guardcondition(interrupt_.get(), false), "dds_set_guardcondition(controller I/O)");
   binding_ = b;
   writers_.bind(b.plant, b.enforce);
   sequence_ = SequenceCheck{};

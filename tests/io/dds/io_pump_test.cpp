@@ -1,16 +1,23 @@
-// The fast thread's handoff to the I/O thread (io/dds/io_pump.h) with an in-process fake
-// transport, so that TSan sees every access between the two threads (Debian's Cyclone DDS is
-// not built with it): a stepped plant behind the fake gives the in-process run bit for bit.
+// The fast thread's handoff to the I/O threads (io/dds/io_pump.h) with in-process fake
+// transports, so that TSan sees every access between the threads (Debian's Cyclone DDS is not
+// built with it): a stepped plant behind the fake gives the in-process run bit for bit; a plant
+// on its own clock is answered by ticks on their states' arrival, by I/O threads that sleep
+// until there is work.
 #include "ehlc/io/dds/io_pump.h"
 
 #include <gtest/gtest.h>
 
+#include <condition_variable>
 #include <deque>
+#include <mutex>
+#include <optional>
+#include <vector>
 
 #include "ehlc/io/files/plant_config.h"
 #include "ehlc/io/rig/compensation_runtime.h"
 #include "ehlc/io/rig/local_rig.h"
 #include "ehlc/io/rig/simulated_plant.h"
+#include "ehlc/rt/clock.h"
 
 namespace ehlc::io {
 namespace {
@@ -45,7 +52,128 @@ class FakeSteppedPlant final : public Transport {
   std::uint64_t step_ = 0;
 };
 
+// A plant on its own clock, one state per period from `origin_ns`, for the state thread; the
+// commands it is sent are kept. Its wait sleeps to the next state (or until interrupted).
+class FakeClockedPlant final : public Transport {
+ public:
+  FakeClockedPlant(plant::Actuator& a, std::int64_t origin_ns, std::int64_t period_ns)
+      : sim_(a, static_cast<double>(period_ns) * 1e-9), origin_(origin_ns), period_(period_ns) {}
+  void wait_until(std::int64_t until_ns) override {
+    std::unique_lock<std::mutex> lock(mutex_);
+    const std::int64_t due = origin_ + static_cast<std::int64_t>(next_) * period_;
+    const std::int64_t wake = std::min(until_ns, due);
+    const auto span = std::chrono::nanoseconds(wake - rt::now_ns());
+    if (span.count() > 0) (void)woken_.wait_for(lock, span, [this] { return interrupted_; });
+    interrupted_ = false;
+  }
+  void take_states(const std::function<void(const control::SensorFrame&)>& on) override {
+    std::vector<control::SensorFrame> due;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      while (origin_ + static_cast<std::int64_t>(next_) * period_ <= rt::now_ns()) {
+        control::SensorFrame f;
+        (void)sim_.read_from_rt(next_, f);
+        sim_.write_from_rt(next_, last_);  // the newest command, held over the period
+        ++next_;
+        due.push_back(f);
+      }
+    }
+    for (const control::SensorFrame& f : due) on(f);
+  }
+  void write_command(const CommandSample& c) override {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    commands_.push_back(c);
+    last_ = c.command;
+  }
+  void interrupt() override {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      interrupted_ = true;
+    }
+    woken_.notify_all();
+  }
+  [[nodiscard]] std::vector<CommandSample> commands() const {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return commands_;
+  }
+
+ private:
+  SimulatedPlant sim_;
+  control::Command last_{};
+  const std::int64_t origin_;
+  const std::int64_t period_;
+  mutable std::mutex mutex_;
+  std::condition_variable woken_;
+  bool interrupted_ = false;
+  std::uint64_t next_ = 0;
+  std::vector<CommandSample> commands_;
+};
+
 fuzzy::RuleBase empty_model() { return default_compensator(9); }
+
+// Real time against FakeClockedPlant at 2 ms: tick 0 phased `offset` after state 10's instant.
+struct ClockedRun {
+  std::optional<CompensationResult> result;
+  PumpStats pump;
+  std::vector<CommandSample> commands;
+  std::uint64_t first_sequence = 10;
+};
+
+ClockedRun run_clocked(bool on_arrival, std::int64_t offset_ns) {
+  constexpr std::int64_t kPeriod = 2'000'000;
+  ClockedRun out;
+  const std::int64_t origin = rt::now_ns() + 5 * kPeriod;
+  const PlantConfig rig = load_plant("");
+  const control::Reference reference;
+  plant::Actuator actuator(rig.params, rig.drift, rig.noise);
+  actuator.reset(reference.at(0.0));
+  FakeClockedPlant transport(actuator, origin, kPeriod);
+  PlantLink link(LinkTiming::kRealtime);
+  if (on_arrival) link.tick_on_arrival(out.first_sequence);
+  rt::RuntimeConfig c;
+  c.loop.mode = rt::Mode::kRealtime;
+  c.loop.ticks = 500;
+  c.loop.period_ns = kPeriod;
+  c.loop.start_ns = origin + static_cast<std::int64_t>(out.first_sequence) * kPeriod + offset_ns;
+  ReferenceSetpoints setpoints(reference, kPeriod);
+  IoPump pump(link, transport, LinkTiming::kRealtime);
+  out.result.emplace(
+      rt::run(link, setpoints, control::CompensationLaw{control::CompensationConfig{}}, empty_model(), c));
+  pump.join();
+  out.pump = pump.stats();
+  out.commands = transport.commands();
+  return out;
+}
+
+// Each tick on its own state's arrival, the phase offset (1 ms of a 2 ms period) only its
+// latest start: the commands answer their tick's state, and neither I/O thread polls: the
+// command thread wakes about once per command, the state thread about once per state.
+TEST(IoPump, TicksOnTheirStatesArrivalAndTheIoThreadsSleepUntilThereIsWork) {
+  const ClockedRun r = run_clocked(true, 1'000'000);
+  const std::uint64_t ticks = r.result->stats.ticks;
+  ASSERT_EQ(ticks, 500U);
+  // A tick whose state came after the deadline is a miss; on a loaded test machine a few.
+  EXPECT_GT(r.result->stats.arrival_ticks, ticks * 9 / 10) << r.result->stats.sensor_misses << " misses";
+  std::uint64_t own = 0;
+  for (const CommandSample& c : r.commands) {
+    if (c.tick < ticks && c.state_sequence == r.first_sequence + c.tick) ++own;
+  }
+  EXPECT_GT(own, ticks * 9 / 10);
+  EXPECT_EQ(r.pump.commands, r.commands.size());
+  // The old design polled the command ring every 20 us: 100 wake-ups a period.
+  EXPECT_LT(r.pump.commands_use.voluntary, 2 * r.pump.commands + 50);
+  EXPECT_LT(r.pump.states_use.voluntary, 4 * r.pump.states + 50);
+  EXPECT_GT(r.pump.commands_use.wall_ns, 0);
+}
+
+// Without it the tick keeps the fixed phase: every tick at its deadline, none on arrival.
+TEST(IoPump, WithoutTheTickOnArrivalEveryTickWaitsForItsPhase) {
+  const ClockedRun r = run_clocked(false, 500'000);
+  EXPECT_EQ(r.result->stats.ticks, 500U);
+  EXPECT_EQ(r.result->stats.arrival_ticks, 0U);
+  EXPECT_EQ(r.result->stats.wake_latency.count() + r.result->stats.skipped_ticks, 500U);
+  EXPECT_LT(r.pump.commands_use.voluntary, 2 * r.pump.commands + 50);
+}
 
 TEST(PlantLink, AFastThreadBehindTheRingsRunsTheInProcessRunBitForBit) {
   PlantConfig rig = load_plant("");
@@ -65,7 +193,7 @@ TEST(PlantLink, AFastThreadBehindTheRingsRunsTheInProcessRunBitForBit) {
   FakeSteppedPlant transport(remote, 1e-3);
   PlantLink link(LinkTiming::kStepped);
   ReferenceSetpoints s2(reference, c.loop.period_ns);
-  IoPump pump(link, transport, 1000);
+  IoPump pump(link, transport, LinkTiming::kStepped, 1000);
   const CompensationResult got = rt::run(link, s2, law, empty_model(), c);
   pump.join();
 

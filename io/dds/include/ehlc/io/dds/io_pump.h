@@ -8,8 +8,10 @@
 //              tick t waits for state t, so a run over the transport is bit-identical to the
 //              in-process lockstep run. Only with rt's kLockstep, which may wait.
 //   realtime   the plant runs on its own clock: each tick takes the newest state that has
-//              arrived and never waits; a tick without a fresh one is a sensor miss and the
-//              last state is held (the runtime counts it).
+//              arrived; a tick without a fresh one is a sensor miss and the last state is held
+//              (the runtime counts it). The tick starts at its instant on the loop's schedule
+//              (the fixed phase), or, with tick_on_arrival(), as soon as its own state is there,
+//              that instant being the latest start (wait_from_rt).
 #pragma once
 
 #include <array>
@@ -26,6 +28,7 @@
 #include "ehlc/rt/loop_stats.h"
 #include "ehlc/rt/realtime_setup.h"
 #include "ehlc/rt/spsc_ring.h"
+#include "ehlc/rt/wake_word.h"
 
 namespace ehlc::io {
 
@@ -33,6 +36,12 @@ enum class LinkTiming : std::uint8_t { kStepped, kRealtime };
 /// `--timing` of the DDS nodes.
 inline constexpr Named<LinkTiming> kTimingNames[] = {{"stepped", LinkTiming::kStepped},
                                                      {"realtime", LinkTiming::kRealtime}};
+
+/// When a real-time tick starts: on its state's arrival (the phase offset its latest start),
+/// or at the phase offset after the state's expected arrival.
+enum class TickStart : std::uint8_t { kArrival, kPhase };
+/// `--tick` of the controller nodes.
+inline constexpr Named<TickStart> kTickStartNames[] = {{"arrival", TickStart::kArrival}, {"phase", TickStart::kPhase}};
 
 /// A state as the I/O thread hands it to the fast thread.
 struct StateSample {
@@ -60,19 +69,39 @@ class PlantLink final : public rt::PlantIo {
       : timing_(timing), first_sequence_(first_sequence) {}
 
   // [rt-begin] the fast thread, every tick
+  /// Realtime, before the tick: sleeps to `deadline_ns`, or with tick_on_arrival() until the
+  /// I/O thread has handed on state first_sequence + tick (or a later one), the deadline the
+  /// latest; true when the state came first.
+  bool wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept override;
   /// Stepped: waits (yielding) for state first_sequence + tick, or returns false once stop()
   /// was called. Realtime: the newest state that has arrived since the last tick, if any.
   bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override;
-  /// Hands the command on; a full ring drops it and counts it.
+  /// Hands the command on and wakes the I/O thread's command side; a full ring drops it and
+  /// counts it.
   void write_from_rt(std::uint64_t tick, const control::Command& command) noexcept override;
   /// Once stop() was called.
   [[nodiscard]] bool ended_from_rt() const noexcept override { return stopped(); }
   // [rt-end]
 
-  /// I/O thread: a state from the transport. False (counted) when the ring is full.
-  bool push_state_from_io(const StateSample& s) noexcept { return states_.try_push(s); }
+  /// Realtime, before the run: the fast thread wakes on the arrival of its tick's state,
+  /// tick t's being the plant's sequence `first_sequence` + t.
+  void tick_on_arrival(std::uint64_t first_sequence) noexcept {
+    first_sequence_ = first_sequence;
+    on_arrival_ = true;
+  }
+  [[nodiscard]] bool ticks_on_arrival() const noexcept { return on_arrival_; }
+
+  /// I/O thread: a state from the transport, in sequence. False (counted) when the ring is
+  /// full. Wakes the fast thread if it waits for it.
+  bool push_state_from_io(const StateSample& s) noexcept;
   /// I/O thread: the next command for the transport.
   std::optional<CommandSample> pop_command_from_io() noexcept { return commands_.try_pop(); }
+  /// Raised by every command written (and by wake_command_side()): the command side sleeps on it.
+  [[nodiscard]] rt::WakeWord& command_word() noexcept { return command_word_; }
+  /// Any thread: wakes the command side (to stop it).
+  void wake_command_side() noexcept { command_word_.raise_from_rt(); }
+  /// Sleeps the fast thread woke from (tick on arrival) so far; a relaxed read.
+  [[nodiscard]] std::uint64_t arrival_sleeps() const noexcept { return state_word_.sleeps(); }
 
   /// Any thread: the plant is gone (or the run was stopped); stepped reads stop waiting.
   void stop() noexcept { stopped_.store(true, std::memory_order_release); }
@@ -91,8 +120,12 @@ class PlantLink final : public rt::PlantIo {
   rt::SpscRing<StateSample, kCapacity> states_;
   rt::SpscRing<CommandSample, kCapacity> commands_;
   std::atomic<bool> stopped_{false};
-  std::atomic<std::uint64_t> skipped_{0};  // written by the fast thread only
-  StateSample last_{};                     // fast thread only
+  std::atomic<std::uint64_t> skipped_{0};        // written by the fast thread only
+  bool on_arrival_ = false;                      // set before the run
+  rt::WakeWord state_word_;                      // raised per state pushed; the fast thread sleeps on it
+  std::atomic<std::uint64_t> newest_pushed_{0};  // 1 + the newest state's sequence pushed; 0: none
+  rt::WakeWord command_word_;                    // raised per command pushed; the command side sleeps on it
+  StateSample last_{};                           // fast thread only
   bool have_last_ = false;
   std::int64_t read_ns_ = 0;
 };
@@ -144,15 +177,35 @@ class Transport {
   /// Takes every state that has arrived for this axis from the plant, oldest first, into `on`:
   /// only the bound plant's, in sequence (a transport refuses the others before the ring).
   virtual void take_states(const std::function<void(const control::SensorFrame&)>& on) = 0;
-  /// Sends a command.
+  /// Sends a command. Realtime: called from the command thread while another (the state
+  /// thread) calls wait_until, take_states and take_setpoints.
   virtual void write_command(const CommandSample& c) = 0;
+  /// Any thread: makes a wait_until in progress (or the next) return now.
+  virtual void interrupt() {}
   /// Takes every setpoint that has arrived for this axis, oldest first, into `on` (a transport
   /// without a setpoint topic has none).
   virtual void take_setpoints(const std::function<void(const TimedSetpoint&)>& on) { (void)on; }
 };
 
 /// The I/O thread's figures, read once it has stopped.
+/// A thread's own use of the CPU, from getrusage(RUSAGE_THREAD) at its start and its end.
+struct ThreadUse {
+  std::int64_t cpu_ns = 0;        ///< user + system
+  std::int64_t wall_ns = 0;       ///< from its start to its end
+  std::uint64_t voluntary = 0;    ///< context switches: it slept (a wake-up each)
+  std::uint64_t involuntary = 0;  ///< it was preempted
+  [[nodiscard]] double cpu_share() const noexcept {
+    return wall_ns > 0 ? static_cast<double>(cpu_ns) / static_cast<double>(wall_ns) : 0.0;
+  }
+  [[nodiscard]] double wakeups_per_s() const noexcept {
+    return wall_ns > 0 ? static_cast<double>(voluntary) * 1e9 / static_cast<double>(wall_ns) : 0.0;
+  }
+};
+
 struct PumpStats {
+  /// The I/O threads' own use: the state side (waitset, take, the handoff) and the command side
+  /// (the command ring -> dds_write). Stepped runs one thread for both: it is in `commands_use`.
+  ThreadUse states_use, commands_use;
   std::uint64_t states = 0;
   std::uint64_t commands = 0;
   /// The controller's own added latency per command: from the later of (state taken, tick
@@ -168,25 +221,28 @@ struct PumpStats {
   // samples they are (ControllerTransport::stream(), dds/transport.h).
 };
 
-/// When the I/O thread polls for the command without sleeping: around each tick of the loop's
-/// schedule (IoPump::spin_around_ticks), from before_ns before it to for_ns after it, until
-/// that tick's command is there. It saves the poll interval and the wake-up, for a thread that
-/// may spin (a real-time one); for_ns = 0: never.
-struct SpinWindow {
-  std::int64_t before_ns = 0;
-  std::int64_t for_ns = 0;
+/// Runs the I/O: states from the transport into the link, commands from the link to the
+/// transport. An exception from the transport stops the link and is rethrown by join().
+///
+///   realtime  two threads that sleep until there is work: the state thread ("ehlc-io-state")
+///             on the transport's wait (a waitset on the state reader), woken per state; the
+///             command thread ("ehlc-io") on the link's command word, woken per command. No
+///             timer, no poll: about one wake-up each per period.
+///   stepped   one thread ("ehlc-io") for both that polls the command ring every `poll_ns`
+///             while it waits for states: a simulation that runs as fast as it can, where on
+///             this VM a sleep and a wake-up per step cost more than the poll (docs/dds.md).
+/// Where the I/O threads run and at what priority (rt/realtime_setup.h), applied at their start.
+struct IoPlacement {
+  rt::ThreadRealtimeConfig commands;  ///< the command thread (stepped: the one thread)
+  rt::ThreadRealtimeConfig states;    ///< the state thread (realtime)
 };
 
-/// Runs the I/O thread: states from the transport into the link, commands from the link to
-/// the transport, polling the command ring every `poll_ns` while it waits for states. An
-/// exception from the transport stops the link and is rethrown by join().
 class IoPump {
  public:
-  /// `placement` is applied to the I/O thread at its start (rt/realtime_setup.h); what was and
-  /// was not applied is in report() once it has started.
+  /// What of `placement` was and was not applied is in report() once the threads have started.
   /// `setpoints`: where the transport's setpoints go (none: not taken).
-  IoPump(PlantLink& link, Transport& transport, std::int64_t poll_ns = 20'000,
-         const rt::ThreadRealtimeConfig& placement = {}, SpinWindow spin = {}, SetpointLink* setpoints = nullptr);
+  IoPump(PlantLink& link, Transport& transport, LinkTiming timing, std::int64_t poll_ns = 20'000,
+         const IoPlacement& placement = {}, SetpointLink* setpoints = nullptr);
   IoPump(const IoPump&) = delete;
   IoPump& operator=(const IoPump&) = delete;
   ~IoPump();
@@ -199,8 +255,6 @@ class IoPump {
   [[nodiscard]] std::int64_t first_state_ns() const noexcept { return first_state_.load(std::memory_order_acquire); }
   /// When the newest state was taken, 0 until then (any thread).
   [[nodiscard]] std::int64_t last_state_ns() const noexcept { return last_state_.load(std::memory_order_acquire); }
-  /// The loop's tick times, tick0_ns + k period_ns, around which it spins (SpinWindow); any thread.
-  void spin_around_ticks(std::int64_t tick0_ns, std::int64_t period_ns) noexcept;
 
   /// The first kArrivals states' arrivals, for phasing a loop on them (any thread): each state
   /// taken at t with sequence s says the plant's clock is at most t - s x period; the earliest
@@ -210,22 +264,25 @@ class IoPump {
   /// min over the arrivals so far of (taken - sequence x period): the time of the plant's
   /// sequence 0 as the earliest arrival places it. 0 before the first.
   [[nodiscard]] std::int64_t earliest_origin_ns(std::int64_t period_ns) const noexcept;
-  /// The I/O thread's real-time setup, valid after join().
+  /// The I/O threads' real-time setup (the command thread's; the state thread's lines are
+  /// added where they differ), valid after join().
   [[nodiscard]] const rt::RealtimeReport& report() const noexcept { return report_; }
   /// States taken so far (any thread).
   [[nodiscard]] std::uint64_t states_taken() const noexcept { return states_taken_.load(std::memory_order_relaxed); }
 
  private:
-  void loop();
-  [[nodiscard]] std::int64_t next_wake(std::int64_t now, bool sent, std::int64_t& served_tick) const noexcept;
+  void polling_loop();  // stepped
+  void state_loop();    // realtime
+  void command_loop();  // realtime
+  void take_states();
+  bool send();
+  void run_guarded(void (IoPump::*loop)(), const char* name, rt::RealtimeReport& report) noexcept;
 
   PlantLink& link_;
   Transport& transport_;
+  LinkTiming timing_;
   std::int64_t poll_ns_;
-  SpinWindow spin_;
   SetpointLink* setpoints_;
-  std::atomic<std::int64_t> tick0_ns_{0};
-  std::atomic<std::int64_t> tick_period_ns_{0};
   std::atomic<bool> done_{false};
   std::atomic<std::int64_t> first_state_{0};
   std::atomic<std::uint64_t> states_taken_{0};
@@ -238,10 +295,13 @@ class IoPump {
   std::atomic<std::size_t> arrivals_{0};
   std::unique_ptr<PumpStats> stats_holder_;
   PumpStats& stats_;
-  std::exception_ptr failure_;
-  rt::ThreadRealtimeConfig placement_;
+  std::exception_ptr failure_;        // the command (or polling) thread's
+  std::exception_ptr state_failure_;  // the state thread's
+  IoPlacement placement_;
   rt::RealtimeReport report_;
+  rt::RealtimeReport state_report_;
   std::thread thread_;
+  std::thread state_thread_;  // realtime only
 };
 
 }  // namespace ehlc::io

@@ -208,7 +208,9 @@ struct StateBinding {
 // ---- the controller's transport
 
 /// States of one axis from the state topic, commands to the command topic; the I/O thread's
-/// transport (dds/io_pump.h). Waits on a waitset for state data.
+/// transport (dds/io_pump.h). Waits on a waitset for state data (or its guard condition). In
+/// real time the state thread takes states while the command thread writes commands: the two
+/// sides share no member but the entities, and Cyclone's calls are thread-safe.
 class ControllerTransport final : public Transport {
  public:
   /// With `setpoints`, it also reads the axis's setpoints from the setpoint topic. `timing`
@@ -219,6 +221,8 @@ class ControllerTransport final : public Transport {
   void take_states(const std::function<void(const control::SensorFrame&)>& on) override;
   void write_command(const CommandSample& c) override;
   void take_setpoints(const std::function<void(const TimedSetpoint&)>& on) override;
+  /// Triggers the waitset's guard condition: the wait returns (the stop).
+  void interrupt() override;
   /// Drops every state waiting (before a run starts).
   void discard_states();
   /// Before a run's I/O thread starts: takes states from `b.plant` alone, numbers the run's
@@ -251,6 +255,7 @@ class ControllerTransport final : public Transport {
   std::optional<Reader<ehlc_Setpoint>> setpoints_;
   Entity waitset_;
   Entity condition_;
+  Entity interrupt_;  // a guard condition on the waitset
 };
 
 }  // namespace ehlc::io::dds
