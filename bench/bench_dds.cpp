@@ -31,6 +31,9 @@
 // are those of the mixture of its per-second distributions, each interpolated linearly between
 // the printed min, 50 %, 90 %, 99 % and max (the max is exact).
 //
+// The io_thread designs also report the controller's DDS I/O threads' own CPU and wake-ups
+// (getrusage RUSAGE_THREAD at each thread's start and end, io/dds/io_pump.h).
+//
 // Usage: ehlc_bench_dds [--seconds S] [--domain D] [--ehlc PATH] [--keep]
 //   S: seconds of each of the five measurements (default 10); D: our domain id (default 90,
 //   ddsperf on D + 1); PATH: the ehlc program (default: the one built with this bench); --keep:
@@ -80,8 +83,10 @@ namespace dds = io::dds;
 
 constexpr std::uint16_t kAxis = 1;
 constexpr std::int64_t kPeriodNs = 1'000'000;
-constexpr double kTargetAddedUs = 50.0;  // the controller's added latency, p99
-constexpr double kTargetSlackUs = 50.0;  // round trip p99 over ddsperf's p99 plus the phase offset
+constexpr double kTargetAddedUs = 50.0;    // the controller's added latency, p99
+constexpr double kTargetSlackUs = 50.0;    // round trip p99 over ddsperf's p99 plus the phase offset
+constexpr double kTargetArrivalUs = 50.0;  // the tick on arrival's round trip p50 over ddsperf's p50
+constexpr double kTargetIoCpuPct = 5.0;    // the I/O threads' CPU, % of one core
 
 struct Options {
   double seconds = 10.0;
@@ -315,6 +320,9 @@ struct DdsCalls {
     std::uint64_t calls = 0, heap = 0, locks = 0;
   };
   Call take, write, wait;
+  /// The commands' own sequence number, from 0 per run: the plant takes only commands above the
+  /// last it took (the trust boundary's check), as from ControllerTransport.
+  std::uint64_t next_command = 0;
 };
 
 /// `call()`, its heap calls and locks added to `into` once the thread's guard runs.
@@ -409,6 +417,10 @@ struct Design {
   double heap = -1, locks = -1, voluntary = -1, involuntary = -1;  ///< per tick
   std::uint64_t ticks = 0, sensor_misses = 0, overruns = 0, errors = 0;
   std::optional<DdsCalls> calls;  ///< the thread's own DDS calls (the reference designs)
+  /// The controller's DDS I/O threads (io_thread designs): CPU in % of one core, wake-ups per
+  /// second (voluntary context switches), both threads together; -1: not measured.
+  double io_cpu_pct = -1, io_wakeups = -1;
+  std::string io_split;  ///< each thread's
   std::vector<std::string> notes;
   bool ok = false;
 };
@@ -433,14 +445,19 @@ void finish_plant(const Options& o, io::ChildProcess& plant, Design& d) {
 
 // ---- (a) the default: the real controller
 
-Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, const std::string& name) {
+Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, const std::string& name,
+                     bool on_arrival = false) {
   Design d;
   d.name = name;
-  d.what = "DDS I/O thread on CPU 0 <-> PlantLink's rings <-> fast thread on CPU 1 (dds::Controller)";
+  d.what = on_arrival
+               ? "as io_thread, each tick on its state's arrival, the phase offset its latest start (the default)"
+               : "DDS I/O threads on CPU 0 <-> PlantLink's rings <-> fast thread on CPU 1 (dds::Controller), "
+                 "the tick at the fixed phase";
   dds::NodeOptions no;
   no.domain = static_cast<dds_domainid_t>(o.domain);
   no.axis = kAxis;
   no.timing = io::LinkTiming::kRealtime;
+  no.tick = on_arrival ? io::TickStart::kArrival : io::TickStart::kPhase;
   d.phase_us = static_cast<double>(no.phase_offset_ns) / 1e3;
   io::ChildProcess plant = start_plant(o, s, name);
   io::StopFlag stop;
@@ -450,6 +467,25 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
   const io::CompensationResult r = controller.run(s.info(index, name), s.law, s.model, s.runtime(), setpoints, {}, out);
   finish_plant(o, plant, d);
   const dds::LinkReport& link = controller.last_report();
+  const io::ThreadUse& st = link.pump.states_use;
+  const io::ThreadUse& cm = link.pump.commands_use;
+  const std::int64_t wall = std::max(st.wall_ns, cm.wall_ns);
+  if (wall > 0) {
+    d.io_cpu_pct = 100.0 * static_cast<double>(st.cpu_ns + cm.cpu_ns) / static_cast<double>(wall);
+    d.io_wakeups = static_cast<double>(st.voluntary + cm.voluntary) * 1e9 / static_cast<double>(wall);
+    char b[200];
+    std::snprintf(b, sizeof b, "state thread %.2f %% %.0f/s, command thread %.2f %% %.0f/s (%llu preempted)",
+                  100.0 * st.cpu_share(), st.wakeups_per_s(), 100.0 * cm.cpu_share(), cm.wakeups_per_s(),
+                  static_cast<unsigned long long>(st.involuntary + cm.involuntary));
+    d.io_split = b;
+  }
+  if (on_arrival) {
+    char b[160];
+    std::snprintf(b, sizeof b, "%llu of %llu ticks started on their state's arrival",
+                  static_cast<unsigned long long>(r.stats.arrival_ticks),
+                  static_cast<unsigned long long>(r.stats.ticks));
+    d.notes.emplace_back(b);
+  }
   d.added = of(link.pump.added_latency);
   d.compute = of(r.stats.compute);
   d.ticks = r.stats.ticks;
@@ -459,7 +495,7 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
   const Quantiles phase = of(link.pump.phase);
   d.notes.push_back("I/O thread: handoff (ring -> dds_write) " + text(of(link.pump.handoff)));
   d.notes.push_back("phase (state taken -> the tick that read it) " + text(phase));
-  if (phase.ok && std::abs(phase.p50 - d.phase_us) > 100.0) {
+  if (!on_arrival && phase.ok && std::abs(phase.p50 - d.phase_us) > 100.0) {
     char b[240];
     std::snprintf(b, sizeof b,
                   "the ticks read the states %.0f us after they were taken (median), where the offset asks %.0f us: "
@@ -581,7 +617,8 @@ bool take_newest(dds_entity_t reader, control::SensorFrame& last, bool& have, Dd
 
 /// Writes the command answering `sequence` with the C API; false when the call failed.
 bool write_command(dds_entity_t writer, std::uint64_t sequence, const control::Command& c, DdsCalls& calls) noexcept {
-  const ehlc_ActuatorCommand cmd = dds::to_command(kAxis, sequence, rt::now_ns(), c);
+  ehlc_ActuatorCommand cmd = dds::to_command(kAxis, sequence, rt::now_ns(), c);
+  cmd.sequence_number = calls.next_command++;
   return counted(calls.write, [&] { return dds_write(writer, &cmd); }) >= 0;
 }
 
@@ -760,6 +797,10 @@ void print_design(const Design& d) {
       "  per tick on the thread   %.3f heap calls, %.3f mutex locks, %.3f voluntary + %.3f involuntary "
       "context switches\n",
       d.heap, d.locks, d.voluntary, d.involuntary);
+  if (d.io_cpu_pct >= 0) {
+    std::printf("  DDS I/O threads          %.2f %% of a core, %.0f wake-ups/s (%s)\n", d.io_cpu_pct, d.io_wakeups,
+                d.io_split.c_str());
+  }
   if (d.calls && d.ticks > 0) {
     const auto per = [&](const char* what, const DdsCalls::Call& c) {
       const auto t = static_cast<double>(d.ticks);
@@ -790,8 +831,8 @@ void print_ddsperf(const char* label, const Ddsperf& p) {
 
 void print_side_by_side(const Ddsperf& quiet, const Ddsperf& loaded, const std::vector<const Design*>& designs) {
   std::printf("\nside by side: round trip and latencies in us; per tick on the fast (control) thread\n");
-  std::printf("  %-24s %8s %8s %8s %9s %9s %9s %7s %7s %6s %6s\n", "", "rtt p50", "p99", "p99.9", "max", "added p99",
-              "tick p99", "heap", "locks", "vcsw", "ivcsw");
+  std::printf("  %-24s %8s %8s %8s %9s %9s %9s %7s %7s %6s %6s %7s %8s\n", "", "rtt p50", "p99", "p99.9", "max",
+              "added p99", "tick p99", "heap", "locks", "vcsw", "ivcsw", "io cpu%", "io wk/s");
   const auto row = [](const char* name, const Quantiles& q) {
     std::printf("  %-24s %8.1f %8.1f %8.1f %9.1f", name, q.p50, q.p99, q.p999, q.max);
   };
@@ -806,8 +847,13 @@ void print_side_by_side(const Ddsperf& quiet, const Ddsperf& loaded, const std::
   for (const Design* d : designs) {
     if (!d->ok) continue;
     row(d->name.c_str(), d->round_trip);
-    std::printf(" %9.1f %9.1f %7.3f %7.3f %6.3f %6.3f\n", d->added.p99, d->compute.p99, d->heap, d->locks, d->voluntary,
+    std::printf(" %9.1f %9.1f %7.3f %7.3f %6.3f %6.3f", d->added.p99, d->compute.p99, d->heap, d->locks, d->voluntary,
                 d->involuntary);
+    if (d->io_cpu_pct >= 0) {
+      std::printf(" %7.2f %8.0f\n", d->io_cpu_pct, d->io_wakeups);
+    } else {
+      std::printf(" %7s %8s\n", "-", "-");
+    }
   }
 }
 
@@ -820,7 +866,18 @@ void print_targets(const std::vector<const Design*>& designs, const Ddsperf& qui
     std::printf("  %-16s added latency p99 %.1f us <= %.0f us: %s\n", d->name.c_str(), d->added.p99, kTargetAddedUs,
                 holds(d->added.p99 <= kTargetAddedUs));
   }
+  for (const Design* d : designs) {
+    if (d->io_cpu_pct < 0) continue;
+    std::printf("  %-16s DDS I/O threads' CPU %.2f %% <= %.0f %% of a core: %s\n", d->name.c_str(), d->io_cpu_pct,
+                kTargetIoCpuPct, holds(d->io_cpu_pct <= kTargetIoCpuPct));
+  }
   if (!quiet.rtt.ok) return;
+  for (const Design* d : designs) {
+    if (d->name != "io_thread_on_arrival" || !d->round_trip.ok) continue;
+    const double bound = quiet.rtt.p50 + kTargetArrivalUs;
+    std::printf("  %-16s round trip p50 %.1f us <= ddsperf p50 %.1f + %.0f = %.1f us: %s\n", d->name.c_str(),
+                d->round_trip.p50, quiet.rtt.p50, kTargetArrivalUs, bound, holds(d->round_trip.p50 <= bound));
+  }
   for (const Design* d : designs) {
     if (!d->round_trip.ok) continue;
     const double bound = quiet.rtt.p99 + d->phase_us + kTargetSlackUs;
@@ -871,6 +928,8 @@ int bench(const Options& o) {
     quiet = no_ddsperf(e);
   }
   const Design a = measure("io_thread", [&] { return run_io_thread(o, s, 0, "io_thread"); });
+  const Design e =
+      measure("io_thread_on_arrival", [&] { return run_io_thread(o, s, 4, "io_thread_on_arrival", true); });
   const Design b = measure("fast_thread_dds", [&] { return run_fast_thread_dds(o, s, 1, "fast_thread_dds"); });
   const Design c = measure("waitset", [&] { return run_waitset(o, s, 2, "waitset"); });
   std::printf("run       io_thread again, ddsperf beside it ...\n");
@@ -881,8 +940,8 @@ int bench(const Options& o) {
     std::unique_ptr<DdsperfPair> beside;
     try {
       beside = std::make_unique<DdsperfPair>(o, o.domain + 1, o.seconds + 2, "ddsperf-beside");
-    } catch (const std::exception& e) {
-      loaded = no_ddsperf(e);
+    } catch (const std::exception& ex) {
+      loaded = no_ddsperf(ex);
     }
     a2 = measure("io_thread_beside_ddsperf", [&] { return run_io_thread(o, s, 3, "io_thread_beside_ddsperf"); });
     if (beside) loaded = beside->finish();
@@ -890,26 +949,39 @@ int bench(const Options& o) {
 
   print_ddsperf("alone", quiet);
   print_design(a);
+  print_design(e);
   print_design(b);
   print_design(c);
   print_ddsperf("beside io_thread_beside_ddsperf", loaded);
   print_design(a2);
-  print_side_by_side(quiet, loaded, {&a, &b, &c, &a2});
-  print_targets({&a, &b, &c}, quiet);
+  print_side_by_side(quiet, loaded, {&a, &e, &b, &c, &a2});
+  print_targets({&a, &e, &b, &c}, quiet);
   if (a.round_trip.ok && quiet.rtt.ok) {
     std::printf("  io_thread's round trip p99 is %.2f x ddsperf's\n", a.round_trip.p99 / quiet.rtt.p99);
   }
   std::printf("\n");
 
-  const bool all = a.ok && b.ok && c.ok;
+  const bool all = a.ok && e.ok && b.ok && c.ok;
+  if (quiet.rtt.ok) std::printf("figure dds_ddsperf_rtt_p50 %.1f us\n", quiet.rtt.p50);
   if (quiet.rtt.ok) std::printf("figure dds_ddsperf_rtt_p99 %.1f us\n", quiet.rtt.p99);
+  for (const Design* d : {&a, &e}) {
+    if (!d->ok) continue;
+    std::printf("figure dds_roundtrip_p50_%s %.1f us\n", d->name.c_str(), d->round_trip.p50);
+    std::printf("figure dds_roundtrip_p999_%s %.1f us\n", d->name.c_str(), d->round_trip.p999);
+    if (d->added.ok) std::printf("figure dds_added_latency_p99_%s %.1f us\n", d->name.c_str(), d->added.p99);
+    if (d->io_cpu_pct >= 0) {
+      std::printf("figure dds_io_cpu_%s %.2f %%\n", d->name.c_str(), d->io_cpu_pct);
+      std::printf("figure dds_io_wakeups_%s %.0f per_s\n", d->name.c_str(), d->io_wakeups);
+    }
+  }
+  if (e.ok) std::printf("figure dds_roundtrip_p99_io_thread_on_arrival %.1f us\n", e.round_trip.p99);
   if (a.ok) std::printf("figure dds_roundtrip_p99_io_thread %.1f us\n", a.round_trip.p99);
   if (b.ok) std::printf("figure dds_roundtrip_p99_fast_thread_dds %.1f us\n", b.round_trip.p99);
   if (c.ok) std::printf("figure dds_roundtrip_p99_waitset %.1f us\n", c.round_trip.p99);
   if (a.added.ok) std::printf("figure dds_added_latency_p99 %.1f us\n", a.added.p99);
   if (a.ok && quiet.rtt.ok)
     std::printf("figure dds_roundtrip_over_ddsperf_p99 %.2f x\n", a.round_trip.p99 / quiet.rtt.p99);
-  for (const Design* d : {&a, &b, &c}) {
+  for (const Design* d : {&a, &e, &b, &c}) {
     if (!d->ok || d->heap < 0) continue;
     std::printf("figure dds_fast_thread_heap_calls_per_tick_%s %.3f calls\n", d->name.c_str(), d->heap);
     std::printf("figure dds_fast_thread_locks_per_tick_%s %.3f locks\n", d->name.c_str(), d->locks);

@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "cli_checks.h"
+#include "commands.h"
 #include "ehlc/io/experiments/experiment.h"
 #include "ehlc/io/nodes/controller_node.h"
 
@@ -45,7 +46,22 @@ struct ControllerArgs {
   std::uint32_t telemetry_every = 0;
   double phase_offset_us = 200.0;
   double peer_timeout_s = 20.0;
+  io::TickStart tick = io::TickStart::kArrival;
 };
+
+/// `--tick` and `--phase-offset-us` of a controller node (`where`: "With --dds", "Over DDS").
+inline void add_tick_options(CLI::App& cmd, io::TickStart& tick, double& phase_offset_us, const std::string& where) {
+  add_choice(cmd, "--tick", tick, io::kTickStartNames,
+             where +
+                 " realtime: each tick starts on its state's arrival, the phase offset its latest start "
+                 "(arrival), or at the phase offset (phase)");
+  cmd.add_option("--phase-offset-us", phase_offset_us,
+                 where +
+                     " realtime: the tick's start after its state's expected arrival (with --tick arrival, "
+                     "its latest start)")
+      ->check(io::FiniteRange(0.0, 1e6))
+      ->capture_default_str();
+}
 
 inline io::dds::NodeOptions controller_node_options(const DdsNodeArgs& node, const ControllerArgs& c) {
   io::dds::NodeOptions n;
@@ -55,6 +71,7 @@ inline io::dds::NodeOptions controller_node_options(const DdsNodeArgs& node, con
   n.timing = c.timing;
   n.telemetry_every = c.telemetry_every;
   n.phase_offset_ns = static_cast<std::int64_t>(c.phase_offset_us * 1e3);
+  n.tick = c.tick;
   n.peer_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(c.peer_timeout_s * 1e3));
   return n;
 }

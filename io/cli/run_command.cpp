@@ -27,6 +27,7 @@ struct RunArgs {
   io::LinkTiming timing = io::LinkTiming::kStepped;
   std::uint32_t telemetry_every = 0;
   double phase_offset_us = 200.0;
+  io::TickStart tick = io::TickStart::kArrival;
   double peer_timeout_s = 20.0;
   bool setpoint_topic = false;
   io::EnableMode enable = io::EnableMode::kAuto;
@@ -58,9 +59,7 @@ void add_dds_options(CLI::App& cmd, RunArgs& a) {
   cmd.add_option("--telemetry-every", a.telemetry_every,
                  "With --dds: telemetry every N ticks (default: every tick up to 1 kHz, one per ms above)")
       ->check(CLI::Range(1, 1000000));
-  cmd.add_option("--phase-offset-us", a.phase_offset_us, "With --dds realtime: tick start after the state's arrival")
-      ->check(io::FiniteRange(0.0, 1e6))
-      ->capture_default_str();
+  add_tick_options(cmd, a.tick, a.phase_offset_us, "With --dds");
   cmd.add_option("--peer-timeout", a.peer_timeout_s, "With --dds: seconds to wait for the plant")
       ->check(io::FiniteRange(0.1, 3600.0))
       ->capture_default_str();
@@ -108,7 +107,7 @@ int run(const RunArgs& a) {
   DdsNodeArgs node = a.node;
   node.take_defaults(io::read_dds_placement(io::ConfigTable(doc.table, doc.source, "")));
   io::dds::NodeOptions n =
-      controller_node_options(node, {a.timing, a.telemetry_every, a.phase_offset_us, a.peer_timeout_s});
+      controller_node_options(node, {a.timing, a.telemetry_every, a.phase_offset_us, a.peer_timeout_s, a.tick});
   n.setpoint_topic = a.setpoint_topic;
   n.enable = a.enable;
   io::dds::Controller controller(n, stop);

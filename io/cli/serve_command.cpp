@@ -42,6 +42,7 @@ struct ServeArgs {
   io::LinkTiming timing = io::LinkTiming::kStepped;
   double peer_timeout_s = 20.0;
   double phase_offset_us = 200.0;
+  io::TickStart tick = io::TickStart::kArrival;
   std::uint32_t telemetry_every = 0;
   io::service::RecordingOptions recording;
   double record_part_mb = 64.0;
@@ -133,9 +134,7 @@ void add_options(CLI::App& cmd, ServeArgs& a) {
   cmd.add_option("--peer-timeout", a.peer_timeout_s, "Over DDS: seconds to wait for the plant")
       ->check(io::FiniteRange(0.1, 3600.0))
       ->capture_default_str();
-  cmd.add_option("--phase-offset-us", a.phase_offset_us, "Over DDS realtime: tick start after the state's arrival")
-      ->check(io::FiniteRange(0.0, 1e6))
-      ->capture_default_str();
+  add_tick_options(cmd, a.tick, a.phase_offset_us, "Over DDS");
   cmd.add_option("--telemetry-every", a.telemetry_every, "Over DDS: telemetry every N ticks")
       ->check(CLI::Range(1, 1000000));
   cmd.add_option("--record", a.recording.dir,
@@ -198,7 +197,7 @@ int serve(const ServeArgs& a) {
     report = io::service::run_service(served.run, axis, so, stop, live, notifier, std::cout);
   } else {
     io::dds::NodeOptions n =
-        controller_node_options(node, {a.timing, a.telemetry_every, a.phase_offset_us, a.peer_timeout_s});
+        controller_node_options(node, {a.timing, a.telemetry_every, a.phase_offset_us, a.peer_timeout_s, a.tick});
     n.setpoint_topic = true;
     n.enable = io::EnableMode::kRequest;
     io::dds::Controller controller(n, stop);

@@ -109,7 +109,10 @@ struct Controller::Impl {
   // Tick 0's time: the phase offset after a state's arrival, the plant's clock placed by the
   // earliest of the first IoPump::kArrivals arrivals (the one least delayed; a state the I/O
   // thread took late, or that queued during the handshake, only places it later).
-  std::int64_t phase(const PlantLink& link, const IoPump& pump, std::int64_t period_ns, const std::string& run) const;
+  // With the tick on arrival the same instant is the latest start, and `first_sequence` is
+  // the plant's sequence number due at tick 0.
+  std::int64_t phase(const PlantLink& link, const IoPump& pump, std::int64_t period_ns, const std::string& run,
+                     std::uint64_t& first_sequence) const;
   // The run's start event.
   void announce(const RunInfo& d, std::int64_t period_ns);
   // Cyclone's receive threads at their real-time priority (`--rt`): every state comes through

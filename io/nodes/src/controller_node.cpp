@@ -27,15 +27,6 @@
 namespace ehlc::io::dds {
 namespace {
 
-// With the real-time setup, the I/O thread spins for each command from 30 us before its tick
-// until the command is out, at most 100 us after the tick; both at most a tenth and a quarter of
-// the period, so that at 10 kHz it leaves CPU 0 to the plant's states (Cyclone's receive
-// threads) and the slow threads. Without it, it never spins.
-SpinWindow spin_window(std::int64_t period_ns, bool realtime) noexcept {
-  return {std::min<std::int64_t>(30'000, period_ns / 10),
-          realtime ? std::min<std::int64_t>(100'000, period_ns / 4) : 0};
-}
-
 std::uint32_t telemetry_every(const NodeOptions& o, std::int64_t period_ns) {
   if (o.telemetry_every > 0) return o.telemetry_every;
   const std::int64_t per_ms = 1'000'000 / period_ns;
@@ -130,7 +121,7 @@ bool Controller::Impl::time_up() const {
 }
 
 std::int64_t Controller::Impl::phase(const PlantLink& link, const IoPump& pump, std::int64_t period_ns,
-                                     const std::string& run) const {
+                                     const std::string& run, std::uint64_t& first_sequence) const {
   const auto until = std::chrono::steady_clock::now() + options.peer_timeout;
   while (pump.arrivals() < IoPump::kArrivals) {
     if (link.stopped() || std::chrono::steady_clock::now() > until) {
@@ -138,9 +129,11 @@ std::int64_t Controller::Impl::phase(const PlantLink& link, const IoPump& pump, 
     }
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
-  std::int64_t start = pump.earliest_origin_ns(period_ns) + options.phase_offset_ns;
+  const std::int64_t origin = pump.earliest_origin_ns(period_ns);
+  std::int64_t start = origin + options.phase_offset_ns;
   const std::int64_t now = rt::now_ns();
   if (start < now + period_ns) start += ((now + period_ns - start) / period_ns + 1) * period_ns;  // still to come
+  first_sequence = static_cast<std::uint64_t>((start - options.phase_offset_ns - origin) / period_ns);
   return start;
 }
 
@@ -174,6 +167,8 @@ void Controller::Impl::finish(const RunInfo& d, const CompensationResult& result
   report.command_overflows = link.command_overflows();
   report.states_skipped = link.states_skipped();
   report.ended_early = result.ended_early;
+  report.on_arrival = link.ticks_on_arrival();
+  report.arrival_ticks = result.stats.arrival_ticks;
   report.stop_reason = stop.why();
   const double period_s = static_cast<double>(d.period_ns) * 1e-9;
   std::ostringstream hash;
@@ -232,11 +227,11 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   PlantLink link(o.timing);
   // The I/O thread is real-time when the fast thread is (the run's real-time setup).
   const bool rt_setup = c.threads.fast.enabled;
-  const SpinWindow spin = spin_window(c.loop.period_ns, rt_setup);
   if (rt_setup && o.receive_priority > 0) m.raise_receive(d.run_index, c.threads.require, out);
   std::optional<SetpointLink> topic_setpoints;
   if (o.setpoint_topic) topic_setpoints.emplace(setpoints);
-  IoPump pump(link, m.transport, o.poll_ns, rt_setup ? o.io_thread : rt::ThreadRealtimeConfig{}, spin,
+  IoPump pump(link, m.transport, o.timing, o.poll_ns,
+              rt_setup ? IoPlacement{o.io_thread, o.io_state_thread} : IoPlacement{},
               topic_setpoints ? &*topic_setpoints : nullptr);
   std::atomic<bool> done{false};
   rt::AxisControl own_axis;
@@ -254,8 +249,9 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   } joiner{done, watcher};
 
   if (o.timing == LinkTiming::kRealtime) {
-    c.loop.start_ns = m.phase(link, pump, c.loop.period_ns, d.run_name);
-    pump.spin_around_ticks(c.loop.start_ns, c.loop.period_ns);
+    std::uint64_t first_sequence = 0;
+    c.loop.start_ns = m.phase(link, pump, c.loop.period_ns, d.run_name, first_sequence);
+    if (o.tick == TickStart::kArrival) link.tick_on_arrival(first_sequence);
   }
 
   const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;

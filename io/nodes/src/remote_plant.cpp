@@ -26,6 +26,17 @@ RunInfo describe_for_dds(const detail::ControlPlan& plan, const detail::ControlR
   return d;
 }
 
+namespace {
+
+nlohmann::json use_json(const ThreadUse& u) {
+  return {{"cpu_pct", 100.0 * u.cpu_share()},
+          {"wakeups_per_s", u.wakeups_per_s()},
+          {"preempted", u.involuntary},
+          {"seconds", static_cast<double>(u.wall_ns) * 1e-9}};
+}
+
+}  // namespace
+
 nlohmann::json link_json(const LinkReport& r) {
   const auto us = [](std::uint64_t ns) { return static_cast<double>(ns) / 1e3; };
   const rt::LatencyHistogram& a = r.pump.added_latency;
@@ -52,7 +63,10 @@ nlohmann::json link_json(const LinkReport& r) {
       {"phase_us",
        {{"p1", us(r.pump.phase.quantile_ns(0.01))},
         {"p50", us(r.pump.phase.quantile_ns(0.5))},
-        {"p99", us(r.pump.phase.quantile_ns(0.99))}}}};
+        {"p99", us(r.pump.phase.quantile_ns(0.99))}}},
+      {"tick_on_arrival", r.on_arrival},
+      {"ticks_on_arrival", r.arrival_ticks},
+      {"io_threads", {{"state", use_json(r.pump.states_use)}, {"command", use_json(r.pump.commands_use)}}}};
 }
 
 CompensationResult DdsRemotePlant::run(const detail::ControlPlan& plan, const detail::ControlRun& run,
@@ -75,6 +89,18 @@ nlohmann::json DdsRemotePlant::report_link(std::ostream& out) const {
   out << "), " << j["commands"].get<std::uint64_t>() << " commands; the controller's added latency p50 "
       << a["p50"].get<double>() << " us, p99 " << a["p99"].get<double>() << " us, max " << a["max"].get<double>()
       << " us\n";
+  const ThreadUse& st = controller_.last_report().pump.states_use;
+  const ThreadUse& cm = controller_.last_report().pump.commands_use;
+  if (cm.wall_ns > 0) {
+    out << "dds       I/O threads: ";
+    if (st.wall_ns > 0)
+      out << "state " << 100.0 * st.cpu_share() << " % of a core, " << st.wakeups_per_s() << " wake-ups/s; ";
+    out << "command " << 100.0 * cm.cpu_share() << " %, " << cm.wakeups_per_s() << " wake-ups/s";
+    if (controller_.last_report().on_arrival) {
+      out << "; " << controller_.last_report().arrival_ticks << " ticks started on their state's arrival";
+    }
+    out << "\n";
+  }
   if (stream.foreign > 0) {
     out << "dds       " << stream.foreign << " states from " << stream.foreign_writers
         << " writers of other participants refused (the axis is bound to its plant)\n";

@@ -9,7 +9,8 @@
 //
 //   stepped   rt's lockstep: tick t waits for state t; bit-identical to the in-process run.
 //   realtime  rt's real-time loop, tick 0 phased `phase_offset_ns` after the first state's
-//             arrival, so that each tick finds a fresh state waiting.
+//             arrival; each tick starts when its own state has arrived, that phase its latest
+//             start (or, with --tick phase, at that phase, to find a fresh state waiting).
 #pragma once
 
 #include <dds/dds.h>
@@ -36,10 +37,15 @@ struct NodeOptions {
   LinkTiming timing = LinkTiming::kStepped;
   /// Telemetry every this many ticks; 0: every tick up to 1 kHz, one per millisecond above.
   std::uint32_t telemetry_every = 0;
-  std::int64_t phase_offset_ns = 200'000;          ///< realtime: tick start after the state's expected arrival
+  /// Realtime: the tick's start after its state's expected arrival; with TickStart::kArrival its
+  /// latest start (a state later than that is a sensor miss, as at the fixed phase).
+  std::int64_t phase_offset_ns = 200'000;
+  /// Realtime: each tick starts as soon as its own state has arrived (PlantLink::tick_on_arrival),
+  /// or at the phase offset (the fixed phase). bench_dds measures both (docs/dds.md).
+  TickStart tick = TickStart::kArrival;
   double max_seconds = 0.0;                        ///< wall-clock limit of the whole node; 0: none
   std::chrono::milliseconds peer_timeout{20'000};  ///< for the peer's description and endpoints
-  std::int64_t poll_ns = 20'000;                   ///< the I/O thread's command poll
+  std::int64_t poll_ns = 20'000;                   ///< stepped: the I/O thread's command poll
   /// Follow the setpoint topic (ehlc_setpoint) rather than the scenario's reference, which is
   /// followed until the first setpoint arrives. A run that does is not reproducible.
   bool setpoint_topic = false;
@@ -53,6 +59,12 @@ struct NodeOptions {
   /// CPU 0, below the fast thread's 80 on CPU 1 and above Cyclone's and the learner's normal
   /// threads, so that a command is not queued behind them.
   rt::ThreadRealtimeConfig io_thread{.enabled = true, .fifo = true, .priority = 70, .cpu = 0, .lock_memory = false};
+  /// Realtime with `--rt`: the I/O state thread (the waitset on the state reader, the handoff
+  /// to the fast thread) at SCHED_FIFO 55 on CPU 0, below Cyclone's receive threads (60): the
+  /// receive thread that signals the waitset holds the reader's locks until it has delivered
+  /// the sample; a waiter above it on the same CPU would preempt it there and block on them.
+  rt::ThreadRealtimeConfig io_state_thread{
+      .enabled = true, .fifo = true, .priority = 55, .cpu = 0, .lock_memory = false};
   /// With `--rt`: Cyclone's receive threads (every state and request comes through them) at
   /// SCHED_FIFO this, below the I/O thread, above the slow threads and a NIC's IRQ threads (50);
   /// on CPU 0 as all of Cyclone's. 0: as Cyclone created them (normal priority).
@@ -76,7 +88,9 @@ struct LinkReport {
   std::uint64_t command_overflows = 0;
   std::uint64_t states_skipped = 0;
   std::uint64_t telemetry_written = 0;
-  bool ended_early = false;  ///< stopped (signal, limit, lost plant) before its last tick
+  bool ended_early = false;         ///< stopped (signal, limit, lost plant) before its last tick
+  bool on_arrival = false;          ///< realtime ticks on their state's arrival (TickStart::kArrival)
+  std::uint64_t arrival_ticks = 0;  ///< of those, the ticks that started on it (the rest at the deadline)
   const char* stop_reason = nullptr;
 };
 
