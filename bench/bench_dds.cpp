@@ -1,12 +1,16 @@
-// The DDS round trip on loopback, for three controller designs side by side against a real
+// The DDS round trip on loopback, for four controller designs side by side against a real
 // `ehlc plant-node --timing realtime` process, next to ddsperf's ping-pong in the same run, on
 // the same loopback configuration (io/dds/loopback.xml) and a domain and discovery tag of the
 // bench's own:
 //
-//   io_thread        the default (io/nodes/controller_node.h): the fast thread on CPU 1 exchanges states
-//                    and commands with the DDS I/O thread on CPU 0 through PlantLink's two
-//                    lock-free rings; the real dds::Controller, tick 0 phased by it, the phase
-//                    offset after the third state its I/O thread took.
+//   io_thread        ours at the fixed phase (`--tick phase`, io/nodes/controller_node.h): the
+//                    fast thread on CPU 1 exchanges states and commands with the DDS I/O threads
+//                    on CPU 0 (a state thread on the waitset, a command thread on the link's
+//                    command word) through PlantLink's two lock-free rings; the real
+//                    dds::Controller, tick 0 phased by it, each tick the phase offset after its
+//                    state's expected arrival.
+//   io_thread_on_arrival  the default (`--tick arrival`): the same, each tick started as soon as
+//                    the state thread has handed on its state, the phase offset its latest start.
 //   fast_thread_dds  reference: the fast thread itself calls dds_take and dds_write (a PlantIo of
 //                    this file) under rt::run in real time, tick 0 the phase offset after the
 //                    third of three states each taken alone as it arrived (what queued before
@@ -16,9 +20,9 @@
 //
 // Every design runs the same control law and model, `ehlc control`'s default (indirect
 // compensation, an empty 15^3 grid, the 50 mm 0.1 Hz sine), at 1 kHz against the embedded lab rig;
-// io_thread and fast_thread_dds learn on CPU 0 as rt::run does, waitset does not (the compute is
+// the io_thread designs and fast_thread_dds learn on CPU 0 as rt::run does, waitset does not (the compute is
 // microseconds either way). The round trip is the plant node's (--latency-out): state written
-// -> the first command answering it taken, so one instrument measures all three. The
+// -> the first command answering it taken, so one instrument measures all four. The
 // controller's own added latency: io_thread, PumpStats::added_latency (the later of state taken
 // and tick read -> the command handed to dds_write); fast_thread_dds, the tick's dds_take ->
 // dds_write; waitset, the waitset's wake-up -> dds_write. Per tick on the fast (control)
@@ -971,7 +975,7 @@ int bench(const Options& o) {
     if (d->added.ok) std::printf("figure dds_added_latency_p99_%s %.1f us\n", d->name.c_str(), d->added.p99);
     if (d->io_cpu_pct >= 0) {
       std::printf("figure dds_io_cpu_%s %.2f %%\n", d->name.c_str(), d->io_cpu_pct);
-      std::printf("figure dds_io_wakeups_%s %.0f per_s\n", d->name.c_str(), d->io_wakeups);
+      std::printf("figure dds_io_wakeups_%s %.0f /s\n", d->name.c_str(), d->io_wakeups);
     }
   }
   if (e.ok) std::printf("figure dds_roundtrip_p99_io_thread_on_arrival %.1f us\n", e.round_trip.p99);

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The soak: the controller node in real time over DDS for a long run, its resources watched.
 
-A real-time plant node (`ehlc plant-node --timing realtime`, on CPU 0 at SCHED_FIFO 50 as root)
+A real-time plant node (`ehlc plant-node --timing realtime --rt`, on CPU 0: its loop at SCHED_FIFO 50)
 and the controller (`ehlc run --dds --timing realtime --rt`) run scenarios/dds/first-run.toml
 (its run 'learning', indirect compensation learning from the start) for --seconds instead of 30; `ehlc echo` takes the
 controller's loop statistics (one sample a second). Every half second the controller's RSS
@@ -50,11 +50,12 @@ SCENARIO = os.path.join(HERE, "..", "scenarios", "dds", "first-run.toml")
 RSS_GROWTH_KIB = 1024
 P99_RATIO = 1.2
 WINDOW_S = 10
-# The plant node's command watchdog: 1 s. At 200 periods three hours and one 60 s CI soak of
-# 2026-12-17 ended in a watchdog hold, 200 ms without a command with no stall of the machine near
-# that long: an open problem of the command topic's delivery (docs/reliability.md, Soak), which
-# the watchdog's own tests (dds.Nodes.*, 20 periods) show; the soak measures the resources.
-WATCHDOG_PERIODS = 1000
+# The product's defaults: the plant node's command watchdog (50 periods) and the controller's
+# sensor timeout (rt/safety.h, 50 ms). Until issue 30 the soak ran with 1000 periods and 0.5 s:
+# the controller's polling I/O thread held the plant's receive thread off CPU 0 for up to a
+# second (docs/reliability.md, Soak). --watchdog-periods and --sensor-timeout set others.
+WATCHDOG_PERIODS = 50
+SENSOR_TIMEOUT_S = 0.05
 
 
 CHILDREN = []  # every process the soak starts: killed at the end, however it ends
@@ -88,10 +89,15 @@ def proc_sample(pid):
     return int(rss.group(1)), int(threads.group(1)), fds
 
 
-def scenario_for(seconds, into):
-    """The first run's scenario with its run's length (`seconds` under [control]) set to `seconds`."""
+def scenario_for(seconds, into, sensor_timeout_s):
+    """The first run's scenario with its run's length (`seconds` under [control]) set to `seconds`
+    and its sensor timeout to `sensor_timeout_s`."""
     with open(SCENARIO) as f:
         text = f.read()
+    timeout = re.compile(r"(?m)^sensor_timeout_s = [0-9.]+$")
+    if len(timeout.findall(text)) != 1:
+        sys.exit(f"{SCENARIO}: no single 'sensor_timeout_s = ...'")
+    text = timeout.sub(f"sensor_timeout_s = {float(sensor_timeout_s)}", text)
     control = re.search(r"(?ms)^\[control\]$.*?(?=^\[)", text)
     line = re.compile(r"(?m)^seconds = [0-9.]+")
     if control is None or len(line.findall(control.group(0))) != 1:
@@ -155,6 +161,10 @@ def main():
     a.add_argument("--seconds", type=float, default=60.0)
     a.add_argument("--domain", type=int, default=0)
     a.add_argument("--out", help="the figures and samples as JSON")
+    a.add_argument("--watchdog-periods", type=int, default=WATCHDOG_PERIODS,
+                   help="the plant node's command watchdog (default: the product's, 50)")
+    a.add_argument("--sensor-timeout", type=float, default=SENSOR_TIMEOUT_S,
+                   help="the controller's sensor timeout in s (default: the product's, 0.05)")
     args = a.parse_args()
     if args.seconds < 2 * WINDOW_S + 5:
         sys.exit(f"--seconds {args.seconds}: at least {2 * WINDOW_S + 5} (two {WINDOW_S} s windows apart)")
@@ -162,12 +172,12 @@ def main():
         print("skipped: the soak runs the controller with its real-time setup (--rt), which needs root")
         return 77
     work = tempfile.mkdtemp(prefix="ehlc-soak-")
-    scenario = scenario_for(args.seconds, work)
+    scenario = scenario_for(args.seconds, work, args.sensor_timeout)
     limit = str(args.seconds + 120)
     common = ["--domain", str(args.domain), "--max-seconds", limit]
     plant_log, ctl_log = os.path.join(work, "plant.log"), os.path.join(work, "controller.log")
-    plant = start(["chrt", "-f", "50", "taskset", "-c", "0", args.ehlc, "plant-node", scenario,
-                              "--timing", "realtime", "--watchdog-periods", str(WATCHDOG_PERIODS)] + common,
+    plant = start(["taskset", "-c", "0", args.ehlc, "plant-node", scenario, "--rt", "--require-rt",
+                              "--timing", "realtime", "--watchdog-periods", str(args.watchdog_periods)] + common,
                              stdout=open(plant_log, "w"), stderr=subprocess.STDOUT)
     echo = start([args.ehlc, "echo", "ehlc_loop_statistics", "--json", "--actuator", "1"] + common,
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
@@ -226,6 +236,8 @@ def main():
         failures.append(f"commands lost by sequence number: {commands_lost if lost else 'not reported'}")
     # The longest wait for a command at the plant, and how old the command ending it was: near the
     # gap, written on time and held back on the way; young, written late (io/nodes/src/plant_realtime.cpp, plant_summary.cpp).
+    holds_m = re.search(r"\), (\d+) watchdog holds", plant_text)
+    holds = int(holds_m.group(1)) if holds_m else -1
     gaps_line = re.search(r"longest gaps between commands: (.*)", plant_text)
     gaps = [tuple(float(x) for x in g) for g in
             re.findall(r"([0-9.]+) ms at ([0-9.]+) s \((\d+) commands to sequence \d+, written ([-0-9.]+) to ([-0-9.]+) ms",
@@ -289,6 +301,15 @@ def main():
     # beside it: measured and said, not failed on (a figure, as every timing: see the top).
     latency_held = ratio <= P99_RATIO or drift <= P99_RATIO
 
+    # A hold or a trip is the product's fault unless the machine itself stalled that long: cyclictest
+    # beside it, on either CPU, woke at least the watchdog's span (or the sensor timeout) late.
+    peer_max_ms = max((w[0][0] for w in peer_worst.values() if w), default=-1) / 1000.0
+    stall_ms = min(args.watchdog_periods * period_us / 1000.0, args.sensor_timeout * 1000.0)
+    machine = (f"cyclictest beside it stalled {peer_max_ms:.1f} ms: the machine's" if peer_max_ms >= stall_ms else
+               f"cyclictest beside it at most {peer_max_ms:.1f} ms late: not the machine's")
+    failures = [f"{f}; {machine}" if f.startswith("the controller exited") else f for f in failures]
+    if holds != 0:
+        failures.append(f"watchdog holds at the plant: {holds if holds_m else 'not reported'}; {machine}")
     dds = metrics.get("dds", {})
     print(f"soak: {args.seconds:.0f} s in real time over DDS, {len(samples)} resource samples, "
           f"{len(loop_stats)} loop-statistics samples")
@@ -302,6 +323,8 @@ def main():
     for cpu in (0, 1):
         print(f"  cyclictest on CPU {cpu}: worst " +
               ", ".join(f"{us} us at {at} s" for us, at in peer_worst[cpu]))
+    print(f"  the product's defaults: the plant's watchdog {args.watchdog_periods} periods, the sensor timeout "
+          f"{args.sensor_timeout * 1000:.0f} ms; watchdog holds {holds}; controller exit {ctl_rc}")
     print(f"  commands lost {commands_lost} ({passed_over} passed over for a newer one), "
           f"states {dds.get('states')} ({dds.get('states_lost')} lost), "
           f"sensor misses {metrics.get('sensor_misses')}, settled RMS {rms:.3f} %")
@@ -320,7 +343,7 @@ def main():
                ("soak_peer_max_cpu1", peer_worst[1][0][0] if peer_worst[1] else -1, "us"), ("soak_p99_drift", round(drift, 3), "x"),
                ("soak_p99_within", 1 if latency_held else 0, "bool"), ("soak_commands_lost", commands_lost, "commands"),
                ("soak_commands_passed_over", passed_over, "commands"),
-               ("soak_command_gap_max", round(gap_ms, 1), "ms"), ("soak_command_gap_age", round(gap_age, 1), "ms"),
+               ("soak_watchdog_holds", holds, "holds"), ("soak_command_gap_max", round(gap_ms, 1), "ms"), ("soak_command_gap_age", round(gap_age, 1), "ms"),
                ("soak_states_lost", dds.get("states_lost", -1), "states"), ("soak_rms_error", round(rms, 3), "%")]
     if args.out:
         with open(args.out + ".tmp", "w") as f:

@@ -8,6 +8,7 @@
 #include "ehlc/io/files/names.h"
 #include "ehlc/io/nodes/controller_node.h"
 #include "ehlc/io/nodes/plant_node.h"
+#include "realtime_options.h"
 
 namespace ehlc::cli {
 namespace {
@@ -24,6 +25,9 @@ int run(PlantNodeArgs& a) {
     const io::ScenarioDocument doc = io::load_scenario(a.scenario);
     a.dds.take_defaults(io::read_dds_placement(io::ConfigTable(doc.table, doc.source, "")));
   }
+  // Before any thread (the signal thread, Cyclone's) exists, as the controller's `--rt`.
+  a.node.realtime = a.node.realtime || a.node.require_realtime;
+  const auto realtime = setup_realtime_process(a.node.realtime, a.node.require_realtime, std::cout);
   io::StopFlag stop;
   io::stop_on_signals(stop);  // before any thread starts
   io::PlantNodeOptions o = a.node;
@@ -76,6 +80,11 @@ Command add_plant_node_command(CLI::App& app) {
   cmd->add_flag("--service", a->node.service,
                 "A service's plant (`ehlc serve`): segments without end against one actuator, each from where the "
                 "last left the piston");
+  cmd->add_flag("--rt", a->node.realtime,
+                "The real-time setup: mlockall, the node's loop at SCHED_FIFO 50, Cyclone's receive threads at 60 "
+                "(docs/deploy.md)");
+  cmd->add_flag("--require-rt", a->node.require_realtime,
+                "As --rt, and any refused setting is an error (exit 7) before the first run");
   add_dds_node_options(*cmd, a->dds);
   scenario->excludes(params)->excludes(embedded);
   embedded->excludes(params);

@@ -50,22 +50,25 @@ bool PlantLink::read_from_rt(std::uint64_t tick, control::SensorFrame& out) noex
   return fresh;
 }
 
-bool PlantLink::wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept {
+std::int64_t PlantLink::wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept {
   if (!on_arrival_ || timing_ != LinkTiming::kRealtime) {
     rt::sleep_until_ns(deadline_ns);
-    return false;
+    return deadline_ns;
   }
   const std::uint64_t want = first_sequence_ + tick + 1;  // newest_pushed_ counts from 1
   // Bounded: each pass ends in a state pushed, a signal or the deadline; a ring's worth of
   // states (or wake-ups) without tick t's is a plant far off its sequence: the deadline then.
   for (std::size_t i = 0; i < kCapacity; ++i) {
     const std::uint32_t seen = state_word_.value();
-    if (newest_pushed_.load(std::memory_order_acquire) >= want) return true;
-    if (rt::now_ns() >= deadline_ns) return false;
+    if (newest_pushed_.load(std::memory_order_acquire) >= want) {
+      const std::int64_t at = newest_pushed_ns_.load(std::memory_order_relaxed);  // ordered by the acquire above
+      return at < deadline_ns ? at : deadline_ns;
+    }
+    if (rt::now_ns() >= deadline_ns) return deadline_ns;
     (void)state_word_.wait_until(seen, deadline_ns);
   }
   rt::sleep_until_ns(deadline_ns);
-  return false;
+  return deadline_ns;
 }
 
 void PlantLink::write_from_rt(std::uint64_t tick, const control::Command& command) noexcept {
@@ -105,7 +108,8 @@ control::Setpoint SetpointLink::setpoint_from_rt(std::uint64_t tick) noexcept {
 bool PlantLink::push_state_from_io(const StateSample& s) noexcept {
   const bool pushed = states_.try_push(s);
   if (pushed) {
-    newest_pushed_.store(s.frame.sequence + 1, std::memory_order_release);  // after the ring's release
+    newest_pushed_ns_.store(s.taken_ns, std::memory_order_relaxed);
+    newest_pushed_.store(s.frame.sequence + 1, std::memory_order_release);  // publishes the time above
     state_word_.raise_from_rt();
   }
   return pushed;

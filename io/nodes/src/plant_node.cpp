@@ -14,10 +14,13 @@
 #include <utility>
 #include <vector>
 
+#include "ehlc/io/base/realtime_report.h"
 #include "ehlc/io/base/text_file.h"
 #include "ehlc/io/dds/exposure.h"
 #include "ehlc/io/files/drive_limits.h"
+#include "ehlc/io/nodes/controller_node.h"
 #include "ehlc/rt/clock.h"
+#include "ehlc/rt/realtime_setup.h"
 #include "plant_node_impl.h"
 
 namespace ehlc::io::plant_node {
@@ -30,12 +33,26 @@ Node::Node(const PlantNodeOptions& o, StopFlag& stop, std::ostream& out)
     out_ << "warning   " << warning << "\n";
     ep_.events.write(ehlc_EVENT_WARNING, 0, warning);
   }
+  if (o.realtime) apply_realtime();
   if (!o.drive.empty()) {
     drive_text_ = read_text_file(o.drive, "drive file");
     // Refused before any run: a drive file that one of the node's plants would refuse.
     for (const plant::ActuatorParams& p : own_.plants()) (void)limits_for(p, 1e-3);
     out_ << "plant     drive limits from " << o.drive.string() << "\n";
   }
+}
+
+// On the thread that runs the node's loop (this one), after the participant is created at
+// normal priority: Cyclone's threads keep theirs, the receive threads are raised by name.
+void Node::apply_realtime() {
+  rt::RealtimeReport r = rt::apply_realtime_to_this_thread(o_.loop, "plant loop");
+  const rt::RealtimeReport receive = dds::raise_receive_threads(o_.receive_priority);
+  r.applied.insert(r.applied.end(), receive.applied.begin(), receive.applied.end());
+  r.not_applied.insert(r.not_applied.end(), receive.not_applied.begin(), receive.not_applied.end());
+  print_realtime_report(r, out_);
+  for (const std::string& a : r.applied) ep_.events.write(ehlc_EVENT_REALTIME_SETUP, 0, a);
+  for (const std::string& n : r.not_applied) ep_.events.write(ehlc_EVENT_REALTIME_SETUP, 0, "NOT applied: " + n);
+  if (o_.require_realtime && !r.not_applied.empty()) throw rt::RealtimeRefused(r.not_applied.front());
 }
 
 int Node::serve() {

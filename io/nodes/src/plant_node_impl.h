@@ -88,6 +88,8 @@ class Node {
   // ---- the runs, one after another (plant_node.cpp)
 
   bool time_up();
+  // `--rt`: this thread's and Cyclone's receive threads' settings, reported (PlantNodeOptions).
+  void apply_realtime();
   // The controller's description of a run other than the last one served; nothing once stopped.
   std::optional<dds::ReceivedRun> await_controller(std::optional<std::uint32_t> last);
   // The drive's limits for a run's plant: from the drive file over the plant's defaults.

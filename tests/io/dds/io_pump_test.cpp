@@ -159,6 +159,8 @@ TEST(IoPump, TicksOnTheirStatesArrivalAndTheIoThreadsSleepUntilThereIsWork) {
     if (c.tick < ticks && c.state_sequence == r.first_sequence + c.tick) ++own;
   }
   EXPECT_GT(own, ticks * 9 / 10);
+  // Each tick's wake-up is measured from the instant it was due, its state's handoff or its deadline.
+  EXPECT_EQ(r.result->stats.wake_latency.count() + r.result->stats.skipped_ticks, ticks);
   EXPECT_EQ(r.pump.commands, r.commands.size());
   // The old design polled the command ring every 20 us: 100 wake-ups a period.
   EXPECT_LT(r.pump.commands_use.voluntary, 2 * r.pump.commands + 50);

@@ -47,7 +47,7 @@ class CountingBoundary final : public rt::PlantIo {
     }
   }
   [[nodiscard]] bool ended_from_rt() const noexcept override { return inner_.ended_from_rt(); }
-  bool wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept override {
+  std::int64_t wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept override {
     return inner_.wait_from_rt(tick, deadline_ns);
   }
   std::size_t heap_calls = 0;

@@ -232,7 +232,7 @@ class PausingBoundary final : public rt::PlantIo {
   }
   void write_from_rt(std::uint64_t tick, const control::Command& c) noexcept override { inner_.write_from_rt(tick, c); }
   [[nodiscard]] bool ended_from_rt() const noexcept override { return inner_.ended_from_rt(); }
-  bool wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept override {
+  std::int64_t wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept override {
     return inner_.wait_from_rt(tick, deadline_ns);
   }
 
@@ -364,7 +364,7 @@ class RunawayBoundary final : public rt::PlantIo {
     inner_.write_from_rt(tick, sent);
   }
   [[nodiscard]] bool ended_from_rt() const noexcept override { return inner_.ended_from_rt(); }
-  bool wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept override {
+  std::int64_t wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept override {
     return inner_.wait_from_rt(tick, deadline_ns);
   }
 

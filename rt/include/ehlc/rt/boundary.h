@@ -21,13 +21,15 @@ class PlantIo {
   PlantIo& operator=(const PlantIo&) = delete;
   virtual ~PlantIo() = default;
   /// kRealtime, before each tick: returns at `deadline_ns` (CLOCK_MONOTONIC), the tick's instant
-  /// on the loop's schedule. A plant that can tell when the frame for `tick` has arrived may
-  /// return as soon as it has, before the deadline, and then returns true (the tick on
-  /// arrival); the deadline stays the latest start, and a frame not there by then is a miss.
-  virtual bool wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept {
+  /// on the loop's schedule, and returns it: the instant the tick became due. A plant that can
+  /// tell when the frame for `tick` has arrived may return as soon as it has, before the
+  /// deadline, with the instant it arrived (the tick on arrival); the deadline stays the latest
+  /// start, and a frame not there by then is a miss. The runtime records the tick's start minus
+  /// that instant as its wake-up latency either way.
+  virtual std::int64_t wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept {
     (void)tick;
     sleep_until_ns(deadline_ns);
-    return false;
+    return deadline_ns;
   }
   /// The sensor frame for `tick`. False when none is available; the runtime counts it and
   /// holds the previous valid frame.

@@ -127,8 +127,8 @@ class FastLoop {
 
   // [rt-begin] the fast loop's start of a tick
   // Lockstep: waits for the snapshot due at t. Real time: sleeps to the tick's deadline (or, with
-  // a plant that says so, to its frame's arrival before it), records the wake-up and takes the
-  // snapshots due. Returns the tick's start.
+  // a plant that says so, to its frame's arrival before it), records the wake-up after the
+  // instant it was due and takes the snapshots due. Returns the tick's start.
   std::int64_t begin_tick_from_rt(std::uint64_t t, std::int64_t deadline, LoopStats& stats, Supervisor& sup,
                                   UsageProbe& usage) noexcept {
     const bool in_run = t < c_.loop.ticks;
@@ -137,13 +137,12 @@ class FastLoop {
       return now_ns();
     }
     usage.before_sleep_from_rt(t, c_.loop.ticks, deadline);
-    const bool arrived = plant_.wait_from_rt(t, deadline);
+    const std::int64_t due = plant_.wait_from_rt(t, deadline);
     const std::int64_t start = now_ns();
-    if (in_run && arrived) {
-      ++stats.arrival_ticks;  // started on the frame's arrival, before the deadline: no wake-up latency
-    } else if (in_run) {
-      stats.wake_latency.record(start - deadline);
-      interval_->wake.record(start - deadline);
+    if (in_run) {
+      if (due < deadline) ++stats.arrival_ticks;  // due on its frame's arrival, before the deadline
+      stats.wake_latency.record(start - due);
+      interval_->wake.record(start - due);
     }
     intake_.take_in_real_time_from_rt(t, stats, sup);
     return start;

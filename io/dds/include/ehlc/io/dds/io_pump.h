@@ -71,8 +71,8 @@ class PlantLink final : public rt::PlantIo {
   // [rt-begin] the fast thread, every tick
   /// Realtime, before the tick: sleeps to `deadline_ns`, or with tick_on_arrival() until the
   /// I/O thread has handed on state first_sequence + tick (or a later one), the deadline the
-  /// latest; true when the state came first.
-  bool wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept override;
+  /// latest. Returns when the tick was due: the state's handoff, if it came first.
+  std::int64_t wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept override;
   /// Stepped: waits (yielding) for state first_sequence + tick, or returns false once stop()
   /// was called. Realtime: the newest state that has arrived since the last tick, if any.
   bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override;
@@ -120,12 +120,13 @@ class PlantLink final : public rt::PlantIo {
   rt::SpscRing<StateSample, kCapacity> states_;
   rt::SpscRing<CommandSample, kCapacity> commands_;
   std::atomic<bool> stopped_{false};
-  std::atomic<std::uint64_t> skipped_{0};        // written by the fast thread only
-  bool on_arrival_ = false;                      // set before the run
-  rt::WakeWord state_word_;                      // raised per state pushed; the fast thread sleeps on it
-  std::atomic<std::uint64_t> newest_pushed_{0};  // 1 + the newest state's sequence pushed; 0: none
-  rt::WakeWord command_word_;                    // raised per command pushed; the command side sleeps on it
-  StateSample last_{};                           // fast thread only
+  std::atomic<std::uint64_t> skipped_{0};          // written by the fast thread only
+  bool on_arrival_ = false;                        // set before the run
+  rt::WakeWord state_word_;                        // raised per state pushed; the fast thread sleeps on it
+  std::atomic<std::uint64_t> newest_pushed_{0};    // 1 + the newest state's sequence pushed; 0: none
+  std::atomic<std::int64_t> newest_pushed_ns_{0};  // when the I/O thread took it (stored before the above)
+  rt::WakeWord command_word_;                      // raised per command pushed; the command side sleeps on it
+  StateSample last_{};                             // fast thread only
   bool have_last_ = false;
   std::int64_t read_ns_ = 0;
 };

@@ -27,6 +27,7 @@
 
 #include "ehlc/io/base/stop.h"
 #include "ehlc/io/dds/io_pump.h"
+#include "ehlc/rt/realtime_setup.h"
 
 namespace ehlc::io {
 
@@ -51,6 +52,17 @@ struct PlantNodeOptions {
   /// long as its controller describes it, against one actuator for the node's life, so that
   /// each goes on from where the last left the piston (its clock too).
   bool service = false;
+  /// `--rt`: the node's loop (the simulator, the states out, the commands in, its watchdog) at
+  /// `loop`'s SCHED_FIFO priority, and Cyclone's receive threads, through which every command
+  /// comes, at `receive_priority`, above it: the receive thread that signals the loop's waitset
+  /// holds the reader's locks until it has delivered the command (docs/deploy.md, the priority
+  /// plan). The process-wide setup (mlockall, the heap reserve) is the command's, as the
+  /// controller's. What took effect is printed, and published as events.
+  bool realtime = false;
+  /// `--require-rt`: a refused setting is an error before the first run (RealtimeRefused).
+  bool require_realtime = false;
+  rt::ThreadRealtimeConfig loop{.enabled = true, .fifo = true, .priority = 50, .cpu = -1, .lock_memory = false};
+  int receive_priority = 60;
 };
 
 /// Serves runs until the controller's last one (its description's run_count; in service mode,

@@ -45,7 +45,7 @@ class FrameTap final : public rt::PlantIo {
   }
   void write_from_rt(std::uint64_t tick, const control::Command& c) noexcept override { link_.write_from_rt(tick, c); }
   [[nodiscard]] bool ended_from_rt() const noexcept override { return link_.ended_from_rt(); }
-  bool wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept override {
+  std::int64_t wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept override {
     return link_.wait_from_rt(tick, deadline_ns);
   }
   // [rt-end]
