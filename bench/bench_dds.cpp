@@ -48,6 +48,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -79,6 +80,7 @@
 #include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/rt/clock.h"
 #include "ehlc/rt/detail/fast_tick.h"
+#include "ehlc/rt/realtime_setup.h"
 
 namespace {
 
@@ -87,10 +89,11 @@ namespace dds = io::dds;
 
 constexpr std::uint16_t kAxis = 1;
 constexpr std::int64_t kPeriodNs = 1'000'000;
-constexpr double kTargetAddedUs = 50.0;    // the controller's added latency, p99
-constexpr double kTargetSlackUs = 50.0;    // round trip p99 over ddsperf's p99 plus the phase offset
-constexpr double kTargetArrivalUs = 50.0;  // the tick on arrival's round trip p50 over ddsperf's p50
-constexpr double kTargetIoCpuPct = 5.0;    // the I/O threads' CPU, % of one core
+constexpr double kTargetAddedUs = 50.0;      // the controller's added latency, p99
+constexpr double kTargetSlackUs = 50.0;      // round trip p99 over ddsperf's p99 plus the phase offset
+constexpr double kTargetArrivalUs = 50.0;    // the tick on arrival's round trip p50 over ddsperf's p50
+constexpr double kTargetIoCpuPct = 5.0;      // the I/O threads' CPU, % of one core
+constexpr double kTargetLoadedGapMs = 20.0;  // the plant's longest wait for a command under the load
 
 struct Options {
   double seconds = 10.0;
@@ -387,14 +390,33 @@ struct Setup {
   std::uint64_t ticks;
 };
 
-/// `ehlc plant-node --timing realtime` without a scenario, for one run, its round trips to a file.
+/// `ehlc plant-node --timing realtime --rt` without a scenario, for one run, its round trips to a
+/// file; on CPU 0 as the soak places it (the drive's machine stood in for by the controller's
+/// other CPU: with --rt but unpinned, or on CPU 1 beside the fast thread, its round trip p50 was
+/// 122-131 us against 94-99 us here; at normal priority 67 us, and 50 ms under the synthetic load).
 io::ChildProcess start_plant(const Options& o, const Setup& s, const std::string& name) {
   char y0[32];
   std::snprintf(y0, sizeof y0, "%.17g", s.reference.at(0.0));
-  return start_child({o.ehlc, "plant-node", "--timing", "realtime", "--domain", std::to_string(o.domain), "--period-us",
-                      std::to_string(kPeriodNs / 1000), "--initial-position-m", y0, "--latency-out",
-                      (o.dir / (name + "-round-trip.json")).string(), "--max-seconds",
-                      std::to_string(std::lround(o.seconds + 40)), "--peer-timeout", "20"},
+  return start_child({"taskset",
+                      "-c",
+                      "0",
+                      o.ehlc,
+                      "plant-node",
+                      "--timing",
+                      "realtime",
+                      "--domain",
+                      std::to_string(o.domain),
+                      "--period-us",
+                      std::to_string(kPeriodNs / 1000),
+                      "--initial-position-m",
+                      y0,
+                      "--latency-out",
+                      (o.dir / (name + "-round-trip.json")).string(),
+                      "--max-seconds",
+                      std::to_string(std::lround(o.seconds + 40)),
+                      "--peer-timeout",
+                      "20",
+                      "--rt"},
                      {}, o.dir / (name + "-plant.txt"));
 }
 
@@ -412,6 +434,48 @@ Quantiles read_round_trip(const Options& o, const std::string& name) {
           json_number(j, "max_ns") / 1e3, static_cast<std::uint64_t>(count), true};
 }
 
+/// The plant node's longest wait between two commands it took, in ms (-1: not reported).
+double plant_gap_ms(const Options& o, const std::string& name) {
+  const std::string t = read_text(o.dir / (name + "-plant.txt"));
+  const std::string key = "longest gaps between commands: ";
+  const std::size_t at = t.find(key);
+  return at == std::string::npos ? -1.0 : std::strtod(t.c_str() + at + key.size(), nullptr);
+}
+
+/// A synthetic real-time load on CPU 0, as a neighbour of the nodes' real-time threads there:
+/// a SCHED_FIFO 55 thread busy 50 ms of every 125 (40 %), above the IRQ threads (50), below the
+/// nodes' DDS paths (docs/deploy.md's plan).
+class RealtimeLoad {
+ public:
+  static constexpr int kPriority = 55;
+  static constexpr std::int64_t kBusyNs = 50'000'000;
+  static constexpr std::int64_t kCycleNs = 125'000'000;
+  RealtimeLoad() : thread_([this] { run(); }) {}
+  RealtimeLoad(const RealtimeLoad&) = delete;
+  RealtimeLoad& operator=(const RealtimeLoad&) = delete;
+  ~RealtimeLoad() {
+    done_.store(true, std::memory_order_relaxed);
+    thread_.join();
+  }
+  [[nodiscard]] const rt::RealtimeReport& report() const noexcept { return report_; }
+
+ private:
+  void run() {
+    report_ = rt::apply_realtime_to_this_thread(
+        {.enabled = true, .fifo = true, .priority = kPriority, .cpu = 0, .lock_memory = false}, "synthetic load");
+    std::int64_t cycle = rt::now_ns();
+    while (!done_.load(std::memory_order_relaxed)) {
+      while (rt::now_ns() < cycle + kBusyNs) {
+      }
+      cycle += kCycleNs;
+      rt::sleep_until_ns(cycle);
+    }
+  }
+  std::atomic<bool> done_{false};
+  rt::RealtimeReport report_;
+  std::thread thread_;
+};
+
 /// What one design measured.
 struct Design {
   std::string name;
@@ -424,7 +488,8 @@ struct Design {
   /// The controller's DDS I/O threads (io_thread designs): CPU in % of one core, wake-ups per
   /// second (voluntary context switches), both threads together; -1: not measured.
   double io_cpu_pct = -1, io_wakeups = -1;
-  std::string io_split;  ///< each thread's
+  std::string io_split;      ///< each thread's
+  double plant_gap_ms = -1;  ///< the plant node's longest wait between commands
   std::vector<std::string> notes;
   bool ok = false;
 };
@@ -442,6 +507,7 @@ void finish_plant(const Options& o, io::ChildProcess& plant, Design& d) {
   if (!status) d.notes.push_back("the plant node did not end within 10 s of the run");
   if (status && !status->ok()) d.notes.push_back("the plant node exited with status " + std::to_string(status->code));
   d.round_trip = read_round_trip(o, d.name);
+  d.plant_gap_ms = plant_gap_ms(o, d.name);
   d.ok = d.round_trip.ok;
   if (!d.ok)
     d.notes.push_back("no round trips from the plant node (see " + (o.dir / (d.name + "-plant.txt")).string() + ")");
@@ -817,6 +883,7 @@ void print_design(const Design& d) {
     per("dds_write", d.calls->write);
     std::printf("\n");
   }
+  if (d.plant_gap_ms >= 0) std::printf("  longest wait for a command at the plant %.1f ms\n", d.plant_gap_ms);
   std::printf("  ticks %llu, sensor misses %llu, overruns %llu, DDS call failures %llu\n",
               static_cast<unsigned long long>(d.ticks), static_cast<unsigned long long>(d.sensor_misses),
               static_cast<unsigned long long>(d.overruns), static_cast<unsigned long long>(d.errors));
@@ -869,6 +936,11 @@ void print_targets(const std::vector<const Design*>& designs, const Ddsperf& qui
     if (!d->added.ok) continue;
     std::printf("  %-16s added latency p99 %.1f us <= %.0f us: %s\n", d->name.c_str(), d->added.p99, kTargetAddedUs,
                 holds(d->added.p99 <= kTargetAddedUs));
+  }
+  for (const Design* d : designs) {
+    if (d->name != "io_thread_on_arrival_under_load" || d->plant_gap_ms < 0) continue;
+    std::printf("  %-16s longest wait for a command at the plant %.1f ms <= %.0f ms: %s\n", d->name.c_str(),
+                d->plant_gap_ms, kTargetLoadedGapMs, holds(d->plant_gap_ms <= kTargetLoadedGapMs));
   }
   for (const Design* d : designs) {
     if (d->io_cpu_pct < 0) continue;
@@ -936,6 +1008,16 @@ int bench(const Options& o) {
       measure("io_thread_on_arrival", [&] { return run_io_thread(o, s, 4, "io_thread_on_arrival", true); });
   const Design b = measure("fast_thread_dds", [&] { return run_fast_thread_dds(o, s, 1, "fast_thread_dds"); });
   const Design c = measure("waitset", [&] { return run_waitset(o, s, 2, "waitset"); });
+  Design loaded_design;
+  {
+    std::printf("run       io_thread_on_arrival beside a SCHED_FIFO %d load on CPU 0 (%lld of every %lld ms) ...\n",
+                RealtimeLoad::kPriority, static_cast<long long>(RealtimeLoad::kBusyNs / 1'000'000),
+                static_cast<long long>(RealtimeLoad::kCycleNs / 1'000'000));
+    const RealtimeLoad load;
+    loaded_design = measure("io_thread_on_arrival_under_load",
+                            [&] { return run_io_thread(o, s, 5, "io_thread_on_arrival_under_load", true); });
+    for (const std::string& n : load.report().not_applied) loaded_design.notes.push_back("load NOT applied: " + n);
+  }
   std::printf("run       io_thread again, ddsperf beside it ...\n");
   std::fflush(stdout);
   Ddsperf loaded;
@@ -958,14 +1040,15 @@ int bench(const Options& o) {
   print_design(c);
   print_ddsperf("beside io_thread_beside_ddsperf", loaded);
   print_design(a2);
-  print_side_by_side(quiet, loaded, {&a, &e, &b, &c, &a2});
-  print_targets({&a, &e, &b, &c}, quiet);
+  print_design(loaded_design);
+  print_side_by_side(quiet, loaded, {&a, &e, &b, &c, &a2, &loaded_design});
+  print_targets({&a, &e, &b, &c, &loaded_design}, quiet);
   if (a.round_trip.ok && quiet.rtt.ok) {
     std::printf("  io_thread's round trip p99 is %.2f x ddsperf's\n", a.round_trip.p99 / quiet.rtt.p99);
   }
   std::printf("\n");
 
-  const bool all = a.ok && e.ok && b.ok && c.ok;
+  const bool all = a.ok && e.ok && b.ok && c.ok && loaded_design.ok;
   if (quiet.rtt.ok) std::printf("figure dds_ddsperf_rtt_p50 %.1f us\n", quiet.rtt.p50);
   if (quiet.rtt.ok) std::printf("figure dds_ddsperf_rtt_p99 %.1f us\n", quiet.rtt.p99);
   for (const Design* d : {&a, &e}) {
@@ -979,6 +1062,9 @@ int bench(const Options& o) {
     }
   }
   if (e.ok) std::printf("figure dds_roundtrip_p99_io_thread_on_arrival %.1f us\n", e.round_trip.p99);
+  for (const Design* d : std::initializer_list<const Design*>{&a, &e, &loaded_design}) {
+    if (d->plant_gap_ms >= 0) std::printf("figure dds_plant_gap_max_%s %.1f ms\n", d->name.c_str(), d->plant_gap_ms);
+  }
   if (a.ok) std::printf("figure dds_roundtrip_p99_io_thread %.1f us\n", a.round_trip.p99);
   if (b.ok) std::printf("figure dds_roundtrip_p99_fast_thread_dds %.1f us\n", b.round_trip.p99);
   if (c.ok) std::printf("figure dds_roundtrip_p99_waitset %.1f us\n", c.round_trip.p99);

@@ -81,7 +81,7 @@ Command add_plant_node_command(CLI::App& app) {
                 "A service's plant (`ehlc serve`): segments without end against one actuator, each from where the "
                 "last left the piston");
   cmd->add_flag("--rt", a->node.realtime,
-                "The real-time setup: mlockall, the node's loop at SCHED_FIFO 50, Cyclone's receive threads at 60 "
+                "The real-time setup: mlockall, the node's loop at SCHED_FIFO 62, Cyclone's receive threads at 65 "
                 "(docs/deploy.md)");
   cmd->add_flag("--require-rt", a->node.require_realtime,
                 "As --rt, and any refused setting is an error (exit 7) before the first run");

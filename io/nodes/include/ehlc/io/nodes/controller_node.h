@@ -60,15 +60,18 @@ struct NodeOptions {
   /// threads, so that a command is not queued behind them.
   rt::ThreadRealtimeConfig io_thread{.enabled = true, .fifo = true, .priority = 70, .cpu = 0, .lock_memory = false};
   /// Realtime with `--rt`: the I/O state thread (the waitset on the state reader, the handoff
-  /// to the fast thread) at SCHED_FIFO 55 on CPU 0, below Cyclone's receive threads (60): the
-  /// receive thread that signals the waitset holds the reader's locks until it has delivered
-  /// the sample; a waiter above it on the same CPU would preempt it there and block on them.
+  /// to the fast thread) at SCHED_FIFO 62 on CPU 0: above the IRQ threads (50) and a neighbour's
+  /// real-time work (bench_dds's synthetic load at 55 starved it at 55: 40 % of the ticks missed
+  /// their state), below Cyclone's receive threads (65): the receive thread that signals the
+  /// waitset holds the reader's locks until it has delivered the sample; a waiter above it on the
+  /// same CPU would preempt it there and block on them.
   rt::ThreadRealtimeConfig io_state_thread{
-      .enabled = true, .fifo = true, .priority = 55, .cpu = 0, .lock_memory = false};
+      .enabled = true, .fifo = true, .priority = 62, .cpu = 0, .lock_memory = false};
   /// With `--rt`: Cyclone's receive threads (every state and request comes through them) at
-  /// SCHED_FIFO this, below the I/O thread, above the slow threads and a NIC's IRQ threads (50);
-  /// on CPU 0 as all of Cyclone's. 0: as Cyclone created them (normal priority).
-  int receive_priority = 60;
+  /// SCHED_FIFO this, below the I/O command thread, above the state thread, the slow threads
+  /// and a NIC's IRQ threads (50); on CPU 0 as all of Cyclone's. 0: as Cyclone created them
+  /// (normal priority).
+  int receive_priority = 65;
 };
 
 /// A participant on CPU 0 created by a normal-priority thread, so that Cyclone's threads inherit

@@ -61,8 +61,8 @@ struct PlantNodeOptions {
   bool realtime = false;
   /// `--require-rt`: a refused setting is an error before the first run (RealtimeRefused).
   bool require_realtime = false;
-  rt::ThreadRealtimeConfig loop{.enabled = true, .fifo = true, .priority = 50, .cpu = -1, .lock_memory = false};
-  int receive_priority = 60;
+  rt::ThreadRealtimeConfig loop{.enabled = true, .fifo = true, .priority = 62, .cpu = -1, .lock_memory = false};
+  int receive_priority = 65;
 };
 
 /// Serves runs until the controller's last one (its description's run_count; in service mode,
