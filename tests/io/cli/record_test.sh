@@ -117,20 +117,18 @@ case "$case" in
     fi
     ;;
   realtime)
-    # The default scenario with the DDS scenarios' sensor timeout, and the plant's command
-    # watchdog at 500 periods: this VM stalls a process for tens of ms now and then (local CI
-    # runs: 50 ms without a state tripped the controller once, 50 without a command held the
-    # plant once); the defaults of 50 ms are the PREEMPT_RT box's, and a trip is not what this
-    # tests (dds.Nodes.refusals and enable are). The overrun trip off, as in the DDS test
-    # scenarios (tests/io/nodes/scenarios): a clean-clone CI run of 6e260c4, this test alone
-    # (RUN_SERIAL) at normal scheduling, missed 33 deadlines in 1.5 s (added latency p99
-    # 1.36 ms against 0.06-0.08 ms in quiet runs here) and tripped on 5 in a row, a stop this
-    # test does not ask about (AxisSafety.ConsecutiveOverrunsTripAControlledStop does). Issue 30
-    # (the DDS I/O thread that polls) is where these three relaxations are to be undone.
-    PLANT_ARGS=(--watchdog-periods 500)
-    SCENARIO="$work/default-0.5s.toml"
+    # The default scenario with the sensor timeout and the plant's command watchdog at twice the
+    # defaults (0.1 s, 100 periods): a stall of the VM is not what this tests (dds.Nodes.refusals
+    # and enable test the trips). Until issue 30 they were 0.5 s and 500 periods: the I/O thread
+    # that polled held the plant's receive thread off its CPU for 100 ms now and then. The
+    # overrun trip off, as in the DDS test scenarios (tests/io/nodes/scenarios): a clean-clone CI
+    # run of 6e260c4, this test alone (RUN_SERIAL) at normal scheduling, missed 33 deadlines in
+    # 1.5 s and tripped on 5 in a row, a stop this test does not ask about
+    # (AxisSafety.ConsecutiveOverrunsTripAControlledStop does).
+    PLANT_ARGS=(--watchdog-periods 100)
+    SCENARIO="$work/default-0.1s.toml"
     { cat "$src/scenarios/fig23-25-incomplete-sine.toml"
-      printf '\n[safety]\nsensor_timeout_s = 0.5\noverruns_trip = 100000\n'; } >"$SCENARIO"
+      printf '\n[safety]\nsensor_timeout_s = 0.1\noverruns_trip = 100000\n'; } >"$SCENARIO"
     record realtime --telemetry-every 10
     # Every 10th tick, none lost; a tick the controller skipped after an overrun is no sample.
     [ "$(recorded expected)/$(recorded lost)/$(recorded stride)" = "300/0/10" ] &&

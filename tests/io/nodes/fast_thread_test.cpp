@@ -78,10 +78,10 @@ TEST(DdsFastThread, TheRealTimeLoopAgainstAPlantNodeMakesNoHeapCallAndTakesNoLoc
   c.loop.mode = rt::Mode::kRealtime;
   c.loop.ticks = kTicks;
   // A loaded 2-core VM without real-time scheduling overruns ticks in a row, and stalls a process
-  // for tens of ms now and then (CI: no state for 50 ms, the default, tripped it once): not what
-  // this tests. The DDS scenarios' 0.5 s (scenarios/dds/first-run.toml).
+  // for tens of ms now and then: not what this tests. The sensor timeout at twice the default
+  // (0.5 s until issue 30, whose polling I/O thread held the plant's states back for 100 ms).
   c.safety.overruns_trip = 100'000;
-  c.safety.sensor_timeout_s = 0.5;
+  c.safety.sensor_timeout_s = 0.1;
   const control::CompensationLaw law{control::CompensationConfig{}};
   const fuzzy::RuleBase model = io::default_compensator();
   const control::Reference reference;
@@ -144,10 +144,10 @@ TEST(DdsSetpointTopic, TheControllerFollowsTheSetpointTopic) {
   c.loop.mode = rt::Mode::kRealtime;
   c.loop.ticks = kTicks;
   // A loaded 2-core VM without real-time scheduling overruns ticks in a row, and stalls a process
-  // for tens of ms now and then (CI: no state for 50 ms, the default, tripped it once): not what
-  // this tests. The DDS scenarios' 0.5 s (scenarios/dds/first-run.toml).
+  // for tens of ms now and then: not what this tests. The sensor timeout at twice the default
+  // (0.5 s until issue 30, whose polling I/O thread held the plant's states back for 100 ms).
   c.safety.overruns_trip = 100'000;
-  c.safety.sensor_timeout_s = 0.5;
+  c.safety.sensor_timeout_s = 0.1;
   control::CompensationConfig law_config;
   law_config.topology = control::Topology::kPOnly;  // the regulator alone: what is followed is the point
   const control::CompensationLaw law{law_config};

@@ -116,7 +116,7 @@ EOF
     export CYCLONEDDS_URI_DDSPERF="file://$src/io/dds/loopback.xml"
     CYCLONEDDS_URI=$CYCLONEDDS_URI_DDSPERF ddsperf -D 20 -i "$domain" pong >"$work/pong" 2>&1 &
     CYCLONEDDS_URI=$CYCLONEDDS_URI_DDSPERF ddsperf -D 20 -i "$domain" ping 1000Hz >"$work/ping" 2>&1 &
-    PLANT_ARGS=(--timing realtime --watchdog-periods 500)  # VM stalls of 100 ms: not what this tests
+    PLANT_ARGS=(--timing realtime --watchdog-periods 100)  # twice the default: a VM stall is not what this tests
     over_dds "$scenario" "$work/dds" 1 --run learning --timing realtime &
     nodes=$!
     # Both nodes have their endpoints once they say so (the run itself lasts 3 s more).
@@ -219,11 +219,12 @@ EOF
     ;;
   kill)
     # The controller killed (SIGKILL) while the plant lifts +60 kg: the plant's command watchdog
-    # closes the load-holding valve; the piston moves less than 1 mm in the 30 s after. 200
-    # periods: this VM holds back the commands for 100 ms now and then (a local CI run held at
-    # 0.8 s with 20, before the kill).
+    # closes the load-holding valve; the piston moves less than 1 mm in the 30 s after. 100
+    # periods, twice the default: a VM stall of the machine is not what this tests (with the I/O
+    # thread that polled, this VM held back the commands for 100 ms now and then, and 200 were
+    # needed; issue 30).
     hold="$src/tests/io/nodes/scenarios/hold-60kg.toml"
-    "$ehlc" plant-node "$hold" --timing realtime --watchdog-periods 200 --domain "$domain" --max-seconds 48 \
+    "$ehlc" plant-node "$hold" --timing realtime --watchdog-periods 100 --domain "$domain" --max-seconds 48 \
       >"$work/p4" 2>&1 &
     plant=$!
     "$ehlc" run "$hold" --dds --timing realtime --domain "$domain" --max-seconds $limit --out "$work/r4" \
@@ -247,8 +248,8 @@ EOF
     "$ehlc" run "$s" --dds --timing realtime --enable request --peer-timeout 2 --domain "$domain" --max-seconds $limit \
       --out "$work/r5" --no-plots >"$work/c5" 2>&1 &
     controller=$!
-    "$ehlc" plant-node "$s" --timing realtime --watchdog-periods 500 --domain "$domain" --max-seconds $limit \
-      >"$work/p5" 2>&1 &  # 500: VM stalls of 100 ms would hold it before the kill this case is about
+    "$ehlc" plant-node "$s" --timing realtime --watchdog-periods 100 --domain "$domain" --max-seconds $limit \
+      >"$work/p5" 2>&1 &  # twice the default: a VM stall would hold it before the kill this case is about
     plant=$!
     wait_for "$work/c5" "disabled: waiting for an enable.*run 'tripped' waits" || fail "the controller did not wait for an enable"
     sleep 1
@@ -261,11 +262,11 @@ EOF
     wait "$plant" 2>/dev/null
     wait_for "$work/c5" "faulted (sensor stale).*run 'after-reset' waits" || { fail "the controller did not stay faulted"; show "$work/c5"; }
     # Within its watchdog time: the trip says how long the sensor had been stale (ms), at most
-    # the scenario's sensor_timeout_s (0.5 s) and two periods.
+    # the scenario's sensor_timeout_s (0.1 s, twice the default) and two periods.
     trip=$(grep -m1 "trip: sensor stale" "$work/c5")
     echo "the plant killed: $trip"
-    python3 -c "import re,sys; v=float(re.search(r'sensor stale \(([-0-9.e+]+)\)', sys.argv[1]).group(1)); sys.exit(0 if 500 <= v <= 502 else 1)" "$trip" ||
-      { fail "no sensor-stale trip within 0.5 s of the last state"; show "$work/c5"; }
+    python3 -c "import re,sys; v=float(re.search(r'sensor stale \(([-0-9.e+]+)\)', sys.argv[1]).group(1)); sys.exit(0 if 100 <= v <= 102 else 1)" "$trip" ||
+      { fail "no sensor-stale trip within 0.1 s of the last state"; show "$work/c5"; }
     # The plant comes back: nothing starts on its own, and an enable is refused until a reset.
     "$ehlc" plant-node "$s" --timing realtime --domain "$domain" --max-seconds $limit >"$work/p6" 2>&1 &
     plant=$!
@@ -295,7 +296,7 @@ EOF
     ;;
   loss)
     s="$src/tests/io/nodes/scenarios/state-loss.toml"
-    PLANT_ARGS=(--timing realtime --watchdog-periods 200)
+    PLANT_ARGS=(--timing realtime --watchdog-periods 100)
     over_dds "$s" "$work/whole" 1 --timing realtime
     lossy="file://$src/io/dds/loopback.xml,<Internal><Test><XmitLossiness>100</XmitLossiness></Test></Internal>"
     PLANT_ENV=("CYCLONEDDS_URI=$lossy")
@@ -317,8 +318,14 @@ EOF
     done
     ;;
   stall)
-    s="$src/tests/io/nodes/scenarios/state-loss.toml"
-    "$ehlc" plant-node "$s" --timing realtime --watchdog-periods 1000 --domain "$domain" --max-seconds $limit \
+    # The plant stopped for 150 ms, three times: longer than the other cases' sensor timeout
+    # (0.1 s) and watchdog (100 periods), so this one's are twice the stall, 0.3 s and 300
+    # periods. A plant stopped longer than its watchdog holds on its resumption, rightly: its
+    # loop runs before its receive thread has delivered the commands queued meanwhile (seen
+    # with 100 periods: a hold at the second stall).
+    s="$work/stall.toml"
+    sed 's/^sensor_timeout_s = .*/sensor_timeout_s = 0.3/' "$src/tests/io/nodes/scenarios/state-loss.toml" >"$s"
+    "$ehlc" plant-node "$s" --timing realtime --watchdog-periods 300 --domain "$domain" --max-seconds $limit \
       >"$work/p7" 2>&1 &
     plant=$!
     "$ehlc" run "$s" --dds --timing realtime --domain "$domain" --max-seconds $limit --out "$work/r7" --no-plots \

@@ -61,7 +61,7 @@ rt::RuntimeConfig runtime(rt::Mode mode, std::uint64_t ticks) {
   c.loop.mode = mode;
   c.loop.ticks = ticks;
   c.safety.overruns_trip = 100'000;
-  c.safety.sensor_timeout_s = 0.5;
+  c.safety.sensor_timeout_s = 0.1;  // twice the default (fast_thread_test.cpp)
   return c;
 }
 
