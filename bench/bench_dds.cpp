@@ -488,8 +488,9 @@ struct Design {
   /// The controller's DDS I/O threads (io_thread designs): CPU in % of one core, wake-ups per
   /// second (voluntary context switches), both threads together; -1: not measured.
   double io_cpu_pct = -1, io_wakeups = -1;
-  std::string io_split;      ///< each thread's
-  double plant_gap_ms = -1;  ///< the plant node's longest wait between commands
+  std::string io_split;                                       ///< each thread's
+  double plant_gap_ms = -1;                                   ///< the plant node's longest wait between commands
+  std::optional<test::LockWaits> command_waits, state_waits;  ///< the I/O threads' contended locks
   std::vector<std::string> notes;
   bool ok = false;
 };
@@ -515,8 +516,35 @@ void finish_plant(const Options& o, io::ChildProcess& plant, Design& d) {
 
 // ---- (a) the default: the real controller
 
+/// Every thread of this process that Cyclone started and left at normal priority (all but ours,
+/// named ehlc-*, and the main thread) at SCHED_FIFO `priority`: to see whether the I/O threads'
+/// waits on Cyclone's mutexes shrink when no holder of them can be preempted by them. Returns
+/// the names raised.
+std::string raise_cyclone_threads(int priority) {
+  std::string raised;
+  std::error_code ec;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+    std::string name = read_text(task.path() / "comm");
+    while (!name.empty() && name.back() == '\n') name.pop_back();
+    const auto tid = static_cast<pid_t>(std::stol(task.path().filename().string()));
+    if (tid == getpid() || name.rfind("ehlc", 0) == 0 || name.rfind("recv", 0) == 0) continue;
+    if (sched_getscheduler(tid) != SCHED_OTHER) continue;
+    const sched_param p{.sched_priority = priority};
+    if (sched_setscheduler(tid, SCHED_FIFO, &p) == 0) raised += (raised.empty() ? "" : ", ") + name;
+  }
+  return raised;
+}
+
+/// The I/O threads' contended waits on mutexes (test::LockWaitProbe), in us.
+std::string lock_waits_text(const test::LockWaits& w) {
+  char b[120];
+  std::snprintf(b, sizeof b, "%zu waits, %.1f us in all, longest %.1f us", w.count,
+                static_cast<double>(w.total_ns) / 1e3, static_cast<double>(w.max_ns) / 1e3);
+  return b;
+}
+
 Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, const std::string& name,
-                     bool on_arrival = false) {
+                     bool on_arrival = false, int raise_cyclone = 0) {
   Design d;
   d.name = name;
   d.what = on_arrival
@@ -532,9 +560,18 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
   io::ChildProcess plant = start_plant(o, s, name);
   io::StopFlag stop;
   dds::Controller controller(no, stop);
+  if (raise_cyclone > 0) {
+    d.notes.push_back("Cyclone's other threads at SCHED_FIFO " + std::to_string(raise_cyclone) + ": " +
+                      raise_cyclone_threads(raise_cyclone));
+  }
   CountingSetpoints setpoints(s.reference, s.ticks);
   std::ostringstream out;
+  test::LockWaitProbe::watch(0, "ehlc-io");
+  test::LockWaitProbe::watch(1, "ehlc-io-state");
   const io::CompensationResult r = controller.run(s.info(index, name), s.law, s.model, s.runtime(), setpoints, {}, out);
+  test::LockWaitProbe::stop();
+  d.command_waits = test::LockWaitProbe::read(0);
+  d.state_waits = test::LockWaitProbe::read(1);
   finish_plant(o, plant, d);
   const dds::LinkReport& link = controller.last_report();
   const io::ThreadUse& st = link.pump.states_use;
@@ -884,6 +921,10 @@ void print_design(const Design& d) {
     std::printf("\n");
   }
   if (d.plant_gap_ms >= 0) std::printf("  longest wait for a command at the plant %.1f ms\n", d.plant_gap_ms);
+  if (d.command_waits && d.state_waits) {
+    std::printf("  mutex waits              command thread %s; state thread %s\n",
+                lock_waits_text(*d.command_waits).c_str(), lock_waits_text(*d.state_waits).c_str());
+  }
   std::printf("  ticks %llu, sensor misses %llu, overruns %llu, DDS call failures %llu\n",
               static_cast<unsigned long long>(d.ticks), static_cast<unsigned long long>(d.sensor_misses),
               static_cast<unsigned long long>(d.overruns), static_cast<unsigned long long>(d.errors));
@@ -1018,6 +1059,9 @@ int bench(const Options& o) {
                             [&] { return run_io_thread(o, s, 5, "io_thread_on_arrival_under_load", true); });
     for (const std::string& n : load.report().not_applied) loaded_design.notes.push_back("load NOT applied: " + n);
   }
+  const Design raised = measure("io_thread_on_arrival_cyclone_raised", [&] {
+    return run_io_thread(o, s, 6, "io_thread_on_arrival_cyclone_raised", true, 70);
+  });
   std::printf("run       io_thread again, ddsperf beside it ...\n");
   std::fflush(stdout);
   Ddsperf loaded;
@@ -1041,7 +1085,8 @@ int bench(const Options& o) {
   print_ddsperf("beside io_thread_beside_ddsperf", loaded);
   print_design(a2);
   print_design(loaded_design);
-  print_side_by_side(quiet, loaded, {&a, &e, &b, &c, &a2, &loaded_design});
+  print_design(raised);
+  print_side_by_side(quiet, loaded, {&a, &e, &b, &c, &a2, &loaded_design, &raised});
   print_targets({&a, &e, &b, &c, &loaded_design}, quiet);
   if (a.round_trip.ok && quiet.rtt.ok) {
     std::printf("  io_thread's round trip p99 is %.2f x ddsperf's\n", a.round_trip.p99 / quiet.rtt.p99);
@@ -1064,6 +1109,11 @@ int bench(const Options& o) {
   if (e.ok) std::printf("figure dds_roundtrip_p99_io_thread_on_arrival %.1f us\n", e.round_trip.p99);
   for (const Design* d : std::initializer_list<const Design*>{&a, &e, &loaded_design}) {
     if (d->plant_gap_ms >= 0) std::printf("figure dds_plant_gap_max_%s %.1f ms\n", d->name.c_str(), d->plant_gap_ms);
+  }
+  for (const Design* d : std::initializer_list<const Design*>{&e, &raised}) {
+    if (!d->command_waits || !d->state_waits) continue;
+    const std::size_t longest = std::max(d->command_waits->max_ns, d->state_waits->max_ns);
+    std::printf("figure dds_io_lock_wait_max_%s %.1f us\n", d->name.c_str(), static_cast<double>(longest) / 1e3);
   }
   if (a.ok) std::printf("figure dds_roundtrip_p99_io_thread %.1f us\n", a.round_trip.p99);
   if (b.ok) std::printf("figure dds_roundtrip_p99_fast_thread_dds %.1f us\n", b.round_trip.p99);

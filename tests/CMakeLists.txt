@@ -67,7 +67,7 @@ endif()
 ehlc_test(rt GUARD TIMED
   SOURCES rt/activation_test.cpp rt/runtime_test.cpp rt/custom_law_test.cpp rt/serial_cycle_test.cpp
           rt/snapshot_stress_test.cpp rt/safety_test.cpp rt/process_setup_test.cpp rt/service_guard_test.cpp
-          rt/thread_names_test.cpp
+          rt/thread_names_test.cpp rt/wake_word_test.cpp
   LIBS ehlc::rt ehlc::io)
 # DDS on loopback, each test binary on a domain id of its own (this table) with the shipped
 # loopback configuration. Debian's libddsc is not built with sanitizers, so the TSan preset
@@ -106,6 +106,8 @@ set(EHLC_DDS_DOMAIN_DRIVE_SEQUENCE 98)
 # The service (tests/io/cli/serve_test.sh, issue 29).
 set(EHLC_DDS_DOMAIN_CLI_SERVE_HOUR 99)
 set(EHLC_DDS_DOMAIN_CLI_SERVE_RESTART 100)
+# The plant node's --rt and --require-rt (tests/io/cli/realtime_test.sh, issue 30).
+set(EHLC_DDS_DOMAIN_CLI_REALTIME_PLANT 104)
 if(NOT EHLC_SANITIZE STREQUAL "thread")
   # The test PKI of the security tests (docs/security.md), made once per ctest run by the
   # script, as a fixture: each test process would otherwise make its own (a dozen openssl runs).
@@ -302,10 +304,12 @@ set_tests_properties(cli.Doctor PROPERTIES TIMEOUT 60)
 if(EHLC_SANITIZE STREQUAL "")
   add_test(NAME cli.Signals COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/signal_test.sh $<TARGET_FILE:ehlc> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.Signals PROPERTIES TIMEOUT 60)
-  # `--rt` and `--require-rt` (tests/io/cli/realtime_test.sh): as root the report before the run;
-  # unprivileged (setpriv) exit 7, the refusal named, nothing commanded. Release only: under
+  # `--rt` and `--require-rt` of `ehlc control` and `ehlc plant-node` (tests/io/cli/realtime_test.sh):
+  # as root the report before the run; unprivileged (setpriv) exit 7, the refusal named, nothing
+  # commanded or served. Release only: under
   # ASan and TSan mlockall locks nothing.
-  add_test(NAME cli.Realtime COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/realtime_test.sh $<TARGET_FILE:ehlc>)
+  add_test(NAME cli.Realtime COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/cli/realtime_test.sh $<TARGET_FILE:ehlc>
+                                     ${EHLC_DDS_DOMAIN_CLI_REALTIME_PLANT})
   set_tests_properties(cli.Realtime PROPERTIES TIMEOUT 60)
   # The threads' report before tick 0 against the kernel's view, unprivileged (the user nobody,
   # no CAP_SYS_NICE): SCHED_FIFO refused, and the report must say so (as root, in the suite).

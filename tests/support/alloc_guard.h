@@ -32,4 +32,26 @@ class AllocationGuard {
   std::size_t lock_start_;
 };
 
+/// Contended mutex waits of the threads with a given name (prctl PR_GET_NAME), process-wide:
+/// for every pthread_mutex_lock that found the mutex held (a trylock failed first), how long the
+/// thread waited for it. Whether a real-time thread ever waits behind a lock's holder, for
+/// bench_dds (priority inversion: Cyclone's mutexes have no priority inheritance). Off until
+/// watch(); the cost while on is a trylock per lock, and the clock and the name only on a wait.
+struct LockWaits {
+  std::size_t count = 0;     ///< contended locks
+  std::size_t total_ns = 0;  ///< time spent waiting in them
+  std::size_t max_ns = 0;    ///< the longest wait
+};
+
+class LockWaitProbe {
+ public:
+  static constexpr int kSlots = 4;
+  /// From now on, count the waits of the threads named `name` (at most 15 characters) in `slot`
+  /// (0 .. kSlots - 1), from zero.
+  static void watch(int slot, const char* name) noexcept;
+  /// Stops every slot; their counts stay readable.
+  static void stop() noexcept;
+  [[nodiscard]] static LockWaits read(int slot) noexcept;
+};
+
 }  // namespace ehlc::test
