@@ -394,30 +394,32 @@ struct Setup {
 /// file; on CPU 0 as the soak places it (the drive's machine stood in for by the controller's
 /// other CPU: with --rt but unpinned, or on CPU 1 beside the fast thread, its round trip p50 was
 /// 122-131 us against 94-99 us here; at normal priority 67 us, and 50 ms under the synthetic load).
-io::ChildProcess start_plant(const Options& o, const Setup& s, const std::string& name) {
+io::ChildProcess start_plant(const Options& o, const Setup& s, const std::string& name,
+                             const std::vector<std::string>& extra = {}) {
   char y0[32];
   std::snprintf(y0, sizeof y0, "%.17g", s.reference.at(0.0));
-  return start_child({"taskset",
-                      "-c",
-                      "0",
-                      o.ehlc,
-                      "plant-node",
-                      "--timing",
-                      "realtime",
-                      "--domain",
-                      std::to_string(o.domain),
-                      "--period-us",
-                      std::to_string(kPeriodNs / 1000),
-                      "--initial-position-m",
-                      y0,
-                      "--latency-out",
-                      (o.dir / (name + "-round-trip.json")).string(),
-                      "--max-seconds",
-                      std::to_string(std::lround(o.seconds + 40)),
-                      "--peer-timeout",
-                      "20",
-                      "--rt"},
-                     {}, o.dir / (name + "-plant.txt"));
+  std::vector<std::string> argv{"taskset",
+                                "-c",
+                                "0",
+                                o.ehlc,
+                                "plant-node",
+                                "--timing",
+                                "realtime",
+                                "--domain",
+                                std::to_string(o.domain),
+                                "--period-us",
+                                std::to_string(kPeriodNs / 1000),
+                                "--initial-position-m",
+                                y0,
+                                "--latency-out",
+                                (o.dir / (name + "-round-trip.json")).string(),
+                                "--max-seconds",
+                                std::to_string(std::lround(o.seconds + 40)),
+                                "--peer-timeout",
+                                "20",
+                                "--rt"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return start_child(argv, {}, o.dir / (name + "-plant.txt"));
 }
 
 double json_number(const std::string& j, const char* key) {
@@ -544,7 +546,7 @@ std::string lock_waits_text(const test::LockWaits& w) {
 }
 
 Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, const std::string& name,
-                     bool on_arrival = false, int raise_cyclone = 0) {
+                     bool on_arrival = false, int raise_cyclone = 0, const std::vector<std::string>& plant_args = {}) {
   Design d;
   d.name = name;
   d.what = on_arrival
@@ -557,7 +559,12 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
   no.timing = io::LinkTiming::kRealtime;
   no.tick = on_arrival ? io::TickStart::kArrival : io::TickStart::kPhase;
   d.phase_us = static_cast<double>(no.phase_offset_ns) / 1e3;
-  io::ChildProcess plant = start_plant(o, s, name);
+  io::ChildProcess plant = start_plant(o, s, name, plant_args);
+  if (!plant_args.empty()) {
+    std::string args;
+    for (const std::string& a : plant_args) args += " " + a;
+    d.notes.push_back("the plant node with" + args);
+  }
   io::StopFlag stop;
   dds::Controller controller(no, stop);
   if (raise_cyclone > 0) {
@@ -1062,6 +1069,14 @@ int bench(const Options& o) {
   const Design raised = measure("io_thread_on_arrival_cyclone_raised", [&] {
     return run_io_thread(o, s, 6, "io_thread_on_arrival_cyclone_raised", true, 70);
   });
+  // Another machine's clock: 100 ppm fast and two hours ahead. The tick on arrival follows it;
+  // the fixed phase, set once, slides through the period (1 ms in 10 s).
+  const std::vector<std::string> clock{"--clock-ppm", "100", "--clock-offset-s", "7200"};
+  const Design arrival_clock = measure("io_thread_on_arrival_plant_clock", [&] {
+    return run_io_thread(o, s, 7, "io_thread_on_arrival_plant_clock", true, 0, clock);
+  });
+  const Design phase_clock = measure("io_thread_plant_clock",
+                                     [&] { return run_io_thread(o, s, 8, "io_thread_plant_clock", false, 0, clock); });
   std::printf("run       io_thread again, ddsperf beside it ...\n");
   std::fflush(stdout);
   Ddsperf loaded;
@@ -1086,7 +1101,9 @@ int bench(const Options& o) {
   print_design(a2);
   print_design(loaded_design);
   print_design(raised);
-  print_side_by_side(quiet, loaded, {&a, &e, &b, &c, &a2, &loaded_design, &raised});
+  print_design(arrival_clock);
+  print_design(phase_clock);
+  print_side_by_side(quiet, loaded, {&a, &e, &b, &c, &a2, &loaded_design, &raised, &arrival_clock, &phase_clock});
   print_targets({&a, &e, &b, &c, &loaded_design}, quiet);
   if (a.round_trip.ok && quiet.rtt.ok) {
     std::printf("  io_thread's round trip p99 is %.2f x ddsperf's\n", a.round_trip.p99 / quiet.rtt.p99);
@@ -1109,6 +1126,14 @@ int bench(const Options& o) {
   if (e.ok) std::printf("figure dds_roundtrip_p99_io_thread_on_arrival %.1f us\n", e.round_trip.p99);
   for (const Design* d : std::initializer_list<const Design*>{&a, &e, &loaded_design}) {
     if (d->plant_gap_ms >= 0) std::printf("figure dds_plant_gap_max_%s %.1f ms\n", d->name.c_str(), d->plant_gap_ms);
+  }
+  for (const Design* d : std::initializer_list<const Design*>{&e, &arrival_clock, &a, &phase_clock}) {
+    if (!d->ok) continue;
+    std::printf("figure dds_sensor_misses_%s %llu ticks\n", d->name.c_str(),
+                static_cast<unsigned long long>(d->sensor_misses));
+  }
+  for (const Design* d : std::initializer_list<const Design*>{&arrival_clock, &phase_clock}) {
+    if (d->ok) std::printf("figure dds_roundtrip_p50_%s %.1f us\n", d->name.c_str(), d->round_trip.p50);
   }
   for (const Design* d : std::initializer_list<const Design*>{&e, &raised}) {
     if (!d->command_waits || !d->state_waits) continue;

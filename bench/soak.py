@@ -240,9 +240,9 @@ def main():
     holds = int(holds_m.group(1)) if holds_m else -1
     gaps_line = re.search(r"longest gaps between commands: (.*)", plant_text)
     gaps = [tuple(float(x) for x in g) for g in
-            re.findall(r"([0-9.]+) ms at ([0-9.]+) s \((\d+) commands to sequence \d+, written ([-0-9.]+) to ([-0-9.]+) ms",
-                       gaps_line.group(1))] if gaps_line else []
-    gap_ms, gap_at, gap_count, gap_age, _ = gaps[0] if gaps else (-1.0, -1.0, -1, -1.0, -1.0)
+            re.findall(r"([0-9.]+) ms at ([0-9.]+) s \((\d+) commands to sequence \d+, the first written ([-0-9.]+) ms "
+                       r"after the last before, over ([-0-9.]+) ms", gaps_line.group(1))] if gaps_line else []
+    gap_ms, gap_at, gap_count, gap_after, _ = gaps[0] if gaps else (-1.0, -1.0, -1, -1.0, -1.0)
     metrics = {}
     try:
         with open(os.path.join(out_dir, "learning", "metrics.json")) as f:
@@ -329,8 +329,8 @@ def main():
           f"states {dds.get('states')} ({dds.get('states_lost')} lost), "
           f"sensor misses {metrics.get('sensor_misses')}, settled RMS {rms:.3f} %")
     print("  longest gaps between commands at the plant: " +
-          ", ".join(f"{g:.1f} ms at {at:.1f} s ({n:.0f} commands then, written {old:.1f} to {new:.1f} ms before)"
-                    for g, at, n, old, new in gaps))
+          ", ".join(f"{g:.1f} ms at {at:.1f} s ({n:.0f} commands then, the first written {after:.1f} ms after "
+                    f"the last before, over {over:.1f} ms)" for g, at, n, after, over in gaps))
     figures = [("soak_seconds", args.seconds, "s"), ("soak_rss_start", rss_start, "KiB"),
                ("soak_rss_end", rss_end, "KiB"), ("soak_rss_growth", rss_growth, "KiB"),
                ("soak_heap_in_use_start", heap_start, "KiB"), ("soak_heap_in_use_end", heap_end, "KiB"),
@@ -343,7 +343,7 @@ def main():
                ("soak_peer_max_cpu1", peer_worst[1][0][0] if peer_worst[1] else -1, "us"), ("soak_p99_drift", round(drift, 3), "x"),
                ("soak_p99_within", 1 if latency_held else 0, "bool"), ("soak_commands_lost", commands_lost, "commands"),
                ("soak_commands_passed_over", passed_over, "commands"),
-               ("soak_watchdog_holds", holds, "holds"), ("soak_command_gap_max", round(gap_ms, 1), "ms"), ("soak_command_gap_age", round(gap_age, 1), "ms"),
+               ("soak_watchdog_holds", holds, "holds"), ("soak_command_gap_max", round(gap_ms, 1), "ms"), ("soak_command_gap_written_after", round(gap_after, 1), "ms"),
                ("soak_states_lost", dds.get("states_lost", -1), "states"), ("soak_rms_error", round(rms, 3), "%")]
     if args.out:
         with open(args.out + ".tmp", "w") as f:

@@ -80,6 +80,12 @@ Command add_plant_node_command(CLI::App& app) {
   cmd->add_flag("--service", a->node.service,
                 "A service's plant (`ehlc serve`): segments without end against one actuator, each from where the "
                 "last left the piston");
+  cmd->add_option("--clock-ppm", a->node.clock_ppm,
+                  "Realtime: the plant's clock runs this many ppm fast (negative: slow), as another machine's")
+      ->check(io::FiniteRange(-10000.0, 10000.0));
+  cmd->add_option("--clock-offset-s", a->node.clock_offset_s,
+                  "Realtime: the plant's clock starts this many seconds ahead of this machine's")
+      ->check(io::FiniteRange(-1e7, 1e7));
   cmd->add_flag("--rt", a->node.realtime,
                 "The real-time setup: mlockall, the node's loop at SCHED_FIFO 62, Cyclone's receive threads at 65 "
                 "(docs/deploy.md)");

@@ -251,7 +251,10 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   if (o.timing == LinkTiming::kRealtime) {
     std::uint64_t first_sequence = 0;
     c.loop.start_ns = m.phase(link, pump, c.loop.period_ns, d.run_name, first_sequence);
-    if (o.tick == TickStart::kArrival) link.tick_on_arrival(first_sequence);
+    if (o.tick == TickStart::kArrival) {
+      link.tick_on_arrival(first_sequence);
+      c.loop.follow_arrivals_ns = o.phase_offset_ns;  // the plant's clock, not ours (docs/dds.md)
+    }
   }
 
   const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;

@@ -26,7 +26,17 @@
 namespace ehlc::io::plant_node {
 
 Node::Node(const PlantNodeOptions& o, StopFlag& stop, std::ostream& out)
-    : o_(o), stop_(stop), out_(out), own_(o, out), ep_(o), started_(std::chrono::steady_clock::now()) {
+    : o_(o),
+      stop_(stop),
+      out_(out),
+      own_(o, out),
+      ep_(o),
+      started_(std::chrono::steady_clock::now()),
+      clock_origin_ns_(rt::now_ns()) {
+  if (o.clock_ppm != 0.0 || o.clock_offset_s != 0.0) {
+    out_ << "plant     its own clock: " << o.clock_ppm << " ppm fast, " << o.clock_offset_s
+         << " s ahead of this machine's (a simulated second machine)\n";
+  }
   round_trips_ = std::make_unique<RoundTrips>();
   if (const std::string warning = dds::exposure_warning(dds::exposure_from_environment(static_cast<int>(o.domain)));
       !warning.empty()) {
@@ -40,6 +50,13 @@ Node::Node(const PlantNodeOptions& o, StopFlag& stop, std::ostream& out)
     for (const plant::ActuatorParams& p : own_.plants()) (void)limits_for(p, 1e-3);
     out_ << "plant     drive limits from " << o.drive.string() << "\n";
   }
+}
+
+std::int64_t Node::now() const noexcept {
+  const std::int64_t real = rt::now_ns();
+  if (o_.clock_ppm == 0.0 && o_.clock_offset_s == 0.0) return real;
+  const std::int64_t since = real - clock_origin_ns_;
+  return real + std::llround(static_cast<double>(since) * o_.clock_ppm * 1e-6 + o_.clock_offset_s * 1e9);
 }
 
 // On the thread that runs the node's loop (this one), after the participant is created at
@@ -105,7 +122,7 @@ DriveLimits Node::limits_for(const plant::ActuatorParams& p, double period_s) co
 }
 
 void Node::serve_run(const dds::ReceivedRun& ctrl) {
-  const std::int64_t described = rt::now_ns();  // the controller numbers no command of this run before
+  const std::int64_t described = now();  // the controller numbers no command of this run before
   const OwnRuns::Plant p = own_.plant_for(ctrl.info);
   dds::write_run(ep_.runs_out, o_.axis, p.own);
   const std::vector<std::string> diff = dds::differences(ctrl.info, p.own);

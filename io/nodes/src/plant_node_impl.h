@@ -84,6 +84,10 @@ class Node {
 
   int serve();
 
+  /// The plant's clock (CLOCK_MONOTONIC, or with --clock-ppm/--clock-offset-s a simulated clock
+  /// of its own: another machine's, offset and off in rate). Every time of the plant's is on it.
+  [[nodiscard]] std::int64_t now() const noexcept;
+
  private:
   // ---- the runs, one after another (plant_node.cpp)
 
@@ -178,6 +182,7 @@ class Node {
   OwnRuns own_;
   Endpoints ep_;
   std::chrono::steady_clock::time_point started_;
+  std::int64_t clock_origin_ns_ = 0;  // CLOCK_MONOTONIC at the node's start, where its clock is set
   std::unique_ptr<RoundTrips> round_trips_;
   std::uint32_t run_index_ = 0;
   std::uint64_t steps_ = 0;
@@ -202,13 +207,19 @@ class Node {
   dds_guid_t last_writer_{};             ///< the controller of the last run served
   std::uint64_t batch_ = 0;              ///< the commands the last take_commands took
   std::int64_t batch_oldest_ns_ = 0;     ///< the controller's clock when it wrote the first of them
+  std::int64_t before_batch_ns_ = 0;     ///< the controller's clock when it wrote the last one before them
+  std::int64_t newest_written_ns_ = 0;   ///< the controller's clock when it wrote the newest taken
   struct Gap {                           // a wait between two commands taken, in real time
     std::int64_t ns = 0;                 ///< how long
     double at_s = 0.0;                   ///< the plant's time at its end
-    std::int64_t oldest_age_ns = 0;      ///< the commands ending it, at the take's end: the first this long old,
-    std::int64_t newest_age_ns = 0;      ///< the last this long
-    std::uint64_t count = 0;             ///< how many
-    std::uint64_t sequence = 0;          ///< the last one's sequence number
+    /// On the controller's clock (the commands' controller_time_ns), never against the plant's,
+    /// which may be another: the first command ending the gap was written this long after the
+    /// last one before it (about a period: written on time and held back on the way; about the
+    /// gap: written late), and the commands ending it over this span.
+    std::int64_t written_after_ns = 0;
+    std::int64_t written_over_ns = 0;
+    std::uint64_t count = 0;     ///< how many
+    std::uint64_t sequence = 0;  ///< the last one's sequence number
   };
   std::array<Gap, 3> gaps_{};  ///< the run's three longest, longest first
   double u_ = 0.0;             // the pump speed being applied

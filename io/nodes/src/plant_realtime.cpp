@@ -25,8 +25,8 @@ void Node::serve_realtime(plant::Actuator& a, const dds::RunInfo& d) {
   u_ = 0.0;
   gaps_ = {};
   bool ignored = false;
-  std::int64_t last_command = rt::now_ns();
-  std::int64_t integrated_to = rt::now_ns();
+  std::int64_t last_command = now();
+  std::int64_t integrated_to = now();
   std::int64_t next = integrated_to + period;
   const auto advance_to = [&](std::int64_t t) {
     if (t > integrated_to) a.step(u_, static_cast<double>(t - integrated_to) * 1e-9);
@@ -39,11 +39,11 @@ void Node::serve_realtime(plant::Actuator& a, const dds::RunInfo& d) {
   std::uint64_t checks = 0;
   while (steps_ < limit) {
     wait_for_command(next);
-    const std::int64_t now = rt::now_ns();
+    const std::int64_t t = now();
     if (const std::optional<Taken> cmd = take_commands()) {
-      advance_to(now);
-      if (commands_ > batch_) note_gap(now - last_command, a.time_s(), cmd->command);
-      last_command = now;
+      advance_to(t);
+      if (commands_ > batch_) note_gap(t - last_command, a.time_s(), cmd->command);
+      last_command = t;
       if (!held()) {
         apply(a, *cmd);
         if (guard_.tripped()) command_hold(a);
@@ -54,17 +54,17 @@ void Node::serve_realtime(plant::Actuator& a, const dds::RunInfo& d) {
                              ": ignored, the valve stays closed (no automatic restart after a trip)");
       }
     }
-    if (now < next) continue;
+    if (t < next) continue;
     advance_to(next);
     ++steps_;
     next += period;
     // Armed by the first command taken, or by the bound controller's commands refused out of
     // sequence: a controller whose every command is refused holds the drive, not nothing.
     const bool armed = commands_ > 0 || sequence_.backwards() + sequence_.ahead() > 0;
-    if (!held() && armed && now - last_command > watchdog) watchdog_hold(a);
+    if (!held() && armed && t - last_command > watchdog) watchdog_hold(a);
     watch_motion(a);
     publish(a, steps_, held() ? control::kDriveHeld : 0U);  // from the hold on, every state says so
-    if (++checks % 64 == 0 && run_over(now - last_command)) break;
+    if (++checks % 64 == 0 && run_over(t - last_command)) break;
   }
 }
 
@@ -81,8 +81,8 @@ bool Node::run_over(std::int64_t silent_ns) {
   }
   if (!controller_stopped()) return false;
   if (!held()) return true;
-  if (stopped_at_ns_ == 0) stopped_at_ns_ = rt::now_ns();
-  if (rt::now_ns() - stopped_at_ns_ > kHeldAfterStop) return true;
+  if (stopped_at_ns_ == 0) stopped_at_ns_ = now();
+  if (now() - stopped_at_ns_ > kHeldAfterStop) return true;
   if (std::optional<dds::ReceivedRun> r = dds::take_run(ep_.runs_in.get(), o_.axis, ehlc_ROLE_CONTROLLER, true)) {
     if (r->info.run_index != run_index_ ||
         (o_.service && std::memcmp(&r->writer_participant, &last_writer_, sizeof last_writer_) != 0)) {
@@ -95,9 +95,12 @@ bool Node::run_over(std::int64_t silent_ns) {
 
 void Node::note_gap(std::int64_t ns, double at_s, const ehlc_ActuatorCommand& newest) noexcept {
   if (ns <= gaps_.back().ns) return;
-  const std::int64_t taken_at = rt::now_ns();
-  const Gap g{
-      ns, at_s, taken_at - batch_oldest_ns_, taken_at - newest.controller_time_ns, batch_, newest.sequence_number};
+  const Gap g{ns,
+              at_s,
+              batch_oldest_ns_ - before_batch_ns_,
+              newest.controller_time_ns - batch_oldest_ns_,
+              batch_,
+              newest.sequence_number};
   gaps_.back() = g;
   for (std::size_t i = gaps_.size() - 1; i > 0 && gaps_[i].ns > gaps_[i - 1].ns; --i) std::swap(gaps_[i], gaps_[i - 1]);
 }

@@ -19,14 +19,14 @@ void Node::serve_stepped(plant::Actuator& a, const dds::RunInfo& d) {
   publish(a, 0, held() ? control::kDriveHeld : 0U);
   for (;;) {
     std::optional<Taken> cmd;
-    std::int64_t since = rt::now_ns();
+    std::int64_t since = now();
     while (!cmd) {
       cmd = take_commands();
       if (cmd && cmd->command.state_sequence != steps_) cmd.reset();  // an older answer repeated
       if (cmd) break;
       if (time_up()) return;
       if (controller_stopped()) return;
-      if (rt::now_ns() - since > patience) {
+      if (now() - since > patience) {
         if (o_.service) {  // a service's plant outlives its controller (killed): held, it waits for the next
           hold(a, "controller gone", "no command for state " + std::to_string(steps_) + " within the peer timeout");
           return;
@@ -37,7 +37,7 @@ void Node::serve_stepped(plant::Actuator& a, const dds::RunInfo& d) {
                                  std::to_string(sequence_.backwards() + sequence_.ahead()) +
                                  " of its commands refused out of sequence)");
       }
-      wait_for_command(rt::now_ns() + 1'000'000);
+      wait_for_command(now() + 1'000'000);
     }
     if (!held()) apply(a, *cmd);
     if (!held() && guard_.tripped()) command_hold(a);

@@ -60,7 +60,7 @@ void Node::publish(plant::Actuator& a, std::uint64_t sequence, std::uint32_t dri
   f.sequence = sequence;
   f.drive = drive;
   ep_.states.write(dds::to_state(o_.axis, f));
-  round_trips_->written(sequence, rt::now_ns());
+  round_trips_->written(sequence, now());
 }
 
 std::optional<Node::Taken> Node::take_commands() {
@@ -77,8 +77,12 @@ std::optional<Node::Taken> Node::take_commands() {
     if (!from_bound_controller(info.publication_handle)) continue;
     if (!in_sequence(c.sequence_number)) continue;
     ++commands_;
-    round_trips_->answered(c.state_sequence, rt::now_ns());
-    if (taken == 0) batch_oldest_ns_ = c.controller_time_ns;
+    round_trips_->answered(c.state_sequence, now());
+    if (taken == 0) {
+      before_batch_ns_ = newest_written_ns_;
+      batch_oldest_ns_ = c.controller_time_ns;
+    }
+    newest_written_ns_ = c.controller_time_ns;
     newest = Taken{c, guard_.take(c.motor_speed_rad_s)};
     if (newest->drive.fault != CommandFault::kNone) report_fault(info.publication_handle, newest->drive.fault, c);
     ++taken;
@@ -90,7 +94,7 @@ std::optional<Node::Taken> Node::take_commands() {
 
 bool Node::in_sequence(std::uint64_t sequence) {
   const std::uint64_t limit =
-      o_.timing == LinkTiming::kStepped ? steps_ : realtime_limit(described_ns_, rt::now_ns(), period_ns_);
+      o_.timing == LinkTiming::kStepped ? steps_ : realtime_limit(described_ns_, now(), period_ns_);
   const SequenceCheck::Verdict v = sequence_.check(sequence, limit);
   if (v == SequenceCheck::Verdict::kTaken) return true;
   if (v == SequenceCheck::Verdict::kEarlierRun) return false;  // the controller's last run, after our discard
@@ -187,7 +191,9 @@ bool Node::controller_stopped() {
 }
 
 void Node::wait_for_command(std::int64_t until_ns) {
-  const std::int64_t span = until_ns - rt::now_ns();
+  // `until_ns` on the plant's clock; the wait in this machine's nanoseconds.
+  const double rate = 1.0 + o_.clock_ppm * 1e-6;
+  const auto span = static_cast<std::int64_t>(static_cast<double>(until_ns - now()) / rate);
   if (span <= 0) return;
   dds_attach_t triggered[1];
   (void)dds::check(dds_waitset_wait(ep_.waitset.get(), triggered, 1, span), "dds_waitset_wait(plant node)");

@@ -36,16 +36,17 @@ void Node::report_run(const std::string& name, const plant::Actuator& a) {
     ep_.events.write(ehlc_EVENT_WARNING, run_index_, line);
   }
   if (o_.timing == LinkTiming::kRealtime && gaps_[0].ns > 0) {
-    // Where the longest waits for a command went: commands written on time and held back on the
-    // way arrive together and old (the first's age near the gap); written late, they arrive young.
+    // Where the longest waits for a command went, on the controller's clock alone: commands
+    // written on time and held back on the way follow the last before by a period; written
+    // late, by the gap.
     std::ostringstream line;
     line << std::fixed << std::setprecision(3) << "plant     longest gaps between commands:";
     for (const Gap& g : gaps_) {
       if (g.ns == 0) break;
       line << (&g == gaps_.data() ? " " : ", ") << static_cast<double>(g.ns) * 1e-6 << " ms at " << g.at_s << " s ("
-           << g.count << " commands to sequence " << g.sequence << ", written "
-           << static_cast<double>(g.oldest_age_ns) * 1e-6 << " to " << static_cast<double>(g.newest_age_ns) * 1e-6
-           << " ms before they were taken)";
+           << g.count << " commands to sequence " << g.sequence << ", the first written "
+           << static_cast<double>(g.written_after_ns) * 1e-6 << " ms after the last before, over "
+           << static_cast<double>(g.written_over_ns) * 1e-6 << " ms)";
     }
     out_ << line.str() << "\n";
   }

@@ -119,7 +119,9 @@ struct ClockedRun {
   std::uint64_t first_sequence = 10;
 };
 
-ClockedRun run_clocked(bool on_arrival, std::int64_t offset_ns) {
+// `plant_period_ns`: the plant's period on our clock (its clock's rate error: 2'004'000 is 2000 ppm slow).
+ClockedRun run_clocked(bool on_arrival, std::int64_t offset_ns, std::int64_t plant_period_ns = 2'000'000,
+                       bool follow = true) {
   constexpr std::int64_t kPeriod = 2'000'000;
   ClockedRun out;
   const std::int64_t origin = rt::now_ns() + 5 * kPeriod;
@@ -127,14 +129,15 @@ ClockedRun run_clocked(bool on_arrival, std::int64_t offset_ns) {
   const control::Reference reference;
   plant::Actuator actuator(rig.params, rig.drift, rig.noise);
   actuator.reset(reference.at(0.0));
-  FakeClockedPlant transport(actuator, origin, kPeriod);
+  FakeClockedPlant transport(actuator, origin, plant_period_ns);
   PlantLink link(LinkTiming::kRealtime);
   if (on_arrival) link.tick_on_arrival(out.first_sequence);
   rt::RuntimeConfig c;
   c.loop.mode = rt::Mode::kRealtime;
   c.loop.ticks = 500;
   c.loop.period_ns = kPeriod;
-  c.loop.start_ns = origin + static_cast<std::int64_t>(out.first_sequence) * kPeriod + offset_ns;
+  c.loop.start_ns = origin + static_cast<std::int64_t>(out.first_sequence) * plant_period_ns + offset_ns;
+  if (on_arrival && follow) c.loop.follow_arrivals_ns = offset_ns;  // as the controller node does
   ReferenceSetpoints setpoints(reference, kPeriod);
   IoPump pump(link, transport, LinkTiming::kRealtime);
   out.result.emplace(
@@ -166,6 +169,23 @@ TEST(IoPump, TicksOnTheirStatesArrivalAndTheIoThreadsSleepUntilThereIsWork) {
   EXPECT_LT(r.pump.commands_use.voluntary, 2 * r.pump.commands + 50);
   EXPECT_LT(r.pump.states_use.voluntary, 4 * r.pump.states + 50);
   EXPECT_GT(r.pump.commands_use.wall_ns, 0);
+}
+
+// A plant clock 2000 ppm slower than ours: over 500 ticks its states come a whole period later
+// than our schedule would have them. Following their arrivals, each tick still starts on its
+// own; on the schedule set once, the arrivals slide past its deadlines (1 ms after them) from
+// about tick 250 on, and those ticks start at the deadline with the state before (not a miss: a
+// fresh state, a period old), read later and later after it came.
+TEST(IoPump, TheTickOnArrivalFollowsAPlantClockSlowerThanOurs) {
+  const ClockedRun followed = run_clocked(true, 1'000'000, 2'004'000);
+  EXPECT_EQ(followed.result->stats.ticks, 500U);
+  EXPECT_GT(followed.result->stats.arrival_ticks, 450U) << followed.result->stats.sensor_misses << " misses";
+  const ClockedRun fixed = run_clocked(true, 1'000'000, 2'004'000, false);
+  EXPECT_LT(fixed.result->stats.arrival_ticks, 300U);
+  // From the state's handoff to the tick that read it: tens of microseconds when followed, up to
+  // a period when not.
+  EXPECT_GT(fixed.pump.phase.quantile_ns(0.9), followed.pump.phase.quantile_ns(0.9) + 400'000U)
+      << fixed.pump.phase.summary_us() << " against " << followed.pump.phase.summary_us();
 }
 
 // Without it the tick keeps the fixed phase: every tick at its deadline, none on arrival.

@@ -349,16 +349,18 @@ taken, lost, over, holds = (int(g) for g in m.groups())
 sys.exit(0 if taken > 10000 and lost == 0 and over >= 300 and holds == 0 else 1)
 EOF
     grep -q "trip:" "$work/c7" && { fail "the run tripped"; show "$work/c7"; }
-    # The plant's longest wait for a command is a stall's, ended by commands written during it, the
-    # first of them about as old as the stall (they queued for the stopped plant; the rest of the
-    # queue may come in the next takes, as the plant's receive thread delivers it).
+    # The plant's longest wait for a command is a stall's, ended by commands written during it: the
+    # first of them written about a period after the last before the stall, on the controller's
+    # clock (they queued for the stopped plant; the rest of the queue may come in the next takes,
+    # as the plant's receive thread delivers it).
     gaps=$(grep "^plant     longest gaps between commands: " "$work/p7")
     echo "$gaps"
     python3 - "$gaps" <<'EOF' || { fail "the longest gap between commands is not a stall's"; show "$work/p7"; }
 import re, sys
-m = re.search(r"commands: ([0-9.]+) ms at [0-9.]+ s \((\d+) commands to sequence \d+, written ([-0-9.]+) to ([-0-9.]+) ms", sys.argv[1])
-gap, count, oldest, newest = float(m.group(1)), int(m.group(2)), float(m.group(3)), float(m.group(4))
-sys.exit(0 if gap >= 140 and count >= 1 and oldest >= 100 and 0 <= newest <= oldest else 1)
+m = re.search(r"commands: ([0-9.]+) ms at [0-9.]+ s \((\d+) commands to sequence \d+, the first written ([-0-9.]+) ms "
+              r"after the last before, over ([-0-9.]+) ms", sys.argv[1])
+gap, count, after, over = float(m.group(1)), int(m.group(2)), float(m.group(3)), float(m.group(4))
+sys.exit(0 if gap >= 140 and count >= 1 and 0 <= after <= 20 and 0 <= over < gap else 1)
 EOF
     ;;
   *) unknown_case "$case" ;;

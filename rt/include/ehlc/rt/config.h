@@ -25,6 +25,12 @@ struct LoopConfig {
   /// kRealtime: the CLOCK_MONOTONIC time of tick 0, to phase the ticks against a plant's
   /// samples; 0: one period after the fast thread starts.
   std::int64_t start_ns = 0;
+  /// kRealtime with a plant that starts ticks on their frames' arrival (PlantIo::wait_from_rt):
+  /// > 0, after a tick due on its frame's arrival the next deadline is that arrival, plus this,
+  /// plus a period, so that the schedule follows the plant's clock (its rate and its phase)
+  /// rather than ours; a tick without its frame falls back a period on. 0: the fixed schedule
+  /// from start_ns, which a plant clock off by 100 ppm slides through a 1 ms period in 10 s.
+  std::int64_t follow_arrivals_ns = 0;
   /// Live statistics (RunObservers::stats) every this many ticks; 0: one second's worth.
   std::uint64_t stats_every_ticks = 0;
 };

@@ -85,7 +85,7 @@ class FastLoop {
     for (std::uint64_t t = 0;; ++t) {
       RunEnd::before_from_rt(t, c_.loop.ticks, sup);
       const bool in_run = t < c_.loop.ticks;
-      const std::int64_t start = begin_tick_from_rt(t, deadline, stats, sup, usage);
+      const std::int64_t start = begin_tick_from_rt(t, deadline, stats, sup, usage);  // may re-phase `deadline`
       const Snapshot<Model>& active = intake_.active_from_rt();
       fast.read_from_rt(t, in_run ? stats : *tail_stats_);
       Record record = fast.write_from_rt(fast.feedforward_from_rt(active.model), active.model, active.version);
@@ -129,7 +129,7 @@ class FastLoop {
   // Lockstep: waits for the snapshot due at t. Real time: sleeps to the tick's deadline (or, with
   // a plant that says so, to its frame's arrival before it), records the wake-up after the
   // instant it was due and takes the snapshots due. Returns the tick's start.
-  std::int64_t begin_tick_from_rt(std::uint64_t t, std::int64_t deadline, LoopStats& stats, Supervisor& sup,
+  std::int64_t begin_tick_from_rt(std::uint64_t t, std::int64_t& deadline, LoopStats& stats, Supervisor& sup,
                                   UsageProbe& usage) noexcept {
     const bool in_run = t < c_.loop.ticks;
     if (lockstep_) {
@@ -144,6 +144,9 @@ class FastLoop {
       stats.wake_latency.record(start - due);
       interval_->wake.record(start - due);
     }
+    // Following the plant's clock: this tick's deadline moves to its frame's arrival plus the
+    // margin, so that the next one falls a period after it, whatever the two clocks' rates.
+    if (due < deadline && c_.loop.follow_arrivals_ns > 0) deadline = due + c_.loop.follow_arrivals_ns;
     intake_.take_in_real_time_from_rt(t, stats, sup);
     return start;
   }

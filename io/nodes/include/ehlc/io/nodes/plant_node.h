@@ -61,6 +61,12 @@ struct PlantNodeOptions {
   bool realtime = false;
   /// `--require-rt`: a refused setting is an error before the first run (RealtimeRefused).
   bool require_realtime = false;
+  /// A clock of its own, as another machine's would be: faster than CLOCK_MONOTONIC by this many
+  /// parts per million, and this many seconds ahead of it (`--clock-ppm`, `--clock-offset-s`).
+  /// Its periods, its timestamps and its checks of time are on it; the controller follows its
+  /// states' arrivals, and no figure compares the two clocks (docs/dds.md, "Two clocks").
+  double clock_ppm = 0.0;
+  double clock_offset_s = 0.0;
   rt::ThreadRealtimeConfig loop{.enabled = true, .fifo = true, .priority = 62, .cpu = -1, .lock_memory = false};
   int receive_priority = 65;
 };
