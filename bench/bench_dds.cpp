@@ -590,7 +590,7 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
     char b[200];
     std::snprintf(b, sizeof b, "state thread %.2f %% %.0f/s, command thread %.2f %% %.0f/s (%llu preempted)",
                   100.0 * st.cpu_share(), st.wakeups_per_s(), 100.0 * cm.cpu_share(), cm.wakeups_per_s(),
-                  static_cast<unsigned long long>(st.involuntary + cm.involuntary));
+                  static_cast<unsigned long long>(st.involuntary) + static_cast<unsigned long long>(cm.involuntary));
     d.io_split = b;
   }
   if (on_arrival) {
