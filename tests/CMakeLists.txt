@@ -94,6 +94,7 @@ set(EHLC_DDS_DOMAIN_NODES_INTRUDER 79)
 set(EHLC_DDS_DOMAIN_SECURITY_TEST 80)
 set(EHLC_DDS_DOMAIN_SECURITY_NODES 85)
 set(EHLC_DDS_DOMAIN_SECURITY_STATE_INTRUDER 88)
+set(EHLC_DDS_DOMAIN_SECURITY_HOSTS 105)  # in network namespaces of its own: nothing else on its wire
 # The trust boundary (io/nodes/trust_test.cpp, issue 26): one domain a test.
 set(EHLC_DDS_DOMAIN_STATES_STEPPED 90)
 set(EHLC_DDS_DOMAIN_STATES_REALTIME 91)
@@ -196,7 +197,9 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
   if(EHLC_SANITIZE STREQUAL "")
     add_executable(ehlc_test_state_intruder io/nodes/state_intruder_main.cpp)
     target_link_libraries(ehlc_test_state_intruder PRIVATE ehlc::io ehlc::build_flags)
-    foreach(_case IN ITEMS nodes:NODES state-intruder:STATE_INTRUDER)
+    # hosts: the two nodes in network namespaces of their own over a veth pair, the plant in a
+    # time namespace two hours ahead (issue 30); skipped (77) where namespaces cannot be made.
+    foreach(_case IN ITEMS nodes:NODES state-intruder:STATE_INTRUDER hosts:HOSTS)
       string(REPLACE ":" ";" _pair ${_case})
       list(GET _pair 0 _name)
       list(GET _pair 1 _upper)

@@ -11,6 +11,9 @@
 #                   above the plant's: security admits it (its writer matches the controller's
 #                   reader), the controller's binding refuses it, naming it, and the run's command
 #                   hash is the offline run's
+#   hosts           the plant node and the controller in network namespaces of their own over a
+#                   veth pair, each configured for its end of it, the plant in a time namespace
+#                   two hours ahead: stepped the offline run's hash, real time to its end (issue 30)
 # Usage: security_nodes_test.sh CASE EHLC_BINARY PKI_DIR DOMAIN [INTRUDER_BINARY]. Exit 77
 # (skipped) when this build found no DDS Security plugins, and it says so.
 # shellcheck source-path=SCRIPTDIR source=../../lib.sh
@@ -92,6 +95,76 @@ EOF
       { fail "security admitted the second plant writer, but the binding did not keep it out (or it never wrote)"
         show "$work/intruder.log" "$work/dds.log"; }
     finish "ok: security admitted a second writer of the plant's identity; the binding refused it"
+    ;;
+  hosts)
+    # Two hosts, as far as one machine can be: the plant node and the controller each in a
+    # network namespace of its own, joined by a veth pair (10.231.0.1 and .2), each with a
+    # Cyclone configuration naming its end of it instead of loopback, Security on; the plant
+    # node also in a time namespace of its own (CLOCK_MONOTONIC two hours ahead). Stepped, the run
+    # is the in-process run's, command hash for command hash; in real time it runs to its end
+    # (the controller follows the plant's arrivals; no figure sets one clock against the other).
+    if ! command -v ip >/dev/null || ! command -v unshare >/dev/null; then echo "SKIP: ip or unshare not found"; exit 77; fi
+    if ! unshare --time --fork --monotonic 7200 true 2>"$work/timens.log"; then
+      echo "SKIP: no time namespaces here: $(cat "$work/timens.log")"
+      exit 77
+    fi
+    p_ns="ehlc-p-$$" c_ns="ehlc-c-$$"
+    if ! ip netns add "$p_ns" 2>"$work/netns.log" || ! ip netns add "$c_ns" 2>>"$work/netns.log"; then
+      echo "SKIP: no network namespaces here: $(cat "$work/netns.log")"
+      ip netns del "$p_ns" 2>/dev/null
+      exit 77
+    fi
+    cleanup_namespaces() { ip netns del "$p_ns" 2>/dev/null; ip netns del "$c_ns" 2>/dev/null; }
+    on_exit cleanup_namespaces
+    ip link add "ehp$$" type veth peer name "ehc$$" &&
+      ip link set "ehp$$" netns "$p_ns" name ehlcp0 && ip link set "ehc$$" netns "$c_ns" name ehlcc0 &&
+      ip -n "$p_ns" addr add 10.231.0.1/24 dev ehlcp0 && ip -n "$c_ns" addr add 10.231.0.2/24 dev ehlcc0 &&
+      ip -n "$p_ns" link set ehlcp0 up && ip -n "$c_ns" link set ehlcc0 up &&
+      ip -n "$p_ns" link set lo up && ip -n "$c_ns" link set lo up || { fail "the veth pair"; finish; }
+    config() {  # config INTERFACE PEER: loopback.xml's, on the veth end
+      cat >"$work/$1.xml" <<XML
+<CycloneDDS xmlns="https://cdds.io/config"><Domain Id="any">
+  <General><Interfaces><NetworkInterface name="$1"/></Interfaces><AllowMulticast>false</AllowMulticast></General>
+  <Discovery><ParticipantIndex>auto</ParticipantIndex><Peers><Peer Address="$2"/></Peers></Discovery>
+</Domain></CycloneDDS>
+XML
+    }
+    config ehlcp0 10.231.0.2
+    config ehlcc0 10.231.0.1
+    on_plant_host() {
+      ip netns exec "$p_ns" env CYCLONEDDS_URI="file://$work/ehlcp0.xml" EHLC_DDS_SECURITY="$pki/plant" \
+        unshare --time --fork --monotonic 7200 "$ehlc" "$@"
+    }
+    on_controller_host() {
+      ip netns exec "$c_ns" env CYCLONEDDS_URI="file://$work/ehlcc0.xml" EHLC_DDS_SECURITY="$pki/controller" "$ehlc" "$@"
+    }
+    ahead=$(ip netns exec "$p_ns" unshare --time --fork --monotonic 7200 python3 -c "import time; print(time.monotonic())")
+    python3 -c "import sys, time; sys.exit(0 if abs(float(sys.argv[1]) - time.monotonic() - 7200) < 60 else 1)" "$ahead" ||
+      fail "the plant's time namespace is not two hours ahead ($ahead)"
+    src=$(cd "$(dirname "$0")/../../.." && pwd)
+    stepped="$src/tests/io/nodes/scenarios/stepped-noisy.toml"
+    "$ehlc" run "$stepped" --run learning --out "$work/local" --no-plots >"$work/local.log" 2>&1 ||
+      { fail "the offline run"; show "$work/local.log"; }
+    on_plant_host plant-node "$stepped" --timing stepped --domain "$domain" --max-seconds $limit >"$work/plant.log" 2>&1 &
+    plant=$!
+    on_controller_host run "$stepped" --dds --timing stepped --run learning --domain "$domain" --max-seconds $limit \
+      --out "$work/dds" --no-plots >"$work/dds.log" 2>&1 || { fail "the stepped run across the veth"; show "$work/dds.log" "$work/plant.log"; }
+    wait "$plant" || { fail "the stepped plant node across the veth"; show "$work/plant.log"; }
+    a=$(json "$work/local/learning/metrics.json" "d['command_hash']")
+    b=$(json "$work/dds/learning/metrics.json" "d['command_hash']")
+    echo "stepped across the veth, the plant two hours ahead: command hash $b, in process $a"
+    [ -n "$a" ] && [ "$a" = "$b" ] || fail "the stepped run across the veth is not the in-process run"
+    grep -q "warning" "$work/dds.log" "$work/plant.log" && { fail "a node warned (secured, it should not)"; show "$work/dds.log" "$work/plant.log"; }
+    realtime="$src/tests/io/nodes/scenarios/state-loss.toml"
+    on_plant_host plant-node "$realtime" --timing realtime --watchdog-periods 100 --domain "$domain" \
+      --max-seconds $limit >"$work/plant-rt.log" 2>&1 &
+    plant=$!
+    on_controller_host run "$realtime" --dds --timing realtime --run learning --domain "$domain" --max-seconds $limit \
+      --out "$work/rt" --no-plots >"$work/rt.log" 2>&1 || { fail "the real-time run across the veth"; show "$work/rt.log" "$work/plant-rt.log"; }
+    wait "$plant" || { fail "the real-time plant node across the veth"; show "$work/plant-rt.log"; }
+    grep -q "trip:" "$work/rt.log" && { fail "the real-time run across the veth tripped"; show "$work/rt.log"; }
+    grep "^dds  " "$work/rt.log" | head -3
+    finish "ok: across a veth pair, secured, the plant's clock two hours ahead: stepped the in-process run, real time to its end"
     ;;
   *) unknown_case "$case" ;;
 esac
