@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The soak: the controller node in real time over DDS for a long run, its resources watched.
 
-A real-time plant node (`ehlc plant-node --timing realtime --rt`, on CPU 0: its loop at SCHED_FIFO 50)
+A real-time plant node (`ehlc plant-node --timing realtime --rt`, on CPU 0: its loop at SCHED_FIFO 62)
 and the controller (`ehlc run --dds --timing realtime --rt`) run scenarios/dds/first-run.toml
 (its run 'learning', indirect compensation learning from the start) for --seconds instead of 30; `ehlc echo` takes the
 controller's loop statistics (one sample a second). Every half second the controller's RSS

@@ -210,6 +210,8 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
                            FIXTURES_REQUIRED ehlc_security_pki ENVIRONMENT "EHLC_DDS_TAG=security-${_name}-${_tag}"
                            ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
     endforeach()
+    # Three runs of up to 40 s each: ctest's kill would skip the script's cleanup of the namespaces.
+    set_tests_properties(dds.Security.hosts PROPERTIES TIMEOUT 150)
   endif()
   if(EHLC_SANITIZE STREQUAL "")
     set_tests_properties(dds.Nodes.loss PROPERTIES RUN_SERIAL TRUE)

@@ -82,7 +82,7 @@ Command add_plant_node_command(CLI::App& app) {
                 "last left the piston");
   cmd->add_option("--clock-ppm", a->node.clock_ppm,
                   "Realtime: the plant's clock runs this many ppm fast (negative: slow), as another machine's")
-      ->check(io::FiniteRange(-10000.0, 10000.0));
+      ->check(io::FiniteRange(-500.0, 500.0));  // within the sequence checks' 1000 ppm (sequence_check.h)
   cmd->add_option("--clock-offset-s", a->node.clock_offset_s,
                   "Realtime: the plant's clock starts this many seconds ahead of this machine's")
       ->check(io::FiniteRange(-1e7, 1e7));

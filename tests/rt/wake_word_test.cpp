@@ -24,11 +24,9 @@ TEST(WakeWord, ARaiseWakesTheSleeperLongBeforeItsDeadline) {
     woke.store(w.wait_until(seen, deadline), std::memory_order_release);
     returned = now_ns();
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // it sleeps by then, as a rule
-  while (w.sleeps() == 0 && !woke.load(std::memory_order_acquire)) {
-    w.raise_from_rt();  // until it has slept and been woken once
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
+  while (w.sleepers() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));  // from counted to asleep in the kernel
+  w.raise_from_rt();  // once: a lost wake-up would leave it asleep until its deadline, 10 s on
   sleeper.join();
   EXPECT_TRUE(woke.load());
   EXPECT_LT(returned, deadline);  // woken, not timed out

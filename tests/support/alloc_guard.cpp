@@ -28,14 +28,14 @@ struct Slot {
 std::array<Slot, ehlc::test::LockWaitProbe::kSlots> g_slots;
 std::atomic<bool> g_probe{false};
 
-std::size_t monotonic_ns() noexcept {
+[[maybe_unused]] std::size_t monotonic_ns() noexcept {
   timespec t{};
   clock_gettime(CLOCK_MONOTONIC, &t);
   return static_cast<std::size_t>(t.tv_sec) * 1'000'000'000U + static_cast<std::size_t>(t.tv_nsec);
 }
 
 // The slot watching this thread's name, or -1.
-int slot_of_this_thread() noexcept {
+[[maybe_unused]] int slot_of_this_thread() noexcept {
   std::array<char, 16> name{};
   if (prctl(PR_GET_NAME, name.data(), 0, 0, 0) != 0) return -1;
   for (std::size_t i = 0; i < g_slots.size(); ++i) {
@@ -46,7 +46,7 @@ int slot_of_this_thread() noexcept {
   return -1;
 }
 
-void note_wait(int slot, std::size_t ns) noexcept {
+[[maybe_unused]] void note_wait(int slot, std::size_t ns) noexcept {
   Slot& s = g_slots[static_cast<std::size_t>(slot)];
   s.count.fetch_add(1, std::memory_order_relaxed);
   s.total_ns.fetch_add(ns, std::memory_order_relaxed);

@@ -128,21 +128,29 @@ IoPump::IoPump(PlantLink& link, Transport& transport, LinkTiming timing, std::in
   if (timing_ == LinkTiming::kRealtime) {
     state_thread_ = std::thread([this] { run_guarded(&IoPump::state_loop, "DDS I/O state thread", state_report_); });
     (void)rt::name_thread(state_thread_, "ehlc-io-state");
-    thread_ = std::thread([this] { run_guarded(&IoPump::command_loop, "DDS I/O command thread", report_); });
+    try {
+      thread_ = std::thread([this] { run_guarded(&IoPump::command_loop, "DDS I/O command thread", report_); });
+    } catch (...) {  // no second thread: the first is stopped and joined before the failure goes on
+      stop_threads();
+      throw;
+    }
   } else {
     thread_ = std::thread([this] { run_guarded(&IoPump::polling_loop, "DDS I/O thread", report_); });
   }
   (void)rt::name_thread(thread_, "ehlc-io");
 }
 
-IoPump::~IoPump() {
-  if (thread_.joinable() || state_thread_.joinable()) {
-    done_.store(true, std::memory_order_release);
+IoPump::~IoPump() { stop_threads(); }
+
+void IoPump::stop_threads() noexcept {
+  done_.store(true, std::memory_order_release);
+  try {
     transport_.interrupt();
-    link_.wake_command_side();
-    if (state_thread_.joinable()) state_thread_.join();
-    if (thread_.joinable()) thread_.join();
+  } catch (...) {  // the state thread then ends at its wait's timeout (100 ms)
   }
+  link_.wake_command_side();
+  if (state_thread_.joinable()) state_thread_.join();  // the last states, then the last commands
+  if (thread_.joinable()) thread_.join();
 }
 
 std::int64_t IoPump::earliest_origin_ns(std::int64_t period_ns) const noexcept {
@@ -156,11 +164,7 @@ std::int64_t IoPump::earliest_origin_ns(std::int64_t period_ns) const noexcept {
 }
 
 void IoPump::join() {
-  done_.store(true, std::memory_order_release);
-  transport_.interrupt();
-  link_.wake_command_side();
-  if (state_thread_.joinable()) state_thread_.join();  // the last states, then the last commands
-  if (thread_.joinable()) thread_.join();
+  stop_threads();
   for (const std::string& a : state_report_.applied) report_.applied.push_back("state thread: " + a);
   for (const std::string& n : state_report_.not_applied) report_.not_applied.push_back("state thread: " + n);
   state_report_ = {};
@@ -207,7 +211,7 @@ void IoPump::run_guarded(void (IoPump::*loop)(), const char* name, rt::RealtimeR
   } catch (...) {
     failure = std::current_exception();
     link_.stop();
-    if (state_side) link_.wake_command_side();  // the command side's last drain, then its end
+    if (state_side) link_.wake_command_side();  // the command side drains what is there (it ends at join())
   }
 }
 

@@ -406,6 +406,11 @@ ControllerTransport::ControllerTransport(const Topics& t, std::uint16_t axis, bo
     Qos q;
     topic_qos("ehlc_setpoint", q);
     setpoints_.emplace(t.participant, t.setpoint, q, "ehlc_setpoint");
+    // A setpoint wakes the state thread too: it is taken when it comes, not at the next state.
+    setpoint_condition_ = Entity(dds_create_readcondition(setpoints_->entity().get(), DDS_ANY_STATE),
+                                 "dds_create_readcondition(topic 'ehlc_setpoint')");
+    (void)check(dds_waitset_attach(waitset_.get(), setpoint_condition_.get(), 2),
+                "dds_waitset_attach(topic 'ehlc_setpoint')");
   }
 }
 

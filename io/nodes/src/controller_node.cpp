@@ -253,7 +253,8 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
     c.loop.start_ns = m.phase(link, pump, c.loop.period_ns, d.run_name, first_sequence);
     if (o.tick == TickStart::kArrival) {
       link.tick_on_arrival(first_sequence);
-      c.loop.follow_arrivals_ns = o.phase_offset_ns;  // the plant's clock, not ours (docs/dds.md)
+      // the plant's clock, not ours (docs/dds.md); at least 1 ns, as 0 would stop following it
+      c.loop.follow_arrivals_ns = std::max<std::int64_t>(o.phase_offset_ns, 1);
     }
   }
 

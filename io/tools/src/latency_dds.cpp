@@ -24,29 +24,29 @@
 namespace ehlc::io::latency_bench {
 namespace {
 
-// The plant node's place: CPU 0 at SCHED_FIFO 50, where PREEMPT_RT puts a NIC's IRQ threads,
-// the path a real actuator's states would come in by: below our DDS I/O thread (70) and the
-// fast thread (80, CPU 1), above Cyclone's, the learner's and telemetry's normal threads.
-constexpr int kPlantNodePriority = 50;
-// Its command watchdog: 200 ms without a command, at least 200 periods (dds.Nodes.realtime's).
-constexpr double kPlantWatchdogSeconds = 0.2;
-constexpr std::uint32_t kPlantWatchdogPeriods = 200;
+// The plant node's place: CPU 0 with its own real-time setup (`--rt`: its loop at SCHED_FIFO
+// 62, its receive threads at 65), below our DDS I/O command thread (70) and the fast thread (80,
+// CPU 1), above a NIC's IRQ threads (50), Cyclone's, the learner's and telemetry's normal threads.
+constexpr int kPlantNodePriority = 62;
+// Its command watchdog: 100 ms without a command, at least 100 periods: twice the product's
+// default, as the DDS tests' (200 until issue 30's I/O threads that sleep).
+constexpr double kPlantWatchdogSeconds = 0.1;
+constexpr std::uint32_t kPlantWatchdogPeriods = 100;
 
-// `chrt -f 50 taskset -c 0 ehlc plant-node --timing realtime ...`: the embedded lab rig, any
-// run at the period from y0, ending by itself a minute after the block should have.
+// `taskset -c 0 ehlc plant-node --timing realtime --rt ...` (its loop at SCHED_FIFO 62, its
+// receive threads at 65: docs/deploy.md; `chrt -f 50` until issue 30): the embedded lab rig,
+// any run at the period from y0, ending by itself a minute after the block should have.
 std::vector<std::string> plant_node_command(const Options& o, std::int64_t rate_hz, double y0, double seconds) {
   std::ostringstream y;
   y << std::setprecision(17) << y0;
-  return {kChrt,
-          "-f",
-          std::to_string(kPlantNodePriority),
-          kTaskset,
+  return {kTaskset,
           "-c",
           std::to_string(kSlowCpu),
           o.ehlc_program.string(),
           "plant-node",
           "--timing",
           "realtime",
+          "--rt",
           "--domain",
           std::to_string(o.domain),
           "--period-us",
@@ -80,8 +80,8 @@ dds::RunInfo dds_run(const PlantConfig& rig, const rt::RuntimeConfig& c, double 
 std::string dds_text() {
   return "ours against ehlc plant-node --timing realtime (a fresh one per block, CPU " + std::to_string(kSlowCpu) +
          ", SCHED_FIFO " + std::to_string(kPlantNodePriority) +
-         ") over DDS on the loopback interface: our DDS I/O thread at SCHED_FIFO 70 on CPU 0, Cyclone's threads, "
-         "telemetry published";
+         ", --rt) over DDS on the loopback interface: our DDS I/O threads at SCHED_FIFO 70 and 62 on CPU 0, "
+         "Cyclone's receive threads at 65, telemetry published";
 }
 
 std::optional<Block> run_our_block_over_dds(const Options& o, std::int64_t rate_hz, std::uint64_t ticks, double seconds,

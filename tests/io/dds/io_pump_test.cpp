@@ -120,11 +120,13 @@ struct ClockedRun {
 };
 
 // `plant_period_ns`: the plant's period on our clock (its clock's rate error: 2'004'000 is 2000 ppm slow).
+// `ahead`: the plant's state 0 this many periods from now (negative: already past, so that tick
+// 0's instant has passed when the loop starts and it comes periods later, the phase kept).
 ClockedRun run_clocked(bool on_arrival, std::int64_t offset_ns, std::int64_t plant_period_ns = 2'000'000,
-                       bool follow = true) {
+                       bool follow = true, std::int64_t ahead = 5) {
   constexpr std::int64_t kPeriod = 2'000'000;
   ClockedRun out;
-  const std::int64_t origin = rt::now_ns() + 5 * kPeriod;
+  const std::int64_t origin = rt::now_ns() + ahead * kPeriod;
   const PlantConfig rig = load_plant("");
   const control::Reference reference;
   plant::Actuator actuator(rig.params, rig.drift, rig.noise);
@@ -186,6 +188,22 @@ TEST(IoPump, TheTickOnArrivalFollowsAPlantClockSlowerThanOurs) {
   // a period when not.
   EXPECT_GT(fixed.pump.phase.quantile_ns(0.9), followed.pump.phase.quantile_ns(0.9) + 400'000U)
       << fixed.pump.phase.summary_us() << " against " << followed.pump.phase.summary_us();
+}
+
+// Tick 0's instant already past when the loop starts (the run's setup outlasted the phase, as
+// it does over DDS): tick 0 comes periods later on the same phase, and each tick still waits for
+// the state due at its own instant, not for states already there.
+TEST(IoPump, ATickZeroComeLateStillWaitsForTheStateOfItsInstant) {
+  const ClockedRun r = run_clocked(true, 1'000'000, 2'000'000, true, -40);
+  ASSERT_GT(r.result->stats.start_shift_periods, 20U);
+  EXPECT_EQ(r.result->stats.ticks, 500U);
+  EXPECT_GT(r.result->stats.arrival_ticks, 450U) << r.result->stats.sensor_misses << " misses";
+  EXPECT_LT(r.result->stats.sensor_misses, 50U);
+  std::uint64_t own = 0;
+  for (const CommandSample& c : r.commands) {
+    if (c.tick < 500 && c.state_sequence == r.first_sequence + r.result->stats.start_shift_periods + c.tick) ++own;
+  }
+  EXPECT_GT(own, 450U);
 }
 
 // Without it the tick keeps the fixed phase: every tick at its deadline, none on arrival.

@@ -114,7 +114,13 @@ EOF
       ip netns del "$p_ns" 2>/dev/null
       exit 77
     fi
-    cleanup_namespaces() { ip netns del "$p_ns" 2>/dev/null; ip netns del "$c_ns" 2>/dev/null; }
+    cleanup_namespaces() {  # the processes in them first (unshare's child is not this script's job)
+      local ns
+      for ns in "$p_ns" "$c_ns"; do ip netns pids "$ns" 2>/dev/null | xargs -r kill -KILL 2>/dev/null; done
+      ip link del "ehp$$" 2>/dev/null  # still here if it never moved
+      ip netns del "$p_ns" 2>/dev/null
+      ip netns del "$c_ns" 2>/dev/null
+    }
     on_exit cleanup_namespaces
     ip link add "ehp$$" type veth peer name "ehc$$" &&
       ip link set "ehp$$" netns "$p_ns" name ehlcp0 && ip link set "ehc$$" netns "$c_ns" name ehlcc0 &&

@@ -25,7 +25,9 @@ class PlantIo {
   /// tell when the frame for `tick` has arrived may return as soon as it has, before the
   /// deadline, with the instant it arrived (the tick on arrival); the deadline stays the latest
   /// start, and a frame not there by then is a miss. The runtime records the tick's start minus
-  /// that instant as its wake-up latency either way.
+  /// that instant as its wake-up latency either way. `tick` is the tick's index on the schedule
+  /// from LoopConfig::start_ns: the tick's number plus LoopStats::start_shift_periods (the
+  /// periods tick 0 came after start_ns), so that it names the frame due at that instant.
   virtual std::int64_t wait_from_rt(std::uint64_t tick, std::int64_t deadline_ns) noexcept {
     (void)tick;
     sleep_until_ns(deadline_ns);

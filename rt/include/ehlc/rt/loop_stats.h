@@ -52,9 +52,10 @@ class LatencyHistogram {
 };
 
 struct LoopStats {
-  LatencyHistogram wake_latency;  ///< actual wake-up minus deadline (real-time mode)
-  /// Real-time ticks that started on their frame's arrival before the deadline
-  /// (PlantIo::wait_from_rt): not in wake_latency.
+  /// Real-time mode: the tick's start minus the instant it was due: its deadline, or its
+  /// frame's arrival when that came first (PlantIo::wait_from_rt).
+  LatencyHistogram wake_latency;
+  /// Real-time ticks that were due on their frame's arrival, before the deadline.
   std::uint64_t arrival_ticks = 0;
   LatencyHistogram compute;             ///< tick start to command written
   std::uint64_t ticks = 0;              ///< the run's ticks gone by: run, or skipped after an overrun

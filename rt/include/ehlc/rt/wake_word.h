@@ -1,6 +1,9 @@
 // A word one thread raises and another sleeps on until it changes, or until an absolute
 // CLOCK_MONOTONIC deadline: a Linux futex. The raiser calls into the kernel only while someone
-// sleeps (a futex wake, which never blocks); otherwise raising is one atomic add. It is how the
+// sleeps (a futex wake, which does not block; on PREEMPT_RT its hash-bucket lock is a sleeping
+// lock with priority inheritance, held for a few instructions); otherwise raising is one atomic
+// add. The DDS command thread nearly always sleeps, so the fast thread's raise per command is
+// nearly always that one system call. It is how the
 // DDS I/O threads sleep until there is work (io/dds/io_pump.h): the command thread until the
 // fast thread has handed it a command, the fast thread (tick on arrival) until a state is
 // there, with its period's deadline as the fallback.
@@ -35,6 +38,8 @@ class WakeWord {
   /// Sleeps that ended (woken, timed out or interrupted): how often a sleeper woke. A relaxed
   /// read, for reports.
   [[nodiscard]] std::uint64_t sleeps() const noexcept { return sleeps_.load(std::memory_order_relaxed); }
+  /// Threads in wait_until now (about to sleep, asleep or just woken): for tests.
+  [[nodiscard]] std::uint32_t sleepers() const noexcept { return sleepers_.load(std::memory_order_acquire); }
 
  private:
   std::atomic<std::uint32_t> word_{0};  // the futex word

@@ -137,7 +137,8 @@ class FastLoop {
       return now_ns();
     }
     usage.before_sleep_from_rt(t, c_.loop.ticks, deadline);
-    const std::int64_t due = plant_.wait_from_rt(t, deadline);
+    // The tick's index on the schedule from start_ns: tick 0 may have come periods after it.
+    const std::int64_t due = plant_.wait_from_rt(t + stats.start_shift_periods, deadline);
     const std::int64_t start = now_ns();
     if (in_run) {
       if (due < deadline) ++stats.arrival_ticks;  // due on its frame's arrival, before the deadline

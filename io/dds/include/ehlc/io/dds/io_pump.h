@@ -272,6 +272,7 @@ class IoPump {
   [[nodiscard]] std::uint64_t states_taken() const noexcept { return states_taken_.load(std::memory_order_relaxed); }
 
  private:
+  void stop_threads() noexcept;
   void polling_loop();  // stepped
   void state_loop();    // realtime
   void command_loop();  // realtime

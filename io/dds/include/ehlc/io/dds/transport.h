@@ -255,7 +255,8 @@ class ControllerTransport final : public Transport {
   std::optional<Reader<ehlc_Setpoint>> setpoints_;
   Entity waitset_;
   Entity condition_;
-  Entity interrupt_;  // a guard condition on the waitset
+  Entity interrupt_;           // a guard condition on the waitset
+  Entity setpoint_condition_;  // with a setpoint reader: its read condition, on the waitset
 };
 
 }  // namespace ehlc::io::dds
