@@ -159,9 +159,10 @@ TEST(IoPump, TicksOnTheirStatesArrivalAndTheIoThreadsSleepUntilThereIsWork) {
   ASSERT_EQ(ticks, 500U);
   // A tick whose state came after the deadline is a miss; on a loaded test machine a few.
   EXPECT_GT(r.result->stats.arrival_ticks, ticks * 9 / 10) << r.result->stats.sensor_misses << " misses";
-  std::uint64_t own = 0;
+  std::uint64_t own = 0;  // the state due at the tick's instant (tick 0's may have come periods late)
+  const std::uint64_t first = r.first_sequence + r.result->stats.start_shift_periods;
   for (const CommandSample& c : r.commands) {
-    if (c.tick < ticks && c.state_sequence == r.first_sequence + c.tick) ++own;
+    if (c.tick < ticks && c.state_sequence == first + c.tick) ++own;
   }
   EXPECT_GT(own, ticks * 9 / 10);
   // Each tick's wake-up is measured from the instant it was due, its state's handoff or its deadline.
