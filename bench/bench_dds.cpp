@@ -393,7 +393,8 @@ struct Setup {
 /// `ehlc plant-node --timing realtime --rt` without a scenario, for one run, its round trips to a
 /// file; on CPU 0 as the soak places it (the drive's machine stood in for by the controller's
 /// other CPU: with --rt but unpinned, or on CPU 1 beside the fast thread, its round trip p50 was
-/// 122-131 us against 94-99 us here; at normal priority 67 us, and 50 ms under the synthetic load).
+/// 128-133 us in six runs against 96-107 us in three here; at normal priority 67 us, and 50 ms under the synthetic
+/// load).
 io::ChildProcess start_plant(const Options& o, const Setup& s, const std::string& name,
                              const std::vector<std::string>& extra = {}) {
   char y0[32];
