@@ -284,9 +284,11 @@ struct Outcome {
 };
 
 // Observers that throw (case 13): the record sink at its n-th record, the events observer at its first event.
+// Also a stats observer that is slow once: it sleeps at its first interval.
 struct Throwing {
   std::uint64_t record = kNever;
   bool event = false;
+  std::chrono::milliseconds stats_stall{0};
 };
 
 Outcome run_on(Rig& rig, const FaultyLaw& law, const RuntimeConfig& c, SetpointSource* setpoints = nullptr,
@@ -306,7 +308,10 @@ Outcome run_on(Rig& rig, const FaultyLaw& law, const RuntimeConfig& c, SetpointS
     if (throwing.event) throw std::logic_error("the test's events observer fails");
     observed.push_back(e);
   };
-  observers.stats = [&](const IntervalStats& s) { intervals.push_back(s); };
+  observers.stats = [&](const IntervalStats& s) {
+    if (intervals.empty()) std::this_thread::sleep_for(throwing.stats_stall);
+    intervals.push_back(s);
+  };
   Result r =
       run(rig.plant, setpoints != nullptr ? *setpoints : sine, law, default_compensator(), c, observers, control);
   return {std::move(r), std::move(records), std::move(observed), std::move(intervals)};
@@ -315,7 +320,9 @@ Outcome run_on(Rig& rig, const FaultyLaw& law, const RuntimeConfig& c, SetpointS
 // The live statistics of a run with intervals of `every` ticks: an interval ends at the tick
 // after which the run's ticks gone by (run, or skipped after it) reach or pass a multiple of
 // `every`, and at the run's end; the records say where that is. Together they cover every tick
-// run, and the last one counts every tick skipped.
+// run, and the last one counts every tick skipped. An interval the stats ring dropped (the
+// telemetry thread 16 intervals late: a stalled machine) is counted in stats_dropped, and the
+// ones observed are the others, in order.
 void expect_intervals(const Outcome& o, std::uint64_t ticks, std::uint64_t every) {
   std::vector<std::uint64_t> ends;
   for (std::size_t i = 0; i < o.records.size() && o.records[i].tick < ticks; ++i) {
@@ -330,11 +337,23 @@ void expect_intervals(const Outcome& o, std::uint64_t ticks, std::uint64_t every
     observed.push_back(s.ticks);
     run += s.interval_ticks;
   }
-  EXPECT_EQ(observed, ends);
+  const std::uint64_t dropped = o.result.stats_dropped;
+  if (dropped == 0) {
+    EXPECT_EQ(observed, ends);
+    EXPECT_EQ(run, o.result.stats.wake_latency.count());
+  } else {
+    std::printf("  %llu of %zu intervals dropped by the stats ring: the telemetry thread was 16 late\n",
+                static_cast<unsigned long long>(dropped), ends.size());
+    EXPECT_EQ(observed.size() + dropped, ends.size());
+    EXPECT_TRUE(std::includes(ends.begin(), ends.end(), observed.begin(), observed.end()))
+        << "an interval observed that the records do not end";
+    EXPECT_LT(run, o.result.stats.wake_latency.count());
+  }
   ASSERT_FALSE(o.intervals.empty());
-  EXPECT_EQ(o.intervals.back().ticks, ticks);
-  EXPECT_EQ(o.intervals.back().skipped_ticks, o.result.stats.skipped_ticks);
-  EXPECT_EQ(run, o.result.stats.wake_latency.count());
+  if (dropped == 0 || o.intervals.back().ticks == ticks) {
+    EXPECT_EQ(o.intervals.back().ticks, ticks);
+    EXPECT_EQ(o.intervals.back().skipped_ticks, o.result.stats.skipped_ticks);
+  }
 }
 
 // ---------------------------------------------------------------- the four judgements
@@ -1034,6 +1053,27 @@ TEST(AxisSafety, AStallAcrossTheRunsEndStillEndsOnTheValve) {
   EXPECT_EQ(r.stats.ticks, kTicks);
   EXPECT_GE(r.stats.skipped_ticks, kTicks - 1 - rig.plant.stalled_at());
   EXPECT_EQ(r.stats.wake_latency.count() + r.stats.skipped_ticks, kTicks);
+}
+
+// A stats observer 60 intervals late: the stats ring drops the intervals it has no room for and
+// counts them, and the loop never waits for it (no overrun beyond the machine's, no tick lost).
+TEST(AxisSafety, ALateStatsObserverLosesIntervalsCountedAndTheLoopNeverWaits) {
+  constexpr std::uint64_t kTicks = 1000;
+  Rig rig;
+  const FaultyLaw law;
+  RuntimeConfig c = config(Mode::kRealtime, kTicks);
+  c.loop.stats_every_ticks = 5;
+  Throwing slow;
+  slow.stats_stall = std::chrono::milliseconds(300);
+  const Outcome o = run_on(rig, law, c, nullptr, nullptr, slow);
+  const Result& r = o.result;
+  std::printf("  %llu intervals dropped, %zu observed; %llu ticks skipped\n",
+              static_cast<unsigned long long>(r.stats_dropped), o.intervals.size(),
+              static_cast<unsigned long long>(r.stats.skipped_ticks));
+  EXPECT_GE(r.stats_dropped, 30U) << "300 ms is 60 intervals, the ring holds 16";
+  expect_intervals(o, kTicks, 5);
+  EXPECT_EQ(r.stats.wake_latency.count() + r.stats.skipped_ticks, kTicks);
+  EXPECT_EQ(o.records.size(), rig.plant.write_count());
 }
 
 // ---------------------------------------------------------------- 11. the learner

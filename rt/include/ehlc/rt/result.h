@@ -35,6 +35,9 @@ struct RunResult {
   std::uint64_t publish_timeouts = 0;
   std::uint64_t learner_ring_overflows = 0;
   std::uint64_t telemetry_ring_overflows = 0;
+  /// Live-statistics intervals the stats ring dropped (the telemetry thread 16 intervals late):
+  /// never given to the stats observer. The counters of the next interval still cover them.
+  std::uint64_t stats_dropped = 0;
   /// Real time: how often the learner and the telemetry thread woke to find their ring empty
   /// (a doorbell's ring once per batch, or its timeout); lockstep: 0, as they poll.
   std::uint64_t learner_wakeups = 0;

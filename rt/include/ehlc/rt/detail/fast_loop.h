@@ -205,9 +205,12 @@ class FastLoop {
   }
 
   // [rt-begin] the fast loop's record exchange
-  // The interval's statistics into the stats ring (dropped, never waited for, when the
-  // telemetry thread lags 16 intervals), and a fresh interval. Bounded: three scans of the
-  // histograms' fixed bins.
+  // The interval's statistics into the stats ring (dropped and counted, never waited for, when
+  // the telemetry thread lags 16 intervals), the telemetry thread rung for it, and a fresh
+  // interval. Rung per interval, not only per batch: with intervals shorter than a batch, 16
+  // of them had to wait for the next batch's bell, and a telemetry thread 6 intervals late
+  // dropped some (a 20-tick interval under TSan). Bounded: three scans of the histograms'
+  // fixed bins.
   void end_interval_from_rt(std::uint64_t ticks, const LoopStats& stats) noexcept {
     Interval& iv = *interval_;
     IntervalStats s;
@@ -225,6 +228,7 @@ class FastLoop {
     s.sensor_misses = stats.sensor_misses;
     s.ring_overflows = ch_.learner_ring->overflows() + ch_.telemetry_ring->overflows();
     (void)ch_.stats_ring->try_push(s);
+    if (!lockstep_) ch_.telemetry_bell.ring_from_rt();
     iv.wake.clear();
     iv.compute.clear();
   }

@@ -68,6 +68,7 @@ class ThreadedRun {
     result_.command_hash = fast_.command_hash();
     result_.learner_ring_overflows = ch_.learner_ring->overflows();
     result_.telemetry_ring_overflows = ch_.telemetry_ring->overflows();
+    result_.stats_dropped = ch_.stats_ring->overflows();
     result_.learner_wakeups = ch_.learner_bell.wakeups();
     result_.telemetry_wakeups = ch_.telemetry_bell.wakeups();
     result_.learner_error = learner_.learning().error;
