@@ -22,6 +22,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
   libfuzzylite-dev                            # the benchmark peer and test oracle
   cyclonedds-dev cyclonedds-tools             # DDS: libddsc, idlc (the topic types), ddsperf
+  iceoryx                                     # iox-roudi, for bench_dds's shared-memory design
   openssl                                     # DDS Security: the test PKI (security/make_test_pki.sh)
   rt-tests                                    # cyclictest, the latency peer
   stress-ng                                   # the latency benchmark's load (ehlc bench latency)

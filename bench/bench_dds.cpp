@@ -38,10 +38,12 @@
 // The io_thread designs also report the controller's DDS I/O threads' own CPU and wake-ups
 // (getrusage RUSAGE_THREAD at each thread's start and end, io/dds/io_pump.h).
 //
-// Usage: ehlc_bench_dds [--seconds S] [--domain D] [--ehlc PATH] [--keep]
-//   S: seconds of each of the five measurements (default 10); D: our domain id (default 90,
+// Usage: ehlc_bench_dds [--seconds S] [--domain D] [--ehlc PATH] [--keep] [--only DESIGN,...]
+//   S: seconds of each measurement (default 10, at most 900); D: our domain id (default 90,
 //   ddsperf on D + 1); PATH: the ehlc program (default: the one built with this bench); --keep:
-//   leave the plant nodes' and ddsperf's output in the temporary folder.
+//   leave the plant nodes' and ddsperf's output in the temporary folder; --only: ddsperf alone
+//   and these designs, by the names printed (the others are not run: their figures are missing).
+#include <pwd.h>
 #include <sys/resource.h>
 #include <sys/utsname.h>
 #include <unistd.h>
@@ -89,7 +91,7 @@ namespace dds = io::dds;
 
 constexpr std::uint16_t kAxis = 1;
 constexpr std::int64_t kPeriodNs = 1'000'000;
-constexpr double kTargetAddedUs = 50.0;      // the controller's added latency, p99
+constexpr double kTargetAddedUs = 20.0;      // the controller's added latency, p99 (issue 30; issue 14 asked 50)
 constexpr double kTargetSlackUs = 50.0;      // round trip p99 over ddsperf's p99 plus the phase offset
 constexpr double kTargetArrivalUs = 50.0;    // the tick on arrival's round trip p50 over ddsperf's p50
 constexpr double kTargetIoCpuPct = 5.0;      // the I/O threads' CPU, % of one core
@@ -100,7 +102,8 @@ struct Options {
   int domain = 90;
   std::string ehlc = EHLC_PROGRAM;
   bool keep = false;
-  std::filesystem::path dir;  // the temporary folder of the peers' output
+  std::vector<std::string> only;  ///< --only: these designs, not all (empty: all)
+  std::filesystem::path dir;      // the temporary folder of the peers' output
 };
 
 /// Quantiles in us; ok false when nothing was measured.
@@ -396,7 +399,7 @@ struct Setup {
 /// 128-133 us in six runs against 96-107 us in three here; at normal priority 67 us, and 50 ms under the synthetic
 /// load).
 io::ChildProcess start_plant(const Options& o, const Setup& s, const std::string& name,
-                             const std::vector<std::string>& extra = {}) {
+                             const std::vector<std::string>& extra = {}, const std::vector<std::string>& env = {}) {
   char y0[32];
   std::snprintf(y0, sizeof y0, "%.17g", s.reference.at(0.0));
   std::vector<std::string> argv{"taskset",
@@ -420,7 +423,20 @@ io::ChildProcess start_plant(const Options& o, const Setup& s, const std::string
                                 "20",
                                 "--rt"};
   argv.insert(argv.end(), extra.begin(), extra.end());
-  return start_child(argv, {}, o.dir / (name + "-plant.txt"));
+  const std::filesystem::path log = o.dir / (name + "-plant.txt");
+  io::ChildProcess plant = start_child(argv, env, log);
+  // Its readers up before our writers write: over shared memory, Cyclone 0.10.2 gives a reader
+  // that joins late nothing of a transient-local writer's history (the run description), and
+  // the handshake waited forever (docs/dds.md). Over UDP it changes nothing but the start.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (read_text(log).find("waiting for a controller") == std::string::npos &&
+         std::chrono::steady_clock::now() < until) {
+    if (const std::optional<io::ExitStatus> st = plant.wait_for(std::chrono::milliseconds(0))) {
+      throw std::runtime_error("the plant node exited with status " + std::to_string(st->code) + ": " + read_text(log));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return plant;
 }
 
 double json_number(const std::string& j, const char* key) {
@@ -496,6 +512,7 @@ struct Design {
   std::optional<test::LockWaits> command_waits, state_waits;  ///< the I/O threads' contended locks
   std::vector<std::string> notes;
   bool ok = false;
+  bool skipped = false;  ///< not run (--only)
 };
 
 void take_counts(Design& d, const CountingSetpoints& sp) {
@@ -507,8 +524,11 @@ void take_counts(Design& d, const CountingSetpoints& sp) {
 
 /// The plant node ends its run on the controller's stop event; then its round trips are written.
 void finish_plant(const Options& o, io::ChildProcess& plant, Design& d) {
-  const std::optional<io::ExitStatus> status = plant.wait_for(std::chrono::seconds(10));
-  if (!status) d.notes.push_back("the plant node did not end within 10 s of the run");
+  std::optional<io::ExitStatus> status = plant.wait_for(std::chrono::seconds(10));
+  if (!status) {
+    d.notes.push_back("the plant node did not end within 10 s of the run: stopped with SIGTERM");
+    status = plant.stop(SIGTERM, std::chrono::seconds(5));
+  }
   if (status && !status->ok()) d.notes.push_back("the plant node exited with status " + std::to_string(status->code));
   d.round_trip = read_round_trip(o, d.name);
   d.plant_gap_ms = plant_gap_ms(o, d.name);
@@ -546,11 +566,35 @@ std::string lock_waits_text(const test::LockWaits& w) {
   return b;
 }
 
+/// How an io_thread design differs from the product's default.
+struct Variant {
+  bool on_arrival = false;
+  int raise_cyclone = 0;                ///< Cyclone's other threads at this FIFO priority (0: left)
+  std::vector<std::string> plant_args;  ///< added to the plant node's
+  std::vector<std::string> plant_env;   ///< added to the plant node's environment
+  int io_cpu = -1;                      ///< both I/O threads on this CPU (-1: the product's, CPU 0)
+  std::string what;                     ///< empty: the tick design's own description
+};
+
+Variant on_arrival_variant() {
+  Variant v;
+  v.on_arrival = true;
+  return v;
+}
+
+/// `base` changed by `change`.
+template <typename Change>
+Variant with(Variant base, Change change) {
+  change(base);
+  return base;
+}
+
 Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, const std::string& name,
-                     bool on_arrival = false, int raise_cyclone = 0, const std::vector<std::string>& plant_args = {}) {
+                     const Variant& v = {}) {
   Design d;
   d.name = name;
-  d.what = on_arrival
+  d.what = !v.what.empty() ? v.what
+           : v.on_arrival
                ? "as io_thread, each tick on its state's arrival, the phase offset its latest start (the default)"
                : "DDS I/O threads on CPU 0 <-> PlantLink's rings <-> fast thread on CPU 1 (dds::Controller), "
                  "the tick at the fixed phase";
@@ -558,14 +602,20 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
   no.domain = static_cast<dds_domainid_t>(o.domain);
   no.axis = kAxis;
   no.timing = io::LinkTiming::kRealtime;
-  no.tick = on_arrival ? io::TickStart::kArrival : io::TickStart::kPhase;
+  no.tick = v.on_arrival ? io::TickStart::kArrival : io::TickStart::kPhase;
+  if (v.io_cpu >= 0) {
+    no.io_thread.cpu = v.io_cpu;
+    no.io_state_thread.cpu = v.io_cpu;
+  }
   d.phase_us = static_cast<double>(no.phase_offset_ns) / 1e3;
-  io::ChildProcess plant = start_plant(o, s, name, plant_args);
-  if (!plant_args.empty()) {
+  io::ChildProcess plant = start_plant(o, s, name, v.plant_args, v.plant_env);
+  if (!v.plant_args.empty()) {
     std::string args;
-    for (const std::string& a : plant_args) args += " " + a;
+    for (const std::string& a : v.plant_args) args += " " + a;
     d.notes.push_back("the plant node with" + args);
   }
+  const int raise_cyclone = v.raise_cyclone;
+  const bool on_arrival = v.on_arrival;
   io::StopFlag stop;
   dds::Controller controller(no, stop);
   if (raise_cyclone > 0) {
@@ -621,6 +671,75 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
   }
   for (const std::string& n : r.realtime.not_applied) d.notes.push_back("NOT applied: " + n);
   if (!out.str().empty()) d.notes.push_back(out.str());
+  return d;
+}
+
+// ---- shared memory
+
+/// iox-roudi (Debian's iceoryx) for one design, its output in the bench's folder: started, up
+/// once it says it is ready for clients, killed at the end. Not SIGTERM: RouDi ends by
+/// terminating every process still registered with it, and iceoryx's runtime stays registered
+/// until its process exits, so SIGTERM ended the bench. Killed, it leaves its management
+/// segments in /dev/shm, which are removed here (the next RouDi would unlink them itself).
+class Roudi {
+ public:
+  explicit Roudi(const Options& o)
+      : log_(o.dir / "iox-roudi.txt"), child_(start_child({"iox-roudi", "-l", "verbose"}, {}, log_)) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (read_text(log_).find("RouDi is ready for clients") == std::string::npos) {
+      if (child_.wait_for(std::chrono::milliseconds(0)) || std::chrono::steady_clock::now() > until) {
+        throw std::runtime_error("iox-roudi did not get ready (Debian's iceoryx; ./setup.sh installs it): " +
+                                 read_text(log_));
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+  Roudi(const Roudi&) = delete;
+  Roudi& operator=(const Roudi&) = delete;
+  ~Roudi() {
+    (void)child_.stop(SIGKILL, std::chrono::seconds(3));
+    std::error_code ignored;
+    for (const char* segment : {"/dev/shm/iceoryx_mgmt", "/tmp/iox-unique-roudi.lock"})
+      std::filesystem::remove(segment, ignored);
+    // and the segment of its user's memory pool, named after the user
+    if (const passwd* pw = getpwuid(geteuid()); pw != nullptr)  // NOLINT(concurrency-mt-unsafe): no other caller
+      std::filesystem::remove(std::string("/dev/shm/") + pw->pw_name, ignored);
+  }
+
+ private:
+  std::filesystem::path log_;
+  io::ChildProcess child_;
+};
+
+/// The loopback configuration with Cyclone's iceoryx integration on (docs/dds.md, "Shared
+/// memory"): every topic whose type and QoS qualify goes by shared memory between the nodes.
+std::string shared_memory_configuration() {
+  return std::string(dds::loopback_configuration()) +
+         ",<Domain Id=\"any\"><SharedMemory><Enable>true</Enable><LogLevel>info</LogLevel></SharedMemory></Domain>";
+}
+
+/// io_thread_on_arrival with both nodes on Cyclone's shared memory, RouDi started for it. Not a
+/// configuration the nodes offer (docs/dds.md lists why); measured here beside UDP.
+Design run_shared_memory(const Options& o, const Setup& s, std::uint32_t index, Variant v) {
+  const std::string name = "io_thread_on_arrival_shm";
+  const Roudi roudi(o);
+  const std::string config = shared_memory_configuration();
+  // Our participants read CYCLONEDDS_URI when they are created: set only here, between designs,
+  // where no participant of ours exists and no thread but this one runs.
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): no other thread of this process runs here
+  (void)setenv("CYCLONEDDS_URI", config.c_str(), 1);
+  v.plant_env = {"CYCLONEDDS_URI=" + config};
+  v.what = "as io_thread_on_arrival, both nodes on Cyclone's shared memory (iceoryx, RouDi started by the bench)";
+  Design d;
+  try {
+    d = run_io_thread(o, s, index, name, v);
+  } catch (...) {
+    // NOLINTNEXTLINE(concurrency-mt-unsafe): as above, the run's threads have ended
+    (void)unsetenv("CYCLONEDDS_URI");
+    throw;
+  }
+  // NOLINTNEXTLINE(concurrency-mt-unsafe): as above, the run's threads have ended
+  (void)unsetenv("CYCLONEDDS_URI");
   return d;
 }
 
@@ -890,7 +1009,14 @@ Design run_waitset(const Options& o, const Setup& s, std::uint32_t index, const 
 // ---- the report
 
 template <typename Run>
-Design measure(const char* label, Run run) {
+Design measure(const Options& o, const char* label, Run run) {
+  if (!o.only.empty() && std::find(o.only.begin(), o.only.end(), label) == o.only.end()) {
+    Design d;
+    d.name = label;
+    d.skipped = true;
+    d.notes.emplace_back("not run (--only)");
+    return d;
+  }
   std::printf("run       %s ...\n", label);
   std::fflush(stdout);
   try {
@@ -903,7 +1029,15 @@ Design measure(const char* label, Run run) {
   }
 }
 
+bool selected(const Options& o, const char* name) {
+  return o.only.empty() || std::find(o.only.begin(), o.only.end(), name) != o.only.end();
+}
+
 void print_design(const Design& d) {
+  if (d.skipped) {
+    std::printf("\n%s: not run (--only)\n", d.name.c_str());
+    return;
+  }
   std::printf("\n%s: %s\n", d.name.c_str(), d.what.c_str());
   std::printf("  round trip (plant node)  %s\n", text(d.round_trip).c_str());
   std::printf("  added latency            %s\n", text(d.added).c_str());
@@ -998,7 +1132,8 @@ void print_targets(const std::vector<const Design*>& designs, const Ddsperf& qui
   }
   if (!quiet.rtt.ok) return;
   for (const Design* d : designs) {
-    if (d->name != "io_thread_on_arrival" || !d->round_trip.ok) continue;
+    const bool arrival = d->name.rfind("io_thread_on_arrival", 0) == 0 && d->name != "io_thread_on_arrival_under_load";
+    if (!arrival || !d->round_trip.ok) continue;
     const double bound = quiet.rtt.p50 + kTargetArrivalUs;
     std::printf("  %-16s round trip p50 %.1f us <= ddsperf p50 %.1f + %.0f = %.1f us: %s\n", d->name.c_str(),
                 d->round_trip.p50, quiet.rtt.p50, kTargetArrivalUs, bound, holds(d->round_trip.p50 <= bound));
@@ -1024,11 +1159,14 @@ bool parse(int argc, char** argv, Options& o) {
       o.ehlc = argv[++i];
     } else if (a == "--keep") {
       o.keep = true;
+    } else if (a == "--only" && value) {
+      std::stringstream names(argv[++i]);
+      for (std::string n; std::getline(names, n, ',');) o.only.push_back(n);
     } else {
       return false;
     }
   }
-  return o.seconds >= 1.0 && o.seconds <= 60.0 && o.domain >= 0 && o.domain <= 230;
+  return o.seconds >= 1.0 && o.seconds <= 900.0 && o.domain >= 0 && o.domain <= 230;
 }
 
 int bench(const Options& o) {
@@ -1052,44 +1190,62 @@ int bench(const Options& o) {
   } catch (const std::exception& e) {
     quiet = no_ddsperf(e);
   }
-  const Design a = measure("io_thread", [&] { return run_io_thread(o, s, 0, "io_thread"); });
+  const Design a = measure(o, "io_thread", [&] { return run_io_thread(o, s, 0, "io_thread"); });
+  const Variant arrival = on_arrival_variant();
   const Design e =
-      measure("io_thread_on_arrival", [&] { return run_io_thread(o, s, 4, "io_thread_on_arrival", true); });
-  const Design b = measure("fast_thread_dds", [&] { return run_fast_thread_dds(o, s, 1, "fast_thread_dds"); });
-  const Design c = measure("waitset", [&] { return run_waitset(o, s, 2, "waitset"); });
+      measure(o, "io_thread_on_arrival", [&] { return run_io_thread(o, s, 4, "io_thread_on_arrival", arrival); });
+  const Design b = measure(o, "fast_thread_dds", [&] { return run_fast_thread_dds(o, s, 1, "fast_thread_dds"); });
+  const Design c = measure(o, "waitset", [&] { return run_waitset(o, s, 2, "waitset"); });
+  const Design one_cpu = measure(o, "io_thread_on_arrival_io_on_cpu1", [&] {
+    return run_io_thread(o, s, 9, "io_thread_on_arrival_io_on_cpu1", with(arrival, [](Variant& v) {
+                           v.io_cpu = 1;
+                           v.what =
+                               "as io_thread_on_arrival, both I/O threads on CPU 1 beside the fast thread: no "
+                               "wake-up across CPUs between the state taken and the command written";
+                         }));
+  });
+  const Design shm = measure(o, "io_thread_on_arrival_shm", [&] { return run_shared_memory(o, s, 10, arrival); });
   Design loaded_design;
-  {
+  loaded_design.name = "io_thread_on_arrival_under_load";
+  loaded_design.skipped = true;
+  if (selected(o, "io_thread_on_arrival_under_load")) {
     std::printf("run       io_thread_on_arrival beside a SCHED_FIFO %d load on CPU 0 (%lld of every %lld ms) ...\n",
                 RealtimeLoad::kPriority, static_cast<long long>(RealtimeLoad::kBusyNs / 1'000'000),
                 static_cast<long long>(RealtimeLoad::kCycleNs / 1'000'000));
     const RealtimeLoad load;
-    loaded_design = measure("io_thread_on_arrival_under_load",
-                            [&] { return run_io_thread(o, s, 5, "io_thread_on_arrival_under_load", true); });
+    loaded_design = measure(o, "io_thread_on_arrival_under_load",
+                            [&] { return run_io_thread(o, s, 5, "io_thread_on_arrival_under_load", arrival); });
     for (const std::string& n : load.report().not_applied) loaded_design.notes.push_back("load NOT applied: " + n);
   }
-  const Design raised = measure("io_thread_on_arrival_cyclone_raised", [&] {
-    return run_io_thread(o, s, 6, "io_thread_on_arrival_cyclone_raised", true, 70);
+  const Design raised = measure(o, "io_thread_on_arrival_cyclone_raised", [&] {
+    return run_io_thread(o, s, 6, "io_thread_on_arrival_cyclone_raised",
+                         with(arrival, [](Variant& v) { v.raise_cyclone = 70; }));
   });
   // Another machine's clock: 100 ppm fast and two hours ahead. The tick on arrival follows it;
   // the fixed phase, set once, slides through the period (1 ms in 10 s).
   const std::vector<std::string> clock{"--clock-ppm", "100", "--clock-offset-s", "7200"};
-  const Design arrival_clock = measure("io_thread_on_arrival_plant_clock", [&] {
-    return run_io_thread(o, s, 7, "io_thread_on_arrival_plant_clock", true, 0, clock);
+  const Design arrival_clock = measure(o, "io_thread_on_arrival_plant_clock", [&] {
+    return run_io_thread(o, s, 7, "io_thread_on_arrival_plant_clock",
+                         with(arrival, [&](Variant& v) { v.plant_args = clock; }));
   });
-  const Design phase_clock = measure("io_thread_plant_clock",
-                                     [&] { return run_io_thread(o, s, 8, "io_thread_plant_clock", false, 0, clock); });
-  std::printf("run       io_thread again, ddsperf beside it ...\n");
-  std::fflush(stdout);
+  const Design phase_clock = measure(o, "io_thread_plant_clock", [&] {
+    return run_io_thread(o, s, 8, "io_thread_plant_clock", with(Variant{}, [&](Variant& v) { v.plant_args = clock; }));
+  });
   Ddsperf loaded;
+  loaded.note = "not run (--only)";
   Design a2;
-  {
+  a2.name = "io_thread_beside_ddsperf";
+  a2.skipped = true;
+  if (selected(o, "io_thread_beside_ddsperf")) {
+    std::printf("run       io_thread again, ddsperf beside it ...\n");
+    std::fflush(stdout);
     std::unique_ptr<DdsperfPair> beside;
     try {
       beside = std::make_unique<DdsperfPair>(o, o.domain + 1, o.seconds + 2, "ddsperf-beside");
     } catch (const std::exception& ex) {
       loaded = no_ddsperf(ex);
     }
-    a2 = measure("io_thread_beside_ddsperf", [&] { return run_io_thread(o, s, 3, "io_thread_beside_ddsperf"); });
+    a2 = measure(o, "io_thread_beside_ddsperf", [&] { return run_io_thread(o, s, 3, "io_thread_beside_ddsperf"); });
     if (beside) loaded = beside->finish();
   }
 
@@ -1104,19 +1260,25 @@ int bench(const Options& o) {
   print_design(raised);
   print_design(arrival_clock);
   print_design(phase_clock);
-  print_side_by_side(quiet, loaded, {&a, &e, &b, &c, &a2, &loaded_design, &raised, &arrival_clock, &phase_clock});
-  print_targets({&a, &e, &b, &c, &loaded_design}, quiet);
+  print_design(one_cpu);
+  print_design(shm);
+  print_side_by_side(quiet, loaded,
+                     {&a, &e, &b, &c, &a2, &loaded_design, &raised, &arrival_clock, &phase_clock, &one_cpu, &shm});
+  print_targets({&a, &e, &one_cpu, &shm, &b, &c, &loaded_design}, quiet);
   if (a.round_trip.ok && quiet.rtt.ok) {
     std::printf("  io_thread's round trip p99 is %.2f x ddsperf's\n", a.round_trip.p99 / quiet.rtt.p99);
   }
   std::printf("\n");
 
-  const bool all = a.ok && e.ok && b.ok && c.ok && loaded_design.ok;
+  bool all = true;
+  for (const Design* d : std::initializer_list<const Design*>{&a, &e, &b, &c, &loaded_design})
+    all = all && (d->ok || d->skipped);
   if (quiet.rtt.ok) std::printf("figure dds_ddsperf_rtt_p50 %.1f us\n", quiet.rtt.p50);
   if (quiet.rtt.ok) std::printf("figure dds_ddsperf_rtt_p99 %.1f us\n", quiet.rtt.p99);
-  for (const Design* d : {&a, &e}) {
+  for (const Design* d : {&a, &e, &one_cpu, &shm}) {
     if (!d->ok) continue;
     std::printf("figure dds_roundtrip_p50_%s %.1f us\n", d->name.c_str(), d->round_trip.p50);
+    std::printf("figure dds_roundtrip_p99_%s %.1f us\n", d->name.c_str(), d->round_trip.p99);
     std::printf("figure dds_roundtrip_p999_%s %.1f us\n", d->name.c_str(), d->round_trip.p999);
     if (d->added.ok) std::printf("figure dds_added_latency_p99_%s %.1f us\n", d->name.c_str(), d->added.p99);
     if (d->io_cpu_pct >= 0) {
@@ -1124,7 +1286,6 @@ int bench(const Options& o) {
       std::printf("figure dds_io_wakeups_%s %.0f /s\n", d->name.c_str(), d->io_wakeups);
     }
   }
-  if (e.ok) std::printf("figure dds_roundtrip_p99_io_thread_on_arrival %.1f us\n", e.round_trip.p99);
   for (const Design* d : std::initializer_list<const Design*>{&a, &e, &loaded_design}) {
     if (d->plant_gap_ms >= 0) std::printf("figure dds_plant_gap_max_%s %.1f ms\n", d->name.c_str(), d->plant_gap_ms);
   }
@@ -1141,7 +1302,6 @@ int bench(const Options& o) {
     const std::size_t longest = std::max(d->command_waits->max_ns, d->state_waits->max_ns);
     std::printf("figure dds_io_lock_wait_max_%s %.1f us\n", d->name.c_str(), static_cast<double>(longest) / 1e3);
   }
-  if (a.ok) std::printf("figure dds_roundtrip_p99_io_thread %.1f us\n", a.round_trip.p99);
   if (b.ok) std::printf("figure dds_roundtrip_p99_fast_thread_dds %.1f us\n", b.round_trip.p99);
   if (c.ok) std::printf("figure dds_roundtrip_p99_waitset %.1f us\n", c.round_trip.p99);
   if (a.added.ok) std::printf("figure dds_added_latency_p99 %.1f us\n", a.added.p99);
@@ -1160,7 +1320,9 @@ int bench(const Options& o) {
 int main(int argc, char** argv) {
   Options o;
   if (!parse(argc, argv, o)) {
-    std::fprintf(stderr, "usage: %s [--seconds S (1-60)] [--domain D (0-230)] [--ehlc PATH] [--keep]\n", argv[0]);
+    std::fprintf(stderr,
+                 "usage: %s [--seconds S (1-900)] [--domain D (0-230)] [--ehlc PATH] [--keep] [--only DESIGN,...]\n",
+                 argv[0]);
     return 2;
   }
   if (!test::AllocationGuard::available()) {

@@ -38,23 +38,40 @@ Participant make_node_participant(dds_domainid_t domain) {
     (void)pthread_setattr_default_np(&attr);
     (void)pthread_attr_destroy(&attr);
   }
-  std::optional<Participant> p;
-  std::exception_ptr failure;
-  std::thread creator([&] {
-    // A thread on CPU 0 at the caller's scheduling: the threads Cyclone starts inherit both.
-    // The nodes' main threads are normal; a plant node started under `chrt -f 50` (as the
-    // latency benchmark starts it) has every Cyclone thread at FIFO 50, as a drive's would be.
+  struct Creation {
+    dds_domainid_t domain;
+    std::optional<Participant> participant;
+    std::exception_ptr failure;
+  } c{domain, std::nullopt, nullptr};
+  // A thread on CPU 0 at the caller's scheduling: the threads Cyclone starts inherit both.
+  // The nodes' main threads are normal; a plant node started under `chrt -f 50` (as the
+  // latency benchmark starts it) has every Cyclone thread at FIFO 50, as a drive's would be.
+  const auto create = [](void* arg) -> void* {
+    auto& cr = *static_cast<Creation*>(arg);
+    (void)pthread_setname_np(pthread_self(), "ehlc-dds-setup");
     (void)rt::apply_realtime_to_this_thread({.enabled = true, .fifo = false, .cpu = 0, .prefault_stack_bytes = 0},
                                             "participant");
     try {
-      p.emplace(domain);
+      cr.participant.emplace(cr.domain);
     } catch (...) {
-      failure = std::current_exception();
+      cr.failure = std::current_exception();
     }
-  });
-  creator.join();
-  if (failure) std::rethrow_exception(failure);
-  return std::move(*p);
+    return nullptr;
+  };
+  // Its own stack, not the default: with shared memory configured, iceoryx's runtime set-up
+  // (iox_runtime_init under dds_create_participant) takes more than the real-time set-up's
+  // 512 KiB default (PosixUser::getGroups overran it: a SIGSEGV, docs/dds.md). The thread
+  // ends once the participant exists, and its stack with it.
+  constexpr std::size_t kCreatorStack = std::size_t{8} << 20;
+  pthread_t creator{};
+  int err = pthread_attr_init(&attr);
+  if (err == 0) err = pthread_attr_setstacksize(&attr, kCreatorStack);
+  if (err == 0) err = pthread_create(&creator, &attr, +create, &c);
+  (void)pthread_attr_destroy(&attr);
+  if (err != 0) throw std::system_error(err, std::generic_category(), "the participant's creator thread");
+  (void)pthread_join(creator, nullptr);
+  if (c.failure) std::rethrow_exception(c.failure);
+  return std::move(*c.participant);
 }
 
 namespace {
