@@ -569,11 +569,12 @@ std::string lock_waits_text(const test::LockWaits& w) {
 /// How an io_thread design differs from the product's default.
 struct Variant {
   bool on_arrival = false;
-  int raise_cyclone = 0;                ///< Cyclone's other threads at this FIFO priority (0: left)
-  std::vector<std::string> plant_args;  ///< added to the plant node's
-  std::vector<std::string> plant_env;   ///< added to the plant node's environment
-  int io_cpu = -1;                      ///< both I/O threads on this CPU (-1: the product's, CPU 0)
-  std::string what;                     ///< empty: the tick design's own description
+  int raise_cyclone = 0;                    ///< Cyclone's other threads at this FIFO priority (0: left)
+  std::vector<std::string> plant_args;      ///< added to the plant node's
+  std::vector<std::string> plant_env;       ///< added to the plant node's environment
+  int command_cpu = -1;                     ///< the I/O command thread on this CPU (-1: the product's, 1)
+  std::optional<io::StateHandoff> handoff;  ///< empty: the product's
+  std::string what;                         ///< empty: the tick design's own description
 };
 
 Variant on_arrival_variant() {
@@ -603,10 +604,8 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
   no.axis = kAxis;
   no.timing = io::LinkTiming::kRealtime;
   no.tick = v.on_arrival ? io::TickStart::kArrival : io::TickStart::kPhase;
-  if (v.io_cpu >= 0) {
-    no.io_thread.cpu = v.io_cpu;
-    no.io_state_thread.cpu = v.io_cpu;
-  }
+  if (v.handoff) no.state_handoff = *v.handoff;
+  if (v.command_cpu >= 0) no.io_thread.cpu = v.command_cpu;
   d.phase_us = static_cast<double>(no.phase_offset_ns) / 1e3;
   io::ChildProcess plant = start_plant(o, s, name, v.plant_args, v.plant_env);
   if (!v.plant_args.empty()) {
@@ -636,12 +635,18 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
   const io::ThreadUse& cm = link.pump.commands_use;
   const std::int64_t wall = std::max(st.wall_ns, cm.wall_ns);
   if (wall > 0) {
-    d.io_cpu_pct = 100.0 * static_cast<double>(st.cpu_ns + cm.cpu_ns) / static_cast<double>(wall);
+    // the handoff on Cyclone's receive thread counts as the I/O's own CPU (no wake-up of its own)
+    const std::int64_t receive = link.pump.receive_cpu_ns;
+    d.io_cpu_pct = 100.0 * static_cast<double>(st.cpu_ns + cm.cpu_ns + receive) / static_cast<double>(wall);
     d.io_wakeups = static_cast<double>(st.voluntary + cm.voluntary) * 1e9 / static_cast<double>(wall);
-    char b[200];
-    std::snprintf(b, sizeof b, "state thread %.2f %% %.0f/s, command thread %.2f %% %.0f/s (%llu preempted)",
+    char b[260];
+    std::snprintf(b, sizeof b,
+                  "state thread %.2f %% %.0f/s, command thread %.2f %% %.0f/s (%llu preempted), on the receive "
+                  "thread %.2f %% in %llu calls",
                   100.0 * st.cpu_share(), st.wakeups_per_s(), 100.0 * cm.cpu_share(), cm.wakeups_per_s(),
-                  static_cast<unsigned long long>(st.involuntary) + static_cast<unsigned long long>(cm.involuntary));
+                  static_cast<unsigned long long>(st.involuntary) + static_cast<unsigned long long>(cm.involuntary),
+                  100.0 * static_cast<double>(receive) / static_cast<double>(wall),
+                  static_cast<unsigned long long>(link.pump.receive_calls));
     d.io_split = b;
   }
   if (on_arrival) {
@@ -1196,12 +1201,24 @@ int bench(const Options& o) {
       measure(o, "io_thread_on_arrival", [&] { return run_io_thread(o, s, 4, "io_thread_on_arrival", arrival); });
   const Design b = measure(o, "fast_thread_dds", [&] { return run_fast_thread_dds(o, s, 1, "fast_thread_dds"); });
   const Design c = measure(o, "waitset", [&] { return run_waitset(o, s, 2, "waitset"); });
-  const Design one_cpu = measure(o, "io_thread_on_arrival_io_on_cpu1", [&] {
-    return run_io_thread(o, s, 9, "io_thread_on_arrival_io_on_cpu1", with(arrival, [](Variant& v) {
-                           v.io_cpu = 1;
+  // The two changes of issue 30's second stop, each taken back alone: the state thread's
+  // handoff (a wake-up more), and the command thread on CPU 0 (a wake-up across CPUs).
+  const Design by_thread = measure(o, "io_thread_on_arrival_state_thread", [&] {
+    return run_io_thread(o, s, 9, "io_thread_on_arrival_state_thread", with(arrival, [](Variant& v) {
+                           v.handoff = io::StateHandoff::kStateThread;
+                           v.command_cpu = 0;
                            v.what =
-                               "as io_thread_on_arrival, both I/O threads on CPU 1 beside the fast thread: no "
-                               "wake-up across CPUs between the state taken and the command written";
+                               "as io_thread_on_arrival, each state handed on by the I/O state thread (woken by "
+                               "the waitset), the command thread on CPU 0: the design before (--handoff "
+                               "state-thread)";
+                         }));
+  });
+  const Design command_cpu0 = measure(o, "io_thread_on_arrival_command_cpu0", [&] {
+    return run_io_thread(o, s, 11, "io_thread_on_arrival_command_cpu0", with(arrival, [](Variant& v) {
+                           v.command_cpu = 0;
+                           v.what =
+                               "as io_thread_on_arrival, the command thread on CPU 0 (the fast thread's wake-up "
+                               "of it crosses CPUs)";
                          }));
   });
   const Design shm = measure(o, "io_thread_on_arrival_shm", [&] { return run_shared_memory(o, s, 10, arrival); });
@@ -1260,11 +1277,13 @@ int bench(const Options& o) {
   print_design(raised);
   print_design(arrival_clock);
   print_design(phase_clock);
-  print_design(one_cpu);
+  print_design(by_thread);
+  print_design(command_cpu0);
   print_design(shm);
-  print_side_by_side(quiet, loaded,
-                     {&a, &e, &b, &c, &a2, &loaded_design, &raised, &arrival_clock, &phase_clock, &one_cpu, &shm});
-  print_targets({&a, &e, &one_cpu, &shm, &b, &c, &loaded_design}, quiet);
+  print_side_by_side(
+      quiet, loaded,
+      {&a, &e, &b, &c, &a2, &loaded_design, &raised, &arrival_clock, &phase_clock, &by_thread, &command_cpu0, &shm});
+  print_targets({&a, &e, &by_thread, &command_cpu0, &shm, &b, &c, &loaded_design}, quiet);
   if (a.round_trip.ok && quiet.rtt.ok) {
     std::printf("  io_thread's round trip p99 is %.2f x ddsperf's\n", a.round_trip.p99 / quiet.rtt.p99);
   }
@@ -1275,7 +1294,7 @@ int bench(const Options& o) {
     all = all && (d->ok || d->skipped);
   if (quiet.rtt.ok) std::printf("figure dds_ddsperf_rtt_p50 %.1f us\n", quiet.rtt.p50);
   if (quiet.rtt.ok) std::printf("figure dds_ddsperf_rtt_p99 %.1f us\n", quiet.rtt.p99);
-  for (const Design* d : {&a, &e, &one_cpu, &shm}) {
+  for (const Design* d : {&a, &e, &by_thread, &command_cpu0, &shm}) {
     if (!d->ok) continue;
     std::printf("figure dds_roundtrip_p50_%s %.1f us\n", d->name.c_str(), d->round_trip.p50);
     std::printf("figure dds_roundtrip_p99_%s %.1f us\n", d->name.c_str(), d->round_trip.p99);

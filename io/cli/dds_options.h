@@ -47,9 +47,18 @@ struct ControllerArgs {
   double phase_offset_us = 200.0;
   double peer_timeout_s = 20.0;
   io::TickStart tick = io::TickStart::kArrival;
+  io::StateHandoff handoff = io::StateHandoff::kReceiveThread;
 };
 
 /// `--tick` and `--phase-offset-us` of a controller node (`where`: "With --dds", "Over DDS").
+/// `--handoff` of a controller node (`where`: "With --dds", "Over DDS").
+inline void add_handoff_option(CLI::App& cmd, io::StateHandoff& handoff, const std::string& where) {
+  add_choice(cmd, "--handoff", handoff, io::kStateHandoffNames,
+             where +
+                 " realtime: who hands each state to the fast thread: Cyclone's receive thread as it delivers it "
+                 "(receive-thread), or the I/O state thread woken by it (state-thread, a wake-up more)");
+}
+
 inline void add_tick_options(CLI::App& cmd, io::TickStart& tick, double& phase_offset_us, const std::string& where) {
   add_choice(cmd, "--tick", tick, io::kTickStartNames,
              where +
@@ -72,6 +81,7 @@ inline io::dds::NodeOptions controller_node_options(const DdsNodeArgs& node, con
   n.telemetry_every = c.telemetry_every;
   n.phase_offset_ns = static_cast<std::int64_t>(c.phase_offset_us * 1e3);
   n.tick = c.tick;
+  n.state_handoff = c.handoff;
   n.peer_timeout = std::chrono::milliseconds(static_cast<std::int64_t>(c.peer_timeout_s * 1e3));
   return n;
 }

@@ -28,6 +28,7 @@ struct RunArgs {
   std::uint32_t telemetry_every = 0;
   double phase_offset_us = 200.0;
   io::TickStart tick = io::TickStart::kArrival;
+  io::StateHandoff handoff = io::StateHandoff::kReceiveThread;
   double peer_timeout_s = 20.0;
   bool setpoint_topic = false;
   io::EnableMode enable = io::EnableMode::kAuto;
@@ -60,6 +61,7 @@ void add_dds_options(CLI::App& cmd, RunArgs& a) {
                  "With --dds: telemetry every N ticks (default: every tick up to 1 kHz, one per ms above)")
       ->check(CLI::Range(1, 1000000));
   add_tick_options(cmd, a.tick, a.phase_offset_us, "With --dds");
+  add_handoff_option(cmd, a.handoff, "With --dds");
   cmd.add_option("--peer-timeout", a.peer_timeout_s, "With --dds: seconds to wait for the plant")
       ->check(io::FiniteRange(0.1, 3600.0))
       ->capture_default_str();
@@ -106,8 +108,8 @@ int run(const RunArgs& a) {
   }
   DdsNodeArgs node = a.node;
   node.take_defaults(io::read_dds_placement(io::ConfigTable(doc.table, doc.source, "")));
-  io::dds::NodeOptions n =
-      controller_node_options(node, {a.timing, a.telemetry_every, a.phase_offset_us, a.peer_timeout_s, a.tick});
+  io::dds::NodeOptions n = controller_node_options(
+      node, {a.timing, a.telemetry_every, a.phase_offset_us, a.peer_timeout_s, a.tick, a.handoff});
   n.setpoint_topic = a.setpoint_topic;
   n.enable = a.enable;
   io::dds::Controller controller(n, stop);

@@ -43,6 +43,7 @@ struct ServeArgs {
   double peer_timeout_s = 20.0;
   double phase_offset_us = 200.0;
   io::TickStart tick = io::TickStart::kArrival;
+  io::StateHandoff handoff = io::StateHandoff::kReceiveThread;
   std::uint32_t telemetry_every = 0;
   io::service::RecordingOptions recording;
   double record_part_mb = 64.0;
@@ -135,6 +136,7 @@ void add_options(CLI::App& cmd, ServeArgs& a) {
       ->check(io::FiniteRange(0.1, 3600.0))
       ->capture_default_str();
   add_tick_options(cmd, a.tick, a.phase_offset_us, "Over DDS");
+  add_handoff_option(cmd, a.handoff, "Over DDS");
   cmd.add_option("--telemetry-every", a.telemetry_every, "Over DDS: telemetry every N ticks")
       ->check(CLI::Range(1, 1000000));
   cmd.add_option("--record", a.recording.dir,
@@ -196,8 +198,8 @@ int serve(const ServeArgs& a) {
                                        parse_script(a.local_script, period_s));
     report = io::service::run_service(served.run, axis, so, stop, live, notifier, std::cout);
   } else {
-    io::dds::NodeOptions n =
-        controller_node_options(node, {a.timing, a.telemetry_every, a.phase_offset_us, a.peer_timeout_s, a.tick});
+    io::dds::NodeOptions n = controller_node_options(
+        node, {a.timing, a.telemetry_every, a.phase_offset_us, a.peer_timeout_s, a.tick, a.handoff});
     n.setpoint_topic = true;
     n.enable = io::EnableMode::kRequest;
     io::dds::Controller controller(n, stop);

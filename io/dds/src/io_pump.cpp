@@ -116,7 +116,7 @@ bool PlantLink::push_state_from_io(const StateSample& s) noexcept {
 }
 
 IoPump::IoPump(PlantLink& link, Transport& transport, LinkTiming timing, std::int64_t poll_ns,
-               const IoPlacement& placement, SetpointLink* setpoints)
+               const IoPlacement& placement, SetpointLink* setpoints, StateHandoff handoff)
     : link_(link),
       transport_(transport),
       timing_(timing),
@@ -124,6 +124,7 @@ IoPump::IoPump(PlantLink& link, Transport& transport, LinkTiming timing, std::in
       setpoints_(setpoints),
       stats_holder_(std::make_unique<PumpStats>()),
       stats_(*stats_holder_),
+      handoff_(handoff),
       placement_(placement) {
   if (timing_ == LinkTiming::kRealtime) {
     state_thread_ = std::thread([this] { run_guarded(&IoPump::state_loop, "DDS I/O state thread", state_report_); });
@@ -168,6 +169,7 @@ void IoPump::join() {
   for (const std::string& a : state_report_.applied) report_.applied.push_back("state thread: " + a);
   for (const std::string& n : state_report_.not_applied) report_.not_applied.push_back("state thread: " + n);
   state_report_ = {};
+  if (receive_failure_) std::rethrow_exception(receive_failure_);
   if (state_failure_) std::rethrow_exception(state_failure_);
   if (failure_) std::rethrow_exception(failure_);
 }
@@ -215,24 +217,49 @@ void IoPump::run_guarded(void (IoPump::*loop)(), const char* name, rt::RealtimeR
   }
 }
 
+// On the transport's receiving thread, one call at a time (Cyclone serialises a reader's
+// listener calls): the states in, as the state thread would take them. A failure stops the link
+// and wakes the state thread, which ends; join() rethrows it.
+void IoPump::take_states_on_receive() noexcept {
+  timespec t0{};
+  timespec t1{};
+  (void)clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t0);
+  try {
+    transport_.take_states([this](const control::SensorFrame& f) { hand_on_state(f); });
+  } catch (...) {
+    if (!receive_failure_) receive_failure_ = std::current_exception();
+    link_.stop();
+    try {
+      transport_.interrupt();
+    } catch (...) {  // the state thread ends at its wait's timeout
+    }
+  }
+  (void)clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t1);
+  stats_.receive_cpu_ns += (t1.tv_sec - t0.tv_sec) * 1'000'000'000 + (t1.tv_nsec - t0.tv_nsec);
+  ++stats_.receive_calls;
+}
+
+void IoPump::hand_on_state(const control::SensorFrame& f) {
+  const std::int64_t now = rt::now_ns();
+  if (stats_.states == 0) {
+    stats_.first_state_ns = now;
+    first_state_.store(now, std::memory_order_release);
+  }
+  ++stats_.states;
+  states_taken_.store(stats_.states, std::memory_order_relaxed);
+  last_state_.store(now, std::memory_order_release);
+  const std::size_t n = arrivals_.load(std::memory_order_relaxed);  // one thread at a time writes it
+  if (n < kArrivals) {
+    arrival_[n] = {f.sequence, now};
+    arrivals_.store(n + 1, std::memory_order_release);  // publishes arrival_[n]
+  }
+  (void)link_.push_state_from_io({f, now});
+}
+
 void IoPump::take_states() {
-  const auto on_state = [this](const control::SensorFrame& f) {
-    const std::int64_t now = rt::now_ns();
-    if (stats_.states == 0) {
-      stats_.first_state_ns = now;
-      first_state_.store(now, std::memory_order_release);
-    }
-    ++stats_.states;
-    states_taken_.store(stats_.states, std::memory_order_relaxed);
-    last_state_.store(now, std::memory_order_release);
-    const std::size_t n = arrivals_.load(std::memory_order_relaxed);  // only this thread writes it
-    if (n < kArrivals) {
-      arrival_[n] = {f.sequence, now};
-      arrivals_.store(n + 1, std::memory_order_release);  // publishes arrival_[n]
-    }
-    (void)link_.push_state_from_io({f, now});
-  };
-  transport_.take_states(on_state);
+  if (!on_receive_.load(std::memory_order_acquire)) {
+    transport_.take_states([this](const control::SensorFrame& f) { hand_on_state(f); });
+  }
   if (setpoints_ != nullptr) {
     transport_.take_setpoints([this](const TimedSetpoint& sp) { (void)setpoints_->push_from_io(sp); });
   }
@@ -263,15 +290,39 @@ void IoPump::polling_loop() {
 }
 
 // Wakes per state (the waitset), and when interrupted to stop; the timeout only bounds a wait
-// on a plant that has gone quiet.
+// on a plant that has gone quiet. With the handoff on the receive thread, it hands that over
+// first, and then wakes for setpoints and the stop alone.
 void IoPump::state_loop() {
   constexpr std::int64_t kQuiet = 100'000'000;
+  // This thread alone hands the states over and takes them back, also when it fails.
+  struct HandBack {
+    explicit HandBack(IoPump& p) : pump(p) {}
+    IoPump& pump;
+    HandBack(const HandBack&) = delete;
+    HandBack& operator=(const HandBack&) = delete;
+    ~HandBack() { pump.hand_back_states(); }
+  } hand_back(*this);
+  if (handoff_ == StateHandoff::kReceiveThread) {
+    take_states();  // what came before the listener
+    on_receive_.store(transport_.call_on_states([this] { take_states_on_receive(); }), std::memory_order_release);
+  }
   for (;;) {
     const bool done = done_.load(std::memory_order_acquire);  // before the last take
     take_states();
     if (done) break;
     transport_.wait_until(rt::now_ns() + kQuiet);
   }
+  hand_back_states();
+  take_states();  // what the receiving thread left
+}
+
+void IoPump::hand_back_states() noexcept {
+  if (!on_receive_.load(std::memory_order_acquire)) return;
+  try {
+    transport_.stop_calling_on_states();
+  } catch (...) {  // DDS refused to remove its listener: what it may still call is in the link
+  }
+  on_receive_.store(false, std::memory_order_release);
 }
 
 // Wakes per command the fast thread pushed (its command word), and when woken to stop.

@@ -434,6 +434,24 @@ void ControllerTransport::interrupt() {
   (void)check(dds_set_guardcondition(interrupt_.get(), true), "dds_set_guardcondition(controller I/O)");
 }
 
+bool ControllerTransport::call_on_states(std::function<void()> on_data) {
+  on_states_ = std::move(on_data);
+  dds_listener_t* l = dds_create_listener(this);
+  if (l == nullptr) return false;
+  dds_lset_data_available(l, [](dds_entity_t, void* self) { static_cast<ControllerTransport*>(self)->on_states_(); });
+  const dds_return_t rc = dds_set_listener(states_.entity().get(), l);
+  dds_delete_listener(l);
+  (void)check(rc, "dds_set_listener(topic 'ehlc_actuator_state')");
+  (void)check(dds_waitset_detach(waitset_.get(), condition_.get()), "dds_waitset_detach(topic 'ehlc_actuator_state')");
+  return true;
+}
+
+void ControllerTransport::stop_calling_on_states() {
+  (void)check(dds_set_listener(states_.entity().get(), nullptr), "dds_set_listener(topic 'ehlc_actuator_state')");
+  (void)check(dds_waitset_attach(waitset_.get(), condition_.get(), 0),
+              "dds_waitset_attach(topic 'ehlc_actuator_state')");
+}
+
 void ControllerTransport::take_states(const std::function<void(const control::SensorFrame&)>& on) {
   dds_sample_info_t info;
   while (const std::optional<ehlc_ActuatorState> s = states_.take(info)) {

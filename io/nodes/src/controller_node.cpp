@@ -232,7 +232,7 @@ CompensationResult Controller::run(RunInfo d, const control::CompensationLaw& la
   if (o.setpoint_topic) topic_setpoints.emplace(setpoints);
   IoPump pump(link, m.transport, o.timing, o.poll_ns,
               rt_setup ? IoPlacement{o.io_thread, o.io_state_thread} : IoPlacement{},
-              topic_setpoints ? &*topic_setpoints : nullptr);
+              topic_setpoints ? &*topic_setpoints : nullptr, o.state_handoff);
   std::atomic<bool> done{false};
   rt::AxisControl own_axis;
   rt::AxisControl& axis = external_axis != nullptr ? *external_axis : own_axis;

@@ -7,10 +7,13 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <optional>
+#include <thread>
 #include <vector>
 
 #include "ehlc/io/files/plant_config.h"
@@ -53,15 +56,39 @@ class FakeSteppedPlant final : public Transport {
 };
 
 // A plant on its own clock, one state per period from `origin_ns`, for the state thread; the
-// commands it is sent are kept. Its wait sleeps to the next state (or until interrupted).
+// commands it is sent are kept. Its wait sleeps to the next state (or until interrupted). With
+// `receives`, it has a receiving thread of its own, as Cyclone does: call_on_states has that
+// thread call on_data as each state comes, and the wait then no longer returns for states.
 class FakeClockedPlant final : public Transport {
  public:
-  FakeClockedPlant(plant::Actuator& a, std::int64_t origin_ns, std::int64_t period_ns)
-      : sim_(a, static_cast<double>(period_ns) * 1e-9), origin_(origin_ns), period_(period_ns) {}
+  FakeClockedPlant(plant::Actuator& a, std::int64_t origin_ns, std::int64_t period_ns, bool receives = false)
+      : sim_(a, static_cast<double>(period_ns) * 1e-9), origin_(origin_ns), period_(period_ns), receives_(receives) {}
+  FakeClockedPlant(const FakeClockedPlant&) = delete;
+  FakeClockedPlant& operator=(const FakeClockedPlant&) = delete;
+  ~FakeClockedPlant() override { stop_calling_on_states(); }
+  bool call_on_states(std::function<void()> on_data) override {
+    if (!receives_) return false;
+    on_data_ = std::move(on_data);
+    receiver_ = std::thread([this] { receive_loop(); });
+    return true;
+  }
+  void stop_calling_on_states() override {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      stop_receiving_ = true;
+    }
+    received_.notify_all();
+    if (receiver_.joinable()) {
+      receiver_.join();
+      ++stops_;
+    }
+  }
+  [[nodiscard]] std::uint64_t calls() const noexcept { return calls_.load(); }
+  [[nodiscard]] int stops() const noexcept { return stops_; }
   void wait_until(std::int64_t until_ns) override {
     std::unique_lock<std::mutex> lock(mutex_);
     const std::int64_t due = origin_ + static_cast<std::int64_t>(next_) * period_;
-    const std::int64_t wake = std::min(until_ns, due);
+    const std::int64_t wake = receiver_.joinable() ? until_ns : std::min(until_ns, due);
     const auto span = std::chrono::nanoseconds(wake - rt::now_ns());
     if (span.count() > 0) (void)woken_.wait_for(lock, span, [this] { return interrupted_; });
     interrupted_ = false;
@@ -98,6 +125,20 @@ class FakeClockedPlant final : public Transport {
   }
 
  private:
+  void receive_loop() {
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        const std::int64_t due = origin_ + static_cast<std::int64_t>(next_) * period_;
+        const auto span = std::chrono::nanoseconds(due - rt::now_ns());
+        if (span.count() > 0) (void)received_.wait_for(lock, span, [this] { return stop_receiving_; });
+        if (stop_receiving_) return;
+      }
+      ++calls_;
+      on_data_();
+    }
+  }
+
   SimulatedPlant sim_;
   control::Command last_{};
   const std::int64_t origin_;
@@ -107,6 +148,13 @@ class FakeClockedPlant final : public Transport {
   bool interrupted_ = false;
   std::uint64_t next_ = 0;
   std::vector<CommandSample> commands_;
+  const bool receives_;
+  std::function<void()> on_data_;
+  std::thread receiver_;
+  std::condition_variable received_;
+  bool stop_receiving_ = false;
+  std::atomic<std::uint64_t> calls_{0};
+  int stops_ = 0;
 };
 
 fuzzy::RuleBase empty_model() { return default_compensator(9); }
@@ -117,13 +165,16 @@ struct ClockedRun {
   PumpStats pump;
   std::vector<CommandSample> commands;
   std::uint64_t first_sequence = 10;
+  bool on_receive = false;  // the pump handed the states to the receiving thread
+  std::uint64_t receive_calls = 0;
+  int stops = 0;  // the transport's listener removed
 };
 
 // `plant_period_ns`: the plant's period on our clock (its clock's rate error: 2'004'000 is 2000 ppm slow).
 // `ahead`: the plant's state 0 this many periods from now (negative: already past, so that tick
 // 0's instant has passed when the loop starts and it comes periods later, the phase kept).
 ClockedRun run_clocked(bool on_arrival, std::int64_t offset_ns, std::int64_t plant_period_ns = 2'000'000,
-                       bool follow = true, std::int64_t ahead = 5) {
+                       bool follow = true, std::int64_t ahead = 5, StateHandoff handoff = StateHandoff::kStateThread) {
   constexpr std::int64_t kPeriod = 2'000'000;
   ClockedRun out;
   const std::int64_t origin = rt::now_ns() + ahead * kPeriod;
@@ -131,7 +182,7 @@ ClockedRun run_clocked(bool on_arrival, std::int64_t offset_ns, std::int64_t pla
   const control::Reference reference;
   plant::Actuator actuator(rig.params, rig.drift, rig.noise);
   actuator.reset(reference.at(0.0));
-  FakeClockedPlant transport(actuator, origin, plant_period_ns);
+  FakeClockedPlant transport(actuator, origin, plant_period_ns, handoff == StateHandoff::kReceiveThread);
   PlantLink link(LinkTiming::kRealtime);
   if (on_arrival) link.tick_on_arrival(out.first_sequence);
   rt::RuntimeConfig c;
@@ -141,12 +192,15 @@ ClockedRun run_clocked(bool on_arrival, std::int64_t offset_ns, std::int64_t pla
   c.loop.start_ns = origin + static_cast<std::int64_t>(out.first_sequence) * plant_period_ns + offset_ns;
   if (on_arrival && follow) c.loop.follow_arrivals_ns = offset_ns;  // as the controller node does
   ReferenceSetpoints setpoints(reference, kPeriod);
-  IoPump pump(link, transport, LinkTiming::kRealtime);
+  IoPump pump(link, transport, LinkTiming::kRealtime, 20'000, {}, nullptr, handoff);
   out.result.emplace(
       rt::run(link, setpoints, control::CompensationLaw{control::CompensationConfig{}}, empty_model(), c));
+  out.on_receive = pump.hands_on_receive_thread();
   pump.join();
   out.pump = pump.stats();
   out.commands = transport.commands();
+  out.receive_calls = transport.calls();
+  out.stops = transport.stops();  // read after the pump's end: the listener was removed by it
   return out;
 }
 
@@ -172,6 +226,30 @@ TEST(IoPump, TicksOnTheirStatesArrivalAndTheIoThreadsSleepUntilThereIsWork) {
   EXPECT_LT(r.pump.commands_use.voluntary, 2 * r.pump.commands + 50);
   EXPECT_LT(r.pump.states_use.voluntary, 4 * r.pump.states + 50);
   EXPECT_GT(r.pump.commands_use.wall_ns, 0);
+}
+
+// The handoff on the transport's receiving thread (Cyclone's, through a listener): each tick
+// still starts on its own state, the states come in through the receiving thread's calls, the
+// state thread all but sleeps (it wakes for setpoints and the stop alone: at its 100 ms
+// timeout here), and the pump removes the listener before it ends (once).
+TEST(IoPump, TheReceivingThreadHandsOnTheStatesAndTheStateThreadSleeps) {
+  const ClockedRun r = run_clocked(true, 1'000'000, 2'000'000, true, 5, StateHandoff::kReceiveThread);
+  const std::uint64_t ticks = r.result->stats.ticks;
+  ASSERT_EQ(ticks, 500U);
+  EXPECT_TRUE(r.on_receive);
+  EXPECT_GT(r.result->stats.arrival_ticks, ticks * 9 / 10) << r.result->stats.sensor_misses << " misses";
+  std::uint64_t own = 0;
+  const std::uint64_t first = r.first_sequence + r.result->stats.start_shift_periods;
+  for (const CommandSample& c : r.commands) {
+    if (c.tick < ticks && c.state_sequence == first + c.tick) ++own;
+  }
+  EXPECT_GT(own, ticks * 9 / 10);
+  EXPECT_GE(r.receive_calls, r.pump.states / 2) << "the states came in through the receiving thread";
+  EXPECT_EQ(r.pump.receive_calls, r.receive_calls);
+  EXPECT_GT(r.pump.receive_cpu_ns, 0);
+  // about 1 s of run at the state thread's 100 ms timeout, against one wake-up per state
+  EXPECT_LT(r.pump.states_use.voluntary, 40U) << r.pump.states << " states";
+  EXPECT_EQ(r.stops, 1);
 }
 
 // A plant clock 2000 ppm slower than ours: over 500 ticks its states come a whole period later

@@ -43,6 +43,16 @@ enum class TickStart : std::uint8_t { kArrival, kPhase };
 /// `--tick` of the controller nodes.
 inline constexpr Named<TickStart> kTickStartNames[] = {{"arrival", TickStart::kArrival}, {"phase", TickStart::kPhase}};
 
+/// Realtime: who takes the states and hands them to the fast thread.
+enum class StateHandoff : std::uint8_t {
+  kReceiveThread,  ///< the transport's receiving thread (Cyclone's, a listener), where it can;
+                   ///< the state thread then only takes setpoints and the stop
+  kStateThread,    ///< the state thread, woken by the state reader's waitset
+};
+/// `--handoff` of the controller nodes.
+inline constexpr Named<StateHandoff> kStateHandoffNames[] = {{"receive-thread", StateHandoff::kReceiveThread},
+                                                             {"state-thread", StateHandoff::kStateThread}};
+
 /// A state as the I/O thread hands it to the fast thread.
 struct StateSample {
   control::SensorFrame frame;
@@ -186,6 +196,15 @@ class Transport {
   /// Takes every setpoint that has arrived for this axis, oldest first, into `on` (a transport
   /// without a setpoint topic has none).
   virtual void take_setpoints(const std::function<void(const TimedSetpoint&)>& on) { (void)on; }
+  /// Realtime, the state handoff on arrival: from now on `on_data` is called on the transport's
+  /// own receiving thread as states arrive (it then calls take_states), and wait_until no
+  /// longer returns for states. False where the transport cannot; then nothing changed.
+  virtual bool call_on_states(std::function<void()> on_data) {
+    (void)on_data;
+    return false;
+  }
+  /// Undoes call_on_states: returns once no call of `on_data` is in progress or will come.
+  virtual void stop_calling_on_states() {}
 };
 
 /// The I/O thread's figures, read once it has stopped.
@@ -207,6 +226,10 @@ struct PumpStats {
   /// The I/O threads' own use: the state side (waitset, take, the handoff) and the command side
   /// (the command ring -> dds_write). Stepped runs one thread for both: it is in `commands_use`.
   ThreadUse states_use, commands_use;
+  /// With the handoff on the receive thread (StateHandoff::kReceiveThread): the CPU its calls
+  /// took there (CLOCK_THREAD_CPUTIME_ID around each; no wake-up of their own), and how many.
+  std::int64_t receive_cpu_ns = 0;
+  std::uint64_t receive_calls = 0;
   std::uint64_t states = 0;
   std::uint64_t commands = 0;
   /// The controller's own added latency per command: from the later of (state taken, tick
@@ -243,7 +266,8 @@ class IoPump {
   /// What of `placement` was and was not applied is in report() once the threads have started.
   /// `setpoints`: where the transport's setpoints go (none: not taken).
   IoPump(PlantLink& link, Transport& transport, LinkTiming timing, std::int64_t poll_ns = 20'000,
-         const IoPlacement& placement = {}, SetpointLink* setpoints = nullptr);
+         const IoPlacement& placement = {}, SetpointLink* setpoints = nullptr,
+         StateHandoff handoff = StateHandoff::kStateThread);
   IoPump(const IoPump&) = delete;
   IoPump& operator=(const IoPump&) = delete;
   ~IoPump();
@@ -270,6 +294,8 @@ class IoPump {
   [[nodiscard]] const rt::RealtimeReport& report() const noexcept { return report_; }
   /// States taken so far (any thread).
   [[nodiscard]] std::uint64_t states_taken() const noexcept { return states_taken_.load(std::memory_order_relaxed); }
+  /// Whether the states are handed on by the transport's receiving thread (after the start).
+  [[nodiscard]] bool hands_on_receive_thread() const noexcept { return on_receive_.load(std::memory_order_acquire); }
 
  private:
   void stop_threads() noexcept;
@@ -277,6 +303,9 @@ class IoPump {
   void state_loop();    // realtime
   void command_loop();  // realtime
   void take_states();
+  void take_states_on_receive() noexcept;  // the transport's receiving thread
+  void hand_on_state(const control::SensorFrame& f);
+  void hand_back_states() noexcept;  // the state thread's
   bool send();
   void run_guarded(void (IoPump::*loop)(), const char* name, rt::RealtimeReport& report) noexcept;
 
@@ -297,8 +326,11 @@ class IoPump {
   std::atomic<std::size_t> arrivals_{0};
   std::unique_ptr<PumpStats> stats_holder_;
   PumpStats& stats_;
-  std::exception_ptr failure_;        // the command (or polling) thread's
-  std::exception_ptr state_failure_;  // the state thread's
+  std::exception_ptr failure_;          // the command (or polling) thread's
+  std::exception_ptr state_failure_;    // the state thread's
+  std::exception_ptr receive_failure_;  // the receiving thread's (its calls are one at a time)
+  std::atomic<bool> on_receive_{false};
+  StateHandoff handoff_;
   IoPlacement placement_;
   rt::RealtimeReport report_;
   rt::RealtimeReport state_report_;

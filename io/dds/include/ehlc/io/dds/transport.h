@@ -223,6 +223,12 @@ class ControllerTransport final : public Transport {
   void take_setpoints(const std::function<void(const TimedSetpoint&)>& on) override;
   /// Triggers the waitset's guard condition: the wait returns (the stop).
   void interrupt() override;
+  /// A data-available listener on the state reader, called on Cyclone's receive thread (best
+  /// effort data is delivered there, synchronously), and the reader's condition off the
+  /// waitset; stop_calling_on_states removes the listener (dds_set_listener waits for a call in
+  /// progress) and puts the condition back.
+  bool call_on_states(std::function<void()> on_data) override;
+  void stop_calling_on_states() override;
   /// Drops every state waiting (before a run starts).
   void discard_states();
   /// Before a run's I/O thread starts: takes states from `b.plant` alone, numbers the run's
@@ -255,8 +261,9 @@ class ControllerTransport final : public Transport {
   std::optional<Reader<ehlc_Setpoint>> setpoints_;
   Entity waitset_;
   Entity condition_;
-  Entity interrupt_;           // a guard condition on the waitset
-  Entity setpoint_condition_;  // with a setpoint reader: its read condition, on the waitset
+  Entity interrupt_;                 // a guard condition on the waitset
+  Entity setpoint_condition_;        // with a setpoint reader: its read condition, on the waitset
+  std::function<void()> on_states_;  // call_on_states's, called by the listener
 };
 
 }  // namespace ehlc::io::dds

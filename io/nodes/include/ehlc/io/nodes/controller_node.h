@@ -55,10 +55,11 @@ struct NodeOptions {
   /// handshake (docs/dds.md, "One plant per run"). false is a test seam, never a user's
   /// setting: it shows what the binding keeps out.
   bool bind_states = true;
-  /// The I/O thread's placement when the run has the real-time setup (`--rt`): SCHED_FIFO 70 on
-  /// CPU 0, below the fast thread's 80 on CPU 1 and above Cyclone's and the learner's normal
-  /// threads, so that a command is not queued behind them.
-  rt::ThreadRealtimeConfig io_thread{.enabled = true, .fifo = true, .priority = 70, .cpu = 0, .lock_memory = false};
+  /// The I/O command thread's placement when the run has the real-time setup (`--rt`):
+  /// SCHED_FIFO 70 on CPU 1, beside the fast thread that wakes it (80, so never preempted by
+  /// it): the command is written as soon as the tick sleeps, with no wake-up across CPUs. On
+  /// CPU 0 its added latency p99 was 41-64 us against 15-16 us here (bench_dds, docs/deploy.md).
+  rt::ThreadRealtimeConfig io_thread{.enabled = true, .fifo = true, .priority = 70, .cpu = 1, .lock_memory = false};
   /// Realtime with `--rt`: the I/O state thread (the waitset on the state reader, the handoff
   /// to the fast thread) at SCHED_FIFO 62 on CPU 0: above the IRQ threads (50) and a neighbour's
   /// real-time work (bench_dds's synthetic load at 55 starved it at 55: 40 % of the ticks missed
@@ -72,6 +73,9 @@ struct NodeOptions {
   /// and a NIC's IRQ threads (50); on CPU 0 as all of Cyclone's. 0: as Cyclone created them
   /// (normal priority).
   int receive_priority = 65;
+  /// Realtime: who hands each state to the fast thread (io_pump.h): the state thread, or
+  /// Cyclone's receive thread that delivered it, a wake-up fewer.
+  StateHandoff state_handoff = StateHandoff::kReceiveThread;
 };
 
 /// A participant on CPU 0 created by a normal-priority thread, so that Cyclone's threads inherit
