@@ -41,11 +41,11 @@ endif()
 # `build/release/bench/ehlc_bench_service`); its figure lines checked on a simulated 0.02 day.
 ehlc_bench(service 11 LIBS ehlc::io ARGS --days 0.02 --out ${CMAKE_CURRENT_BINARY_DIR}/service-figure-lines)
 target_compile_definitions(ehlc_bench_service PRIVATE EHLC_PLOT_DIR="${PROJECT_SOURCE_DIR}/io/plots")
-# The DDS round trip of four controller designs (two of them ours: the tick on arrival and at the
-# fixed phase) against `ehlc plant-node` processes, beside
+# The DDS round trip of controller designs (ours on arrival and at the fixed phase, the designs it
+# replaced, shared memory with RouDi, two references) against `ehlc plant-node` processes, beside
 # ddsperf (cyclonedds-tools); the heap and lock counts come from the test support's interposed
 # allocator and mutex lock, linked into this program.
-ehlc_bench(dds 37 LIBS ehlc::io ARGS --seconds 1)
+ehlc_bench(dds 55 LIBS ehlc::io ARGS --seconds 1)
 target_sources(ehlc_bench_dds PRIVATE ${PROJECT_SOURCE_DIR}/tests/support/alloc_guard.cpp)
 target_include_directories(ehlc_bench_dds PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(ehlc_bench_dds PRIVATE EHLC_PROGRAM="$<TARGET_FILE:ehlc>")

@@ -1,16 +1,25 @@
-// The DDS round trip on loopback, for four controller designs side by side against a real
+// The DDS round trip on loopback, for controller designs side by side against a real
 // `ehlc plant-node --timing realtime` process, next to ddsperf's ping-pong in the same run, on
 // the same loopback configuration (io/dds/loopback.xml) and a domain and discovery tag of the
 // bench's own:
 //
 //   io_thread        ours at the fixed phase (`--tick phase`, io/nodes/controller_node.h): the
-//                    fast thread on CPU 1 exchanges states and commands with the DDS I/O threads
-//                    on CPU 0 (a state thread on the waitset, a command thread on the link's
-//                    command word) through PlantLink's two lock-free rings; the real
-//                    dds::Controller, tick 0 phased by it, each tick the phase offset after its
-//                    state's expected arrival.
+//                    fast thread on CPU 1 takes each state from PlantLink's ring, where Cyclone's
+//                    receive thread (CPU 0) put it from a listener, and hands its command to the
+//                    command thread beside it on CPU 1 (the link's command word) through a second
+//                    ring; the real dds::Controller, tick 0 phased by it, each tick the phase
+//                    offset after its state's expected arrival.
 //   io_thread_on_arrival  the default (`--tick arrival`): the same, each tick started as soon as
-//                    the state thread has handed on its state, the phase offset its latest start.
+//                    its state has been handed on, the phase offset its latest start.
+//   io_thread_on_arrival_state_thread, _command_cpu0  the default with each of issue 30's second
+//                    stop's changes taken back: the state handed on by the I/O state thread
+//                    (woken by a waitset) and the command thread on CPU 0; the command thread
+//                    on CPU 0 alone.
+//   io_thread_on_arrival_shm  the default with both nodes on Cyclone's shared memory (iceoryx;
+//                    the bench starts RouDi): not a configuration the nodes offer (docs/dds.md).
+//   ..._under_load, _cyclone_raised, _plant_clock  the default beside a SCHED_FIFO 55 load on CPU
+//                    0, with Cyclone's other threads at FIFO 70, against a plant clock 100 ppm
+//                    fast and two hours ahead (io_thread_plant_clock: the fixed phase there).
 //   fast_thread_dds  reference: the fast thread itself calls dds_take and dds_write (a PlantIo of
 //                    this file) under rt::run in real time, tick 0 the phase offset after the
 //                    third of three states each taken alone as it arrived (what queued before
@@ -39,11 +48,12 @@
 // (getrusage RUSAGE_THREAD at each thread's start and end, io/dds/io_pump.h).
 //
 // Usage: ehlc_bench_dds [--seconds S] [--domain D] [--ehlc PATH] [--keep] [--only DESIGN,...]
+//                       [--ddsperf-seconds S]
 //   S: seconds of each measurement (default 10, at most 900); D: our domain id (default 90,
 //   ddsperf on D + 1); PATH: the ehlc program (default: the one built with this bench); --keep:
 //   leave the plant nodes' and ddsperf's output in the temporary folder; --only: ddsperf alone
-//   and these designs, by the names printed (the others are not run: their figures are missing).
-#include <pwd.h>
+//   and these designs, by the names printed (the others are not run: their figures are missing);
+//   --ddsperf-seconds: ddsperf alone's measurement, if not S (a long run of a few designs).
 #include <sys/resource.h>
 #include <sys/utsname.h>
 #include <unistd.h>
@@ -103,6 +113,7 @@ struct Options {
   std::string ehlc = EHLC_PROGRAM;
   bool keep = false;
   std::vector<std::string> only;  ///< --only: these designs, not all (empty: all)
+  double ddsperf_seconds = 0;     ///< --ddsperf-seconds: ddsperf alone's (0: `seconds`)
   std::filesystem::path dir;      // the temporary folder of the peers' output
 };
 
@@ -510,6 +521,7 @@ struct Design {
   std::string io_split;                                       ///< each thread's
   double plant_gap_ms = -1;                                   ///< the plant node's longest wait between commands
   std::optional<test::LockWaits> command_waits, state_waits;  ///< the I/O threads' contended locks
+  std::optional<test::LockWaits> receive_waits;  ///< Cyclone's unicast receive thread's, where the handoff is
   std::vector<std::string> notes;
   bool ok = false;
   bool skipped = false;  ///< not run (--only)
@@ -594,11 +606,12 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
                      const Variant& v = {}) {
   Design d;
   d.name = name;
-  d.what = !v.what.empty() ? v.what
-           : v.on_arrival
-               ? "as io_thread, each tick on its state's arrival, the phase offset its latest start (the default)"
-               : "DDS I/O threads on CPU 0 <-> PlantLink's rings <-> fast thread on CPU 1 (dds::Controller), "
-                 "the tick at the fixed phase";
+  d.what =
+      !v.what.empty() ? v.what
+      : v.on_arrival
+          ? "as io_thread, each tick on its state's arrival, the phase offset its latest start (the default)"
+          : "Cyclone's receive thread (CPU 0) -> PlantLink's rings -> fast thread (CPU 1) -> command thread (CPU 1), "
+            "the real dds::Controller, the tick at the fixed phase";
   dds::NodeOptions no;
   no.domain = static_cast<dds_domainid_t>(o.domain);
   no.axis = kAxis;
@@ -625,10 +638,12 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
   std::ostringstream out;
   test::LockWaitProbe::watch(0, "ehlc-io");
   test::LockWaitProbe::watch(1, "ehlc-io-state");
+  test::LockWaitProbe::watch(2, "recvUC");
   const io::CompensationResult r = controller.run(s.info(index, name), s.law, s.model, s.runtime(), setpoints, {}, out);
   test::LockWaitProbe::stop();
   d.command_waits = test::LockWaitProbe::read(0);
   d.state_waits = test::LockWaitProbe::read(1);
+  d.receive_waits = test::LockWaitProbe::read(2);
   finish_plant(o, plant, d);
   const dds::LinkReport& link = controller.last_report();
   const io::ThreadUse& st = link.pump.states_use;
@@ -681,40 +696,32 @@ Design run_io_thread(const Options& o, const Setup& s, std::uint32_t index, cons
 
 // ---- shared memory
 
-/// iox-roudi (Debian's iceoryx) for one design, its output in the bench's folder: started, up
-/// once it says it is ready for clients, killed at the end. Not SIGTERM: RouDi ends by
-/// terminating every process still registered with it, and iceoryx's runtime stays registered
-/// until its process exits, so SIGTERM ended the bench. Killed, it leaves its management
-/// segments in /dev/shm, which are removed here (the next RouDi would unlink them itself).
-class Roudi {
- public:
-  explicit Roudi(const Options& o)
-      : log_(o.dir / "iox-roudi.txt"), child_(start_child({"iox-roudi", "-l", "verbose"}, {}, log_)) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-    while (read_text(log_).find("RouDi is ready for clients") == std::string::npos) {
-      if (child_.wait_for(std::chrono::milliseconds(0)) || std::chrono::steady_clock::now() > until) {
-        throw std::runtime_error("iox-roudi did not get ready (Debian's iceoryx; ./setup.sh installs it): " +
-                                 read_text(log_));
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+/// iox-roudi (Debian's iceoryx), started once, its output in the bench's folder; returns once it
+/// says it is ready for clients. It outlives the bench by a moment: a shell started with it
+/// stops it once the bench's process is gone. Stopped earlier, RouDi terminates every process
+/// still registered with it, and iceoryx's runtime stays registered until its process exits:
+/// RouDi's SIGTERM ended the bench (iox_runtime_shutdown did not unregister it), and a RouDi
+/// killed first left the runtime complaining at the bench's exit, after its figure lines.
+void start_roudi(const Options& o) {
+  static bool started = false;
+  if (started) return;
+  const std::filesystem::path log = o.dir / "iox-roudi.txt";
+  const std::string script = "iox-roudi -l verbose & r=$!; trap 'kill $r; wait $r' EXIT; while kill -0 " +
+                             std::to_string(getpid()) + " 2>/dev/null; do sleep 0.2; done";
+  // Never reaped or killed by us: it ends after this process (NOLINT: deliberately not freed).
+  auto* watcher =
+      new io::ChildProcess(start_child({"sh", "-c", script}, {}, log));  // NOLINT(cppcoreguidelines-owning-memory)
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (read_text(log).find("RouDi is ready for clients") == std::string::npos) {
+    if (std::chrono::steady_clock::now() > until) {
+      throw std::runtime_error("iox-roudi did not get ready (Debian's iceoryx; ./setup.sh installs it): " +
+                               read_text(log));
     }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  Roudi(const Roudi&) = delete;
-  Roudi& operator=(const Roudi&) = delete;
-  ~Roudi() {
-    (void)child_.stop(SIGKILL, std::chrono::seconds(3));
-    std::error_code ignored;
-    for (const char* segment : {"/dev/shm/iceoryx_mgmt", "/tmp/iox-unique-roudi.lock"})
-      std::filesystem::remove(segment, ignored);
-    // and the segment of its user's memory pool, named after the user
-    if (const passwd* pw = getpwuid(geteuid()); pw != nullptr)  // NOLINT(concurrency-mt-unsafe): no other caller
-      std::filesystem::remove(std::string("/dev/shm/") + pw->pw_name, ignored);
-  }
-
- private:
-  std::filesystem::path log_;
-  io::ChildProcess child_;
-};
+  (void)watcher;
+  started = true;
+}
 
 /// The loopback configuration with Cyclone's iceoryx integration on (docs/dds.md, "Shared
 /// memory"): every topic whose type and QoS qualify goes by shared memory between the nodes.
@@ -727,7 +734,7 @@ std::string shared_memory_configuration() {
 /// configuration the nodes offer (docs/dds.md lists why); measured here beside UDP.
 Design run_shared_memory(const Options& o, const Setup& s, std::uint32_t index, Variant v) {
   const std::string name = "io_thread_on_arrival_shm";
-  const Roudi roudi(o);
+  start_roudi(o);
   const std::string config = shared_memory_configuration();
   // Our participants read CYCLONEDDS_URI when they are created: set only here, between designs,
   // where no participant of ours exists and no thread but this one runs.
@@ -1072,6 +1079,10 @@ void print_design(const Design& d) {
     std::printf("  mutex waits              command thread %s; state thread %s\n",
                 lock_waits_text(*d.command_waits).c_str(), lock_waits_text(*d.state_waits).c_str());
   }
+  if (d.receive_waits) {
+    std::printf("                           Cyclone's recvUC (the handoff's thread) %s\n",
+                lock_waits_text(*d.receive_waits).c_str());
+  }
   std::printf("  ticks %llu, sensor misses %llu, overruns %llu, DDS call failures %llu\n",
               static_cast<unsigned long long>(d.ticks), static_cast<unsigned long long>(d.sensor_misses),
               static_cast<unsigned long long>(d.overruns), static_cast<unsigned long long>(d.errors));
@@ -1164,6 +1175,8 @@ bool parse(int argc, char** argv, Options& o) {
       o.ehlc = argv[++i];
     } else if (a == "--keep") {
       o.keep = true;
+    } else if (a == "--ddsperf-seconds" && value) {
+      o.ddsperf_seconds = std::atof(argv[++i]);
     } else if (a == "--only" && value) {
       std::stringstream names(argv[++i]);
       for (std::string n; std::getline(names, n, ',');) o.only.push_back(n);
@@ -1171,7 +1184,9 @@ bool parse(int argc, char** argv, Options& o) {
       return false;
     }
   }
-  return o.seconds >= 1.0 && o.seconds <= 900.0 && o.domain >= 0 && o.domain <= 230;
+  if (o.ddsperf_seconds == 0) o.ddsperf_seconds = o.seconds;
+  return o.seconds >= 1.0 && o.seconds <= 900.0 && o.ddsperf_seconds >= 1.0 && o.ddsperf_seconds <= 900.0 &&
+         o.domain >= 0 && o.domain <= 230;
 }
 
 int bench(const Options& o) {
@@ -1191,7 +1206,7 @@ int bench(const Options& o) {
   };
   Ddsperf quiet;
   try {
-    quiet = DdsperfPair(o, o.domain + 1, o.seconds, "ddsperf-alone").finish();
+    quiet = DdsperfPair(o, o.domain + 1, o.ddsperf_seconds, "ddsperf-alone").finish();
   } catch (const std::exception& e) {
     quiet = no_ddsperf(e);
   }
@@ -1318,7 +1333,8 @@ int bench(const Options& o) {
   }
   for (const Design* d : std::initializer_list<const Design*>{&e, &raised}) {
     if (!d->command_waits || !d->state_waits) continue;
-    const std::size_t longest = std::max(d->command_waits->max_ns, d->state_waits->max_ns);
+    std::size_t longest = std::max(d->command_waits->max_ns, d->state_waits->max_ns);
+    if (d->receive_waits) longest = std::max(longest, d->receive_waits->max_ns);
     std::printf("figure dds_io_lock_wait_max_%s %.1f us\n", d->name.c_str(), static_cast<double>(longest) / 1e3);
   }
   if (b.ok) std::printf("figure dds_roundtrip_p99_fast_thread_dds %.1f us\n", b.round_trip.p99);
@@ -1340,7 +1356,8 @@ int main(int argc, char** argv) {
   Options o;
   if (!parse(argc, argv, o)) {
     std::fprintf(stderr,
-                 "usage: %s [--seconds S (1-900)] [--domain D (0-230)] [--ehlc PATH] [--keep] [--only DESIGN,...]\n",
+                 "usage: %s [--seconds S (1-900)] [--domain D (0-230)] [--ehlc PATH] [--keep] [--only DESIGN,...] "
+                 "[--ddsperf-seconds S]\n",
                  argv[0]);
     return 2;
   }
