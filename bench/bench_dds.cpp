@@ -708,9 +708,7 @@ void start_roudi(const Options& o) {
   const std::filesystem::path log = o.dir / "iox-roudi.txt";
   const std::string script = "iox-roudi -l verbose & r=$!; trap 'kill $r; wait $r' EXIT; while kill -0 " +
                              std::to_string(getpid()) + " 2>/dev/null; do sleep 0.2; done";
-  // Never reaped or killed by us: it ends after this process (NOLINT: deliberately not freed).
-  auto* watcher =
-      new io::ChildProcess(start_child({"sh", "-c", script}, {}, log));  // NOLINT(cppcoreguidelines-owning-memory)
+  auto watcher = std::make_unique<io::ChildProcess>(start_child({"sh", "-c", script}, {}, log));
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
   while (read_text(log).find("RouDi is ready for clients") == std::string::npos) {
     if (std::chrono::steady_clock::now() > until) {
@@ -719,7 +717,8 @@ void start_roudi(const Options& o) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  (void)watcher;
+  // Never reaped or killed by us (its destructor would kill it): it ends after this process.
+  (void)watcher.release();
   started = true;
 }
 
