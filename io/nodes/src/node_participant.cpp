@@ -48,7 +48,6 @@ Participant make_node_participant(dds_domainid_t domain) {
   // latency benchmark starts it) has every Cyclone thread at FIFO 50, as a drive's would be.
   const auto create = [](void* arg) -> void* {
     auto& cr = *static_cast<Creation*>(arg);
-    (void)pthread_setname_np(pthread_self(), "ehlc-dds-setup");
     (void)rt::apply_realtime_to_this_thread({.enabled = true, .fifo = false, .cpu = 0, .prefault_stack_bytes = 0},
                                             "participant");
     try {
@@ -58,6 +57,10 @@ Participant make_node_participant(dds_domainid_t domain) {
     }
     return nullptr;
   };
+  // Unnamed: the threads Cyclone starts carry its name (the main thread's) until they name
+  // themselves, which is what wait_until_threads_are_named (below) waits for. Named
+  // "ehlc-dds-setup", it let that wait return at once, and the receive threads were looked for
+  // before they had their names (a plant node's --require-rt then refused to start).
   // Its own stack, not the default: with shared memory configured, iceoryx's runtime set-up
   // (iox_runtime_init under dds_create_participant) takes more than the real-time set-up's
   // 512 KiB default (PosixUser::getGroups overran it: a SIGSEGV, docs/dds.md). The thread
