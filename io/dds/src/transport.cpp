@@ -442,7 +442,12 @@ bool ControllerTransport::call_on_states(std::function<void()> on_data) {
   const dds_return_t rc = dds_set_listener(states_.entity().get(), l);
   dds_delete_listener(l);
   (void)check(rc, "dds_set_listener(topic 'ehlc_actuator_state')");
-  (void)check(dds_waitset_detach(waitset_.get(), condition_.get()), "dds_waitset_detach(topic 'ehlc_actuator_state')");
+  const dds_return_t detached = dds_waitset_detach(waitset_.get(), condition_.get());
+  if (detached < 0) {
+    // no listener left behind on a failure: its caller does not take it back
+    (void)dds_set_listener(states_.entity().get(), nullptr);
+    (void)check(detached, "dds_waitset_detach(topic 'ehlc_actuator_state')");
+  }
   return true;
 }
 
