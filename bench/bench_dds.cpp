@@ -708,7 +708,11 @@ void start_roudi(const Options& o) {
   const std::filesystem::path log = o.dir / "iox-roudi.txt";
   const std::string script = "iox-roudi -l verbose & r=$!; trap 'kill $r; wait $r' EXIT; while kill -0 " +
                              std::to_string(getpid()) + " 2>/dev/null; do sleep 0.2; done";
-  auto watcher = std::make_unique<io::ChildProcess>(start_child({"sh", "-c", script}, {}, log));
+  io::ChildOptions c;
+  c.argv = {"sh", "-c", script};
+  c.log = log;
+  c.own_group = true;  // should it not get ready, the kill below reaches RouDi too
+  auto watcher = std::make_unique<io::ChildProcess>(std::move(c));
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
   while (read_text(log).find("RouDi is ready for clients") == std::string::npos) {
     if (std::chrono::steady_clock::now() > until) {

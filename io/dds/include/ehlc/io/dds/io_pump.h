@@ -249,9 +249,11 @@ struct PumpStats {
 /// transport. An exception from the transport stops the link and is rethrown by join().
 ///
 ///   realtime  two threads that sleep until there is work: the state thread ("ehlc-io-state")
-///             on the transport's wait (a waitset on the state reader), woken per state; the
-///             command thread ("ehlc-io") on the link's command word, woken per command. No
-///             timer, no poll: about one wake-up each per period.
+///             on the transport's wait (a waitset on the state reader), woken per state, or,
+///             with StateHandoff::kReceiveThread where the transport can, the transport's own
+///             receiving thread handing each state on (Transport::call_on_states) and the state
+///             thread woken for setpoints and the stop alone; the command thread ("ehlc-io") on
+///             the link's command word, woken per command. No timer, no poll.
 ///   stepped   one thread ("ehlc-io") for both that polls the command ring every `poll_ns`
 ///             while it waits for states: a simulation that runs as fast as it can, where on
 ///             this VM a sleep and a wake-up per step cost more than the poll (docs/dds.md).

@@ -58,7 +58,8 @@ struct NodeOptions {
   /// The I/O command thread's placement when the run has the real-time setup (`--rt`):
   /// SCHED_FIFO 70 on CPU 1, beside the fast thread that wakes it (80, so never preempted by
   /// it): the command is written as soon as the tick sleeps, with no wake-up across CPUs. On
-  /// CPU 0 its added latency p99 was 41-64 us against 15-16 us here (bench_dds, docs/deploy.md).
+  /// CPU 0 the added latency p99 read 41-64 us in bench_dds's runs of 2026-12-25, on CPU 1
+  /// 14-24 us (docs/deploy.md).
   rt::ThreadRealtimeConfig io_thread{.enabled = true, .fifo = true, .priority = 70, .cpu = 1, .lock_memory = false};
   /// Realtime with `--rt`: the I/O state thread (the waitset on the state reader, the handoff
   /// to the fast thread) at SCHED_FIFO 62 on CPU 0: above the IRQ threads (50) and a neighbour's
