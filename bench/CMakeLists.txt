@@ -45,7 +45,7 @@ target_compile_definitions(ehlc_bench_service PRIVATE EHLC_PLOT_DIR="${PROJECT_S
 # replaced, shared memory with RouDi, two references) against `ehlc plant-node` processes, beside
 # ddsperf (cyclonedds-tools); the heap and lock counts come from the test support's interposed
 # allocator and mutex lock, linked into this program.
-ehlc_bench(dds 55 LIBS ehlc::io ARGS --seconds 1)
+ehlc_bench(dds 57 LIBS ehlc::io ARGS --seconds 1)
 target_sources(ehlc_bench_dds PRIVATE ${PROJECT_SOURCE_DIR}/tests/support/alloc_guard.cpp)
 target_include_directories(ehlc_bench_dds PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(ehlc_bench_dds PRIVATE EHLC_PROGRAM="$<TARGET_FILE:ehlc>")

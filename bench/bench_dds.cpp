@@ -31,7 +31,10 @@
 // compensation, an empty 15^3 grid, the 50 mm 0.1 Hz sine), at 1 kHz against the embedded lab rig;
 // the io_thread designs and fast_thread_dds learn on CPU 0 as rt::run does, waitset does not (the compute is
 // microseconds either way). The round trip is the plant node's (--latency-out): state written
-// -> the first command answering it taken, so one instrument measures all four. The
+// -> the first command answering it delivered to the plant node (stamped by a listener on
+// Cyclone's receive thread, where ddsperf's pong takes its sample; a command its loop took before
+// the listener ran ends when it was taken), so one instrument measures all four; the plant's
+// loop, woken by its waitset, takes each command after that (printed beside it, not in it). The
 // controller's own added latency: io_thread, PumpStats::added_latency (the later of state taken
 // and tick read -> the command handed to dds_write); fast_thread_dds, the tick's dds_take ->
 // dds_write; waitset, the waitset's wake-up -> dds_write. Per tick on the fast (control)
@@ -39,8 +42,10 @@
 // tests/support/alloc_guard.cpp, counted on that thread only) and voluntary and involuntary
 // context switches (getrusage RUSAGE_THREAD), between its first and its last tick.
 //
-// ddsperf runs first while nothing else of ours runs, then once more, on the next domain id,
-// while the io_thread design runs again. ddsperf prints percentiles per second only; the run's
+// ddsperf runs first while nothing else of ours runs, where the scheduler puts it (the
+// issue's reference); then placed as the nodes are (ping on CPU 0, pong on CPU 1: each hop a
+// wake-up across CPUs, as the state's and the command's are); then once more, on the next
+// domain id, while the io_thread design runs again. ddsperf prints percentiles per second only; the run's
 // are those of the mixture of its per-second distributions, each interpolated linearly between
 // the printed min, 50 %, 90 %, 99 % and max (the max is exact).
 //
@@ -251,14 +256,18 @@ Ddsperf parse_ddsperf(const std::string& out) {
 /// ddsperf does not start.
 class DdsperfPair {
  public:
-  DdsperfPair(const Options& o, int domain, double seconds, const std::string& name)
+  /// `placed`: the ping on CPU 0 as the plant node, the pong on CPU 1 as the controller's fast
+  /// thread, so that each hop crosses CPUs as the nodes' do; otherwise where the scheduler puts them.
+  DdsperfPair(const Options& o, int domain, double seconds, const std::string& name, bool placed = false)
       : log_(o.dir / (name + "-ping.txt")),
         env_{std::string("CYCLONEDDS_URI=") + dds::loopback_configuration()},
-        pong_(start_child({"ddsperf", "-i", std::to_string(domain), "-D", seconds_text(seconds + 10), "pong"}, env_,
-                          o.dir / (name + "-pong.txt"))) {
+        pong_(start_child(
+            on_cpu(placed, "1", {"ddsperf", "-i", std::to_string(domain), "-D", seconds_text(seconds + 10), "pong"}),
+            env_, o.dir / (name + "-pong.txt"))) {
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the pong's participant up first
-    ping_.emplace(start_child({"ddsperf", "-i", std::to_string(domain), "-D", seconds_text(seconds), "ping", "1000Hz"},
-                              env_, log_));
+    ping_.emplace(start_child(
+        on_cpu(placed, "0", {"ddsperf", "-i", std::to_string(domain), "-D", seconds_text(seconds), "ping", "1000Hz"}),
+        env_, log_));
     seconds_ = seconds;
   }
 
@@ -275,6 +284,10 @@ class DdsperfPair {
 
  private:
   static std::string seconds_text(double s) { return std::to_string(std::max(1L, std::lround(s))); }
+  static std::vector<std::string> on_cpu(bool placed, const char* cpu, std::vector<std::string> argv) {
+    if (placed) argv.insert(argv.begin(), {"taskset", "-c", cpu});
+    return argv;
+  }
 
   std::filesystem::path log_;
   std::vector<std::string> env_;
@@ -464,6 +477,15 @@ Quantiles read_round_trip(const Options& o, const std::string& name) {
           json_number(j, "max_ns") / 1e3, static_cast<std::uint64_t>(count), true};
 }
 
+/// The plant node's loop: each command's delivery (its listener's stamp) -> taken by the loop.
+Quantiles read_loop_wake(const Options& o, const std::string& name) {
+  const std::string j = read_text(o.dir / (name + "-round-trip.json"));
+  const double count = json_number(j, "loop_wake_count");
+  if (count <= 0) return {};
+  return {json_number(j, "loop_wake_p50_ns") / 1e3, json_number(j, "loop_wake_p99_ns") / 1e3, -1,
+          json_number(j, "loop_wake_max_ns") / 1e3, static_cast<std::uint64_t>(count),        true};
+}
+
 /// The plant node's longest wait between two commands it took, in ms (-1: not reported).
 double plant_gap_ms(const Options& o, const std::string& name) {
   const std::string t = read_text(o.dir / (name + "-plant.txt"));
@@ -512,6 +534,7 @@ struct Design {
   std::string what;
   double phase_us = 0;  ///< the tick's offset after the state's expected arrival (0: triggered)
   Quantiles round_trip, added, compute;
+  Quantiles loop_wake;  ///< the plant node's loop after each command's delivery (not in the round trip)
   double heap = -1, locks = -1, voluntary = -1, involuntary = -1;  ///< per tick
   std::uint64_t ticks = 0, sensor_misses = 0, overruns = 0, errors = 0;
   std::optional<DdsCalls> calls;  ///< the thread's own DDS calls (the reference designs)
@@ -543,6 +566,7 @@ void finish_plant(const Options& o, io::ChildProcess& plant, Design& d) {
   }
   if (status && !status->ok()) d.notes.push_back("the plant node exited with status " + std::to_string(status->code));
   d.round_trip = read_round_trip(o, d.name);
+  d.loop_wake = read_loop_wake(o, d.name);
   d.plant_gap_ms = plant_gap_ms(o, d.name);
   d.ok = d.round_trip.ok;
   if (!d.ok)
@@ -1055,6 +1079,10 @@ void print_design(const Design& d) {
   }
   std::printf("\n%s: %s\n", d.name.c_str(), d.what.c_str());
   std::printf("  round trip (plant node)  %s\n", text(d.round_trip).c_str());
+  if (d.loop_wake.ok) {
+    std::printf("  then the plant's loop    p50 %.1f us, p99 %.1f us, max %.1f us after the delivery (%llu commands)\n",
+                d.loop_wake.p50, d.loop_wake.p99, d.loop_wake.max, static_cast<unsigned long long>(d.loop_wake.count));
+  }
   std::printf("  added latency            %s\n", text(d.added).c_str());
   std::printf("  tick compute             %s\n", text(d.compute).c_str());
   std::printf(
@@ -1102,7 +1130,8 @@ void print_ddsperf(const char* label, const Ddsperf& p) {
   if (!p.note.empty()) std::printf("  note: %s\n", p.note.c_str());
 }
 
-void print_side_by_side(const Ddsperf& quiet, const Ddsperf& loaded, const std::vector<const Design*>& designs) {
+void print_side_by_side(const Ddsperf& quiet, const Ddsperf& placed, const Ddsperf& loaded,
+                        const std::vector<const Design*>& designs) {
   std::printf("\nside by side: round trip and latencies in us; per tick on the fast (control) thread\n");
   std::printf("  %-24s %8s %8s %8s %9s %9s %9s %7s %7s %6s %6s %7s %8s\n", "", "rtt p50", "p99", "p99.9", "max",
               "added p99", "tick p99", "heap", "locks", "vcsw", "ivcsw", "io cpu%", "io wk/s");
@@ -1111,6 +1140,10 @@ void print_side_by_side(const Ddsperf& quiet, const Ddsperf& loaded, const std::
   };
   if (quiet.rtt.ok) {
     row("ddsperf alone", quiet.rtt);
+    std::printf("\n");
+  }
+  if (placed.rtt.ok) {
+    row("ddsperf CPU 0 -> 1 -> 0", placed.rtt);
     std::printf("\n");
   }
   if (loaded.rtt.ok) {
@@ -1213,6 +1246,12 @@ int bench(const Options& o) {
   } catch (const std::exception& e) {
     quiet = no_ddsperf(e);
   }
+  Ddsperf placed;
+  try {
+    placed = DdsperfPair(o, o.domain + 1, o.ddsperf_seconds, "ddsperf-placed", true).finish();
+  } catch (const std::exception& e) {
+    placed = no_ddsperf(e);
+  }
   const Design a = measure(o, "io_thread", [&] { return run_io_thread(o, s, 0, "io_thread"); });
   const Variant arrival = on_arrival_variant();
   const Design e =
@@ -1285,6 +1324,7 @@ int bench(const Options& o) {
   }
 
   print_ddsperf("alone", quiet);
+  print_ddsperf("placed as the nodes (ping on CPU 0, pong on CPU 1)", placed);
   print_design(a);
   print_design(e);
   print_design(b);
@@ -1299,11 +1339,19 @@ int bench(const Options& o) {
   print_design(command_cpu0);
   print_design(shm);
   print_side_by_side(
-      quiet, loaded,
+      quiet, placed, loaded,
       {&a, &e, &b, &c, &a2, &loaded_design, &raised, &arrival_clock, &phase_clock, &by_thread, &command_cpu0, &shm});
   print_targets({&a, &e, &by_thread, &command_cpu0, &shm, &b, &c, &loaded_design}, quiet);
   if (a.round_trip.ok && quiet.rtt.ok) {
     std::printf("  io_thread's round trip p99 is %.2f x ddsperf's\n", a.round_trip.p99 / quiet.rtt.p99);
+  }
+  if (placed.rtt.ok && quiet.rtt.ok) {
+    // The nodes' placement costs the transport itself this much (two wake-ups across CPUs).
+    std::printf("  ddsperf placed as the nodes: p50 %.1f us, %.1f us over ddsperf where the scheduler puts it\n",
+                placed.rtt.p50, placed.rtt.p50 - quiet.rtt.p50);
+    if (e.round_trip.ok)
+      std::printf("  %s round trip p50 over ddsperf placed as the nodes: %.1f us\n", e.name.c_str(),
+                  e.round_trip.p50 - placed.rtt.p50);
   }
   std::printf("\n");
 
@@ -1312,6 +1360,7 @@ int bench(const Options& o) {
     all = all && (d->ok || d->skipped);
   if (quiet.rtt.ok) std::printf("figure dds_ddsperf_rtt_p50 %.1f us\n", quiet.rtt.p50);
   if (quiet.rtt.ok) std::printf("figure dds_ddsperf_rtt_p99 %.1f us\n", quiet.rtt.p99);
+  if (placed.rtt.ok) std::printf("figure dds_ddsperf_rtt_p50_placed %.1f us\n", placed.rtt.p50);
   for (const Design* d : {&a, &e, &by_thread, &command_cpu0, &shm}) {
     if (!d->ok) continue;
     std::printf("figure dds_roundtrip_p50_%s %.1f us\n", d->name.c_str(), d->round_trip.p50);
@@ -1343,6 +1392,7 @@ int bench(const Options& o) {
   if (b.ok) std::printf("figure dds_roundtrip_p99_fast_thread_dds %.1f us\n", b.round_trip.p99);
   if (c.ok) std::printf("figure dds_roundtrip_p99_waitset %.1f us\n", c.round_trip.p99);
   if (a.added.ok) std::printf("figure dds_added_latency_p99 %.1f us\n", a.added.p99);
+  if (e.loop_wake.ok) std::printf("figure dds_plant_loop_wake_p50_%s %.1f us\n", e.name.c_str(), e.loop_wake.p50);
   if (a.ok && quiet.rtt.ok)
     std::printf("figure dds_roundtrip_over_ddsperf_p99 %.2f x\n", a.round_trip.p99 / quiet.rtt.p99);
   for (const Design* d : {&a, &e, &b, &c}) {

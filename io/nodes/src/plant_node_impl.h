@@ -27,6 +27,7 @@
 #include "ehlc/io/nodes/plant_node.h"
 #include "ehlc/plant/actuator.h"
 #include "ehlc/rt/loop_stats.h"
+#include "plant_arrivals.h"
 #include "plant_runs.h"
 
 namespace ehlc::io::plant_node {
@@ -57,7 +58,8 @@ struct Endpoints {
   dds::Entity command_ready;
 };
 
-// Round-trip times: state k written -> the first command answering k taken.
+// Round-trip times: state k written -> the first command answering k delivered (Arrivals); and
+// the loop's wake-ups, each stamped command's delivery -> taken by the loop.
 class RoundTrips {
  public:
   void written(std::uint64_t sequence, std::int64_t t) { sent_[sequence % sent_.size()] = {sequence, t}; }
@@ -67,7 +69,9 @@ class RoundTrips {
     histogram_.record(t - s.time);
     s.time = 0;  // the first answer only
   }
+  void woke(std::int64_t ns) { loop_wake_.record(ns); }
   [[nodiscard]] const rt::LatencyHistogram& histogram() const noexcept { return histogram_; }
+  [[nodiscard]] const rt::LatencyHistogram& loop_wake() const noexcept { return loop_wake_; }
 
  private:
   struct Sent {
@@ -76,6 +80,7 @@ class RoundTrips {
   };
   std::array<Sent, 4096> sent_{};
   rt::LatencyHistogram histogram_;
+  rt::LatencyHistogram loop_wake_;
 };
 
 class Node {
@@ -107,6 +112,7 @@ class Node {
   struct Taken {
     ehlc_ActuatorCommand command;
     CommandGuard::Taken drive;
+    std::int64_t arrived_ns;  ///< its delivery (Arrivals), else when it was taken; the plant's clock
   };
   // Takes the commands that have arrived for this axis from the bound controller, in sequence;
   // the newest, if any. The older ones taken with it were passed over (counted: they were not
@@ -128,6 +134,11 @@ class Node {
   // The controller's stop event for the current run has come (remembered for the run).
   bool controller_stopped();
   void wait_for_command(std::int64_t until_ns);
+  // Real time: the listener that stamps each command's delivery (Arrivals), for the run.
+  class StampingArrivals;
+  // On Cyclone's receive thread, in the listener: the commands it has just delivered, stamped
+  // (read, not taken: the loop takes them). No exception leaves it.
+  void stamp_arrivals(dds_entity_t reader) noexcept;
 
   // ---- the drive: its contract, its limits and its hold (plant_drive.cpp)
 
@@ -184,6 +195,7 @@ class Node {
   std::chrono::steady_clock::time_point started_;
   std::int64_t clock_origin_ns_ = 0;  // CLOCK_MONOTONIC at the node's start, where its clock is set
   std::unique_ptr<RoundTrips> round_trips_;
+  Arrivals arrivals_;
   std::uint32_t run_index_ = 0;
   std::uint64_t steps_ = 0;
   std::uint64_t commands_ = 0;

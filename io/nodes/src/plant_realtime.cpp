@@ -32,6 +32,7 @@ void Node::serve_realtime(plant::Actuator& a, const dds::RunInfo& d) {
     if (t > integrated_to) a.step(u_, static_cast<double>(t - integrated_to) * 1e-9);
     integrated_to = std::max(integrated_to, t);
   };
+  const StampingArrivals stamping(*this);
   watch_motion(a);
   publish(a, 0, held() ? control::kDriveHeld : 0U);
   // Ends when the controller says so, or two seconds after the run's last tick.
@@ -41,9 +42,11 @@ void Node::serve_realtime(plant::Actuator& a, const dds::RunInfo& d) {
     wait_for_command(next);
     const std::int64_t t = now();
     if (const std::optional<Taken> cmd = take_commands()) {
-      advance_to(t);
-      if (commands_ > batch_) note_gap(t - last_command, a.time_s(), cmd->command);
-      last_command = t;
+      // The pump switches at the command's delivery (no earlier than the plant has integrated to).
+      const std::int64_t at = std::min(cmd->arrived_ns, t);
+      advance_to(at);
+      if (commands_ > batch_) note_gap(at - last_command, a.time_s(), cmd->command);
+      last_command = at;
       if (!held()) {
         apply(a, *cmd);
         if (guard_.tripped()) command_hold(a);

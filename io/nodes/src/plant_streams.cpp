@@ -2,12 +2,15 @@
 // the commands of the run's controller only, in sequence, each checked by the drive.
 #include "plant_node_impl.h"
 
+#include <algorithm>
+#include <array>
 #include <limits>
 #include <map>
 #include <memory>
 #include <optional>
 #include <ostream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <utility>
 
@@ -77,13 +80,19 @@ std::optional<Node::Taken> Node::take_commands() {
     if (!from_bound_controller(info.publication_handle)) continue;
     if (!in_sequence(c.sequence_number)) continue;
     ++commands_;
-    round_trips_->answered(c.state_sequence, now());
+    const std::int64_t taken_at = now();
+    std::int64_t arrived = taken_at;
+    if (const std::optional<std::int64_t> a = arrivals_.find(info.publication_handle, c.sequence_number)) {
+      arrived = std::min(*a, taken_at);
+      round_trips_->woke(taken_at - arrived);
+    }
+    round_trips_->answered(c.state_sequence, arrived);
     if (taken == 0) {
       before_batch_ns_ = newest_written_ns_;
       batch_oldest_ns_ = c.controller_time_ns;
     }
     newest_written_ns_ = c.controller_time_ns;
-    newest = Taken{c, guard_.take(c.motor_speed_rad_s)};
+    newest = Taken{c, guard_.take(c.motor_speed_rad_s), arrived};
     if (newest->drive.fault != CommandFault::kNone) report_fault(info.publication_handle, newest->drive.fault, c);
     ++taken;
   }
@@ -188,6 +197,44 @@ bool Node::controller_stopped() {
   }
   controller_stopped_ = stopped;
   return stopped;
+}
+
+class Node::StampingArrivals {
+ public:
+  explicit StampingArrivals(Node& n) : reader_(n.ep_.commands.get()) {
+    n.arrivals_.clear();
+    dds_listener_t* l = dds_create_listener(&n);
+    if (l == nullptr) throw std::runtime_error("dds_create_listener(topic 'ehlc_actuator_command'): out of memory");
+    dds_lset_data_available(l, [](dds_entity_t r, void* self) { static_cast<Node*>(self)->stamp_arrivals(r); });
+    const dds_return_t rc = dds_set_listener(reader_, l);
+    dds_delete_listener(l);
+    (void)dds::check(rc, "dds_set_listener(topic 'ehlc_actuator_command')");
+  }
+  // Waits for a call under way (dds_set_listener): none runs once it has returned.
+  ~StampingArrivals() { (void)dds_set_listener(reader_, nullptr); }
+  StampingArrivals(const StampingArrivals&) = delete;
+  StampingArrivals& operator=(const StampingArrivals&) = delete;
+
+ private:
+  dds_entity_t reader_;
+};
+
+void Node::stamp_arrivals(dds_entity_t reader) noexcept {
+  const std::int64_t t = now();
+  constexpr int kMax = 8;
+  std::array<ehlc_ActuatorCommand, kMax> buf{};
+  std::array<void*, kMax> samples{};
+  for (int i = 0; i < kMax; ++i) samples[static_cast<std::size_t>(i)] = &buf[static_cast<std::size_t>(i)];
+  std::array<dds_sample_info_t, kMax> infos{};
+  // Bounded: a backlog longer than this is stamped by the next delivery's call, or not at all.
+  for (int round = 0; round < 4; ++round) {
+    const dds_return_t n = dds_read_mask(reader, samples.data(), infos.data(), kMax, kMax, DDS_NOT_READ_SAMPLE_STATE);
+    for (dds_return_t i = 0; i < n; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (infos[k].valid_data) arrivals_.stamp(infos[k].publication_handle, buf[k].sequence_number, t);
+    }
+    if (n < kMax) return;
+  }
 }
 
 void Node::wait_for_command(std::int64_t until_ns) {

@@ -55,10 +55,13 @@ void Node::report_run(const std::string& name, const plant::Actuator& a) {
 int Node::finish(int status) {
   if (!o_.latency_out.empty()) {
     const rt::LatencyHistogram& h = round_trips_->histogram();
+    const rt::LatencyHistogram& w = round_trips_->loop_wake();
     std::ostringstream j;
     j << "{\"count\": " << h.count() << ", \"p50_ns\": " << h.quantile_ns(0.5)
       << ", \"p99_ns\": " << h.quantile_ns(0.99) << ", \"p999_ns\": " << h.quantile_ns(0.999)
-      << ", \"max_ns\": " << h.max_ns() << "}\n";
+      << ", \"max_ns\": " << h.max_ns() << ", \"loop_wake_count\": " << w.count()
+      << ", \"loop_wake_p50_ns\": " << w.quantile_ns(0.5) << ", \"loop_wake_p99_ns\": " << w.quantile_ns(0.99)
+      << ", \"loop_wake_max_ns\": " << w.max_ns() << "}\n";
     write_text_file_atomically(o_.latency_out, j.str());
   }
   if (stop_.requested()) out_ << "plant     stopped: " << stop_.why() << "\n";
