@@ -163,7 +163,11 @@ std::string read_text(const std::filesystem::path& p) {
 
 // ---- ddsperf
 
-/// One of ddsperf's per-second round-trip lines, in us.
+/// One of ddsperf's per-second round-trip lines, in us, as round trips. ddsperf's ping prints
+/// half of each round trip, a one-way estimate: its pong listener records `(tnow -
+/// source_timestamp) / 2`, the ping's write instant to the pong's take back at the ping
+/// (src/tools/ddsperf/ddsperf.c, 0.10.2). Every printed figure is doubled here; doubling is
+/// exact for the interpolated quantiles too (a scale, no shift).
 struct Second {
   double min = 0, p50 = 0, p90 = 0, p99 = 0, max = 0;
   double count = 0;
@@ -224,6 +228,7 @@ Ddsperf parse_ddsperf(const std::string& out) {
       if (std::sscanf(line.c_str() + mean, " mean %lfus min %lfus 50%% %lfus 90%% %lfus 99%% %lfus max %lfus cnt %lf",
                       &mean_us, &s.min, &s.p50, &s.p90, &s.p99, &s.max, &s.count) == 7 &&
           s.count > 0) {
+        for (double* v : {&s.min, &s.p50, &s.p90, &s.p99, &s.max}) *v *= 2.0;
         r.seconds.push_back(s);
       }
     }

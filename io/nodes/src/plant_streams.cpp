@@ -62,8 +62,11 @@ void Node::publish(plant::Actuator& a, std::uint64_t sequence, std::uint32_t dri
   (void)sim.read_from_rt(sequence, f);
   f.sequence = sequence;
   f.drive = drive;
-  ep_.states.write(dds::to_state(o_.axis, f));
+  const ehlc_ActuatorState out = dds::to_state(o_.axis, f);
+  // Before the write, as ddsperf stamps its ping: on loopback the write sends the datagram and
+  // may wake the controller before it returns.
   round_trips_->written(sequence, now());
+  ep_.states.write(out);
 }
 
 std::optional<Node::Taken> Node::take_commands() {
