@@ -16,6 +16,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ehlc/control/compensation.h"
@@ -136,6 +137,116 @@ void BM_ControlTickWithPressure(benchmark::State& state) {
   control_ticks(state, c, h);
 }
 
+// ---- the tick's parts, each alone, so that a regression is found by a figure, not a guess.
+// The same stub plant, sine setpoints, supervisor and trained compensator as BM_ControlTick;
+// where a part needs the tick's inputs, kInputs ticks' worth are made first (read as the tick
+// reads them) and cycled through, so that each measured call sees inputs that move as the
+// tick's do.
+
+constexpr std::size_t kInputs = 4096;
+
+// A setpoint source with nothing to compute: the frame's part without the setpoint's.
+class FixedSetpoints final : public rt::SetpointSource {
+ public:
+  control::Setpoint setpoint_from_rt(std::uint64_t) noexcept override { return {0.125, 0.0, 0.0, true, true}; }
+};
+
+struct TickParts {
+  StubPlant plant;
+  SineSetpoints setpoints;
+  control::CompensationLaw law{control::CompensationConfig{}};
+  rt::LoopConfig loop = [] {
+    rt::LoopConfig l;
+    l.mode = rt::Mode::kRealtime;
+    return l;
+  }();
+  rt::detail::Supervisor supervisor{rt::SafetyConfig{}, loop, nullptr, nullptr};
+  rt::detail::FastTick<control::CompensationLaw> tick{law, plant, setpoints, supervisor};
+  std::vector<control::TickInput> inputs;
+  std::vector<control::Feedforward> feedforwards;
+  std::vector<control::LawStep<control::CompensationSample>> steps;
+
+  TickParts() {
+    rt::LoopStats stats;
+    for (std::uint64_t t = 0; t < kInputs; ++t) {
+      tick.read_from_rt(t, stats);
+      inputs.push_back(tick.input());
+      feedforwards.push_back(law.feedforward_from_rt(inputs.back(), compensator()));
+      steps.push_back(law.command_from_rt(inputs.back(), feedforwards.back()));
+    }
+  }
+};
+
+void BM_TickPartSetpoint(benchmark::State& state) {
+  SineSetpoints setpoints;
+  std::uint64_t t = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(setpoints.setpoint_from_rt(t++));
+}
+
+// The plant's frame read, the law's frame check, the supervisor's frame, setpoint and state
+// checks: read_from_rt with a setpoint that costs nothing.
+void BM_TickPartFrame(benchmark::State& state) {
+  StubPlant plant;
+  FixedSetpoints setpoints;
+  const control::CompensationLaw law{control::CompensationConfig{}};
+  rt::LoopConfig loop;
+  loop.mode = rt::Mode::kRealtime;
+  rt::detail::Supervisor supervisor(rt::SafetyConfig{}, loop, nullptr, nullptr);
+  rt::detail::FastTick<control::CompensationLaw> tick(law, plant, setpoints, supervisor);
+  rt::LoopStats stats;
+  std::uint64_t t = 0;
+  for (auto _ : state) {
+    tick.read_from_rt(t++, stats);
+    benchmark::DoNotOptimize(tick.input());
+  }
+}
+
+void BM_TickPartInference(benchmark::State& state) {
+  const TickParts p;
+  std::size_t i = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(p.law.feedforward_from_rt(p.inputs[i++ & (kInputs - 1)], compensator()));
+}
+
+// The P regulator and the compensation's sum, from the inference's result.
+void BM_TickPartLaw(benchmark::State& state) {
+  const TickParts p;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ & (kInputs - 1);
+    benchmark::DoNotOptimize(p.law.command_from_rt(p.inputs[k], p.feedforwards[k]));
+  }
+}
+
+// The supervisor's check of the command and the plant's write.
+void BM_TickPartCommand(benchmark::State& state) {
+  TickParts p;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ & (kInputs - 1);
+    const control::Command c = p.supervisor.final_command_from_rt(p.inputs[k].tick, p.steps[k].command);
+    p.plant.write_from_rt(p.inputs[k].tick, c);
+    benchmark::DoNotOptimize(c);
+  }
+}
+
+// The tick's record, made and pushed to the learner's ring (drained now and then, unmeasured).
+void BM_TickPartRecord(benchmark::State& state) {
+  const TickParts p;
+  auto ring = std::make_unique<rt::SpscRing<Record, 8192>>();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i & (kInputs - 1);
+    const Record record{p.inputs[k].tick, 0, p.steps[k].command, p.steps[k].sample, rt::AxisState::kRunning, 0};
+    benchmark::DoNotOptimize(ring->try_push(record));
+    if ((++i & 4095U) == 0) {
+      state.PauseTiming();
+      while (ring->try_pop()) {
+      }
+      state.ResumeTiming();
+    }
+  }
+}
+
 void BM_SnapshotPublish(benchmark::State& state) {
   rt::SnapshotBuffer<Snapshot> buffer(Snapshot{compensator(), 0});
   const fuzzy::RuleBase& rules = compensator();
@@ -183,6 +294,12 @@ void BM_CheckpointOffer(benchmark::State& state) {
 BENCHMARK(BM_ControlTick)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ControlTickDirect)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_ControlTickWithPressure)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_TickPartSetpoint)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_TickPartFrame)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_TickPartInference)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_TickPartLaw)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_TickPartCommand)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_TickPartRecord)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_SnapshotPublish)->Unit(benchmark::kMicrosecond)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_SnapshotTake)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_CheckpointOffer)->Unit(benchmark::kMicrosecond)->Repetitions(7)->ReportAggregatesOnly(true);
@@ -196,6 +313,19 @@ int main(int argc, char** argv) {
   std::printf("figure control_tick_median %.1f ns\n", get("BM_ControlTick"));
   std::printf("figure control_tick_direct_median %.1f ns\n", get("BM_ControlTickDirect"));
   std::printf("figure control_tick_pl_median %.1f ns\n", get("BM_ControlTickWithPressure"));
+  // The tick by its parts (snapshot take included), and their sum beside the whole.
+  double parts = get("BM_SnapshotTake");
+  for (const auto& [name, figure] : std::initializer_list<std::pair<const char*, const char*>>{
+           {"BM_TickPartSetpoint", "tick_part_setpoint_median"},
+           {"BM_TickPartFrame", "tick_part_frame_median"},
+           {"BM_TickPartInference", "tick_part_inference_median"},
+           {"BM_TickPartLaw", "tick_part_law_median"},
+           {"BM_TickPartCommand", "tick_part_command_median"},
+           {"BM_TickPartRecord", "tick_part_record_median"}}) {
+    parts += get(name);
+    std::printf("figure %s %.1f ns\n", figure, get(name));
+  }
+  std::printf("figure tick_parts_sum_median %.1f ns\n", parts);
   std::printf("figure snapshot_publish_median %.0f ns\n", get("BM_SnapshotPublish"));
   std::printf("figure snapshot_take_median %.2f ns\n", get("BM_SnapshotTake"));
   std::printf("figure checkpoint_offer_median %.0f ns\n", get("BM_CheckpointOffer"));
