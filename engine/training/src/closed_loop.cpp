@@ -7,12 +7,22 @@ namespace ehlc::training {
 using plant::Actuator;
 using plant::SensorSample;
 
+std::size_t p_sine_rows(double duration_s, double period_s) noexcept {
+  return static_cast<std::size_t>(std::llround(duration_s / period_s));
+}
+
 std::vector<TraceRow> run_p_sine(Actuator& plant, const control::PRegulator& regulator,
                                  const control::Reference& reference, double duration_s, double period_s) {
-  plant.reset(reference.at(0.0));
-  const auto ticks = static_cast<std::size_t>(std::llround(duration_s / period_s));
   std::vector<TraceRow> rows;
-  rows.reserve(ticks);
+  rows.reserve(p_sine_rows(duration_s, period_s));
+  append_p_sine(plant, regulator, reference, duration_s, period_s, rows);
+  return rows;
+}
+
+void append_p_sine(Actuator& plant, const control::PRegulator& regulator, const control::Reference& reference,
+                   double duration_s, double period_s, std::vector<TraceRow>& rows) {
+  plant.reset(reference.at(0.0));
+  const std::size_t ticks = p_sine_rows(duration_s, period_s);
   for (std::size_t k = 0; k < ticks; ++k) {
     const double t = static_cast<double>(k) * period_s;
     const double y_ref = reference.at(t);
@@ -22,7 +32,6 @@ std::vector<TraceRow> run_p_sine(Actuator& plant, const control::PRegulator& reg
                     plant.state()[Actuator::kP2], plant.accumulator_pa(), plant.temperature_c()});
     plant.step(command, period_s);
   }
-  return rows;
 }
 
 double hysteresis_area(const std::vector<TraceRow>& rows, double from_s) {

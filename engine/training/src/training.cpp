@@ -22,10 +22,11 @@ std::vector<TraceRow> record_training(const ActuatorParams& params, const Sensor
     throw std::invalid_argument("training: the duration per reference and the period must be > 0");
   }
   std::vector<TraceRow> rows;
+  // Each run's rows straight into the record, reserved once: no run copied, no record grown.
+  rows.reserve(spec.references.size() * p_sine_rows(spec.seconds_per_reference, spec.period_s));
   for (const Reference& ref : spec.references) {
     Actuator plant(params, ActuatorDrift{}, noise, spec.seed);
-    const std::vector<TraceRow> run = run_p_sine(plant, spec.regulator, ref, spec.seconds_per_reference, spec.period_s);
-    rows.insert(rows.end(), run.begin(), run.end());
+    append_p_sine(plant, spec.regulator, ref, spec.seconds_per_reference, spec.period_s, rows);
   }
   return rows;
 }

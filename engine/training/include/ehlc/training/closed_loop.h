@@ -3,6 +3,7 @@
 // the tests and the benchmarks.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -31,6 +32,11 @@ struct TraceRow {
 /// centre; one row per control period `period_s` for `duration_s`.
 std::vector<TraceRow> run_p_sine(plant::Actuator& plant, const control::PRegulator& regulator,
                                  const control::Reference& reference, double duration_s, double period_s = 1.0e-3);
+/// The same run's rows appended to `rows` (which the caller may have reserved for several runs).
+void append_p_sine(plant::Actuator& plant, const control::PRegulator& regulator, const control::Reference& reference,
+                   double duration_s, double period_s, std::vector<TraceRow>& rows);
+/// How many rows such a run makes.
+[[nodiscard]] std::size_t p_sine_rows(double duration_s, double period_s) noexcept;
 
 /// Net loop integral |sum of v d omega| of the v x omega trajectory over rows with t >= from_s,
 /// in m/s * rad/s: the area the characteristic's loops enclose, counted with their sense of
