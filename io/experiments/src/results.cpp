@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <iomanip>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -159,7 +161,17 @@ void check_table_path(const std::filesystem::path& table) {
 
 bool run_results(const ResultsOptions& o, std::ostream& out) {
   if (!o.table.empty()) check_table_path(o.table);
+  const auto started = std::chrono::steady_clock::now();
   const std::vector<json> results = o.from.empty() ? run_into_out_dir(o, out) : read_results(o.from);
+  if (o.from.empty()) {
+    // The wall time of the runs (not of the table): what a speed-up of the simulator or the
+    // runtime buys every user of `ehlc results`, and CI.
+    const std::chrono::duration<double> took = std::chrono::steady_clock::now() - started;
+    std::ostringstream line;
+    line << std::fixed << std::setprecision(1) << "results   " << results.size() << " scenarios run in " << took.count()
+         << " s\n";
+    out << line.str();
+  }
   std::ostringstream md;
   results_table::write_introduction(o, results, md);
   const bool all_hold = results_table::write_targets(results, o.from.empty(), md);
