@@ -50,6 +50,8 @@ SCENARIO = os.path.join(HERE, "..", "scenarios", "dds", "first-run.toml")
 RSS_GROWTH_KIB = 1024
 P99_RATIO = 1.2
 WINDOW_S = 10
+STALL_US = 10000      # a cyclictest sample this late is kept with its time (peer_seconds)
+STALL_NEAR_S = 2.0    # a stall this near a stop is taken as its cause
 # The product's defaults: the plant node's command watchdog (50 periods) and the controller's
 # sensor timeout (rt/safety.h, 50 ms). Until issue 30 the soak ran with 1000 periods and 0.5 s:
 # the controller's polling I/O thread held the plant's receive thread off CPU 0 for up to a
@@ -131,7 +133,8 @@ def window_p99(stats, first_tick, last_tick):
 
 def peer_seconds(path, rate):
     """cyclictest -v's samples ("thread: index: latency us"): per thread (0 on CPU 0, 1 on CPU 1),
-    one p99 a second, and the worst samples as (latency us, seconds in)."""
+    one p99 a second, the worst three as (latency us, seconds in), and every sample of at least
+    STALL_US on both threads (a stall, for attributing a stop by its time)."""
     per = int(rate)
     values = {0: [], 1: []}
     with open(path) as f:
@@ -139,15 +142,16 @@ def peer_seconds(path, rate):
             m = re.match(r"^\s*([01]):\s+(\d+):\s+(\d+)", line)
             if m:
                 values[int(m.group(1))].append(int(m.group(3)))
-    p99, worst = {}, {}
+    p99, worst, stalls = {}, {}, []
     for thread, v in values.items():
+        stalls += [(us, round(i / rate, 1)) for i, us in enumerate(v) if us >= STALL_US]
         p99[thread] = []
         for i in range(0, len(v) - per + 1, per):
             w = sorted(v[i:i + per])
             p99[thread].append(float(w[int(0.99 * len(w))]))
         top = sorted(range(len(v)), key=lambda i: v[i], reverse=True)[:3]
         worst[thread] = [(v[i], round(i / rate, 1)) for i in top]
-    return p99, worst
+    return p99, worst, stalls
 
 
 def peer_window(p99, first_s, last_s):
@@ -203,7 +207,9 @@ def main():
     # plant node and says whether a stall there was the machine's).
     peer_log = os.path.join(work, "cyclictest.txt")
     period_us = 1000  # first-run.toml's period, the default 1 ms
-    peer = start(["cyclictest", "-q", "-m", "-t", "2", "-p", "80", "-a", "0,1", "-i", str(period_us),
+    # -d 0: every thread at the period (cyclictest's default distance of 500 us ran thread 1 at
+    # 1.5 ms, so its samples' times read 1.5x short and its p99s were of another period).
+    peer = start(["cyclictest", "-q", "-m", "-t", "2", "-d", "0", "-p", "80", "-a", "0,1", "-i", str(period_us),
                              "-l", str(int(args.seconds * 1e6 / period_us)), "-v"],
                             stdout=open(peer_log, "w"), stderr=subprocess.STDOUT)
     samples = []  # (seconds into the run, rss KiB, threads, fds)
@@ -287,7 +293,7 @@ def main():
     first, n_first = window_p99(loop_stats, 0, window)
     last, n_last = window_p99(loop_stats, ticks - window, ticks)
     ratio = last / first if first > 0 else float("nan")
-    peer_by_cpu, peer_worst = peer_seconds(peer_log, rate)
+    peer_by_cpu, peer_worst, peer_stalls = peer_seconds(peer_log, rate)
     peer_p99 = peer_by_cpu[1]
     seconds_run = len(peer_p99)
     peer_first, _ = peer_window(peer_p99, 0, WINDOW_S)
@@ -301,12 +307,25 @@ def main():
     # beside it: measured and said, not failed on (a figure, as every timing: see the top).
     latency_held = ratio <= P99_RATIO or drift <= P99_RATIO
 
-    # A hold or a trip is the product's fault unless the machine itself stalled that long: cyclictest
-    # beside it, on either CPU, woke at least the watchdog's span (or the sensor timeout) late.
-    peer_max_ms = max((w[0][0] for w in peer_worst.values() if w), default=-1) / 1000.0
+    # A hold or a trip is the product's fault unless the machine itself stalled that long, then:
+    # cyclictest beside it, on either CPU, woke at least the watchdog's span (or the sensor
+    # timeout) late within STALL_NEAR_S of the stop (the controller's, or the plant's hold). A
+    # stall at another time says nothing about this one.
     stall_ms = min(args.watchdog_periods * period_us / 1000.0, args.sensor_timeout * 1000.0)
-    machine = (f"cyclictest beside it stalled {peer_max_ms:.1f} ms: the machine's" if peer_max_ms >= stall_ms else
-               f"cyclictest beside it at most {peer_max_ms:.1f} ms late: not the machine's")
+    stop_m = re.search(r"stop from tick \d+ \(([0-9.]+) s\)", ctl_text)
+    hold_m = re.search(r"step (\d+): command watchdog", plant_text)
+    stop_s = float(stop_m.group(1)) if stop_m else (int(hold_m.group(1)) * period_us / 1e6 if hold_m else None)
+    peer_all = peer_stalls + [w for cpu in (0, 1) for w in peer_worst[cpu]]
+    near = [w for w in peer_stalls if stop_s is not None and abs(w[1] - stop_s) <= STALL_NEAR_S and w[0] >= stall_ms * 1000]
+    if stop_s is None:
+        machine = "no stop or hold time in the logs: not attributed"
+    elif near:
+        us, at = max(near)
+        machine = f"cyclictest beside it stalled {us / 1000:.1f} ms at {at} s, the stop at {stop_s:.1f} s: the machine's"
+    else:
+        longest = max(peer_all, default=(-1, -1))
+        machine = (f"cyclictest beside it not {stall_ms:.0f} ms late within {STALL_NEAR_S:.0f} s of the stop at "
+                   f"{stop_s:.1f} s (its longest {longest[0] / 1000:.1f} ms at {longest[1]} s): not the machine's")
     failures = [f"{f}; {machine}" if f.startswith("the controller exited") else f for f in failures]
     if holds != 0:
         failures.append(f"watchdog holds at the plant: {holds if holds_m else 'not reported'}; {machine}")
