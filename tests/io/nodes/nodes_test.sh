@@ -16,7 +16,8 @@
 #              plant killed mid-run trips the controller (sensor stale), which stays faulted when
 #              the plant comes back: an enable is refused until `ehlc axis reset`, and only then
 #              does the next run start
-#   loss       10 % of the plant's states lost (Cyclone's Internal/Test/XmitLossiness on the plant
+#   loss       the plant's round trips (--latency-out), its commands stamped at their delivery;
+#              10 % of the plant's states lost (Cyclone's Internal/Test/XmitLossiness on the plant
 #              node; best-effort state in real time): the controller holds the last state,
 #              counts the lost ones by sequence number (10 +- 2 % of those sent), and settles
 #              within 1.2x of the same 12 s run without loss; neither run trips
@@ -296,8 +297,18 @@ EOF
     ;;
   loss)
     s="$src/tests/io/nodes/scenarios/state-loss.toml"
-    PLANT_ARGS=(--timing realtime --watchdog-periods 100)
+    PLANT_ARGS=(--timing realtime --watchdog-periods 100 --latency-out "$work/whole-round-trip.json")
     over_dds "$s" "$work/whole" 1 --timing realtime
+    # The plant's round trips, each ended at the command's delivery as its listener stamped it
+    # (io/nodes/src/plant_arrivals.h); a command its loop took before the listener ran has none.
+    python3 - "$work/whole-round-trip.json" <<'EOF' || { fail "the plant's round trips"; show "$work/whole-round-trip.json" "$work/whole.plant.log"; }
+import json, sys
+r = json.load(open(sys.argv[1]))
+print(f"round trips {r['count']}, p50 {r['p50_ns'] / 1e3:.1f} us; {r['loop_wake_count']} commands stamped at "
+      f"their delivery, the loop {r['loop_wake_p50_ns'] / 1e3:.1f} us after it at p50")
+sys.exit(0 if r["count"] > 1000 and 0 < r["loop_wake_count"] and r["p50_ns"] > 0 else 1)
+EOF
+    PLANT_ARGS=(--timing realtime --watchdog-periods 100)
     lossy="file://$src/io/dds/loopback.xml,<Internal><Test><XmitLossiness>100</XmitLossiness></Test></Internal>"
     PLANT_ENV=("CYCLONEDDS_URI=$lossy")
     over_dds "$s" "$work/lossy" 1 --timing realtime
