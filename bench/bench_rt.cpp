@@ -204,7 +204,8 @@ void BM_TickPartFrame(benchmark::State& state) {
 void BM_TickPartInference(benchmark::State& state) {
   const TickParts p;
   std::size_t i = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(p.law.feedforward_from_rt(p.inputs[i++ & (kInputs - 1)], compensator()));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(p.law.feedforward_from_rt(p.inputs[i++ & (kInputs - 1)], compensator()));
 }
 
 // The P regulator and the compensation's sum, from the inference's result.
