@@ -32,10 +32,12 @@ class Arrivals {
   void stamp(std::uint64_t writer, std::uint64_t sequence, std::int64_t ns) noexcept {
     Slot& s = slots_[sequence % kSlots];
     std::uint32_t v = s.version.load(std::memory_order_relaxed);
-    if ((v & 1U) != 0 || !s.version.compare_exchange_strong(v, v + 1, std::memory_order_acquire)) return;
-    s.writer.store(writer, std::memory_order_relaxed);
-    s.sequence.store(sequence, std::memory_order_relaxed);
-    s.ns.store(ns, std::memory_order_relaxed);
+    if ((v & 1U) != 0 || !s.version.compare_exchange_strong(v, v + 1, std::memory_order_acq_rel)) return;
+    // Release stores, no fence (TSan has none): a reader that sees any of them sees the odd
+    // version after them, and drops what it read.
+    s.writer.store(writer, std::memory_order_release);
+    s.sequence.store(sequence, std::memory_order_release);
+    s.ns.store(ns, std::memory_order_release);
     s.version.store(v + 2, std::memory_order_release);
   }
 
@@ -45,11 +47,11 @@ class Arrivals {
     const Slot& s = slots_[sequence % kSlots];
     const std::uint32_t before = s.version.load(std::memory_order_acquire);
     if ((before & 1U) != 0) return std::nullopt;
-    const std::uint64_t w = s.writer.load(std::memory_order_relaxed);
-    const std::uint64_t q = s.sequence.load(std::memory_order_relaxed);
-    const std::int64_t ns = s.ns.load(std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_acquire);
-    if (s.version.load(std::memory_order_relaxed) != before || before == 0 || w != writer || q != sequence) {
+    // Acquire loads: the version's second read cannot move before them.
+    const std::uint64_t w = s.writer.load(std::memory_order_acquire);
+    const std::uint64_t q = s.sequence.load(std::memory_order_acquire);
+    const std::int64_t ns = s.ns.load(std::memory_order_acquire);
+    if (s.version.load(std::memory_order_acquire) != before || before == 0 || w != writer || q != sequence) {
       return std::nullopt;
     }
     return ns;
