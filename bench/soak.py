@@ -142,15 +142,23 @@ def peer_seconds(path, rate):
             m = re.match(r"^\s*([01]):\s+(\d+):\s+(\d+)", line)
             if m:
                 values[int(m.group(1))].append(int(m.group(3)))
+    interval_us = 1e6 / rate
     p99, worst, stalls = {}, {}, []
     for thread, v in values.items():
-        stalls += [(us, round(i / rate, 1)) for i, us in enumerate(v) if us >= STALL_US]
+        # Each sample's time: cyclictest skips the periods a late wake-up passed (its timerthread
+        # advances `next` past `now`), so the samples' count alone falls behind after each stall.
+        at, due = [], 0.0
+        for us in v:
+            due += interval_us
+            at.append(round((due + us) / 1e6, 1))
+            due += (us // interval_us) * interval_us
+        stalls += [(us, at[i]) for i, us in enumerate(v) if us >= STALL_US]
         p99[thread] = []
         for i in range(0, len(v) - per + 1, per):
             w = sorted(v[i:i + per])
             p99[thread].append(float(w[int(0.99 * len(w))]))
         top = sorted(range(len(v)), key=lambda i: v[i], reverse=True)[:3]
-        worst[thread] = [(v[i], round(i / rate, 1)) for i in top]
+        worst[thread] = [(v[i], at[i]) for i in top]
     return p99, worst, stalls
 
 
