@@ -104,6 +104,8 @@ set(EHLC_DDS_DOMAIN_STATES_TWO_PLANTS 97)
 set(EHLC_DDS_DOMAIN_DRIVE_RUNAWAY 94)
 set(EHLC_DDS_DOMAIN_DRIVE_COMMANDS 95)
 set(EHLC_DDS_DOMAIN_DRIVE_SEQUENCE 98)
+set(EHLC_DDS_DOMAIN_DRIVE_SLOW_END 101)
+set(EHLC_DDS_DOMAIN_DRIVE_REST_MOVE 102)
 # The service (tests/io/cli/serve_test.sh, issue 29).
 set(EHLC_DDS_DOMAIN_CLI_SERVE_HOUR 99)
 set(EHLC_DDS_DOMAIN_CLI_SERVE_RESTART 100)
@@ -234,6 +236,8 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_RUNAWAY=${EHLC_DDS_DOMAIN_DRIVE_RUNAWAY}
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_COMMANDS=${EHLC_DDS_DOMAIN_DRIVE_COMMANDS}
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_SEQUENCE=${EHLC_DDS_DOMAIN_DRIVE_SEQUENCE}
+                                                            EHLC_TEST_DDS_DOMAIN_DRIVE_SLOW_END=${EHLC_DDS_DOMAIN_DRIVE_SLOW_END}
+                                                            EHLC_TEST_DDS_DOMAIN_DRIVE_REST_MOVE=${EHLC_DDS_DOMAIN_DRIVE_REST_MOVE}
                                                             EHLC_BINARY="$<TARGET_FILE:ehlc>")
     add_dependencies(ehlc_nodes_tests ehlc)
   endif()

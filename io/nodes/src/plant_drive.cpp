@@ -15,7 +15,36 @@ namespace ehlc::io::plant_node {
 void Node::apply(plant::Actuator& a, const Taken& t) {
   if (!t.drive.apply) return;
   u_ = t.drive.omega;
+  at_rest_ = at_rest(t);
   a.command_holding_valve(dds::to_command(t.command).mode == control::CommandMode::kBrake);
+}
+
+bool Node::at_rest(const Taken& t) noexcept {
+  return t.drive.apply && t.drive.omega == 0.0 && dds::to_command(t.command).mode == control::CommandMode::kBrake;
+}
+
+void Node::watchdog_expired(plant::Actuator& a) {
+  if (!at_rest_) {
+    watchdog_hold(a);
+    return;
+  }
+  if (resting_silent_) return;
+  resting_silent_ = true;
+  out_ << "plant     step " << steps_ << ": no command for " << o_.watchdog_periods
+       << " periods, the drive at rest as its controller left it (COMMAND_BRAKE, pump speed 0): not held; "
+          "a command to move holds it\n"
+       << std::flush;
+}
+
+void Node::at_command(plant::Actuator& a, const Taken& t) {
+  if (resting_silent_ && !at_rest(t)) {
+    ++watchdog_trips_;
+    hold(a, "watchdog",
+         "command watchdog: a command to move after more than " + std::to_string(o_.watchdog_periods) +
+             " periods without one, the drive at rest");
+    return;
+  }
+  apply(a, t);
 }
 
 void Node::hold(plant::Actuator& a, const char* cause, const std::string& why) {

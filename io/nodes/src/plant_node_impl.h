@@ -146,6 +146,18 @@ class Node {
   // the drive limits it); COMMAND_BRAKE closes the load-holding valve, the others open it. A
   // command that is not finite changes nothing: the last one stays.
   void apply(plant::Actuator& a, const Taken& t);
+  // Whether a command leaves the drive at rest: COMMAND_BRAKE at pump speed 0, which is the
+  // watchdog's own hold (the last command of every safe stop, rt/safety.h).
+  [[nodiscard]] static bool at_rest(const Taken& t) noexcept;
+  // The command watchdog's expiry, at step `steps_`: a drive left at rest by its controller's
+  // last command (at_rest_) is not held, as there is nothing to hold that the command has not
+  // (a controller that ends its run slowly: its stop event later than the watchdog); it is held
+  // if a command to move comes after that silence, for the rest of the run (resting_silent_,
+  // at_command). Any other drive is held.
+  void watchdog_expired(plant::Actuator& a);
+  // A command taken while the drive is not held: applied, unless it is one to move after a
+  // silence at rest longer than the watchdog, which holds the drive instead.
+  void at_command(plant::Actuator& a, const Taken& t);
   // The drive's hold, whatever its cause: the pump at zero, the load-holding valve closed, an
   // EVENT_TRIP, and DRIVE_HELD in every state from now on; nothing restarts it within the run.
   void hold(plant::Actuator& a, const char* cause, const std::string& why);
@@ -215,6 +227,8 @@ class Node {
   std::int64_t stopped_at_ns_ = 0;            ///< when a held run's controller was seen stopped
   std::optional<dds::ReceivedRun> next_run_;  ///< described while a held run went on
   std::uint64_t watchdog_trips_ = 0;
+  bool at_rest_ = false;                 ///< the last command applied left the drive at rest (at_rest)
+  bool resting_silent_ = false;          ///< the watchdog expired at rest: a command to move holds the drive
   std::optional<plant::Actuator> kept_;  ///< service mode: the actuator of every run
   dds_guid_t last_writer_{};             ///< the controller of the last run served
   std::uint64_t batch_ = 0;              ///< the commands the last take_commands took

@@ -25,6 +25,8 @@ void Node::serve_realtime(plant::Actuator& a, const dds::RunInfo& d) {
   u_ = 0.0;
   gaps_ = {};
   bool ignored = false;
+  at_rest_ = false;
+  resting_silent_ = false;
   std::int64_t last_command = now();
   std::int64_t integrated_to = now();
   std::int64_t next = integrated_to + period;
@@ -48,8 +50,8 @@ void Node::serve_realtime(plant::Actuator& a, const dds::RunInfo& d) {
       if (commands_ > batch_) note_gap(at - last_command, a.time_s(), cmd->command);
       last_command = at;
       if (!held()) {
-        apply(a, *cmd);
-        if (guard_.tripped()) command_hold(a);
+        at_command(a, *cmd);
+        if (!held() && guard_.tripped()) command_hold(a);
       } else if (!ignored && watchdog_trips_ > 0) {
         ignored = true;
         ep_.events.write(ehlc_EVENT_WARNING, run_index_,
@@ -64,7 +66,7 @@ void Node::serve_realtime(plant::Actuator& a, const dds::RunInfo& d) {
     // Armed by the first command taken, or by the bound controller's commands refused out of
     // sequence: a controller whose every command is refused holds the drive, not nothing.
     const bool armed = commands_ > 0 || sequence_.backwards() + sequence_.ahead() > 0;
-    if (!held() && armed && t - last_command > watchdog) watchdog_hold(a);
+    if (!held() && armed && t - last_command > watchdog) watchdog_expired(a);
     watch_motion(a);
     publish(a, steps_, held() ? control::kDriveHeld : 0U);  // from the hold on, every state says so
     if (++checks % 64 == 0 && run_over(t - last_command)) break;

@@ -1,6 +1,6 @@
 // `ehlc plant-node` as its own process for the tests against a real plant node: killed with the
 // test (and with this process: PR_SET_PDEATHSIG), its standard output in a log if given. Its
-// command watchdog is 500 periods and its time limit 50 s: these tests are not about the
+// command watchdog is 500 periods unless given and its time limit 50 s: these tests are not about the
 // watchdog (dds.Nodes.refusals is), and a loaded CI machine stalls an unprivileged controller for
 // more than the default 50 ms.
 #pragma once
@@ -11,6 +11,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <optional>
 #include <string>
@@ -21,11 +22,14 @@ namespace ehlc::test {
 
 class PlantProcess {
  public:
-  /// `more`: further arguments (--params FILE, --drive FILE...).
+  /// `more`: further arguments (--params FILE, --drive FILE, --watchdog-periods N...).
   explicit PlantProcess(const std::string& domain, const char* timing = "realtime", const std::string& log = "",
                         const std::vector<std::string>& more = {}) {
-    std::vector<std::string> args = {EHLC_BINARY,     "plant-node", "--timing",           timing, "--domain", domain,
-                                     "--max-seconds", "50",         "--watchdog-periods", "500"};
+    std::vector<std::string> args = {EHLC_BINARY, "plant-node", "--timing",      timing,
+                                     "--domain",  domain,       "--max-seconds", "50"};
+    if (std::find(more.begin(), more.end(), "--watchdog-periods") == more.end()) {
+      args.insert(args.end(), {"--watchdog-periods", "500"});
+    }
     args.insert(args.end(), more.begin(), more.end());
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());

@@ -499,5 +499,95 @@ TEST(DdsDrive, AControllerWhoseEveryCommandIsOutOfSequenceHoldsTheDrive) {
   EXPECT_NE(said.find(", 1 watchdog holds"), std::string::npos) << said;
 }
 
+// A controller that ends its run slowly: its safe stop's last command (COMMAND_BRAKE at speed
+// 0) comes on time, and its stop event three watchdogs later (the hour's soak saw 439 ms). The
+// drive is at rest as the watchdog would leave it: not held, said once. A command to move after
+// such a silence is held, as one after any silence longer than the watchdog is.
+class SlowRunEnd {
+ public:
+  SlowRunEnd(dds_domainid_t domain, const std::string& log)
+      : plant_(std::to_string(domain), "realtime", log, {"--watchdog-periods", "50"}),
+        fake_(domain),
+        topics_(fake_.get()),
+        runs_(make_writer<ehlc_RunDescription>(topics_, topics_.run, "ehlc_run")),
+        commands_(make_writer<ehlc_ActuatorCommand>(topics_, topics_.command, "ehlc_actuator_command")),
+        events_(topics_, 1, ehlc_ROLE_CONTROLLER),
+        states_(fake_.get(), topics_.state, qos_, "ehlc_actuator_state") {
+    RunInfo d = test::node_run("slow-end", 100'000, load_plant(""));
+    d.timing = LinkTiming::kRealtime;
+    write_run(runs_, 1, d);
+  }
+  // One command a period for `ms`, answering the newest state; the first once the plant's first
+  // state has come (its run started: no command numbered before it).
+  void commands(int ms, double omega, control::CommandMode mode) {
+    const auto started = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (newest_ == 0 && std::chrono::steady_clock::now() < started) {
+      while (const std::optional<ehlc_ActuatorState> st = states_.take()) newest_ = st->sequence_number + 1;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+    while (std::chrono::steady_clock::now() < until) {
+      while (const std::optional<ehlc_ActuatorState> st = states_.take()) newest_ = st->sequence_number + 1;
+      ehlc_ActuatorCommand c = to_command(1, newest_ - 1, rt::now_ns(), {omega, mode});
+      c.sequence_number = sequence_++;
+      commands_.write(c);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  void stop() { events_.write(ehlc_EVENT_STOP, 0, "run 'run' done"); }
+  std::optional<int> wait() { return plant_.wait(std::chrono::seconds(10)); }
+
+ private:
+  struct StateQos : Qos {
+    StateQos() { state_qos(LinkTiming::kRealtime, *this); }
+  };
+  PlantProcess plant_;
+  Participant fake_;
+  Topics topics_;
+  Writer<ehlc_RunDescription> runs_;
+  Writer<ehlc_ActuatorCommand> commands_;
+  EventWriter events_;
+  StateQos qos_;
+  Reader<ehlc_ActuatorState> states_;
+  std::uint64_t newest_ = 0;
+  std::uint64_t sequence_ = 0;
+};
+
+TEST(DdsDrive, ARunEndedSlowlyAtRestIsNotHeld) {
+  const std::string log = ::testing::TempDir() + "drive-slow-end-plant.log";
+  SlowRunEnd run(EHLC_TEST_DDS_DOMAIN_DRIVE_SLOW_END, log);
+  run.commands(1000, 20.0, control::CommandMode::kRun);
+  run.commands(100, 0.0, control::CommandMode::kBrake);
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));  // three watchdogs
+  run.stop();
+  ASSERT_TRUE(run.wait().has_value()) << "the plant node did not end the run on its stop event";
+  const std::string said = read_file(log);
+  std::printf("%s", said.c_str());
+  EXPECT_NE(said.find("periods, the drive at rest as its controller left it"), std::string::npos) << said;
+  EXPECT_EQ(said.find("command watchdog"), std::string::npos) << said;
+  EXPECT_NE(said.find(", 0 watchdog holds"), std::string::npos) << said;
+}
+
+TEST(DdsDrive, ACommandToMoveAfterASilenceAtRestHoldsTheDrive) {
+  const std::string log = ::testing::TempDir() + "drive-rest-move-plant.log";
+  SlowRunEnd run(EHLC_TEST_DDS_DOMAIN_DRIVE_REST_MOVE, log);
+  run.commands(1000, 20.0, control::CommandMode::kRun);
+  run.commands(100, 0.0, control::CommandMode::kBrake);
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  run.commands(100, 0.0, control::CommandMode::kBrake);  // at rest again: still not held
+  run.commands(200, 20.0, control::CommandMode::kRun);
+  // Held: said at once (the held run's end comes 30 s after the stop event, kHeldAfterStop).
+  const std::string hold = "command watchdog: a command to move after more than 50 periods without one";
+  std::string said;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while ((said = read_file(log)).find(hold) == std::string::npos && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::printf("%s", said.c_str());
+  EXPECT_NE(said.find(hold), std::string::npos) << said;
+  EXPECT_EQ(occurrences(said, "the drive at rest as its controller left it"), 1U) << said;  // said once
+  EXPECT_EQ(occurrences(said, "command watchdog"), 1U) << said;
+}
+
 }  // namespace
 }  // namespace ehlc::io::dds
