@@ -233,12 +233,25 @@ class FastLoop {
     iv.compute.clear();
   }
 
+  // The last tick of the batch after the one of `tick`.
+  [[nodiscard]] std::uint64_t next_batch_end(std::uint64_t tick) const noexcept {
+    const std::uint64_t batch = c_.schedule.batch_ticks;
+    return (tick / batch + 1) * batch + batch - 1;
+  }
+
   void hand_on_from_rt(const Record& record) noexcept {
     if (lockstep_) {
       // Lockstep is for simulation, not real time: wait rather than drop a record.
-      while (!ch_.learner_ring->try_push(record)) std::this_thread::yield();
+      while (!ch_.learner_ring->try_push(record)) {
+        ch_.learner_bell.ring_from_rt();
+        std::this_thread::yield();
+      }
       if (sink_) {
         while (!ch_.telemetry_ring->try_push(record)) std::this_thread::yield();
+      }
+      if (record.tick >= next_bell_tick_) {
+        ch_.learner_bell.ring_from_rt();
+        next_bell_tick_ = next_batch_end(record.tick);
       }
       return;
     }
@@ -251,8 +264,7 @@ class FastLoop {
     if (record.tick >= next_bell_tick_) {
       ch_.learner_bell.ring_from_rt();
       ch_.telemetry_bell.ring_from_rt();
-      const std::uint64_t batch = c_.schedule.batch_ticks;
-      next_bell_tick_ = (record.tick / batch + 1) * batch + batch - 1;
+      next_bell_tick_ = next_batch_end(record.tick);
     } else if (events != events_rung_) {
       ch_.telemetry_bell.ring_from_rt();
     }

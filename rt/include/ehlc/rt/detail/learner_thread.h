@@ -50,7 +50,7 @@ class LearnerThread {
     (void)learning_.call([&] { learner.emplace(law_, initial_); });
     std::vector<typename Law::Sample> batch;
     (void)learning_.call([&] { batch.reserve(c_.schedule.batch_ticks); });
-    if (learning_.failed) ch_.learner_failed.store(true, std::memory_order_release);
+    if (learning_.failed) failed();
     std::uint64_t expected = 0;
     bool broken = false;
     for (;;) {
@@ -63,14 +63,10 @@ class LearnerThread {
       const std::optional<Record> r = ch_.learner_ring->try_pop();
       if (!r) {
         if (done) break;
-        // Lockstep runs as fast as it can; in real time the learner sleeps until the fast
-        // thread rings at the end of a batch (the timeout only a safety net), leaving its core
-        // (and, on a VM, the host) quiet for the fast thread and the DDS I/O thread.
-        if (lockstep_) {
-          std::this_thread::yield();
-        } else {
-          (void)ch_.learner_bell.wait(ch_.bell_timeout_ns);
-        }
+        // The learner sleeps until the fast thread rings at the end of a batch (the timeout
+        // only a safety net), leaving its core (and, on a VM, the host) quiet for the fast
+        // thread and the DDS I/O thread, or, in lockstep, for another run beside it.
+        (void)ch_.learner_bell.wait(lockstep_ ? ch_.kLockstepPollNs : ch_.bell_timeout_ns);
         continue;
       }
       if (learning_.failed || r->tick >= c_.loop.ticks) continue;  // drained, not learnt
@@ -79,7 +75,7 @@ class LearnerThread {
       while (batch_end_ < r->tick) {
         if (schedule_.publishes(batch_end_)) {
           const bool ok = learning_.call([&] { learn_and_publish(*learner, batch, broken, batch_end_); });
-          if (!ok) ch_.learner_failed.store(true, std::memory_order_release);
+          if (!ok) failed();
         }
         batch.clear();
         broken = false;
@@ -95,7 +91,7 @@ class LearnerThread {
       if (!schedule_.ends_batch(r->tick)) continue;
       if (schedule_.publishes(r->tick)) {
         const bool ok = learning_.call([&] { learn_and_publish(*learner, batch, broken, r->tick); });
-        if (!ok) ch_.learner_failed.store(true, std::memory_order_release);  // release: the error before the flag
+        if (!ok) failed();
       }
       batch.clear();
       broken = false;
@@ -112,6 +108,12 @@ class LearnerThread {
   [[nodiscard]] const ObserverFault& snapshot_fault() const noexcept { return snapshot_fault_; }
 
  private:
+  // The learner's error is kept (learning_): the fast thread freezes compensation.
+  void failed() noexcept {
+    ch_.learner_failed.store(true, std::memory_order_release);  // release: the error before the flag
+    if (lockstep_) ch_.snapshot_bell.ring_from_rt();
+  }
+
   void learn_and_publish(BatchLearner<Law>& learner, const std::vector<typename Law::Sample>& batch, bool broken,
                          std::uint64_t tick) {
     if (c_.test.learner_delay.count() > 0) std::this_thread::sleep_for(c_.test.learner_delay);
@@ -135,6 +137,7 @@ class LearnerThread {
     slot->version = learner.version();
     slot->activation_tick = activation_tick;
     ch_.buffer.publish();
+    if (lockstep_) ch_.snapshot_bell.ring_from_rt();
     ActivationLog* log = c_.test.activation_log;
     if (log != nullptr && result_.snapshots_published < log->published_ns.size()) {
       log->published_ns[result_.snapshots_published] = now_ns();

@@ -45,6 +45,7 @@ class SnapshotIntake {
     if (ch_.buffer.peek_from_rt() == nullptr) {
       ++stats.lockstep_waits;
       const std::int64_t give_up = now_ns() + static_cast<std::int64_t>(c_.safety.lockstep_timeout_s * 1e9);
+      ch_.learner_bell.ring_from_rt();  // it has the batch: learning it, or about to
       while (ch_.buffer.peek_from_rt() == nullptr) {
         // acquire: pairs with the learner's release store, after its error was kept
         if (ch_.learner_failed.load(std::memory_order_acquire)) {
@@ -56,7 +57,7 @@ class SnapshotIntake {
           frozen_ = true;
           return;
         }
-        std::this_thread::yield();
+        (void)ch_.snapshot_bell.wait(ch_.kLockstepPollNs);
       }
     }
     // Logical time is the whole point of lockstep: a snapshot for another tick would be a

@@ -65,11 +65,19 @@ struct ThreadedChannels {
   std::unique_ptr<Ring> telemetry_ring;
   std::unique_ptr<StatsRing> stats_ring;
   std::unique_ptr<EventRing> events;
-  // Real time: the slow threads sleep on these; the fast thread rings both once per batch.
+  // The slow threads sleep on these; the fast thread rings both once per batch (lockstep: the
+  // learner's also when it waits for a snapshot or for room in the ring).
   Doorbell learner_bell;
   Doorbell telemetry_bell;
+  // Lockstep: the fast thread sleeps on this for the snapshot due; the learner rings it at each
+  // publish and when it fails. (Both waits in lockstep once yielded in a loop: a core each, and
+  // two runs side by side on 2 cores, as `ehlc results`, the sweep and ctest -j2 run them, took
+  // each other's.)
+  Doorbell snapshot_bell;
   // A safety net only: two batches' time (a skipped tick rings at the next one run).
   const std::int64_t bell_timeout_ns;
+  // Lockstep's safety net on its bells: a ring missed costs a run at most this much.
+  static constexpr std::int64_t kLockstepPollNs = 1'000'000;
   // release by the fast thread at its end, acquire by the others
   alignas(kFalseSharingRange) std::atomic<bool> fast_done{false};
   // release by the learner once its error is kept
