@@ -61,6 +61,7 @@ configure_file(embedded_dds.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/embedded_
 
 ehlc_library(io_base DIR ${CMAKE_CURRENT_SOURCE_DIR}/base HEADERS io/base
   SOURCES config.cpp text_file.cpp output_dir.cpp progress.cpp plot_script.cpp stop.cpp process.cpp realtime_report.cpp
+          parallel.cpp
   PUBLIC ehlc::rt tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 
 ehlc_library(io_files DIR ${CMAKE_CURRENT_SOURCE_DIR}/files HEADERS io/files

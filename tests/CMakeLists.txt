@@ -242,7 +242,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
     add_dependencies(ehlc_nodes_tests ehlc)
   endif()
 endif()
-ehlc_test(io SOURCES io/base/process_test.cpp io/base/stop_test.cpp io/base/realtime_report_test.cpp io/experiments/config_test.cpp io/experiments/input_limits_test.cpp io/files/metrics_test.cpp io/files/names_test.cpp io/files/telemetry_test.cpp io/dds/io_pump_test.cpp
+ehlc_test(io SOURCES io/base/process_test.cpp io/base/stop_test.cpp io/base/parallel_test.cpp io/base/realtime_report_test.cpp io/experiments/config_test.cpp io/experiments/input_limits_test.cpp io/files/metrics_test.cpp io/files/names_test.cpp io/files/telemetry_test.cpp io/dds/io_pump_test.cpp
           io/nodes/recorder_test.cpp io/rig/simulated_plant_test.cpp io/nodes/axis_session_test.cpp io/tools/doctor_test.cpp
           io/files/checkpoint_test.cpp io/experiments/reference_config_test.cpp io/dds/sequence_check_test.cpp io/files/drive_limits_test.cpp
           io/dds/exposure_test.cpp io/service/service_test.cpp io/service/notify_test.cpp

@@ -22,6 +22,7 @@ struct ResultsArgs {
   io::ExperimentOptions experiment;  ///< the memory budget
   std::string from;
   double settle_s = 60.0;
+  unsigned jobs = 0;
   CLI::Option* table_option = nullptr;
   CLI::Option* settle_option = nullptr;
 };
@@ -37,13 +38,17 @@ void add_options(CLI::App& cmd, ResultsArgs& a) {
                            ->check(io::FiniteRange(1e-3, 1.0));
   CLI::Option* plots = cmd.add_flag("--no-plots", a.no_plots, "Write the data and metrics, no figures");
   add_memory_budget_option(cmd, a.experiment);
+  CLI::Option* jobs = cmd.add_option("-j,--jobs", a.jobs,
+                                     "Scenarios run at once (default: one per core; the same output at any number)")
+                          ->check(CLI::Range(1U, 1024U));
   cmd.add_option("--from", a.from,
                  "Run nothing: the table of the runs under DIR (out/<scenario>, a recording, or a folder of them)")
       ->check(CLI::ExistingDirectory)
       ->excludes(scenarios)
       ->excludes(out)
       ->excludes(scale)
-      ->excludes(plots);
+      ->excludes(plots)
+      ->excludes(jobs);
   a.settle_option =
       cmd.add_option("--settle", a.settle_s,
                      "With --from a service's recording: seconds after each segment began to run its error is settled")
@@ -80,6 +85,7 @@ int run(const ResultsArgs& a) {
   options.experiment.plots = !a.no_plots;
   options.experiment.plot_dir = plot_dir();
   options.from = a.from;
+  options.jobs = a.jobs;
   if (!a.from.empty() && a.table_option->count() == 0) options.table.clear();  // printed
   return io::run_results(options, std::cout) ? 0 : 2;
 }

@@ -25,7 +25,9 @@ if [ "$mode" = full ]; then
   # From a scratch directory with the scenarios beside it, so the table names the same paths
   # as docs/results.md.
   ln -s "$src/scenarios" "$work/scenarios"
-  (cd "$work" && "$ehlc" results --no-plots --table results.md >"$work/log" 2>&1) || {
+  # One scenario at a time: ctest -j2 runs a test beside this one, and the scenarios side by side
+  # (the default) would take both cores from it; the quick stability half runs its cases so.
+  (cd "$work" && "$ehlc" results --no-plots --jobs 1 --table results.md >"$work/log" 2>&1) || {
     cat "$work/log"; echo "FAIL: ehlc results failed"; exit 1; }
   runs="$work/out/results"
 else

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "ehlc/io/base/output_dir.h"
+#include "ehlc/io/base/parallel.h"
 #include "ehlc/io/base/text_file.h"
 #include "ehlc/io/experiments/scenario.h"
 #include "results_table.h"
@@ -72,18 +73,36 @@ std::vector<Item> check_all(const std::vector<std::filesystem::path>& files, con
   return items;
 }
 
-// Every scenario into its folder of `dir` (the staging directory of o.out_dir).
+// Every scenario into its folder of `dir` (the staging directory of o.out_dir), o.jobs at a
+// time (parallel.h), each one's output printed whole, in name order: the same output, metrics
+// and table at any number of jobs. Progress bars only for one at a time (they would overwrite
+// each other).
 std::vector<json> run_all(const std::vector<Item>& items, const ResultsOptions& o, const std::filesystem::path& dir,
                           std::ostream& out) {
-  std::vector<json> results;
-  for (const Item& it : items) {
-    ExperimentOptions e = o.experiment;
-    e.out_dir = dir / it.meta.name;
-    e.shown_out_dir = o.out_dir / it.meta.name;
-    out << "== " << it.meta.name << "\n";
-    results.push_back(run_experiment(ConfigTable(it.doc.table, it.doc.source, ""), it.meta, e, out));
-    results.back()["file"] = it.doc.source;
-  }
+  const unsigned jobs = jobs_for(o.jobs, items.size());
+  ExperimentOptions base = o.experiment;  // the memory budget each scenario's own, as one at a time
+  if (jobs > 1) base.progress = false;
+  if (o.jobs > 0) base.jobs = o.jobs;  // a stability scenario's cases too: --jobs 1, one run at a time
+  std::vector<json> results(items.size());
+  std::vector<std::string> logs(items.size());
+  run_in_order(
+      items.size(), jobs,
+      [&](std::size_t i) {
+        ExperimentOptions e = base;
+        e.out_dir = dir / items[i].meta.name;
+        e.shown_out_dir = o.out_dir / items[i].meta.name;
+        std::ostringstream log;
+        try {
+          results[i] = run_experiment(ConfigTable(items[i].doc.table, items[i].doc.source, ""), items[i].meta, e, log);
+        } catch (...) {
+          logs[i] = log.str();  // what it said before it failed
+          throw;
+        }
+        results[i]["file"] = items[i].doc.source;
+        logs[i] = log.str();
+      },
+      [&](std::size_t i) { out << "== " << items[i].meta.name << "\n"
+                               << logs[i] << std::flush; });
   return results;
 }
 

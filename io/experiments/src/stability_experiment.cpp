@@ -4,6 +4,7 @@
 // the nominal set-up, and how near each run came to the instability criteria (its margin).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <iomanip>
 #include <map>
 #include <optional>
@@ -13,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "ehlc/io/base/parallel.h"
 #include "ehlc/io/experiments/control_plan.h"
 #include "ehlc/io/experiments/scenario.h"
 #include "ehlc/io/experiments/scenario_parts.h"
@@ -212,13 +214,21 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
     }
     scenarios.push_back(std::move(s));
   }
+  double largest = 0.0;  // a case's shared training records, the most
   for (std::size_t k = 0; k < spec.cases.size(); ++k) {
     double bytes = 0.0;
     for (const auto& [key, b] : shared[k]) bytes += b;
+    largest = std::max(largest, bytes);
     check_memory_budget(bytes, o.memory_budget_bytes, root.source() + ": case '" + spec.cases[k].name + "': ",
                         std::to_string(shared[k].size()) +
                             " training records its scenarios share, beside each run's own, checked with its scenario");
   }
+  // o.jobs cases at once (real-time pacing: one), as many as the budget holds the shared training
+  // records of (each case alone within it, as checked above).
+  const double budget =
+      static_cast<double>(o.memory_budget_bytes > 0 ? o.memory_budget_bytes : default_memory_budget_bytes());
+  const auto fit = largest > 0.0 ? static_cast<unsigned>(std::clamp(std::floor(budget / largest), 1.0, 1024.0)) : ~0U;
+  const unsigned jobs = o.realtime_pacing || o.realtime_setup ? 1U : std::min(fit, jobs_for(o.jobs, spec.cases.size()));
   json j = {{"kind", "stability"}, {"cases", json::array()}, {"stability_runs", json::array()}};
   for (const Case& c : spec.cases) {
     j["cases"].push_back({{"name", c.name},
@@ -228,17 +238,24 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
                           {"extrapolation_gain", c.extrapolation_gain ? json(*c.extrapolation_gain) : json(nullptr)}});
   }
   if (o.check_only) return j;
-  out << std::fixed << std::setprecision(2);
   // Case by case, so that the scenarios of one [plant] and [training] share their training
-  // records (the same inputs make the same record) and only one case's are held at a time.
-  std::vector<std::vector<json>> per_run(scenarios.size());
+  // records (the same inputs make the same record) and only a case's are held by its job;
+  // `jobs` cases at once, their lines printed in case order (parallel.h).
+  out << std::fixed << std::setprecision(2);
+  // per case, per scenario, per run: its entry; and the case's lines
+  std::vector<std::vector<std::vector<json>>> entries(spec.cases.size());
+  std::vector<std::string> lines(spec.cases.size());
   std::vector<std::vector<std::string>> figure(scenarios.size());
-  for (std::size_t k = 0; k < scenarios.size(); ++k) {
-    per_run[k].assign(scenarios[k].runs.size(), json::array());
-    figure[k].resize(scenarios[k].runs.size());
+  for (std::size_t k = 0; k < scenarios.size(); ++k) figure[k].resize(scenarios[k].runs.size());
+  for (std::vector<std::vector<json>>& e : entries) {
+    e.resize(scenarios.size());
+    for (std::size_t k = 0; k < scenarios.size(); ++k) e[k].resize(scenarios[k].runs.size());
   }
-  for (const Case& c : spec.cases) {
+  const auto run_case = [&](std::size_t ci) {
+    const Case& c = spec.cases[ci];
     TrainingRecordCache records;
+    std::ostringstream said;
+    said << std::fixed << std::setprecision(2);
     for (std::size_t k = 0; k < scenarios.size(); ++k) {
       const Scenario& s = scenarios[k];
       toml::table doc = s.doc.table;
@@ -259,24 +276,35 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
         if (at == s.runs.end()) continue;
         const auto i = static_cast<std::size_t>(at - s.runs.begin());
         const json margin = margin_of(run);
-        per_run[k][i].push_back(
-            {{"case", c.name},
-             {"kp_rad_s_per_m", run["kp_rad_s_per_m"]},
-             {"unstable", run["unstable"]},
-             {"saturated", run["saturated"]},
-             {"max_error_last_periods_percent", run["max_error_last_periods_percent"]},
-             {"rms_error_last_periods_percent", run["rms_error_last_periods_percent"]},
-             {"omega_oscillation_rad_s", run["omega_oscillation_rad_s"]},
-             {"error_growth", run["error_growth"]},
-             {"margin", margin},
-             {"speed_loop_gain", run.contains("speed_loop") ? run["speed_loop"]["gain"] : json(nullptr)},
-             {"command_hash", run["command_hash"]}});
-        figure[k][i] = run["figure"].get<std::string>();
-        out << "stability " << s.meta.name << "/" << s.runs[i] << " " << c.name << ": max "
-            << run["max_error_last_periods_percent"].get<double>() << " % RMS "
-            << run["rms_error_last_periods_percent"].get<double>() << " %, "
-            << (run["unstable"].get<bool>() ? "UNSTABLE" : "stable") << " (" << margin["criterion"].get<std::string>()
-            << " at " << margin["fraction"].get<double>() << " of its limit)\n";
+        entries[ci][k][i] = {
+            {"case", c.name},
+            {"kp_rad_s_per_m", run["kp_rad_s_per_m"]},
+            {"unstable", run["unstable"]},
+            {"saturated", run["saturated"]},
+            {"max_error_last_periods_percent", run["max_error_last_periods_percent"]},
+            {"rms_error_last_periods_percent", run["rms_error_last_periods_percent"]},
+            {"omega_oscillation_rad_s", run["omega_oscillation_rad_s"]},
+            {"error_growth", run["error_growth"]},
+            {"margin", margin},
+            {"speed_loop_gain", run.contains("speed_loop") ? run["speed_loop"]["gain"] : json(nullptr)},
+            {"command_hash", run["command_hash"]}};
+        if (ci == 0) figure[k][i] = run["figure"].get<std::string>();  // the same in every case
+        said << "stability " << s.meta.name << "/" << s.runs[i] << " " << c.name << ": max "
+             << run["max_error_last_periods_percent"].get<double>() << " % RMS "
+             << run["rms_error_last_periods_percent"].get<double>() << " %, "
+             << (run["unstable"].get<bool>() ? "UNSTABLE" : "stable") << " (" << margin["criterion"].get<std::string>()
+             << " at " << margin["fraction"].get<double>() << " of its limit)\n";
+      }
+    }
+    lines[ci] = said.str();
+  };
+  run_in_order(spec.cases.size(), jobs, run_case, [&](std::size_t ci) { out << lines[ci] << std::flush; });
+  std::vector<std::vector<json>> per_run(scenarios.size());
+  for (std::size_t k = 0; k < scenarios.size(); ++k) {
+    per_run[k].assign(scenarios[k].runs.size(), json::array());
+    for (std::size_t i = 0; i < scenarios[k].runs.size(); ++i) {
+      for (std::size_t ci = 0; ci < spec.cases.size(); ++ci) {
+        if (!entries[ci][k][i].is_null()) per_run[k][i].push_back(entries[ci][k][i]);
       }
     }
   }

@@ -75,7 +75,10 @@ struct ExperimentOptions {
   bool realtime_setup = false;    ///< fast thread SCHED_FIFO 80 on CPU 1, mlockall (implies real-time pacing)
   bool require_realtime = false;  ///< with realtime_setup: a refused setting throws rt::RealtimeRefused
   bool progress = true;           ///< a progress bar on a terminal
-  bool check_only = false;        ///< read and check the whole file, run nothing, write nothing
+  /// Runs of a scenario at once where they are independent (a stability scenario's cases), on
+  /// threads of their own; 0: one per core. The same output at any number (parallel.h).
+  unsigned jobs = 0;
+  bool check_only = false;  ///< read and check the whole file, run nothing, write nothing
   /// The most memory a run may need, computed from the scenario before it runs (memory_budget.h);
   /// 0: half the physical memory.
   std::uint64_t memory_budget_bytes = 0;
