@@ -106,6 +106,7 @@ set(EHLC_DDS_DOMAIN_DRIVE_COMMANDS 95)
 set(EHLC_DDS_DOMAIN_DRIVE_SEQUENCE 98)
 set(EHLC_DDS_DOMAIN_DRIVE_SLOW_END 101)
 set(EHLC_DDS_DOMAIN_DRIVE_REST_MOVE 102)
+set(EHLC_DDS_DOMAIN_STEPPED_AGAIN 103)
 # The service (tests/io/cli/serve_test.sh, issue 29).
 set(EHLC_DDS_DOMAIN_CLI_SERVE_HOUR 99)
 set(EHLC_DDS_DOMAIN_CLI_SERVE_RESTART 100)
@@ -238,6 +239,7 @@ if(NOT EHLC_SANITIZE STREQUAL "thread")
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_SEQUENCE=${EHLC_DDS_DOMAIN_DRIVE_SEQUENCE}
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_SLOW_END=${EHLC_DDS_DOMAIN_DRIVE_SLOW_END}
                                                             EHLC_TEST_DDS_DOMAIN_DRIVE_REST_MOVE=${EHLC_DDS_DOMAIN_DRIVE_REST_MOVE}
+                                                            EHLC_TEST_DDS_DOMAIN_STEPPED_AGAIN=${EHLC_DDS_DOMAIN_STEPPED_AGAIN}
                                                             EHLC_BINARY="$<TARGET_FILE:ehlc>")
     add_dependencies(ehlc_nodes_tests ehlc)
   endif()

@@ -108,6 +108,14 @@ class Node {
   // ---- the streams: states out, the bound controller's commands in (plant_streams.cpp)
 
   void publish(plant::Actuator& a, std::uint64_t sequence, std::uint32_t drive = 0);
+  // Stepped: the last state written again, the same sample (its sensors not read again: the
+  // run stays the same), when no command has answered it for kPublishAgainNs. A state can be
+  // lost on its way: a writer of another participant that security admits for the axis (one
+  // the controller's binding refuses) fills the controller's keep-last history of the axis's
+  // instance and pushes the plant's out (`dds.Security.state-intruder` on a loaded machine: a
+  // stepped run stalled until the peer timeout). The controller passes over a repeat.
+  void publish_again();
+  static constexpr std::int64_t kPublishAgainNs = 100'000'000;
   // A command taken, with what the drive makes of it (CommandGuard).
   struct Taken {
     ehlc_ActuatorCommand command;
@@ -227,6 +235,8 @@ class Node {
   std::int64_t stopped_at_ns_ = 0;            ///< when a held run's controller was seen stopped
   std::optional<dds::ReceivedRun> next_run_;  ///< described while a held run went on
   std::uint64_t watchdog_trips_ = 0;
+  ehlc_ActuatorState last_state_{};      ///< the last state written (publish)
+  std::uint64_t published_again_ = 0;    ///< stepped: states written again (publish_again)
   bool at_rest_ = false;                 ///< the last command applied left the drive at rest (at_rest)
   bool resting_silent_ = false;          ///< the watchdog expired at rest: a command to move holds the drive
   std::optional<plant::Actuator> kept_;  ///< service mode: the actuator of every run

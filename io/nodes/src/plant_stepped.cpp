@@ -15,11 +15,13 @@ void Node::serve_stepped(plant::Actuator& a, const dds::RunInfo& d) {
   const double period_s = static_cast<double>(d.period_ns) * 1e-9;
   const std::int64_t patience = std::llround(o_.peer_timeout_s * 1e9);
   steps_ = 0;
+  published_again_ = 0;
   watch_motion(a);
   publish(a, 0, held() ? control::kDriveHeld : 0U);
   for (;;) {
     std::optional<Taken> cmd;
     std::int64_t since = now();
+    std::int64_t written = since;
     while (!cmd) {
       cmd = take_commands();
       if (cmd && cmd->command.state_sequence != steps_) cmd.reset();  // an older answer repeated
@@ -36,6 +38,10 @@ void Node::serve_stepped(plant::Actuator& a, const dds::RunInfo& d) {
         throw std::runtime_error("the controller stopped answering at state " + std::to_string(steps_) + " (" +
                                  std::to_string(sequence_.backwards() + sequence_.ahead()) +
                                  " of its commands refused out of sequence)");
+      }
+      if (now() - written > kPublishAgainNs) {
+        publish_again();
+        written = now();
       }
       wait_for_command(now() + 1'000'000);
     }

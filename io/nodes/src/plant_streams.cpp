@@ -62,11 +62,16 @@ void Node::publish(plant::Actuator& a, std::uint64_t sequence, std::uint32_t dri
   (void)sim.read_from_rt(sequence, f);
   f.sequence = sequence;
   f.drive = drive;
-  const ehlc_ActuatorState out = dds::to_state(o_.axis, f);
+  last_state_ = dds::to_state(o_.axis, f);
   // Before the write, as ddsperf stamps its ping: on loopback the write sends the datagram and
   // may wake the controller before it returns.
   round_trips_->written(sequence, now());
-  ep_.states.write(out);
+  ep_.states.write(last_state_);
+}
+
+void Node::publish_again() {
+  ++published_again_;
+  ep_.states.write(last_state_);
 }
 
 std::optional<Node::Taken> Node::take_commands() {

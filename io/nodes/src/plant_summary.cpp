@@ -21,6 +21,7 @@ void Node::report_run(const std::string& name, const plant::Actuator& a) {
   out_ << "), " << watchdog_trips_ << " watchdog holds";
   if (hold_.active() && watchdog_trips_ == 0) out_ << ", drive held (" << hold_.cause() << ")";
   if (writers_.foreign_writers() > 0) out_ << ", " << writers_.foreign_writers() << " other command writers rejected";
+  if (published_again_ > 0) out_ << ", " << published_again_ << " states written again (unanswered for 100 ms)";
   out_ << "\n";
   {
     std::ostringstream range;  // the drive's own measurement: where the piston went, whatever the network said

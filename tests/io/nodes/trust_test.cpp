@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -587,6 +588,65 @@ TEST(DdsDrive, ACommandToMoveAfterASilenceAtRestHoldsTheDrive) {
   EXPECT_NE(said.find(hold), std::string::npos) << said;
   EXPECT_EQ(occurrences(said, "the drive at rest as its controller left it"), 1U) << said;  // said once
   EXPECT_EQ(occurrences(said, "command watchdog"), 1U) << said;
+}
+
+// A stepped run's state that no command answers (lost on its way: a foreign writer on the
+// axis's instance can push it out of the controller's history) is written again after 100 ms,
+// the same sample: its sensors are not read again, so the run stays the run.
+TEST(DdsDrive, AnUnansweredSteppedStateIsWrittenAgainTheSame) {
+  const dds_domainid_t domain = EHLC_TEST_DDS_DOMAIN_STEPPED_AGAIN;
+  const std::string log = ::testing::TempDir() + "stepped-again-plant.log";
+  PlantProcess plant(std::to_string(domain), "stepped", log);
+  const Participant fake(domain);
+  const Topics topics(fake.get());
+  Writer<ehlc_RunDescription> runs = make_writer<ehlc_RunDescription>(topics, topics.run, "ehlc_run");
+  Writer<ehlc_ActuatorCommand> commands =
+      make_writer<ehlc_ActuatorCommand>(topics, topics.command, "ehlc_actuator_command");
+  EventWriter events(topics, 1, ehlc_ROLE_CONTROLLER);
+  Qos q;
+  state_qos(LinkTiming::kStepped, q);
+  Reader<ehlc_ActuatorState> states(fake.get(), topics.state, q, "ehlc_actuator_state");
+  RunInfo d = test::node_run("stepped-again", 1000, load_plant(""));
+  d.timing = LinkTiming::kStepped;
+  write_run(runs, 1, d);
+  const auto next_state = [&](std::chrono::milliseconds within) -> std::optional<ehlc_ActuatorState> {
+    const auto until = std::chrono::steady_clock::now() + within;
+    while (std::chrono::steady_clock::now() < until) {
+      if (std::optional<ehlc_ActuatorState> st = states.take()) return st;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return std::nullopt;
+  };
+  const auto answer = [&](const ehlc_ActuatorState& st) {
+    ehlc_ActuatorCommand c = to_command(1, st.sequence_number, rt::now_ns(), {20.0, control::CommandMode::kRun});
+    c.sequence_number = st.sequence_number;
+    commands.write(c);
+  };
+  for (std::uint64_t k = 0; k < 5; ++k) {
+    const std::optional<ehlc_ActuatorState> st = next_state(std::chrono::seconds(10));
+    ASSERT_TRUE(st.has_value()) << "no state " << k;
+    ASSERT_EQ(st->sequence_number, k);
+    answer(*st);
+  }
+  const std::optional<ehlc_ActuatorState> first = next_state(std::chrono::seconds(5));
+  ASSERT_TRUE(first.has_value());
+  ASSERT_EQ(first->sequence_number, 5U);
+  const auto asked = std::chrono::steady_clock::now();
+  const std::optional<ehlc_ActuatorState> again = next_state(std::chrono::seconds(2));  // left unanswered
+  ASSERT_TRUE(again.has_value()) << "state 5 was not written again";
+  const double after_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - asked).count();
+  EXPECT_GE(after_ms, 90.0);
+  EXPECT_EQ(std::memcmp(&*again, &*first, sizeof *first), 0) << "a different sample: its sensors read again";
+  answer(*again);
+  const std::optional<ehlc_ActuatorState> six = next_state(std::chrono::seconds(5));
+  ASSERT_TRUE(six.has_value());
+  EXPECT_EQ(six->sequence_number, 6U);
+  answer(*six);
+  events.write(ehlc_EVENT_STOP, 0, "run 'run' done");
+  ASSERT_TRUE(plant.wait(std::chrono::seconds(10)).has_value()) << "the plant node did not end on the stop event";
+  const std::string said = read_file(log);
+  std::printf("%s", said.c_str());
+  EXPECT_NE(said.find(", 1 states written again (unanswered for 100 ms)"), std::string::npos) << said;
 }
 
 }  // namespace
