@@ -61,7 +61,6 @@ int run(const SweepArgs& a) {
   o.jobs = a.jobs;
   o.plots = !a.no_plots;
   o.plot_dir = plot_dir();
-  o.ehlc_program = std::filesystem::read_symlink("/proc/self/exe");
   io::run_sweep(o, std::cout);
   return 0;
 }

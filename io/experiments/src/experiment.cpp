@@ -365,4 +365,13 @@ nlohmann::json run_experiment(const ConfigTable& root, const ScenarioMeta& meta,
   return j;
 }
 
+std::string training_key(const toml::table& doc, double time_scale) {
+  std::ostringstream key;
+  key << time_scale << "\n";
+  for (const char* part : {"plant", "training"}) {
+    if (const toml::table* t = doc[part].as_table()) key << "[" << part << "]\n" << *t << "\n";
+  }
+  return key.str();
+}
+
 }  // namespace ehlc::io

@@ -154,16 +154,6 @@ json margin_of(const json& run) {
   return {{"fraction", worst}, {"criterion", by}};
 }
 
-// What makes a scenario's training record: its [plant] and [training] as run, and the time scale.
-std::string training_key(const toml::table& doc, double time_scale) {
-  std::ostringstream key;
-  key << time_scale << "\n";
-  for (const char* part : {"plant", "training"}) {
-    if (const toml::table* t = doc[part].as_table()) key << "[" << part << "]\n" << *t << "\n";
-  }
-  return key.str();
-}
-
 struct Scenario {
   ScenarioDocument doc;
   ScenarioMeta meta;

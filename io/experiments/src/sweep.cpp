@@ -13,14 +13,15 @@
 #include <optional>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 #include "ehlc/io/base/config.h"
 #include "ehlc/io/base/output_dir.h"
+#include "ehlc/io/base/parallel.h"
 #include "ehlc/io/base/plot_script.h"
 #include "ehlc/io/base/process.h"
 #include "ehlc/io/base/text_file.h"
 #include "ehlc/io/experiments/scenario.h"
+#include "ehlc/io/experiments/scenario_parts.h"
 #include "ehlc/io/files/names.h"
 
 namespace ehlc::io {
@@ -108,20 +109,6 @@ std::string point_scenario(const toml::table& base, const Point& p) {
   return s.str();
 }
 
-// One `ehlc run` of a point, its output in its log, on the CPU given (one point per core).
-ChildProcess start_point(const std::filesystem::path& program, const std::filesystem::path& scenario,
-                         const std::filesystem::path& out, const std::filesystem::path& log, int cpu) {
-  ChildOptions c;
-  c.argv = {program.string(), "run", scenario.string(), "--out", out.string(), "--no-plots"};
-  c.log = log;
-  c.cpu = cpu;
-  try {
-    return ChildProcess(std::move(c));
-  } catch (const std::runtime_error& e) {
-    throw std::runtime_error(std::string("sweep: ") + e.what());
-  }
-}
-
 struct Outcome {
   double error = 0.0;  ///< steady RMS error, % of the amplitude
   bool unstable = false;
@@ -205,62 +192,46 @@ void check_base(const ScenarioDocument& base) {
   }
 }
 
-// The last lines of a point's log: the sweep's directory is not kept when a point fails.
-std::string log_tail(const std::filesystem::path& log) {
-  std::string tail;
-  for (const std::string& line : last_lines(log, 8)) tail += "  " + line + "\n";
-  return tail;
-}
-
-// A point under way, on its CPU.
-struct RunningPoint {
-  ChildProcess process;
-  std::size_t point = 0;
-  int cpu = 0;
-};
-
-// Runs every point, `jobs` at a time, each on a core of its own; throws naming the first that
-// failed, once those running have ended.
-void run_points(const SweepOptions& o, const std::vector<Point>& points, const std::filesystem::path& at, unsigned jobs,
-                unsigned cores, std::ostream& out) {
-  std::vector<RunningPoint> running;
-  std::vector<int> free_cpus;
-  for (unsigned c = 0; c < jobs; ++c) free_cpus.push_back(static_cast<int>(c % cores));
-  std::size_t next = 0;
-  std::string failed;
-  const auto start_more = [&] {
-    while (next < points.size() && failed.empty() && !free_cpus.empty()) {
-      const Point& p = points[next];
-      const int cpu = free_cpus.back();
-      free_cpus.pop_back();
-      running.push_back(
-          {start_point(o.ehlc_program, at / (p.name() + ".toml"), at / p.name(), at / (p.name() + ".log"), cpu), next++,
-           cpu});
-    }
-  };
-  // A point that cannot start ends the sweep: those already running are killed and reaped with
-  // `running`.
-  start_more();
-  while (!running.empty()) {
-    std::vector<ChildProcess*> children;
-    for (RunningPoint& r : running) children.push_back(&r.process);
-    const std::optional<std::pair<std::size_t, ExitStatus>> ended = wait_for_any(children);
-    if (!ended) break;
-    const auto [index, status] = *ended;
-    const Point& p = points[running[index].point];
-    free_cpus.push_back(running[index].cpu);
-    running.erase(running.begin() + static_cast<std::ptrdiff_t>(index));
-    if (status.ok()) {
-      out << "point     " << p.name() << ": " << p.load_kg << " kg, " << p.accumulator_bar << " bar, "
-          << p.temperature_c << " C, " << shape_text(p.reference) << " " << p.amplitude_mm << " mm at "
-          << p.frequency_hz << " Hz\n";
-    } else if (failed.empty()) {
-      failed = "sweep: point " + p.name() + " failed (" + status.text() + "); the end of its log:\n" +
-               log_tail(at / (p.name() + ".log"));
-    }
-    start_more();
-  }
-  if (!failed.empty()) throw std::runtime_error(failed);
+// Every point, `jobs` at a time on threads of their own (parallel.h), "point" printed for each
+// in order; a point that fails ends the sweep, naming it, with the end of its log. Every point
+// trains as the base does ([training] and [plant] are the base's; the point's plant is its
+// [control]'s): one training record for them all, made by the first, which the others wait
+// for. (Each point was an `ehlc run` of its own before, and made the record again: two thirds
+// of the default sweep's simulated time.)
+void run_points(const std::vector<Point>& points, const std::filesystem::path& at, unsigned jobs, std::ostream& out) {
+  TrainingRecordCache records;
+  run_in_order(
+      points.size(), jobs,
+      [&](std::size_t i) {
+        const Point& p = points[i];
+        const ScenarioDocument doc = load_scenario(at / (p.name() + ".toml"));
+        const ConfigTable root(doc.table, doc.source, "");
+        ExperimentOptions e;
+        e.out_dir = at / p.name();
+        e.plots = false;
+        e.progress = false;
+        e.training_records = &records;
+        e.training_key = training_key(doc.table, e.time_scale);
+        const std::filesystem::path log_file = at / (p.name() + ".log");
+        std::ostringstream log;
+        try {
+          (void)run_experiment(root, read_meta(root, doc.base_dir), e, log);
+        } catch (const std::exception& error) {
+          write_text_file_atomically(log_file, log.str());
+          std::string tail;
+          for (const std::string& line : last_lines(log_file, 8)) tail += "  " + line + "\n";
+          throw std::runtime_error("sweep: point " + p.name() + " failed (" + error.what() +
+                                   "); the end of its log:\n" + tail);
+        }
+        write_text_file_atomically(log_file, log.str());
+      },
+      [&](std::size_t i) {
+        const Point& p = points[i];
+        out << "point     " << p.name() << ": " << p.load_kg << " kg, " << p.accumulator_bar << " bar, "
+            << p.temperature_c << " C, " << shape_text(p.reference) << " " << p.amplitude_mm << " mm at "
+            << p.frequency_hz << " Hz\n"
+            << std::flush;
+      });
 }
 
 void report(const std::vector<Row>& rows, double seconds, const SweepOptions& o, std::ostream& out) {
@@ -325,11 +296,10 @@ void run_sweep(const SweepOptions& o, std::ostream& out) {
   std::filesystem::create_directories(at);
   for (std::size_t i = 0; i < points.size(); ++i)
     write_text_file_atomically(at / (points[i].name() + ".toml"), texts[i]);
-  const unsigned cores = std::max(1U, std::thread::hardware_concurrency());
-  const unsigned jobs = o.jobs > 0 ? o.jobs : cores;
+  const unsigned jobs = jobs_for(o.jobs, points.size());
   out << "sweep     " << points.size() << " points of " << base.source << " (3 runs each), " << jobs << " at a time\n";
   const auto start = std::chrono::steady_clock::now();
-  run_points(o, points, at, jobs, cores, out);
+  run_points(points, at, jobs, out);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::vector<Row> rows;
   for (const Point& p : points) {

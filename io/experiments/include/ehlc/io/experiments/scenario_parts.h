@@ -12,6 +12,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <ostream>
 #include <string>
 #include <utility>
@@ -32,10 +33,17 @@ namespace ehlc::io {
 using TrainingRecord = std::shared_ptr<const std::vector<training::TraceRow>>;
 
 /// Training records shared by experiments whose [plant] and [training] are the same (a stability
-/// scenario's, experiment.h): keyed by ExperimentOptions::training_key and the K_p.
+/// scenario's cases, a sweep's points: experiment.h), keyed by ExperimentOptions::training_key
+/// and the K_p. Experiments on threads of their own may share one: a record is made once, by
+/// the first that needs it, while the others that need it wait.
 struct TrainingRecordCache {
+  std::mutex m;
   std::map<std::pair<std::string, double>, TrainingRecord> records;
 };
+
+/// The key of a scenario's training record: its [plant] and [training] as run, and the time
+/// scale (what the record is made of).
+std::string training_key(const toml::table& doc, double time_scale);
 
 }  // namespace ehlc::io
 
@@ -151,6 +159,7 @@ class Training {
     TrainingRecord& rows = rows_[kp];
     if (rows) return *rows;
     if (cache_ != nullptr) {
+      const std::lock_guard<std::mutex> lock(cache_->m);
       TrainingRecord& cached = cache_->records[{key_, kp}];
       if (!cached) cached = record(kp);
       rows = cached;

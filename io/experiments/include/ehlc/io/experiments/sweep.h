@@ -44,8 +44,7 @@ struct SweepOptions {
   SweepGrid grid;
   unsigned jobs = 0;  ///< points at once; 0: one per core
   bool plots = true;
-  std::filesystem::path plot_dir;      ///< io/plots (sweep_heatmap.py)
-  std::filesystem::path ehlc_program;  ///< the ehlc binary that runs each point
+  std::filesystem::path plot_dir;  ///< io/plots (sweep_heatmap.py)
 };
 
 /// `[sweep]` of a TOML file (keys load_kg, accumulator_bar, temperature_c, reference,
