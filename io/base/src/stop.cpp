@@ -8,16 +8,36 @@
 
 namespace ehlc::io {
 
+// Sequentially consistent, the flag and the slots: a request and an attachment at once, each
+// storing its own and then loading the other's, cannot both miss the other (the axis is asked
+// twice at worst).
 void StopFlag::request(const char* why) noexcept {
   const char* none = nullptr;
-  (void)why_.compare_exchange_strong(none, why, std::memory_order_acq_rel);
-  // acquire: pairs with attach's release store, so the axis is whole
-  if (rt::AxisControl* axis = axis_.load(std::memory_order_acquire)) axis->request_stop();
+  (void)why_.compare_exchange_strong(none, why, std::memory_order_seq_cst);
+  for (std::atomic<rt::AxisControl*>& slot : axes_) {
+    if (rt::AxisControl* axis = slot.load(std::memory_order_seq_cst)) axis->request_stop();
+  }
 }
 
 void StopFlag::attach(rt::AxisControl* axis) noexcept {
-  axis_.store(axis, std::memory_order_release);
-  if (requested() && axis != nullptr) axis->request_stop();  // a request that came before
+  if (axis == nullptr) return;
+  for (;;) {
+    for (std::atomic<rt::AxisControl*>& slot : axes_) {
+      rt::AxisControl* free = nullptr;
+      if (slot.compare_exchange_strong(free, axis, std::memory_order_seq_cst)) {
+        if (why_.load(std::memory_order_seq_cst) != nullptr) axis->request_stop();  // a request that came before
+        return;
+      }
+    }
+    std::this_thread::yield();  // every slot taken: the next run that ends frees one
+  }
+}
+
+void StopFlag::detach(rt::AxisControl* axis) noexcept {
+  for (std::atomic<rt::AxisControl*>& slot : axes_) {
+    rt::AxisControl* mine = axis;
+    if (slot.compare_exchange_strong(mine, nullptr, std::memory_order_seq_cst)) return;
+  }
 }
 
 namespace {

@@ -85,12 +85,14 @@ std::vector<json> run_all(const std::vector<Item>& items, const ResultsOptions& 
   if (o.jobs > 0) base.jobs = o.jobs;  // a stability scenario's cases too: --jobs 1, one run at a time
   std::vector<json> results(items.size());
   std::vector<std::string> logs(items.size());
+  std::vector<std::vector<rt::StopReport>> stops(items.size());  // each one's, then the caller's in order
   run_in_order(
       items.size(), jobs,
       [&](std::size_t i) {
         ExperimentOptions e = base;
         e.out_dir = dir / items[i].meta.name;
         e.shown_out_dir = o.out_dir / items[i].meta.name;
+        e.stops = base.stops != nullptr ? &stops[i] : nullptr;
         std::ostringstream log;
         try {
           results[i] = run_experiment(ConfigTable(items[i].doc.table, items[i].doc.source, ""), items[i].meta, e, log);
@@ -101,8 +103,10 @@ std::vector<json> run_all(const std::vector<Item>& items, const ResultsOptions& 
         results[i]["file"] = items[i].doc.source;
         logs[i] = log.str();
       },
-      [&](std::size_t i) { out << "== " << items[i].meta.name << "\n"
-                               << logs[i] << std::flush; });
+      [&](std::size_t i) {
+        out << "== " << items[i].meta.name << "\n" << logs[i] << std::flush;
+        if (base.stops != nullptr) base.stops->insert(base.stops->end(), stops[i].begin(), stops[i].end());
+      });
   return results;
 }
 

@@ -235,6 +235,7 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
   // per case, per scenario, per run: its entry; and the case's lines
   std::vector<std::vector<std::vector<json>>> entries(spec.cases.size());
   std::vector<std::string> lines(spec.cases.size());
+  std::vector<std::vector<rt::StopReport>> stops(spec.cases.size());  // each case's, then o.stops in order
   std::vector<std::vector<std::string>> figure(scenarios.size());
   for (std::size_t k = 0; k < scenarios.size(); ++k) figure[k].resize(scenarios[k].runs.size());
   for (std::vector<std::vector<json>>& e : entries) {
@@ -259,6 +260,7 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
       e.plots = false;  // the figures' own scenarios draw them; these are their margins
       e.training_records = &records;
       e.training_key = training_key(doc, o.time_scale);
+      e.stops = o.stops != nullptr ? &stops[ci] : nullptr;
       std::ostringstream log;
       const json result = run_experiment(ConfigTable(doc, s.doc.source + " (" + c.name + ")", ""), s.meta, e, log);
       for (const json& run : result["runs"]) {
@@ -288,7 +290,10 @@ json run_stability(const ConfigTable& root, const ScenarioMeta& meta, const Expe
     }
     lines[ci] = said.str();
   };
-  run_in_order(spec.cases.size(), jobs, run_case, [&](std::size_t ci) { out << lines[ci] << std::flush; });
+  run_in_order(spec.cases.size(), jobs, run_case, [&](std::size_t ci) {
+    out << lines[ci] << std::flush;
+    if (o.stops != nullptr) o.stops->insert(o.stops->end(), stops[ci].begin(), stops[ci].end());
+  });
   std::vector<std::vector<json>> per_run(scenarios.size());
   for (std::size_t k = 0; k < scenarios.size(); ++k) {
     per_run[k].assign(scenarios[k].runs.size(), json::array());

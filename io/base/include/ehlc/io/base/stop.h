@@ -3,42 +3,50 @@
 // process or over DDS alike.
 #pragma once
 
+#include <array>
 #include <atomic>
+#include <cstddef>
 
 #include "ehlc/rt/safety.h"
 
 namespace ehlc::io {
 
 /// The stop request of a node or a command: a signal, --max-seconds, or a lost peer. Any
-/// thread. The axis attached (the run under way) is asked for its orderly stop with it.
+/// thread. Every axis attached (the runs under way: one, or those side by side of `ehlc
+/// results`, a stability scenario's cases, a sweep's points) is asked for its orderly stop with
+/// it.
 class StopFlag {
  public:
+  /// Axes attached at once, at most; one more waits in attach() for a slot.
+  static constexpr std::size_t kAxes = 1024;
+
   void request(const char* why) noexcept;
   [[nodiscard]] bool requested() const noexcept { return why_.load(std::memory_order_acquire) != nullptr; }
   [[nodiscard]] const char* why() const noexcept { return why_.load(std::memory_order_acquire); }
-  /// The run under way, until detach(); a request already made reaches it at once.
+  /// A run under way, until detach(axis); a request already made reaches it at once.
   void attach(rt::AxisControl* axis) noexcept;
-  void detach() noexcept { axis_.store(nullptr, std::memory_order_release); }
+  void detach(rt::AxisControl* axis) noexcept;
 
  private:
   std::atomic<const char*> why_{nullptr};
-  std::atomic<rt::AxisControl*> axis_{nullptr};
+  std::array<std::atomic<rt::AxisControl*>, kAxes> axes_{};
 };
 
 /// Attaches an axis to a stop flag for a scope.
 class AttachedAxis {
  public:
-  AttachedAxis(StopFlag* stop, rt::AxisControl& axis) noexcept : stop_(stop) {
-    if (stop_ != nullptr) stop_->attach(&axis);
+  AttachedAxis(StopFlag* stop, rt::AxisControl& axis) noexcept : stop_(stop), axis_(&axis) {
+    if (stop_ != nullptr) stop_->attach(axis_);
   }
   ~AttachedAxis() {
-    if (stop_ != nullptr) stop_->detach();
+    if (stop_ != nullptr) stop_->detach(axis_);
   }
   AttachedAxis(const AttachedAxis&) = delete;
   AttachedAxis& operator=(const AttachedAxis&) = delete;
 
  private:
   StopFlag* stop_;
+  rt::AxisControl* axis_;
 };
 
 /// Blocks SIGINT, SIGTERM, SIGHUP and SIGQUIT in the calling thread (call it before any thread
