@@ -17,8 +17,11 @@ namespace ehlc::io {
 /// it.
 class StopFlag {
  public:
-  /// Axes attached at once, at most; one more waits in attach() for a slot.
-  static constexpr std::size_t kAxes = 1024;
+  /// Axes attached at once, at most; one more waits in attach() for a slot. (Runs side by side
+  /// are a stability scenario's cases, one per core. With 1024 slots, 8 KiB, the TSan build's
+  /// real-time tests crashed inside TSan's runtime on their fast threads, reproducibly, and
+  /// passed with 8 or 16: not understood, left at 16.)
+  static constexpr std::size_t kAxes = 16;
 
   void request(const char* why) noexcept;
   [[nodiscard]] bool requested() const noexcept { return why_.load(std::memory_order_acquire) != nullptr; }
