@@ -97,6 +97,7 @@
 #include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/rt/clock.h"
 #include "ehlc/rt/detail/fast_tick.h"
+#include "ehlc/rt/record.h"
 #include "ehlc/rt/realtime_setup.h"
 
 namespace {
@@ -996,6 +997,7 @@ void waitset_loop(Endpoints& ep, const Setup& s, CountingSetpoints& setpoints, W
   const dds_entity_t reader = ep.states.entity().get();
   const dds_entity_t writer = ep.commands.entity().get();
   control::SensorFrame last{};
+  rt::TickRecord<control::CompensationSample> record;
   bool have = false;
   // The run's length in plant periods from the first state on: states taken together (the loop
   // was late) are one tick, so the ticks alone could outlast the plant node's run.
@@ -1010,7 +1012,7 @@ void waitset_loop(Endpoints& ep, const Setup& s, CountingSetpoints& setpoints, W
     if (w.ticks == 0) end = woke + length;
     plant.frame = last;
     tick.read_from_rt(w.ticks, w.stats);
-    (void)tick.write_from_rt(tick.feedforward_from_rt(s.model), s.model, 0);
+    tick.write_from_rt(tick.feedforward_from_rt(s.model), s.model, 0, record);
     w.added.record(rt::now_ns() - woke);
     if (!write_command(writer, last.sequence, plant.command, w.calls)) ++w.errors;
     w.compute.record(rt::now_ns() - woke);

@@ -105,11 +105,14 @@ void control_ticks(benchmark::State& state, const control::CompensationConfig& c
   auto ring = std::make_unique<rt::SpscRing<Record, 8192>>();
   rt::LoopStats stats;
   std::uint64_t t = 0;
+  Record spare;
   for (auto _ : state) {
     const Snapshot& s = buffer.take_from_rt();
     tick.read_from_rt(t, stats);
-    const Record record = tick.write_from_rt(tick.feedforward_from_rt(s.rules), s.rules, s.version);
-    benchmark::DoNotOptimize(ring->try_push(record));
+    Record* slot = ring->try_claim();  // the record written in its slot, as the fast loop does
+    tick.write_from_rt(tick.feedforward_from_rt(s.rules), s.rules, s.version, slot != nullptr ? *slot : spare);
+    if (slot != nullptr) ring->publish();
+    benchmark::DoNotOptimize(slot);
     if ((t & 4095U) == 4095U) {  // drain outside the measured path now and then, as the learner would
       state.PauseTiming();
       while (ring->try_pop()) {
@@ -172,7 +175,7 @@ struct TickParts {
       tick.read_from_rt(t, stats);
       inputs.push_back(tick.input());
       feedforwards.push_back(law.feedforward_from_rt(inputs.back(), compensator()));
-      steps.push_back(law.command_from_rt(inputs.back(), feedforwards.back()));
+      law.command_from_rt(inputs.back(), feedforwards.back(), steps.emplace_back());
     }
   }
 };
@@ -211,10 +214,12 @@ void BM_TickPartInference(benchmark::State& state) {
 // The P regulator and the compensation's sum, from the inference's result.
 void BM_TickPartLaw(benchmark::State& state) {
   const TickParts p;
+  control::LawStep<control::CompensationSample> step;
   std::size_t i = 0;
   for (auto _ : state) {
     const std::size_t k = i++ & (kInputs - 1);
-    benchmark::DoNotOptimize(p.law.command_from_rt(p.inputs[k], p.feedforwards[k]));
+    p.law.command_from_rt(p.inputs[k], p.feedforwards[k], step);
+    benchmark::DoNotOptimize(step);
   }
 }
 
@@ -230,15 +235,25 @@ void BM_TickPartCommand(benchmark::State& state) {
   }
 }
 
-// The tick's record, made and pushed to the learner's ring (drained now and then, unmeasured).
+// The tick's record written in the learner ring's slot and handed on (drained now and then,
+// unmeasured): the slot claimed, the law's step (the law writes it there in the tick) and the
+// record's own fields, the slot published.
 void BM_TickPartRecord(benchmark::State& state) {
   const TickParts p;
   auto ring = std::make_unique<rt::SpscRing<Record, 8192>>();
   std::size_t i = 0;
   for (auto _ : state) {
     const std::size_t k = i & (kInputs - 1);
-    const Record record{p.inputs[k].tick, 0, p.steps[k].command, p.steps[k].sample, rt::AxisState::kRunning, 0};
-    benchmark::DoNotOptimize(ring->try_push(record));
+    Record* slot = ring->try_claim();
+    if (slot != nullptr) {
+      static_cast<control::LawStep<control::CompensationSample>&>(*slot) = p.steps[k];
+      slot->tick = p.inputs[k].tick;
+      slot->model_version = 0;
+      slot->state = rt::AxisState::kRunning;
+      slot->skipped_before = 0;
+      ring->publish();
+    }
+    benchmark::DoNotOptimize(slot);
     if ((++i & 4095U) == 0) {
       state.PauseTiming();
       while (ring->try_pop()) {

@@ -309,7 +309,9 @@ TEST(RealTime, EveryPerTickMethodOfTheLawMakesNoHeapCall) {
         if (!law.frame_valid_from_rt(in.frame)) sum += 1e9;
         const LawStep<CompensationSample> step = step_from_rt(law, in, model);
         sum += step.command.omega_ref_rad_s;
-        sum += law.restamp_from_rt(in, step).sample.y_m;
+        LawStep<CompensationSample> restamped;
+        law.restamp_from_rt(in, step, restamped);
+        sum += restamped.sample.y_m;
         sum += law.hold_from_rt(in, model).omega_ref_rad_s;
       }
       EXPECT_EQ(guard.calls(), 0U) << topology_name(topology);
@@ -351,7 +353,8 @@ TEST(CompensationLaw, RestampKeepsTheCommandAndTakesTheTicksMeasurements) {
   TickInput then{0, full_frame(0.10, 0.01, 20.0, 1e5), {0.12, 0.0, 0.0, false, false}};
   const LawStep<CompensationSample> held = step_from_rt(law, then, model);
   TickInput now{5, full_frame(0.11, 0.02, 21.0, 2e5), {0.13, 0.0, 0.0, false, false}};
-  const LawStep<CompensationSample> s = law.restamp_from_rt(now, held);
+  LawStep<CompensationSample> s;
+  law.restamp_from_rt(now, held, s);
   EXPECT_EQ(s.command.omega_ref_rad_s, held.command.omega_ref_rad_s);
   EXPECT_EQ(s.sample.omega_p_rad_s, held.sample.omega_p_rad_s);
   EXPECT_EQ(s.sample.omega_comp_rad_s, 7.0);

@@ -47,10 +47,10 @@ struct DeadZoneInverseLaw {
     if (!in.setpoint.has_velocity || in.setpoint.v_m_s == 0.0) return {};
     return {in.setpoint.v_m_s > 0.0 ? extend_rad_s : retract_rad_s, 0.0, true};
   }
-  [[nodiscard]] LawStep<Sample> command_from_rt(const TickInput& in, const Feedforward& ff) const noexcept {
+  void command_from_rt(const TickInput& in, const Feedforward& ff, LawStep<Sample>& out) const noexcept {
     const double ff_value = ff.defined ? ff.value : 0.0;
     const double omega = limited(gain_rad_s_per_m * (in.setpoint.y_m - in.frame.y_m) + ff_value);
-    return {{omega, CommandMode::kRun}, {in.setpoint.y_m, in.frame.y_m, ff_value, omega}};
+    out = {{omega, CommandMode::kRun}, {in.setpoint.y_m, in.frame.y_m, ff_value, omega}};
   }
   [[nodiscard]] Command hold_from_rt(const TickInput& in, const Model&) const noexcept {
     return {limited(gain_rad_s_per_m * (in.setpoint.y_m - in.frame.y_m)), CommandMode::kHold};
@@ -58,11 +58,10 @@ struct DeadZoneInverseLaw {
   [[nodiscard]] bool frame_valid_from_rt(const SensorFrame& frame) const noexcept {
     return frame.has(control::kSignalPosition);
   }
-  [[nodiscard]] LawStep<Sample> restamp_from_rt(const TickInput& in, const LawStep<Sample>& held) const noexcept {
-    LawStep<Sample> step = held;
-    step.sample.y_ref_m = in.setpoint.y_m;
-    step.sample.y_m = in.frame.y_m;
-    return step;
+  void restamp_from_rt(const TickInput& in, const LawStep<Sample>& held, LawStep<Sample>& out) const noexcept {
+    out = held;
+    out.sample.y_ref_m = in.setpoint.y_m;
+    out.sample.y_m = in.frame.y_m;
   }
   bool learn(std::span<const Sample>, Model& model) const {
     ++model.batches;

@@ -582,8 +582,11 @@ TEST(RealTime, AControlTickMakesNoHeapCallAndTakesNoLock) {
     }
     const Snap& s = buffer.take_from_rt();
     tick.read_from_rt(t, stats);
-    const Record record = tick.write_from_rt(tick.feedforward_from_rt(s.model), s.model, s.version);
-    (void)ring.try_push(record);
+    Record spare;  // as the fast loop does: in the ring's slot, or (full) a record of its own
+    Record* slot = ring.try_claim();
+    Record& record = slot != nullptr ? *slot : spare;
+    tick.write_from_rt(tick.feedforward_from_rt(s.model), s.model, s.version, record);
+    if (slot != nullptr) ring.publish();
     stats.compute.record(static_cast<std::int64_t>(t));
     if (record.model_version != (t < kSwitch ? 1U : 2U)) ++wrong_version;
     if (record.sample.omega_comp_rad_s != 0.0) ++compensated[t < kSwitch ? 0 : 1];

@@ -211,15 +211,14 @@ struct FaultyLaw {
   [[nodiscard]] control::Feedforward feedforward_from_rt(const control::TickInput& in, const Model& m) const noexcept {
     return inner.feedforward_from_rt(in, m);
   }
-  [[nodiscard]] control::LawStep<Sample> command_from_rt(const control::TickInput& in,
-                                                         const control::Feedforward& ff) const noexcept {
-    control::LawStep<Sample> step = inner.command_from_rt(in, ff);
+  void command_from_rt(const control::TickInput& in, const control::Feedforward& ff,
+                       control::LawStep<Sample>& step) const noexcept {
+    inner.command_from_rt(in, ff, step);
     if (in.tick == nan_at) step.command.omega_ref_rad_s = std::numeric_limits<double>::quiet_NaN();
     if (in.tick >= runaway_from && axis != nullptr && axis->state() == AxisState::kRunning) {
       step.command = {inner.config().regulator.limit_rad_s, CommandMode::kRun};
       step.sample.omega_ref_rad_s = step.command.omega_ref_rad_s;
     }
-    return step;
   }
   [[nodiscard]] Command hold_from_rt(const control::TickInput& in, const Model& m) const noexcept {
     return inner.hold_from_rt(in, m);
@@ -227,9 +226,9 @@ struct FaultyLaw {
   [[nodiscard]] bool frame_valid_from_rt(const control::SensorFrame& f) const noexcept {
     return inner.frame_valid_from_rt(f);
   }
-  [[nodiscard]] control::LawStep<Sample> restamp_from_rt(const control::TickInput& in,
-                                                         const control::LawStep<Sample>& held) const noexcept {
-    return inner.restamp_from_rt(in, held);
+  void restamp_from_rt(const control::TickInput& in, const control::LawStep<Sample>& held,
+                       control::LawStep<Sample>& out) const noexcept {
+    inner.restamp_from_rt(in, held, out);
   }
   bool learn(std::span<const Sample> batch, Model& model) const {
     const int n = ++batches;

@@ -49,16 +49,15 @@ struct LoggingLaw {
     log->push_back({"feedforward", in.tick, in.frame.sequence});
     return {static_cast<double>(in.frame.sequence), 0.0, true};  // c_k = the acquisition's tick
   }
-  [[nodiscard]] LawStep<Sample> command_from_rt(const TickInput& in, const Feedforward& ff) const noexcept {
+  void command_from_rt(const TickInput& in, const Feedforward& ff, LawStep<Sample>& out) const noexcept {
     log->push_back({"command", in.tick, in.frame.sequence});
     const double p = gain * (in.setpoint.y_m - in.frame.y_m);
     const double ffv = ff.defined ? ff.value : 0.0;
-    return {{p + ffv, CommandMode::kRun}, {in.frame.sequence, ffv, p, p + ffv}};
+    out = {{p + ffv, CommandMode::kRun}, {in.frame.sequence, ffv, p, p + ffv}};
   }
-  [[nodiscard]] LawStep<Sample> restamp_from_rt(const TickInput& in, const LawStep<Sample>& held) const noexcept {
-    LawStep<Sample> step = held;
-    step.sample.frame_tick = in.frame.sequence;
-    return step;
+  void restamp_from_rt(const TickInput& in, const LawStep<Sample>& held, LawStep<Sample>& out) const noexcept {
+    out = held;
+    out.sample.frame_tick = in.frame.sequence;
   }
   [[nodiscard]] Command hold_from_rt(const TickInput&, const Model&) const noexcept {
     return {0.0, CommandMode::kHold};

@@ -92,8 +92,8 @@ Feedforward CompensationLaw::feedforward_from_rt(const TickInput& in, const Mode
   return {inf.value, inf.null_weight, inf.defined};
 }
 
-LawStep<CompensationSample> CompensationLaw::command_from_rt(const TickInput& in,
-                                                             const Feedforward& ff) const noexcept {
+void CompensationLaw::command_from_rt(const TickInput& in, const Feedforward& ff,
+                                      LawStep<CompensationSample>& out) const noexcept {
   const bool direct = config_.topology == Topology::kDirect;
   const double y_ref = in.setpoint.y_m;
   const double y_cmd = direct && ff.defined ? ff.value : y_ref;
@@ -103,9 +103,11 @@ LawStep<CompensationSample> CompensationLaw::command_from_rt(const TickInput& in
   double command = omega_p + omega_comp;
   command = command > limit ? limit : (command < -limit ? -limit : command);
   const SensorFrame& f = in.frame;
-  return {{command, CommandMode::kRun},
-          {y_ref, y_cmd, f.y_m, f.v_m_s, f.omega_rad_s, f.load_pressure_pa, omega_p, omega_comp, command,
-           ff.null_weight, asked_speed_from_rt(in)}};
+  const double null_weight = ff.null_weight;
+  const double v_asked = asked_speed_from_rt(in);
+  out.command = {command, CommandMode::kRun};
+  out.sample = {y_ref,   y_cmd,      f.y_m,   f.v_m_s,     f.omega_rad_s, f.load_pressure_pa,
+                omega_p, omega_comp, command, null_weight, v_asked};
 }
 
 Command CompensationLaw::hold_from_rt(const TickInput& in, const Model& model) const noexcept {
@@ -131,8 +133,8 @@ bool CompensationLaw::frame_valid_from_rt(const SensorFrame& frame) const noexce
   return frame.has(needed);
 }
 
-LawStep<CompensationSample> CompensationLaw::restamp_from_rt(
-    const TickInput& in, const LawStep<CompensationSample>& computed) const noexcept {
+void CompensationLaw::restamp_from_rt(const TickInput& in, const LawStep<CompensationSample>& computed,
+                                      LawStep<CompensationSample>& out) const noexcept {
   LawStep<CompensationSample> step = computed;
   const SensorFrame& f = in.frame;
   step.sample.y_ref_m = in.setpoint.y_m;
@@ -141,7 +143,7 @@ LawStep<CompensationSample> CompensationLaw::restamp_from_rt(
   step.sample.omega_rad_s = f.omega_rad_s;
   step.sample.load_pressure_pa = f.load_pressure_pa;
   step.sample.v_asked_m_s = asked_speed_from_rt(in);
-  return step;
+  out = step;
 }
 // [rt-end]
 

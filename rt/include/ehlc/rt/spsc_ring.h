@@ -2,7 +2,7 @@
 // sample per tick to the learner and to telemetry; a full ring drops the sample and counts
 // it, it never blocks the producer.
 //
-// Thread ownership: try_push() and overflows() are producer-only; try_pop() is consumer-only.
+// Thread ownership: try_push(), try_claim(), publish() and overflows() are producer-only; try_pop() is consumer-only.
 // Capacity is a power of two, fixed at compile time, storage inline: no allocation after
 // construction. Each side keeps a copy of the other's index and reads the shared one only when
 // its copy says full (producer) or empty (consumer): most operations touch no line the other
@@ -46,6 +46,24 @@ class SpscRing {
     head_.store(head + 1, std::memory_order_release);
     return true;
   }
+
+  /// Producer only: the next free slot, to be written in place and handed on by publish(); null
+  /// (and the overflow counted) when the ring is full. Wait-free. A value written just before
+  /// try_push() copies it is loaded wider than it was stored, which the store buffer cannot
+  /// forward: writing it in its slot saves that stall.
+  T* try_claim() noexcept {
+    const std::uint64_t head = head_.load(std::memory_order_relaxed);
+    if (head - tail_cache_ == Capacity) {
+      tail_cache_ = tail_.load(std::memory_order_acquire);  // as in try_push()
+      if (head - tail_cache_ == Capacity) {
+        overflows_.store(overflows_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+        return nullptr;
+      }
+    }
+    return &slots_[head & (Capacity - 1)];
+  }
+  /// Producer only, after a try_claim() that gave a slot: hands it on (release, as in try_push()).
+  void publish() noexcept { head_.store(head_.load(std::memory_order_relaxed) + 1, std::memory_order_release); }
   // [rt-end]
 
   /// Consumer only. The oldest element, or nothing when empty. Wait-free.

@@ -103,7 +103,7 @@ class CompensationLaw {
 
   // [rt-begin] the fast thread's part of the law
   [[nodiscard]] Feedforward feedforward_from_rt(const TickInput& in, const Model& model) const noexcept;
-  [[nodiscard]] LawStep<Sample> command_from_rt(const TickInput& in, const Feedforward& ff) const noexcept;
+  void command_from_rt(const TickInput& in, const Feedforward& ff, LawStep<Sample>& out) const noexcept;
   /// The P regulator towards in.setpoint.y_m plus, for indirect compensation, the model's pump
   /// speed for moving at the setpoint's velocity there, h*(y_set, v_set, y [, P_l]), v_set 0
   /// without one: standing still, the speed that makes up for the leakage under the load; on
@@ -115,7 +115,7 @@ class CompensationLaw {
   [[nodiscard]] bool frame_valid_from_rt(const SensorFrame& frame) const noexcept;
   /// `computed` (an earlier tick's step, held by the serial cycle) with this tick's
   /// measurements and setpoint in its sample; the command and its parts stay as computed.
-  [[nodiscard]] LawStep<Sample> restamp_from_rt(const TickInput& in, const LawStep<Sample>& computed) const noexcept;
+  void restamp_from_rt(const TickInput& in, const LawStep<Sample>& computed, LawStep<Sample>& out) const noexcept;
   // [rt-end]
 
   /// Learns every sample of the batch into `model` (the learner's copy); false when a rule

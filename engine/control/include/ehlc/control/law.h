@@ -5,15 +5,19 @@
 // Per tick, on the fast thread (real-time safe: noexcept, no allocation, no lock, bounded):
 //
 //     ff   = law.feedforward_from_rt(in, model)   the model's part (inference), e.g. omega_comp
-//     step = law.command_from_rt(in, ff)          with the feedback, limited: the Command and the
+//     law.command_from_rt(in, ff, step)           with the feedback, limited: the Command and the
 //                                                 tick's Sample (for the learner and telemetry)
+//
+// The step is written in `step`, not returned: rt has the law write it in the tick's record
+// where the record will be read (a ring's slot; rt/record.h). Returned, it was copied with loads
+// wider than the law's stores, which the store buffer cannot forward: a stall every tick.
 //
 // Two steps, not one, because the paper's serial loop (rt's serial cycle) computes the
 // feedforward once per 200 ms cycle from data one cycle old and extrapolates it; every other
 // mode calls both in a row (step_from_rt below). When the serial loop runs the feedback once
 // per cycle too, it holds the cycle's step and each tick asks
 //
-//     step = law.restamp_from_rt(in, held)        the held command, this tick's measurements
+//     law.restamp_from_rt(in, held, step)         the held command, this tick's measurements
 //
 // so that the record of every tick shows what the plant did under the held command.
 //
@@ -63,7 +67,7 @@ struct Feedforward {
 template <typename Sample>
 struct LawStep {
   Command command;
-  Sample sample;
+  Sample sample{};
 };
 
 // clang-format off: clang-format 14 splits `{ e } noexcept -> T` requirements apart
@@ -71,17 +75,17 @@ template <typename L>
 concept ControlLaw = std::copyable<typename L::Model> && std::is_trivially_copyable_v<typename L::Sample> &&
     requires(const L& law, const TickInput& in, const typename L::Model& model, typename L::Model& learnt,
              const Feedforward& ff, std::span<const typename L::Sample> batch, const SensorFrame& frame,
-             const LawStep<typename L::Sample>& held) {
+             const LawStep<typename L::Sample>& held, LawStep<typename L::Sample>& step) {
   { law.feedforward_from_rt(in, model) }
   noexcept->std::same_as<Feedforward>;
-  { law.command_from_rt(in, ff) }
-  noexcept->std::same_as<LawStep<typename L::Sample>>;
+  { law.command_from_rt(in, ff, step) }
+  noexcept->std::same_as<void>;
   { law.hold_from_rt(in, model) }
   noexcept->std::same_as<Command>;
   { law.frame_valid_from_rt(frame) }
   noexcept->std::same_as<bool>;
-  { law.restamp_from_rt(in, held) }
-  noexcept->std::same_as<LawStep<typename L::Sample>>;
+  { law.restamp_from_rt(in, held, step) }
+  noexcept->std::same_as<void>;
   { law.learn(batch, learnt) } -> std::same_as<bool>;
   law.check(model);
 };
@@ -91,7 +95,9 @@ concept ControlLaw = std::copyable<typename L::Model> && std::is_trivially_copya
 template <ControlLaw L>
 [[nodiscard]] LawStep<typename L::Sample> step_from_rt(const L& law, const TickInput& in,
                                                        const typename L::Model& model) noexcept {
-  return law.command_from_rt(in, law.feedforward_from_rt(in, model));
+  LawStep<typename L::Sample> step;
+  law.command_from_rt(in, law.feedforward_from_rt(in, model), step);
+  return step;
 }
 
 }  // namespace ehlc::control

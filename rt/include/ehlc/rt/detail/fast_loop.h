@@ -88,12 +88,14 @@ class FastLoop {
       const std::int64_t start = begin_tick_from_rt(t, deadline, stats, sup, usage);  // may re-phase `deadline`
       const Snapshot<Model>& active = intake_.active_from_rt();
       fast.read_from_rt(t, in_run ? stats : *tail_stats_);
-      Record record = fast.write_from_rt(fast.feedforward_from_rt(active.model), active.model, active.version);
+      Record& record = claim_from_rt();
+      fast.write_from_rt(fast.feedforward_from_rt(active.model), active.model, active.version, record);
       record.skipped_before = skipped;
-      hand_on_from_rt(record);
+      const double command = record.command.omega_ref_rad_s;
+      hand_on_from_rt(record);  // the learner's from here
       const std::int64_t end_ns = now_ns();
       if (in_run) {
-        hash_.add(record.command.omega_ref_rad_s);
+        hash_.add(command);
         stats.compute.record(end_ns - start);
         interval_->compute.record(end_ns - start);
       }
@@ -239,32 +241,45 @@ class FastLoop {
     return (tick / batch + 1) * batch + batch - 1;
   }
 
+  // Where the tick's record is written: in place in the learner ring's next slot (record.h);
+  // with the ring full, in a record of our own, dropped for the learner and counted. Lockstep
+  // is for simulation, not real time: it waits for a slot rather than drop a record.
+  Record& claim_from_rt() noexcept {
+    claimed_ = ch_.learner_ring->try_claim();
+    while (lockstep_ && claimed_ == nullptr) {
+      ch_.learner_bell.ring_from_rt();
+      std::this_thread::yield();
+      claimed_ = ch_.learner_ring->try_claim();
+    }
+    return claimed_ != nullptr ? *claimed_ : *unclaimed_;
+  }
+
+  // The record written in claim_from_rt()'s slot: a copy to telemetry, then the slot to the learner.
   void hand_on_from_rt(const Record& record) noexcept {
-    if (lockstep_) {
-      // Lockstep is for simulation, not real time: wait rather than drop a record.
-      while (!ch_.learner_ring->try_push(record)) {
-        ch_.learner_bell.ring_from_rt();
-        std::this_thread::yield();
-      }
-      if (sink_) {
+    const std::uint64_t tick = record.tick;
+    if (sink_) {
+      if (lockstep_) {
         while (!ch_.telemetry_ring->try_push(record)) std::this_thread::yield();
+      } else {
+        (void)ch_.telemetry_ring->try_push(record);
       }
-      if (record.tick >= next_bell_tick_) {
+    }
+    if (claimed_ != nullptr) ch_.learner_ring->publish();
+    if (lockstep_) {
+      if (tick >= next_bell_tick_) {
         ch_.learner_bell.ring_from_rt();
-        next_bell_tick_ = next_batch_end(record.tick);
+        next_bell_tick_ = next_batch_end(tick);
       }
       return;
     }
-    (void)ch_.learner_ring->try_push(record);
-    if (sink_) (void)ch_.telemetry_ring->try_push(record);
     // Once per batch, at the first tick run at or after its last (one may have been skipped);
     // the telemetry thread also at a tick that emitted an axis event, so that a burst of them
     // (a stop, ticks skipped) never fills the event ring while it sleeps.
     const std::uint64_t events = ch_.events->pushed_by_producer();
-    if (record.tick >= next_bell_tick_) {
+    if (tick >= next_bell_tick_) {
       ch_.learner_bell.ring_from_rt();
       ch_.telemetry_bell.ring_from_rt();
-      next_bell_tick_ = next_batch_end(record.tick);
+      next_bell_tick_ = next_batch_end(tick);
     } else if (events != events_rung_) {
       ch_.telemetry_bell.ring_from_rt();
     }
@@ -293,6 +308,8 @@ class FastLoop {
   SnapshotIntake<Law> intake_;
   std::unique_ptr<Interval> interval_;
   std::unique_ptr<LoopStats> tail_stats_ = std::make_unique<LoopStats>();  // the stop's ticks after the run's last
+  Record* claimed_ = nullptr;                                      // this tick's slot in the learner ring
+  std::unique_ptr<Record> unclaimed_ = std::make_unique<Record>();  // the record when the ring was full
   std::uint64_t next_bell_tick_ = c_.schedule.batch_ticks - 1;
   std::uint64_t events_rung_ = 0;  // events pushed at the last ring
   RealtimeReport report_;

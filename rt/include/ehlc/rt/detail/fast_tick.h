@@ -31,19 +31,25 @@ class FastTick {
   // [rt-begin] the fast thread, every tick
   /// Reads the frame and the setpoint of tick t, and advances the axis's state.
   void read_from_rt(std::uint64_t t, LoopStats& stats) noexcept {
-    control::SensorFrame frame;
-    const bool fresh = plant_.read_from_rt(t, frame);
+    // The setpoint first: by the time the supervisor reads it, after the frame, the source's
+    // stores have left the store buffer (read at once, a wider load stalled on them).
+    const control::Setpoint setpoint = setpoints_.setpoint_from_rt(t);
+    // The plant writes straight into the frame in use, the last valid one kept aside: a copy
+    // of a frame just written (a wider load over the plant's stores) cannot be forwarded from
+    // the store buffer, and stalled the tick by a few ns every period.
+    held_ = in_.frame;
+    in_.frame = control::SensorFrame{};
+    const bool fresh = plant_.read_from_rt(t, in_.frame);
     if (!fresh) ++stats.sensor_misses;
-    const bool law_valid = fresh && law_.frame_valid_from_rt(frame);
-    if (sup_.frame_from_rt(t, fresh, law_valid, frame)) {
-      in_.frame = frame;
-    } else if (fresh) {
-      ++stats.invalid_frames;
+    const bool law_valid = fresh && law_.frame_valid_from_rt(in_.frame);
+    if (!sup_.frame_from_rt(t, fresh, law_valid, in_.frame)) {
+      if (fresh) ++stats.invalid_frames;
+      in_.frame = held_;
     }
     if (!fresh && !sup_.has_frame()) sup_.no_frame_yet_from_rt(t);
     sup_.frame_in_use_from_rt(in_.frame);
     in_.tick = t;
-    in_.setpoint = sup_.setpoint_from_rt(t, setpoints_.setpoint_from_rt(t));
+    sup_.setpoint_from_rt(t, setpoint, in_.setpoint);
     sup_.advance_from_rt(t, in_.frame);
   }
 
@@ -58,16 +64,28 @@ class FastTick {
     return law_.feedforward_from_rt(in_, model);
   }
 
-  /// The tick's command, written to the plant; the tick's record. Running: the law's, from `ff`;
-  /// otherwise what the axis's state commands, with `model` for the hold.
-  Record write_from_rt(const control::Feedforward& ff, const Model& model, std::uint64_t model_version) noexcept {
-    return finish_from_rt(sup_.running() ? law_.command_from_rt(in_, ff) : stop_step_from_rt(model), model_version);
+  /// The tick's command, written to the plant; the tick's record, written in `out` (where it
+  /// is to be read: a ring's slot). Running: the law's, from `ff`; otherwise what the
+  /// axis's state commands, with `model` for the hold. `out.skipped_before` is the caller's.
+  void write_from_rt(const control::Feedforward& ff, const Model& model, std::uint64_t model_version,
+                     Record& out) noexcept {
+    if (sup_.running()) {
+      law_.command_from_rt(in_, ff, out);
+    } else {
+      stop_step_from_rt(model, out);
+    }
+    finish_from_rt(model_version, out);
   }
 
   /// A step computed earlier (the serial cycle's), written again at the tick read last while
   /// running; the record carries this tick's measurements (ControlLaw's restamp_from_rt).
-  Record write_held_from_rt(const Step& held, const Model& model, std::uint64_t model_version) noexcept {
-    return finish_from_rt(sup_.running() ? law_.restamp_from_rt(in_, held) : stop_step_from_rt(model), model_version);
+  void write_held_from_rt(const Step& held, const Model& model, std::uint64_t model_version, Record& out) noexcept {
+    if (sup_.running()) {
+      law_.restamp_from_rt(in_, held, out);
+    } else {
+      stop_step_from_rt(model, out);
+    }
+    finish_from_rt(model_version, out);
   }
   // [rt-end]
 
@@ -75,41 +93,37 @@ class FastTick {
   // [rt-begin] the fast thread, every tick
   // What the axis's state commands when it is not running. The sample is the law's view of
   // the tick against what it tracks (the ramp or the hold); the command is the state's.
-  Step stop_step_from_rt(const Model& model) const noexcept {
+  void stop_step_from_rt(const Model& model, Step& step) const noexcept {
     control::TickInput in = in_;
     in.setpoint = sup_.stop_setpoint();
+    law_.command_from_rt(in, {}, step);
     switch (sup_.state()) {
-      case AxisState::kStopping: {  // the ramp, tracked with its velocity (law.h: hold_from_rt)
-        Step step = law_.command_from_rt(in, {});
+      case AxisState::kStopping:  // the ramp, tracked with its velocity (law.h: hold_from_rt)
         step.command = {law_.hold_from_rt(in, model).omega_ref_rad_s, control::CommandMode::kRun};
-        return step;
-      }
+        return;
       case AxisState::kEnabling:
-      case AxisState::kHolding: {
-        Step step = law_.command_from_rt(in, {});
+      case AxisState::kHolding:
         step.command = law_.hold_from_rt(in, model);
         step.command.mode = control::CommandMode::kHold;
-        return step;
-      }
-      case AxisState::kBraking: {
-        Step step = law_.command_from_rt(in, {});
+        return;
+      case AxisState::kBraking:
         step.command = {sup_.brake_with_hold() ? law_.hold_from_rt(in, model).omega_ref_rad_s : 0.0,
                         control::CommandMode::kBrake};
-        return step;
-      }
+        return;
       case AxisState::kRunning:
       case AxisState::kDisabled:
       case AxisState::kFaulted: break;
     }
-    Step step = law_.command_from_rt(in, {});
     step.command = {0.0, control::CommandMode::kBrake};
-    return step;
   }
 
-  Record finish_from_rt(const Step& step, std::uint64_t model_version) noexcept {
-    const control::Command command = sup_.final_command_from_rt(in_.tick, step.command);
-    plant_.write_from_rt(in_.tick, command);
-    return {in_.tick, model_version, command, step.sample, sup_.state(), 0};
+  void finish_from_rt(std::uint64_t model_version, Record& out) noexcept {
+    out.command = sup_.final_command_from_rt(in_.tick, out.command);
+    plant_.write_from_rt(in_.tick, out.command);
+    out.tick = in_.tick;
+    out.model_version = model_version;
+    out.state = sup_.state();
+    out.skipped_before = 0;
   }
   // [rt-end]
 
@@ -118,6 +132,7 @@ class FastTick {
   SetpointSource& setpoints_;
   Supervisor& sup_;
   control::TickInput in_{};
+  control::SensorFrame held_{};  // the frame in use before this tick's read
 };
 
 /// The learner's side: learns a batch into its private model through the law, keeps the last

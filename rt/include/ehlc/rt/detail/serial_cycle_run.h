@@ -54,9 +54,12 @@ class SerialCycleRun {
       fast_.read_from_rt(t, t < c_.loop.ticks ? result.stats : tail_stats_);
       const bool cycle = t < c_.loop.ticks && sup_.running() && schedule_.starts_batch(t);
       if (cycle) end_cycle(t, result, observers);
-      const auto record = c_.serial.regulator_every_tick
-                              ? fast_.write_from_rt(applied_, learner_.model(), learner_.version())
-                              : fast_.write_held_from_rt(held_, learner_.model(), learner_.version());
+      TickRecord<Sample> record;
+      if (c_.serial.regulator_every_tick) {
+        fast_.write_from_rt(applied_, learner_.model(), learner_.version(), record);
+      } else {
+        fast_.write_held_from_rt(held_, learner_.model(), learner_.version(), record);
+      }
       if (cycle) {
         cycle_start_ = fast_.input();  // the acquisition the next computation works on
         have_cycle_start_ = true;
@@ -114,7 +117,7 @@ class SerialCycleRun {
       applied_ = {c_cur_ + c_.serial.extrapolation_gain * (c_cur_ - previous), ff.null_weight, true};
     }
     had_feedforward_ = ff.defined;
-    if (!c_.serial.regulator_every_tick) held_ = law_.command_from_rt(past, applied_);
+    if (!c_.serial.regulator_every_tick) law_.command_from_rt(past, applied_, held_);
   }
 
   const Law& law_;

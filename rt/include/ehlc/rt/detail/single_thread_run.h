@@ -79,7 +79,8 @@ ResultOf<Law> run_single(PlantIo& plant, SetpointSource& setpoints, const Law& l
     }
     const std::int64_t start = now_ns();
     fast.read_from_rt(t, t < c.loop.ticks ? result.stats : tail_stats);
-    const auto record = fast.write_from_rt(fast.feedforward_from_rt(active), active, active_version);
+    TickRecord<typename Law::Sample> record;
+    fast.write_from_rt(fast.feedforward_from_rt(active), active, active_version, record);
     if (t < c.loop.ticks) {
       result.stats.compute.record(now_ns() - start);
       hash.add(record.command.omega_ref_rad_s);

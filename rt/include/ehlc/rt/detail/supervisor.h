@@ -109,9 +109,11 @@ class Supervisor {
     if (++refused_ >= s_.invalid_frames_trip) trip_from_rt(t, StopCause::kSensorInvalid, static_cast<double>(refused_));
   }
 
-  /// The setpoint as it arrived: refused if not finite (the last valid one held), limited to
-  /// the soft limits, and rate-limited on request.
-  control::Setpoint setpoint_from_rt(std::uint64_t t, const control::Setpoint& in) noexcept {
+  /// The setpoint as it arrived (`in`), into `out`: refused if not finite (the last valid one
+  /// held), limited to the soft limits, and rate-limited on request. Written to `out` rather
+  /// than returned: the caller's copy of a returned setpoint loaded it wider than it had been
+  /// stored, which the store buffer cannot forward (a stall of a few ns every tick).
+  void setpoint_from_rt(std::uint64_t t, const control::Setpoint& in, control::Setpoint& out) noexcept {
     const bool finite = std::isfinite(in.y_m) && (!in.has_velocity || std::isfinite(in.v_m_s)) &&
                         (!in.has_acceleration || std::isfinite(in.a_m_s2));
     if (!finite) {
@@ -120,7 +122,8 @@ class Supervisor {
       if (++bad_setpoints_ >= s_.invalid_setpoints_trip) {
         trip_from_rt(t, StopCause::kSetpointInvalid, static_cast<double>(bad_setpoints_));
       }
-      return have_setpoint_ ? setpoint_ : control::Setpoint{last_y_, 0.0, 0.0, true, true};
+      out = have_setpoint_ ? setpoint_ : control::Setpoint{last_y_, 0.0, 0.0, true, true};
+      return;
     }
     bad_setpoints_ = 0;
     have_setpoint_ = true;
@@ -129,7 +132,7 @@ class Supervisor {
     if (s_.soft_limits && sp.y_m > s_.position_max_m) sp.y_m = s_.position_max_m;
     if (s_.limit_setpoints) sp = limiter_.limit_from_rt(sp, last_y_);
     setpoint_ = sp;
-    return sp;
+    out = sp;
   }
 
   /// Once per tick after the frame: enable (the first tick with a valid frame), the requests
