@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -277,6 +278,20 @@ void BM_SnapshotPublish(benchmark::State& state) {
   }
 }
 
+// The publish's floor: its rule table's bytes (15^3 rules x 16 B) copied alone, memcpy between
+// two tables allocated as the rule base's are, what any full copy of the snapshot pays.
+void BM_SnapshotCopyFloor(benchmark::State& state) {
+  const std::size_t bytes = compensator().cell_count() * sizeof(fuzzy::Rule);
+  std::vector<fuzzy::Rule, fuzzy::CacheLineAllocator<fuzzy::Rule>> from(compensator().cell_count());
+  std::vector<fuzzy::Rule, fuzzy::CacheLineAllocator<fuzzy::Rule>> to(compensator().cell_count());
+  for (auto _ : state) {
+    std::memcpy(to.data(), from.data(), bytes);
+    benchmark::DoNotOptimize(to.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(bytes));
+}
+
 // The fast thread's take when nothing new was published: what it pays on almost every tick.
 void BM_SnapshotTake(benchmark::State& state) {
   rt::SnapshotBuffer<Snapshot> buffer(Snapshot{compensator(), 0});
@@ -317,6 +332,7 @@ BENCHMARK(BM_TickPartLaw)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_TickPartCommand)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_TickPartRecord)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_SnapshotPublish)->Unit(benchmark::kMicrosecond)->Repetitions(7)->ReportAggregatesOnly(true);
+BENCHMARK(BM_SnapshotCopyFloor)->Unit(benchmark::kMicrosecond)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_SnapshotTake)->Repetitions(7)->ReportAggregatesOnly(true);
 BENCHMARK(BM_CheckpointOffer)->Unit(benchmark::kMicrosecond)->Repetitions(7)->ReportAggregatesOnly(true);
 
@@ -343,6 +359,7 @@ int main(int argc, char** argv) {
   }
   std::printf("figure tick_parts_sum_median %.1f ns\n", parts);
   std::printf("figure snapshot_publish_median %.0f ns\n", get("BM_SnapshotPublish"));
+  std::printf("figure snapshot_copy_floor_median %.0f ns\n", get("BM_SnapshotCopyFloor"));
   std::printf("figure snapshot_take_median %.2f ns\n", get("BM_SnapshotTake"));
   std::printf("figure checkpoint_offer_median %.0f ns\n", get("BM_CheckpointOffer"));
   return 0;
