@@ -97,8 +97,8 @@
 #include "ehlc/io/rig/simulated_plant.h"
 #include "ehlc/rt/clock.h"
 #include "ehlc/rt/detail/fast_tick.h"
-#include "ehlc/rt/record.h"
 #include "ehlc/rt/realtime_setup.h"
+#include "ehlc/rt/record.h"
 
 namespace {
 

@@ -16,7 +16,7 @@ namespace ehlc::rt {
 template <typename Sample>
 struct TickRecord : control::LawStep<Sample> {
   std::uint64_t tick = 0;
-  std::uint64_t model_version = 0;  ///< the snapshot version active at this tick (0: the initial model)
+  std::uint64_t model_version = 0;        ///< the snapshot version active at this tick (0: the initial model)
   AxisState state = AxisState::kRunning;  ///< the axis's state after the tick (safety.h)
   std::uint32_t skipped_before = 0;       ///< kRealtime: ticks skipped just before this one (an overrun)
 };

@@ -308,8 +308,8 @@ class FastLoop {
   SnapshotIntake<Law> intake_;
   std::unique_ptr<Interval> interval_;
   std::unique_ptr<LoopStats> tail_stats_ = std::make_unique<LoopStats>();  // the stop's ticks after the run's last
-  Record* claimed_ = nullptr;                                      // this tick's slot in the learner ring
-  std::unique_ptr<Record> unclaimed_ = std::make_unique<Record>();  // the record when the ring was full
+  Record* claimed_ = nullptr;                                              // this tick's slot in the learner ring
+  std::unique_ptr<Record> unclaimed_ = std::make_unique<Record>();         // the record when the ring was full
   std::uint64_t next_bell_tick_ = c_.schedule.batch_ticks - 1;
   std::uint64_t events_rung_ = 0;  // events pushed at the last ring
   RealtimeReport report_;
