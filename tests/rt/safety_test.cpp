@@ -804,20 +804,32 @@ TEST(AxisSafety, ConsecutiveOverrunsTripAControlledStop) {
   Faults f;
   f.busy_from = kFrom;
   f.busy = std::chrono::microseconds(1500);
-  Rig rig(f);
+  const std::uint32_t n = rig_safety().overruns_trip;
   const FaultyLaw law;
   RuntimeConfig c = config(Mode::kRealtime, 1500);
-  c.safety.overruns_trip = rig_safety().overruns_trip;
-  const Outcome o = run_on(rig, law, c);
+  c.safety.overruns_trip = n;
+  // The product's trip at its default count: a loaded VM (ctest -j2) once overran n ticks in a
+  // row of its own, at ticks 195-199, and the axis tripped there, before the test's overruns
+  // began (it did what it is for). Such a run says nothing of the test's overruns: up to three.
+  std::optional<Rig> rig;
+  std::optional<Outcome> run;
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    rig.emplace(f);
+    run.emplace(run_on(*rig, law, c));
+    if (run->result.stop.stop_tick + std::uint64_t{4} * n >= kFrom) break;
+    std::printf("  attempt %d: the machine overran %u ticks in a row before tick %llu, the test's from %llu: again\n",
+                attempt, n, static_cast<unsigned long long>(run->result.stop.stop_tick),
+                static_cast<unsigned long long>(kFrom));
+  }
+  const Outcome& o = *run;
   // Every tick run from kFrom on overruns: the trip is at the overruns_trip-th of them at the
   // latest (earlier if the VM made the ticks just before overrun too).
   std::vector<std::uint64_t> slow;
-  for (const Written& w : rig.plant.writes()) {
+  for (const Written& w : rig->plant.writes()) {
     if (w.tick >= kFrom) slow.push_back(w.tick);
   }
-  const std::uint32_t n = rig_safety().overruns_trip;
   ASSERT_GE(slow.size(), n);
-  expect_safe_stop("busy 1.5 periods from 300, realtime", rig, o, {StopCause::kOverruns});
+  expect_safe_stop("busy 1.5 periods from 300, realtime", *rig, o, {StopCause::kOverruns});
   EXPECT_GE(o.result.stop.stop_tick + std::uint64_t{4} * n, kFrom);
   EXPECT_LE(o.result.stop.stop_tick, slow[n - 1]);
   const auto trip = std::find_if(o.result.events.begin(), o.result.events.end(),
