@@ -16,9 +16,9 @@ function(ehlc_bench name figures)
   endif()
 endfunction()
 
-ehlc_bench(engine 5 LIBS ehlc::fuzzy benchmark::benchmark PkgConfig::FUZZYLITE)
-ehlc_bench(plant 4 LIBS ehlc::plant ehlc::control benchmark::benchmark)
-ehlc_bench(rt 13 LIBS ehlc::rt ehlc::training ehlc::io benchmark::benchmark)
+ehlc_bench(engine 8 LIBS ehlc::fuzzy benchmark::benchmark PkgConfig::FUZZYLITE)
+ehlc_bench(plant 5 LIBS ehlc::plant ehlc::control benchmark::benchmark)
+ehlc_bench(rt 18 LIBS ehlc::rt ehlc::training ehlc::io benchmark::benchmark)
 # The fast loop's wake-up latency beside cyclictest's, interleaved, quiet and under stress-ng
 # (io/tools/latency_bench.h), the same command as `ehlc bench latency`. Its one test is the smoke run
 # of `ehlc bench latency` (latency_smoke.py: the 12 figure lines, the block sizes, the JSON and

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "baseline.h"
 #include "ehlc/fuzzy/completion.h"
 #include "ehlc/fuzzy/extraction.h"
 #include "ehlc/fuzzy/online_learner.h"
@@ -131,5 +132,9 @@ int main(int argc, char** argv) {
   if (update > 0) std::printf("figure engine_update_median %.2f ns\n", update);
   if (fuzzylite > 0) std::printf("figure fuzzylite_process_median %.1f ns\n", fuzzylite);
   if (infer > 0 && fuzzylite > 0) std::printf("figure engine_speedup_vs_fuzzylite %.0f x\n", fuzzylite / infer);
+  namespace b = ehlc::bench::baseline;
+  b::print_speedup("engine_infer", b::kEngineInferNs, infer);
+  b::print_speedup("engine_infer_incomplete", b::kEngineInferIncompleteNs, incomplete);
+  b::print_speedup("fuzzylite", b::kFuzzyliteProcessNs, fuzzylite);  // the machine's own speed-up
   return 0;
 }

@@ -8,6 +8,7 @@
 #include <map>
 #include <string>
 
+#include "baseline.h"
 #include "ehlc/control/p_regulator.h"
 #include "ehlc/control/reference.h"
 #include "ehlc/plant/actuator.h"
@@ -61,5 +62,7 @@ int main(int argc, char** argv) {
     std::printf("figure %s %.3f ms\n", figure, ms);
     std::printf("figure %s_speedup_vs_real_time %.0f x\n", figure, 1000.0 / ms);
   }
+  namespace b = ehlc::bench::baseline;
+  b::print_speedup("plant_second_default", b::kPlantSecondDefaultNs, reporter.median_ns("BM_PlantSecondDefault"));
   return 0;
 }

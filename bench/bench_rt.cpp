@@ -20,6 +20,7 @@
 #include <utility>
 #include <vector>
 
+#include "baseline.h"
 #include "ehlc/control/compensation.h"
 #include "ehlc/control/reference.h"
 #include "ehlc/fuzzy/extraction.h"
@@ -362,5 +363,10 @@ int main(int argc, char** argv) {
   std::printf("figure snapshot_copy_floor_median %.0f ns\n", get("BM_SnapshotCopyFloor"));
   std::printf("figure snapshot_take_median %.2f ns\n", get("BM_SnapshotTake"));
   std::printf("figure checkpoint_offer_median %.0f ns\n", get("BM_CheckpointOffer"));
+  namespace b = ehlc::bench::baseline;
+  b::print_speedup("control_tick", b::kControlTickNs, get("BM_ControlTick"));
+  b::print_speedup("control_tick_direct", b::kControlTickDirectNs, get("BM_ControlTickDirect"));
+  b::print_speedup("control_tick_pl", b::kControlTickPlNs, get("BM_ControlTickWithPressure"));
+  b::print_speedup("snapshot_publish", b::kSnapshotPublishNs, get("BM_SnapshotPublish"));
   return 0;
 }
