@@ -30,17 +30,43 @@ std::vector<std::string> thread_names_now() {
   return names;
 }
 
+// The rig's plant, which lists the process's threads when the fast thread reads tick 1000: then
+// every thread of the run is running (the others end after the fast thread). Listed from a
+// record sink at tick 1000, on the telemetry thread, the list was once taken after the fast and
+// learner threads had ended (CI, ctest -j2: the telemetry thread polls in lockstep, and the
+// 3000 ticks took 18 ms).
+class NamesAtTick final : public PlantIo {
+ public:
+  explicit NamesAtTick(PlantIo& plant) : plant_(plant) {}
+  bool read_from_rt(std::uint64_t tick, control::SensorFrame& out) noexcept override {
+    if (tick == 1000) {
+      try {
+        seen = thread_names_now();
+      } catch (...) {  // seen stays empty: the test fails on it
+      }
+    }
+    return plant_.read_from_rt(tick, out);
+  }
+  void write_from_rt(std::uint64_t tick, const control::Command& command) noexcept override {
+    plant_.write_from_rt(tick, command);
+  }
+  [[nodiscard]] bool ended_from_rt() const noexcept override { return plant_.ended_from_rt(); }
+  std::vector<std::string> seen;
+
+ private:
+  PlantIo& plant_;
+};
+
 TEST(ThreadNames, ARunsThreadsAreNamedForPsAndTop) {
   io::LocalRig rig(plant::ActuatorParams{}, {control::Reference::Shape::kSine, 0.125, 0.05, 0.1}, 1'000'000);
   const control::CompensationLaw law(control::CompensationConfig{});
   RuntimeConfig c;
   c.loop.mode = Mode::kLockstep;
   c.loop.ticks = 3000;
-  std::vector<std::string> seen;
-  RecordSink<control::CompensationSample> sink = [&](const io::CompensationRecord& r) {
-    if (r.tick == 1000) seen = thread_names_now();  // on the telemetry thread, mid-run
-  };
-  (void)run(rig.plant, rig.setpoints, law, io::default_compensator(), c, sink);
+  NamesAtTick plant(rig.plant);
+  RecordSink<control::CompensationSample> sink = [](const io::CompensationRecord&) {};  // a telemetry thread
+  (void)run(plant, rig.setpoints, law, io::default_compensator(), c, sink);
+  const std::vector<std::string>& seen = plant.seen;
   for (const char* name : {"ehlc-fast", "ehlc-learner", "ehlc-telemetry"}) {
     EXPECT_NE(std::find(seen.begin(), seen.end(), name), seen.end()) << name << " not among the run's threads";
   }
