@@ -363,7 +363,10 @@ EOF
     # The plant's longest wait for a command is a stall's, ended by commands written during it: the
     # first of them written about a period after the last before the stall, on the controller's
     # clock (they queued for the stopped plant; the rest of the queue may come in the next takes,
-    # as the plant's receive thread delivers it).
+    # as the plant's receive thread delivers it). The span of their writing ("over") is the gap's,
+    # give or take a period: the plant takes commands once a step, so the last one before the stall
+    # may have waited most of a period for its take (the clean-clone CI of a3d6c80: written over
+    # 168.535 ms, at a gap of 168.512 ms between the takes).
     gaps=$(grep "^plant     longest gaps between commands: " "$work/p7")
     echo "$gaps"
     python3 - "$gaps" <<'EOF' || { fail "the longest gap between commands is not a stall's"; show "$work/p7"; }
@@ -371,7 +374,7 @@ import re, sys
 m = re.search(r"commands: ([0-9.]+) ms at [0-9.]+ s \((\d+) commands to sequence \d+, the first written ([-0-9.]+) ms "
               r"after the last before, over ([-0-9.]+) ms", sys.argv[1])
 gap, count, after, over = float(m.group(1)), int(m.group(2)), float(m.group(3)), float(m.group(4))
-sys.exit(0 if gap >= 140 and count >= 1 and 0 <= after <= 20 and 0 <= over < gap else 1)
+sys.exit(0 if gap >= 140 and count >= 1 and 0 <= after <= 20 and 0 <= over < gap + 1.0 else 1)
 EOF
     ;;
   *) unknown_case "$case" ;;
