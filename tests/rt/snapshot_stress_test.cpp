@@ -201,8 +201,17 @@ TEST(SpscRingStress, EveryRecordArrivesOnceInOrderAndWhole) {
   });
   std::thread producer([&] {
     start.arrive_and_wait();
+    // Every other record written in its slot (try_claim, publish: as the fast loop writes its
+    // record), the others copied in (try_push).
     for (std::uint64_t tick = 0; tick < kRecords;) {
-      if (ring->try_push(ring_record(tick))) {
+      if (tick % 2 == 0) {
+        if (RingRecord* slot = ring->try_claim()) {
+          *slot = ring_record(tick);
+          ring->publish();
+          ++tick;
+          continue;
+        }
+      } else if (ring->try_push(ring_record(tick))) {
         ++tick;
         continue;
       }

@@ -135,15 +135,14 @@ bool CompensationLaw::frame_valid_from_rt(const SensorFrame& frame) const noexce
 
 void CompensationLaw::restamp_from_rt(const TickInput& in, const LawStep<CompensationSample>& computed,
                                       LawStep<CompensationSample>& out) const noexcept {
-  LawStep<CompensationSample> step = computed;
+  out = computed;  // nothing to copy when they are the same step
   const SensorFrame& f = in.frame;
-  step.sample.y_ref_m = in.setpoint.y_m;
-  step.sample.y_m = f.y_m;
-  step.sample.v_m_s = f.v_m_s;
-  step.sample.omega_rad_s = f.omega_rad_s;
-  step.sample.load_pressure_pa = f.load_pressure_pa;
-  step.sample.v_asked_m_s = asked_speed_from_rt(in);
-  out = step;
+  out.sample.y_ref_m = in.setpoint.y_m;
+  out.sample.y_m = f.y_m;
+  out.sample.v_m_s = f.v_m_s;
+  out.sample.omega_rad_s = f.omega_rad_s;
+  out.sample.load_pressure_pa = f.load_pressure_pa;
+  out.sample.v_asked_m_s = asked_speed_from_rt(in);
 }
 // [rt-end]
 
